@@ -1,0 +1,27 @@
+"""granet: stress transmission in granular packings as directed acyclic contact networks.
+
+The pipeline, one subpackage per stage:
+
+packing (:class:`Packing`) → contacts K and neighbours C (:func:`contacts`,
+:func:`navigation_map`) → transmission Q (:func:`transmission`) → weights
+(:func:`propagate`) → layers and elements (:func:`layers`) → statistics.
+
+Model and conventions: Aste, Di Matteo & Galleani d'Agliano, "Stress
+transmission in granular matter" (2002), as restated in MODEL.md.
+"""
+
+from ._errors import (ConservationError, CycleError, FormatError, GranetError, GranetWarning,
+                      InputError, LayeringError, SupportError)
+from .packing import Packing, top_surface
+from .network import Contacts, GrainGraph, Neighbours, contacts, navigation_map
+from .transmission import Transmission, TransmissionReport, transmission
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Packing", "top_surface",
+    "Contacts", "Neighbours", "GrainGraph", "contacts", "navigation_map",
+    "Transmission", "TransmissionReport", "transmission",
+    "GranetError", "InputError", "CycleError", "SupportError", "ConservationError",
+    "LayeringError", "FormatError", "GranetWarning",
+]

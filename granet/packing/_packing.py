@@ -1,0 +1,251 @@
+"""The packing: grain centres, radii, proper weights, gravity and the base."""
+
+import math
+
+import numpy as np
+
+from .._errors import InputError
+from .._validate import as_float_array, readonly
+
+__all__ = ["Packing"]
+
+
+class Packing:
+    r"""An immutable packing of N disks (D = 2) or spheres (D = 3).
+
+    Parameters
+    ----------
+    centres : array_like, shape (N, D)
+        Grain centres. The last axis is vertical, "up" is +.
+    radii : float or array_like, shape (N,)
+        Grain radii (> 0).
+    weights : array_like, shape (N,), optional
+        Proper weights :math:`w^0_i`. Default: the grain volume (area in 2D),
+        i.e. unit density and unit gravity.
+    ids : array_like, shape (N,), optional
+        External grain ids (kept through every stage and used in messages).
+        Default ``0 … N-1``.
+    box : sequence of D-1 floats, optional
+        Periods of the horizontal axes (``np.inf`` for an open axis). Periodic
+        coordinates are taken modulo the period.
+    down : array_like, shape (D,), optional
+        Direction of gravity (normalised). Default :math:`-e_D`. "Above" and
+        "below" always refer to it.
+    floor : float, "lowest" or None, optional
+        The base. A number is the base height: grains whose bottom
+        :math:`x_D - r` lies within ``floor_tol · r`` of it rest on the floor.
+        ``"lowest"`` (default) takes the lowest grain bottom as the base.
+        ``None`` means there is no floor (every grain's weight must go to a
+        supporter or is reported as unsupported).
+    on_floor : array_like of bool, shape (N,), optional
+        Explicit floor flags; overrides ``floor``.
+    floor_tol : float, default 1e-6
+        Tolerance of the floor test, relative to each grain's radius.
+
+    Notes
+    -----
+    The floor is the physical base of the container, perpendicular to the
+    last axis, also when ``down`` is tilted.
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [1.0, 1.0 + 3 ** 0.5]], 1.0)
+    >>> pk.n, pk.dim
+    (3, 2)
+    >>> pk.on_floor.tolist()
+    [True, True, False]
+    >>> round(float(pk.weights[0]), 6)   # area of a unit disk
+    3.141593
+    """
+
+    __slots__ = ("_centres", "_radii", "_weights", "_ids", "_box", "_down", "_on_floor", "_floor")
+
+    def __init__(self, centres, radii, weights=None, ids=None, box=None, down=None,
+                 floor="lowest", on_floor=None, floor_tol=1e-6):
+        x = as_float_array(centres, "centres")
+        if x.ndim != 2 or x.shape[1] not in (2, 3):
+            raise InputError(f"centres must have shape (N, 2) or (N, 3), got {x.shape}")
+        n, d = x.shape
+        r = np.broadcast_to(as_float_array(radii, "radii"), (n,)).astype(np.float64)
+        if n and np.any(r <= 0):
+            k = int(np.flatnonzero(r <= 0)[0])
+            raise InputError(f"radius of grain {k} must be > 0, got {r[k]}")
+        if weights is None:
+            w = math.pi * r**2 if d == 2 else 4.0 / 3.0 * math.pi * r**3
+        else:
+            w = np.broadcast_to(as_float_array(weights, "weights"), (n,)).astype(np.float64)
+            if np.any(w < 0):
+                k = int(np.flatnonzero(w < 0)[0])
+                raise InputError(f"proper weight of grain {k} must be >= 0, got {w[k]}")
+        if ids is None:
+            ids = np.arange(n)
+        else:
+            ids = np.asarray(ids)
+            if ids.shape != (n,):
+                raise InputError(f"ids must have shape ({n},), got {ids.shape}")
+            uniq, counts = np.unique(ids, return_counts=True)
+            if uniq.size != n:
+                raise InputError(f"ids must be unique; id {uniq[counts > 1][0]!r} is repeated")
+        if box is not None:
+            box = np.broadcast_to(as_float_array(box, "box", finite=False), (d - 1,)).astype(float)
+            if np.any(~(box > 0)):
+                raise InputError(f"box periods must be > 0 (np.inf for open axes), got {box}")
+            if np.all(np.isinf(box)):
+                box = None
+            else:
+                x = x.copy()
+                per = np.isfinite(box)
+                x[:, :-1][:, per] = np.mod(x[:, :-1][:, per], box[per])
+        if down is None:
+            g = np.zeros(d)
+            g[-1] = -1.0
+        else:
+            g = as_float_array(down, "down", shape=(d,))
+            norm = np.linalg.norm(g)
+            if norm == 0:
+                raise InputError("down must be a non-zero vector")
+            g = g / norm
+        if on_floor is not None:
+            f = np.asarray(on_floor, dtype=bool)
+            if f.shape != (n,):
+                raise InputError(f"on_floor must have shape ({n},), got {f.shape}")
+            base = None
+        elif floor is None or n == 0:
+            f = np.zeros(n, dtype=bool)
+            base = None
+        else:
+            bottom = x[:, -1] - r
+            if isinstance(floor, str):
+                if floor != "lowest":
+                    raise InputError(f"floor must be a number, 'lowest' or None, got {floor!r}")
+                base = float(bottom.min())
+            else:
+                base = float(floor)
+            f = bottom <= base + floor_tol * r
+        self._centres = readonly(x)
+        self._radii = readonly(r)
+        self._weights = readonly(np.asarray(w, dtype=np.float64))
+        self._ids = readonly(ids)
+        self._box = None if box is None else readonly(box)
+        self._down = readonly(g)
+        self._on_floor = readonly(f)
+        self._floor = base
+
+    # -- properties ---------------------------------------------------------
+    @property
+    def centres(self):
+        """(N, D) float array of grain centres."""
+        return self._centres
+
+    @property
+    def radii(self):
+        """(N,) float array of grain radii."""
+        return self._radii
+
+    @property
+    def weights(self):
+        r"""(N,) float array of proper weights :math:`w^0_i`."""
+        return self._weights
+
+    @property
+    def ids(self):
+        """(N,) array of external grain ids."""
+        return self._ids
+
+    @property
+    def box(self):
+        """(D-1,) periods of the horizontal axes (inf = open), or None."""
+        return self._box
+
+    @property
+    def down(self):
+        """(D,) unit vector of gravity."""
+        return self._down
+
+    @property
+    def on_floor(self):
+        """(N,) bool: grains resting on the floor (base)."""
+        return self._on_floor
+
+    @property
+    def floor(self):
+        """Height of the base, or None when floor flags were given or absent."""
+        return self._floor
+
+    @property
+    def n(self):
+        """Number of grains N."""
+        return self._centres.shape[0]
+
+    @property
+    def dim(self):
+        """Dimension D (2 or 3)."""
+        return self._centres.shape[1]
+
+    @property
+    def height(self):
+        r"""(N,) height of each centre against gravity, :math:`-x_i\cdot\hat g`."""
+        return -(self._centres @ self._down)
+
+    def __len__(self):
+        return self.n
+
+    def __repr__(self):
+        per = "" if self._box is None else f", box={self._box.tolist()}"
+        return f"<Packing N={self.n} D={self.dim}{per}, {int(self._on_floor.sum())} on floor>"
+
+    # -- geometry -----------------------------------------------------------
+    def displacement(self, i, j):
+        """Vectors from centre ``i`` to centre ``j`` (minimum image if periodic).
+
+        Parameters
+        ----------
+        i, j : array_like of int
+            Grain indices (broadcast together).
+
+        Returns
+        -------
+        ndarray, shape (..., D)
+        """
+        d = self._centres[np.asarray(j)] - self._centres[np.asarray(i)]
+        if self._box is not None:
+            per = np.isfinite(self._box)
+            L = self._box[per]
+            h = d[..., :-1]
+            h[..., per] -= L * np.round(h[..., per] / L)
+        return d
+
+    def replace(self, **changes):
+        """A new packing with some fields changed (the packing is immutable).
+
+        Examples
+        --------
+        >>> import granet as gn
+        >>> pk = gn.Packing([[0.0, 1.0]], 1.0)
+        >>> pk.replace(down=[0.1, -1.0]).down.round(4).tolist()
+        [0.0995, -0.995]
+        """
+        fields = dict(centres=self._centres, radii=self._radii, weights=self._weights,
+                      ids=self._ids, box=self._box, down=self._down, on_floor=self._on_floor)
+        unknown = set(changes) - set(fields) - {"floor", "floor_tol"}
+        if unknown:
+            raise InputError(f"Packing.replace got unknown fields {sorted(unknown)}")
+        if "floor" in changes or "centres" in changes or "radii" in changes:
+            fields.pop("on_floor")
+            if "floor" not in changes and self._floor is not None:
+                changes["floor"] = self._floor
+        fields.update(changes)
+        return Packing(**fields)
+
+    def tilted(self, angle, axis=0):
+        """The same packing with gravity tilted by ``angle`` radians.
+
+        The rotation is in the plane of the vertical axis and horizontal axis
+        ``axis``; positive angles tilt ``down`` towards +``axis``.
+        """
+        d = self.dim
+        g = np.zeros(d)
+        g[axis] = math.sin(angle)
+        g[-1] = -math.cos(angle)
+        return self.replace(down=g)

@@ -1,0 +1,164 @@
+"""Orienting contacts along gravity and applying a rule: ``granet.transmission``."""
+
+import inspect
+
+import numpy as np
+
+from .._errors import InputError
+from ._rules import (balance_fractions, measured_fractions, normalise_rows,
+                     random_fractions, uniform_fractions)
+from ._transmission import Transmission, TransmissionReport
+
+__all__ = ["transmission", "orient"]
+
+
+def orient(pk, contacts, tol=1e-9):
+    r"""Orient each contact along ``down``: the higher grain sends to the lower.
+
+    Contacts whose centres differ in height by at most
+    ``tol · (r_i + r_j)/2`` are horizontal and carry nothing; grains on the
+    floor send nothing (they pass their weight to the floor).
+
+    Returns
+    -------
+    src, dst : ndarray of int
+        Edge *j → i* arrays.
+    edge_pair : ndarray of int
+        Index into ``contacts.pairs`` of each edge.
+    sender_first : ndarray of bool
+        True where the sender is ``pairs[:, 0]``.
+    """
+    p = contacts.pairs
+    a, b = p[:, 0], p[:, 1]
+    dz = pk.displacement(a, b) @ pk.down  # > 0: b lies below a
+    thr = tol * (pk.radii[a] + pk.radii[b]) / 2.0
+    down_ab = dz > thr
+    down_ba = dz < -thr
+    src = np.where(down_ab, a, b)
+    dst = np.where(down_ab, b, a)
+    keep = (down_ab | down_ba) & ~pk.on_floor[src]
+    idx = np.flatnonzero(keep)
+    return src[idx], dst[idx], idx, down_ab[idx]
+
+
+def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
+                 nonlinear=False, w0=None, strict=False):
+    r"""The transmission matrix Q of a packing: contacts oriented by gravity, shared by a rule.
+
+    Parameters
+    ----------
+    pk : Packing
+    contacts : Contacts
+        The contact matrix K.
+    rule : str or callable, default "uniform"
+        How grain *j* shares its weight among its supports (η, MODEL.md):
+
+        - ``"uniform"``: :math:`\eta_{j,i} = 1/s_j` (the paper's rule).
+        - ``"random"``: Dirichlet(1, …, 1) fractions, uniform on the simplex
+          (the q-model); ``("dirichlet", a)`` for Dirichlet(a, …, a).
+        - ``"balance"``: central forces that balance the weight vector exactly;
+          failures in ``T.report.balance_failures``.
+        - ``"measured"``: from contact ``forces``:
+          :math:`\eta_{j,i} = f^{down}_{j,i}/\sum_i f^{down}_{j,i}`.
+        - a callable ``rule(senders, supporters, packing) -> values`` giving a
+          non-negative value per edge, normalised per sender; with
+          ``nonlinear=True`` it is called as
+          ``rule(senders, supporters, w_senders, packing)`` during propagation,
+          once the senders' weights are final.
+    seed : int or numpy Generator, optional
+        For ``"random"``.
+    forces : array_like, shape (M,) or (M, D), optional
+        For ``"measured"``: per contact of ``contacts.pairs``, the vector force
+        exerted by ``pairs[:, 0]`` on ``pairs[:, 1]``, or the scalar normal
+        force. Default ``contacts.attrs["force"]``.
+    tol : float, default 1e-9
+        Height difference (relative to the mean radius of the pair) below
+        which a contact is horizontal and carries nothing.
+    nonlinear : bool
+        See ``rule``.
+    w0 : array_like, optional
+        Proper weights; default ``pk.weights``.
+    strict : bool
+        Raise :class:`granet.SupportError` for grains not on the floor with
+        fewer than D supports (and for bad rows) instead of reporting them.
+
+    Returns
+    -------
+    Transmission
+        ``T.matrix`` is the CSR Q with ``Q[j, i]``; ``T.report`` lists
+        under-supported grains, bad rows, balance failures and negative forces.
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [1.0, 1.0 + 3 ** 0.5]], 1.0)
+    >>> T = gn.transmission(pk, gn.contacts(pk))
+    >>> T.matrix.toarray()
+    array([[0. , 0. , 0. ],
+           [0. , 0. , 0. ],
+           [0.5, 0.5, 0. ]])
+    """
+    if contacts.n_grains != pk.n:
+        raise InputError(f"contacts are on {contacts.n_grains} grains, the packing has {pk.n}")
+    src, dst, edge_pair, sender_first = orient(pk, contacts, tol=tol)
+    n = pk.n
+    order = np.lexsort((dst, src))
+    src, dst, edge_pair, sender_first = src[order], dst[order], edge_pair[order], sender_first[order]
+    indptr = np.r_[0, np.cumsum(np.bincount(src, minlength=n))]
+    report = TransmissionReport()
+    rule_fn = None
+    q = None
+    name = rule
+    if isinstance(rule, tuple) and len(rule) == 2 and rule[0] == "dirichlet":
+        q = random_fractions(src, n, seed=seed, alpha=float(rule[1]))
+    elif callable(rule):
+        name = getattr(rule, "__name__", "callable")
+        if nonlinear:
+            rule_fn = _checked(rule, 4)
+        else:
+            vals = np.asarray(_checked(rule, 3)(src, dst, pk), dtype=float)
+            q = normalise_rows(src, _check_values(vals, src.size), n)
+    elif rule == "uniform":
+        q = uniform_fractions(src, n)
+    elif rule == "random":
+        q = random_fractions(src, n, seed=seed)
+    elif rule == "balance":
+        q, report.balance_failures = balance_fractions(pk, src, dst, indptr)
+    elif rule == "measured":
+        if forces is None:
+            forces = contacts.attrs.get("force")
+            if forces is None:
+                raise InputError('rule="measured" needs forces (or contacts.attrs["force"])')
+        q, report.negative_forces = measured_fractions(pk, contacts, src, dst, edge_pair,
+                                                       sender_first, forces)
+    else:
+        raise InputError(f"unknown transmission rule {rule!r}; use 'uniform', 'random', "
+                         "('dirichlet', a), 'balance', 'measured' or a callable")
+    if q is not None:
+        keep = q > 0  # an edge of T carries weight: Q[j, i] > 0
+        src, dst, q = src[keep], dst[keep], q[keep]
+    return Transmission(n, src, dst, q, w0=w0, packing=pk, contacts=contacts, rule=name,
+                        rule_fn=rule_fn, report=report, nonlinear=nonlinear, strict=strict)
+
+
+def _checked(fn, nargs):
+    try:
+        params = inspect.signature(fn).parameters.values()
+    except (TypeError, ValueError):
+        return fn
+    pos = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    var = any(p.kind == p.VAR_POSITIONAL for p in params)
+    if not var and len(pos) < nargs:
+        want = ("(senders, supporters, w_senders, packing)" if nargs == 4
+                else "(senders, supporters, packing)")
+        raise InputError(f"rule callable {getattr(fn, '__name__', fn)!r} must accept {want}")
+    return fn
+
+
+def _check_values(vals, e):
+    if vals.shape != (e,):
+        raise InputError(f"the rule returned shape {vals.shape}, expected ({e},): one value per edge")
+    if not np.all(np.isfinite(vals)) or (vals.size and vals.min() < 0):
+        k = int(np.flatnonzero(~(np.isfinite(vals) & (vals >= 0)))[0])
+        raise InputError(f"the rule returned {vals[k]} for edge {k}; values must be finite and >= 0")
+    return vals

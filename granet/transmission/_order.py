@@ -1,0 +1,81 @@
+"""Topological order of the transmission DAG (compiled, O(N + E))."""
+
+import numba as nb
+import numpy as np
+
+from .._errors import CycleError
+
+__all__ = ["topological_levels", "find_cycle"]
+
+
+@nb.njit(cache=True)
+def _kahn_levels(n, indptr, indices):
+    """Longest-path level of every grain (sources are 0); -1 for grains on a cycle."""
+    indeg = np.zeros(n, np.int64)
+    for e in range(indices.size):
+        indeg[indices[e]] += 1
+    level = np.full(n, -1, np.int64)
+    queue = np.empty(n, np.int64)
+    head = 0
+    tail = 0
+    for v in range(n):
+        if indeg[v] == 0:
+            queue[tail] = v
+            tail += 1
+            level[v] = 0
+    while head < tail:
+        v = queue[head]
+        head += 1
+        lv = level[v] + 1
+        for e in range(indptr[v], indptr[v + 1]):
+            u = indices[e]
+            if level[u] < lv:
+                level[u] = lv
+            indeg[u] -= 1
+            if indeg[u] == 0:
+                queue[tail] = u
+                tail += 1
+    for v in range(n):
+        if indeg[v] > 0:
+            level[v] = -1
+    return level, tail
+
+
+def topological_levels(n, indptr, indices):
+    """Level of each grain in the DAG given as CSR (row j lists the supporters of j).
+
+    Level 0 grains carry nothing from other grains; a grain's level is one more
+    than the highest level among the grains it carries.
+
+    Raises
+    ------
+    CycleError
+        If the graph has an oriented cycle; ``.cycle`` lists its grains.
+    """
+    level, done = _kahn_levels(n, indptr.astype(np.int64), indices.astype(np.int64))
+    if done < n:
+        cyc = find_cycle(n, indptr, indices, level < 0)
+        raise CycleError(
+            f"the transmission graph has an oriented cycle through grains {cyc} "
+            f"({n - done} grains lie on or below cycles); Q must be a DAG",
+            cycle=cyc,
+        )
+    return level
+
+
+def find_cycle(n, indptr, indices, remaining):
+    """One oriented cycle among the ``remaining`` (unordered) grains."""
+    # every remaining grain has a remaining predecessor: walk back until a repeat
+    senders = np.repeat(np.arange(n), np.diff(indptr))
+    mask = remaining[senders] & remaining[indices]
+    pred = np.full(n, -1, np.int64)
+    pred[indices[mask]] = senders[mask]
+    v = int(np.flatnonzero(remaining)[0])
+    seen = {}
+    path = []
+    while v not in seen:
+        seen[v] = len(path)
+        path.append(v)
+        v = int(pred[v])
+    cyc = path[seen[v]:][::-1]  # predecessors walked backwards: reverse to j -> i order
+    return cyc

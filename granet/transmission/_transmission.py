@@ -1,0 +1,418 @@
+"""The transmission matrix Q: who passes which fraction of its weight to whom."""
+
+import numpy as np
+import pandas as pd
+import scipy.sparse as sp
+
+from .._errors import CycleError, InputError, SupportError
+from .._validate import as_float_array, as_index_array, readonly
+from ._order import topological_levels
+
+__all__ = ["Transmission", "TransmissionReport"]
+
+ROW_TOL = 1e-9
+
+
+def _canonical_order(n, src, dst):
+    """Permutation sorting edges by (sender, supporter); rejects repeated edges."""
+    e = src.size
+    if e == 0:
+        return np.zeros(0, np.int64)
+    tag = np.arange(1, e + 1, dtype=np.float64)
+    m = sp.csr_matrix((tag, (src, dst)), shape=(n, n))
+    m.sort_indices()
+    if m.nnz != e:
+        key = src * np.int64(n) + dst
+        u, c = np.unique(key, return_counts=True)
+        k = u[c > 1][0]
+        raise InputError(f"edge {k // n} -> {k % n} is given more than once")
+    return (m.data - 1).astype(np.int64)
+
+
+class TransmissionReport:
+    """What validation found in a transmission; never hidden, never fatal by default.
+
+    Attributes
+    ----------
+    undersupported : DataFrame
+        Grains not on the floor with fewer than D supports. Columns: ``grain``
+        (index), ``id`` (external id), ``supports`` (:math:`s_j`), ``height``.
+        Grains with 0 supports are sinks: their weight is reported as
+        unsupported by :func:`granet.propagate`.
+    bad_rows : DataFrame
+        Supported grains whose row of Q does not sum to 1 (within 1e-9).
+        Columns: ``grain``, ``id``, ``row_sum``.
+    balance_failures : DataFrame
+        ``rule="balance"`` only: grains for which no non-negative central
+        forces balance the weight; columns ``grain``, ``id``, ``supports``,
+        ``residual`` (norm of the unbalanced part, per unit weight). Their
+        fractions come from the non-negative least-squares forces, normalised.
+    negative_forces : DataFrame
+        ``rule="measured"`` only: supports through which the measured force
+        pulls the sender down (:math:`f^{down}_{j,i} < 0`); these carry 0.
+        Columns ``sender``, ``supporter``, ``f_down``.
+    """
+
+    _empty = {
+        "undersupported": ["grain", "id", "supports", "height"],
+        "bad_rows": ["grain", "id", "row_sum"],
+        "balance_failures": ["grain", "id", "supports", "residual"],
+        "negative_forces": ["sender", "supporter", "f_down"],
+    }
+
+    def __init__(self, **tables):
+        for key, cols in self._empty.items():
+            setattr(self, key, tables.get(key, pd.DataFrame(columns=cols)))
+
+    @property
+    def ok(self):
+        """True when every table is empty."""
+        return all(len(getattr(self, k)) == 0 for k in self._empty)
+
+    def __repr__(self):
+        parts = [f"{k}={len(getattr(self, k))}" for k in self._empty]
+        return "<TransmissionReport " + " ".join(parts) + ">"
+
+
+class Transmission:
+    r"""The oriented transmission matrix Q, a DAG (paper Eq. 4).
+
+    ``Q[j, i] = q > 0`` means grain *j* passes the fraction *q* of its weight
+    to grain *i* (*i* supports *j*). Rows of supported grains sum to 1
+    (MODEL.md erratum 1); grains with an empty row pass their weight to the
+    floor (``on_floor``) or are unsupported sinks.
+
+    Build it with :func:`granet.transmission` from a packing and its
+    contacts, or with :meth:`from_arrays` from any edge list.
+
+    Attributes
+    ----------
+    n_grains : int
+    senders, supporters : ndarray of int, shape (E,)
+        The edges *j → i*, sorted by sender then supporter.
+    fractions : ndarray of float, shape (E,) or None
+        :math:`Q_{j,i}` per edge; None for a non-linear rule until propagated.
+    w0 : ndarray, shape (N,)
+        Proper weights :math:`w^0` used by default in propagation.
+    on_floor : ndarray of bool, shape (N,)
+    packing : Packing or None
+    contacts : Contacts or None
+        The K the transmission was oriented from.
+    report : TransmissionReport
+    rule : str or callable
+    nonlinear : bool
+        True when fractions depend on the sender's weight (see
+        :func:`granet.transmission`).
+    """
+
+    def __init__(self, n_grains, senders, supporters, fractions, w0=None, on_floor=None,
+                 packing=None, contacts=None, rule="given", rule_fn=None, report=None,
+                 nonlinear=False, check=True, strict=False):
+        n = int(n_grains)
+        src = as_index_array(senders, "senders", n=n).ravel()
+        dst = as_index_array(supporters, "supporters", n=n).ravel()
+        if src.shape != dst.shape:
+            raise InputError(f"senders ({src.size}) and supporters ({dst.size}) differ in length")
+        if fractions is None:
+            if not nonlinear:
+                raise InputError("fractions are required unless the rule is non-linear")
+            q = None
+        else:
+            q = as_float_array(fractions, "fractions").ravel()
+            if q.shape != src.shape:
+                raise InputError(f"fractions ({q.size}) and edges ({src.size}) differ in length")
+            if q.size and q.min() < 0:
+                k = int(np.argmin(q))
+                raise InputError(f"fraction of edge {src[k]} -> {dst[k]} is negative ({q[k]})")
+        loops = src == dst
+        if loops.any():
+            k = int(np.flatnonzero(loops)[0])
+            raise CycleError(f"grain {src[k]} transmits to itself", cycle=[int(src[k])])
+        # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
+        order = _canonical_order(n, src, dst)
+        src, dst = src[order], dst[order]
+        if q is not None:
+            q = q[order]
+        if packing is not None and packing.n != n:
+            raise InputError(f"packing has {packing.n} grains, the transmission {n}")
+        if w0 is None:
+            w0 = packing.weights if packing is not None else np.ones(n)
+        w0 = np.broadcast_to(as_float_array(w0, "w0"), (n,)).astype(np.float64)
+        s = np.bincount(src, minlength=n)
+        if on_floor is None:
+            floor = packing.on_floor if packing is not None else (s == 0)
+        else:
+            floor = np.asarray(on_floor, dtype=bool)
+            if floor.shape != (n,):
+                raise InputError(f"on_floor must have shape ({n},), got {floor.shape}")
+        bad = floor & (s > 0)
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise InputError(
+                f"grain {k} rests on the floor but has supports; a floor grain passes "
+                "its whole weight to the floor (its row of Q must be empty)"
+            )
+        self._n = n
+        self._src = readonly(src)
+        self._dst = readonly(dst)
+        self._q = None if q is None else readonly(q)
+        self._w0 = readonly(w0)
+        self._floor = readonly(floor)
+        self.packing = packing
+        self.contacts = contacts
+        self.rule = rule
+        self._rule_fn = rule_fn
+        self.nonlinear = bool(nonlinear)
+        self._indptr = readonly(np.r_[0, np.cumsum(s)].astype(np.int64))
+        self._matrix = None
+        self._levels = None
+        self._plan = None
+        if check:
+            self.levels  # raises CycleError with the grains of one cycle
+        self.report = report if report is not None else TransmissionReport()
+        self.report.undersupported = self._undersupported()
+        if q is not None:
+            self.report.bad_rows = self._bad_rows()
+        if strict:
+            self.check_strict()
+
+    # -- construction -------------------------------------------------------
+    @classmethod
+    def from_arrays(cls, n_grains, senders, supporters, fractions, w0=None, on_floor=None,
+                    packing=None, strict=False):
+        """A transmission from edge arrays (any DAG).
+
+        Parameters
+        ----------
+        n_grains : int
+        senders, supporters : array_like of int, shape (E,)
+            Edge *j → i*: ``senders[e]`` passes weight to ``supporters[e]``.
+        fractions : array_like of float, shape (E,)
+            :math:`Q_{j,i}` (non-negative).
+        w0 : array_like, shape (N,), optional
+            Proper weights; default the packing's, or 1 per grain.
+        on_floor : array_like of bool, optional
+            Grains resting on the floor; default the packing's flags, or every
+            grain with no supports.
+        packing : Packing, optional
+        strict : bool
+            Raise :class:`SupportError` for under-supported grains or bad rows
+            instead of only reporting them.
+
+        Raises
+        ------
+        CycleError
+            If the edges contain an oriented cycle (its grains are named).
+
+        Examples
+        --------
+        >>> import granet as gn
+        >>> T = gn.Transmission.from_arrays(3, [0, 0, 1], [1, 2, 2], [0.5, 0.5, 1.0])
+        >>> T.matrix.toarray()
+        array([[0. , 0.5, 0.5],
+               [0. , 0. , 1. ],
+               [0. , 0. , 0. ]])
+        """
+        return cls(n_grains, senders, supporters, fractions, w0=w0, on_floor=on_floor,
+                   packing=packing, strict=strict)
+
+    def _clone(self):
+        t = object.__new__(Transmission)
+        t.__dict__.update(self.__dict__)
+        t.report = TransmissionReport(**{k: getattr(self.report, k) for k in TransmissionReport._empty})
+        return t
+
+    def with_fractions(self, fractions, rule=None):
+        """The same DAG with other fractions (e.g. the realised non-linear ones)."""
+        q = as_float_array(fractions, "fractions").ravel().copy()
+        if q.shape != self._src.shape:
+            raise InputError(f"fractions must have one value per edge ({self.n_edges}), got {q.size}")
+        t = self._clone()
+        t._q = readonly(q)
+        t.rule = self.rule if rule is None else rule
+        t._rule_fn, t.nonlinear = None, False
+        t._matrix, t._plan = None, None
+        t.report.bad_rows = t._bad_rows()
+        return t
+
+    def with_w0(self, w0):
+        """The same transmission with other proper weights."""
+        t = self._clone()
+        t._w0 = readonly(np.broadcast_to(as_float_array(w0, "w0"), (self._n,)).astype(float))
+        return t
+
+    # -- properties ---------------------------------------------------------
+    @property
+    def n_grains(self):
+        """Number of grains N."""
+        return self._n
+
+    @property
+    def n_edges(self):
+        """Number of transmission edges E."""
+        return self._src.size
+
+    @property
+    def senders(self):
+        """(E,) grain *j* of each edge *j → i*."""
+        return self._src
+
+    @property
+    def supporters(self):
+        """(E,) grain *i* of each edge *j → i*."""
+        return self._dst
+
+    @property
+    def fractions(self):
+        r"""(E,) :math:`Q_{j,i}` per edge, or None for a non-linear rule."""
+        return self._q
+
+    @property
+    def w0(self):
+        """(N,) proper weights."""
+        return self._w0
+
+    @property
+    def on_floor(self):
+        """(N,) bool: grains whose weight goes to the floor."""
+        return self._floor
+
+    @property
+    def indptr(self):
+        """(N+1,) CSR row pointer: edges of sender j are ``indptr[j]:indptr[j+1]``."""
+        return self._indptr
+
+    @property
+    def supports(self):
+        r"""(N,) number of supports :math:`s_j` of each grain."""
+        return np.diff(self._indptr)
+
+    @property
+    def carried(self):
+        r"""(N,) number of grains :math:`m_i` that each grain carries."""
+        return np.bincount(self._dst, minlength=self._n)
+
+    @property
+    def matrix(self):
+        """(N, N) CSR matrix Q with ``Q[j, i]``."""
+        if self._q is None:
+            raise InputError("a non-linear transmission has no fixed Q; propagate it first "
+                             "and use result.transmission.matrix")
+        if self._matrix is None:
+            m = sp.csr_matrix((np.asarray(self._q), np.asarray(self._dst), np.asarray(self._indptr)),
+                              shape=(self._n, self._n))
+            self._matrix = m
+        return self._matrix
+
+    @property
+    def levels(self):
+        """(N,) topological level (0 for grains that carry nobody)."""
+        if self._levels is None:
+            self._levels = readonly(topological_levels(self._n, self._indptr, self._dst))
+        return self._levels
+
+    @property
+    def depth(self):
+        """Number of topological levels."""
+        return int(self.levels.max()) + 1 if self._n else 0
+
+    def __repr__(self):
+        return (f"<Transmission N={self._n} edges={self.n_edges} rule={getattr(self.rule, '__name__', self.rule)!s}"
+                f"{' non-linear' if self.nonlinear else ''}>")
+
+    # -- validation ---------------------------------------------------------
+    def _ids(self, grains):
+        if self.packing is not None:
+            return np.asarray(self.packing.ids)[grains]
+        return grains
+
+    def _undersupported(self):
+        dim = self.packing.dim if self.packing is not None else None
+        s = self.supports
+        need = dim if dim is not None else 1
+        g = np.flatnonzero(~np.asarray(self._floor) & (s < need))
+        h = self.packing.height[g] if self.packing is not None else np.full(g.size, np.nan)
+        return pd.DataFrame({"grain": g, "id": self._ids(g), "supports": s[g], "height": h})
+
+    def _bad_rows(self):
+        rs = np.bincount(self._src, weights=self._q, minlength=self._n)
+        s = self.supports
+        g = np.flatnonzero((s > 0) & (np.abs(rs - 1.0) > ROW_TOL))
+        return pd.DataFrame({"grain": g, "id": self._ids(g), "row_sum": rs[g]})
+
+    def check_strict(self):
+        """Raise :class:`SupportError` if the report lists under-supported grains or bad rows."""
+        r = self.report
+        if len(r.undersupported):
+            ids = r.undersupported["id"].tolist()[:5]
+            raise SupportError(
+                f"{len(r.undersupported)} grains not on the floor have fewer supports than "
+                f"needed, e.g. ids {ids} (see report.undersupported)"
+            )
+        if len(r.bad_rows):
+            row = r.bad_rows.iloc[0]
+            raise SupportError(
+                f"{len(r.bad_rows)} rows of Q do not sum to 1, e.g. grain id {row['id']} "
+                f"sums to {row['row_sum']:.12g} (see report.bad_rows)"
+            )
+
+    # -- interop ------------------------------------------------------------
+    def to_networkx(self):
+        """A ``networkx.DiGraph``: edge *j → i* with attribute ``q``; node attributes
+        ``w0``, ``on_floor`` and, with a packing, ``id``, ``radius``, ``x0``…"""
+        import networkx as nx
+
+        from ..network._graph import _node_attrs_nx
+
+        g = nx.DiGraph()
+        g.add_nodes_from(range(self._n))
+        for i, (w, f) in enumerate(zip(self._w0.tolist(), self._floor.tolist())):
+            g.nodes[i]["w0"] = w
+            g.nodes[i]["on_floor"] = f
+        _node_attrs_nx(g, self.packing)
+        q = self._q.tolist() if self._q is not None else [None] * self.n_edges
+        g.add_edges_from((j, i, {"q": v}) for j, i, v in zip(self._src.tolist(), self._dst.tolist(), q))
+        return g
+
+    def to_igraph(self):
+        """A directed ``igraph.Graph`` with edge attribute ``q`` and node attributes."""
+        import igraph as ig
+
+        from ..network._graph import _node_attrs_ig
+
+        g = ig.Graph(n=self._n, edges=np.column_stack([self._src, self._dst]).tolist(), directed=True)
+        if self._q is not None:
+            g.es["q"] = self._q.tolist()
+        g.vs["w0"] = self._w0.tolist()
+        g.vs["on_floor"] = self._floor.tolist()
+        _node_attrs_ig(g, self.packing)
+        return g
+
+    @classmethod
+    def from_networkx(cls, graph, fraction="q", w0="w0", packing=None):
+        """Build from a ``networkx.DiGraph`` on nodes ``0 … N-1`` (edge attribute ``fraction``)."""
+        n = graph.number_of_nodes()
+        if set(graph.nodes) != set(range(n)):
+            raise InputError("graph nodes must be the integers 0 … N-1 (relabel first)")
+        e = [(j, i, d.get(fraction)) for j, i, d in graph.edges(data=True)]
+        if any(v is None for _, _, v in e):
+            raise InputError(f"every edge needs the attribute {fraction!r}")
+        src = np.array([a for a, _, _ in e], dtype=np.int64)
+        dst = np.array([b for _, b, _ in e], dtype=np.int64)
+        q = np.array([c for _, _, c in e], dtype=float)
+        wv = np.array([graph.nodes[i].get(w0, 1.0) for i in range(n)], dtype=float)
+        fl = [graph.nodes[i].get("on_floor") for i in range(n)]
+        fl = None if any(f is None for f in fl) else np.array(fl, dtype=bool)
+        return cls(n, src, dst, q, w0=wv, on_floor=fl, packing=packing)
+
+    @classmethod
+    def from_igraph(cls, graph, fraction="q", w0="w0", packing=None):
+        """Build from a directed ``igraph.Graph`` (edge attribute ``fraction``)."""
+        if not graph.is_directed():
+            raise InputError("the igraph graph must be directed")
+        e = np.array(graph.get_edgelist(), dtype=np.int64).reshape(-1, 2)
+        q = np.array(graph.es[fraction], dtype=float) if e.size else np.zeros(0)
+        attrs = graph.vs.attributes()
+        wv = np.array(graph.vs[w0], dtype=float) if w0 in attrs else None
+        fl = np.array(graph.vs["on_floor"], dtype=bool) if "on_floor" in attrs else None
+        return cls(graph.vcount(), e[:, 0], e[:, 1], q, w0=wv, on_floor=fl, packing=packing)
