@@ -15,6 +15,9 @@ from ._errors import (ConservationError, CycleError, FormatError, GranetError, G
 from .packing import Packing, top_surface
 from .network import Contacts, GrainGraph, Neighbours, contacts, navigation_map
 from .transmission import Transmission, TransmissionReport, transmission
+from .weights import Propagation, propagate
+from .layers import Layering, layers, shells
+from . import packing, network, weights, generate, io, analysis, datasets
 
 __version__ = "0.1.0"
 
@@ -22,6 +25,8 @@ __all__ = [
     "Packing", "top_surface",
     "Contacts", "Neighbours", "GrainGraph", "contacts", "navigation_map",
     "Transmission", "TransmissionReport", "transmission",
+    "Propagation", "propagate", "Layering", "layers", "shells",
+    "generate", "io", "analysis", "datasets", "weights",
     "GranetError", "InputError", "CycleError", "SupportError", "ConservationError",
     "LayeringError", "FormatError", "GranetWarning",
 ]

@@ -45,20 +45,46 @@ def top_surface(pk, resolution=0.5):
     """
     if pk.n == 0:
         return np.zeros(0, dtype=np.int64)
+    grains, _, _ = surface_hits(pk, resolution)
+    exposed = np.unique(grains)
+    # a grain narrower than the ray grid may fall between rays: it is exposed
+    # when nothing lies above it within its own column.
+    x, r = pk.centres, pk.radii
+    u, periods = _horizontal(pk)
+    small = np.flatnonzero(2 * r < 2 * resolution * float(r.min()))
+    cand = np.setdiff1d(small, exposed)
+    if cand.size:
+        exposed = np.union1d(exposed, _column_check(u, r, pk.height, periods, cand))
+    return exposed
+
+
+def _horizontal(pk):
+    d = pk.dim
+    if np.allclose(pk.down, -np.eye(d)[-1]):
+        periods = pk.box if pk.box is not None else np.full(d - 1, np.inf)
+        return pk.centres[:, :-1], periods
+    return pk.centres @ _frame(pk.down).T, np.full(d - 1, np.inf)
+
+
+def surface_hits(pk, resolution=0.5):
+    """Cast vertical rays on a grid; return the first grain each ray hits.
+
+    Returns
+    -------
+    grains : ndarray of int (k,)
+        Grain hit by each ray that hits one.
+    rays : ndarray (k, D-1)
+        Horizontal coordinates of those rays.
+    cell : float
+        Horizontal length (2D) or area (3D) that one ray stands for.
+    """
     if not resolution > 0:
         raise InputError(f"resolution must be > 0, got {resolution}")
-    x, r = pk.centres, pk.radii
+    r = pk.radii
     d = pk.dim
-    vertical = np.allclose(pk.down, np.eye(d)[-1] * -1)
-    if vertical:
-        u = x[:, :-1]
-        periods = pk.box if pk.box is not None else np.full(d - 1, np.inf)
-    else:
-        u = x @ _frame(pk.down).T
-        periods = np.full(d - 1, np.inf)
+    u, periods = _horizontal(pk)
     h = pk.height
     step = resolution * float(r.min())
-    # per horizontal axis: ray grid origin, spacing, count, periodicity
     lo, sp, cnt = [], [], []
     for a in range(d - 1):
         if np.isfinite(periods[a]):
@@ -68,7 +94,6 @@ def top_surface(pk, resolution=0.5):
             a0 = float((u[:, a] - r).min())
             m = int(np.ceil((float((u[:, a] + r).max()) - a0) / step)) + 1
             lo.append(a0), sp.append(step), cnt.append(m)
-    # ray index ranges covered by each grain, per axis
     first = [np.ceil((u[:, a] - r - lo[a]) / sp[a]).astype(np.int64) for a in range(d - 1)]
     last = [np.floor((u[:, a] + r - lo[a]) / sp[a]).astype(np.int64) for a in range(d - 1)]
     span = [np.maximum(last[a] - first[a] + 1, 0) for a in range(d - 1)]
@@ -95,13 +120,13 @@ def top_surface(pk, resolution=0.5):
     ray_sorted = ray[order]
     head = np.ones(order.size, dtype=bool)
     head[1:] = ray_sorted[1:] != ray_sorted[:-1]
-    exposed = np.unique(g[order[head]])
-    # a grain smaller than the ray spacing may fall between rays: it is exposed
-    # when nothing lies above it within its own column.
-    missed = np.setdiff1d(np.flatnonzero(total == 0), exposed)
-    if missed.size:
-        exposed = np.union1d(exposed, _column_check(u, r, h, periods, missed))
-    return exposed
+    hit_ray = ray_sorted[head]
+    coords = np.empty((hit_ray.size, d - 1))
+    rem = hit_ray
+    for a in reversed(range(d - 1)):
+        coords[:, a] = lo[a] + (rem % cnt[a]) * sp[a]
+        rem = rem // cnt[a]
+    return g[order[head]], coords, float(np.prod(sp))
 
 
 def _column_check(u, r, h, periods, cand):

@@ -1,0 +1,353 @@
+"""Layers L_α and elements of a packing (paper Section 5, MODEL.md exactly)."""
+
+import numpy as np
+import pandas as pd
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components, dijkstra
+
+from .._errors import InputError, LayeringError
+from .._validate import as_index_array, readonly
+from ..packing import top_surface
+from ._kernel import build_layers
+
+__all__ = ["Layering", "layers", "shells", "load_set"]
+
+
+def load_set(T, spec=None):
+    """The load set S (grains where the external force is applied), as indices.
+
+    Parameters
+    ----------
+    T : Transmission
+    spec : None, array_like of int, bool mask, (lo, hi) tuple or callable
+        ``None``: grains exposed at the top surface (:func:`granet.top_surface`),
+        or, without a packing, the grains that carry nobody. An integer array
+        lists grain indices; a bool array of length N is a mask; a tuple
+        ``(lo, hi)`` is a horizontal interval (along the first axis): the
+        exposed grains whose extent overlaps it (``lo == hi`` is a point
+        load); a callable ``f(packing) -> mask or indices`` is a predicate.
+    """
+    n = T.n_grains
+    pk = T.packing
+    if spec is None:
+        if pk is not None:
+            return top_surface(pk)
+        return np.flatnonzero(T.carried == 0)
+    if callable(spec):
+        if pk is None:
+            raise InputError("a load-set predicate needs a transmission with a packing")
+        spec = spec(pk)
+    if isinstance(spec, tuple) and len(spec) == 2 and np.ndim(spec[0]) == 0:
+        if pk is None:
+            raise InputError("a horizontal load interval needs a transmission with a packing")
+        lo, hi = float(spec[0]), float(spec[1])
+        top = top_surface(pk)
+        x = pk.centres[top, 0]
+        r = pk.radii[top]
+        hit = top[(x + r >= lo) & (x - r <= hi)]
+        if hit.size == 0:
+            raise InputError(f"no exposed grain lies over the interval ({lo}, {hi})")
+        return hit
+    a = np.asarray(spec)
+    if a.dtype == bool:
+        if a.shape != (n,):
+            raise InputError(f"a load-set mask must have shape ({n},), got {a.shape}")
+        return np.flatnonzero(a)
+    idx = np.unique(as_index_array(a, "load_set", n=n).ravel())
+    if idx.size == 0:
+        raise InputError("the load set is empty")
+    return idx
+
+
+class Layering:
+    r"""Layers :math:`\mathcal{L}_\alpha`, elements and their n⁺/n⁻ (result of :func:`granet.layers`).
+
+    Attributes
+    ----------
+    layer : ndarray (N,)
+        Layer index α of each grain; -1 for grains not reached from S.
+    element : ndarray (N,)
+        Element id (0 … n_elements-1, ordered by layer); -1 for unreached grains.
+    element_layer : ndarray (n_elements,)
+        Layer of each element.
+    element_size : ndarray (n_elements,)
+        Number of grains in each element.
+    n_plus : ndarray (n_elements,)
+        :math:`n^+_E`: elements of the layer below to which E transmits.
+    n_minus : ndarray (n_elements,)
+        :math:`n^-_E`: elements of the layer above from which E receives.
+    element_edges : ndarray (k, 2)
+        Edges of the element (SSI) network: upper element → lower element.
+    load_set : ndarray of int
+        The grains S that seed layer 0.
+    unreached : ndarray of int
+        Grains not C-connected to S (reported, never dropped).
+    n_layers, n_elements : int
+    """
+
+    def __init__(self, T, layer, element, element_edges, load_set):
+        self.transmission = T
+        self.layer = readonly(layer)
+        self.element = readonly(element)
+        n_el = int(element.max()) + 1 if element.size and element.max() >= 0 else 0
+        reached = element >= 0
+        el_layer = np.zeros(n_el, np.int64)
+        el_layer[element[reached]] = layer[reached]
+        self.element_layer = readonly(el_layer)
+        self.element_size = readonly(np.bincount(element[reached], minlength=n_el))
+        self.element_edges = readonly(element_edges)
+        self.n_plus = readonly(np.bincount(element_edges[:, 0], minlength=n_el))
+        self.n_minus = readonly(np.bincount(element_edges[:, 1], minlength=n_el))
+        self.load_set = readonly(load_set)
+        self.unreached = readonly(np.flatnonzero(layer < 0))
+        self.n_elements = n_el
+        self.n_layers = int(layer.max()) + 1 if layer.size and layer.max() >= 0 else 0
+
+    def __repr__(self):
+        return (f"<Layering layers={self.n_layers} elements={self.n_elements} "
+                f"unreached={self.unreached.size}>")
+
+    # -- weights at the element level ---------------------------------------
+    def element_weights(self, weights, w0=None):
+        r"""Element weights :math:`W_E`: proper weight of E plus what E receives from the layer above.
+
+        Parameters
+        ----------
+        weights : ndarray (N,) or Propagation
+            Grain weights :math:`w`; with a Propagation its ``w0 + load`` is used
+            as proper weight.
+        w0 : ndarray (N,), optional
+            Proper weights (plus loads); default ``T.w0``.
+        """
+        T = self.transmission
+        if hasattr(weights, "weights"):
+            w0 = np.asarray(weights.w0) + np.asarray(weights.load)
+            T = weights.transmission
+            weights = weights.weights
+        w = np.asarray(weights, float)
+        w0 = np.asarray(T.w0 if w0 is None else w0, float)
+        src, dst, q = np.asarray(T.senders), np.asarray(T.supporters), np.asarray(T.fractions)
+        lay, el = np.asarray(self.layer), np.asarray(self.element)
+        down = (lay[src] >= 0) & (lay[dst] == lay[src] + 1)
+        reached = el >= 0
+        W = np.bincount(el[reached], weights=w0[reached], minlength=self.n_elements)
+        W += np.bincount(el[dst[down]], weights=(w[src] * q)[down], minlength=self.n_elements)
+        return W
+
+    def elements(self, weights=None):
+        """Per-element DataFrame: ``element``, ``layer``, ``grains`` (size),
+        ``n_plus``, ``n_minus``, ``focalisation`` (n⁻/n⁺), and ``weight``
+        (:math:`W_E`) when weights are given."""
+        df = pd.DataFrame({"element": np.arange(self.n_elements), "layer": self.element_layer,
+                           "grains": self.element_size, "n_plus": self.n_plus,
+                           "n_minus": self.n_minus})
+        with np.errstate(divide="ignore", invalid="ignore"):
+            df["focalisation"] = self.n_minus / self.n_plus
+        if weights is not None:
+            df["weight"] = self.element_weights(weights)
+        return df
+
+    def table(self, weights=None, gamma=1.0):
+        r"""Per-layer statistics (one row per layer α).
+
+        Columns: ``layer``, ``grains``, ``elements``, ``n_plus_mean``,
+        ``n_plus_var``, ``n_minus_mean``, ``n_minus_var`` (over the layer's
+        elements, zeros included), ``c`` (:math:`c_\alpha = \prod_{\nu=1}^{\alpha}
+        n^+_{\nu-1}/n^-_\nu`), ``sigma`` (:math:`\sigma_\alpha = \prod_{\nu=1}^{\alpha}
+        n^-_\nu (n^+_{\nu-1})^{-\gamma}`), and, when ``weights`` are given,
+        ``w0_mean`` (mean element proper weight), ``location`` (predicted
+        :math:`\sum_{\lambda\le\alpha} c_\lambda w^0_\lambda / c_\alpha`),
+        ``W_mean``, ``W_std`` (element weights), ``w_mean``, ``w_std`` (grain
+        weights).
+
+        The predicted location equals ``W_mean`` whenever no weight leaves the
+        layers above α to the floor or stays unsupported, because the means
+        include elements with n⁺ = 0 or n⁻ = 0.
+        """
+        L = self.n_layers
+        el_l = np.asarray(self.element_layer)
+        cnt = np.bincount(el_l, minlength=L).astype(float)
+
+        def mean_var(v):
+            m = np.bincount(el_l, weights=v, minlength=L) / cnt
+            m2 = np.bincount(el_l, weights=v.astype(float) ** 2, minlength=L) / cnt
+            return m, m2 - m**2
+
+        npm, npv = mean_var(self.n_plus.astype(float))
+        nmm, nmv = mean_var(self.n_minus.astype(float))
+        ratio = np.ones(L)
+        scale = np.ones(L)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio[1:] = npm[:-1] / nmm[1:]
+            scale[1:] = nmm[1:] * npm[:-1] ** (-gamma)
+        c = np.cumprod(ratio)
+        sigma = np.cumprod(scale)
+        gl = np.asarray(self.layer)
+        df = pd.DataFrame({
+            "layer": np.arange(L),
+            "grains": np.bincount(gl[gl >= 0], minlength=L),
+            "elements": cnt.astype(np.int64),
+            "n_plus_mean": npm, "n_plus_var": npv,
+            "n_minus_mean": nmm, "n_minus_var": nmv,
+            "c": c, "sigma": sigma,
+        })
+        if weights is not None:
+            T = self.transmission
+            if hasattr(weights, "weights"):
+                w0 = np.asarray(weights.w0) + np.asarray(weights.load)
+                w = np.asarray(weights.weights)
+            else:
+                w0, w = np.asarray(T.w0), np.asarray(weights, float)
+            W = self.element_weights(w, w0)
+            reached = np.asarray(self.element) >= 0
+            w0_el = np.bincount(np.asarray(self.element)[reached], weights=w0[reached],
+                                minlength=self.n_elements)
+            w0m, _ = mean_var(w0_el)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                df["w0_mean"] = w0m
+                df["location"] = np.cumsum(c * w0m) / c
+            Wm, Wv = mean_var(W)
+            df["W_mean"], df["W_std"] = Wm, np.sqrt(np.maximum(Wv, 0))
+            gc = np.bincount(gl[gl >= 0], minlength=L).astype(float)
+            wm = np.bincount(gl[gl >= 0], weights=w[gl >= 0], minlength=L) / gc
+            wm2 = np.bincount(gl[gl >= 0], weights=w[gl >= 0] ** 2, minlength=L) / gc
+            df["w_mean"], df["w_std"] = wm, np.sqrt(np.maximum(wm2 - wm**2, 0))
+        return df
+
+    def grains(self):
+        """Per-grain DataFrame: ``grain``, ``id``, ``layer``, ``element``."""
+        T = self.transmission
+        ids = T.packing.ids if T.packing is not None else np.arange(T.n_grains)
+        return pd.DataFrame({"grain": np.arange(T.n_grains), "id": ids,
+                             "layer": self.layer, "element": self.element})
+
+
+def layers(C, T, load_set=None, check=True):
+    r"""Layers :math:`\mathcal{L}_\alpha` and elements of a packing (paper Section 5).
+
+    :math:`\mathcal{L}_0` is the load set S plus, recursively, every
+    unclassified grain that transmits weight to a grain already in
+    :math:`\mathcal{L}_0`. For α ≥ 1, the unclassified C-neighbours of
+    :math:`\mathcal{L}_{\alpha-1}` plus, recursively, every unclassified grain
+    transmitting to a grain already in :math:`\mathcal{L}_\alpha`. Elements
+    are the connected components of the transmissions inside one layer.
+
+    Parameters
+    ----------
+    C : GrainGraph
+        The neighbour matrix (it must contain the contacts that carry weight).
+    T : Transmission
+    load_set : optional
+        See :func:`granet.layers.load_set`; default the grains exposed at the
+        top surface.
+    check : bool, default True
+        Check the theorem that every transmission stays inside a layer or
+        goes to the next one.
+
+    Returns
+    -------
+    Layering
+
+    Raises
+    ------
+    LayeringError
+        If a transmission skips layers (C does not contain K).
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [1.0, 1.0 + 3 ** 0.5]], 1.0)
+    >>> K = gn.contacts(pk)
+    >>> lay = gn.layers(gn.navigation_map(pk, contacts=K), gn.transmission(pk, K))
+    >>> lay.layer.tolist(), lay.n_layers
+    ([0, 0, 0], 1)
+    """
+    n = T.n_grains
+    if C.n_grains != n:
+        raise InputError(f"C is on {C.n_grains} grains, the transmission on {n}")
+    seeds = load_set_indices = globals()["load_set"](T, load_set)
+    cm = C.matrix
+    src, dst = np.asarray(T.senders), np.asarray(T.supporters)
+    tt = sp.csr_matrix((np.ones(src.size, np.int8), (dst, src)), shape=(n, n))
+    layer, _, _ = build_layers(n, cm.indptr.astype(np.int64), cm.indices.astype(np.int64),
+                               tt.indptr.astype(np.int64), tt.indices.astype(np.int64),
+                               np.asarray(seeds, np.int64))
+    ls, ld = layer[src], layer[dst]
+    if check:
+        _check_theorem(T, layer, ls, ld)
+    intra = (ls >= 0) & (ls == ld)
+    g = sp.csr_matrix((np.ones(int(intra.sum()), np.int8), (src[intra], dst[intra])), shape=(n, n))
+    _, comp = connected_components(g, directed=False)
+    element = _relabel(comp, layer)
+    inter = (ls >= 0) & (ld == ls + 1)
+    ee = np.column_stack([element[src[inter]], element[dst[inter]]])
+    if ee.size:
+        key = np.unique(ee[:, 0] * np.int64(max(element.max() + 1, 1)) + ee[:, 1])
+        m = max(int(element.max()) + 1, 1)
+        ee = np.column_stack([key // m, key % m])
+    else:
+        ee = ee.reshape(0, 2).astype(np.int64)
+    return Layering(T, layer, element, ee, load_set_indices)
+
+
+def _relabel(comp, layer):
+    """Element ids 0…k-1 ordered by (layer, smallest grain); -1 for unreached grains."""
+    reached = np.flatnonzero(layer >= 0)
+    element = np.full(layer.size, -1, np.int64)
+    if reached.size == 0:
+        return element
+    order = reached[np.lexsort((reached, layer[reached]))]
+    _, first = np.unique(comp[order], return_index=True)
+    ranks = np.empty(first.size, np.int64)
+    ranks[np.argsort(first)] = np.arange(first.size)
+    labels = np.unique(comp[order])
+    lut = np.full(comp.max() + 1, -1, np.int64)
+    lut[labels] = ranks
+    element[reached] = lut[comp[reached]]
+    return element
+
+
+def _check_theorem(T, layer, ls, ld):
+    ids = T.packing.ids if T.packing is not None else np.arange(T.n_grains)
+    mixed = (ls >= 0) != (ld >= 0)
+    skip = (ls >= 0) & (ld >= 0) & ((ld - ls < 0) | (ld - ls > 1))
+    bad = np.flatnonzero(mixed | skip)
+    if bad.size:
+        e = int(bad[0])
+        j, i = int(T.senders[e]), int(T.supporters[e])
+        raise LayeringError(
+            f"transmission {ids[j]!r} -> {ids[i]!r} goes from layer {layer[j]} to layer "
+            f"{layer[i]} ({bad.size} such edges): every transmission must stay in its layer "
+            "or go to the next one, so the neighbour map C must contain the contacts K"
+        )
+
+
+def shells(C, seeds):
+    """Topological shells: BFS distance over C from a seed set (Aste's shells).
+
+    Parameters
+    ----------
+    C : GrainGraph
+    seeds : array_like of int
+        Grain indices of shell 0.
+
+    Returns
+    -------
+    ndarray of int (N,)
+        Shell index of every grain; -1 where C does not connect it to the seeds.
+
+    Examples
+    --------
+    >>> import granet as gn, numpy as np
+    >>> C = gn.Neighbours(4, [[0, 1], [1, 2], [2, 3]])
+    >>> gn.shells(C, [0]).tolist()
+    [0, 1, 2, 3]
+    """
+    s = np.unique(as_index_array(seeds, "seeds", n=C.n_grains).ravel())
+    if s.size == 0:
+        raise InputError("shells need at least one seed grain")
+    d = dijkstra(C.matrix, directed=False, indices=s, unweighted=True, min_only=True)
+    out = np.full(C.n_grains, -1, np.int64)
+    ok = np.isfinite(d)
+    out[ok] = d[ok].astype(np.int64)
+    return out

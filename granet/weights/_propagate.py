@@ -1,0 +1,192 @@
+"""Solving the weight equation ``w = w0 + Qᵀ w`` (paper Eq. 4)."""
+
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import spsolve
+
+from .._errors import ConservationError, GranetWarning, InputError
+from .._validate import as_float_array, readonly
+from ._plan import plan_for
+from ._result import Propagation
+
+__all__ = ["propagate"]
+
+CONSERVATION_RTOL = 1e-9
+
+
+def propagate(T, w0=None, load=None, method="topological", layering=None, check=True):
+    r"""The weights :math:`w = (I - Q^T)^{-1}(w^0 + \text{load})` on a transmission DAG.
+
+    Parameters
+    ----------
+    T : Transmission
+    w0 : array_like, shape (N,), optional
+        Proper weights; default ``T.w0``.
+    load : array_like, shape (N,), optional
+        External loads added to the proper weights (see :mod:`granet.weights`
+        for ``pressure``, ``point_load`` and ``strip_load``).
+    method : {"topological", "sparse", "layers"}
+        ``"topological"``: level-synchronous sweep in topological order,
+        O(N + E), exact; the only method for non-linear rules.
+        ``"sparse"``: sparse direct solve of :math:`(I - Q^T) w = w^0`.
+        ``"layers"``: the paper's layer-by-layer recursion (Eq. 14): one
+        sparse solve per layer for the transmissions inside it.
+    layering : Layering, optional
+        For ``method="layers"``; default ``granet.layers`` on the undirected
+        transmission graph.
+    check : bool, default True
+        Check conservation: floor + unsupported = Σ w0 + Σ load (relative
+        1e-9); a violation raises :class:`ConservationError` (or warns when
+        ``T.report.bad_rows`` already explains it).
+
+    Returns
+    -------
+    Propagation
+        ``.weights``, ``.floor``, ``.unsupported`` (per grain), ``.forces``
+        (per edge of T, :math:`w_j Q_{j,i}`) and ``.transmission`` (the
+        realised Q, which differs from T for non-linear rules).
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> T = gn.Transmission.from_arrays(3, [0, 0, 1], [1, 2, 2], [0.5, 0.5, 1.0])
+    >>> res = gn.propagate(T)
+    >>> res.weights.tolist()
+    [1.0, 1.5, 3.0]
+    >>> float(res.floor.sum())
+    3.0
+    """
+    n = T.n_grains
+    base = T.w0 if w0 is None else np.broadcast_to(as_float_array(w0, "w0"), (n,))
+    if load is None:
+        load = np.zeros(n)
+    else:
+        load = np.broadcast_to(as_float_array(load, "load"), (n,))
+    b = np.asarray(base, dtype=float) + load
+    if T.nonlinear and method != "topological":
+        raise InputError(f"method={method!r} needs fixed fractions; a non-linear rule is "
+                         "solved with method='topological'")
+    stuck = np.zeros(n, dtype=bool)
+    if method == "topological":
+        w, q, stuck = _topological(T, b)
+        realised = T.with_fractions(q) if T.nonlinear else T
+    elif method == "sparse":
+        w, realised = _sparse(T, b), T
+    elif method == "layers":
+        w, realised = _by_layers(T, b, layering), T
+    else:
+        raise InputError(f"unknown propagation method {method!r}")
+    s = realised.supports
+    floor = np.where(T.on_floor, w, 0.0)
+    unsupported = np.where((~T.on_floor & (s == 0)) | stuck, w, 0.0)
+    res = Propagation(weights=w, w0=np.asarray(base, float), load=np.asarray(load, float),
+                      floor=floor, unsupported=unsupported, transmission=realised, method=method)
+    if check:
+        _check_conservation(res)
+    return res
+
+
+def _topological(T, b):
+    """Level-synchronous pull sweep; fractions of non-linear rules per level."""
+    p = plan_for(T)
+    wp = b[p.order].astype(np.float64, copy=True)
+    stuck = np.zeros(T.n_grains, dtype=bool)
+    if T.nonlinear:
+        qin = np.zeros(T.n_edges)
+        q_out = np.zeros(T.n_edges)
+        src, dst = np.asarray(T.senders), np.asarray(T.supporters)
+    else:
+        qin = p.fractions_in(T.fractions)
+    ls, ip, isrc, iloc = p.level_start, p.in_ptr, p.in_src, p.in_local
+    for lev in range(p.depth):
+        a, z = ls[lev], ls[lev + 1]
+        ea, ez = ip[a], ip[z]
+        if ez > ea:
+            vals = qin[ea:ez] * wp[isrc[ea:ez]]
+            wp[a:z] += np.add.reduceat(vals, iloc[a:z])
+        if T.nonlinear:
+            oa, oz = p.out_ptr[a], p.out_ptr[z]
+            if oz > oa:
+                edges = p.out_perm[oa:oz]
+                js = src[edges]
+                vals = np.asarray(T._rule_fn(js, dst[edges], wp[p.rank[js]], T.packing), float)
+                if vals.shape != (oz - oa,) or not np.all(np.isfinite(vals)) or vals.min() < 0:
+                    raise InputError("the non-linear rule must return one finite value >= 0 per edge")
+                seg = p.out_ptr[a:z] - oa
+                has = np.diff(p.out_ptr[a:z + 1]) > 0
+                tot = np.zeros(z - a)
+                tot[has] = np.add.reduceat(vals, seg[has])
+                per_edge_tot = np.repeat(tot, np.diff(p.out_ptr[a:z + 1]))
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    qv = np.where(per_edge_tot > 0, vals / per_edge_tot, 0.0)
+                q_out[edges] = qv
+                qin[p.out_to_in[oa:oz]] = qv
+                dead = has & (tot <= 0)
+                stuck[p.order[a:z][dead]] = True
+    w = np.empty_like(wp)
+    w[p.order] = wp
+    return w, (q_out if T.nonlinear else None), stuck
+
+
+def _system(T):
+    n = T.n_grains
+    return (sp.identity(n, format="csc") - T.matrix.T.tocsc()).tocsc()
+
+
+def _sparse(T, b):
+    if T.n_grains == 0:
+        return np.zeros(0)
+    return np.asarray(spsolve(_system(T), b), dtype=float).reshape(-1)
+
+
+def _by_layers(T, b, layering):
+    """Block forward substitution over layers: Eq. (14) with intra-layer solves."""
+    if layering is None:
+        from ..layers import layers as _layers
+        from ..network import Neighbours
+
+        C = Neighbours(T.n_grains, np.column_stack([T.senders, T.supporters]), packing=T.packing)
+        layering = _layers(C, T)
+    lay = np.asarray(layering.layer)
+    if lay.shape != (T.n_grains,):
+        raise InputError("the layering belongs to another packing")
+    Q = T.matrix
+    Qt = Q.T.tocsr()  # row i: the weight i receives
+    w = np.zeros(T.n_grains)
+    inflow = np.zeros(T.n_grains)
+    key = np.where(lay < 0, lay.max() + 1, lay)  # unreached grains form the last block
+    order = np.argsort(key, kind="stable")
+    bounds = np.searchsorted(key[order], np.arange(int(key.max()) + 2)) if key.size else [0]
+    for a, z in zip(bounds[:-1], bounds[1:]):
+        idx = order[a:z]
+        if idx.size == 0:
+            continue
+        rhs = b[idx] + inflow[idx]
+        inner = Qt[idx][:, idx]
+        if inner.nnz:
+            A = (sp.identity(idx.size, format="csc") - inner.tocsc()).tocsc()
+            w[idx] = np.asarray(spsolve(A, rhs), dtype=float).reshape(-1)
+        else:
+            w[idx] = rhs
+        out = Q[idx].tocoo()  # this block's transmissions, to its own and the next layer
+        below = lay[out.col] != lay[idx[out.row]]
+        np.add.at(inflow, out.col[below], out.data[below] * w[idx[out.row[below]]])
+    return w
+
+
+def _check_conservation(res):
+    total = float(res.total)
+    out = float(res.floor.sum() + res.unsupported.sum())
+    err = abs(out - total) / max(abs(total), np.finfo(float).tiny)
+    res.conservation_error = err
+    if err > CONSERVATION_RTOL and total != 0:
+        bad = res.transmission.report.bad_rows
+        msg = (f"weight is not conserved: floor {res.floor.sum():.12g} + unsupported "
+               f"{res.unsupported.sum():.12g} != applied {total:.12g} (relative error {err:.2e})")
+        if len(bad):
+            warnings.warn(msg + f"; {len(bad)} rows of Q do not sum to 1 (report.bad_rows)",
+                          GranetWarning, stacklevel=3)
+        else:
+            raise ConservationError(msg)

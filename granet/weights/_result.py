@@ -1,0 +1,78 @@
+"""The result of a propagation."""
+
+import numpy as np
+import pandas as pd
+
+from .._validate import readonly
+
+__all__ = ["Propagation"]
+
+
+class Propagation:
+    r"""Weights on a transmission DAG (the result of :func:`granet.propagate`).
+
+    Attributes
+    ----------
+    weights : ndarray (N,)
+        :math:`w_i`, the total vertical force each grain carries (its proper
+        weight, its load and what it receives).
+    w0, load : ndarray (N,)
+        The proper weights and external loads that were applied.
+    floor : ndarray (N,)
+        Weight each grain passes to the floor (zero for grains not on it).
+    unsupported : ndarray (N,)
+        Weight stuck at grains with no support that are not on the floor.
+    forces : ndarray (E,)
+        :math:`w_j Q_{j,i}` for every edge of ``transmission`` (aligned with
+        its ``senders`` and ``supporters``).
+    transmission : Transmission
+        The realised Q (with the fractions a non-linear rule produced).
+    method : str
+    conservation_error : float
+        Relative difference between applied and collected weight.
+    """
+
+    def __init__(self, weights, w0, load, floor, unsupported, transmission, method):
+        self.weights = readonly(weights)
+        self.w0 = readonly(w0)
+        self.load = readonly(load)
+        self.floor = readonly(floor)
+        self.unsupported = readonly(unsupported)
+        self.transmission = transmission
+        self.method = method
+        self.conservation_error = float("nan")
+        self._forces = None
+
+    @property
+    def total(self):
+        """Σ w0 + Σ load: the weight that must reach the floor or stay unsupported."""
+        return float(self.w0.sum() + self.load.sum())
+
+    @property
+    def forces(self):
+        r"""(E,) transmitted weight :math:`w_j Q_{j,i}` per edge."""
+        if self._forces is None:
+            T = self.transmission
+            self._forces = readonly(self.weights[T.senders] * T.fractions)
+        return self._forces
+
+    def grains(self):
+        """Per-grain DataFrame: ``grain``, ``id``, ``w0``, ``load``, ``weight``,
+        ``floor``, ``unsupported``."""
+        T = self.transmission
+        n = T.n_grains
+        ids = T.packing.ids if T.packing is not None else np.arange(n)
+        return pd.DataFrame({"grain": np.arange(n), "id": ids, "w0": self.w0, "load": self.load,
+                             "weight": self.weights, "floor": self.floor,
+                             "unsupported": self.unsupported})
+
+    def edges(self):
+        """Per-edge DataFrame: ``sender``, ``supporter``, ``fraction``, ``force``."""
+        T = self.transmission
+        return pd.DataFrame({"sender": T.senders, "supporter": T.supporters,
+                             "fraction": T.fractions, "force": self.forces})
+
+    def __repr__(self):
+        return (f"<Propagation N={self.weights.size} total={self.total:.6g} "
+                f"floor={self.floor.sum():.6g} unsupported={self.unsupported.sum():.6g} "
+                f"method={self.method}>")
