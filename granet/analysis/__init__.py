@@ -1,1 +1,17 @@
-"""(stage under construction)"""
+"""Statistics of the weight field on the layered network (paper Sections 7-9).
+
+Force distributions and Lévy-stable fits, focalisation, force chains and
+their persistence, layer roughness, fragility and network statistics. Every
+result is a pandas DataFrame with documented columns; every function works in
+2D and 3D.
+"""
+
+from ._distributions import (fit_exponential_tail, fit_gamma, fit_layers, load_concentration,
+                             lorenz_curve, normalised_weights, qmodel_pdf, weight_histogram)
+from ._stable import fit_stable, stable_cf_estimate, stable_quantile_estimate
+
+__all__ = [
+    "fit_stable", "stable_quantile_estimate", "stable_cf_estimate",
+    "normalised_weights", "weight_histogram", "fit_exponential_tail", "qmodel_pdf", "fit_gamma",
+    "fit_layers", "lorenz_curve", "load_concentration",
+]

@@ -1,0 +1,346 @@
+"""Weight distributions P(w) per layer: normalisation, histograms, tail and stable fits,
+the q-model reference law, and load concentration (Lorenz curve, participation)."""
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+from scipy.special import digamma, polygamma
+
+from .._errors import InputError
+from .._validate import as_float_array, as_index_array, rng
+from ._stable import _COLUMNS as _STABLE_COLUMNS
+from ._stable import fit_stable
+
+__all__ = ["normalised_weights", "weight_histogram", "fit_exponential_tail", "qmodel_pdf",
+           "fit_gamma", "fit_layers", "lorenz_curve", "load_concentration"]
+
+
+def _weights_layers(weights, layer):
+    w = as_float_array(weights, "weights").ravel()
+    if layer is None:
+        return w, np.zeros(w.size, np.int64)
+    lay = as_index_array(layer, "layer").ravel()
+    if lay.shape != w.shape:
+        raise InputError(f"weights ({w.size}) and layer ({lay.size}) differ in length")
+    return w, lay
+
+
+def _layer_of(obj):
+    """Accept a layer array or a Layers object (anything with ``.layer``)."""
+    return getattr(obj, "layer", obj)
+
+
+def normalised_weights(weights, layer=None):
+    r"""Weights divided by the mean weight of their layer, :math:`v_i = w_i/\langle w\rangle_{\alpha(i)}`.
+
+    Parameters
+    ----------
+    weights : array_like, shape (N,)
+    layer : array_like of int or Layers, optional
+        Layer index per grain (``-1`` = unreached: returned as NaN). Without
+        it, the whole field is normalised by its mean.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        NaN for unreached grains and for layers with zero mean weight.
+
+    Examples
+    --------
+    >>> normalised_weights([1.0, 3.0, 5.0, 5.0], [0, 0, 1, 1]).tolist()
+    [0.5, 1.5, 1.0, 1.0]
+    """
+    w, lay = _weights_layers(weights, _layer_of(layer))
+    v = np.full(w.size, np.nan)
+    ok = lay >= 0
+    if not ok.any():
+        return v
+    nl = int(lay[ok].max()) + 1
+    s = np.bincount(lay[ok], weights=w[ok], minlength=nl)
+    c = np.bincount(lay[ok], minlength=nl)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = s / c
+        v[ok] = np.where(mean[lay[ok]] > 0, w[ok] / mean[lay[ok]], np.nan)
+    return v
+
+
+def weight_histogram(weights, layer=None, bins=40, range=None, per_layer=False, log=False):
+    """Histogram estimate of P(v), v = w / ⟨w⟩ of the layer.
+
+    Parameters
+    ----------
+    weights : array_like, shape (N,)
+    layer : array_like of int or Layers, optional
+    bins : int or array_like
+        Number of bins or bin edges (common to all layers).
+    range : (float, float), optional
+        Range of v; default (0, max v).
+    per_layer : bool
+        One histogram per layer (default: pooled over layers).
+    log : bool
+        Logarithmically spaced bins (for tails); needs a positive range.
+
+    Returns
+    -------
+    DataFrame
+        ``layer`` (-1 when pooled), ``v_lo``, ``v_hi``, ``v`` (bin centre),
+        ``count``, ``pdf`` (normalised density: Σ pdf·Δv = 1 per histogram).
+
+    Examples
+    --------
+    >>> h = weight_histogram([1.0, 1.0, 2.0, 0.0], bins=2)
+    >>> h[["v_lo", "v_hi", "count"]].to_numpy().tolist()
+    [[0.0, 1.0, 1.0], [1.0, 2.0, 3.0]]
+    """
+    w, lay = _weights_layers(weights, _layer_of(layer))
+    v = normalised_weights(w, lay)
+    ok = np.isfinite(v)
+    v, lay = v[ok], lay[ok]
+    if v.size == 0:
+        raise InputError("no finite normalised weights to histogram")
+    if np.ndim(bins) == 0:
+        lo, hi = (0.0, float(v.max())) if range is None else map(float, range)
+        if log:
+            lo = lo if lo > 0 else float(v[v > 0].min())
+            edges = np.geomspace(lo, hi, int(bins) + 1)
+        else:
+            edges = np.linspace(lo, hi, int(bins) + 1)
+    else:
+        edges = np.asarray(bins, float)
+    groups = [(-1, v)] if not per_layer else [(a, v[lay == a]) for a in np.unique(lay)]
+    rows = []
+    for a, x in groups:
+        cnt, _ = np.histogram(x, edges)
+        dens = cnt / max(x.size, 1) / np.diff(edges)
+        rows.append(pd.DataFrame({"layer": a, "v_lo": edges[:-1], "v_hi": edges[1:],
+                                  "v": 0.5 * (edges[:-1] + edges[1:]), "count": cnt.astype(float),
+                                  "pdf": dens}))
+    return pd.concat(rows, ignore_index=True)
+
+
+def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None):
+    r"""Maximum-likelihood exponential tail :math:`P(v) \propto e^{-v/v_0}` for :math:`v > v_{min}`.
+
+    Parameters
+    ----------
+    v : array_like
+        Normalised weights (NaN are ignored).
+    v_min : float
+        Start of the tail (default 1: above the mean).
+    n_boot, ci, seed
+        Percentile bootstrap of the decay length.
+
+    Returns
+    -------
+    DataFrame, one row
+        ``n_tail`` (points above v_min), ``v_min``, ``decay`` (:math:`v_0 =
+        \langle v - v_{min}\rangle`, the MLE), ``decay_lo``, ``decay_hi``,
+        ``ks_stat`` and ``ks_pvalue`` (Kolmogorov–Smirnov against the fitted
+        law; the p-value is optimistic since v_0 is estimated).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = 1 + np.random.default_rng(0).exponential(0.5, 20000)
+    >>> round(float(fit_exponential_tail(x, v_min=1.0, n_boot=0).decay[0]), 2)
+    0.5
+    """
+    x = as_float_array(v, "v", finite=False).ravel()
+    x = x[np.isfinite(x)]
+    t = x[x > v_min] - v_min
+    if t.size < 5:
+        raise InputError(f"only {t.size} values above v_min={v_min}; an exponential tail "
+                         "fit needs at least 5")
+    v0 = float(t.mean())
+    lo = hi = np.nan
+    if n_boot > 0:
+        idx = rng(seed).integers(0, t.size, size=(int(n_boot), t.size))
+        reps = t[idx].mean(axis=1)
+        p = 100 * (1 - ci) / 2
+        lo, hi = np.percentile(reps, [p, 100 - p])
+    ks = stats.kstest(t, "expon", args=(0, v0))
+    return pd.DataFrame([{"n_tail": t.size, "v_min": float(v_min), "decay": v0, "decay_lo": lo,
+                          "decay_hi": hi, "ks_stat": float(ks.statistic),
+                          "ks_pvalue": float(ks.pvalue)}])
+
+
+def qmodel_pdf(v, n_supports):
+    r"""The q-model mean-field law of v = w/⟨w⟩ (Coppersmith et al. 1996).
+
+    :math:`P(v) = \frac{N^N}{(N-1)!} v^{N-1} e^{-Nv}`, i.e. Gamma(shape N,
+    scale 1/N): mean 1, variance 1/N, for N supports with fractions uniform on
+    the simplex.
+
+    Examples
+    --------
+    >>> float(qmodel_pdf(1.0, 1)) == float(np.exp(-1.0))
+    True
+    """
+    n = float(n_supports)
+    if not n > 0:
+        raise InputError(f"n_supports must be > 0, got {n_supports}")
+    return stats.gamma.pdf(np.asarray(v, float), a=n, scale=1.0 / n)
+
+
+def fit_gamma(v, n_boot=200, ci=0.95, seed=None):
+    """Maximum-likelihood Gamma shape of normalised weights (scale fixed by the mean).
+
+    With v normalised to mean 1 the Gamma law has scale 1/k; the q-model with
+    N supports predicts k = N (:func:`qmodel_pdf`).
+
+    Returns
+    -------
+    DataFrame, one row
+        ``n``, ``k`` (shape), ``k_lo``, ``k_hi`` (bootstrap over
+        values, which assumes independent values), ``mean``, ``var``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).gamma(3.0, 1 / 3.0, 50000)
+    >>> round(float(fit_gamma(x, n_boot=0)["k"].iloc[0]), 1)
+    3.0
+    """
+    x = as_float_array(v, "v", finite=False).ravel()
+    x = x[np.isfinite(x) & (x > 0)]
+    if x.size < 10:
+        raise InputError(f"fit_gamma needs at least 10 positive values, got {x.size}")
+
+    def shape(s):
+        # MLE of k with the mean free: log k - digamma k = log mean - mean log
+        s_ = np.log(s.mean(axis=-1)) - np.log(s).mean(axis=-1)
+        k = (3 - s_ + np.sqrt((s_ - 3) ** 2 + 24 * s_)) / (12 * s_)  # Minka's start
+        for _ in range(6):  # Newton on log k - psi(k) = s_
+            k = k - (np.log(k) - digamma(k) - s_) / (1 / k - polygamma(1, k))
+        return k
+
+    k = float(shape(x))
+    lo = hi = np.nan
+    if n_boot > 0:
+        idx = rng(seed).integers(0, x.size, size=(int(n_boot), x.size))
+        reps = shape(x[idx])
+        p = 100 * (1 - ci) / 2
+        lo, hi = np.percentile(reps, [p, 100 - p])
+    return pd.DataFrame([{"n": x.size, "k": k, "k_lo": lo, "k_hi": hi,
+                          "mean": float(x.mean()), "var": float(x.var())}])
+
+
+def fit_layers(weights, layer, method="quantile", beta=None, n_boot=200, ci=0.95,
+               min_grains=30, seed=None):
+    """A Lévy-stable fit of P(v) in every layer (v = w / layer mean).
+
+    Parameters
+    ----------
+    weights : array_like, shape (N,)
+    layer : array_like of int or Layers
+    method, beta, n_boot, ci
+        As in :func:`fit_stable`.
+    min_grains : int
+        Layers with fewer grains are listed with NaN fits.
+    seed : int or Generator, optional
+
+    Returns
+    -------
+    DataFrame, one row per layer
+        ``layer``, ``n_grains``, ``mean_w`` (layer mean weight), ``var_v``,
+        then the columns of :func:`fit_stable` (``gamma``, ``beta``, ``scale``,
+        ``loc`` and their bounds) for v.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> w = np.random.default_rng(0).gamma(2.0, 1.0, 600)
+    >>> t = fit_layers(w, np.repeat([0, 1, 2], 200), n_boot=20, seed=0)
+    >>> t.layer.tolist(), t.n_grains.tolist()
+    ([0, 1, 2], [200, 200, 200])
+    """
+    w, lay = _weights_layers(weights, _layer_of(layer))
+    v = normalised_weights(w, lay)
+    g = rng(seed)
+    rows = []
+    for a in np.unique(lay[lay >= 0]):
+        sel = lay == a
+        x = v[sel]
+        x = x[np.isfinite(x)]
+        base = {"layer": int(a), "n_grains": int(sel.sum()), "mean_w": float(w[sel].mean()),
+                "var_v": float(x.var()) if x.size else np.nan}
+        if x.size >= max(min_grains, 10) and np.ptp(x) > 0:
+            fit = fit_stable(x, method=method, beta=beta, n_boot=n_boot, ci=ci, seed=g).iloc[0]
+            base.update(fit.drop("n").to_dict())
+        else:
+            base.update({c: np.nan for c in _STABLE_COLUMNS if c != "n"})
+            base["method"] = method
+        rows.append(base)
+    cols = ["layer", "n_grains", "mean_w", "var_v"] + [c for c in _STABLE_COLUMNS if c != "n"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def lorenz_curve(weights):
+    """The fraction of the total load carried by the most loaded fraction of grains.
+
+    Returns
+    -------
+    DataFrame
+        ``grain_fraction`` p (0 … 1) and ``load_fraction`` (share of Σw carried
+        by the ⌈pN⌉ most loaded grains); starts at (0, 0), ends at (1, 1).
+
+    Examples
+    --------
+    >>> lorenz_curve([1.0, 1.0, 2.0]).to_numpy().round(3).tolist()
+    [[0.0, 0.0], [0.333, 0.5], [0.667, 0.75], [1.0, 1.0]]
+    """
+    w = as_float_array(weights, "weights").ravel()
+    if w.size == 0 or w.sum() <= 0:
+        raise InputError("lorenz_curve needs weights with a positive sum")
+    s = np.sort(w)[::-1]
+    return pd.DataFrame({"grain_fraction": np.arange(w.size + 1) / w.size,
+                         "load_fraction": np.r_[0.0, np.cumsum(s) / s.sum()]})
+
+
+def load_concentration(weights, layer=None, top=(0.01, 0.05, 0.1, 0.2, 0.5)):
+    r"""Load concentration per layer: participation number, Gini and top-p shares.
+
+    Parameters
+    ----------
+    weights : array_like, shape (N,)
+    layer : array_like of int or Layers, optional
+        Without it, one row for the whole field (``layer`` = -1).
+    top : sequence of float
+        Grain fractions p for the columns ``top_<p>``.
+
+    Returns
+    -------
+    DataFrame, one row per layer
+        ``layer``, ``n_grains``, ``participation`` :math:`\Pi = (\sum w)^2 / (n
+        \sum w^2)` (1 for equal weights, 1/n for a single carrier), ``n_eff`` =
+        Π·n, ``gini``, and ``top_<p>``: the share of the layer's load carried
+        by its ⌈p·n⌉ most loaded grains.
+
+    Examples
+    --------
+    >>> t = load_concentration([1.0, 1.0, 1.0, 1.0], top=(0.25,))
+    >>> t[["participation", "gini", "top_0.25"]].to_numpy().tolist()
+    [[1.0, 0.0, 0.25]]
+    """
+    w, lay = _weights_layers(weights, _layer_of(layer))
+    if layer is None:
+        lay = np.full(w.size, -1)
+    rows = []
+    for a in np.unique(lay[(lay >= 0) | (layer is None)]):
+        x = np.sort(w[lay == a])[::-1]
+        n, tot = x.size, x.sum()
+        row = {"layer": int(a), "n_grains": n}
+        if tot > 0:
+            pi = tot**2 / (n * np.dot(x, x))
+            asc = x[::-1]
+            gini = float(1 + 1 / n - 2 * np.sum(np.cumsum(asc)) / (n * tot))
+            cs = np.cumsum(x) / tot
+            row.update(participation=pi, n_eff=pi * n, gini=gini)
+            for p in top:
+                row[f"top_{p:g}"] = float(cs[max(int(np.ceil(p * n)), 1) - 1])
+        else:
+            row.update(participation=np.nan, n_eff=np.nan, gini=np.nan)
+            row.update({f"top_{p:g}": np.nan for p in top})
+        rows.append(row)
+    cols = ["layer", "n_grains", "participation", "n_eff", "gini"] + [f"top_{p:g}" for p in top]
+    return pd.DataFrame(rows, columns=cols)

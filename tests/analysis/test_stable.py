@@ -1,0 +1,83 @@
+"""Lévy-stable fits recover the parameters of scipy's levy_stable samples."""
+
+import numpy as np
+import pytest
+from scipy.stats import levy_stable
+
+import granet.analysis as ga
+from granet import InputError
+
+CASES = [(1.5, 0.0), (1.5, 0.5), (1.2, 0.8), (1.8, -0.3), (0.9, 1.0)]
+
+
+@pytest.mark.parametrize("alpha,beta", CASES)
+def test_recovers_gamma_and_beta_within_bootstrap_interval(alpha, beta):
+    """Default (CF) fit: the 95% bootstrap intervals cover the true gamma and beta in
+    most of 30 independent samples (a calibration check, not one lucky seed)."""
+    hits_g = hits_b = 0
+    for s in range(30):
+        x = levy_stable.rvs(alpha, beta, loc=1.0, scale=2.0, size=3000, random_state=100 + s)
+        row = ga.fit_stable(x, n_boot=100, seed=s).iloc[0]
+        hits_g += row.gamma_lo <= alpha <= row.gamma_hi
+        hits_b += row.beta_lo - 1e-12 <= beta <= row.beta_hi + 1e-12
+        assert row.gamma_hi - row.gamma_lo < 0.3  # informative, not the whole range
+        assert abs(row.scale - 2.0) < 0.25
+    assert hits_g >= 24 and hits_b >= 24
+
+
+@pytest.mark.parametrize("alpha,beta", [(1.5, 0.0), (1.8, -0.3), (0.9, 1.0)])
+def test_quantile_method_calibrated_for_moderate_skew(alpha, beta):
+    hits = 0
+    for s in range(30):
+        x = levy_stable.rvs(alpha, beta, size=3000, random_state=200 + s)
+        row = ga.fit_stable(x, method="quantile", n_boot=100, seed=s).iloc[0]
+        hits += (row.gamma_lo <= alpha <= row.gamma_hi) and (row.beta_lo - 1e-12 <= beta <= row.beta_hi + 1e-12)
+    assert hits >= 24
+
+
+def test_fixed_beta_totally_skewed():
+    x = levy_stable.rvs(1.3, 1.0, size=6000, random_state=3)
+    row = ga.fit_stable(x, beta=1.0, method="cf", n_boot=40, seed=1).iloc[0]
+    assert row.beta == 1.0 and row.beta_lo == 1.0 and row.beta_hi == 1.0
+    assert row.gamma_lo <= 1.3 <= row.gamma_hi
+
+
+def test_gaussian_is_gamma_two():
+    x = np.random.default_rng(0).normal(3.0, 1.0, 20000)
+    g, b, c, d = ga.stable_quantile_estimate(x)
+    # N(mu, s^2) is stable with gamma = 2 and scale s / sqrt(2)
+    assert g > 1.95
+    assert abs(c - 1 / np.sqrt(2)) < 0.03 and abs(d - 3.0) < 0.03
+    g, b, c, d = ga.stable_cf_estimate(x)
+    assert g > 1.97 and abs(c - 1 / np.sqrt(2)) < 0.02
+
+
+def test_cauchy_scale_location():
+    x = levy_stable.rvs(1.0, 0.0, loc=-2.0, scale=0.5, size=20000, random_state=4)
+    row = ga.fit_stable(x, n_boot=50, seed=0).iloc[0]
+    assert abs(row.gamma - 1) < 0.05 and abs(row.scale - 0.5) < 0.03
+    # S1 location is discontinuous at gamma = 1; the S0 location is the stable summary
+    assert abs(row.loc0 + 2) < 0.03 and row.loc0_lo < -2 < row.loc0_hi
+
+
+def test_bootstrap_is_reproducible_and_no_boot_gives_nan():
+    x = levy_stable.rvs(1.5, 0.2, size=2000, random_state=9)
+    a = ga.fit_stable(x, seed=3)
+    b = ga.fit_stable(x, seed=3)
+    assert a.equals(b)
+    c = ga.fit_stable(x, n_boot=0)
+    assert np.isnan(c.gamma_lo[0]) and c.gamma[0] == a.gamma[0]
+
+
+@pytest.mark.parametrize("bad", [[1.0] * 50, [1.0, 2.0], [np.nan] * 20])
+def test_bad_samples_are_refused(bad):
+    with pytest.raises(InputError):
+        ga.fit_stable(bad)
+
+
+def test_bad_options_are_refused():
+    x = np.arange(100.0)
+    with pytest.raises(InputError, match="method"):
+        ga.fit_stable(x, method="magic")
+    with pytest.raises(InputError, match="beta"):
+        ga.fit_stable(x, beta=2)
