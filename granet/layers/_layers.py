@@ -24,8 +24,8 @@ def load_set(T, spec=None):
         or, without a packing, the grains that carry nobody. An integer array
         lists grain indices; a bool array of length N is a mask; a tuple
         ``(lo, hi)`` is a horizontal interval (along the first axis): the
-        exposed grains whose extent overlaps it (``lo == hi`` is a point
-        load); a callable ``f(packing) -> mask or indices`` is a predicate.
+        grains whose top surface lies over it, as for
+        :func:`granet.weights.strip_load` (``lo == hi`` is a point load); a callable ``f(packing) -> mask or indices`` is a predicate.
     """
     n = T.n_grains
     pk = T.packing
@@ -41,13 +41,9 @@ def load_set(T, spec=None):
         if pk is None:
             raise InputError("a horizontal load interval needs a transmission with a packing")
         lo, hi = float(spec[0]), float(spec[1])
-        top = top_surface(pk)
-        x = pk.centres[top, 0]
-        r = pk.radii[top]
-        hit = top[(x + r >= lo) & (x - r <= hi)]
-        if hit.size == 0:
-            raise InputError(f"no exposed grain lies over the interval ({lo}, {hi})")
-        return hit
+        from ..weights import strip_load
+
+        return np.flatnonzero(strip_load(pk, (lo, hi)) > 0)
     a = np.asarray(spec)
     if a.dtype == bool:
         if a.shape != (n,):

@@ -89,9 +89,10 @@ def surface_hits(pk, resolution=0.5):
     for a in range(d - 1):
         if np.isfinite(periods[a]):
             m = max(1, int(np.ceil(periods[a] / step)))
-            lo.append(0.0), sp.append(periods[a] / m), cnt.append(m)
+            # rays at cell centres, so that no ray grazes two tangent grains
+            lo.append(0.5 * periods[a] / m), sp.append(periods[a] / m), cnt.append(m)
         else:
-            a0 = float((u[:, a] - r).min())
+            a0 = float((u[:, a] - r).min()) + 0.5 * step
             m = int(np.ceil((float((u[:, a] + r).max()) - a0) / step)) + 1
             lo.append(a0), sp.append(step), cnt.append(m)
     first = [np.ceil((u[:, a] - r - lo[a]) / sp[a]).astype(np.int64) for a in range(d - 1)]

@@ -38,21 +38,24 @@ def _kahn_levels(n, indptr, indices):
     for v in range(n):
         if indeg[v] > 0:
             level[v] = -1
-    return level, tail
+    return level, tail, queue
 
 
-def topological_levels(n, indptr, indices):
+def topological_levels(n, indptr, indices, return_order=False):
     """Level of each grain in the DAG given as CSR (row j lists the supporters of j).
 
     Level 0 grains carry nothing from other grains; a grain's level is one more
     than the highest level among the grains it carries.
+
+    With ``return_order=True`` also returns a topological order (Kahn's
+    queue: every grain comes after all the grains it carries).
 
     Raises
     ------
     CycleError
         If the graph has an oriented cycle; ``.cycle`` lists its grains.
     """
-    level, done = _kahn_levels(n, indptr.astype(np.int64), indices.astype(np.int64))
+    level, done, order = _kahn_levels(n, np.asarray(indptr, np.int64), np.asarray(indices, np.int64))
     if done < n:
         cyc = find_cycle(n, indptr, indices, level < 0)
         raise CycleError(
@@ -60,7 +63,7 @@ def topological_levels(n, indptr, indices):
             f"({n - done} grains lie on or below cycles); Q must be a DAG",
             cycle=cyc,
         )
-    return level
+    return (level, order) if return_order else level
 
 
 def find_cycle(n, indptr, indices, remaining):

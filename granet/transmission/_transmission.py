@@ -1,5 +1,6 @@
 """The transmission matrix Q: who passes which fraction of its weight to whom."""
 
+import numba as nb
 import numpy as np
 import pandas as pd
 import scipy.sparse as sp
@@ -13,20 +14,48 @@ __all__ = ["Transmission", "TransmissionReport"]
 ROW_TOL = 1e-9
 
 
+@nb.njit(cache=True)
+def _sort_edges(n, src, dst):
+    """Counting sort by sender, insertion sort by supporter within each row.
+
+    Returns (permutation, indptr, index of a repeated edge or -1); O(N + E)
+    for bounded out-degree.
+    """
+    ptr = np.zeros(n + 1, np.int64)
+    for k in src:
+        ptr[k + 1] += 1
+    for i in range(n):
+        ptr[i + 1] += ptr[i]
+    fill = ptr[:-1].copy()
+    perm = np.empty(src.size, np.int64)
+    for e in range(src.size):
+        k = src[e]
+        perm[fill[k]] = e
+        fill[k] += 1
+    dup = -1
+    for j in range(n):
+        for a in range(ptr[j] + 1, ptr[j + 1]):
+            e = perm[a]
+            key = dst[e]
+            b = a - 1
+            while b >= ptr[j] and dst[perm[b]] > key:
+                perm[b + 1] = perm[b]
+                b -= 1
+            perm[b + 1] = e
+            if b >= ptr[j] and dst[perm[b]] == key:
+                dup = e
+    return perm, ptr, dup
+
+
 def _canonical_order(n, src, dst):
-    """Permutation sorting edges by (sender, supporter); rejects repeated edges."""
-    e = src.size
-    if e == 0:
-        return np.zeros(0, np.int64)
-    tag = np.arange(1, e + 1, dtype=np.float64)
-    m = sp.csr_matrix((tag, (src, dst)), shape=(n, n))
-    m.sort_indices()
-    if m.nnz != e:
-        key = src * np.int64(n) + dst
-        u, c = np.unique(key, return_counts=True)
-        k = u[c > 1][0]
-        raise InputError(f"edge {k // n} -> {k % n} is given more than once")
-    return (m.data - 1).astype(np.int64)
+    """Permutation sorting edges by (sender, supporter) and the CSR row pointer.
+
+    Raises InputError on a repeated edge.
+    """
+    perm, ptr, dup = _sort_edges(n, np.asarray(src, np.int64), np.asarray(dst, np.int64))
+    if dup >= 0:
+        raise InputError(f"edge {src[dup]} -> {dst[dup]} is given more than once")
+    return perm, ptr
 
 
 class TransmissionReport:
@@ -129,7 +158,7 @@ class Transmission:
             k = int(np.flatnonzero(loops)[0])
             raise CycleError(f"grain {src[k]} transmits to itself", cycle=[int(src[k])])
         # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
-        order = _canonical_order(n, src, dst)
+        order, indptr = _canonical_order(n, src, dst)
         src, dst = src[order], dst[order]
         if q is not None:
             q = q[order]
@@ -138,7 +167,7 @@ class Transmission:
         if w0 is None:
             w0 = packing.weights if packing is not None else np.ones(n)
         w0 = np.broadcast_to(as_float_array(w0, "w0"), (n,)).astype(np.float64)
-        s = np.bincount(src, minlength=n)
+        s = np.diff(indptr)
         if on_floor is None:
             floor = packing.on_floor if packing is not None else (s == 0)
         else:
@@ -163,9 +192,10 @@ class Transmission:
         self.rule = rule
         self._rule_fn = rule_fn
         self.nonlinear = bool(nonlinear)
-        self._indptr = readonly(np.r_[0, np.cumsum(s)].astype(np.int64))
+        self._indptr = readonly(indptr)
         self._matrix = None
         self._levels = None
+        self._topo = None
         self._plan = None
         if check:
             self.levels  # raises CycleError with the grains of one cycle
@@ -308,8 +338,15 @@ class Transmission:
     def levels(self):
         """(N,) topological level (0 for grains that carry nobody)."""
         if self._levels is None:
-            self._levels = readonly(topological_levels(self._n, self._indptr, self._dst))
+            lev, order = topological_levels(self._n, self._indptr, self._dst, return_order=True)
+            self._levels, self._topo = readonly(lev), readonly(order)
         return self._levels
+
+    @property
+    def topological_order(self):
+        """(N,) grains in a topological order: each after every grain it carries."""
+        self.levels
+        return self._topo
 
     @property
     def depth(self):
@@ -335,8 +372,11 @@ class Transmission:
         return pd.DataFrame({"grain": g, "id": self._ids(g), "supports": s[g], "height": h})
 
     def _bad_rows(self):
-        rs = np.bincount(self._src, weights=self._q, minlength=self._n)
         s = self.supports
+        rs = np.zeros(self._n)
+        has = s > 0
+        if self._q.size:
+            rs[has] = np.add.reduceat(np.asarray(self._q), np.asarray(self._indptr[:-1])[has])
         g = np.flatnonzero((s > 0) & (np.abs(rs - 1.0) > ROW_TOL))
         return pd.DataFrame({"grain": g, "id": self._ids(g), "row_sum": rs[g]})
 

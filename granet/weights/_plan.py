@@ -1,70 +1,109 @@
-"""The level-synchronous propagation plan of a transmission DAG (private).
+"""Propagation plans of a transmission DAG (private).
 
-Grains are relabelled by topological level; the in-edges of every grain are
-stored contiguously in that order, so that one level is one slice: its
-weights are final once every lower level is done. Building the plan is
-O(N + E) (counting sorts via CSR conversion); each propagation is then a few
-vectorised operations per level.
+Linear rules: the in-edges of every grain are stored contiguously (CSR of
+Qᵀ, built by a compiled counting sort) and one compiled sweep in topological
+order computes :math:`w_i = w^0_i + \\sum_j Q_{j,i} w_j`, O(N + E).
+
+Non-linear rules: grains are grouped by topological level; one level is one
+slice whose senders' weights are final once the lower levels are done, so
+the user's vectorised rule is called once per level (level-synchronous).
 """
 
+import numba as nb
 import numpy as np
-import scipy.sparse as sp
 
-__all__ = ["Plan", "plan_for"]
-
-
-def _stable_order(keys, n_keys):
-    """Stable argsort of small non-negative integer keys (radix for int16 keys)."""
-    if n_keys < np.iinfo(np.int16).max:
-        return np.argsort(keys.astype(np.int16), kind="stable")
-    return np.argsort(keys, kind="stable")
+__all__ = ["Plan", "LevelPlan", "plan_for", "level_plan_for"]
 
 
-def _group_by(n, keys, e):
-    """Permutation of ``e`` edges sorted (stably) by integer ``keys`` in [0, n)."""
-    if e == 0:
-        return np.zeros(0, np.int64), np.zeros(n + 1, np.int64)
-    tag = np.arange(1, e + 1, dtype=np.float64)
-    # one column per edge, so that no entries are summed; CSR rows = groups
-    m = sp.csr_matrix((tag, (keys, np.arange(e))), shape=(n, e))
-    return (m.data - 1).astype(np.int64), m.indptr
+@nb.njit(cache=True)
+def _group(n, keys):
+    """Counting sort: (permutation, pointer) grouping edge indices by integer key."""
+    ptr = np.zeros(n + 1, np.int64)
+    for k in keys:
+        ptr[k + 1] += 1
+    for i in range(n):
+        ptr[i + 1] += ptr[i]
+    fill = ptr[:-1].copy()
+    perm = np.empty(keys.size, np.int64)
+    for e in range(keys.size):
+        k = keys[e]
+        perm[fill[k]] = e
+        fill[k] += 1
+    return perm, ptr
+
+
+@nb.njit(cache=True)
+def _gather(a, idx):
+    out = np.empty(idx.size, a.dtype)
+    for k in range(idx.size):
+        out[k] = a[idx[k]]
+    return out
+
+
+@nb.njit(cache=True)
+def sweep(order, in_ptr, in_src, q_in, b):
+    """w = b + Qᵀ w by one pass in topological order (pull formulation)."""
+    w = np.empty(b.size)
+    for g in order:
+        acc = b[g]
+        for e in range(in_ptr[g], in_ptr[g + 1]):
+            acc += q_in[e] * w[in_src[e]]
+        w[g] = acc
+    return w
 
 
 class Plan:
-    """Precomputed per-level slices for one transmission DAG."""
+    """In-edge CSR of Q (by supporter) and the topological order, for linear sweeps."""
+
+    def __init__(self, T):
+        n = T.n_grains
+        dst = np.asarray(T.supporters, np.int64)
+        self.order = np.asarray(T.topological_order, np.int64)
+        self.in_perm, self.in_ptr = _group(n, dst)
+        self.in_src = _gather(np.asarray(T.senders, np.int64), self.in_perm)
+        self.q_in = None if T.fractions is None else _gather(np.asarray(T.fractions), self.in_perm)
+        s = np.asarray(T.supports)
+        fl = np.asarray(T.on_floor)
+        self.floor_idx = np.flatnonzero(fl)
+        self.sink_idx = np.flatnonzero(~fl & (s == 0))
+
+    def sweep(self, b):
+        return sweep(self.order, self.in_ptr, self.in_src, self.q_in, np.ascontiguousarray(b, np.float64))
+
+
+class LevelPlan:
+    """Per-level slices (grains relabelled by level) for non-linear rules."""
 
     def __init__(self, T):
         n, e = T.n_grains, T.n_edges
-        level = np.asarray(T.levels)
+        level = np.asarray(T.levels, np.int64)
         depth = int(level.max()) + 1 if n else 0
-        self.order = _stable_order(level, depth)          # rank -> grain
+        self.order, self.level_start = _group(depth, level)
         rank = np.empty(n, np.int64)
         rank[self.order] = np.arange(n)
         self.rank = rank
-        self.level_start = np.searchsorted(level[self.order], np.arange(depth + 1))
-        src, dst = np.asarray(T.senders), np.asarray(T.supporters)
-        # in-edges grouped by the rank of their supporter (pull formulation)
-        self.in_perm, in_ptr = _group_by(n, rank[dst], e)
-        self.in_ptr = in_ptr                                # per rank
-        self.in_src = rank[src][self.in_perm]               # sender rank per in-edge
-        # local segment start of each grain inside its level's edge block
-        self.in_local = in_ptr[:-1] - in_ptr[self.level_start[np.repeat(np.arange(depth), np.diff(self.level_start))]]
-        # out-edges grouped by the rank of their sender (for non-linear rules)
-        self.out_perm, out_ptr = _group_by(n, rank[src], e)
-        self.out_ptr = out_ptr
+        src, dst = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64)
+        self.in_perm, self.in_ptr = _group(n, rank[dst])      # in-edges by supporter rank
+        self.in_src = rank[src][self.in_perm]                  # sender rank per in-edge
+        lev_of_rank = np.repeat(np.arange(depth), np.diff(self.level_start))
+        self.in_local = self.in_ptr[:-1] - self.in_ptr[self.level_start[lev_of_rank]]
+        self.out_perm, self.out_ptr = _group(n, rank[src])    # out-edges by sender rank
         pos = np.empty(e, np.int64)
         pos[self.in_perm] = np.arange(e)
         self.out_to_in = pos[self.out_perm]
         self.depth = depth
-        self.n = n
-
-    def fractions_in(self, q):
-        """Edge fractions in in-edge order."""
-        return np.asarray(q)[self.in_perm]
 
 
 def plan_for(T):
-    """The cached plan of ``T``."""
+    """The cached linear plan of ``T``."""
     if T._plan is None:
         T._plan = Plan(T)
     return T._plan
+
+
+def level_plan_for(T):
+    """The cached level plan of ``T`` (non-linear rules)."""
+    p = getattr(T, "_level_plan", None)
+    if p is None:
+        p = T._level_plan = LevelPlan(T)
+    return p

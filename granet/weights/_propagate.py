@@ -8,7 +8,7 @@ from scipy.sparse.linalg import spsolve
 
 from .._errors import ConservationError, GranetWarning, InputError
 from .._validate import as_float_array, readonly
-from ._plan import plan_for
+from ._plan import level_plan_for, plan_for
 from ._result import Propagation
 
 __all__ = ["propagate"]
@@ -60,15 +60,13 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     """
     n = T.n_grains
     base = T.w0 if w0 is None else np.broadcast_to(as_float_array(w0, "w0"), (n,))
-    if load is None:
-        load = np.zeros(n)
-    else:
+    if load is not None:
         load = np.broadcast_to(as_float_array(load, "load"), (n,))
-    b = np.asarray(base, dtype=float) + load
+    b = np.asarray(base, dtype=float) + load if load is not None else np.asarray(base, float)
     if T.nonlinear and method != "topological":
         raise InputError(f"method={method!r} needs fixed fractions; a non-linear rule is "
                          "solved with method='topological'")
-    stuck = np.zeros(n, dtype=bool)
+    stuck = None
     if method == "topological":
         w, q, stuck = _topological(T, b)
         realised = T.with_fractions(q) if T.nonlinear else T
@@ -78,10 +76,13 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
         w, realised = _by_layers(T, b, layering), T
     else:
         raise InputError(f"unknown propagation method {method!r}")
-    s = realised.supports
-    floor = np.where(T.on_floor, w, 0.0)
-    unsupported = np.where((~T.on_floor & (s == 0)) | stuck, w, 0.0)
-    res = Propagation(weights=w, w0=np.asarray(base, float), load=np.asarray(load, float),
+    p = plan_for(T)
+    floor = np.zeros(n)
+    floor[p.floor_idx] = w[p.floor_idx]
+    unsupported = np.zeros(n)
+    sinks = p.sink_idx if stuck is None else np.union1d(p.sink_idx, np.flatnonzero(stuck))
+    unsupported[sinks] = w[sinks]
+    res = Propagation(weights=w, w0=np.asarray(base, float), load=load,
                       floor=floor, unsupported=unsupported, transmission=realised, method=method)
     if check:
         _check_conservation(res)
@@ -89,45 +90,42 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
 
 
 def _topological(T, b):
-    """Level-synchronous pull sweep; fractions of non-linear rules per level."""
-    p = plan_for(T)
+    """Compiled sweep (linear) or level-synchronous sweep (non-linear rules)."""
+    if not T.nonlinear:
+        return plan_for(T).sweep(b), None, None
+    p = level_plan_for(T)
     wp = b[p.order].astype(np.float64, copy=True)
     stuck = np.zeros(T.n_grains, dtype=bool)
-    if T.nonlinear:
-        qin = np.zeros(T.n_edges)
-        q_out = np.zeros(T.n_edges)
-        src, dst = np.asarray(T.senders), np.asarray(T.supporters)
-    else:
-        qin = p.fractions_in(T.fractions)
+    qin = np.zeros(T.n_edges)
+    q_out = np.zeros(T.n_edges)
+    src, dst = np.asarray(T.senders), np.asarray(T.supporters)
     ls, ip, isrc, iloc = p.level_start, p.in_ptr, p.in_src, p.in_local
     for lev in range(p.depth):
         a, z = ls[lev], ls[lev + 1]
         ea, ez = ip[a], ip[z]
-        if ez > ea:
-            vals = qin[ea:ez] * wp[isrc[ea:ez]]
-            wp[a:z] += np.add.reduceat(vals, iloc[a:z])
-        if T.nonlinear:
-            oa, oz = p.out_ptr[a], p.out_ptr[z]
-            if oz > oa:
-                edges = p.out_perm[oa:oz]
-                js = src[edges]
-                vals = np.asarray(T._rule_fn(js, dst[edges], wp[p.rank[js]], T.packing), float)
-                if vals.shape != (oz - oa,) or not np.all(np.isfinite(vals)) or vals.min() < 0:
-                    raise InputError("the non-linear rule must return one finite value >= 0 per edge")
-                seg = p.out_ptr[a:z] - oa
-                has = np.diff(p.out_ptr[a:z + 1]) > 0
-                tot = np.zeros(z - a)
-                tot[has] = np.add.reduceat(vals, seg[has])
-                per_edge_tot = np.repeat(tot, np.diff(p.out_ptr[a:z + 1]))
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    qv = np.where(per_edge_tot > 0, vals / per_edge_tot, 0.0)
-                q_out[edges] = qv
-                qin[p.out_to_in[oa:oz]] = qv
-                dead = has & (tot <= 0)
-                stuck[p.order[a:z][dead]] = True
+        if ez > ea:  # every grain above level 0 has an in-edge: no empty segment
+            wp[a:z] += np.add.reduceat(qin[ea:ez] * wp[isrc[ea:ez]], iloc[a:z])
+        oa, oz = p.out_ptr[a], p.out_ptr[z]
+        if oz == oa:
+            continue
+        edges = p.out_perm[oa:oz]
+        js = src[edges]
+        vals = np.asarray(T._rule_fn(js, dst[edges], wp[p.rank[js]], T.packing), float)
+        if vals.shape != (oz - oa,) or not np.all(np.isfinite(vals)) or vals.min() < 0:
+            raise InputError("the non-linear rule must return one finite value >= 0 per edge")
+        counts = np.diff(p.out_ptr[a:z + 1])
+        has = counts > 0
+        tot = np.zeros(z - a)
+        tot[has] = np.add.reduceat(vals, (p.out_ptr[a:z] - oa)[has])
+        per_edge = np.repeat(tot, counts)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            qv = np.where(per_edge > 0, vals / per_edge, 0.0)
+        q_out[edges] = qv
+        qin[p.out_to_in[oa:oz]] = qv
+        stuck[p.order[a:z][has & (tot <= 0)]] = True
     w = np.empty_like(wp)
     w[p.order] = wp
-    return w, (q_out if T.nonlinear else None), stuck
+    return w, q_out, stuck
 
 
 def _system(T):

@@ -35,7 +35,7 @@ class Propagation:
     def __init__(self, weights, w0, load, floor, unsupported, transmission, method):
         self.weights = readonly(weights)
         self.w0 = readonly(w0)
-        self.load = readonly(load)
+        self._load = None if load is None else readonly(np.asarray(load, float))
         self.floor = readonly(floor)
         self.unsupported = readonly(unsupported)
         self.transmission = transmission
@@ -44,9 +44,17 @@ class Propagation:
         self._forces = None
 
     @property
+    def load(self):
+        """(N,) external loads (zeros when none was applied)."""
+        if self._load is None:
+            self._load = readonly(np.zeros(self.w0.size))
+        return self._load
+
+    @property
     def total(self):
         """Σ w0 + Σ load: the weight that must reach the floor or stay unsupported."""
-        return float(self.w0.sum() + self.load.sum())
+        extra = 0.0 if self._load is None else float(self._load.sum())
+        return float(self.w0.sum()) + extra
 
     @property
     def forces(self):

@@ -1,0 +1,80 @@
+import numpy as np
+import pytest
+
+import granet as gn
+
+
+def test_defaults(pyramid):
+    assert pyramid.n == 3 and pyramid.dim == 2
+    assert pyramid.on_floor.tolist() == [True, True, False]
+    np.testing.assert_allclose(pyramid.weights, np.pi)  # area of unit disks
+    np.testing.assert_allclose(pyramid.down, [0, -1])
+    np.testing.assert_allclose(pyramid.height, pyramid.centres[:, 1])
+
+
+def test_sphere_volume_weights():
+    pk = gn.Packing([[0, 0, 2.0]], 2.0)
+    np.testing.assert_allclose(pk.weights, 4 / 3 * np.pi * 8)
+
+
+def test_immutable(pyramid):
+    with pytest.raises(ValueError):
+        pyramid.centres[0, 0] = 5.0
+    with pytest.raises(AttributeError):
+        pyramid.foo = 1
+
+
+def test_periodic_wrap():
+    pk = gn.Packing([[-1.0, 1.0], [11.0, 1.0]], 0.5, box=[10.0])
+    np.testing.assert_allclose(pk.centres[:, 0], [9.0, 1.0])
+    np.testing.assert_allclose(pk.displacement(0, 1), [2.0, 0.0])
+
+
+def test_floor_height_and_explicit():
+    pk = gn.Packing([[0.0, 1.0], [3.0, 1.5]], 1.0, floor=0.0)
+    assert pk.on_floor.tolist() == [True, False]
+    pk = gn.Packing([[0.0, 1.0], [3.0, 1.5]], 1.0, on_floor=[False, True])
+    assert pk.on_floor.tolist() == [False, True]
+    pk = gn.Packing([[0.0, 1.0], [3.0, 1.5]], 1.0, floor=None)
+    assert not pk.on_floor.any()
+
+
+def test_tilt_keeps_floor(pyramid):
+    t = pyramid.tilted(np.radians(1.0))
+    np.testing.assert_allclose(t.down, [np.sin(np.radians(1)), -np.cos(np.radians(1))])
+    assert t.on_floor.tolist() == pyramid.on_floor.tolist()
+
+
+@pytest.mark.parametrize("bad, msg", [
+    (dict(centres=[[0, 0, 0, 0]], radii=1.0), "shape"),
+    (dict(centres=[[0, np.nan]], radii=1.0), "non-finite"),
+    (dict(centres=[[0, 0]], radii=-1.0), "radius of grain 0"),
+    (dict(centres=[[0, 0], [1, 1]], radii=1.0, ids=[7, 7]), "repeated"),
+    (dict(centres=[[0, 0]], radii=1.0, weights=[-1.0]), "proper weight"),
+    (dict(centres=[[0, 0]], radii=1.0, down=[0, 0]), "non-zero"),
+])
+def test_bad_input(bad, msg):
+    with pytest.raises(gn.InputError, match=msg):
+        gn.Packing(**bad)
+
+
+def test_top_surface_hides_buried_grain():
+    # a small grain under a big one is not exposed; the big ones are
+    pk = gn.Packing([[0.0, 2.0], [0.0, 0.3], [5.0, 1.0]], [1.0, 0.3, 1.0])
+    assert gn.top_surface(pk).tolist() == [0, 2]
+
+
+def test_top_surface_of_flat_row_is_the_row():
+    x = np.column_stack([np.arange(10) * 2.0, np.ones(10)])
+    pk = gn.Packing(x, 1.0, box=[20.0])
+    assert gn.top_surface(pk).tolist() == list(range(10))
+    # a second row on top hides the first
+    x2 = np.vstack([x, x + [1.0, np.sqrt(3)]])
+    pk2 = gn.Packing(x2, 1.0, box=[20.0])
+    assert gn.top_surface(pk2).tolist() == list(range(10, 20))
+
+
+def test_top_surface_3d():
+    x = np.array([[0, 0, 1.0], [2, 0, 1.0], [1, 0.5, 2.5]])
+    pk = gn.Packing(x, 1.0)
+    assert set(gn.top_surface(pk).tolist()) >= {2}
