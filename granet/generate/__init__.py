@@ -1,1 +1,5 @@
-"""(stage under construction)"""
+"""Generators: deposition packings, q-model lattices, layered networks, perturbations."""
+
+from ._deposition import deposition, support_contacts
+
+__all__ = ["deposition", "support_contacts"]
