@@ -8,10 +8,14 @@ result is a pandas DataFrame with documented columns; every function works in
 
 from ._distributions import (fit_exponential_tail, fit_gamma, fit_layers, load_concentration,
                              lorenz_curve, normalised_weights, qmodel_pdf, weight_histogram)
+from ._network_stats import (degree_distribution, edge_forces, force_communities, grain_statistics,
+                             modularity, network_summary, sampled_betweenness)
 from ._stable import fit_stable, stable_cf_estimate, stable_quantile_estimate
 
 __all__ = [
     "fit_stable", "stable_quantile_estimate", "stable_cf_estimate",
     "normalised_weights", "weight_histogram", "fit_exponential_tail", "qmodel_pdf", "fit_gamma",
     "fit_layers", "lorenz_curve", "load_concentration",
+    "edge_forces", "degree_distribution", "grain_statistics", "network_summary",
+    "force_communities", "modularity", "sampled_betweenness",
 ]
