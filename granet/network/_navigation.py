@@ -1,77 +1,85 @@
 """The neighbour matrix C: the navigation map of a packing."""
 
 import numpy as np
-from scipy.spatial import Delaunay
 
 from .._errors import InputError
-from ._graph import Contacts, Neighbours
+from ._graph import Neighbours
+from ._nav_images import periodic_images
+from ._nav_tess import cross_edges, delaunay_simplices, regular_simplices
+from ._setvoronoi import ridge_measure, surface_samples
 
-__all__ = ["navigation_map", "delaunay_pairs"]
+__all__ = ["navigation_map"]
 
-
-def _periodic_images(pk):
-    """Centres with periodic images appended; returns (points, owner index)."""
-    x = pk.centres
-    owner = np.arange(pk.n)
-    if pk.box is None:
-        return x, owner
-    pts, own = [x], [owner]
-    for a, L in enumerate(pk.box):
-        if not np.isfinite(L):
-            continue
-        base_p, base_o = np.vstack(pts), np.concatenate(own)
-        for s in (-1.0, 1.0):
-            y = base_p.copy()
-            y[:, a] += s * L
-            pts.append(y), own.append(base_o)
-    return np.vstack(pts), np.concatenate(own)
+_METHODS = ("set", "delaunay", "radical", "contacts")
 
 
-def delaunay_pairs(pk):
-    """Pairs of grains joined by an edge of the Delaunay triangulation of the centres.
-
-    Periodic axes are handled with image copies. Returns an (M, 2) array
-    (not yet sorted or unique).
-    """
-    pts, owner = _periodic_images(pk)
-    if pk.n < pk.dim + 1:
-        i, j = np.triu_indices(pk.n, 1)
-        return np.column_stack([i, j])
-    try:
-        tri = Delaunay(pts)
-    except Exception as exc:  # qhull reports degenerate input (e.g. all collinear)
-        raise InputError(f"Delaunay triangulation failed: {exc}") from None
-    s = tri.simplices
-    k = s.shape[1]
-    a, b = np.triu_indices(k, 1)
-    e = np.column_stack([s[:, a].ravel(), s[:, b].ravel()])
-    # keep edges touching an original grain, mapped to owners
-    orig = (e < pk.n).any(axis=1)
-    e = owner[e[orig]]
-    return e[e[:, 0] != e[:, 1]]
-
-
-def navigation_map(pk, contacts=None, method="delaunay", max_gap=None):
+def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=0.25,
+                   faces=False):
     r"""The neighbour matrix C (first neighbours of every grain).
 
     Parameters
     ----------
     pk : Packing
     contacts : Contacts, optional
-        The contact matrix K. C always contains K; with ``method="contacts"``
-        C equals K.
-    method : {"delaunay", "contacts"}
-        ``"delaunay"``: the Voronoi neighbours of the centres (the exact
-        navigation map for equal radii). ``"contacts"``: C = K.
+        The contact matrix K. C always contains K (a contact is a neighbour);
+        with ``method="contacts"`` C equals K.
+    method : {"set", "delaunay", "radical", "contacts"}, default "set"
+        ``"set"``: the navigation map of the paper, the set Voronoi
+        (additively weighted Voronoi) tessellation, whose faces are
+        equidistant to the grain *surfaces*,
+        :math:`|x-c_i|-r_i = |x-c_j|-r_j`; computed from surface samples
+        (see ``resolution``). For equal radii it is exactly ``"delaunay"``.
+        ``"delaunay"``: the Voronoi neighbours of the centres.
+        ``"radical"``: the power (radical, Laguerre) tessellation, faces on
+        :math:`|x-c_i|^2-r_i^2 = |x-c_j|^2-r_j^2`, as in voro++'s
+        ``container_poly``. ``"contacts"``: C = K.
     max_gap : float, optional
-        Outer-boundary treatment: Delaunay edges whose surface gap
-        :math:`|x_i-x_j|-r_i-r_j` exceeds ``max_gap`` are dropped, so that
-        grains far apart across the free surface or the convex hull are not
-        neighbours. Default: the mean grain diameter.
+        Outer-boundary treatment (see Notes): pairs whose surface gap
+        :math:`|x_i-x_j|-r_i-r_j` exceeds ``max_gap`` are not neighbours.
+        Default: the mean grain diameter. ``np.inf`` keeps every pair of
+        the unbounded tessellation.
+    resolution : float, default 0.25
+        Accuracy of ``"set"``: the spacing of the surface samples, in units of
+        the smallest radius, on the surfaces shrunk by the smallest radius
+        (which leaves the set Voronoi unchanged and turns the smallest grains
+        into exact points). The default is converged on the test packings
+        (polydisperse 2D and 3D depositions: the neighbour set no longer
+        changes when the spacing is halved twice). Cost grows as
+        ``resolution**-(D-1)``.
+    faces : bool, default False
+        Also store ``attrs["face"]``: the face length (2D) or area (3D) of the
+        pair in the tessellation (``"set"`` and ``"delaunay"``; inf for
+        faces of the unbounded hull, nan for ``"radical"``; contacts added to
+        C from K that are not faces have 0).
 
     Returns
     -------
     Neighbours
+        ``attrs["gap"]`` holds the surface gap of every pair (minimum image
+        when periodic; negative for overlaps).
+
+    Notes
+    -----
+    Periodic horizontal axes (``pk.box``) are handled with images of the
+    grains within a band of width :math:`2(2 r_{max} + \text{max\_gap})`
+    of the cell, not whole copies: any pair that can be kept lies within
+    :math:`2 r_{max} + \text{max\_gap}` and the doubled band keeps the
+    triangulation around it the same as with the infinite periodic packing.
+
+    Outer boundary. The tessellation of a finite packing is unbounded: cells
+    at the free surface, the floor and open sides extend to infinity, and
+    their faces join grains far apart along the convex hull (across valleys
+    of a rough free surface, along an empty stretch of floor). Such a face
+    lies in the empty space outside the packing, not between the grains.
+    granet drops every pair whose surface gap exceeds ``max_gap``. This is a
+    property of the pair alone (so it is the same for every method and for
+    periodic images), it never removes a contact, and it keeps all
+    neighbours of the bulk, where two grains with a gap wider than a grain
+    diameter have room for a grain between them that separates their cells.
+    A face-based criterion (the face reaching within a distance of both
+    surfaces) was considered; the gap is the closest such distance (any face
+    point is at least half the gap from both surfaces), it is cheaper and
+    needs no bounded faces.
 
     Examples
     --------
@@ -79,21 +87,110 @@ def navigation_map(pk, contacts=None, method="delaunay", max_gap=None):
     >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [1.0, 1.0 + 3 ** 0.5]], 1.0)
     >>> gn.navigation_map(pk).pairs.tolist()
     [[0, 1], [0, 2], [1, 2]]
+
+    Set Voronoi and radical tessellation differ for unequal radii: a large
+    grain between two small ones separates them in the set Voronoi, not in
+    the radical tessellation.
+
+    >>> import numpy as np
+    >>> pk = gn.Packing([[0.0, 0.0], [2.2, -1.6], [2.2, 1.6], [4.4, 0.0]],
+    ...                 [1.0, 0.2, 0.2, 1.0])
+    >>> gn.navigation_map(pk, method="set", max_gap=np.inf).pairs.tolist()
+    [[0, 1], [0, 2], [0, 3], [1, 3], [2, 3]]
+    >>> gn.navigation_map(pk, method="radical", max_gap=np.inf).pairs.tolist()
+    [[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]]
     """
+    if method not in _METHODS:
+        raise InputError(f"unknown navigation-map method {method!r}; choose one of {_METHODS}")
     if contacts is not None and contacts.n_grains != pk.n:
         raise InputError(f"contacts are on {contacts.n_grains} grains, the packing has {pk.n}")
     if method == "contacts":
         if contacts is None:
             raise InputError('method="contacts" needs the contacts K')
-        return Neighbours(pk.n, contacts.pairs, packing=pk)
-    if method != "delaunay":
-        raise InputError(f"unknown navigation-map method {method!r}")
-    e = delaunay_pairs(pk)
-    if e.size:
-        d = pk.displacement(e[:, 0], e[:, 1])
-        gap = np.sqrt((d * d).sum(axis=1)) - pk.radii[e[:, 0]] - pk.radii[e[:, 1]]
-        limit = 2.0 * float(pk.radii.mean()) if max_gap is None else float(max_gap)
-        e = e[gap <= limit]
-    if contacts is not None:
-        e = np.vstack([e, contacts.pairs])
-    return Neighbours(pk.n, e, packing=pk)
+        return Neighbours(pk.n, contacts.pairs, attrs=_kept_attrs(contacts), packing=pk)
+    if not resolution > 0:
+        raise InputError(f"resolution must be > 0, got {resolution}")
+    r = pk.radii
+    n = pk.n
+    if max_gap is None:
+        limit = 2.0 * float(r.mean()) if n else np.inf
+    else:
+        limit = float(max_gap)
+        if not limit >= 0:
+            raise InputError(f"max_gap must be >= 0 (np.inf for no limit), got {max_gap}")
+    if n < 2:
+        pairs, gap, face = np.zeros((0, 2), np.int64), np.zeros(0), np.zeros(0)
+    else:
+        pairs, gap, face = _tessellation_pairs(pk, method, limit, resolution, faces)
+    attrs = {"gap": gap}
+    if faces:
+        attrs["face"] = face
+    if contacts is not None and contacts.n_pairs:
+        new = _missing(pairs, contacts.pairs, n)
+        if new.size:
+            d = pk.displacement(new[:, 0], new[:, 1])
+            g = np.sqrt((d * d).sum(axis=1)) - r[new[:, 0]] - r[new[:, 1]]
+            pairs = np.vstack([pairs, new])
+            attrs["gap"] = np.concatenate([attrs["gap"], g])
+            if faces:
+                attrs["face"] = np.concatenate([attrs["face"], np.zeros(new.shape[0])])
+    return Neighbours(n, pairs, attrs=attrs, packing=pk)
+
+
+def _kept_attrs(contacts):
+    return {k: v for k, v in contacts.attrs.items() if k == "gap"}
+
+
+def _missing(pairs, extra, n):
+    """Rows of ``extra`` (sorted pairs) absent from ``pairs``."""
+    ka = pairs[:, 0].astype(np.int64) * n + pairs[:, 1]
+    kb = extra[:, 0].astype(np.int64) * n + extra[:, 1]
+    return extra[~np.isin(kb, ka)]
+
+
+def _tessellation_pairs(pk, method, limit, resolution, faces):
+    """Sorted unique pairs, their gaps and (optionally) face measures."""
+    n, r = pk.n, pk.radii
+    margin = 2.0 * (2.0 * float(r.max()) + limit)
+    if pk.box is not None and not np.isfinite(margin):
+        margin = float(np.max(pk.box[np.isfinite(pk.box)]))  # one whole copy per side
+    x, owner = periodic_images(pk.centres, pk.box, margin)
+    rad = r[owner]
+    tri = None
+    if method == "radical":
+        simplices = regular_simplices(x, rad)
+        point_row = np.arange(x.shape[0])
+    else:
+        if method == "set":
+            rmin = float(r.min())
+            pts, point_row = surface_samples(x, rad - rmin, resolution * rmin, owner)
+        else:
+            pts, point_row = x, np.arange(x.shape[0])
+        if faces:
+            tri, scale = delaunay_simplices(pts, full=True)
+            simplices = tri.simplices
+        else:
+            simplices = delaunay_simplices(pts)
+        del pts
+    ra, rb = cross_edges(simplices, point_row, owner, n)
+    del simplices
+    d = x[rb] - x[ra]
+    gap = np.sqrt((d * d).sum(axis=1)) - rad[ra] - rad[rb]
+    keep = gap <= limit
+    ga, gb = owner[ra[keep]], owner[rb[keep]]
+    del ra, rb, d, gap, keep
+    key = np.unique(np.minimum(ga, gb).astype(np.int64) * n + np.maximum(ga, gb))
+    pairs = np.column_stack([key // n, key % n])
+    d = pk.displacement(pairs[:, 0], pairs[:, 1])  # minimum image: the smallest gap
+    gap = np.sqrt((d * d).sum(axis=1)) - r[pairs[:, 0]] - r[pairs[:, 1]]
+    face = None
+    if faces:
+        face = np.zeros(key.size)
+        if tri is not None:
+            fp, fm = ridge_measure(tri, scale, point_row, owner, n)
+            fk = fp[:, 0] * n + fp[:, 1]
+            pos = np.searchsorted(fk, key)
+            face = fm[np.minimum(pos, fk.size - 1)]
+        else:
+            face = np.full(key.size, np.nan)
+    return pairs, gap, face

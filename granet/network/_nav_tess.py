@@ -1,0 +1,106 @@
+"""Triangulations behind the navigation map: point Delaunay and regular (power).
+
+The points of a tessellation are grain centres, their periodic images or
+surface samples; :func:`cross_edges` maps the edges back to grains. Far ghost corners are added so
+that qhull never sees a degenerate input (fewer than D+1 grains, collinear
+or coplanar centres) when qhull refuses the input; edges to ghosts are
+dropped. Otherwise the triangulation is exactly qhull's (so convex-hull edges
+are those of ``scipy.spatial.Voronoi``).
+"""
+
+import numpy as np
+from scipy.spatial import ConvexHull, Delaunay, QhullError
+
+from .._errors import InputError
+from ._nav_images import ghost_corners
+
+__all__ = ["delaunay_simplices", "regular_simplices", "simplex_edges", "cross_edges"]
+
+
+def _normalise(points):
+    """Shift to the centroid and scale to unit extent (qhull precision)."""
+    c = points.mean(axis=0)
+    s = float(np.abs(points - c).max()) or 1.0
+    return (points - c) / s, s
+
+
+def _qhull(build, p, ghost_options):
+    """``build(points, options)``; on a degenerate input retry with ghosts, then joggled."""
+    if p.shape[0] >= p.shape[1] + 2:
+        try:
+            return build(p, None)
+        except QhullError:
+            pass
+    q = np.vstack([p, ghost_corners(p, pad=10.0)])
+    try:
+        return build(q, ghost_options)
+    except QhullError:
+        try:
+            return build(q, "QJ")
+        except QhullError as exc:
+            raise InputError(f"triangulation failed: {exc}") from None
+
+
+def delaunay_simplices(points, full=False):
+    """Simplices (rows of point indices) of the Delaunay triangulation of ``points``.
+
+    Indices ``>= len(points)`` are ghost corners. With ``full=True`` return
+    ``(tri, scale)``: the scipy ``Delaunay`` object on the normalised points
+    and the length scale that maps them back.
+    """
+    p, scale = _normalise(points)
+    tri = _qhull(lambda q, opt: Delaunay(q, qhull_options=opt), p, "Qbb Qc Qz Q12")
+    return (tri, scale) if full else tri.simplices
+
+
+def regular_simplices(points, radii):
+    r"""Simplices of the regular (weighted Delaunay) triangulation, dual of the power diagram.
+
+    The points are lifted to :math:`(x, |x|^2 - r^2)`; the lower facets of
+    the convex hull of the lifted set are the regular triangulation. Grains
+    whose power cell is empty are vertices of no simplex.
+    """
+    p, scale = _normalise(points)
+    rr = np.asarray(radii, dtype=float) / scale
+
+    def build(q, opt):
+        w = np.zeros(q.shape[0])
+        w[: rr.size] = rr * rr  # ghosts have weight 0
+        return ConvexHull(np.column_stack([q, (q * q).sum(axis=1) - w]), qhull_options=opt)
+
+    hull = _qhull(build, p, "Qbb Qc")
+    # outward unit normals: lower facets point down along the lifted axis
+    return hull.simplices[hull.equations[:, -2] < -1e-12]
+
+
+def simplex_edges(simplices):
+    """(E, 2) vertex pairs of all edges of the simplices (with repeats)."""
+    k = simplices.shape[1]
+    a, b = np.triu_indices(k, 1)
+    return np.column_stack([simplices[:, a].ravel(), simplices[:, b].ravel()])
+
+
+def cross_edges(simplices, point_row, owner, n_grains):
+    """Edges of the triangulation that join points of different grains.
+
+    Parameters
+    ----------
+    simplices : ndarray, shape (T, D+1)
+        Point indices; indices ``>= len(point_row)`` are ghosts and dropped.
+    point_row : ndarray, shape (S,)
+        Row (grain or periodic image) of each point.
+    owner : ndarray, shape (M,)
+        Original grain of each row; rows ``< n_grains`` are the originals.
+
+    Returns
+    -------
+    ra, rb : ndarray
+        Rows of the two ends of each kept edge: different grains, at least one
+        end an original (so an image-image edge, seen elsewhere from the
+        original side, is not repeated).
+    """
+    e = simplex_edges(simplices)
+    e = e[(e < point_row.shape[0]).all(axis=1)]
+    ra, rb = point_row[e[:, 0]], point_row[e[:, 1]]
+    keep = (owner[ra] != owner[rb]) & ((ra < n_grains) | (rb < n_grains))
+    return ra[keep], rb[keep]

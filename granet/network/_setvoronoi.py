@@ -1,0 +1,215 @@
+r"""Set Voronoi (additively weighted Voronoi) of disks and spheres by surface sampling.
+
+The set Voronoi cell of grain i holds the points closer to its *surface*
+than to any other: :math:`|x-c_i| - r_i \le |x-c_j| - r_j`. Two facts make
+the sampled construction cheap and accurate:
+
+1. The diagram does not change when every radius is reduced by the same
+   amount :math:`\delta` (both sides of the inequality shift by
+   :math:`\delta`). We take :math:`\delta = \min_i r_i`, so the smallest
+   grains become points (represented exactly by their centre) and the other
+   surfaces shrink to radius :math:`\rho_i = r_i - \min r`. For equal radii
+   the construction *is* the Delaunay triangulation of the centres.
+2. On the shrunk surfaces, samples are spaced by ``resolution`` (an arc
+   length in 2D, the square root of the area per sample in 3D, in units of
+   the smallest radius); a grain with :math:`2\pi\rho_i` (2D) or
+   :math:`4\pi\rho_i^2` (3D) below one spacing (squared) is its centre alone,
+   an error of at most :math:`\rho_i` in distance. Two grains are neighbours
+   when an edge of the Delaunay triangulation of all samples joins samples
+   of the two grains (a Voronoi face of the samples separates them).
+"""
+
+import math
+
+import numpy as np
+
+__all__ = ["surface_samples", "ridge_measure", "surface_distance", "bisector_crossing"]
+
+_GOLDEN = math.pi * (3.0 - math.sqrt(5.0))
+
+
+def surface_distance(x, centre, radius):
+    r"""Distance from points ``x`` to the surface of a grain, :math:`|x - c| - r`."""
+    return np.linalg.norm(np.asarray(x, float) - np.asarray(centre, float), axis=-1) - radius
+
+
+def bisector_crossing(ci, ri, cj, rj, origin, direction, tol=1e-13):
+    r"""Exact point where a line crosses the set-Voronoi boundary of two grains.
+
+    Solves :math:`|x-c_i| - r_i = |x-c_j| - r_j` for
+    :math:`x = o + s\,u` by bisection on the segment of the line between the
+    feet of the two centres (where the difference changes sign).
+
+    Parameters
+    ----------
+    ci, cj : array_like, shape (D,)
+        Centres.
+    ri, rj : float
+        Radii.
+    origin, direction : array_like, shape (D,)
+        The line :math:`o + s\,u`.
+
+    Returns
+    -------
+    ndarray, shape (D,)
+
+    Examples
+    --------
+    >>> from granet.network._setvoronoi import bisector_crossing
+    >>> bisector_crossing([0, 0], 1.0, [2, 0], 0.5, [0, 1], [1, 0]).round(4).tolist()
+    [1.3594, 1.0]
+    """
+    ci, cj, o, u = (np.asarray(v, float) for v in (ci, cj, origin, direction))
+    u = u / np.linalg.norm(u)
+
+    def f(s):
+        x = o + s * u
+        return (np.linalg.norm(x - ci) - ri) - (np.linalg.norm(x - cj) - rj)
+
+    span = np.linalg.norm(ci - o) + np.linalg.norm(cj - o) + ri + rj + 1.0
+    a, b = -span, span
+    fa, fb = f(a), f(b)
+    while fa * fb > 0 and span < 1e12:  # widen until the sign changes
+        span *= 4.0
+        a, b = -span, span
+        fa, fb = f(a), f(b)
+    if fa * fb > 0:
+        raise ValueError("the line does not cross the bisector")
+    while b - a > tol * max(1.0, abs(a) + abs(b)):
+        m = 0.5 * (a + b)
+        fm = f(m)
+        if fa * fm <= 0:
+            b = m
+        else:
+            a, fa = m, fm
+    return o + 0.5 * (a + b) * u
+
+
+def _counts(rho, spacing, dim):
+    """Samples per grain: 1 (the centre) when the shrunk surface is below one spacing."""
+    if dim == 2:
+        m = np.ceil(2.0 * math.pi * rho / spacing)
+        return np.where(m <= 1, 1, np.maximum(m, 3)).astype(np.int64)
+    m = np.ceil(4.0 * math.pi * rho**2 / spacing**2)
+    return np.where(m <= 1, 1, np.maximum(m, 4)).astype(np.int64)
+
+
+def surface_samples(centres, rho, spacing, key, seed=0):
+    """Points on the spheres (circles) of radii ``rho`` about ``centres``.
+
+    Parameters
+    ----------
+    centres : ndarray, shape (M, D)
+    rho : ndarray, shape (M,)
+        Shrunk radii (>= 0).
+    spacing : float
+        Target distance between samples along the surface.
+    key : ndarray of int, shape (M,)
+        Grain identity of each row: rows with the same key (a grain and its
+        periodic images) get the same sample pattern.
+    seed : int
+        Seed of the random orientation of each grain's pattern.
+
+    Returns
+    -------
+    points : ndarray, shape (S, D)
+    row : ndarray, shape (S,)
+        The row of ``centres`` each sample belongs to.
+    """
+    dim = centres.shape[1]
+    m = _counts(rho, spacing, dim)
+    row = np.repeat(np.arange(m.size), m)
+    k = np.arange(row.size) - np.repeat(np.cumsum(m) - m, m)
+    mm = m[row].astype(float)
+    n_keys = int(key.max()) + 1 if key.size else 1
+    rng = np.random.default_rng(seed)
+    if dim == 2:
+        phase = rng.uniform(0.0, 2.0 * math.pi, n_keys)[key[row]]
+        t = phase + 2.0 * math.pi * k / mm
+        v = np.column_stack([np.cos(t), np.sin(t)])
+    else:
+        z = 1.0 - (2.0 * k + 1.0) / mm
+        s = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+        t = k * _GOLDEN
+        v = np.column_stack([s * np.cos(t), s * np.sin(t), z])
+        q = rng.normal(size=(n_keys, 4))
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        q = q[key[row]]
+        w, qv = q[:, :1], q[:, 1:]
+        c = np.cross(qv, v)
+        v = v + 2.0 * w * c + 2.0 * np.cross(qv, c)  # rotate by the unit quaternion
+    pts = centres[row] + rho[row, None] * v
+    single = m[row] == 1
+    pts[single] = centres[row[single]]
+    return pts, row
+
+
+def _circumcentres(p):
+    """Circumcentres of simplices given as (T, D+1, D) vertex coordinates."""
+    a = p[:, 1:] - p[:, :1]
+    rhs = 0.5 * (a * a).sum(axis=2)
+    return p[:, 0] + np.linalg.solve(a, rhs[..., None])[..., 0]
+
+
+def ridge_measure(tri, scale, point_row, owner, n_grains):
+    """Grain pairs and the total measure of the Voronoi ridges between their points.
+
+    For each Delaunay edge whose ends belong to different grains, the dual
+    Voronoi ridge (a segment in 2D, a polygon in 3D) is measured and summed
+    per grain pair: the face length (2D) or area (3D) of the pair. A pair seen
+    across a periodic boundary is found from both sides, so ridges with one
+    end in an image count one half. Ridges of convex-hull edges are unbounded
+    (measure inf).
+
+    Returns
+    -------
+    pairs : ndarray, shape (P, 2)
+        Sorted unique grain pairs ``i < j``.
+    face : ndarray, shape (P,)
+    """
+    m = point_row.shape[0]
+    grain = owner[point_row]
+    original = point_row < n_grains
+    simp, nbr = tri.simplices, tri.neighbors
+    cc = _circumcentres(tri.points[simp])
+    dim = tri.points.shape[1]
+    if dim == 2:
+        t = np.repeat(np.arange(simp.shape[0]), 3)
+        k = np.tile(np.arange(3), simp.shape[0])
+        a = simp[t, (k + 1) % 3]
+        b = simp[t, (k + 2) % 3]
+        nb = nbr[t, k]
+        sel = (nb > t) | (nb < 0)  # each edge once; nb < 0: convex-hull edge
+        t, a, b, nb = t[sel], a[sel], b[sel], nb[sel]
+        meas = np.full(t.size, np.inf)
+        ok = nb >= 0
+        meas[ok] = np.linalg.norm(cc[t[ok]] - cc[nb[ok]], axis=1) * scale
+    else:
+        la, lb = np.triu_indices(4, 1)
+        other = np.array([[x for x in range(4) if x not in (i, j)] for i, j in zip(la, lb)])
+        t = np.repeat(np.arange(simp.shape[0]), 6)
+        e = np.tile(np.arange(6), simp.shape[0])
+        a, b = simp[t, la[e]], simp[t, lb[e]]
+        lx, ly = other[e, 0], other[e, 1]
+        P = tri.points
+        n = P[b] - P[a]
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        det = np.einsum("ij,ij->i", np.cross(P[simp[t, lx]] - P[a], P[simp[t, ly]] - P[a]), n)
+        nb = np.where(det > 0, nbr[t, lx], nbr[t, ly])  # next tetrahedron counter-clockwise
+        mid = 0.5 * (P[a] + P[b])
+        ok = nb >= 0
+        area = np.full(t.size, np.inf)
+        area[ok] = 0.5 * np.einsum(
+            "ij,ij->i", np.cross(cc[t[ok]] - mid[ok], cc[nb[ok]] - mid[ok]), n[ok])
+        meas = area * scale**2
+    real = (a < m) & (b < m)
+    a, b, meas = a[real], b[real], meas[real]
+    ga, gb = grain[a], grain[b]
+    keep = (ga != gb) & (original[a] | original[b])
+    ga, gb, meas = ga[keep], gb[keep], meas[keep]
+    w = np.where(original[a[keep]] & original[b[keep]], 1.0, 0.5)
+    lo, hi = np.minimum(ga, gb), np.maximum(ga, gb)
+    n_g = int(n_grains)
+    key, inv = np.unique(lo.astype(np.int64) * n_g + hi, return_inverse=True)
+    face = np.bincount(inv, weights=w * meas, minlength=key.size)
+    return np.column_stack([key // n_g, key % n_g]), np.abs(face)
