@@ -61,3 +61,99 @@ def build_layers(n, c_ptr, c_idx, t_ptr, t_idx, seeds):
         cnt = _closure(order, cnt, start, layer, alpha, t_ptr, t_idx)
         bounds[alpha + 1] = cnt
     return layer, order[:cnt], bounds[: alpha + 1]
+
+
+@nb.njit(cache=True)
+def relabel_elements(comp, classified):
+    """Element ids 0…k-1 in order of first classification; -1 for unreached grains."""
+    n = comp.size
+    element = np.full(n, -1, np.int64)
+    lut = np.full(n, -1, np.int64)
+    nxt = 0
+    for g in classified:
+        c = comp[g]
+        if lut[c] == -1:
+            lut[c] = nxt
+            nxt += 1
+        element[g] = lut[c]
+    return element
+
+
+@nb.njit(cache=True)
+def element_edges(n_el, upper, lower):
+    """Unique (upper, lower) element pairs, grouped by upper element; O(E)."""
+    ptr = np.zeros(n_el + 1, np.int64)
+    for u in upper:
+        ptr[u + 1] += 1
+    for k in range(n_el):
+        ptr[k + 1] += ptr[k]
+    fill = ptr[:-1].copy()
+    targets = np.empty(upper.size, np.int64)
+    for e in range(upper.size):
+        targets[fill[upper[e]]] = lower[e]
+        fill[upper[e]] += 1
+    mark = np.full(n_el, -1, np.int64)
+    out = np.empty((upper.size, 2), np.int64)
+    m = 0
+    for u in range(n_el):
+        for k in range(ptr[u], ptr[u + 1]):
+            t = targets[k]
+            if mark[t] != u:
+                mark[t] = u
+                out[m, 0] = u
+                out[m, 1] = t
+                m += 1
+    return out[:m]
+
+
+@nb.njit(cache=True)
+def _find(parent, a):
+    root = a
+    while parent[root] != root:
+        root = parent[root]
+    while parent[a] != root:  # path compression
+        nxt = parent[a]
+        parent[a] = root
+        a = nxt
+    return root
+
+
+@nb.njit(cache=True)
+def build_elements(n, layer, classified, src, dst):
+    """Elements (union-find over intra-layer transmissions) and the element network.
+
+    Returns (element per grain, -1 if unreached; (k, 2) unique element edges
+    upper → lower between consecutive layers).
+    """
+    parent = np.arange(n)
+    for e in range(src.size):
+        a, b = src[e], dst[e]
+        if layer[a] >= 0 and layer[a] == layer[b]:
+            ra, rb = _find(parent, a), _find(parent, b)
+            if ra != rb:
+                if ra < rb:
+                    parent[rb] = ra
+                else:
+                    parent[ra] = rb
+    element = np.full(n, -1, np.int64)
+    lut = np.full(n, -1, np.int64)
+    nxt = 0
+    for g in classified:
+        c = _find(parent, g)
+        if lut[c] == -1:
+            lut[c] = nxt
+            nxt += 1
+        element[g] = lut[c]
+    m = 0
+    for e in range(src.size):
+        if layer[src[e]] >= 0 and layer[dst[e]] == layer[src[e]] + 1:
+            m += 1
+    upper = np.empty(m, np.int64)
+    lower = np.empty(m, np.int64)
+    m = 0
+    for e in range(src.size):
+        if layer[src[e]] >= 0 and layer[dst[e]] == layer[src[e]] + 1:
+            upper[m] = element[src[e]]
+            lower[m] = element[dst[e]]
+            m += 1
+    return element, element_edges(nxt, upper, lower)

@@ -2,13 +2,13 @@
 
 import numpy as np
 import pandas as pd
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.sparse.csgraph import dijkstra
 
 from .._errors import InputError, LayeringError
+from .._sorting import unique
 from .._validate import as_index_array, readonly
 from ..packing import top_surface
-from ._kernel import build_layers
+from ._kernel import build_elements, build_layers
 
 __all__ = ["Layering", "layers", "shells", "load_set"]
 
@@ -49,7 +49,7 @@ def load_set(T, spec=None):
         if a.shape != (n,):
             raise InputError(f"a load-set mask must have shape ({n},), got {a.shape}")
         return np.flatnonzero(a)
-    idx = np.unique(as_index_array(a, "load_set", n=n).ravel())
+    idx = unique(as_index_array(a, "load_set", n=n))
     if idx.size == 0:
         raise InputError("the load set is empty")
     return idx
@@ -63,7 +63,8 @@ class Layering:
     layer : ndarray (N,)
         Layer index α of each grain; -1 for grains not reached from S.
     element : ndarray (N,)
-        Element id (0 … n_elements-1, ordered by layer); -1 for unreached grains.
+        Element id (0 … n_elements-1, in the order the layering reached them,
+        so ordered by layer); -1 for unreached grains.
     element_layer : ndarray (n_elements,)
         Layer of each element.
     element_size : ndarray (n_elements,)
@@ -263,44 +264,14 @@ def layers(C, T, load_set=None, check=True):
         raise InputError(f"C is on {C.n_grains} grains, the transmission on {n}")
     seeds = load_set_indices = globals()["load_set"](T, load_set)
     cm = C.matrix
-    src, dst = np.asarray(T.senders), np.asarray(T.supporters)
-    tt = sp.csr_matrix((np.ones(src.size, np.int8), (dst, src)), shape=(n, n))
-    layer, _, _ = build_layers(n, cm.indptr.astype(np.int64), cm.indices.astype(np.int64),
-                               tt.indptr.astype(np.int64), tt.indices.astype(np.int64),
-                               np.asarray(seeds, np.int64))
-    ls, ld = layer[src], layer[dst]
+    src, dst = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64)
+    t_ptr, t_idx = T.receive_csr()
+    layer, classified, _ = build_layers(n, np.asarray(cm.indptr, np.int64), np.asarray(cm.indices, np.int64),
+                                        t_ptr, t_idx, np.asarray(seeds, np.int64))
     if check:
-        _check_theorem(T, layer, ls, ld)
-    intra = (ls >= 0) & (ls == ld)
-    g = sp.csr_matrix((np.ones(int(intra.sum()), np.int8), (src[intra], dst[intra])), shape=(n, n))
-    _, comp = connected_components(g, directed=False)
-    element = _relabel(comp, layer)
-    inter = (ls >= 0) & (ld == ls + 1)
-    ee = np.column_stack([element[src[inter]], element[dst[inter]]])
-    if ee.size:
-        key = np.unique(ee[:, 0] * np.int64(max(element.max() + 1, 1)) + ee[:, 1])
-        m = max(int(element.max()) + 1, 1)
-        ee = np.column_stack([key // m, key % m])
-    else:
-        ee = ee.reshape(0, 2).astype(np.int64)
+        _check_theorem(T, layer, layer[src], layer[dst])
+    element, ee = build_elements(n, layer, classified, src, dst)
     return Layering(T, layer, element, ee, load_set_indices)
-
-
-def _relabel(comp, layer):
-    """Element ids 0…k-1 ordered by (layer, smallest grain); -1 for unreached grains."""
-    reached = np.flatnonzero(layer >= 0)
-    element = np.full(layer.size, -1, np.int64)
-    if reached.size == 0:
-        return element
-    order = reached[np.lexsort((reached, layer[reached]))]
-    _, first = np.unique(comp[order], return_index=True)
-    ranks = np.empty(first.size, np.int64)
-    ranks[np.argsort(first)] = np.arange(first.size)
-    labels = np.unique(comp[order])
-    lut = np.full(comp.max() + 1, -1, np.int64)
-    lut[labels] = ranks
-    element[reached] = lut[comp[reached]]
-    return element
 
 
 def _check_theorem(T, layer, ls, ld):
@@ -339,7 +310,7 @@ def shells(C, seeds):
     >>> gn.shells(C, [0]).tolist()
     [0, 1, 2, 3]
     """
-    s = np.unique(as_index_array(seeds, "seeds", n=C.n_grains).ravel())
+    s = unique(as_index_array(seeds, "seeds", n=C.n_grains))
     if s.size == 0:
         raise InputError("shells need at least one seed grain")
     d = dijkstra(C.matrix, directed=False, indices=s, unweighted=True, min_only=True)

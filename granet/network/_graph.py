@@ -4,6 +4,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import InputError
+from .._sorting import unique_first
 from .._validate import as_index_array, readonly
 
 __all__ = ["GrainGraph", "Contacts", "Neighbours"]
@@ -23,7 +24,7 @@ def _canonical_pairs(pairs, n, name):
     lo = np.minimum(p[:, 0], p[:, 1])
     hi = np.maximum(p[:, 0], p[:, 1])
     key = lo * np.int64(n) + hi
-    key_u, first = np.unique(key, return_index=True)
+    _, first = unique_first(key)
     return np.column_stack([lo[first], hi[first]]), first, p[first, 0] != lo[first]
 
 

@@ -3,6 +3,7 @@
 import numpy as np
 
 from .._errors import InputError
+from .._sorting import present
 
 __all__ = ["top_surface"]
 
@@ -46,7 +47,7 @@ def top_surface(pk, resolution=0.5):
     if pk.n == 0:
         return np.zeros(0, dtype=np.int64)
     grains, _, _ = surface_hits(pk, resolution)
-    exposed = np.unique(grains)
+    exposed = present(pk.n, grains)
     # a grain narrower than the ray grid may fall between rays: it is exposed
     # when nothing lies above it within its own column.
     x, r = pk.centres, pk.radii

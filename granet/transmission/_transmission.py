@@ -342,6 +342,15 @@ class Transmission:
             self._levels, self._topo = readonly(lev), readonly(order)
         return self._levels
 
+    def receive_csr(self):
+        """CSR of Qᵀ's pattern: ``(ptr, senders)``, row *i* lists the grains *j → i*."""
+        if getattr(self, "_recv", None) is None:
+            from ..weights._plan import plan_for
+
+            p = plan_for(self)
+            self._recv = (p.in_ptr, p.in_src)
+        return self._recv
+
     @property
     def topological_order(self):
         """(N,) grains in a topological order: each after every grain it carries."""

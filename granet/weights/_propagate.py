@@ -80,7 +80,11 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     floor = np.zeros(n)
     floor[p.floor_idx] = w[p.floor_idx]
     unsupported = np.zeros(n)
-    sinks = p.sink_idx if stuck is None else np.union1d(p.sink_idx, np.flatnonzero(stuck))
+    if stuck is None:
+        sinks = p.sink_idx
+    else:
+        stuck[p.sink_idx] = True
+        sinks = np.flatnonzero(stuck)
     unsupported[sinks] = w[sinks]
     res = Propagation(weights=w, w0=np.asarray(base, float), load=load,
                       floor=floor, unsupported=unsupported, transmission=realised, method=method)

@@ -1,0 +1,41 @@
+"""Sort-based set operations on large integer arrays (private).
+
+numpy ≥ 2.3 answers ``np.unique`` on large integer arrays through a hash
+table that is an order of magnitude slower than sorting here (4 s against
+0.1 s for 3·10⁶ keys), so granet's hot paths use these instead.
+"""
+
+import numpy as np
+
+__all__ = ["unique", "unique_first", "present"]
+
+
+def unique(a):
+    """Sorted unique values of an integer array."""
+    a = np.asarray(a).ravel()
+    if a.size == 0:
+        return a.copy()
+    s = np.sort(a)
+    keep = np.empty(s.size, dtype=bool)
+    keep[0] = True
+    np.not_equal(s[1:], s[:-1], out=keep[1:])
+    return s[keep]
+
+
+def unique_first(a):
+    """Sorted unique values and the smallest index at which each occurs."""
+    a = np.asarray(a).ravel()
+    if a.size == 0:
+        return a.copy(), np.zeros(0, np.int64)
+    order = np.argsort(a)
+    s = a[order]
+    head = np.empty(s.size, dtype=bool)
+    head[0] = True
+    np.not_equal(s[1:], s[:-1], out=head[1:])
+    starts = np.flatnonzero(head)
+    return s[head], np.minimum.reduceat(order, starts)
+
+
+def present(n, idx):
+    """Sorted unique grain indices in [0, n) listed in ``idx`` (via a bitmap)."""
+    return np.flatnonzero(np.bincount(np.asarray(idx, np.int64).ravel(), minlength=n))
