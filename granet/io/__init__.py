@@ -1,1 +1,236 @@
-"""(stage under construction)"""
+"""Import and export: measured and simulated packings in, results out.
+
+Everything read goes through one **normal form**, two pandas DataFrames:
+
+Grains table (one row per grain)
+    ``id`` (int, external id), ``x``, ``y`` [, ``z``] (centre; the last axis
+    is vertical, up is +), ``r`` (radius, > 0); optional ``mass`` (proper
+    weight is ``mass * gravity``), ``on_floor`` (bool), ``edge`` (wall flag
+    of photoelastic data); any other column is kept (e.g. ``type``).
+Contacts table (one row per contact)
+    ``i``, ``j`` (external grain ids); optional ``fn`` (normal force,
+    compressive > 0), ``ft`` (tangential force; 2D: component along
+    :math:`t = (-n_y, n_x)`), ``nx ny`` [``nz``] (unit normal from i to
+    j), ``fx fy`` [``fz``] (force exerted **by i on j**), ``bx by``
+    [``bz``] (branch vector from centre i to centre j, possibly to an image),
+    ``cx cy`` [``cz``] (contact point), ``wall`` (name of the wall for a
+    grain-wall contact, whose ``j`` is -1; ``""`` for grain-grain).
+
+Units are the file's: granet converts nothing (pixels stay pixels). Tables
+read from files carry ``attrs["source"]`` (and ``attrs["line_offset"]``,
+so errors found later still name the file line of a row); readers put what
+they noticed in ``attrs["report"]``.
+
+Readers: :func:`read_grains`, :func:`read_contacts` (CSV/TSV/whitespace,
+Parquet, LAMMPS/LIGGGHTS dumps, PeGS tables, RigidLibrary DEM lists,
+GraphML); :func:`frames` lists the timesteps/frames of a file. Converters:
+:func:`from_tables` (to :class:`granet.Packing`, :class:`granet.Contacts`
+and per-contact forces), :func:`to_tables`. Writers (all atomic):
+:func:`write_table`, :func:`write_grains`, :func:`write_contacts`,
+:func:`write_graphml`; tables: :func:`grain_results`,
+:func:`contact_results`.
+
+Malformed input raises :class:`granet.FormatError` naming the file, the line
+and the problem.
+
+Examples
+--------
+>>> import granet as gn, pandas as pd
+>>> grains = pd.DataFrame({"id": [1, 2, 3], "x": [0.0, 2.0, 1.0],
+...                        "y": [1.0, 1.0, 1.0 + 3 ** 0.5], "r": 1.0})
+>>> contacts = pd.DataFrame({"i": [3, 3], "j": [1, 2], "fn": [1.0, 1.0]})
+>>> pk, K, forces = gn.io.from_tables(grains, contacts)
+>>> T = gn.transmission(pk, K, rule="measured", forces=forces)
+>>> gn.propagate(T).floor.round(4).tolist()
+[4.7124, 4.7124, 0.0]
+"""
+
+from pathlib import Path
+
+from .._errors import FormatError, InputError
+from ._csv import CONTACT_ALIASES, GRAIN_ALIASES, read_contacts_csv, read_grains_csv
+from ._dem import read_rigidlibrary_contacts, read_rigidlibrary_grains
+from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
+                       write_graphml)
+from ._lammps import read_dump_contacts, read_dump_grains, snapshots
+from ._pegs import EDGE_WALLS, pegs_frames, read_pegs_contacts, read_pegs_grains
+from ._tables import FLOOR_WALLS, from_tables, to_tables
+from ._write import contact_results, grain_results, write_contacts, write_grains, write_table
+
+__all__ = [
+    "read_grains", "read_contacts", "frames", "from_tables", "to_tables",
+    "read_graphml", "write_graphml", "write_table", "write_grains", "write_contacts",
+    "grain_results", "contact_results",
+    "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
+]
+
+#: Formats understood by :func:`read_grains` / :func:`read_contacts`.
+FORMATS = ("csv", "parquet", "lammps", "liggghts", "pegs", "rigidlibrary", "graphml")
+
+
+def _detect(path, kind):
+    p = Path(path)
+    if not p.is_file():
+        raise FormatError(f"{str(p)!r}: no such file")
+    ext = p.suffix.lower()
+    name = p.name.lower()
+    if ext in (".graphml", ".xml"):
+        return "graphml"
+    if ext in (".parquet", ".pq"):
+        return "csv"
+    with open(p, "rb") as fh:
+        head = fh.read(64)
+    if head.lstrip().startswith(b"ITEM: TIMESTEP"):
+        return "lammps"
+    if head.lstrip().startswith(b"<?xml") or head.lstrip().startswith(b"<graphml"):
+        return "graphml"
+    if name.startswith("posvel") or name.startswith("contact") and ext == ".dat":
+        return "rigidlibrary"
+    if "particle_positions" in name or "adjacency" in name:
+        return "pegs"
+    return "csv"
+
+
+def read_grains(path, format="auto", **options):
+    """Read a grains table (normal form) from a file.
+
+    Parameters
+    ----------
+    path : path
+    format : str, default "auto"
+        ``"csv"`` (also TSV, whitespace, ``.parquet``), ``"lammps"`` (dump
+        custom), ``"pegs"``, ``"rigidlibrary"``, ``"graphml"``; ``"auto"``
+        decides from the extension, the first bytes and the file name.
+    **options
+        Per format:
+
+        - csv: ``columns`` (``{normal name: file column name or 0-based
+          position}``; default: header aliases :data:`GRAIN_ALIASES`, or for
+          headerless files ``id x y r`` / ``id x y z r``), ``delimiter``
+          (default sniffed: ``,``, tab, ``;`` or whitespace), ``header``
+          (``"auto"``, True, False), ``id_base`` (ids of a file without an id
+          column: row number + ``id_base``, default 0).
+        - lammps: ``timestep`` (default the last; ``"first"`` or a number),
+          ``dim`` (default: 2 when z is constant), ``columns`` (e.g.
+          ``{"r": "c_rad"}``). Scaled (``xs``) and tilted boxes are
+          converted; periodic horizontal bounds go to ``attrs["periods"]``.
+        - pegs: ``frame`` (default the last, ``"all"`` keeps every frame).
+        - rigidlibrary: ``radii`` (default ``posinit.dat`` beside it),
+          ``parameters``.
+        - graphml: ``max_bytes``.
+
+    Returns
+    -------
+    DataFrame
+        Normal-form grains table (see :mod:`granet.io`).
+
+    Raises
+    ------
+    FormatError
+        Naming the file, line and problem (wrong column count, non-numeric
+        field, duplicated id, NaN coordinate, truncated file …).
+
+    Examples
+    --------
+    >>> import granet as gn, tempfile, os
+    >>> path = os.path.join(tempfile.mkdtemp(), "grains.csv")
+    >>> _ = open(path, "w").write("id,x,y,radius\\n7,0,1,1\\n8,2,1,1\\n")
+    >>> gn.io.read_grains(path)
+       id    x    y    r
+    0   7  0.0  1.0  1.0
+    1   8  2.0  1.0  1.0
+    """
+    fmt = _detect(path, "grains") if format == "auto" else format
+    if fmt in ("csv", "parquet", "tsv"):
+        return read_grains_csv(path, **options)
+    if fmt in ("lammps", "liggghts"):
+        return read_dump_grains(path, **options)
+    if fmt == "pegs":
+        return read_pegs_grains(path, **options)
+    if fmt == "rigidlibrary":
+        return read_rigidlibrary_grains(path, **options)
+    if fmt == "graphml":
+        return read_graphml_grains(path, **options)
+    raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
+
+
+def read_contacts(path, format="auto", columns=None, **options):
+    """Read a contacts table (normal form) from a file.
+
+    Parameters
+    ----------
+    path : path
+    format : str, default "auto"
+        As in :func:`read_grains`, plus ``"liggghts"`` (``compute
+        pair/gran/local`` output in a ``dump local``).
+    columns : dict, optional
+        ``{normal-form name: file column}`` where the format leaves meanings
+        to the user (csv; LAMMPS dump local, e.g. ``{"i": "c_pl[1]", "j":
+        "c_pl[2]", "fx": "c_pf[2]", "fy": "c_pf[3]", "fz": "c_pf[4]"}``).
+    **options
+        Per format:
+
+        - csv: ``delimiter``, ``header`` (as in :func:`read_grains`);
+          headerless defaults ``i j`` / ``i j fn`` / ``i j fn ft``.
+        - lammps: ``timestep``; ``force_on`` (``"i"``: the dumped force
+          acts on the first atom, LAMMPS' ``pair/local`` convention; the
+          table gets the force exerted *by i on j*, i.e. its negative);
+          ``dim``. Without ``columns`` the documented pattern
+          ``compute A all property/local patom1 patom2`` +
+          ``compute B all pair/local dist fx fy fz`` (or ``fx fy fz``),
+          dumped as ``c_A[1] c_A[2] c_B[1] …``, is recognised. For granular
+          pair styles ``fx fy fz`` are the normal force only. Ids printed as
+          floats with an exponent (``1.23457e+06``, LAMMPS' default ``%g``)
+          are refused with the ``dump_modify`` fix.
+        - liggghts: ``keywords`` (the pair/gran/local keywords used; default
+          the LIGGGHTS default set). Columns follow LIGGGHTS' fixed order
+          (pos, vel, id, force, force_normal, force_tangential, torque,
+          history, contactArea, …) whatever order the command lists; the
+          history width is inferred; ``force`` is taken as acting on
+          particle 1 (``force_on="i"``).
+        - pegs: ``frame``, ``merge`` (``"mean"``/``"first"``), ``negative``
+          (``"keep"``/``"zero"``/``"drop"``/``"error"``), ``walls``,
+          ``grains`` (see :func:`granet.io._pegs.read_pegs_contacts`).
+        - rigidlibrary: none.
+        - graphml: ``max_bytes``.
+
+    Returns
+    -------
+    DataFrame
+        Normal-form contacts table (see :mod:`granet.io`).
+    """
+    fmt = _detect(path, "contacts") if format == "auto" else format
+    if fmt in ("csv", "parquet", "tsv"):
+        return read_contacts_csv(path, columns=columns, **options)
+    if fmt == "lammps":
+        return read_dump_contacts(path, columns=columns, **options)
+    if fmt == "liggghts":
+        return read_dump_contacts(path, columns=columns, liggghts=True, **options)
+    if columns is not None:
+        raise InputError(f"format {fmt!r} has fixed columns; columns= is not used")
+    if fmt == "pegs":
+        return read_pegs_contacts(path, **options)
+    if fmt == "rigidlibrary":
+        return read_rigidlibrary_contacts(path, **options)
+    if fmt == "graphml":
+        return read_graphml_contacts(path, **options)
+    raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
+
+
+def frames(path, format="auto"):
+    """The timesteps (LAMMPS/LIGGGHTS) or frame labels (PeGS) stored in a file, in order.
+
+    Examples
+    --------
+    >>> import granet as gn, tempfile, os
+    >>> path = os.path.join(tempfile.mkdtemp(), "adj.csv")
+    >>> _ = open(path, "w").write("1,1,2,0,1\\n2,1,2,0,2\\n")
+    >>> gn.io.frames(path, format="pegs")
+    [1, 2]
+    """
+    fmt = _detect(path, "any") if format == "auto" else format
+    if fmt in ("lammps", "liggghts"):
+        return [s.timestep for s in snapshots(path)]
+    if fmt == "pegs":
+        return pegs_frames(path)
+    raise InputError(f"format {fmt!r} has a single frame per file")

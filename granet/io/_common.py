@@ -1,0 +1,203 @@
+"""Shared pieces of the readers and writers: errors with file and line, delimited text, atomic files."""
+
+import contextlib
+import os
+import re
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .._errors import FormatError, InputError
+
+__all__ = ["fail", "line_of", "read_delimited", "to_numeric", "atomic_path", "where"]
+
+
+def where(source, line=None, row=None):
+    """Human-readable location: ``'file.csv' line 12`` / ``contacts row 3``."""
+    if source is None:
+        return "" if row is None else f"row {row}"
+    out = f"{str(source)!r}"
+    if line is not None:
+        out += f" line {int(line)}"
+    elif row is not None:
+        out += f" row {row}"
+    return out
+
+
+def fail(message, source=None, line=None, row=None):
+    """Raise :class:`FormatError` (a file is known) or :class:`InputError` (a table was given)."""
+    loc = where(source, line, row)
+    text = f"{loc}: {message}" if loc else message
+    if source is not None:
+        raise FormatError(text)
+    raise InputError(text)
+
+
+def line_of(df, label):
+    """File line of the row with index ``label`` (None when the table does not come from a file)."""
+    off = df.attrs.get("line_offset")
+    if off is None:
+        return None
+    try:
+        return int(off) + int(label)
+    except (TypeError, ValueError):
+        return None
+
+
+def _lead_lines(path, comment):
+    """Number of leading blank/comment lines and the first content line (text)."""
+    skip = 0
+    with open(path, "r", errors="replace") as fh:
+        for raw in fh:
+            s = raw.strip()
+            if s == "" or (comment and s.startswith(comment)):
+                skip += 1
+                continue
+            return skip, s
+    return skip, None
+
+
+def _is_number(tok):
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
+
+
+def sniff(path, delimiter=None, header="auto", comment="#"):
+    """Delimiter (or ``r"\\s+"``), whether the first content line is a header, lines to skip."""
+    skip, first = _lead_lines(path, comment)
+    if first is None:
+        raise FormatError(f"{str(path)!r}: the file is empty")
+    if delimiter is None:
+        for d in (",", "\t", ";"):
+            if d in first:
+                delimiter = d
+                break
+        else:
+            delimiter = r"\s+"
+    toks = first.split() if delimiter == r"\s+" else [t.strip() for t in first.split(delimiter)]
+    if header == "auto":
+        header = not all(_is_number(t) for t in toks if t != "")
+    return delimiter, bool(header), skip, len(toks)
+
+
+def read_delimited(path, delimiter=None, header="auto", comment="#", names=None):
+    """Read a delimited text table with pandas' C parser; errors name the file and line.
+
+    Returns
+    -------
+    df : DataFrame
+        Columns are the header names (stripped) or ``0 … k-1``; blank lines
+        are dropped; ``df.attrs`` holds ``source`` and ``line_offset`` such
+        that the file line of the row labelled ``k`` is ``line_offset + k``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FormatError(f"{str(path)!r}: no such file")
+    delim, has_header, skip, ntok = sniff(path, delimiter, header, comment)
+    kw = dict(sep=delim, skiprows=skip, skip_blank_lines=False, engine="c", low_memory=False)
+    if delim != r"\s+":
+        kw["skipinitialspace"] = True
+    if has_header:
+        kw["header"] = 0
+    else:
+        kw["header"] = None
+    if names is not None:
+        kw["names"] = names
+        kw["header"] = 0 if has_header else None
+    try:
+        df = pd.read_csv(path, **kw)
+    except pd.errors.ParserError as exc:
+        msg = str(exc)
+        m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", msg)
+        if m:
+            exp, line, saw = int(m.group(1)), int(m.group(2)), int(m.group(3))
+            raise FormatError(f"{str(path)!r} line {line}: expected {exp} fields, found {saw} "
+                              "(wrong column count)") from None
+        raise FormatError(f"{str(path)!r}: cannot parse the table ({msg})") from None
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise FormatError(f"{str(path)!r}: cannot parse the table ({exc})") from None
+    if has_header and names is None:
+        df.columns = [str(c).strip() for c in df.columns]
+        dup = pd.Index(df.columns)[pd.Index(df.columns).duplicated()]
+        if len(dup):
+            raise FormatError(f"{str(path)!r} line {skip + 1}: column {dup[0]!r} appears twice in the header")
+    if delim == r"\s+" and df.shape[1] and df.iloc[:, -1].isna().all() and df.shape[1] > ntok:
+        df = df.iloc[:, :-1]  # trailing blank at the end of each line
+    blank = df.isna().all(axis=1).to_numpy()
+    if blank.any():
+        df = df[~blank]
+    df.attrs["source"] = str(path)
+    df.attrs["line_offset"] = skip + (2 if has_header else 1)
+    return df
+
+
+def to_numeric(df, col, what, integer=False, source=None, required=True):
+    """Column ``col`` of ``df`` as a float64 (or int64) array; names the first bad row's line.
+
+    Missing values (a truncated line, an empty field) and non-numeric text
+    raise :class:`FormatError` (file known) or :class:`InputError`.
+    """
+    s = df[col]
+    if source is None:
+        source = df.attrs.get("source")
+    if s.dtype.kind in "biuf":
+        v = s.to_numpy()
+    else:
+        v = pd.to_numeric(s, errors="coerce").to_numpy()
+        bad = np.isnan(v) & s.notna().to_numpy()
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            lab = df.index[k]
+            fail(f"{what} ({col!r}) is not a number: {s.iloc[k]!r}", source, line_of(df, lab), lab)
+    if v.dtype.kind == "b":
+        v = v.astype(np.int64)
+    if v.dtype.kind == "f":
+        nan = np.isnan(v)
+        if nan.any() and required:
+            k = int(np.flatnonzero(nan)[0])
+            lab = df.index[k]
+            fail(f"{what} ({col!r}) is missing or NaN (truncated line?)", source, line_of(df, lab), lab)
+    if integer:
+        if v.dtype.kind == "f":
+            fin = np.isfinite(v)
+            frac = fin & (v != np.round(v))
+            if frac.any():
+                k = int(np.flatnonzero(frac)[0])
+                lab = df.index[k]
+                fail(f"{what} ({col!r}) must be an integer, got {v[k]!r}", source, line_of(df, lab), lab)
+            if np.any(np.abs(v[fin]) >= 2.0 ** 53):
+                k = int(np.flatnonzero(fin & (np.abs(v) >= 2.0 ** 53))[0])
+                fail(f"{what} ({col!r}) is too large to be an exact id: {v[k]!r}", source,
+                     line_of(df, df.index[k]), df.index[k])
+            v = v.astype(np.int64)
+        else:
+            v = v.astype(np.int64, copy=False)
+    else:
+        v = v.astype(np.float64, copy=False)
+    return v
+
+
+@contextlib.contextmanager
+def atomic_path(path):
+    """Yield a temporary path in the target's folder; on success it replaces ``path`` atomically.
+
+    On any error the temporary file is removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"cannot write {str(path)!r}: folder {str(folder)!r} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise

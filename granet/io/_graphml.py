@@ -1,0 +1,184 @@
+"""GraphML through networkx, parsed safely (defusedxml: no DTD, no entities) and size-bounded."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .._errors import FormatError, InputError
+from ._common import atomic_path
+from ._tables import check_contacts, check_grains
+
+__all__ = ["read_graphml", "write_graphml", "graphml_tables", "MAX_GRAPHML_BYTES"]
+
+#: Largest GraphML file read by default (bytes); pass ``max_bytes=`` to change it.
+MAX_GRAPHML_BYTES = 512 * 2**20
+
+
+def read_graphml(path, max_bytes=MAX_GRAPHML_BYTES):
+    """A networkx graph from a GraphML file, parsed without DTDs or entity expansion.
+
+    Parameters
+    ----------
+    path : path
+    max_bytes : int, default 512 MiB
+        Files larger than this are refused before parsing.
+
+    Returns
+    -------
+    networkx.Graph or networkx.DiGraph
+        Node ids are ints when every id is an integer, else strings.
+
+    Raises
+    ------
+    FormatError
+        The file is too large, not well-formed XML, declares a DTD or entities
+        (e.g. an entity-expansion "billion laughs" bomb), or is not GraphML.
+    """
+    import defusedxml.ElementTree as DET
+    from defusedxml import DefusedXmlException
+    from networkx.readwrite.graphml import GraphMLReader
+
+    path = Path(path)
+    if not path.is_file():
+        raise FormatError(f"{str(path)!r}: no such file")
+    size = path.stat().st_size
+    if size > max_bytes:
+        raise FormatError(f"{str(path)!r}: {size} bytes is more than max_bytes={max_bytes}; "
+                          "raise max_bytes to read it")
+    try:
+        tree = DET.parse(str(path), forbid_dtd=True, forbid_entities=True, forbid_external=True)
+    except DefusedXmlException as exc:
+        raise FormatError(f"{str(path)!r}: refused unsafe XML ({type(exc).__name__}: DTDs and entity "
+                          "declarations are not allowed in GraphML read by granet)") from None
+    except DET.ParseError as exc:
+        line = getattr(exc, "position", (None,))[0]
+        raise FormatError(f"{str(path)!r} line {line}: not well-formed XML ({exc})") from None
+    reader = GraphMLReader(node_type=str)
+    reader.xml = tree
+    graphs = tree.getroot().findall(f"{{{reader.NS_GRAPHML}}}graph")
+    if not graphs:
+        raise FormatError(f"{str(path)!r}: no <graph> element in the GraphML namespace "
+                          f"({reader.NS_GRAPHML}); is it GraphML?")
+    try:
+        keys, defaults = reader.find_graphml_keys(tree)
+        g = reader.make_graph(graphs[0], keys, defaults)
+    except Exception as exc:  # networkx raises NetworkXError, KeyError, ValueError ...
+        raise FormatError(f"{str(path)!r}: invalid GraphML ({type(exc).__name__}: {exc})") from None
+    nodes = list(g.nodes)
+    try:
+        as_int = [int(v) for v in nodes]
+        if all(str(a) == v for a, v in zip(as_int, nodes)):
+            import networkx as nx
+
+            g = nx.relabel_nodes(g, dict(zip(nodes, as_int)), copy=True)
+    except ValueError:
+        pass
+    return g
+
+
+def _ordered(df, lead, order):
+    rest = [c for c in order if c in df.columns]
+    rest += [c for c in df.columns if c not in rest and c not in lead]
+    return df[lead + rest]
+
+
+def graphml_tables(g, source=None):
+    """Normal-form grains and contacts tables from a graph written by :func:`write_graphml`."""
+    nodes = list(g.nodes)
+    gr = pd.DataFrame([g.nodes[v] for v in nodes], index=pd.RangeIndex(len(nodes)))
+    gr.insert(0, "id", nodes)
+    gr = _ordered(gr, ["id"], str(g.graph.get("granet_grain_columns", "")).split())
+    edges = list(g.edges(data=True))
+    ct = pd.DataFrame([d for _, _, d in edges], index=pd.RangeIndex(len(edges)))
+    ct.insert(0, "i", [u for u, _, _ in edges])
+    ct.insert(1, "j", [v for _, v, _ in edges])
+    ct = _ordered(ct, ["i", "j"], str(g.graph.get("granet_contact_columns", "")).split())
+    gr.attrs = {"source": source}
+    ct.attrs = {"source": source}
+    if g.graph.get("periods"):
+        gr.attrs["periods"] = [float(v) for v in str(g.graph["periods"]).split()]
+    return gr, ct
+
+
+def _py(v):
+    if isinstance(v, (np.bool_, bool)):
+        return bool(v)
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (np.floating, float)):
+        return float(v)
+    return v if isinstance(v, (int, str)) else str(v)
+
+
+def write_graphml(path, grains, contacts=None, directed=False):
+    """Write a network with node and edge attributes to GraphML, atomically.
+
+    Parameters
+    ----------
+    path : path
+    grains : DataFrame or Packing
+        Normal-form grains table (node ``id`` = the ``id`` column; other
+        columns become node attributes), or a Packing (converted with
+        :func:`granet.io.to_tables`).
+    contacts : DataFrame or GrainGraph, optional
+        Contacts table (``i``, ``j`` external ids; other columns become edge
+        attributes), or a Contacts/Neighbours graph on ``grains``.
+    directed : bool
+        Write a directed graph (e.g. transmission edges ``i → j``).
+
+    Examples
+    --------
+    >>> import granet as gn, tempfile, os
+    >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0]], 1.0)
+    >>> path = os.path.join(tempfile.mkdtemp(), "k.graphml")
+    >>> gn.io.write_graphml(path, pk, gn.contacts(pk))
+    >>> gn.io.read_contacts(path)[["i", "j"]].values.tolist()
+    [[0, 1]]
+    """
+    import networkx as nx
+
+    from ._tables import to_tables
+
+    if not isinstance(grains, pd.DataFrame):
+        grains, ct = to_tables(grains, contacts if contacts is not None and not isinstance(contacts, pd.DataFrame) else None)
+        if contacts is not None and not isinstance(contacts, pd.DataFrame):
+            contacts = ct
+    if "id" not in grains.columns:
+        raise InputError("grains must have an 'id' column")
+    g = nx.DiGraph() if directed else nx.Graph()
+    if grains.attrs.get("periods"):
+        g.graph["periods"] = " ".join(repr(float(v)) for v in grains.attrs["periods"])
+    cols = [c for c in grains.columns if c != "id"]
+    g.graph["granet_grain_columns"] = " ".join(map(str, cols))
+    recs = grains[cols].to_dict("records")
+    for nid, rec in zip(grains["id"].tolist(), recs):
+        g.add_node(_py(nid), **{str(k): _py(v) for k, v in rec.items() if not _missing(v)})
+    if contacts is not None:
+        for c in ("i", "j"):
+            if c not in contacts.columns:
+                raise InputError(f"contacts must have columns 'i' and 'j' (missing {c!r})")
+        ecols = [c for c in contacts.columns if c not in ("i", "j")]
+        g.graph["granet_contact_columns"] = " ".join(map(str, ecols))
+        erecs = contacts[ecols].to_dict("records")
+        for a, b, rec in zip(contacts["i"].tolist(), contacts["j"].tolist(), erecs):
+            g.add_edge(_py(a), _py(b), **{str(k): _py(v) for k, v in rec.items() if not _missing(v)})
+    with atomic_path(path) as tmp:
+        nx.write_graphml(g, str(tmp))
+
+
+def _missing(v):
+    return v is None or (isinstance(v, float) and math.isnan(v))
+
+
+def read_graphml_grains(path, max_bytes=MAX_GRAPHML_BYTES):
+    gr, _ = graphml_tables(read_graphml(path, max_bytes), str(path))
+    return check_grains(gr)
+
+
+def read_graphml_contacts(path, max_bytes=MAX_GRAPHML_BYTES):
+    _, ct = graphml_tables(read_graphml(path, max_bytes), str(path))
+    if "wall" in ct.columns:
+        ct["wall"] = ct["wall"].fillna("")
+    return check_contacts(ct)

@@ -1,0 +1,373 @@
+"""The normal form of imported data (grains and contacts tables) and its conversion to core types."""
+
+import warnings
+
+import numpy as np
+import pandas as pd
+
+from .._errors import GranetWarning, InputError
+from ..network import Contacts
+from ..packing import Packing
+from ._common import fail, line_of, to_numeric
+
+__all__ = ["check_grains", "check_contacts", "from_tables", "to_tables", "FLOOR_WALLS"]
+
+#: Wall names that ``from_tables(floor="auto")`` takes as the floor (the base).
+FLOOR_WALLS = ("floor", "bottom", "base")
+
+_AXES = "xyz"
+
+
+def _dim(grains):
+    return 3 if "z" in grains.columns else 2
+
+
+def _src(df):
+    return df.attrs.get("source")
+
+
+def check_grains(grains):
+    """Validate a grains table in normal form; returns it with canonical dtypes.
+
+    Raises :class:`FormatError` naming the file and line when the table came
+    from a file (``attrs["source"]``), :class:`InputError` otherwise.
+    """
+    if not isinstance(grains, pd.DataFrame):
+        raise InputError(f"grains must be a pandas DataFrame, got {type(grains).__name__}")
+    src = _src(grains)
+    need = ["id", "x", "y", "r"]
+    miss = [c for c in need if c not in grains.columns]
+    if miss:
+        fail(f"grains table lacks column(s) {miss} (has {list(grains.columns)})", src)
+    out = grains.copy()
+    out.attrs = dict(grains.attrs)
+    out["id"] = to_numeric(grains, "id", "grain id", integer=True)
+    for c in ["x", "y", "z", "r", "mass"]:
+        if c in grains.columns:
+            what = {"r": "radius", "mass": "mass"}.get(c, f"coordinate {c}")
+            out[c] = to_numeric(grains, c, what)
+            v = out[c].to_numpy()
+            if not np.all(np.isfinite(v)):
+                k = int(np.flatnonzero(~np.isfinite(v))[0])
+                fail(f"{what} is not finite ({v[k]})", src, line_of(grains, grains.index[k]), grains.index[k])
+    r = out["r"].to_numpy()
+    if np.any(r <= 0):
+        k = int(np.flatnonzero(r <= 0)[0])
+        fail(f"radius of grain {out['id'].iloc[k]} must be > 0, got {r[k]}", src,
+             line_of(grains, grains.index[k]), grains.index[k])
+    if "mass" in out.columns and np.any(out["mass"].to_numpy() < 0):
+        k = int(np.flatnonzero(out["mass"].to_numpy() < 0)[0])
+        fail(f"mass of grain {out['id'].iloc[k]} is negative", src, line_of(grains, grains.index[k]),
+             grains.index[k])
+    dup = out["id"].duplicated(keep="first").to_numpy()
+    if dup.any():
+        k = int(np.flatnonzero(dup)[0])
+        first = int(np.flatnonzero(out["id"].to_numpy() == out["id"].iloc[k])[0])
+        l0, l1 = line_of(grains, grains.index[first]), line_of(grains, grains.index[k])
+        also = f" (first at line {l0})" if l0 is not None else f" (first at row {grains.index[first]})"
+        fail(f"grain id {out['id'].iloc[k]} is duplicated{also}", src, l1, grains.index[k])
+    if "on_floor" in out.columns:
+        out["on_floor"] = out["on_floor"].astype(bool)
+    return out
+
+
+def _wall_mask(contacts):
+    if "wall" not in contacts.columns:
+        return np.zeros(len(contacts), dtype=bool)
+    w = contacts["wall"]
+    return (w.notna() & (w.astype(str) != "")).to_numpy()
+
+
+def check_contacts(contacts):
+    """Validate a contacts table in normal form; returns it with canonical dtypes."""
+    if not isinstance(contacts, pd.DataFrame):
+        raise InputError(f"contacts must be a pandas DataFrame, got {type(contacts).__name__}")
+    src = _src(contacts)
+    miss = [c for c in ("i", "j") if c not in contacts.columns]
+    if miss:
+        fail(f"contacts table lacks column(s) {miss} (has {list(contacts.columns)})", src)
+    out = contacts.copy()
+    out.attrs = dict(contacts.attrs)
+    wall = _wall_mask(contacts)
+    out["i"] = to_numeric(contacts, "i", "grain id i", integer=True)
+    j = contacts["j"]
+    if wall.any():
+        j = j.where(~wall, -1)
+    out["j"] = to_numeric(contacts.assign(j=j), "j", "grain id j", integer=True)
+    if "wall" in out.columns:
+        out["wall"] = contacts["wall"].where(wall, "").astype(str)
+    for c in _FLOAT_COLS:
+        if c in contacts.columns:
+            out[c] = to_numeric(contacts, c, c, required=False)
+            v = out[c].to_numpy()
+            bad = np.isnan(v) & ~wall if c in _GRAIN_ONLY else np.zeros(v.shape, bool)
+            if np.isinf(v).any() or bad.any():
+                k = int(np.flatnonzero(np.isinf(v) | bad)[0])
+                fail(f"contact value {c!r} is not finite ({v[k]})", src,
+                     line_of(contacts, contacts.index[k]), contacts.index[k])
+    self_ = (out["i"].to_numpy() == out["j"].to_numpy()) & ~wall
+    if self_.any():
+        k = int(np.flatnonzero(self_)[0])
+        fail(f"contact joins grain {out['i'].iloc[k]} to itself", src,
+             line_of(contacts, contacts.index[k]), contacts.index[k])
+    return out
+
+
+_VEC = ("n", "f", "c", "b")
+_FLOAT_COLS = ("fn", "ft", "nx", "ny", "nz", "fx", "fy", "fz", "cx", "cy", "cz", "bx", "by", "bz")
+_GRAIN_ONLY = ("nx", "ny", "nz")
+
+
+def _vec(df, prefix, dim):
+    cols = [prefix + a for a in _AXES[:dim]]
+    if all(c in df.columns for c in cols):
+        return df[cols].to_numpy(dtype=np.float64)
+    if any(c in df.columns for c in cols):
+        present = [c for c in cols if c in df.columns]
+        fail(f"contacts table has {present} but not all of {cols} (a {dim}D vector)", _src(df))
+    return None
+
+
+def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", gravity=1.0,
+                images="drop", tangential=True, image_cos=0.5):
+    r"""Core types from normal-form tables: a Packing, its Contacts K and per-contact forces.
+
+    Parameters
+    ----------
+    grains : DataFrame
+        Normal-form grains table (see :mod:`granet.io`): columns ``id``,
+        ``x``, ``y`` [, ``z``], ``r``; optional ``mass``, ``on_floor``.
+    contacts : DataFrame, optional
+        Normal-form contacts table: ``i``, ``j`` (external grain ids);
+        optional ``fn``, ``ft``, ``nx ny [nz]``, ``fx fy [fz]``,
+        ``bx by [bz]``, ``cx cy [cz]``, ``wall``. Each undirected pair must
+        appear once (the readers merge two-direction lists).
+        Without contacts, K is empty.
+    down : array_like, optional
+        Direction of gravity; default :math:`-e_D`.
+    box : "auto", sequence or None
+        Periods of the horizontal axes (``np.inf`` = open). ``"auto"`` takes
+        ``grains.attrs["periods"]`` when a reader stored it, else none.
+    floor : "auto", "lowest", float or None
+        ``"auto"``: the ``on_floor`` column if present; else the grains with
+        a wall contact to a wall named ``floor``/``bottom``/``base``; else
+        ``"lowest"``. Other values go to :class:`granet.Packing`.
+    gravity : float, default 1
+        Proper weights are ``mass * gravity`` when the table has ``mass``;
+        otherwise the grain volume (area in 2D).
+    images : {"drop", "keep", "error"}
+        Contacts whose stored normal (or branch vector) disagrees with the
+        minimum-image branch vector between the two centres (cosine below
+        ``image_cos``) join periodic *images* across a boundary the packing
+        does not wrap (e.g. the sheared Lees-Edwards boundary of a DEM box,
+        or the vertical one). A weight-transmission DAG cannot cross them:
+        ``"drop"`` removes them with a :class:`GranetWarning` naming how many
+        (default); ``"keep"`` keeps them (their force direction comes from
+        the stored normal); ``"error"`` raises.
+        Without normals, contacts longer than 1.5 (r_i + r_j) count as images.
+    tangential : bool, default True
+        Add the tangential force ``ft`` (2D: along
+        :math:`t = (-n_y, n_x)`) to the force vectors. In 3D a scalar
+        ``ft`` has no direction and is ignored; give ``fx fy fz``.
+    image_cos : float, default 0.5
+        See ``images``.
+
+    Returns
+    -------
+    pk : Packing
+        Grain order is the table's row order; ``pk.ids`` are the ``id`` column.
+    K : Contacts
+        Grain-grain contacts (wall contacts are not pairs of K).
+        ``K.attrs``: ``"normal"`` (unit vector from ``pairs[:,0]`` to
+        ``pairs[:,1]``), ``"fn"``, ``"ft"`` when given, ``"force"`` when
+        forces are known, ``"row"`` (index label of the table row).
+    forces : ndarray, shape (M, D), or None
+        Force exerted by ``K.pairs[:, 0]`` on ``K.pairs[:, 1]`` per contact,
+        aligned to ``K.pairs``; None when the table has no force columns.
+        Pass it to ``gn.transmission(pk, K, rule="measured", forces=forces)``.
+
+    Examples
+    --------
+    >>> import pandas as pd, granet as gn
+    >>> grains = pd.DataFrame({"id": [1, 2, 3], "x": [0.0, 2.0, 1.0],
+    ...                        "y": [1.0, 1.0, 1.0 + 3 ** 0.5], "r": 1.0})
+    >>> contacts = pd.DataFrame({"i": [3, 3], "j": [1, 2], "fn": [1.0, 3.0]})
+    >>> pk, K, forces = gn.io.from_tables(grains, contacts)
+    >>> K.pairs.tolist()
+    [[0, 2], [1, 2]]
+    >>> T = gn.transmission(pk, K, rule="measured", forces=forces)
+    >>> T.matrix.toarray()[2].round(3).tolist()
+    [0.25, 0.75, 0.0]
+    """
+    g = check_grains(grains)
+    dim = _dim(g)
+    ids = g["id"].to_numpy()
+    x = g[list(_AXES[:dim])].to_numpy(dtype=np.float64)
+    r = g["r"].to_numpy(dtype=np.float64)
+    w0 = g["mass"].to_numpy() * float(gravity) if "mass" in g.columns else None
+    if isinstance(box, str):
+        if box != "auto":
+            raise InputError(f"box must be 'auto', a sequence of periods or None, got {box!r}")
+        box = g.attrs.get("periods")
+    if images not in ("drop", "keep", "error"):
+        raise InputError(f"images must be 'drop', 'keep' or 'error', got {images!r}")
+    c = None
+    wall = np.zeros(0, bool)
+    if contacts is not None:
+        c = check_contacts(contacts)
+        wall = _wall_mask(c)
+    on_floor = None
+    pk_floor = floor
+    if isinstance(floor, str) and floor == "auto":
+        pk_floor = "lowest"
+        if "on_floor" in g.columns:
+            on_floor = g["on_floor"].to_numpy(dtype=bool)
+        elif c is not None and wall.any():
+            names = c["wall"].str.lower().to_numpy()
+            fl = wall & np.isin(names, FLOOR_WALLS)
+            if fl.any():
+                on_floor = np.isin(ids, c["i"].to_numpy()[fl])
+    pk = Packing(x, r, weights=w0, ids=ids, box=box, down=down, floor=pk_floor, on_floor=on_floor)
+    if c is None:
+        return pk, Contacts(pk.n, np.zeros((0, 2), np.int64), packing=pk), None
+    cg = c[~wall]
+    src = _src(c)
+    index = pd.Index(ids)
+    a = index.get_indexer(cg["i"].to_numpy())
+    b = index.get_indexer(cg["j"].to_numpy())
+    for col, arr in (("i", a), ("j", b)):
+        if (arr < 0).any():
+            k = int(np.flatnonzero(arr < 0)[0])
+            lab = cg.index[k]
+            fail(f"contact refers to grain id {cg[col].iloc[k]} ({col}), which is not in the grains table",
+                 src, line_of(c, lab), lab)
+    n = pk.n
+    key = np.minimum(a, b).astype(np.int64) * n + np.maximum(a, b)
+    dup = pd.Index(key).duplicated(keep="first")
+    if dup.any():
+        k = int(np.flatnonzero(dup)[0])
+        first = int(np.flatnonzero(key == key[k])[0])
+        l0 = line_of(c, cg.index[first])
+        also = f"first at line {l0}" if l0 is not None else f"first at row {cg.index[first]}"
+        fail(f"contact between grains {cg['i'].iloc[k]} and {cg['j'].iloc[k]} is listed twice ({also}); "
+             "merge both directions first (the PeGS reader does, see merge=)", src,
+             line_of(c, cg.index[k]), cg.index[k])
+    d = pk.displacement(a, b)
+    dist = np.linalg.norm(d, axis=1)
+    if np.any(dist == 0):
+        k = int(np.flatnonzero(dist == 0)[0])
+        fail(f"grains {cg['i'].iloc[k]} and {cg['j'].iloc[k]} have the same centre", src,
+             line_of(c, cg.index[k]), cg.index[k])
+    u = d / dist[:, None]
+    nvec = _vec(cg, "n", dim)
+    fvec = _vec(cg, "f", dim)
+    bvec = _vec(cg, "b", dim)
+    cvec = _vec(cg, "c", dim)
+    if nvec is None and bvec is not None:
+        nvec = bvec
+    if nvec is None and cvec is not None:
+        nvec = cvec - x[a]
+    if nvec is not None:
+        norm = np.linalg.norm(nvec, axis=1)
+        if np.any(norm == 0):
+            k = int(np.flatnonzero(norm == 0)[0])
+            fail("contact normal (or branch vector) is zero", src, line_of(c, cg.index[k]), cg.index[k])
+        nvec = nvec / norm[:, None]
+        image = np.einsum("ij,ij->i", nvec, u) < image_cos
+    else:
+        image = dist > 1.5 * (r[a] + r[b])
+        nvec = u
+    keep = np.ones(len(cg), dtype=bool)
+    if image.any():
+        k = int(np.flatnonzero(image)[0])
+        first = f"e.g. grains {cg['i'].iloc[k]}-{cg['j'].iloc[k]}"
+        if images == "error":
+            fail(f"{int(image.sum())} contacts join periodic images the packing does not wrap ({first}); "
+                 "pass box= for periodic axes or images='drop'", src, line_of(c, cg.index[k]), cg.index[k])
+        if images == "drop":
+            warnings.warn(f"dropped {int(image.sum())} contacts that join periodic images across an "
+                          f"unwrapped boundary ({first}); images='keep' keeps them", GranetWarning,
+                          stacklevel=2)
+            keep = ~image
+    attrs = {"normal": nvec, "row": cg.index.to_numpy()}
+    fn = cg["fn"].to_numpy(np.float64) if "fn" in cg.columns else None
+    ft = cg["ft"].to_numpy(np.float64) if "ft" in cg.columns else None
+    if fn is not None:
+        attrs["fn"] = fn
+    if ft is not None:
+        attrs["ft"] = ft
+    force = None
+    if fvec is not None:
+        force = fvec
+    elif fn is not None:
+        force = fn[:, None] * nvec
+        if tangential and ft is not None and dim == 2:
+            t = np.column_stack([-nvec[:, 1], nvec[:, 0]])
+            force = force + ft[:, None] * t
+    if force is not None:
+        if not np.all(np.isfinite(force)):
+            k = int(np.flatnonzero(~np.isfinite(force).all(axis=1))[0])
+            fail("contact force is missing or not finite", src, line_of(c, cg.index[k]), cg.index[k])
+        attrs["force"] = force
+        pull = np.einsum("ij,ij->i", force, nvec) < 0
+        if keep.sum() >= 10 and pull[keep].mean() > 0.5:
+            warnings.warn(f"{pull[keep].mean():.0%} of the contact forces pull grain j towards i; the "
+                          "normal form wants the force exerted BY i ON j (check the reader's force_on=)",
+                          GranetWarning, stacklevel=2)
+    pairs = np.column_stack([a, b])[keep]
+    attrs = {k2: v[keep] for k2, v in attrs.items()}
+    K = Contacts(n, pairs, attrs=attrs, packing=pk)
+    return pk, K, (np.array(K.attrs["force"]) if "force" in K.attrs else None)
+
+
+def to_tables(pk, K=None):
+    """Normal-form tables of a packing and its contacts (the inverse of :func:`from_tables`).
+
+    Parameters
+    ----------
+    pk : Packing
+    K : GrainGraph, optional
+        Its ``attrs`` ``"normal"`` and ``"force"`` become ``nx ny [nz]`` and
+        ``fx fy [fz]``; ``"fn"``, ``"ft"`` and other scalar attributes are kept
+        under their own names.
+
+    Returns
+    -------
+    grains : DataFrame
+        ``id, x, y[, z], r, mass, on_floor`` (``mass`` = proper weight ``w0``).
+    contacts : DataFrame or None
+        ``i, j`` (external ids) and the attributes.
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0]], 1.0)
+    >>> grains, contacts = gn.io.to_tables(pk, gn.contacts(pk))
+    >>> list(grains.columns), contacts[["i", "j"]].values.tolist()
+    (['id', 'x', 'y', 'r', 'mass', 'on_floor'], [[0, 1]])
+    """
+    dim = pk.dim
+    g = pd.DataFrame({"id": np.asarray(pk.ids)})
+    for k in range(dim):
+        g[_AXES[k]] = pk.centres[:, k]
+    g["r"] = pk.radii
+    g["mass"] = pk.weights
+    g["on_floor"] = np.asarray(pk.on_floor)
+    if pk.box is not None:
+        g.attrs["periods"] = [float(v) for v in pk.box]
+    if K is None:
+        return g, None
+    p = K.pairs
+    ids = np.asarray(pk.ids)
+    c = pd.DataFrame({"i": ids[p[:, 0]], "j": ids[p[:, 1]]})
+    for name, val in K.attrs.items():
+        v = np.asarray(val)
+        if name == "row":
+            continue
+        if v.ndim == 2 and v.shape[1] == dim and name in ("normal", "force", "branch"):
+            pre = {"normal": "n", "force": "f", "branch": "b"}[name]
+            for k in range(dim):
+                c[pre + _AXES[k]] = v[:, k]
+        elif v.ndim == 1:
+            c[name] = v
+    return g, c

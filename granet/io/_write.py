@@ -1,0 +1,176 @@
+"""Writers: per-grain and per-contact results to CSV or Parquet, atomically."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .._errors import InputError
+from ._common import atomic_path
+
+__all__ = ["write_table", "grain_results", "contact_results", "write_grains", "write_contacts"]
+
+_CSV = {".csv": ",", ".tsv": "\t", ".txt": ","}
+_PARQUET = (".parquet", ".pq")
+
+
+def write_table(path, table, format=None):
+    """Write a DataFrame to CSV (``.csv``/``.tsv``/``.txt``) or Parquet (``.parquet``), atomically.
+
+    The file is written to a temporary file in the same folder and renamed
+    over ``path`` (``os.replace``), so readers never see a partial file and an
+    error leaves any previous file untouched. CSV floats are written with 17
+    significant digits so that reading gives back the same numbers.
+
+    Parameters
+    ----------
+    path : path
+    table : DataFrame
+    format : {"csv", "tsv", "parquet"}, optional
+        Default from the file extension.
+    """
+    if not isinstance(table, pd.DataFrame):
+        raise InputError(f"table must be a pandas DataFrame, got {type(table).__name__}")
+    path = Path(path)
+    ext = path.suffix.lower()
+    if format is None:
+        format = "parquet" if ext in _PARQUET else ("tsv" if ext == ".tsv" else "csv" if ext in _CSV else None)
+    if format not in ("csv", "tsv", "parquet"):
+        raise InputError(f"cannot tell the format of {str(path)!r}; use .csv, .tsv or .parquet, or format=")
+    with atomic_path(path) as tmp:
+        if format == "parquet":
+            out = table.copy()
+            out.attrs = {k: v for k, v in table.attrs.items() if k == "periods"}
+            out.to_parquet(tmp, engine="pyarrow", index=False)
+        else:
+            table.to_csv(tmp, sep="\t" if format == "tsv" else ",", index=False, float_format="%.17g")
+
+
+def grain_results(pk, propagation=None, layering=None, **columns):
+    """A per-grain results table.
+
+    Parameters
+    ----------
+    pk : Packing
+    propagation : Propagation, optional
+        Adds ``weight`` (:math:`w_i`), ``floor`` (weight passed to the floor)
+        and ``unsupported``.
+    layering : Layering, optional
+        Adds ``layer`` (-1 unreached) and ``element``.
+    **columns : array_like, shape (N,)
+        More per-grain columns (e.g. ``chain=mask`` for force-chain membership).
+
+    Returns
+    -------
+    DataFrame
+        ``id, x, y[, z], r, w0, on_floor`` and the columns above.
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [1.0, 1.0 + 3 ** 0.5]], 1.0, weights=1.0)
+    >>> res = gn.propagate(gn.transmission(pk, gn.contacts(pk)))
+    >>> gn.io.grain_results(pk, res)["floor"].tolist()
+    [1.5, 1.5, 0.0]
+    """
+    n = pk.n
+    out = {"id": np.asarray(pk.ids)}
+    for k in range(pk.dim):
+        out["xyz"[k]] = pk.centres[:, k]
+    out["r"] = pk.radii
+    out["w0"] = pk.weights
+    out["on_floor"] = np.asarray(pk.on_floor)
+    if propagation is not None:
+        out["weight"] = np.asarray(propagation.weights)
+        out["floor"] = np.asarray(propagation.floor)
+        out["unsupported"] = np.asarray(propagation.unsupported)
+    if layering is not None:
+        out["layer"] = np.asarray(layering.layer)
+        out["element"] = np.asarray(layering.element)
+    for name, val in columns.items():
+        v = np.asarray(val)
+        if v.shape != (n,):
+            raise InputError(f"column {name!r} must have shape ({n},), got {v.shape}")
+        out[name] = v
+    return pd.DataFrame(out)
+
+
+def contact_results(K, transmission=None, propagation=None, **columns):
+    """A per-contact results table: the pairs of K with what each transmits.
+
+    Parameters
+    ----------
+    K : Contacts
+        With a packing (for external ids).
+    transmission : Transmission, optional
+        Adds ``sender`` (external id of the grain passing weight through the
+        contact, or -1 when the contact carries nothing) and ``q`` (its
+        fraction :math:`Q_{j,i}`, 0 when none).
+    propagation : Propagation, optional
+        Adds ``transmitted``: the weight :math:`w_j Q_{j,i}` passed through
+        the contact (0 when none).
+    **columns : array_like, shape (M,)
+        More per-contact columns.
+
+    Returns
+    -------
+    DataFrame
+        ``i, j`` (external ids), the scalar ``K.attrs`` (``fn``, ``ft``, ``gap`` …)
+        and the columns above.
+    """
+    pk = K.packing
+    ids = np.asarray(pk.ids) if pk is not None else np.arange(K.n_grains)
+    p = K.pairs
+    out = {"i": ids[p[:, 0]], "j": ids[p[:, 1]]}
+    for name, val in K.attrs.items():
+        v = np.asarray(val)
+        if v.ndim == 1 and name != "row":
+            out[name] = v
+    m = K.n_pairs
+    if transmission is None and propagation is not None:
+        transmission = propagation.transmission
+    if transmission is not None:
+        T = transmission
+        src = np.asarray(T.senders)
+        dst = np.asarray(T.supporters)
+        n = np.int64(max(K.n_grains, 1))
+        kc = p[:, 0].astype(np.int64) * n + p[:, 1]
+        ke = np.minimum(src, dst).astype(np.int64) * n + np.maximum(src, dst)
+        pos = np.searchsorted(kc, ke)  # K.pairs are sorted (i, j)
+        ok = (pos < m) & (kc[np.minimum(pos, m - 1)] == ke) if m else np.zeros(ke.size, bool)
+        if not ok.all():
+            raise InputError(f"{int((~ok).sum())} transmission edges are not contacts of K")
+        sender = np.full(m, -1, dtype=np.int64)
+        has = np.zeros(m, dtype=bool)
+        has[pos] = True
+        q = np.zeros(m)
+        q[pos] = np.asarray(T.fractions) if T.fractions is not None else np.nan
+        sender_idx = np.zeros(m, dtype=np.int64)
+        sender_idx[pos] = src
+        out["sender"] = np.where(has, ids[sender_idx], -1) if ids.dtype.kind in "iu" else \
+            np.where(has, ids[sender_idx].astype(object), None)
+        out["q"] = q
+        if propagation is not None:
+            t = np.zeros(m)
+            t[pos] = np.asarray(propagation.forces)
+            out["transmitted"] = t
+    for name, val in columns.items():
+        v = np.asarray(val)
+        if v.shape[0] != m:
+            raise InputError(f"column {name!r} must have {m} rows, got {v.shape}")
+        out[name] = v
+    return pd.DataFrame(out)
+
+
+def write_grains(path, pk, propagation=None, layering=None, **columns):
+    """Write per-grain results (:func:`grain_results`, or a DataFrame) to CSV/Parquet atomically."""
+    table = pk if isinstance(pk, pd.DataFrame) else grain_results(pk, propagation, layering, **columns)
+    write_table(path, table)
+    return table
+
+
+def write_contacts(path, K, transmission=None, propagation=None, **columns):
+    """Write per-contact results (:func:`contact_results`, or a DataFrame) to CSV/Parquet atomically."""
+    table = K if isinstance(K, pd.DataFrame) else contact_results(K, transmission, propagation, **columns)
+    write_table(path, table)
+    return table
