@@ -10,6 +10,8 @@ from ._distributions import (fit_exponential_tail, fit_gamma, fit_layers, load_c
                              lorenz_curve, normalised_weights, qmodel_pdf, weight_histogram)
 from ._network_stats import (degree_distribution, edge_forces, force_communities, grain_statistics,
                              modularity, network_summary, sampled_betweenness)
+from ._roughness import (SurfaceGrid, curvature_focalisation, height_correlation, layer_persistence,
+                         layer_profiles, layer_roughness, persistence_length, surface_roughness)
 from ._stable import fit_stable, stable_cf_estimate, stable_quantile_estimate
 
 __all__ = [
@@ -18,4 +20,6 @@ __all__ = [
     "fit_layers", "lorenz_curve", "load_concentration",
     "edge_forces", "degree_distribution", "grain_statistics", "network_summary",
     "force_communities", "modularity", "sampled_betweenness",
+    "SurfaceGrid", "surface_roughness", "height_correlation", "layer_profiles", "layer_roughness",
+    "layer_persistence", "persistence_length", "curvature_focalisation",
 ]

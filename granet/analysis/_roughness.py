@@ -1,0 +1,468 @@
+r"""Layers as rough surfaces (paper Section 7): height profiles, interface width,
+height–height correlation, roughness exponent, local curvature, the persistence
+of roughness through the layers and its correlation with focalisation.
+
+A surface is the set of (horizontal position, height) of its grains. It is
+binned on a regular grid of the D-1 horizontal axes (cell side ``bin_width``,
+default one mean grain diameter; periodic axes of the packing's box wrap) and
+the height of a cell is the mean height of the grains whose centre falls in
+it. Heights are measured against gravity (:attr:`granet.Packing.height`).
+
+Curvature is the discrete Laplacian :math:`\kappa = \nabla^2 h` of the binned
+profile: :math:`\kappa < 0` on "mountains" (local maxima), :math:`\kappa > 0`
+in "valleys". It is NaN where a neighbouring cell is empty.
+"""
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from .._errors import InputError
+from .._validate import as_float_array
+
+__all__ = ["SurfaceGrid", "surface_roughness", "height_correlation", "layer_profiles",
+           "layer_roughness", "layer_persistence", "persistence_length",
+           "curvature_focalisation"]
+
+
+class SurfaceGrid:
+    """A regular grid over the horizontal axes (1 axis in 2D, 2 in 3D).
+
+    Parameters
+    ----------
+    lo, hi : sequence of float
+        Extent of each horizontal axis.
+    bin_width : float
+        Requested cell side; the number of cells per axis is
+        ``round((hi - lo) / bin_width)`` (at least 1) so cells tile the extent.
+    periodic : sequence of bool
+        Axes that wrap around.
+    """
+
+    def __init__(self, lo, hi, bin_width, periodic):
+        self.lo = np.atleast_1d(np.asarray(lo, float))
+        self.hi = np.atleast_1d(np.asarray(hi, float))
+        if not bin_width > 0:
+            raise InputError(f"bin_width must be > 0, got {bin_width}")
+        if np.any(self.hi <= self.lo):
+            raise InputError("the surface has no horizontal extent")
+        self.shape = tuple(np.maximum(np.round((self.hi - self.lo) / bin_width), 1).astype(int))
+        self.spacing = (self.hi - self.lo) / np.array(self.shape)
+        self.periodic = np.broadcast_to(np.asarray(periodic, bool), self.lo.shape).copy()
+
+    @classmethod
+    def for_packing(cls, pk, bin_width=None):
+        """The grid covering a packing: [0, period) on periodic axes, else the
+        extent of the centres."""
+        bw = 2 * float(np.mean(pk.radii)) if bin_width is None else float(bin_width)
+        return _grid_for(pk.centres[:, :-1], bw, pk.box)
+
+    @property
+    def centres(self):
+        """(n_cells, D-1) cell centres, in flat (C) order."""
+        axes = [self.lo[a] + (np.arange(s) + 0.5) * self.spacing[a] for a, s in enumerate(self.shape)]
+        mesh = np.meshgrid(*axes, indexing="ij")
+        return np.column_stack([m.ravel() for m in mesh])
+
+    def cell(self, x):
+        """Flat cell index of horizontal positions ``x`` (n, D-1); -1 outside."""
+        x = np.atleast_2d(np.asarray(x, float))
+        if x.shape[1] != self.lo.size:
+            raise InputError(f"positions need {self.lo.size} horizontal coordinates, got {x.shape[1]}")
+        idx = np.floor((x - self.lo) / self.spacing).astype(np.int64)
+        shape = np.array(self.shape)
+        idx = np.where(self.periodic, np.mod(idx, shape), idx)
+        ok = np.all((idx >= 0) & (idx < shape), axis=1)
+        flat = np.full(x.shape[0], -1, np.int64)
+        if ok.any():
+            flat[ok] = np.ravel_multi_index(tuple(idx[ok].T), self.shape)
+        return flat
+
+    def profile(self, x, h):
+        """Mean height per cell (NaN for empty cells) and counts, shaped like the grid."""
+        c = self.cell(x)
+        ok = c >= 0
+        n = int(np.prod(self.shape))
+        cnt = np.bincount(c[ok], minlength=n)
+        s = np.bincount(c[ok], weights=np.asarray(h, float)[ok], minlength=n)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            hp = np.where(cnt > 0, s / np.maximum(cnt, 1), np.nan)
+        return hp.reshape(self.shape), cnt.reshape(self.shape)
+
+    def curvature(self, hp):
+        """Discrete Laplacian of a binned profile (NaN next to empty cells or open edges)."""
+        out = np.zeros(self.shape)
+        for a in range(len(self.shape)):
+            up = np.roll(hp, -1, axis=a)
+            dn = np.roll(hp, 1, axis=a)
+            if not self.periodic[a]:
+                sl = [slice(None)] * len(self.shape)
+                sl[a] = slice(0, 1)
+                dn[tuple(sl)] = np.nan
+                sl[a] = slice(-1, None)
+                up[tuple(sl)] = np.nan
+            out = out + (up - 2 * hp + dn) / self.spacing[a] ** 2
+        return out
+
+    def structure_function(self, hp, max_lag=None):
+        r"""Height–height correlation :math:`G(r) = \langle (h(x+r)-h(x))^2\rangle^{1/2}`.
+
+        Computed for every lag vector with FFTs of the masked profile (zero
+        padded along open axes), then averaged in shells of width one cell.
+        """
+        m = np.isfinite(hp).astype(float)
+        h = np.where(m > 0, hp, 0.0)
+        shape = tuple(s if p else 2 * s for s, p in zip(self.shape, self.periodic))
+        axes = list(range(len(shape)))
+        F = lambda a: np.fft.rfftn(a, shape, axes=axes)  # noqa: E731
+        iF = lambda a: np.fft.irfftn(a, shape, axes=axes)  # noqa: E731
+        fm, fh, fh2 = F(m), F(h), F(h * h)
+        smm = iF(np.conj(fm) * fm)
+        cross = iF(np.conj(fh2) * fm)
+        shh = iF(np.conj(fh) * fh)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rev = np.ix_(*[np.r_[0, np.arange(s - 1, 0, -1)] for s in shape])
+            d2 = cross + cross[rev] - 2 * shh  # S(h^2 m, m)(r) + S(h^2 m, m)(-r) - 2 S(hm, hm)(r)
+        # lag of each FFT cell (signed, wrapped)
+        lags = np.meshgrid(*[np.fft.fftfreq(s, 1.0 / s) for s in shape], indexing="ij")
+        r = np.sqrt(sum((lg * self.spacing[a]) ** 2 for a, lg in enumerate(lags)))
+        limit = 0.5 * np.min(np.array(self.shape) * self.spacing) if max_lag is None else max_lag
+        step = float(np.min(self.spacing))
+        shell = np.rint(r / step).astype(np.int64)
+        ok = (smm > 0.5) & (r <= limit + 1e-9) & (shell > 0)
+        k = shell[ok]
+        w = smm[ok]
+        num = np.bincount(k, weights=d2[ok])
+        den = np.bincount(k, weights=w)
+        cnt = np.bincount(k, weights=w)
+        keep = den > 0
+        lag = np.flatnonzero(keep)
+        return pd.DataFrame({"r": lag * step, "G": np.sqrt(np.maximum(num[keep] / den[keep], 0)),
+                             "pairs": np.rint(cnt[keep] / 2).astype(np.int64)})  # ±r: each pair twice
+
+
+def _xy(x, h):
+    x = as_float_array(x, "x")
+    if x.ndim == 1:
+        x = x[:, None]
+    h = as_float_array(h, "h").ravel()
+    if x.shape[0] != h.size:
+        raise InputError(f"x ({x.shape[0]}) and h ({h.size}) differ in length")
+    if x.shape[1] not in (1, 2):
+        raise InputError(f"a surface has 1 or 2 horizontal coordinates, got {x.shape[1]}")
+    return x, h
+
+
+def _grid_for(x, bin_width, box):
+    if box is None:
+        box = np.full(x.shape[1], np.inf)
+    box = np.broadcast_to(np.asarray(box, float), (x.shape[1],))
+    per = np.isfinite(box)
+    if bin_width is None:
+        ext = np.where(per, np.where(per, box, 0.0), np.ptp(x, axis=0))
+        bin_width = float(np.max(ext)) / max(int(round(x.shape[0] ** (1 / x.shape[1]))), 1)
+    bin_width = float(bin_width)
+    # open axes: cells centred on the extreme points, so regularly spaced points sit at centres
+    lo = np.where(per, 0.0, x.min(axis=0) - bin_width / 2)
+    hi = np.where(per, np.where(per, box, 0.0), x.max(axis=0) + bin_width / 2)
+    return SurfaceGrid(lo, hi, bin_width, per)
+
+
+def _exponent(sf, r_max):
+    sel = (sf.r > 0) & (sf.r <= r_max) & (sf.G > 0)
+    if sel.sum() < 3:
+        return np.nan
+    return float(np.polyfit(np.log(sf.r[sel]), np.log(sf.G[sel]), 1)[0])
+
+
+def _summary(grid, hp, r_max=None):
+    ok = np.isfinite(hp)
+    hv = hp[ok]
+    kap = grid.curvature(hp)
+    sf = grid.structure_function(hp)
+    if r_max is None:
+        r_max = 0.25 * float(np.min(np.array(grid.shape) * grid.spacing))
+    return {"cells": int(ok.sum()), "mean_height": float(hv.mean()) if hv.size else np.nan,
+            "width": float(hv.std()) if hv.size else np.nan,
+            "roughness_exponent": _exponent(sf, r_max) if hv.size and hv.std() > 0 else np.nan,
+            "mean_abs_curvature": float(np.nanmean(np.abs(kap))) if np.isfinite(kap).any() else np.nan}
+
+
+def surface_roughness(x, h, bin_width=None, box=None, r_max=None):
+    r"""Roughness of one surface given by points (horizontal position, height).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, D-1)
+        Horizontal coordinates.
+    h : array_like, shape (n,)
+        Heights.
+    bin_width : float, optional
+        Grid cell side; default such that there are about as many cells as points.
+    box : sequence of float, optional
+        Periods of the horizontal axes (inf = open).
+    r_max : float, optional
+        Largest lag of the roughness-exponent fit (default a quarter of the
+        smallest extent).
+
+    Returns
+    -------
+    DataFrame, one row
+        ``cells`` (occupied grid cells), ``mean_height``, ``width`` (interface
+        width :math:`W = \langle (h - \bar h)^2\rangle^{1/2}` over occupied
+        cells), ``roughness_exponent`` ζ (slope of log G(r) against log r for
+        r ≤ r_max; NaN for a flat surface), ``mean_abs_curvature``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = (np.arange(100) + 0.5) / 100
+    >>> r = surface_roughness(x, 0.3 * np.sin(2 * np.pi * x), bin_width=0.01, box=[1.0])
+    >>> round(float(r.width[0]), 6) == round(0.3 / np.sqrt(2), 6)
+    True
+    """
+    x, h = _xy(x, h)
+    grid = _grid_for(x, bin_width, box)
+    hp, _ = grid.profile(x, h)
+    return pd.DataFrame([_summary(grid, hp, r_max)])
+
+
+def height_correlation(x, h, bin_width=None, box=None, max_lag=None):
+    r"""Height–height correlation :math:`G(r) = \langle (h(x + r) - h(x))^2\rangle^{1/2}`.
+
+    Returns
+    -------
+    DataFrame
+        ``r`` (lag, in shells of one cell), ``G``, ``pairs`` (cell pairs
+        averaged). For a self-affine surface :math:`G \propto r^\zeta`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.arange(64) + 0.5
+    >>> g = height_correlation(x, 2.0 * x, bin_width=1.0)   # a tilted line: G(r) = 2r
+    >>> np.allclose(g.G, 2 * g.r)
+    True
+    """
+    x, h = _xy(x, h)
+    grid = _grid_for(x, bin_width, box)
+    hp, _ = grid.profile(x, h)
+    return grid.structure_function(hp, max_lag)
+
+
+def _packing_of(lay):
+    pk = lay.transmission.packing
+    if pk is None:
+        raise InputError("layer roughness needs a transmission with a packing (positions)")
+    return pk
+
+
+def _layer_grids(lay, bin_width):
+    pk = _packing_of(lay)
+    grid = SurfaceGrid.for_packing(pk, bin_width)
+    x = pk.centres[:, :-1]
+    h = pk.height
+    cell = grid.cell(x)
+    L = lay.n_layers
+    layer = np.asarray(lay.layer)
+    ok = (layer >= 0) & (cell >= 0)
+    nc = int(np.prod(grid.shape))
+    key = layer[ok] * nc + cell[ok]
+    cnt = np.bincount(key, minlength=L * nc).reshape(L, nc)
+    s = np.bincount(key, weights=h[ok], minlength=L * nc).reshape(L, nc)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        H = np.where(cnt > 0, s / np.maximum(cnt, 1), np.nan)
+    kap = np.stack([grid.curvature(H[a].reshape(grid.shape)).ravel() for a in range(L)]) if L else H
+    return grid, H, cnt, kap, cell
+
+
+def layer_profiles(lay, bin_width=None):
+    """Height profile of every layer against the horizontal coordinate(s).
+
+    Parameters
+    ----------
+    lay : Layering
+        From :func:`granet.layers` on a transmission with a packing.
+    bin_width : float, optional
+        Grid cell side (default one mean grain diameter).
+
+    Returns
+    -------
+    DataFrame, one row per (layer, occupied cell)
+        ``layer``, ``cell`` (flat index), ``x0`` (and ``x1`` in 3D: cell
+        centre), ``height`` (mean height of the layer's grains in the cell),
+        ``grains``, ``curvature`` (∇²h; NaN next to empty cells).
+    """
+    grid, H, cnt, kap, _ = _layer_grids(lay, bin_width)
+    L, nc = H.shape
+    a, c = np.nonzero(cnt > 0)
+    xc = grid.centres
+    df = {"layer": a, "cell": c}
+    for d in range(xc.shape[1]):
+        df[f"x{d}"] = xc[c, d]
+    df.update(height=H[a, c], grains=cnt[a, c], curvature=kap[a, c])
+    return pd.DataFrame(df)
+
+
+def layer_roughness(lay, bin_width=None, r_max=None):
+    """Interface width, roughness exponent and curvature of every layer.
+
+    Returns
+    -------
+    DataFrame, one row per layer
+        ``layer``, ``grains``, ``cells`` (occupied), ``coverage`` (occupied
+        fraction of the grid), ``mean_height``, ``width``,
+        ``roughness_exponent``, ``mean_abs_curvature`` (see
+        :func:`surface_roughness`).
+    """
+    grid, H, cnt, kap, _ = _layer_grids(lay, bin_width)
+    rows = []
+    for a in range(H.shape[0]):
+        row = {"layer": a, "grains": int(cnt[a].sum())}
+        row.update(_summary(grid, H[a].reshape(grid.shape), r_max))
+        row["coverage"] = row["cells"] / H.shape[1]
+        rows.append(row)
+    cols = ["layer", "grains", "cells", "coverage", "mean_height", "width", "roughness_exponent",
+            "mean_abs_curvature"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def persistence_length(k, corr):
+    r"""Decay length ξ of a correlation :math:`C(k) \approx e^{-k/\xi}`.
+
+    Least-squares slope of log C against k over the leading run of positive
+    values (k ≥ 1, C(0) = 1 implied). Returns NaN with fewer than two positive
+    points and inf when C does not decay.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> k = np.arange(1, 8)
+    >>> round(persistence_length(k, np.exp(-k / 2.5)), 12)
+    2.5
+    """
+    k = np.asarray(k, float)
+    c = np.asarray(corr, float)
+    sel = (k >= 1) & np.isfinite(c)
+    k, c = k[sel], c[sel]
+    o = np.argsort(k)
+    k, c = k[o], c[o]
+    bad = np.flatnonzero(~(c > 0))
+    n = bad[0] if bad.size else c.size
+    if n < 1:
+        return np.nan
+    kk, lc = np.r_[0.0, k[:n]], np.r_[0.0, np.log(c[:n])]
+    slope = np.dot(kk, lc) / np.dot(kk, kk)  # fit through C(0) = 1
+    return float(-1 / slope) if slope < 0 else float("inf")
+
+
+def layer_persistence(lay, quantity="height", max_k=None, bin_width=None, min_cells=5):
+    r"""Correlation of roughness between layers α and α + k, and its persistence length.
+
+    For every pair of layers (α, α + k), the Pearson correlation over the grid
+    cells occupied by both of the fluctuations :math:`h - \bar h` (or of the
+    curvature), then averaged over α.
+
+    Parameters
+    ----------
+    lay : Layering
+    quantity : {"height", "curvature"}
+    max_k : int, optional
+        Largest separation (default half the number of layers).
+    bin_width : float, optional
+    min_cells : int
+        Pairs of layers sharing fewer cells are skipped.
+
+    Returns
+    -------
+    DataFrame, one row per k = 1 … max_k
+        ``k``, ``corr`` (mean over α), ``corr_se`` (standard error over α),
+        ``layer_pairs``. ``df.attrs["persistence_length"]`` is
+        :func:`persistence_length` of ``corr``.
+    """
+    if quantity not in ("height", "curvature"):
+        raise InputError(f"quantity must be 'height' or 'curvature', got {quantity!r}")
+    grid, H, cnt, kap, _ = _layer_grids(lay, bin_width)
+    X = H if quantity == "height" else kap
+    L = X.shape[0]
+    max_k = max(L // 2, 1) if max_k is None else int(max_k)
+    rows = []
+    for k in range(1, max_k + 1):
+        rs = []
+        for a in range(L - k):
+            u, v = X[a], X[a + k]
+            ok = np.isfinite(u) & np.isfinite(v)
+            if ok.sum() < min_cells:
+                continue
+            uu, vv = u[ok] - u[ok].mean(), v[ok] - v[ok].mean()
+            den = np.sqrt(np.dot(uu, uu) * np.dot(vv, vv))
+            if den > 0:
+                rs.append(np.dot(uu, vv) / den)
+        rs = np.asarray(rs)
+        rows.append({"k": k, "corr": rs.mean() if rs.size else np.nan,
+                     "corr_se": rs.std(ddof=1) / np.sqrt(rs.size) if rs.size > 1 else np.nan,
+                     "layer_pairs": rs.size})
+    df = pd.DataFrame(rows, columns=["k", "corr", "corr_se", "layer_pairs"])
+    df.attrs["persistence_length"] = persistence_length(df.k, df["corr"])
+    df.attrs["quantity"] = quantity
+    return df
+
+
+def curvature_focalisation(lay, bin_width=None, n_perm=1000, seed=None):
+    r"""Does the force focalise on "mountains" and defocalise in "valleys"?
+
+    Per element E with :math:`n^+_E > 0` and :math:`n^-_E > 0`: its curvature
+    :math:`\kappa_E` (mean of ∇²h of its layer over the cells of its grains)
+    and its focalisation :math:`\log(n^-_E / n^+_E)`. The paper predicts that
+    mountains (κ < 0) focalise (n⁻ > n⁺): a *negative* correlation.
+
+    Returns
+    -------
+    DataFrame, one row
+        ``elements`` (used), ``spearman`` (rank correlation), ``p_value``
+        (two-sided, from ``n_perm`` permutations of κ within layers, so the
+        layer-to-layer drift of both quantities cannot create it),
+        ``pearson``, ``sign`` (-1, 0, +1 of the Spearman coefficient),
+        ``mean_log_focal_mountains`` and ``mean_log_focal_valleys`` (mean of
+        log(n⁻/n⁺) over elements with κ < 0 and κ > 0).
+    """
+    from .._validate import rng
+
+    grid, H, cnt, kap, cell = _layer_grids(lay, bin_width)
+    el = np.asarray(lay.element)
+    layer = np.asarray(lay.layer)
+    ok = (el >= 0) & (cell >= 0)
+    gk = np.full(el.size, np.nan)
+    gk[ok] = kap[layer[ok], cell[ok]]
+    fin = ok & np.isfinite(gk)
+    ne = lay.n_elements
+    s = np.bincount(el[fin], weights=gk[fin], minlength=ne)
+    c = np.bincount(el[fin], minlength=ne)
+    npl, nmi = np.asarray(lay.n_plus), np.asarray(lay.n_minus)
+    use = (c > 0) & (npl > 0) & (nmi > 0)
+    kE = s[use] / c[use]
+    fE = np.log(nmi[use] / npl[use])
+    lE = np.asarray(lay.element_layer)[use]
+    row = {"elements": int(use.sum())}
+    if use.sum() < 3 or np.ptp(kE) == 0 or np.ptp(fE) == 0:
+        row.update(spearman=np.nan, p_value=np.nan, pearson=np.nan, sign=0,
+                   mean_log_focal_mountains=np.nan, mean_log_focal_valleys=np.nan)
+        return pd.DataFrame([row])
+    rho = stats.spearmanr(kE, fE).statistic
+    g = rng(seed)
+    rk, rf = stats.rankdata(kE), stats.rankdata(fE)
+    order = np.argsort(lE, kind="stable")
+    bounds = np.r_[0, np.flatnonzero(np.diff(lE[order])) + 1, lE.size]
+    perm = np.empty((n_perm, kE.size))
+    for b0, b1 in zip(bounds[:-1], bounds[1:]):
+        idx = order[b0:b1]
+        perm[:, idx] = rk[idx][g.permuted(np.tile(np.arange(idx.size), (n_perm, 1)), axis=1)]
+    rkc = rk - rk.mean()
+    rfc = rf - rf.mean()
+    null = ((perm - perm.mean(axis=1, keepdims=True)) @ rfc) / (np.sqrt((rkc**2).sum() * (rfc**2).sum()))
+    p = (1 + np.sum(np.abs(null) >= abs(rho) - 1e-12)) / (n_perm + 1)
+    row.update(spearman=float(rho), p_value=float(p), pearson=float(np.corrcoef(kE, fE)[0, 1]),
+               sign=int(np.sign(rho)),
+               mean_log_focal_mountains=float(fE[kE < 0].mean()) if (kE < 0).any() else np.nan,
+               mean_log_focal_valleys=float(fE[kE > 0].mean()) if (kE > 0).any() else np.nan)
+    return pd.DataFrame([row])
