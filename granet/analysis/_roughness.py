@@ -218,7 +218,7 @@ def surface_roughness(x, h, bin_width=None, box=None, r_max=None):
     >>> import numpy as np
     >>> x = (np.arange(100) + 0.5) / 100
     >>> r = surface_roughness(x, 0.3 * np.sin(2 * np.pi * x), bin_width=0.01, box=[1.0])
-    >>> round(float(r.width[0]), 6) == round(0.3 / np.sqrt(2), 6)
+    >>> bool(abs(r.width[0] - 0.3 / np.sqrt(2)) < 1e-12)
     True
     """
     x, h = _xy(x, h)
