@@ -5,9 +5,10 @@ table that is an order of magnitude slower than sorting here (4 s against
 0.1 s for 3·10⁶ keys), so granet's hot paths use these instead.
 """
 
+import numba as nb
 import numpy as np
 
-__all__ = ["unique", "unique_first", "present"]
+__all__ = ["unique", "unique_first", "present", "group_by_key"]
 
 
 def unique(a):
@@ -39,3 +40,21 @@ def unique_first(a):
 def present(n, idx):
     """Sorted unique grain indices in [0, n) listed in ``idx`` (via a bitmap)."""
     return np.flatnonzero(np.bincount(np.asarray(idx, np.int64).ravel(), minlength=n))
+
+
+@nb.njit(cache=True)
+def group_by_key(n, keys):
+    """Counting sort: ``(perm, ptr)`` with ``perm[ptr[k]:ptr[k+1]]`` the positions of
+    key ``k`` in increasing order (stable), for integer keys in [0, n); O(n + len)."""
+    ptr = np.zeros(n + 1, np.int64)
+    for k in keys:
+        ptr[k + 1] += 1
+    for i in range(n):
+        ptr[i + 1] += ptr[i]
+    fill = ptr[:-1].copy()
+    perm = np.empty(keys.size, np.int64)
+    for e in range(keys.size):
+        k = keys[e]
+        perm[fill[k]] = e
+        fill[k] += 1
+    return perm, ptr

@@ -3,6 +3,8 @@
 import numba as nb
 import numpy as np
 
+from .._sorting import group_by_key
+
 
 @nb.njit(cache=True)
 def _closure(order, cnt, start, layer, alpha, t_ptr, t_idx):
@@ -64,34 +66,10 @@ def build_layers(n, c_ptr, c_idx, t_ptr, t_idx, seeds):
 
 
 @nb.njit(cache=True)
-def relabel_elements(comp, classified):
-    """Element ids 0…k-1 in order of first classification; -1 for unreached grains."""
-    n = comp.size
-    element = np.full(n, -1, np.int64)
-    lut = np.full(n, -1, np.int64)
-    nxt = 0
-    for g in classified:
-        c = comp[g]
-        if lut[c] == -1:
-            lut[c] = nxt
-            nxt += 1
-        element[g] = lut[c]
-    return element
-
-
-@nb.njit(cache=True)
 def element_edges(n_el, upper, lower):
     """Unique (upper, lower) element pairs, grouped by upper element; O(E)."""
-    ptr = np.zeros(n_el + 1, np.int64)
-    for u in upper:
-        ptr[u + 1] += 1
-    for k in range(n_el):
-        ptr[k + 1] += ptr[k]
-    fill = ptr[:-1].copy()
-    targets = np.empty(upper.size, np.int64)
-    for e in range(upper.size):
-        targets[fill[upper[e]]] = lower[e]
-        fill[upper[e]] += 1
+    perm, ptr = group_by_key(n_el, upper)
+    targets = lower[perm]
     mark = np.full(n_el, -1, np.int64)
     out = np.empty((upper.size, 2), np.int64)
     m = 0

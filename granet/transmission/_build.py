@@ -41,6 +41,20 @@ def orient(pk, contacts, tol=1e-9):
     return src[idx], dst[idx], idx, down_ab[idx]
 
 
+def horizontal_pairs(pk, contacts, tol=1e-9):
+    """Contacts that :func:`orient` treats as horizontal, as directed pairs both ways
+    (excluding senders on the floor): side contacts that can push but carry no weight."""
+    p = contacts.pairs
+    a, b = p[:, 0], p[:, 1]
+    dz = pk.displacement(a, b) @ pk.down
+    thr = tol * (pk.radii[a] + pk.radii[b]) / 2.0
+    h = np.abs(dz) <= thr
+    src = np.r_[a[h], b[h]]
+    dst = np.r_[b[h], a[h]]
+    keep = ~pk.on_floor[src]
+    return src[keep], dst[keep]
+
+
 def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
                  nonlinear=False, w0=None, strict=False):
     r"""The transmission matrix Q of a packing: contacts oriented by gravity, shared by a rule.
@@ -123,7 +137,7 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
     elif rule == "random":
         q = random_fractions(src, n, seed=seed)
     elif rule == "balance":
-        q, report.balance_failures = balance_fractions(pk, src, dst, indptr)
+        q, report.balance_failures = _balance_with_side_contacts(pk, contacts, src, dst, tol)
     elif rule == "measured":
         if forces is None:
             forces = contacts.attrs.get("force")
@@ -139,6 +153,21 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
         src, dst, q = src[keep], dst[keep], q[keep]
     return Transmission(n, src, dst, q, w0=w0, packing=pk, contacts=contacts, rule=name,
                         rule_fn=rule_fn, report=report, nonlinear=nonlinear, strict=strict)
+
+
+def _balance_with_side_contacts(pk, contacts, src, dst, tol):
+    """Balance including horizontal contacts: they may push sideways (and so make a
+    grain stable) but carry no weight along ``down``."""
+    n = pk.n
+    hs, hd = horizontal_pairs(pk, contacts, tol)
+    all_s, all_d = np.r_[src, hs], np.r_[dst, hd]
+    order = np.lexsort((all_d, all_s))
+    indptr = np.r_[0, np.cumsum(np.bincount(all_s, minlength=n))]
+    q_all, failures = balance_fractions(pk, all_s[order], all_d[order], indptr)
+    q = np.empty(all_s.size)
+    q[order] = q_all
+    q = q[: src.size]  # the oriented (downward) edges; side contacts carry ~0
+    return normalise_rows(src, q, n), failures
 
 
 def _checked(fn, nargs):

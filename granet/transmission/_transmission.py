@@ -6,6 +6,7 @@ import pandas as pd
 import scipy.sparse as sp
 
 from .._errors import CycleError, InputError, SupportError
+from .._sorting import group_by_key
 from .._validate import as_float_array, as_index_array, readonly
 from ._order import topological_levels
 
@@ -21,17 +22,7 @@ def _sort_edges(n, src, dst):
     Returns (permutation, indptr, index of a repeated edge or -1); O(N + E)
     for bounded out-degree.
     """
-    ptr = np.zeros(n + 1, np.int64)
-    for k in src:
-        ptr[k + 1] += 1
-    for i in range(n):
-        ptr[i + 1] += ptr[i]
-    fill = ptr[:-1].copy()
-    perm = np.empty(src.size, np.int64)
-    for e in range(src.size):
-        k = src[e]
-        perm[fill[k]] = e
-        fill[k] += 1
+    perm, ptr = group_by_key(n, src)
     dup = -1
     for j in range(n):
         for a in range(ptr[j] + 1, ptr[j + 1]):

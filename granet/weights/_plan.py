@@ -12,24 +12,9 @@ the user's vectorised rule is called once per level (level-synchronous).
 import numba as nb
 import numpy as np
 
+from .._sorting import group_by_key as _group
+
 __all__ = ["Plan", "LevelPlan", "plan_for", "level_plan_for"]
-
-
-@nb.njit(cache=True)
-def _group(n, keys):
-    """Counting sort: (permutation, pointer) grouping edge indices by integer key."""
-    ptr = np.zeros(n + 1, np.int64)
-    for k in keys:
-        ptr[k + 1] += 1
-    for i in range(n):
-        ptr[i + 1] += ptr[i]
-    fill = ptr[:-1].copy()
-    perm = np.empty(keys.size, np.int64)
-    for e in range(keys.size):
-        k = keys[e]
-        perm[fill[k]] = e
-        fill[k] += 1
-    return perm, ptr
 
 
 @nb.njit(cache=True)
