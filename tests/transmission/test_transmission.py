@@ -173,3 +173,16 @@ def test_interop_roundtrip():
     T3 = gn.Transmission.from_igraph(T.to_igraph())
     np.testing.assert_allclose(T3.matrix.toarray(), T.matrix.toarray())
     np.testing.assert_allclose(T3.w0, T.w0)
+
+
+def test_balance_uses_side_contact_without_passing_weight():
+    # grain 2 rests on floor grain 0 (below-left) and is wedged against grain 1
+    # at exactly its height: stable, all its weight goes to grain 0.
+    h = 1 + np.sqrt(3)
+    pk = gn.Packing([[0.0, 1.0], [3.0, h], [1.0, h]], 1.0, on_floor=[True, True, False])
+    K = gn.Contacts(3, [[0, 2], [1, 2]])
+    T = gn.transmission(pk, K, rule="balance")
+    assert len(T.report.balance_failures) == 0
+    np.testing.assert_allclose(T.matrix.toarray()[2], [1.0, 0, 0])
+    # the scalar model still reports it: one support along gravity, D = 2
+    assert T.report.undersupported["grain"].tolist() == [2]
