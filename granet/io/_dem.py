@@ -95,9 +95,12 @@ def read_rigidlibrary_grains(path, radii=None, parameters=None):
 
 
 def read_rigidlibrary_contacts(path):
-    """Contacts of a RigidLibrary ``Contact<t>.dat``: ``i, j, nx, ny, fullmobi, fn, ft`` (ft = ft1 + ft2).
+    """Contacts of a RigidLibrary ``Contact<t>.dat``: ``i, j, nx, ny, fullmobi, fn, ft, ft1, ft2``.
 
-    Ids are the 0-based particle rows of the positions file.
+    ``ft = ft1 + ft2`` as RigidLibrary's reader takes it; the parts are kept
+    (in Henkes' data ``ft1`` alone obeys Coulomb, ``|ft1| = mu fn`` exactly
+    where ``fullmobi = 1``; ``ft2`` is a small extra term). Ids are the
+    0-based particle rows of the positions file.
     """
     df = _columns(path, 8, ["i", "j", "nx", "ny", "fullmobi", "fn", "ft1", "ft2"])
     c = df.columns
@@ -108,6 +111,7 @@ def read_rigidlibrary_contacts(path):
         "fullmobi": to_numeric(df, c[4], "mobilisation flag", integer=True),
         "fn": to_numeric(df, c[5], "normal force"),
         "ft": to_numeric(df, c[6], "tangential force") + to_numeric(df, c[7], "tangential force"),
+        "ft1": to_numeric(df, c[6], "tangential force"), "ft2": to_numeric(df, c[7], "tangential force"),
     }, index=df.index)
     out.attrs = dict(df.attrs)
     return check_contacts(out)

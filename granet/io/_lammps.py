@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import FormatError, InputError
-from ._common import fail
+from ._common import fail, to_numeric
 from ._tables import check_contacts, check_grains
 
 __all__ = ["snapshots", "read_dump_grains", "read_dump_contacts", "LIGGGHTS_KEYWORDS"]
@@ -213,6 +213,7 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None):
     cols = snap.columns
     mapping = dict(columns or {})
     out = pd.DataFrame(index=df.index)
+    out.attrs = dict(df.attrs)
     idc = mapping.get("id", "id")
     if idc not in cols:
         fail(f"dump has no atom id column ('id'); columns are {cols}", path, snap.data_line - 1)
@@ -228,11 +229,10 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None):
             if ax == "z":
                 continue
             fail(f"dump has no {ax} coordinate column; columns are {cols}", path, snap.data_line - 1)
-        v = pd.to_numeric(df[name], errors="coerce").to_numpy(np.float64)
         if name.endswith("s") or name.endswith("su"):
-            scaled[ax] = v
+            scaled[ax] = to_numeric(df, name, f"coordinate {ax}")
         else:
-            out[ax] = v
+            out[ax] = df[name]
     if scaled:
         t = snap.tilt if snap.tilt is not None else np.zeros(3)
         xs, ys, zs = (scaled.get(a, np.zeros(len(df))) for a in "xyz")
@@ -243,7 +243,7 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None):
         if "z" in scaled:
             out["z"] = lo[2] + zs * L[2]
     if dim is None:
-        dim = 2 if "z" not in out.columns or np.ptp(out["z"].to_numpy()) == 0 else 3
+        dim = 2 if "z" not in out.columns or np.ptp(to_numeric(out, "z", "coordinate z")) == 0 else 3
     if dim == 2 and "z" in out.columns:
         out = out.drop(columns="z")
     out = out[["id"] + list("xyz"[:dim])]
@@ -253,7 +253,7 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None):
     if rc is not None:
         out["r"] = df[rc]
     elif "diameter" in cols:
-        out["r"] = pd.to_numeric(df["diameter"], errors="coerce") / 2.0
+        out["r"] = to_numeric(df, "diameter", "diameter") / 2.0
     else:
         fail(f"dump has no 'radius' or 'diameter' column; columns are {cols} (pass columns={{'r': name}})",
              path, snap.data_line - 1)

@@ -1,0 +1,113 @@
+"""PeGS photoelastic tables: merging both directions, walls, negative forces, frames; the real set."""
+
+import numpy as np
+import pytest
+
+import granet as gn
+from granet.io import frames, from_tables, read_contacts, read_grains
+
+POS = "7,1,0.0,1.0,1.0,-2\n7,2,2.0,1.0,1.0,-2\n7,3,1.0,2.7320508,1.0,0\n"
+ADJ = ("7,3,1,0.1,1.0\n7,1,3,-0.1,3.0\n7,3,2,0.0,2.0\n7,2,3,0.2,-0.5\n"
+       "7,1,-1,0.0,4.0\n7,2,-1,0.0,5.0\n")
+
+
+def write(path, text):
+    path.write_text(text)
+    return path
+
+
+def test_merge_policies_walls_and_negative_report(tmp_path):
+    p = write(tmp_path / "Adjacency_list.txt", ADJ)
+    with pytest.warns(gn.GranetWarning, match="1 rows have a negative normal force"):
+        c = read_contacts(p)
+    gg = c[c["wall"] == ""]
+    assert gg[["i", "j"]].values.tolist() == [[1, 3], [2, 3]]
+    np.testing.assert_allclose(gg["fn"], [2.0, 0.75])            # means of (1, 3) and (2, -0.5)
+    np.testing.assert_allclose(gg["fn_ij"], [3.0, -0.5])         # row 1->3 and 2->3
+    np.testing.assert_allclose(gg["fn_ji"], [1.0, 2.0])
+    assert gg["sides"].tolist() == [2, 2]
+    rep = c.attrs["report"]
+    assert (rep["rows"], rep["contacts"], rep["wall_contacts"], len(rep["negative"])) == (6, 2, 2, 1)
+    assert rep["negative"]["line"].tolist() == [4]
+    w = c[c["wall"] != ""]
+    assert w["i"].tolist() == [1, 2] and (w["j"] == -1).all() and (w["wall"] == "wall").all()
+    with pytest.warns(gn.GranetWarning):
+        first = read_contacts(p, merge="first")
+    np.testing.assert_allclose(first.loc[first["wall"] == "", "fn"], [1.0, 2.0])  # rows listed first
+    with pytest.warns(gn.GranetWarning):
+        zero = read_contacts(p, negative="zero")
+    np.testing.assert_allclose(zero.loc[zero["wall"] == "", "fn"], [2.0, 1.0])
+    with pytest.warns(gn.GranetWarning):
+        drop = read_contacts(p, negative="drop")
+    assert drop.loc[drop["wall"] == "", "sides"].tolist() == [2, 1]
+    with pytest.raises(gn.FormatError, match=r"line 4: normal force -0.5 is negative"):
+        read_contacts(p, negative="error")
+
+
+def test_wall_names_from_edge_flags_give_the_floor(tmp_path):
+    g = read_grains(write(tmp_path / "particle_positions.txt", POS))
+    assert g.columns.tolist() == ["id", "x", "y", "r", "edge", "frame"]
+    with pytest.warns(gn.GranetWarning):
+        c = read_contacts(write(tmp_path / "Adjacency_list.txt", ADJ), grains=g)
+    assert c.loc[c["wall"] != "", "wall"].tolist() == ["ymin", "ymin"]
+    pk, K, forces = from_tables(g, c.assign(wall=c["wall"].replace("ymin", "floor")), floor="auto")
+    assert pk.on_floor.tolist() == [True, True, False]
+    T = gn.transmission(pk, K, rule="measured", forces=forces)
+    res = gn.propagate(T)
+    np.testing.assert_allclose(res.floor.sum() + res.unsupported.sum(), pk.weights.sum(), rtol=1e-12)
+
+
+def test_frames_pick_and_all(tmp_path):
+    text = POS + POS.replace("7,", "8,").replace(",0.0,1.0,1.0", ",0.5,1.0,1.0")
+    p = write(tmp_path / "particle_positions.txt", text)
+    assert frames(p) == [7, 8]
+    assert read_grains(p)["x"].tolist()[0] == 0.5          # the last frame by default
+    assert read_grains(p, frame=7)["x"].tolist()[0] == 0.0
+    assert len(read_grains(p, frame="all")) == 6
+    with pytest.raises(gn.InputError, match="no frame 9"):
+        read_grains(p, frame=9)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("7,1,0.0,1.0,1.0\n", r"line 1: a PeGS positions file has 6 columns"),
+    ("7,1,0.0,1.0,1.0,0\n7,2,x,1.0,1.0,0\n", r"line 2: coordinate x .*'x'"),
+    ("7,1,0.0,1.0,1.0,0\n7,1,2.0,1.0,1.0,0\n", r"line 2: grain id 1 is duplicated"),
+    ("7,1,0.0,1.0,1.0,0\n7,2,2.0,1.0\n", r"line 2: .*missing or NaN"),
+])
+def test_malformed_positions(tmp_path, text, message):
+    with pytest.raises(gn.FormatError, match=message):
+        read_grains(write(tmp_path / "particle_positions.txt", text))
+
+
+def test_malformed_adjacency(tmp_path):
+    with pytest.raises(gn.FormatError, match=r"line 2: contact 1 -> 2 is listed twice"):
+        read_contacts(write(tmp_path / "a.txt", "1,1,2,0,1\n1,1,2,0,1\n"), format="pegs")
+    with pytest.raises(gn.FormatError, match=r"line 1: id2 = -3 is negative"):
+        read_contacts(write(tmp_path / "b.txt", "1,1,-3,0,1\n"), format="pegs")
+    with pytest.raises(gn.FormatError, match=r"line 2: expected 5 fields, found 6"):
+        read_contacts(write(tmp_path / "c.txt", "1,1,2,0,1\n1,2,3,0,1,9\n"), format="pegs")
+
+
+@pytest.mark.realdata
+def test_photoelastic_square_counts(realdata):
+    d = realdata / "photoelastic-square-2025"
+    g = read_grains(d / "particle_positions.txt")
+    with pytest.warns(gn.GranetWarning) as rec:
+        c = read_contacts(d / "Adjacency_list.txt", grains=g)
+    msgs = " ".join(str(w.message) for w in rec)
+    assert "16 rows have a negative normal force" in msgs and "6 grain-grain contacts" in msgs
+    assert len(g) == 535 and g["r"].between(71, 123).all()
+    rep = c.attrs["report"]
+    # SOURCE.txt: 1546 rows = 750 undirected grain-grain contacts + 52 wall rows (id2 = -1);
+    # 16 negative rows; 58 one-directional rows = 52 wall rows + 6 grain-grain contacts seen from one side
+    assert rep["rows"] == 1546 and rep["contacts"] == 750 and rep["wall_contacts"] == 52
+    assert len(rep["negative"]) == 16 and len(rep["one_sided"]) == 6
+    assert int((c["sides"] == 1).sum()) == 58
+    walls = c.loc[c["wall"] != "", "wall"].value_counts().to_dict()
+    assert walls == {"xmin": 16, "xmax": 13, "ymin": 12, "ymax": 11}
+    pk, K, forces = from_tables(g, c.assign(wall=c["wall"].replace("ymin", "floor")))
+    assert K.n_pairs == 750 and int(pk.on_floor.sum()) == 12
+    T = gn.transmission(pk, K, rule="measured", forces=forces)
+    res = gn.propagate(T)
+    np.testing.assert_allclose(res.floor.sum() + res.unsupported.sum(), pk.weights.sum(), rtol=1e-12)
+    assert len(T.report.negative_forces) > 0  # tension rows and tangential parts are reported, not used
