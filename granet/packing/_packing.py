@@ -216,6 +216,35 @@ class Packing:
             h[..., per] -= L * np.round(h[..., per] / L)
         return d
 
+    def index(self, ids):
+        """Grain indices of the given external ids.
+
+        Raises
+        ------
+        InputError
+            Naming the first id that is not in the packing.
+
+        Examples
+        --------
+        >>> import granet as gn
+        >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0]], 1.0, ids=["a", "b"])
+        >>> pk.index(["b"]).tolist()
+        [1]
+        """
+        want = np.atleast_1d(np.asarray(ids))
+        order = np.argsort(self._ids, kind="stable")
+        sorted_ids = self._ids[order]
+        try:
+            pos = np.searchsorted(sorted_ids, want)
+        except TypeError:
+            raise InputError(f"ids {want[:3].tolist()} are not comparable with the packing's ids") from None
+        pos = np.minimum(pos, max(self.n - 1, 0))
+        found = (self.n > 0) & (sorted_ids[pos] == want) if self.n else np.zeros(want.size, bool)
+        if not np.all(found):
+            bad = want[~np.asarray(found, bool)][0]
+            raise InputError(f"grain id {bad!r} is not in the packing")
+        return order[pos]
+
     def replace(self, **changes):
         """A new packing with some fields changed (the packing is immutable).
 

@@ -78,3 +78,10 @@ def test_top_surface_3d():
     x = np.array([[0, 0, 1.0], [2, 0, 1.0], [1, 0.5, 2.5]])
     pk = gn.Packing(x, 1.0)
     assert set(gn.top_surface(pk).tolist()) >= {2}
+
+
+def test_index_of_external_ids():
+    pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [4.0, 1.0]], 1.0, ids=[30, 10, 20])
+    assert pk.index([20, 30]).tolist() == [2, 0]
+    with pytest.raises(gn.InputError, match="grain id 99"):
+        pk.index([99])
