@@ -283,7 +283,7 @@ def _check_theorem(T, layer, ls, ld):
         e = int(bad[0])
         j, i = int(T.senders[e]), int(T.supporters[e])
         raise LayeringError(
-            f"transmission {ids[j]!r} -> {ids[i]!r} goes from layer {layer[j]} to layer "
+            f"transmission {np.asarray(ids)[j].item()!r} -> {np.asarray(ids)[i].item()!r} goes from layer {layer[j]} to layer "
             f"{layer[i]} ({bad.size} such edges): every transmission must stay in its layer "
             "or go to the next one, so the neighbour map C must contain the contacts K"
         )

@@ -71,7 +71,7 @@ def contacts(pk, tol=1e-6, atol=0.0):
     if np.any(dist == 0):
         k = int(np.flatnonzero(dist == 0)[0])
         raise InputError(
-            f"grains {pk.ids[i[k]]!r} and {pk.ids[j[k]]!r} have the same centre"
+            f"grains {pk.ids[i[k]].item()!r} and {pk.ids[j[k]].item()!r} have the same centre"
         )
     return Contacts(n, np.column_stack([i, j]),
                     attrs={"gap": dist - rs, "normal": d / dist[:, None]}, packing=pk)

@@ -241,7 +241,7 @@ class Packing:
         pos = np.minimum(pos, max(self.n - 1, 0))
         found = (self.n > 0) & (sorted_ids[pos] == want) if self.n else np.zeros(want.size, bool)
         if not np.all(found):
-            bad = want[~np.asarray(found, bool)][0]
+            bad = want[~np.asarray(found, bool)][0].item()
             raise InputError(f"grain id {bad!r} is not in the packing")
         return order[pos]
 
