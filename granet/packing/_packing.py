@@ -84,9 +84,10 @@ class Packing:
             ids = np.asarray(ids)
             if ids.shape != (n,):
                 raise InputError(f"ids must have shape ({n},), got {ids.shape}")
-            uniq, counts = np.unique(ids, return_counts=True)
-            if uniq.size != n:
-                raise InputError(f"ids must be unique; id {uniq[counts > 1][0]!r} is repeated")
+            s = np.sort(ids)
+            rep = np.flatnonzero(s[1:] == s[:-1])
+            if rep.size:
+                raise InputError(f"ids must be unique; id {s[rep[0]].item()!r} is repeated")
         if box is not None:
             box = np.broadcast_to(as_float_array(box, "box", finite=False), (d - 1,)).astype(float)
             if np.any(~(box > 0)):
