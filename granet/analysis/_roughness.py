@@ -408,7 +408,7 @@ def layer_persistence(lay, quantity="height", max_k=None, bin_width=None, min_ce
     return df
 
 
-def curvature_focalisation(lay, bin_width=None, n_perm=1000, seed=None):
+def curvature_focalisation(lay, bin_width=None, level="element", n_perm=1000, seed=None):
     r"""Does the force focalise on "mountains" and defocalise in "valleys"?
 
     Per element E with :math:`n^+_E > 0` and :math:`n^-_E > 0`: its curvature
@@ -416,18 +416,32 @@ def curvature_focalisation(lay, bin_width=None, n_perm=1000, seed=None):
     and its focalisation :math:`\log(n^-_E / n^+_E)`. The paper predicts that
     mountains (κ < 0) focalise (n⁻ > n⁺): a *negative* correlation.
 
+    Parameters
+    ----------
+    lay : Layering
+    bin_width : float, optional
+    level : {"element", "grain"}
+        ``"grain"`` uses, for every grain, the number of grains of the layer
+        above transmitting to it (n⁻) and of the layer below it transmits to
+        (n⁺) — useful when elements are few and large (typical in 3D, where
+        intra-layer transmissions percolate).
+    n_perm : int
+    seed : int or Generator, optional
+
     Returns
     -------
     DataFrame, one row
-        ``elements`` (used), ``spearman`` (rank correlation), ``p_value``
-        (two-sided, from ``n_perm`` permutations of κ within layers, so the
-        layer-to-layer drift of both quantities cannot create it),
-        ``pearson``, ``sign`` (-1, 0, +1 of the Spearman coefficient),
-        ``mean_log_focal_mountains`` and ``mean_log_focal_valleys`` (mean of
-        log(n⁻/n⁺) over elements with κ < 0 and κ > 0).
+        ``level``, ``units`` (elements or grains used), ``spearman`` (rank
+        correlation), ``p_value`` (two-sided, from ``n_perm`` permutations of
+        κ within layers, so the layer-to-layer drift of both quantities cannot
+        create it), ``pearson``, ``sign`` (-1, 0, +1 of the Spearman
+        coefficient), ``mean_log_focal_mountains`` and
+        ``mean_log_focal_valleys`` (mean of log(n⁻/n⁺) where κ < 0 and κ > 0).
     """
     from .._validate import rng
 
+    if level not in ("element", "grain"):
+        raise InputError(f"level must be 'element' or 'grain', got {level!r}")
     grid, H, cnt, kap, cell = _layer_grids(lay, bin_width)
     el = np.asarray(lay.element)
     layer = np.asarray(lay.layer)
@@ -435,15 +449,25 @@ def curvature_focalisation(lay, bin_width=None, n_perm=1000, seed=None):
     gk = np.full(el.size, np.nan)
     gk[ok] = kap[layer[ok], cell[ok]]
     fin = ok & np.isfinite(gk)
-    ne = lay.n_elements
-    s = np.bincount(el[fin], weights=gk[fin], minlength=ne)
-    c = np.bincount(el[fin], minlength=ne)
-    npl, nmi = np.asarray(lay.n_plus), np.asarray(lay.n_minus)
-    use = (c > 0) & (npl > 0) & (nmi > 0)
-    kE = s[use] / c[use]
+    if level == "element":
+        ne = lay.n_elements
+        s = np.bincount(el[fin], weights=gk[fin], minlength=ne)
+        c = np.bincount(el[fin], minlength=ne)
+        npl, nmi = np.asarray(lay.n_plus), np.asarray(lay.n_minus)
+        use = (c > 0) & (npl > 0) & (nmi > 0)
+        kE = s[use] / np.maximum(c[use], 1)
+        lE = np.asarray(lay.element_layer)[use]
+    else:
+        T = lay.transmission
+        src, dst = np.asarray(T.senders), np.asarray(T.supporters)
+        down = (layer[src] >= 0) & (layer[dst] == layer[src] + 1)
+        npl = np.bincount(src[down], minlength=el.size)
+        nmi = np.bincount(dst[down], minlength=el.size)
+        use = fin & (npl > 0) & (nmi > 0)
+        kE = gk[use]
+        lE = layer[use]
     fE = np.log(nmi[use] / npl[use])
-    lE = np.asarray(lay.element_layer)[use]
-    row = {"elements": int(use.sum())}
+    row = {"level": level, "units": int(use.sum())}
     if use.sum() < 3 or np.ptp(kE) == 0 or np.ptp(fE) == 0:
         row.update(spearman=np.nan, p_value=np.nan, pearson=np.nan, sign=0,
                    mean_log_focal_mountains=np.nan, mean_log_focal_valleys=np.nan)

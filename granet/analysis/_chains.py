@@ -1,0 +1,328 @@
+r"""Force chains: the strong network, chains along the dominant transmission,
+their lengths in layers (the chain persistence length), directions and arches.
+
+The transmitted force on an edge j → i is :math:`f_{ji} = w_j Q_{j,i}`
+(:attr:`granet.Propagation.forces`). An edge is *strong* when f exceeds a
+threshold (default: the mean over all edges). A *chain link* is the dominant
+(largest-force) transmission of a grain when it is strong; where several
+links arrive at one grain the chain continues from the strongest of them and
+the others end there. Chains are the maximal paths of links, so every grain
+belongs to at most one chain. A grain where two or more strong edges arrive
+is a *merge*, one from which two or more strong edges leave a *split*; these
+junctions are where chains meet into arches.
+"""
+
+import numpy as np
+import pandas as pd
+
+from .._errors import InputError
+
+__all__ = ["strong_edges", "force_chains", "chain_statistics", "peters_chains"]
+
+
+def _forces(result):
+    T = result.transmission
+    return (np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64),
+            np.asarray(result.forces, float), T)
+
+
+def strong_edges(result, threshold="mean"):
+    """Mask of the strong transmissions.
+
+    Parameters
+    ----------
+    result : Propagation
+    threshold : "mean", float, ("mean", factor) or ("quantile", q)
+        Strong means f > threshold: the mean force over all edges (default), a
+        given force, ``factor`` times the mean, or the q-quantile of the forces.
+
+    Returns
+    -------
+    ndarray of bool, shape (E,)
+        Aligned with the transmission's edges.
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> T = gn.Transmission.from_arrays(3, [0, 0, 1], [1, 2, 2], [0.5, 0.5, 1.0])
+    >>> strong_edges(gn.propagate(T)).tolist()   # forces 0.5, 0.5, 1.5; mean 0.833
+    [False, False, True]
+    """
+    _, _, f, _ = _forces(result)
+    return f > _threshold(f, threshold)
+
+
+def _threshold(f, threshold):
+    if isinstance(threshold, str):
+        if threshold != "mean":
+            raise InputError(f"threshold must be 'mean', a number or a (kind, value) tuple, got {threshold!r}")
+        return f.mean() if f.size else 0.0
+    if isinstance(threshold, tuple) and len(threshold) == 2:
+        kind, v = threshold
+        if kind == "mean":
+            return float(v) * (f.mean() if f.size else 0.0)
+        if kind == "quantile":
+            if not 0 <= v <= 1:
+                raise InputError(f"quantile must be in [0, 1], got {v}")
+            return float(np.quantile(f, v)) if f.size else 0.0
+        raise InputError(f"threshold kind must be 'mean' or 'quantile', got {kind!r}")
+    try:
+        return float(threshold)
+    except (TypeError, ValueError):
+        raise InputError(f"threshold must be 'mean', a number or a (kind, value) tuple, "
+                         f"got {threshold!r}") from None
+
+
+def _argmax_per_group(group, value, n):
+    """Index (into the edge arrays) of the largest value per group; -1 for empty groups."""
+    best = np.full(n, -1, np.int64)
+    if group.size == 0:
+        return best
+    o = np.lexsort((-value, group))
+    g = group[o]
+    first = np.r_[True, g[1:] != g[:-1]]
+    best[g[first]] = o[first]
+    return best
+
+
+def _chain_links(src, dst, f, strong, n):
+    """succ/pred pointers of the chain links and the link edge per sender."""
+    dom = _argmax_per_group(src, f, n)          # dominant out-edge per grain
+    cand = dom[dom >= 0]
+    cand = cand[strong[cand]]
+    # at a grain receiving several candidate links, the strongest continues the chain
+    win = _argmax_per_group(dst[cand], f[cand], n)
+    link = cand[win[win >= 0]]
+    succ = np.full(n, -1, np.int64)
+    pred = np.full(n, -1, np.int64)
+    succ[src[link]] = dst[link]
+    pred[dst[link]] = src[link]
+    return succ, pred, link
+
+
+def _heads(pred):
+    """Head (first grain) of the chain of every grain, by pointer doubling."""
+    n = pred.size
+    anc = np.where(pred >= 0, pred, np.arange(n))
+    while True:
+        nxt = anc[anc]
+        if np.array_equal(nxt, anc):
+            return anc
+        anc = nxt
+
+
+def force_chains(result, layering=None, threshold="mean", min_grains=2):
+    """Force chains as paths of strong dominant transmissions.
+
+    Parameters
+    ----------
+    result : Propagation
+    layering : Layering, optional
+        Adds chain lengths in layers.
+    threshold
+        See :func:`strong_edges`.
+    min_grains : int
+        Shortest chain reported (in grains; 2 = a single strong link).
+
+    Returns
+    -------
+    DataFrame, one row per chain (longest first)
+        ``chain``, ``start`` and ``end`` (first and last grain, top to
+        bottom), ``grains`` (number of grains), ``links`` (= grains - 1),
+        ``layers`` (number of distinct layers it crosses; NaN without a
+        layering), ``length`` (sum of centre-to-centre distances; NaN
+        without a packing), ``extent`` (end-to-end distance), ``angle``
+        (degrees between the end-to-end vector and gravity), ``mean_force``,
+        ``max_force``. ``df.attrs["grain_chain"]`` is the (N,) chain id of
+        every grain (-1 outside chains).
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> T = gn.Transmission.from_arrays(4, [0, 0, 1, 2], [1, 2, 3, 3], [0.9, 0.1, 1.0, 1.0])
+    >>> ch = force_chains(gn.propagate(T), threshold=0.5)   # forces 0.9, 0.1, 1.9, 1.1
+    >>> ch[["start", "end", "grains"]].to_numpy().tolist()
+    [[0, 3, 3]]
+    """
+    src, dst, f, T = _forces(result)
+    n = T.n_grains
+    strong = f > _threshold(f, threshold)
+    succ, pred, link = _chain_links(src, dst, f, strong, n)
+    in_chain = (succ >= 0) | (pred >= 0)
+    head = _heads(pred)
+    heads = np.flatnonzero(in_chain & (pred < 0))
+    gid = np.full(n, -1, np.int64)
+    gid[in_chain] = np.searchsorted(heads, head[in_chain])
+    nc = heads.size
+    size = np.bincount(gid[in_chain], minlength=nc)
+    # tail = member without successor
+    tails = np.flatnonzero(in_chain & (succ < 0))
+    tail = np.empty(nc, np.int64)
+    tail[gid[tails]] = tails
+    fsum = np.bincount(gid[src[link]], weights=f[link], minlength=nc)
+    fmax = np.zeros(nc)
+    np.maximum.at(fmax, gid[src[link]], f[link])
+    df = {"chain": np.arange(nc), "start": heads, "end": tail, "grains": size,
+          "links": size - 1}
+    if layering is not None:
+        lay = np.asarray(layering.layer)
+        key = np.unique(gid[in_chain] * np.int64(max(int(lay.max()) + 2, 1)) + (lay[in_chain] + 1))
+        df["layers"] = np.bincount(key // max(int(lay.max()) + 2, 1), minlength=nc).astype(float)
+    else:
+        df["layers"] = np.full(nc, np.nan)
+    pk = T.packing
+    if pk is not None:
+        step = np.linalg.norm(pk.displacement(src[link], dst[link]), axis=1)
+        df["length"] = np.bincount(gid[src[link]], weights=step, minlength=nc)
+        # end-to-end vector as the sum of minimum-image steps (periodic-safe)
+        vec = np.zeros((nc, pk.dim))
+        dv = pk.displacement(src[link], dst[link])
+        for a in range(pk.dim):
+            vec[:, a] = np.bincount(gid[src[link]], weights=dv[:, a], minlength=nc)
+        ext = np.linalg.norm(vec, axis=1)
+        df["extent"] = ext
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cosang = np.clip(vec @ np.asarray(pk.down) / ext, -1, 1)
+        df["angle"] = np.degrees(np.arccos(cosang))
+    else:
+        df["length"] = df["extent"] = df["angle"] = np.full(nc, np.nan)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        df["mean_force"] = fsum / np.maximum(size - 1, 1)
+    df["max_force"] = fmax
+    out = pd.DataFrame(df)
+    keep = out.grains >= min_grains
+    out = out[keep].sort_values(["grains", "chain"], ascending=[False, True])
+    # renumber 0..k-1 in the reported order and map grains accordingly
+    new = np.full(nc, -1, np.int64)
+    new[out.chain.to_numpy()] = np.arange(len(out))
+    out = out.assign(chain=np.arange(len(out))).reset_index(drop=True)
+    gchain = np.where(gid >= 0, new[np.maximum(gid, 0)], -1)
+    out.attrs["grain_chain"] = gchain
+    out.attrs["threshold"] = float(_threshold(f, threshold))
+    return out
+
+
+def chain_statistics(result, layering=None, threshold="mean", min_grains=2):
+    r"""Summary of the force-chain network: persistence length, directions, arches.
+
+    The chain persistence length is the mean chain length in layers (in
+    links without a layering); ``persistence_length`` is also given as the
+    decay length :math:`\xi = -1/\ln(1 - 1/\bar\ell)` of the geometric law with
+    that mean (P(ℓ) ∝ e^{-ℓ/ξ}).
+
+    Returns
+    -------
+    DataFrame, one row
+        ``chains``, ``strong_fraction`` (fraction of edges that are strong),
+        ``load_fraction`` (share of the total transmitted force on strong
+        edges), ``chain_grain_fraction``, ``mean_length`` (layers, or links),
+        ``max_length``, ``persistence_length`` (ξ), ``mean_angle`` and
+        ``std_angle`` (degrees from gravity of each link, weighted by force),
+        ``merges``, ``splits`` (grains where ≥ 2 strong edges arrive/leave),
+        ``threshold``.
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> T = gn.Transmission.from_arrays(4, [0, 0, 1, 2], [1, 2, 3, 3], [0.9, 0.1, 1.0, 1.0])
+    >>> s = chain_statistics(gn.propagate(T), threshold=0.5).iloc[0]
+    >>> int(s.chains), float(s.mean_length), int(s.merges)
+    (1, 2.0, 1)
+    """
+    src, dst, f, T = _forces(result)
+    n = T.n_grains
+    thr = _threshold(f, threshold)
+    strong = f > thr
+    ch = force_chains(result, layering, threshold, min_grains)
+    lengths = ch.layers.to_numpy() if layering is not None else ch.links.to_numpy().astype(float)
+    mean = float(lengths.mean()) if lengths.size else np.nan
+    xi = -1 / np.log(1 - 1 / mean) if lengths.size and mean > 1 else (0.0 if lengths.size else np.nan)
+    pk = T.packing
+    if pk is not None and strong.any():
+        dv = pk.displacement(src[strong], dst[strong])
+        cosang = np.clip(dv @ np.asarray(pk.down) / np.linalg.norm(dv, axis=1), -1, 1)
+        ang = np.degrees(np.arccos(cosang))
+        wts = f[strong]
+        ma = float(np.average(ang, weights=wts))
+        sa = float(np.sqrt(np.average((ang - ma) ** 2, weights=wts)))
+    else:
+        ma = sa = np.nan
+    merges = int(np.sum(np.bincount(dst[strong], minlength=n) >= 2))
+    splits = int(np.sum(np.bincount(src[strong], minlength=n) >= 2))
+    return pd.DataFrame([{
+        "chains": len(ch), "strong_fraction": float(strong.mean()) if f.size else np.nan,
+        "load_fraction": float(f[strong].sum() / f.sum()) if f.sum() > 0 else np.nan,
+        "chain_grain_fraction": float((ch.attrs["grain_chain"] >= 0).mean()) if n else np.nan,
+        "mean_length": mean, "max_length": float(lengths.max()) if lengths.size else np.nan,
+        "persistence_length": float(xi), "mean_angle": ma, "std_angle": sa,
+        "merges": merges, "splits": splits, "threshold": float(thr)}])
+
+
+def peters_chains(contacts, packing=None, angle=45.0, min_grains=3):
+    r"""Force chains by the principal-stress criterion of Peters et al. (2005).
+
+    Needs vector contact forces (``contacts.attrs["force"]``, the force exerted
+    by ``pairs[:, 0]`` on ``pairs[:, 1]``). The grain stress is
+    :math:`\sigma_i = \sum_c \mathbf{r}_c \otimes \mathbf{f}_c` over its
+    contacts (branch vector r from the centre to the contact point, f the
+    force on i; the volume factor is omitted). A grain is *chain-capable* when
+    its most compressive principal stress exceeds the mean of those over all
+    grains; two touching chain-capable grains are linked when the branch
+    vector between them lies within ``angle`` of the major principal direction
+    of both. Chains are the connected sets of linked grains with at least
+    ``min_grains`` grains.
+
+    Returns
+    -------
+    DataFrame, one row per grain
+        ``grain``, ``major_stress`` (most compressive principal value, > 0 in
+        compression), ``capable``, ``chain`` (-1 outside chains).
+        ``df.attrs["chains"]`` is the number of chains.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    pk = packing if packing is not None else contacts.packing
+    if pk is None:
+        raise InputError("peters_chains needs the packing (grain centres and radii)")
+    if "force" not in contacts.attrs:
+        raise InputError("peters_chains needs vector contact forces (contacts.attrs['force']); "
+                         "import them with the contacts")
+    F = np.asarray(contacts.attrs["force"], float)
+    p = np.asarray(contacts.pairs, np.int64)
+    n, d = pk.n, pk.dim
+    if F.shape != (p.shape[0], d):
+        raise InputError(f"contact forces must have shape ({p.shape[0]}, {d}), got {F.shape}")
+    bvec = pk.displacement(p[:, 0], p[:, 1])  # centre i -> centre j
+    dist = np.linalg.norm(bvec, axis=1)
+    u = bvec / np.where(dist > 0, dist, 1)[:, None]
+    ri, rj = pk.radii[p[:, 0]], pk.radii[p[:, 1]]
+    # contact point at the radius ratio along the branch
+    t = ri / (ri + rj)
+    r_i = bvec * t[:, None]             # from centre i to contact
+    r_j = -bvec * (1 - t)[:, None]      # from centre j to contact
+    # force on j is F (by i on j); on i it is -F. Compression: -(r x f) is positive
+    S = np.zeros((n, d, d))
+    np.add.at(S, p[:, 0], -np.einsum("ka,kb->kab", r_i, -F))
+    np.add.at(S, p[:, 1], -np.einsum("ka,kb->kab", r_j, F))
+    S = 0.5 * (S + np.transpose(S, (0, 2, 1)))
+    vals, vecs = np.linalg.eigh(S)
+    major = vals[:, -1]
+    mdir = vecs[:, :, -1]
+    capable = major > major.mean()
+    cth = np.cos(np.radians(angle))
+    ok = (capable[p[:, 0]] & capable[p[:, 1]]
+          & (np.abs(np.sum(u * mdir[p[:, 0]], axis=1)) >= cth)
+          & (np.abs(np.sum(u * mdir[p[:, 1]], axis=1)) >= cth))
+    e = p[ok]
+    A = coo_matrix((np.ones(e.shape[0]), (e[:, 0], e[:, 1])), shape=(n, n))
+    _, comp = connected_components(A, directed=False)
+    size = np.bincount(comp, minlength=n)
+    big = size[comp] >= min_grains
+    labels = np.full(n, -1, np.int64)
+    if big.any():
+        _, labels[big] = np.unique(comp[big], return_inverse=True)
+    df = pd.DataFrame({"grain": np.arange(n), "major_stress": major, "capable": capable,
+                       "chain": labels})
+    df.attrs["chains"] = int(labels.max() + 1) if big.any() else 0
+    return df

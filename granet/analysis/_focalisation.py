@@ -1,0 +1,220 @@
+r"""Focalisation of the force on the element network (paper Sections 6-9).
+
+An element E with :math:`n^-_E > n^+_E` receives from more elements than it
+transmits to: it *focalises* the force (force chains); with :math:`n^-_E <
+n^+_E` it *defocalises* (uncharged regions under arches). Along a chain of
+elements :math:`E_0 \to E_1 \to \dots` the path product
+:math:`c = \prod_\nu n^+_{E_{\nu-1}} / n^-_{E_\nu}` is the element-level
+analogue of the paper's :math:`c_\alpha` (Eq. 19).
+"""
+
+import numpy as np
+import pandas as pd
+
+from .._errors import InputError
+from ._distributions import _layer_of
+from ._stable import fit_stable
+
+__all__ = ["element_flows", "focalisation", "focalisation_table", "layer_predictions"]
+
+_KINDS = np.array(["top", "bottom", "isolated", "focalising", "defocalising", "neutral"])
+
+
+def _weights_of(lay, weights):
+    """(w, w0 + load, forces per T edge) from a Propagation or a weight array."""
+    T = lay.transmission
+    if hasattr(weights, "weights"):
+        T = weights.transmission
+        return (np.asarray(weights.weights, float), np.asarray(weights.w0) + np.asarray(weights.load),
+                np.asarray(weights.forces, float), T)
+    w = np.asarray(weights, float)
+    if w.shape != (T.n_grains,):
+        raise InputError(f"weights must have shape ({T.n_grains},), got {w.shape}")
+    return w, np.asarray(T.w0, float), w[np.asarray(T.senders)] * np.asarray(T.fractions), T
+
+
+def element_flows(lay, weights):
+    """Weight transmitted along every edge of the element (SSI) network.
+
+    Parameters
+    ----------
+    lay : Layering
+    weights : Propagation or ndarray (N,)
+
+    Returns
+    -------
+    DataFrame, one row per element edge (aligned with ``lay.element_edges``)
+        ``upper``, ``lower`` (element ids, layer α → α + 1), ``force`` (sum of
+        :math:`w_j Q_{j,i}` over grain edges from ``upper`` to ``lower``),
+        ``share`` (fraction of the upper element's outgoing flow).
+    """
+    w, w0, f, T = _weights_of(lay, weights)
+    src, dst = np.asarray(T.senders), np.asarray(T.supporters)
+    el, layer = np.asarray(lay.element), np.asarray(lay.layer)
+    down = (layer[src] >= 0) & (layer[dst] == layer[src] + 1)
+    ee = np.asarray(lay.element_edges, np.int64).reshape(-1, 2)
+    m = max(lay.n_elements, 1)
+    key_e = ee[:, 0] * m + ee[:, 1]
+    key_g = el[src[down]] * m + el[dst[down]]
+    pos = np.searchsorted(key_e, key_g)  # element_edges are sorted by key
+    flow = np.bincount(pos, weights=f[down], minlength=ee.shape[0]) if ee.size else np.zeros(0)
+    out = np.bincount(ee[:, 0], weights=flow, minlength=lay.n_elements) if ee.size else np.zeros(0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = flow / out[ee[:, 0]] if ee.size else flow
+    return pd.DataFrame({"upper": ee[:, 0], "lower": ee[:, 1], "force": flow, "share": share})
+
+
+def focalisation(lay, weights=None):
+    r"""Per-element focalisation :math:`n^-_E / n^+_E`, its class and chain products.
+
+    Parameters
+    ----------
+    lay : Layering
+    weights : Propagation or ndarray (N,), optional
+        With weights, each element's *dominant parent* (the element above
+        sending it the largest weight) defines a chain through it, and
+        ``c_chain`` is the product :math:`\prod n^+_{\rm parent} / n^-_{\rm child}`
+        along that chain from its top.
+
+    Returns
+    -------
+    DataFrame, one row per element
+        ``element``, ``layer``, ``grains``, ``n_plus``, ``n_minus``, ``ratio``
+        (n⁻/n⁺; NaN when n⁺ = 0), ``log_ratio``, ``kind``: ``"focalising"``
+        (n⁻ > n⁺), ``"defocalising"`` (n⁻ < n⁺), ``"neutral"``, ``"top"``
+        (n⁻ = 0: receives from no element), ``"bottom"`` (n⁺ = 0: transmits to
+        no element, e.g. to the floor), ``"isolated"`` (both 0). With weights
+        also ``weight`` (:math:`W_E`), ``parent`` (dominant parent, -1 if
+        none), ``chain_depth`` (elements above along the dominant chain) and
+        ``c_chain``.
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> T = gn.Transmission.from_arrays(4, [0, 1, 2], [2, 2, 3], [1.0, 1.0, 1.0])
+    >>> C = gn.Neighbours(4, [[0, 1], [0, 2], [1, 2], [2, 3]])
+    >>> lay = gn.layers(C, T, load_set=[0, 1])
+    >>> focalisation(lay)[["layer", "n_plus", "n_minus", "kind"]].to_numpy().tolist()
+    [[0, 1, 0, 'top'], [0, 1, 0, 'top'], [1, 1, 2, 'focalising'], [2, 0, 1, 'bottom']]
+    """
+    npl = np.asarray(lay.n_plus, np.int64)
+    nmi = np.asarray(lay.n_minus, np.int64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(npl > 0, nmi / np.maximum(npl, 1), np.nan)
+        logr = np.where((npl > 0) & (nmi > 0), np.log(nmi / np.maximum(npl, 1)), np.nan)
+    kind = np.select([(npl == 0) & (nmi == 0), nmi == 0, npl == 0, nmi > npl, nmi < npl],
+                     [2, 0, 1, 3, 4], 5)
+    df = pd.DataFrame({"element": np.arange(lay.n_elements), "layer": lay.element_layer,
+                       "grains": lay.element_size, "n_plus": npl, "n_minus": nmi,
+                       "ratio": ratio, "log_ratio": logr, "kind": _KINDS[kind]})
+    if weights is None:
+        return df
+    df["weight"] = lay.element_weights(weights)
+    fl = element_flows(lay, weights)
+    ne = lay.n_elements
+    parent = np.full(ne, -1, np.int64)
+    if len(fl):
+        o = np.lexsort((-fl.force.to_numpy(), fl.lower.to_numpy()))
+        low = fl.lower.to_numpy()[o]
+        first = np.r_[True, low[1:] != low[:-1]]
+        parent[low[first]] = fl.upper.to_numpy()[o][first]
+    # products along the dominant chains, layer by layer (parents are one layer up)
+    c = np.ones(ne)
+    depth = np.zeros(ne, np.int64)
+    el_layer = np.asarray(lay.element_layer)
+    has = parent >= 0
+    for a in range(1, lay.n_layers):
+        sel = np.flatnonzero(has & (el_layer == a))
+        p = parent[sel]
+        c[sel] = c[p] * npl[p] / nmi[sel]
+        depth[sel] = depth[p] + 1
+    df["parent"], df["chain_depth"], df["c_chain"] = parent, depth, c
+    return df
+
+
+def focalisation_table(lay):
+    r"""Per-layer focalisation summary.
+
+    Returns
+    -------
+    DataFrame, one row per layer α
+        ``layer``, ``elements``, ``focalising``, ``defocalising``, ``neutral``
+        (fractions among elements with n⁺ > 0 and n⁻ > 0), ``mean_log_ratio``,
+        ``layer_ratio`` (:math:`\bar n^-_\alpha / \bar n^+_{\alpha-1}`, the
+        paper's criterion: > 1 focalising) and ``c`` (:math:`c_\alpha`).
+    """
+    f = focalisation(lay)
+    t = lay.table()
+    inner = f[f.kind.isin(["focalising", "defocalising", "neutral"])]
+    g = inner.groupby("layer")
+    out = pd.DataFrame({"layer": t.layer, "elements": t.elements})
+    for k in ("focalising", "defocalising", "neutral"):
+        out[k] = out.layer.map(g.kind.apply(lambda s, k=k: float((s == k).mean()))).astype(float)
+    out["mean_log_ratio"] = out.layer.map(g.log_ratio.mean()).astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lr = np.r_[np.nan, t.n_minus_mean.to_numpy()[1:] / t.n_plus_mean.to_numpy()[:-1]]
+    out["layer_ratio"] = lr
+    out["c"] = t.c
+    return out
+
+
+def layer_predictions(lay, weights, gamma=None, method="cf", n_boot=100, min_elements=30,
+                      seed=None):
+    r"""Predicted against measured location and scale of the element weights per layer.
+
+    The predictions are the paper's Eqs. (17)-(19) as restated in MODEL.md:
+    location :math:`\sum_{\lambda\le\alpha} c_\lambda w^0_\lambda / c_\alpha` and
+    stable scale :math:`\sigma_\alpha = \prod n^-_\nu (n^+_{\nu-1})^{-\gamma}`;
+    the S1 scale is :math:`c = (\mu\sigma_\alpha)^{1/\gamma}` with one unknown
+    constant μ, fitted here as the median over layers of
+    :math:`c_{fit}^\gamma/\sigma_\alpha`.
+
+    Parameters
+    ----------
+    lay : Layering
+    weights : Propagation or ndarray (N,)
+    gamma : float, optional
+        Exponent for σ_α; default the median fitted γ over layers.
+    method, n_boot, seed
+        Passed to :func:`fit_stable` for each layer's element weights.
+    min_elements : int
+        Layers with fewer elements get no fit (NaN).
+
+    Returns
+    -------
+    DataFrame, one row per layer
+        ``layer``, ``elements``, ``location_pred``, ``W_mean`` (measured mean
+        element weight), ``loc0_fit`` (fitted S0 location), ``gamma_fit``,
+        ``gamma_lo``, ``gamma_hi``, ``scale_fit``, ``scale_lo``, ``scale_hi``,
+        ``sigma`` (:math:`\sigma_\alpha` with ``gamma``), ``scale_pred``
+        (:math:`(\hat\mu\sigma_\alpha)^{1/\gamma}`). ``df.attrs`` holds
+        ``gamma`` and ``mu``.
+    """
+    W = lay.element_weights(weights)
+    el_layer = np.asarray(lay.element_layer)
+    from .._validate import rng
+
+    g = rng(seed)
+    fits = []
+    for a in range(lay.n_layers):
+        x = W[el_layer == a]
+        if x.size >= max(min_elements, 10) and np.ptp(x) > 0:
+            fits.append(fit_stable(x, method=method, n_boot=n_boot, seed=g).iloc[0])
+        else:
+            fits.append(None)
+    gam = [f.gamma for f in fits if f is not None]
+    if gamma is None:
+        gamma = float(np.median(gam)) if gam else 1.0
+    t = lay.table(weights, gamma=gamma)
+    col = lambda k: np.array([np.nan if f is None else f[k] for f in fits], float)  # noqa: E731
+    out = pd.DataFrame({"layer": t.layer, "elements": t.elements, "location_pred": t.location,
+                        "W_mean": t.W_mean, "loc0_fit": col("loc0"), "gamma_fit": col("gamma"),
+                        "gamma_lo": col("gamma_lo"), "gamma_hi": col("gamma_hi"),
+                        "scale_fit": col("scale"), "scale_lo": col("scale_lo"),
+                        "scale_hi": col("scale_hi"), "sigma": t.sigma})
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mu_l = out.scale_fit.to_numpy() ** gamma / out.sigma.to_numpy()
+    mu = float(np.nanmedian(mu_l)) if np.isfinite(mu_l).any() else np.nan
+    out["scale_pred"] = (mu * out.sigma) ** (1 / gamma)
+    out.attrs.update(gamma=gamma, mu=mu)
+    return out

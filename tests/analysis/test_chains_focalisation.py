@@ -1,0 +1,184 @@
+"""Force chains and focalisation on constructed networks with known answers."""
+
+import numpy as np
+import pytest
+from scipy.stats import levy_stable
+
+import granet as gn
+import granet.analysis as ga
+from granet import InputError
+
+
+def regular_layered(sizes, n_plus, w0=None):
+    """Layer nu-1 grain j sends 1/n+ to grains (j + k m/n+) mod m of layer nu (k < n+):
+    every grain of layer nu then receives from exactly n- = m_{nu-1} n+ / m_nu grains."""
+    start = np.r_[0, np.cumsum(sizes)]
+    src, dst, q = [], [], []
+    for nu in range(1, len(sizes)):
+        m_up, m, npl = sizes[nu - 1], sizes[nu], n_plus[nu - 1]
+        s = m // npl
+        j = np.repeat(np.arange(m_up), npl)
+        k = np.tile(np.arange(npl), m_up)
+        src.append(start[nu - 1] + j)
+        dst.append(start[nu] + (j + k * s) % m)
+        q.append(np.full(j.size, 1.0 / npl))
+    n = start[-1]
+    on_floor = np.zeros(n, bool)
+    on_floor[start[-2]:] = True
+    src, dst = np.concatenate(src), np.concatenate(dst)
+    T = gn.Transmission.from_arrays(n, src, dst, np.concatenate(q), w0=w0, on_floor=on_floor)
+    C = gn.Neighbours(n, np.column_stack([src, dst]))
+    lay = gn.layers(C, T, load_set=np.arange(sizes[0]))
+    return T, lay
+
+
+SIZES = [12, 8, 12, 6, 12, 12]
+NPLUS = [2, 3, 1, 2, 2]
+
+
+def test_regular_network_focalisation_classes_and_chain_products():
+    T, lay = regular_layered(SIZES, NPLUS)
+    res = gn.propagate(T)
+    f = ga.focalisation(lay, res)
+    assert list(lay.layer[np.r_[0, 12, 20, 32, 38, 50]]) == [0, 1, 2, 3, 4, 5]
+    by_layer = f.groupby("layer").kind.unique().apply(list).to_dict()
+    assert by_layer == {0: ["top"], 1: ["neutral"], 2: ["focalising"], 3: ["neutral"],
+                        4: ["defocalising"], 5: ["bottom"]}
+    nminus = {1: 3, 2: 2, 3: 2, 4: 1, 5: 2}
+    for a, nm in nminus.items():
+        assert (f[f.layer == a].n_minus == nm).all()
+    # c along any chain equals the layer product c_alpha of the regular network
+    c_alpha = lay.table().c.to_numpy()
+    assert np.allclose(f.c_chain, c_alpha[f.layer])
+    assert (f.chain_depth == f.layer).all()
+    t = ga.focalisation_table(lay)
+    assert t.layer_ratio.iloc[1:].tolist() == pytest.approx([3 / 2, 2 / 3, 2 / 1, 1 / 2, 2 / 2])
+    assert t.focalising.iloc[2] == 1.0 and t.defocalising.iloc[4] == 1.0
+
+
+def test_regular_network_location_prediction_is_exact():
+    T, lay = regular_layered(SIZES, NPLUS)
+    res = gn.propagate(T)
+    p = ga.layer_predictions(lay, res, gamma=1.0, min_elements=1000)
+    assert np.allclose(p.location_pred, p.W_mean, rtol=1e-12)
+    assert p.gamma_fit.isna().all()
+
+
+def test_stable_scale_prediction_first_layer():
+    # i.i.d. stable proper weights on L0 (gamma 1.5, beta 1, c = 1), nothing below: each L1
+    # element sums n- = 3 of them (n+ = 1): scale (3)^(1/1.5) = sigma_1^(1/gamma)
+    m0 = 6000
+    w0 = np.r_[levy_stable.rvs(1.5, 1.0, size=m0, random_state=1), np.zeros(m0 // 3)]
+    T, lay = regular_layered([m0, m0 // 3], [1], w0=w0)
+    p = ga.layer_predictions(lay, gn.propagate(T), gamma=1.5, n_boot=100, seed=0)
+    assert p.sigma.iloc[1] == pytest.approx(3.0)
+    assert p.scale_lo.iloc[1] < 3 ** (1 / 1.5) < p.scale_hi.iloc[1]
+    assert p.gamma_lo.iloc[1] < 1.5 < p.gamma_hi.iloc[1]
+    assert p.scale_pred.iloc[1] == pytest.approx(3 ** (1 / 1.5), rel=0.06)
+
+
+def chain_lattice(width=20, depth=15, k=9, x0=7):
+    """Staggered lattice, each grain passes 1/2 to (r+1, x) and (r+1, x+1); a path
+    p_r = (r, x0 + r // 2 ...) of k grains with a heavy top, each passing everything to
+    the next; the last path grain rests on the floor, so the chain has exactly k grains."""
+    idx = np.arange(width * depth).reshape(depth, width)
+    path = [idx[r, (x0 + r) % width] for r in range(k)]
+    pset = set(path)
+    src, dst, q = [], [], []
+    for r in range(depth - 1):
+        for x in range(width):
+            j = idx[r, x]
+            if j in pset:
+                if r < k - 1:
+                    src.append(j), dst.append(idx[r + 1, (x + 1) % width]), q.append(1.0)
+                continue
+            for dx in (0, 1):
+                src.append(j), dst.append(idx[r + 1, (x + dx) % width]), q.append(0.5)
+    n = width * depth
+    w0 = np.ones(n)
+    w0[path[0]] = 1000.0
+    on_floor = np.zeros(n, bool)
+    on_floor[idx[-1]] = True
+    on_floor[path[-1]] = True
+    T = gn.Transmission.from_arrays(n, src, dst, q, w0=w0, on_floor=on_floor)
+    horiz = np.column_stack([idx.ravel(), np.roll(idx, -1, axis=1).ravel()])
+    C = gn.Neighbours(n, np.vstack([np.column_stack([src, dst]), horiz]))
+    lay = gn.layers(C, T, load_set=idx[0])
+    return T, lay, path
+
+
+@pytest.mark.parametrize("k", [2, 5, 9])
+def test_constructed_chain_has_its_length(k):
+    T, lay, path = chain_lattice(k=k)
+    res = gn.propagate(T)
+    # a threshold above every background force: the path is the only chain
+    ch = ga.force_chains(res, lay, threshold=100.0)
+    assert len(ch) == 1
+    c = ch.iloc[0]
+    assert (c.start, c.end, c.grains, c.layers) == (path[0], path[-1], k, k)
+    members = np.flatnonzero(ch.attrs["grain_chain"] == 0)
+    assert sorted(members) == sorted(path)
+    s = ga.chain_statistics(res, lay, threshold=100.0).iloc[0]
+    assert s.chains == 1 and s.mean_length == k and s.max_length == k
+    assert s.merges == 0 and s.splits == 0
+    # with the default (mean) threshold the path is still one whole chain
+    ch2 = ga.force_chains(res, lay)
+    row = ch2.iloc[ch2.attrs["grain_chain"][path[0]]]
+    assert (row.start, row.end, row.grains) == (path[0], path[-1], k)
+
+
+def test_merges_splits_and_chain_continuation():
+    # 0 -> 2 (strong), 1 -> 2 (strong, weaker), 2 -> 3, 2 -> 4 (both strong), 3 -> 5
+    T = gn.Transmission.from_arrays(6, [0, 1, 2, 2, 3], [2, 2, 3, 4, 5], [1, 1, 0.6, 0.4, 1],
+                                    w0=[10, 5, 1, 1, 1, 1], on_floor=[0, 0, 0, 0, 1, 1])
+    res = gn.propagate(T)
+    s = ga.chain_statistics(res, threshold=2.0).iloc[0]
+    assert s.merges == 1 and s.splits == 1
+    ch = ga.force_chains(res, threshold=2.0)
+    # the strongest arrival (from 0) continues through 2 along its dominant edge to 3, 5
+    assert ch[["start", "end", "grains"]].to_numpy().tolist()[0] == [0, 5, 4]
+    assert (ch.grains >= 2).all()
+    gc = ch.attrs["grain_chain"]
+    assert gc[1] == -1 or ch.iloc[gc[1]].grains >= 2
+
+
+def test_strong_edge_thresholds():
+    T = gn.Transmission.from_arrays(3, [0, 0, 1], [1, 2, 2], [0.5, 0.5, 1.0])
+    res = gn.propagate(T)
+    assert ga.strong_edges(res, 0.4).tolist() == [True, True, True]
+    assert ga.strong_edges(res, ("mean", 1.5)).tolist() == [False, False, True]
+    assert ga.strong_edges(res, ("quantile", 0.5)).tolist() == [False, False, True]
+    for bad in ("median", ("mode", 1), ("quantile", 2), object()):
+        with pytest.raises(InputError):
+            ga.strong_edges(res, bad)
+
+
+def test_chain_directions_on_a_packing():
+    pk, K = gn.generate.deposition(800, seed=2, radii=(0.9, 1.1))
+    T = gn.transmission(pk, K)
+    res = gn.propagate(T)
+    ch = ga.force_chains(res)
+    assert ((ch.angle >= 0) & (ch.angle < 90)).all()     # chains run downwards
+    assert (ch.extent <= ch.length + 1e-9).all()
+    s = ga.chain_statistics(res).iloc[0]
+    assert 0 < s.strong_fraction < 1 and s.load_fraction > s.strong_fraction
+
+
+def test_peters_chains_find_a_loaded_column():
+    # 5 x 5 square lattice of touching unit disks; column x = 2 carries vertical force 10
+    xy = np.array([(2.0 * i, 2.0 * j) for j in range(5) for i in range(5)])
+    pk = gn.Packing(xy + 1.0, 1.0)
+    K0 = gn.contacts(pk)
+    p = K0.pairs
+    d = xy[p[:, 1]] - xy[p[:, 0]]
+    u = d / np.linalg.norm(d, axis=1)[:, None]
+    col = (xy[p[:, 0], 0] == 4.0) & (xy[p[:, 1], 0] == 4.0)
+    mag = np.where(col, 10.0, 1.0)
+    K = gn.Contacts(pk.n, p, attrs={"force": u * mag[:, None]}, packing=pk)
+    df = ga.peters_chains(K)
+    column = np.flatnonzero(xy[:, 0] == 4.0)
+    assert df.attrs["chains"] == 1
+    assert sorted(np.flatnonzero(df.chain == 0)) == sorted(column)
+    assert (df.major_stress > 0).all()  # compression is positive
+    with pytest.raises(InputError, match="force"):
+        ga.peters_chains(K0)
