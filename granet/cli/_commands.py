@@ -1,0 +1,232 @@
+"""The commands of the ``granet`` program: analyze, generate, convert, info."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .. import generate as gen
+from .. import io as gio
+from .._errors import FormatError, GranetError, InputError
+from ._inputs import PERIODS_TAG, detect, parse_box, read_packing, read_tables
+
+__all__ = ["analyze", "generate", "convert", "info", "default_packing"]
+
+def default_packing():
+    """The packing ``granet analyze`` uses with no input: the default dataset of granet.datasets."""
+    from .. import datasets
+
+    name = datasets.DEFAULT
+    pk, K = datasets.load(name)
+    desc = datasets.info(name).get("description", "")
+    return pk, K, None, f"granet dataset {name!r}" + (f" ({desc})" if desc else "")
+
+
+def _say(args, text):
+    if not args.quiet:
+        print(text, file=sys.stderr)
+
+
+def analyze(args):
+    from .. import report
+
+    if args.demo and args.inputs:
+        raise InputError("give input files or --demo, not both")
+    if args.inputs:
+        pk, K, forces, source = read_packing(args.inputs, args.format, args.frame, parse_box(args.box))
+    else:
+        pk, K, forces, source = default_packing()
+    rule = args.rule
+    if rule == "auto":
+        rule = "measured" if forces is not None else "uniform"
+    a = report.analyze(pk, K, forces=forces, rule=rule, load=args.load, seed=args.seed,
+                       neighbours=args.neighbours, n_boot=args.n_boot, progress=not args.quiet,
+                       source=source)
+    formats = ("csv", "parquet") if args.tables == "both" else (args.tables,)
+    path = report.write(a, args.out, formats=formats, progress=not args.quiet)
+    s = a.summary
+    _say(args, f"granet: {s['grains']} grains, {s['contacts']} contacts, {s['layers']} layers, "
+               f"{s['elements']} elements; report in {path}")
+    return 0
+
+
+def _write_packing(pk, K, out, contacts_out=None, extra=None):
+    """Write a packing (grains CSV/Parquet + contacts, or one GraphML file)."""
+    out = Path(out)
+    grains, contacts = gio.to_tables(pk, K)
+    if extra is not None and contacts is not None:
+        for k, v in extra.items():
+            contacts[k] = v
+    ext = out.suffix.lower()
+    if ext == ".graphml":
+        gio.write_graphml(out, grains, contacts)
+        return [out]
+    if ext not in (".csv", ".tsv", ".parquet", ".pq"):
+        raise InputError(f"cannot tell the format of {str(out)!r}; use .csv, .tsv, .parquet or .graphml")
+    cpath = Path(contacts_out) if contacts_out else out.with_name(f"{out.stem}_contacts{out.suffix}")
+    gio.write_table(out, grains)
+    if ext in (".csv", ".tsv") and pk.box is not None:
+        _tag_periods(out, pk.box)
+    written = [out]
+    if contacts is not None:
+        gio.write_table(cpath, contacts)
+        written.append(cpath)
+    return written
+
+
+def _tag_periods(path, box):
+    """Prepend ``# granet periods: …`` (read back by ``granet analyze``), atomically."""
+    from ..io._common import atomic_path
+
+    text = Path(path).read_text()
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(PERIODS_TAG + " " + " ".join(repr(float(b)) for b in box) + "\n" + text)
+
+
+def _radii(text):
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"--radii needs R or A,B, got {text!r}") from None
+    if len(vals) == 1:
+        return vals[0]
+    if len(vals) == 2:
+        return tuple(vals)
+    raise InputError(f"--radii needs R or A,B, got {text!r}")
+
+
+def _law(text):
+    name, _, arg = text.partition(":")
+    if not arg:
+        return name
+    try:
+        return (name, float(arg))
+    except ValueError:
+        raise InputError(f"--law NAME[:PARAM] needs a number after ':', got {text!r}") from None
+
+
+def _positions_layered(T, layer):
+    """Synthetic positions for a layered network: layer ν is a row at height depth - ν - ½."""
+    from ..packing import Packing
+
+    n = layer.size
+    W = np.bincount(layer)
+    w0 = W[0]
+    offset = np.r_[0, np.cumsum(W)[:-1]]
+    e = np.arange(n) - offset[layer]
+    x = (e + 0.5) * w0 / W[layer]
+    depth = W.size
+    z = depth - layer - 0.5
+    r = 0.45 * np.minimum(1.0, w0 / W[layer])
+    return Packing(np.column_stack([x, z]), r, weights=np.asarray(T.w0),
+                   on_floor=np.asarray(T.on_floor))
+
+
+def generate(args):
+    kind = args.kind
+    extra = None
+    if kind == "deposition":
+        pk, K = gen.deposition(args.n, dim=args.dim, radii=_radii(args.radii), width=args.width,
+                               seed=args.seed, progress=not args.quiet)
+    elif kind == "qmodel":
+        pk, T = gen.qmodel(args.width, args.depth, supports=args.supports, dim=args.dim,
+                           law=_law(args.law), seed=args.seed)
+        K = T.contacts
+        extra = _fractions_of(T, K)
+    else:
+        T, layer = gen.layered(args.n_plus, args.n_minus, args.width, args.depth,
+                               regular=not args.random, seed=args.seed)
+        pk = _positions_layered(T, layer)
+        from ..network import Contacts
+
+        K = Contacts(pk.n, T.contacts.pairs, packing=pk)
+        extra = _fractions_of(T, K)
+    files = _write_packing(pk, K, args.out, args.contacts, extra)
+    _say(args, f"granet: {kind}: {pk.n} grains, {K.n_pairs} contacts -> "
+               + ", ".join(map(str, files)))
+    return 0
+
+
+def _fractions_of(T, K):
+    """Per-contact ``sender`` (external id) and ``q`` columns of a generated transmission."""
+    ids = np.asarray(K.packing.ids)
+    p = K.pairs
+    n = np.int64(K.n_grains)
+    key = p[:, 0].astype(np.int64) * n + p[:, 1]
+    s, t = np.asarray(T.senders), np.asarray(T.supporters)
+    ek = np.minimum(s, t).astype(np.int64) * n + np.maximum(s, t)
+    pos = np.searchsorted(key, ek)
+    q = np.zeros(K.n_pairs)
+    sender = np.full(K.n_pairs, -1, np.int64)
+    q[pos] = np.asarray(T.fractions)
+    sender[pos] = ids[s]
+    return {"sender": sender, "q": q}
+
+
+def convert(args):
+    grains, contacts = read_tables(args.inputs, args.format, args.frame)
+    out = Path(args.out)
+    ext = out.suffix.lower()
+    if ext == ".graphml":
+        gio.write_graphml(out, grains, contacts)
+        files = [out]
+    elif ext in (".csv", ".tsv", ".parquet", ".pq"):
+        gio.write_table(out, grains)
+        files = [out]
+        if grains.attrs.get("periods") and ext in (".csv", ".tsv"):
+            _tag_periods(out, grains.attrs["periods"])
+        if contacts is not None:
+            c = Path(args.contacts) if args.contacts else out.with_name(f"{out.stem}_contacts{out.suffix}")
+            gio.write_table(c, contacts)
+            files.append(c)
+    else:
+        raise InputError(f"cannot tell the output format of {str(out)!r}; use .csv, .tsv, "
+                         ".parquet or .graphml")
+    _say(args, f"granet: {len(grains)} grains" + ("" if contacts is None else
+               f", {len(contacts)} contacts") + " -> " + ", ".join(map(str, files)))
+    return 0
+
+
+def _columns(df):
+    return " ".join(map(str, df.columns))
+
+
+def info(args):
+    path = Path(args.file)
+    if not path.is_file():
+        raise FormatError(f"{str(path)!r}: no such file")
+    fmt = detect(path, args.format)
+    lines = [f"file: {path}", f"format: {fmt}"]
+    if fmt in ("lammps", "liggghts", "pegs"):
+        fr = gio.frames(path, format=fmt)
+        lines.append(f"frames: {len(fr)}" + (f" ({fr[0]} … {fr[-1]})" if fr else ""))
+    grains = contacts = None
+    err = None
+    try:
+        grains = gio.read_grains(path, format=fmt)
+    except GranetError as e:
+        err = e
+    if grains is None or fmt == "graphml":
+        try:
+            contacts = gio.read_contacts(path, format=fmt)
+        except GranetError:
+            if grains is None:
+                raise err from None
+    if grains is not None:
+        dim = 3 if "z" in grains.columns else 2
+        lines.append(f"grains: {len(grains)} in {dim}D (last frame)" if fmt in ("lammps", "pegs")
+                     else f"grains: {len(grains)} in {dim}D")
+        lines.append(f"grain columns: {_columns(grains)}")
+        if grains.attrs.get("periods"):
+            lines.append("periods: " + " ".join(f"{p:g}" for p in grains.attrs["periods"]))
+        elif fmt in ("csv", "tsv"):
+            from ._inputs import csv_periods
+
+            per = csv_periods(path)
+            if per:
+                lines.append("periods: " + " ".join(f"{p:g}" for p in per))
+    if contacts is not None:
+        lines.append(f"contacts: {len(contacts)}")
+        lines.append(f"contact columns: {_columns(contacts)}")
+    print("\n".join(lines))
+    return 0

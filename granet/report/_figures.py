@@ -1,0 +1,88 @@
+"""The report's figures, drawn on standalone matplotlib Figures (no pyplot state)."""
+
+import base64
+import io
+import warnings
+
+import numpy as np
+
+from .. import plot
+
+__all__ = ["figures", "png_base64"]
+
+
+def _new(w=6.4, h=4.8):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(w, h), layout="constrained")
+    return fig, fig.add_subplot(1, 1, 1)
+
+
+def _picture_size(pk):
+    lo = np.asarray(pk.centres).min(axis=0)
+    hi = np.asarray(pk.centres).max(axis=0)
+    aspect = float(hi[-1] - lo[-1]) / max(float(hi[0] - lo[0]), 1e-12)
+    w = 7.5
+    return w, float(np.clip(w * aspect * 0.85, 3.0, 9.0))
+
+
+def figures(a, dpi=100):
+    """``{name: (Figure, caption)}`` for an :class:`~granet.report.Analysis`."""
+    pk, res, lay = a.packing, a.propagation, a.layering
+    slice_note = (" A 3D packing is shown as the vertical slice through the middle of the box "
+                  "(grains cut by the plane, drawn as their cross-sections).") if pk.dim == 3 else ""
+    out = {}
+    fig, ax = _new(*_picture_size(pk))
+    plot.force_chains(pk, res, ax=ax)
+    ax.set_title("Force chains")
+    out["force_chains"] = (fig, "Transmitted weight w_j Q_ji along every transmission j → i; "
+                           "width and colour scale with the force." + slice_note)
+    fig, ax = _new(*_picture_size(pk))
+    plot.layers(pk, lay, ax=ax)
+    ax.set_title("Layers and elements")
+    out["layers"] = (fig, "Grains coloured by layer α; elements of several grains are outlined "
+                     "(dark rims and the transmissions inside the element)." + slice_note)
+    fig, ax = _new()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        plot.weight_distribution(res, lay, ax=ax, n_supports=pk.dim)
+    ax.set_title("P(v), v = w / ⟨w⟩ of the layer")
+    out["weights"] = (fig, "Distribution of the normalised weights pooled over layers, with the "
+                      "fitted Gamma law, exponential tail above v = 1 and Lévy-stable law, and "
+                      f"the q-model law for N = {pk.dim} supports for reference.")
+    t = a.tables["layers"]
+    fig, ax = _new()
+    plot.n_plus_minus(t, ax=ax)
+    ax.set_title("n⁺ and n⁻ per layer")
+    out["n_plus_minus"] = (fig, "Mean number of elements of the next layer an element transmits "
+                           "to (n⁺) and of the previous layer it receives from (n⁻), ± one "
+                           "standard deviation. n⁻_α > n⁺_(α−1): focalisation.")
+    fig, ax = _new()
+    plot.layer_scaling(t, ax=ax)
+    g = a.summary.get("stable_gamma", np.nan)
+    ax.set_title("c_α and σ_α")
+    out["scaling"] = (fig, "Coefficients of the recursive solution: location factor c_α and "
+                      f"stable scale σ_α (with γ = {g:.3g} from the pooled fit).")
+    if "profiles" in a.tables and len(a.tables["profiles"]):
+        fig, ax = _new(7.5, 4.8)
+        plot.roughness_profiles(a.tables["profiles"], ax=ax)
+        ax.set_title("Layer height profiles")
+        out["profiles"] = (fig, "Binned mean height of the grains of selected layers against the "
+                           "horizontal position" + (" (mean over the second horizontal axis)"
+                                                    if pk.dim == 3 else "") + ".")
+    if "persistence" in a.tables and len(a.tables["persistence"]):
+        fig, ax = _new()
+        plot.persistence(a.tables["persistence"], ax=ax)
+        ax.set_title("Persistence of roughness")
+        out["persistence"] = (fig, "Correlation of the height fluctuations of layers α and α + k, "
+                              "averaged over α, with its exponential decay length ξ.")
+    for fig, _ in out.values():
+        fig.set_dpi(dpi)
+    return out
+
+
+def png_base64(fig, dpi=100):
+    """PNG bytes of a Figure, base64-encoded (for a data: URI)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return base64.b64encode(buf.getvalue()).decode("ascii")

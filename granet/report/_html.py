@@ -1,0 +1,125 @@
+"""The self-contained HTML report: figures as base64 PNG, tables, parameters, version."""
+
+import datetime
+import html
+
+import numpy as np
+import pandas as pd
+
+from ._figures import png_base64
+
+__all__ = ["render"]
+
+_CSS = """
+body{font-family:-apple-system,"Segoe UI",Roboto,"DejaVu Sans",sans-serif;margin:0;
+ color:#1d232b;background:#f6f7f9;line-height:1.45}
+header{background:#243447;color:#fff;padding:18px 32px}
+header h1{margin:0;font-size:1.6em} header p{margin:4px 0 0;opacity:.85}
+main{max-width:1180px;margin:0 auto;padding:16px 32px 48px}
+section{background:#fff;border-radius:8px;box-shadow:0 1px 3px rgba(0,0,0,.08);
+ margin:18px 0;padding:14px 20px}
+h2{font-size:1.2em;margin:.2em 0 .6em;color:#243447}
+.cards{display:flex;flex-wrap:wrap;gap:10px}
+.card{background:#eef2f7;border-radius:6px;padding:8px 14px;min-width:120px}
+.card b{display:block;font-size:1.25em} .card span{font-size:.8em;color:#4a5663}
+.figs{display:grid;grid-template-columns:repeat(auto-fit,minmax(520px,1fr));gap:18px}
+figure{margin:0} figure img{width:100%;height:auto;border:1px solid #e3e6ea;border-radius:4px}
+figcaption{font-size:.85em;color:#4a5663;margin-top:4px}
+.scroll{overflow:auto;max-height:420px}
+table{border-collapse:collapse;font-size:.82em;font-variant-numeric:tabular-nums}
+th,td{padding:3px 8px;border-bottom:1px solid #e6e9ed;text-align:right;white-space:nowrap}
+th{background:#f0f3f6;position:sticky;top:0} td:first-child,th:first-child{text-align:left}
+code{background:#eef2f7;padding:1px 4px;border-radius:3px}
+footer{color:#6b7683;font-size:.8em;text-align:center;padding:12px}
+"""
+
+_CARDS = [("grains", "grains", "d"), ("contacts", "contacts K", "d"),
+          ("neighbours", "neighbours C", "d"), ("transmissions", "transmissions Q", "d"),
+          ("layers", "layers", "d"), ("elements", "elements", "d"),
+          ("unreached", "unreached grains", "d"), ("undersupported", "under-supported", "d"),
+          ("conservation_error", "conservation error", ".1e"),
+          ("stable_gamma", "stable γ (pooled)", ".3f")]
+
+_LAYER_COLS = ["layer", "grains", "elements", "n_plus_mean", "n_minus_mean", "c", "sigma",
+               "w_mean", "w_std", "W_mean", "location", "fit_gamma", "fit_gamma_lo", "fit_gamma_hi",
+               "fit_beta", "participation", "gini", "rough_width", "rough_roughness_exponent"]
+
+
+def _fmt(x):
+    if isinstance(x, (bool, np.bool_)):
+        return str(x)
+    if isinstance(x, (int, np.integer)):
+        return f"{int(x):d}"
+    if isinstance(x, (float, np.floating)):
+        if not np.isfinite(x):
+            return "—" if np.isnan(x) else str(x)
+        return f"{x:.4g}"
+    return html.escape(str(x))
+
+
+def table_html(df, cols=None, max_rows=None):
+    """An HTML table of a DataFrame (escaped, numbers to 4 significant digits)."""
+    if cols is not None:
+        df = df[[c for c in cols if c in df.columns]]
+    if max_rows is not None:
+        df = df.head(max_rows)
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    body = "".join("<tr>" + "".join(f"<td>{_fmt(v)}</td>" for v in row) + "</tr>"
+                   for row in df.itertuples(index=False))
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _kv(d):
+    return table_html(pd.DataFrame({"parameter": list(d), "value": [str(v) for v in d.values()]}))
+
+
+def render(a, files=(), dpi=100):
+    """The report of an Analysis as one self-contained HTML string.
+
+    ``files`` lists the table files written beside it (linked relatively).
+    """
+    import matplotlib
+
+    s, p = a.summary, a.parameters
+    cards = "".join(f'<div class="card"><b>{format(s[k], f) if np.isfinite(s[k]) else "—"}</b>'
+                    f"<span>{html.escape(lab)}</span></div>"
+                    for k, lab, f in _CARDS if k in s)
+    figs = []
+    for name, (fig, caption) in a.figures(dpi=dpi).items():
+        data = png_base64(fig, dpi=dpi)
+        figs.append(f'<figure id="fig-{name}"><img alt="{html.escape(name)}" '
+                    f'src="data:image/png;base64,{data}"><figcaption>{html.escape(caption)}'
+                    "</figcaption></figure>")
+        fig.clf()
+    t = a.tables
+    links = "".join(f'<li><a href="{html.escape(f)}">{html.escape(f)}</a></li>' for f in files)
+    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    weights = (f"Total applied weight {s['total_weight']:.6g}: {s['floor_weight']:.6g} reached the "
+               f"floor, {s['unsupported_weight']:.6g} stayed at unsupported grains.")
+    sections = [
+        f'<section><h2>Summary</h2><div class="cards">{cards}</div><p>{html.escape(weights)}</p>'
+        "</section>",
+        f'<section><h2>Figures</h2><div class="figs">{"".join(figs)}</div></section>',
+        "<section><h2>Fits of P(v), pooled over layers</h2>"
+        f'<div class="scroll">{table_html(t["fits"].dropna(axis=1, how="all"))}</div></section>',
+        "<section><h2>Per layer</h2><p>n⁺/n⁻ means over the elements of the layer, c_α and "
+        "σ_α of the recursive solution, grain weights w and element weights W, per-layer "
+        "Lévy-stable fit (with bootstrap bounds), load concentration and roughness. The full "
+        f'table is <code>layers.csv</code>.</p><div class="scroll">'
+        f"{table_html(t['layers'], _LAYER_COLS)}</div></section>",
+        "<section><h2>Contact network</h2>"
+        f'<div class="scroll">{table_html(t["network"])}</div></section>',
+        f"<section><h2>Parameters</h2>{_kv(p)}</section>",
+    ]
+    if links:
+        sections.append(f"<section><h2>Tables</h2><ul>{links}</ul></section>")
+    title = f"granet report — {p.get('source', '')}"
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+            f"<meta name=\"generator\" content=\"granet {html.escape(p['granet_version'])}\">"
+            f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
+            f"<header><h1>granet report</h1><p>{html.escape(str(p.get('source', '')))} · "
+            f"{s['grains']} grains in {p['dimension']}D · rule {html.escape(str(p['rule']))} · "
+            f"load {html.escape(str(p['load']))}</p></header><main>{''.join(sections)}</main>"
+            f"<footer>granet {html.escape(p['granet_version'])} · matplotlib "
+            f"{matplotlib.__version__} · generated {when}</footer></body></html>\n")

@@ -1,0 +1,105 @@
+"""Writing a report folder atomically: everything goes to a temporary sibling, then one rename."""
+
+import contextlib
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .._errors import InputError
+from ..io import write_table
+
+__all__ = ["write", "atomic_directory"]
+
+
+@contextlib.contextmanager
+def atomic_directory(out):
+    """Yield a temporary folder beside ``out``; on success it becomes ``out``.
+
+    An existing ``out`` is replaced only once the new folder is complete (it is
+    moved aside, the new one renamed in, the old one deleted). On any error
+    the temporary folder is removed and ``out`` is left as it was.
+    """
+    out = Path(out)
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"cannot write {str(out)!r}: folder {str(parent)!r} does not exist")
+    if out.exists() and not out.is_dir():
+        raise InputError(f"cannot write the report into {str(out)!r}: it is a file")
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=parent))
+    try:
+        yield tmp
+        _usual_permissions(tmp)
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=parent))
+            os.rmdir(old)
+            os.replace(out, old)
+            try:
+                os.replace(tmp, out)
+            except BaseException:
+                os.replace(old, out)
+                raise
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _usual_permissions(folder):
+    """mkdtemp/mkstemp create private (0700/0600) entries; give them the umask's modes."""
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(folder, 0o777 & ~mask)
+    for f in folder.iterdir():
+        if f.is_file():
+            os.chmod(f, 0o666 & ~mask)
+
+
+def _jsonable(v):
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (np.floating,)):
+        return float(v)
+    return v if isinstance(v, (int, float, str, bool, type(None))) else str(v)
+
+
+def write(a, out, formats=("csv", "parquet"), progress=False):
+    """Write an Analysis into the folder ``out``: ``report.html``, the tables and the parameters.
+
+    Files: ``report.html`` (self-contained), ``<table>.csv`` and/or
+    ``<table>.parquet`` for every table of ``a.tables`` (``grains``,
+    ``transmissions``, ``layers``, ``elements``, ``fits``, ``network``,
+    ``profiles``, ``persistence``), and ``parameters.json`` (parameters and
+    summary). Written atomically (:func:`atomic_directory`).
+
+    Returns
+    -------
+    Path
+        The report file.
+    """
+    from tqdm.auto import tqdm
+
+    bad = set(formats) - {"csv", "parquet"}
+    if bad or not formats:
+        raise InputError(f"formats must be a non-empty subset of ('csv', 'parquet'), got {formats}")
+    out = Path(out)
+    names = []
+    with atomic_directory(out) as tmp:
+        for name, df in tqdm(a.tables.items(), disable=not progress, desc="tables", leave=False):
+            for fmt in formats:
+                fname = f"{name}.{fmt}"
+                write_table(tmp / fname, df)
+                names.append(fname)
+        meta = {"parameters": {k: _jsonable(v) for k, v in a.parameters.items()},
+                "summary": {k: _jsonable(v) for k, v in a.summary.items()}}
+        (tmp / "parameters.json").write_text(json.dumps(meta, indent=2) + "\n")
+        names.append("parameters.json")
+        from ._html import render
+
+        (tmp / "report.html").write_text(render(a, files=names), encoding="utf-8")
+    return out / "report.html"
