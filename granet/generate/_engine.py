@@ -149,11 +149,15 @@ def _kkt(N, nc, v):
                     for d in range(3):
                         v[d] += la * N[idx0, d]
             elif size == 2:
-                d12 = N[idx0, 0] * N[idx1, 0] + N[idx0, 1] * N[idx1, 1] + N[idx0, 2] * N[idx1, 2]
-                det = 1.0 - d12 * d12
-                if det < 1e-14:
+                # cross product t = n1 x n2: the motion keeping both contacts is along t
+                t0 = N[idx0, 1] * N[idx1, 2] - N[idx0, 2] * N[idx1, 1]
+                t1 = N[idx0, 2] * N[idx1, 0] - N[idx0, 0] * N[idx1, 2]
+                t2 = N[idx0, 0] * N[idx1, 1] - N[idx0, 1] * N[idx1, 0]
+                det = t0 * t0 + t1 * t1 + t2 * t2     # = 1 - (n1 . n2)^2
+                if det < 1e-300:
                     ok = False
                 else:
+                    d12 = N[idx0, 0] * N[idx1, 0] + N[idx0, 1] * N[idx1, 1] + N[idx0, 2] * N[idx1, 2]
                     ra = N[idx0, 2]
                     rb = N[idx1, 2]
                     la = (ra - d12 * rb) / det
@@ -161,8 +165,12 @@ def _kkt(N, nc, v):
                     if la <= 0.0 or lb <= 0.0:
                         ok = False
                     else:
-                        for d in range(3):
-                            v[d] += la * N[idx0, d] + lb * N[idx1, d]
+                        # v = (g . t) t / |t|^2, exact 0 in 2D (t is along y); stable even
+                        # for a grain wedged between nearly opposite normals
+                        f = -t2 / det
+                        v[0] = f * t0
+                        v[1] = f * t1
+                        v[2] = f * t2
             elif size == 3:
                 a = N[idx0]
                 b = N[idx1]
@@ -171,7 +179,7 @@ def _kkt(N, nc, v):
                 bc1 = b[2] * c[0] - b[0] * c[2]
                 bc2 = b[0] * c[1] - b[1] * c[0]
                 det = a[0] * bc0 + a[1] * bc1 + a[2] * bc2
-                if abs(det) < 1e-12:
+                if det == 0.0:
                     ok = False
                 else:
                     la = bc2 / det
@@ -226,6 +234,7 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
     lo = S[15]
     hi = S[16]
     q = S[17]
+    NR = S[18:23]    # normals of the supports released at the last event
     nc = 0
     rel = np.empty(5, np.int64)
     nrel = 0
@@ -259,11 +268,57 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
                 m += 1
             else:
                 rel[nrel] = cont[k]
+                for d in range(3):
+                    NR[nrel, d] = N[k, d]
                 nrel += 1
         nc = m
         vn = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         if vn < _STABLE_V:
-            return 0 if nc == dim else -1
+            if nc == dim:
+                return 0
+            if nc + nrel == dim:
+                # gravity on the boundary of the cone of all D normals: at rest, one
+                # support carrying nothing
+                for k in range(nrel):
+                    cont[nc + k] = rel[k]
+                return 0
+            # unstable balance (exactly on top of one grain, or of the ridge of two):
+            # the slightest push tips it, in a direction fixed by the position
+            hsh = (p[0] * 12.9898 + p[1] * 78.233 + p[2] * 37.719) * 43758.5453
+            ang = _TWO_PI * (hsh - np.floor(hsh))
+            v[0] = np.cos(ang)
+            v[1] = np.sin(ang) if dim == 3 else 0.0
+            v[2] = 0.0
+            if nc == 2:   # along the ridge, t = n1 x n2
+                t0 = N[0, 1] * N[1, 2] - N[0, 2] * N[1, 1]
+                t1 = N[0, 2] * N[1, 0] - N[0, 0] * N[1, 2]
+                t2 = N[0, 0] * N[1, 1] - N[0, 1] * N[1, 0]
+                sg = 1.0 if t0 * v[0] + t1 * v[1] >= 0 else -1.0
+                v[0] = sg * t0
+                v[1] = sg * t1
+                v[2] = sg * t2
+            elif nc == 1:
+                vdn = v[0] * N[0, 0] + v[1] * N[0, 1]
+                for d in range(3):
+                    v[d] -= vdn * N[0, d]
+            vn = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            if nc == 0 or nc > 2 or vn < 1e-300:
+                return -1
+            # the push must not drive the grain into a released contact
+            for sgn in range(2):
+                bad = False
+                for k in range(nrel):
+                    if v[0] * NR[k, 0] + v[1] * NR[k, 1] + v[2] * NR[k, 2] < 0.0:
+                        bad = True
+                if not bad:
+                    break
+                if nc == 1 or sgn == 1:
+                    return -1
+                for d in range(3):
+                    v[d] = -v[d]
+            for d in range(3):
+                v[d] *= 1e-6 / vn
+            vn = 1e-6
         best = _BIG
         kind = 0          # 0: end of path, 1: floor, 2: new contact
         bj = -1
@@ -317,7 +372,7 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
                 e1[d] = N[0, d]
                 e2[d] = v[d] / vn
             rho = Ra
-            tmax = np.arctan2(e1[2], -e2[2])          # equator of the support
+            tmax = np.arctan2(abs(e1[2]), abs(e2[2]))  # equator of the support
             lo[2] = c0[2] - h
         elif nc == 2 and dim == 3:
             RA = r + R[cont[0]]
@@ -354,7 +409,7 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
                     e2[d] = -e2[d]
             g1 = -e1[2]
             g2 = -e2[2]
-            tmax = np.arctan2(g2, g1)                 # lowest point of the circle
+            tmax = np.arctan2(abs(g2), g1)            # lowest point of the circle
             # a support force vanishes (lambda_A, lambda_B cross zero)
             Gu = u[2]
             sB = s - L
@@ -506,7 +561,7 @@ def settle(X, R, present, queue, start, from_top, dim, W, Wy, sup, onfl, extra, 
     buf = np.empty(n + 1, np.int64)
     shx = np.empty(n + 1)
     shy = np.empty(n + 1)
-    S = np.empty((18, 3))
+    S = np.empty((23, 3))
     S5 = np.empty((5, 3))
     p = np.empty(3)
     lo = np.empty(3)
