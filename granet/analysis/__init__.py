@@ -10,6 +10,8 @@ from ._chains import chain_statistics, force_chains, peters_chains, strong_edges
 from ._distributions import (fit_exponential_tail, fit_gamma, fit_layers, load_concentration,
                              lorenz_curve, normalised_weights, qmodel_pdf, weight_histogram)
 from ._focalisation import element_flows, focalisation, focalisation_table, layer_predictions
+from ._fragility import (FragilityState, fragility, fragility_experiment, fragility_profile,
+                         fragility_state, frozen_random_rule, perturbation)
 from ._network_stats import (degree_distribution, edge_forces, force_communities, grain_statistics,
                              modularity, network_summary, sampled_betweenness)
 from ._roughness import (SurfaceGrid, curvature_focalisation, height_correlation, layer_persistence,
@@ -26,4 +28,6 @@ __all__ = [
     "layer_persistence", "persistence_length", "curvature_focalisation",
     "element_flows", "focalisation", "focalisation_table", "layer_predictions",
     "strong_edges", "force_chains", "chain_statistics", "peters_chains",
+    "FragilityState", "fragility_state", "frozen_random_rule", "fragility", "fragility_profile",
+    "fragility_experiment", "perturbation",
 ]
