@@ -86,8 +86,9 @@ def persistence(curves, ax=None, fit=True):
     >>> import numpy as np, pandas as pd, granet as gn
     >>> c = pd.DataFrame({"k": [1, 2, 3], "corr": np.exp(-np.arange(1, 4) / 2.0)})
     >>> c.attrs["persistence_length"] = 2.0
-    >>> len(gn.plot.persistence(c).lines)
-    2
+    >>> ax = gn.plot.persistence(c)
+    >>> [ln.get_label() for ln in ax.lines if ln.get_label().startswith("$e")]
+    ['$e^{-k/\\xi}$, $\\xi$ = 2.00']
     """
     if hasattr(curves, "columns"):
         curves = [curves]

@@ -288,11 +288,11 @@ def _pooled_fits(v):
     """Pooled fits of P(v): one row per law with its parameters (NaN where not applicable)."""
     x = v[np.isfinite(v)]
     rows = []
-    if (x > 0).sum() >= 10:
+    if (x > 0).sum() >= 10 and np.ptp(x) > 0:
         g = an.fit_gamma(x, n_boot=0).iloc[0]
         rows.append({"law": "gamma", "n": int(g["n"]), "k": g["k"], "mean": g["mean"],
                      "var": g["var"]})
-    if (x > 1).sum() >= 5:
+    if (x > 1).sum() >= 5 and np.ptp(x) > 0:
         e = an.fit_exponential_tail(x, v_min=1.0, n_boot=0).iloc[0]
         rows.append({"law": "exponential", "n": int(e["n_tail"]), "decay": e["decay"],
                      "v_min": e["v_min"], "ks_stat": e["ks_stat"], "ks_pvalue": e["ks_pvalue"]})
