@@ -5,9 +5,10 @@ import numbers
 import numpy as np
 
 from .._errors import InputError
-from .._validate import as_float_array, rng
+from .._validate import rng
 from ..network import Contacts
 from ..transmission import Transmission
+from ._qmodel import proper_weights
 
 __all__ = ["layered"]
 
@@ -160,7 +161,7 @@ def layered(n_plus, n_minus, width, depth, regular=True, seed=None, w0=None):
     out = np.bincount(src, minlength=n)
     q = 1.0 / out[src]
     layer = np.repeat(np.arange(depth), widths)
-    w = np.ones(n) if w0 is None else np.broadcast_to(as_float_array(w0, "w0"), (n,)).copy()
+    w = proper_weights(w0, n)
     floor = layer == depth - 1
     C = Contacts(n, np.column_stack([src, dst]))
     T = Transmission(n, src, dst, q, w0=w, on_floor=floor, contacts=C, rule="uniform")

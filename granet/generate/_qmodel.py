@@ -12,6 +12,21 @@ from ..transmission import Transmission
 
 __all__ = ["qmodel", "qmodel_fractions"]
 
+
+def proper_weights(w0, n):
+    """Proper weights: 1 per grain by default, a scalar, or one per grain (n,)."""
+    if w0 is None:
+        return np.ones(n)
+    w = as_float_array(w0, "w0")
+    if w.ndim == 0:
+        w = np.full(n, float(w))
+    if w.shape != (n,):
+        raise InputError(f"w0 must be a scalar or have shape ({n},), got {w.shape}")
+    if np.any(w < 0):
+        k = int(np.flatnonzero(w < 0)[0])
+        raise InputError(f"w0 of grain {k} must be >= 0, got {w[k]}")
+    return w.astype(float)
+
 # supports of site (i[, j]) of row k in row k+1 (index offsets), and the horizontal drift
 # of the row positions, x_k = index - k * drift, that puts every site above the centroid
 # of its supports
@@ -166,7 +181,7 @@ def qmodel(width, depth, supports=2, dim=2, law="uniform", seed=None, w0=None):
     horiz = (np.tile(idx, (depth, 1)) - k[:, None] * drift[None, :]) % width
     z = (depth - 1 - k) + 0.5
     centres = np.column_stack([horiz, z])
-    w = np.ones(n) if w0 is None else np.broadcast_to(as_float_array(w0, "w0"), (n,)).copy()
+    w = proper_weights(w0, n)
     floor = k == depth - 1
     pk = Packing(centres, 0.5, weights=w, box=(float(width),) * (dim - 1), on_floor=floor)
     bonds = Contacts(n, np.column_stack([src, dst]), packing=pk)
