@@ -99,9 +99,7 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None)
     if not path.is_file():
         raise FormatError(f"{str(path)!r}: no such file")
     delim, has_header, skip, ntok = sniff(path, delimiter, header, comment)
-    kw = dict(sep=delim, skiprows=skip, skip_blank_lines=False, engine="c", low_memory=False)
-    if delim != r"\s+":
-        kw["skipinitialspace"] = True
+    kw = dict(sep=delim, skiprows=skip, skip_blank_lines=False, engine="c")
     if has_header:
         kw["header"] = 0
     else:

@@ -61,18 +61,23 @@ def snapshots(path):
         if path.stat().st_size == 0:
             raise FormatError(f"{str(path)!r}: the file is empty")
         mm = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+        buf = None
         try:
             at = mm.find(b"ITEM: TIMESTEP")
             if at < 0 or mm[:at].strip():
                 raise FormatError(f"{str(path)!r} line 1: not a LAMMPS dump (it must start with 'ITEM: TIMESTEP')")
-            pos, line = at, 1 + mm[:at].count(b"\n")
+            buf = np.frombuffer(mm, dtype=np.uint8)
+            line = 1 + int(np.count_nonzero(buf[:at] == 10))
             while at >= 0:
                 snap = _header(mm, at, path, line)
                 nxt = mm.find(b"ITEM: TIMESTEP", snap.data_offset)
                 stop = len(mm) if nxt < 0 else nxt
-                chunk = mm[snap.data_offset:stop]
-                body = chunk.rstrip()
-                nlines = body.count(b"\n") + 1 if body else 0
+                newlines = int(np.count_nonzero(buf[snap.data_offset:stop] == 10))
+                end = stop  # ignore trailing blank space (and a missing final newline)
+                while end > snap.data_offset and buf[end - 1] in (9, 10, 13, 32):
+                    end -= 1
+                nlines = 0 if end == snap.data_offset else \
+                    int(np.count_nonzero(buf[snap.data_offset:end] == 10)) + 1
                 if nlines < snap.count:
                     raise FormatError(f"{str(path)!r} line {snap.data_line + nlines}: timestep {snap.timestep} "
                                       f"announces {snap.count} {snap.kind.lower()} but has only {nlines} lines "
@@ -82,9 +87,10 @@ def snapshots(path):
                                       f"{snap.timestep} has {nlines} data lines, more than the {snap.count} "
                                       "announced")
                 out.append(snap)
-                line = snap.data_line + chunk.count(b"\n")
+                line = snap.data_line + newlines
                 at = nxt
         finally:
+            buf = None  # release the exported buffer before closing the map
             mm.close()
     return out
 

@@ -39,36 +39,35 @@ def check_grains(grains):
     miss = [c for c in need if c not in grains.columns]
     if miss:
         fail(f"grains table lacks column(s) {miss} (has {list(grains.columns)})", src)
-    out = grains.copy()
-    out.attrs = dict(grains.attrs)
+    out = {c: grains[c] for c in grains.columns}
     out["id"] = to_numeric(grains, "id", "grain id", integer=True)
     for c in ["x", "y", "z", "r", "mass"]:
         if c in grains.columns:
             what = {"r": "radius", "mass": "mass"}.get(c, f"coordinate {c}")
-            out[c] = to_numeric(grains, c, what)
-            v = out[c].to_numpy()
+            out[c] = v = to_numeric(grains, c, what)
             if not np.all(np.isfinite(v)):
                 k = int(np.flatnonzero(~np.isfinite(v))[0])
                 fail(f"{what} is not finite ({v[k]})", src, line_of(grains, grains.index[k]), grains.index[k])
-    r = out["r"].to_numpy()
+    r = out["r"]
+    ids = out["id"]
     if np.any(r <= 0):
         k = int(np.flatnonzero(r <= 0)[0])
-        fail(f"radius of grain {out['id'].iloc[k]} must be > 0, got {r[k]}", src,
+        fail(f"radius of grain {ids[k]} must be > 0, got {r[k]}", src,
              line_of(grains, grains.index[k]), grains.index[k])
-    if "mass" in out.columns and np.any(out["mass"].to_numpy() < 0):
-        k = int(np.flatnonzero(out["mass"].to_numpy() < 0)[0])
-        fail(f"mass of grain {out['id'].iloc[k]} is negative", src, line_of(grains, grains.index[k]),
+    if "mass" in out and np.any(out["mass"] < 0):
+        k = int(np.flatnonzero(out["mass"] < 0)[0])
+        fail(f"mass of grain {ids[k]} is negative", src, line_of(grains, grains.index[k]),
              grains.index[k])
-    dup = out["id"].duplicated(keep="first").to_numpy()
+    dup = pd.Index(ids).duplicated(keep="first")
     if dup.any():
         k = int(np.flatnonzero(dup)[0])
-        first = int(np.flatnonzero(out["id"].to_numpy() == out["id"].iloc[k])[0])
+        first = int(np.flatnonzero(ids == ids[k])[0])
         l0, l1 = line_of(grains, grains.index[first]), line_of(grains, grains.index[k])
         also = f" (first at line {l0})" if l0 is not None else f" (first at row {grains.index[first]})"
-        fail(f"grain id {out['id'].iloc[k]} is duplicated{also}", src, l1, grains.index[k])
-    if "on_floor" in out.columns:
-        out["on_floor"] = out["on_floor"].astype(bool)
-    return out
+        fail(f"grain id {ids[k]} is duplicated{also}", src, l1, grains.index[k])
+    if "on_floor" in out:
+        out["on_floor"] = grains["on_floor"].astype(bool)
+    return _frame(out, grains)
 
 
 def _wall_mask(contacts):
@@ -86,30 +85,39 @@ def check_contacts(contacts):
     miss = [c for c in ("i", "j") if c not in contacts.columns]
     if miss:
         fail(f"contacts table lacks column(s) {miss} (has {list(contacts.columns)})", src)
-    out = contacts.copy()
-    out.attrs = dict(contacts.attrs)
+    out = {c: contacts[c] for c in contacts.columns}
     wall = _wall_mask(contacts)
     out["i"] = to_numeric(contacts, "i", "grain id i", integer=True)
     j = contacts["j"]
     if wall.any():
         j = j.where(~wall, -1)
-    out["j"] = to_numeric(contacts.assign(j=j), "j", "grain id j", integer=True)
-    if "wall" in out.columns:
+    jf = j.to_frame("j")
+    jf.attrs = dict(contacts.attrs)
+    out["j"] = to_numeric(jf, "j", "grain id j", integer=True)
+    if "wall" in contacts.columns:
         out["wall"] = contacts["wall"].where(wall, "").astype(str)
     for c in _FLOAT_COLS:
         if c in contacts.columns:
-            out[c] = to_numeric(contacts, c, c, required=False)
-            v = out[c].to_numpy()
+            out[c] = v = to_numeric(contacts, c, c, required=False)
             bad = np.isnan(v) & ~wall if c in _GRAIN_ONLY else np.zeros(v.shape, bool)
             if np.isinf(v).any() or bad.any():
                 k = int(np.flatnonzero(np.isinf(v) | bad)[0])
                 fail(f"contact value {c!r} is not finite ({v[k]})", src,
                      line_of(contacts, contacts.index[k]), contacts.index[k])
-    self_ = (out["i"].to_numpy() == out["j"].to_numpy()) & ~wall
+    self_ = (out["i"] == out["j"]) & ~wall
     if self_.any():
         k = int(np.flatnonzero(self_)[0])
-        fail(f"contact joins grain {out['i'].iloc[k]} to itself", src,
+        fail(f"contact joins grain {out['i'][k]} to itself", src,
              line_of(contacts, contacts.index[k]), contacts.index[k])
+    return _frame(out, contacts)
+
+
+def _frame(columns, like):
+    """A DataFrame of ``columns`` with the index and attrs of ``like`` (no extra copies)."""
+    cols = {k: (v.to_numpy() if isinstance(v, pd.Series) and v.index is not like.index else v)
+            for k, v in columns.items()}
+    out = pd.DataFrame(cols, index=like.index, copy=False)
+    out.attrs = dict(like.attrs)
     return out
 
 
@@ -180,7 +188,8 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         Grain-grain contacts (wall contacts are not pairs of K).
         ``K.attrs``: ``"normal"`` (unit vector from ``pairs[:,0]`` to
         ``pairs[:,1]``), ``"fn"``, ``"ft"`` when given, ``"force"`` when
-        forces are known, ``"row"`` (index label of the table row).
+        forces are known, ``"row"`` (index label of the table row), and every
+        other numeric column of the table under its own name.
     forces : ndarray, shape (M, D), or None
         Force exerted by ``K.pairs[:, 0]`` on ``K.pairs[:, 1]`` per contact,
         aligned to ``K.pairs``; None when the table has no force columns.
@@ -290,6 +299,10 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
                           stacklevel=2)
             keep = ~image
     attrs = {"normal": nvec, "row": cg.index.to_numpy()}
+    vec_cols = {p + a for p in _VEC for a in _AXES}
+    for col in cg.columns:  # other numeric per-contact columns travel as K attributes
+        if col not in ("i", "j", "wall", "fn", "ft") and col not in vec_cols and cg[col].dtype.kind in "biuf":
+            attrs[str(col)] = cg[col].to_numpy()
     fn = cg["fn"].to_numpy(np.float64) if "fn" in cg.columns else None
     ft = cg["ft"].to_numpy(np.float64) if "ft" in cg.columns else None
     if fn is not None:

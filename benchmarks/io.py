@@ -1,0 +1,78 @@
+"""Reading 10^6 contacts: granet's readers against plain pandas.read_csv on the same file.
+
+Run: python benchmarks/io.py [n_contacts]
+
+Two files are written to a temporary folder: a CSV contacts table
+(``i,j,fn,ft,nx,ny``) and a LAMMPS ``dump local`` with the documented
+``property/local patom1 patom2`` + ``pair/local dist fx fy fz`` columns. Each
+is read by ``gn.io.read_contacts`` (which validates ids, numbers and NaNs,
+and for the dump locates the timestep, recognises the columns and converts
+the force convention) and by ``pandas.read_csv`` (the baseline: the same
+bytes parsed as a plain table, nothing checked). The target is a ratio <= 2.
+Peak memory is the process's maximum resident set size (ru_maxrss).
+"""
+
+import resource
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import granet.io as gio
+
+
+def best_of(fn, repeat=3):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return min(times), out
+
+
+def make_files(folder, m, seed=0):
+    g = np.random.default_rng(seed)
+    n = m // 2
+    i = g.integers(1, n + 1, m)
+    j = (i + g.integers(1, 50, m) - 1) % n + 1
+    ang = g.random(m) * 2 * np.pi
+    fn = g.exponential(1.0, m)
+    ft = g.normal(0, 0.1, m)
+    csv = folder / "contacts.csv"
+    pd.DataFrame({"i": i, "j": j, "fn": fn, "ft": ft, "nx": np.cos(ang), "ny": np.sin(ang)}).to_csv(
+        csv, index=False, float_format="%.10g")
+    dump = folder / "contacts.dump"
+    with open(dump, "w") as fh:
+        fh.write(f"ITEM: TIMESTEP\n1000\nITEM: NUMBER OF ENTRIES\n{m}\nITEM: BOX BOUNDS pp ff pp\n"
+                 "0 100\n0 100\n-0.5 0.5\n"
+                 "ITEM: ENTRIES index c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4] \n")
+        body = pd.DataFrame({"index": np.arange(1, m + 1), "a": i, "b": j, "d": 0.9 + 0.1 * g.random(m),
+                             "fx": fn * np.cos(ang), "fy": fn * np.sin(ang), "fz": 0.0})
+        body.to_csv(fh, sep=" ", header=False, index=False, float_format="%.10g")
+    return csv, dump
+
+
+def main(m=1_000_000):
+    with tempfile.TemporaryDirectory() as tmp:
+        csv, dump = make_files(Path(tmp), m)
+        print(f"{m} contacts: CSV {csv.stat().st_size / 2**20:.1f} MiB, "
+              f"dump local {dump.stat().st_size / 2**20:.1f} MiB")
+        t_pd, base = best_of(lambda: pd.read_csv(csv))
+        t_gn, ours = best_of(lambda: gio.read_contacts(csv))
+        assert len(ours) == len(base) == m
+        print(f"CSV        pandas.read_csv {t_pd:6.3f} s   gn.io.read_contacts {t_gn:6.3f} s   "
+              f"ratio {t_gn / t_pd:5.2f}  (target <= 2)")
+        t_pd2, base2 = best_of(lambda: pd.read_csv(dump, sep=r"\s+", skiprows=9, header=None))
+        t_gn2, ours2 = best_of(lambda: gio.read_contacts(dump))
+        assert len(ours2) == len(base2) == m
+        print(f"dump local pandas.read_csv {t_pd2:6.3f} s   gn.io.read_contacts {t_gn2:6.3f} s   "
+              f"ratio {t_gn2 / t_pd2:5.2f}  (target <= 2)")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak resident memory {peak:.0f} MiB")
+
+
+if __name__ == "__main__":
+    main(int(float(sys.argv[1])) if len(sys.argv) > 1 else 1_000_000)
