@@ -45,6 +45,7 @@ Examples
 [4.7124, 4.7124, 0.0]
 """
 
+import re
 from pathlib import Path
 
 from .._errors import FormatError, InputError
@@ -84,7 +85,7 @@ def _detect(path, kind):
         return "lammps"
     if head.lstrip().startswith(b"<?xml") or head.lstrip().startswith(b"<graphml"):
         return "graphml"
-    if name.startswith("posvel") or name.startswith("contact") and ext == ".dat":
+    if re.fullmatch(r"(posvel|contact)\d+\.dat", name):
         return "rigidlibrary"
     if "particle_positions" in name or "adjacency" in name:
         return "pegs"

@@ -401,12 +401,10 @@ def read_dump_contacts(path, timestep=None, columns=None, dim=None, force_on="i"
     out = pd.DataFrame(index=df.index)
     out["i"] = _refuse_float_ids(df, m["i"], path, snap)
     out["j"] = _refuse_float_ids(df, m["j"], path, snap)
-    if dim is None:
-        dim = 3
-        if "fz" in m and not (pd.to_numeric(df[m["fz"]], errors="coerce") != 0).any():
-            dim = 2
-        if "_z1" in m and np.ptp(df[m["_z1"]].to_numpy(float)) == 0 and np.ptp(df[m["_z2"]].to_numpy(float)) == 0:
-            dim = 2 if ("fz" not in m or dim == 2) else 3
+    if dim is None:  # 2D when every z-valued column present is constant
+        zcols = [m[k] for k in ("fz", "_z1", "_z2", "cz", "nz") if k in m]
+        flat = [np.ptp(to_numeric(df, c, c)) == 0 and (c != m.get("fz") or not df[c].any()) for c in zcols]
+        dim = 2 if zcols and all(flat) else 3
     axes = "xyz"[:dim]
     sign = -1.0 if force_on == "i" else 1.0
     if all(("f" + a) in m for a in axes):

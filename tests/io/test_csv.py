@@ -100,3 +100,19 @@ def test_missing_and_corrupt_files(tmp_path):
     p.write_bytes(b"PAR1 this is not parquet")
     with pytest.raises(gn.FormatError, match="Parquet"):
         read_grains(p)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(finite, finite, st.floats(1e-300, 1e300)), min_size=1, max_size=20),
+       st.sampled_from([".csv", ".tsv", ".parquet"]))
+def test_any_float_survives_a_round_trip(tmp_path_factory, rows, ext):
+    x, y, r = map(list, zip(*rows))
+    g = pd.DataFrame({"id": np.arange(len(rows), dtype=np.int64) * 7 - 3, "x": x, "y": y, "r": r})
+    p = tmp_path_factory.mktemp("rt") / ("g" + ext)
+    write_table(p, g)
+    pd.testing.assert_frame_equal(read_grains(p), g)
