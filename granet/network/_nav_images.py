@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-__all__ = ["periodic_images", "ghost_corners"]
+__all__ = ["periodic_images", "floor_mirror", "floor_height", "ghost_corners"]
 
 
 def periodic_images(x, box, margin):
@@ -51,6 +51,31 @@ def periodic_images(x, box, margin):
             new_p.append(y), new_o.append(own[sel])
         pts, own = np.vstack(new_p), np.concatenate(new_o)
     return pts, own
+
+
+def floor_height(pk):
+    """Height of the base: ``pk.floor``, else the lowest bottom of the grains on the floor."""
+    if pk.floor is not None:
+        return float(pk.floor)
+    on = pk.on_floor
+    if on.any():
+        return float((pk.centres[on, -1] - pk.radii[on]).min())
+    return None
+
+
+def floor_mirror(x, owner, n_grains, base, margin):
+    """Append the mirror images across the floor plane of rows within ``margin`` of it.
+
+    The floor is the plane ``x_D = base``. Above the floor a mirror grain is
+    never nearer (in surface, power or centre distance) than its original,
+    so the cells above the floor are unchanged, and every cell that reached
+    below the floor is cut by it: faces through the space under the floor
+    disappear. Mirror rows get owner ``n_grains + owner`` (virtual grains).
+    """
+    sel = np.flatnonzero(x[:, -1] - base < margin)
+    y = x[sel].copy()
+    y[:, -1] = 2.0 * base - y[:, -1]
+    return np.vstack([x, y]), np.concatenate([owner, owner[sel] + n_grains])
 
 
 def ghost_corners(points, pad):

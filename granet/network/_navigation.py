@@ -4,16 +4,16 @@ import numpy as np
 
 from .._errors import InputError
 from ._graph import Neighbours
-from ._nav_images import periodic_images
+from ._nav_images import floor_height, floor_mirror, periodic_images
 from ._nav_tess import cross_edges, delaunay_simplices, regular_simplices
-from ._setvoronoi import ridge_measure, surface_samples
+from ._setvoronoi import ridge_measure, set_edges
 
 __all__ = ["navigation_map"]
 
 _METHODS = ("set", "delaunay", "radical", "contacts")
 
 
-def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=0.25,
+def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=1.0,
                    faces=False):
     r"""The neighbour matrix C (first neighbours of every grain).
 
@@ -151,33 +151,36 @@ def _missing(pairs, extra, n):
 def _tessellation_pairs(pk, method, limit, resolution, faces):
     """Sorted unique pairs, their gaps and (optionally) face measures."""
     n, r = pk.n, pk.radii
-    margin = 2.0 * (2.0 * float(r.max()) + limit)
+    margin = 4.0 * float(r.max()) + limit
     if pk.box is not None and not np.isfinite(margin):
         margin = float(np.max(pk.box[np.isfinite(pk.box)]))  # one whole copy per side
     x, owner = periodic_images(pk.centres, pk.box, margin)
-    rad = r[owner]
+    base = floor_height(pk) if np.isfinite(limit) else None
+    if base is not None:
+        x, owner = floor_mirror(x, owner, n, base, margin)
+    rad = r[owner % n]
     tri = None
-    if method == "radical":
-        simplices = regular_simplices(x, rad)
-        point_row = np.arange(x.shape[0])
-    else:
-        if method == "set":
-            rmin = float(r.min())
-            pts, point_row = surface_samples(x, rad - rmin, resolution * rmin, owner)
-        else:
-            pts, point_row = x, np.arange(x.shape[0])
+    if method == "set":
+        res = set_edges(x, rad, owner, n, resolution, full=faces)
+        ra, rb = res[0], res[1]
         if faces:
-            tri, scale = delaunay_simplices(pts, full=True)
+            tri, scale, point_row = res[3]
+    else:
+        point_row = np.arange(x.shape[0])
+        if method == "radical":
+            simplices = regular_simplices(x, rad)
+        elif faces:
+            tri, scale = delaunay_simplices(x, full=True)
             simplices = tri.simplices
         else:
-            simplices = delaunay_simplices(pts)
-        del pts
-    ra, rb = cross_edges(simplices, point_row, owner, n)
-    del simplices
+            simplices = delaunay_simplices(x)
+        ra, rb = cross_edges(simplices, point_row, owner, n)
+        del simplices
     d = x[rb] - x[ra]
     gap = np.sqrt((d * d).sum(axis=1)) - rad[ra] - rad[rb]
-    keep = gap <= limit
-    ga, gb = owner[ra[keep]], owner[rb[keep]]
+    ga, gb = owner[ra], owner[rb]
+    keep = (gap <= limit) & (ga < n) & (gb < n)  # owners >= n are mirror images
+    ga, gb = ga[keep], gb[keep]
     del ra, rb, d, gap, keep
     key = np.unique(np.minimum(ga, gb).astype(np.int64) * n + np.maximum(ga, gb))
     pairs = np.column_stack([key // n, key % n])

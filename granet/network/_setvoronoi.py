@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from ._nav_tess import delaunay_simplices, simplex_edges
+
 __all__ = ["surface_samples", "ridge_measure", "surface_distance", "bisector_crossing"]
 
 _GOLDEN = math.pi * (3.0 - math.sqrt(5.0))
@@ -148,7 +150,13 @@ def _circumcentres(p):
     """Circumcentres of simplices given as (T, D+1, D) vertex coordinates."""
     a = p[:, 1:] - p[:, :1]
     rhs = 0.5 * (a * a).sum(axis=2)
-    return p[:, 0] + np.linalg.solve(a, rhs[..., None])[..., 0]
+    det = np.linalg.det(a)
+    size = np.abs(a).max(axis=(1, 2)) ** a.shape[1]
+    flat = ~(np.abs(det) > 1e-13 * size)  # zero-volume simplices: use the centroid
+    a[flat] = np.eye(a.shape[1])
+    c = p[:, 0] + np.linalg.solve(a, rhs[..., None])[..., 0]
+    c[flat] = p[flat].mean(axis=1)
+    return c
 
 
 def ridge_measure(tri, scale, point_row, owner, n_grains):
@@ -205,7 +213,7 @@ def ridge_measure(tri, scale, point_row, owner, n_grains):
     real = (a < m) & (b < m)
     a, b, meas = a[real], b[real], meas[real]
     ga, gb = grain[a], grain[b]
-    keep = (ga != gb) & (original[a] | original[b])
+    keep = (ga != gb) & (original[a] | original[b]) & (ga < n_grains) & (gb < n_grains)
     ga, gb, meas = ga[keep], gb[keep], meas[keep]
     w = np.where(original[a[keep]] & original[b[keep]], 1.0, 0.5)
     lo, hi = np.minimum(ga, gb), np.maximum(ga, gb)
@@ -213,3 +221,107 @@ def ridge_measure(tri, scale, point_row, owner, n_grains):
     key, inv = np.unique(lo.astype(np.int64) * n_g + hi, return_inverse=True)
     face = np.bincount(inv, weights=w * meas, minlength=key.size)
     return np.column_stack([key // n_g, key % n_g]), np.abs(face)
+
+
+def _key_pairs(a, b, m):
+    lo, hi = np.minimum(a, b).astype(np.int64), np.maximum(a, b).astype(np.int64)
+    return np.unique(lo * m + hi)
+
+
+def _tuple_pairs(tuples, m):
+    k = tuples.shape[1]
+    ia, ib = np.triu_indices(k, 1)
+    return _key_pairs(tuples[:, ia].ravel(), tuples[:, ib].ravel(), m)
+
+
+def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=0):
+    """Row pairs (grain or periodic image) that are set-Voronoi neighbours.
+
+    Parameters
+    ----------
+    x, rad : ndarray
+        Centres and radii of the rows (grains then their periodic images).
+    owner : ndarray
+        Original grain of each row.
+    n_grains : int
+    resolution : float
+        Sample spacing on the shrunk surfaces, in units of the smallest radius.
+    exact : bool
+        Certify every sampled vertex exactly and repair the wrong ones (see
+        :mod:`._setvoronoi_exact`); otherwise return the sampled pairs.
+    full : bool
+        Also return ``(tri, scale, point_row)`` for face measures.
+
+    Returns
+    -------
+    ra, rb : ndarray
+        Row pairs with at least one original row and different owners.
+    stats : dict
+        ``"samples"``, ``"vertices"``, ``"failed"``, ``"repaired"`` counts.
+    """
+    rmin = float(rad.min())
+    spacing = resolution * rmin
+    pts, prow = surface_samples(x, rad - rmin, spacing, owner, seed=seed)
+    if full:
+        tri, scale = delaunay_simplices(pts, full=True)
+        simp = tri.simplices
+    else:
+        simp = delaunay_simplices(pts)
+    s = prow.shape[0]
+    mrows = x.shape[0]
+    stats = {"samples": s, "vertices": 0, "failed": 0, "repaired": 0}
+    e = simplex_edges(simp)
+    e = e[(e < s).all(axis=1)]
+    ra, rb = prow[e[:, 0]], prow[e[:, 1]]
+    del e
+    sel = owner[ra] != owner[rb]
+    samp = _key_pairs(ra[sel], rb[sel], mrows)
+    del ra, rb, sel
+    if exact and s > mrows:  # some grain is sampled: certify the vertices
+        samp = _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats)
+    ra, rb = samp // mrows, samp % mrows
+    keep = (ra < n_grains) | (rb < n_grains)
+    out = (ra[keep], rb[keep], stats)
+    return out + ((tri, scale, prow),) if full else out
+
+
+def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats):
+    from ._setvoronoi_exact import certify, repair
+
+    s = prow.shape[0]
+    # CSR adjacency of the rows in the sampled triangulation
+    a, b = samp // mrows, samp % mrows
+    src = np.concatenate([a, b])
+    dst = np.concatenate([b, a])
+    order = np.argsort(src, kind="stable")
+    indices = dst[order]
+    indptr = np.zeros(mrows + 1, dtype=np.int64)
+    np.cumsum(np.bincount(src, minlength=mrows), out=indptr[1:])
+    # proposed vertices: simplices whose samples belong to D+1 different rows
+    real = np.flatnonzero((simp < s).all(axis=1))
+    sr = np.sort(prow[simp[real]], axis=1)
+    distinct = (np.diff(sr, axis=1) > 0).all(axis=1) & (sr[:, 0] < n_grains)
+    sr, real = sr[distinct], real[distinct]
+    order = np.lexsort(sr.T[::-1])
+    sr, real = sr[order], real[order]
+    head = np.ones(sr.shape[0], dtype=bool)
+    head[1:] = (sr[1:] != sr[:-1]).any(axis=1)
+    tuples, real = np.ascontiguousarray(sr[head]), real[head]
+    v0 = _circumcentres(pts[simp[real]])
+    rmean = float(rad.mean())
+    status, v, R = certify(x, rad, tuples, v0, indptr, indices, 1e-9 * rmean)
+    bad = status > 0
+    stats["vertices"], stats["failed"] = int(tuples.shape[0]), int(bad.sum())
+    if not bad.any():
+        return samp
+    ftup, fv, fR, fst = tuples[bad], v[bad], R[bad], status[bad]
+    found, source = repair(x, rad, ftup, fv, fR, indptr, indices, 1e-9 * rmean,
+                           spacing, float(np.abs(fR).max()) + 2.0 * spacing + rmean, 9)
+    stats["repaired"] = int(np.unique(source).size)
+    good = _tuple_pairs(np.vstack([tuples[~bad], found]), mrows)
+    # a degenerate proposal left unrepaired (grains with their own mirror images
+    # at the floor, where many cells meet at one point) keeps its sampled pairs
+    keep_deg = np.setdiff1d(np.flatnonzero(fst == 3), source)
+    wrong = np.setdiff1d(_tuple_pairs(ftup, mrows), good)
+    kept = np.setdiff1d(samp, wrong)
+    return np.union1d(np.union1d(kept, good), _tuple_pairs(ftup[keep_deg], mrows))

@@ -1,0 +1,288 @@
+r"""Exact certification of the sampled set-Voronoi vertices (numba kernels).
+
+A vertex of the set (additively weighted) Voronoi diagram of disks or
+spheres is the centre :math:`v` of a ball tangent to D+1 grains,
+:math:`|v-c_a| - r_a = R` for the D+1 grains ``a``, that no other grain's
+surface enters: :math:`|v-c_b| - r_b \ge R`. Two grains are neighbours
+when a vertex is shared by both.
+
+The sampled triangulation (:mod:`._setvoronoi`) proposes the vertices: the
+sample simplices whose D+1 samples belong to D+1 different grains. Each is
+solved in closed form (subtracting the squared tangency equations leaves a
+linear system for :math:`v` in terms of :math:`R`, then a quadratic in
+:math:`R`; the root nearest the sampled vertex is taken) and tested against
+the grains adjacent to its grains in the sampled triangulation. A proposed
+vertex that fails the test (a near-degenerate configuration that sampling
+resolved wrongly) is repaired: every (D+1)-subset of the cluster formed by
+its grains and the grains whose surfaces come close to its ball is solved and
+tested, and the empty balls replace it.
+"""
+
+import numpy as np
+from numba import njit
+
+__all__ = ["certify", "repair"]
+
+
+@njit(cache=True)
+def _solve_ball(X, Rr, rows, v0, out_v):
+    """Tangent ball of the D+1 grains ``rows`` nearest ``v0``.
+
+    Returns (R, status): status 0 solved, 2 no real tangent ball, 3 the
+    centres are affinely dependent (degenerate).
+    """
+    d = X.shape[1]
+    a0 = rows[0]
+    r0 = Rr[a0]
+    A = np.zeros((d, d))
+    b = np.zeros(d)
+    g = np.zeros(d)
+    for k in range(d):
+        a = rows[k + 1]
+        cc = 0.0
+        for m in range(d):
+            c = X[a, m] - X[a0, m]
+            A[k, m] = 2.0 * c
+            cc += c * c
+        b[k] = cc - Rr[a] ** 2 + r0 * r0
+        g[k] = 2.0 * (Rr[a] - r0)
+    # inverse by cofactors (d = 2 or 3)
+    inv = np.zeros((d, d))
+    if d == 2:
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        scale = abs(A[0, 0] * A[1, 1]) + abs(A[0, 1] * A[1, 0])
+        if scale == 0.0 or abs(det) < 1e-12 * scale:
+            return 0.0, 3
+        inv[0, 0] = A[1, 1] / det
+        inv[0, 1] = -A[0, 1] / det
+        inv[1, 0] = -A[1, 0] / det
+        inv[1, 1] = A[0, 0] / det
+    else:
+        for i in range(3):
+            for j in range(3):
+                i1, i2 = (i + 1) % 3, (i + 2) % 3
+                j1, j2 = (j + 1) % 3, (j + 2) % 3
+                inv[j, i] = A[i1, j1] * A[i2, j2] - A[i1, j2] * A[i2, j1]
+        det = A[0, 0] * inv[0, 0] + A[0, 1] * inv[1, 0] + A[0, 2] * inv[2, 0]
+        scale = 0.0
+        for i in range(3):
+            scale += abs(A[0, i] * inv[i, 0])
+        if scale == 0.0 or abs(det) < 1e-12 * scale:
+            return 0.0, 3
+        for i in range(3):
+            for j in range(3):
+                inv[i, j] /= det
+    p = np.zeros(d)
+    q = np.zeros(d)
+    for i in range(d):
+        for j in range(d):
+            p[i] += inv[i, j] * b[j]
+            q[i] -= inv[i, j] * g[j]
+    qa = -1.0
+    qb = -r0
+    qc = -r0 * r0
+    for i in range(d):
+        qa += q[i] * q[i]
+        qb += p[i] * q[i]
+        qc += p[i] * p[i]
+    # qa R^2 + 2 qb R + qc = 0
+    roots = np.empty(2)
+    nr = 0
+    if abs(qa) < 1e-14 * (1.0 + abs(qb)):
+        if qb != 0.0:
+            roots[0] = -qc / (2.0 * qb)
+            nr = 1
+    else:
+        disc = qb * qb - qa * qc
+        if disc < 0.0:
+            if disc < -1e-12 * (qb * qb + abs(qa * qc)):
+                return 0.0, 2
+            disc = 0.0
+        s = np.sqrt(disc)
+        # numerically stable pair of roots
+        t = -(qb + s) if qb >= 0 else -(qb - s)
+        if t != 0.0:
+            roots[0] = t / qa
+            roots[1] = qc / t
+            nr = 2
+        else:
+            roots[0] = 0.0
+            nr = 1
+    best = -1.0
+    bestR = 0.0
+    ok = False
+    for k in range(nr):
+        R = roots[k]
+        valid = True
+        for m in range(d + 1):
+            if R + Rr[rows[m]] < -1e-12 * (abs(R) + Rr[rows[m]]):
+                valid = False
+        if not valid:
+            continue
+        dist = 0.0
+        for i in range(d):
+            e = X[a0, i] + p[i] + q[i] * R - v0[i]
+            dist += e * e
+        if not ok or dist < best:
+            best = dist
+            bestR = R
+            ok = True
+    if not ok:
+        return 0.0, 2
+    for i in range(d):
+        out_v[i] = X[a0, i] + p[i] + q[i] * bestR
+    return bestR, 0
+
+
+@njit(cache=True)
+def _in(x, arr, n):
+    for k in range(n):
+        if arr[k] == x:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _empty(X, Rr, rows, v, R, indptr, indices, tol):
+    """True when no grain adjacent to ``rows`` enters the ball (v, R)."""
+    d = X.shape[1]
+    nrow = rows.shape[0]
+    for m in range(nrow):
+        a = rows[m]
+        for k in range(indptr[a], indptr[a + 1]):
+            b = indices[k]
+            if _in(b, rows, nrow):
+                continue
+            s = 0.0
+            for i in range(d):
+                e = v[i] - X[b, i]
+                s += e * e
+            if np.sqrt(s) - Rr[b] < R - tol:
+                return False
+    return True
+
+
+@njit(cache=True)
+def certify(X, Rr, tuples, v0, indptr, indices, tol):
+    """Solve and test every proposed vertex.
+
+    Returns
+    -------
+    status : (T,) int8
+        0: the ball exists and is empty (a true vertex); 1: another grain
+        enters it; 2: no tangent ball; 3: degenerate (affinely dependent
+        centres, e.g. grains and their mirror images at the floor).
+    v : (T, D) ball centres (the sampled vertex when unsolved)
+    R : (T,) ball radii (mean surface distance from the sampled vertex when unsolved)
+    """
+    T = tuples.shape[0]
+    d = X.shape[1]
+    k1 = tuples.shape[1]
+    status = np.zeros(T, dtype=np.int8)
+    v = v0.copy()
+    R = np.zeros(T)
+    buf = np.zeros(d)
+    for t in range(T):
+        rows = tuples[t]
+        Rt, st = _solve_ball(X, Rr, rows, v0[t], buf)
+        if st == 0:
+            for i in range(d):
+                v[t, i] = buf[i]
+            R[t] = Rt
+            if not _empty(X, Rr, rows, buf, Rt, indptr, indices, tol):
+                status[t] = 1
+        else:
+            status[t] = st
+            acc = 0.0
+            for m in range(k1):
+                s = 0.0
+                for i in range(d):
+                    e = v0[t, i] - X[rows[m], i]
+                    s += e * e
+                acc += np.sqrt(s) - Rr[rows[m]]
+            R[t] = acc / k1
+    return status, v, R
+
+
+@njit(cache=True)
+def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax):
+    """Empty tangent balls among the subsets of the cluster of each failed vertex.
+
+    Parameters
+    ----------
+    tuples, v, R : the failed proposals (rows, vertex, radius estimate).
+    slack : grains whose surface is within ``R + slack`` of ``v`` join the cluster.
+    reach : a repaired ball centre must lie within ``reach`` of ``v``.
+    cmax : largest cluster.
+
+    Returns
+    -------
+    found : (F, D+1) rows of the certified balls (with repeats)
+    source : (F,) index of the failed proposal each came from
+    """
+    T = tuples.shape[0]
+    d = X.shape[1]
+    k1 = d + 1
+    cap = T * 220 + 1
+    found = np.empty((cap, k1), dtype=np.int64)
+    source = np.empty(cap, dtype=np.int64)
+    nf = 0
+    cand = np.empty(4096, dtype=np.int64)
+    gapc = np.empty(4096)
+    cl = np.empty(cmax, dtype=np.int64)
+    sub = np.empty(k1, dtype=np.int64)
+    buf = np.zeros(d)
+    for t in range(T):
+        rows = tuples[t]
+        nc = 0
+        for m in range(k1):
+            cl[m] = rows[m]
+        # grains adjacent to the proposal's grains, ordered by how far they stay out of the ball
+        for m in range(k1):
+            a = rows[m]
+            for k in range(indptr[a], indptr[a + 1]):
+                b = indices[k]
+                if _in(b, rows, k1) or _in(b, cand, nc) or nc >= cand.shape[0]:
+                    continue
+                s = 0.0
+                for i in range(d):
+                    e = v[t, i] - X[b, i]
+                    s += e * e
+                g = np.sqrt(s) - Rr[b] - R[t]
+                if g < slack:
+                    cand[nc] = b
+                    gapc[nc] = g
+                    nc += 1
+        order = np.argsort(gapc[:nc])
+        ncl = k1
+        for m in range(min(nc, cmax - k1)):
+            cl[ncl] = cand[order[m]]
+            ncl += 1
+        # enumerate the (D+1)-subsets of the cluster, except the proposal itself
+        idx = np.arange(k1)
+        while True:
+            if idx[k1 - 1] >= k1:  # not the original proposal (indices 0..D)
+                for m in range(k1):
+                    sub[m] = cl[idx[m]]
+                Rt, st = _solve_ball(X, Rr, sub, v[t], buf)
+                if st == 0:
+                    s = 0.0
+                    for i in range(d):
+                        e = buf[i] - v[t, i]
+                        s += e * e
+                    if np.sqrt(s) <= reach and _empty(X, Rr, sub, buf, Rt, indptr, indices, tol):
+                        if nf < cap:
+                            for m in range(k1):
+                                found[nf, m] = sub[m]
+                            source[nf] = t
+                            nf += 1
+            # next combination
+            j = k1 - 1
+            while j >= 0 and idx[j] == ncl - k1 + j:
+                j -= 1
+            if j < 0:
+                break
+            idx[j] += 1
+            for m in range(j + 1, k1):
+                idx[m] = idx[m - 1] + 1
+    return found[:nf], source[:nf]
