@@ -219,3 +219,18 @@ def test_deposition_layers_are_rough_and_correlated():
     p = ga.layer_persistence(lay, max_k=6)
     assert p["corr"].iloc[0] > 0.2  # neighbouring layers share their roughness
     assert p["corr"].iloc[0] > p["corr"].iloc[-1]
+
+
+def test_bad_surfaces_are_refused():
+    with pytest.raises(InputError, match="differ"):
+        ga.surface_roughness([0.0, 1.0], [1.0])
+    with pytest.raises(InputError, match="horizontal"):
+        ga.surface_roughness(np.zeros((5, 3)), np.zeros(5))
+    with pytest.raises(InputError, match="bin_width"):
+        ga.SurfaceGrid([0.0], [1.0], 0.0, [False])
+    T = gn.Transmission.from_arrays(3, [0, 1], [1, 2], [1.0, 1.0])
+    lay = gn.layers(gn.Neighbours(3, [[0, 1], [1, 2]]), T, load_set=[0])
+    with pytest.raises(InputError, match="packing"):
+        ga.layer_roughness(lay)
+    with pytest.raises(InputError, match="level"):
+        ga.curvature_focalisation(lay, level="cluster")

@@ -81,3 +81,32 @@ def test_bad_options_are_refused():
         ga.fit_stable(x, method="magic")
     with pytest.raises(InputError, match="beta"):
         ga.fit_stable(x, beta=2)
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(a=st.floats(0.01, 100.0), b=st.floats(-1e3, 1e3), seed=st.integers(0, 10**6))
+def test_quantile_estimate_is_affine_equivariant(a, b, seed):
+    # quantiles are exactly equivariant, so gamma and beta are invariant, the scale
+    # scales, and the S0 location (continuous in gamma) moves with the data
+    x = levy_stable.rvs(1.4, 0.3, size=400, random_state=seed)
+    g1, b1, c1, d1 = ga.stable_quantile_estimate(x)
+    g2, b2, c2, d2 = ga.stable_quantile_estimate(a * x + b)
+    assert g2 == pytest.approx(g1, abs=1e-9) and b2 == pytest.approx(b1, abs=1e-9)
+    assert c2 == pytest.approx(a * c1, rel=1e-9)
+    r1 = ga.fit_stable(x, method="quantile", n_boot=0).iloc[0]
+    r2 = ga.fit_stable(a * x + b, method="quantile", n_boot=0).iloc[0]
+    assert r2.loc0 == pytest.approx(a * r1.loc0 + b, rel=1e-7, abs=1e-7 * (abs(b) + a))
+
+
+@settings(max_examples=10, deadline=None)
+@given(a=st.floats(0.1, 10.0), b=st.floats(-100, 100), seed=st.integers(0, 10**6))
+def test_cf_estimate_is_affine_equivariant(a, b, seed):
+    x = levy_stable.rvs(1.6, -0.4, size=1000, random_state=seed)
+    g1, b1, c1, d1 = ga.stable_cf_estimate(x)
+    g2, b2, c2, d2 = ga.stable_cf_estimate(a * x + b)
+    assert g2 == pytest.approx(g1, abs=1e-6) and b2 == pytest.approx(b1, abs=1e-6)
+    assert c2 == pytest.approx(a * c1, rel=1e-6)

@@ -1,0 +1,144 @@
+"""granet.analysis: the issue-6 results table and speed against baselines.
+
+Usage::
+
+    python benchmarks/analysis.py results [--n2 5000 --n3 5000 --seeds 0 1 2]
+    python benchmarks/analysis.py bench
+
+``results`` prints, for sequential depositions in 2D and 3D with the uniform
+and the random (q-model, frozen per contact) rules, per seed: the per-layer
+fitted Lévy exponent γ (median and quartiles over layers), the chain
+persistence length (mean chain length in layers and its geometric decay
+length ξ), the roughness persistence length (height and curvature), the
+curvature–focalisation rank correlation (element and grain level, with
+permutation p-values) and the response to a 1° tilt (layer change, Jaccard
+of strong edges, relative L1 weight change), then the mean over seeds with
+95% t intervals.
+"""
+
+import argparse
+import resource
+import time
+import tracemalloc
+
+import numpy as np
+import pandas as pd
+
+import granet as gn
+import granet.analysis as ga
+
+
+def one(dim, n, seed, rule):
+    pk, K = gn.generate.deposition(n, dim=dim, seed=seed, radii=(0.9, 1.1))
+    a = ga.fragility_state(pk, K, rule=rule, seed=seed)
+    lay, res = a.layering, a.propagation
+    fl = ga.fit_layers(res.weights, lay, n_boot=100, min_grains=50, seed=seed)
+    g = fl.gamma.dropna()
+    cs = ga.chain_statistics(res, lay).iloc[0]
+    ph = ga.layer_persistence(lay, "height")
+    pc = ga.layer_persistence(lay, "curvature")
+    ce = ga.curvature_focalisation(lay, level="element", seed=seed).iloc[0]
+    cg = ga.curvature_focalisation(lay, level="grain", seed=seed).iloc[0]
+    b = ga.fragility_state(gn.generate.tilt(pk, np.radians(1.0)), K, rule=rule, seed=seed,
+                           neighbours=a.neighbours, load_set=lay.load_set)
+    fr = ga.fragility(a, b).iloc[0]
+    return {"dim": dim, "rule": rule, "seed": seed, "grains": pk.n, "layers": lay.n_layers,
+            "gamma_median": g.median(), "gamma_q25": g.quantile(0.25), "gamma_q75": g.quantile(0.75),
+            "chain_mean_layers": cs.mean_length, "chain_xi": cs.persistence_length,
+            "rough_xi_height": ph.attrs["persistence_length"],
+            "rough_xi_curv": pc.attrs["persistence_length"],
+            "curvfocal_elem": ce.spearman, "curvfocal_elem_p": ce.p_value,
+            "curvfocal_grain": cg.spearman, "curvfocal_grain_p": cg.p_value,
+            "tilt1_layer_change": fr.layer_change, "tilt1_jaccard": fr.jaccard_strong,
+            "tilt1_weight_l1": fr.weight_l1}
+
+
+def results(n2, n3, seeds):
+    rows = []
+    for dim, n in ((2, n2), (3, n3)):
+        for rule in ("uniform", "random"):
+            for s in seeds:
+                t = time.perf_counter()
+                rows.append(one(dim, n, s, rule))
+                print(f"# dim={dim} rule={rule} seed={s}: {time.perf_counter() - t:.1f} s", flush=True)
+    df = pd.DataFrame(rows)
+    pd.set_option("display.width", 250)
+    pd.set_option("display.max_columns", 40)
+    print(df.round(3).to_string(index=False))
+    from scipy import stats
+
+    cols = [c for c in df.columns if c not in ("dim", "rule", "seed", "grains")]
+    out = []
+    for (dim, rule), grp in df.groupby(["dim", "rule"]):
+        row = {"dim": dim, "rule": rule}
+        for c in cols:
+            x = grp[c].replace([np.inf, -np.inf], np.nan).dropna().to_numpy()
+            if x.size > 1:
+                h = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
+                row[c] = f"{x.mean():.3g} ± {h:.2g}"
+            elif x.size:
+                row[c] = f"{x.mean():.3g}"
+            else:
+                row[c] = "inf" if np.isinf(grp[c]).any() else "nan"
+        out.append(row)
+    print(pd.DataFrame(out).T.to_string(header=False))
+
+
+def timed(f, *a, **k):
+    tracemalloc.start()
+    t = time.perf_counter()
+    r = f(*a, **k)
+    dt = time.perf_counter() - t
+    peak = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    return r, dt, peak
+
+
+def bench():
+    import igraph as ig
+    import networkx as nx
+    from scipy.stats import levy_stable
+
+    pk, K = gn.generate.deposition(20000, seed=1, radii=(0.9, 1.1))
+    C = gn.navigation_map(pk, contacts=K)
+    print(f"packing: {pk}, C: {C}")
+    # triangles + squares on C: granet sparse products vs networkx (triangles only)
+    _, t_g, m_g = timed(ga.grain_statistics, C, n_pivots=64, seed=0)
+    g = C.to_networkx()
+    _, t_nx, m_nx = timed(nx.triangles, g)
+    print(f"grain_statistics (all columns, 64-pivot betweenness) {t_g:.2f} s {m_g:.0f} MiB | "
+          f"networkx triangles only {t_nx:.2f} s {m_nx:.0f} MiB | ratio {t_nx / t_g:.2f}")
+    # sampled betweenness: batched Brandes vs networkx k-sampled and igraph exact
+    _, t_b, m_b = timed(ga.sampled_betweenness, C, n_pivots=64, seed=0)
+    _, t_nb, _ = timed(nx.betweenness_centrality, g, k=64, seed=0)
+    gi = ig.Graph(n=C.n_grains, edges=C.pairs.tolist())
+    _, t_ie, _ = timed(gi.betweenness)
+    print(f"betweenness 64 pivots: granet {t_b:.2f} s ({m_b:.0f} MiB) | networkx k=64 {t_nb:.2f} s "
+          f"(ratio {t_nb / t_b:.1f}) | igraph exact {t_ie:.2f} s")
+    # stable fit with 200 bootstrap replicates vs one scipy MLE on a small sample
+    x = levy_stable.rvs(1.5, 0.5, size=5000, random_state=0)
+    _, t_cf, m_cf = timed(ga.fit_stable, x, n_boot=200, seed=0)
+    _, t_q, _ = timed(ga.fit_stable, x, method="quantile", n_boot=200, seed=0)
+    _, t_mle, _ = timed(levy_stable.fit, x[:200])
+    print(f"fit_stable n=5000, 200 bootstraps: cf {t_cf:.2f} s ({m_cf:.0f} MiB), quantile {t_q:.2f} s | "
+          f"scipy MLE on 200 values, no bootstrap {t_mle:.1f} s")
+    # layer roughness and persistence
+    T = gn.transmission(pk, K)
+    lay = gn.layers(C, T)
+    _, t_r, m_r = timed(ga.layer_roughness, lay)
+    _, t_p, _ = timed(ga.layer_persistence, lay)
+    res = gn.propagate(T)
+    _, t_c, m_c = timed(ga.chain_statistics, res, lay)
+    print(f"layer_roughness {t_r:.2f} s ({m_r:.0f} MiB), layer_persistence {t_p:.2f} s, "
+          f"chain_statistics {t_c:.2f} s ({m_c:.0f} MiB), {lay.n_layers} layers")
+    print(f"max RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
+
+
+if __name__ == "__main__":
+    p = argparse.ArgumentParser()
+    p.add_argument("what", choices=["results", "bench"])
+    p.add_argument("--n2", type=int, default=5000)
+    p.add_argument("--n3", type=int, default=5000)
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    a = p.parse_args()
+    results(a.n2, a.n3, a.seeds) if a.what == "results" else bench()
