@@ -28,7 +28,7 @@ GraphML); :func:`frames` lists the timesteps/frames of a file. Converters:
 and per-contact forces), :func:`to_tables`. Writers (all atomic):
 :func:`write_table`, :func:`write_grains`, :func:`write_contacts`,
 :func:`write_graphml`; tables: :func:`grain_results`,
-:func:`contact_results`.
+:func:`contact_results`, :func:`transmission_table`.
 
 Malformed input raises :class:`granet.FormatError` naming the file, the line
 and the problem.
@@ -56,12 +56,13 @@ from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, r
 from ._lammps import read_dump_contacts, read_dump_grains, snapshots
 from ._pegs import EDGE_WALLS, pegs_frames, read_pegs_contacts, read_pegs_grains
 from ._tables import FLOOR_WALLS, from_tables, to_tables
-from ._write import contact_results, grain_results, write_contacts, write_grains, write_table
+from ._write import (contact_results, grain_results, transmission_table, write_contacts, write_grains,
+                     write_table)
 
 __all__ = [
     "read_grains", "read_contacts", "frames", "from_tables", "to_tables",
     "read_graphml", "write_graphml", "write_table", "write_grains", "write_contacts",
-    "grain_results", "contact_results",
+    "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]
 

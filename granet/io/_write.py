@@ -8,7 +8,8 @@ import pandas as pd
 from .._errors import InputError
 from ._common import atomic_path
 
-__all__ = ["write_table", "grain_results", "contact_results", "write_grains", "write_contacts"]
+__all__ = ["write_table", "grain_results", "contact_results", "transmission_table", "write_grains",
+           "write_contacts"]
 
 _CSV = {".csv": ",", ".tsv": "\t", ".txt": ","}
 _PARQUET = (".parquet", ".pq")
@@ -159,6 +160,38 @@ def contact_results(K, transmission=None, propagation=None, **columns):
         if v.shape[0] != m:
             raise InputError(f"column {name!r} must have {m} rows, got {v.shape}")
         out[name] = v
+    return pd.DataFrame(out)
+
+
+def transmission_table(T, propagation=None):
+    """The edges of a transmission as a table: ``i`` (sender id) passes ``q`` of its weight to ``j``.
+
+    Parameters
+    ----------
+    T : Transmission
+    propagation : Propagation, optional
+        Adds ``transmitted`` (:math:`w_i Q_{i,j}`, the weight passed along the edge).
+
+    Returns
+    -------
+    DataFrame
+        ``i, j`` (external ids of sender and supporter), ``q`` [, ``transmitted``];
+        with the per-grain table of :func:`grain_results` it is the directed
+        network for ``write_graphml(path, grains, edges, directed=True)``.
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> T = gn.Transmission.from_arrays(3, [2, 2], [0, 1], [0.25, 0.75])
+    >>> gn.io.transmission_table(T).values.tolist()
+    [[2.0, 0.0, 0.25], [2.0, 1.0, 0.75]]
+    """
+    pk = T.packing
+    ids = np.asarray(pk.ids) if pk is not None else np.arange(T.n_grains)
+    out = {"i": ids[np.asarray(T.senders)], "j": ids[np.asarray(T.supporters)],
+           "q": np.asarray(T.fractions) if T.fractions is not None else np.full(T.n_edges, np.nan)}
+    if propagation is not None:
+        out["transmitted"] = np.asarray(propagation.forces)
     return pd.DataFrame(out)
 
 

@@ -130,3 +130,26 @@ def test_writes_are_atomic(tmp_path, monkeypatch):
         write_table(tmp_path / "nofolder" / "x.csv", pd.DataFrame({"a": [1]}))
     with pytest.raises(gn.InputError, match="cannot tell the format"):
         write_table(tmp_path / "x.xlsx", pd.DataFrame({"a": [1]}))
+
+
+def test_directed_transmission_network_round_trip(tmp_path, pile):
+    pk, K = pile
+    T = gn.transmission(pk, K)
+    res = gn.propagate(T)
+    nodes = grain_results(pk, res)
+    edges = gn.io.transmission_table(T, res)
+    write_graphml(tmp_path / "t.graphml", nodes, edges, directed=True)
+    g = read_graphml(tmp_path / "t.graphml")
+    assert g.is_directed() and g.number_of_edges() == T.n_edges
+    pd.testing.assert_frame_equal(read_contacts(tmp_path / "t.graphml"), edges)
+    T2 = gn.Transmission.from_networkx(
+        __import__("networkx").relabel_nodes(g, {v: k for k, v in enumerate(pk.ids)}), packing=pk)
+    np.testing.assert_allclose(T2.matrix.toarray(), T.matrix.toarray())
+
+
+@pytest.mark.parametrize("fmt", ["csv", "lammps", "liggghts", "pegs", "rigidlibrary", "graphml"])
+def test_binary_garbage_gives_a_format_error(tmp_path, fmt):
+    p = tmp_path / "garbage.bin"
+    p.write_bytes(np.random.default_rng(1).integers(0, 256, 3000, dtype=np.uint8).tobytes())
+    with pytest.raises(gn.FormatError, match="garbage.bin"):
+        (read_contacts if fmt == "liggghts" else read_grains)(p, format=fmt)
