@@ -32,6 +32,11 @@ def analyze(args):
 
     if args.demo and args.inputs:
         raise InputError("give input files or --demo, not both")
+    out = Path(args.out)
+    if str(out.parent) and not out.parent.is_dir():
+        raise InputError(f"cannot write {str(out)!r}: folder {str(out.parent)!r} does not exist")
+    if out.exists() and not out.is_dir():
+        raise InputError(f"cannot write the report into {str(out)!r}: it is a file")
     if args.inputs:
         pk, K, forces, source = read_packing(args.inputs, args.format, args.frame, parse_box(args.box))
     else:
@@ -106,7 +111,12 @@ def _law(text):
 
 
 def _positions_layered(T, layer):
-    """Synthetic positions for a layered network: layer ν is a row at height depth - ν - ½."""
+    """Synthetic positions for a layered network: layer ν is a row at height depth - ν - ½.
+
+    Elements are spread evenly over the width of layer 0, with radius ½ or
+    half their spacing, whichever is smaller, so the exposed top surface is
+    exactly layer 0.
+    """
     from ..packing import Packing
 
     n = layer.size
@@ -117,17 +127,27 @@ def _positions_layered(T, layer):
     x = (e + 0.5) * w0 / W[layer]
     depth = W.size
     z = depth - layer - 0.5
-    r = 0.45 * np.minimum(1.0, w0 / W[layer])
+    r = 0.5 * np.minimum(1.0, w0 / W[layer])  # rows of touching disks: layer 0 is the top surface
     return Packing(np.column_stack([x, z]), r, weights=np.asarray(T.w0),
                    on_floor=np.asarray(T.on_floor))
+
+
+def _check_output(out):
+    ext = Path(out).suffix.lower()
+    if ext not in (".csv", ".tsv", ".parquet", ".pq", ".graphml"):
+        raise InputError(f"cannot tell the format of {str(out)!r}; use .csv, .tsv, .parquet or .graphml")
+    parent = Path(out).parent
+    if str(parent) and not parent.is_dir():
+        raise InputError(f"cannot write {str(out)!r}: folder {str(parent)!r} does not exist")
 
 
 def generate(args):
     kind = args.kind
     extra = None
+    _check_output(args.out)
     if kind == "deposition":
         pk, K = gen.deposition(args.n, dim=args.dim, radii=_radii(args.radii), width=args.width,
-                               seed=args.seed, progress=not args.quiet)
+                               seed=args.seed, progress=not args.quiet and args.n >= 5000)
     elif kind == "qmodel":
         pk, T = gen.qmodel(args.width, args.depth, supports=args.supports, dim=args.dim,
                            law=_law(args.law), seed=args.seed)
@@ -139,7 +159,10 @@ def generate(args):
         pk = _positions_layered(T, layer)
         from ..network import Contacts
 
-        K = Contacts(pk.n, T.contacts.pairs, packing=pk)
+        p = T.contacts.pairs
+        d = pk.displacement(p[:, 0], p[:, 1])
+        # stored normals mark the long synthetic bonds as real contacts, not periodic images
+        K = Contacts(pk.n, p, attrs={"normal": d / np.linalg.norm(d, axis=1)[:, None]}, packing=pk)
         extra = _fractions_of(T, K)
     files = _write_packing(pk, K, args.out, args.contacts, extra)
     _say(args, f"granet: {kind}: {pk.n} grains, {K.n_pairs} contacts -> "
@@ -164,6 +187,7 @@ def _fractions_of(T, K):
 
 
 def convert(args):
+    _check_output(args.out)
     grains, contacts = read_tables(args.inputs, args.format, args.frame)
     out = Path(args.out)
     ext = out.suffix.lower()
