@@ -178,11 +178,11 @@ class Transmission:
         self._q = None if q is None else readonly(q)
         self._w0 = readonly(w0)
         self._floor = readonly(floor)
-        self.packing = packing
-        self.contacts = contacts
-        self.rule = rule
+        self._packing = packing
+        self._contacts = contacts
+        self._rule = rule
         self._rule_fn = rule_fn
-        self.nonlinear = bool(nonlinear)
+        self._nonlinear = bool(nonlinear)
         self._indptr = readonly(indptr)
         self._matrix = None
         self._levels = None
@@ -250,8 +250,8 @@ class Transmission:
             raise InputError(f"fractions must have one value per edge ({self.n_edges}), got {q.size}")
         t = self._clone()
         t._q = readonly(q)
-        t.rule = self.rule if rule is None else rule
-        t._rule_fn, t.nonlinear = None, False
+        t._rule = self._rule if rule is None else rule
+        t._rule_fn, t._nonlinear = None, False
         t._matrix, t._plan = None, None
         t.report.bad_rows = t._bad_rows()
         return t
@@ -267,6 +267,26 @@ class Transmission:
     def n_grains(self):
         """Number of grains N."""
         return self._n
+
+    @property
+    def packing(self):
+        """The packing, or None for a transmission built from bare arrays."""
+        return self._packing
+
+    @property
+    def contacts(self):
+        """The contacts K it was oriented from, or None."""
+        return self._contacts
+
+    @property
+    def rule(self):
+        """The rule's name (or the callable)."""
+        return self._rule
+
+    @property
+    def nonlinear(self):
+        """True when the fractions depend on the sender's weight."""
+        return self._nonlinear
 
     @property
     def n_edges(self):
