@@ -31,12 +31,12 @@ def peak_rss_mb():
 
 def traced(f):
     tracemalloc.start()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out = f()
-    dt = time.perf_counter() - t0
+    dt, cpu = time.perf_counter() - t0, time.process_time() - c0
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    return out, dt, peak / 2**20
+    return out, dt, cpu, peak / 2**20
 
 
 def best(f, repeat=3):
@@ -49,7 +49,7 @@ def best(f, repeat=3):
 
 
 def bench_deposition(n, dim):
-    (pk, K), dt, peak = traced(lambda: deposition(n, dim=dim, seed=1, progress=False))
+    (pk, K), dt, cpu, peak = traced(lambda: deposition(n, dim=dim, seed=1, progress=False))
     box = np.r_[np.asarray(pk.box, float), 0.0]
     x = np.asarray(pk.centres)
     t_tree = best(lambda: cKDTree(x, boxsize=box))
@@ -57,14 +57,14 @@ def bench_deposition(n, dim):
     print(f"\n== deposition {dim}D, N = {n:,} (box {pk.box.round(1).tolist()}, "
           f"{int(pk.on_floor.sum())} on floor, {K.n_pairs:,} supports)")
     print(f"granet deposition        {dt:9.3f} s    peak traced {peak:8.1f} MB   "
-          f"{dt / n * 1e6:.2f} us/grain")
+          f"{dt / n * 1e6:.2f} us/grain   (cpu {cpu:.3f} s; cpu << wall: a loaded machine)")
     print(f"baseline cKDTree build   {t_tree:9.4f} s    ratio deposition / KD-tree {dt / t_tree:8.1f}")
     print(f"granet.contacts(pk)      {t_cont:9.3f} s    ratio deposition / contacts {dt / t_cont:8.1f}")
     print(f"peak RSS so far          {peak_rss_mb():9.0f} MB")
 
 
 def bench_qmodel(width):
-    (pk, T), dt, peak = traced(lambda: qmodel(width, width, seed=1))
+    (pk, T), dt, cpu, peak = traced(lambda: qmodel(width, width, seed=1))
     t_prop = best(lambda: gn.propagate(T), repeat=1)
     src, dst, q = np.asarray(T.senders), np.asarray(T.supporters), np.asarray(T.fractions)
 
