@@ -6,7 +6,8 @@ result is a pandas DataFrame with documented columns; every function works in
 2D and 3D.
 """
 
-from ._chains import chain_statistics, force_chains, peters_chains, strong_edges
+from ._chains import (chain_length_distribution, chain_statistics, force_chains, peters_chains,
+                      strong_edges)
 from ._distributions import (fit_exponential_tail, fit_gamma, fit_layers, load_concentration,
                              lorenz_curve, normalised_weights, qmodel_pdf, weight_histogram)
 from ._focalisation import element_flows, focalisation, focalisation_table, layer_predictions
@@ -28,7 +29,7 @@ __all__ = [
     "SurfaceGrid", "surface_roughness", "height_correlation", "layer_profiles", "layer_roughness",
     "layer_persistence", "persistence_length", "curvature_focalisation",
     "element_flows", "focalisation", "focalisation_table", "layer_predictions",
-    "strong_edges", "force_chains", "chain_statistics", "peters_chains",
+    "strong_edges", "force_chains", "chain_length_distribution", "chain_statistics", "peters_chains",
     "FragilityState", "fragility_state", "frozen_random_rule", "fragility", "fragility_profile",
     "fragility_experiment", "perturbation",
     "plot_weight_distribution", "plot_layer_profiles", "plot_force_network",

@@ -17,7 +17,8 @@ import pandas as pd
 
 from .._errors import InputError
 
-__all__ = ["strong_edges", "force_chains", "chain_statistics", "peters_chains"]
+__all__ = ["strong_edges", "force_chains", "chain_length_distribution", "chain_statistics",
+           "peters_chains"]
 
 
 def _forces(result):
@@ -200,6 +201,31 @@ def force_chains(result, layering=None, threshold="mean", min_grains=2):
     out.attrs["grain_chain"] = gchain
     out.attrs["threshold"] = float(_threshold(f, threshold))
     return out
+
+
+def chain_length_distribution(result, layering=None, threshold="mean", min_grains=2):
+    """Distribution of chain lengths, in layers (or in links without a layering).
+
+    Returns
+    -------
+    DataFrame, one row per length
+        ``length``, ``chains`` (count), ``fraction``, ``survival`` (fraction of
+        chains at least this long).
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> T = gn.Transmission.from_arrays(4, [0, 0, 1, 2], [1, 2, 3, 3], [0.9, 0.1, 1.0, 1.0])
+    >>> chain_length_distribution(gn.propagate(T), threshold=0.5).to_numpy().tolist()
+    [[2.0, 1.0, 1.0, 1.0]]
+    """
+    ch = force_chains(result, layering, threshold, min_grains)
+    lengths = ch.layers.to_numpy() if layering is not None else ch.links.to_numpy().astype(float)
+    vals, cnt = np.unique(lengths, return_counts=True)
+    tot = max(cnt.sum(), 1)
+    surv = np.cumsum(cnt[::-1])[::-1] / tot
+    return pd.DataFrame({"length": vals.astype(float), "chains": cnt.astype(float),
+                         "fraction": cnt / tot, "survival": surv})
 
 
 def chain_statistics(result, layering=None, threshold="mean", min_grains=2):

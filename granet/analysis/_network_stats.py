@@ -151,12 +151,23 @@ def _triangles_squares(A):
     return tri, np.rint(sq)
 
 
-def sampled_betweenness(G, n_pivots=None, seed=None):
+def _reduce_sorted(keys, vals):
+    """Unique keys of a sorted key array and the sums of vals over each run."""
+    if keys.size == 0:
+        return keys, vals
+    start = np.r_[0, np.flatnonzero(keys[1:] != keys[:-1]) + 1]
+    return keys[start], np.add.reduceat(vals, start)
+
+
+def sampled_betweenness(G, n_pivots=None, seed=None, batch=32):
     """Shortest-path betweenness (unweighted, undirected), exact or pivot-sampled.
 
-    Brandes' algorithm run for a batch of source grains at once with sparse
-    matrix products (one per BFS level); with ``n_pivots`` sources drawn at
-    random the sum is rescaled by N / n_pivots (Brandes & Pich 2007).
+    Brandes' algorithm for a batch of sources at once: BFS distances from
+    :func:`scipy.sparse.csgraph.shortest_path`, then the path counts and the
+    dependencies accumulated level by level over the edges of the
+    shortest-path DAGs only (O(E) work per source, vectorised over the
+    batch). With ``n_pivots`` sources drawn at random the sum is rescaled by
+    N / n_pivots (Brandes & Pich 2007).
 
     Parameters
     ----------
@@ -164,6 +175,8 @@ def sampled_betweenness(G, n_pivots=None, seed=None):
     n_pivots : int, optional
         Number of random sources; None or ≥ N: all sources (exact).
     seed : int or Generator, optional
+    batch : int
+        Sources processed together (memory ∝ batch × edges).
 
     Returns
     -------
@@ -178,39 +191,48 @@ def sampled_betweenness(G, n_pivots=None, seed=None):
     >>> sampled_betweenness(gn.Neighbours(3, [[0, 1], [1, 2]])).tolist()
     [0.0, 1.0, 0.0]
     """
+    from scipy.sparse.csgraph import shortest_path
+
     n, pairs, _ = _as_pairs(G)
     A = _adjacency(n, pairs)
     if n_pivots is None or n_pivots >= n:
         src = np.arange(n)
     else:
         src = rng(seed).choice(n, size=int(n_pivots), replace=False)
+    eu = np.r_[pairs[:, 0], pairs[:, 1]]
+    ev = np.r_[pairs[:, 1], pairs[:, 0]]
     bc = np.zeros(n)
-    for start in range(0, src.size, 128):
-        s = src[start:start + 128]
+    for b0 in range(0, src.size, batch):
+        s = src[b0:b0 + batch]
         k = s.size
-        cols = np.arange(k)
-        dist = np.full((n, k), -1, np.int32)
-        sigma = np.zeros((n, k))
-        dist[s, cols] = 0
-        sigma[s, cols] = 1.0
-        front = np.zeros((n, k))
-        front[s, cols] = 1.0
-        d = 0
-        while front.any():
-            nxt = A @ front
-            new = (dist < 0) & (nxt > 0)
-            dist[new] = d + 1
-            sigma[new] = nxt[new]
-            front = np.where(new, sigma, 0.0)
-            d += 1
-        delta = np.zeros((n, k))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            for lev in range(d, 0, -1):
-                x = np.where(dist == lev, (1.0 + delta) / sigma, 0.0)
-                y = A @ x
-                delta += np.where(dist == lev - 1, sigma * y, 0.0)
-        delta[s, cols] = 0.0
-        bc += delta.sum(axis=1)
+        D = shortest_path(A, method="D", unweighted=True, indices=s)  # (k, n), inf unreachable
+        D = np.where(np.isfinite(D), D, -1).astype(np.int64)
+        du, dv = D[:, eu], D[:, ev]
+        on = (du >= 0) & (dv == du + 1)                    # edge u -> v of source row's DAG
+        row, e = np.nonzero(on)
+        lev = dv[row, e]
+        ku = row * np.int64(n) + eu[e]
+        kv = row * np.int64(n) + ev[e]
+        sigma = np.zeros(k * n)
+        sigma[np.arange(k) * n + s] = 1.0
+        # forward: sigma(v) = sum over DAG predecessors u of sigma(u), level by level
+        o = np.argsort(lev * np.int64(k * n) + kv, kind="stable")
+        lev_f, ku_f, kv_f = lev[o], ku[o], kv[o]
+        cuts = np.searchsorted(lev_f, np.arange(1, (lev_f.max() if lev_f.size else 0) + 2))
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            keys, sums = _reduce_sorted(kv_f[a:b], sigma[ku_f[a:b]])
+            sigma[keys] = sums
+        # backward: delta(u) += sigma(u)/sigma(v) (1 + delta(v)), deepest level first
+        delta = np.zeros(k * n)
+        o = np.argsort(lev * np.int64(k * n) + ku, kind="stable")
+        lev_b, ku_b, kv_b = lev[o], ku[o], kv[o]
+        cuts = np.searchsorted(lev_b, np.arange(1, (lev_b.max() if lev_b.size else 0) + 2))
+        for a, b in list(zip(cuts[:-1], cuts[1:]))[::-1]:
+            u, v = ku_b[a:b], kv_b[a:b]
+            keys, sums = _reduce_sorted(u, sigma[u] / sigma[v] * (1.0 + delta[v]))
+            delta[keys] += sums
+        delta[np.arange(k) * n + s] = 0.0
+        bc += delta.reshape(k, n).sum(axis=0)
     return bc * (n / src.size) / 2.0
 
 

@@ -121,6 +121,8 @@ def test_constructed_chain_has_its_length(k):
     s = ga.chain_statistics(res, lay, threshold=100.0).iloc[0]
     assert s.chains == 1 and s.mean_length == k and s.max_length == k
     assert s.merges == 0 and s.splits == 0
+    d = ga.chain_length_distribution(res, lay, threshold=100.0)
+    assert d.to_numpy().tolist() == [[k, 1.0, 1.0, 1.0]]
     # with the default (mean) threshold the path is still one whole chain
     ch2 = ga.force_chains(res, lay)
     row = ch2.iloc[ch2.attrs["grain_chain"][path[0]]]

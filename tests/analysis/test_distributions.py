@@ -138,3 +138,22 @@ def test_fit_layers_columns_and_small_layers():
     assert list(t.layer) == [0, 1]
     assert np.isnan(t.gamma.iloc[1]) and np.isfinite(t.gamma.iloc[0])
     assert {"gamma_lo", "gamma_hi", "beta", "scale", "loc", "var_v", "mean_w"} <= set(t.columns)
+
+
+@pytest.mark.parametrize("dim,n,width", [(2, 2, 4000), (3, 3, 64), (3, 4, 64)])
+def test_qmodel_generator_pipeline_pooled_fit(dim, n, width):
+    # the generators' q-model, granet's propagation and layers: pooled P(v) is Gamma(N, 1/N)
+    depth = 25
+    m = width ** (dim - 1)
+    g = np.random.default_rng(dim * 10 + n)
+    w0 = np.zeros(m * depth)
+    w0[:m] = g.gamma(n, 1.0 / n, m)
+    pk, T = gn.generate.qmodel(width, depth, supports=n, dim=dim, seed=n, w0=w0)
+    lay = gn.layers(T.contacts, T, load_set=np.arange(m))
+    assert lay.n_layers == depth
+    w = gn.propagate(T).weights
+    v = ga.normalised_weights(w, lay)
+    fit = ga.fit_gamma(v[lay.layer >= 1], n_boot=0).iloc[0]
+    assert abs(fit.k - n) / n < 0.05
+    h = ga.weight_histogram(w[lay.layer >= 1], lay.layer[lay.layer >= 1], bins=30, range=(0, 3))
+    assert np.max(np.abs(h.pdf - ga.qmodel_pdf(h.v, n))) < 0.06
