@@ -74,7 +74,7 @@ def _state(pk, K):
     if d == 3:
         X[:, 1] = x[:, 1]
     X[:, 2] = x[:, -1] - base
-    sup = supports_of(pk, K) if K is not None else np.full((pk.n, 3), -1, np.int64)
+    sup = supports_of(pk, geometric_contacts(pk) if K is None else K)
     W = float(pk.box[0])
     Wy = float(pk.box[1]) if d == 3 else 1.0
     return X, r, sup, np.asarray(pk.on_floor, dtype=bool).copy(), W, Wy, base
@@ -137,13 +137,13 @@ def displace(pk, k, delta, seed=None, resettle=True, K=None, grains=None):
         True: the displaced grains and everything resting on them re-settle
         by the deposition dynamics (lowest first, each from where it is,
         lifted out of overlaps, then falling and rolling until stable); all
-        other grains and their supports are unchanged. Needs the packing's
-        supports ``K`` (from :func:`deposition`). False: only the k centres
+        other grains and their supports are unchanged. False: only the k centres
         change, overlaps and unstable grains are kept as they are, and
         ``K`` of the result is the geometric contact set
         ``granet.contacts(new)``.
     K : Contacts, optional
-        Supports of ``pk``; required with ``resettle=True``.
+        Supports of ``pk`` (from :func:`deposition`), used with
+        ``resettle=True``; default as in :func:`remove`.
     grains : array_like of int, optional
         Grains to displace instead of a random choice.
 
@@ -182,8 +182,6 @@ def displace(pk, k, delta, seed=None, resettle=True, K=None, grains=None):
     x = np.array(pk.centres, dtype=float)
     x[moved] += delta * u
     if resettle:
-        if K is None:
-            raise InputError("resettle=True needs the supports K of the packing (from deposition)")
         X, r, sup, onfl, W, Wy, base = _state(pk, K)
         start = np.zeros((moved.size, 3))
         start[:, 0] = x[moved, 0]
@@ -206,7 +204,7 @@ def displace(pk, k, delta, seed=None, resettle=True, K=None, grains=None):
     return new, geometric_contacts(new), moved
 
 
-def remove(pk, grain, K, seed=None):
+def remove(pk, grain, K=None, seed=None):
     """Remove one grain; what rested on it (directly or not) re-settles.
 
     Parameters
@@ -214,8 +212,10 @@ def remove(pk, grain, K, seed=None):
     pk : Packing
     grain : int
         Index of the grain to remove.
-    K : Contacts
-        Supports of ``pk`` (from :func:`deposition`).
+    K : Contacts, optional
+        Supports of ``pk`` (from :func:`deposition`). Default: the geometric
+        contacts, oriented by height (see :func:`supports_of`), which misses
+        the rare supports higher than the grain they carry.
     seed : int or Generator, optional
         Only used for re-drops after a degenerate descent (measure zero).
 
@@ -244,15 +244,15 @@ def remove(pk, grain, K, seed=None):
     return _resettle(pk, X, r, sup, onfl, W, Wy, base, rest, X[rest].copy(), rng(seed), keep=keep)
 
 
-def insert(pk, radius, K, x=None, seed=None, weight=None):
+def insert(pk, radius, K=None, x=None, seed=None, weight=None):
     """Drop one more grain from above the pile, as in the deposition.
 
     Parameters
     ----------
     pk : Packing
     radius : float
-    K : Contacts
-        Supports of ``pk`` (from :func:`deposition`).
+    K : Contacts, optional
+        Supports of ``pk`` (from :func:`deposition`); default as in :func:`remove`.
     x : float or (float, float), optional
         Horizontal drop position; default uniform in the box.
     seed : int or Generator, optional

@@ -98,6 +98,20 @@ def test_insert_drops_one_grain(pile, checks):
     assert np.array_equal(checks.support_table(new, K2)[:-1], checks.support_table(pk, K))
 
 
+def test_without_recorded_supports_geometry_is_used(checks):
+    # the geometric contacts oriented by height give the recorded supports of every grain
+    # whose supports all lie below it (all but the rare wedges)
+    pk, K = deposition(600, dim=2, radii=(0.5, 1.0), seed=21)
+    rec = np.sort(checks.support_table(pk, K), axis=1)
+    geo = np.sort(supports_of(pk, gn.contacts(pk))[:, :2], axis=1)
+    z = np.asarray(pk.centres)[:, -1]
+    plain = ~pk.on_floor & np.all(z[np.maximum(rec, 0)] < z[:, None], axis=1)
+    assert plain.sum() > 0.95 * (~pk.on_floor).sum()
+    assert np.array_equal(geo[plain], rec[plain])
+    new, K2 = remove(pk, 300)          # default: geometric supports
+    checks.check_deposit(new, K2)
+
+
 def test_tilt_keeps_everything_but_down(pile):
     pk, K = pile
     t = tilt(pk, 0.2)
@@ -126,8 +140,6 @@ def test_property_perturbations_keep_a_valid_deposit(seed, grain, delta, checks)
 
 def test_errors(pile):
     pk, K = pile
-    with pytest.raises(gn.InputError, match="needs the supports K"):
-        displace(pk, 2, 0.1, resettle=True)
     with pytest.raises(gn.InputError, match="only"):
         displace(pk, pk.n, 0.1, K=K)
     with pytest.raises(gn.InputError, match="outside"):
