@@ -100,12 +100,16 @@ def test_insert_drops_one_grain(pile, checks):
 
 def test_without_recorded_supports_geometry_is_used(checks):
     # the geometric contacts oriented by height give the recorded supports of every grain
-    # whose supports all lie below it (all but the rare wedges)
+    # not in a wedge contact (a support not below the grain it carries)
     pk, K = deposition(600, dim=2, radii=(0.5, 1.0), seed=21)
     rec = np.sort(checks.support_table(pk, K), axis=1)
     geo = np.sort(supports_of(pk, gn.contacts(pk))[:, :2], axis=1)
     z = np.asarray(pk.centres)[:, -1]
-    plain = ~pk.on_floor & np.all(z[np.maximum(rec, 0)] < z[:, None], axis=1)
+    s = np.asarray(K.attrs["sender"])
+    t = np.where(K.pairs[:, 0] == s, K.pairs[:, 1], K.pairs[:, 0])
+    wedge = z[t] >= z[s]                  # a support not below the grain it carries
+    plain = ~pk.on_floor
+    plain[s[wedge]] = plain[t[wedge]] = False
     assert plain.sum() > 0.95 * (~pk.on_floor).sum()
     assert np.array_equal(geo[plain], rec[plain])
     new, K2 = remove(pk, 300)          # default: geometric supports
