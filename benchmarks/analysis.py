@@ -84,13 +84,17 @@ def results(n2, n3, seeds):
     print(pd.DataFrame(out).T.to_string(header=False))
 
 
-def timed(f, *a, **k):
-    tracemalloc.start()
+def timed(f, *a, memory=True, **k):
+    """(result, seconds, peak MiB): timed without tracing, then traced once for memory."""
     t = time.perf_counter()
     r = f(*a, **k)
     dt = time.perf_counter() - t
-    peak = tracemalloc.get_traced_memory()[1] / 2**20
-    tracemalloc.stop()
+    peak = np.nan
+    if memory:
+        tracemalloc.start()
+        f(*a, **k)
+        peak = tracemalloc.get_traced_memory()[1] / 2**20
+        tracemalloc.stop()
     return r, dt, peak
 
 
@@ -102,24 +106,29 @@ def bench():
     pk, K = gn.generate.deposition(20000, seed=1, radii=(0.9, 1.1))
     C = gn.navigation_map(pk, contacts=K)
     print(f"packing: {pk}, C: {C}")
-    # triangles + squares on C: granet sparse products vs networkx (triangles only)
-    _, t_g, m_g = timed(ga.grain_statistics, C, n_pivots=64, seed=0)
+    # triangles and squares on C: granet sparse products vs networkx (triangles only)
+    from granet.analysis._network_stats import _adjacency, _triangles_squares
+
+    A = _adjacency(C.n_grains, C.pairs)
+    _, t_g, m_g = timed(_triangles_squares, A)
     g = C.to_networkx()
-    _, t_nx, m_nx = timed(nx.triangles, g)
-    print(f"grain_statistics (all columns, 64-pivot betweenness) {t_g:.2f} s {m_g:.0f} MiB | "
-          f"networkx triangles only {t_nx:.2f} s {m_nx:.0f} MiB | ratio {t_nx / t_g:.2f}")
+    _, t_nx, _ = timed(nx.triangles, g, memory=False)
+    print(f"triangles + squares per grain: granet {t_g:.3f} s ({m_g:.0f} MiB) | networkx "
+          f"triangles only {t_nx:.2f} s | ratio {t_nx / t_g:.1f}")
+    _, t_gs, m_gs = timed(ga.grain_statistics, C, n_pivots=64, seed=0)
+    print(f"grain_statistics (all columns, 64-pivot betweenness) {t_gs:.2f} s ({m_gs:.0f} MiB)")
     # sampled betweenness: batched Brandes vs networkx k-sampled and igraph exact
-    _, t_b, m_b = timed(ga.sampled_betweenness, C, n_pivots=64, seed=0)
-    _, t_nb, _ = timed(nx.betweenness_centrality, g, k=64, seed=0)
+    _, t_b, m_b = timed(ga.sampled_betweenness, C, n_pivots=32, seed=0)
+    _, t_nb, _ = timed(nx.betweenness_centrality, g, k=32, seed=0, memory=False)
     gi = ig.Graph(n=C.n_grains, edges=C.pairs.tolist())
-    _, t_ie, _ = timed(gi.betweenness)
-    print(f"betweenness 64 pivots: granet {t_b:.2f} s ({m_b:.0f} MiB) | networkx k=64 {t_nb:.2f} s "
-          f"(ratio {t_nb / t_b:.1f}) | igraph exact {t_ie:.2f} s")
+    _, t_ie, _ = timed(gi.betweenness, memory=False)
+    print(f"betweenness 32 pivots: granet {t_b:.2f} s ({m_b:.0f} MiB) | networkx k=32 {t_nb:.2f} s "
+          f"(ratio {t_nb / t_b:.1f}) | igraph exact (all {C.n_grains} sources) {t_ie:.2f} s")
     # stable fit with 200 bootstrap replicates vs one scipy MLE on a small sample
     x = levy_stable.rvs(1.5, 0.5, size=5000, random_state=0)
     _, t_cf, m_cf = timed(ga.fit_stable, x, n_boot=200, seed=0)
     _, t_q, _ = timed(ga.fit_stable, x, method="quantile", n_boot=200, seed=0)
-    _, t_mle, _ = timed(levy_stable.fit, x[:200])
+    _, t_mle, _ = timed(levy_stable.fit, x[:200], memory=False)
     print(f"fit_stable n=5000, 200 bootstraps: cf {t_cf:.2f} s ({m_cf:.0f} MiB), quantile {t_q:.2f} s | "
           f"scipy MLE on 200 values, no bootstrap {t_mle:.1f} s")
     # layer roughness and persistence

@@ -184,3 +184,21 @@ def test_peters_chains_find_a_loaded_column():
     assert (df.major_stress > 0).all()  # compression is positive
     with pytest.raises(InputError, match="force"):
         ga.peters_chains(K0)
+
+
+def test_three_dimensional_pipeline():
+    pk, K = gn.generate.deposition(1500, dim=3, seed=4, radii=(0.9, 1.1))
+    C = gn.navigation_map(pk, contacts=K)
+    T = gn.transmission(pk, K, rule="random", seed=1)
+    res = gn.propagate(T)
+    lay = gn.layers(C, T)
+    ch = ga.force_chains(res, lay)
+    assert ((ch.angle >= 0) & (ch.angle < 90)).all() and (ch.layers >= 1).all()
+    f = ga.focalisation(lay, res)
+    assert len(f) == lay.n_elements and np.isfinite(f.c_chain).all()
+    t = ga.layer_roughness(lay)
+    assert (t.width.iloc[1:-2] > 0).all()
+    r = ga.curvature_focalisation(lay, level="grain", n_perm=200, seed=0).iloc[0]
+    assert r.units > 100 and -1 <= r.spearman <= 1 and 0 < r.p_value <= 1
+    lc = ga.load_concentration(res.weights, lay)
+    assert len(lc) == lay.n_layers and (lc.participation <= 1 + 1e-12).all()
