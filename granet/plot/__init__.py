@@ -1,4 +1,5 @@
-"""Pictures and curves (matplotlib): force chains, layers, P(w) with fits, n⁺/n⁻, c_α, σ_α.
+"""Pictures and curves (matplotlib): force chains, layers, P(w) with fits, n⁺/n⁻, c_α, σ_α,
+roughness profiles, persistence of roughness and the fragility response.
 
 Every function draws into ``ax`` (a new figure's Axes when omitted) and
 returns the Axes. 3D packings are shown as a vertical slice (the grains cut by
@@ -8,7 +9,7 @@ a vertical plane, as cross-sections) or a projection (:func:`view`).
 from ._common import view
 from ._curves import layer_scaling, n_plus_minus, weight_distribution
 from ._pictures import force_chains, grains, layers
-from ._surfaces import persistence, roughness_profiles
+from ._surfaces import fragility, persistence, roughness_profiles
 
 __all__ = ["view", "grains", "force_chains", "layers", "weight_distribution", "n_plus_minus",
-           "layer_scaling", "roughness_profiles", "persistence"]
+           "layer_scaling", "roughness_profiles", "persistence", "fragility"]

@@ -6,7 +6,7 @@ from .. import analysis
 from .._errors import InputError
 from ._common import axes
 
-__all__ = ["roughness_profiles", "persistence"]
+__all__ = ["roughness_profiles", "persistence", "fragility"]
 
 
 def roughness_profiles(profiles, ax=None, layers=None, max_layers=8, centred=False):
@@ -106,5 +106,58 @@ def persistence(curves, ax=None, fit=True):
     ax.axhline(0, color="0.6", lw=0.8)
     ax.set_xlabel("layer separation k")
     ax.set_ylabel(r"correlation of layers $\alpha$ and $\alpha+k$")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def fragility(response, ax=None):
+    """Fragility response (paper Section 8): what a perturbation changes, near and far.
+
+    Parameters
+    ----------
+    response : DataFrame
+        Either :func:`granet.analysis.fragility_profile` output (columns
+        ``distance_lo``, ``distance_hi``, ``layer_change``, ``weight_change``),
+        drawn against the distance from the perturbation, or the summary of
+        :func:`granet.analysis.fragility_experiment` (columns ``measure``,
+        ``mean``, ``ci_lo``, ``ci_hi``), drawn as bars with their intervals.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    Axes
+
+    Examples
+    --------
+    >>> import matplotlib; matplotlib.use("Agg")
+    >>> import pandas as pd, granet as gn
+    >>> p = pd.DataFrame({"distance_lo": [0.0, 2.0], "distance_hi": [2.0, 4.0],
+    ...                   "layer_change": [0.5, 0.1], "weight_change": [0.3, 0.05]})
+    >>> ax = gn.plot.fragility(p)
+    >>> ax.lines[0].get_xdata().tolist()
+    [1.0, 3.0]
+    """
+    ax = axes(ax)
+    if "measure" in response:
+        m = response["mean"].to_numpy(float)
+        lo = m - response["ci_lo"].to_numpy(float)
+        hi = response["ci_hi"].to_numpy(float) - m
+        x = np.arange(len(m))
+        ax.bar(x, m, yerr=np.nan_to_num(np.vstack([lo, hi])), capsize=4, color="0.6")
+        ax.set_xticks(x, response["measure"].tolist())
+        ax.set_ylabel("mean over seeds")
+        return ax
+    for c in ("distance_lo", "distance_hi", "layer_change", "weight_change"):
+        if c not in response:
+            raise InputError(f"a fragility profile needs a {c!r} column "
+                             "(see granet.analysis.fragility_profile)")
+    d = 0.5 * (response["distance_lo"].to_numpy(float) + response["distance_hi"].to_numpy(float))
+    ax.plot(d, response["layer_change"].to_numpy(float), "o-", ms=4,
+            label="grains that change layer")
+    ax.plot(d, response["weight_change"].to_numpy(float), "s-", ms=4,
+            label=r"relative weight change $\langle|\Delta w|\rangle / \langle w\rangle$")
+    ax.set_xlabel("distance from the perturbation")
+    ax.set_ylabel("fraction")
+    ax.set_ylim(bottom=0)
     ax.legend(fontsize="small")
     return ax

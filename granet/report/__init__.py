@@ -13,8 +13,8 @@ Examples
 >>> pk, K = gn.generate.deposition(200, seed=3)
 >>> a = gn.report.analyze(pk, K, n_boot=0)
 >>> path = gn.report.write(a, os.path.join(tempfile.mkdtemp(), "out"), formats=("csv",))
->>> sorted(os.listdir(path.parent))[:3]
-['elements.csv', 'fits.csv', 'grains.csv']
+>>> {"report.html", "grains.csv", "layers.csv"} <= set(os.listdir(path.parent))
+True
 """
 
 from ._analysis import Analysis, analyze, parse_load, parse_rule

@@ -102,15 +102,19 @@ class Analysis:
     layering : Layering
     tables : dict of DataFrame
         ``grains`` (per grain: position, radius, w0, load, weight, floor,
-        unsupported, layer, element, v = w/⟨w⟩ of its layer),
+        unsupported, layer, element, v = w/⟨w⟩ of its layer, chain = force
+        chain id or -1),
         ``transmissions`` (per edge of Q: sender/supporter index and id,
         fraction, force), ``layers`` (per layer: :meth:`granet.Layering.table`
         with γ from the pooled fit, the stable fit of P(v), load
-        concentration, roughness), ``elements``
+        concentration, roughness, focalisation fractions), ``elements``
         (:meth:`granet.Layering.elements`), ``fits`` (pooled P(v): Gamma,
         exponential tail, Lévy-stable), ``network`` (contact-network
-        summary), ``persistence`` (correlation of layer heights at
-        separation k), ``profiles`` (binned layer heights).
+        summary), ``chains`` (:func:`granet.analysis.force_chains`),
+        ``chain_summary`` (:func:`~granet.analysis.chain_statistics`),
+        ``persistence`` (correlation of layer heights at separation k),
+        ``profiles`` (binned layer heights), ``fragility`` and
+        ``fragility_profile`` (when computed).
     parameters : dict
         The inputs (source, rule, load, seed, …) and the granet version.
     summary : dict
@@ -148,7 +152,7 @@ class Analysis:
 
 
 def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=0,
-            neighbours="set", n_boot=100, progress=False, source=None):
+            neighbours="set", n_boot=100, fragility=True, progress=False, source=None):
     """Run the whole pipeline on one packing and collect its tables.
 
     Parameters
@@ -174,6 +178,13 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         Method of the navigation map.
     n_boot : int
         Bootstrap replicates of the per-layer stable fits.
+    fragility : bool
+        Also measure the fragility response: remove the grain nearest the
+        centre of the packing (not on the floor), let what rested on it
+        re-settle (:func:`granet.generate.remove`) and compare layers, strong
+        chains and weights (:func:`granet.analysis.fragility`,
+        :func:`~granet.analysis.fragility_profile`). Skipped for the
+        ``"measured"`` rule (the forces of the perturbed packing are unknown).
     progress : bool
         Show a tqdm bar over the stages.
     source : str, optional
@@ -198,7 +209,8 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
     if rule == "measured" and forces is None:
         raise InputError("rule 'measured' needs contact forces (the input has none); "
                          "choose another --rule")
-    steps = ["contacts", "navigation map", "transmission", "propagation", "layers", "statistics"]
+    steps = ["contacts", "navigation map", "transmission", "propagation", "layers", "statistics",
+             "fragility"]
     bar = tqdm(total=len(steps), disable=not progress, desc="granet analyze", unit="step",
                leave=False)
     try:
@@ -223,6 +235,10 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         bar.update()
         bar.set_postfix_str(steps[5])
         tables = _tables(pk, K, C, res, lay, n_boot, seed)
+        bar.update()
+        bar.set_postfix_str(steps[6])
+        if fragility and rule != "measured":
+            tables.update(_fragility(pk, K, C, rule, seed, lay))
         bar.update()
     finally:
         bar.close()
@@ -277,26 +293,56 @@ def _tables(pk, K, C, res, lay, n_boot, seed):
         extra["persistence"] = an.layer_persistence(lay)
     except GranetError:
         pass
+    chains = an.force_chains(res, lay)
+    grains["chain"] = chains.attrs["grain_chain"]
+    foc = an.focalisation_table(lay).drop(columns=["elements", "c"])
+    out = out.merge(foc, on="layer", how="left")
     tables = {"grains": grains, "transmissions": edges, "layers": out,
               "elements": lay.elements(res), "fits": fits,
-              "network": an.network_summary(K, seed=seed)}
+              "network": an.network_summary(K, seed=seed), "chains": chains,
+              "chain_summary": an.chain_statistics(res, lay)}
     tables.update(extra)
     return tables
+
+
+def _fragility(pk, K, C, rule, seed, lay):
+    """Remove the grain nearest the centre; compare before and after (same load set by id)."""
+    from .. import generate
+
+    x = np.asarray(pk.centres)
+    centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
+    d = np.linalg.norm(x - centre, axis=1)
+    d[np.asarray(pk.on_floor)] = np.inf
+    if not np.isfinite(d).any():
+        return {}
+    i = int(np.argmin(d))
+    try:
+        new, K2 = generate.remove(pk, i, K, seed=seed)
+        a = an.fragility_state(pk, K, rule=rule, seed=seed, neighbours=C,
+                               load_set=np.asarray(lay.load_set))
+        keep = np.isin(np.asarray(new.ids), np.asarray(pk.ids)[np.asarray(lay.load_set)])
+        b = an.fragility_state(new, K2, rule=rule, seed=seed, load_set=np.flatnonzero(keep))
+        summary = an.fragility(a, b)
+        summary.insert(0, "removed_id", np.asarray(pk.ids)[i])
+        profile = an.fragility_profile(a, b, x[i], bins=8)
+    except GranetError:
+        return {}
+    return {"fragility": summary, "fragility_profile": profile}
 
 
 def _pooled_fits(v):
     """Pooled fits of P(v): one row per law with its parameters (NaN where not applicable)."""
     x = v[np.isfinite(v)]
     rows = []
-    if (x > 0).sum() >= 10 and np.ptp(x) > 0:
+    if (x > 0).sum() >= 10 and np.ptp(x) > 1e-9 * np.abs(x).max():
         g = an.fit_gamma(x, n_boot=0).iloc[0]
         rows.append({"law": "gamma", "n": int(g["n"]), "k": g["k"], "mean": g["mean"],
                      "var": g["var"]})
-    if (x > 1).sum() >= 5 and np.ptp(x) > 0:
+    if (x > 1).sum() >= 5 and np.ptp(x) > 1e-9 * np.abs(x).max():
         e = an.fit_exponential_tail(x, v_min=1.0, n_boot=0).iloc[0]
         rows.append({"law": "exponential", "n": int(e["n_tail"]), "decay": e["decay"],
                      "v_min": e["v_min"], "ks_stat": e["ks_stat"], "ks_pvalue": e["ks_pvalue"]})
-    if x.size >= 10 and np.ptp(x) > 0:
+    if x.size >= 10 and np.ptp(x) > 1e-9 * np.abs(x).max():
         s = an.fit_stable(x, n_boot=0).iloc[0]
         rows.append({"law": "stable", "n": int(s["n"]), "gamma": s["gamma"], "beta": s["beta"],
                      "scale": s["scale"], "loc": s["loc"]})

@@ -76,6 +76,18 @@ def figures(a, dpi=100):
         ax.set_title("Persistence of roughness")
         out["persistence"] = (fig, "Correlation of the height fluctuations of layers α and α + k, "
                               "averaged over α, with its exponential decay length ξ.")
+    if "fragility_profile" in a.tables:
+        fig, ax = _new()
+        plot.fragility(a.tables["fragility_profile"], ax=ax)
+        f = a.tables["fragility"].iloc[0]
+        rid = a.tables["fragility"]["removed_id"].iloc[0]
+        ax.set_title(f"Fragility: grain {rid} removed")
+        out["fragility"] = (fig, "Response to removing the grain nearest the centre (what rested "
+                            "on it re-settles): fraction of grains that change layer and relative "
+                            "weight change against the distance from the removed grain. Overall: "
+                            f"{f['layer_change']:.1%} of the grains change layer, strong-chain "
+                            f"overlap (Jaccard) {f['jaccard_strong']:.2f}, relative L1 weight "
+                            f"change {f['weight_l1']:.3f}.")
     for fig, _ in out.values():
         fig.set_dpi(dpi)
     return out

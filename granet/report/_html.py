@@ -30,6 +30,7 @@ table{border-collapse:collapse;font-size:.82em;font-variant-numeric:tabular-nums
 th,td{padding:3px 8px;border-bottom:1px solid #e6e9ed;text-align:right;white-space:nowrap}
 th{background:#f0f3f6;position:sticky;top:0} td:first-child,th:first-child{text-align:left}
 code{background:#eef2f7;padding:1px 4px;border-radius:3px}
+ul.files{display:flex;flex-wrap:wrap;gap:4px 18px;list-style:none;padding:0;margin:0}
 footer{color:#6b7683;font-size:.8em;text-align:center;padding:12px}
 """
 
@@ -42,7 +43,8 @@ _CARDS = [("grains", "grains", "d"), ("contacts", "contacts K", "d"),
 
 _LAYER_COLS = ["layer", "grains", "elements", "n_plus_mean", "n_minus_mean", "c", "sigma",
                "w_mean", "w_std", "W_mean", "location", "fit_gamma", "fit_gamma_lo", "fit_gamma_hi",
-               "fit_beta", "participation", "gini", "rough_width", "rough_roughness_exponent"]
+               "fit_beta", "participation", "gini", "rough_width", "rough_roughness_exponent",
+               "focalising", "defocalising", "layer_ratio"]
 
 
 def _fmt(x):
@@ -107,12 +109,19 @@ def render(a, files=(), dpi=100):
         "Lévy-stable fit (with bootstrap bounds), load concentration and roughness. The full "
         f'table is <code>layers.csv</code>.</p><div class="scroll">'
         f"{table_html(t['layers'], _LAYER_COLS)}</div></section>",
+        "<section><h2>Force chains</h2><p>Chains of strong dominant transmissions "
+        "(<code>chains.csv</code> lists every chain; <code>grains.csv</code> has the chain of "
+        "every grain).</p>"
+        f'<div class="scroll">{table_html(t["chain_summary"])}</div></section>',
+        *([f"<section><h2>Fragility</h2>{table_html(t['fragility'])}</section>"]
+          if "fragility" in t else []),
         "<section><h2>Contact network</h2>"
         f'<div class="scroll">{table_html(t["network"])}</div></section>',
         f"<section><h2>Parameters</h2>{_kv(p)}</section>",
     ]
     if links:
-        sections.append(f"<section><h2>Tables</h2><ul>{links}</ul></section>")
+        sections.append("<section><h2>Tables</h2><p>Written beside this report:</p>"
+                        f'<ul class="files">{links}</ul></section>')
     title = f"granet report — {p.get('source', '')}"
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
