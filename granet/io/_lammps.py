@@ -68,16 +68,21 @@ def snapshots(path):
                 raise FormatError(f"{str(path)!r} line 1: not a LAMMPS dump (it must start with 'ITEM: TIMESTEP')")
             buf = np.frombuffer(mm, dtype=np.uint8)
             line = 1 + int(np.count_nonzero(buf[:at] == 10))
+            # every "ITEM: TIMESTEP" in one vectorised pass: 'I' is rare in numeric data
+            key = b"ITEM: TIMESTEP"
+            starts = [int(p) for p in np.flatnonzero(buf == 73) if mm[p:p + len(key)] == key]
+            starts = np.array(starts + [len(mm)], dtype=np.int64)
             while at >= 0:
                 snap = _header(mm, at, path, line)
-                nxt = mm.find(b"ITEM: TIMESTEP", snap.data_offset)
+                k = int(np.searchsorted(starts, snap.data_offset))
+                nxt = int(starts[k]) if starts[k] < len(mm) else -1
                 stop = len(mm) if nxt < 0 else nxt
                 newlines = int(np.count_nonzero(buf[snap.data_offset:stop] == 10))
-                end = stop  # ignore trailing blank space (and a missing final newline)
+                end, trailing = stop, 0  # ignore trailing blank space (and a missing final newline)
                 while end > snap.data_offset and buf[end - 1] in (9, 10, 13, 32):
+                    trailing += buf[end - 1] == 10
                     end -= 1
-                nlines = 0 if end == snap.data_offset else \
-                    int(np.count_nonzero(buf[snap.data_offset:end] == 10)) + 1
+                nlines = 0 if end == snap.data_offset else newlines - int(trailing) + 1
                 if nlines < snap.count:
                     raise FormatError(f"{str(path)!r} line {snap.data_line + nlines}: timestep {snap.timestep} "
                                       f"announces {snap.count} {snap.kind.lower()} but has only {nlines} lines "
