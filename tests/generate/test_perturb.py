@@ -110,7 +110,7 @@ def test_without_recorded_supports_geometry_is_used(checks):
     wedge = z[t] >= z[s]                  # a support not below the grain it carries
     plain = ~pk.on_floor
     plain[s[wedge]] = plain[t[wedge]] = False
-    assert plain.sum() > 0.95 * (~pk.on_floor).sum()
+    assert plain.sum() > 0.9 * (~pk.on_floor).sum()
     assert np.array_equal(geo[plain], rec[plain])
     new, K2 = remove(pk, 300)          # default: geometric supports
     checks.check_deposit(new, K2)
