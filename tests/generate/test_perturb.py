@@ -112,8 +112,15 @@ def test_without_recorded_supports_geometry_is_used(checks):
     plain[s[wedge]] = plain[t[wedge]] = False
     assert plain.sum() > 0.9 * (~pk.on_floor).sum()
     assert np.array_equal(geo[plain], rec[plain])
-    new, K2 = remove(pk, 300)          # default: geometric supports
-    checks.check_deposit(new, K2)
+    # where both relations give the same dependents, removal gives the same pile
+    full = supports_of(pk, gn.contacts(pk))
+    for i in range(300, pk.n):
+        if np.array_equal(dependents(full, i), dependents(checks.support_table(pk, K), i)):
+            break
+    a, Ka = remove(pk, i, K)
+    b, Kb = remove(pk, i)              # default: geometric contacts oriented by height
+    assert np.array_equal(a.centres, b.centres)
+    checks.check_deposit(a, Ka)
 
 
 def test_tilt_keeps_everything_but_down(pile):
