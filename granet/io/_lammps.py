@@ -171,6 +171,10 @@ def _header(mm, at, path, line_no):
     return s
 
 
+def _constant(v):
+    return v.size == 0 or bool(np.ptp(v) == 0)
+
+
 def _pick(snaps, timestep, path):
     if timestep is None or timestep == "last":
         return snaps[-1]
@@ -254,7 +258,7 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None):
         if "z" in scaled:
             out["z"] = lo[2] + zs * L[2]
     if dim is None:
-        dim = 2 if "z" not in out.columns or np.ptp(to_numeric(out, "z", "coordinate z")) == 0 else 3
+        dim = 2 if "z" not in out.columns or _constant(to_numeric(out, "z", "coordinate z")) else 3
     if dim == 2 and "z" in out.columns:
         out = out.drop(columns="z")
     out = out[["id"] + list("xyz"[:dim])]
@@ -408,7 +412,7 @@ def read_dump_contacts(path, timestep=None, columns=None, dim=None, force_on="i"
     out["j"] = _refuse_float_ids(df, m["j"], path, snap)
     if dim is None:  # 2D when every z-valued column present is constant
         zcols = [m[k] for k in ("fz", "_z1", "_z2", "cz", "nz") if k in m]
-        flat = [np.ptp(to_numeric(df, c, c)) == 0 and (c != m.get("fz") or not df[c].any()) for c in zcols]
+        flat = [_constant(to_numeric(df, c, c)) and (c != m.get("fz") or not df[c].any()) for c in zcols]
         dim = 2 if zcols and all(flat) else 3
     axes = "xyz"[:dim]
     sign = -1.0 if force_on == "i" else 1.0

@@ -139,3 +139,20 @@ def test_liggghts_pair_gran_local_fixed_order(tmp_path):
     np.testing.assert_allclose(c[["fx", "fy"]].iloc[0], [2.0, 1.0])
     with pytest.raises(gn.FormatError, match="do not fit"):
         read_contacts(tmp_path / "l2.dump", format="liggghts", keywords=("force", "id", "pos"))
+
+
+def test_timestep_without_contacts(tmp_path):
+    cols = ["c_p[1]", "c_p[2]", "c_f[1]", "c_f[2]", "c_f[3]"]
+    text = dump(0, "ENTRIES", [], cols) + dump(10, "ENTRIES", [(1, 2, 0.5, -1.0, 0.0)], cols)
+    p = write(tmp_path / "z.dump", text)
+    assert frames(p) == [0, 10]
+    empty = read_contacts(p, timestep=0)
+    assert len(empty) == 0 and {"i", "j"} <= set(empty.columns)
+    c = read_contacts(p)
+    assert c[["i", "j"]].values.tolist() == [[1, 2]]
+    g = read_grains(write(tmp_path / "g.dump", dump(3, "ATOMS", [(1, 0.0, 1.0, 0.0, 1.0), (2, 2.0, 1.0, 0.0, 1.0)],
+                                                   ["id", "x", "y", "z", "radius"])))
+    pk, K, forces = from_tables(g, empty)
+    assert K.n_pairs == 0 and forces.shape == (0, 2)
+    pk, K, forces = from_tables(g, c)
+    np.testing.assert_allclose(forces, [[-0.5, 1.0]])
