@@ -47,7 +47,12 @@ Every section and key is optional; shown with their defaults or examples::
                                 # horizontal interval) or a list of grain indices
 
     [analysis]
-    tables = ["grains", "layers", "elements"]   # per-realisation tables kept
+    tables = ["grains", "layers", "elements", "chains", "roughness"]
+                                # per-realisation tables: grains (layer, element, w0, weight,
+                                # v = w/<w>_layer), layers (Layering.table), elements
+                                # (Layering.elements), chains (analysis.chain_statistics: one
+                                # row), roughness (analysis.layer_persistence of heights, with
+                                # curvature_corr; the persistence lengths go to the summary)
     extra = []                  # user analyses "module:function" or "file.py:function",
                                 # f(realisation) -> DataFrame or dict of scalars
 

@@ -200,15 +200,43 @@ class Ensemble:
             realisations), ``lo``, ``hi``, ``realisations`` (how many have
             that layer).
         """
-        df = self.table("layers")
+        return self.table_statistics("layers", "layer", quantities or _LAYER_QUANTITIES,
+                                     ci=ci, strict=quantities is not None)
+
+    def table_statistics(self, name, by, quantities=None, ci=None, strict=True):
+        """Means over realisations of the columns of a per-realisation table, grouped by ``by``.
+
+        Parameters
+        ----------
+        name : str
+            A table, e.g. ``"roughness"`` (grouped by ``"k"``, the layer
+            separation) or ``"layers"`` (by ``"layer"``).
+        by : str
+            The column that indexes the rows of one realisation's table.
+        quantities : list of str, optional
+            Default every numeric column.
+        ci : float, optional
+
+        Returns
+        -------
+        DataFrame
+            Tidy: ``params``, ``by``, ``quantity``, ``mean``, ``std``, ``lo``,
+            ``hi``, ``realisations``.
+        """
+        df = self.table(name)
         if df.empty:
-            return pd.DataFrame(columns=["params", "layer", "quantity", "mean", "std", "lo", "hi",
+            return pd.DataFrame(columns=["params", by, "quantity", "mean", "std", "lo", "hi",
                                          "realisations"])
-        q = [c for c in (quantities or _LAYER_QUANTITIES) if c in df.columns]
-        bad = [c for c in (quantities or ()) if c not in df.columns]
-        if bad:
-            raise InputError(f"unknown layer quantities {bad}; have {sorted(df.columns)}")
-        return self._tidy(df, ["params", "layer"], q, ci)
+        if by not in df.columns:
+            raise InputError(f"table {name!r} has no column {by!r}; have {sorted(df.columns)}")
+        if quantities is None:
+            quantities = [c for c in df.columns if c not in ("key", "seed", "params", by)
+                          and pd.api.types.is_numeric_dtype(df[c])]
+        bad = [c for c in quantities if c not in df.columns]
+        if bad and strict:
+            raise InputError(f"unknown quantities {bad} in table {name!r}; have {sorted(df.columns)}")
+        q = [c for c in quantities if c in df.columns]
+        return self._tidy(df, ["params", by], q, ci)
 
     def scalars(self, ci=None):
         """Means over realisations of every numeric summary value, with confidence intervals.
@@ -244,10 +272,24 @@ class Ensemble:
         return res[by + ["quantity", "mean", "std", "lo", "hi", "realisations"]].reset_index(drop=True)
 
     def statistics(self, ci=None):
-        """All aggregates: ``{"pdf": ..., "layers": ..., "scalars": ...}`` (see the methods)."""
+        """All aggregates (see the methods).
+
+        Returns
+        -------
+        dict
+            ``"layers"`` (:meth:`layer_statistics`), ``"scalars"``
+            (:meth:`scalars`: counts, conservation, chain statistics and
+            persistence lengths, ...), ``"pdf"`` (:meth:`pdf`, with the
+            ``grains`` table) and ``"roughness"`` (correlation of layer
+            heights and curvatures at separation k, with the ``roughness``
+            table).
+        """
+        tables = self.spec["analysis"]["tables"]
         out = {"layers": self.layer_statistics(ci=ci), "scalars": self.scalars(ci=ci)}
-        if "grains" in self.spec["analysis"]["tables"]:
+        if "grains" in tables:
             out["pdf"] = self.pdf(ci=ci)
+        if "roughness" in tables:
+            out["roughness"] = self.table_statistics("roughness", "k", ci=ci)
         return out
 
     def write_statistics(self, ci=None):

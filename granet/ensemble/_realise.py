@@ -73,8 +73,28 @@ def _elements(r):
     return r.layering.elements(weights=r.propagation)
 
 
-#: Built-in per-realisation tables: name -> function(Realisation) -> DataFrame.
-TABLES = {"grains": _grains, "layers": _layers, "elements": _elements}
+def _chains(r):
+    from ..analysis import chain_statistics
+
+    return chain_statistics(r.propagation, r.layering)
+
+
+def _roughness(r):
+    from ..analysis import layer_persistence
+
+    df = layer_persistence(r.layering, "height")
+    curv = layer_persistence(r.layering, "curvature")
+    df["curvature_corr"] = curv["corr"].to_numpy()
+    df.attrs = {"height_persistence": df.attrs["persistence_length"],
+                "curvature_persistence": curv.attrs["persistence_length"]}
+    return df
+
+
+#: Built-in per-realisation tables: name -> function(Realisation) -> DataFrame. Numeric
+#: values of a one-row table, and numeric scalars in ``df.attrs``, also go to the summary
+#: as ``<name>.<column>``.
+TABLES = {"grains": _grains, "layers": _layers, "elements": _elements, "chains": _chains,
+          "roughness": _roughness}
 
 
 def _seeds(seed):
@@ -239,16 +259,22 @@ def run_realisation(spec, seed, key, params, out):
         return {"key": key, "seed": int(seed), "params": params, "skipped": True}
     t0 = time.perf_counter()
     r = realise(spec, seed)
-    for name in spec["analysis"]["tables"]:
-        write_table(_tag(TABLES[name](r), key, seed, params), out, name, key)
     extras = {}
+
+    def keep(name, df):
+        if len(df) == 1:
+            extras.update({f"{name}.{c}": df[c].iloc[0] for c in df.columns
+                           if pd.api.types.is_numeric_dtype(df[c])})
+        extras.update({f"{name}.{k}": float(v) for k, v in df.attrs.items()
+                       if isinstance(v, (int, float, np.number)) and not isinstance(v, bool)})
+        df.attrs = {}
+        write_table(_tag(df, key, seed, params), out, name, key)
+
+    for name in spec["analysis"]["tables"]:
+        keep(name, TABLES[name](r))
     for entry in spec["analysis"]["extra"]:
         fn, f = _extra(entry)
-        df = _as_frame(f(r), entry)
-        write_table(_tag(df, key, seed, params), out, fn, key)
-        if len(df) == 1:
-            extras.update({f"{fn}.{c}": df[c].iloc[0] for c in df.columns
-                           if pd.api.types.is_numeric_dtype(df[c])})
+        keep(fn, _as_frame(f(r), entry))
     res, lay, T = r.propagation, r.layering, r.transmission
     from ..analysis import normalised_weights
 

@@ -19,14 +19,14 @@ DEFAULTS = {
     "network": {"navigation": "set", "contacts": "packing", "tol": 1e-6},
     "transmission": {"rule": "uniform", "orientation": "height"},
     "load": {"set": "top"},
-    "analysis": {"tables": ["grains", "layers", "elements"], "extra": []},
+    "analysis": {"tables": ["grains", "layers", "elements", "chains", "roughness"], "extra": []},
     "statistics": {"bins": 60, "range": [0.0, 6.0], "ci": 0.95},
     "ensemble": {},
     "params": {},
 }
 
 _SECTIONS = tuple(DEFAULTS)
-_TABLES = ("grains", "layers", "elements")
+_TABLES = ("grains", "layers", "elements", "chains", "roughness")
 _NAVIGATION = ("set", "delaunay", "radical", "contacts")
 _CONTACTS = ("packing", "geometric")
 _ORIENTATION = ("height", "supports")

@@ -13,7 +13,7 @@ from granet.ensemble._store import done_keys
 from ensemble_helpers import frames_equal, small_spec
 
 pytest.importorskip("dask.distributed")
-TABLES = ("summary", "grains", "layers", "elements", "pause")
+TABLES = ("summary", "grains", "layers", "elements", "chains", "roughness", "pause")
 
 
 @pytest.fixture(scope="module")

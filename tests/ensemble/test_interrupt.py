@@ -96,7 +96,7 @@ def test_interrupted_client_resumes(tmp_path, sig, cluster, reference):
     ens = ensemble(spec_file(tmp_path), scheduler=cluster, out=out, progress=False)
     assert ens.computed == N - len(done) and ens.complete
     assert not list(out.glob("*/.*.tmp"))
-    for name in ("summary", "grains", "layers", "elements", "pause"):
+    for name in ("summary", "grains", "layers", "elements", "chains", "roughness", "pause"):
         frames_equal(ens.table(name), reference.table(name))
     frames_equal(ens.layer_statistics(), reference.layer_statistics())
     frames_equal(ens.pdf(), reference.pdf())

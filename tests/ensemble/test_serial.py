@@ -58,6 +58,24 @@ def test_layer_statistics_are_t_intervals_over_realisations(five):
             np.testing.assert_allclose([row["mean"], row.lo, row.hi], [x.mean(), lo, hi], rtol=1e-12)
 
 
+def test_chain_and_roughness_persistence(five):
+    sc = five.scalars().set_index("quantity")
+    rough = five.table_statistics("roughness", "k")
+    chains, heights, corr1 = [], [], []
+    for s in range(5):
+        _, res, lay = direct(s)
+        chains.append(gn.analysis.chain_statistics(res, lay).persistence_length.iloc[0])
+        lp = gn.analysis.layer_persistence(lay, "height")
+        heights.append(lp.attrs["persistence_length"])
+        corr1.append(lp["corr"].iloc[0])
+    for q, x in (("chains.persistence_length", chains), ("roughness.height_persistence", heights)):
+        np.testing.assert_allclose(sc.loc[q, "mean"], np.mean(x), rtol=1e-12)
+        np.testing.assert_allclose(sc.loc[q, "std"], np.std(x, ddof=1), rtol=1e-10)
+    r1 = rough[(rough.k == 1) & (rough.quantity == "corr")].iloc[0]
+    np.testing.assert_allclose(r1["mean"], np.mean(corr1), rtol=1e-12)
+    assert set(five.statistics()) == {"layers", "scalars", "pdf", "roughness"}
+
+
 def test_pooled_pdf(five):
     v = np.concatenate([gn.analysis.normalised_weights(res.weights, lay.layer)
                         for _, res, lay in map(direct, range(5))])
@@ -155,5 +173,5 @@ def test_imported_packings(tmp_path):
 def test_done_marker_is_the_summary(tmp_path):
     ens = ensemble(small_spec(extra=False), seeds=2, scheduler="serial", out=tmp_path, progress=False)
     assert done_keys(tmp_path) == set(ens.keys)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["elements", "grains", "layers",
-                                                          "manifest.json", "summary"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["chains", "elements", "grains", "layers",
+                                                          "manifest.json", "roughness", "summary"]
