@@ -107,7 +107,8 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=1.0
     if method == "contacts":
         if contacts is None:
             raise InputError('method="contacts" needs the contacts K')
-        return Neighbours(pk.n, contacts.pairs, attrs=_kept_attrs(contacts), packing=pk)
+        return Neighbours(pk.n, contacts.pairs, attrs={"gap": _gaps(pk, contacts.pairs)},
+                          packing=pk)
     if not resolution > 0:
         raise InputError(f"resolution must be > 0, got {resolution}")
     r = pk.radii
@@ -128,17 +129,17 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=1.0
     if contacts is not None and contacts.n_pairs:
         new = _missing(pairs, contacts.pairs, n)
         if new.size:
-            d = pk.displacement(new[:, 0], new[:, 1])
-            g = np.sqrt((d * d).sum(axis=1)) - r[new[:, 0]] - r[new[:, 1]]
             pairs = np.vstack([pairs, new])
-            attrs["gap"] = np.concatenate([attrs["gap"], g])
+            attrs["gap"] = np.concatenate([attrs["gap"], _gaps(pk, new)])
             if faces:
                 attrs["face"] = np.concatenate([attrs["face"], np.zeros(new.shape[0])])
     return Neighbours(n, pairs, attrs=attrs, packing=pk)
 
 
-def _kept_attrs(contacts):
-    return {k: v for k, v in contacts.attrs.items() if k == "gap"}
+def _gaps(pk, pairs):
+    """Surface gaps of pairs (minimum image)."""
+    d = pk.displacement(pairs[:, 0], pairs[:, 1])
+    return np.sqrt((d * d).sum(axis=1)) - pk.radii[pairs[:, 0]] - pk.radii[pairs[:, 1]]
 
 
 def _missing(pairs, extra, n):
@@ -184,8 +185,7 @@ def _tessellation_pairs(pk, method, limit, resolution, faces):
     del ra, rb, d, gap, keep
     key = np.unique(np.minimum(ga, gb).astype(np.int64) * n + np.maximum(ga, gb))
     pairs = np.column_stack([key // n, key % n])
-    d = pk.displacement(pairs[:, 0], pairs[:, 1])  # minimum image: the smallest gap
-    gap = np.sqrt((d * d).sum(axis=1)) - r[pairs[:, 0]] - r[pairs[:, 1]]
+    gap = _gaps(pk, pairs)  # minimum image: the smallest gap over the images
     face = None
     if faces:
         face = np.zeros(key.size)
