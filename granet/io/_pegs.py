@@ -5,7 +5,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from .._errors import FormatError, GranetWarning, InputError
+from .._errors import GranetWarning, InputError
 from ._common import fail, line_of, read_delimited, to_numeric
 from ._tables import check_contacts, check_grains
 
