@@ -117,7 +117,7 @@ def bench():
           f"triangles only {t_nx:.2f} s | ratio {t_nx / t_g:.1f}")
     _, t_gs, m_gs = timed(ga.grain_statistics, C, n_pivots=64, seed=0)
     print(f"grain_statistics (all columns, 64-pivot betweenness) {t_gs:.2f} s ({m_gs:.0f} MiB)")
-    # sampled betweenness: batched Brandes vs networkx k-sampled and igraph exact
+    # sampled betweenness: igraph subset betweenness vs networkx k-sampled and igraph exact
     _, t_b, m_b = timed(ga.sampled_betweenness, C, n_pivots=32, seed=0)
     _, t_nb, _ = timed(nx.betweenness_centrality, g, k=32, seed=0, memory=False)
     gi = ig.Graph(n=C.n_grains, edges=C.pairs.tolist())

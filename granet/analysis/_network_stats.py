@@ -151,23 +151,12 @@ def _triangles_squares(A):
     return tri, np.rint(sq)
 
 
-def _reduce_sorted(keys, vals):
-    """Unique keys of a sorted key array and the sums of vals over each run."""
-    if keys.size == 0:
-        return keys, vals
-    start = np.r_[0, np.flatnonzero(keys[1:] != keys[:-1]) + 1]
-    return keys[start], np.add.reduceat(vals, start)
-
-
-def sampled_betweenness(G, n_pivots=None, seed=None, batch=32):
+def sampled_betweenness(G, n_pivots=None, seed=None):
     """Shortest-path betweenness (unweighted, undirected), exact or pivot-sampled.
 
-    Brandes' algorithm for a batch of sources at once: BFS distances from
-    :func:`scipy.sparse.csgraph.shortest_path`, then the path counts and the
-    dependencies accumulated level by level over the edges of the
-    shortest-path DAGs only (O(E) work per source, vectorised over the
-    batch). With ``n_pivots`` sources drawn at random the sum is rescaled by
-    N / n_pivots (Brandes & Pich 2007).
+    igraph's C implementation; with ``n_pivots`` random source grains it is
+    igraph's subset betweenness from those sources, rescaled by N / n_pivots:
+    an unbiased estimate of the exact value (Brandes & Pich 2007).
 
     Parameters
     ----------
@@ -175,15 +164,13 @@ def sampled_betweenness(G, n_pivots=None, seed=None, batch=32):
     n_pivots : int, optional
         Number of random sources; None or ≥ N: all sources (exact).
     seed : int or Generator, optional
-    batch : int
-        Sources processed together (memory ∝ batch × edges).
 
     Returns
     -------
     ndarray (N,)
-        Betweenness (number of shortest paths between pairs of other grains
-        through each grain, each unordered pair counted once), as igraph's
-        ``betweenness(directed=False)``.
+        Betweenness: the number of shortest paths between pairs of other
+        grains through each grain, each unordered pair counted once (as
+        networkx's ``betweenness_centrality(normalized=False)``).
 
     Examples
     --------
@@ -191,49 +178,17 @@ def sampled_betweenness(G, n_pivots=None, seed=None, batch=32):
     >>> sampled_betweenness(gn.Neighbours(3, [[0, 1], [1, 2]])).tolist()
     [0.0, 1.0, 0.0]
     """
-    from scipy.sparse.csgraph import shortest_path
+    import igraph as ig
 
     n, pairs, _ = _as_pairs(G)
-    A = _adjacency(n, pairs)
+    g = ig.Graph(n=n, edges=pairs.tolist(), directed=False)
     if n_pivots is None or n_pivots >= n:
-        src = np.arange(n)
-    else:
-        src = rng(seed).choice(n, size=int(n_pivots), replace=False)
-    eu = np.r_[pairs[:, 0], pairs[:, 1]]
-    ev = np.r_[pairs[:, 1], pairs[:, 0]]
-    bc = np.zeros(n)
-    for b0 in range(0, src.size, batch):
-        s = src[b0:b0 + batch]
-        k = s.size
-        D = shortest_path(A, method="D", unweighted=True, indices=s)  # (k, n), inf unreachable
-        D = np.where(np.isfinite(D), D, -1).astype(np.int64)
-        du, dv = D[:, eu], D[:, ev]
-        on = (du >= 0) & (dv == du + 1)                    # edge u -> v of source row's DAG
-        row, e = np.nonzero(on)
-        lev = dv[row, e]
-        ku = row * np.int64(n) + eu[e]
-        kv = row * np.int64(n) + ev[e]
-        sigma = np.zeros(k * n)
-        sigma[np.arange(k) * n + s] = 1.0
-        # forward: sigma(v) = sum over DAG predecessors u of sigma(u), level by level
-        o = np.argsort(lev * np.int64(k * n) + kv, kind="stable")
-        lev_f, ku_f, kv_f = lev[o], ku[o], kv[o]
-        cuts = np.searchsorted(lev_f, np.arange(1, (lev_f.max() if lev_f.size else 0) + 2))
-        for a, b in zip(cuts[:-1], cuts[1:]):
-            keys, sums = _reduce_sorted(kv_f[a:b], sigma[ku_f[a:b]])
-            sigma[keys] = sums
-        # backward: delta(u) += sigma(u)/sigma(v) (1 + delta(v)), deepest level first
-        delta = np.zeros(k * n)
-        o = np.argsort(lev * np.int64(k * n) + ku, kind="stable")
-        lev_b, ku_b, kv_b = lev[o], ku[o], kv[o]
-        cuts = np.searchsorted(lev_b, np.arange(1, (lev_b.max() if lev_b.size else 0) + 2))
-        for a, b in list(zip(cuts[:-1], cuts[1:]))[::-1]:
-            u, v = ku_b[a:b], kv_b[a:b]
-            keys, sums = _reduce_sorted(u, sigma[u] / sigma[v] * (1.0 + delta[v]))
-            delta[keys] += sums
-        delta[np.arange(k) * n + s] = 0.0
-        bc += delta.reshape(k, n).sum(axis=0)
-    return bc * (n / src.size) / 2.0
+        return np.array(g.betweenness(directed=False), float)
+    k = int(n_pivots)
+    if k < 1:
+        raise InputError(f"n_pivots must be >= 1, got {n_pivots}")
+    src = rng(seed).choice(n, size=k, replace=False)
+    return np.array(g.betweenness(directed=False, sources=src.tolist()), float) * (n / k)
 
 
 def grain_statistics(G, weights=None, min_contacts=None, n_pivots="auto", seed=None):
@@ -285,10 +240,7 @@ def grain_statistics(G, weights=None, min_contacts=None, n_pivots="auto", seed=N
         wcl = np.full(n, np.nan)
     if n_pivots == "auto":
         n_pivots = None if n <= 5000 else 256
-    if n_pivots is None:
-        bc = np.array(g.betweenness(directed=False), float)
-    else:
-        bc = sampled_betweenness(G, n_pivots=n_pivots, seed=seed)
+    bc = sampled_betweenness(G, n_pivots=n_pivots, seed=seed)
     return pd.DataFrame({"grain": np.arange(n), "degree": z,
                          "rattler": z < _min_contacts(dim, min_contacts), "strength": strength,
                          "clustering": clus, "weighted_clustering": wcl, "triangles": tri,

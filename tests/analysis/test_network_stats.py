@@ -64,8 +64,8 @@ def test_triangles_squares_match_brute_force(data):
     nxg.add_edges_from(pairs.tolist())
     assert g.triangles.tolist() == [nx.triangles(nxg)[i] for i in range(n)]
     assert g.squares.tolist() == _brute_squares(n, pairs.tolist()).tolist()
-    assert np.allclose(g.betweenness, ig.Graph(n=n, edges=pairs.tolist()).betweenness())
-    assert np.allclose(ga.sampled_betweenness(K), g.betweenness)
+    ref = nx.betweenness_centrality(nxg, normalized=False)
+    assert np.allclose(g.betweenness, [ref[i] for i in range(n)])
     assert g.coreness.tolist() == [nx.core_number(nxg)[i] for i in range(n)]
 
 
@@ -76,7 +76,11 @@ def test_sampled_betweenness_is_unbiased():
     K = gn.Contacts(144, pairs)
     exact = ga.sampled_betweenness(K)
     est = np.mean([ga.sampled_betweenness(K, n_pivots=30, seed=s) for s in range(40)], axis=0)
-    assert np.allclose(exact, ig.Graph(n=144, edges=pairs.tolist()).betweenness())
+    nxg = nx.Graph()
+    nxg.add_nodes_from(range(144))
+    nxg.add_edges_from(pairs.tolist())
+    ref = nx.betweenness_centrality(nxg, normalized=False)
+    assert np.allclose(exact, [ref[i] for i in range(144)])
     assert abs(est.sum() / exact.sum() - 1) < 0.03
     assert np.corrcoef(est, exact)[0, 1] > 0.95
 
