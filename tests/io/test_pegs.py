@@ -111,3 +111,18 @@ def test_photoelastic_square_counts(realdata):
     res = gn.propagate(T)
     np.testing.assert_allclose(res.floor.sum() + res.unsupported.sum(), pk.weights.sum(), rtol=1e-12)
     assert len(T.report.negative_forces) > 0  # tension rows and tangential parts are reported, not used
+
+
+def test_iterate_over_frames(tmp_path):
+    pos = POS + POS.replace("7,", "8,")
+    adj = ("7,3,1,0.0,1.0\n7,1,3,0.0,1.0\n7,3,2,0,1\n7,2,3,0,1\n"
+           "8,3,1,0,2\n8,1,3,0,2\n8,3,2,0,1\n")
+    grains = read_grains(write(tmp_path / "particle_positions.txt", pos), frame="all")
+    with pytest.warns(gn.GranetWarning, match="1 grain-grain contacts are listed from one side"):
+        contacts = read_contacts(write(tmp_path / "Adjacency_list.txt", adj), frame="all")
+    rows = {}
+    for f, g in grains.groupby("frame"):
+        pk, K, forces = from_tables(g, contacts[contacts["frame"] == f])
+        rows[f] = gn.transmission(pk, K, rule="measured", forces=forces).matrix.toarray()[2]
+    np.testing.assert_allclose(rows[7], [0.5, 0.5, 0.0])
+    np.testing.assert_allclose(rows[8], [2 / 3, 1 / 3, 0.0])
