@@ -88,6 +88,13 @@ def test_random_wide_network():
     assert inn[layer == 2].var() > 0.5   # genuinely random in-degrees
     res = gn.propagate(T)
     assert res.floor.sum() == pytest.approx(T.n_grains, rel=1e-12)
+    # the location formula holds exactly for the layer means, with c_a = W_a / W_0
+    widths = np.bincount(layer)
+    w0_layer = np.array([1.0, 0.0, 2.0, 0.5])
+    w = gn.propagate(T, w0=w0_layer[layer]).weights
+    mean = np.bincount(layer, weights=w) / widths
+    ratio_plus_minus = widths[1:] / widths[:-1]        # realised n+ / n- per transition
+    assert np.allclose(mean, location(ratio_plus_minus, np.ones(3), w0_layer), rtol=1e-12)
 
 
 # ---- Lévy-stable scale ---------------------------------------------------------------------

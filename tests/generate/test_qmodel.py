@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import stats
 
 import granet as gn
@@ -39,6 +41,22 @@ def test_mean_weight_at_depth_d_is_d(dim, N, law):
     assert np.allclose(rows(res.weights, depth), row_by_row(T, depth, np.ones(T.n_grains)),
                        rtol=1e-12)
     assert res.floor.sum() == pytest.approx(T.n_grains, rel=1e-12)
+
+
+@settings(max_examples=25, deadline=None)
+@given(lattice=st.sampled_from(LATTICES), width=st.integers(4, 9), depth=st.integers(1, 8),
+       law=st.sampled_from(LAWS + [("beta", 0.5, 3.0)]), seed=st.integers(0, 10**6))
+def test_property_rows_conserve_weight(lattice, width, depth, law, seed):
+    # any proper weights: row k carries exactly the proper weight of rows 0..k
+    dim, N = lattice
+    if law[0] == "beta" and N != 2:
+        law = "uniform"
+    M = width ** (dim - 1)
+    w0 = np.random.default_rng(seed).exponential(1.0, M * depth)
+    _, T = qmodel(width, depth, supports=N, dim=dim, law=law, seed=seed, w0=w0)
+    w = rows(gn.propagate(T).weights, depth)
+    assert np.allclose(w.sum(axis=1), np.cumsum(rows(w0, depth).sum(axis=1)), rtol=1e-12)
+    assert np.allclose(w, row_by_row(T, depth, w0), rtol=1e-12)
 
 
 @pytest.mark.parametrize("dim, N", LATTICES)
