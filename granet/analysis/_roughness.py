@@ -388,17 +388,16 @@ def layer_persistence(lay, quantity="height", max_k=None, bin_width=None, min_ce
     max_k = max(L // 2, 1) if max_k is None else int(max_k)
     rows = []
     for k in range(1, max_k + 1):
-        rs = []
-        for a in range(L - k):
-            u, v = X[a], X[a + k]
-            ok = np.isfinite(u) & np.isfinite(v)
-            if ok.sum() < min_cells:
-                continue
-            uu, vv = u[ok] - u[ok].mean(), v[ok] - v[ok].mean()
-            den = np.sqrt(np.dot(uu, uu) * np.dot(vv, vv))
-            if den > 0:
-                rs.append(np.dot(uu, vv) / den)
-        rs = np.asarray(rs)
+        U, V = X[:-k], X[k:]
+        ok = np.isfinite(U) & np.isfinite(V)
+        cnt = ok.sum(axis=1)
+        U0, V0 = np.where(ok, U, 0.0), np.where(ok, V, 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            uu = np.where(ok, U0 - (U0.sum(1) / cnt)[:, None], 0.0)
+            vv = np.where(ok, V0 - (V0.sum(1) / cnt)[:, None], 0.0)
+            den = np.sqrt((uu * uu).sum(1) * (vv * vv).sum(1))
+            r = (uu * vv).sum(1) / den
+        rs = r[(cnt >= min_cells) & (den > 0)]
         rows.append({"k": k, "corr": rs.mean() if rs.size else np.nan,
                      "corr_se": rs.std(ddof=1) / np.sqrt(rs.size) if rs.size > 1 else np.nan,
                      "layer_pairs": rs.size})
@@ -477,14 +476,20 @@ def curvature_focalisation(lay, bin_width=None, level="element", n_perm=1000, se
     rk, rf = stats.rankdata(kE), stats.rankdata(fE)
     order = np.argsort(lE, kind="stable")
     bounds = np.r_[0, np.flatnonzero(np.diff(lE[order])) + 1, lE.size]
-    perm = np.empty((n_perm, kE.size))
-    for b0, b1 in zip(bounds[:-1], bounds[1:]):
-        idx = order[b0:b1]
-        perm[:, idx] = rk[idx][g.permuted(np.tile(np.arange(idx.size), (n_perm, 1)), axis=1)]
     rkc = rk - rk.mean()
     rfc = rf - rf.mean()
-    null = ((perm - perm.mean(axis=1, keepdims=True)) @ rfc) / (np.sqrt((rkc**2).sum() * (rfc**2).sum()))
-    p = (1 + np.sum(np.abs(null) >= abs(rho) - 1e-12)) / (n_perm + 1)
+    norm = np.sqrt((rkc**2).sum() * (rfc**2).sum())
+    hits = 0
+    chunk = max(1, min(n_perm, 2_000_000 // max(kE.size, 1)))  # bounded memory
+    for c0 in range(0, n_perm, chunk):
+        m = min(chunk, n_perm - c0)
+        perm = np.empty((m, kE.size))
+        for b0, b1 in zip(bounds[:-1], bounds[1:]):
+            idx = order[b0:b1]
+            perm[:, idx] = rk[idx][g.permuted(np.tile(np.arange(idx.size), (m, 1)), axis=1)]
+        null = ((perm - perm.mean(axis=1, keepdims=True)) @ rfc) / norm
+        hits += int(np.sum(np.abs(null) >= abs(rho) - 1e-12))
+    p = (1 + hits) / (n_perm + 1)
     row.update(spearman=float(rho), p_value=float(p), pearson=float(np.corrcoef(kE, fE)[0, 1]),
                sign=int(np.sign(rho)),
                mean_log_focal_mountains=float(fE[kE < 0].mean()) if (kE < 0).any() else np.nan,
