@@ -175,3 +175,19 @@ def test_done_marker_is_the_summary(tmp_path):
     assert done_keys(tmp_path) == set(ens.keys)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["chains", "elements", "grains", "layers",
                                                           "manifest.json", "roughness", "summary"]
+
+
+@pytest.mark.parametrize("rule", ["uniform", "random"])
+def test_support_orientation(tmp_path, rule):
+    """orientation="supports": Q on the deposition's recorded supports, D = 2 each."""
+    spec = small_spec(extra=False)
+    spec["transmission"] = {"orientation": "supports", "rule": rule}
+    spec["analysis"] = {"tables": ["grains"]}
+    ens = ensemble(spec, seeds=2, scheduler="serial", out=tmp_path, progress=False)
+    summ = ens.realisations()
+    assert (summ.n_undersupported == 0).all()
+    assert (summ.n_edges == summ.n_contacts).all()
+    np.testing.assert_allclose(summ.floor, summ.total, rtol=1e-12)
+    pk, K = gn.generate.deposition(300, radii=(0.8, 1.2), seed=np.random.default_rng(
+        np.random.SeedSequence(0).spawn(2)[0]))
+    assert summ.n_edges.iloc[0] == 2 * int((~pk.on_floor).sum())
