@@ -1,7 +1,8 @@
 """``granet ensemble SPEC.toml --out DIR``: the command-line front end of :func:`ensemble`.
 
 The CLI hooks it in with ``add_parser(subparsers)``; the parsed arguments
-carry ``func=run``. ``python -m granet.ensemble`` runs it stand-alone.
+carry ``run=run`` (and ``func=run``), and ``run(args)`` returns the exit
+status. ``python -m granet.ensemble`` runs it stand-alone.
 """
 
 import argparse
@@ -41,8 +42,8 @@ def add_arguments(p):
                    "(default: start a local cluster)")
     p.add_argument("--workers", type=int, help="worker processes of the local cluster "
                    "(default: one per core)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=run)
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=run, func=run)
     return p
 
 
@@ -93,4 +94,4 @@ def run(args):
 def main(argv=None):
     p = add_arguments(argparse.ArgumentParser(prog="python -m granet.ensemble", description=HELP))
     args = p.parse_args(argv)
-    return args.func(args)
+    return args.run(args)

@@ -1,6 +1,7 @@
 """Running an ensemble: one task per realisation, serially or on dask.distributed."""
 
 import contextlib
+import hashlib
 import logging
 import os
 import tempfile
@@ -197,9 +198,12 @@ def _client(scheduler, workers):
 def _distributed(todo, out, bar, failures, scheduler, workers):
     from dask.distributed import as_completed
 
+    # Dask keys name the realisation and the output directory: a client that resumes a run
+    # whose tasks are still on the scheduler (e.g. after its client was killed) shares them
+    tag = hashlib.sha1(str(Path(out).resolve()).encode()).hexdigest()[:8]
     with _client(scheduler, workers) as client:
         futures = [client.submit(run_realisation, t["spec"], t["seed"], t["key"], t["params"],
-                                 str(out), key=f"granet-realisation-{t['key']}", pure=False)
+                                 str(out), key=f"granet-realisation-{t['key']}-{tag}", pure=False)
                    for t in todo]
         by_key = {f.key: t for f, t in zip(futures, todo)}
         try:
