@@ -105,9 +105,9 @@ def _law(text):
     if not arg:
         return name
     try:
-        return (name, float(arg))
+        return (name, *(float(v) for v in arg.split(",")))
     except ValueError:
-        raise InputError(f"--law NAME[:PARAM] needs a number after ':', got {text!r}") from None
+        raise InputError(f"--law NAME[:P1[,P2]] needs numbers after ':', got {text!r}") from None
 
 
 def _positions_layered(T, layer):

@@ -113,7 +113,8 @@ def build_parser():
     q.add_argument("--supports", type=int, default=2, help="N supports (2, 3 in 2D; 3, 4 in 3D)")
     q.add_argument("--dim", type=int, choices=[2, 3], default=2)
     q.add_argument("--law", default="uniform",
-                   help="fraction law (see granet.generate.qmodel_fractions), NAME[:PARAM]")
+                   help="fraction law: uniform, binary, dirichlet:A, beta:A,B, q0:P "
+                        "(see granet.generate.qmodel_fractions)")
     out_args(q)
     q = gs.add_parser("layered", help="layered network with prescribed n+ and n-",
                       description="A layered transmission network; element e of layer v is "
