@@ -12,6 +12,26 @@ from ._transmission import Transmission, TransmissionReport
 __all__ = ["transmission", "orient"]
 
 
+def orient_by_supports(pk, contacts):
+    """Orientation recorded with the contacts: ``contacts.attrs["sender"]`` is the
+    grain that rests on the other (as written by :func:`granet.generate.deposition`).
+    Returns the same arrays as :func:`orient`."""
+    if "sender" not in contacts.attrs:
+        raise InputError('orientation="supports" needs contacts with a "sender" attribute '
+                         "(the grain of each pair that rests on the other), e.g. from "
+                         "granet.generate.deposition")
+    p = contacts.pairs
+    s = np.asarray(contacts.attrs["sender"], np.int64)
+    first = p[:, 0] == s
+    if not np.all(first | (p[:, 1] == s)):
+        k = int(np.flatnonzero(~(first | (p[:, 1] == s)))[0])
+        raise InputError(f"sender of contact {p[k].tolist()} is grain {s[k]}, not one of the pair")
+    dst = np.where(first, p[:, 1], p[:, 0])
+    keep = ~pk.on_floor[s]
+    idx = np.flatnonzero(keep)
+    return s[idx], dst[idx], idx, first[idx]
+
+
 def orient(pk, contacts, tol=1e-9):
     r"""Orient each contact along ``down``: the higher grain sends to the lower.
 
@@ -56,7 +76,7 @@ def horizontal_pairs(pk, contacts, tol=1e-9):
 
 
 def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
-                 nonlinear=False, w0=None, strict=False):
+                 nonlinear=False, w0=None, strict=False, orientation="down"):
     r"""The transmission matrix Q of a packing: contacts oriented by gravity, shared by a rule.
 
     Parameters
@@ -95,6 +115,14 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
     strict : bool
         Raise :class:`granet.SupportError` for grains not on the floor with
         fewer than D supports (and for bad rows) instead of reporting them.
+    orientation : {"down", "supports"}
+        ``"down"`` (MODEL.md): the higher grain of each contact, along ``down``,
+        passes weight to the lower one. ``"supports"``: the relation recorded
+        with the contacts (``contacts.attrs["sender"]`` rests on the other),
+        exact for packings made by :func:`granet.generate.deposition`, where a
+        grain may rest stably on a support whose centre is slightly higher
+        than its own (a few % of supports in 3D). It ignores ``down``, so use
+        ``"down"`` to study tilted gravity.
 
     Returns
     -------
@@ -114,7 +142,12 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
     """
     if contacts.n_grains != pk.n:
         raise InputError(f"contacts are on {contacts.n_grains} grains, the packing has {pk.n}")
-    src, dst, edge_pair, sender_first = orient(pk, contacts, tol=tol)
+    if orientation == "down":
+        src, dst, edge_pair, sender_first = orient(pk, contacts, tol=tol)
+    elif orientation == "supports":
+        src, dst, edge_pair, sender_first = orient_by_supports(pk, contacts)
+    else:
+        raise InputError(f'orientation must be "down" or "supports", got {orientation!r}')
     n = pk.n
     order = np.lexsort((dst, src))
     src, dst, edge_pair, sender_first = src[order], dst[order], edge_pair[order], sender_first[order]

@@ -186,3 +186,24 @@ def test_balance_uses_side_contact_without_passing_weight():
     np.testing.assert_allclose(T.matrix.toarray()[2], [1.0, 0, 0])
     # the scalar model still reports it: one support along gravity, D = 2
     assert T.report.undersupported["grain"].tolist() == [2]
+
+
+def test_orientation_from_recorded_supports():
+    # grain 2 rests stably on 0 and on 1, whose centre is higher than its own
+    pk = gn.Packing([[0.0, 1.0], [2.0, 2.2], [1.0, 2.0]], 0.7, on_floor=[True, False, False])
+    K = gn.Contacts(3, [[0, 2], [1, 2]], attrs={"sender": [2, 2]})
+    by_height = gn.transmission(pk, K)
+    assert sorted(zip(by_height.senders.tolist(), by_height.supporters.tolist())) == [(1, 2), (2, 0)]
+    T = gn.transmission(pk, K, orientation="supports")
+    assert sorted(zip(T.senders.tolist(), T.supporters.tolist())) == [(2, 0), (2, 1)]
+    with pytest.raises(gn.InputError, match="sender"):
+        gn.transmission(pk, gn.Contacts(3, [[0, 2]]), orientation="supports")
+
+
+def test_supports_orientation_on_3d_deposition_conserves_and_has_D_supports():
+    pk, K = gn.generate.deposition(600, dim=3, seed=5)
+    T = gn.transmission(pk, K, orientation="supports")
+    assert len(T.report.undersupported) == 0
+    assert set(T.supports[~pk.on_floor].tolist()) == {3}
+    res = gn.propagate(T)
+    assert res.floor.sum() == pytest.approx(pk.weights.sum(), rel=1e-12)
