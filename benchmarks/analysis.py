@@ -9,7 +9,8 @@ Usage::
 and the random (q-model, frozen per contact) rules, per seed: the per-layer
 fitted Lévy exponent γ (median and quartiles over layers), the chain
 persistence length (mean chain length in layers and its geometric decay
-length ξ), the roughness persistence length (height and curvature), the
+length ξ), the fraction of layers whose γ interval excludes 2 (a Gaussian), the roughness
+persistence length (height and curvature), the
 curvature–focalisation rank correlation (element and grain level, with
 permutation p-values) and the response to a 1° tilt (layer change, Jaccard
 of strong edges, relative L1 weight change), then the mean over seeds with
@@ -34,6 +35,7 @@ def one(dim, n, seed, rule):
     lay, res = a.layering, a.propagation
     fl = ga.fit_layers(res.weights, lay, n_boot=100, min_grains=50, seed=seed)
     g = fl.gamma.dropna()
+    below2 = float((fl.gamma_hi.dropna() < 2).mean())  # layers whose 95% CI excludes gamma = 2
     cs = ga.chain_statistics(res, lay).iloc[0]
     ph = ga.layer_persistence(lay, "height")
     pc = ga.layer_persistence(lay, "curvature")
@@ -44,6 +46,7 @@ def one(dim, n, seed, rule):
     fr = ga.fragility(a, b).iloc[0]
     return {"dim": dim, "rule": rule, "seed": seed, "grains": pk.n, "layers": lay.n_layers,
             "gamma_median": g.median(), "gamma_q25": g.quantile(0.25), "gamma_q75": g.quantile(0.75),
+            "gamma_ci_below2": below2,
             "chain_mean_layers": cs.mean_length, "chain_xi": cs.persistence_length,
             "rough_xi_height": ph.attrs["persistence_length"],
             "rough_xi_curv": pc.attrs["persistence_length"],
