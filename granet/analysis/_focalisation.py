@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import InputError
-from ._distributions import _layer_of
+from .._validate import rng
 from ._stable import fit_stable
 
 __all__ = ["element_flows", "focalisation", "focalisation_table", "layer_predictions"]
@@ -192,8 +192,6 @@ def layer_predictions(lay, weights, gamma=None, method="cf", n_boot=100, min_ele
     """
     W = lay.element_weights(weights)
     el_layer = np.asarray(lay.element_layer)
-    from .._validate import rng
-
     g = rng(seed)
     fits = []
     for a in range(lay.n_layers):

@@ -18,7 +18,7 @@ import pandas as pd
 from scipy import stats
 
 from .._errors import InputError
-from .._validate import as_float_array
+from .._validate import as_float_array, rng
 
 __all__ = ["SurfaceGrid", "surface_roughness", "height_correlation", "layer_profiles",
            "layer_roughness", "layer_persistence", "persistence_length",
@@ -437,8 +437,6 @@ def curvature_focalisation(lay, bin_width=None, level="element", n_perm=1000, se
         coefficient), ``mean_log_focal_mountains`` and
         ``mean_log_focal_valleys`` (mean of log(n⁻/n⁺) where κ < 0 and κ > 0).
     """
-    from .._validate import rng
-
     if level not in ("element", "grain"):
         raise InputError(f"level must be 'element' or 'grain', got {level!r}")
     grid, H, cnt, kap, cell = _layer_grids(lay, bin_width)
