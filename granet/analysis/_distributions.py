@@ -225,8 +225,8 @@ def fit_gamma(v, n_boot=200, ci=0.95, seed=None):
                           "mean": float(x.mean()), "var": float(x.var())}])
 
 
-def fit_layers(weights, layer, method="quantile", beta=None, n_boot=200, ci=0.95,
-               min_grains=30, seed=None):
+def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
+               min_grains=30, tail_min=1.0, seed=None):
     """A Lévy-stable fit of P(v) in every layer (v = w / layer mean).
 
     Parameters
@@ -237,14 +237,19 @@ def fit_layers(weights, layer, method="quantile", beta=None, n_boot=200, ci=0.95
         As in :func:`fit_stable`.
     min_grains : int
         Layers with fewer grains are listed with NaN fits.
+    tail_min : float
+        Start of the exponential-tail fit (:func:`fit_exponential_tail`, no
+        bootstrap) in units of the layer mean.
     seed : int or Generator, optional
 
     Returns
     -------
     DataFrame, one row per layer
         ``layer``, ``n_grains``, ``mean_w`` (layer mean weight), ``var_v``,
-        then the columns of :func:`fit_stable` (``gamma``, ``beta``, ``scale``,
-        ``loc`` and their bounds) for v.
+        ``tail_decay`` (exponential decay length of P(v) above ``tail_min``;
+        NaN with fewer than 5 tail values), then the columns of
+        :func:`fit_stable` (``gamma``, ``beta``, ``scale``, ``loc``, ``loc0``
+        and their bounds) for v.
 
     Examples
     --------
@@ -263,7 +268,9 @@ def fit_layers(weights, layer, method="quantile", beta=None, n_boot=200, ci=0.95
         x = v[sel]
         x = x[np.isfinite(x)]
         base = {"layer": int(a), "n_grains": int(sel.sum()), "mean_w": float(w[sel].mean()),
-                "var_v": float(x.var()) if x.size else np.nan}
+                "var_v": float(x.var()) if x.size else np.nan,
+                "tail_decay": (float(fit_exponential_tail(x, tail_min, n_boot=0).decay[0])
+                               if np.sum(x > tail_min) >= 5 else np.nan)}
         if x.size >= max(min_grains, 10) and np.ptp(x) > 0:
             fit = fit_stable(x, method=method, beta=beta, n_boot=n_boot, ci=ci, seed=g).iloc[0]
             base.update(fit.drop("n").to_dict())
@@ -271,7 +278,8 @@ def fit_layers(weights, layer, method="quantile", beta=None, n_boot=200, ci=0.95
             base.update({c: np.nan for c in _STABLE_COLUMNS if c != "n"})
             base["method"] = method
         rows.append(base)
-    cols = ["layer", "n_grains", "mean_w", "var_v"] + [c for c in _STABLE_COLUMNS if c != "n"]
+    cols = ["layer", "n_grains", "mean_w", "var_v", "tail_decay"] + [c for c in _STABLE_COLUMNS
+                                                                      if c != "n"]
     return pd.DataFrame(rows, columns=cols)
 
 

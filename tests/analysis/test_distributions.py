@@ -138,6 +138,8 @@ def test_fit_layers_columns_and_small_layers():
     assert list(t.layer) == [0, 1]
     assert np.isnan(t.gamma.iloc[1]) and np.isfinite(t.gamma.iloc[0])
     assert {"gamma_lo", "gamma_hi", "beta", "scale", "loc", "var_v", "mean_w"} <= set(t.columns)
+    # Gamma(2, 1) normalised to mean 1 is Gamma(2, 1/2): tail beyond 1 decays over ~ 0.5-0.6
+    assert 0.4 < t.tail_decay.iloc[0] < 0.8 and np.isnan(t.tail_decay.iloc[1])
 
 
 @pytest.mark.parametrize("dim,n,width", [(2, 2, 4000), (3, 3, 64), (3, 4, 64)])
