@@ -219,7 +219,8 @@ def _cf_bootstrap(x, point, beta, n_boot, g, chunk=25):
     out = []
     for s in range(0, n_boot, chunk):
         m = min(chunk, n_boot - s)
-        counts = g.multinomial(x.size, np.full(x.size, 1.0 / x.size), size=m)
+        idx = g.integers(0, x.size, size=(m, x.size)) + np.arange(m)[:, None] * x.size
+        counts = np.bincount(idx.ravel(), minlength=m * x.size).reshape(m, x.size)
         phi = counts @ E / x.size
         a1, b1, c1, d1 = _cf_regress(phi, beta)
         out.append(np.column_stack([a1, b1, c * c1, d + c * d1]))
