@@ -144,4 +144,11 @@ def build_parser():
     i.add_argument("--format", choices=FORMATS, default="auto")
     _common(i)
     i.set_defaults(run=cmd.info)
+
+    try:  # ``granet ensemble`` (granet.ensemble, needs Dask)
+        from ..ensemble._cli import add_parser as add_ensemble
+    except ImportError:
+        pass
+    else:
+        add_ensemble(sub)
     return top

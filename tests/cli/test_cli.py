@@ -62,12 +62,13 @@ def test_analyze_crystal_gives_exact_weights(tmp_path, capsys):
 
 def test_analyze_without_the_periods_is_open_and_box_restores_them(tmp_path, capsys):
     row, rows = crystal_csv(tmp_path / "c.csv", tag=False)
-    rc, _, _ = run(["analyze", tmp_path / "c.csv", "--box", "16", "--out", tmp_path / "a", "-q"],
-                   capsys)
+    rc, _, _ = run(["analyze", tmp_path / "c.csv", "--box", "16", "--out", tmp_path / "a", "-q",
+                    "--n-boot", "0"], capsys)
     assert rc == 0
     g = pd.read_csv(tmp_path / "a" / "grains.csv")
     np.testing.assert_allclose(g["weight"], (rows - row) * np.pi, rtol=1e-12)
-    rc, _, _ = run(["analyze", tmp_path / "c.csv", "--out", tmp_path / "b", "-q"], capsys)
+    rc, _, _ = run(["analyze", tmp_path / "c.csv", "--out", tmp_path / "b", "-q", "--n-boot", "0"],
+                   capsys)
     g = pd.read_csv(tmp_path / "b" / "grains.csv")
     assert rc == 0 and not np.allclose(g["weight"], (rows - row) * np.pi)  # open sides differ
     assert g["floor"].sum() == pytest.approx(row.size * np.pi, rel=1e-12)
@@ -210,8 +211,10 @@ def test_usage_errors_exit_2(capsys):
 
 @pytest.mark.parametrize("cmd", [[], ["analyze"], ["generate"], ["generate", "deposition"],
                                  ["generate", "qmodel"], ["generate", "layered"], ["convert"],
-                                 ["info"]])
+                                 ["info"], ["ensemble"]])
 def test_every_command_has_help(cmd, capsys):
+    if cmd == ["ensemble"]:
+        pytest.importorskip("dask")
     with pytest.raises(SystemExit) as e:
         main(cmd + ["--help"])
     assert e.value.code == 0
@@ -220,9 +223,10 @@ def test_every_command_has_help(cmd, capsys):
 
 def test_quiet_is_silent_and_progress_goes_to_stderr(tmp_path, capsys):
     crystal_csv(tmp_path / "c.csv")
-    rc, out, err = run(["analyze", tmp_path / "c.csv", "-o", tmp_path / "a"], capsys)
-    assert rc == 0 and out == "" and "report in" in err
-    rc, out, err = run(["analyze", tmp_path / "c.csv", "-o", tmp_path / "b", "-q"], capsys)
+    rc, out, err = run(["analyze", tmp_path / "c.csv", "-o", tmp_path / "a", "--n-boot", "0"],
+                       capsys)
+    assert rc == 0 and out == "" and "report in" in err and "granet analyze" in err  # tqdm bar
+    rc, out, err = run(["generate", "deposition", "50", "-o", tmp_path / "d.csv", "-q"], capsys)
     assert rc == 0 and out == "" and err == ""
 
 

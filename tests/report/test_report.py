@@ -33,6 +33,12 @@ def deposit():
     return pk, K, gr.analyze(pk, K, n_boot=20, seed=1)
 
 
+@pytest.fixture(scope="module")
+def written(deposit, tmp_path_factory):
+    """The report of ``deposit`` written once (rendering figures is the slow part)."""
+    return gr.write(deposit[2], tmp_path_factory.mktemp("written") / "out")
+
+
 def test_crystal_weights_and_layers_are_exact():
     pk, row = crystal()
     a = gr.analyze(pk, n_boot=0)
@@ -114,9 +120,8 @@ def _images(html):
     return re.findall(r'<img [^>]*src="([^"]+)"', html)
 
 
-def test_html_is_self_contained(deposit, tmp_path):
-    pk, K, a = deposit
-    path = gr.write(a, tmp_path / "out")
+def test_html_is_self_contained(written):
+    path = written
     html = path.read_text(encoding="utf-8")
     imgs = _images(html)
     assert len(imgs) >= 7
@@ -132,10 +137,9 @@ def test_html_is_self_contained(deposit, tmp_path):
         assert f'href="{name}"' in html and (path.parent / name).is_file()
 
 
-def test_written_tables_round_trip(deposit, tmp_path):
+def test_written_tables_round_trip(deposit, written):
     pk, K, a = deposit
-    out = tmp_path / "out"
-    gr.write(a, out)
+    out = written.parent
     for name, df in a.tables.items():
         for back in (pd.read_csv(out / f"{name}.csv"), pd.read_parquet(out / f"{name}.parquet")):
             assert list(back.columns) == list(df.columns)
@@ -210,9 +214,8 @@ def _chromium(*args):
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed")
-def test_report_in_headless_chromium(deposit, tmp_path):
-    pk, K, a = deposit
-    path = gr.write(a, tmp_path / "out")
+def test_report_in_headless_chromium(written, tmp_path):
+    path = written
     # 1. a screenshot: the page is drawn and not blank
     shot = tmp_path / "shot.png"
     r = _chromium(f"--screenshot={shot}", "--window-size=1280,2000", path.as_uri())
@@ -227,7 +230,7 @@ def test_report_in_headless_chromium(deposit, tmp_path):
     colour = (img.max(axis=2) - img.min(axis=2) > 0.3).mean()
     assert colour > 0.01                                    # coloured figures are visible
     # 2. every embedded figure decodes in the browser
-    probe = tmp_path / "out" / "probe.html"
+    probe = tmp_path / "probe.html"
     probe.write_text(path.read_text(encoding="utf-8").replace("</body>", _CHECK),
                      encoding="utf-8")
     r = _chromium("--dump-dom", "--virtual-time-budget=10000", probe.as_uri())
