@@ -202,3 +202,29 @@ def test_three_dimensional_pipeline():
     assert r.units > 100 and -1 <= r.spearman <= 1 and 0 < r.p_value <= 1
     lc = ga.load_concentration(res.weights, lay)
     assert len(lc) == lay.n_layers and (lc.participation <= 1 + 1e-12).all()
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10**6), width=st.integers(3, 12), depth=st.integers(2, 10))
+def test_chain_invariants_on_random_lattices(seed, width, depth):
+    g = np.random.default_rng(seed)
+    pk, T = gn.generate.qmodel(width, depth, supports=2, seed=seed, w0=g.exponential(1.0, width * depth))
+    res = gn.propagate(T)
+    f = np.asarray(res.forces)
+    links = []
+    for thr in np.quantile(f, [0.0, 0.3, 0.6, 0.9]):
+        ch = ga.force_chains(res, threshold=float(thr) - 1e-12)
+        gc = ch.attrs["grain_chain"]
+        assert ch.grains.sum() == (gc >= 0).sum()          # every grain in at most one chain
+        assert np.array_equal(np.bincount(gc[gc >= 0], minlength=len(ch)), ch.grains)
+        # every link is a strong edge inside one chain
+        s, d = np.asarray(T.senders), np.asarray(T.supporters)
+        inside = (gc[s] >= 0) & (gc[s] == gc[d]) & (f > thr - 1e-12)
+        assert inside.sum() >= ch.links.sum()
+        assert (ch.end != ch.start).all() and (ch.max_force >= ch.mean_force - 1e-12).all()
+        links.append(int(ch.links.sum()))
+    assert links == sorted(links, reverse=True)            # stricter threshold, fewer links
