@@ -1,6 +1,5 @@
 """The notebooks run from top to bottom at small sizes, and are committed without outputs."""
 
-import os
 import time
 from pathlib import Path
 
