@@ -12,6 +12,8 @@ Commands::
 
 Every command has ``--help``. Errors granet detects in the input are printed as
 one line (``granet: error: …``) with exit status 1; usage errors exit with 2.
+An unexpected failure (a bug) is also one line, ``granet: internal error: …``,
+with status 1; set ``GRANET_DEBUG=1`` to see its traceback.
 
 Examples
 --------
@@ -22,6 +24,7 @@ Traceback (most recent call last):
 SystemExit: 0
 """
 
+import os
 import sys
 import warnings
 
@@ -61,6 +64,12 @@ def main(argv=None):
         except KeyboardInterrupt:
             print("granet: interrupted", file=sys.stderr)
             return 130
+        except Exception as e:  # a bug, not bad input: still one line unless asked
+            if os.environ.get("GRANET_DEBUG"):
+                raise
+            print(f"granet: internal error: {type(e).__name__}: {_one_line(e)} (please report it; "
+                  "set GRANET_DEBUG=1 for the traceback)", file=sys.stderr)
+            return 1
 
 
 def _one_line(e):

@@ -243,3 +243,19 @@ def test_console_script_in_a_subprocess(tmp_path):
                        text=True, timeout=300)
     assert r.returncode == 1 and r.stderr.strip().count("\n") == 0
     assert r.stderr.startswith("granet: error:")
+
+
+def test_an_internal_failure_is_one_line_unless_debugging(tmp_path, capsys, monkeypatch):
+    from granet.cli import _commands
+
+    def broken(args):
+        raise ZeroDivisionError("division by zero deep inside")
+
+    crystal_csv(tmp_path / "c.csv")
+    monkeypatch.setattr(_commands, "info", broken)
+    rc, _, err = run(["info", tmp_path / "c.csv"], capsys)
+    assert rc == 1 and err.count("\n") == 1
+    assert err.startswith("granet: internal error: ZeroDivisionError: division by zero")
+    monkeypatch.setenv("GRANET_DEBUG", "1")
+    with pytest.raises(ZeroDivisionError):
+        main(["info", str(tmp_path / "c.csv")])
