@@ -223,7 +223,8 @@ def info(args):
     lines = [f"file: {path}", f"format: {fmt}"]
     if fmt in ("lammps", "liggghts", "pegs"):
         fr = gio.frames(path, format=fmt)
-        lines.append(f"frames: {len(fr)}" + (f" ({fr[0]} … {fr[-1]})" if fr else ""))
+        span = "" if not fr else f" ({fr[0]})" if len(fr) == 1 else f" ({fr[0]} … {fr[-1]})"
+        lines.append(f"frames: {len(fr)}{span}")
     grains = contacts = None
     err = None
     try:

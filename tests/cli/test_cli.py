@@ -1,5 +1,6 @@
 """The granet program: every command on small inputs, files and columns, one-line errors."""
 
+import json
 import os
 import subprocess
 import sys
@@ -259,3 +260,25 @@ def test_an_internal_failure_is_one_line_unless_debugging(tmp_path, capsys, monk
     monkeypatch.setenv("GRANET_DEBUG", "1")
     with pytest.raises(ZeroDivisionError):
         main(["info", str(tmp_path / "c.csv")])
+
+
+REALDATA = Path(__file__).resolve().parents[3] / "shared" / "realdata"
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize("folder,files", [
+    ("photoelastic-square-2025", ["particle_positions.txt", "Adjacency_list.txt"]),
+    ("henkes-2d-frictional-shear-sim", ["PosVel5000.dat", "Contact5000.dat"]),
+])
+def test_analyze_measured_data(tmp_path, capsys, folder, files):
+    paths = [REALDATA / folder / f for f in files]
+    if not all(p.is_file() for p in paths):
+        pytest.skip(f"{folder} is not in {REALDATA}")
+    rc, _, err = run(["analyze", *paths, "-o", tmp_path / "r", "-q", "--n-boot", "0"], capsys)
+    assert rc == 0, err
+    meta = json.loads((tmp_path / "r" / "parameters.json").read_text())
+    assert meta["parameters"]["rule"] == "measured"          # the contacts carry forces
+    g = pd.read_parquet(tmp_path / "r" / "grains.parquet")
+    total = g["w0"].sum()
+    assert g["floor"].sum() + g["unsupported"].sum() == pytest.approx(total, rel=1e-12)
+    assert meta["summary"]["total_weight"] == pytest.approx(total, rel=1e-12)
