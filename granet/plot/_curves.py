@@ -14,7 +14,7 @@ def _weights(weights):
 
 
 def weight_distribution(weights, layering=None, ax=None, bins=40, fits=("gamma", "exponential",
-                        "stable"), n_supports=None, logy=True):
+                        "stable"), n_supports=None, logy=True, label=None, color="k"):
     r"""P(v), v = w/⟨w⟩ of the layer, with the fitted laws.
 
     Parameters
@@ -33,6 +33,9 @@ def weight_distribution(weights, layering=None, ax=None, bins=40, fits=("gamma",
         (:func:`granet.analysis.qmodel_pdf`).
     logy : bool
         Logarithmic density axis (shows the tails).
+    label, color
+        Legend label (default ``"data (N=…)"``) and colour of the histogram
+        markers, to overlay several distributions on one Axes.
 
     Returns
     -------
@@ -60,7 +63,8 @@ def weight_distribution(weights, layering=None, ax=None, bins=40, fits=("gamma",
         raise InputError("no finite normalised weights to plot")
     h = analysis.weight_histogram(v, bins=bins)
     nz = h["count"] > 0
-    ax.plot(h["v"][nz], h["pdf"][nz], "o", ms=4, color="k", label=f"data (N={v.size})")
+    ax.plot(h["v"][nz], h["pdf"][nz], "o", ms=4, color=color,
+            label=f"data (N={v.size})" if label is None else label)
     x = np.linspace(max(float(v.min()), 1e-3), float(v.max()), 300)
     fitted = {}
     if "gamma" in fits and (v > 0).sum() >= 10 and np.ptp(v) > 1e-9 * np.abs(v).max():
