@@ -6,7 +6,7 @@ from .. import analysis
 from .._errors import InputError
 from ._common import axes
 
-__all__ = ["weight_distribution", "n_plus_minus", "layer_scaling"]
+__all__ = ["weight_distribution", "n_plus_minus", "layer_scaling", "location"]
 
 
 def _weights(weights):
@@ -182,5 +182,57 @@ def layer_scaling(layering, ax=None, gamma=1.0):
         ax.plot(a[ok], y[ok], mk + "-", ms=4, label=lab)
     ax.set_yscale("log")
     ax.set_xlabel(r"layer $\alpha$")
+    ax.legend()
+    return ax
+
+
+def location(layering, weights=None, ax=None):
+    r"""Measured mean element weight per layer against the recursive solution's location.
+
+    The location :math:`\sum_{\lambda\le\alpha} c_\lambda w^0_\lambda / c_\alpha`
+    (paper Eq. 14 with uniform sharing) equals the mean element weight
+    ⟨W⟩_α whenever no weight leaves the layers above α.
+
+    Parameters
+    ----------
+    layering : Layering or DataFrame
+        A Layering (with ``weights``) or a :meth:`~granet.Layering.table`
+        computed with weights (columns ``layer``, ``location``, ``W_mean``,
+        optional ``W_std``).
+    weights : Propagation or ndarray, optional
+        Needed with a Layering.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    Axes
+
+    Examples
+    --------
+    >>> import matplotlib; matplotlib.use("Agg")
+    >>> import pandas as pd, granet as gn
+    >>> t = pd.DataFrame({"layer": [0, 1], "location": [1.0, 2.5], "W_mean": [1.0, 2.5]})
+    >>> [ln.get_label() for ln in gn.plot.location(t).lines]
+    ['measured ⟨W⟩', 'predicted location']
+    """
+    if hasattr(layering, "table"):
+        if weights is None:
+            raise InputError("location() of a Layering needs the weights (a Propagation)")
+        t = layering.table(weights)
+    else:
+        t = layering
+    for c in ("layer", "location", "W_mean"):
+        if c not in t:
+            raise InputError(f"the layer table needs a {c!r} column (compute it with weights)")
+    ax = axes(ax)
+    a = t["layer"].to_numpy()
+    W = t["W_mean"].to_numpy(float)
+    line, = ax.plot(a, W, "o", ms=4, label="measured ⟨W⟩")
+    if "W_std" in t:
+        sd = t["W_std"].to_numpy(float)
+        ax.fill_between(a, W - sd, W + sd, alpha=0.15, color=line.get_color())
+    ax.plot(a, t["location"].to_numpy(float), "-", color="C3", label="predicted location")
+    ax.set_xlabel(r"layer $\alpha$")
+    ax.set_ylabel("element weight W")
     ax.legend()
     return ax

@@ -63,6 +63,12 @@ def figures(a, dpi=100):
     ax.set_title("c_α and σ_α")
     out["scaling"] = (fig, "Coefficients of the recursive solution: location factor c_α and "
                       f"stable scale σ_α (with γ = {g:.3g} from the pooled fit).")
+    fig, ax = _new()
+    plot.location(t, ax=ax)
+    ax.set_title("Recursive solution: location per layer")
+    out["location"] = (fig, "Mean element weight ⟨W⟩_α (± one standard deviation) against the "
+                       "location Σ c_λ w0_λ / c_α predicted by the recursive solution with uniform "
+                       "sharing; they agree while no weight leaves the layers above α.")
     if "profiles" in a.tables and len(a.tables["profiles"]):
         fig, ax = _new(7.5, 4.8)
         plot.roughness_profiles(a.tables["profiles"], ax=ax)

@@ -214,3 +214,20 @@ def test_mismatched_inputs_are_refused(crystal_run):
         gp.force_chains(other, res)
     with pytest.raises(gn.InputError):
         gp.layers(other, lay)
+
+
+def test_location_matches_on_a_regular_layered_network():
+    # regular network n+ = 3, n- = 2, unit proper weights: W_alpha = 1 + (2/3) W_(alpha-1)
+    T, layer = gn.generate.layered(3, 2, 8, 4, seed=1)
+    lay = gn.layers(T.contacts, T, load_set=np.flatnonzero(layer == 0))
+    res = gn.propagate(T)
+    ax = gp.location(lay, res)
+    measured = ax.lines[0].get_ydata()
+    predicted = ax.lines[1].get_ydata()
+    expected = [1.0]
+    for _ in range(3):
+        expected.append(1 + expected[-1] * 2 / 3)
+    np.testing.assert_allclose(measured, expected, rtol=1e-12)
+    np.testing.assert_allclose(predicted, expected, rtol=1e-12)
+    with pytest.raises(gn.InputError):
+        gp.location(lay)
