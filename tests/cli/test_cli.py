@@ -282,3 +282,20 @@ def test_analyze_measured_data(tmp_path, capsys, folder, files):
     total = g["w0"].sum()
     assert g["floor"].sum() + g["unsupported"].sum() == pytest.approx(total, rel=1e-12)
     assert meta["summary"]["total_weight"] == pytest.approx(total, rel=1e-12)
+
+
+@pytest.mark.parametrize("extra", [[], ["--demo"]])
+def test_main_job_on_the_default_dataset(tmp_path, capsys, extra):
+    """The README's command: no input (or --demo) analyses granet's default dataset."""
+    out = tmp_path / "granet-demo"
+    rc, _, err = run(["analyze", *extra, "--out", out, "-q", "--n-boot", "10"], capsys)
+    assert rc == 0, err
+    meta = json.loads((out / "parameters.json").read_text())
+    name = gn.datasets.DEFAULT
+    assert name in meta["parameters"]["source"]
+    pk, K = gn.datasets.load(name)
+    g = pd.read_parquet(out / "grains.parquet")
+    assert len(g) == pk.n and meta["summary"]["contacts"] == K.n_pairs
+    assert g["floor"].sum() == pytest.approx(pk.weights.sum(), rel=1e-12)
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert html.count('src="data:image/png;base64,') >= 8
