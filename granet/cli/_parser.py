@@ -75,6 +75,9 @@ def build_parser():
     p.add_argument("--seed", type=int, default=0, help="seed of random rules and bootstraps")
     p.add_argument("--n-boot", type=int, default=100, dest="n_boot",
                    help="bootstrap replicates of the per-layer fits (default 100)")
+    p.add_argument("--no-fragility", action="store_false", dest="fragility",
+                   help="skip the fragility response (removing the central grain and "
+                        "re-settling what rested on it)")
     p.add_argument("--tables", choices=["csv", "parquet", "both"], default="both",
                    help="table format(s) written beside the report (default both)")
     p.add_argument("-o", "--out", default="granet-report", help="output folder (default granet-report)")

@@ -90,10 +90,11 @@ def test_generate_then_analyze_deposition(tmp_path, capsys):
     pk, K = gn.generate.deposition(300, radii=(0.8, 1.2), seed=3)
     np.testing.assert_array_equal(g[["x", "y"]].to_numpy(), pk.centres)
     rc, _, _ = run(["analyze", f, tmp_path / "dep_contacts.csv", "-o", tmp_path / "r", "-q",
-                    "--n-boot", "0", "--tables", "csv"], capsys)
+                    "--n-boot", "0", "--tables", "csv", "--no-fragility"], capsys)
     assert rc == 0
     files = set(os.listdir(tmp_path / "r"))
     assert "grains.csv" in files and not any(x.endswith(".parquet") for x in files)
+    assert "fragility.csv" not in files and "chains.csv" in files
     res = pd.read_csv(tmp_path / "r" / "grains.csv")
     assert res["floor"].sum() == pytest.approx((np.pi * g["r"] ** 2).sum(), rel=1e-12)
     rc, out, _ = run(["info", f], capsys)
