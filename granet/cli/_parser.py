@@ -1,6 +1,7 @@
 """The argument parser of the ``granet`` program."""
 
 import argparse
+import textwrap
 
 __all__ = ["build_parser"]
 
@@ -52,11 +53,18 @@ def build_parser():
     sub = top.add_subparsers(dest="command", metavar="COMMAND")
 
     p = sub.add_parser("analyze", help="the whole analysis of a packing, as report.html and tables",
-                       description="Import a packing (or use the default dataset), build the "
-                                   "contacts K, the navigation map C and the transmission Q, "
-                                   "propagate the weights, find the layers and elements, run the "
-                                   "statistics and write report.html with CSV/Parquet tables into "
-                                   "--out (atomically: on error nothing is left half-written).")
+                       description=textwrap.fill(
+                           "Import a packing (or use the default dataset), build the contacts K, "
+                           "the navigation map C and the transmission Q, propagate the weights, "
+                           "find the layers and elements, run the statistics and write "
+                           "report.html with CSV/Parquet tables into --out (atomically: on error "
+                           "nothing is left half-written).", 79),
+                       epilog="examples:\n"
+                              "  granet analyze --out granet-demo            # the default dataset\n"
+                              "  granet analyze grains.csv contacts.csv -o out\n"
+                              "  granet analyze grains.dump contacts.dump --frame 702000 -o out\n"
+                              "  granet analyze pk.csv --load strip:10,20 --rule random -o out",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("inputs", nargs="*", metavar="INPUT",
                    help="grains file, optionally followed by a contacts file; none: the default "
                         "dataset (same as --demo)")
