@@ -15,10 +15,13 @@ one thread each, started and warmed up before the clock starts):
 - the bare scheduler cost per task: 2000 no-op tasks on the same cluster.
 
 It also checks that both runs wrote identical datasets (run metadata aside).
+The 1-minute load average before each run is printed: other processes on
+the machine distort the speed-up.
 """
 
 import argparse
 import logging
+import os
 import shutil
 import sys
 import tempfile
@@ -45,13 +48,13 @@ def _warm(spec):
 def run(workers, spec, seeds, out):
     t0 = time.perf_counter()
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=":0", silence_logs=logging.CRITICAL)
     client = Client(cluster)
     t_start = time.perf_counter() - t0
     t0 = time.perf_counter()
-    wait([client.submit(_warm, spec, key=f"warm-{i}", workers=[w], pure=False)
-          for i, w in enumerate(client.scheduler_info()["workers"])])
+    client.run(_warm, spec)  # on every worker
     t_warm = time.perf_counter() - t0
+    load = os.getloadavg()[0]
     t0 = time.perf_counter()
     ens = ensemble(spec, seeds=seeds, scheduler=client, out=out, progress=True)
     wall = time.perf_counter() - t0
@@ -65,7 +68,8 @@ def run(workers, spec, seeds, out):
     cluster.close()
     n = len(ens.keys)
     over = (wall * workers - busy) / n
-    print(f"  {workers} worker(s): cluster start {t_start:.1f} s, warm-up {t_warm:.1f} s; "
+    print(f"  {workers} worker(s): load average before {load:.2f}; cluster start {t_start:.1f} s, "
+          f"warm-up {t_warm:.1f} s; "
           f"{n} realisations in {wall:.1f} s ({n / wall:.2f}/s); mean compute per task "
           f"{busy / n:.3f} s; overhead per task {over * 1e3:.0f} ms; no-op task "
           f"{t_noop * 1e3:.2f} ms", flush=True)

@@ -28,7 +28,6 @@ import argparse
 import cProfile
 import io
 import pstats
-import resource
 import sys
 import tempfile
 import time
@@ -82,6 +81,10 @@ class Stages:
     def total(self, names=None):
         return sum(r[1] for r in self.rows if names is None or r[0] in names)
 
+    def peak(self):
+        """Largest per-stage peak RSS (the process high-water mark is reset per stage)."""
+        return max(r[2] for r in self.rows)
+
 
 def statistics(pk, res, lay, st):
     A = gn.analysis
@@ -107,8 +110,7 @@ def part1(n, seed=0):
     lay = st.run("layers + elements", gn.layers, C, T)
     statistics(pk, res, lay, st)
     main = [r[0] for r in st.rows]
-    print(f"  {'total':38s} {st.total():9.2f} s   peak RSS (process) "
-          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:8.0f} MB")
+    print(f"  {'total':38s} {st.total():9.2f} s   peak RSS {st.peak():8.0f} MB")
     print(f"  K: {K.n_pairs:,} contacts ({Ksup.n_pairs:,} deposition supports), C: {C.n_pairs:,} "
           f"neighbours, T: {T.n_edges:,} edges, {lay.n_layers} layers, {lay.n_elements:,} "
           f"elements, conservation error {res.conservation_error:.1e}")
@@ -160,7 +162,7 @@ def part2(n):
                      neighbours=np.asarray(C.pairs))
             return m
 
-        m = st.run("build + save .npz (not timed work of granet)", make_and_save)
+        m = st.run("build + save .npz (benchmark setup)", make_and_save)
         print(f"  file size {path.stat().st_size / 2**20:.0f} MB")
         z = st.run("load .npz", lambda: dict(np.load(path)))
     src, dst, q, floor = z["senders"], z["supporters"], z["fractions"], z["on_floor"]
@@ -187,7 +189,7 @@ def part2(n):
           f"{first:.2f} s (ratio {first / t_floor:.1f}, target <= 10)")
     print(f"  breadth_first_order {t_bfs:.2f} s; layering {t_lay:.2f} s (ratio {t_lay / t_bfs:.2f}, "
           f"target <= 3)")
-    print(f"  peak RSS (process) {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    print(f"  peak RSS of the stages {st.peak():.0f} MB")
 
 
 def main():

@@ -5,7 +5,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
-from scipy import stats
 
 from .._errors import InputError
 from ._store import done_keys, read_json, read_tables, table_path, write_table
@@ -20,6 +19,8 @@ _LAYER_QUANTITIES = ("grains", "elements", "n_plus_mean", "n_minus_mean", "c", "
 
 def _interval(mean, std, n, ci):
     """Student-t interval of a mean over n independent realisations (NaN for n < 2)."""
+    from scipy import stats
+
     n = np.asarray(n, float)
     with np.errstate(invalid="ignore", divide="ignore"):
         t = np.where(n > 1, stats.t.ppf((1 + ci) / 2, np.maximum(n - 1, 1)), np.nan)

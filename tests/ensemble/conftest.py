@@ -16,7 +16,7 @@ def cluster():
 
     # workers pause in the extra analysis so that a test can act mid-run
     c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                 dashboard_address=None, silence_logs=logging.ERROR,
+                                 dashboard_address=":0", silence_logs=logging.ERROR,
                                  env={"GRANET_TEST_PAUSE": str(WORKER_PAUSE)})
     client = distributed.Client(c)
     client.run(__import__, "granet.ensemble._realise")  # pay the imports once
