@@ -5,27 +5,21 @@ import numpy as np
 from .._errors import InputError
 from .._sorting import present
 
-__all__ = ["top_surface"]
-
-
-def _frame(down):
-    """Orthonormal horizontal basis (rows) perpendicular to ``down``."""
-    d = down.shape[0]
-    q, _ = np.linalg.qr(np.column_stack([down, np.eye(d)]))
-    return q[:, 1:d].T
+__all__ = ["top_surface", "surface_hits"]
 
 
 def top_surface(pk, resolution=0.5):
     """Grains visible from above: the default load set :math:`S`.
 
-    Vertical rays (parallel to ``down``) are cast on a regular grid of
+    Rays parallel to ``down`` are cast from a regular horizontal grid of
     spacing ``resolution · min(r)``; the first grain each ray hits is exposed.
 
     Parameters
     ----------
     pk : Packing
     resolution : float, default 0.5
-        Ray spacing in units of the smallest radius. Smaller is finer.
+        Ray spacing in units of the smallest radius. Smaller is finer; a grain
+        exposed only through a gap narrower than the spacing may be missed.
 
     Returns
     -------
@@ -34,8 +28,9 @@ def top_surface(pk, resolution=0.5):
 
     Notes
     -----
-    Periodic horizontal axes are honoured when ``down`` is vertical; with a
-    tilted ``down`` the rays cover the projected extent of the packing.
+    The ray grid lies in the horizontal plane (periodic axes honoured) for
+    every ``down``, so the surface changes continuously when gravity is
+    tilted.
 
     Examples
     --------
@@ -47,28 +42,17 @@ def top_surface(pk, resolution=0.5):
     if pk.n == 0:
         return np.zeros(0, dtype=np.int64)
     grains, _, _ = surface_hits(pk, resolution)
-    exposed = present(pk.n, grains)
-    # a grain narrower than the ray grid may fall between rays: it is exposed
-    # when nothing lies above it within its own column.
-    x, r = pk.centres, pk.radii
-    u, periods = _horizontal(pk)
-    small = np.flatnonzero(2 * r < 2 * resolution * float(r.min()))
-    cand = np.setdiff1d(small, exposed)
-    if cand.size:
-        exposed = np.union1d(exposed, _column_check(u, r, pk.height, periods, cand))
-    return exposed
-
-
-def _horizontal(pk):
-    d = pk.dim
-    if np.allclose(pk.down, -np.eye(d)[-1]):
-        periods = pk.box if pk.box is not None else np.full(d - 1, np.inf)
-        return pk.centres[:, :-1], periods
-    return pk.centres @ _frame(pk.down).T, np.full(d - 1, np.inf)
+    return present(pk.n, grains)
 
 
 def surface_hits(pk, resolution=0.5):
-    """Cast vertical rays on a grid; return the first grain each ray hits.
+    r"""Cast rays along ``down`` from a horizontal grid; the first grain each ray hits.
+
+    A ray through the horizontal point *p* (on the plane of the last
+    coordinate 0) with direction :math:`\hat g` meets grain *i* when the
+    distance from its centre to the ray is below :math:`r_i`; the first grain
+    met coming from above is the one whose far intersection lies highest
+    against gravity.
 
     Returns
     -------
@@ -81,10 +65,16 @@ def surface_hits(pk, resolution=0.5):
     """
     if not resolution > 0:
         raise InputError(f"resolution must be > 0, got {resolution}")
-    r = pk.radii
+    g = np.asarray(pk.down)
+    gz, gh = float(g[-1]), g[:-1]
+    if gz > -1e-6:
+        raise InputError(f"the top surface needs gravity pointing down the last axis, got down={g.tolist()}")
+    x, r = pk.centres, pk.radii
     d = pk.dim
-    u, periods = _horizontal(pk)
-    h = pk.height
+    cz = x[:, -1]
+    u = x[:, :-1] - cz[:, None] * (gh / gz)[None, :]  # where the ray through each centre meets z = 0
+    periods = pk.box if pk.box is not None else np.full(d - 1, np.inf)
+    reach = r / abs(gz)  # half-extent of each grain's shadow on z = 0
     step = resolution * float(r.min())
     lo, sp, cnt = [], [], []
     for a in range(d - 1):
@@ -93,31 +83,32 @@ def surface_hits(pk, resolution=0.5):
             # rays at cell centres, so that no ray grazes two tangent grains
             lo.append(0.5 * periods[a] / m), sp.append(periods[a] / m), cnt.append(m)
         else:
-            a0 = float((u[:, a] - r).min()) + 0.5 * step
-            m = int(np.ceil((float((u[:, a] + r).max()) - a0) / step)) + 1
+            a0 = float((u[:, a] - reach).min()) + 0.5 * step
+            m = int(np.ceil((float((u[:, a] + reach).max()) - a0) / step)) + 1
             lo.append(a0), sp.append(step), cnt.append(m)
-    first = [np.ceil((u[:, a] - r - lo[a]) / sp[a]).astype(np.int64) for a in range(d - 1)]
-    last = [np.floor((u[:, a] + r - lo[a]) / sp[a]).astype(np.int64) for a in range(d - 1)]
+    first = [np.ceil((u[:, a] - reach - lo[a]) / sp[a]).astype(np.int64) for a in range(d - 1)]
+    last = [np.floor((u[:, a] + reach - lo[a]) / sp[a]).astype(np.int64) for a in range(d - 1)]
     span = [np.maximum(last[a] - first[a] + 1, 0) for a in range(d - 1)]
     total = np.prod(span, axis=0)
-    g = np.repeat(np.arange(pk.n), total)
-    off = np.arange(g.size) - np.repeat(np.cumsum(total) - total, total)
-    ray = np.zeros(g.size, dtype=np.int64)
-    dist2 = np.zeros(g.size)
-    rem = off
+    gi = np.repeat(np.arange(pk.n), total)
+    rem = np.arange(gi.size) - np.repeat(np.cumsum(total) - total, total)
+    ray = np.zeros(gi.size, dtype=np.int64)
+    dh = np.empty((gi.size, d - 1))
     for a in range(d - 1):
-        s = span[a][g]
-        k = first[a][g] + rem % s
+        s = span[a][gi]
+        k = first[a][gi] + rem % s
         rem = rem // s
-        du = lo[a] + k * sp[a] - u[g, a]
+        du = lo[a] + k * sp[a] - u[gi, a]  # ray position relative to the shadow centre
         if np.isfinite(periods[a]):
             du -= periods[a] * np.round(du / periods[a])
             k = np.mod(k, cnt[a])
-        dist2 += du * du
+        dh[:, a] = (cz[gi] * gh[a] / gz) - du  # horizontal part of centre - ray point
         ray = ray * cnt[a] + k
-    inside = dist2 <= r[g] ** 2
-    g, ray = g[inside], ray[inside]
-    top = h[g] + np.sqrt(np.maximum(r[g] ** 2 - dist2[inside], 0.0))
+    along = dh @ gh + cz[gi] * gz             # (centre - p) . g
+    dist2 = (dh * dh).sum(axis=1) + cz[gi] ** 2 - along**2
+    inside = dist2 <= r[gi] ** 2
+    gi, ray = gi[inside], ray[inside]
+    top = -along[inside] + np.sqrt(np.maximum(r[gi] ** 2 - dist2[inside], 0.0))
     order = np.lexsort((-top, ray))
     ray_sorted = ray[order]
     head = np.ones(order.size, dtype=bool)
@@ -128,18 +119,4 @@ def surface_hits(pk, resolution=0.5):
     for a in reversed(range(d - 1)):
         coords[:, a] = lo[a] + (rem % cnt[a]) * sp[a]
         rem = rem // cnt[a]
-    return g[order[head]], coords, float(np.prod(sp))
-
-
-def _column_check(u, r, h, periods, cand):
-    """Candidates with no grain overlapping their vertical column above them."""
-    keep = []
-    for i in cand:  # only grains narrower than the ray grid: few
-        du = u - u[i]
-        for a in range(u.shape[1]):
-            if np.isfinite(periods[a]):
-                du[:, a] -= periods[a] * np.round(du[:, a] / periods[a])
-        over = (np.sqrt((du**2).sum(axis=1)) < r + r[i]) & (h > h[i])
-        if not over.any():
-            keep.append(i)
-    return np.asarray(keep, dtype=np.int64)
+    return gi[order[head]], coords, float(np.prod(sp))

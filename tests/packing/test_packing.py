@@ -85,3 +85,20 @@ def test_index_of_external_ids():
     assert pk.index([20, 30]).tolist() == [2, 0]
     with pytest.raises(gn.InputError, match="grain id 99"):
         pk.index([99])
+
+
+def test_top_surface_is_continuous_under_tilt():
+    pk, _ = gn.generate.deposition(1500, seed=0, radii=(0.9, 1.1))
+    base = set(gn.top_surface(pk).tolist())
+    assert set(gn.top_surface(pk.tilted(np.radians(1e-6))).tolist()) == base
+    # a 1 degree tilt changes the surface only a little
+    tilted = set(gn.top_surface(pk.tilted(np.radians(1.0))).tolist())
+    assert len(base ^ tilted) <= 0.2 * len(base)
+
+
+def test_top_surface_under_tilt_by_hand():
+    # a tall grain shadows its right neighbour only when gravity tilts to the right
+    pk = gn.Packing([[0.0, 5.0], [2.5, 1.0]], 1.0, floor=None)
+    assert gn.top_surface(pk).tolist() == [0, 1]
+    steep = pk.replace(down=[2.5, -4.0])  # rays slant through both centres: the tall grain covers the low one
+    assert gn.top_surface(steep).tolist() == [0]
