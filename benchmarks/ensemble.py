@@ -5,8 +5,11 @@
 Each realisation is a 2D sequential deposition of ``--grains`` grains
 (radii U[0.8, 1.2]) → K, C (set Voronoi by default) → Q (uniform) → weights →
 layers → the default tables (grains, layers, elements, chains, roughness),
-written to Parquet. For 1 and then 2 worker processes (a ``LocalCluster``,
-one thread each, started and warmed up before the clock starts):
+written to Parquet. For 1 and 2 worker processes (two ``LocalCluster``\ s,
+one thread per worker, started and warmed up before the clock starts; the
+seeds are split into ``--rounds`` rounds that alternate the two, resuming
+the same output directories, so that load from other processes affects
+both alike):
 
 - wall time of :func:`granet.ensemble.ensemble` and realisations per second;
 - the speed-up 2 workers / 1 worker (target ≥ 1.7 on 2 cores);
@@ -28,8 +31,10 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 from dask.distributed import Client, LocalCluster, wait
+from tqdm.auto import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from granet.ensemble import ensemble, load_spec  # noqa: E402
@@ -45,35 +50,37 @@ def _warm(spec):
     return True
 
 
-def run(workers, spec, seeds, out):
-    t0 = time.perf_counter()
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.CRITICAL)
-    client = Client(cluster)
-    t_start = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    client.run(_warm, spec)  # on every worker
-    t_warm = time.perf_counter() - t0
-    load = os.getloadavg()[0]
-    t0 = time.perf_counter()
-    ens = ensemble(spec, seeds=seeds, scheduler=client, out=out, progress=True)
-    wall = time.perf_counter() - t0
-    busy = float(ens.realisations()["seconds"].sum())
-    t0 = time.perf_counter()
-    futs = client.map(_noop, range(2000), pure=False)
-    wait(futs)
-    t_noop = (time.perf_counter() - t0) / 2000
-    del futs
-    client.close()
-    cluster.close()
-    n = len(ens.keys)
-    over = (wall * workers - busy) / n
-    print(f"  {workers} worker(s): load average before {load:.2f}; cluster start {t_start:.1f} s, "
-          f"warm-up {t_warm:.1f} s; "
-          f"{n} realisations in {wall:.1f} s ({n / wall:.2f}/s); mean compute per task "
-          f"{busy / n:.3f} s; overhead per task {over * 1e3:.0f} ms; no-op task "
-          f"{t_noop * 1e3:.2f} ms", flush=True)
-    return ens, wall
+class Config:
+    """A warmed-up LocalCluster of ``workers`` processes and the runs made on it."""
+
+    def __init__(self, workers, spec):
+        self.workers = workers
+        t0 = time.perf_counter()
+        self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                    dashboard_address=":0", silence_logs=logging.CRITICAL)
+        self.client = Client(self.cluster)
+        self.t_start = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        self.client.run(_warm, spec)  # on every worker
+        self.t_warm = time.perf_counter() - t0
+        self.wall = 0.0
+        self.loads = []
+
+    def run(self, spec, seeds, out):
+        self.loads.append(os.getloadavg()[0])
+        t0 = time.perf_counter()
+        ens = ensemble(spec, seeds=seeds, scheduler=self.client, out=out, progress=False)
+        self.wall += time.perf_counter() - t0
+        return ens
+
+    def noop(self, n=2000):
+        t0 = time.perf_counter()
+        wait(self.client.map(_noop, range(n), pure=False))
+        return (time.perf_counter() - t0) / n
+
+    def close(self):
+        self.client.close()
+        self.cluster.close()
 
 
 def main():
@@ -82,29 +89,55 @@ def main():
     ap.add_argument("--realisations", type=int, default=200)
     ap.add_argument("--grains", type=int, default=10_000)
     ap.add_argument("--navigation", default="set")
+    ap.add_argument("--rounds", type=int, default=4,
+                    help="split the seeds into rounds that alternate 1 and 2 workers, so that "
+                         "load from other processes hits both alike")
     a = ap.parse_args()
+    logging.getLogger("distributed").setLevel(logging.ERROR)
     spec = load_spec({"packing": {"generator": "deposition", "n": a.grains, "radii": [0.8, 1.2]},
                       "network": {"navigation": a.navigation}})
     print(f"== {a.realisations} realisations of a {a.grains:,}-grain 2D deposition "
-          f"(navigation={a.navigation})")
+          f"(navigation={a.navigation}), {a.rounds} alternating rounds")
     tmp = Path(tempfile.mkdtemp(prefix="granet-bench-"))
+    configs = [Config(1, spec), Config(2, spec)]
     try:
-        e1, w1 = run(1, spec, a.realisations, tmp / "w1")
-        e2, w2 = run(2, spec, a.realisations, tmp / "w2")
+        chunks = [c.tolist() for c in np.array_split(np.arange(a.realisations), a.rounds)]
+        done = []
+        with tqdm(total=2 * a.realisations, desc="realisations", unit="real") as bar:
+            for r in range(a.rounds):
+                seeds = sorted(sum(chunks[: r + 1], []))
+                for c in (configs if r % 2 == 0 else configs[::-1]):
+                    ens = c.run(spec, seeds, tmp / f"w{c.workers}")
+                    bar.update(len(chunks[r]))
+                    done.append(ens)
+        e1, e2 = [ensemble(spec, seeds=a.realisations, scheduler=c.client, out=tmp / f"w{c.workers}",
+                           progress=False) for c in configs]  # complete: nothing left to compute
+        assert e1.computed == e2.computed == 0
+        for c, e in zip(configs, (e1, e2)):
+            busy = float(e.realisations()["seconds"].sum())
+            n = len(e.keys)
+            over = (c.wall * c.workers - busy) / n
+            print(f"  {c.workers} worker(s): cluster start {c.t_start:.1f} s, warm-up "
+                  f"{c.t_warm:.1f} s; {n} realisations in {c.wall:.1f} s ({n / c.wall:.2f}/s); "
+                  f"mean compute per task {busy / n:.3f} s; overhead per task "
+                  f"{over * 1e3:.0f} ms; no-op task {c.noop() * 1e3:.2f} ms; load average "
+                  f"before the rounds {', '.join(f'{x:.1f}' for x in c.loads)}", flush=True)
         same = all(
             e1.table(t).drop(columns=["seconds", "pid"], errors="ignore").equals(
                 e2.table(t).drop(columns=["seconds", "pid"], errors="ignore"))
             for t in ("summary", "grains", "layers", "chains", "roughness"))
+        w1, w2 = configs[0].wall, configs[1].wall
         print(f"  speed-up 2 workers / 1 worker: {w1 / w2:.2f}x (target >= 1.7 on 2 cores); "
               f"datasets identical: {same}")
         size = sum(p.stat().st_size for p in (tmp / "w2").rglob("*.parquet"))
         print(f"  dataset size {size / 2**20:.0f} MB ({size / a.realisations / 2**10:.0f} kB per "
               "realisation)")
         sc = e2.scalars().set_index("quantity")
-        cols = ["mean", "lo", "hi"]
         print(pd.DataFrame(sc.loc[["n_layers", "chains.persistence_length",
-                                   "roughness.height_persistence"], cols]).to_string())
+                                   "roughness.height_persistence"], ["mean", "lo", "hi"]]).to_string())
     finally:
+        for c in configs:
+            c.close()
         shutil.rmtree(tmp, ignore_errors=True)
 
 

@@ -63,5 +63,5 @@ def test_killed_worker_loses_and_duplicates_nothing(cluster, tmp_path, reference
         assert not list((tmp_path / name).glob(".*"))
     summ = ens.realisations()
     assert summ["key"].is_unique and len(summ) == 12
-    assert pids[0] not in set(summ["pid"]) or summ["pid"].nunique() >= 2
+    assert pids[0] not in set(cluster.run(os.getpid).values())  # it really died
     assert_same(ens, reference)
