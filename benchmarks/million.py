@@ -123,9 +123,13 @@ def part1(n, seed=0):
     t_bfs = best(lambda: breadth_first_order(C.matrix, int(S[0]), directed=False,
                                              return_predecessors=False), 3)
     t_lay = best(lambda: gn.layers(C, T, check=False), 3)
+    t_lay_s = best(lambda: gn.layers(C, T, load_set=S, check=False), 3)
+    t_top = best(lambda: gn.top_surface(pk), 3)
     print(f"  floors: scatter-add {t_floor * 1e3:.1f} ms -> repeated propagation "
           f"{t_rep * 1e3:.1f} ms (ratio {t_rep / t_floor:.2f}); breadth_first_order "
-          f"{t_bfs * 1e3:.1f} ms -> layering {t_lay * 1e3:.1f} ms (ratio {t_lay / t_bfs:.2f})")
+          f"{t_bfs * 1e3:.1f} ms -> layering {t_lay * 1e3:.1f} ms (ratio {t_lay / t_bfs:.2f}), "
+          f"of which the default load set gn.top_surface {t_top * 1e3:.1f} ms; layering with "
+          f"S given {t_lay_s * 1e3:.1f} ms (ratio {t_lay_s / t_bfs:.2f})")
     return main
 
 
