@@ -71,10 +71,17 @@ def floor_mirror(x, owner, n_grains, base, margin):
     so the cells above the floor are unchanged, and every cell that reached
     below the floor is cut by it: faces through the space under the floor
     disappear. Mirror rows get owner ``n_grains + owner`` (virtual grains).
+
+    Exact mirror pairs make every two grains and their images cocircular,
+    which slows qhull down by a third; the images are therefore shifted
+    horizontally by a deterministic ``1e-7 * margin`` at most, which can only
+    matter for faces confined to a slab that thin above the floor.
     """
     sel = np.flatnonzero(x[:, -1] - base < margin)
     y = x[sel].copy()
     y[:, -1] = 2.0 * base - y[:, -1]
+    shift = np.random.default_rng(12345).uniform(-1.0, 1.0, (sel.size, x.shape[1] - 1))
+    y[:, :-1] += 1e-7 * margin * shift
     return np.vstack([x, y]), np.concatenate([owner, owner[sel] + n_grains])
 
 

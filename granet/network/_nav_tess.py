@@ -14,7 +14,30 @@ from scipy.spatial import ConvexHull, Delaunay, QhullError
 from .._errors import InputError
 from ._nav_images import ghost_corners
 
-__all__ = ["delaunay_simplices", "regular_simplices", "simplex_edges", "cross_edges"]
+__all__ = ["delaunay_simplices", "regular_simplices", "simplex_edges", "cross_edges",
+           "unique_keys", "union_keys", "minus_keys"]
+
+
+def unique_keys(k):
+    """Sorted unique int64 keys (a plain sort: numpy's hash-based ``unique`` is slow here)."""
+    k = np.sort(np.asarray(k, dtype=np.int64), kind="stable")
+    if k.size:
+        k = k[np.concatenate([[True], k[1:] != k[:-1]])]
+    return k
+
+
+def union_keys(*arrays):
+    """Sorted union of key arrays."""
+    return unique_keys(np.concatenate(arrays))
+
+
+def minus_keys(a, b):
+    """Sorted keys of ``a`` that are not in ``b``."""
+    a, b = unique_keys(a), unique_keys(b)
+    if not b.size:
+        return a
+    pos = np.minimum(np.searchsorted(b, a), b.size - 1)
+    return a[b[pos] != a]
 
 
 def _normalise(points):

@@ -5,7 +5,7 @@ import numpy as np
 from .._errors import InputError
 from ._graph import Neighbours
 from ._nav_images import floor_height, floor_mirror, periodic_images
-from ._nav_tess import cross_edges, delaunay_simplices, regular_simplices
+from ._nav_tess import cross_edges, delaunay_simplices, regular_simplices, unique_keys
 from ._setvoronoi import ridge_measure, set_edges
 
 __all__ = ["navigation_map"]
@@ -183,7 +183,7 @@ def _tessellation_pairs(pk, method, limit, resolution, faces):
     keep = (gap <= limit) & (ga < n) & (gb < n)  # owners >= n are mirror images
     ga, gb = ga[keep], gb[keep]
     del ra, rb, d, gap, keep
-    key = np.unique(np.minimum(ga, gb).astype(np.int64) * n + np.maximum(ga, gb))
+    key = unique_keys(np.minimum(ga, gb).astype(np.int64) * n + np.maximum(ga, gb))
     pairs = np.column_stack([key // n, key % n])
     gap = _gaps(pk, pairs)  # minimum image: the smallest gap over the images
     face = None

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from ._nav_tess import delaunay_simplices, simplex_edges
+from ._nav_tess import delaunay_simplices, minus_keys, simplex_edges, union_keys, unique_keys
 
 __all__ = ["surface_samples", "ridge_measure", "surface_distance", "bisector_crossing"]
 
@@ -140,7 +140,12 @@ def surface_samples(centres, rho, spacing, key, seed=0):
         w, qv = q[:, :1], q[:, 1:]
         c = np.cross(qv, v)
         v = v + 2.0 * w * c + 2.0 * np.cross(qv, c)  # rotate by the unit quaternion
-    pts = centres[row] + rho[row, None] * v
+    # a tiny deterministic inward radial jitter (1e-4 of the radius) breaks the
+    # exact cocircularity of each grain's samples, a degenerate input for qhull;
+    # the certified vertices are exact whatever the sample positions
+    h = (key[row].astype(np.uint64) * np.uint64(2654435761) + k.astype(np.uint64) * np.uint64(40503))
+    u = (h % np.uint64(1 << 20)).astype(float) / float(1 << 20)
+    pts = centres[row] + (rho[row] * (1.0 - 1e-4 * u))[:, None] * v
     single = m[row] == 1
     pts[single] = centres[row[single]]
     return pts, row
@@ -225,7 +230,7 @@ def ridge_measure(tri, scale, point_row, owner, n_grains):
 
 def _key_pairs(a, b, m):
     lo, hi = np.minimum(a, b).astype(np.int64), np.maximum(a, b).astype(np.int64)
-    return np.unique(lo * m + hi)
+    return unique_keys(lo * m + hi)
 
 
 def _tuple_pairs(tuples, m):
@@ -277,7 +282,7 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     sel = owner[ra] != owner[rb]
     samp = _key_pairs(ra[sel], rb[sel], mrows)
     del ra, rb, sel
-    if exact and s > mrows:  # some grain is sampled: certify the vertices
+    if exact and rad.max() > rmin:  # unequal radii: certify the vertices
         samp = _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats)
     ra, rb = samp // mrows, samp % mrows
     keep = (ra < n_grains) | (rb < n_grains)
@@ -286,7 +291,7 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
 
 
 def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats):
-    from ._setvoronoi_exact import certify, repair
+    from ._setvoronoi_exact import cell_grid, certify, repair
 
     s = prow.shape[0]
     # CSR adjacency of the rows in the sampled triangulation
@@ -309,19 +314,59 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
     tuples, real = np.ascontiguousarray(sr[head]), real[head]
     v0 = _circumcentres(pts[simp[real]])
     rmean = float(rad.mean())
-    status, v, R = certify(x, rad, tuples, v0, indptr, indices, 1e-9 * rmean)
+    grid = cell_grid(x, rad)
+    tol = 1e-9 * rmean
+    status, v, R = certify(x, rad, tuples, v0, indptr, indices, tol, grid)
     bad = status > 0
     stats["vertices"], stats["failed"] = int(tuples.shape[0]), int(bad.sum())
-    if not bad.any():
+    # Voronoi edges between two certified vertices: a cell may cut their middle
+    etup, ev, eR = _edge_conflicts(x, rad, tuples[~bad], v[~bad], grid, indptr, indices, tol)
+    stats["edge_conflicts"] = int(etup.shape[0])
+    if not bad.any() and not etup.shape[0]:
         return samp
-    ftup, fv, fR, fst = tuples[bad], v[bad], R[bad], status[bad]
-    found, source = repair(x, rad, ftup, fv, fR, indptr, indices, 1e-9 * rmean,
-                           spacing, float(np.abs(fR).max()) + 2.0 * spacing + rmean, 9)
-    stats["repaired"] = int(np.unique(source).size)
+    ftup = np.vstack([tuples[bad], etup])
+    fv = np.vstack([v[bad], ev])
+    fR = np.concatenate([R[bad], eR])
+    fst = np.concatenate([status[bad], np.zeros(etup.shape[0], dtype=status.dtype)])
+    self_ok = np.concatenate([np.zeros(int(bad.sum()), dtype=bool), np.ones(etup.shape[0], dtype=bool)])
+    found, source = repair(x, rad, ftup, fv, fR, indptr, indices, tol,
+                           spacing, float(np.abs(fR).max()) + 2.0 * spacing + rmean, 9, grid, self_ok)
+    stats["repaired"] = int(unique_keys(source).size)
     good = _tuple_pairs(np.vstack([tuples[~bad], found]), mrows)
     # a degenerate proposal left unrepaired (grains with their own mirror images
     # at the floor, where many cells meet at one point) keeps its sampled pairs
-    keep_deg = np.setdiff1d(np.flatnonzero(fst == 3), source)
-    wrong = np.setdiff1d(_tuple_pairs(ftup, mrows), good)
-    kept = np.setdiff1d(samp, wrong)
-    return np.union1d(np.union1d(kept, good), _tuple_pairs(ftup[keep_deg], mrows))
+    keep_deg = minus_keys(np.flatnonzero(fst == 3), source)
+    wrong = minus_keys(_tuple_pairs(tuples[bad], mrows), good)
+    return union_keys(minus_keys(samp, wrong), good, _tuple_pairs(ftup[keep_deg], mrows))
+
+
+def _edge_conflicts(x, rad, tuples, v, grid, indptr, indices, tol):
+    """Edges (D-subsets shared by two certified vertices) cut by another cell.
+
+    Returns the proposals (edge grains + intruder), points and radii for repair.
+    """
+    from ._setvoronoi_exact import check_edges
+
+    k1 = tuples.shape[1]
+    d = k1 - 1
+    if tuples.shape[0] < 2:
+        return np.zeros((0, k1), np.int64), np.zeros((0, d)), np.zeros(0)
+    faces, owner_t = [], []
+    for drop in range(k1):  # the D+1 faces of every vertex tuple
+        cols = [c for c in range(k1) if c != drop]
+        faces.append(tuples[:, cols])
+        owner_t.append(np.arange(tuples.shape[0]))
+    faces = np.vstack(faces)
+    owner_t = np.concatenate(owner_t)
+    order = np.lexsort(faces.T[::-1])
+    faces, owner_t = faces[order], owner_t[order]
+    same = (faces[1:] == faces[:-1]).all(axis=1)
+    pair = np.flatnonzero(same)  # consecutive equal faces: the two vertices of an edge
+    if pair.size == 0:
+        return np.zeros((0, k1), np.int64), np.zeros((0, d)), np.zeros(0)
+    edges = np.ascontiguousarray(faces[pair])
+    intr, p, rr = check_edges(x, rad, edges, v[owner_t[pair]], v[owner_t[pair + 1]], grid,
+                              indptr, indices, tol)
+    hit = intr >= 0
+    etup = np.sort(np.column_stack([edges[hit], intr[hit]]), axis=1)
+    return np.ascontiguousarray(etup), p[hit], rr[hit]

@@ -11,7 +11,9 @@ sample simplices whose D+1 samples belong to D+1 different grains. Each is
 solved in closed form (subtracting the squared tangency equations leaves a
 linear system for :math:`v` in terms of :math:`R`, then a quadratic in
 :math:`R`; the root nearest the sampled vertex is taken) and tested against
-the grains adjacent to its grains in the sampled triangulation. A proposed
+every grain that can reach the ball (a cell grid of one largest diameter;
+for balls reaching far outside the packing, the grains adjacent to its grains
+in the sampled triangulation). A proposed
 vertex that fails the test (a near-degenerate configuration that sampling
 resolved wrongly) is repaired: every (D+1)-subset of the cluster formed by
 its grains and the grains whose surfaces come close to its ball is solved and
@@ -21,7 +23,27 @@ tested, and the empty balls replace it.
 import numpy as np
 from numba import njit
 
-__all__ = ["certify", "repair"]
+__all__ = ["certify", "repair", "check_edges", "cell_grid"]
+
+
+def cell_grid(X, Rr):
+    """A uniform cell grid over the rows (cells of one largest diameter).
+
+    Returns the tuple ``(lo, cell, dims, start, order, rmax)`` the kernels use:
+    the rows of cell ``c`` (row-major index) are ``order[start[c]:start[c+1]]``.
+    """
+    rmax = float(Rr.max())
+    cell = 2.0 * rmax
+    lo = X.min(axis=0)
+    ijk = np.floor((X - lo) / cell).astype(np.int64)
+    dims = ijk.max(axis=0) + 1
+    cid = np.zeros(X.shape[0], dtype=np.int64)
+    for k in range(X.shape[1]):
+        cid = cid * dims[k] + ijk[:, k]
+    order = np.argsort(cid, kind="stable")
+    start = np.zeros(int(np.prod(dims)) + 1, dtype=np.int64)
+    np.cumsum(np.bincount(cid, minlength=start.size - 1), out=start[1:])
+    return (lo.astype(np.float64), cell, dims.astype(np.int64), start, order.astype(np.int64), rmax)
 
 
 @njit(cache=True)
@@ -135,6 +157,73 @@ def _solve_ball(X, Rr, rows, v0, out_v):
 
 
 @njit(cache=True)
+def _near(v, Q, lo, cell, dims, start, order, buf, maxcells):
+    """Rows of the cell grid whose cells meet the cube ``v ± Q``.
+
+    Returns the count, -1 if ``buf`` overflows, -2 if the cube spans more
+    than ``maxcells`` cells (a ball far outside the packing).
+    """
+    d = v.shape[0]
+    imin = np.empty(d, dtype=np.int64)
+    imax = np.empty(d, dtype=np.int64)
+    count = 1
+    for k in range(d):
+        a = int(np.floor((v[k] - Q - lo[k]) / cell))
+        b = int(np.floor((v[k] + Q - lo[k]) / cell))
+        a = max(a, 0)
+        b = min(b, dims[k] - 1)
+        if a > b:
+            return 0
+        imin[k] = a
+        imax[k] = b
+        count *= b - a + 1
+    if count > maxcells:
+        return -2
+    idx = imin.copy()
+    nb = 0
+    while True:
+        cid = 0
+        for k in range(d):
+            cid = cid * dims[k] + idx[k]
+        for q in range(start[cid], start[cid + 1]):
+            if nb >= buf.shape[0]:
+                return -1
+            buf[nb] = order[q]
+            nb += 1
+        k = d - 1
+        while k >= 0 and idx[k] == imax[k]:
+            idx[k] = imin[k]
+            k -= 1
+        if k < 0:
+            break
+        idx[k] += 1
+    return nb
+
+
+@njit(cache=True)
+def _empty_grid(X, Rr, rows, v, R, grid, indptr, indices, tol, buf):
+    """No grain enters the ball (v, R): all grains within reach via the cell grid
+    (the sampled neighbours of ``rows`` for balls reaching far outside)."""
+    lo, cell, dims, start, order, rmax = grid
+    nb = _near(v, R + rmax + tol, lo, cell, dims, start, order, buf, 4096)
+    if nb < 0:
+        return _empty(X, Rr, rows, v, R, indptr, indices, tol)
+    d = X.shape[1]
+    nrow = rows.shape[0]
+    for m in range(nb):
+        b = buf[m]
+        if _in(b, rows, nrow):
+            continue
+        s = 0.0
+        for i in range(d):
+            e = v[i] - X[b, i]
+            s += e * e
+        if np.sqrt(s) - Rr[b] < R - tol:
+            return False
+    return True
+
+
+@njit(cache=True)
 def _in(x, arr, n):
     for k in range(n):
         if arr[k] == x:
@@ -163,7 +252,7 @@ def _empty(X, Rr, rows, v, R, indptr, indices, tol):
 
 
 @njit(cache=True)
-def certify(X, Rr, tuples, v0, indptr, indices, tol):
+def certify(X, Rr, tuples, v0, indptr, indices, tol, grid):
     """Solve and test every proposed vertex.
 
     Returns
@@ -182,6 +271,7 @@ def certify(X, Rr, tuples, v0, indptr, indices, tol):
     v = v0.copy()
     R = np.zeros(T)
     buf = np.zeros(d)
+    near = np.empty(65536, dtype=np.int64)
     for t in range(T):
         rows = tuples[t]
         Rt, st = _solve_ball(X, Rr, rows, v0[t], buf)
@@ -189,7 +279,7 @@ def certify(X, Rr, tuples, v0, indptr, indices, tol):
             for i in range(d):
                 v[t, i] = buf[i]
             R[t] = Rt
-            if not _empty(X, Rr, rows, buf, Rt, indptr, indices, tol):
+            if not _empty_grid(X, Rr, rows, buf, Rt, grid, indptr, indices, tol, near):
                 status[t] = 1
         else:
             status[t] = st
@@ -205,7 +295,7 @@ def certify(X, Rr, tuples, v0, indptr, indices, tol):
 
 
 @njit(cache=True)
-def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax):
+def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax, grid, self_ok):
     """Empty tangent balls among the subsets of the cluster of each failed vertex.
 
     Parameters
@@ -214,6 +304,7 @@ def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax):
     slack : grains whose surface is within ``R + slack`` of ``v`` join the cluster.
     reach : a repaired ball centre must lie within ``reach`` of ``v``.
     cmax : largest cluster.
+    self_ok : (T,) bool, the proposal itself may be an answer (edge conflicts).
 
     Returns
     -------
@@ -232,36 +323,47 @@ def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax):
     cl = np.empty(cmax, dtype=np.int64)
     sub = np.empty(k1, dtype=np.int64)
     buf = np.zeros(d)
+    near = np.empty(65536, dtype=np.int64)
+    near2 = np.empty(65536, dtype=np.int64)
+    lo, cell, dims, start, order, rmax = grid
     for t in range(T):
         rows = tuples[t]
         nc = 0
         for m in range(k1):
             cl[m] = rows[m]
-        # grains adjacent to the proposal's grains, ordered by how far they stay out of the ball
-        for m in range(k1):
-            a = rows[m]
-            for k in range(indptr[a], indptr[a + 1]):
-                b = indices[k]
-                if _in(b, rows, k1) or _in(b, cand, nc) or nc >= cand.shape[0]:
-                    continue
-                s = 0.0
-                for i in range(d):
-                    e = v[t, i] - X[b, i]
-                    s += e * e
-                g = np.sqrt(s) - Rr[b] - R[t]
-                if g < slack:
-                    cand[nc] = b
-                    gapc[nc] = g
-                    nc += 1
-        order = np.argsort(gapc[:nc])
+        # grains near the ball (cell grid; else the sampled neighbours of its grains),
+        # ordered by how far they stay out of it
+        nb = _near(v[t], abs(R[t]) + slack + rmax, lo, cell, dims, start, order, near, 4096)
+        if nb < 0:
+            nb = 0
+            for m in range(k1):
+                a = rows[m]
+                for k in range(indptr[a], indptr[a + 1]):
+                    if nb < near.shape[0]:
+                        near[nb] = indices[k]
+                        nb += 1
+        for q in range(nb):
+            b = near[q]
+            if _in(b, rows, k1) or _in(b, cand, nc) or nc >= cand.shape[0]:
+                continue
+            s = 0.0
+            for i in range(d):
+                e = v[t, i] - X[b, i]
+                s += e * e
+            g = np.sqrt(s) - Rr[b] - R[t]
+            if g < slack:
+                cand[nc] = b
+                gapc[nc] = g
+                nc += 1
+        rank = np.argsort(gapc[:nc])
         ncl = k1
         for m in range(min(nc, cmax - k1)):
-            cl[ncl] = cand[order[m]]
+            cl[ncl] = cand[rank[m]]
             ncl += 1
         # enumerate the (D+1)-subsets of the cluster, except the proposal itself
         idx = np.arange(k1)
         while True:
-            if idx[k1 - 1] >= k1:  # not the original proposal (indices 0..D)
+            if self_ok[t] or idx[k1 - 1] >= k1:  # not the failed proposal (indices 0..D)
                 for m in range(k1):
                     sub[m] = cl[idx[m]]
                 Rt, st = _solve_ball(X, Rr, sub, v[t], buf)
@@ -270,7 +372,8 @@ def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax):
                     for i in range(d):
                         e = buf[i] - v[t, i]
                         s += e * e
-                    if np.sqrt(s) <= reach and _empty(X, Rr, sub, buf, Rt, indptr, indices, tol):
+                    if np.sqrt(s) <= reach and _empty_grid(X, Rr, sub, buf, Rt, grid, indptr,
+                                                           indices, tol, near2):
                         if nf < cap:
                             for m in range(k1):
                                 found[nf, m] = sub[m]
@@ -286,3 +389,154 @@ def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax):
             for m in range(j + 1, k1):
                 idx[m] = idx[m - 1] + 1
     return found[:nf], source[:nf]
+
+
+@njit(cache=True)
+def _inv_small(A, inv):
+    """Inverse of a 2x2 or 3x3 matrix into ``inv``; False when singular."""
+    d = A.shape[0]
+    if d == 2:
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        scale = abs(A[0, 0] * A[1, 1]) + abs(A[0, 1] * A[1, 0])
+        if scale == 0.0 or abs(det) < 1e-13 * scale:
+            return False
+        inv[0, 0] = A[1, 1] / det
+        inv[0, 1] = -A[0, 1] / det
+        inv[1, 0] = -A[1, 0] / det
+        inv[1, 1] = A[0, 0] / det
+        return True
+    for i in range(3):
+        for j in range(3):
+            i1, i2 = (i + 1) % 3, (i + 2) % 3
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            inv[j, i] = A[i1, j1] * A[i2, j2] - A[i1, j2] * A[i2, j1]
+    det = A[0, 0] * inv[0, 0] + A[0, 1] * inv[1, 0] + A[0, 2] * inv[2, 0]
+    scale = 0.0
+    for i in range(3):
+        scale += abs(A[0, i] * inv[i, 0])
+    if scale == 0.0 or abs(det) < 1e-13 * scale:
+        return False
+    for i in range(3):
+        for j in range(3):
+            inv[i, j] /= det
+    return True
+
+
+@njit(cache=True)
+def check_edges(X, Rr, edges, v1, v2, grid, indptr, indices, tol):
+    """Look for a grain whose cell cuts a Voronoi edge between two certified vertices.
+
+    The edge of the D grains ``edges[e]`` runs from ``v1[e]`` to ``v2[e]``.
+    At the fractions 1/4, 1/2 and 3/4 of the way, the point of the edge in the
+    plane perpendicular to ``v2 - v1`` is found by Newton's method and its
+    ball tested for emptiness. A vertex test alone cannot see a cell that
+    enters the middle of an edge and leaves it again (CGAL's "edge conflict").
+
+    Returns
+    -------
+    intruder : (E,) row of the grain found inside a ball, or -1
+    p : (E, D) the point of the edge where it was found
+    R : (E,) the ball radius there
+    """
+    E = edges.shape[0]
+    d = X.shape[1]
+    intruder = np.full(E, -1, dtype=np.int64)
+    P = np.zeros((E, d))
+    RR = np.zeros(E)
+    A = np.zeros((d, d))
+    inv = np.zeros((d, d))
+    F = np.zeros(d)
+    x = np.zeros(d)
+    u = np.zeros(d)
+    g0 = np.zeros(d)
+    near = np.empty(65536, dtype=np.int64)
+    lo, cell, dims, start, order, rmax = grid
+    for e in range(E):
+        L = 0.0
+        for i in range(d):
+            u[i] = v2[e, i] - v1[e, i]
+            L += u[i] * u[i]
+        L = np.sqrt(L)
+        if L < 1e-9 * rmax:
+            continue
+        for i in range(d):
+            u[i] /= L
+        rows = edges[e]
+        for frac in (0.5, 0.25, 0.75):
+            for i in range(d):
+                x[i] = v1[e, i] + frac * (v2[e, i] - v1[e, i])
+            m0 = x.copy()
+            ok = False
+            for it in range(30):
+                # distances and gradients
+                a0 = rows[0]
+                s = 0.0
+                for i in range(d):
+                    g0[i] = x[i] - X[a0, i]
+                    s += g0[i] * g0[i]
+                n0 = np.sqrt(s)
+                if n0 == 0.0:
+                    break
+                f0 = n0 - Rr[a0]
+                for k in range(1, d):
+                    a = rows[k]
+                    s = 0.0
+                    for i in range(d):
+                        s += (x[i] - X[a, i]) ** 2
+                    na = np.sqrt(s)
+                    if na == 0.0:
+                        break
+                    F[k - 1] = (na - Rr[a]) - f0
+                    for i in range(d):
+                        A[k - 1, i] = (x[i] - X[a, i]) / na - g0[i] / n0
+                s = 0.0
+                for i in range(d):
+                    A[d - 1, i] = u[i]
+                    s += u[i] * (x[i] - m0[i])
+                F[d - 1] = s
+                if not _inv_small(A, inv):
+                    break
+                step = 0.0
+                for i in range(d):
+                    dx = 0.0
+                    for j in range(d):
+                        dx += inv[i, j] * F[j]
+                    x[i] -= dx
+                    step += dx * dx
+                if np.sqrt(step) < 1e-12 * (1.0 + L):
+                    ok = True
+                    break
+            if not ok:
+                continue
+            s = 0.0
+            for i in range(d):
+                s += (x[i] - X[rows[0], i]) ** 2
+            Rx = np.sqrt(s) - Rr[rows[0]]
+            dist_back = 0.0
+            for i in range(d):
+                dist_back += (x[i] - m0[i]) ** 2
+            if np.sqrt(dist_back) > L + Rx + rmax:
+                continue  # converged onto another branch far away
+            nb = _near(x, Rx + rmax + tol, lo, cell, dims, start, order, near, 4096)
+            if nb < 0:
+                continue  # far outside the packing
+            best = -tol
+            who = -1
+            for q in range(nb):
+                b = near[q]
+                if _in(b, rows, d):
+                    continue
+                s = 0.0
+                for i in range(d):
+                    s += (x[i] - X[b, i]) ** 2
+                gap = np.sqrt(s) - Rr[b] - Rx
+                if gap < best:
+                    best = gap
+                    who = b
+            if who >= 0:
+                intruder[e] = who
+                for i in range(d):
+                    P[e, i] = x[i]
+                RR[e] = Rx
+                break
+    return intruder, P, RR
