@@ -15,7 +15,6 @@ from ._fragility import (FragilityState, fragility, fragility_experiment, fragil
                          fragility_state, frozen_random_rule, perturbation)
 from ._network_stats import (degree_distribution, edge_forces, force_communities, grain_statistics,
                              modularity, network_summary, sampled_betweenness)
-from ._plot import plot_force_network, plot_layer_profiles, plot_weight_distribution
 from ._roughness import (SurfaceGrid, curvature_focalisation, height_correlation, layer_persistence,
                          layer_profiles, layer_roughness, persistence_length, surface_roughness)
 from ._stable import fit_stable, stable_cf_estimate, stable_quantile_estimate
@@ -32,5 +31,4 @@ __all__ = [
     "strong_edges", "force_chains", "chain_length_distribution", "chain_statistics", "peters_chains",
     "FragilityState", "fragility_state", "frozen_random_rule", "fragility", "fragility_profile",
     "fragility_experiment", "perturbation",
-    "plot_weight_distribution", "plot_layer_profiles", "plot_force_network",
 ]

@@ -180,6 +180,14 @@ def to_numeric(df, col, what, integer=False, source=None, required=True):
     return v
 
 
+def usual_mode(directory=False):
+    """The mode a plain ``open``/``mkdir`` would give under the current umask
+    (mkstemp/mkdtemp make private 0600/0700 entries)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return (0o777 if directory else 0o666) & ~mask
+
+
 @contextlib.contextmanager
 def atomic_path(path):
     """Yield a temporary path in the target's folder; on success it replaces ``path`` atomically.
@@ -194,6 +202,7 @@ def atomic_path(path):
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, usual_mode())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):

@@ -11,6 +11,7 @@ import numpy as np
 
 from .._errors import InputError
 from ..io import write_table
+from ..io._common import usual_mode
 
 __all__ = ["write", "atomic_directory"]
 
@@ -52,12 +53,10 @@ def atomic_directory(out):
 
 def _usual_permissions(folder):
     """mkdtemp/mkstemp create private (0700/0600) entries; give them the umask's modes."""
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(folder, 0o777 & ~mask)
+    os.chmod(folder, usual_mode(directory=True))
     for f in folder.iterdir():
         if f.is_file():
-            os.chmod(f, 0o666 & ~mask)
+            os.chmod(f, usual_mode())
 
 
 def _jsonable(v):
