@@ -14,7 +14,11 @@ summary file is written last. An interrupted run (Ctrl-C, a killed worker,
 a killed client) therefore loses no finished realisation, and re-running
 the same command computes only the missing ones; the dataset is then
 identical to that of an uninterrupted run (apart from the run metadata
-``seconds`` and ``pid`` of the summary).
+``seconds`` and ``pid`` of the summary). The key hashes the seed and the
+sections ``[packing]``, ``[network]``, ``[transmission]``, ``[load]`` and
+``[analysis]`` after the sweep point is applied; ``[statistics]``,
+``[ensemble]`` and ``[params]`` do not change it. It does not hash the
+granet version: start a new DIR after upgrading granet.
 
 SPEC.toml
 ---------
