@@ -15,6 +15,8 @@ both alike):
 - the speed-up 2 workers / 1 worker (target ≥ 1.7 on 2 cores);
 - the overhead per task: (wall × workers − Σ task compute time) / tasks,
   i.e. scheduling, transfer, the summary write and the idle tail;
+- worker utilisation, Σ task compute time / (wall × workers): independent
+  of how fast each task ran, so of outside load;
 - the bare scheduler cost per task: 2000 no-op tasks on the same cluster.
 
 It also checks that both runs wrote identical datasets (run metadata aside).
@@ -120,7 +122,8 @@ def main():
             print(f"  {c.workers} worker(s): cluster start {c.t_start:.1f} s, warm-up "
                   f"{c.t_warm:.1f} s; {n} realisations in {c.wall:.1f} s ({n / c.wall:.2f}/s); "
                   f"mean compute per task {busy / n:.3f} s; overhead per task "
-                  f"{over * 1e3:.0f} ms; no-op task {c.noop() * 1e3:.2f} ms; load average "
+                  f"{over * 1e3:.0f} ms; worker utilisation {busy / (c.wall * c.workers):.1%}; "
+                  f"no-op task {c.noop() * 1e3:.2f} ms; load average "
                   f"before the rounds {', '.join(f'{x:.1f}' for x in c.loads)}", flush=True)
         same = all(
             e1.table(t).drop(columns=["seconds", "pid"], errors="ignore").equals(
