@@ -5,8 +5,11 @@ Force statistics need many realisations and parameter sweeps many more.
 K, Q → weights → layers → tables) as one task on ``dask.distributed``: a
 ``LocalCluster`` of processes by default, or any running scheduler. Each
 realisation writes its tables into the output directory as soon as it
-finishes (see :mod:`granet.ensemble._store` for the layout); aggregated
-statistics are computed from that dataset by :class:`Ensemble`.
+finishes: ``DIR/<table>/<key>.parquet``, so each table directory is a
+Parquet dataset (``pandas.read_parquet(DIR / "layers")``; layout in
+:mod:`granet.ensemble._store`). Aggregated statistics are computed from
+that dataset by :class:`Ensemble`; ``granet ensemble`` also writes them to
+``DIR/statistics/``.
 
 Fault tolerance: a realisation is a pure function of its effective spec and
 seed, its files are named by a hash of both and written atomically, and its
