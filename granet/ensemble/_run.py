@@ -208,9 +208,11 @@ def _distributed(todo, out, bar, failures, scheduler, workers):
         by_key = {f.key: t for f, t in zip(futures, todo)}
         try:
             for f in as_completed(futures):
+                t = by_key[f.key]
                 if f.status == "error":
-                    t = by_key[f.key]
                     failures.append(describe_failure(f.exception(), t["seed"], t["params"]))
+                elif f.status != "finished":  # e.g. cancelled by another client
+                    failures.append(f"seed {t['seed']} params {t['params']}: task {f.status}")
                 f.release()
                 bar.update(1)
         finally:  # interrupted: drop what is queued; finished realisations are on disk

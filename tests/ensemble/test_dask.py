@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from granet.ensemble import Ensemble, ensemble
+from granet.ensemble import Ensemble, EnsembleError, ensemble
 from granet.ensemble._store import done_keys
 
 from ensemble_helpers import frames_equal, small_spec
@@ -65,3 +65,14 @@ def test_killed_worker_loses_and_duplicates_nothing(cluster, tmp_path, reference
     assert summ["key"].is_unique and len(summ) == 12
     assert pids[0] not in set(cluster.run(os.getpid).values())  # it really died
     assert_same(ens, reference)
+
+
+def test_failed_task_is_reported_with_its_seed(cluster, tmp_path):
+    (tmp_path / "bad.py").write_text("def bad(r):\n    if r.seed == 1:\n"
+                                     "        raise RuntimeError('no luck')\n    return {'ok': 1}\n")
+    spec = small_spec(extra=False)
+    spec["analysis"] = {"tables": ["layers"], "extra": [f"{tmp_path / 'bad.py'}:bad"]}
+    with pytest.raises(EnsembleError, match="seed 1 .*no luck") as info:
+        ensemble(spec, seeds=3, scheduler=cluster, out=tmp_path / "o", progress=False)
+    assert [t["seed"] for t in info.value.result.missing] == [1]
+    assert len(info.value.result.keys) == 2
