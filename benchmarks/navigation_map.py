@@ -53,7 +53,7 @@ def child(path, method, resolution):
 
         pairs = Delaunay(pk.centres).simplices.shape[0]
     else:
-        kw = {"resolution": resolution} if method == "set" else {}
+        kw = {"resolution": resolution} if method == "set" and resolution > 0 else {}
         pairs = gn.navigation_map(pk, method=method, **kw).n_pairs
     dt = time.perf_counter() - t
     peak = _mem_kb("VmHWM")
@@ -71,7 +71,8 @@ def main():
     ap.add_argument("--n2", type=int, default=1_000_000, help="grains in 2D (0: skip)")
     ap.add_argument("--n3", type=int, default=100_000, help="grains in 3D (0: skip)")
     ap.add_argument("--methods", default="delaunay,set,radical")
-    ap.add_argument("--resolution", type=float, default=1.0, help='"set" sampling resolution')
+    ap.add_argument("--resolution", type=float, default=0.0,
+                    help='"set" sampling resolution (default: granet\'s, 1.0 in 2D, 1.5 in 3D)')
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     a = ap.parse_args()

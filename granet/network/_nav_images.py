@@ -63,7 +63,7 @@ def floor_height(pk):
     return None
 
 
-def floor_mirror(x, owner, n_grains, base, margin):
+def floor_mirror(x, owner, n_grains, base, margin, shift=0.0):
     """Append the mirror images across the floor plane of rows within ``margin`` of it.
 
     The floor is the plane ``x_D = base``. Above the floor a mirror grain is
@@ -72,16 +72,17 @@ def floor_mirror(x, owner, n_grains, base, margin):
     below the floor is cut by it: faces through the space under the floor
     disappear. Mirror rows get owner ``n_grains + owner`` (virtual grains).
 
-    Exact mirror pairs make every two grains and their images cocircular,
-    which slows qhull down by a third; the images are therefore shifted
-    horizontally by a deterministic ``1e-7 * margin`` at most, which can only
-    matter for faces confined to a slab that thin above the floor.
+    Exact mirror pairs make every two grains and their images cocircular
+    (cospherical), which slows qhull down by a third; the images are
+    therefore shifted horizontally by a deterministic amount up to ``shift``,
+    which can only matter for faces confined to a slab that thin above the
+    floor.
     """
     sel = np.flatnonzero(x[:, -1] - base < margin)
     y = x[sel].copy()
     y[:, -1] = 2.0 * base - y[:, -1]
-    shift = np.random.default_rng(12345).uniform(-1.0, 1.0, (sel.size, x.shape[1] - 1))
-    y[:, :-1] += 1e-7 * margin * shift
+    jitter = np.random.default_rng(12345).uniform(-1.0, 1.0, (sel.size, x.shape[1] - 1))
+    y[:, :-1] += shift * jitter
     return np.vstack([x, y]), np.concatenate([owner, owner[sel] + n_grains])
 
 

@@ -13,7 +13,7 @@ __all__ = ["navigation_map"]
 _METHODS = ("set", "delaunay", "radical", "contacts")
 
 
-def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=1.0,
+def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=None,
                    faces=False):
     r"""The neighbour matrix C (first neighbours of every grain).
 
@@ -25,61 +25,89 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=1.0
         with ``method="contacts"`` C equals K.
     method : {"set", "delaunay", "radical", "contacts"}, default "set"
         ``"set"``: the navigation map of the paper, the set Voronoi
-        (additively weighted Voronoi) tessellation, whose faces are
+        (additively weighted, Apollonius) tessellation, whose faces are
         equidistant to the grain *surfaces*,
-        :math:`|x-c_i|-r_i = |x-c_j|-r_j`; computed from surface samples
-        (see ``resolution``). For equal radii it is exactly ``"delaunay"``.
+        :math:`|x-c_i|-r_i = |x-c_j|-r_j`. Exact (see Notes); for equal
+        radii it is ``"delaunay"``.
         ``"delaunay"``: the Voronoi neighbours of the centres.
         ``"radical"``: the power (radical, Laguerre) tessellation, faces on
         :math:`|x-c_i|^2-r_i^2 = |x-c_j|^2-r_j^2`, as in voro++'s
-        ``container_poly``. ``"contacts"``: C = K.
+        ``container_poly`` (the regular triangulation: lower convex hull of
+        the lifted points :math:`(x_i, |x_i|^2 - r_i^2)`).
+        ``"contacts"``: C = K.
     max_gap : float, optional
         Outer-boundary treatment (see Notes): pairs whose surface gap
-        :math:`|x_i-x_j|-r_i-r_j` exceeds ``max_gap`` are not neighbours.
-        Default: the mean grain diameter. ``np.inf`` keeps every pair of
-        the unbounded tessellation.
-    resolution : float, default 0.25
-        Accuracy of ``"set"``: the spacing of the surface samples, in units of
-        the smallest radius, on the surfaces shrunk by the smallest radius
-        (which leaves the set Voronoi unchanged and turns the smallest grains
-        into exact points). The default is converged on the test packings
-        (polydisperse 2D and 3D depositions: the neighbour set no longer
-        changes when the spacing is halved twice). Cost grows as
-        ``resolution**-(D-1)``.
+        :math:`|x_i-x_j|-r_i-r_j` exceeds ``max_gap`` are not neighbours,
+        and the floor is a wall. Default: the mean grain diameter.
+        ``np.inf`` turns the treatment off: every pair of the unbounded
+        tessellation of the plane (space) is kept.
+    resolution : float, optional
+        Sampling of ``"set"``: the spacing of the surface samples, in units
+        of the smallest radius, on the surfaces shrunk by the smallest radius.
+        The samples only *propose* the vertices, which are then certified
+        exactly; a finer resolution proposes better (fewer repairs) and
+        costs more (the number of samples grows as
+        ``resolution**-(D-1)``). Default 1.0 in 2D, 1.5 in 3D: on every test
+        packing (2D and 3D depositions with radius ratios 2, 5 and 10) these
+        give the same neighbours as 2.0 and as resolutions down to 0.25;
+        3.0 and coarser start to miss rare pairs in 3D.
     faces : bool, default False
         Also store ``attrs["face"]``: the face length (2D) or area (3D) of the
-        pair in the tessellation (``"set"`` and ``"delaunay"``; inf for
-        faces of the unbounded hull, nan for ``"radical"``; contacts added to
-        C from K that are not faces have 0).
+        pair (``"set"``: from the Voronoi of the samples, an approximation
+        with error of order ``resolution**2``; ``"delaunay"``: exact). inf
+        for a face of the unbounded hull, nan for ``"radical"``, 0 for
+        contacts of K that are not faces.
 
     Returns
     -------
     Neighbours
-        ``attrs["gap"]`` holds the surface gap of every pair (minimum image
-        when periodic; negative for overlaps).
+        ``attrs["gap"]``: the surface gap of every pair (minimum image when
+        periodic; negative for overlaps).
 
     Notes
     -----
+    Set Voronoi. The diagram does not change when all radii shrink by the
+    same amount, so the grains are shrunk by the smallest radius (the
+    smallest grains become points) and their surfaces sampled. The
+    Delaunay triangulation of the samples proposes the vertices of the
+    diagram: every simplex whose D+1 samples lie on D+1 different grains.
+    Each proposal is then *certified*: the ball tangent to its D+1 grains is
+    solved in closed form and tested against every grain that can reach it
+    (a cell grid); the Voronoi edges between two certified vertices are
+    tested at three points for a cell that cuts through them. A failed
+    proposal is *repaired*: all (D+1)-subsets of the grains near its ball
+    are solved and tested, and the empty balls replace it. Two grains are
+    neighbours when they share a certified vertex (or, for faces without a
+    vertex, a sampled face). Pairs on the unbounded convex hull come from
+    the sampled hull, and a cell that enters the middle of a 3D face without
+    touching its edges is not detected; both are removed by finer sampling.
+
     Periodic horizontal axes (``pk.box``) are handled with images of the
-    grains within a band of width :math:`2(2 r_{max} + \text{max\_gap})`
-    of the cell, not whole copies: any pair that can be kept lies within
-    :math:`2 r_{max} + \text{max\_gap}` and the doubled band keeps the
-    triangulation around it the same as with the infinite periodic packing.
+    grains within a band of :math:`4 r_{max} + \text{max\_gap}` of the cell,
+    not whole copies: a kept pair lies within
+    :math:`2 r_{max} + \text{max\_gap}`, and the band adds one more layer of
+    grains around it (the result equals that of whole copies on the test
+    packings).
 
     Outer boundary. The tessellation of a finite packing is unbounded: cells
     at the free surface, the floor and open sides extend to infinity, and
-    their faces join grains far apart along the convex hull (across valleys
-    of a rough free surface, along an empty stretch of floor). Such a face
-    lies in the empty space outside the packing, not between the grains.
-    granet drops every pair whose surface gap exceeds ``max_gap``. This is a
-    property of the pair alone (so it is the same for every method and for
-    periodic images), it never removes a contact, and it keeps all
-    neighbours of the bulk, where two grains with a gap wider than a grain
-    diameter have room for a grain between them that separates their cells.
-    A face-based criterion (the face reaching within a distance of both
-    surfaces) was considered; the gap is the closest such distance (any face
-    point is at least half the gap from both surfaces), it is cheaper and
-    needs no bounded faces.
+    faces join grains far apart along the convex hull (across valleys of a
+    rough free surface, along the floor, far below it). Such faces lie in
+    the empty space outside the packing, not between grains. granet treats
+    the two kinds of boundary differently, because they are different:
+
+    - the floor is a wall: grains within the band above it are mirrored
+      below it, so every cell is cut by the floor plane and faces that exist
+      only beneath the floor disappear (a mirror grain is never nearer than
+      its original to a point above the floor, so nothing above changes);
+    - the free surface and open sides are not walls, there is no surface to
+      cut the cells with, so the pair criterion applies: a pair whose surface
+      gap exceeds ``max_gap`` is not a neighbour. Any point of a face is at
+      least half the gap away from both surfaces, and in the bulk two grains
+      farther apart than a grain diameter have room for a grain between
+      them; so the rule removes hull artefacts and keeps the bulk, the same
+      for every method and for periodic images, and never removes a
+      contact.
 
     Examples
     --------
@@ -109,6 +137,8 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=1.0
             raise InputError('method="contacts" needs the contacts K')
         return Neighbours(pk.n, contacts.pairs, attrs={"gap": _gaps(pk, contacts.pairs)},
                           packing=pk)
+    if resolution is None:
+        resolution = 1.0 if pk.dim == 2 else 1.5
     if not resolution > 0:
         raise InputError(f"resolution must be > 0, got {resolution}")
     r = pk.radii
@@ -158,7 +188,7 @@ def _tessellation_pairs(pk, method, limit, resolution, faces):
     x, owner = periodic_images(pk.centres, pk.box, margin)
     base = floor_height(pk) if np.isfinite(limit) else None
     if base is not None:
-        x, owner = floor_mirror(x, owner, n, base, margin)
+        x, owner = floor_mirror(x, owner, n, base, margin, shift=1e-4 * float(r.min()))
     rad = r[owner % n]
     tri = None
     if method == "set":

@@ -27,6 +27,7 @@ from ._nav_tess import delaunay_simplices, minus_keys, simplex_edges, union_keys
 
 __all__ = ["surface_samples", "ridge_measure", "surface_distance", "bisector_crossing"]
 
+_CMAX = 12  # largest repair cluster
 _GOLDEN = math.pi * (3.0 - math.sqrt(5.0))
 
 
@@ -330,7 +331,7 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
     fst = np.concatenate([status[bad], np.zeros(etup.shape[0], dtype=status.dtype)])
     self_ok = np.concatenate([np.zeros(int(bad.sum()), dtype=bool), np.ones(etup.shape[0], dtype=bool)])
     found, source = repair(x, rad, ftup, fv, fR, indptr, indices, tol,
-                           spacing, float(np.abs(fR).max()) + 2.0 * spacing + rmean, 9, grid, self_ok)
+                           spacing, float(np.abs(fR).max()) + 2.0 * spacing + rmean, _CMAX, grid, self_ok)
     stats["repaired"] = int(unique_keys(source).size)
     good = _tuple_pairs(np.vstack([tuples[~bad], found]), mrows)
     # a degenerate proposal left unrepaired (grains with their own mirror images

@@ -314,7 +314,10 @@ def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax, grid, 
     T = tuples.shape[0]
     d = X.shape[1]
     k1 = d + 1
-    cap = T * 220 + 1
+    ncomb = 1
+    for m in range(k1):
+        ncomb = ncomb * (cmax - m) // (m + 1)
+    cap = T * ncomb + 1
     found = np.empty((cap, k1), dtype=np.int64)
     source = np.empty(cap, dtype=np.int64)
     nf = 0

@@ -179,6 +179,29 @@ def test_set_and_radical_differ_and_each_is_right():
     assert low == hull | {(1, 2)}
 
 
+def test_certify_and_repair_flip_wrong_proposals():
+    """The exact kernels reject the radical triangles of four_grains(1.6) and find the set ones."""
+    from granet.network._setvoronoi_exact import cell_grid, certify, repair
+
+    pk = four_grains(1.6)
+    x, r = np.ascontiguousarray(pk.centres), np.ascontiguousarray(pk.radii)
+    full = np.array([[j for j in range(4) if j != i] for i in range(4)]).ravel()
+    indptr, indices = np.arange(0, 13, 3), full  # everybody adjacent to everybody
+    grid = cell_grid(x, r)
+    wrong = np.array([[0, 1, 2], [1, 2, 3]])
+    status, v, R = certify(x, r, wrong, x[wrong].mean(axis=1), indptr, indices, 1e-12, grid)
+    assert status.tolist() == [1, 1]  # the tangent circles exist, each holds a grain
+    found, _ = repair(x, r, wrong, v, R, indptr, indices, 1e-12, 0.5, 10.0, 9, grid,
+                      np.zeros(2, dtype=bool))
+    assert set(map(tuple, np.sort(found, axis=1).tolist())) == {(0, 1, 3), (0, 2, 3)}
+    right = np.array([[0, 1, 3], [0, 2, 3]])
+    status, v, R = certify(x, r, right, x[right].mean(axis=1), indptr, indices, 1e-12, grid)
+    assert status.tolist() == [0, 0]
+    # the certified circle is tangent to its three grains (closed form, to rounding)
+    d = np.linalg.norm(x[right[0]] - v[0], axis=1) - r[right[0]]
+    np.testing.assert_allclose(d, R[0], rtol=1e-12)
+
+
 @pytest.mark.parametrize("dim, n, h", [(2, 80, 0.02), (3, 125, 0.09)])
 def test_set_voronoi_matches_brute_force_grid(dim, n, h):
     """Interior grains: granet's set Voronoi == nearest-surface grid labelling.
@@ -191,13 +214,16 @@ def test_set_voronoi_matches_brute_force_grid(dim, n, h):
     x = (base * 1.9 + g.uniform(-0.35, 0.35, base.shape))[:n]
     r = g.uniform(0.3, 0.85, len(x))
     pk = gn.Packing(x, r, floor=None)
-    C = gn.navigation_map(pk, method="set", max_gap=np.inf, faces=True)
+    C = gn.navigation_map(pk, method="set", max_gap=np.inf)
+    # face measures come from the samples: take them from a fine sampling
+    fine = gn.navigation_map(pk, method="set", max_gap=np.inf, faces=True, resolution=0.25)
     lo, hi = x.min(0) - 1.0, x.max(0) + 1.0
     ref, border = grid_pairs(x, r, h, lo, hi)
     inner = set(range(len(x))) - border
     sel = lambda s: {p for p in s if p[0] in inner and p[1] in inner}  # noqa: E731
     mine = sel(pair_set(C.pairs))
-    face = dict(zip(map(tuple, C.pairs.tolist()), C.attrs["face"]))
+    assert sel(pair_set(fine.pairs)) == sel(pair_set(C.pairs))
+    face = dict(zip(map(tuple, fine.pairs.tolist()), fine.attrs["face"]))
     small = (3 * h) ** (dim - 1)
     assert all(face[p] < small for p in mine - sel(ref)), sorted(mine - sel(ref))
     missing = sel(ref) - mine
@@ -225,7 +251,7 @@ def test_radical_matches_brute_force_grid():
 def test_converged_in_resolution(dim, n, resolutions):
     pk = polydisperse(n, dim, seed=4)
     sets = [pair_set(gn.navigation_map(pk, resolution=h).pairs) for h in resolutions]
-    assert 1.0 in resolutions  # the documented default
+    assert (1.0 if dim == 2 else 1.5) in resolutions  # the documented default
     for s in sets[1:]:
         assert s == sets[0]
     # the set Voronoi really differs from the centres' Voronoi here
