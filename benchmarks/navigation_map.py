@@ -62,7 +62,9 @@ def child(path, method, resolution):
 
 def run_child(path, method, resolution):
     out = subprocess.run([sys.executable, __file__, "--child", path, method, str(resolution)],
-                         capture_output=True, text=True, check=True)
+                         capture_output=True, text=True)
+    if out.returncode:
+        sys.exit(f"{method} failed:\n{out.stderr}")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

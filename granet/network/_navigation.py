@@ -81,6 +81,9 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     vertex, a sampled face). Pairs on the unbounded convex hull come from
     the sampled hull, and a cell that enters the middle of a 3D face without
     touching its edges is not detected; both are removed by finer sampling.
+    A grain lying entirely inside another (overlap beyond containment) has
+    an empty set-Voronoi cell; its pairs are then those of the samples, and
+    its contacts are added from K.
 
     Periodic horizontal axes (``pk.box``) are handled with images of the
     grains within a band of :math:`4 r_{max} + \text{max\_gap}` of the cell,
@@ -207,15 +210,15 @@ def _tessellation_pairs(pk, method, limit, resolution, faces):
             simplices = delaunay_simplices(x)
         ra, rb = cross_edges(simplices, point_row, owner, n)
         del simplices
-    d = x[rb] - x[ra]
-    gap = np.sqrt((d * d).sum(axis=1)) - rad[ra] - rad[rb]
     ga, gb = owner[ra], owner[rb]
-    keep = (gap <= limit) & (ga < n) & (gb < n)  # owners >= n are mirror images
-    ga, gb = ga[keep], gb[keep]
-    del ra, rb, d, gap, keep
-    key = unique_keys(np.minimum(ga, gb).astype(np.int64) * n + np.maximum(ga, gb))
+    real = (ga < n) & (gb < n) & (ga != gb)  # owners >= n are mirror images
+    key = unique_keys(np.minimum(ga[real], gb[real]).astype(np.int64) * n
+                      + np.maximum(ga[real], gb[real]))
+    del ra, rb, ga, gb, real
     pairs = np.column_stack([key // n, key % n])
     gap = _gaps(pk, pairs)  # minimum image: the smallest gap over the images
+    near = gap <= limit
+    key, pairs, gap = key[near], pairs[near], gap[near]
     face = None
     if faces:
         face = np.zeros(key.size)

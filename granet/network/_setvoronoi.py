@@ -14,9 +14,13 @@ the sampled construction cheap and accurate:
    length in 2D, the square root of the area per sample in 3D, in units of
    the smallest radius); a grain with :math:`2\pi\rho_i` (2D) or
    :math:`4\pi\rho_i^2` (3D) below one spacing (squared) is its centre alone,
-   an error of at most :math:`\rho_i` in distance. Two grains are neighbours
-   when an edge of the Delaunay triangulation of all samples joins samples
-   of the two grains (a Voronoi face of the samples separates them).
+   an error of at most :math:`\rho_i` in distance. An edge of the Delaunay
+   triangulation of all samples that joins samples of two grains (a Voronoi
+   face of the samples separates them) makes them *sampled* neighbours.
+3. The sampled diagram is only a proposal: its vertices are certified and
+   repaired exactly by :mod:`._setvoronoi_exact`, so the neighbour set does
+   not depend on the sampling beyond the limits listed in
+   :func:`granet.navigation_map` (Notes).
 """
 
 import math
@@ -24,10 +28,12 @@ import math
 import numpy as np
 
 from ._nav_tess import delaunay_simplices, minus_keys, simplex_edges, union_keys, unique_keys
+from ._setvoronoi_exact import cell_grid, certify, check_edges, repair
 
 __all__ = ["surface_samples", "ridge_measure", "surface_distance", "bisector_crossing"]
 
-_CMAX = 12  # largest repair cluster
+_CMAX = 9  # largest repair cluster
+_SLACK = 0.1  # grains this close (in sample spacings) to a failed ball join its cluster
 _GOLDEN = math.pi * (3.0 - math.sqrt(5.0))
 
 
@@ -263,7 +269,8 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     ra, rb : ndarray
         Row pairs with at least one original row and different owners.
     stats : dict
-        ``"samples"``, ``"vertices"``, ``"failed"``, ``"repaired"`` counts.
+        Counts: ``"samples"``, proposed ``"vertices"``, ``"failed"`` ones,
+        ``"edge_conflicts"`` found and proposals ``"repaired"``.
     """
     rmin = float(rad.min())
     spacing = resolution * rmin
@@ -292,8 +299,6 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
 
 
 def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats):
-    from ._setvoronoi_exact import cell_grid, certify, repair
-
     s = prow.shape[0]
     # CSR adjacency of the rows in the sampled triangulation
     a, b = samp // mrows, samp % mrows
@@ -330,8 +335,8 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
     fR = np.concatenate([R[bad], eR])
     fst = np.concatenate([status[bad], np.zeros(etup.shape[0], dtype=status.dtype)])
     self_ok = np.concatenate([np.zeros(int(bad.sum()), dtype=bool), np.ones(etup.shape[0], dtype=bool)])
-    found, source = repair(x, rad, ftup, fv, fR, indptr, indices, tol,
-                           spacing, float(np.abs(fR).max()) + 2.0 * spacing + rmean, _CMAX, grid, self_ok)
+    found, source = repair(x, rad, ftup, fv, fR, indptr, indices, tol, _SLACK * spacing,
+                           float(np.abs(fR).max()) + 2.0 * spacing + rmean, _CMAX, grid, self_ok)
     stats["repaired"] = int(unique_keys(source).size)
     good = _tuple_pairs(np.vstack([tuples[~bad], found]), mrows)
     # a degenerate proposal left unrepaired (grains with their own mirror images
@@ -346,8 +351,6 @@ def _edge_conflicts(x, rad, tuples, v, grid, indptr, indices, tol):
 
     Returns the proposals (edge grains + intruder), points and radii for repair.
     """
-    from ._setvoronoi_exact import check_edges
-
     k1 = tuples.shape[1]
     d = k1 - 1
     if tuples.shape[0] < 2:

@@ -7,7 +7,7 @@ of a fine grid to the nearest grain surface (or power distance).
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull, Voronoi, cKDTree
 
@@ -431,6 +431,9 @@ def test_set_invariant_under_relabelling(seed, n, spread):
     ring = side / 2 + 1.5 * side * np.column_stack([np.cos(t), np.sin(t)])
     x, r = np.vstack([x, ring]), np.concatenate([r, np.full(24, 0.5)])
     m = len(x)
+    # a grain inside another has an empty cell: the relation is not defined there
+    dist = np.linalg.norm(x[:, None] - x[None], axis=-1) + np.eye(m) * 1e9
+    assume(not (dist + r[:, None] <= r[None, :] + 1e-9).any())
 
     def inner(C, perm=None):
         p = C.pairs if perm is None else perm[C.pairs]
