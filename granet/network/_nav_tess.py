@@ -122,8 +122,11 @@ def cross_edges(simplices, point_row, owner, n_grains):
         end an original (so an image-image edge, seen elsewhere from the
         original side, is not repeated).
     """
+    m = point_row.shape[0]
+    if m == point_row[-1] + 1:  # points are the rows themselves (no samples)
+        simplices = simplices[(simplices < n_grains).any(axis=1)]  # touching an original
     e = simplex_edges(simplices)
-    e = e[(e < point_row.shape[0]).all(axis=1)]
+    e = e[(e < m).all(axis=1)]
     ra, rb = point_row[e[:, 0]], point_row[e[:, 1]]
     keep = (owner[ra] != owner[rb]) & ((ra < n_grains) | (rb < n_grains))
     return ra[keep], rb[keep]

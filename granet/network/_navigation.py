@@ -185,7 +185,7 @@ def _missing(pairs, extra, n):
 def _tessellation_pairs(pk, method, limit, resolution, faces):
     """Sorted unique pairs, their gaps and (optionally) face measures."""
     n, r = pk.n, pk.radii
-    margin = 4.0 * float(r.max()) + limit
+    margin = 3.0 * float(r.max()) + limit
     if pk.box is not None and not np.isfinite(margin):
         margin = float(np.max(pk.box[np.isfinite(pk.box)]))  # one whole copy per side
     x, owner = periodic_images(pk.centres, pk.box, margin)
@@ -206,8 +206,8 @@ def _tessellation_pairs(pk, method, limit, resolution, faces):
         elif faces:
             tri, scale = delaunay_simplices(x, full=True)
             simplices = tri.simplices
-        else:
-            simplices = delaunay_simplices(x)
+        else:  # the lower hull of the lifted centres: qhull's hull is faster than its Delaunay
+            simplices = regular_simplices(x, np.zeros(x.shape[0]))
         ra, rb = cross_edges(simplices, point_row, owner, n)
         del simplices
     ga, gb = owner[ra], owner[rb]
