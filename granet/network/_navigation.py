@@ -86,11 +86,11 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     its contacts are added from K.
 
     Periodic horizontal axes (``pk.box``) are handled with images of the
-    grains within a band of :math:`4 r_{max} + \text{max\_gap}` of the cell,
+    grains within a band of :math:`3 r_{max} + \text{max\_gap}` of the cell,
     not whole copies: a kept pair lies within
-    :math:`2 r_{max} + \text{max\_gap}`, and the band adds one more layer of
+    :math:`2 r_{max} + \text{max\_gap}`, and the band adds a layer of
     grains around it (the result equals that of whole copies on the test
-    packings).
+    packings, for every method).
 
     Outer boundary. The tessellation of a finite packing is unbounded: cells
     at the free surface, the floor and open sides extend to infinity, and

@@ -27,7 +27,8 @@ import math
 
 import numpy as np
 
-from ._nav_tess import delaunay_simplices, minus_keys, simplex_edges, union_keys, unique_keys
+from ._nav_tess import (delaunay_simplices, minus_keys, regular_simplices, simplex_edges,
+                        union_keys, unique_keys)
 from ._setvoronoi_exact import cell_grid, certify, check_edges, repair
 
 __all__ = ["surface_samples", "ridge_measure", "surface_distance", "bisector_crossing"]
@@ -278,6 +279,8 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     if full:
         tri, scale = delaunay_simplices(pts, full=True)
         simp = tri.simplices
+    elif pts.shape[0] == x.shape[0]:  # every grain is a point: exactly method="delaunay"
+        simp = regular_simplices(pts, np.zeros(pts.shape[0]))
     else:
         simp = delaunay_simplices(pts)
     s = prow.shape[0]

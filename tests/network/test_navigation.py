@@ -109,6 +109,16 @@ def test_equal_radii_set_equals_delaunay_equals_voronoi(dim):
     assert sel(pair_set(gn.navigation_map(pk).pairs)) == sel(ridges & near)
 
 
+def test_equal_radii_square_lattice_set_is_delaunay():
+    # exactly cocircular centres: the diagonal is arbitrary, but "set" makes the same choice
+    x = np.stack(np.meshgrid(np.arange(8.0), np.arange(8.0), indexing="ij"), -1).reshape(-1, 2) * 2
+    pk = gn.Packing(x, 1.0)
+    a = gn.navigation_map(pk, method="set")
+    b = gn.navigation_map(pk, method="delaunay")
+    np.testing.assert_array_equal(a.pairs, b.pairs)
+    assert a.contains(gn.contacts(pk))  # the 112 lattice contacts
+
+
 def test_radical_equals_delaunay_for_equal_radii():
     x = jittered_triangular(12, 10, seed=3)
     pk = gn.Packing(x, 1.0)
