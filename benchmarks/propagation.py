@@ -65,8 +65,11 @@ def neighbours_of(n, src, dst):
 
 def run(n, n_nx, label):
     n, src, dst, q, floor = deposition_like(n)
-    w = np.ones(n)
-    t_floor = best(lambda: np.bincount(dst, q * w[src], minlength=n))
+    g = np.random.default_rng(1)
+    w0s = [g.exponential(1.0, n) for _ in range(5)]
+    # both the floor and granet get a fresh input array on every call
+    it_floor = iter(w0s * 2)
+    t_floor = best(lambda: np.bincount(dst, q * next(it_floor)[src], minlength=n))
     print(f"\n== {label}: N = {n:,} grains, E = {src.size:,} edges")
     print(f"floor (bincount scatter-add)          {t_floor * 1e3:9.2f} ms")
 
@@ -77,8 +80,6 @@ def run(n, n_nx, label):
     t_build = best(build_and_first, repeat=3)
     T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
     gn.propagate(T)
-    g = np.random.default_rng(1)
-    w0s = [g.exponential(1.0, n) for _ in range(5)]
     it = iter(w0s * 2)
     t_rep = best(lambda: gn.propagate(T, w0=next(it)))
     print(f"repeated propagation                  {t_rep * 1e3:9.2f} ms   ratio {t_rep / t_floor:6.2f}  (target <= 1.5)")

@@ -38,6 +38,23 @@ def _sort_edges(n, src, dst):
     return perm, ptr, dup
 
 
+@nb.njit(cache=True)
+def _rows_off_one(indptr, q, tol):
+    """Supported grains whose row sum differs from 1 by more than ``tol``, and the sums."""
+    bad = []
+    sums = []
+    for j in range(indptr.size - 1):
+        a, b = indptr[j], indptr[j + 1]
+        if b > a:
+            t = 0.0
+            for e in range(a, b):
+                t += q[e]
+            if abs(t - 1.0) > tol:
+                bad.append(j)
+                sums.append(t)
+    return np.array(bad, dtype=np.int64), np.array(sums, dtype=np.float64)
+
+
 def _canonical_order(n, src, dst):
     """Permutation sorting edges by (sender, supporter) and the CSR row pointer.
 
@@ -388,17 +405,15 @@ class Transmission:
         s = self.supports
         need = dim if dim is not None else 1
         g = np.flatnonzero(~np.asarray(self._floor) & (s < need))
-        h = self.packing.height[g] if self.packing is not None else np.full(g.size, np.nan)
+        if self.packing is not None:
+            h = -(np.asarray(self.packing.centres)[g] @ np.asarray(self.packing.down))
+        else:
+            h = np.full(g.size, np.nan)
         return pd.DataFrame({"grain": g, "id": self._ids(g), "supports": s[g], "height": h})
 
     def _bad_rows(self):
-        s = self.supports
-        rs = np.zeros(self._n)
-        has = s > 0
-        if self._q.size:
-            rs[has] = np.add.reduceat(np.asarray(self._q), np.asarray(self._indptr[:-1])[has])
-        g = np.flatnonzero((s > 0) & (np.abs(rs - 1.0) > ROW_TOL))
-        return pd.DataFrame({"grain": g, "id": self._ids(g), "row_sum": rs[g]})
+        g, rs = _rows_off_one(np.asarray(self._indptr), np.asarray(self._q), ROW_TOL)
+        return pd.DataFrame({"grain": g, "id": self._ids(g), "row_sum": rs})
 
     def check_strict(self):
         """Raise :class:`SupportError` if the report lists under-supported grains or bad rows."""

@@ -26,6 +26,16 @@ def _gather(a, idx):
 
 
 @nb.njit(cache=True)
+def _gather2(a, b, idx):
+    out_a = np.empty(idx.size, a.dtype)
+    out_b = np.empty(idx.size, b.dtype)
+    for k in range(idx.size):
+        out_a[k] = a[idx[k]]
+        out_b[k] = b[idx[k]]
+    return out_a, out_b
+
+
+@nb.njit(cache=True)
 def sweep(order, in_ptr, in_src, q_in, b):
     """w = b + Qᵀ w by one pass in topological order (pull formulation)."""
     w = np.empty(b.size)
@@ -45,8 +55,11 @@ class Plan:
         dst = np.asarray(T.supporters, np.int64)
         self.order = np.asarray(T.topological_order, np.int64)
         self.in_perm, self.in_ptr = _group(n, dst)
-        self.in_src = _gather(np.asarray(T.senders, np.int64), self.in_perm)
-        self.q_in = None if T.fractions is None else _gather(np.asarray(T.fractions), self.in_perm)
+        if T.fractions is None:
+            self.in_src, self.q_in = _gather(np.asarray(T.senders, np.int64), self.in_perm), None
+        else:
+            self.in_src, self.q_in = _gather2(np.asarray(T.senders, np.int64),
+                                              np.asarray(T.fractions, np.float64), self.in_perm)
         s = np.asarray(T.supports)
         fl = np.asarray(T.on_floor)
         self.floor_idx = np.flatnonzero(fl)
