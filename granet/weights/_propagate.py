@@ -77,17 +77,13 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     else:
         raise InputError(f"unknown propagation method {method!r}")
     p = plan_for(T)
-    floor = np.zeros(n)
-    floor[p.floor_idx] = w[p.floor_idx]
-    unsupported = np.zeros(n)
     if stuck is None:
         sinks = p.sink_idx
     else:
         stuck[p.sink_idx] = True
         sinks = np.flatnonzero(stuck)
-    unsupported[sinks] = w[sinks]
-    res = Propagation(weights=w, w0=np.asarray(base, float), load=load,
-                      floor=floor, unsupported=unsupported, transmission=realised, method=method)
+    res = Propagation(weights=w, w0=np.asarray(base, float), load=load, floor_grains=p.floor_idx,
+                      sink_grains=sinks, transmission=realised, method=method)
     if check:
         _check_conservation(res)
     return res
@@ -180,13 +176,13 @@ def _by_layers(T, b, layering):
 
 def _check_conservation(res):
     total = float(res.total)
-    out = float(res.floor.sum() + res.unsupported.sum())
+    out = res.floor_total + res.unsupported_total
     err = abs(out - total) / max(abs(total), np.finfo(float).tiny)
     res.conservation_error = err
     if err > CONSERVATION_RTOL and total != 0:
         bad = res.transmission.report.bad_rows
-        msg = (f"weight is not conserved: floor {res.floor.sum():.12g} + unsupported "
-               f"{res.unsupported.sum():.12g} != applied {total:.12g} (relative error {err:.2e})")
+        msg = (f"weight is not conserved: floor {res.floor_total:.12g} + unsupported "
+               f"{res.unsupported_total:.12g} != applied {total:.12g} (relative error {err:.2e})")
         if len(bad):
             warnings.warn(msg + f"; {len(bad)} rows of Q do not sum to 1 (report.bad_rows)",
                           GranetWarning, stacklevel=3)

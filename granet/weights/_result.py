@@ -32,16 +32,47 @@ class Propagation:
         Relative difference between applied and collected weight.
     """
 
-    def __init__(self, weights, w0, load, floor, unsupported, transmission, method):
+    def __init__(self, weights, w0, load, floor_grains, sink_grains, transmission, method):
         self.weights = readonly(weights)
         self.w0 = readonly(w0)
         self._load = None if load is None else readonly(np.asarray(load, float))
-        self.floor = readonly(floor)
-        self.unsupported = readonly(unsupported)
+        self._floor_idx = floor_grains
+        self._sink_idx = sink_grains
+        self._floor = None
+        self._unsupported = None
         self.transmission = transmission
         self.method = method
         self.conservation_error = float("nan")
         self._forces = None
+
+    def _per_grain(self, idx):
+        a = np.zeros(self.weights.size)
+        a[idx] = self.weights[idx]
+        return readonly(a)
+
+    @property
+    def floor(self):
+        """(N,) weight each grain passes to the floor (zero for grains not on it)."""
+        if self._floor is None:
+            self._floor = self._per_grain(self._floor_idx)
+        return self._floor
+
+    @property
+    def unsupported(self):
+        """(N,) weight stuck at grains with no support that are not on the floor."""
+        if self._unsupported is None:
+            self._unsupported = self._per_grain(self._sink_idx)
+        return self._unsupported
+
+    @property
+    def floor_total(self):
+        """Total weight reaching the floor, Σ floor."""
+        return float(self.weights[self._floor_idx].sum())
+
+    @property
+    def unsupported_total(self):
+        """Total weight stuck at unsupported grains, Σ unsupported."""
+        return float(self.weights[self._sink_idx].sum())
 
     @property
     def load(self):
@@ -82,5 +113,5 @@ class Propagation:
 
     def __repr__(self):
         return (f"<Propagation N={self.weights.size} total={self.total:.6g} "
-                f"floor={self.floor.sum():.6g} unsupported={self.unsupported.sum():.6g} "
+                f"floor={self.floor_total:.6g} unsupported={self.unsupported_total:.6g} "
                 f"method={self.method}>")
