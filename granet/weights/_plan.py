@@ -26,6 +26,21 @@ def _gather(a, idx):
 
 
 @nb.njit(cache=True)
+def sweep_push(order, indptr, dst, q, b):
+    """w = b + Qᵀ w by one pass in topological order (push formulation, CSR by sender).
+
+    When grain j is reached, every grain that passes weight to it has already
+    pushed, so w_j is final and is pushed on to j's supporters.
+    """
+    w = b.copy()
+    for j in order:
+        wj = w[j]
+        for e in range(indptr[j], indptr[j + 1]):
+            w[dst[e]] += q[e] * wj
+    return w
+
+
+@nb.njit(cache=True)
 def _gather2(a, b, idx):
     out_a = np.empty(idx.size, a.dtype)
     out_b = np.empty(idx.size, b.dtype)
@@ -48,25 +63,39 @@ def sweep(order, in_ptr, in_src, q_in, b):
 
 
 class Plan:
-    """In-edge CSR of Q (by supporter) and the topological order, for linear sweeps."""
+    """The topological order, the transmission's own CSR (by sender) and the floor
+    and sink grains, for linear sweeps; the in-edge CSR (by supporter) on demand."""
 
     def __init__(self, T):
-        n = T.n_grains
-        dst = np.asarray(T.supporters, np.int64)
         self.order = np.asarray(T.topological_order, np.int64)
-        self.in_perm, self.in_ptr = _group(n, dst)
-        if T.fractions is None:
-            self.in_src, self.q_in = _gather(np.asarray(T.senders, np.int64), self.in_perm), None
-        else:
-            self.in_src, self.q_in = _gather2(np.asarray(T.senders, np.int64),
-                                              np.asarray(T.fractions, np.float64), self.in_perm)
+        self.indptr = np.asarray(T.indptr, np.int64)
+        self.dst = np.asarray(T.supporters, np.int64)
+        self.q = None if T.fractions is None else np.asarray(T.fractions, np.float64)
         s = np.asarray(T.supports)
         fl = np.asarray(T.on_floor)
         self.floor_idx = np.flatnonzero(fl)
         self.sink_idx = np.flatnonzero(~fl & (s == 0))
+        self._receive = None
+        self._T = T
 
     def sweep(self, b):
-        return sweep(self.order, self.in_ptr, self.in_src, self.q_in, np.ascontiguousarray(b, np.float64))
+        return sweep_push(self.order, self.indptr, self.dst, self.q,
+                          np.ascontiguousarray(b, np.float64))
+
+    @property
+    def in_ptr(self):
+        return self._receive_csr()[0]
+
+    @property
+    def in_src(self):
+        return self._receive_csr()[1]
+
+    def _receive_csr(self):
+        if self._receive is None:
+            perm, ptr = _group(self._T.n_grains, self.dst)
+            self._receive = (ptr, _gather(np.asarray(self._T.senders, np.int64), perm))
+            self._T = None
+        return self._receive
 
 
 class LevelPlan:
