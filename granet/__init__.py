@@ -18,7 +18,7 @@ from .transmission import Transmission, TransmissionReport, transmission
 from .weights import Propagation, propagate
 from .layers import Layering, layers, shells
 from . import packing, network, weights, generate, io, analysis, datasets, plot, report
-from .ensemble import ensemble  # the function; the subpackage stays importable as granet.ensemble
+from .ensemble import Ensemble, ensemble  # the function; the subpackage stays importable as granet.ensemble
 
 __version__ = "0.1.0"
 
@@ -27,7 +27,7 @@ __all__ = [
     "Contacts", "Neighbours", "GrainGraph", "contacts", "navigation_map",
     "Transmission", "TransmissionReport", "transmission",
     "Propagation", "propagate", "Layering", "layers", "shells",
-    "generate", "io", "analysis", "datasets", "weights", "plot", "report", "ensemble",
+    "generate", "io", "analysis", "datasets", "weights", "plot", "report", "ensemble", "Ensemble",
     "GranetError", "InputError", "CycleError", "SupportError", "ConservationError",
     "LayeringError", "FormatError", "GranetWarning",
 ]

@@ -24,7 +24,10 @@ def _canonical_pairs(pairs, n, name):
     lo = np.minimum(p[:, 0], p[:, 1])
     hi = np.maximum(p[:, 0], p[:, 1])
     key = lo * np.int64(n) + hi
-    _, first = unique_first(key)
+    if key.size == 0 or (np.all(p[:, 0] < p[:, 1]) and np.all(key[1:] > key[:-1])):
+        first = np.arange(key.size)  # already canonical: no sort needed
+    else:
+        _, first = unique_first(key)
     return np.column_stack([lo[first], hi[first]]), first, p[first, 0] != lo[first]
 
 
@@ -211,9 +214,12 @@ class Neighbours(GrainGraph):
 def missing_pairs(big, small):
     """Pairs of ``small`` that are not pairs of ``big`` (as an (k, 2) array)."""
     n = max(big.n_grains, small.n_grains, 1)
-    kb = big.pairs[:, 0] * np.int64(n) + big.pairs[:, 1]
+    kb = big.pairs[:, 0] * np.int64(n) + big.pairs[:, 1]  # canonical pairs: sorted keys
     ks = small.pairs[:, 0] * np.int64(n) + small.pairs[:, 1]
-    return small.pairs[~np.isin(ks, kb)]
+    if kb.size == 0:
+        return small.pairs
+    pos = np.minimum(np.searchsorted(kb, ks), kb.size - 1)
+    return small.pairs[kb[pos] != ks]
 
 
 def _py(a):
