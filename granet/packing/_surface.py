@@ -1,5 +1,8 @@
 """The grains exposed at the top surface of a packing (default load set)."""
 
+import math
+
+import numba as nb
 import numpy as np
 
 from .._errors import InputError
@@ -86,37 +89,57 @@ def surface_hits(pk, resolution=0.5):
             a0 = float((u[:, a] - reach).min()) + 0.5 * step
             m = int(np.ceil((float((u[:, a] + reach).max()) - a0) / step)) + 1
             lo.append(a0), sp.append(step), cnt.append(m)
-    first = [np.ceil((u[:, a] - reach - lo[a]) / sp[a]).astype(np.int64) for a in range(d - 1)]
-    last = [np.floor((u[:, a] + reach - lo[a]) / sp[a]).astype(np.int64) for a in range(d - 1)]
-    span = [np.maximum(last[a] - first[a] + 1, 0) for a in range(d - 1)]
-    total = np.prod(span, axis=0)
-    gi = np.repeat(np.arange(pk.n), total)
-    rem = np.arange(gi.size) - np.repeat(np.cumsum(total) - total, total)
-    ray = np.zeros(gi.size, dtype=np.int64)
-    dh = np.empty((gi.size, d - 1))
-    for a in range(d - 1):
-        s = span[a][gi]
-        k = first[a][gi] + rem % s
-        rem = rem // s
-        du = lo[a] + k * sp[a] - u[gi, a]  # ray position relative to the shadow centre
-        if np.isfinite(periods[a]):
-            du -= periods[a] * np.round(du / periods[a])
-            k = np.mod(k, cnt[a])
-        dh[:, a] = (cz[gi] * gh[a] / gz) - du  # horizontal part of centre - ray point
-        ray = ray * cnt[a] + k
-    along = dh @ gh + cz[gi] * gz             # (centre - p) . g
-    dist2 = (dh * dh).sum(axis=1) + cz[gi] ** 2 - along**2
-    inside = dist2 <= r[gi] ** 2
-    gi, ray = gi[inside], ray[inside]
-    top = -along[inside] + np.sqrt(np.maximum(r[gi] ** 2 - dist2[inside], 0.0))
-    order = np.lexsort((-top, ray))
-    ray_sorted = ray[order]
-    head = np.ones(order.size, dtype=bool)
-    head[1:] = ray_sorted[1:] != ray_sorted[:-1]
-    hit_ray = ray_sorted[head]
+    per = np.isfinite(periods)
+    best, who = _cast(np.ascontiguousarray(u), cz, r, np.ascontiguousarray(gh, np.float64), gz,
+                      np.array(lo), np.array(sp), np.array(cnt, np.int64), per,
+                      np.where(per, periods, 1.0))
+    hit_ray = np.flatnonzero(who >= 0)
     coords = np.empty((hit_ray.size, d - 1))
     rem = hit_ray
     for a in reversed(range(d - 1)):
         coords[:, a] = lo[a] + (rem % cnt[a]) * sp[a]
         rem = rem // cnt[a]
-    return gi[order[head]], coords, float(np.prod(sp))
+    return who[hit_ray], coords, float(np.prod(sp))
+
+
+@nb.njit(cache=True)
+def _cast(u, cz, r, gh, gz, lo, sp, cnt, per, periods):
+    """For every ray of the grid: the highest far intersection and its grain (-1: none)."""
+    n, d1 = u.shape
+    total = 1
+    for a in range(d1):
+        total *= cnt[a]
+    best = np.full(total, -np.inf)
+    who = np.full(total, -1, np.int64)
+    dh = np.empty(d1)
+    for i in range(n):
+        reach = r[i] / abs(gz)
+        k0 = np.empty(d1, np.int64)
+        k1 = np.empty(d1, np.int64)
+        for a in range(d1):
+            k0[a] = math.ceil((u[i, a] - reach - lo[a]) / sp[a])
+            k1[a] = math.floor((u[i, a] + reach - lo[a]) / sp[a])
+        span1 = k1[d1 - 1] - k0[d1 - 1] + 1 if d1 == 2 else 1
+        span0 = k1[0] - k0[0] + 1
+        for t in range(max(span0, 0) * max(span1, 0)):
+            flat = 0
+            for a in range(d1):
+                k = k0[a] + (t % span0 if a == 0 else t // span0)
+                du = lo[a] + k * sp[a] - u[i, a]
+                if per[a]:
+                    du -= periods[a] * np.rint(du / periods[a])
+                    k = k % cnt[a]
+                dh[a] = cz[i] * gh[a] / gz - du
+                flat = flat * cnt[a] + k
+            along = cz[i] * gz
+            d2 = cz[i] * cz[i]
+            for a in range(d1):
+                along += dh[a] * gh[a]
+                d2 += dh[a] * dh[a]
+            dist2 = d2 - along * along
+            if dist2 <= r[i] * r[i]:
+                top = -along + math.sqrt(max(r[i] * r[i] - dist2, 0.0))
+                if top > best[flat]:
+                    best[flat] = top
+                    who[flat] = i
+    return best, who
