@@ -73,6 +73,9 @@ def build_parser():
     p.add_argument("--rule", default="auto",
                    help="transmission rule: uniform, random, balance, measured, dirichlet:A; "
                         "auto (default): measured when the contacts carry forces, else uniform")
+    p.add_argument("--orientation", default="down", choices=["down", "supports"],
+                   help="orient contacts by height along gravity (default), or by the supports "
+                        "recorded with generated packings (exact; see granet.transmission)")
     p.add_argument("--load", default="none",
                    help="external load: none (default), pressure[:TOTAL], point:X[,Y][:TOTAL], "
                         "strip:LO,HI[:TOTAL]")

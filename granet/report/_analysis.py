@@ -152,7 +152,8 @@ class Analysis:
 
 
 def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=0,
-            neighbours="set", n_boot=100, fragility=True, progress=False, source=None):
+            neighbours="set", n_boot=100, fragility=True, progress=False, source=None,
+            orientation="down"):
     """Run the whole pipeline on one packing and collect its tables.
 
     Parameters
@@ -176,6 +177,9 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         Seed of the random rules and the bootstrap.
     neighbours : {"set", "delaunay", "radical", "contacts"}
         Method of the navigation map.
+    orientation : {"down", "supports"}
+        How contacts are oriented (see :func:`granet.transmission`): by height
+        along gravity, or by the supports recorded with K (generated packings).
     n_boot : int
         Bootstrap replicates of the per-layer stable fits.
     fragility : bool
@@ -223,7 +227,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
             C = navigation_map(pk, contacts=K, method=neighbours)
         bar.update()
         bar.set_postfix_str(steps[2])
-        T = transmission(pk, K, rule=rule, seed=seed, forces=forces)
+        T = transmission(pk, K, rule=rule, seed=seed, forces=forces, orientation=orientation)
         bar.update()
         bar.set_postfix_str(steps[3])
         lv = _load_vector(pk, spec)
@@ -247,6 +251,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
     parameters = {
         "granet_version": __version__, "source": source or "in-memory packing",
         "dimension": pk.dim, "rule": rule if isinstance(rule, str) else f"{rule[0]}:{rule[1]}",
+        "orientation": orientation,
         "load": load or "none", "seed": seed, "neighbours": neighbours, "n_boot": n_boot,
         "box": "open" if pk.box is None else " × ".join(f"{b:g}" for b in pk.box),
         "down": " ".join(f"{d:g}" for d in pk.down),

@@ -300,3 +300,17 @@ def test_main_job_on_the_default_dataset(tmp_path, capsys, extra):
     assert g["floor"].sum() == pytest.approx(pk.weights.sum(), rel=1e-12)
     html = (out / "report.html").read_text(encoding="utf-8")
     assert html.count('src="data:image/png;base64,') >= 8
+
+
+def test_analyze_orientation_by_recorded_supports(tmp_path, capsys):
+    # the default dataset is a generated deposition: its recorded supports leave no grain
+    # under-supported, while orienting by height reports the few that rest on a higher support
+    assert main(["analyze", "-q", "--no-fragility", "--orientation", "supports",
+                 "-o", str(tmp_path / "s")]) == 0
+    params = json.loads((tmp_path / "s" / "parameters.json").read_text())
+    assert params["parameters"]["orientation"] == "supports"
+    assert params["summary"]["undersupported"] == 0
+    pk, K = gn.datasets.load()
+    a = gn.report.analyze(pk, K, orientation="supports", fragility=False, n_boot=5)
+    b = gn.report.analyze(pk, K, orientation="down", fragility=False, n_boot=5)
+    assert a.summary["undersupported"] == 0 < b.summary["undersupported"]
