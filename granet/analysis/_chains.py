@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import InputError
+from .._sorting import unique
 
 __all__ = ["strong_edges", "force_chains", "chain_length_distribution", "chain_statistics",
            "peters_chains"]
@@ -167,7 +168,7 @@ def force_chains(result, layering=None, threshold="mean", min_grains=2):
           "links": size - 1}
     if layering is not None:
         lay = np.asarray(layering.layer)
-        key = np.unique(gid[in_chain] * np.int64(max(int(lay.max()) + 2, 1)) + (lay[in_chain] + 1))
+        key = unique(gid[in_chain] * np.int64(max(int(lay.max()) + 2, 1)) + (lay[in_chain] + 1))
         df["layers"] = np.bincount(key // max(int(lay.max()) + 2, 1), minlength=nc).astype(float)
     else:
         df["layers"] = np.full(nc, np.nan)

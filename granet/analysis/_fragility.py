@@ -28,6 +28,7 @@ from scipy import stats
 from .._errors import InputError
 from .._validate import rng
 from ._chains import _threshold
+from .._sorting import unique
 
 __all__ = ["FragilityState", "fragility_state", "frozen_random_rule", "fragility",
            "fragility_profile", "fragility_experiment", "perturbation"]
@@ -101,7 +102,7 @@ class FragilityState:
         h = _hash_ids(self.ids)
         with np.errstate(over="ignore"):
             key = _splitmix(h[np.asarray(T.senders)[self.strong]]) ^ h[np.asarray(T.supporters)[self.strong]]
-        self.strong_keys = np.unique(key)
+        self.strong_keys = unique(key)
 
     def __repr__(self):
         return (f"<FragilityState N={self.packing.n} layers={self.layering.n_layers} "
@@ -157,7 +158,7 @@ def fragility_state(pk, K, rule="uniform", seed=0, load_at=None, load_total=None
 def _match(a, b):
     """Indices (ia, ib) of the grains present in both states, matched by id."""
     ka, kb = _hash_ids(a.ids), _hash_ids(b.ids)
-    if np.unique(ka).size != ka.size or np.unique(kb).size != kb.size:
+    if unique(ka).size != ka.size or unique(kb).size != kb.size:
         raise InputError("grain ids must be unique to compare two states")
     common, ia, ib = np.intersect1d(ka, kb, assume_unique=True, return_indices=True)
     return ia, ib

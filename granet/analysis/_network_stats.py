@@ -13,6 +13,7 @@ import scipy.sparse as sp
 
 from .._errors import InputError
 from .._validate import as_float_array, rng
+from .._sorting import unique
 
 __all__ = ["edge_forces", "degree_distribution", "grain_statistics", "network_summary",
            "force_communities", "modularity", "sampled_betweenness"]
@@ -33,7 +34,7 @@ def _as_pairs(G):
     else:
         raise InputError(f"expected a GrainGraph, Transmission or Layering, got {type(G).__name__}")
     lo, hi = np.minimum(p[:, 0], p[:, 1]), np.maximum(p[:, 0], p[:, 1])
-    key = np.unique(lo * np.int64(max(n, 1)) + hi)
+    key = unique(lo * np.int64(max(n, 1)) + hi)
     p = np.column_stack([key // max(n, 1), key % max(n, 1)])
     return n, p, (pk.dim if pk is not None else None)
 

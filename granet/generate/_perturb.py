@@ -20,6 +20,7 @@ from ..network import contacts as geometric_contacts
 from ..packing import Packing
 from ._deposition import _MAXEV, support_contacts
 from ._engine import settle
+from .._sorting import unique
 
 __all__ = ["displace", "remove", "insert", "tilt", "supports_of"]
 
@@ -85,10 +86,10 @@ def _dependents(sup, seeds, n):
     j, k = np.nonzero(sup >= 0)
     up = sp.csr_matrix((np.ones(j.size, np.int8), (sup[j, k], j)), shape=(n, n))
     reached = np.zeros(n, dtype=bool)
-    front = np.unique(np.asarray(seeds, dtype=np.int64))
+    front = unique(np.asarray(seeds, dtype=np.int64))
     reached[front] = True
     while front.size:
-        nxt = np.unique(up[front].indices)
+        nxt = unique(up[front].indices)
         nxt = nxt[~reached[nxt]]
         reached[nxt] = True
         front = nxt
@@ -166,7 +167,7 @@ def displace(pk, k, delta, seed=None, resettle=True, K=None, grains=None):
     """
     g = rng(seed)
     if grains is not None:
-        moved = np.unique(as_index_array(grains, "grains", n=pk.n).ravel())
+        moved = unique(as_index_array(grains, "grains", n=pk.n).ravel())
     else:
         if not isinstance(k, numbers.Integral) or k < 0:
             raise InputError(f"k must be a non-negative integer, got {k!r}")
