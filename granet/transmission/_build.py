@@ -7,7 +7,7 @@ import numpy as np
 from .._errors import InputError
 from ._rules import (balance_fractions, measured_fractions, normalise_rows,
                      random_fractions, uniform_fractions)
-from ._transmission import Transmission, TransmissionReport
+from ._transmission import Transmission, TransmissionReport, _canonical_order
 
 __all__ = ["transmission", "orient"]
 
@@ -149,9 +149,9 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
     else:
         raise InputError(f'orientation must be "down" or "supports", got {orientation!r}')
     n = pk.n
-    order = np.lexsort((dst, src))
+    # canonical (sender, supporter) order, so seeded rules draw in a fixed order
+    order, _ = _canonical_order(n, src, dst)
     src, dst, edge_pair, sender_first = src[order], dst[order], edge_pair[order], sender_first[order]
-    indptr = np.r_[0, np.cumsum(np.bincount(src, minlength=n))]
     report = TransmissionReport()
     rule_fn = None
     q = None
@@ -194,8 +194,7 @@ def _balance_with_side_contacts(pk, contacts, src, dst, tol):
     n = pk.n
     hs, hd = horizontal_pairs(pk, contacts, tol)
     all_s, all_d = np.r_[src, hs], np.r_[dst, hd]
-    order = np.lexsort((all_d, all_s))
-    indptr = np.r_[0, np.cumsum(np.bincount(all_s, minlength=n))]
+    order, indptr = _canonical_order(n, all_s, all_d)
     q_all, failures = balance_fractions(pk, all_s[order], all_d[order], indptr)
     q = np.empty(all_s.size)
     q[order] = q_all

@@ -1,8 +1,9 @@
 """Propagation plans of a transmission DAG (private).
 
-Linear rules: the in-edges of every grain are stored contiguously (CSR of
-Qᵀ, built by a compiled counting sort) and one compiled sweep in topological
-order computes :math:`w_i = w^0_i + \\sum_j Q_{j,i} w_j`, O(N + E).
+Linear rules: one compiled sweep in topological order over the
+transmission's own CSR (rows = senders) pushes each grain's final weight to
+its supporters, :math:`w_i = w^0_i + \\sum_j Q_{j,i} w_j`, O(N + E). The CSR
+of Qᵀ (rows = supporters), which layering walks, is built on demand.
 
 Non-linear rules: grains are grouped by topological level; one level is one
 slice whose senders' weights are final once the lower levels are done, so
@@ -15,14 +16,6 @@ import numpy as np
 from .._sorting import group_by_key as _group
 
 __all__ = ["Plan", "LevelPlan", "plan_for", "level_plan_for"]
-
-
-@nb.njit(cache=True)
-def _gather(a, idx):
-    out = np.empty(idx.size, a.dtype)
-    for k in range(idx.size):
-        out[k] = a[idx[k]]
-    return out
 
 
 @nb.njit(cache=True)
@@ -40,28 +33,6 @@ def sweep_push(order, indptr, dst, q, b):
     return w
 
 
-@nb.njit(cache=True)
-def _gather2(a, b, idx):
-    out_a = np.empty(idx.size, a.dtype)
-    out_b = np.empty(idx.size, b.dtype)
-    for k in range(idx.size):
-        out_a[k] = a[idx[k]]
-        out_b[k] = b[idx[k]]
-    return out_a, out_b
-
-
-@nb.njit(cache=True)
-def sweep(order, in_ptr, in_src, q_in, b):
-    """w = b + Qᵀ w by one pass in topological order (pull formulation)."""
-    w = np.empty(b.size)
-    for g in order:
-        acc = b[g]
-        for e in range(in_ptr[g], in_ptr[g + 1]):
-            acc += q_in[e] * w[in_src[e]]
-        w[g] = acc
-    return w
-
-
 class Plan:
     """The topological order, the transmission's own CSR (by sender) and the floor
     and sink grains, for linear sweeps; the in-edge CSR (by supporter) on demand."""
@@ -76,7 +47,7 @@ class Plan:
         self.floor_idx = np.flatnonzero(fl)
         self.sink_idx = np.flatnonzero(~fl & (s == 0))
         self._receive = None
-        self._T = T
+        self._senders = T.senders
 
     def sweep(self, b):
         return sweep_push(self.order, self.indptr, self.dst, self.q,
@@ -92,9 +63,8 @@ class Plan:
 
     def _receive_csr(self):
         if self._receive is None:
-            perm, ptr = _group(self._T.n_grains, self.dst)
-            self._receive = (ptr, _gather(np.asarray(self._T.senders, np.int64), perm))
-            self._T = None
+            perm, ptr = _group(self.order.size, self.dst)
+            self._receive = (ptr, np.asarray(self._senders, np.int64)[perm])
         return self._receive
 
 
