@@ -208,19 +208,22 @@ def _empty_grid(X, Rr, rows, v, R, grid, indptr, indices, tol, buf):
     nb = _near(v, R + rmax + tol, lo, cell, dims, start, order, buf, 4096)
     if nb < 0:
         return _empty(X, Rr, rows, v, R, indptr, indices, tol)
-    d = X.shape[1]
     nrow = rows.shape[0]
     for m in range(nb):
         b = buf[m]
-        if _in(b, rows, nrow):
-            continue
-        s = 0.0
-        for i in range(d):
-            e = v[i] - X[b, i]
-            s += e * e
-        if np.sqrt(s) - Rr[b] < R - tol:
+        if not _in(b, rows, nrow) and _enters(X, Rr, b, v, R, tol):
             return False
     return True
+
+
+@njit(cache=True)
+def _enters(X, Rr, b, v, R, tol):
+    """True when grain b's surface comes closer than R - tol to v."""
+    s = 0.0
+    for i in range(X.shape[1]):
+        e = v[i] - X[b, i]
+        s += e * e
+    return np.sqrt(s) - Rr[b] < R - tol
 
 
 @njit(cache=True)
@@ -234,19 +237,12 @@ def _in(x, arr, n):
 @njit(cache=True)
 def _empty(X, Rr, rows, v, R, indptr, indices, tol):
     """True when no grain adjacent to ``rows`` enters the ball (v, R)."""
-    d = X.shape[1]
     nrow = rows.shape[0]
     for m in range(nrow):
         a = rows[m]
         for k in range(indptr[a], indptr[a + 1]):
             b = indices[k]
-            if _in(b, rows, nrow):
-                continue
-            s = 0.0
-            for i in range(d):
-                e = v[i] - X[b, i]
-                s += e * e
-            if np.sqrt(s) - Rr[b] < R - tol:
+            if not _in(b, rows, nrow) and _enters(X, Rr, b, v, R, tol):
                 return False
     return True
 
