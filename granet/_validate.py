@@ -56,3 +56,11 @@ def rng(seed):
     if isinstance(seed, np.random.Generator):
         return seed
     return np.random.default_rng(seed)
+
+
+def per_grain(value, name, n, finite=True):
+    """A float64 array of length ``n`` from a scalar or an (n,) array, or a clear InputError."""
+    a = as_float_array(value, name, finite=finite)
+    if a.ndim > 1 or (a.ndim == 1 and a.shape[0] not in (1, n)):
+        raise InputError(f"{name} must be a number or have shape ({n},), got shape {a.shape}")
+    return np.broadcast_to(a, (n,)).astype(np.float64)

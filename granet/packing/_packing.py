@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from .._errors import InputError
-from .._validate import as_float_array, readonly
+from .._validate import as_float_array, per_grain, readonly
 
 __all__ = ["Packing"]
 
@@ -67,14 +67,14 @@ class Packing:
         if x.ndim != 2 or x.shape[1] not in (2, 3):
             raise InputError(f"centres must have shape (N, 2) or (N, 3), got {x.shape}")
         n, d = x.shape
-        r = np.broadcast_to(as_float_array(radii, "radii"), (n,)).astype(np.float64)
+        r = per_grain(radii, "radii", n)
         if n and np.any(r <= 0):
             k = int(np.flatnonzero(r <= 0)[0])
             raise InputError(f"radius of grain {k} must be > 0, got {r[k]}")
         if weights is None:
             w = math.pi * r**2 if d == 2 else 4.0 / 3.0 * math.pi * r**3
         else:
-            w = np.broadcast_to(as_float_array(weights, "weights"), (n,)).astype(np.float64)
+            w = per_grain(weights, "weights", n)
             if np.any(w < 0):
                 k = int(np.flatnonzero(w < 0)[0])
                 raise InputError(f"proper weight of grain {k} must be >= 0, got {w[k]}")
@@ -89,7 +89,7 @@ class Packing:
             if rep.size:
                 raise InputError(f"ids must be unique; id {s[rep[0]].item()!r} is repeated")
         if box is not None:
-            box = np.broadcast_to(as_float_array(box, "box", finite=False), (d - 1,)).astype(float)
+            box = per_grain(box, "box", d - 1, finite=False)
             if np.any(~(box > 0)):
                 raise InputError(f"box periods must be > 0 (np.inf for open axes), got {box}")
             if np.all(np.isinf(box)):

@@ -7,7 +7,7 @@ import scipy.sparse as sp
 
 from .._errors import CycleError, InputError, SupportError
 from .._sorting import group_by_key
-from .._validate import as_float_array, as_index_array, readonly
+from .._validate import as_float_array, as_index_array, per_grain, readonly
 from ._order import topological_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
@@ -174,7 +174,7 @@ class Transmission:
             raise InputError(f"packing has {packing.n} grains, the transmission {n}")
         if w0 is None:
             w0 = packing.weights if packing is not None else np.ones(n)
-        w0 = np.broadcast_to(as_float_array(w0, "w0"), (n,)).astype(np.float64)
+        w0 = per_grain(w0, "w0", n)
         s = np.diff(indptr)
         if on_floor is None:
             floor = packing.on_floor if packing is not None else (s == 0)
@@ -276,7 +276,7 @@ class Transmission:
     def with_w0(self, w0):
         """The same transmission with other proper weights."""
         t = self._clone()
-        t._w0 = readonly(np.broadcast_to(as_float_array(w0, "w0"), (self._n,)).astype(float))
+        t._w0 = readonly(per_grain(w0, "w0", self._n))
         return t
 
     # -- properties ---------------------------------------------------------

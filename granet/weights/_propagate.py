@@ -7,7 +7,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from .._errors import ConservationError, GranetWarning, InputError
-from .._validate import as_float_array, readonly
+from .._validate import per_grain
 from ._plan import level_plan_for, plan_for
 from ._result import Propagation
 
@@ -59,9 +59,9 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     3.0
     """
     n = T.n_grains
-    base = T.w0 if w0 is None else np.broadcast_to(as_float_array(w0, "w0"), (n,))
+    base = T.w0 if w0 is None else per_grain(w0, "w0", n)
     if load is not None:
-        load = np.broadcast_to(as_float_array(load, "load"), (n,))
+        load = per_grain(load, "load", n)
     b = np.asarray(base, dtype=float) + load if load is not None else np.asarray(base, float)
     if T.nonlinear and method != "topological":
         raise InputError(f"method={method!r} needs fixed fractions; a non-linear rule is "

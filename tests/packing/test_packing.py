@@ -75,9 +75,13 @@ def test_top_surface_of_flat_row_is_the_row():
 
 
 def test_top_surface_3d():
-    x = np.array([[0, 0, 1.0], [2, 0, 1.0], [1, 0.5, 2.5]])
-    pk = gn.Packing(x, 1.0)
-    assert set(gn.top_surface(pk).tolist()) >= {2}
+    # two spheres on the floor, one on top of them, and a small one buried under the top one
+    x = np.array([[0, 0, 1.0], [2, 0, 1.0], [1, 0.5, 2.5], [1, 0.5, 1.2]])
+    pk = gn.Packing(x, [1.0, 1.0, 1.0, 0.3])
+    assert gn.top_surface(pk).tolist() == [0, 1, 2]
+    # a sphere alone under a wide one is hidden
+    pk2 = gn.Packing([[0, 0, 1.0], [0, 0, 4.0]], [1.0, 2.0])
+    assert gn.top_surface(pk2).tolist() == [1]
 
 
 def test_index_of_external_ids():

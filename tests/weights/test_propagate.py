@@ -179,3 +179,15 @@ def test_result_tables(pyramid):
     assert list(g.columns) == ["grain", "id", "w0", "load", "weight", "floor", "unsupported"]
     e = res.edges()
     np.testing.assert_allclose(e["force"], [np.pi / 2, np.pi / 2])
+
+
+@pytest.mark.parametrize("kw", [dict(w0=[1.0, 2.0]), dict(load=np.ones((3, 2))), dict(w0=[np.nan, 1, 1])])
+def test_bad_weights_and_loads_are_named(pyramid, kw):
+    T = gn.transmission(pyramid, gn.contacts(pyramid))
+    with pytest.raises(gn.InputError, match="w0|load"):
+        gn.propagate(T, **kw)
+
+
+def test_bad_radii_shape_is_named():
+    with pytest.raises(gn.InputError, match="radii must be a number or have shape"):
+        gn.Packing([[0.0, 1.0], [2.0, 1.0], [4.0, 1.0]], [1.0, 1.0])
