@@ -55,6 +55,9 @@ def load_set(T, spec=None):
     return idx
 
 
+_resolve_load_set = load_set  # layers() takes a parameter of the same name
+
+
 class Layering:
     r"""Layers :math:`\mathcal{L}_\alpha`, elements and their n⁺/n⁻ (result of :func:`granet.layers`).
 
@@ -262,7 +265,7 @@ def layers(C, T, load_set=None, check=True):
     n = T.n_grains
     if C.n_grains != n:
         raise InputError(f"C is on {C.n_grains} grains, the transmission on {n}")
-    seeds = load_set_indices = globals()["load_set"](T, load_set)
+    seeds = _resolve_load_set(T, load_set)
     cm = C.matrix
     src, dst = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64)
     t_ptr, t_idx = T.receive_csr()
@@ -271,7 +274,7 @@ def layers(C, T, load_set=None, check=True):
     if check:
         _check_theorem(T, layer, layer[src], layer[dst])
     element, ee = build_elements(n, layer, classified, src, dst)
-    return Layering(T, layer, element, ee, load_set_indices)
+    return Layering(T, layer, element, ee, seeds)
 
 
 def _check_theorem(T, layer, ls, ld):
