@@ -43,6 +43,8 @@ def child(path, method, resolution):
     z = np.load(path)
     box = z["box"]
     pk = gn.Packing(z["centres"], z["radii"], box=box, on_floor=z["on_floor"])
+    method, _, threads = method.partition(":")
+    kw = {"workers": int(threads)} if threads else {}
     if method != "scipy":  # compile the numba kernels outside the timing
         small = gn.Packing(z["centres"][:200], z["radii"][:200], box=box, on_floor=z["on_floor"][:200])
         gn.navigation_map(small, method=method)
@@ -53,7 +55,8 @@ def child(path, method, resolution):
 
         pairs = Delaunay(pk.centres).simplices.shape[0]
     else:
-        kw = {"resolution": resolution} if method == "set" and resolution > 0 else {}
+        if method == "set" and resolution > 0:
+            kw["resolution"] = resolution
         pairs = gn.navigation_map(pk, method=method, **kw).n_pairs
     dt = time.perf_counter() - t
     peak = _mem_kb("VmHWM")
@@ -72,7 +75,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n2", type=int, default=1_000_000, help="grains in 2D (0: skip)")
     ap.add_argument("--n3", type=int, default=100_000, help="grains in 3D (0: skip)")
-    ap.add_argument("--methods", default="delaunay,set,radical")
+    ap.add_argument("--methods", default="delaunay,delaunay:1,set,radical,radical:1",
+                    help="comma-separated; METHOD:K runs with workers=K")
     ap.add_argument("--resolution", type=float, default=0.0,
                     help='"set" sampling resolution (default: granet\'s, 1.0 in 2D, 1.5 in 3D)')
     ap.add_argument("--seed", type=int, default=1)
@@ -102,7 +106,10 @@ def main():
                 r = run_child(path, m, a.resolution)
                 rt = r["time"] / base["time"]
                 rm = r["peak_mb"] / max(base["peak_mb"], 1e-9)
-                tgt = TARGETS.get(m)
+                name, _, threads = m.partition(":")
+                tgt = TARGETS.get(name)
+                if threads:
+                    m = f"{name} ({threads} thread{'s' if threads != '1' else ''})"
                 verdict = "" if tgt is None else f"<= {tgt:g}x: {'ok' if rt <= tgt else 'MISSED'}"
                 print(f"{m:>22} {r['time']:8.2f} {rt:7.2f} {r['peak_mb']:9.0f} {rm:7.2f} "
                       f"{r['count']:>9}  {verdict}")

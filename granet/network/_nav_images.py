@@ -7,13 +7,16 @@ import numpy as np
 __all__ = ["periodic_images", "floor_mirror", "floor_height", "ghost_corners"]
 
 
-def periodic_images(x, box, margin):
+def periodic_images(x, box, margin, one_sided=False):
     """Points with their periodic images inside a band of width ``margin``.
 
     Along each periodic horizontal axis (finite entry of ``box``), copies
     shifted by whole periods are added when they fall within ``margin`` of the
     periodic cell ``[0, L)``; axes are treated one after the other, so corner
     images are made too. A margin wider than the period uses several shifts.
+    With ``one_sided=True`` the band is on the upper side only, so the rows are
+    exactly the periodic points in ``[0, L + margin)`` along each periodic
+    axis (half the images of the two-sided band ``[-margin, L + margin)``).
 
     Parameters
     ----------
@@ -41,7 +44,7 @@ def periodic_images(x, box, margin):
             continue
         k = max(1, math.ceil(margin / L))
         new_p, new_o = [pts], [own]
-        for s in range(-k, k + 1):
+        for s in range(0 if one_sided else -k, k + 1):
             if s == 0:
                 continue
             c = pts[:, a] + s * L
@@ -76,14 +79,24 @@ def floor_mirror(x, owner, n_grains, base, margin, shift=0.0):
     (cospherical), which slows qhull down by a third; the images are
     therefore shifted horizontally by a deterministic amount up to ``shift``,
     which can only matter for faces confined to a slab that thin above the
-    floor.
+    floor. The shift is a function of the owner, so the mirrors of the
+    periodic images of a grain are images of its mirror.
     """
     sel = np.flatnonzero(x[:, -1] - base < margin)
     y = x[sel].copy()
     y[:, -1] = 2.0 * base - y[:, -1]
-    jitter = np.random.default_rng(12345).uniform(-1.0, 1.0, (sel.size, x.shape[1] - 1))
-    y[:, :-1] += shift * jitter
+    y[:, :-1] += shift * _jitter(owner[sel], x.shape[1] - 1)
     return np.vstack([x, y]), np.concatenate([owner, owner[sel] + n_grains])
+
+
+def _jitter(owner, d):
+    """Deterministic numbers in [-1, 1), shape (len(owner), d), a function of ``owner`` only."""
+    k = (owner.astype(np.uint64)[:, None] * np.uint64(d) + np.arange(d, dtype=np.uint64))
+    k = (k + np.uint64(0x9E3779B97F4A7C15)) * np.uint64(0xBF58476D1CE4E5B9)  # splitmix64 mix
+    k ^= k >> np.uint64(31)
+    k *= np.uint64(0x94D049BB133111EB)
+    k ^= k >> np.uint64(29)
+    return (k >> np.uint64(11)).astype(np.float64) / 2.0**52 - 1.0
 
 
 def ghost_corners(points, pad):

@@ -42,9 +42,30 @@ def minus_keys(a, b):
 
 def _normalise(points):
     """Shift to the centroid and scale to unit extent (qhull precision)."""
-    c = points.mean(axis=0)
-    s = float(np.abs(points - c).max()) or 1.0
+    c, s = _frame(points)
     return (points - c) / s, s
+
+
+def _frame(points):
+    """The centroid and the extent used by :func:`_normalise`."""
+    c = points.mean(axis=0)
+    return c, float(np.abs(points - c).max()) or 1.0
+
+
+def _facet_spheres(eq, a, b, centroid, scale):
+    r"""Spheres of lower facets of a lifted hull, in the original coordinates.
+
+    A facet :math:`n_x\cdot q + n_h h + o = 0` of the hull of the lifted points
+    :math:`h = a(|q|^2 - w) + b` meets the paraboloid on the (power) sphere
+    :math:`|q - c|^2 - w = R^2` with :math:`c = -n_x / (2 a n_h)` and
+    :math:`R^2 = |c|^2 - (n_h b + o)/(a n_h)`. Taken from the facet equation
+    (not from the vertices), so flat simplices of a triangulated degenerate
+    facet get the facet's sphere.
+    """
+    nx, nh, off = eq[:, :-2], eq[:, -2], eq[:, -1]
+    c = nx / (-2.0 * a * nh)[:, None]
+    r2 = (c * c).sum(axis=1) - (nh * b + off) / (a * nh)
+    return c * scale + centroid, r2 * scale * scale
 
 
 def _qhull(build, p, ghost_options):
@@ -64,26 +85,37 @@ def _qhull(build, p, ghost_options):
             raise InputError(f"triangulation failed: {exc}") from None
 
 
-def delaunay_simplices(points, full=False):
+def delaunay_simplices(points, full=False, spheres=False):
     """Simplices (rows of point indices) of the Delaunay triangulation of ``points``.
 
     Indices ``>= len(points)`` are ghost corners. With ``full=True`` return
     ``(tri, scale)``: the scipy ``Delaunay`` object on the normalised points
-    and the length scale that maps them back.
+    and the length scale that maps them back. With ``spheres=True`` also
+    return ``(centre, r2)``: the circumsphere of every simplex (original
+    coordinates).
     """
-    p, scale = _normalise(points)
+    centroid, scale = _frame(points)
+    p = (points - centroid) / scale
     tri = _qhull(lambda q, opt: Delaunay(q, qhull_options=opt), p, "Qbb Qc Qz Q12")
-    return (tri, scale) if full else tri.simplices
+    out = (tri, scale) if full else (tri.simplices,)
+    if spheres:
+        out += (_facet_spheres(tri.equations, tri.paraboloid_scale, tri.paraboloid_shift,
+                               centroid, scale),)
+    return out if len(out) > 1 else out[0]
 
 
-def regular_simplices(points, radii):
+def regular_simplices(points, radii, spheres=False):
     r"""Simplices of the regular (weighted Delaunay) triangulation, dual of the power diagram.
 
     The points are lifted to :math:`(x, |x|^2 - r^2)`; the lower facets of
     the convex hull of the lifted set are the regular triangulation. Grains
-    whose power cell is empty are vertices of no simplex.
+    whose power cell is empty are vertices of no simplex. With
+    ``spheres=True`` return ``(simplices, (centre, r2))``, the orthogonal
+    (power) sphere of every simplex: :math:`|x_j - c|^2 - r_j^2 = R^2` on its
+    vertices, larger for every other point.
     """
-    p, scale = _normalise(points)
+    centroid, scale = _frame(points)
+    p = (points - centroid) / scale
     rr = np.asarray(radii, dtype=float) / scale
 
     def build(q, opt):
@@ -93,7 +125,10 @@ def regular_simplices(points, radii):
 
     hull = _qhull(build, p, "Qbb Qc")
     # outward unit normals: lower facets point down along the lifted axis
-    return hull.simplices[hull.equations[:, -2] < -1e-12]
+    lower = hull.equations[:, -2] < -1e-12
+    if not spheres:
+        return hull.simplices[lower]
+    return hull.simplices[lower], _facet_spheres(hull.equations[lower], 1.0, 0.0, centroid, scale)
 
 
 def simplex_edges(simplices):
@@ -103,7 +138,7 @@ def simplex_edges(simplices):
     return np.column_stack([simplices[:, a].ravel(), simplices[:, b].ravel()])
 
 
-def cross_edges(simplices, point_row, owner, n_grains):
+def cross_edges(simplices, point_row, owner, n_grains, originals_only=True):
     """Edges of the triangulation that join points of different grains.
 
     Parameters
@@ -115,18 +150,23 @@ def cross_edges(simplices, point_row, owner, n_grains):
     owner : ndarray, shape (M,)
         Original grain of each row; rows ``< n_grains`` are the originals.
 
+    originals_only : bool, default True
+        Keep only edges with at least one end an original (so an image-image
+        edge, seen elsewhere from the original side, is not repeated). A
+        one-sided band needs the image-image edges too.
+
     Returns
     -------
     ra, rb : ndarray
-        Rows of the two ends of each kept edge: different grains, at least one
-        end an original (so an image-image edge, seen elsewhere from the
-        original side, is not repeated).
+        Rows of the two ends of each kept edge (different grains).
     """
     m = point_row.shape[0]
-    if m == point_row[-1] + 1:  # points are the rows themselves (no samples)
+    if originals_only and m == point_row[-1] + 1:  # points are the rows themselves
         simplices = simplices[(simplices < n_grains).any(axis=1)]  # touching an original
     e = simplex_edges(simplices)
     e = e[(e < m).all(axis=1)]
     ra, rb = point_row[e[:, 0]], point_row[e[:, 1]]
-    keep = (owner[ra] != owner[rb]) & ((ra < n_grains) | (rb < n_grains))
+    keep = owner[ra] != owner[rb]
+    if originals_only:
+        keep &= (ra < n_grains) | (rb < n_grains)
     return ra[keep], rb[keep]

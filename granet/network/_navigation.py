@@ -4,8 +4,8 @@ import numpy as np
 
 from .._errors import InputError
 from ._graph import Neighbours
-from ._nav_images import floor_height, floor_mirror, periodic_images
-from ._nav_tess import cross_edges, delaunay_simplices, regular_simplices, unique_keys
+from ._nav_images import floor_height
+from ._nav_points import band, point_keys, row_keys
 from ._setvoronoi import ridge_measure, set_edges
 
 __all__ = ["navigation_map"]
@@ -14,7 +14,7 @@ _METHODS = ("set", "delaunay", "radical", "contacts")
 
 
 def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=None,
-                   faces=False):
+                   faces=False, workers=None):
     r"""The neighbour matrix C (first neighbours of every grain).
 
     Parameters
@@ -57,6 +57,10 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
         with error of order ``resolution**2``; ``"delaunay"``: exact). inf
         for a face of the unbounded hull, nan for ``"radical"``, 0 for
         contacts of K that are not faces.
+    workers : int, optional
+        Threads for the triangulations of ``"delaunay"`` and ``"radical"`` on
+        periodic packings (default: every available core; the result does not
+        depend on it).
 
     Returns
     -------
@@ -86,11 +90,21 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     its contacts are added from K.
 
     Periodic horizontal axes (``pk.box``) are handled with images of the
-    grains within a band of :math:`3 r_{max} + \text{max\_gap}` of the cell,
+    grains within a band of width :math:`m = 3 r_{max} + \text{max\_gap}`,
     not whole copies: a kept pair lies within
     :math:`2 r_{max} + \text{max\_gap}`, and the band adds a layer of
-    grains around it (the result equals that of whole copies on the test
-    packings, for every method).
+    grains around it. For ``"delaunay"`` and ``"radical"`` every simplex of
+    the triangulation of the band is *certified* against the whole infinite
+    periodic packing (its sphere must be empty of every image), so spurious
+    simplices along the edges of the band are removed exactly; the band is
+    then needed on one side only, ``[0, L + m)``, and is cut into slabs
+    triangulated in parallel. A pair is found when one of its Delaunay
+    (regular) simplices spans less than ``m`` along each periodic axis, which
+    holds everywhere below the free surface. An edge is kept when its own
+    surface gap is at most ``max_gap``: in a box narrower than about
+    :math:`2(2 r_{max} + \text{max\_gap})` two grains can be neighbours
+    through one image and not through another. The result equals that of
+    whole copies side by side on the test packings, for every method.
 
     Outer boundary. The tessellation of a finite packing is unbounded: cells
     at the free surface, the floor and open sides extend to infinity, and
@@ -155,7 +169,7 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     if n < 2:
         pairs, gap, face = np.zeros((0, 2), np.int64), np.zeros(0), np.zeros(0)
     else:
-        pairs, gap, face = _tessellation_pairs(pk, method, limit, resolution, faces)
+        pairs, gap, face = _tessellation_pairs(pk, method, limit, resolution, faces, workers)
     attrs = {"gap": gap}
     if faces:
         attrs["face"] = face
@@ -182,39 +196,33 @@ def _missing(pairs, extra, n):
     return extra[~np.isin(kb, ka)]
 
 
-def _tessellation_pairs(pk, method, limit, resolution, faces):
+def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None):
     """Sorted unique pairs, their gaps and (optionally) face measures."""
     n, r = pk.n, pk.radii
     margin = 3.0 * float(r.max()) + limit
-    if pk.box is not None and not np.isfinite(margin):
+    periodic = pk.box is not None and bool(np.isfinite(pk.box).any())
+    if periodic and not np.isfinite(margin):
         margin = float(np.max(pk.box[np.isfinite(pk.box)]))  # one whole copy per side
-    x, owner = periodic_images(pk.centres, pk.box, margin)
     base = floor_height(pk) if np.isfinite(limit) else None
-    if base is not None:
-        x, owner = floor_mirror(x, owner, n, base, margin, shift=1e-4 * float(r.min()))
-    rad = r[owner % n]
+    shift = 1e-4 * float(r.min())
     tri = None
     if method == "set":
-        res = set_edges(x, rad, owner, n, resolution, full=faces)
+        x, owner = band(pk, margin, base, shift, one_sided=False)
+        res = set_edges(x, r[owner % n], owner, n, resolution, full=faces)
         ra, rb = res[0], res[1]
         if faces:
             tri, scale, point_row = res[3]
+        key = row_keys(ra, rb, x, owner, r, limit)
+        del ra, rb
     else:
+        # point tessellations are certified against the whole periodic model,
+        # so half the band is enough (see point_keys)
+        one_sided = periodic and not faces
+        out = point_keys(pk, method, limit, margin, base, shift, faces, one_sided, workers)
+        if out is None:  # degenerate input (qhull needed ghosts): the plain two-sided band
+            out = point_keys(pk, method, limit, margin, base, shift, faces, False, workers)
+        key, tri, scale, x, owner = out
         point_row = np.arange(x.shape[0])
-        if method == "radical":
-            simplices = regular_simplices(x, rad)
-        elif faces:
-            tri, scale = delaunay_simplices(x, full=True)
-            simplices = tri.simplices
-        else:  # the lower hull of the lifted centres: qhull's hull is faster than its Delaunay
-            simplices = regular_simplices(x, np.zeros(x.shape[0]))
-        ra, rb = cross_edges(simplices, point_row, owner, n)
-        del simplices
-    ga, gb = owner[ra], owner[rb]
-    real = (ga < n) & (gb < n) & (ga != gb)  # owners >= n are mirror images
-    key = unique_keys(np.minimum(ga[real], gb[real]).astype(np.int64) * n
-                      + np.maximum(ga[real], gb[real]))
-    del ra, rb, ga, gb, real
     pairs = np.column_stack([key // n, key % n])
     gap = _gaps(pk, pairs)  # minimum image: the smallest gap over the images
     near = gap <= limit

@@ -1,0 +1,101 @@
+"""Point tessellations of a packing: Delaunay and regular triangulations of the centres.
+
+The rows of a tessellation are the grains, their periodic images in a band
+and their floor mirrors (:func:`band`); :func:`point_keys` triangulates them
+and returns the grain pairs of the edges. On periodic packings every simplex
+is certified against the whole infinite periodic packing
+(:mod:`._nav_verify`), which lets the band be one-sided and cut into slabs
+triangulated in parallel (:mod:`._nav_slabs`).
+"""
+
+import numpy as np
+
+from ._nav_images import floor_mirror, periodic_images
+from ._nav_slabs import slab_pair_keys
+from ._nav_tess import cross_edges, delaunay_simplices, regular_simplices, unique_keys
+from ._nav_verify import model_points, model_simplices
+
+__all__ = ["band", "point_keys", "row_keys"]
+
+
+def band(pk, margin, base, shift, one_sided):
+    """Rows of a tessellation: grains, periodic images in the band, floor mirrors."""
+    x, owner = periodic_images(pk.centres, pk.box, margin, one_sided=one_sided)
+    if base is not None:
+        x, owner = floor_mirror(x, owner, pk.n, base, margin, shift=shift)
+    return x, owner
+
+
+def point_keys(pk, method, limit, margin, base, shift, faces, one_sided, workers):
+    """Pair keys of the Delaunay or regular triangulation of the centres and their images.
+
+    Periodic packings: the rows are the grains, their images in a band of
+    width ``margin`` (``[-margin, L + margin)``, or ``[0, L + margin)`` when
+    ``one_sided``) and the floor mirrors. Every simplex of the model (the
+    infinite periodic packing) whose extent along each periodic axis is below
+    ``margin`` has a translate with all its vertices among the rows; spurious
+    simplices along the edges of the band are removed by certifying each
+    sphere against the whole model (:mod:`._nav_verify`), so a one-sided band
+    (edges found between images too), cut in slabs triangulated in parallel
+    (:mod:`._nav_slabs`), gives the same pairs as whole copies. Returns
+    ``(key, tri, scale, x, owner)``, or None when qhull needed ghost points in a
+    one-sided band (degenerate input).
+    """
+    n, r = pk.n, pk.radii
+    x, owner = band(pk, margin, base, shift, one_sided)
+    rad = r[owner % n] if method == "radical" else np.zeros(x.shape[0])
+    periodic = pk.box is not None and bool(np.isfinite(pk.box).any())
+    check = _model_check(pk, margin, base, shift, one_sided, method == "radical") \
+        if periodic else None
+    if not faces and (one_sided or not periodic):
+        axis = int(np.flatnonzero(np.isfinite(pk.box))[0]) if periodic else 0
+        key = slab_pair_keys(x, rad, r[owner % n], owner, n, limit, check, axis=axis,
+                             period=float(pk.box[axis]) if periodic else None,
+                             margin=margin, workers=workers)
+        return None if key is None else (key, None, None, x, owner)
+    tri = scale = None
+    if faces and method == "delaunay":
+        tri, scale, spheres = delaunay_simplices(x, full=True, spheres=True)
+        simplices = tri.simplices
+    else:
+        simplices, spheres = regular_simplices(x, rad, spheres=True)
+    if periodic:  # two-sided band: ghost simplices (degenerate input) are kept unchecked
+        tree, weight, lo, hi, length = check
+        keep = (simplices >= x.shape[0]).any(axis=1) | model_simplices(
+            simplices, *spheres, tree, weight, lo, hi, x.shape[0], length=length)
+        simplices = simplices[keep]
+    ra, rb = cross_edges(simplices, np.arange(x.shape[0]), owner, n)
+    return row_keys(ra, rb, x, owner, r, limit), tri, scale, x, owner
+
+
+def row_keys(ra, rb, x, owner, r, limit):
+    """Sorted unique keys ``lo * n + hi`` of the grain pairs of row pairs.
+
+    Mirrors are dropped, and so are edges whose own surface gap (between these
+    two rows, not the minimum image) exceeds ``limit``.
+    """
+    n = r.size
+    ga, gb = owner[ra], owner[rb]
+    real = (ga < n) & (gb < n) & (ga != gb)  # owners >= n are mirror images
+    if np.isfinite(limit):
+        d = x[ra] - x[rb]
+        real &= np.sqrt((d * d).sum(axis=1)) - r[ga % n] - r[gb % n] <= limit
+    return unique_keys(np.minimum(ga[real], gb[real]).astype(np.int64) * n
+                       + np.maximum(ga[real], gb[real]))
+
+
+def _model_check(pk, margin, base, shift, one_sided, weighted):
+    """``(tree, weight, lo, hi, length)``: the periodic model and the band's complete region."""
+    n, r = pk.n, pk.radii
+    mx, mo = pk.centres, np.arange(n)
+    if base is not None:  # the model's mirror grains, exactly as in the band
+        mx, mo = floor_mirror(mx, mo, n, base, margin, shift=shift)
+    tree = model_points(mx, pk.box)
+    weight = r[mo % n] ** 2 if weighted else None
+    lo, hi = np.full(pk.dim, -np.inf), np.full(pk.dim, np.inf)
+    slack = 2.0 * shift + 1e-9 * float(np.max(pk.box[np.isfinite(pk.box)]))
+    for a, L in enumerate(pk.box):
+        if np.isfinite(L):
+            lo[a] = (0.0 if one_sided else -margin) + slack
+            hi[a] = L + margin - slack
+    return tree, weight, lo, hi, float(r.max())

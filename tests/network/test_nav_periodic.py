@@ -1,0 +1,151 @@
+"""Periodic point tessellations: one-sided bands, slabs and certification against the model.
+
+The reference is always independent of the band machinery: whole copies of
+the packing laid side by side in an open box (no periodic images, no
+certification), pairs of the middle copy.
+"""
+
+import numpy as np
+import pytest
+from builders import random_packing
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial import Delaunay, cKDTree
+
+import granet as gn
+from granet.network import _nav_slabs
+from granet.network._nav_images import periodic_images
+from granet.network._nav_tess import regular_simplices, delaunay_simplices
+from granet.network._nav_verify import model_points, model_simplices
+
+
+def pair_set(pairs):
+    return set(map(tuple, np.asarray(pairs).tolist()))
+
+
+def whole_copies_pairs(pk, method):
+    """Pairs of the middle copy among 3 (2D) or 3 x 3 (3D) copies in an open box."""
+    n, L = pk.n, pk.box
+    grid = np.stack(np.meshgrid(*[[-1, 0, 1]] * (pk.dim - 1), indexing="ij"), -1)
+    shifts = grid.reshape(-1, pk.dim - 1)
+    mid = int(np.flatnonzero((shifts == 0).all(axis=1))[0])
+    x = np.vstack([pk.centres + np.r_[s * L, 0.0] for s in shifts])
+    big = gn.Packing(x, np.tile(pk.radii, len(shifts)), on_floor=np.tile(pk.on_floor, len(shifts)))
+    p = gn.navigation_map(big, method=method).pairs
+    q = p[((p >= mid * n) & (p < (mid + 1) * n)).any(axis=1)] % n
+    return pair_set(np.column_stack([q.min(axis=1), q.max(axis=1)]))
+
+
+def deposition(n, dim, seed):
+    pk, _ = gn.generate.deposition(n, dim=dim, radii=(0.5, 1.0), seed=seed, progress=False)
+    return pk
+
+
+@pytest.mark.parametrize("dim, n", [(2, 500), (3, 350)])
+@pytest.mark.parametrize("method", ["delaunay", "radical"])
+@pytest.mark.parametrize("slab_rows", [100, 40_000])
+def test_periodic_equals_whole_copies(dim, n, method, slab_rows, monkeypatch):
+    monkeypatch.setattr(_nav_slabs, "SLAB_ROWS", slab_rows)  # 100: several slabs
+    pk = deposition(n, dim, seed=5)
+    ref = whole_copies_pairs(pk, method)
+    assert pair_set(gn.navigation_map(pk, method=method).pairs) == ref
+    if method == "delaunay":  # the two-sided band behind face measures agrees
+        assert pair_set(gn.navigation_map(pk, method=method, faces=True).pairs) == ref
+
+
+def test_slabs_are_used_and_threads_do_not_change_the_result(monkeypatch):
+    pk = deposition(600, 2, seed=1)
+    sizes = []
+    inner = _nav_slabs._slab_keys
+    monkeypatch.setattr(_nav_slabs, "SLAB_ROWS", 150)
+    monkeypatch.setattr(_nav_slabs, "_slab_keys", lambda *a: sizes.append(len(a[0])) or inner(*a))
+    many = gn.navigation_map(pk, method="delaunay")
+    assert len(sizes) >= 3
+    monkeypatch.setattr(_nav_slabs, "SLAB_ROWS", 10**9)
+    one = gn.navigation_map(pk, method="delaunay")
+    assert many.pairs.tolist() == one.pairs.tolist()
+
+
+def test_one_sided_band_without_certification_is_wrong():
+    """The certification is what makes half a band enough."""
+    pk = deposition(500, 2, seed=3)
+    n, L = pk.n, float(pk.box[0])
+    margin = 3.0 * pk.radii.max() + 2.0 * pk.radii.mean()
+    x, owner = periodic_images(pk.centres, pk.box, margin, one_sided=True)
+    keys = _nav_slabs.slab_pair_keys(x, np.zeros(len(x)), pk.radii[owner], owner, n,
+                                     limit=2.0 * pk.radii.mean())  # unchecked
+    unchecked = pair_set(np.column_stack([keys // n, keys % n]))
+    ref = whole_copies_pairs(pk, "delaunay")
+    # without a floor mirror the bottom differs too; compare grains away from it
+    high = set(np.flatnonzero(pk.centres[:, 1] > 5.0).tolist())
+    spurious = {p for p in unchecked - ref if p[0] in high and p[1] in high}
+    assert spurious  # spurious pairs along the open side x = 0 of the band
+    assert all(min(pk.centres[p[0], 0], pk.centres[p[1], 0]) < margin for p in spurious)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_facet_spheres_are_the_circumspheres(dim):
+    g = np.random.default_rng(dim)
+    x = g.random((200, dim)) * 10
+    simp, (c, r2) = regular_simplices(x, np.zeros(len(x)), spheres=True)
+    tri = Delaunay(x)
+    assert pair_set(np.sort(simp, axis=1)) == pair_set(np.sort(tri.simplices, axis=1))
+    # independent circumcentres: |v - c|^2 equal for all vertices (linear solve)
+    v = x[simp]
+    A = 2.0 * (v[:, 1:] - v[:, :1])
+    b = (v[:, 1:] ** 2).sum(-1) - (v[:, :1] ** 2).sum(-1)
+    cc = np.linalg.solve(A, b[..., None])[..., 0]
+    assert np.allclose(c, cc, atol=1e-9)
+    assert np.allclose(r2, ((v[:, 0] - cc) ** 2).sum(-1), rtol=1e-9)
+    # the Delaunay object gives the same spheres
+    tri2, _, (c2, r22) = delaunay_simplices(x, full=True, spheres=True)
+    order = {tuple(s): k for k, s in enumerate(np.sort(simp, axis=1).tolist())}
+    k = [order[tuple(s)] for s in np.sort(tri2.simplices, axis=1).tolist()]
+    assert np.allclose(c2, c[k], atol=1e-9) and np.allclose(r22, r2[k], rtol=1e-9)
+
+
+def test_power_spheres_are_orthogonal_and_empty():
+    g = np.random.default_rng(7)
+    x = g.random((300, 3)) * 10
+    w = g.uniform(0.2, 1.0, len(x)) ** 2
+    simp, (c, r2) = regular_simplices(x, np.sqrt(w), spheres=True)
+    pw = ((x[simp] - c[:, None]) ** 2).sum(-1) - w[simp]
+    assert np.allclose(pw, r2[:, None], atol=1e-9)
+    d, j = cKDTree(x).query(c, k=40)
+    assert ((d**2 - w[j]) >= r2[:, None] - 1e-9).all()
+
+
+def test_power_check_finds_a_heavy_point_beyond_the_nearest_sixteen():
+    """A far point with a large weight can lie inside a power sphere."""
+    ang = np.linspace(0, 2 * np.pi, 17, endpoint=False)
+    ring = np.column_stack([2 * np.cos(ang) + 5, 2 * np.sin(ang) + 5, np.full(17, 5.0)])
+    for w_far, inside in ((2.5, True), (2.0, False)):
+        pts = np.vstack([ring, [[5.0, 7.5, 5.0]]])
+        w = np.r_[np.zeros(17), w_far]
+        tree = cKDTree(pts)
+        keep = model_simplices(np.zeros((1, 4), int), np.array([[5.0, 5.0, 5.0]]),
+                               np.array([3.9]), tree, w, np.full(3, np.inf), np.full(3, -np.inf),
+                               1, length=1.0)
+        assert keep[0] == (not inside)  # power 6.25 - 2.5 = 3.75 < 3.9; 4.25 is not
+
+
+def test_model_points_wrap_into_the_cell():
+    tree = model_points(np.array([[-1e-20, 1.0], [10.5, 2.0]]), np.array([10.0]))
+    assert (tree.data[:, 0] >= 0).all() and (tree.data[:, 0] < 10).all()
+    assert np.isclose(tree.query([[9.99, 1.0]])[0], 0.01)
+
+
+def test_periodic_degenerate_row_falls_back():
+    """Collinear centres need qhull's ghost points: the two-sided band takes over."""
+    pk = gn.Packing([[2.0 * i + 1.0, 1.0] for i in range(6)], 1.0, box=[12.0])
+    C = gn.navigation_map(pk, method="delaunay")
+    assert pair_set(C.pairs) == {(i, i + 1) for i in range(5)} | {(0, 5)}
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10**6), size=st.floats(0.0, 1.0), dim=st.sampled_from([2, 3]))
+def test_random_periodic_packings_equal_whole_copies(seed, size, dim):
+    n = int(30 + 90 * size) if dim == 2 else int(100 + 150 * size)  # boxes 4.9-9.9 / 4.2-5.7
+    pk = random_packing(n, dim=dim, seed=seed, periodic=True, rmin=0.3, rmax=0.5)
+    for method in ("delaunay", "radical"):
+        assert pair_set(gn.navigation_map(pk, method=method).pairs) == whole_copies_pairs(pk, method)
