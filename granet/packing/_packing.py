@@ -59,10 +59,12 @@ class Packing:
     3.141593
     """
 
-    __slots__ = ("_centres", "_radii", "_weights", "_ids", "_box", "_down", "_on_floor", "_floor")
+    __slots__ = ("_centres", "_radii", "_weights", "_ids", "_box", "_down", "_on_floor", "_floor",
+                 "_given")
 
     def __init__(self, centres, radii, weights=None, ids=None, box=None, down=None,
                  floor="lowest", on_floor=None, floor_tol=1e-6):
+        given = frozenset(k for k, v in (("weights", weights), ("ids", ids)) if v is not None)
         x = as_float_array(centres, "centres")
         if x.ndim != 2 or x.shape[1] not in (2, 3):
             raise InputError(f"centres must have shape (N, 2) or (N, 3), got {x.shape}")
@@ -132,6 +134,7 @@ class Packing:
         self._down = readonly(g)
         self._on_floor = readonly(f)
         self._floor = base
+        self._given = given
 
     # -- properties ---------------------------------------------------------
     @property
@@ -249,22 +252,56 @@ class Packing:
     def replace(self, **changes):
         """A new packing with some fields changed (the packing is immutable).
 
+        The floor follows the way it was given: a floor height (``floor``, or
+        ``"lowest"`` as it was found) is applied again to new centres or
+        radii; explicit ``on_floor`` flags are kept (pass ``on_floor`` or
+        ``floor`` when the number of grains changes); a packing without a
+        floor stays without one. Default proper weights (the volumes) follow
+        new radii, and default ids a new number of grains; weights and ids
+        that were given are kept (pass new ones when the number changes).
+
         Examples
         --------
         >>> import granet as gn
         >>> pk = gn.Packing([[0.0, 1.0]], 1.0)
         >>> pk.replace(down=[0.1, -1.0]).down.round(4).tolist()
         [0.0995, -0.995]
+        >>> flagged = gn.Packing([[0.0, 1.0], [2.0, 1.5]], 1.0, on_floor=[False, True])
+        >>> flagged.replace(centres=[[0.0, 1.1], [2.0, 1.6]]).on_floor.tolist()
+        [False, True]
         """
         fields = dict(centres=self._centres, radii=self._radii, weights=self._weights,
                       ids=self._ids, box=self._box, down=self._down, on_floor=self._on_floor)
         unknown = set(changes) - set(fields) - {"floor", "floor_tol"}
         if unknown:
             raise InputError(f"Packing.replace got unknown fields {sorted(unknown)}")
-        if "floor" in changes or "centres" in changes or "radii" in changes:
+        moved = "centres" in changes or "radii" in changes
+        n_new = np.shape(changes["centres"])[0] if "centres" in changes else self.n
+        for name in ("weights", "ids"):
+            if name in changes:
+                continue
+            if name not in self._given:
+                if name == "ids" and n_new == self.n:
+                    continue  # default ids stay
+                if name == "weights" and not moved:
+                    continue
+                fields.pop(name)  # the default again, for the new grains
+            elif n_new != self.n:
+                raise InputError(f"Packing.replace: the packing has explicit {name} and the "
+                                 f"number of grains changes; pass {name}=")
+        if "floor" in changes or (moved and "on_floor" not in changes):
             fields.pop("on_floor")
-            if "floor" not in changes and self._floor is not None:
-                changes["floor"] = self._floor
+            if "floor" not in changes:
+                if self._floor is not None:  # a floor height: apply it again
+                    changes["floor"] = self._floor
+                elif self._on_floor.any():  # explicit flags: keep them
+                    if n_new != self.n:
+                        raise InputError(
+                            "Packing.replace: the packing has explicit on_floor flags and the "
+                            "number of grains changes; pass on_floor= or floor=")
+                    changes["on_floor"] = self._on_floor
+                else:  # no floor
+                    changes["floor"] = None
         fields.update(changes)
         return Packing(**fields)
 

@@ -106,3 +106,42 @@ def test_top_surface_under_tilt_by_hand():
     assert gn.top_surface(pk).tolist() == [0, 1]
     steep = pk.replace(down=[2.5, -4.0])  # rays slant through both centres: the tall grain covers the low one
     assert gn.top_surface(steep).tolist() == [0]
+
+
+def test_replace_keeps_the_floor_as_it_was_given():
+    x = np.array([[0.0, 1.0], [2.0, 1.5], [4.0, 3.0]])
+    moved = x + [0.0, 0.2]
+    # a floor height is applied again to the new centres
+    by_height = gn.Packing(x, 1.0, floor=0.0)
+    assert by_height.replace(centres=moved).on_floor.tolist() == [False, False, False]
+    assert by_height.replace(centres=x - [0.0, 0.5]).on_floor.tolist() == [True, True, False]
+    # "lowest" was found once: the same height, not the new lowest grain
+    lowest = gn.Packing(x, 1.0)
+    assert lowest.replace(centres=moved).on_floor.tolist() == [False, False, False]
+    # explicit flags are kept, whatever the heights
+    flags = gn.Packing(x, 1.0, on_floor=[False, True, True])
+    assert flags.replace(centres=moved).on_floor.tolist() == [False, True, True]
+    assert flags.replace(radii=0.9).on_floor.tolist() == [False, True, True]
+    with pytest.raises(gn.InputError, match="explicit on_floor"):
+        flags.replace(centres=x[:2], radii=1.0)
+    assert flags.replace(centres=x[:2], radii=1.0, on_floor=[True, False]).on_floor.tolist() == [
+        True, False]
+    # no floor stays no floor
+    none = gn.Packing(x, 1.0, floor=None)
+    assert not none.replace(centres=moved).on_floor.any()
+    assert none.replace(centres=moved, floor="lowest").on_floor.tolist() == [True, False, False]
+
+
+def test_replace_default_weights_follow_radii_explicit_ones_stay():
+    x = np.array([[0.0, 1.0], [2.0, 1.5]])
+    pk = gn.Packing(x, 1.0)
+    assert np.allclose(pk.replace(radii=0.5).weights, np.pi * 0.25)  # volumes of the new radii
+    heavy = gn.Packing(x, 1.0, weights=[3.0, 4.0])
+    assert heavy.replace(radii=0.5).weights.tolist() == [3.0, 4.0]
+    with pytest.raises(gn.InputError, match="explicit weights"):
+        heavy.replace(centres=x[:1], radii=1.0)
+    named = gn.Packing(x, 1.0, ids=["a", "b"])
+    assert named.replace(centres=x + 0.1).ids.tolist() == ["a", "b"]
+    with pytest.raises(gn.InputError, match="explicit ids"):
+        named.replace(centres=x[:1], radii=1.0)
+    assert pk.replace(centres=x[:1], radii=1.0).ids.tolist() == [0]
