@@ -8,7 +8,7 @@ import numpy as np
 from .. import generate as gen
 from .. import io as gio
 from .._errors import FormatError, GranetError, InputError
-from ._inputs import PERIODS_TAG, detect, parse_box, read_packing, read_tables
+from ._inputs import detect, parse_box, read_packing, read_tables
 
 __all__ = ["analyze", "generate", "convert", "info", "default_packing"]
 
@@ -69,23 +69,12 @@ def _write_packing(pk, K, out, contacts_out=None, extra=None):
     if ext not in (".csv", ".tsv", ".parquet", ".pq"):
         raise InputError(f"cannot tell the format of {str(out)!r}; use .csv, .tsv, .parquet or .graphml")
     cpath = Path(contacts_out) if contacts_out else out.with_name(f"{out.stem}_contacts{out.suffix}")
-    gio.write_table(out, grains)
-    if ext in (".csv", ".tsv") and pk.box is not None:
-        _tag_periods(out, pk.box)
+    gio.write_table(out, grains)  # keeps the periods (grains.attrs) in CSV and Parquet
     written = [out]
     if contacts is not None:
         gio.write_table(cpath, contacts)
         written.append(cpath)
     return written
-
-
-def _tag_periods(path, box):
-    """Prepend ``# granet periods: …`` (read back by ``granet analyze``), atomically."""
-    from ..io._common import atomic_path
-
-    text = Path(path).read_text()
-    with atomic_path(path) as tmp:
-        Path(tmp).write_text(PERIODS_TAG + " " + " ".join(repr(float(b)) for b in box) + "\n" + text)
 
 
 def _radii(text):
@@ -195,10 +184,8 @@ def convert(args):
         gio.write_graphml(out, grains, contacts)
         files = [out]
     elif ext in (".csv", ".tsv", ".parquet", ".pq"):
-        gio.write_table(out, grains)
+        gio.write_table(out, grains)  # keeps grains.attrs["periods"]
         files = [out]
-        if grains.attrs.get("periods") and ext in (".csv", ".tsv"):
-            _tag_periods(out, grains.attrs["periods"])
         if contacts is not None:
             c = Path(args.contacts) if args.contacts else out.with_name(f"{out.stem}_contacts{out.suffix}")
             gio.write_table(c, contacts)
@@ -244,12 +231,6 @@ def info(args):
         lines.append(f"grain columns: {_columns(grains)}")
         if grains.attrs.get("periods"):
             lines.append("periods: " + " ".join(f"{p:g}" for p in grains.attrs["periods"]))
-        elif fmt in ("csv", "tsv"):
-            from ._inputs import csv_periods
-
-            per = csv_periods(path)
-            if per:
-                lines.append("periods: " + " ".join(f"{p:g}" for p in per))
     if contacts is not None:
         lines.append(f"contacts: {len(contacts)}")
         lines.append(f"contact columns: {_columns(contacts)}")

@@ -7,32 +7,13 @@ import numpy as np
 from .. import io as gio
 from .._errors import FormatError, InputError
 
-__all__ = ["read_tables", "read_packing", "csv_periods", "detect"]
-
-PERIODS_TAG = "# granet periods:"
-
+__all__ = ["read_tables", "read_packing", "detect"]
 
 def detect(path, fmt="auto"):
     """The format of a file (``--format auto`` resolved)."""
     if fmt != "auto":
         return fmt
-    det = getattr(gio, "detect_format", None) or gio._detect
-    return det(path, "any")
-
-
-def csv_periods(path):
-    """Horizontal periods written by ``granet generate`` as a ``# granet periods: …`` comment."""
-    try:
-        with open(path, encoding="utf-8", errors="replace") as fh:
-            for _ in range(5):
-                line = fh.readline()
-                if line.startswith(PERIODS_TAG):
-                    return [float(v) for v in line[len(PERIODS_TAG):].split()]
-                if not line.startswith("#"):
-                    break
-    except (OSError, ValueError):
-        return None
-    return None
+    return gio.detect_format(path)
 
 
 def read_tables(paths, fmt="auto", frame=None):
@@ -67,10 +48,6 @@ def read_tables(paths, fmt="auto", frame=None):
         contacts = gio.read_contacts(paths[0], format="graphml")
         if len(contacts) == 0:
             contacts = None
-    if kinds[0] in ("csv", "parquet", "tsv") and not grains.attrs.get("periods"):
-        per = csv_periods(paths[0])
-        if per:
-            grains.attrs["periods"] = per
     return grains, contacts
 
 

@@ -155,7 +155,8 @@ def make(target, which=None):
             "files": ["grains.csv", "contacts.csv"],
         }
     man["default"] = DEFAULT
-    man["format"] = ("granet normal form CSV: grains id,x,y[,z],r,mass,on_floor (mass = proper weight w0); contacts i,j,sender[,q]; "
+    man["format"] = ("granet normal form CSV: grains id,x,y[,z],r,mass,on_floor (mass = proper weight w0), "
+                     "periodic ones with a first line '# granet periods: L...'; contacts i,j,sender[,q]; "
                      "floats with 17 significant digits")
     from ..io._common import atomic_path
 

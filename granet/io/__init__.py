@@ -61,13 +61,38 @@ from ._write import (contact_results, grain_results, transmission_table, write_c
 
 __all__ = [
     "read_grains", "read_contacts", "frames", "from_tables", "to_tables",
-    "read_graphml", "write_graphml", "write_table", "write_grains", "write_contacts",
+    "read_graphml", "write_graphml", "write_table", "write_grains", "write_contacts", "detect_format",
     "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]
 
 #: Formats understood by :func:`read_grains` / :func:`read_contacts`.
 FORMATS = ("csv", "parquet", "lammps", "liggghts", "pegs", "rigidlibrary", "graphml")
+
+
+def detect_format(path):
+    """The format ``format="auto"`` reads ``path`` as.
+
+    By extension (``.graphml``/``.xml``, ``.parquet``), then by content
+    (``ITEM: TIMESTEP``: a LAMMPS/LIGGGHTS dump; an XML header: GraphML),
+    then by name (``posvelN.dat``/``contactN.dat``: RigidLibrary;
+    ``particle_positions``/``adjacency``: PeGS); anything else is read as a
+    delimited table (``"csv"``: CSV, TSV or whitespace).
+
+    Returns
+    -------
+    str
+        One of :data:`FORMATS` (Parquet files report ``"csv"``, the table reader).
+
+    Examples
+    --------
+    >>> import granet as gn, pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "dump.grains"
+    >>> _ = path.write_text("ITEM: TIMESTEP")
+    >>> gn.io.detect_format(path)
+    'lammps'
+    """
+    return _detect(path, "any")
 
 
 def _detect(path, kind):
@@ -111,7 +136,10 @@ def read_grains(path, format="auto", **options):
           headerless files ``id x y r`` / ``id x y z r``), ``delimiter``
           (default sniffed: ``,``, tab, ``;`` or whitespace), ``header``
           (``"auto"``, True, False), ``id_base`` (ids of a file without an id
-          column: row number + ``id_base``, default 0).
+          column: row number + ``id_base``, default 0). A first line
+          ``# granet periods: L1 [L2]`` (written by :func:`write_table`
+          for periodic packings) and the Parquet metadata give
+          ``attrs["periods"]``.
         - lammps: ``timestep`` (default the last; ``"first"`` or a number),
           ``dim`` (default: 2 when z is constant), ``columns`` (e.g.
           ``{"r": "c_rad"}``). Scaled (``xs``) and tilted boxes are

@@ -11,7 +11,34 @@ import pandas as pd
 
 from .._errors import FormatError, InputError
 
-__all__ = ["fail", "line_of", "read_delimited", "to_numeric", "atomic_path", "where"]
+__all__ = ["fail", "line_of", "read_delimited", "to_numeric", "atomic_path", "where",
+           "PERIODS_TAG", "read_periods"]
+
+#: First line of a CSV/TSV grains table that records the horizontal periods.
+PERIODS_TAG = "# granet periods:"
+
+
+def read_periods(path):
+    """Periods from a leading ``# granet periods: L1 [L2]`` comment, or None.
+
+    Raises :class:`FormatError` when the comment is there but not numbers.
+    """
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for k in range(1, 6):
+            line = fh.readline()
+            if line.startswith(PERIODS_TAG):
+                text = line[len(PERIODS_TAG):].split()
+                try:
+                    per = [float(v) for v in text]
+                except ValueError:
+                    per = []
+                if not per or not all(v > 0 for v in per):
+                    raise FormatError(f"{str(path)!r} line {k}: periods must be positive numbers "
+                                      f"(inf for an open axis), got {' '.join(text)!r}")
+                return per
+            if not line.startswith("#"):
+                return None
+    return None
 
 
 def where(source, line=None, row=None):

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import FormatError, InputError
-from ._common import fail, read_delimited
+from ._common import fail, read_delimited, read_periods
 from ._tables import check_contacts, check_grains
 
 __all__ = ["read_grains_csv", "read_contacts_csv", "GRAIN_ALIASES", "CONTACT_ALIASES"]
@@ -107,10 +107,17 @@ def _read_table(path, kind, columns, delimiter, header):
             raise FormatError(f"{str(path)!r}: no such file") from None
         except Exception as exc:  # pyarrow raises many types for corrupt files
             raise FormatError(f"{str(path)!r}: not a readable Parquet file ({exc})") from None
+        per = df.attrs.get("periods")  # written by write_table into the Parquet metadata
         df.attrs = {"source": str(path)}
+        if kind == "grains" and per:
+            df.attrs["periods"] = [float(v) for v in per]
         df = df.reset_index(drop=True)
     else:
         df = read_delimited(path, delimiter=delimiter, header=header)
+        if kind == "grains":
+            per = read_periods(path)
+            if per:
+                df.attrs["periods"] = per
     return _apply_columns(df, kind, columns, str(path))
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import InputError
-from ._common import atomic_path
+from ._common import PERIODS_TAG, atomic_path
 
 __all__ = ["write_table", "grain_results", "contact_results", "transmission_table", "write_grains",
            "write_contacts"]
@@ -21,7 +21,11 @@ def write_table(path, table, format=None):
     The file is written to a temporary file in the same folder and renamed
     over ``path`` (``os.replace``), so readers never see a partial file and an
     error leaves any previous file untouched. CSV floats are written with 17
-    significant digits so that reading gives back the same numbers.
+    significant digits so that reading gives back the same numbers. The
+    periodic box of a grains table (``table.attrs["periods"]``, as
+    :func:`to_tables` sets it) is kept: in Parquet metadata, or as a first
+    line ``# granet periods: L1 [L2]`` of CSV/TSV, which :func:`read_grains`
+    reads back.
 
     Parameters
     ----------
@@ -44,7 +48,11 @@ def write_table(path, table, format=None):
             out.attrs = {k: v for k, v in table.attrs.items() if k == "periods"}
             out.to_parquet(tmp, engine="pyarrow", index=False)
         else:
-            table.to_csv(tmp, sep="\t" if format == "tsv" else ",", index=False, float_format="%.17g")
+            with open(tmp, "w", encoding="utf-8", newline="") as fh:
+                if table.attrs.get("periods"):
+                    fh.write(f"{PERIODS_TAG} {' '.join(repr(float(v)) for v in table.attrs['periods'])}\n")
+                table.to_csv(fh, sep="\t" if format == "tsv" else ",", index=False,
+                             float_format="%.17g")
 
 
 def grain_results(pk, propagation=None, layering=None, **columns):

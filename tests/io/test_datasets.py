@@ -1,6 +1,7 @@
 """The bundled datasets: provenance (commands reproduce the files) and loading."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -63,6 +64,8 @@ def test_datasets_folder_override(tmp_path, monkeypatch):
     ds.make(tmp_path, which=["deposition-3d"])
     monkeypatch.setenv("GRANET_DATASETS", str(tmp_path))
     assert ds.folder() == tmp_path and ds.names() == ["deposition-3d"]
-    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "deposition-3d" / "grains.csv"),
-                                  pd.read_csv(ds.folder.__globals__["Path"](__file__).parents[2]
-                                              / "datasets" / "deposition-3d" / "grains.csv"))
+    made = tmp_path / "deposition-3d" / "grains.csv"
+    shipped = Path(__file__).parents[2] / "datasets" / "deposition-3d" / "grains.csv"
+    assert made.read_text() == shipped.read_text()  # byte for byte, periods line included
+    assert made.read_text().startswith("# granet periods: ")
+    assert gn.io.read_grains(made).attrs["periods"] == ds.info("deposition-3d")["box"]

@@ -117,8 +117,11 @@ def test_writes_are_atomic(tmp_path, monkeypatch):
     write_table(p, pd.DataFrame({"a": [1]}))
     before = p.read_text()
 
-    def broken(self, *a, **k):
-        open(a[0], "w").write("partial")
+    def broken(self, target, *a, **k):  # a path or an open file, half written
+        if hasattr(target, "write"):
+            target.write("partial")
+        else:
+            open(target, "w").write("partial")
         raise RuntimeError("disk full")
 
     monkeypatch.setattr(pd.DataFrame, "to_csv", broken)
