@@ -386,25 +386,69 @@ def layer_persistence(lay, quantity="height", max_k=None, bin_width=None, min_ce
     X = H if quantity == "height" else kap
     L = X.shape[0]
     max_k = max(L // 2, 1) if max_k is None else int(max_k)
-    rows = []
-    for k in range(1, max_k + 1):
-        U, V = X[:-k], X[k:]
-        ok = np.isfinite(U) & np.isfinite(V)
-        cnt = ok.sum(axis=1)
-        U0, V0 = np.where(ok, U, 0.0), np.where(ok, V, 0.0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            uu = np.where(ok, U0 - (U0.sum(1) / cnt)[:, None], 0.0)
-            vv = np.where(ok, V0 - (V0.sum(1) / cnt)[:, None], 0.0)
-            den = np.sqrt((uu * uu).sum(1) * (vv * vv).sum(1))
-            r = (uu * vv).sum(1) / den
-        rs = r[(cnt >= min_cells) & (den > 0)]
-        rows.append({"k": k, "corr": rs.mean() if rs.size else np.nan,
-                     "corr_se": rs.std(ddof=1) / np.sqrt(rs.size) if rs.size > 1 else np.nan,
-                     "layer_pairs": rs.size})
-    df = pd.DataFrame(rows, columns=["k", "corr", "corr_se", "layer_pairs"])
+    k, r = _pair_correlations(X, max_k, min_cells)
+    n = np.bincount(k, minlength=max_k + 1)[1:]
+    s1 = np.bincount(k, weights=r, minlength=max_k + 1)[1:]
+    s2 = np.bincount(k, weights=r * r, minlength=max_k + 1)[1:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(n > 0, s1 / np.maximum(n, 1), np.nan)
+        var = np.maximum(s2 - n * mean * mean, 0.0) / (n - 1)
+        se = np.where(n > 1, np.sqrt(var / n), np.nan)
+    df = pd.DataFrame({"k": np.arange(1, max_k + 1), "corr": mean, "corr_se": se,
+                       "layer_pairs": n}, columns=["k", "corr", "corr_se", "layer_pairs"])
     df.attrs["persistence_length"] = persistence_length(df.k, df["corr"])
     df.attrs["quantity"] = quantity
     return df
+
+
+def _pair_correlations(X, max_k, min_cells, block=512):
+    """Pearson correlation of rows α and α + k of X over the columns both have.
+
+    All the sums over the common columns (count, Σx, Σy, Σx², Σy², Σxy) of a
+    block of row pairs are six matrix products of the masked rows, so the
+    work runs in BLAS instead of one pass over the grid per k. Rows are
+    centred on their own mean first (the correlation does not change) so
+    that the one-pass covariance does not cancel. Pairs with fewer than
+    ``min_cells`` common columns, or without variance there (below 1e-9 of
+    the typical fluctuation), are left out.
+
+    Returns
+    -------
+    k, r : ndarray
+        Separation and correlation of every counted pair.
+    """
+    L = X.shape[0]
+    M = np.isfinite(X)
+    mu = np.where(M, X, 0.0).sum(axis=1) / np.maximum(M.sum(axis=1), 1)
+    X0 = np.where(M, X - mu[:, None], 0.0)
+    Mf = M.astype(np.float64)
+    X2 = X0 * X0
+    scale = float(np.sqrt(X2.sum() / max(Mf.sum(), 1.0)))
+    floor = (1e-9 * scale) ** 2
+    ks, rs = [], []
+    for a in range(0, max(L - 1, 0), block):
+        b = min(a + block, L)
+        lo, hi = a + 1, min(L, b + max_k)
+        if lo >= hi:
+            break
+        A, B = slice(a, b), slice(lo, hi)
+        n = Mf[A] @ Mf[B].T
+        sx, sy = X0[A] @ Mf[B].T, Mf[A] @ X0[B].T
+        sxx, syy = X2[A] @ Mf[B].T, Mf[A] @ X2[B].T
+        sxy = X0[A] @ X0[B].T
+        k = (np.arange(lo, hi)[None, :] - np.arange(a, b)[:, None])
+        use = (k >= 1) & (k <= max_k) & (n >= max(min_cells, 2))
+        i, j = np.nonzero(use)
+        n, sx, sy = n[i, j], sx[i, j], sy[i, j]
+        vx = sxx[i, j] - sx * sx / n
+        vy = syy[i, j] - sy * sy / n
+        cov = sxy[i, j] - sx * sy / n
+        ok = (vx > floor * n) & (vy > floor * n)
+        ks.append(k[i, j][ok])
+        rs.append(np.clip(cov[ok] / np.sqrt(vx[ok] * vy[ok]), -1.0, 1.0))
+    if not ks:
+        return np.zeros(0, np.int64), np.zeros(0)
+    return np.concatenate(ks).astype(np.int64), np.concatenate(rs)
 
 
 def curvature_focalisation(lay, bin_width=None, level="element", n_perm=1000, seed=None):

@@ -190,6 +190,30 @@ def test_layer_persistence_identical_vs_independent_layers():
         ga.layer_persistence(lay, quantity="colour")
 
 
+@pytest.mark.parametrize("block", [512, 7])
+def test_pair_correlations_match_corrcoef_per_pair(block):
+    """The BLAS sums equal a plain per-pair Pearson coefficient over the common cells."""
+    from granet.analysis._roughness import _pair_correlations
+
+    rs = np.random.default_rng(5)
+    L, C, max_k, min_cells = 40, 30, 9, 5
+    X = 100.0 * np.arange(L)[:, None] + rs.normal(size=(L, C)).cumsum(axis=0) * 0.3
+    X[rs.random((L, C)) < 0.3] = np.nan  # cells a layer does not reach
+    X[3] = 7.0  # a flat layer: no variance, never counted
+    X[11, :26] = np.nan  # too few common cells
+    k, r = _pair_correlations(X, max_k, min_cells, block=block)
+    got = {}
+    for kk, rr in zip(k.tolist(), r.tolist()):
+        got.setdefault(kk, []).append(rr)
+    for kk in range(1, max_k + 1):
+        ref = []
+        for a in range(L - kk):
+            ok = np.isfinite(X[a]) & np.isfinite(X[a + kk])
+            if ok.sum() >= min_cells and a != 3 and a + kk != 3:
+                ref.append(np.corrcoef(X[a, ok], X[a + kk, ok])[0, 1])
+        assert np.allclose(sorted(got.get(kk, [])), sorted(ref), atol=1e-10)
+
+
 def test_curvature_focalisation_detects_a_planted_relation():
     x = np.arange(64) + 0.5
     prof = np.sin(2 * np.pi * 4 * x / 64)
