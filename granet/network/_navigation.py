@@ -58,9 +58,9 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
         for a face of the unbounded hull, nan for ``"radical"``, 0 for
         contacts of K that are not faces.
     workers : int, optional
-        Threads for the triangulations of ``"delaunay"`` and ``"radical"`` on
-        periodic packings (default: every available core; the result does not
-        depend on it).
+        Threads for the triangulations (default: every available core; the
+        result does not depend on it): ``"delaunay"`` and ``"radical"`` on
+        periodic packings, the surface samples of ``"set"`` (see Notes).
 
     Returns
     -------
@@ -87,7 +87,10 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     touching its edges is not detected; both are removed by finer sampling.
     A grain lying entirely inside another (overlap beyond containment) has
     an empty set-Voronoi cell; its pairs are then those of the samples, and
-    its contacts are added from K.
+    its contacts are added from K. With several cores the samples are
+    triangulated in horizontal slabs on threads; the slabs' simplices are
+    certified and checked to close up around every sample of a grain, so the
+    result is that of one triangulation (else one triangulation is made).
 
     Periodic horizontal axes (``pk.box``) are handled with images of the
     grains within a band of width :math:`m = 3 r_{max} + \text{max\_gap}`,
@@ -208,7 +211,7 @@ def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None):
     tri = None
     if method == "set":
         x, owner = band(pk, margin, base, shift, one_sided=False)
-        res = set_edges(x, r[owner % n], owner, n, resolution, full=faces)
+        res = set_edges(x, r[owner % n], owner, n, resolution, full=faces, workers=workers)
         ra, rb = res[0], res[1]
         if faces:
             tri, scale, point_row = res[3]

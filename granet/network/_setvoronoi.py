@@ -30,6 +30,7 @@ import numpy as np
 from ._nav_tess import (delaunay_simplices, minus_keys, regular_simplices, simplex_edges,
                         union_keys, unique_keys)
 from ._setvoronoi_exact import cell_grid, certify, check_edges, repair
+from ._setvoronoi_slabs import slab_simplices
 
 __all__ = ["surface_samples", "ridge_measure", "surface_distance", "bisector_crossing"]
 
@@ -247,7 +248,7 @@ def _tuple_pairs(tuples, m):
     return _key_pairs(tuples[:, ia].ravel(), tuples[:, ib].ravel(), m)
 
 
-def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=0):
+def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=0, workers=None):
     """Row pairs (grain or periodic image) that are set-Voronoi neighbours.
 
     Parameters
@@ -264,6 +265,8 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
         :mod:`._setvoronoi_exact`); otherwise return the sampled pairs.
     full : bool
         Also return ``(tri, scale, point_row)`` for face measures.
+    workers : int, optional
+        Threads for the samples' triangulation (:mod:`._setvoronoi_slabs`).
 
     Returns
     -------
@@ -282,7 +285,9 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     elif pts.shape[0] == x.shape[0]:  # every grain is a point: exactly method="delaunay"
         simp = regular_simplices(pts, np.zeros(pts.shape[0]))
     else:
-        simp = delaunay_simplices(pts)
+        simp = slab_simplices(pts, prow, prow < n_grains, 4.0 * float(rad.max()), workers)
+        if simp is None:  # one slab pays better, or the slabs did not close up
+            simp = delaunay_simplices(pts)
     s = prow.shape[0]
     mrows = x.shape[0]
     stats = {"samples": s, "vertices": 0, "failed": 0, "repaired": 0}
