@@ -1,5 +1,7 @@
 """Small argument checks shared by every stage (private)."""
 
+import os
+
 import numpy as np
 
 from ._errors import InputError
@@ -64,3 +66,20 @@ def per_grain(value, name, n, finite=True):
     if a.ndim > 1 or (a.ndim == 1 and a.shape[0] not in (1, n)):
         raise InputError(f"{name} must be a number or have shape ({n},), got shape {a.shape}")
     return np.broadcast_to(a, (n,)).astype(np.float64)
+
+
+def threads(workers):
+    """Number of threads: ``workers``, or the cores this process may use (at least 1)."""
+    if workers is None:
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+        return max(1, int(workers or 1))
+    try:
+        whole = int(workers)
+        if whole != workers:
+            raise ValueError
+    except (TypeError, ValueError):
+        raise InputError(f"workers must be a whole number, got {workers!r}") from None
+    workers = whole
+    if workers < 1:
+        raise InputError(f"workers must be >= 1, got {workers}")
+    return workers

@@ -12,12 +12,12 @@ along the axis is below ``m`` has all its vertices in the slab of its first
 vertex: slabs lose nothing the band keeps, and add nothing false.
 """
 
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numba import njit
 
+from .._validate import threads
 from ._nav_tess import regular_simplices, union_keys, unique_keys
 from ._nav_verify import model_simplices
 
@@ -108,9 +108,7 @@ def slab_pair_keys(x, rad, grain_r, owner, n_grains, limit=np.inf, check=None, a
     keys : ndarray of int64 or None
         None when qhull needed ghost points (degenerate input).
     """
-    if workers is None:
-        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    workers = max(1, int(workers))
+    workers = threads(workers)
     count = 1
     if period is not None and check is not None:
         count = int(np.ceil(x.shape[0] / SLAB_ROWS))

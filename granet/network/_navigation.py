@@ -3,6 +3,7 @@
 import numpy as np
 
 from .._errors import InputError
+from .._validate import threads
 from ._graph import Neighbours
 from ._nav_images import floor_height
 from ._nav_points import band, point_keys, row_keys
@@ -157,6 +158,7 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
             raise InputError('method="contacts" needs the contacts K')
         return Neighbours(pk.n, contacts.pairs, attrs={"gap": _gaps(pk, contacts.pairs)},
                           packing=pk)
+    workers = threads(workers)
     if resolution is None:
         resolution = 1.0 if pk.dim == 2 else 1.5
     if not resolution > 0:

@@ -21,24 +21,18 @@ returns None and the caller triangulates all samples at once.
 """
 
 import math
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
+from .._validate import threads
 from ._nav_tess import delaunay_simplices
 
 __all__ = ["slab_simplices", "SLAB_SAMPLES", "MIN_SLAB_SAMPLES"]
 
 SLAB_SAMPLES = 200_000  # more samples than this per thread: more slabs
 MIN_SLAB_SAMPLES = 20_000  # fewer samples than twice this: one triangulation
-
-
-def _workers(workers):
-    if workers is None:
-        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return max(1, int(workers or 1))
 
 
 def _cuts(pts, count, overlap):
@@ -136,7 +130,7 @@ def slab_simplices(pts, row, original, overlap, workers=None):
         None when slabs do not pay (too few samples or cores) or the check
         fails: triangulate all samples at once then.
     """
-    workers = _workers(workers)
+    workers = threads(workers)
     s = pts.shape[0]
     if workers < 2 or s < 2 * MIN_SLAB_SAMPLES:
         return None

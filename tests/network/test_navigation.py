@@ -481,6 +481,10 @@ def test_errors():
         gn.navigation_map(pk, resolution=0)
     with pytest.raises(gn.InputError, match="max_gap"):
         gn.navigation_map(pk, max_gap=-1.0)
+    with pytest.raises(gn.InputError, match="workers must be >= 1"):
+        gn.navigation_map(pk, workers=0)
+    with pytest.raises(gn.InputError, match="workers must be a whole number"):
+        gn.navigation_map(pk, workers="two")
     with pytest.raises(gn.InputError, match="needs the contacts"):
         gn.navigation_map(pk, method="contacts")
     K = gn.contacts(gn.Packing([[0.0, 1.0], [2.0, 1.0]], 1.0))
