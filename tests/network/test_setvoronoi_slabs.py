@@ -72,3 +72,14 @@ def test_navigation_map_does_not_depend_on_the_slabs(dim, n, monkeypatch):
     many = gn.navigation_map(pk, workers=2)
     assert results and results[0] is not None  # the slabs ran and closed up
     assert many.pairs.tolist() == one.pairs.tolist()
+
+
+def test_open_sides_skip_the_slabs(monkeypatch):
+    """Grains on an open side are on the samples' hull, where slabs cannot close up."""
+    pk, _ = gn.generate.deposition(2500, dim=2, radii=(0.5, 1.0), seed=7, progress=False)
+    monkeypatch.setattr(ss, "MIN_SLAB_SAMPLES", 500)
+    asked = []
+    monkeypatch.setattr(sv, "slab_simplices", lambda *a: asked.append(a[-1]) or None)
+    gn.navigation_map(pk.replace(box=None), workers=2)
+    assert asked == [1]  # one thread: no slabs
+
