@@ -8,7 +8,7 @@ table that is an order of magnitude slower than sorting here (4 s against
 import numba as nb
 import numpy as np
 
-__all__ = ["unique", "unique_first", "present", "group_by_key"]
+__all__ = ["unique", "unique_first", "present", "group_by_key", "groups"]
 
 
 def unique(a):
@@ -35,6 +35,32 @@ def unique_first(a):
     np.not_equal(s[1:], s[:-1], out=head[1:])
     starts = np.flatnonzero(head)
     return s[head], np.minimum.reduceat(order, starts)
+
+
+def groups(keys, where=None):
+    """Distinct values of an integer array and the positions holding each.
+
+    One stable sort instead of a ``keys == value`` pass per value.
+
+    Parameters
+    ----------
+    keys : array_like of int
+    where : array_like of bool, optional
+        Only these positions.
+
+    Returns
+    -------
+    list of (value, positions)
+        Values in increasing order; positions (into ``keys``) increasing.
+    """
+    keys = np.asarray(keys).ravel()
+    pos = np.arange(keys.size) if where is None else np.flatnonzero(where)
+    order = pos[np.argsort(keys[pos], kind="stable")]
+    s = keys[order]
+    if s.size == 0:
+        return []
+    starts = np.flatnonzero(np.r_[True, s[1:] != s[:-1]])
+    return list(zip(s[starts].tolist(), np.split(order, starts[1:])))
 
 
 def present(n, idx):

@@ -347,8 +347,11 @@ def peters_chains(contacts, packing=None, angle=45.0, min_grains=3):
     size = np.bincount(comp, minlength=n)
     big = size[comp] >= min_grains
     labels = np.full(n, -1, np.int64)
-    if big.any():
-        _, labels[big] = np.unique(comp[big], return_inverse=True)
+    if big.any():  # components numbered 0, 1, ... in order (a bitmap, not np.unique's hash)
+        kept = np.flatnonzero(np.bincount(comp[big], minlength=n))
+        rank = np.full(n, -1, np.int64)
+        rank[kept] = np.arange(kept.size)
+        labels[big] = rank[comp[big]]
     df = pd.DataFrame({"grain": np.arange(n), "major_stress": major, "capable": capable,
                        "chain": labels})
     df.attrs["chains"] = int(labels.max() + 1) if big.any() else 0

@@ -7,6 +7,7 @@ from scipy import stats
 from scipy.special import digamma, polygamma
 
 from .._errors import InputError
+from .._sorting import groups as layer_groups
 from .._validate import as_float_array, as_index_array, rng
 from ._stable import _COLUMNS as _STABLE_COLUMNS
 from ._stable import fit_stable
@@ -107,7 +108,7 @@ def weight_histogram(weights, layer=None, bins=40, range=None, per_layer=False, 
             edges = np.linspace(lo, hi, int(bins) + 1)
     else:
         edges = np.asarray(bins, float)
-    groups = [(-1, v)] if not per_layer else [(a, v[lay == a]) for a in np.unique(lay)]
+    groups = [(-1, v)] if not per_layer else [(a, v[i]) for a, i in layer_groups(lay)]
     rows = []
     for a, x in groups:
         cnt, _ = np.histogram(x, edges)
@@ -263,11 +264,10 @@ def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
     v = normalised_weights(w, lay)
     g = rng(seed)
     rows = []
-    for a in np.unique(lay[lay >= 0]):
-        sel = lay == a
+    for a, sel in layer_groups(lay, lay >= 0):
         x = v[sel]
         x = x[np.isfinite(x)]
-        base = {"layer": int(a), "n_grains": int(sel.sum()), "mean_w": float(w[sel].mean()),
+        base = {"layer": int(a), "n_grains": int(sel.size), "mean_w": float(w[sel].mean()),
                 "var_v": float(x.var()) if x.size else np.nan,
                 "tail_decay": (float(fit_exponential_tail(x, tail_min, n_boot=0).decay[0])
                                if np.sum(x > tail_min) >= 5 else np.nan)}
@@ -334,8 +334,8 @@ def load_concentration(weights, layer=None, top=(0.01, 0.05, 0.1, 0.2, 0.5)):
     if layer is None:
         lay = np.full(w.size, -1)
     rows = []
-    for a in np.unique(lay[(lay >= 0) | (layer is None)]):
-        x = np.sort(w[lay == a])[::-1]
+    for a, sel in layer_groups(lay, (lay >= 0) | (layer is None)):
+        x = np.sort(w[sel])[::-1]
         n, tot = x.size, x.sum()
         row = {"layer": int(a), "n_grains": n}
         if tot > 0:

@@ -1,0 +1,37 @@
+"""Sort-based set operations agree with numpy's (slow at scale) reference."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from granet._sorting import group_by_key, groups, present, unique, unique_first
+
+ints = arrays(np.int64, st.integers(0, 60), elements=st.integers(-5, 20))
+
+
+@given(ints)
+def test_unique_and_first(a):
+    assert unique(a).tolist() == np.unique(a).tolist()
+    vals, first = unique_first(a)
+    ref_vals, ref_first = np.unique(a, return_index=True)
+    assert vals.tolist() == ref_vals.tolist() and first.tolist() == ref_first.tolist()
+
+
+@given(ints, st.integers(0, 3))
+def test_groups_match_a_pass_per_value(a, mod):
+    where = (np.arange(a.size) % 4) >= mod
+    got = groups(a, where)
+    ref = [(v, np.flatnonzero((a == v) & where)) for v in np.unique(a[where])]
+    assert [v for v, _ in got] == [int(v) for v, _ in ref]
+    assert all(g.tolist() == r.tolist() for (_, g), (_, r) in zip(got, ref))
+    assert sum(g.size for _, g in groups(a)) == a.size
+
+
+@settings(deadline=None)  # the first call compiles the numba kernel
+@given(arrays(np.int64, st.integers(0, 60), elements=st.integers(0, 9)))
+def test_present_and_group_by_key(a):
+    assert present(10, a).tolist() == np.unique(a).tolist()
+    perm, ptr = group_by_key(10, a)
+    for k in range(10):
+        assert perm[ptr[k]:ptr[k + 1]].tolist() == np.flatnonzero(a == k).tolist()
