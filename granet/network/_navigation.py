@@ -215,8 +215,8 @@ def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None):
         x, owner = band(pk, margin, base, shift, one_sided=False)
         # slabs close up only where no grain of the packing is on an open side
         closed = periodic and bool(np.isfinite(pk.box).all())
-        res = set_edges(x, r[owner % n], owner, n, resolution, full=faces,
-                        workers=workers if closed else 1)
+        res = set_edges(x, r[owner % n], owner, n, resolution, full=faces, workers=workers,
+                        slabs=closed)
         ra, rb = res[0], res[1]
         if faces:
             tri, scale, point_row = res[3]

@@ -24,9 +24,11 @@ the sampled construction cheap and accurate:
 """
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from .._validate import threads
 from ._nav_tess import (delaunay_simplices, minus_keys, regular_simplices, simplex_edges,
                         union_keys, unique_keys)
 from ._setvoronoi_exact import cell_grid, certify, check_edges, repair
@@ -37,6 +39,21 @@ __all__ = ["surface_samples", "ridge_measure", "surface_distance", "bisector_cro
 _CMAX = 9  # largest repair cluster
 _SLACK = 0.1  # grains this close (in sample spacings) to a failed ball join its cluster
 _GOLDEN = math.pi * (3.0 - math.sqrt(5.0))
+
+
+def in_chunks(workers, n, call, min_items=2048):
+    """``call(a, b)`` on contiguous chunks of ``range(n)`` on threads, outputs concatenated.
+
+    The exact kernels release the GIL (numba ``nogil``) and treat every item
+    on its own, so the chunks give the same arrays as one call.
+    """
+    k = max(1, min(int(workers), n // min_items))
+    if k == 1:
+        return call(0, n)
+    cuts = np.linspace(0, n, k + 1).astype(np.int64)
+    with ThreadPoolExecutor(max_workers=k) as pool:
+        parts = list(pool.map(lambda i: call(cuts[i], cuts[i + 1]), range(k)))
+    return tuple(np.concatenate([p[j] for p in parts]) for j in range(len(parts[0])))
 
 
 def surface_distance(x, centre, radius):
@@ -248,7 +265,8 @@ def _tuple_pairs(tuples, m):
     return _key_pairs(tuples[:, ia].ravel(), tuples[:, ib].ravel(), m)
 
 
-def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=0, workers=None):
+def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=0, workers=None,
+              slabs=True):
     """Row pairs (grain or periodic image) that are set-Voronoi neighbours.
 
     Parameters
@@ -266,7 +284,10 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     full : bool
         Also return ``(tri, scale, point_row)`` for face measures.
     workers : int, optional
-        Threads for the samples' triangulation (:mod:`._setvoronoi_slabs`).
+        Threads for the samples' triangulation and the exact certification.
+    slabs : bool
+        Triangulate the samples in horizontal slabs (:mod:`._setvoronoi_slabs`);
+        pointless when grains of the packing lie on an open side.
 
     Returns
     -------
@@ -285,7 +306,8 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     elif pts.shape[0] == x.shape[0]:  # every grain is a point: exactly method="delaunay"
         simp = regular_simplices(pts, np.zeros(pts.shape[0]))
     else:
-        simp = slab_simplices(pts, prow, prow < n_grains, 4.0 * float(rad.max()), workers)
+        simp = slab_simplices(pts, prow, prow < n_grains, 4.0 * float(rad.max()),
+                              workers) if slabs else None
         if simp is None:  # one slab pays better, or the slabs did not close up
             simp = delaunay_simplices(pts)
     s = prow.shape[0]
@@ -299,14 +321,15 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     samp = _key_pairs(ra[sel], rb[sel], mrows)
     del ra, rb, sel
     if exact and rad.max() > rmin:  # unequal radii: certify the vertices
-        samp = _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats)
+        samp = _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats,
+                                threads(workers))
     ra, rb = samp // mrows, samp % mrows
     keep = (ra < n_grains) | (rb < n_grains)
     out = (ra[keep], rb[keep], stats)
     return out + ((tri, scale, prow),) if full else out
 
 
-def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats):
+def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats, workers):
     s = prow.shape[0]
     # CSR adjacency of the rows in the sampled triangulation
     a, b = samp // mrows, samp % mrows
@@ -330,11 +353,13 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
     rmean = float(rad.mean())
     grid = cell_grid(x, rad)
     tol = 1e-9 * rmean
-    status, v, R = certify(x, rad, tuples, v0, indptr, indices, tol, grid)
+    status, v, R = in_chunks(workers, tuples.shape[0], lambda a, b: certify(
+        x, rad, tuples[a:b], v0[a:b], indptr, indices, tol, grid))
     bad = status > 0
     stats["vertices"], stats["failed"] = int(tuples.shape[0]), int(bad.sum())
     # Voronoi edges between two certified vertices: a cell may cut their middle
-    etup, ev, eR = _edge_conflicts(x, rad, tuples[~bad], v[~bad], grid, indptr, indices, tol)
+    etup, ev, eR = _edge_conflicts(x, rad, tuples[~bad], v[~bad], grid, indptr, indices, tol,
+                                   workers)
     stats["edge_conflicts"] = int(etup.shape[0])
     if not bad.any() and not etup.shape[0]:
         return samp
@@ -343,8 +368,14 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
     fR = np.concatenate([R[bad], eR])
     fst = np.concatenate([status[bad], np.zeros(etup.shape[0], dtype=status.dtype)])
     self_ok = np.concatenate([np.zeros(int(bad.sum()), dtype=bool), np.ones(etup.shape[0], dtype=bool)])
-    found, source = repair(x, rad, ftup, fv, fR, indptr, indices, tol, _SLACK * spacing,
-                           float(np.abs(fR).max()) + 2.0 * spacing + rmean, _CMAX, grid, self_ok)
+    reach = float(np.abs(fR).max()) + 2.0 * spacing + rmean
+
+    def repair_chunk(a, b):
+        found, source = repair(x, rad, ftup[a:b], fv[a:b], fR[a:b], indptr, indices, tol,
+                               _SLACK * spacing, reach, _CMAX, grid, self_ok[a:b])
+        return found, source + a
+
+    found, source = in_chunks(workers, ftup.shape[0], repair_chunk)
     stats["repaired"] = int(unique_keys(source).size)
     good = _tuple_pairs(np.vstack([tuples[~bad], found]), mrows)
     # a degenerate proposal left unrepaired (grains with their own mirror images
@@ -354,7 +385,7 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
     return union_keys(minus_keys(samp, wrong), good, _tuple_pairs(ftup[keep_deg], mrows))
 
 
-def _edge_conflicts(x, rad, tuples, v, grid, indptr, indices, tol):
+def _edge_conflicts(x, rad, tuples, v, grid, indptr, indices, tol, workers=1):
     """Edges (D-subsets shared by two certified vertices) cut by another cell.
 
     Returns the proposals (edge grains + intruder), points and radii for repair.
@@ -377,8 +408,9 @@ def _edge_conflicts(x, rad, tuples, v, grid, indptr, indices, tol):
     if pair.size == 0:
         return np.zeros((0, k1), np.int64), np.zeros((0, d)), np.zeros(0)
     edges = np.ascontiguousarray(faces[pair])
-    intr, p, rr = check_edges(x, rad, edges, v[owner_t[pair]], v[owner_t[pair + 1]], grid,
-                              indptr, indices, tol)
+    v1, v2 = v[owner_t[pair]], v[owner_t[pair + 1]]
+    intr, p, rr = in_chunks(workers, edges.shape[0], lambda a, b: check_edges(
+        x, rad, edges[a:b], v1[a:b], v2[a:b], grid, indptr, indices, tol))
     hit = intr >= 0
     etup = np.sort(np.column_stack([edges[hit], intr[hit]]), axis=1)
     return np.ascontiguousarray(etup), p[hit], rr[hit]

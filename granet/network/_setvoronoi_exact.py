@@ -247,7 +247,7 @@ def _empty(X, Rr, rows, v, R, indptr, indices, tol):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def certify(X, Rr, tuples, v0, indptr, indices, tol, grid):
     """Solve and test every proposed vertex.
 
@@ -290,7 +290,7 @@ def certify(X, Rr, tuples, v0, indptr, indices, tol, grid):
     return status, v, R
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax, grid, self_ok):
     """Empty tangent balls among the subsets of the cluster of each failed vertex.
 
@@ -421,7 +421,7 @@ def _inv_small(A, inv):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def check_edges(X, Rr, edges, v1, v2, grid, indptr, indices, tol):
     """Look for a grain whose cell cuts a Voronoi edge between two certified vertices.
 

@@ -79,7 +79,23 @@ def test_open_sides_skip_the_slabs(monkeypatch):
     pk, _ = gn.generate.deposition(2500, dim=2, radii=(0.5, 1.0), seed=7, progress=False)
     monkeypatch.setattr(ss, "MIN_SLAB_SAMPLES", 500)
     asked = []
-    monkeypatch.setattr(sv, "slab_simplices", lambda *a: asked.append(a[-1]) or None)
+    monkeypatch.setattr(sv, "slab_simplices", lambda *a: asked.append(a) or None)
     gn.navigation_map(pk.replace(box=None), workers=2)
-    assert asked == [1]  # one thread: no slabs
+    assert asked == []  # not even tried
+    gn.navigation_map(pk, workers=2)
+    assert len(asked) == 1
 
+
+
+def test_certification_in_chunks_on_threads_changes_nothing(monkeypatch):
+    """The exact kernels run on chunks of proposals in threads: same pairs, same repairs."""
+    pk, _ = gn.generate.deposition(1500, dim=3, radii=(0.3, 1.0), seed=3, progress=False)
+    one = gn.navigation_map(pk, workers=1)
+    calls = []
+    inner = sv.in_chunks
+    monkeypatch.setattr(sv, "in_chunks", lambda w, n, call: calls.append((w, n)) or inner(
+        w, n, call, min_items=10))
+    many = gn.navigation_map(pk, workers=2)
+    assert len(calls) == 3 and all(w == 2 for w, _ in calls)  # certify, edges, repair
+    assert min(n for _, n in calls) >= 20  # every kernel had chunks to share
+    assert many.pairs.tolist() == one.pairs.tolist()
