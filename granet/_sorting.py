@@ -8,7 +8,7 @@ table that is an order of magnitude slower than sorting here (4 s against
 import numba as nb
 import numpy as np
 
-__all__ = ["unique", "unique_first", "present", "group_by_key", "groups"]
+__all__ = ["unique", "unique_first", "present", "group_by_key", "groups", "pair_first"]
 
 
 def unique(a):
@@ -84,3 +84,46 @@ def group_by_key(n, keys):
         perm[fill[k]] = e
         fill[k] += 1
     return perm, ptr
+
+
+def pair_first(lo, hi, n):
+    """For pairs ``(lo, hi)`` of grains in [0, n): where each distinct pair first occurs.
+
+    The same as ``unique_first(lo * n + hi)[1]`` (positions ordered by
+    ``(lo, hi)``), by a counting sort on ``lo`` and a small sort of each
+    grain's partners: O(n + M) instead of sorting M keys (0.8 s for 9·10⁶).
+    Falls back to the plain sort when n is much larger than the number of pairs.
+    """
+    lo = np.asarray(lo, np.int64).ravel()
+    hi = np.asarray(hi, np.int64).ravel()
+    if lo.size == 0 or n > 8 * lo.size + 1024:
+        return unique_first(lo * np.int64(n) + hi)[1]
+    return _pair_first(lo, hi, int(n))
+
+
+@nb.njit(cache=True)
+def _pair_first(lo, hi, n):
+    perm, ptr = group_by_key(n, lo)  # stable: positions increase within each grain
+    for i in range(n):
+        a, b = ptr[i], ptr[i + 1]
+        if b - a > 32:  # many partners: a stable sort of this grain's block
+            sub = perm[a:b].copy()
+            perm[a:b] = sub[np.argsort(hi[sub], kind="mergesort")]
+            continue
+        for x in range(a + 1, b):  # few partners: insertion sort, stable
+            v = perm[x]
+            hv = hi[v]
+            y = x - 1
+            while y >= a and hi[perm[y]] > hv:
+                perm[y + 1] = perm[y]
+                y -= 1
+            perm[y + 1] = v
+    out = np.empty(lo.size, np.int64)
+    c = 0
+    for i in range(n):
+        for x in range(ptr[i], ptr[i + 1]):
+            if x == ptr[i] or hi[perm[x]] != hi[perm[x - 1]]:
+                out[c] = perm[x]
+                c += 1
+    return out[:c]
+

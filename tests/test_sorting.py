@@ -35,3 +35,19 @@ def test_present_and_group_by_key(a):
     perm, ptr = group_by_key(10, a)
     for k in range(10):
         assert perm[ptr[k]:ptr[k + 1]].tolist() == np.flatnonzero(a == k).tolist()
+
+
+@settings(deadline=None)
+@given(arrays(np.int64, st.integers(0, 80), elements=st.integers(0, 7)),
+       arrays(np.int64, st.integers(0, 80), elements=st.integers(0, 7)),
+       st.booleans())
+def test_pair_first_is_unique_first_of_the_keys(a, b, hub):
+    from granet._sorting import pair_first
+
+    m = min(a.size, b.size)
+    lo, hi = a[:m], b[:m]
+    if hub:  # one grain with many partners takes the block-sort branch
+        lo = np.r_[lo, np.zeros(40, np.int64)]
+        hi = np.r_[hi, np.arange(40)[::-1] % 9]
+    n = 10
+    assert pair_first(lo, hi, n).tolist() == unique_first(lo * n + hi)[1].tolist()

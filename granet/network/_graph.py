@@ -4,7 +4,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import InputError
-from .._sorting import unique_first
+from .._sorting import pair_first
 from .._validate import as_index_array, readonly
 
 __all__ = ["GrainGraph", "Contacts", "Neighbours"]
@@ -27,7 +27,7 @@ def _canonical_pairs(pairs, n, name):
     if key.size == 0 or (np.all(p[:, 0] < p[:, 1]) and np.all(key[1:] > key[:-1])):
         first = np.arange(key.size)  # already canonical: no sort needed
     else:
-        _, first = unique_first(key)
+        first = pair_first(lo, hi, n)
     return np.column_stack([lo[first], hi[first]]), first, p[first, 0] != lo[first]
 
 
