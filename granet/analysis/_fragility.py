@@ -142,7 +142,7 @@ def fragility_state(pk, K, rule="uniform", seed=0, load_at=None, load_total=None
     from .. import layers, navigation_map, propagate, transmission
     from ..weights import point_load
 
-    C = neighbours if neighbours is not None else navigation_map(pk, contacts=K)
+    C = neighbours if neighbours is not None else navigation_map(pk, contacts=K, progress=False)
     r = frozen_random_rule(seed) if isinstance(rule, str) and rule == "random" else rule
     T = transmission(pk, K, rule=r, seed=seed)
     load, ls = None, load_set

@@ -1,6 +1,7 @@
 """The neighbour matrix C: the navigation map of a packing."""
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from .._errors import InputError
 from .._validate import threads
@@ -15,7 +16,7 @@ _METHODS = ("set", "delaunay", "radical", "contacts")
 
 
 def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=None,
-                   faces=False, workers=None):
+                   faces=False, workers=None, progress=None):
     r"""The neighbour matrix C (first neighbours of every grain).
 
     Parameters
@@ -62,6 +63,8 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
         Threads for the triangulations (default: every available core; the
         result does not depend on it): ``"delaunay"`` and ``"radical"`` on
         periodic packings, the surface samples of ``"set"`` (see Notes).
+    progress : bool, optional
+        Show a tqdm bar of the stages (default: for N >= 100000).
 
     Returns
     -------
@@ -174,7 +177,10 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     if n < 2:
         pairs, gap, face = np.zeros((0, 2), np.int64), np.zeros(0), np.zeros(0)
     else:
-        pairs, gap, face = _tessellation_pairs(pk, method, limit, resolution, faces, workers)
+        show = n >= 100_000 if progress is None else bool(progress)
+        with _Stages(5 if method == "set" else 3, show) as stage:
+            pairs, gap, face = _tessellation_pairs(pk, method, limit, resolution, faces, workers,
+                                                   stage)
     attrs = {"gap": gap}
     if faces:
         attrs["face"] = face
@@ -201,8 +207,31 @@ def _missing(pairs, extra, n):
     return extra[~np.isin(kb, ka)]
 
 
-def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None):
+class _Stages:
+    """A tqdm bar over the stages of a computation: ``stage(name)`` as each starts."""
+
+    def __init__(self, total, show):
+        self.bar = tqdm(total=total, disable=not show, desc="navigation map", unit="stage",
+                        leave=False)
+        self.started = False
+
+    def __call__(self, name):
+        if self.started:
+            self.bar.update(1)
+        self.started = True
+        self.bar.set_postfix_str(name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.bar.close()
+
+
+def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None, stage=None):
     """Sorted unique pairs, their gaps and (optionally) face measures."""
+    stage = stage or (lambda name: None)
+    stage("periodic images")
     n, r = pk.n, pk.radii
     margin = 3.0 * float(r.max()) + limit
     periodic = pk.box is not None and bool(np.isfinite(pk.box).any())
@@ -216,7 +245,7 @@ def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None):
         # slabs close up only where no grain of the packing is on an open side
         closed = periodic and bool(np.isfinite(pk.box).all())
         res = set_edges(x, r[owner % n], owner, n, resolution, full=faces, workers=workers,
-                        slabs=closed)
+                        slabs=closed, stage=stage)
         ra, rb = res[0], res[1]
         if faces:
             tri, scale, point_row = res[3]
@@ -226,11 +255,13 @@ def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None):
         # point tessellations are certified against the whole periodic model,
         # so half the band is enough (see point_keys)
         one_sided = periodic and not faces
+        stage("triangulating")
         out = point_keys(pk, method, limit, margin, base, shift, faces, one_sided, workers)
         if out is None:  # degenerate input (qhull needed ghosts): the plain two-sided band
             out = point_keys(pk, method, limit, margin, base, shift, faces, False, workers)
         key, tri, scale, x, owner = out
         point_row = np.arange(x.shape[0])
+    stage("pairs")
     pairs = np.column_stack([key // n, key % n])
     gap = _gaps(pk, pairs)  # minimum image: the smallest gap over the images
     near = gap <= limit

@@ -266,7 +266,7 @@ def _tuple_pairs(tuples, m):
 
 
 def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=0, workers=None,
-              slabs=True):
+              slabs=True, stage=None):
     """Row pairs (grain or periodic image) that are set-Voronoi neighbours.
 
     Parameters
@@ -288,6 +288,8 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     slabs : bool
         Triangulate the samples in horizontal slabs (:mod:`._setvoronoi_slabs`);
         pointless when grains of the packing lie on an open side.
+    stage : callable, optional
+        ``stage(name)`` is called as each stage starts (progress display).
 
     Returns
     -------
@@ -297,9 +299,12 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
         Counts: ``"samples"``, proposed ``"vertices"``, ``"failed"`` ones,
         ``"edge_conflicts"`` found and proposals ``"repaired"``.
     """
+    stage = stage or (lambda name: None)
     rmin = float(rad.min())
     spacing = resolution * rmin
+    stage("sampling surfaces")
     pts, prow = surface_samples(x, rad - rmin, spacing, owner, seed=seed)
+    stage(f"triangulating {pts.shape[0]:,} samples")
     if full:
         tri, scale = delaunay_simplices(pts, full=True)
         simp = tri.simplices
@@ -321,6 +326,7 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     samp = _key_pairs(ra[sel], rb[sel], mrows)
     del ra, rb, sel
     if exact and rad.max() > rmin:  # unequal radii: certify the vertices
+        stage("certifying vertices")
         samp = _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats,
                                 threads(workers))
     ra, rb = samp // mrows, samp % mrows

@@ -224,7 +224,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         bar.update()
         bar.set_postfix_str(steps[1])
         if C is None:
-            C = navigation_map(pk, contacts=K, method=neighbours)
+            C = navigation_map(pk, contacts=K, method=neighbours, progress=False)
         bar.update()
         bar.set_postfix_str(steps[2])
         T = transmission(pk, K, rule=rule, seed=seed, forces=forces, orientation=orientation)

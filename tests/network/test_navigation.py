@@ -490,3 +490,13 @@ def test_errors():
     K = gn.contacts(gn.Packing([[0.0, 1.0], [2.0, 1.0]], 1.0))
     with pytest.raises(gn.InputError, match="contacts are on 2 grains"):
         gn.navigation_map(pk, contacts=K)
+
+
+def test_progress_bar_names_the_stages(capfd):
+    pk = polydisperse(300, 2, seed=1)
+    quiet = gn.navigation_map(pk, progress=False)
+    assert "navigation map" not in capfd.readouterr().err
+    loud = gn.navigation_map(pk, progress=True)
+    err = capfd.readouterr().err
+    assert "navigation map" in err and "certifying vertices" in err
+    assert loud.pairs.tolist() == quiet.pairs.tolist()
