@@ -149,3 +149,16 @@ def test_random_periodic_packings_equal_whole_copies(seed, size, dim):
     pk = random_packing(n, dim=dim, seed=seed, periodic=True, rmin=0.3, rmax=0.5)
     for method in ("delaunay", "radical"):
         assert pair_set(gn.navigation_map(pk, method=method).pairs) == whole_copies_pairs(pk, method)
+
+
+@pytest.mark.parametrize("method", ["delaunay", "radical", "set"])
+def test_one_periodic_axis_in_3d_equals_copies_along_it(method):
+    pk = deposition(500, 3, seed=3)
+    L, n = float(pk.box[0]), pk.n
+    half = gn.Packing(pk.centres, pk.radii, box=[L, np.inf], on_floor=pk.on_floor)
+    x = np.vstack([pk.centres + [s * L, 0.0, 0.0] for s in (-1, 0, 1)])
+    big = gn.Packing(x, np.tile(pk.radii, 3), on_floor=np.tile(pk.on_floor, 3))
+    p = gn.navigation_map(big, method=method).pairs
+    q = p[((p >= n) & (p < 2 * n)).any(axis=1)] % n
+    ref = pair_set(np.column_stack([q.min(axis=1), q.max(axis=1)]))
+    assert pair_set(gn.navigation_map(half, method=method).pairs) == ref
