@@ -27,9 +27,10 @@ import math
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+from numba import njit
 
 from .._validate import threads
-from ._nav_tess import (delaunay_simplices, minus_keys, regular_simplices, simplex_edges,
+from ._nav_tess import (delaunay_simplices, minus_keys, regular_simplices,
                         union_keys, unique_keys)
 from ._setvoronoi_exact import cell_grid, certify, check_edges, repair
 from ._setvoronoi_slabs import slab_simplices
@@ -254,6 +255,30 @@ def ridge_measure(tri, scale, point_row, owner, n_grains):
     return np.column_stack([key // n_g, key % n_g]), np.abs(face)
 
 
+@njit(cache=True, nogil=True)
+def _cross_row_keys(simp, prow, owner, m):
+    """Keys ``lo * m + hi`` of the row pairs of simplex edges between samples of two grains."""
+    t_count, k = simp.shape
+    s = prow.shape[0]
+    out = np.empty(t_count * (k * (k - 1) // 2), np.int64)
+    c = 0
+    for t in range(t_count):
+        for a in range(k):
+            pa = simp[t, a]
+            if pa >= s:  # a ghost point
+                continue
+            ra = prow[pa]
+            for b in range(a + 1, k):
+                pb = simp[t, b]
+                if pb >= s:
+                    continue
+                rb = prow[pb]
+                if owner[ra] != owner[rb]:
+                    out[c] = min(ra, rb) * m + max(ra, rb)
+                    c += 1
+    return out[:c]
+
+
 def _key_pairs(a, b, m):
     lo, hi = np.minimum(a, b).astype(np.int64), np.maximum(a, b).astype(np.int64)
     return unique_keys(lo * m + hi)
@@ -318,13 +343,7 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     s = prow.shape[0]
     mrows = x.shape[0]
     stats = {"samples": s, "vertices": 0, "failed": 0, "repaired": 0}
-    e = simplex_edges(simp)
-    e = e[(e < s).all(axis=1)]
-    ra, rb = prow[e[:, 0]], prow[e[:, 1]]
-    del e
-    sel = owner[ra] != owner[rb]
-    samp = _key_pairs(ra[sel], rb[sel], mrows)
-    del ra, rb, sel
+    samp = unique_keys(_cross_row_keys(simp, prow, owner, mrows))
     if exact and rad.max() > rmin:  # unequal radii: certify the vertices
         stage("certifying vertices")
         samp = _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats,
