@@ -190,7 +190,8 @@ def realise(spec, seed):
     net, tr = spec["network"], spec["transmission"]
     if net["contacts"] == "geometric":
         K = gn.contacts(pk, tol=float(net["tol"]))
-    C = gn.navigation_map(pk, contacts=K, method=net["navigation"], progress=False)
+    # one thread: the ensemble already runs a realisation per core
+    C = gn.navigation_map(pk, contacts=K, method=net["navigation"], progress=False, workers=1)
     if T is None:
         if tr["orientation"] == "supports":
             T = _support_transmission(pk, K, tr["rule"], g_rule)
