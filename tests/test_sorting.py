@@ -51,3 +51,12 @@ def test_pair_first_is_unique_first_of_the_keys(a, b, hub):
         hi = np.r_[hi, np.arange(40)[::-1] % 9]
     n = 10
     assert pair_first(lo, hi, n).tolist() == unique_first(lo * n + hi)[1].tolist()
+
+
+@given(arrays(np.int64, st.tuples(st.integers(0, 40), st.integers(1, 4)), elements=st.integers(0, 6)),
+       st.sampled_from([7, 10**6]))
+def test_row_order_is_lexsort(rows, bound):
+    from granet.network._nav_tess import row_order
+
+    got = rows[row_order(rows, bound)]
+    assert got.tolist() == rows[np.lexsort(rows.T[::-1])].tolist()

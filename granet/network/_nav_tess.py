@@ -15,7 +15,7 @@ from .._errors import InputError
 from ._nav_images import ghost_corners
 
 __all__ = ["delaunay_simplices", "regular_simplices", "simplex_edges", "cross_edges",
-           "unique_keys", "union_keys", "minus_keys"]
+           "unique_keys", "union_keys", "minus_keys", "row_order"]
 
 
 def unique_keys(k):
@@ -38,6 +38,22 @@ def minus_keys(a, b):
         return a
     pos = np.minimum(np.searchsorted(b, a), b.size - 1)
     return a[b[pos] != a]
+
+
+def row_order(rows, bound):
+    """The permutation sorting the rows of a small int array lexicographically.
+
+    ``np.lexsort`` of the columns, but as one int64 key (a plain argsort,
+    several times faster) when the entries lie in ``[0, bound)`` and the key fits.
+    """
+    rows = np.asarray(rows)
+    k = rows.shape[1]
+    if rows.shape[0] == 0 or bound ** k >= 2**62:
+        return np.lexsort(rows.T[::-1])
+    key = np.zeros(rows.shape[0], dtype=np.int64)
+    for c in range(k):
+        key = key * np.int64(bound) + rows[:, c]
+    return np.argsort(key, kind="stable")
 
 
 def _normalise(points):

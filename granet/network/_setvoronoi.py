@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from .._validate import threads
-from ._nav_tess import (delaunay_simplices, minus_keys, regular_simplices,
+from ._nav_tess import (delaunay_simplices, minus_keys, regular_simplices, row_order,
                         union_keys, unique_keys)
 from ._setvoronoi_exact import cell_grid, certify, check_edges, repair
 from ._setvoronoi_slabs import slab_simplices
@@ -369,7 +369,7 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
     sr = np.sort(prow[simp[real]], axis=1)
     distinct = (np.diff(sr, axis=1) > 0).all(axis=1) & (sr[:, 0] < n_grains)
     sr, real = sr[distinct], real[distinct]
-    order = np.lexsort(sr.T[::-1])
+    order = row_order(sr, mrows)
     sr, real = sr[order], real[order]
     head = np.ones(sr.shape[0], dtype=bool)
     head[1:] = (sr[1:] != sr[:-1]).any(axis=1)
@@ -426,7 +426,7 @@ def _edge_conflicts(x, rad, tuples, v, grid, indptr, indices, tol, workers=1):
         owner_t.append(np.arange(tuples.shape[0]))
     faces = np.vstack(faces)
     owner_t = np.concatenate(owner_t)
-    order = np.lexsort(faces.T[::-1])
+    order = row_order(faces, x.shape[0])
     faces, owner_t = faces[order], owner_t[order]
     same = (faces[1:] == faces[:-1]).all(axis=1)
     pair = np.flatnonzero(same)  # consecutive equal faces: the two vertices of an edge

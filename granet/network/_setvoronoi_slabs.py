@@ -27,7 +27,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from .._validate import threads
-from ._nav_tess import delaunay_simplices
+from ._nav_tess import delaunay_simplices, row_order
 
 __all__ = ["slab_simplices", "SLAB_SAMPLES", "MIN_SLAB_SAMPLES"]
 
@@ -171,7 +171,7 @@ def _closed(pts, original, simp, open_facets):
     if not open_facets.shape[0]:
         return True
     f = _facet_keys(open_facets)
-    order = np.lexsort(f.T[::-1])
+    order = row_order(f, pts.shape[0])
     f = f[order]
     new = np.r_[True, (f[1:] != f[:-1]).any(axis=1)]
     starts = np.flatnonzero(new)
