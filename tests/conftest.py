@@ -1,9 +1,21 @@
 """Shared fixtures."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import granet as gn
+
+REALDATA = Path(__file__).resolve().parents[1].parent / "shared" / "realdata"
+
+
+@pytest.fixture
+def realdata():
+    """The folder of measured data beside the clone (../shared/realdata); skip if absent."""
+    if not REALDATA.is_dir():
+        pytest.skip(f"real data folder {REALDATA} is absent (CI puts ../shared beside the clone)")
+    return REALDATA
 
 
 @pytest.fixture

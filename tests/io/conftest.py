@@ -1,13 +1,1 @@
-from pathlib import Path
-
-import pytest
-
-REALDATA = Path(__file__).parents[2].parent / "shared" / "realdata"
-
-
-@pytest.fixture
-def realdata():
-    """The folder of measured data beside the clone (../shared/realdata); skip if absent."""
-    if not REALDATA.is_dir():
-        pytest.skip(f"real data folder {REALDATA} is absent (CI puts ../shared beside the clone)")
-    return REALDATA
+"""The realdata fixture lives in tests/conftest.py (shared with the other stages)."""

@@ -162,3 +162,32 @@ def test_one_periodic_axis_in_3d_equals_copies_along_it(method):
     q = p[((p >= n) & (p < 2 * n)).any(axis=1)] % n
     ref = pair_set(np.column_stack([q.min(axis=1), q.max(axis=1)]))
     assert pair_set(gn.navigation_map(half, method=method).pairs) == ref
+
+
+@pytest.mark.realdata
+def test_measured_periodic_packing_equals_whole_copies(realdata, monkeypatch):
+    """Henkes' sheared 2D DEM packing (periodic sides, no free surface, no floor mirror)."""
+    import warnings
+
+    from granet import io as gio
+    from granet.network import _setvoronoi as sv
+    from granet.network import _setvoronoi_slabs as ss
+
+    d = realdata / "henkes-2d-frictional-shear-sim"
+    g, c = gio.read_grains(d / "PosVel5000.dat"), gio.read_contacts(d / "Contact5000.dat")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gn.GranetWarning)  # 40 Lees-Edwards images dropped
+        pk, K, _ = gio.from_tables(g, c)
+    assert pk.n == 1024 and pk.box.tolist() == [62.7755]
+    for method in ("delaunay", "radical", "set"):
+        C = gn.navigation_map(pk, contacts=K, method=method)
+        assert pair_set(gn.navigation_map(pk, method=method).pairs) == whole_copies_pairs(pk, method)
+        assert pair_set(K.pairs) <= pair_set(C.pairs)
+    one = gn.navigation_map(pk, workers=1)
+    monkeypatch.setattr(ss, "MIN_SLAB_SAMPLES", 200)
+    monkeypatch.setattr(ss, "SLAB_SAMPLES", 1000)
+    results = []
+    inner = sv.slab_simplices
+    monkeypatch.setattr(sv, "slab_simplices", lambda *a: results.append(inner(*a)) or results[-1])
+    assert gn.navigation_map(pk, workers=2).pairs.tolist() == one.pairs.tolist()
+    assert results[0] is not None  # the slabs closed up on measured data too
