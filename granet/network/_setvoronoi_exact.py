@@ -68,32 +68,9 @@ def _solve_ball(X, Rr, rows, v0, out_v):
             cc += c * c
         b[k] = cc - Rr[a] ** 2 + r0 * r0
         g[k] = 2.0 * (Rr[a] - r0)
-    # inverse by cofactors (d = 2 or 3)
     inv = np.zeros((d, d))
-    if d == 2:
-        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-        scale = abs(A[0, 0] * A[1, 1]) + abs(A[0, 1] * A[1, 0])
-        if scale == 0.0 or abs(det) < 1e-12 * scale:
-            return 0.0, 3
-        inv[0, 0] = A[1, 1] / det
-        inv[0, 1] = -A[0, 1] / det
-        inv[1, 0] = -A[1, 0] / det
-        inv[1, 1] = A[0, 0] / det
-    else:
-        for i in range(3):
-            for j in range(3):
-                i1, i2 = (i + 1) % 3, (i + 2) % 3
-                j1, j2 = (j + 1) % 3, (j + 2) % 3
-                inv[j, i] = A[i1, j1] * A[i2, j2] - A[i1, j2] * A[i2, j1]
-        det = A[0, 0] * inv[0, 0] + A[0, 1] * inv[1, 0] + A[0, 2] * inv[2, 0]
-        scale = 0.0
-        for i in range(3):
-            scale += abs(A[0, i] * inv[i, 0])
-        if scale == 0.0 or abs(det) < 1e-12 * scale:
-            return 0.0, 3
-        for i in range(3):
-            for j in range(3):
-                inv[i, j] /= det
+    if not _inv_small(A, inv, 1e-12):
+        return 0.0, 3
     p = np.zeros(d)
     q = np.zeros(d)
     for i in range(d):
@@ -391,13 +368,16 @@ def repair(X, Rr, tuples, v, R, indptr, indices, tol, slack, reach, cmax, grid, 
 
 
 @njit(cache=True)
-def _inv_small(A, inv):
-    """Inverse of a 2x2 or 3x3 matrix into ``inv``; False when singular."""
+def _inv_small(A, inv, rel=1e-13):
+    """Inverse of a 2x2 or 3x3 matrix by cofactors into ``inv``; False when singular.
+
+    Singular: ``|det|`` below ``rel`` times the sum of the magnitudes of its terms.
+    """
     d = A.shape[0]
     if d == 2:
         det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
         scale = abs(A[0, 0] * A[1, 1]) + abs(A[0, 1] * A[1, 0])
-        if scale == 0.0 or abs(det) < 1e-13 * scale:
+        if scale == 0.0 or abs(det) < rel * scale:
             return False
         inv[0, 0] = A[1, 1] / det
         inv[0, 1] = -A[0, 1] / det
@@ -413,7 +393,7 @@ def _inv_small(A, inv):
     scale = 0.0
     for i in range(3):
         scale += abs(A[0, i] * inv[i, 0])
-    if scale == 0.0 or abs(det) < 1e-13 * scale:
+    if scale == 0.0 or abs(det) < rel * scale:
         return False
     for i in range(3):
         for j in range(3):
