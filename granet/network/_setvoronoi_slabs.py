@@ -56,11 +56,6 @@ def _cuts(pts, count, overlap):
     return cuts
 
 
-def _facet_keys(f):
-    """Facets as rows of sorted vertex indices."""
-    return np.sort(f, axis=1)
-
-
 def _distinct(rows):
     """Number of distinct values in every row of a small int array."""
     s = np.sort(rows, axis=1)
@@ -170,7 +165,7 @@ def _closed(pts, original, simp, open_facets):
         return False
     if not open_facets.shape[0]:
         return True
-    f = _facet_keys(open_facets)
+    f = np.sort(open_facets, axis=1)  # a facet as its sorted vertices
     order = row_order(f, pts.shape[0])
     f = f[order]
     new = np.r_[True, (f[1:] != f[:-1]).any(axis=1)]
