@@ -35,3 +35,22 @@ def lattice(kind, shape, spacing=2.0):
         cells = np.column_stack([i.ravel(), j.ravel(), k.ravel()])
         return ((cells[:, None, :] + base[None]) * a).reshape(-1, 3)
     raise ValueError(kind)
+
+
+def slabbed_equals_single(pk, monkeypatch, min_samples, slab_samples):
+    """navigation_map with the set samples forced into slabs (2 threads) against one thread.
+
+    Returns ``(same_pairs, slabs_closed)``: whether the pairs agree, and whether
+    the slabs ran and closed up (else the single triangulation was used).
+    """
+    from granet.network import _setvoronoi as sv
+    from granet.network import _setvoronoi_slabs as ss
+
+    one = gn.navigation_map(pk, workers=1)
+    monkeypatch.setattr(ss, "MIN_SLAB_SAMPLES", min_samples)
+    monkeypatch.setattr(ss, "SLAB_SAMPLES", slab_samples)
+    results = []
+    inner = sv.slab_simplices
+    monkeypatch.setattr(sv, "slab_simplices", lambda *a: results.append(inner(*a)) or results[-1])
+    many = gn.navigation_map(pk, workers=2)
+    return many.pairs.tolist() == one.pairs.tolist(), bool(results) and results[0] is not None

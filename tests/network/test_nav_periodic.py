@@ -7,7 +7,7 @@ certification), pairs of the middle copy.
 
 import numpy as np
 import pytest
-from builders import random_packing
+from builders import random_packing, slabbed_equals_single
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import Delaunay, cKDTree
@@ -170,8 +170,6 @@ def test_measured_periodic_packing_equals_whole_copies(realdata, monkeypatch):
     import warnings
 
     from granet import io as gio
-    from granet.network import _setvoronoi as sv
-    from granet.network import _setvoronoi_slabs as ss
 
     d = realdata / "henkes-2d-frictional-shear-sim"
     g, c = gio.read_grains(d / "PosVel5000.dat"), gio.read_contacts(d / "Contact5000.dat")
@@ -183,11 +181,5 @@ def test_measured_periodic_packing_equals_whole_copies(realdata, monkeypatch):
         C = gn.navigation_map(pk, contacts=K, method=method)
         assert pair_set(gn.navigation_map(pk, method=method).pairs) == whole_copies_pairs(pk, method)
         assert pair_set(K.pairs) <= pair_set(C.pairs)
-    one = gn.navigation_map(pk, workers=1)
-    monkeypatch.setattr(ss, "MIN_SLAB_SAMPLES", 200)
-    monkeypatch.setattr(ss, "SLAB_SAMPLES", 1000)
-    results = []
-    inner = sv.slab_simplices
-    monkeypatch.setattr(sv, "slab_simplices", lambda *a: results.append(inner(*a)) or results[-1])
-    assert gn.navigation_map(pk, workers=2).pairs.tolist() == one.pairs.tolist()
-    assert results[0] is not None  # the slabs closed up on measured data too
+    same, closed = slabbed_equals_single(pk, monkeypatch, 200, 1000)
+    assert same and closed  # the slabs closed up on measured data too

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import granet as gn
+from builders import slabbed_equals_single
 from granet.network import _setvoronoi as sv
 from granet.network import _setvoronoi_slabs as ss
 from granet.network._nav_images import floor_height
@@ -63,15 +64,9 @@ def test_one_core_or_few_samples_use_one_triangulation():
 @pytest.mark.parametrize("dim, n", [(2, 2500), (3, 1200)])
 def test_navigation_map_does_not_depend_on_the_slabs(dim, n, monkeypatch):
     pk, _ = gn.generate.deposition(n, dim=dim, radii=(0.5, 1.0), seed=7, progress=False)
-    one = gn.navigation_map(pk, workers=1)
-    monkeypatch.setattr(ss, "MIN_SLAB_SAMPLES", 500)
-    monkeypatch.setattr(ss, "SLAB_SAMPLES", 2000)
-    results = []
-    inner = sv.slab_simplices
-    monkeypatch.setattr(sv, "slab_simplices", lambda *a: results.append(inner(*a)) or results[-1])
-    many = gn.navigation_map(pk, workers=2)
-    assert results and results[0] is not None  # the slabs ran and closed up
-    assert many.pairs.tolist() == one.pairs.tolist()
+    same, closed = slabbed_equals_single(pk, monkeypatch, 500, 2000)
+    assert closed  # the slabs ran and closed up
+    assert same
 
 
 def test_open_sides_skip_the_slabs(monkeypatch):
