@@ -11,7 +11,7 @@ seeds are split into ``--rounds`` rounds that alternate the two, resuming
 the same output directories, so that load from other processes affects
 both alike):
 
-- wall time of :func:`granet.ensemble.ensemble` and realisations per second;
+- wall time of :func:`granet.ensembles.ensemble` and realisations per second;
 - the speed-up 2 workers / 1 worker (target ≥ 1.7 on 2 cores);
 - the overhead per task: (wall × workers − Σ task compute time) / tasks,
   i.e. scheduling, transfer, the summary write and the idle tail;
@@ -39,8 +39,8 @@ from dask.distributed import Client, LocalCluster, wait
 from tqdm.auto import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from granet.ensemble import ensemble, load_spec  # noqa: E402
-from granet.ensemble._realise import realise  # noqa: E402
+from granet.ensembles import ensemble, load_spec  # noqa: E402
+from granet.ensembles._realise import realise  # noqa: E402
 
 
 def _noop(x):

@@ -14,11 +14,11 @@ from ._errors import (ConservationError, CycleError, FormatError, GranetError, G
                       InputError, LayeringError, SupportError)
 from .packing import Packing, top_surface
 from .network import Contacts, GrainGraph, Neighbours, contacts, navigation_map
-from .transmission import Transmission, TransmissionReport, transmission
+from .transmissions import Transmission, TransmissionReport, transmission
 from .weights import Propagation, propagate
-from .layers import Layering, layers, shells
-from . import packing, network, weights, generate, io, analysis, datasets, plot, report
-from .ensemble import Ensemble, ensemble  # the function; the subpackage stays importable as granet.ensemble
+from .layering import Layering, layers, shells
+from . import packing, network, transmissions, weights, layering, generate, io, analysis, datasets, plot, report, ensembles
+from .ensembles import Ensemble, ensemble
 
 __version__ = "0.1.0"
 

@@ -8,7 +8,7 @@ Commands::
     granet generate layered N_PLUS N_MINUS WIDTH DEPTH [...] -o FILE
     granet convert INPUT [CONTACTS] -o FILE
     granet info FILE
-    granet ensemble SPEC.toml --out DIR        (granet.ensemble, with Dask)
+    granet ensemble SPEC.toml --out DIR        (granet.ensembles, with Dask)
 
 Every command has ``--help``. Errors granet detects in the input are printed as
 one line (``granet: error: …``) with exit status 1; usage errors exit with 2.

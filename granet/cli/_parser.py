@@ -159,8 +159,8 @@ def build_parser():
     _common(i)
     i.set_defaults(run=cmd.info)
 
-    try:  # ``granet ensemble`` (granet.ensemble, needs Dask)
-        from ..ensemble._cli import add_parser as add_ensemble
+    try:  # ``granet ensemble`` (granet.ensembles, needs Dask)
+        from ..ensembles._cli import add_parser as add_ensemble
     except ImportError:
         pass
     else:

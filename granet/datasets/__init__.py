@@ -115,7 +115,7 @@ def transmission(name="qmodel-2d"):
     >>> res.weights.reshape(64, 64).mean(axis=1)[[0, 9, 63]].round(9).tolist()  # <w> = depth
     [1.0, 10.0, 64.0]
     """
-    from ..transmission import Transmission
+    from ..transmissions import Transmission
 
     pk, K = load(name)
     if "q" not in K.attrs:

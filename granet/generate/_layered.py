@@ -7,7 +7,7 @@ import numpy as np
 from .._errors import InputError
 from .._validate import rng
 from ..network import Contacts
-from ..transmission import Transmission
+from ..transmissions import Transmission
 from ._qmodel import proper_weights
 
 __all__ = ["layered"]

@@ -8,7 +8,7 @@ from .._errors import InputError
 from .._validate import as_float_array, rng
 from ..network import Contacts
 from ..packing import Packing
-from ..transmission import Transmission
+from ..transmissions import Transmission
 
 __all__ = ["qmodel", "qmodel_fractions"]
 

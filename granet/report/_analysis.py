@@ -9,10 +9,10 @@ from tqdm.auto import tqdm
 from .. import analysis as an
 from .. import io as gio
 from .._errors import GranetError, InputError
-from ..layers import layers
+from ..layering import layers
 from ..network import contacts as find_contacts
 from ..network import navigation_map
-from ..transmission import transmission
+from ..transmissions import transmission
 from ..weights import point_load, pressure, propagate, strip_load
 
 __all__ = ["Analysis", "analyze", "parse_load", "parse_rule"]

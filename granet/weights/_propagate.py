@@ -142,7 +142,7 @@ def _sparse(T, b):
 def _by_layers(T, b, layering):
     """Block forward substitution over layers: Eq. (14) with intra-layer solves."""
     if layering is None:
-        from ..layers import layers as _layers
+        from ..layering import layers as _layers
         from ..network import Neighbours
 
         C = Neighbours(T.n_grains, np.column_stack([T.senders, T.supporters]), packing=T.packing)

@@ -2,7 +2,7 @@
 
 The CLI hooks it in with ``add_parser(subparsers)``; the parsed arguments
 carry ``run=run`` (and ``func=run``), and ``run(args)`` returns the exit
-status. ``python -m granet.ensemble`` runs it stand-alone.
+status. ``python -m granet.ensembles`` runs it stand-alone.
 """
 
 import argparse
@@ -35,7 +35,7 @@ def parse_seeds(text):
 
 
 def add_arguments(p):
-    p.add_argument("spec", help="SPEC.toml (format: python -c 'import granet.ensemble as e; help(e)')")
+    p.add_argument("spec", help="SPEC.toml (format: python -c 'import granet.ensembles as e; help(e)')")
     p.add_argument("--out", help="output directory (default: the spec's [ensemble] out)")
     p.add_argument("--seeds", help="N (0…N-1), START:STOP or a comma list (default: the spec's)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler, or 'serial' "
@@ -92,6 +92,6 @@ def run(args):
 
 
 def main(argv=None):
-    p = add_arguments(argparse.ArgumentParser(prog="python -m granet.ensemble", description=HELP))
+    p = add_arguments(argparse.ArgumentParser(prog="python -m granet.ensembles", description=HELP))
     args = p.parse_args(argv)
     return args.run(args)

@@ -7,7 +7,7 @@ K, Q → weights → layers → tables) as one task on ``dask.distributed``: a
 realisation writes its tables into the output directory as soon as it
 finishes: ``DIR/<table>/<key>.parquet``, so each table directory is a
 Parquet dataset (``pandas.read_parquet(DIR / "layers")``; layout in
-:mod:`granet.ensemble._store`). Aggregated statistics are computed from
+:mod:`granet.ensembles._store`). Aggregated statistics are computed from
 that dataset by :class:`Ensemble`; ``granet ensemble`` also writes them to
 ``DIR/statistics/``.
 
@@ -88,7 +88,7 @@ processes that import the script.
 Examples
 --------
 >>> import granet as gn, tempfile
->>> from granet.ensemble import ensemble
+>>> from granet.ensembles import ensemble
 >>> spec = {"packing": {"n": 300, "radii": [0.8, 1.2]}, "network": {"navigation": "delaunay"}}
 >>> ens = ensemble(spec, seeds=4, scheduler="serial", out=tempfile.mkdtemp(), progress=False)
 >>> ens.realisations()[["seed", "n_grains"]].values.tolist()

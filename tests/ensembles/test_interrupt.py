@@ -9,8 +9,8 @@ import time
 import pyarrow.parquet as pq
 import pytest
 
-from granet.ensemble import ensemble
-from granet.ensemble._store import done_keys
+from granet.ensembles import ensemble
+from granet.ensembles._store import done_keys
 
 from ensemble_helpers import PAUSE, frames_equal, small_spec
 
@@ -29,11 +29,11 @@ def spec_file(tmp_path):
 
 
 def start(tmp_path, out, scheduler=None):
-    """``python -m granet.ensemble`` on its own local cluster, or as a client of ``scheduler``."""
+    """``python -m granet.ensembles`` on its own local cluster, or as a client of ``scheduler``."""
     env = dict(os.environ, GRANET_TEST_PAUSE="0.4")
     where = ["--workers", "2"] if scheduler is None else ["--scheduler", scheduler]
     with open(tmp_path / "stderr.txt", "w") as err:  # a file: orphaned workers may hold pipes
-        return subprocess.Popen([sys.executable, "-m", "granet.ensemble",
+        return subprocess.Popen([sys.executable, "-m", "granet.ensembles",
                                  str(spec_file(tmp_path)), "--out", str(out), "--quiet", *where],
                                 env=env, start_new_session=True, stdout=subprocess.DEVNULL,
                                 stderr=err)

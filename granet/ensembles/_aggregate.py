@@ -29,7 +29,7 @@ def _interval(mean, std, n, ci):
 
 
 class Ensemble:
-    """The results of an ensemble (returned by :func:`granet.ensemble.ensemble`).
+    """The results of an ensemble (returned by :func:`granet.ensembles.ensemble`).
 
     Every statistic is computed from the Parquet dataset in :attr:`out`, over
     the realisations that are done. Realisations are independent, so

@@ -80,7 +80,7 @@ def ensemble(spec, seeds=None, params=None, scheduler=None, workers=None, out=No
     Parameters
     ----------
     spec : path, str or dict
-        SPEC.toml file or dict (format: :mod:`granet.ensemble`).
+        SPEC.toml file or dict (format: :mod:`granet.ensembles`).
     seeds : int, list of int or {"start", "count"}, optional
         Default the spec's ``[ensemble] seeds``. An int n means 0 … n-1.
     params : dict of lists or list of dicts, optional

@@ -2,7 +2,7 @@ import argparse
 
 import pandas as pd
 
-from granet.ensemble._cli import add_parser, main
+from granet.ensembles._cli import add_parser, main
 
 
 def test_subcommand_hook_and_outputs(tmp_path, capsys):

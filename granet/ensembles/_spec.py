@@ -40,7 +40,7 @@ def load_spec(spec):
     Parameters
     ----------
     spec : path, str or dict
-        A SPEC.toml file (see :mod:`granet.ensemble` for the format) or the
+        A SPEC.toml file (see :mod:`granet.ensembles` for the format) or the
         same content as a dict.
 
     Returns

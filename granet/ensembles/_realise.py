@@ -111,7 +111,7 @@ def _tuples(v):
 def _packing(spec, seed, g):
     from .. import generate, io
     from ..network import Contacts
-    from ..transmission import Transmission
+    from ..transmissions import Transmission
 
     pk_spec = dict(spec["packing"])
     forces = None
@@ -141,7 +141,7 @@ def _packing(spec, seed, g):
 
 def _support_transmission(pk, K, rule, g):
     """Q from the exact (grain, support) orientation recorded by the generator."""
-    from ..transmission import Transmission
+    from ..transmissions import Transmission
 
     if "sender" not in K.attrs:
         raise InputError("[transmission] orientation='supports' needs contacts with a 'sender' "
@@ -173,7 +173,7 @@ def realise(spec, seed):
     Parameters
     ----------
     spec : dict
-        An effective spec (from :func:`granet.ensemble.load_spec`, sweep
+        An effective spec (from :func:`granet.ensembles.load_spec`, sweep
         parameters applied).
     seed : int
         Seeds the packing generator and the transmission rule (independent

@@ -19,7 +19,7 @@ def cluster():
                                  dashboard_address=":0", silence_logs=logging.ERROR,
                                  env={"GRANET_TEST_PAUSE": str(WORKER_PAUSE)})
     client = distributed.Client(c)
-    client.run(__import__, "granet.ensemble._realise")  # pay the imports once
+    client.run(__import__, "granet.ensembles._realise")  # pay the imports once
     yield client
     client.close()
     c.close()

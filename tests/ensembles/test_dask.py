@@ -7,8 +7,8 @@ import time
 
 import pytest
 
-from granet.ensemble import Ensemble, EnsembleError, ensemble
-from granet.ensemble._store import done_keys
+from granet.ensembles import Ensemble, EnsembleError, ensemble
+from granet.ensembles._store import done_keys
 
 from ensemble_helpers import frames_equal, small_spec
 

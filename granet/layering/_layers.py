@@ -238,7 +238,7 @@ def layers(C, T, load_set=None, check=True):
         The neighbour matrix (it must contain the contacts that carry weight).
     T : Transmission
     load_set : optional
-        See :func:`granet.layers.load_set`; default the grains exposed at the
+        See :func:`granet.layering.load_set`; default the grains exposed at the
         top surface.
     check : bool, default True
         Check the theorem that every transmission stays inside a layer or

@@ -6,8 +6,8 @@ import pytest
 from scipy import stats
 
 import granet as gn
-from granet.ensemble import Ensemble, EnsembleError, ensemble, load_spec, realisation_key
-from granet.ensemble._store import done_keys, table_path
+from granet.ensembles import Ensemble, EnsembleError, ensemble, load_spec, realisation_key
+from granet.ensembles._store import done_keys, table_path
 
 from ensemble_helpers import frames_equal, small_spec
 

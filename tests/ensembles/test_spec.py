@@ -1,9 +1,9 @@
 import pytest
 
 import granet as gn
-from granet.ensemble import load_spec, plan, realisation_key
-from granet.ensemble._spec import expand_params, seed_list
-from granet.ensemble._cli import parse_seeds
+from granet.ensembles import load_spec, plan, realisation_key
+from granet.ensembles._spec import expand_params, seed_list
+from granet.ensembles._cli import parse_seeds
 
 
 def test_seed_forms():
