@@ -26,17 +26,22 @@ class InputError(GranetError, ValueError):
 
 
 class CycleError(GranetError):
-    """The transmission graph has an oriented cycle (it must be a DAG).
+    """The transmission graph has an oriented cycle where it must be a DAG, or a
+    strongly connected set of grains that passes no weight out of itself.
 
     Attributes
     ----------
-    cycle : list of int
-        Grain indices of one oriented cycle, in order.
+    cycle : list
+        External ids of the grains of one oriented cycle, in order (the
+        indices when the transmission has no packing).
+    grains : list of int
+        Their grain indices, when known.
     """
 
-    def __init__(self, message, cycle=()):
+    def __init__(self, message, cycle=(), grains=None):
         super().__init__(message)
         self.cycle = list(cycle)
+        self.grains = list(cycle) if grains is None else list(grains)
 
 
 class SupportError(GranetError):

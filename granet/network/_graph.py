@@ -197,11 +197,25 @@ class Contacts(GrainGraph):
     ``"gap"`` (surface separation, negative for overlap), ``"force"``
     (vector force exerted by ``pairs[:, 0]`` on ``pairs[:, 1]``) and
     ``"normal"`` (unit vector from ``pairs[:, 0]`` to ``pairs[:, 1]``).
+
+    ``wall_forces`` (optional, shape (N, D)): the total force that walls
+    (floor, side walls, any fixed body) exert on each grain, as measured;
+    :func:`granet.io.from_tables` fills it from wall-contact rows with
+    forces. ``gn.transmission(..., orientation="force")`` sends the weight a
+    grain pushes into the walls to the floor.
     """
 
     def __init__(self, n_grains, pairs, attrs=None, packing=None,
-                 oriented=("force", "normal", "branch")):
+                 oriented=("force", "normal", "branch"), wall_forces=None):
         super().__init__(n_grains, pairs, attrs=attrs, packing=packing, oriented=oriented)
+        if wall_forces is not None:
+            from .._validate import as_float_array
+
+            wf = as_float_array(wall_forces, "wall_forces", shape=(self.n_grains, None))
+            if packing is not None and wf.shape[1] != packing.dim:
+                raise InputError(f"wall_forces must have shape ({self.n_grains}, {packing.dim}), got {wf.shape}")
+            wall_forces = readonly(wf)
+        self.wall_forces = wall_forces
 
 
 class Neighbours(GrainGraph):

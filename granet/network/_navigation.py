@@ -3,6 +3,7 @@
 import numpy as np
 from tqdm.auto import tqdm
 
+from ..packing._frame import framed_packing
 from .._errors import InputError
 from .._validate import threads
 from ._graph import Neighbours
@@ -179,8 +180,10 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     else:
         show = n >= 100_000 if progress is None else bool(progress)
         with _Stages(5 if method == "set" else 3, show) as stage:
-            pairs, gap, face = _tessellation_pairs(pk, method, limit, resolution, faces, workers,
-                                                   stage)
+            # neighbours do not depend on the frame; the floor and surface treatment
+            # need the vertical axis last (an exact signed permutation of the axes)
+            pairs, gap, face = _tessellation_pairs(framed_packing(pk), method, limit, resolution,
+                                                   faces, workers, stage)
     attrs = {"gap": gap}
     if faces:
         attrs["face"] = face

@@ -6,6 +6,7 @@ import numpy as np
 
 from .._errors import InputError
 from .._validate import as_float_array, per_grain, readonly
+from ._frame import find_floor
 
 __all__ = ["Packing"]
 
@@ -31,12 +32,25 @@ class Packing:
     down : array_like, shape (D,), optional
         Direction of gravity (normalised). Default :math:`-e_D`. "Above" and
         "below" always refer to it.
-    floor : float, "lowest" or None, optional
-        The base. A number is the base height: grains whose bottom
-        :math:`x_D - r` lies within ``floor_tol · r`` of it rest on the floor.
-        ``"lowest"`` (default) takes the lowest grain bottom as the base.
-        ``None`` means there is no floor (every grain's weight must go to a
-        supporter or is reported as unsupported).
+    floor : "auto", "lowest", float or None, optional
+        The base, a plane perpendicular to ``down``; a grain's bottom is
+        :math:`h_i - r_i` with the height :math:`h_i = -x_i\cdot\hat g`.
+
+        - ``"auto"`` (default): the grains whose bottoms lie within 1.5 times
+          the *overlap scale* of the lowest bottom, plus ``floor_tol · r``.
+          The overlap scale is the largest overlap :math:`r_i + r_j - d_{ij}`
+          between touching grains near the base (0 for packings without
+          overlaps, e.g. granet's own): DEM grains sink into a flat wall by
+          different amounts, as much as they sink into each other, so a
+          tolerance relative to one radius of the single lowest grain finds
+          only that grain. Capped at r_min/4.
+        - ``"lowest"``: bottoms within ``floor_tol · r`` of the lowest bottom.
+        - a number: the base height; bottoms within ``floor_tol · r`` of it.
+        - ``None``: no floor (every grain's weight must go to a supporter
+          or is reported as unsupported).
+
+        Wall contacts in the data are better than any guess: readers and
+        :func:`granet.io.from_tables` pass them as ``on_floor``.
     on_floor : array_like of bool, shape (N,), optional
         Explicit floor flags; overrides ``floor``.
     floor_tol : float, default 1e-6
@@ -44,8 +58,10 @@ class Packing:
 
     Notes
     -----
-    The floor is the physical base of the container, perpendicular to the
-    last axis, also when ``down`` is tilted.
+    Gravity may point along any axis: image coordinates (y grows downward)
+    are ``down=(0, 1)``, and the floor is then at the largest y. To tilt
+    gravity against a fixed base use :meth:`tilted`, which keeps the floor
+    flags.
 
     Examples
     --------
@@ -60,10 +76,10 @@ class Packing:
     """
 
     __slots__ = ("_centres", "_radii", "_weights", "_ids", "_box", "_down", "_on_floor", "_floor",
-                 "_given")
+                 "_given", "_floor_policy")
 
     def __init__(self, centres, radii, weights=None, ids=None, box=None, down=None,
-                 floor="lowest", on_floor=None, floor_tol=1e-6):
+                 floor="auto", on_floor=None, floor_tol=1e-6):
         given = frozenset(k for k, v in (("weights", weights), ("ids", ids)) if v is not None)
         x = as_float_array(centres, "centres")
         if x.ndim != 2 or x.shape[1] not in (2, 3):
@@ -109,23 +125,22 @@ class Packing:
             if norm == 0:
                 raise InputError("down must be a non-zero vector")
             g = g / norm
+        try:
+            floor_tol = float(floor_tol)
+        except (TypeError, ValueError):
+            raise InputError(f"floor_tol must be a number, got {floor_tol!r}") from None
+        if not (np.isfinite(floor_tol) and floor_tol >= 0):
+            raise InputError(f"floor_tol must be finite and >= 0, got {floor_tol!r}")
         if on_floor is not None:
-            f = np.asarray(on_floor, dtype=bool)
+            f = np.asarray(on_floor)
             if f.shape != (n,):
                 raise InputError(f"on_floor must have shape ({n},), got {f.shape}")
-            base = None
-        elif floor is None or n == 0:
-            f = np.zeros(n, dtype=bool)
-            base = None
+            if f.dtype.kind not in "biu" or (f.dtype.kind in "iu" and not np.isin(f, (0, 1)).all()):
+                raise InputError(f"on_floor must hold booleans (True/False or 0/1), got dtype {f.dtype}")
+            f = f.astype(bool)
+            base, policy = None, "given flags"
         else:
-            bottom = x[:, -1] - r
-            if isinstance(floor, str):
-                if floor != "lowest":
-                    raise InputError(f"floor must be a number, 'lowest' or None, got {floor!r}")
-                base = float(bottom.min())
-            else:
-                base = float(floor)
-            f = bottom <= base + floor_tol * r
+            f, base, policy = find_floor(x, r, g, box, floor, floor_tol)
         self._centres = readonly(x)
         self._radii = readonly(r)
         self._weights = readonly(np.asarray(w, dtype=np.float64))
@@ -135,6 +150,7 @@ class Packing:
         self._on_floor = readonly(f)
         self._floor = base
         self._given = given
+        self._floor_policy = policy
 
     # -- properties ---------------------------------------------------------
     @property
@@ -174,8 +190,13 @@ class Packing:
 
     @property
     def floor(self):
-        """Height of the base, or None when floor flags were given or absent."""
+        """Height of the base along ``-down``, or None when floor flags were given or absent."""
         return self._floor
+
+    @property
+    def floor_policy(self):
+        """How the floor grains were found (for messages): "auto (...)", "given flags", …"""
+        return self._floor_policy
 
     @property
     def n(self):
@@ -252,9 +273,9 @@ class Packing:
     def replace(self, **changes):
         """A new packing with some fields changed (the packing is immutable).
 
-        The floor follows the way it was given: a floor height (``floor``, or
-        ``"lowest"`` as it was found) is applied again to new centres or
-        radii; explicit ``on_floor`` flags are kept (pass ``on_floor`` or
+        The floor follows the way it was given: ``"auto"`` (the default) is
+        found again on new centres or radii; a floor height (``floor``, or
+        ``"lowest"`` as it was found) is applied again; explicit ``on_floor`` flags are kept (pass ``on_floor`` or
         ``floor`` when the number of grains changes); a packing without a
         floor stays without one. Default proper weights (the volumes) follow
         new radii, and default ids a new number of grains; weights and ids
@@ -292,7 +313,9 @@ class Packing:
         if "floor" in changes or (moved and "on_floor" not in changes):
             fields.pop("on_floor")
             if "floor" not in changes:
-                if self._floor is not None:  # a floor height: apply it again
+                if self._floor_policy.startswith("auto"):  # found again on the new grains
+                    changes["floor"] = "auto"
+                elif self._floor is not None:  # a floor height: apply it again
                     changes["floor"] = self._floor
                 elif self._on_floor.any():  # explicit flags: keep them
                     if n_new != self.n:

@@ -7,6 +7,7 @@ import numpy as np
 
 from .._errors import InputError
 from .._sorting import present
+from ._frame import gravity_frame
 
 __all__ = ["top_surface", "surface_hits"]
 
@@ -31,9 +32,11 @@ def top_surface(pk, resolution=0.5):
 
     Notes
     -----
-    The ray grid lies in the horizontal plane (periodic axes honoured) for
-    every ``down``, so the surface changes continuously when gravity is
-    tilted.
+    The rays run along ``down``, whatever its direction (``down=(0, 1)``
+    for image coordinates gives the grains exposed at the smallest y). The
+    ray grid lies in the horizontal plane of the gravity frame (the axes
+    with the one closest to gravity last; periodic axes honoured), so the
+    surface changes continuously when gravity is tilted.
 
     Examples
     --------
@@ -65,13 +68,16 @@ def surface_hits(pk, resolution=0.5):
         Horizontal coordinates of those rays.
     cell : float
         Horizontal length (2D) or area (3D) that one ray stands for.
+
+    The horizontal coordinates are those of the gravity frame
+    (:func:`granet.packing._frame.gravity_frame`): the original axes but
+    the one closest to ``down``, mirrored where that axis points up.
     """
     if not resolution > 0:
         raise InputError(f"resolution must be > 0, got {resolution}")
+    pk = gravity_frame(pk)
     g = np.asarray(pk.down)
     gz, gh = float(g[-1]), g[:-1]
-    if gz > -1e-6:
-        raise InputError(f"the top surface needs gravity pointing down the last axis, got down={g.tolist()}")
     x, r = pk.centres, pk.radii
     d = pk.dim
     cz = x[:, -1]

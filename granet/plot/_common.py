@@ -3,6 +3,7 @@
 import numpy as np
 
 from .._errors import InputError
+from ..packing._frame import framed_packing
 
 __all__ = ["axes", "view", "segments"]
 
@@ -20,7 +21,10 @@ def axes(ax=None, **subplot_kw):
 def view(pk, mode="slice", axis=0, position=None):
     """The 2D picture of a packing: which grains are drawn, where, and how big.
 
-    A 2D packing is drawn as it is. A 3D packing is shown in the vertical plane
+    Pictures are drawn in the gravity frame, "up" (against ``down``) up on
+    the screen: image coordinates (``down=(0, 1)``) appear upright; call
+    ``ax.invert_yaxis()`` on a 2D picture of such data to see it as in
+    the image. A 2D packing is otherwise drawn as it is. A 3D packing is shown in the vertical plane
     spanned by horizontal axis ``axis`` and the vertical axis:
 
     - ``"slice"``: the grains cut by the plane through ``position`` (default the
@@ -36,6 +40,7 @@ def view(pk, mode="slice", axis=0, position=None):
     r : ndarray, shape (n_shown,)
         Their drawn radii.
     """
+    pk = framed_packing(pk)
     x, r = np.asarray(pk.centres), np.asarray(pk.radii)
     if pk.dim == 2:
         return np.arange(pk.n), x, r
@@ -70,6 +75,7 @@ def segments(pk, a, b, shown=None, axis=0):
     :func:`view`) only bonds between two drawn grains are kept; the second
     return value is the mask of kept bonds.
     """
+    pk = framed_packing(pk)
     a, b = np.asarray(a, np.int64), np.asarray(b, np.int64)
     keep = np.ones(a.size, bool)
     if shown is not None and pk.dim == 3:

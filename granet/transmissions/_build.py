@@ -9,7 +9,7 @@ from ._rules import (balance_fractions, measured_fractions, normalise_rows,
                      random_fractions, uniform_fractions)
 from ._transmission import Transmission, TransmissionReport, _canonical_order
 
-__all__ = ["transmission", "orient"]
+__all__ = ["transmission", "orient", "orient_by_force"]
 
 
 def orient_by_supports(pk, contacts):
@@ -75,8 +75,80 @@ def horizontal_pairs(pk, contacts, tol=1e-9):
     return src[keep], dst[keep]
 
 
+def orient_by_force(pk, contacts, forces, wall_forces=None):
+    r"""Orient each contact by its measured force: from the grain that pushes down to the
+    grain that is pushed.
+
+    :math:`d_{ab} = \mathbf f_{ab}\cdot\hat g` is the downward component of the full
+    force (normal + tangential) that grain *a* exerts on *b*. The contact carries
+    weight *a → b* with value :math:`d_{ab}` when it is positive, *b → a* with
+    :math:`-d_{ab}` otherwise. In static equilibrium every grain *j* satisfies
+    :math:`w^0_j + \sum_k d_{kj} = \sum_k d_{jk} + d_{j,\text{wall}}`, so the
+    fractions :math:`Q_{j,i} = d_{ji}/(\sum_i d_{ji} + d_{j,\text{wall}})`
+    reproduce every grain's vertical balance (docs/model.md, "Real data").
+
+    Returns ``src, dst, value, floor_value``: the edges, their downward force and,
+    per grain, the downward push into the walls (``None`` without ``wall_forces``).
+    """
+    m = contacts.n_pairs
+    f = np.asarray(forces, dtype=float)
+    if f.ndim == 1 and f.shape == (m,):
+        nvec = contacts.attrs.get("normal")
+        if nvec is None:
+            p = contacts.pairs
+            d = pk.displacement(p[:, 0], p[:, 1])
+            nvec = d / np.linalg.norm(d, axis=1)[:, None]
+        f = f[:, None] * np.asarray(nvec)
+    if f.shape != (m, pk.dim):
+        raise InputError(f"forces must have shape ({m}, {pk.dim}) (vector force by pairs[:, 0] on "
+                         f"pairs[:, 1]) or ({m},) (normal forces), got {f.shape}")
+    if not np.all(np.isfinite(f)):
+        k = int(np.flatnonzero(~np.isfinite(f).all(axis=1))[0])
+        ids = np.asarray(pk.ids)[contacts.pairs[k]].tolist()
+        raise InputError(f"force of the contact between grains (ids) {ids} is not finite")
+    p = contacts.pairs
+    d = f @ np.asarray(pk.down)
+    ab = d > 0
+    ba = d < 0
+    src = np.where(ab, p[:, 0], p[:, 1])
+    dst = np.where(ab, p[:, 1], p[:, 0])
+    keep = ab | ba
+    src, dst, val = src[keep], dst[keep], np.abs(d[keep])
+    floor_val = None
+    if wall_forces is not None:
+        wf = np.asarray(wall_forces, float)
+        if wf.shape != (pk.n, pk.dim):
+            raise InputError(f"wall_forces must have shape ({pk.n}, {pk.dim}), got {wf.shape}")
+        floor_val = np.clip(-(wf @ np.asarray(pk.down)), 0.0, None)  # the grain pushes the wall down
+    return src, dst, val, floor_val
+
+
+def _force_transmission(pk, contacts, forces, wall_forces, w0, strict):
+    n = pk.n
+    if forces is None:
+        forces = contacts.attrs.get("force")
+        if forces is None:
+            raise InputError('rule="measured" needs forces (or contacts.attrs["force"])')
+    if wall_forces is None:
+        wall_forces = getattr(contacts, "wall_forces", None)
+    src, dst, val, floor_val = orient_by_force(pk, contacts, forces, wall_forces)
+    share = None
+    if floor_val is None:
+        keep = ~np.asarray(pk.on_floor)[src]  # floor grains pass everything to the floor
+        src, dst, val = src[keep], dst[keep], val[keep]
+        q = normalise_rows(src, val, n)
+    else:
+        tot = np.bincount(src, weights=val, minlength=n) + floor_val
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q = val / tot[src]
+            share = np.where(tot > 0, floor_val / tot, 0.0)
+    return Transmission(n, src, dst, q, w0=w0, packing=pk, contacts=contacts, rule="measured",
+                        report=TransmissionReport(), strict=strict, cycles="condense",
+                        floor_share=share)
+
+
 def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
-                 nonlinear=False, w0=None, strict=False, orientation="down"):
+                 nonlinear=False, w0=None, strict=False, orientation=None, wall_forces=None):
     r"""The transmission matrix Q of a packing: contacts oriented by gravity, shared by a rule.
 
     Parameters
@@ -115,8 +187,20 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
     strict : bool
         Raise :class:`granet.SupportError` for grains not on the floor with
         fewer than D supports (and for bad rows) instead of reporting them.
-    orientation : {"down", "supports"}
-        ``"down"`` (MODEL.md): the higher grain of each contact, along ``down``,
+    orientation : {"down", "supports", "force"}, optional
+        ``"force"``: by the measured forces (``rule="measured"`` only; the
+        default when the forces are vectors): each contact carries weight from
+        the grain that pushes down to the grain pushed, in proportion to the
+        downward component of the *full* contact force (normal + tangential),
+        :math:`Q_{j,i} = d_{ji}/(\sum_i d_{ji} + d_{j,\text{wall}})`. In
+        static equilibrium this reproduces every grain's vertical force
+        balance, so floor loads equal the wall forces up to the data's own
+        imbalance (docs/model.md). Frictional grains may hang on neighbours
+        that sit higher, and the oriented graph may hold directed cycles: it
+        is built with ``cycles="condense"`` and solved exactly on its
+        condensation. Without ``wall_forces`` the floor grains
+        (``pk.on_floor``) pass their whole weight to the floor.
+        ``"down"`` (docs/model.md; the default otherwise): the higher grain of each contact, along ``down``,
         passes weight to the lower one. ``"supports"``: the relation recorded
         with the contacts (``contacts.attrs["sender"]`` rests on the other),
         exact for packings made by :func:`granet.generate.deposition`, where a
@@ -142,12 +226,23 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
     """
     if contacts.n_grains != pk.n:
         raise InputError(f"contacts are on {contacts.n_grains} grains, the packing has {pk.n}")
+    if orientation is None:
+        f = forces if forces is not None else contacts.attrs.get("force")
+        vec = f is not None and np.ndim(f) == 2
+        orientation = "force" if rule == "measured" and vec else "down"
+    if orientation == "force":
+        if rule != "measured" or nonlinear:
+            raise InputError('orientation="force" goes with rule="measured" (the measured forces '
+                             "both orient and share the weight)")
+        return _force_transmission(pk, contacts, forces, wall_forces, w0, strict)
+    if wall_forces is not None:
+        raise InputError('wall_forces= is used with orientation="force" only')
     if orientation == "down":
         src, dst, edge_pair, sender_first = orient(pk, contacts, tol=tol)
     elif orientation == "supports":
         src, dst, edge_pair, sender_first = orient_by_supports(pk, contacts)
     else:
-        raise InputError(f'orientation must be "down" or "supports", got {orientation!r}')
+        raise InputError(f'orientation must be "down", "supports" or "force", got {orientation!r}')
     n = pk.n
     # canonical (sender, supporter) order, so seeded rules draw in a fixed order
     order, _ = _canonical_order(n, src, dst)

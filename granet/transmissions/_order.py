@@ -5,7 +5,7 @@ import numpy as np
 
 from .._errors import CycleError
 
-__all__ = ["topological_levels", "find_cycle"]
+__all__ = ["topological_levels", "find_cycle", "condensation"]
 
 
 @nb.njit(cache=True)
@@ -64,6 +64,45 @@ def topological_levels(n, indptr, indices, return_order=False):
             cycle=cyc,
         )
     return (level, order) if return_order else level
+
+
+def condensation(n, indptr, indices):
+    """Strongly connected sets of the graph and a topological order of their condensation.
+
+    Returns
+    -------
+    comp : ndarray (N,)
+        Label of each grain's strongly connected set, numbered in a
+        topological order of the condensed DAG (every set after every set
+        that passes weight to it).
+    level : ndarray (N,)
+        Longest-path level of each grain's set in the condensed DAG.
+    order : ndarray (N,)
+        Grains sorted by ``comp`` (stable): a topological order in which the
+        members of each set are contiguous.
+    start : ndarray (n_sets + 1,)
+        ``order[start[c]:start[c + 1]]`` are the members of set ``c``.
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    indptr = np.asarray(indptr, np.int64)
+    indices = np.asarray(indices, np.int64)
+    g = sp.csr_matrix((np.ones(indices.size, np.int8), indices, indptr), shape=(n, n))
+    ncomp, lab = connected_components(g, directed=True, connection="strong")
+    lab = lab.astype(np.int64)
+    src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    cross = lab[src] != lab[indices]
+    cs, cd = lab[src[cross]], lab[indices[cross]]
+    from .._sorting import group_by_key
+
+    perm, cptr = group_by_key(ncomp, cs)
+    clevel, done, corder = _kahn_levels(ncomp, cptr, cd[perm])
+    rank = np.empty(ncomp, np.int64)
+    rank[corder] = np.arange(ncomp)
+    comp = rank[lab]
+    order, start = group_by_key(ncomp, comp)
+    return comp, clevel[lab], order, start
 
 
 def find_cycle(n, indptr, indices, remaining):

@@ -8,7 +8,7 @@ import scipy.sparse as sp
 from .._errors import CycleError, InputError, SupportError
 from .._sorting import group_by_key
 from .._validate import as_float_array, as_index_array, per_grain, readonly
-from ._order import topological_levels
+from ._order import condensation, topological_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
 
@@ -39,14 +39,15 @@ def _sort_edges(n, src, dst):
 
 
 @nb.njit(cache=True)
-def _rows_off_one(indptr, q, tol):
-    """Supported grains whose row sum differs from 1 by more than ``tol``, and the sums."""
+def _rows_off_one(indptr, q, share, tol):
+    """Grains with supports or a floor share whose row sum plus floor share differs
+    from 1 by more than ``tol``, and the row sums (with the share)."""
     bad = []
     sums = []
     for j in range(indptr.size - 1):
         a, b = indptr[j], indptr[j + 1]
-        if b > a:
-            t = 0.0
+        if b > a or (share[j] > 0 and share[j] < 1):
+            t = share[j]
             for e in range(a, b):
                 t += q[e]
             if abs(t - 1.0) > tol:
@@ -64,6 +65,23 @@ def _canonical_order(n, src, dst):
     if dup >= 0:
         raise InputError(f"edge {src[dup]} -> {dst[dup]} is given more than once")
     return perm, ptr
+
+
+def _id_of(packing, k):
+    return _py(np.asarray(packing.ids)[k]) if packing is not None else int(k)
+
+
+def _py(v):
+    return v.item() if hasattr(v, "item") else v
+
+
+def _ranges(sizes):
+    """Concatenated ``arange(s)`` for each s in ``sizes``."""
+    sizes = np.asarray(sizes, np.int64)
+    if sizes.size == 0:
+        return np.zeros(0, np.int64)
+    off = np.repeat(np.cumsum(sizes) - sizes, sizes)
+    return np.arange(int(sizes.sum()), dtype=np.int64) - off
 
 
 class TransmissionReport:
@@ -88,6 +106,11 @@ class TransmissionReport:
         ``rule="measured"`` only: supports through which the measured force
         pulls the sender down (:math:`f^{down}_{j,i} < 0`); these carry 0.
         Columns ``sender``, ``supporter``, ``f_down``.
+    cycles : DataFrame
+        Transmissions built with ``cycles="condense"`` (force orientation):
+        the grains of every strongly connected set of two or more grains,
+        columns ``set`` (numbered in topological order of the condensation),
+        ``grain``, ``id``. Each set is solved as one block.
     """
 
     _empty = {
@@ -95,6 +118,7 @@ class TransmissionReport:
         "bad_rows": ["grain", "id", "row_sum"],
         "balance_failures": ["grain", "id", "supports", "residual"],
         "negative_forces": ["sender", "supporter", "f_down"],
+        "cycles": ["set", "grain", "id"],
     }
 
     def __init__(self, **tables):
@@ -103,8 +127,8 @@ class TransmissionReport:
 
     @property
     def ok(self):
-        """True when every table is empty."""
-        return all(len(getattr(self, k)) == 0 for k in self._empty)
+        """True when every table is empty (strongly connected sets are not a defect)."""
+        return all(len(getattr(self, k)) == 0 for k in self._empty if k != "cycles")
 
     def __repr__(self):
         parts = [f"{k}={len(getattr(self, k))}" for k in self._empty]
@@ -112,12 +136,15 @@ class TransmissionReport:
 
 
 class Transmission:
-    r"""The oriented transmission matrix Q, a DAG (paper Eq. 4).
+    r"""The oriented transmission matrix Q, a DAG (paper Eq. 4), or with ``cycles="condense"``
+    a graph whose strongly connected sets are solved as blocks.
 
     ``Q[j, i] = q > 0`` means grain *j* passes the fraction *q* of its weight
     to grain *i* (*i* supports *j*). Rows of supported grains sum to 1
-    (MODEL.md erratum 1); grains with an empty row pass their weight to the
-    floor (``on_floor``) or are unsupported sinks.
+    (docs/model.md, erratum 1); grains with an empty row pass their weight to the
+    floor (``on_floor``) or are unsupported sinks. With ``floor_share`` a
+    grain passes the fraction ``floor_share[j]`` to the floor (or walls)
+    and the rest along its row: :math:`\sum_i Q_{j,i} + 	ext{floor\_share}_j = 1`.
 
     Build it with :func:`granet.transmission` from a packing and its
     contacts, or with :meth:`from_arrays` from any edge list.
@@ -140,11 +167,15 @@ class Transmission:
     nonlinear : bool
         True when fractions depend on the sender's weight (see
         :func:`granet.transmission`).
+    floor_share : ndarray, shape (N,)
+        Fraction of each grain's weight that goes to the floor/walls (1 for
+        grains on the floor unless given otherwise).
+    cycles : {"raise", "condense"}
     """
 
     def __init__(self, n_grains, senders, supporters, fractions, w0=None, on_floor=None,
                  packing=None, contacts=None, rule="given", rule_fn=None, report=None,
-                 nonlinear=False, check=True, strict=False):
+                 nonlinear=False, check=True, strict=False, cycles="raise", floor_share=None):
         n = int(n_grains)
         src = as_index_array(senders, "senders", n=n).ravel()
         dst = as_index_array(supporters, "supporters", n=n).ravel()
@@ -164,7 +195,8 @@ class Transmission:
         loops = src == dst
         if loops.any():
             k = int(np.flatnonzero(loops)[0])
-            raise CycleError(f"grain {src[k]} transmits to itself", cycle=[int(src[k])])
+            raise CycleError(f"grain {_id_of(packing, int(src[k]))} transmits to itself",
+                             cycle=[_id_of(packing, int(src[k]))], grains=[int(src[k])])
         # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
         order, indptr = _canonical_order(n, src, dst)
         src, dst = src[order], dst[order]
@@ -176,19 +208,38 @@ class Transmission:
             w0 = packing.weights if packing is not None else np.ones(n)
         w0 = per_grain(w0, "w0", n)
         s = np.diff(indptr)
-        if on_floor is None:
-            floor = packing.on_floor if packing is not None else (s == 0)
-        else:
-            floor = np.asarray(on_floor, dtype=bool)
+        if cycles not in ("raise", "condense"):
+            raise InputError(f'cycles must be "raise" or "condense", got {cycles!r}')
+        if nonlinear and cycles == "condense":
+            raise InputError("a non-linear rule needs a DAG (each sender's weight final before it "
+                             'shares it); use cycles="raise"')
+        if floor_share is not None:
+            share = per_grain(floor_share, "floor_share", n)
+            if np.any((share < 0) | (share > 1)):
+                k = int(np.flatnonzero((share < 0) | (share > 1))[0])
+                raise InputError(f"floor_share of grain {_id_of(packing, k)} must lie in [0, 1], got {share[k]}")
+            floor = share > 0 if on_floor is None else np.asarray(on_floor, dtype=bool)
             if floor.shape != (n,):
                 raise InputError(f"on_floor must have shape ({n},), got {floor.shape}")
-        bad = floor & (s > 0)
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
-            raise InputError(
-                f"grain {k} rests on the floor but has supports; a floor grain passes "
-                "its whole weight to the floor (its row of Q must be empty)"
-            )
+        else:
+            if on_floor is None:
+                floor = packing.on_floor if packing is not None else (s == 0)
+            else:
+                floor = np.asarray(on_floor, dtype=bool)
+                if floor.shape != (n,):
+                    raise InputError(f"on_floor must have shape ({n},), got {floor.shape}")
+            bad = floor & (s > 0)
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                raise InputError(
+                    f"grain {_id_of(packing, k)} rests on the floor but has supports; a floor grain "
+                    "passes its whole weight to the floor (its row of Q must be empty; give "
+                    "floor_share= to split a grain's weight between the floor and grains)"
+                )
+            share = floor.astype(np.float64)
+        self._share = readonly(share)
+        self._cycles = cycles
+        self._comp = None
         self._n = n
         self._src = readonly(src)
         self._dst = readonly(dst)
@@ -205,9 +256,9 @@ class Transmission:
         self._levels = None
         self._topo = None
         self._plan = None
-        if check:
-            self.levels  # raises CycleError with the grains of one cycle
         self.report = report if report is not None else TransmissionReport()
+        if check or cycles == "condense":
+            self.levels  # raises CycleError with the grains (ids) of one cycle
         self.report.undersupported = self._undersupported()
         if q is not None:
             self.report.bad_rows = self._bad_rows()
@@ -217,7 +268,7 @@ class Transmission:
     # -- construction -------------------------------------------------------
     @classmethod
     def from_arrays(cls, n_grains, senders, supporters, fractions, w0=None, on_floor=None,
-                    packing=None, strict=False):
+                    packing=None, strict=False, cycles="raise", floor_share=None):
         """A transmission from edge arrays (any DAG).
 
         Parameters
@@ -236,11 +287,20 @@ class Transmission:
         strict : bool
             Raise :class:`SupportError` for under-supported grains or bad rows
             instead of only reporting them.
+        cycles : {"raise", "condense"}
+            ``"raise"``: the edges must form a DAG. ``"condense"``: directed
+            cycles are allowed; each strongly connected set is solved as one
+            block in topological order of the condensation (it must pass
+            some weight out of itself).
+        floor_share : array_like, shape (N,), optional
+            Fraction of each grain's weight passed to the floor/walls; rows
+            then sum to ``1 - floor_share``.
 
         Raises
         ------
         CycleError
-            If the edges contain an oriented cycle (its grains are named).
+            If the edges contain an oriented cycle (its grains are named) and
+            ``cycles="raise"``, or a strongly connected set passes no weight on.
 
         Examples
         --------
@@ -251,8 +311,14 @@ class Transmission:
                [0. , 0. , 1. ],
                [0. , 0. , 0. ]])
         """
-        return cls(n_grains, senders, supporters, fractions, w0=w0, on_floor=on_floor,
-                   packing=packing, strict=strict)
+        try:
+            n = int(n_grains)
+        except (TypeError, ValueError):
+            raise InputError(f"n_grains must be a whole number, got {n_grains!r}") from None
+        if n != n_grains or n < 0:
+            raise InputError(f"n_grains must be a whole number >= 0, got {n_grains!r}")
+        return cls(n, senders, supporters, fractions, w0=w0, on_floor=on_floor,
+                   packing=packing, strict=strict, cycles=cycles, floor_share=floor_share)
 
     def _clone(self):
         t = object.__new__(Transmission)
@@ -364,11 +430,51 @@ class Transmission:
 
     @property
     def levels(self):
-        """(N,) topological level (0 for grains that carry nobody)."""
+        """(N,) topological level (0 for grains that carry nobody); with strongly connected
+        sets, the level of each grain's set in the condensed DAG."""
         if self._levels is None:
-            lev, order = topological_levels(self._n, self._indptr, self._dst, return_order=True)
-            self._levels, self._topo = readonly(lev), readonly(order)
+            if self._cycles == "condense":
+                self._condense()
+            else:
+                try:
+                    lev, order = topological_levels(self._n, self._indptr, self._dst, return_order=True)
+                except CycleError as exc:
+                    ids = [_py(v) for v in self._ids(np.asarray(exc.cycle, np.int64))]
+                    raise CycleError(
+                        f"the transmission graph has an oriented cycle through grains (ids) {ids}; "
+                        "Q must be a DAG for geometric orientations (measured forces: "
+                        'orientation="force" solves cycles)', cycle=ids, grains=exc.cycle) from None
+                self._levels, self._topo = readonly(lev), readonly(order)
         return self._levels
+
+    def _condense(self):
+        comp, lev, order, start = condensation(self._n, self._indptr, self._dst)
+        size = np.diff(start)
+        big = np.flatnonzero(size > 1)
+        members = order[np.repeat(start[big], size[big]) + _ranges(size[big])]
+        sets = np.repeat(big, size[big])
+        if big.size:
+            # a set that passes no weight out of itself (no edge leaving it, no floor share)
+            # would hold its weight forever: (I - Q_CC^T) is singular
+            out = np.zeros(start.size - 1)
+            cross = comp[self._src] != comp[self._dst]
+            if self._q is not None:
+                np.add.at(out, comp[self._src[cross]], self._q[cross])
+            else:
+                np.add.at(out, comp[self._src[cross]], 1.0)
+            np.add.at(out, comp, np.asarray(self._share))
+            closed = big[out[big] <= 0]
+            if closed.size:
+                c = int(closed[0])
+                ids = [_py(v) for v in self._ids(order[start[c]:start[c + 1]])][:20]
+                raise CycleError(f"{closed.size} strongly connected sets of grains pass no weight out of "
+                                 f"themselves (no transmission leaves them, none rests on the floor), "
+                                 f"e.g. grains (ids) {ids}: their weights are undefined", cycle=ids,
+                                 grains=order[start[c]:start[c + 1]].tolist())
+        self._comp = readonly(comp)
+        self._levels, self._topo = readonly(lev), readonly(order)
+        self._set_start = readonly(start)
+        self.report.cycles = pd.DataFrame({"set": sets, "grain": members, "id": self._ids(members)})
 
     def receive_csr(self):
         """CSR of Qᵀ's pattern: ``(ptr, senders)``, row *i* lists the grains *j → i*."""
@@ -378,6 +484,23 @@ class Transmission:
             p = plan_for(self)
             self._recv = (p.in_ptr, p.in_src)
         return self._recv
+
+    @property
+    def floor_share(self):
+        """(N,) fraction of each grain's weight passed to the floor/walls."""
+        return self._share
+
+    @property
+    def cycles(self):
+        """"raise" (a DAG is required) or "condense" (strongly connected sets solved as blocks)."""
+        return self._cycles
+
+    @property
+    def strongly_connected(self):
+        """(N,) label of each grain's strongly connected set, numbered in topological order
+        of the condensation (for a DAG: one grain per set); ``None`` for ``cycles="raise"``."""
+        self.levels
+        return self._comp
 
     @property
     def topological_order(self):
@@ -412,7 +535,8 @@ class Transmission:
         return pd.DataFrame({"grain": g, "id": self._ids(g), "supports": s[g], "height": h})
 
     def _bad_rows(self):
-        g, rs = _rows_off_one(np.asarray(self._indptr), np.asarray(self._q), ROW_TOL)
+        share = np.asarray(self._share)
+        g, rs = _rows_off_one(np.asarray(self._indptr), np.asarray(self._q), share, ROW_TOL)
         return pd.DataFrame({"grain": g, "id": self._ids(g), "row_sum": rs})
 
     def check_strict(self):

@@ -3,6 +3,7 @@
 import numpy as np
 
 from .._errors import InputError
+from ..packing._frame import gravity_frame
 from ..packing._surface import surface_hits
 
 __all__ = ["pressure", "point_load", "strip_load"]
@@ -41,15 +42,21 @@ def pressure(pk, total=1.0, resolution=0.5):
 def strip_load(pk, interval, total=1.0, resolution=0.5, axis=0):
     """Uniform pressure over a horizontal strip ``interval = (lo, hi)`` along ``axis``.
 
+    ``axis`` counts the horizontal axes of the gravity frame: the packing's
+    axes without the one closest to ``down`` (for the default ``down`` the
+    first D-1 axes; for image coordinates, ``down=(0, 1)``, axis 0 is x).
     Returns the load per grain (N,), summing to ``total``.
     """
     lo, hi = map(float, interval)
     if not hi >= lo:
         raise InputError(f"strip interval must have lo <= hi, got {interval}")
     grains, rays, _ = surface_hits(pk, resolution)
+    if not 0 <= int(axis) < pk.dim - 1:
+        raise InputError(f"axis must be a horizontal axis (0..{pk.dim - 2}), got {axis}")
     pos = rays[:, axis]
-    if pk.box is not None and np.isfinite(pk.box[axis]):
-        L = pk.box[axis]
+    box = gravity_frame(pk).box
+    if box is not None and np.isfinite(box[axis]):
+        L = box[axis]
         inside = np.mod(pos - lo, L) <= (hi - lo)
     else:
         inside = (pos >= lo) & (pos <= hi)
@@ -60,22 +67,37 @@ def strip_load(pk, interval, total=1.0, resolution=0.5, axis=0):
 
 
 def point_load(pk, position, total=1.0):
-    """A point force ``total`` on the top grain under the horizontal ``position``.
+    """A point force ``total`` on the first grain a ray along ``down`` meets.
 
-    ``position`` has D-1 coordinates (a float in 2D). Returns the load per grain (N,).
+    The ray starts above the packing at the horizontal ``position`` (D-1
+    coordinates of the gravity frame, as for :func:`strip_load`; a float in
+    2D) and runs along ``down``; the grain it meets first is the one whose
+    entry point is highest against gravity (not the one with the highest
+    centre). Returns the load per grain (N,).
     """
     p = np.atleast_1d(np.asarray(position, dtype=float))
-    if p.shape != (pk.dim - 1,):
-        raise InputError(f"position needs {pk.dim - 1} horizontal coordinates, got {p.tolist()}")
-    u = pk.centres[:, :-1] - p
-    if pk.box is not None:
-        per = np.isfinite(pk.box)
-        u[:, per] -= pk.box[per] * np.round(u[:, per] / pk.box[per])
-    d2 = (u * u).sum(axis=1)
-    under = d2 <= pk.radii**2
+    if p.shape != (pk.dim - 1,) or not np.all(np.isfinite(p)):
+        raise InputError(f"position needs {pk.dim - 1} finite horizontal coordinates, got {p.tolist()}")
+    fr = gravity_frame(pk)
+    g = fr.down
+    x = fr.centres
+    # the ray through (p, 0) along g: c(t) = (p, 0) + t g; vector from it to each centre
+    rel = x - np.r_[p, 0.0]
+    if fr.box is not None:
+        per = np.isfinite(fr.box)
+        h = rel[:, :-1]
+        # wrap along the ray's own horizontal drift: shift centres to the image nearest the ray
+        drift = rel[:, -1:] / g[-1] * g[None, :-1]
+        h -= drift
+        h[:, per] -= fr.box[per] * np.round(h[:, per] / fr.box[per])
+        h += drift
+    along = rel @ g
+    d2 = np.einsum("ij,ij->i", rel, rel) - along**2
+    r2 = np.asarray(fr.radii) ** 2
+    under = d2 <= r2
     if not under.any():
         raise InputError(f"no grain lies under the point {p.tolist()}")
-    top = pk.centres[:, -1] + np.sqrt(np.maximum(pk.radii**2 - d2, 0.0))
+    top = -along + np.sqrt(np.maximum(r2 - d2, 0.0))  # entry point, height against gravity
     i = int(np.argmax(np.where(under, top, -np.inf)))
     load = np.zeros(pk.n)
     load[i] = total

@@ -1,9 +1,14 @@
-"""Propagation plans of a transmission DAG (private).
+"""Propagation plans of a transmission (private).
 
-Linear rules: one compiled sweep in topological order over the
-transmission's own CSR (rows = senders) pushes each grain's final weight to
-its supporters, :math:`w_i = w^0_i + \\sum_j Q_{j,i} w_j`, O(N + E). The CSR
-of Qᵀ (rows = supporters), which layering walks, is built on demand.
+Linear rules: grains are relabelled once into topological order (the plan
+keeps the relabelled CSR, rows = senders), so that one compiled sweep walks
+memory sequentially, pushing each grain's final weight to its supporters,
+:math:`w_i = w^0_i + \\sum_j Q_{j,i} w_j`, O(N + E); ``w0`` is gathered and
+``w`` scattered once. With strongly connected sets (``cycles="condense"``)
+the sweep goes over the condensation: a set of m > 1 grains is one dense
+m×m solve of :math:`(I - Q_{CC}^T) w_C = w^0_C + \\text{inflow}_C` before its
+outgoing edges push on. The CSR of Qᵀ (rows = supporters), which layering
+walks, is built on demand.
 
 Non-linear rules: grains are grouped by topological level; one level is one
 slice whose senders' weights are final once the lower levels are done, so
@@ -16,6 +21,77 @@ import numpy as np
 from .._sorting import group_by_key as _group
 
 __all__ = ["Plan", "LevelPlan", "plan_for", "level_plan_for"]
+
+
+@nb.njit(cache=True)
+def _relabel(order, indptr, dst, q):
+    """The CSR of the sender rows in topological order, supporters as ranks."""
+    n = order.size
+    rank = np.empty(n, np.int64)
+    for p in range(n):
+        rank[order[p]] = p
+    ptr = np.zeros(n + 1, np.int64)
+    for p in range(n):
+        j = order[p]
+        ptr[p + 1] = ptr[p] + indptr[j + 1] - indptr[j]
+    rd = np.empty(dst.size, np.int64)
+    rq = np.empty(dst.size, np.float64)
+    for p in range(n):
+        j = order[p]
+        a = ptr[p]
+        for e in range(indptr[j], indptr[j + 1]):
+            rd[a] = rank[dst[e]]
+            rq[a] = q[e]
+            a += 1
+    return ptr, rd, rq
+
+
+@nb.njit(cache=True)
+def sweep_ranked(order, ptr, rd, rq, b):
+    """w = b + Qᵀ w on the relabelled CSR (grains in topological order)."""
+    n = order.size
+    w = np.empty(n)
+    for p in range(n):
+        w[p] = b[order[p]]
+    for p in range(n):
+        wp = w[p]
+        for e in range(ptr[p], ptr[p + 1]):
+            w[rd[e]] += rq[e] * wp
+    out = np.empty(n)
+    for p in range(n):
+        out[order[p]] = w[p]
+    return out
+
+
+@nb.njit(cache=True)
+def sweep_blocks(order, ptr, rd, rq, start, b):
+    """w = b + Qᵀ w over the condensation: sets ``start[c]:start[c+1]`` (in ranks) in
+    topological order; a set of m > 1 grains is solved as one dense block."""
+    n = order.size
+    w = np.empty(n)
+    for p in range(n):
+        w[p] = b[order[p]]
+    for c in range(start.size - 1):
+        a, z = start[c], start[c + 1]
+        m = z - a
+        if m > 1:
+            A = np.eye(m)
+            for p in range(a, z):
+                for e in range(ptr[p], ptr[p + 1]):
+                    i = rd[e]
+                    if i < z:  # inside the set (edges never go to earlier sets)
+                        A[i - a, p - a] -= rq[e]
+            w[a:z] = np.linalg.solve(A, w[a:z].copy())
+        for p in range(a, z):
+            wp = w[p]
+            for e in range(ptr[p], ptr[p + 1]):
+                i = rd[e]
+                if i >= z:
+                    w[i] += rq[e] * wp
+    out = np.empty(n)
+    for p in range(n):
+        out[order[p]] = w[p]
+    return out
 
 
 @nb.njit(cache=True)
@@ -44,14 +120,25 @@ class Plan:
         self.q = None if T.fractions is None else np.asarray(T.fractions, np.float64)
         s = np.asarray(T.supports)
         fl = np.asarray(T.on_floor)
-        self.floor_idx = np.flatnonzero(fl)
-        self.sink_idx = np.flatnonzero(~fl & (s == 0))
+        share = np.asarray(T.floor_share)
+        self.floor_idx = np.flatnonzero(share > 0)
+        self.floor_share = share[self.floor_idx]
+        self.sink_idx = np.flatnonzero(~fl & (s == 0) & (share == 0))
         self._receive = None
         self._senders = T.senders
+        self._ranked = None
+        start = getattr(T, "_set_start", None)
+        # sets of more than one grain, if any (a DAG condensed has only singletons)
+        self.blocks = None if start is None or start.size - 1 == T.n_grains else np.asarray(start)
 
     def sweep(self, b):
-        return sweep_push(self.order, self.indptr, self.dst, self.q,
-                          np.ascontiguousarray(b, np.float64))
+        b = np.ascontiguousarray(b, np.float64)
+        if self._ranked is None:
+            self._ranked = _relabel(self.order, self.indptr, self.dst, self.q)
+        ptr, rd, rq = self._ranked
+        if self.blocks is not None:
+            return sweep_blocks(self.order, ptr, rd, rq, self.blocks, b)
+        return sweep_ranked(self.order, ptr, rd, rq, b)
 
     @property
     def in_ptr(self):
@@ -72,6 +159,10 @@ class LevelPlan:
     """Per-level slices (grains relabelled by level) for non-linear rules."""
 
     def __init__(self, T):
+        if T.cycles == "condense" and T.report.cycles.shape[0]:
+            from .._errors import InputError
+
+            raise InputError("a non-linear rule cannot be solved on a transmission with cycles")
         n, e = T.n_grains, T.n_edges
         level = np.asarray(T.levels, np.int64)
         depth = int(level.max()) + 1 if n else 0

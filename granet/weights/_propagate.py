@@ -31,6 +31,9 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
         ``"topological"``: level-synchronous sweep in topological order,
         O(N + E), exact; the only method for non-linear rules.
         ``"sparse"``: sparse direct solve of :math:`(I - Q^T) w = w^0`.
+        With strongly connected sets (``T.cycles == "condense"``, e.g.
+        force-oriented measured data) ``"topological"`` sweeps the
+        condensation and solves each set as one dense block, exactly.
         ``"layers"``: the paper's layer-by-layer recursion (Eq. 14): one
         sparse solve per layer for the transmissions inside it.
     layering : Layering, optional
@@ -40,6 +43,13 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
         Check conservation: floor + unsupported = Σ w0 + Σ load (relative
         1e-9); a violation raises :class:`ConservationError` (or warns when
         ``T.report.bad_rows`` already explains it).
+
+    Warns
+    -----
+    GranetWarning
+        When more than 5 % of the applied weight ends unsupported (usually a
+        wrong floor or a wrong ``down``); the message names the floor policy
+        and ``down``.
 
     Returns
     -------
@@ -83,10 +93,35 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
         stuck[p.sink_idx] = True
         sinks = np.flatnonzero(stuck)
     res = Propagation(weights=w, w0=np.asarray(base, float), load=load, floor_grains=p.floor_idx,
-                      sink_grains=sinks, transmission=realised, method=method)
+                      sink_grains=sinks, transmission=realised, method=method,
+                      floor_share=p.floor_share)
     if check:
         _check_conservation(res)
+    _warn_unsupported(res, T)
     return res
+
+
+#: Fraction of the applied weight ending unsupported above which propagate warns.
+UNSUPPORTED_WARN = 0.05
+
+
+def _warn_unsupported(res, T):
+    """Most weight not reaching the floor almost always means a wrong floor or ``down``."""
+    total = res.total
+    if not total > 0:
+        return
+    frac = res.unsupported_total / total
+    if frac > UNSUPPORTED_WARN:
+        pk = T.packing
+        how = ""
+        if pk is not None:
+            how = (f" (floor: {pk.floor_policy}, {int(np.asarray(pk.on_floor).sum())} grains; "
+                   f"down={np.round(pk.down, 6).tolist()})")
+        warnings.warn(
+            f"{frac:.1%} of the applied weight ends unsupported, at {len(res._sink_idx)} grains that "
+            f"neither rest on the floor nor pass weight on{how}. The usual causes are a wrong floor "
+            "(pass on_floor= flags or wall contacts, or floor=) or a wrong down (image coordinates "
+            "have y growing downward: down=(0, 1)).", GranetWarning, stacklevel=3)
 
 
 def _topological(T, b):

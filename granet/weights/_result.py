@@ -19,7 +19,9 @@ class Propagation:
     w0, load : ndarray (N,)
         The proper weights and external loads that were applied.
     floor : ndarray (N,)
-        Weight each grain passes to the floor (zero for grains not on it).
+        Weight each grain passes to the floor (zero for grains not on it;
+        :math:`w_j \cdot` ``floor_share[j]`` of the transmission, i.e. all
+        of :math:`w_j` for a grain resting on the floor).
     unsupported : ndarray (N,)
         Weight stuck at grains with no support that are not on the floor.
     forces : ndarray (E,)
@@ -32,11 +34,13 @@ class Propagation:
         Relative difference between applied and collected weight.
     """
 
-    def __init__(self, weights, w0, load, floor_grains, sink_grains, transmission, method):
+    def __init__(self, weights, w0, load, floor_grains, sink_grains, transmission, method,
+                 floor_share=None):
         self.weights = readonly(weights)
         self.w0 = readonly(w0)
         self._load = None if load is None else readonly(np.asarray(load, float))
         self._floor_idx = floor_grains
+        self._floor_share = None if floor_share is None else np.asarray(floor_share, float)
         self._sink_idx = sink_grains
         self._floor = None
         self._unsupported = None
@@ -54,8 +58,14 @@ class Propagation:
     def floor(self):
         """(N,) weight each grain passes to the floor (zero for grains not on it)."""
         if self._floor is None:
-            self._floor = self._per_grain(self._floor_idx)
+            a = np.zeros(self.weights.size)
+            a[self._floor_idx] = self._floor_weights()
+            self._floor = readonly(a)
         return self._floor
+
+    def _floor_weights(self):
+        w = self.weights[self._floor_idx]
+        return w if self._floor_share is None else w * self._floor_share
 
     @property
     def unsupported(self):
@@ -67,7 +77,7 @@ class Propagation:
     @property
     def floor_total(self):
         """Total weight reaching the floor, Σ floor."""
-        return float(self.weights[self._floor_idx].sum())
+        return float(self._floor_weights().sum())
 
     @property
     def unsupported_total(self):

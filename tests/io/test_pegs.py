@@ -107,7 +107,7 @@ def test_photoelastic_square_counts(realdata):
     assert walls == {"xmin": 16, "xmax": 13, "ymin": 12, "ymax": 11}
     pk, K, forces = from_tables(g, c.assign(wall=c["wall"].replace("ymin", "floor")))
     assert K.n_pairs == 750 and int(pk.on_floor.sum()) == 12
-    T = gn.transmission(pk, K, rule="measured", forces=forces)
+    T = gn.transmission(pk, K, rule="measured", forces=forces, orientation="down")
     res = gn.propagate(T)
     np.testing.assert_allclose(res.floor.sum() + res.unsupported.sum(), pk.weights.sum(), rtol=1e-12)
     assert len(T.report.negative_forces) > 0  # tension rows and tangential parts are reported, not used

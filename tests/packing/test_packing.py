@@ -116,8 +116,12 @@ def test_replace_keeps_the_floor_as_it_was_given():
     assert by_height.replace(centres=moved).on_floor.tolist() == [False, False, False]
     assert by_height.replace(centres=x - [0.0, 0.5]).on_floor.tolist() == [True, True, False]
     # "lowest" was found once: the same height, not the new lowest grain
-    lowest = gn.Packing(x, 1.0)
+    lowest = gn.Packing(x, 1.0, floor="lowest")
     assert lowest.replace(centres=moved).on_floor.tolist() == [False, False, False]
+    # "auto" (the default) is a policy: it finds the floor again on the new centres
+    auto = gn.Packing(x, 1.0)
+    assert auto.replace(centres=moved + [[0.0, 0.0], [0.0, -0.6], [0.0, 0.0]]).on_floor.tolist() == [
+        False, True, False]
     # explicit flags are kept, whatever the heights
     flags = gn.Packing(x, 1.0, on_floor=[False, True, True])
     assert flags.replace(centres=moved).on_floor.tolist() == [False, True, True]
