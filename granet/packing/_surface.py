@@ -92,9 +92,11 @@ def surface_hits(pk, resolution=0.5):
             # rays at cell centres, so that no ray grazes two tangent grains
             lo.append(0.5 * periods[a] / m), sp.append(periods[a] / m), cnt.append(m)
         else:
-            a0 = float((u[:, a] - reach).min()) + 0.5 * step
-            m = int(np.ceil((float((u[:, a] + reach).max()) - a0) / step)) + 1
-            lo.append(a0), sp.append(step), cnt.append(m)
+            # a grid centred on the packing's shadow, so that a mirrored packing meets
+            # the mirrored rays
+            left, right = float((u[:, a] - reach).min()), float((u[:, a] + reach).max())
+            m = max(1, int(np.ceil((right - left) / step)))
+            lo.append(0.5 * (left + right) - 0.5 * (m - 1) * step), sp.append(step), cnt.append(m)
     per = np.isfinite(periods)
     best, who = _cast(np.ascontiguousarray(u), cz, r, np.ascontiguousarray(gh, np.float64), gz,
                       np.array(lo), np.array(sp), np.array(cnt, np.int64), per,
