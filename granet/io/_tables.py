@@ -12,8 +12,18 @@ from ._common import fail, line_of, to_numeric
 
 __all__ = ["check_grains", "check_contacts", "from_tables", "to_tables", "FLOOR_WALLS"]
 
-#: Wall names that ``from_tables(floor="auto")`` takes as the floor (the base).
+#: Wall names that ``from_tables(floor="auto")`` takes as the floor (the base), whatever ``down``.
 FLOOR_WALLS = ("floor", "bottom", "base")
+
+
+def floor_walls(down, dim):
+    """Names of the walls under a packing: FLOOR_WALLS and the axis wall on the side
+    ``down`` points to (``ymin`` for the default 2D gravity, ``ymax`` for image coordinates)."""
+    g = -np.eye(dim)[-1] if down is None else np.asarray(down, float).ravel()
+    if g.shape != (dim,) or not np.all(np.isfinite(g)) or not np.any(g):
+        return FLOOR_WALLS  # Packing reports the bad down
+    k = dim - 1 - int(np.argmax(np.abs(g)[::-1]))
+    return FLOOR_WALLS + (_AXES[k] + ("max" if g[k] > 0 else "min"),)
 
 _AXES = "xyz"
 
@@ -136,6 +146,58 @@ def _vec(df, prefix, dim):
     return None
 
 
+#: Inward normal (from the wall into the grain) of the axis walls a reader may name.
+_WALL_NORMALS = {f"{a}{side}": (k, 1.0 if side == "min" else -1.0)
+                 for k, a in enumerate(_AXES) for side in ("min", "max")}
+
+
+def wall_forces_from_rows(cw, ids, dim, tangential=True):
+    """(N, D) total force that the walls exert on each grain, from wall-contact rows,
+    or None when the rows carry no force.
+
+    A row's force is ``fx fy [fz]`` (exerted by grain ``i`` on the wall, the normal
+    form's convention) or ``fn`` [``ft``] along the row's normal ``nx ny [nz]`` (from the
+    grain to the wall) or, without one, the normal of an axis wall named ``xmin``,
+    ``ymax``, … (the wall on that side of the box). The wall pushes back with the
+    opposite force.
+    """
+    if len(cw) == 0:
+        return None
+    f = _vec(cw, "f", dim)
+    if f is None:
+        if "fn" not in cw.columns:
+            return None
+        nvec = _vec(cw, "n", dim)
+        if nvec is None:
+            names = cw["wall"].astype(str).str.lower().to_numpy()
+            known = np.isin(names, list(_WALL_NORMALS))
+            if not known.all():
+                k = int(np.flatnonzero(~known)[0])
+                warnings.warn(f"wall forces are not used: wall {names[k]!r} has no normal (give nx, ny"
+                              f"{', nz' if dim == 3 else ''} or fx, fy{', fz' if dim == 3 else ''} on its "
+                              "rows, or name axis walls xmin/xmax/...)", GranetWarning, stacklevel=3)
+                return None
+            nvec = np.zeros((len(cw), dim))
+            ax = np.array([_WALL_NORMALS[v][0] for v in names], np.int64)
+            sgn = np.array([_WALL_NORMALS[v][1] for v in names])
+            bad = ax >= dim
+            if bad.any():
+                fail(f"wall {names[int(np.flatnonzero(bad)[0])]!r} names an axis a {dim}D packing has not",
+                     _src(cw))
+            nvec[np.arange(len(cw)), ax] = -sgn  # from the grain to the wall
+        nvec = nvec / np.linalg.norm(nvec, axis=1)[:, None]
+        f = cw["fn"].to_numpy(np.float64)[:, None] * nvec
+        if tangential and dim == 2 and "ft" in cw.columns:
+            f = f + cw["ft"].to_numpy(np.float64)[:, None] * np.column_stack([-nvec[:, 1], nvec[:, 0]])
+    if not np.all(np.isfinite(f)):
+        return None
+    at = pd.Index(ids).get_indexer(cw["i"].to_numpy())
+    ok = at >= 0
+    wf = np.zeros((len(ids), dim))
+    np.add.at(wf, at[ok], -f[ok])
+    return wf
+
+
 def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", gravity=1.0,
                 images="drop", tangential=True, image_cos=0.5):
     r"""Core types from normal-form tables: a Packing, its Contacts K and per-contact forces.
@@ -158,8 +220,12 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         ``grains.attrs["periods"]`` when a reader stored it, else none.
     floor : "auto", "lowest", float or None
         ``"auto"``: the ``on_floor`` column if present; else the grains with
-        a wall contact to a wall named ``floor``/``bottom``/``base``; else
-        ``"lowest"``. Other values go to :class:`granet.Packing`.
+        a wall contact to the wall under the packing: named
+        ``floor``/``bottom``/``base``, or the wall of the axis closest to
+        ``down`` on its side (``ymin`` for the default 2D gravity, ``zmin``
+        in 3D, ``ymax`` for image coordinates with ``down=(0, 1)``); else
+        :class:`granet.Packing`'s ``"auto"`` (a flat wall under overlapping
+        grains). Other values go to :class:`granet.Packing`.
     gravity : float, default 1
         Proper weights are ``mass * gravity`` when the table has ``mass``;
         otherwise the grain volume (area in 2D).
@@ -185,7 +251,9 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
     pk : Packing
         Grain order is the table's row order; ``pk.ids`` are the ``id`` column.
     K : Contacts
-        Grain-grain contacts (wall contacts are not pairs of K).
+        Grain-grain contacts (wall contacts are not pairs of K; when their
+        rows carry forces, ``K.wall_forces`` holds the total force the walls
+        exert on each grain, which ``orientation="force"`` sends to the floor).
         ``K.attrs``: ``"normal"`` (unit vector from ``pairs[:,0]`` to
         ``pairs[:,1]``), ``"fn"``, ``"ft"`` when given, ``"force"`` when
         forces are known, ``"row"`` (index label of the table row), and every
@@ -228,12 +296,11 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
     on_floor = None
     pk_floor = floor
     if isinstance(floor, str) and floor == "auto":
-        pk_floor = "lowest"
         if "on_floor" in g.columns:
             on_floor = g["on_floor"].to_numpy(dtype=bool)
         elif c is not None and wall.any():
             names = c["wall"].str.lower().to_numpy()
-            fl = wall & np.isin(names, FLOOR_WALLS)
+            fl = wall & np.isin(names, floor_walls(down, dim))
             if fl.any():
                 on_floor = np.isin(ids, c["i"].to_numpy()[fl])
     pk = Packing(x, r, weights=w0, ids=ids, box=box, down=down, floor=pk_floor, on_floor=on_floor)
@@ -329,7 +396,8 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
                           GranetWarning, stacklevel=2)
     pairs = np.column_stack([a, b])[keep]
     attrs = {k2: v[keep] for k2, v in attrs.items()}
-    K = Contacts(n, pairs, attrs=attrs, packing=pk)
+    wf = wall_forces_from_rows(c[wall], ids, dim, tangential) if wall.any() else None
+    K = Contacts(n, pairs, attrs=attrs, packing=pk, wall_forces=wf)
     return pk, K, (np.array(K.attrs["force"]) if "force" in K.attrs else None)
 
 

@@ -126,3 +126,41 @@ def test_iterate_over_frames(tmp_path):
         rows[f] = gn.transmission(pk, K, rule="measured", forces=forces).matrix.toarray()[2]
     np.testing.assert_allclose(rows[7], [0.5, 0.5, 0.0])
     np.testing.assert_allclose(rows[8], [2 / 3, 1 / 3, 0.0])
+
+
+@pytest.mark.realdata
+def test_photoelastic_frame_in_image_coordinates_equals_its_mirror(realdata):
+    """Image coordinates (y down): with down=(0, 1) the grains touching the wall at the
+    largest y are the floor, and every result equals that of the y-mirrored frame under
+    the default gravity (mirroring flips the tangential direction: ft changes sign)."""
+    import warnings
+
+    d = realdata / "photoelastic-square-2025"
+    g = read_grains(d / "particle_positions.txt")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gn.GranetWarning)
+        c = read_contacts(d / "Adjacency_list.txt", grains=g)
+    pk, K, F = from_tables(g, c, down=(0, 1))
+    ymax_ids = set(c.loc[c["wall"] == "ymax", "i"])
+    assert set(np.asarray(pk.ids)[pk.on_floor]) == ymax_ids and len(ymax_ids) == 11
+    assert pk.centres[pk.on_floor, 1].min() > np.quantile(pk.centres[:, 1], 0.9)
+    gm = g.assign(y=-g["y"])
+    cm = c.assign(wall=c["wall"].replace({"ymin": "ymax", "ymax": "ymin"}), ft=-c["ft"])
+    pm, Km, Fm = from_tables(gm, cm)
+    assert (pm.on_floor == pk.on_floor).all()
+    np.testing.assert_allclose(Fm, F * [1.0, -1.0], atol=1e-12)
+    np.testing.assert_allclose(Km.wall_forces, K.wall_forces * [1.0, -1.0], atol=1e-12)
+    out = []
+    for p, k in ((pk, K), (pm, Km)):
+        C = gn.navigation_map(p, contacts=k, method="delaunay")
+        T = gn.transmission(p, k, rule="measured")  # vector forces: oriented by force
+        with pytest.warns(gn.GranetWarning, match="unsupported"):  # a frame not loaded by gravity
+            res = gn.propagate(T)
+        out.append((C, T, res, gn.layers(C, T)))
+    (Ca, Ta, ra, la), (Cb, Tb, rb, lb) = out
+    assert {tuple(p) for p in Ca.pairs} == {tuple(p) for p in Cb.pairs}
+    np.testing.assert_allclose(Ta.fractions, Tb.fractions, rtol=1e-12)
+    np.testing.assert_allclose(ra.weights, rb.weights, rtol=1e-12)
+    np.testing.assert_allclose(ra.floor, rb.floor, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(la.layer, lb.layer)
+    np.testing.assert_array_equal(la.element, lb.element)
