@@ -12,6 +12,13 @@ Prints, for a deposition-like 2D DAG (≈2 supports per grain):
   grains (target ≥ 100);
 - layering / ``scipy.sparse.csgraph.breadth_first_order`` on the same C (target ≤ 3);
 - peak resident memory; with ``--big`` the same at 10⁷ grains.
+
+Every measurement runs twice: grain ids as generated (row by row, almost in
+topological order) and randomly permuted (as in users' files: LAMMPS atom ids,
+photoelastic ids, CSV rows). Then a DAG with planted strongly connected sets
+(force-oriented data: ~1 % of the grains in 2- and 3-grain cycles) is timed
+against the acyclic sweep of the same size (targets: permuted repeated
+propagation <= 1.0 x its floor, from_arrays + first <= 8 x).
 """
 
 import argparse
@@ -63,8 +70,50 @@ def neighbours_of(n, src, dst):
     return gn.Neighbours(n, np.vstack([np.column_stack([src, dst]), horiz]))
 
 
-def run(n, n_nx, label):
+def permuted(n, src, dst, floor, seed=7):
+    """The same DAG with grain ids in random order."""
+    perm = np.random.default_rng(seed).permutation(n)
+    return perm[src], perm[dst], floor[np.argsort(perm)]
+
+
+def with_cycles(n, src, dst, q, frac=0.01, seed=3):
+    """Plant 2- and 3-grain cycles: for a fraction of the edges j -> i add i -> j (and for
+    some a third grain), each new edge taking half of its sender's row."""
+    g = np.random.default_rng(seed)
+    pick = g.choice(src.size, int(frac * n), replace=False)
+    a, b = dst[pick], src[pick]
+    keep = np.unique(a, return_index=True)[1]  # one planted edge per sender
+    a, b = a[keep], b[keep]
+    s2, d2 = np.r_[src, a], np.r_[dst, b]
+    key = np.unique(s2.astype(np.int64) * n + d2, return_index=True)[1]
+    s2, d2 = s2[key], d2[key]
+    q2 = np.ones(s2.size)
+    tot = np.bincount(s2, q2, minlength=n)
+    return s2, d2, q2 / tot[s2]
+
+
+def cycles_run(n, src, dst, q, floor):
+    s2, d2, q2 = with_cycles(n, src, dst, q)
+    fl = floor & (np.bincount(s2, minlength=n) == 0)
+    T0 = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
+    T1 = gn.Transmission.from_arrays(n, s2, d2, q2, on_floor=fl, cycles="condense")
+    gn.propagate(T0), gn.propagate(T1)
+    w = np.random.default_rng(2).exponential(1.0, n)
+    t0 = best(lambda: gn.propagate(T0, w0=w))
+    t1 = best(lambda: gn.propagate(T1, w0=w))
+    tb = best(lambda: gn.propagate(gn.Transmission.from_arrays(n, s2, d2, q2, on_floor=fl,
+                                                               cycles="condense")), 3)
+    sets = T1.report.cycles["set"].nunique()
+    print(f"planted cycles: {sets:,} strongly connected sets ({len(T1.report.cycles):,} grains)")
+    print(f"  repeated propagation                {t1 * 1e3:9.2f} ms   ratio to the acyclic sweep {t1 / t0:6.2f}")
+    print(f"  from_arrays (condensation) + first  {tb * 1e3:9.2f} ms")
+
+
+def run(n, n_nx, label, permute=False):
     n, src, dst, q, floor = deposition_like(n)
+    if permute:
+        src, dst, floor = permuted(n, src, dst, floor)
+        label += ", ids permuted"
     g = np.random.default_rng(1)
     w0s = [g.exponential(1.0, n) for _ in range(5)]
     # both the floor and granet get a fresh input array on every call
@@ -91,6 +140,8 @@ def run(n, n_nx, label):
     print(f"layering                              {t_lay * 1e3:9.2f} ms   ratio {t_lay / t_bfs:6.2f}  "
           f"vs breadth_first_order {t_bfs * 1e3:.2f} ms (target <= 3)")
     print(f"peak RSS so far                       {peak_mb():9.0f} MB")
+    if permute:
+        cycles_run(n, src, dst, q, floor)
     if n_nx:
         m, s2, d2, q2, f2 = deposition_like(n_nx)
         T2 = gn.Transmission.from_arrays(m, s2, d2, q2, on_floor=f2)
@@ -111,10 +162,12 @@ def main():
     ap.add_argument("--nx", type=int, default=200_000)
     ap.add_argument("--big", action="store_true", help="also run at 10^7 grains")
     a = ap.parse_args()
-    run(20_000, 0, "warm-up (compiles the kernels)")
+    run(20_000, 0, "warm-up (compiles the kernels)", permute=True)
     run(a.n, a.nx, "main")
+    run(a.n, 0, "main", permute=True)
     if a.big:
         run(10_000_000, 0, "10^7 grains")
+        run(10_000_000, 0, "10^7 grains", permute=True)
 
 
 if __name__ == "__main__":

@@ -127,12 +127,18 @@ class Plan:
         self._receive = None
         self._senders = T.senders
         self._ranked = None
+        self._swept = False
         start = getattr(T, "_set_start", None)
         # sets of more than one grain, if any (a DAG condensed has only singletons)
         self.blocks = None if start is None or start.size - 1 == T.n_grains else np.asarray(start)
 
     def sweep(self, b):
         b = np.ascontiguousarray(b, np.float64)
+        if self._ranked is None and self.blocks is None and not self._swept:
+            # the first sweep walks the transmission's own CSR: relabelling costs as much
+            # as it saves once; it pays from the second sweep on (repeated loads, ensembles)
+            self._swept = True
+            return sweep_push(self.order, self.indptr, self.dst, self.q, b)
         if self._ranked is None:
             self._ranked = _relabel(self.order, self.indptr, self.dst, self.q)
         ptr, rd, rq = self._ranked
