@@ -156,3 +156,21 @@ def test_force_orientation_sends_weight_up_to_a_grain_a_frictional_grain_hangs_o
         assert gn.propagate(Td).unsupported.tolist() == [0.0, 1.0, 0.0]
     with pytest.raises(gn.InputError, match='goes with rule="measured"'):
         gn.transmission(pk, K, rule="uniform", orientation="force")
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_layers_put_each_strongly_connected_set_inside_one_element(seed):
+    n = 300
+    src, dst, q, share, w0 = planted(n, seed, n_sets=8, set_size=3, extra=2)
+    T = gn.Transmission.from_arrays(n, src, dst, q, w0=w0, cycles="condense", floor_share=share)
+    C = gn.Neighbours(n, np.column_stack([src, dst]))
+    top = np.flatnonzero(np.bincount(dst, minlength=n) == 0)  # grains nobody loads
+    lay = gn.layers(C, T, load_set=top)
+    cyc = T.report.cycles
+    assert cyc["set"].nunique() == 8
+    for _, grp in cyc.groupby("set"):
+        g = grp["grain"].to_numpy()
+        assert np.unique(lay.layer[g]).size == 1 and np.unique(lay.element[g]).size == 1
+    # the layer recursion (Eq. 14) solves the same weights with intra-layer blocks
+    np.testing.assert_allclose(gn.propagate(T, method="layers", layering=lay).weights,
+                               gn.propagate(T).weights, rtol=1e-10)
