@@ -7,7 +7,7 @@ result is a pandas DataFrame with documented columns; every function works in
 """
 
 from ._chains import (chain_length_distribution, chain_statistics, force_chains, peters_chains,
-                      strong_edges)
+                      strong_edges, strong_fraction_by_depth)
 from ._distributions import (fit_exponential_tail, fit_gamma, fit_layers, load_concentration,
                              lorenz_curve, normalised_weights, qmodel_pdf, weight_histogram)
 from ._focalisation import element_flows, focalisation, focalisation_table, layer_predictions
@@ -29,6 +29,7 @@ __all__ = [
     "layer_persistence", "persistence_length", "curvature_focalisation",
     "element_flows", "focalisation", "focalisation_table", "layer_predictions",
     "strong_edges", "force_chains", "chain_length_distribution", "chain_statistics", "peters_chains",
+    "strong_fraction_by_depth",
     "FragilityState", "fragility_state", "frozen_random_rule", "fragility", "fragility_profile",
     "fragility_experiment", "perturbation",
 ]

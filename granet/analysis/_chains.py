@@ -1,15 +1,32 @@
 r"""Force chains: the strong network, chains along the dominant transmission,
 their lengths in layers (the chain persistence length), directions and arches.
 
+Provenance. The strong/weak split of the contact network at the mean force is
+from the literature (Radjai, Wolf, Jean & Moreau, PRL 80, 61 (1998));
+:func:`peters_chains` is the principal-stress criterion of Peters et al.,
+Phys. Rev. E 72, 041307 (2005). Everything else here (chains as paths of
+dominant transmissions, the *local* threshold, lengths in layers, merges and
+splits) is granet's own definition; the paper (Aste, Di Matteo & Galleani
+d'Agliano 2002) speaks of force chains qualitatively but does not define them.
+
 The transmitted force on an edge j → i is :math:`f_{ji} = w_j Q_{j,i}`
 (:attr:`granet.Propagation.forces`). An edge is *strong* when f exceeds a
-threshold (default: the mean over all edges). A *chain link* is the dominant
-(largest-force) transmission of a grain when it is strong; where several
-links arrive at one grain the chain continues from the strongest of them and
-the others end there. Chains are the maximal paths of links, so every grain
-belongs to at most one chain. A grain where two or more strong edges arrive
-is a *merge*, one from which two or more strong edges leave a *split*; these
-junctions are where chains meet into arches.
+threshold. The default threshold is **local**: the mean force of the
+transmissions leaving the same layer :math:`\mathcal L_\alpha` as the edge
+(or, without a layering, the same topological level of the transmission DAG).
+Under gravity the weight grows with depth, so one global mean makes "strong"
+mean "deep" (measured on a 2D deposition: strong fraction 0.00, 0.01, 0.51,
+0.98, 0.99 by depth fifth with the global mean, 0.36–0.42 everywhere with
+the local one). The global mean, Radjai's split, stays available as
+``threshold="mean"``.
+
+A *chain link* is the dominant (largest-force) transmission of a grain when
+it is strong; where several links arrive at one grain the chain continues
+from the strongest of them and the others end there. Chains are the maximal
+paths of links, so every grain belongs to at most one chain. A grain where
+two or more strong edges arrive is a *merge*, one from which two or more
+strong edges leave a *split*; these junctions are where chains meet into
+arches.
 """
 
 import numpy as np
@@ -19,7 +36,7 @@ from .._errors import InputError
 from .._sorting import unique
 
 __all__ = ["strong_edges", "force_chains", "chain_length_distribution", "chain_statistics",
-           "peters_chains"]
+           "strong_fraction_by_depth", "peters_chains"]
 
 
 def _forces(result):
@@ -28,15 +45,29 @@ def _forces(result):
             np.asarray(result.forces, float), T)
 
 
-def strong_edges(result, threshold="mean"):
+def strong_edges(result, threshold="local", layering=None):
     """Mask of the strong transmissions.
 
     Parameters
     ----------
     result : Propagation
-    threshold : "mean", float, ("mean", factor) or ("quantile", q)
-        Strong means f > threshold: the mean force over all edges (default), a
-        given force, ``factor`` times the mean, or the q-quantile of the forces.
+    threshold : "local", "mean", float, (kind, factor) or ("quantile", q)
+        Strong means f > threshold.
+
+        - ``"local"`` (default, granet's own): the mean force of the
+          transmissions whose sender lies in the same layer (with
+          ``layering``) or, without one, on the same topological level of the
+          transmission DAG (:attr:`granet.Transmission.levels`). The strong
+          fraction then does not drift with depth.
+        - ``"mean"``: the mean force over all edges, the strong/weak split
+          of Radjai et al., PRL 80, 61 (1998). Under gravity it selects the
+          deep part of a pile.
+        - a number: that force.
+        - ``("local", factor)`` or ``("mean", factor)``: factor times the
+          local or global mean.
+        - ``("quantile", q)``: the global q-quantile of the forces.
+    layering : Layering, optional
+        Defines the layers of the local threshold.
 
     Returns
     -------
@@ -47,32 +78,80 @@ def strong_edges(result, threshold="mean"):
     --------
     >>> import granet as gn
     >>> T = gn.Transmission.from_arrays(3, [0, 0, 1], [1, 2, 2], [0.5, 0.5, 1.0])
-    >>> strong_edges(gn.propagate(T)).tolist()   # forces 0.5, 0.5, 1.5; mean 0.833
+    >>> res = gn.propagate(T)     # forces 0.5, 0.5 (level 0) and 1.5 (level 1)
+    >>> strong_edges(res, "mean").tolist()     # global mean 0.833
     [False, False, True]
+    >>> strong_edges(res).tolist()             # each level against its own mean
+    [False, False, False]
     """
-    _, _, f, _ = _forces(result)
-    return f > _threshold(f, threshold)
+    src, _, f, T = _forces(result)
+    return f > _edge_threshold(f, src, T, threshold, layering)
+
+
+_KINDS = "'local', 'mean', a number, ('local'|'mean', factor) or ('quantile', q)"
+
+
+def _parse_threshold(threshold):
+    """(kind, value): kind in {"local", "mean", "quantile", "value"}."""
+    if isinstance(threshold, str):
+        if threshold not in ("local", "mean"):
+            raise InputError(f"threshold must be {_KINDS}, got {threshold!r}")
+        return threshold, 1.0
+    if isinstance(threshold, tuple) and len(threshold) == 2:
+        kind, v = threshold
+        if kind not in ("local", "mean", "quantile"):
+            raise InputError(f"threshold kind must be 'local', 'mean' or 'quantile', got {kind!r}")
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"threshold {threshold!r}: the value must be a number") from None
+        if kind == "quantile" and not 0 <= v <= 1:
+            raise InputError(f"quantile must be in [0, 1], got {v}")
+        return kind, v
+    try:
+        return "value", float(threshold)
+    except (TypeError, ValueError):
+        raise InputError(f"threshold must be {_KINDS}, got {threshold!r}") from None
+
+
+def _depth_groups(src, T, layering):
+    """Group (layer, or DAG level) of every edge's sender; -1 for unreached senders."""
+    if layering is not None:
+        return np.asarray(layering.layer, np.int64)[src]
+    return np.asarray(T.levels, np.int64)[src]
+
+
+def _edge_threshold(f, src, T, threshold, layering=None):
+    """The threshold of every edge, shape (E,) (a constant for the global kinds)."""
+    kind, v = _parse_threshold(threshold)
+    if kind == "value":
+        return np.full(f.size, v)
+    if f.size == 0:
+        return np.zeros(0)
+    if kind == "quantile":
+        return np.full(f.size, float(np.quantile(f, v)))
+    if kind == "mean":
+        return np.full(f.size, v * f.mean())
+    g = _depth_groups(src, T, layering)
+    g = g - g.min()
+    tot = np.bincount(g, weights=f)
+    cnt = np.bincount(g)
+    return v * tot[g] / cnt[g]
 
 
 def _threshold(f, threshold):
-    if isinstance(threshold, str):
-        if threshold != "mean":
-            raise InputError(f"threshold must be 'mean', a number or a (kind, value) tuple, got {threshold!r}")
-        return f.mean() if f.size else 0.0
-    if isinstance(threshold, tuple) and len(threshold) == 2:
-        kind, v = threshold
-        if kind == "mean":
-            return float(v) * (f.mean() if f.size else 0.0)
-        if kind == "quantile":
-            if not 0 <= v <= 1:
-                raise InputError(f"quantile must be in [0, 1], got {v}")
-            return float(np.quantile(f, v)) if f.size else 0.0
-        raise InputError(f"threshold kind must be 'mean' or 'quantile', got {kind!r}")
-    try:
-        return float(threshold)
-    except (TypeError, ValueError):
-        raise InputError(f"threshold must be 'mean', a number or a (kind, value) tuple, "
-                         f"got {threshold!r}") from None
+    """A global (scalar) threshold; the local kind needs :func:`_edge_threshold`."""
+    kind, v = _parse_threshold(threshold)
+    if kind == "local":
+        raise InputError("a local threshold needs the layers; use _edge_threshold")
+    return float(_edge_threshold(f, None, None, threshold)[0]) if f.size else (
+        v if kind == "value" else 0.0)
+
+
+def _threshold_label(threshold):
+    kind, v = _parse_threshold(threshold)
+    return {"local": f"local mean ×{v:g}", "mean": f"global mean ×{v:g}",
+            "quantile": f"global {v:g}-quantile", "value": f"f > {v:g}"}[kind]
 
 
 def _argmax_per_group(group, value, n):
@@ -113,16 +192,38 @@ def _heads(pred):
         anc = nxt
 
 
-def force_chains(result, layering=None, threshold="mean", min_grains=2):
-    """Force chains as paths of strong dominant transmissions.
+_CHAIN_COLUMNS = ["chain", "start", "end", "grains", "links", "layers", "length", "extent",
+                  "angle", "mean_force", "max_force"]
+
+
+def _empty_chains(n, reason, label):
+    out = pd.DataFrame({c: pd.Series(dtype=float if c in ("layers", "length", "extent", "angle",
+                                                        "mean_force", "max_force") else np.int64)
+                        for c in _CHAIN_COLUMNS})
+    out.attrs.update(grain_chain=np.full(n, -1, np.int64), reason=reason, threshold_kind=label,
+                     threshold=np.nan)
+    return out
+
+
+def _no_strong_reason(f, label):
+    if f.size == 0:
+        return "the transmission has no edges"
+    return (f"no transmission is strong ({label}): every force is at or below its threshold, "
+            "e.g. all forces are equal")
+
+
+def force_chains(result, layering=None, threshold="local", min_grains=2):
+    """Force chains as paths of strong dominant transmissions (granet's own definition).
 
     Parameters
     ----------
     result : Propagation
     layering : Layering, optional
-        Adds chain lengths in layers.
+        Adds chain lengths in layers, and defines the layers of the local
+        threshold.
     threshold
-        See :func:`strong_edges`.
+        See :func:`strong_edges`; default ``"local"`` (the mean force of the
+        sender's layer). ``"mean"`` is the global split of Radjai et al. (1998).
     min_grains : int
         Shortest chain reported (in grains; 2 = a single strong link).
 
@@ -136,7 +237,11 @@ def force_chains(result, layering=None, threshold="mean", min_grains=2):
         without a packing), ``extent`` (end-to-end distance), ``angle``
         (degrees between the end-to-end vector and gravity), ``mean_force``,
         ``max_force``. ``df.attrs["grain_chain"]`` is the (N,) chain id of
-        every grain (-1 outside chains).
+        every grain (-1 outside chains), ``attrs["threshold_kind"]``
+        describes the threshold, ``attrs["threshold"]`` is its value when it
+        is global (NaN for the local one), and ``attrs["reason"]`` says why
+        the table is empty ("" otherwise): with no strong edge the result is
+        an empty table, not an error.
 
     Examples
     --------
@@ -145,10 +250,18 @@ def force_chains(result, layering=None, threshold="mean", min_grains=2):
     >>> ch = force_chains(gn.propagate(T), threshold=0.5)   # forces 0.9, 0.1, 1.9, 1.1
     >>> ch[["start", "end", "grains"]].to_numpy().tolist()
     [[0, 3, 3]]
+    >>> T2 = gn.Transmission.from_arrays(3, [0, 0], [1, 2], [0.5, 0.5])
+    >>> e = force_chains(gn.propagate(T2))                  # two equal forces
+    >>> len(e), e.attrs["reason"].startswith("no transmission is strong")
+    (0, True)
     """
     src, dst, f, T = _forces(result)
     n = T.n_grains
-    strong = f > _threshold(f, threshold)
+    label = _threshold_label(threshold)
+    thr = _edge_threshold(f, src, T, threshold, layering)
+    strong = f > thr
+    if not strong.any():
+        return _empty_chains(n, _no_strong_reason(f, label), label)
     succ, pred, link = _chain_links(src, dst, f, strong, n)
     in_chain = (succ >= 0) | (pred >= 0)
     head = _heads(pred)
@@ -199,19 +312,24 @@ def force_chains(result, layering=None, threshold="mean", min_grains=2):
     new[out.chain.to_numpy()] = np.arange(len(out))
     out = out.assign(chain=np.arange(len(out))).reset_index(drop=True)
     gchain = np.where(gid >= 0, new[np.maximum(gid, 0)], -1)
-    out.attrs["grain_chain"] = gchain
-    out.attrs["threshold"] = float(_threshold(f, threshold))
+    glob = _parse_threshold(threshold)[0] != "local"
+    out.attrs.update(grain_chain=gchain, threshold_kind=label,
+                     threshold=float(thr[0]) if glob else np.nan,
+                     reason="" if len(out) else f"no chain has at least {min_grains} grains")
     return out
 
 
-def chain_length_distribution(result, layering=None, threshold="mean", min_grains=2):
+def chain_length_distribution(result, layering=None, threshold="local", min_grains=2):
     """Distribution of chain lengths, in layers (or in links without a layering).
+
+    Granet's own measure, on the chains of :func:`force_chains`.
 
     Returns
     -------
     DataFrame, one row per length
         ``length``, ``chains`` (count), ``fraction``, ``survival`` (fraction of
-        chains at least this long).
+        chains at least this long). Empty (with ``attrs["reason"]``) when
+        there is no chain.
 
     Examples
     --------
@@ -225,17 +343,20 @@ def chain_length_distribution(result, layering=None, threshold="mean", min_grain
     vals, cnt = np.unique(lengths, return_counts=True)
     tot = max(cnt.sum(), 1)
     surv = np.cumsum(cnt[::-1])[::-1] / tot
-    return pd.DataFrame({"length": vals.astype(float), "chains": cnt.astype(float),
-                         "fraction": cnt / tot, "survival": surv})
+    out = pd.DataFrame({"length": vals.astype(float), "chains": cnt.astype(float),
+                        "fraction": cnt / tot, "survival": surv})
+    out.attrs["reason"] = ch.attrs["reason"]
+    return out
 
 
-def chain_statistics(result, layering=None, threshold="mean", min_grains=2):
+def chain_statistics(result, layering=None, threshold="local", min_grains=2):
     r"""Summary of the force-chain network: persistence length, directions, arches.
 
-    The chain persistence length is the mean chain length in layers (in
-    links without a layering); ``persistence_length`` is also given as the
-    decay length :math:`\xi = -1/\ln(1 - 1/\bar\ell)` of the geometric law with
-    that mean (P(ℓ) ∝ e^{-ℓ/ξ}).
+    Granet's own summary of :func:`force_chains`. The chain persistence
+    length is the mean chain length in layers (in links without a layering);
+    ``persistence_length`` is also given as the decay length
+    :math:`\xi = -1/\ln(1 - 1/\bar\ell)` of the geometric law with that mean
+    (P(ℓ) ∝ e^{-ℓ/ξ}).
 
     Returns
     -------
@@ -246,7 +367,10 @@ def chain_statistics(result, layering=None, threshold="mean", min_grains=2):
         ``max_length``, ``persistence_length`` (ξ), ``mean_angle`` and
         ``std_angle`` (degrees from gravity of each link, weighted by force),
         ``merges``, ``splits`` (grains where ≥ 2 strong edges arrive/leave),
-        ``threshold``.
+        ``threshold`` (its value when global, NaN when local),
+        ``threshold_kind`` and ``reason`` (why there are no chains; "" when
+        there are). With no strong edge the row has ``chains`` = 0 and NaN
+        lengths.
 
     Examples
     --------
@@ -258,8 +382,7 @@ def chain_statistics(result, layering=None, threshold="mean", min_grains=2):
     """
     src, dst, f, T = _forces(result)
     n = T.n_grains
-    thr = _threshold(f, threshold)
-    strong = f > thr
+    strong = f > _edge_threshold(f, src, T, threshold, layering)
     ch = force_chains(result, layering, threshold, min_grains)
     lengths = ch.layers.to_numpy() if layering is not None else ch.links.to_numpy().astype(float)
     mean = float(lengths.mean()) if lengths.size else np.nan
@@ -282,7 +405,46 @@ def chain_statistics(result, layering=None, threshold="mean", min_grains=2):
         "chain_grain_fraction": float((ch.attrs["grain_chain"] >= 0).mean()) if n else np.nan,
         "mean_length": mean, "max_length": float(lengths.max()) if lengths.size else np.nan,
         "persistence_length": float(xi), "mean_angle": ma, "std_angle": sa,
-        "merges": merges, "splits": splits, "threshold": float(thr)}])
+        "merges": merges, "splits": splits, "threshold": ch.attrs["threshold"],
+        "threshold_kind": ch.attrs["threshold_kind"], "reason": ch.attrs["reason"]}])
+
+
+def strong_fraction_by_depth(result, layering=None, threshold="local", bins=5):
+    """Fraction of strong transmissions in depth bins of the sender (a check of the threshold).
+
+    Granet's own diagnostic. Depth is the sender's layer (with ``layering``)
+    or its topological level; the range of depths is cut into ``bins``
+    equal parts. A threshold that measures depth rather than force gives a
+    fraction that climbs from 0 to 1; the local threshold keeps it flat.
+
+    Returns
+    -------
+    DataFrame, one row per bin
+        ``bin``, ``depth_lo``, ``depth_hi`` (layer or level range, inclusive),
+        ``edges``, ``strong_fraction``.
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> pk, T = gn.generate.qmodel(16, 20, seed=0)
+    >>> t = strong_fraction_by_depth(gn.propagate(T), threshold="mean")
+    >>> t.strong_fraction.iloc[0] < 0.1 < 0.9 < t.strong_fraction.iloc[-1]
+    True
+    """
+    src, _, f, T = _forces(result)
+    strong = f > _edge_threshold(f, src, T, threshold, layering)
+    d = _depth_groups(src, T, layering)
+    ok = d >= 0
+    lo, hi = (int(d[ok].min()), int(d[ok].max())) if ok.any() else (0, 0)
+    edges = np.linspace(lo, hi + 1, int(bins) + 1)
+    k = np.clip(np.searchsorted(edges, d, side="right") - 1, 0, int(bins) - 1)
+    cnt = np.bincount(k[ok], minlength=int(bins))
+    st = np.bincount(k[ok], weights=strong[ok].astype(float), minlength=int(bins))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = st / cnt
+    return pd.DataFrame({"bin": np.arange(int(bins)), "depth_lo": np.ceil(edges[:-1]).astype(int),
+                         "depth_hi": np.ceil(edges[1:]).astype(int) - 1, "edges": cnt,
+                         "strong_fraction": frac})
 
 
 def peters_chains(contacts, packing=None, angle=45.0, min_grains=3):

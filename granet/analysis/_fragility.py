@@ -27,7 +27,7 @@ from scipy import stats
 
 from .._errors import InputError
 from .._validate import rng
-from ._chains import _threshold
+from ._chains import _edge_threshold, _threshold_label
 from .._sorting import unique
 
 __all__ = ["FragilityState", "fragility_state", "frozen_random_rule", "fragility",
@@ -82,7 +82,10 @@ class FragilityState:
     ids : ndarray (N,)
         External grain ids.
     strong : ndarray of bool (E,)
-        Strong transmissions (force above the threshold).
+        Strong transmissions (force above the threshold; by default the
+        local one, see :func:`granet.analysis.strong_edges`).
+    threshold_kind : str
+        Description of the threshold.
     strong_keys : ndarray of uint64
         Sorted hashes of the strong edges as (sender id, supporter id).
     """
@@ -97,8 +100,10 @@ class FragilityState:
         self.layering = layering
         self.ids = np.asarray(packing.ids)
         f = np.asarray(propagation.forces, float)
-        self.strong = f > _threshold(f, threshold)
         T = transmission
+        self.threshold_kind = _threshold_label(threshold)
+        self.strong = f > _edge_threshold(f, np.asarray(T.senders, np.int64), T, threshold,
+                                          layering)
         h = _hash_ids(self.ids)
         with np.errstate(over="ignore"):
             key = _splitmix(h[np.asarray(T.senders)[self.strong]]) ^ h[np.asarray(T.supporters)[self.strong]]
@@ -110,7 +115,7 @@ class FragilityState:
 
 
 def fragility_state(pk, K, rule="uniform", seed=0, load_at=None, load_total=None,
-                    threshold="mean", neighbours=None, load_set=None):
+                    threshold="local", neighbours=None, load_set=None):
     """Transmission, weights, layers and strong network of one packing.
 
     Parameters
@@ -128,7 +133,10 @@ def fragility_state(pk, K, rule="uniform", seed=0, load_at=None, load_total=None
     load_total : float, optional
         Size of the point load (default: the total proper weight).
     threshold
-        Strong-edge threshold (see :func:`strong_edges`).
+        Strong-edge threshold (see :func:`strong_edges`): default the local
+        mean force of each layer; ``"mean"`` is the global split of Radjai et
+        al. (1998), under which a perturbation that shifts weight between
+        depths changes the strong set wholesale.
     neighbours : Neighbours, optional
         Reuse a navigation map (when the geometry did not change).
     load_set : optional
@@ -335,7 +343,7 @@ def _ci(x, ci):
     return m, m - t * se, m + t * se
 
 
-def fragility_experiment(make, perturb, seeds, rule="uniform", load_at=None, threshold="mean",
+def fragility_experiment(make, perturb, seeds, rule="uniform", load_at=None, threshold="local",
                          fixed_load_set=True, ci=0.95, progress=False):
     """Repeat a perturbation over seeds and summarise with confidence intervals.
 

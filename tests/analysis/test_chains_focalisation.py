@@ -123,7 +123,7 @@ def test_constructed_chain_has_its_length(k):
     assert s.merges == 0 and s.splits == 0
     d = ga.chain_length_distribution(res, lay, threshold=100.0)
     assert d.to_numpy().tolist() == [[k, 1.0, 1.0, 1.0]]
-    # with the default (mean) threshold the path is still one whole chain
+    # with the default (local) threshold the path is still one whole chain
     ch2 = ga.force_chains(res, lay)
     row = ch2.iloc[ch2.attrs["grain_chain"][path[0]]]
     assert (row.start, row.end, row.grains) == (path[0], path[-1], k)
@@ -228,3 +228,50 @@ def test_chain_invariants_on_random_lattices(seed, width, depth):
         assert (ch.end != ch.start).all() and (ch.max_force >= ch.mean_force - 1e-12).all()
         links.append(int(ch.links.sum()))
     assert links == sorted(links, reverse=True)            # stricter threshold, fewer links
+
+
+# -- the strong-force threshold: local by default, global (Radjai et al. 1998) on request --
+
+def test_local_threshold_gives_a_depth_independent_strong_fraction():
+    # uniform-depth q-model: the mean weight grows linearly with depth, so a global
+    # mean makes "strong" mean "deep"; the per-layer mean does not drift
+    pk, T = gn.generate.qmodel(64, 60, seed=1)
+    res = gn.propagate(T)
+    loc = ga.strong_fraction_by_depth(res, threshold="local", bins=5).strong_fraction
+    glo = ga.strong_fraction_by_depth(res, threshold="mean", bins=5).strong_fraction
+    assert loc.max() - loc.min() < 0.08 and (loc > 0.3).all() and (loc < 0.5).all()
+    assert glo.iloc[0] < 0.05 and glo.iloc[-1] - glo.iloc[0] > 0.5
+    # with the rows as layers the same holds (layering defines the local groups)
+    lay_rows = np.asarray(T.levels)
+    local = ga.strong_edges(res)
+    f, s = np.asarray(res.forces), np.asarray(T.senders)
+    for row in (0, 30, 58):
+        e = lay_rows[s] == row
+        assert np.array_equal(local[e], f[e] > f[e].mean())
+
+
+def test_local_threshold_uses_the_layers_when_given():
+    T, lay, path = chain_lattice(k=5)
+    res = gn.propagate(T)
+    f, s = np.asarray(res.forces), np.asarray(T.senders)
+    strong = ga.strong_edges(res, layering=lay)
+    layer = np.asarray(lay.layer)[s]
+    for a in np.unique(layer):
+        e = layer == a
+        assert np.array_equal(strong[e], f[e] > f[e].mean())
+    assert np.array_equal(ga.strong_edges(res, ("local", 2.0), lay),
+                          f > 2 * np.bincount(layer, f)[layer] / np.bincount(layer)[layer])
+
+
+def test_no_strong_edge_gives_an_empty_result_with_a_reason():
+    T = gn.Transmission.from_arrays(3, [0, 0], [1, 2], [0.5, 0.5], on_floor=[0, 1, 1])
+    res = gn.propagate(T)                      # two equal forces: nothing exceeds the mean
+    for thr in ("local", "mean"):
+        ch = ga.force_chains(res, threshold=thr)
+        assert len(ch) == 0 and "no transmission is strong" in ch.attrs["reason"]
+        assert (ch.attrs["grain_chain"] == -1).all() and "chain" in ch.columns
+        s = ga.chain_statistics(res, threshold=thr).iloc[0]
+        assert s.chains == 0 and np.isnan(s.mean_length) and s.strong_fraction == 0
+        assert "no transmission is strong" in s.reason
+        d = ga.chain_length_distribution(res, threshold=thr)
+        assert len(d) == 0 and d.attrs["reason"]
