@@ -1,9 +1,22 @@
-"""Statistics of the weight field on the layered network (paper Sections 7-9).
+"""Statistics of the weight field on the layered network.
 
 Force distributions and Lévy-stable fits, focalisation, force chains and
 their persistence, layer roughness, fragility and network statistics. Every
 result is a pandas DataFrame with documented columns; every function works in
 2D and 3D.
+
+Provenance. What comes from the paper (Aste, Di Matteo & Galleani d'Agliano
+2002): the stable law of the weights (Eq. 17), the recursion for its scale
+σ_α (Eq. 18) and location factor c_α (Eq. 19), tested by
+:func:`scale_recursion` (the location formula is conservation, checked by
+:func:`conservation_check`), and the focalisation criterion n⁻ vs n⁺. From
+the literature (cited in each docstring): the q-model law, the stable
+estimators, the Hill index, the strong/weak split at the mean force, the
+Peters et al. chains, the participation number. granet's own definitions
+(documented with their equations): force chains as dominant-transmission
+paths, the local strong threshold, layer roughness and its persistence,
+curvature–focalisation correlation, fragility measures. The paper discusses
+chains, roughness and fragility only qualitatively (its Section 7).
 """
 
 from ._chains import (chain_length_distribution, chain_statistics, force_chains, peters_chains,
@@ -17,10 +30,11 @@ from ._network_stats import (degree_distribution, edge_forces, force_communities
                              modularity, network_summary, sampled_betweenness)
 from ._roughness import (SurfaceGrid, curvature_focalisation, height_correlation, layer_persistence,
                          layer_profiles, layer_roughness, persistence_length, surface_roughness)
+from ._gof import hill_estimator
 from ._stable import fit_stable, stable_cf_estimate, stable_quantile_estimate
 
 __all__ = [
-    "fit_stable", "stable_quantile_estimate", "stable_cf_estimate",
+    "fit_stable", "stable_quantile_estimate", "stable_cf_estimate", "hill_estimator",
     "normalised_weights", "weight_histogram", "fit_exponential_tail", "qmodel_pdf", "fit_gamma",
     "fit_layers", "lorenz_curve", "load_concentration",
     "edge_forces", "degree_distribution", "grain_statistics", "network_summary",

@@ -1,5 +1,12 @@
 """Weight distributions P(w) per layer: normalisation, histograms, tail and stable fits,
-the q-model reference law, and load concentration (Lorenz curve, participation)."""
+the q-model reference law, and load concentration (Lorenz curve, participation).
+
+Provenance: the q-model law is Coppersmith et al., PRE 53, 4673 (1996); the
+stable law is the paper's Eq. (17); the exponential tail, Gamma fit, Lorenz
+curve, Gini coefficient and participation number are standard statistics
+(the participation number of force networks: Radjai et al., PRL 77, 274
+(1996)). Every fit reports its goodness of fit (:mod:`granet.analysis._gof`).
+"""
 
 import numpy as np
 import pandas as pd
@@ -9,8 +16,9 @@ from scipy.special import digamma, polygamma
 from .._errors import InputError
 from .._sorting import groups as layer_groups
 from .._validate import as_float_array, as_index_array, rng
+from ._gof import gof_columns
 from ._stable import _COLUMNS as _STABLE_COLUMNS
-from ._stable import fit_stable
+from ._stable import MIN_STABLE, fit_stable
 
 __all__ = ["normalised_weights", "weight_histogram", "fit_exponential_tail", "qmodel_pdf",
            "fit_gamma", "fit_layers", "lorenz_curve", "load_concentration"]
@@ -119,7 +127,7 @@ def weight_histogram(weights, layer=None, bins=40, range=None, per_layer=False, 
     return pd.concat(rows, ignore_index=True)
 
 
-def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None):
+def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100):
     r"""Maximum-likelihood exponential tail :math:`P(v) \propto e^{-v/v_0}` for :math:`v > v_{min}`.
 
     Parameters
@@ -130,14 +138,19 @@ def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None):
         Start of the tail (default 1: above the mean).
     n_boot, ci, seed
         Percentile bootstrap of the decay length.
+    n_gof : int
+        Parametric-bootstrap samples of the KS p-value (0: none).
 
     Returns
     -------
     DataFrame, one row
         ``n_tail`` (points above v_min), ``v_min``, ``decay`` (:math:`v_0 =
         \langle v - v_{min}\rangle`, the MLE), ``decay_lo``, ``decay_hi``,
-        ``ks_stat`` and ``ks_pvalue`` (Kolmogorov–Smirnov against the fitted
-        law; the p-value is optimistic since v_0 is estimated).
+        and the goodness of fit of the excesses :math:`v - v_{min}`:
+        ``ks_stat``, ``ks_pvalue`` (parametric bootstrap, v_0 refitted on
+        every sample), ``n_gof``, observed and fitted tail quantiles
+        (``q_obs_99``, ``q_fit_99``, …, see :func:`fit_stable`), the Hill
+        index ``hill`` (``hill_lo``, ``hill_hi``, ``hill_k``) and ``tail_evidence``.
 
     Examples
     --------
@@ -159,10 +172,12 @@ def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None):
         reps = t[idx].mean(axis=1)
         p = 100 * (1 - ci) / 2
         lo, hi = np.percentile(reps, [p, 100 - p])
-    ks = stats.kstest(t, "expon", args=(0, v0))
-    return pd.DataFrame([{"n_tail": t.size, "v_min": float(v_min), "decay": v0, "decay_lo": lo,
-                          "decay_hi": hi, "ks_stat": float(ks.statistic),
-                          "ks_pvalue": float(ks.pvalue)}])
+    gof = gof_columns(t, lambda X: X.mean(axis=1, keepdims=True),
+                      lambda X, th: 1 - np.exp(-X / th), lambda th, size, gen: gen.exponential(th[0], size),
+                      lambda p: stats.expon.ppf(p, scale=v0), int(n_gof), rng(seed))
+    row = {"n_tail": t.size, "v_min": float(v_min), "decay": v0, "decay_lo": lo, "decay_hi": hi}
+    row.update(gof)
+    return pd.DataFrame([row])
 
 
 def qmodel_pdf(v, n_supports):
@@ -183,17 +198,21 @@ def qmodel_pdf(v, n_supports):
     return stats.gamma.pdf(np.asarray(v, float), a=n, scale=1.0 / n)
 
 
-def fit_gamma(v, n_boot=200, ci=0.95, seed=None):
-    """Maximum-likelihood Gamma shape of normalised weights (scale fixed by the mean).
+def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100):
+    """Maximum-likelihood Gamma law of normalised weights, with its goodness of fit.
 
-    With v normalised to mean 1 the Gamma law has scale 1/k; the q-model with
+    The fitted law is Gamma(shape k, scale ⟨v⟩/k) (k the MLE with the mean
+    free); with v normalised to mean 1 the scale is 1/k, and the q-model with
     N supports predicts k = N (:func:`qmodel_pdf`).
 
     Returns
     -------
     DataFrame, one row
         ``n``, ``k`` (shape), ``k_lo``, ``k_hi`` (bootstrap over
-        values, which assumes independent values), ``mean``, ``var``.
+        values, which assumes independent values), ``mean``, ``var``, and
+        the goodness-of-fit columns of :func:`fit_stable` (``ks_stat``,
+        ``ks_pvalue`` from ``n_gof`` parametric-bootstrap samples refitted
+        by maximum likelihood, tail quantiles, Hill index, ``tail_evidence``).
 
     Examples
     --------
@@ -217,27 +236,36 @@ def fit_gamma(v, n_boot=200, ci=0.95, seed=None):
 
     k = float(shape(x))
     lo = hi = np.nan
+    g = rng(seed)
     if n_boot > 0:
-        idx = rng(seed).integers(0, x.size, size=(int(n_boot), x.size))
+        idx = g.integers(0, x.size, size=(int(n_boot), x.size))
         reps = shape(x[idx])
         p = 100 * (1 - ci) / 2
         lo, hi = np.percentile(reps, [p, 100 - p])
-    return pd.DataFrame([{"n": x.size, "k": k, "k_lo": lo, "k_hi": hi,
-                          "mean": float(x.mean()), "var": float(x.var())}])
+    m = float(x.mean())
+    gof = gof_columns(
+        x, lambda X: np.column_stack([shape(X), X.mean(axis=1)]),
+        lambda X, th: stats.gamma.cdf(X, th[:, :1], scale=th[:, 1:] / th[:, :1]),
+        lambda th, size, gen: gen.gamma(th[0], th[1] / th[0], size),
+        lambda p: stats.gamma.ppf(p, k, scale=m / k), int(n_gof), g)
+    row = {"n": x.size, "k": k, "k_lo": lo, "k_hi": hi, "mean": m, "var": float(x.var())}
+    row.update(gof)
+    return pd.DataFrame([row])
 
 
 def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
-               min_grains=30, tail_min=1.0, seed=None):
+               min_grains=MIN_STABLE, tail_min=1.0, seed=None, n_gof=100):
     """A Lévy-stable fit of P(v) in every layer (v = w / layer mean).
 
     Parameters
     ----------
     weights : array_like, shape (N,)
     layer : array_like of int or Layers
-    method, beta, n_boot, ci
+    method, beta, n_boot, ci, n_gof
         As in :func:`fit_stable`.
     min_grains : int
-        Layers with fewer grains are listed with NaN fits.
+        Layers with fewer grains are listed with NaN fits and a ``note``
+        saying so (default 200, :func:`fit_stable`'s ``min_n``).
     tail_min : float
         Start of the exponential-tail fit (:func:`fit_exponential_tail`, no
         bootstrap) in units of the layer mean.
@@ -250,15 +278,18 @@ def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
         ``tail_decay`` (exponential decay length of P(v) above ``tail_min``;
         NaN with fewer than 5 tail values), then the columns of
         :func:`fit_stable` (``gamma``, ``beta``, ``scale``, ``loc``, ``loc0``
-        and their bounds) for v.
+        and their bounds, the goodness of fit, ``tail_evidence`` and ``note``) for v.
 
     Examples
     --------
     >>> import numpy as np
     >>> w = np.random.default_rng(0).gamma(2.0, 1.0, 600)
-    >>> t = fit_layers(w, np.repeat([0, 1, 2], 200), n_boot=20, seed=0)
+    >>> t = fit_layers(w, np.repeat([0, 1, 2], 200), n_boot=20, n_gof=0, seed=0)
     >>> t.layer.tolist(), t.n_grains.tolist()
     ([0, 1, 2], [200, 200, 200])
+    >>> fit_layers(w, np.repeat([0, 1, 2], 200), min_grains=300, n_boot=0).note[0]
+    'too few samples (n = 200 < 300): γ is not reported'
+
     """
     w, lay = _weights_layers(weights, _layer_of(layer))
     v = normalised_weights(w, lay)
@@ -271,12 +302,13 @@ def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
                 "var_v": float(x.var()) if x.size else np.nan,
                 "tail_decay": (float(fit_exponential_tail(x, tail_min, n_boot=0).decay[0])
                                if np.sum(x > tail_min) >= 5 else np.nan)}
-        if x.size >= max(min_grains, 10) and np.ptp(x) > 0:
-            fit = fit_stable(x, method=method, beta=beta, n_boot=n_boot, ci=ci, seed=g).iloc[0]
+        if x.size >= 10 and np.ptp(x) > 0:
+            fit = fit_stable(x, method=method, beta=beta, n_boot=n_boot, ci=ci, seed=g,
+                             n_gof=n_gof, min_n=min_grains).iloc[0]
             base.update(fit.drop("n").to_dict())
         else:
             base.update({c: np.nan for c in _STABLE_COLUMNS if c != "n"})
-            base["method"] = method
+            base.update(method=method, tail_evidence="", note=f"{x.size} values (constant or < 10): no fit")
         rows.append(base)
     cols = ["layer", "n_grains", "mean_w", "var_v", "tail_decay"] + [c for c in _STABLE_COLUMNS
                                                                       if c != "n"]

@@ -1,4 +1,9 @@
-r"""Lévy-stable fits of weight distributions (paper Section 9, Eq. 17).
+r"""Lévy-stable fits of weight distributions (the law of paper Section 9, Eq. 17).
+
+Provenance: the law is the paper's Eq. (17); the estimators are from the
+literature (McCulloch 1986, Koutrouvelis 1980, scipy's MLE); the goodness of
+fit (KS with a parametric bootstrap, tail quantiles, Hill index) is
+:mod:`granet.analysis._gof`.
 
 Parameterisation: Nolan's S1 (scipy's ``levy_stable`` default),
 
@@ -17,6 +22,7 @@ from scipy.interpolate import RegularGridInterpolator
 
 from .._errors import InputError
 from .._validate import as_float_array, rng
+from ._gof import GOF_COLUMNS, empty_gof, gof_columns
 
 __all__ = ["fit_stable", "stable_quantile_estimate", "stable_cf_estimate"]
 
@@ -100,7 +106,12 @@ _PHI3 = RegularGridInterpolator((_ALPHA, _BETA), _NU_C_T)
 _PHI5 = RegularGridInterpolator((_ALPHA, _BETA), _NU_ZETA_T)
 
 _COLUMNS = ["n", "method", "gamma", "gamma_lo", "gamma_hi", "beta", "beta_lo", "beta_hi",
-            "scale", "scale_lo", "scale_hi", "loc", "loc_lo", "loc_hi", "loc0", "loc0_lo", "loc0_hi"]
+            "scale", "scale_lo", "scale_hi", "loc", "loc_lo", "loc_hi", "loc0", "loc0_lo", "loc0_hi",
+            *GOF_COLUMNS, "note"]
+
+#: smallest sample for which fit_stable reports γ: below it the 5 % and 95 %
+#: quantiles that fix γ in McCulloch's start rest on fewer than 10 values each
+MIN_STABLE = 200
 
 
 def _loc0(a, b, c, d):
@@ -259,8 +270,92 @@ def _mle(x, beta=None):
     return float(a), float(b), float(c), float(d)
 
 
-def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None):
-    """Fit a Lévy-stable law, with percentile-bootstrap confidence intervals.
+def _stable_refit(method, beta):
+    """The estimator of ``method`` applied to every row of a (B, n) array -> (B, 4)."""
+    if method == "quantile":
+        def fit(X):
+            q = np.percentile(X, [5, 25, 50, 75, 95], axis=1).T
+            return np.column_stack(_mcculloch(q, beta))
+    elif method == "cf":
+        def fit(X):
+            return np.array([_cf_fit(r, beta) for r in X])
+    else:
+        def fit(X):
+            return np.array([_mle(r, beta) for r in X])
+    return fit
+
+
+def _cms(a, b, V, W):
+    """Standard S1 stable variates (scale 1, location 0) by Chambers, Mallows & Stuck (1976),
+    in Weron's (1996) form: ``a``, ``b`` of shape (B, 1), uniforms V ~ U(-π/2, π/2) and
+    W ~ Exp(1) of shape (m,) or (B, m)."""
+    a = np.asarray(a, float)
+    b = np.asarray(b, float)
+    one = np.abs(a - 1) < 1e-9
+    aa = np.where(one, 0.5, a)  # placeholder where γ = 1 (other branch used)
+    t = np.tan(np.pi * aa / 2)
+    B = np.arctan(b * t) / aa
+    S = (1 + (b * t) ** 2) ** (1 / (2 * aa))
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        x = (S * np.sin(aa * (V + B)) / np.cos(V) ** (1 / aa)
+             * (np.cos(V - aa * (V + B)) / W) ** ((1 - aa) / aa))
+        h = np.pi / 2 + b * V
+        x1 = (2 / np.pi) * (h * np.tan(V) - b * np.log((np.pi / 2) * W * np.cos(V) / h))
+    return np.where(one, x1, x)
+
+
+def _stable_draw(th, V, W):
+    """S1 variates with parameters rows ``th`` (B, 4) = (γ, β, c, δ) from uniforms V, W."""
+    a, b, c, d = (th[:, k, None] for k in range(4))
+    z = _cms(a, b, V, W)
+    one = np.abs(a - 1) < 1e-9
+    return c * z + d + np.where(one, (2 / np.pi) * b * c * np.log(c), 0.0)
+
+
+def _uniforms(g, size):
+    return g.uniform(-np.pi / 2, np.pi / 2, size), g.standard_exponential(size)
+
+
+def _stable_cdf(m, g):
+    """Model CDF from a reference sample of the standardised law, drawn from one fixed set
+    of uniforms (common random numbers: the statistic is a smooth function of the
+    parameters, and the data and the bootstrap samples see the same reference noise)."""
+    V, W = _uniforms(g, m)
+
+    def cdf(X, th):
+        ref = np.sort(_cms(th[:, 0, None], th[:, 1, None], V, W), axis=1)
+        c, d = th[:, 2, None], th[:, 3, None]
+        one = np.abs(th[:, 0, None] - 1) < 1e-9
+        shift = d + np.where(one, (2 / np.pi) * th[:, 1, None] * c * np.log(c), 0.0)
+        Z = (X - shift) / c
+        return np.stack([np.searchsorted(r, z, side="right") for r, z in zip(ref, Z)]) / m
+    return cdf
+
+
+def _stable_gof(x, point, method, beta, n_gof, g):
+    from scipy.stats import levy_stable
+
+    a, b, c, d = point
+    m = int(min(max(10000, 2 * x.size), 100000))
+
+    def sample(th, size, gen):
+        return _stable_draw(np.asarray(th, float)[None, :], *_uniforms(gen, size))
+
+    def ppf(p):
+        return levy_stable.ppf(p, a, b, loc=d, scale=c)
+
+    fit = _stable_refit(method, beta)
+    return gof_columns(x, fit, _stable_cdf(m, g), sample, ppf, n_gof, g)
+
+
+def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=100,
+               min_n=MIN_STABLE):
+    """Fit a Lévy-stable law, with bootstrap intervals and a goodness-of-fit test.
+
+    The law is the paper's Eq. (17) (see the module docstring for the
+    parameterisation); the estimators are from the literature. The fit is
+    only a description of the data if the goodness of fit says so: read
+    ``ks_pvalue``, the tail quantiles and ``tail_evidence`` before quoting γ.
 
     Parameters
     ----------
@@ -281,6 +376,13 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None):
     ci : float
         Confidence level of the intervals.
     seed : int or Generator, optional
+    n_gof : int
+        Parametric-bootstrap samples of the KS test (0: statistic only,
+        p-value NaN). Each is drawn from the fitted law and refitted with the
+        same ``method``.
+    min_n : int
+        Smallest sample for which γ is reported (default 200); a smaller
+        sample gives a row of NaN with ``note`` saying so.
 
     Returns
     -------
@@ -288,15 +390,25 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None):
         ``n`` (sample size), ``method``, ``gamma`` (exponent γ), ``beta``,
         ``scale`` (c), ``loc`` (S1 location δ), ``loc0`` (S0 location
         δ + βc·tan(πγ/2), well defined near γ = 1 where δ is not), each with
-        ``_lo``/``_hi`` bootstrap bounds.
+        ``_lo``/``_hi`` bootstrap bounds; goodness of fit: ``ks_stat`` (KS
+        distance to the fitted law), ``ks_pvalue`` (parametric bootstrap),
+        ``n_gof``, observed and fitted quantiles ``q_obs_0_1``,
+        ``q_fit_0_1``, ``q_obs_1``, ``q_fit_1``, ``q_obs_99``, ``q_fit_99``,
+        ``q_obs_99_9``, ``q_fit_99_9`` (at 0.1 %, 1 %, 99 %, 99.9 %),
+        ``hill``, ``hill_lo``, ``hill_hi``, ``hill_k`` (Hill tail index with
+        k = ⌊√n⌋, :func:`hill_estimator`), ``tail_evidence`` (verdict, e.g. "no
+        evidence for a heavy tail") and ``note`` (too few samples; fitted law
+        with mass on negative values of a positive sample).
 
     Examples
     --------
     >>> from scipy.stats import levy_stable
     >>> x = levy_stable.rvs(1.5, 0.5, size=5000, random_state=3)
-    >>> row = fit_stable(x, seed=0).iloc[0]
-    >>> bool(row.gamma_lo < 1.5 < row.gamma_hi)
-    True
+    >>> row = fit_stable(x, seed=0, n_gof=20).iloc[0]
+    >>> bool(row.gamma_lo < 1.5 < row.gamma_hi), bool(row.ks_pvalue > 0.05)
+    (True, True)
+    >>> fit_stable(x[:50], n_boot=0).note[0]
+    'too few samples (n = 50 < 200): γ is not reported'
     """
     if method not in ("quantile", "cf", "mle"):
         raise InputError(f"method must be 'quantile', 'cf' or 'mle', got {method!r}")
@@ -305,12 +417,17 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None):
     if not 0 < ci < 1:
         raise InputError(f"ci must lie in (0, 1), got {ci}")
     x = _check_sample(x)
+    if x.size < min_n:
+        row = {c: np.nan for c in _COLUMNS}
+        note = f"too few samples (n = {x.size} < {min_n}): γ is not reported"
+        row.update(empty_gof(note), n=x.size, method=method, note=note)
+        return pd.DataFrame([row], columns=_COLUMNS)
     est = {"quantile": stable_quantile_estimate, "cf": stable_cf_estimate, "mle": _mle}[method]
     point = est(x, beta=beta)
     bounds = np.full((5, 2), np.nan)
     n_boot = int(n_boot)
+    g = rng(seed)
     if n_boot > 0:
-        g = rng(seed)
         idx = g.integers(0, x.size, size=(n_boot, x.size)) if method != "cf" else None
         if method == "quantile":
             q = np.percentile(x[idx], [5, 25, 50, 75, 95], axis=1).T
@@ -322,9 +439,13 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None):
         reps = np.column_stack([reps, _loc0(*reps.T)])
         lo = 100 * (1 - ci) / 2
         bounds = np.percentile(reps, [lo, 100 - lo], axis=0).T
+    gof = _stable_gof(x, point, method, beta, int(n_gof), g)
     point = tuple(point) + (float(_loc0(*point)),)
     row = {"n": x.size, "method": method}
     for k, name in enumerate(("gamma", "beta", "scale", "loc", "loc0")):
         row[name] = point[k]
         row[name + "_lo"], row[name + "_hi"] = bounds[k]
+    row.update(gof)
+    row["note"] = ("the fitted law puts mass on negative values of a non-negative sample"
+                   if x.min() >= 0 and gof["q_fit_0_1"] < 0 else "")
     return pd.DataFrame([row], columns=_COLUMNS)

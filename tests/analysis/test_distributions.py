@@ -45,7 +45,7 @@ def test_qmodel_gamma_law_is_stationary(n):
     w = solve(T)
     v = ga.normalised_weights(w, row)
     pooled = v[row >= 1]
-    fit = ga.fit_gamma(pooled, n_boot=0).iloc[0]
+    fit = ga.fit_gamma(pooled, n_boot=0, n_gof=0).iloc[0]
     assert abs(fit.k - n) / n < 0.05
     assert abs(pooled.var() - 1 / n) < 0.05 / n
     h = ga.weight_histogram(w[row >= 1], row[row >= 1], bins=30, range=(0, 3))
@@ -59,7 +59,7 @@ def test_qmodel_unit_weights_mean_equals_depth():
     T, row = qmodel_lattice(50, 20, 2, seed=0)
     T = T.with_w0(np.ones(T.n_grains))
     w = solve(T)
-    t = ga.fit_layers(w, row, n_boot=0)
+    t = ga.fit_layers(w, row, n_boot=0, n_gof=0)
     assert np.allclose(t.mean_w, np.arange(1, 21), rtol=1e-12)
 
 
@@ -134,7 +134,7 @@ def test_fit_layers_columns_and_small_layers():
     g = np.random.default_rng(0)
     w = np.r_[g.gamma(2.0, 1.0, 400), [1.0, 2.0]]
     lay = np.r_[np.zeros(400, int), [1, 1]]
-    t = ga.fit_layers(w, lay, n_boot=20, seed=0)
+    t = ga.fit_layers(w, lay, n_boot=20, seed=0, n_gof=0)
     assert list(t.layer) == [0, 1]
     assert np.isnan(t.gamma.iloc[1]) and np.isfinite(t.gamma.iloc[0])
     assert {"gamma_lo", "gamma_hi", "beta", "scale", "loc", "var_v", "mean_w"} <= set(t.columns)
@@ -155,7 +155,7 @@ def test_qmodel_generator_pipeline_pooled_fit(dim, n, width):
     assert lay.n_layers == depth
     w = gn.propagate(T).weights
     v = ga.normalised_weights(w, lay)
-    fit = ga.fit_gamma(v[lay.layer >= 1], n_boot=0).iloc[0]
+    fit = ga.fit_gamma(v[lay.layer >= 1], n_boot=0, n_gof=0).iloc[0]
     assert abs(fit.k - n) / n < 0.05
     h = ga.weight_histogram(w[lay.layer >= 1], lay.layer[lay.layer >= 1], bins=30, range=(0, 3))
     assert np.max(np.abs(h.pdf - ga.qmodel_pdf(h.v, n))) < 0.06

@@ -17,7 +17,7 @@ def test_recovers_gamma_and_beta_within_bootstrap_interval(alpha, beta):
     hits_g = hits_b = 0
     for s in range(30):
         x = levy_stable.rvs(alpha, beta, loc=1.0, scale=2.0, size=3000, random_state=100 + s)
-        row = ga.fit_stable(x, n_boot=100, seed=s).iloc[0]
+        row = ga.fit_stable(x, n_boot=100, seed=s, n_gof=0).iloc[0]
         hits_g += row.gamma_lo <= alpha <= row.gamma_hi
         hits_b += row.beta_lo - 1e-12 <= beta <= row.beta_hi + 1e-12
         assert row.gamma_hi - row.gamma_lo < 0.3  # informative, not the whole range
@@ -30,14 +30,14 @@ def test_quantile_method_calibrated_for_moderate_skew(alpha, beta):
     hits = 0
     for s in range(30):
         x = levy_stable.rvs(alpha, beta, size=3000, random_state=200 + s)
-        row = ga.fit_stable(x, method="quantile", n_boot=100, seed=s).iloc[0]
+        row = ga.fit_stable(x, method="quantile", n_boot=100, seed=s, n_gof=0).iloc[0]
         hits += (row.gamma_lo <= alpha <= row.gamma_hi) and (row.beta_lo - 1e-12 <= beta <= row.beta_hi + 1e-12)
     assert hits >= 24
 
 
 def test_fixed_beta_totally_skewed():
     x = levy_stable.rvs(1.3, 1.0, size=6000, random_state=3)
-    row = ga.fit_stable(x, beta=1.0, method="cf", n_boot=40, seed=1).iloc[0]
+    row = ga.fit_stable(x, beta=1.0, method="cf", n_boot=40, seed=1, n_gof=0).iloc[0]
     assert row.beta == 1.0 and row.beta_lo == 1.0 and row.beta_hi == 1.0
     assert row.gamma_lo <= 1.3 <= row.gamma_hi
 
@@ -54,7 +54,7 @@ def test_gaussian_is_gamma_two():
 
 def test_cauchy_scale_location():
     x = levy_stable.rvs(1.0, 0.0, loc=-2.0, scale=0.5, size=20000, random_state=4)
-    row = ga.fit_stable(x, n_boot=50, seed=0).iloc[0]
+    row = ga.fit_stable(x, n_boot=50, seed=0, n_gof=0).iloc[0]
     assert abs(row.gamma - 1) < 0.05 and abs(row.scale - 0.5) < 0.03
     # S1 location is discontinuous at gamma = 1; the S0 location is the stable summary
     assert abs(row.loc0 + 2) < 0.03 and row.loc0_lo < -2 < row.loc0_hi
@@ -62,8 +62,8 @@ def test_cauchy_scale_location():
 
 def test_bootstrap_is_reproducible_and_no_boot_gives_nan():
     x = levy_stable.rvs(1.5, 0.2, size=2000, random_state=9)
-    a = ga.fit_stable(x, seed=3)
-    b = ga.fit_stable(x, seed=3)
+    a = ga.fit_stable(x, seed=3, n_gof=20)
+    b = ga.fit_stable(x, seed=3, n_gof=20)
     assert a.equals(b)
     c = ga.fit_stable(x, n_boot=0)
     assert np.isnan(c.gamma_lo[0]) and c.gamma[0] == a.gamma[0]
@@ -97,8 +97,8 @@ def test_quantile_estimate_is_affine_equivariant(a, b, seed):
     g2, b2, c2, d2 = ga.stable_quantile_estimate(a * x + b)
     assert g2 == pytest.approx(g1, abs=1e-9) and b2 == pytest.approx(b1, abs=1e-9)
     assert c2 == pytest.approx(a * c1, rel=1e-9)
-    r1 = ga.fit_stable(x, method="quantile", n_boot=0).iloc[0]
-    r2 = ga.fit_stable(a * x + b, method="quantile", n_boot=0).iloc[0]
+    r1 = ga.fit_stable(x, method="quantile", n_boot=0, n_gof=0).iloc[0]
+    r2 = ga.fit_stable(a * x + b, method="quantile", n_boot=0, n_gof=0).iloc[0]
     assert r2.loc0 == pytest.approx(a * r1.loc0 + b, rel=1e-7, abs=1e-7 * (abs(b) + a))
 
 
