@@ -23,7 +23,8 @@ from ._chains import (chain_length_distribution, chain_statistics, force_chains,
                       strong_edges, strong_fraction_by_depth)
 from ._distributions import (fit_exponential_tail, fit_gamma, fit_layers, load_concentration,
                              lorenz_curve, normalised_weights, qmodel_pdf, weight_histogram)
-from ._focalisation import element_flows, focalisation, focalisation_table, layer_predictions
+from ._focalisation import element_flows, focalisation, focalisation_table
+from ._recursion import conservation_check, scale_recursion
 from ._fragility import (FragilityState, fragility, fragility_experiment, fragility_profile,
                          fragility_state, frozen_random_rule, perturbation)
 from ._network_stats import (degree_distribution, edge_forces, force_communities, grain_statistics,
@@ -41,7 +42,7 @@ __all__ = [
     "force_communities", "modularity", "sampled_betweenness",
     "SurfaceGrid", "surface_roughness", "height_correlation", "layer_profiles", "layer_roughness",
     "layer_persistence", "persistence_length", "curvature_focalisation",
-    "element_flows", "focalisation", "focalisation_table", "layer_predictions",
+    "element_flows", "focalisation", "focalisation_table", "conservation_check", "scale_recursion",
     "strong_edges", "force_chains", "chain_length_distribution", "chain_statistics", "peters_chains",
     "strong_fraction_by_depth",
     "FragilityState", "fragility_state", "frozen_random_rule", "fragility", "fragility_profile",

@@ -1,4 +1,10 @@
-r"""Focalisation of the force on the element network (paper Sections 6-9).
+r"""Focalisation of the force on the element network.
+
+Provenance: n⁺_E, n⁻_E and the criterion n⁻ > n⁺ (focalisation, force
+chains) vs n⁻ < n⁺ (defocalisation, arches) are the paper's (Sections 7 and
+9; c_α is its Eq. 19); the per-element classes, dominant-parent chains and
+their products ``c_chain`` are granet's own. The recursion's scale and
+location are tested in :mod:`granet.analysis._recursion`.
 
 An element E with :math:`n^-_E > n^+_E` receives from more elements than it
 transmits to: it *focalises* the force (force chains); with :math:`n^-_E <
@@ -12,10 +18,8 @@ import numpy as np
 import pandas as pd
 
 from .._errors import InputError
-from .._validate import rng
-from ._stable import fit_stable
 
-__all__ = ["element_flows", "focalisation", "focalisation_table", "layer_predictions"]
+__all__ = ["element_flows", "focalisation", "focalisation_table"]
 
 _KINDS = np.array(["top", "bottom", "isolated", "focalising", "defocalising", "neutral"])
 
@@ -155,64 +159,4 @@ def focalisation_table(lay):
         lr = np.r_[np.nan, t.n_minus_mean.to_numpy()[1:] / t.n_plus_mean.to_numpy()[:-1]]
     out["layer_ratio"] = lr
     out["c"] = t.c
-    return out
-
-
-def layer_predictions(lay, weights, gamma=None, method="cf", n_boot=100, min_elements=30,
-                      seed=None):
-    r"""Predicted against measured location and scale of the element weights per layer.
-
-    The predictions are the paper's Eqs. (17)-(19) as restated in MODEL.md:
-    location :math:`\sum_{\lambda\le\alpha} c_\lambda w^0_\lambda / c_\alpha` and
-    stable scale :math:`\sigma_\alpha = \prod n^-_\nu (n^+_{\nu-1})^{-\gamma}`;
-    the S1 scale is :math:`c = (\mu\sigma_\alpha)^{1/\gamma}` with one unknown
-    constant μ, fitted here as the median over layers of
-    :math:`c_{fit}^\gamma/\sigma_\alpha`.
-
-    Parameters
-    ----------
-    lay : Layering
-    weights : Propagation or ndarray (N,)
-    gamma : float, optional
-        Exponent for σ_α; default the median fitted γ over layers.
-    method, n_boot, seed
-        Passed to :func:`fit_stable` for each layer's element weights.
-    min_elements : int
-        Layers with fewer elements get no fit (NaN).
-
-    Returns
-    -------
-    DataFrame, one row per layer
-        ``layer``, ``elements``, ``location_pred``, ``W_mean`` (measured mean
-        element weight), ``loc0_fit`` (fitted S0 location), ``gamma_fit``,
-        ``gamma_lo``, ``gamma_hi``, ``scale_fit``, ``scale_lo``, ``scale_hi``,
-        ``sigma`` (:math:`\sigma_\alpha` with ``gamma``), ``scale_pred``
-        (:math:`(\hat\mu\sigma_\alpha)^{1/\gamma}`). ``df.attrs`` holds
-        ``gamma`` and ``mu``.
-    """
-    W = lay.element_weights(weights)
-    el_layer = np.asarray(lay.element_layer)
-    g = rng(seed)
-    fits = []
-    for a in range(lay.n_layers):
-        x = W[el_layer == a]
-        if x.size >= max(min_elements, 10) and np.ptp(x) > 0:
-            fits.append(fit_stable(x, method=method, n_boot=n_boot, seed=g).iloc[0])
-        else:
-            fits.append(None)
-    gam = [f.gamma for f in fits if f is not None]
-    if gamma is None:
-        gamma = float(np.median(gam)) if gam else 1.0
-    t = lay.table(weights, gamma=gamma)
-    col = lambda k: np.array([np.nan if f is None else f[k] for f in fits], float)  # noqa: E731
-    out = pd.DataFrame({"layer": t.layer, "elements": t.elements, "location_pred": t.location,
-                        "W_mean": t.W_mean, "loc0_fit": col("loc0"), "gamma_fit": col("gamma"),
-                        "gamma_lo": col("gamma_lo"), "gamma_hi": col("gamma_hi"),
-                        "scale_fit": col("scale"), "scale_lo": col("scale_lo"),
-                        "scale_hi": col("scale_hi"), "sigma": t.sigma})
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mu_l = out.scale_fit.to_numpy() ** gamma / out.sigma.to_numpy()
-    mu = float(np.nanmedian(mu_l)) if np.isfinite(mu_l).any() else np.nan
-    out["scale_pred"] = (mu * out.sigma) ** (1 / gamma)
-    out.attrs.update(gamma=gamma, mu=mu)
     return out

@@ -56,25 +56,25 @@ def test_regular_network_focalisation_classes_and_chain_products():
     assert t.focalising.iloc[2] == 1.0 and t.defocalising.iloc[4] == 1.0
 
 
-def test_regular_network_location_prediction_is_exact():
+def test_regular_network_location_is_conservation():
     T, lay = regular_layered(SIZES, NPLUS)
-    res = gn.propagate(T)
-    p = ga.layer_predictions(lay, res, gamma=1.0, min_elements=1000)
-    assert np.allclose(p.location_pred, p.W_mean, rtol=1e-12)
-    assert p.gamma_fit.isna().all()
+    c = ga.conservation_check(lay, gn.propagate(T))
+    assert np.allclose(c.location, c.W_mean, rtol=1e-12) and c.location_equals_mean.all()
+    assert np.abs(c.balance).max() < 1e-9
 
 
-def test_stable_scale_prediction_first_layer():
+def test_stable_scale_recursion_first_layer():
     # i.i.d. stable proper weights on L0 (gamma 1.5, beta 1, c = 1), nothing below: each L1
     # element sums n- = 3 of them (n+ = 1): scale (3)^(1/1.5) = sigma_1^(1/gamma)
     m0 = 6000
     w0 = np.r_[levy_stable.rvs(1.5, 1.0, size=m0, random_state=1), np.zeros(m0 // 3)]
     T, lay = regular_layered([m0, m0 // 3], [1], w0=w0)
-    p = ga.layer_predictions(lay, gn.propagate(T), gamma=1.5, n_boot=100, seed=0)
+    p = ga.scale_recursion(lay, gn.propagate(T), gamma=1.5, n_boot=100, seed=0)
     assert p.sigma.iloc[1] == pytest.approx(3.0)
     assert p.scale_lo.iloc[1] < 3 ** (1 / 1.5) < p.scale_hi.iloc[1]
     assert p.gamma_lo.iloc[1] < 1.5 < p.gamma_hi.iloc[1]
-    assert p.scale_pred.iloc[1] == pytest.approx(3 ** (1 / 1.5), rel=0.06)
+    assert p.scale_recursion.iloc[1] == pytest.approx(3 ** (1 / 1.5), rel=0.06)
+    assert p.attrs["holds"] == [0, 1]
 
 
 def chain_lattice(width=20, depth=15, k=9, x0=7):
