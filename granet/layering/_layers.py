@@ -1,10 +1,12 @@
 """Layers L_α and elements of a packing (paper Section 5, MODEL.md exactly)."""
 
+import warnings
+
 import numpy as np
 import pandas as pd
 from scipy.sparse.csgraph import dijkstra
 
-from .._errors import InputError, LayeringError
+from .._errors import GranetWarning, InputError, LayeringError
 from .._sorting import unique
 from .._validate import as_index_array, readonly
 from ..packing import top_surface
@@ -214,12 +216,98 @@ class Layering:
             df["w_mean"], df["w_std"] = wm, np.sqrt(np.maximum(wm2 - wm**2, 0))
         return df
 
+    @property
+    def report(self):
+        """Where the layer/element reduction degenerates (granet's own checks), as a DataFrame.
+
+        One row per check: ``check``, ``value``, ``layers`` (the layers
+        concerned), ``warn`` (True when :func:`granet.layers` raised a
+        :class:`~granet.GranetWarning` for it) and ``message``. The checks:
+
+        - ``single_element_layers``: layers that are one element. n⁺, n⁻,
+          c_α, σ_α and element curvature say nothing there.
+        - ``few_element_layers``: layers with fewer than 3 elements (no
+          spread of n⁺/n⁻, no per-layer statistics).
+        - ``intra_layer_transmissions``: the fraction of transmissions that
+          stay inside a layer. Above one half the closure rule (every grain
+          transmitting into L_α joins L_α) has merged most of the packing
+          into few thick layers.
+
+        A warning is raised (on layerings of at least 100 reached grains;
+        smaller graphs are only listed) when single-element or few-element
+        layers make up at least 10 % of the layers, or when most
+        transmissions stay inside layers. Typical of 3D depositions (2000 spheres: 9 layers, 6
+        of them one element, 64 % of transmissions inside layers; a 2D
+        deposition of 2000 disks: 45 layers, none below 6 elements, 24 %).
+        Alternatives, and what they change:
+
+        - ``gn.layers(K, T)``: the layering on the contacts K instead of the
+          navigation map C. Fewer neighbours join a layer, so layers are
+          thinner and more numerous (3D example: 13 layers, 2 of one element,
+          50 % inside layers); the layers are no longer the paper's.
+        - ``gn.shells(C, load_set)``: topological shells (BFS over C, no
+          closure): never merge, but a transmission may then go up or skip
+          shells, so there are no elements and no n⁺/n⁻.
+        - ``gn.transmission(pk, K, orientation="supports")``: orient contacts
+          by the recorded supports instead of centre height; it corrects
+          reversed contacts but hardly changes the layers of a deposition.
+
+        Examples
+        --------
+        >>> import numpy as np, granet as gn
+        >>> T, layer = gn.generate.layered(2, 2, 8, 3, seed=0)
+        >>> lay = gn.layers(T.contacts, T, load_set=np.flatnonzero(layer == 0))
+        >>> lay.report[["check", "value", "warn"]].to_numpy().tolist()
+        [['single_element_layers', 0.0, False], ['few_element_layers', 0.0, False], ['intra_layer_transmissions', 0.0, False]]
+        """
+        return _degeneracy(self)
+
     def grains(self):
         """Per-grain DataFrame: ``grain``, ``id``, ``layer``, ``element``."""
         T = self.transmission
         ids = T.packing.ids if T.packing is not None else np.arange(T.n_grains)
         return pd.DataFrame({"grain": np.arange(T.n_grains), "id": ids,
                              "layer": self.layer, "element": self.element})
+
+
+_MIN_WARN_GRAINS = 100
+_ALTERNATIVES = ("alternatives: gn.layers(K, T) (layers on the contacts K instead of C: thinner, "
+                 "more layers), gn.shells(C, seeds) (BFS shells, no closure, no elements), "
+                 "orientation='supports' in gn.transmission; see Layering.report")
+
+
+def _degeneracy(lay):
+    """The rows of :attr:`Layering.report`."""
+    L = lay.n_layers
+    el = np.bincount(np.asarray(lay.element_layer), minlength=L)
+    one = np.flatnonzero(el == 1)
+    few = np.flatnonzero(el < 3)
+    T = lay.transmission
+    layer = np.asarray(lay.layer)
+    src, dst = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64)
+    ok = layer[src] >= 0
+    intra = float(np.mean(layer[src][ok] == layer[dst][ok])) if ok.any() else 0.0
+    big = max(L, 1) * 0.1
+    sized = int(np.sum(layer >= 0)) >= _MIN_WARN_GRAINS  # toy graphs are listed, not warned
+    rows = [
+        ("single_element_layers", float(one.size), one.tolist(), sized and one.size >= big,
+         f"{one.size} of {L} layers are a single element (layers {one.tolist()[:10]}"
+         f"{'…' if one.size > 10 else ''}): n⁺, n⁻, c_α, σ_α say nothing there"),
+        ("few_element_layers", float(few.size), few.tolist(), sized and few.size >= big,
+         f"{few.size} of {L} layers hold fewer than 3 elements"),
+        ("intra_layer_transmissions", intra, [], sized and intra > 0.5,
+         f"{intra:.0%} of the transmissions stay inside a layer"
+         + (": the closure merged most grains into few thick layers" if intra > 0.5 else "")),
+    ]
+    return pd.DataFrame(rows, columns=["check", "value", "layers", "warn", "message"])
+
+
+def _warn_degenerate(lay):
+    rep = _degeneracy(lay)
+    bad = rep[rep.warn]
+    if len(bad):
+        warnings.warn("degenerate layering: " + "; ".join(bad.message) + ". " + _ALTERNATIVES,
+                      GranetWarning, stacklevel=3)
 
 
 def layers(C, T, load_set=None, check=True):
@@ -253,6 +341,13 @@ def layers(C, T, load_set=None, check=True):
     LayeringError
         If a transmission skips layers (C does not contain K).
 
+    Warns
+    -----
+    GranetWarning
+        When the reduction degenerates (many single-element or < 3-element
+        layers, or most transmissions inside layers; typical in 3D); see
+        :attr:`Layering.report` for the checks and the alternatives.
+
     Examples
     --------
     >>> import granet as gn
@@ -274,7 +369,9 @@ def layers(C, T, load_set=None, check=True):
     if check:
         _check_theorem(T, layer, layer[src], layer[dst])
     element, ee = build_elements(n, layer, classified, src, dst)
-    return Layering(T, layer, element, ee, seeds)
+    lay = Layering(T, layer, element, ee, seeds)
+    _warn_degenerate(lay)
+    return lay
 
 
 def _check_theorem(T, layer, ls, ld):

@@ -187,3 +187,40 @@ def test_load_set_forms(pyramid):
     assert gn.layers(C, T, load_set=lambda pk: pk.height > 2).layer.tolist() == [1, 1, 0]
     with pytest.raises(gn.InputError):
         gn.layers(C, T, load_set=[7])
+
+
+# -- degeneracy of the layer/element reduction: warned, listed in Layering.report --
+
+def _layering(name):
+    pk, K = gn.datasets.load(name)
+    C = gn.navigation_map(pk, contacts=K, progress=False)
+    return pk, K, C, gn.transmission(pk, K)
+
+
+def test_degeneracy_warning_fires_on_a_3d_deposition_not_on_a_2d_one():
+    import warnings
+
+    pk, K, C, T = _layering("deposition-2d")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", gn.GranetWarning)
+        lay2 = gn.layers(C, T)                      # no warning
+    assert not lay2.report.warn.any()
+    pk, K, C, T = _layering("deposition-3d")
+    with pytest.warns(gn.GranetWarning, match="degenerate layering") as rec:
+        lay3 = gn.layers(C, T)
+    msg = str(rec[0].message)
+    assert "gn.layers(K, T)" in msg and "orientation='supports'" in msg
+    rep = lay3.report.set_index("check")
+    el = np.bincount(np.asarray(lay3.element_layer), minlength=lay3.n_layers)
+    assert rep.loc["single_element_layers", "layers"] == np.flatnonzero(el == 1).tolist()
+    assert rep.loc["single_element_layers", "value"] >= 0.5 * lay3.n_layers
+    lyr = np.asarray(lay3.layer)
+    intra = np.mean(lyr[np.asarray(T.senders)] == lyr[np.asarray(T.supporters)])
+    assert rep.loc["intra_layer_transmissions", "value"] == pytest.approx(intra) and intra > 0.5
+    assert rep.warn.all()
+    # the documented alternative: layers on K are thinner, fewer transmissions inside layers
+    with pytest.warns(gn.GranetWarning):
+        layK = gn.layers(K, T)
+    repK = layK.report.set_index("check")
+    assert layK.n_layers > lay3.n_layers
+    assert repK.loc["intra_layer_transmissions", "value"] < intra
