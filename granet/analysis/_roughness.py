@@ -1,6 +1,14 @@
-r"""Layers as rough surfaces (paper Section 7): height profiles, interface width,
-height–height correlation, roughness exponent, local curvature, the persistence
-of roughness through the layers and its correlation with focalisation.
+r"""Layers as rough surfaces: height profiles, interface width, height–height
+correlation, roughness exponent, local curvature, the persistence of roughness
+through the layers and its correlation with focalisation.
+
+Provenance. The idea — layers are rough surfaces whose roughness persists
+for a few layers, with force focalising on "mountains" and defocalising in
+"valleys" — is the paper's (Section 7, Fig. 6), stated qualitatively. Every
+measure here is granet's own definition (given below with its equation),
+using standard surface-growth quantities: the interface width and the
+height–height correlation :math:`G(r) \propto r^\zeta` with roughness
+exponent ζ (Barabási & Stanley, *Fractal Concepts in Surface Growth*, 1995).
 
 A surface is the set of (horizontal position, height) of its grains. It is
 binned on a regular grid of the D-1 horizontal axes (cell side ``bin_width``,
@@ -451,38 +459,67 @@ def _pair_correlations(X, max_k, min_cells, block=512):
     return np.concatenate(ks).astype(np.int64), np.concatenate(rs)
 
 
-def curvature_focalisation(lay, bin_width=None, level="element", n_perm=1000, seed=None):
-    r"""Does the force focalise on "mountains" and defocalise in "valleys"?
+def curvature_focalisation(lay, bin_width=None, level="element", n_perm=1000, seed=None, ci=0.95):
+    r"""Does the force focalise on "mountains" and defocalise in "valleys"? (granet's own test)
 
     Per element E with :math:`n^+_E > 0` and :math:`n^-_E > 0`: its curvature
     :math:`\kappa_E` (mean of ∇²h of its layer over the cells of its grains)
-    and its focalisation :math:`\log(n^-_E / n^+_E)`. The paper predicts that
-    mountains (κ < 0) focalise (n⁻ > n⁺): a *negative* correlation.
+    and its focalisation :math:`\log(n^-_E / n^+_E)`. The paper's picture
+    (Section 7) is that mountains (κ < 0) focalise (n⁻ > n⁺): a *negative*
+    correlation.
+
+    The curvature depends on the binning scale, so the correlation does too:
+    give several ``bin_width`` values and compare. Measured on a 2D
+    deposition (4000 disks, 120 diameters wide): ρ = +0.08, +0.11, +0.08,
+    +0.03, −0.01, +0.01 at bins of 1, 2, 3, 6, 12, 24 diameters (95 %
+    intervals ±0.05): small, scale dependent, and not of the predicted sign.
+    A grain-level version (n⁺, n⁻ of single grains) was removed: it measured
+    the binning (ρ = −0.79 at one-diameter bins, −0.02 at 24), because a
+    grain's height offset inside its layer sets both its cell curvature and
+    how many grains lie above it.
 
     Parameters
     ----------
     lay : Layering
-    bin_width : float, optional
-    level : {"element", "grain"}
-        ``"grain"`` uses, for every grain, the number of grains of the layer
-        above transmitting to it (n⁻) and of the layer below it transmits to
-        (n⁺) — useful when elements are few and large (typical in 3D, where
-        intra-layer transmissions percolate).
+    bin_width : float or sequence of float, optional
+        Grid cell side(s); default one mean grain diameter. A sequence gives
+        one row per width.
+    level : {"element"}
+        Only the element level is offered (see above).
     n_perm : int
     seed : int or Generator, optional
+    ci : float
+        Level of the Fisher-z interval of the Spearman coefficient.
 
     Returns
     -------
-    DataFrame, one row
-        ``level``, ``units`` (elements or grains used), ``spearman`` (rank
-        correlation), ``p_value`` (two-sided, from ``n_perm`` permutations of
-        κ within layers, so the layer-to-layer drift of both quantities cannot
-        create it), ``pearson``, ``sign`` (-1, 0, +1 of the Spearman
-        coefficient), ``mean_log_focal_mountains`` and
-        ``mean_log_focal_valleys`` (mean of log(n⁻/n⁺) where κ < 0 and κ > 0).
+    DataFrame, one row per bin width
+        ``bin_width``, ``level``, ``units`` (elements used), ``spearman``
+        (rank correlation), ``spearman_lo``, ``spearman_hi`` (Fisher-z
+        interval, :math:`\tanh(\operatorname{atanh}\rho \pm z\,1.03/\sqrt{n-3})`),
+        ``p_value`` (two-sided, from ``n_perm`` permutations of κ within
+        layers, so the layer-to-layer drift of both quantities cannot create
+        it), ``pearson``, ``sign`` (-1, 0, +1 of the Spearman coefficient),
+        ``mean_log_focal_mountains`` and ``mean_log_focal_valleys`` (mean of
+        log(n⁻/n⁺) where κ < 0 and κ > 0).
     """
-    if level not in ("element", "grain"):
-        raise InputError(f"level must be 'element' or 'grain', got {level!r}")
+    if level != "element":
+        raise InputError(f"level must be 'element', got {level!r}: the grain level measured "
+                         "the binning (a grain's height offset in its layer), not focalisation")
+    pk = _packing_of(lay)
+    widths = [None] if bin_width is None else list(np.atleast_1d(np.asarray(bin_width, float)))
+    g = rng(seed)
+    rows = []
+    for bw in widths:
+        row = _curvature_focalisation(lay, bw, n_perm, g, ci)
+        row["bin_width"] = 2 * float(np.mean(pk.radii)) if bw is None else float(bw)
+        rows.append(row)
+    cols = ["bin_width", "level", "units", "spearman", "spearman_lo", "spearman_hi", "p_value",
+            "pearson", "sign", "mean_log_focal_mountains", "mean_log_focal_valleys"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def _curvature_focalisation(lay, bin_width, n_perm, g, ci):
     grid, H, cnt, kap, cell = _layer_grids(lay, bin_width)
     el = np.asarray(lay.element)
     layer = np.asarray(lay.layer)
@@ -490,31 +527,23 @@ def curvature_focalisation(lay, bin_width=None, level="element", n_perm=1000, se
     gk = np.full(el.size, np.nan)
     gk[ok] = kap[layer[ok], cell[ok]]
     fin = ok & np.isfinite(gk)
-    if level == "element":
-        ne = lay.n_elements
-        s = np.bincount(el[fin], weights=gk[fin], minlength=ne)
-        c = np.bincount(el[fin], minlength=ne)
-        npl, nmi = np.asarray(lay.n_plus), np.asarray(lay.n_minus)
-        use = (c > 0) & (npl > 0) & (nmi > 0)
-        kE = s[use] / np.maximum(c[use], 1)
-        lE = np.asarray(lay.element_layer)[use]
-    else:
-        T = lay.transmission
-        src, dst = np.asarray(T.senders), np.asarray(T.supporters)
-        down = (layer[src] >= 0) & (layer[dst] == layer[src] + 1)
-        npl = np.bincount(src[down], minlength=el.size)
-        nmi = np.bincount(dst[down], minlength=el.size)
-        use = fin & (npl > 0) & (nmi > 0)
-        kE = gk[use]
-        lE = layer[use]
+    ne = lay.n_elements
+    s = np.bincount(el[fin], weights=gk[fin], minlength=ne)
+    c = np.bincount(el[fin], minlength=ne)
+    npl, nmi = np.asarray(lay.n_plus), np.asarray(lay.n_minus)
+    use = (c > 0) & (npl > 0) & (nmi > 0)
+    kE = s[use] / np.maximum(c[use], 1)
+    lE = np.asarray(lay.element_layer)[use]
     fE = np.log(nmi[use] / npl[use])
-    row = {"level": level, "units": int(use.sum())}
-    if use.sum() < 3 or np.ptp(kE) == 0 or np.ptp(fE) == 0:
-        row.update(spearman=np.nan, p_value=np.nan, pearson=np.nan, sign=0,
-                   mean_log_focal_mountains=np.nan, mean_log_focal_valleys=np.nan)
-        return pd.DataFrame([row])
+    row = {"level": "element", "units": int(use.sum())}
+    if use.sum() < 4 or np.ptp(kE) == 0 or np.ptp(fE) == 0:
+        row.update(spearman=np.nan, spearman_lo=np.nan, spearman_hi=np.nan, p_value=np.nan,
+                   pearson=np.nan, sign=0, mean_log_focal_mountains=np.nan,
+                   mean_log_focal_valleys=np.nan)
+        return row
     rho = stats.spearmanr(kE, fE).statistic
-    g = rng(seed)
+    z = stats.norm.ppf(0.5 + ci / 2) * 1.03 / np.sqrt(kE.size - 3)  # Fieller et al. (1957)
+    zr = np.arctanh(np.clip(rho, -0.999999, 0.999999))
     rk, rf = stats.rankdata(kE), stats.rankdata(fE)
     order = np.argsort(lE, kind="stable")
     bounds = np.r_[0, np.flatnonzero(np.diff(lE[order])) + 1, lE.size]
@@ -532,8 +561,10 @@ def curvature_focalisation(lay, bin_width=None, level="element", n_perm=1000, se
         null = ((perm - perm.mean(axis=1, keepdims=True)) @ rfc) / norm
         hits += int(np.sum(np.abs(null) >= abs(rho) - 1e-12))
     p = (1 + hits) / (n_perm + 1)
-    row.update(spearman=float(rho), p_value=float(p), pearson=float(np.corrcoef(kE, fE)[0, 1]),
+    row.update(spearman=float(rho), spearman_lo=float(np.tanh(zr - z)),
+               spearman_hi=float(np.tanh(zr + z)), p_value=float(p),
+               pearson=float(np.corrcoef(kE, fE)[0, 1]),
                sign=int(np.sign(rho)),
                mean_log_focal_mountains=float(fE[kE < 0].mean()) if (kE < 0).any() else np.nan,
                mean_log_focal_valleys=float(fE[kE > 0].mean()) if (kE > 0).any() else np.nan)
-    return pd.DataFrame([row])
+    return row

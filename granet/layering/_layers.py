@@ -154,17 +154,25 @@ class Layering:
 
         Columns: ``layer``, ``grains``, ``elements``, ``n_plus_mean``,
         ``n_plus_var``, ``n_minus_mean``, ``n_minus_var`` (over the layer's
-        elements, zeros included), ``c`` (:math:`c_\alpha = \prod_{\nu=1}^{\alpha}
-        n^+_{\nu-1}/n^-_\nu`), ``sigma`` (:math:`\sigma_\alpha = \prod_{\nu=1}^{\alpha}
-        n^-_\nu (n^+_{\nu-1})^{-\gamma}`), and, when ``weights`` are given,
-        ``w0_mean`` (mean element proper weight), ``location`` (predicted
+        elements, zeros included), ``c`` (paper Eq. 19, :math:`c_\alpha =
+        \prod_{\nu=1}^{\alpha} n^+_{\nu-1}/n^-_\nu`), ``sigma`` (Eq. 18,
+        :math:`\sigma_\alpha = \prod_{\nu=1}^{\alpha} n^-_\nu (n^+_{\nu-1})^{-\gamma}`),
+        and, when ``weights`` are given, ``w0_mean`` (mean element proper
+        weight), ``location`` (the recursion's location formula
         :math:`\sum_{\lambda\le\alpha} c_\lambda w^0_\lambda / c_\alpha`),
         ``W_mean``, ``W_std`` (element weights), ``w_mean``, ``w_std`` (grain
         weights).
 
-        The predicted location equals ``W_mean`` whenever no weight leaves the
-        layers above α to the floor or stays unsupported, because the means
-        include elements with n⁺ = 0 or n⁻ = 0.
+        ``location`` is not a prediction: with means that include the
+        elements with n⁺ = 0 or n⁻ = 0, :math:`c_\alpha` is the element count
+        of L_α over that of L_0, and ``location`` equals ``W_mean`` by weight
+        conservation whenever no weight has left the layers above α for the
+        floor or stayed unsupported (:func:`granet.analysis.conservation_check`).
+        The content of the recursion is the scale ``sigma`` and the shape,
+        tested by :func:`granet.analysis.scale_recursion`; σ_α grows with
+        depth only where :math:`n^-_\alpha > (n^+_{\alpha-1})^\gamma`.
+        Degenerate layers (one element, most transmissions inside layers) are
+        listed in :attr:`report`.
         """
         L = self.n_layers
         el_l = np.asarray(self.element_layer)

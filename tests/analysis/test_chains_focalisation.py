@@ -198,8 +198,8 @@ def test_three_dimensional_pipeline():
     assert len(f) == lay.n_elements and np.isfinite(f.c_chain).all()
     t = ga.layer_roughness(lay)
     assert (t.width.iloc[1:-2] > 0).all()
-    r = ga.curvature_focalisation(lay, level="grain", n_perm=200, seed=0).iloc[0]
-    assert r.units > 100 and -1 <= r.spearman <= 1 and 0 < r.p_value <= 1
+    r = ga.curvature_focalisation(lay, n_perm=200, seed=0).iloc[0]
+    assert -1 <= r.spearman_lo <= r.spearman <= r.spearman_hi <= 1 and 0 < r.p_value <= 1
     lc = ga.load_concentration(res.weights, lay)
     assert len(lc) == lay.n_layers and (lc.participation <= 1 + 1e-12).all()
 
@@ -275,3 +275,15 @@ def test_no_strong_edge_gives_an_empty_result_with_a_reason():
         assert "no transmission is strong" in s.reason
         d = ga.chain_length_distribution(res, threshold=thr)
         assert len(d) == 0 and d.attrs["reason"]
+
+
+def test_curvature_focalisation_over_bin_widths_and_no_grain_level():
+    pk, K = gn.generate.deposition(1500, width=120.0, seed=3)
+    lay = gn.layers(gn.navigation_map(pk, contacts=K, progress=False), gn.transmission(pk, K))
+    t = ga.curvature_focalisation(lay, bin_width=[2.0, 12.0, 48.0], n_perm=100, seed=0)
+    assert t.bin_width.tolist() == [2.0, 12.0, 48.0] and (t.units > 300).all()
+    n = t.units.to_numpy()
+    half = np.arctanh(t.spearman_hi) - np.arctanh(t.spearman)
+    assert np.allclose(half, 1.96 * np.sqrt(1.06 / (n - 3)), rtol=1e-3)   # Fieller et al. (1957)
+    with pytest.raises(InputError, match="binning"):
+        ga.curvature_focalisation(lay, level="grain")
