@@ -30,7 +30,8 @@ from ._fragility import (FragilityState, fragility, fragility_experiment, fragil
 from ._network_stats import (degree_distribution, edge_forces, force_communities, grain_statistics,
                              modularity, network_summary, sampled_betweenness)
 from ._roughness import (SurfaceGrid, curvature_focalisation, height_correlation, layer_persistence,
-                         layer_profiles, layer_roughness, persistence_length, surface_roughness)
+                         layer_profiles, layer_roughness, persistence_fit, persistence_length,
+                         surface_roughness)
 from ._gof import hill_estimator
 from ._stable import fit_stable, stable_cf_estimate, stable_quantile_estimate
 
@@ -41,7 +42,7 @@ __all__ = [
     "edge_forces", "degree_distribution", "grain_statistics", "network_summary",
     "force_communities", "modularity", "sampled_betweenness",
     "SurfaceGrid", "surface_roughness", "height_correlation", "layer_profiles", "layer_roughness",
-    "layer_persistence", "persistence_length", "curvature_focalisation",
+    "layer_persistence", "persistence_length", "persistence_fit", "curvature_focalisation",
     "element_flows", "focalisation", "focalisation_table", "conservation_check", "scale_recursion",
     "strong_edges", "force_chains", "chain_length_distribution", "chain_statistics", "peters_chains",
     "strong_fraction_by_depth",

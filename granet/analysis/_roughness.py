@@ -29,7 +29,7 @@ from .._errors import InputError
 from .._validate import as_float_array, rng
 
 __all__ = ["SurfaceGrid", "surface_roughness", "height_correlation", "layer_profiles",
-           "layer_roughness", "layer_persistence", "persistence_length",
+           "layer_roughness", "layer_persistence", "persistence_length", "persistence_fit",
            "curvature_focalisation"]
 
 
@@ -336,11 +336,12 @@ def layer_roughness(lay, bin_width=None, r_max=None):
 
 
 def persistence_length(k, corr):
-    r"""Decay length ξ of a correlation :math:`C(k) \approx e^{-k/\xi}`.
+    r"""Decay length ξ of a correlation :math:`C(k) \approx e^{-k/\xi}` (granet's own fit).
 
     Least-squares slope of log C against k over the leading run of positive
     values (k ≥ 1, C(0) = 1 implied). Returns NaN with fewer than two positive
-    points and inf when C does not decay.
+    points and inf when C does not decay. :func:`persistence_fit` gives the
+    range and the uncertainty.
 
     Examples
     --------
@@ -349,19 +350,72 @@ def persistence_length(k, corr):
     >>> round(persistence_length(k, np.exp(-k / 2.5)), 12)
     2.5
     """
+    return float(persistence_fit(k, corr)["xi"])
+
+
+def persistence_fit(k, corr, corr_se=None, k_max=None, ci=0.95):
+    r"""Fit :math:`C(k) = e^{-k/\xi}` over a stated range, with the fit's own uncertainty.
+
+    The range is k = 1 … k_fit: the leading run of k where C > 0 and, when
+    standard errors are given, C > 2·SE (significantly positive), capped at
+    ``k_max``. On it, log C is fitted by a line through log C(0) = 0,
+    weighted by :math:`(C/\mathrm{SE})^2` when SEs are given. The interval of
+    ξ comes from the slope's standard error (t quantile; with fewer than 3
+    points or without SEs it uses the residual scatter). ξ beyond k_fit is an
+    extrapolation: ``note`` says so and ξ is then a lower-bound-like
+    statement only. Granet's own fit.
+
+    Returns
+    -------
+    dict
+        ``xi``, ``xi_lo``, ``xi_hi``, ``k_fit_min`` (1), ``k_fit_max``,
+        ``points``, ``note``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> k = np.arange(1, 10)
+    >>> f = persistence_fit(k, np.exp(-k / 3.0), k_max=6)
+    >>> round(f["xi"], 9), f["k_fit_max"], f["note"]
+    (3.0, 6, '')
+    """
     k = np.asarray(k, float)
     c = np.asarray(corr, float)
+    se = np.full(c.shape, np.nan) if corr_se is None else np.asarray(corr_se, float)
     sel = (k >= 1) & np.isfinite(c)
-    k, c = k[sel], c[sel]
+    k, c, se = k[sel], c[sel], se[sel]
     o = np.argsort(k)
-    k, c = k[o], c[o]
-    bad = np.flatnonzero(~(c > 0))
-    n = bad[0] if bad.size else c.size
+    k, c, se = k[o], c[o], se[o]
+    good = (c > 0) & ~(np.isfinite(se) & (c <= 2 * se))
+    if k_max is not None:
+        good &= k <= k_max
+    bad = np.flatnonzero(~good)
+    n = int(bad[0]) if bad.size else c.size
+    out = {"xi": np.nan, "xi_lo": np.nan, "xi_hi": np.nan, "k_fit_min": 1,
+           "k_fit_max": int(k[n - 1]) if n else 0, "points": n, "note": ""}
     if n < 1:
-        return np.nan
-    kk, lc = np.r_[0.0, k[:n]], np.r_[0.0, np.log(c[:n])]
-    slope = np.dot(kk, lc) / np.dot(kk, kk)  # fit through C(0) = 1
-    return float(-1 / slope) if slope < 0 else float("inf")
+        out["note"] = "no significantly positive correlation at k = 1"
+        return out
+    kk, lc = k[:n], np.log(c[:n])
+    weighted = bool(np.isfinite(se[:n]).all() and (se[:n] > 0).all())
+    w = (c[:n] / se[:n]) ** 2 if weighted else np.ones(n)   # 1 / var(log C)
+    sxx = np.sum(w * kk * kk)
+    slope = np.sum(w * kk * lc) / sxx
+    chi2 = np.sum(w * (lc - slope * kk) ** 2) / (n - 1) if n >= 2 else np.nan
+    if weighted:   # the SEs, inflated when the points scatter more than they say
+        var = (max(chi2, 1.0) if n >= 2 else 1.0) / sxx
+    else:          # the residual scatter alone
+        var = chi2 / sxx if n >= 2 else np.nan
+    tq = stats.t.ppf(0.5 + ci / 2, n - 1) if n >= 2 else stats.norm.ppf(0.5 + ci / 2)
+    d = tq * np.sqrt(var) if np.isfinite(var) else np.nan
+    inv = lambda sl: float(-1 / sl) if sl < 0 else float("inf")  # noqa: E731
+    out["xi"] = inv(slope)
+    if np.isfinite(d):
+        out["xi_lo"], out["xi_hi"] = inv(slope - d), inv(slope + d)
+    if out["xi"] > out["k_fit_max"]:
+        out["note"] = (f"ξ = {out['xi']:.3g} exceeds the fitted range k ≤ {out['k_fit_max']}: "
+                       "the decay is not resolved there, do not extrapolate")
+    return out
 
 
 def layer_persistence(lay, quantity="height", max_k=None, bin_width=None, min_cells=5):
@@ -385,8 +439,13 @@ def layer_persistence(lay, quantity="height", max_k=None, bin_width=None, min_ce
     -------
     DataFrame, one row per k = 1 … max_k
         ``k``, ``corr`` (mean over α), ``corr_se`` (standard error over α),
-        ``layer_pairs``. ``df.attrs["persistence_length"]`` is
-        :func:`persistence_length` of ``corr``.
+        ``layer_pairs``, ``fit`` (:math:`e^{-k/\xi}` on the fitted range,
+        NaN outside it: no extrapolation). ``df.attrs``:
+        ``persistence_length`` (ξ of :func:`persistence_fit` on ``corr``
+        with its SEs), ``persistence_lo``, ``persistence_hi``, ``fit_k_max``
+        (the fitted range is k = 1 … fit_k_max), ``fit_note``.
+
+    Granet's own measure of the paper's "persistence of roughness".
     """
     if quantity not in ("height", "curvature"):
         raise InputError(f"quantity must be 'height' or 'curvature', got {quantity!r}")
@@ -404,8 +463,14 @@ def layer_persistence(lay, quantity="height", max_k=None, bin_width=None, min_ce
         se = np.where(n > 1, np.sqrt(var / n), np.nan)
     df = pd.DataFrame({"k": np.arange(1, max_k + 1), "corr": mean, "corr_se": se,
                        "layer_pairs": n}, columns=["k", "corr", "corr_se", "layer_pairs"])
-    df.attrs["persistence_length"] = persistence_length(df.k, df["corr"])
     df.attrs["quantity"] = quantity
+    fit = persistence_fit(df.k, df["corr"], df.corr_se)
+    inside = (df.k >= 1) & (df.k <= fit["k_fit_max"])
+    with np.errstate(divide="ignore"):
+        df["fit"] = np.where(inside & np.isfinite(fit["xi"]), np.exp(-df.k / fit["xi"]), np.nan)
+    df.attrs.update(persistence_length=fit["xi"], persistence_lo=fit["xi_lo"],
+                    persistence_hi=fit["xi_hi"], fit_k_max=fit["k_fit_max"],
+                    fit_note=fit["note"], quantity=quantity)
     return df
 
 

@@ -190,8 +190,10 @@ def location(layering, weights=None, ax=None):
     r"""Measured mean element weight per layer against the recursive solution's location.
 
     The location :math:`\sum_{\lambda\le\alpha} c_\lambda w^0_\lambda / c_\alpha`
-    (paper Eq. 14 with uniform sharing) equals the mean element weight
-    ⟨W⟩_α whenever no weight leaves the layers above α.
+    (paper Eq. 17-19 with uniform sharing) equals the mean element weight
+    ⟨W⟩_α by weight conservation whenever no weight leaves the layers above
+    α: a check of the bookkeeping, not a test of the paper
+    (:func:`granet.analysis.conservation_check`).
 
     Parameters
     ----------
@@ -213,7 +215,7 @@ def location(layering, weights=None, ax=None):
     >>> import pandas as pd, granet as gn
     >>> t = pd.DataFrame({"layer": [0, 1], "location": [1.0, 2.5], "W_mean": [1.0, 2.5]})
     >>> [ln.get_label() for ln in gn.plot.location(t).lines]
-    ['measured ⟨W⟩', 'predicted location']
+    ['measured ⟨W⟩', 'location formula (= ⟨W⟩ by conservation)']
     """
     if hasattr(layering, "table"):
         if weights is None:
@@ -231,7 +233,8 @@ def location(layering, weights=None, ax=None):
     if "W_std" in t:
         sd = t["W_std"].to_numpy(float)
         ax.fill_between(a, W - sd, W + sd, alpha=0.15, color=line.get_color())
-    ax.plot(a, t["location"].to_numpy(float), "-", color="C3", label="predicted location")
+    ax.plot(a, t["location"].to_numpy(float), "-", color="C3",
+            label="location formula (= ⟨W⟩ by conservation)")
     ax.set_xlabel(r"layer $\alpha$")
     ax.set_ylabel("element weight W")
     ax.legend()

@@ -74,7 +74,8 @@ def persistence(curves, ax=None, fit=True):
         ``attrs["persistence_length"]`` are used for the label and the fit).
     ax : matplotlib Axes, optional
     fit : bool
-        Draw :math:`e^{-k/\xi}` with the persistence length ξ.
+        Draw :math:`e^{-k/\xi}` with the persistence length ξ, over the
+        fitted range k ≤ ``attrs["fit_k_max"]`` only.
 
     Returns
     -------
@@ -99,8 +100,9 @@ def persistence(curves, ax=None, fit=True):
         se = df["corr_se"].to_numpy(float) if "corr_se" in df else None
         line = ax.errorbar(k, c, yerr=se, fmt="o", ms=4, capsize=2, label=name)
         xi = df.attrs.get("persistence_length", analysis.persistence_length(k, c))
-        if fit and np.isfinite(xi) and xi > 0:
-            kk = np.linspace(0, k.max(), 100)
+        kmax = df.attrs.get("fit_k_max", k.max())   # the fitted range only: no extrapolation
+        if fit and np.isfinite(xi) and xi > 0 and kmax >= 1:
+            kk = np.linspace(0, kmax, 100)
             ax.plot(kk, np.exp(-kk / xi), "--", color=line[0].get_color(),
                     label=fr"$e^{{-k/\xi}}$, $\xi$ = {xi:.2f}")
     ax.axhline(0, color="0.6", lw=0.8)

@@ -258,3 +258,37 @@ def test_bad_surfaces_are_refused():
         ga.layer_roughness(lay)
     with pytest.raises(InputError, match="level"):
         ga.curvature_focalisation(lay, level="cluster")
+
+
+def test_persistence_fit_range_and_uncertainty():
+    # AR(1) correlations phi^k with known SEs: the interval covers the true xi, the range
+    # stops where C is no longer significantly positive, and the fit column is NaN beyond
+    k = np.arange(1, 31)
+    phi = 0.6
+    se = np.full(k.size, 0.01)
+    g = np.random.default_rng(0)
+    hits = 0
+    for s in range(40):
+        c = phi ** k + g.normal(0, 0.01, k.size)
+        f = ga.persistence_fit(k, c, se)
+        hits += f["xi_lo"] <= -1 / np.log(phi) <= f["xi_hi"]
+        assert 5 <= f["k_fit_max"] <= 12            # phi^k > 2 * 0.01 up to k ~ 7.7
+    assert hits >= 34
+    # a plateau (C levels off at 0.55): xi far beyond the fitted range is flagged
+    c = np.r_[0.9, 0.8, 0.7, np.full(17, 0.55)]
+    f = ga.persistence_fit(np.arange(1, 21), c, k_max=5)
+    assert f["k_fit_max"] == 5 and "exceeds the fitted range" in f["note"]
+    assert ga.persistence_fit(k, -np.ones(30))["note"].startswith("no significantly positive")
+
+
+def test_layer_persistence_has_no_extrapolated_fit():
+    rs = np.random.default_rng(2)
+    phi, hs = 0.7, [rs.normal(size=256)]
+    for _ in range(120):
+        hs.append(phi * hs[-1] + np.sqrt(1 - phi**2) * rs.normal(size=256))
+    hs = np.array([10.0 * a + 0.1 * h for a, h in enumerate(hs)])
+    t = ga.layer_persistence(fake_layering(np.arange(256) + 0.5, hs, box=[256.0]), bin_width=1.0)
+    km = t.attrs["fit_k_max"]
+    assert 3 <= km < t.k.max()
+    assert t.fit[t.k <= km].notna().all() and t.fit[t.k > km].isna().all()
+    assert t.attrs["persistence_lo"] < -1 / np.log(phi) < t.attrs["persistence_hi"]
