@@ -28,7 +28,7 @@ from ._recursion import conservation_check, scale_recursion
 from ._fragility import (FragilityState, fragility, fragility_experiment, fragility_profile,
                          fragility_state, frozen_random_rule, perturbation)
 from ._network_stats import (degree_distribution, edge_forces, force_communities, grain_statistics,
-                             modularity, network_summary, sampled_betweenness)
+                             kissing_bound, modularity, network_summary, sampled_betweenness)
 from ._roughness import (SurfaceGrid, curvature_focalisation, height_correlation, layer_persistence,
                          layer_profiles, layer_roughness, persistence_fit, persistence_length,
                          surface_roughness)
@@ -40,7 +40,7 @@ __all__ = [
     "normalised_weights", "weight_histogram", "fit_exponential_tail", "qmodel_pdf", "fit_gamma",
     "fit_layers", "lorenz_curve", "load_concentration",
     "edge_forces", "degree_distribution", "grain_statistics", "network_summary",
-    "force_communities", "modularity", "sampled_betweenness",
+    "force_communities", "modularity", "sampled_betweenness", "kissing_bound",
     "SurfaceGrid", "surface_roughness", "height_correlation", "layer_profiles", "layer_roughness",
     "layer_persistence", "persistence_length", "persistence_fit", "curvature_focalisation",
     "element_flows", "focalisation", "focalisation_table", "conservation_check", "scale_recursion",

@@ -4,7 +4,10 @@ The measures of the granular-networks literature (Papadopoulos, Porter,
 Daniels & Bassett, J. Complex Netw. 2018): contact numbers with rattlers,
 force-weighted strength, clustering, triangles and squares, betweenness,
 assortativity, k-core and force-network communities with the geographical
-null model of Bassett et al. (Soft Matter 2015).
+null model of Bassett et al. (Soft Matter 2015). :func:`kissing_bound` is the
+geometric upper bound on the contacts of a grain (literature: the kissing
+numbers 6 in 2D and 12 in 3D, Schütte & van der Waerden 1953; the angular
+and spherical-cap bounds for unequal radii are elementary geometry).
 """
 
 import numpy as np
@@ -16,7 +19,7 @@ from .._validate import as_float_array, rng
 from .._sorting import unique
 
 __all__ = ["edge_forces", "degree_distribution", "grain_statistics", "network_summary",
-           "force_communities", "modularity", "sampled_betweenness"]
+           "force_communities", "modularity", "sampled_betweenness", "kissing_bound"]
 
 
 def _as_pairs(G):
@@ -405,3 +408,50 @@ def force_communities(G, weights, gamma=1.0, null="geographical", seed=None, n_i
     df.attrs.update(modularity=modularity(G, w, lab, gamma, null), n_communities=int(cnt.size),
                     gamma=gamma, null=null)
     return df
+
+
+def kissing_bound(pk, r_min=None):
+    r"""Largest number of non-overlapping grains that can touch each grain.
+
+    With every neighbour at least as large as ``r_min`` (default the
+    smallest radius of the packing), a neighbour of grain i subtends at
+    least the half-angle :math:`\theta_i = \arcsin\bigl(r_{min}/(r_i + r_{min})\bigr)`
+    seen from i's centre, so
+
+    - 2D: at most :math:`\lfloor \pi / \theta_i \rfloor` contacts (exact
+      kissing number: 6 for equal disks);
+    - 3D: for equal spheres (:math:`r_i = r_{min}`) the kissing number 12
+      (Schütte & van der Waerden 1953); otherwise the spherical-cap bound
+      :math:`\lfloor 2 / (1 - \cos\theta_i) \rfloor` (non-overlapping caps
+      of half-angle θ on the unit sphere; 14 for equal spheres, so the
+      polydisperse bound is not tight).
+
+    Parameters
+    ----------
+    pk : Packing
+    r_min : float, optional
+        Smallest neighbour radius; default ``pk.radii.min()``.
+
+    Returns
+    -------
+    ndarray of int, shape (N,)
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> pk = gn.Packing([[0.0, 0.0], [5.0, 0.0]], [1.0, 1.0])
+    >>> kissing_bound(pk).tolist()
+    [6, 6]
+    >>> kissing_bound(gn.Packing([[0.0, 0, 0], [5.0, 0, 0]], [1.0, 2.0])).tolist()
+    [12, 34]
+    """
+    r = np.asarray(pk.radii, float)
+    rm = float(r.min()) if r_min is None else float(r_min)
+    if not rm > 0:
+        raise InputError(f"r_min must be > 0, got {rm}")
+    theta = np.arcsin(rm / (r + rm))
+    if pk.dim == 2:
+        # floor with a small slack so that exactly 6 equal disks give 6
+        return np.floor(np.pi / theta + 1e-9).astype(np.int64)
+    cap = np.floor(2 / (1 - np.cos(theta)) + 1e-9).astype(np.int64)
+    return np.where(np.isclose(r, rm, rtol=1e-12, atol=0), 12, cap)
