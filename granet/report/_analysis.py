@@ -8,7 +8,7 @@ from tqdm.auto import tqdm
 
 from .. import analysis as an
 from .. import io as gio
-from .._errors import GranetError, InputError
+from .._errors import GranetError, GranetWarning, InputError
 from ..layering import layers
 from ..network import contacts as find_contacts
 from ..network import navigation_map
@@ -112,9 +112,18 @@ class Analysis:
         exponential tail, Lévy-stable), ``network`` (contact-network
         summary), ``chains`` (:func:`granet.analysis.force_chains`),
         ``chain_summary`` (:func:`~granet.analysis.chain_statistics`),
-        ``persistence`` (correlation of layer heights at separation k),
-        ``profiles`` (binned layer heights), ``fragility`` and
-        ``fragility_profile`` (when computed).
+        ``persistence`` (correlation of layer heights at separation k, with
+        the fit on its stated range), ``profiles`` (binned layer heights),
+        ``strong_by_depth`` (strong-edge fraction by depth fifth with the
+        local and the global threshold), ``layering_checks``
+        (:attr:`granet.Layering.report`), ``conservation``
+        (:func:`~granet.analysis.conservation_check`), ``recursion``
+        (:func:`~granet.analysis.scale_recursion` with the pooled γ),
+        ``fragility`` and ``fragility_profile`` (when computed).
+    warnings : list of str
+        What the numbers do not support: degenerate layers, rejected fits,
+        no heavy tail, too few samples, unresolved persistence, a scale
+        recursion that fails.
     parameters : dict
         The inputs (source, rule, load, seed, …) and the granet version.
     summary : dict
@@ -153,7 +162,7 @@ class Analysis:
 
 def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=0,
             neighbours="set", n_boot=100, fragility=True, progress=False, source=None,
-            orientation="down"):
+            orientation="down", n_gof=100):
     """Run the whole pipeline on one packing and collect its tables.
 
     Parameters
@@ -182,6 +191,9 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         along gravity, or by the supports recorded with K (generated packings).
     n_boot : int
         Bootstrap replicates of the per-layer stable fits.
+    n_gof : int
+        Parametric-bootstrap samples of the goodness-of-fit p-values of the
+        pooled fits (and of the per-layer fits when ``n_boot`` > 0).
     fragility : bool
         Also measure the fragility response: remove the grain nearest the
         centre of the packing (not on the floor), let what rested on it
@@ -235,19 +247,22 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         bar.update()
         bar.set_postfix_str(steps[4])
         S = None if lv is None or spec[0] == "pressure" else np.flatnonzero(lv > 0)
-        lay = layers(C, T, load_set=S)
+        lay = layers(C, T, load_set=S)   # a degenerate layering warns (GranetWarning)
         bar.update()
         bar.set_postfix_str(steps[5])
-        tables = _tables(pk, K, C, res, lay, n_boot, seed)
+        tables = _tables(pk, K, C, res, lay, n_boot, seed, n_gof)
         bar.update()
         bar.set_postfix_str(steps[6])
         if fragility and rule != "measured":
-            tables.update(_fragility(pk, K, C, rule, seed, lay))
+            with warnings.catch_warnings():   # the layering checks are already in the report
+                warnings.simplefilter("ignore", GranetWarning)
+                tables.update(_fragility(pk, K, C, rule, seed, lay))
         bar.update()
     finally:
         bar.close()
     g = tables["fits"]
-    gamma = float(g.loc[g.law == "stable", "gamma"].iloc[0]) if (g.law == "stable").any() else np.nan
+    st = g[g.law == "stable"]
+    gamma = float(st["gamma"].iloc[0]) if len(st) else np.nan
     parameters = {
         "granet_version": __version__, "source": source or "in-memory packing",
         "dimension": pk.dim, "rule": rule if isinstance(rule, str) else f"{rule[0]}:{rule[1]}",
@@ -265,12 +280,15 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         "conservation_error": float(res.conservation_error),
         "layers": lay.n_layers, "elements": lay.n_elements, "unreached": int(lay.unreached.size),
         "stable_gamma": gamma,
+        "stable_ks_pvalue": float(st["ks_pvalue"].iloc[0]) if len(st) else np.nan,
+        "hill_index": float(st["hill"].iloc[0]) if len(st) else np.nan,
     }
     return Analysis(packing=pk, contacts=K, neighbours=C, transmission=T, propagation=res,
-                    layering=lay, tables=tables, parameters=parameters, summary=summary)
+                    layering=lay, tables=tables, parameters=parameters, summary=summary,
+                    warnings=_warnings(tables))
 
 
-def _tables(pk, K, C, res, lay, n_boot, seed):
+def _tables(pk, K, C, res, lay, n_boot, seed, n_gof=100):
     w = np.asarray(res.weights)
     v = an.normalised_weights(w, lay)
     grains = gio.grain_results(pk, res, lay, load=np.asarray(res.load), v=v)
@@ -279,13 +297,13 @@ def _tables(pk, K, C, res, lay, n_boot, seed):
     edges = res.edges()
     edges.insert(1, "sender_id", ids[T.senders])
     edges.insert(3, "supporter_id", ids[T.supporters])
-    fits = _pooled_fits(v)
+    fits = _pooled_fits(v, n_gof, seed)
     st = fits[fits.law == "stable"]
     gamma = float(st["gamma"].iloc[0]) if len(st) and np.isfinite(st["gamma"].iloc[0]) else 1.0
     table = lay.table(res, gamma=gamma)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        per = an.fit_layers(w, lay, n_boot=n_boot, seed=seed)
+        per = an.fit_layers(w, lay, n_boot=n_boot, seed=seed, n_gof=n_gof if n_boot else 0)
     per = per.drop(columns=["n_grains"]).add_prefix("fit_").rename(columns={"fit_layer": "layer"})
     conc = an.load_concentration(w, lay).drop(columns=["n_grains"])
     out = table.merge(per, on="layer", how="left").merge(conc, on="layer", how="left")
@@ -300,12 +318,30 @@ def _tables(pk, K, C, res, lay, n_boot, seed):
         pass
     chains = an.force_chains(res, lay)
     grains["chain"] = chains.attrs["grain_chain"]
+    loc = an.strong_fraction_by_depth(res, lay, threshold="local")
+    glo = an.strong_fraction_by_depth(res, lay, threshold="mean")
+    extra["strong_by_depth"] = loc.rename(columns={"strong_fraction": "strong_local"}).assign(
+        strong_global=glo.strong_fraction.to_numpy())
+    checks = lay.report
+    extra["layering_checks"] = checks.assign(layers=checks.layers.map(
+        lambda v: " ".join(map(str, v))))
+    extra["conservation"] = an.conservation_check(lay, res)
+    try:
+        extra["recursion"] = an.scale_recursion(lay, res, gamma=gamma, n_boot=n_boot, seed=seed)
+    except GranetError:
+        pass
     foc = an.focalisation_table(lay).drop(columns=["elements", "c"])
     out = out.merge(foc, on="layer", how="left")
     tables = {"grains": grains, "transmissions": edges, "layers": out,
               "elements": lay.elements(res), "fits": fits,
               "network": an.network_summary(K, seed=seed), "chains": chains,
               "chain_summary": an.chain_statistics(res, lay)}
+    if "persistence" in extra:
+        p = extra["persistence"]
+        extra["persistence_fit"] = pd.DataFrame([{
+            "quantity": p.attrs["quantity"], "xi": p.attrs["persistence_length"],
+            "xi_lo": p.attrs["persistence_lo"], "xi_hi": p.attrs["persistence_hi"],
+            "k_fit_min": 1, "k_fit_max": p.attrs["fit_k_max"], "note": p.attrs["fit_note"]}])
     tables.update(extra)
     return tables
 
@@ -335,22 +371,67 @@ def _fragility(pk, K, C, rule, seed, lay):
     return {"fragility": summary, "fragility_profile": profile}
 
 
-def _pooled_fits(v):
-    """Pooled fits of P(v): one row per law with its parameters (NaN where not applicable)."""
+_GOF_KEEP = ["ks_stat", "ks_pvalue", "n_gof", "q_obs_0_1", "q_fit_0_1", "q_obs_99_9", "q_fit_99_9",
+             "hill", "hill_lo", "hill_hi", "tail_evidence"]
+
+
+def _pooled_fits(v, n_gof=100, seed=0):
+    """Pooled fits of P(v): one row per law with its parameters and goodness of fit."""
     x = v[np.isfinite(v)]
     rows = []
-    if (x > 0).sum() >= 10 and np.ptp(x) > 1e-9 * np.abs(x).max():
-        g = an.fit_gamma(x, n_boot=0).iloc[0]
+    spread = x.size and np.ptp(x) > 1e-9 * np.abs(x).max()
+    if (x > 0).sum() >= 10 and spread:
+        g = an.fit_gamma(x, n_boot=0, n_gof=n_gof, seed=seed).iloc[0]
         rows.append({"law": "gamma", "n": int(g["n"]), "k": g["k"], "mean": g["mean"],
-                     "var": g["var"]})
-    if (x > 1).sum() >= 5 and np.ptp(x) > 1e-9 * np.abs(x).max():
-        e = an.fit_exponential_tail(x, v_min=1.0, n_boot=0).iloc[0]
+                     "var": g["var"], "note": "", **{c: g[c] for c in _GOF_KEEP}})
+    if (x > 1).sum() >= 5 and spread:
+        e = an.fit_exponential_tail(x, v_min=1.0, n_boot=0, n_gof=n_gof, seed=seed).iloc[0]
         rows.append({"law": "exponential", "n": int(e["n_tail"]), "decay": e["decay"],
-                     "v_min": e["v_min"], "ks_stat": e["ks_stat"], "ks_pvalue": e["ks_pvalue"]})
-    if x.size >= 10 and np.ptp(x) > 1e-9 * np.abs(x).max():
-        s = an.fit_stable(x, n_boot=0).iloc[0]
+                     "v_min": e["v_min"], "note": "", **{c: e[c] for c in _GOF_KEEP}})
+    if x.size >= 10 and spread:
+        s = an.fit_stable(x, n_boot=0, n_gof=n_gof, seed=seed).iloc[0]
         rows.append({"law": "stable", "n": int(s["n"]), "gamma": s["gamma"], "beta": s["beta"],
-                     "scale": s["scale"], "loc": s["loc"]})
-    cols = ["law", "n", "k", "mean", "var", "decay", "v_min", "ks_stat", "ks_pvalue", "gamma",
-            "beta", "scale", "loc"]
+                     "scale": s["scale"], "loc": s["loc"], "note": s["note"],
+                     **{c: s[c] for c in _GOF_KEEP}})
+    cols = ["law", "n", "k", "mean", "var", "decay", "v_min", "gamma", "beta", "scale", "loc",
+            *_GOF_KEEP, "note"]
     return pd.DataFrame(rows, columns=cols)
+
+
+def _warnings(t):
+    """What the tables do not support, in words (shown at the top of the report)."""
+    out = []
+    chk = t.get("layering_checks")
+    if chk is not None:
+        out += [f"Layering: {m}." for m in chk.message[chk.warn]]
+        if chk.warn.any():
+            out.append("Layering alternatives: gn.layers(K, T) (layers on the contacts K instead "
+                       "of C: thinner, more layers), gn.shells(C, seeds) (BFS shells: no "
+                       "closure, no elements), orientation='supports' (see Layering.report).")
+    for r in t["fits"].itertuples():
+        if isinstance(r.note, str) and r.note:
+            out.append(f"Pooled {r.law} fit: {r.note}.")
+        if np.isfinite(r.ks_pvalue) and r.ks_pvalue < 0.05:
+            out.append(f"Pooled {r.law} fit rejected by its goodness-of-fit test "
+                       f"(KS p = {r.ks_pvalue:.3g}); its parameters do not describe P(v).")
+    st = t["fits"][t["fits"].law == "stable"]
+    if len(st) and str(st.tail_evidence.iloc[0]).startswith("no evidence"):
+        out.append(f"No evidence for a heavy tail: Hill tail index {st.hill.iloc[0]:.3g} "
+                   f"[{st.hill_lo.iloc[0]:.3g}, {st.hill_hi.iloc[0]:.3g}] (a Lévy-stable law "
+                   "with γ < 2 would have an index below 2).")
+    lay = t["layers"]
+    if "fit_note" in lay:
+        few = lay.fit_note.astype(str).str.startswith("too few")
+        if few.any():
+            out.append(f"Per-layer stable fits: {int(few.sum())} of {len(lay)} layers have too "
+                       "few grains for a stable fit; γ is not reported there.")
+    rec = t.get("recursion")
+    if rec is not None and rec.attrs.get("fails"):
+        out.append(f"Scale recursion (Eq. 18) fails in layers {rec.attrs['fails']}.")
+    pf = t.get("persistence_fit")
+    if pf is not None and pf.note.iloc[0]:
+        out.append(f"Persistence: {pf.note.iloc[0]}.")
+    cs = t["chain_summary"]
+    if cs.reason.iloc[0]:
+        out.append(f"Force chains: {cs.reason.iloc[0]}.")
+    return out

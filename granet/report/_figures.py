@@ -61,14 +61,17 @@ def figures(a, dpi=100):
     plot.layer_scaling(t, ax=ax)
     g = a.summary.get("stable_gamma", np.nan)
     ax.set_title("c_α and σ_α")
-    out["scaling"] = (fig, "Coefficients of the recursive solution: location factor c_α and "
-                      f"stable scale σ_α (with γ = {g:.3g} from the pooled fit).")
+    out["scaling"] = (fig, "Coefficients of the recursive solution: location factor c_α "
+                      "(Eq. 19; the element count of L_α over that of L_0) and stable scale σ_α "
+                      f"(Eq. 18, with γ = {g:.3g} from the pooled fit; σ grows only where "
+                      "n⁻ > (n⁺)^γ). Meaningless where the layering is degenerate (see Warnings).")
     fig, ax = _new()
     plot.location(t, ax=ax)
     ax.set_title("Recursive solution: location per layer")
     out["location"] = (fig, "Mean element weight ⟨W⟩_α (± one standard deviation) against the "
-                       "location Σ c_λ w0_λ / c_α predicted by the recursive solution with uniform "
-                       "sharing; they agree while no weight leaves the layers above α.")
+                       "location formula Σ c_λ w0_λ / c_α of the recursive solution: equal by "
+                       "weight conservation while no weight leaves the layers above α (a check of "
+                       "the bookkeeping, not of the paper).")
     if "profiles" in a.tables and len(a.tables["profiles"]):
         fig, ax = _new(7.5, 4.8)
         plot.roughness_profiles(a.tables["profiles"], ax=ax)
@@ -80,8 +83,11 @@ def figures(a, dpi=100):
         fig, ax = _new()
         plot.persistence(a.tables["persistence"], ax=ax)
         ax.set_title("Persistence of roughness")
+        p = a.tables["persistence"].attrs
         out["persistence"] = (fig, "Correlation of the height fluctuations of layers α and α + k, "
-                              "averaged over α, with its exponential decay length ξ.")
+                              "averaged over α, with its exponential decay length ξ fitted on "
+                              f"k = 1…{p.get('fit_k_max', '?')} (drawn only there) "
+                              f"{p.get('fit_note', '')}".rstrip() + ".")
     if "fragility_profile" in a.tables:
         fig, ax = _new()
         plot.fragility(a.tables["fragility_profile"], ax=ax)
@@ -92,7 +98,7 @@ def figures(a, dpi=100):
                             "on it re-settles): fraction of grains that change layer and relative "
                             "weight change against the distance from the removed grain. Overall: "
                             f"{f['layer_change']:.1%} of the grains change layer, strong-chain "
-                            f"overlap (Jaccard) {f['jaccard_strong']:.2f}, relative L1 weight "
+                            f"overlap (Jaccard, local threshold) {f['jaccard_strong']:.2f}, relative L1 weight "
                             f"change {f['weight_l1']:.3f}.")
     for fig, _ in out.values():
         fig.set_dpi(dpi)

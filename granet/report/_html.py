@@ -26,6 +26,7 @@ h2{font-size:1.2em;margin:.2em 0 .6em;color:#243447}
 figure{margin:0} figure img{width:100%;height:auto;border:1px solid #e3e6ea;border-radius:4px}
 figcaption{font-size:.85em;color:#4a5663;margin-top:4px}
 .scroll{overflow:auto;max-height:420px}
+.warn{background:#fff6e5;border-left:4px solid #e0a030} .warn li{margin:3px 0}
 table{border-collapse:collapse;font-size:.82em;font-variant-numeric:tabular-nums}
 th,td{padding:3px 8px;border-bottom:1px solid #e6e9ed;text-align:right;white-space:nowrap}
 th{background:#f0f3f6;position:sticky;top:0} td:first-child,th:first-child{text-align:left}
@@ -39,11 +40,13 @@ _CARDS = [("grains", "grains", "d"), ("contacts", "contacts K", "d"),
           ("layers", "layers", "d"), ("elements", "elements", "d"),
           ("unreached", "unreached grains", "d"), ("undersupported", "under-supported", "d"),
           ("conservation_error", "conservation error", ".1e"),
-          ("stable_gamma", "stable γ (pooled)", ".3f")]
+          ("stable_gamma", "stable γ (pooled)", ".3f"),
+          ("stable_ks_pvalue", "stable fit KS p", ".3f"), ("hill_index", "Hill tail index", ".2f")]
 
 _LAYER_COLS = ["layer", "grains", "elements", "n_plus_mean", "n_minus_mean", "c", "sigma",
                "w_mean", "w_std", "W_mean", "location", "fit_gamma", "fit_gamma_lo", "fit_gamma_hi",
-               "fit_beta", "participation", "gini", "rough_width", "rough_roughness_exponent",
+               "fit_beta", "fit_ks_pvalue", "fit_note", "participation", "gini", "rough_width",
+               "rough_roughness_exponent",
                "focalising", "defocalising", "layer_ratio"]
 
 
@@ -75,6 +78,19 @@ def _kv(d):
     return table_html(pd.DataFrame({"parameter": list(d), "value": [str(v) for v in d.values()]}))
 
 
+def _recursion_section(rec):
+    cols = ["layer", "elements", "samples", "n_plus_above", "n_minus", "growth", "sigma_grows",
+            "gamma_fit", "gamma_holds", "scale_fit", "scale_recursion", "scale_holds", "note"]
+    return ('<section id="recursion"><h2>Recursive solution: scale and shape (Eqs. 17–18)</h2>'
+            f"<p>{html.escape(rec.attrs.get('condition', ''))}. The location formula (Eq. 19) "
+            "equals the mean element weight by weight conservation and is not a test "
+            "(<code>conservation.csv</code>). Per layer: the growth factor of σ, and where a "
+            "stable fit of the element weights is possible, whether its γ and scale follow "
+            f"the recursion. Holds in layers {rec.attrs.get('holds', [])}; fails in "
+            f"{rec.attrs.get('fails', [])}.</p>"
+            f'<div class="scroll">{table_html(rec, cols)}</div></section>')
+
+
 def render(a, files=(), dpi=100):
     """The report of an Analysis as one self-contained HTML string.
 
@@ -98,21 +114,39 @@ def render(a, files=(), dpi=100):
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     weights = (f"Total applied weight {s['total_weight']:.6g}: {s['floor_weight']:.6g} reached the "
                f"floor, {s['unsupported_weight']:.6g} stayed at unsupported grains.")
+    warn = "".join(f"<li>{html.escape(w)}</li>" for w in getattr(a, "warnings", []))
     sections = [
         f'<section><h2>Summary</h2><div class="cards">{cards}</div><p>{html.escape(weights)}</p>'
         "</section>",
         f'<section><h2>Figures</h2><div class="figs">{"".join(figs)}</div></section>',
-        "<section><h2>Fits of P(v), pooled over layers</h2>"
+        *([f'<section class="warn" id="warnings"><h2>Warnings</h2><ul>{warn}</ul></section>']
+          if warn else []),
+        '<section id="fit-quality"><h2>Fits of P(v), pooled over layers, and their quality</h2>'
+        "<p>Goodness of fit: Kolmogorov–Smirnov distance to the fitted law with a "
+        "parametric-bootstrap p-value (samples drawn from the fit and refitted); observed "
+        "against fitted quantiles at 0.1 % and 99.9 %; Hill tail index (k = ⌊√n⌋ largest "
+        "values; a Lévy-stable law with γ &lt; 2 has index γ &lt; 2). A parameter of a "
+        "rejected fit does not describe the data.</p>"
         f'<div class="scroll">{table_html(t["fits"].dropna(axis=1, how="all"))}</div></section>',
         "<section><h2>Per layer</h2><p>n⁺/n⁻ means over the elements of the layer, c_α and "
         "σ_α of the recursive solution, grain weights w and element weights W, per-layer "
         "Lévy-stable fit (with bootstrap bounds), load concentration and roughness. The full "
         f'table is <code>layers.csv</code>.</p><div class="scroll">'
         f"{table_html(t['layers'], _LAYER_COLS)}</div></section>",
+        '<section id="layering-checks"><h2>Layering checks</h2><p>Where the reduction to '
+        "layers and elements degenerates (granet's checks, <code>Layering.report</code>).</p>"
+        f'{table_html(t["layering_checks"]) if "layering_checks" in t else ""}</section>',
+        *([_recursion_section(t["recursion"])] if "recursion" in t else []),
         "<section><h2>Force chains</h2><p>Chains of strong dominant transmissions "
         "(<code>chains.csv</code> lists every chain; <code>grains.csv</code> has the chain of "
-        "every grain).</p>"
-        f'<div class="scroll">{table_html(t["chain_summary"])}</div></section>',
+        "every grain). Strong means above the mean force of the sender's layer (local "
+        "threshold); the global mean (the strong/weak split of Radjai et al., PRL 80, 61, "
+        "1998) would select the deep part of the pile, as the strong fraction by depth "
+        "shows.</p>"
+        f'<div class="scroll">{table_html(t["chain_summary"])}</div>'
+        f'{table_html(t["strong_by_depth"]) if "strong_by_depth" in t else ""}</section>',
+        *([f"<section><h2>Persistence of roughness</h2>{table_html(t['persistence_fit'])}"
+           "</section>"] if "persistence_fit" in t else []),
         *([f"<section><h2>Fragility</h2>{table_html(t['fragility'])}</section>"]
           if "fragility" in t else []),
         "<section><h2>Contact network</h2>"

@@ -239,3 +239,22 @@ def test_report_in_headless_chromium(written, tmp_path):
     assert total == len(_images(path.read_text())) and total >= 7
     assert ok == total
     assert height > 2000                                     # the figures have their size
+
+
+def test_report_shows_fit_quality_and_warnings():
+    pk, K = gn.generate.deposition(700, dim=3, seed=2)
+    with pytest.warns(gn.GranetWarning, match="degenerate layering"):
+        a = gr.analyze(pk, K, n_boot=0, n_gof=20, fragility=False)
+    assert any("single element" in w for w in a.warnings)
+    assert any(w.startswith("Layering alternatives") for w in a.warnings)
+    f = a.tables["fits"].set_index("law")
+    assert f.loc["stable", "n_gof"] == 20 and 0 < f.loc["stable", "ks_pvalue"] <= 1
+    assert a.summary["hill_index"] == f.loc["stable", "hill"]
+    page = a.to_html()
+    assert 'id="warnings"' in page and "single element" in page
+    assert 'id="fit-quality"' in page and "parametric-bootstrap" in page
+    assert 'id="layering-checks"' in page and "intra_layer_transmissions" in page
+    assert "local threshold" in page and "strong_global" in page
+    # on the 2D deposition of the fixture the layering is not degenerate
+    assert not any(w.startswith("Layering") for w in gr.analyze(
+        *gn.generate.deposition(600, seed=11), n_boot=0, n_gof=0, fragility=False).warnings)
