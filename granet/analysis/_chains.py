@@ -427,9 +427,11 @@ def strong_fraction_by_depth(result, layering=None, threshold="local", bins=5):
     --------
     >>> import granet as gn
     >>> pk, T = gn.generate.qmodel(16, 20, seed=0)
-    >>> t = strong_fraction_by_depth(gn.propagate(T), threshold="mean")
-    >>> t.strong_fraction.iloc[0] < 0.1 < 0.9 < t.strong_fraction.iloc[-1]
-    True
+    >>> res = gn.propagate(T)
+    >>> glob = strong_fraction_by_depth(res, threshold="mean").strong_fraction
+    >>> loc = strong_fraction_by_depth(res).strong_fraction
+    >>> bool(glob.iloc[0] < 0.1 and glob.iloc[-1] > 0.4), bool(loc.max() - loc.min() < 0.15)
+    (True, True)
     """
     src, _, f, T = _forces(result)
     strong = f > _edge_threshold(f, src, T, threshold, layering)

@@ -243,7 +243,7 @@ class Layering:
 
         A warning is raised (on layerings of at least 100 reached grains;
         smaller graphs are only listed) when single-element or few-element
-        layers make up at least 10 % of the layers, or when most
+        layers number at least 3 and at least 10 % of the layers, or when most
         transmissions stay inside layers. Typical of 3D depositions (2000 spheres: 9 layers, 6
         of them one element, 64 % of transmissions inside layers; a 2D
         deposition of 2000 disks: 45 layers, none below 6 elements, 24 %).
@@ -295,7 +295,7 @@ def _degeneracy(lay):
     src, dst = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64)
     ok = layer[src] >= 0
     intra = float(np.mean(layer[src][ok] == layer[dst][ok])) if ok.any() else 0.0
-    big = max(L, 1) * 0.1
+    big = max(3.0, 0.1 * L)   # at least 3 layers and 10 % of them
     sized = int(np.sum(layer >= 0)) >= _MIN_WARN_GRAINS  # toy graphs are listed, not warned
     rows = [
         ("single_element_layers", float(one.size), one.tolist(), sized and one.size >= big,
