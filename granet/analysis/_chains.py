@@ -48,6 +48,9 @@ def _forces(result):
 def strong_edges(result, threshold="local", layering=None):
     """Mask of the strong transmissions.
 
+    Provenance: the global split at the mean force is Radjai et al., PRL 80, 61 (1998); the
+    local (per-layer) threshold is granet's own.
+
     Parameters
     ----------
     result : Propagation
@@ -215,6 +218,9 @@ def _no_strong_reason(f, label):
 def force_chains(result, layering=None, threshold="local", min_grains=2):
     """Force chains as paths of strong dominant transmissions (granet's own definition).
 
+    Provenance: granet's own definition (the paper describes chains qualitatively, Section 7);
+    the global threshold is Radjai et al. (1998).
+
     Parameters
     ----------
     result : Propagation
@@ -322,6 +328,8 @@ def force_chains(result, layering=None, threshold="local", min_grains=2):
 def chain_length_distribution(result, layering=None, threshold="local", min_grains=2):
     """Distribution of chain lengths, in layers (or in links without a layering).
 
+    Provenance: granet's own.
+
     Granet's own measure, on the chains of :func:`force_chains`.
 
     Returns
@@ -351,6 +359,8 @@ def chain_length_distribution(result, layering=None, threshold="local", min_grai
 
 def chain_statistics(result, layering=None, threshold="local", min_grains=2):
     r"""Summary of the force-chain network: persistence length, directions, arches.
+
+    Provenance: granet's own.
 
     Granet's own summary of :func:`force_chains`. The chain persistence
     length is the mean chain length in layers (in links without a layering);
@@ -412,6 +422,8 @@ def chain_statistics(result, layering=None, threshold="local", min_grains=2):
 def strong_fraction_by_depth(result, layering=None, threshold="local", bins=5):
     """Fraction of strong transmissions in depth bins of the sender (a check of the threshold).
 
+    Provenance: granet's own diagnostic.
+
     Granet's own diagnostic. Depth is the sender's layer (with ``layering``)
     or its topological level; the range of depths is cut into ``bins``
     equal parts. A threshold that measures depth rather than force gives a
@@ -451,6 +463,8 @@ def strong_fraction_by_depth(result, layering=None, threshold="local", bins=5):
 
 def peters_chains(contacts, packing=None, angle=45.0, min_grains=3):
     r"""Force chains by the principal-stress criterion of Peters et al. (2005).
+
+    Provenance: literature (Peters, Muthuswamy, Wibowo & Tordesillas, PRE 72, 041307 (2005)).
 
     Needs vector contact forces (``contacts.attrs["force"]``, the force exerted
     by ``pairs[:, 0]`` on ``pairs[:, 1]``). The grain stress is

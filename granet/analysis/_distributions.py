@@ -42,6 +42,9 @@ def _layer_of(obj):
 def normalised_weights(weights, layer=None):
     r"""Weights divided by the mean weight of their layer, :math:`v_i = w_i/\langle w\rangle_{\alpha(i)}`.
 
+    Provenance: standard normalisation of force distributions (e.g. Coppersmith et al., PRE 53,
+    4673 (1996)); per layer, granet's choice.
+
     Parameters
     ----------
     weights : array_like, shape (N,)
@@ -75,6 +78,8 @@ def normalised_weights(weights, layer=None):
 
 def weight_histogram(weights, layer=None, bins=40, range=None, per_layer=False, log=False):
     """Histogram estimate of P(v), v = w / ⟨w⟩ of the layer.
+
+    Provenance: a plain histogram of the normalised weights (granet's own helper).
 
     Parameters
     ----------
@@ -130,6 +135,10 @@ def weight_histogram(weights, layer=None, bins=40, range=None, per_layer=False, 
 def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100):
     r"""Maximum-likelihood exponential tail :math:`P(v) \propto e^{-v/v_0}` for :math:`v > v_{min}`.
 
+    Provenance: the exponential tail of force distributions is the literature's description (Liu
+    et al., Science 269, 513 (1995); Coppersmith et al. 1996); maximum likelihood, with a
+    parametric-bootstrap KS test.
+
     Parameters
     ----------
     v : array_like
@@ -183,6 +192,8 @@ def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100
 def qmodel_pdf(v, n_supports):
     r"""The q-model mean-field law of v = w/⟨w⟩ (Coppersmith et al. 1996).
 
+    Provenance: literature (Coppersmith et al., PRE 53, 4673 (1996)).
+
     :math:`P(v) = \frac{N^N}{(N-1)!} v^{N-1} e^{-Nv}`, i.e. Gamma(shape N,
     scale 1/N): mean 1, variance 1/N, for N supports with fractions uniform on
     the simplex.
@@ -200,6 +211,9 @@ def qmodel_pdf(v, n_supports):
 
 def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100):
     """Maximum-likelihood Gamma law of normalised weights, with its goodness of fit.
+
+    Provenance: the Gamma law is the q-model's mean-field law (Coppersmith et al. 1996); maximum
+    likelihood (Minka's Newton iteration), parametric-bootstrap KS test.
 
     The fitted law is Gamma(shape k, scale ⟨v⟩/k) (k the MLE with the mean
     free); with v normalised to mean 1 the scale is 1/k, and the q-model with
@@ -256,6 +270,8 @@ def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100):
 def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
                min_grains=MIN_STABLE, tail_min=1.0, seed=None, n_gof=100):
     """A Lévy-stable fit of P(v) in every layer (v = w / layer mean).
+
+    Provenance: the paper's per-layer law (Section 9, Eq. 17) fitted with :func:`fit_stable`.
 
     Parameters
     ----------
@@ -318,6 +334,8 @@ def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
 def lorenz_curve(weights):
     """The fraction of the total load carried by the most loaded fraction of grains.
 
+    Provenance: standard (Lorenz 1905), applied to grain weights by granet.
+
     Returns
     -------
     DataFrame
@@ -339,6 +357,9 @@ def lorenz_curve(weights):
 
 def load_concentration(weights, layer=None, top=(0.01, 0.05, 0.1, 0.2, 0.5)):
     r"""Load concentration per layer: participation number, Gini and top-p shares.
+
+    Provenance: standard measures: participation number (Radjai et al., PRL 77, 274 (1996)),
+    Gini coefficient, top-p shares.
 
     Parameters
     ----------

@@ -40,6 +40,8 @@ def _weights_of(lay, weights):
 def element_flows(lay, weights):
     """Weight transmitted along every edge of the element (SSI) network.
 
+    Provenance: the paper's element network (Section 6, Eq. 14); granet's own table.
+
     Parameters
     ----------
     lay : Layering
@@ -70,6 +72,9 @@ def element_flows(lay, weights):
 
 def focalisation(lay, weights=None):
     r"""Per-element focalisation :math:`n^-_E / n^+_E`, its class and chain products.
+
+    Provenance: n⁺_E, n⁻_E and the focalisation criterion are the paper's (Sections 7 and 9);
+    the classes and dominant-parent chains are granet's own.
 
     Parameters
     ----------
@@ -138,6 +143,9 @@ def focalisation(lay, weights=None):
 
 def focalisation_table(lay):
     r"""Per-layer focalisation summary.
+
+    Provenance: the layer ratio n⁻_α/n⁺_(α-1) and c_α are the paper's (Section 9, Eq. 19); the
+    per-layer fractions are granet's own.
 
     Returns
     -------

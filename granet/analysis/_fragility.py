@@ -1,5 +1,10 @@
-r"""Fragility (paper Section 8): how much a small perturbation changes the layers,
-the force chains and the weight field.
+r"""Fragility: how much a small perturbation changes the layers, the force chains
+and the weight field.
+
+Provenance: the paper (Section 7) argues qualitatively that a local change
+re-routes the layers and the chain network; every measure below is granet's
+own definition. Strong edges use the local threshold by default
+(:func:`granet.analysis.strong_edges`).
 
 A *state* is everything computed on one packing (:func:`fragility_state`).
 Two states are compared grain by grain through the grains' external ids (so
@@ -48,6 +53,9 @@ def _splitmix(x):
 def frozen_random_rule(seed=0):
     """A q-model transmission rule whose fractions are fixed per contact identity.
 
+    Provenance: the q-model's Dirichlet(1, …, 1) fractions (Coppersmith et al. 1996), frozen per
+    contact by granet.
+
     Returns a callable for :func:`granet.transmission` (``rule=``): the value
     of edge j → i is an Exp(1) variate determined by ``seed`` and the ids of j
     and i; normalised per sender this is Dirichlet(1, …, 1).
@@ -75,6 +83,8 @@ def frozen_random_rule(seed=0):
 
 class FragilityState:
     """Everything granet computes on one packing, for comparisons.
+
+    Provenance: granet's own.
 
     Attributes
     ----------
@@ -117,6 +127,8 @@ class FragilityState:
 def fragility_state(pk, K, rule="uniform", seed=0, load_at=None, load_total=None,
                     threshold="local", neighbours=None, load_set=None):
     """Transmission, weights, layers and strong network of one packing.
+
+    Provenance: granet's own (the paper's fragility, Section 7, is qualitative).
 
     Parameters
     ----------
@@ -182,6 +194,8 @@ def _changes(a, b):
 def fragility(a, b):
     r"""Change between two states (e.g. before and after a perturbation).
 
+    Provenance: granet's own measures of the paper's qualitative fragility (Section 7).
+
     Parameters
     ----------
     a, b : FragilityState
@@ -219,6 +233,8 @@ def fragility(a, b):
 
 def fragility_profile(a, b, site, bins=10, max_distance=None):
     """Changes as a function of the distance from the perturbation site.
+
+    Provenance: granet's own.
 
     Parameters
     ----------
@@ -266,6 +282,8 @@ def fragility_profile(a, b, site, bins=10, max_distance=None):
 # -- perturbations: callables (pk, K, load_at, g) -> (pk, K, load_at, site, same_geometry) --
 def perturbation(kind, **params):
     """A perturbation for :func:`fragility_experiment`.
+
+    Provenance: granet's own.
 
     Parameters
     ----------
@@ -346,6 +364,8 @@ def _ci(x, ci):
 def fragility_experiment(make, perturb, seeds, rule="uniform", load_at=None, threshold="local",
                          fixed_load_set=True, ci=0.95, progress=False):
     """Repeat a perturbation over seeds and summarise with confidence intervals.
+
+    Provenance: granet's own.
 
     Parameters
     ----------

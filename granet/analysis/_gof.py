@@ -44,6 +44,9 @@ GOF_COLUMNS = ["ks_stat", "ks_pvalue", "n_gof", *TAIL_COLUMNS, "hill", "hill_lo"
 def hill_estimator(x, k=None, ci=0.95):
     r"""Hill estimate of the upper tail index α, :math:`P(X > x) \sim x^{-\alpha}`.
 
+    Provenance: literature (Hill, Ann. Statist. 3, 1163 (1975)); the choice k = ⌊√n⌋ is the
+    usual rule of thumb.
+
     :math:`\hat\alpha = \bigl(\frac1k\sum_{i=1}^{k}\ln X_{(i)} - \ln X_{(k+1)}\bigr)^{-1}`
     over the k largest values :math:`X_{(1)} \ge \dots \ge X_{(k+1)} > 0`
     (Hill 1975). Interval: the asymptotic normal law

@@ -45,6 +45,9 @@ def _as_pairs(G):
 def edge_forces(G, result):
     r"""The transmitted weight :math:`w_j Q_{j,i}` on every pair of an undirected graph.
 
+    Provenance: granet's own helper: the forces f = w_j Q_{j,i} of the paper's weight equation
+    (Eq. 4) on graph edges.
+
     Parameters
     ----------
     G : GrainGraph or Transmission
@@ -112,6 +115,9 @@ def _min_contacts(dim, min_contacts):
 def degree_distribution(G, min_contacts=None):
     """Distribution of the degree (the contact number z for K), with rattlers marked.
 
+    Provenance: standard network measure (Papadopoulos et al., J. Complex Netw. 6, 485 (2018));
+    rattlers as usual in granular physics.
+
     Parameters
     ----------
     G : GrainGraph, Transmission or Layering
@@ -158,6 +164,8 @@ def _triangles_squares(A):
 def sampled_betweenness(G, n_pivots=None, seed=None):
     """Shortest-path betweenness (unweighted, undirected), exact or pivot-sampled.
 
+    Provenance: literature (Brandes 2001; pivot sampling, Brandes & Pich 2007).
+
     igraph's C implementation; with ``n_pivots`` random source grains it is
     igraph's subset betweenness from those sources, rescaled by N / n_pivots:
     an unbiased estimate of the exact value (Brandes & Pich 2007).
@@ -197,6 +205,8 @@ def sampled_betweenness(G, n_pivots=None, seed=None):
 
 def grain_statistics(G, weights=None, min_contacts=None, n_pivots="auto", seed=None):
     """Per-grain network statistics.
+
+    Provenance: standard network measures (Papadopoulos et al. 2018).
 
     Parameters
     ----------
@@ -255,6 +265,8 @@ def grain_statistics(G, weights=None, min_contacts=None, n_pivots="auto", seed=N
 def network_summary(G, weights=None, min_contacts=None, seed=None):
     """One-row summary of a network.
 
+    Provenance: standard network measures (Papadopoulos et al. 2018).
+
     Returns
     -------
     DataFrame, one row
@@ -298,6 +310,8 @@ def network_summary(G, weights=None, min_contacts=None, seed=None):
 def modularity(G, weights, community, gamma=1.0, null="geographical"):
     r"""Modularity of a partition of a force-weighted network.
 
+    Provenance: literature (Newman 2006; geographical null model of Bassett et al. 2015).
+
     .. math:: Q = \frac{1}{2m}\sum_{ij}(W_{ij} - \gamma P_{ij})\,\delta(c_i, c_j),
               \quad 2m = \sum_{ij} W_{ij},
 
@@ -336,6 +350,9 @@ def modularity(G, weights, community, gamma=1.0, null="geographical"):
 
 def force_communities(G, weights, gamma=1.0, null="geographical", seed=None, n_iterations=-1):
     """Communities of a force-weighted network by modularity maximisation (Leiden).
+
+    Provenance: literature (Bassett et al., Soft Matter 11, 2731 (2015); Leiden algorithm, Traag
+    et al. 2019).
 
     With the geographical null model the modularity matrix :math:`B = W -
     \\gamma\\rho A` lives on the edges only, so maximising Q is maximising the
@@ -412,6 +429,9 @@ def force_communities(G, weights, gamma=1.0, null="geographical", seed=None, n_i
 
 def kissing_bound(pk, r_min=None):
     r"""Largest number of non-overlapping grains that can touch each grain.
+
+    Provenance: literature (kissing numbers: 6 in 2D, 12 in 3D, Schütte & van der Waerden 1953)
+    and elementary geometry for unequal radii.
 
     With every neighbour at least as large as ``r_min`` (default the
     smallest radius of the packing), a neighbour of grain i subtends at

@@ -39,6 +39,9 @@ __all__ = ["conservation_check", "scale_recursion"]
 def conservation_check(lay, weights):
     r"""The location formula of Eq. (19) as what it is: weight conservation per layer.
 
+    Provenance: the paper's Eq. (19) and Eq. (14); reading it as conservation is MODEL.md's
+    (granet's) derivation.
+
     Parameters
     ----------
     lay : Layering
@@ -100,6 +103,9 @@ def _element_samples(lay, weights):
 def scale_recursion(lay, weights, gamma=None, ref_layer=0, method="cf", beta=None, n_boot=100,
                     ci=0.95, min_samples=MIN_STABLE, n_gof=0, seed=None):
     r"""Test the paper's recursion for the stable scale and shape (Eqs. 17-18) on fitted laws.
+
+    Provenance: the paper's Eqs. (17)-(18); the growth condition n⁻ > (n⁺)^γ and the test
+    procedure are granet's own.
 
     Per layer, the element weights :math:`W_E` (pooled over realisations)
     are fitted by a stable law (:func:`fit_stable`). From the reference layer

@@ -4,7 +4,7 @@ through the layers and its correlation with focalisation.
 
 Provenance. The idea — layers are rough surfaces whose roughness persists
 for a few layers, with force focalising on "mountains" and defocalising in
-"valleys" — is the paper's (Section 7, Fig. 6), stated qualitatively. Every
+"valleys" — is the paper's (Section 7), stated qualitatively. Every
 measure here is granet's own definition (given below with its equation),
 using standard surface-growth quantities: the interface width and the
 height–height correlation :math:`G(r) \propto r^\zeta` with roughness
@@ -35,6 +35,8 @@ __all__ = ["SurfaceGrid", "surface_roughness", "height_correlation", "layer_prof
 
 class SurfaceGrid:
     """A regular grid over the horizontal axes (1 axis in 2D, 2 in 3D).
+
+    Provenance: granet's own binning of layers (a regular grid of cell side ``bin_width``).
 
     Parameters
     ----------
@@ -199,6 +201,8 @@ def _summary(grid, hp, r_max=None):
 def surface_roughness(x, h, bin_width=None, box=None, r_max=None):
     r"""Roughness of one surface given by points (horizontal position, height).
 
+    Provenance: standard surface-growth measures (Barabási & Stanley 1995) on granet's binning.
+
     Parameters
     ----------
     x : array_like, shape (n,) or (n, D-1)
@@ -237,6 +241,8 @@ def surface_roughness(x, h, bin_width=None, box=None, r_max=None):
 
 def height_correlation(x, h, bin_width=None, box=None, max_lag=None):
     r"""Height–height correlation :math:`G(r) = \langle (h(x + r) - h(x))^2\rangle^{1/2}`.
+
+    Provenance: standard (Barabási & Stanley 1995).
 
     Returns
     -------
@@ -287,6 +293,8 @@ def _layer_grids(lay, bin_width):
 def layer_profiles(lay, bin_width=None):
     """Height profile of every layer against the horizontal coordinate(s).
 
+    Provenance: granet's own (the paper's rough layers, Section 7, are qualitative).
+
     Parameters
     ----------
     lay : Layering
@@ -314,6 +322,9 @@ def layer_profiles(lay, bin_width=None):
 
 def layer_roughness(lay, bin_width=None, r_max=None):
     """Interface width, roughness exponent and curvature of every layer.
+
+    Provenance: standard surface measures (Barabási & Stanley 1995) applied to the paper's
+    layers; granet's own.
 
     Returns
     -------
@@ -355,6 +366,8 @@ def persistence_length(k, corr):
 
 def persistence_fit(k, corr, corr_se=None, k_max=None, ci=0.95):
     r"""Fit :math:`C(k) = e^{-k/\xi}` over a stated range, with the fit's own uncertainty.
+
+    Provenance: granet's own.
 
     The range is k = 1 … k_fit: the leading run of k where C > 0 and, when
     standard errors are given, C > 2·SE (significantly positive), capped at
@@ -420,6 +433,9 @@ def persistence_fit(k, corr, corr_se=None, k_max=None, ci=0.95):
 
 def layer_persistence(lay, quantity="height", max_k=None, bin_width=None, min_cells=5):
     r"""Correlation of roughness between layers α and α + k, and its persistence length.
+
+    Provenance: granet's own measure of the paper's qualitative "persistence of roughness"
+    (Section 7).
 
     For every pair of layers (α, α + k), the Pearson correlation over the grid
     cells occupied by both of the fluctuations :math:`h - \bar h` (or of the

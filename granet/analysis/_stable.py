@@ -155,6 +155,8 @@ def _mcculloch(q, beta=None):
 def stable_quantile_estimate(x, beta=None):
     """McCulloch's (1986) quantile estimate of a stable law (S1 parameters).
 
+    Provenance: literature (McCulloch, Commun. Stat. Simul. 15, 1109 (1986)).
+
     Parameters
     ----------
     x : array_like
@@ -240,6 +242,9 @@ def _cf_bootstrap(x, point, beta, n_boot, g, chunk=25):
 
 def stable_cf_estimate(x, beta=None):
     """Characteristic-function regression estimate (Koutrouvelis 1980), S1 parameters.
+
+    Provenance: literature (Koutrouvelis, JASA 75, 918 (1980)), in a simplified fixed-grid form
+    of granet's own.
 
     Starts from :func:`stable_quantile_estimate` and regresses
     :math:`\\log(-\\log|\\hat\\phi(t)|^2)` on :math:`\\log t` (exponent, scale) and the
@@ -351,6 +356,10 @@ def _stable_gof(x, point, method, beta, n_gof, g):
 def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=100,
                min_n=MIN_STABLE):
     """Fit a Lévy-stable law, with bootstrap intervals and a goodness-of-fit test.
+
+    Provenance: the law is the paper's Eq. (17); the estimators are McCulloch (1986),
+    Koutrouvelis (1980) and scipy's MLE; the goodness of fit is a parametric-bootstrap KS test
+    (Stute et al. 1993) and the Hill (1975) index.
 
     The law is the paper's Eq. (17) (see the module docstring for the
     parameterisation); the estimators are from the literature. The fit is
