@@ -142,15 +142,6 @@ def _edge_threshold(f, src, T, threshold, layering=None):
     return v * tot[g] / cnt[g]
 
 
-def _threshold(f, threshold):
-    """A global (scalar) threshold; the local kind needs :func:`_edge_threshold`."""
-    kind, v = _parse_threshold(threshold)
-    if kind == "local":
-        raise InputError("a local threshold needs the layers; use _edge_threshold")
-    return float(_edge_threshold(f, None, None, threshold)[0]) if f.size else (
-        v if kind == "value" else 0.0)
-
-
 def _threshold_label(threshold):
     kind, v = _parse_threshold(threshold)
     return {"local": f"local mean ×{v:g}", "mean": f"global mean ×{v:g}",
