@@ -181,7 +181,9 @@ def _by_layers(T, b, layering):
         from ..network import Neighbours
 
         C = Neighbours(T.n_grains, np.column_stack([T.senders, T.supporters]), packing=T.packing)
-        layering = _layers(C, T)
+        with warnings.catch_warnings():  # a degenerate layering does not affect the solve
+            warnings.simplefilter("ignore", GranetWarning)
+            layering = _layers(C, T)
     lay = np.asarray(layering.layer)
     if lay.shape != (T.n_grains,):
         raise InputError("the layering belongs to another packing")
