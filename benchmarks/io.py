@@ -9,6 +9,10 @@ is read by ``gn.io.read_contacts`` (which validates ids, numbers and NaNs,
 and for the dump locates the timestep, recognises the columns and converts
 the force convention) and by ``pandas.read_csv`` (the baseline: the same
 bytes parsed as a plain table, nothing checked). The target is a ratio <= 2.
+A third file is a ``dump local`` of ``pair granular`` with the user's own
+compute names, read through the run's input script (``log=``): the columns
+are mapped from the ``compute`` commands and the normal and tangential force
+vectors summed.
 Peak memory is the process's maximum resident set size (ru_maxrss).
 """
 
@@ -55,6 +59,33 @@ def make_files(folder, m, seed=0):
     return csv, dump
 
 
+LOG_SCRIPT = """dimension 2
+pair_style granular
+compute pl all property/local patom1 patom2 cutoff radius
+compute pf all pair/local dist eng force fx fy fz p1 p2 p3 p4 p10 p11 p12 cutoff radius
+dump c all local 1000 granular.dump index c_pl[1] c_pl[2] {cols}
+"""
+
+
+def make_log_mapped(folder, m, seed=1):
+    """A pair-granular dump local (15 columns) and the input script that defines its computes."""
+    g = np.random.default_rng(seed)
+    n = m // 2
+    i = g.integers(1, n + 1, m)
+    j = (i + g.integers(1, 50, m) - 1) % n + 1
+    cols = " ".join(f"c_pf[{k}]" for k in range(1, 14))
+    (folder / "in.granular").write_text(LOG_SCRIPT.format(cols=cols))
+    dump = folder / "granular.dump"
+    with open(dump, "w") as fh:
+        fh.write(f"ITEM: TIMESTEP\n1000\nITEM: NUMBER OF ENTRIES\n{m}\nITEM: BOX BOUNDS pp ff pp\n"
+                 f"0 100\n0 100\n-0.5 0.5\nITEM: ENTRIES index c_pl[1] c_pl[2] {cols}\n")
+        body = {"index": np.arange(1, m + 1), "a": i, "b": j}
+        for k in range(1, 14):
+            body[k] = 0.0 if k in (6, 9, 13) else g.normal(0, 1, m)
+        pd.DataFrame(body).to_csv(fh, sep=" ", header=False, index=False, float_format="%.10g")
+    return dump, folder / "in.granular"
+
+
 def main(m=1_000_000):
     with tempfile.TemporaryDirectory() as tmp:
         csv, dump = make_files(Path(tmp), m)
@@ -70,6 +101,12 @@ def main(m=1_000_000):
         assert len(ours2) == len(base2) == m
         print(f"dump local pandas.read_csv {t_pd2:6.3f} s   gn.io.read_contacts {t_gn2:6.3f} s   "
               f"ratio {t_gn2 / t_pd2:5.2f}  (target <= 2)")
+        gdump, script = make_log_mapped(Path(tmp), m)
+        t_pd3, base3 = best_of(lambda: pd.read_csv(gdump, sep=r"\s+", skiprows=9, header=None))
+        t_gn3, ours3 = best_of(lambda: gio.read_contacts(gdump, log=script))
+        assert len(ours3) == len(base3) == m and ours3.attrs["report"]["columns_from"] == "log"
+        print(f"log-mapped pandas.read_csv {t_pd3:6.3f} s   gn.io.read_contacts {t_gn3:6.3f} s   "
+              f"ratio {t_gn3 / t_pd3:5.2f}  (target <= 2; dump local of pair granular + input script)")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak resident memory {peak:.0f} MiB")
 

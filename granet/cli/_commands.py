@@ -8,7 +8,7 @@ import numpy as np
 from .. import generate as gen
 from .. import io as gio
 from .._errors import FormatError, GranetError, InputError
-from ._inputs import detect, parse_box, read_packing, read_tables
+from ._inputs import detect, lammps_options, parse_box, read_packing, read_tables
 
 __all__ = ["analyze", "generate", "convert", "info", "default_packing"]
 
@@ -38,7 +38,8 @@ def analyze(args):
     if out.exists() and not out.is_dir():
         raise InputError(f"cannot write the report into {str(out)!r}: it is a file")
     if args.inputs:
-        pk, K, forces, source = read_packing(args.inputs, args.format, args.frame, parse_box(args.box))
+        pk, K, forces, source = read_packing(args.inputs, args.format, args.frame, parse_box(args.box),
+                                              **lammps_options(args))
     else:
         pk, K, forces, source = default_packing()
     rule = args.rule
@@ -177,7 +178,7 @@ def _fractions_of(T, K):
 
 def convert(args):
     _check_output(args.out)
-    grains, contacts = read_tables(args.inputs, args.format, args.frame)
+    grains, contacts = read_tables(args.inputs, args.format, args.frame, **lammps_options(args))
     out = Path(args.out)
     ext = out.suffix.lower()
     if ext == ".graphml":
@@ -212,6 +213,10 @@ def info(args):
         fr = gio.frames(path, format=fmt)
         span = "" if not fr else f" ({fr[0]})" if len(fr) == 1 else f" ({fr[0]} … {fr[-1]})"
         lines.append(f"frames: {len(fr)}{span}")
+    if fmt in ("lammps", "liggghts"):
+        lines += _info_dump(path, fmt, lammps_options(args))
+        print("\n".join(lines))
+        return 0
     grains = contacts = None
     err = None
     try:
@@ -236,3 +241,79 @@ def info(args):
         lines.append(f"contact columns: {_columns(contacts)}")
     print("\n".join(lines))
     return 0
+
+
+def _info_dump(path, fmt, opt):
+    """What granet reads from a LAMMPS/LIGGGHTS dump: columns and their meanings, counts, what it needs."""
+    snap = gio.snapshots(path)[-1]
+    kind = "dump custom (atoms)" if snap.kind == "ATOMS" else "dump local (entries)"
+    lines = [f"kind: {kind}, {snap.count} rows in the last timestep {snap.timestep}",
+             f"columns: {' '.join(snap.columns)}"]
+    opt = dict(opt)
+    if fmt == "liggghts":
+        opt.pop("log", None)
+    if snap.kind == "ATOMS":
+        opt.pop("columns", None)
+        opt.pop("wall_contacts", None)
+        try:
+            grains = gio.read_grains(path, format=fmt, **{k: v for k, v in opt.items() if k == "log"})
+        except GranetError as e:
+            return lines + [f"cannot read it as grains: {_one(e)}"]
+        rep = grains.attrs.get("report", {})
+        dim = 3 if "z" in grains.columns else 2
+        lines += _report_lines(rep)
+        lines.append(f"grains: {len(grains)} in {dim}D; table columns: {_columns(grains)}")
+        if "on_floor" in grains.columns and "on_floor" in rep:
+            lines.append(f"on the floor: {int(grains['on_floor'].sum())} grains")
+        if grains.attrs.get("periods"):
+            lines.append("periods: " + " ".join(f"{p:g}" for p in grains.attrs["periods"]))
+        if "log" in rep:
+            try:
+                walls = gio.read_contacts(path, format=fmt, log=rep["log"])
+                lines.append(f"wall contacts: {len(walls)} ({_counts(walls)}) as read_contacts rows "
+                             "(j = -1)")
+            except GranetError:
+                pass
+        else:
+            lines.append("no LAMMPS log: c_/f_ columns are kept under their own names; pass --log FILE "
+                         "(log.lammps or the input script) to map them")
+        return lines
+    try:
+        contacts = gio.read_contacts(path, format=fmt, **opt)
+    except GranetError as e:
+        return lines + [f"needs: {_one(e)}"]
+    rep = contacts.attrs.get("report", {})
+    lines += _report_lines(rep)
+    wall = contacts["wall"] != "" if "wall" in contacts.columns else np.zeros(len(contacts), bool)
+    lines.append(f"contacts: {int((~wall).sum())} grain-grain" +
+                 (f", {int(wall.sum())} grain-wall ({_counts(contacts[wall])})" if wall.any() else ""))
+    lines.append(f"table columns: {_columns(contacts)}")
+    return lines
+
+
+def _one(e):
+    return " ".join(str(e).split())
+
+
+def _counts(walls):
+    return ", ".join(f"{k}: {v}" for k, v in walls["wall"].value_counts().sort_index().items())
+
+
+def _report_lines(rep):
+    out = []
+    if "log" in rep:
+        out.append(f"log: {rep['log']}" + (f" ({rep['dump_command']})" if "dump_command" in rep else ""))
+    if "log_ignored" in rep:
+        out.append(f"log not used: {rep['log_ignored']}")
+    if rep.get("columns_from"):
+        out.append(f"meanings from: {rep['columns_from']}")
+    cols = rep.get("columns", {})
+    if cols:
+        out.append("column -> meaning:")
+        out += [f"  {k} = {v}" if not str(v).startswith(("compute", "fix")) else f"  {k}: {v}"
+                for k, v in cols.items()]
+    for col, what in rep.get("unused", {}).items():
+        out.append(f"  not used: {col} ({what})")
+    for note in rep.get("notes", []):
+        out.append(f"  note: {note}")
+    return out

@@ -7,7 +7,7 @@ import numpy as np
 from .. import io as gio
 from .._errors import FormatError, InputError
 
-__all__ = ["read_tables", "read_packing", "detect"]
+__all__ = ["read_tables", "read_packing", "detect", "lammps_options", "parse_columns"]
 
 def detect(path, fmt="auto"):
     """The format of a file (``--format auto`` resolved)."""
@@ -16,11 +16,47 @@ def detect(path, fmt="auto"):
     return gio.detect_format(path)
 
 
-def read_tables(paths, fmt="auto", frame=None):
+def parse_columns(text):
+    """``--columns i=c_pl[1],j=c_pl[2],fx=c_a[3]+c_a[6]`` -> ``{"i": "c_pl[1]", ..., "fx": [...]}``."""
+    if text is None:
+        return None
+    out = {}
+    for item in text.split(","):
+        key, eq, val = item.partition("=")
+        key, val = key.strip(), val.strip()
+        if not eq or not key or not val:
+            raise InputError(f"--columns needs NAME=COLUMN[+COLUMN...] items separated by commas, got {item!r}")
+        if key in out:
+            raise InputError(f"--columns names {key!r} twice")
+        parts = [v.strip() for v in val.split("+")]
+        if not all(parts):
+            raise InputError(f"--columns: {item!r} has an empty term")
+        out[key] = parts if len(parts) > 1 else parts[0]
+    return out
+
+
+def lammps_options(args):
+    """``read_contacts``/``read_grains`` options from ``--log``, ``--columns``, ``--wall-contacts``."""
+    opt = {}
+    for name in ("log", "wall_contacts"):
+        v = getattr(args, name, None)
+        if v is not None:
+            if not Path(v).is_file():
+                raise FormatError(f"{v!r} (--{name.replace('_', '-')}): no such file")
+            opt[name] = v
+    cols = parse_columns(getattr(args, "columns", None))
+    if cols is not None:
+        opt["columns"] = cols
+    return opt
+
+
+def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_contacts=None):
     """Normal-form (grains, contacts) tables from one or two files.
 
     One file: a grains file (GraphML, LAMMPS grains dump, CSV …); GraphML
-    also gives the contacts. Two files: grains, then contacts.
+    also gives the contacts. Two files: grains, then contacts. ``log``,
+    ``columns`` (contacts) and ``wall_contacts`` go to the readers of LAMMPS
+    dumps (``columns`` also to CSV contacts).
     """
     paths = [Path(p) for p in paths]
     if not 1 <= len(paths) <= 2:
@@ -37,13 +73,23 @@ def read_tables(paths, fmt="auto", frame=None):
             opt["frame"] = frame
         else:
             raise InputError(f"--frame applies to LAMMPS/LIGGGHTS dumps and PeGS files, not {kinds[0]}")
-    grains = gio.read_grains(paths[0], format=kinds[0], **opt)
+    lammps = ("lammps", "liggghts")
+    if (log is not None or wall_contacts is not None) and not any(k in lammps for k in kinds):
+        raise InputError("--log and --wall-contacts apply to LAMMPS/LIGGGHTS dumps")
+    gopt = dict(opt, **({"log": log} if log is not None and kinds[0] in lammps else {}))
+    grains = gio.read_grains(paths[0], format=kinds[0], **gopt)
     contacts = None
     if len(paths) == 2:
         copt = dict(opt)
         if kinds[1] == "pegs" and kinds[0] == "pegs":
             copt["grains"] = grains
+        if kinds[1] in lammps:
+            copt.update({k: v for k, v in (("log", log), ("wall_contacts", wall_contacts)) if v is not None})
+        if columns is not None:
+            copt["columns"] = columns
         contacts = gio.read_contacts(paths[1], format=kinds[1], **copt)
+    elif columns is not None or wall_contacts is not None:
+        raise InputError("--columns and --wall-contacts need a contacts file (the second INPUT)")
     elif kinds[0] == "graphml":
         contacts = gio.read_contacts(paths[0], format="graphml")
         if len(contacts) == 0:
@@ -51,13 +97,14 @@ def read_tables(paths, fmt="auto", frame=None):
     return grains, contacts
 
 
-def read_packing(paths, fmt="auto", frame=None, box=None):
+def read_packing(paths, fmt="auto", frame=None, box=None, **lammps):
     """``(pk, K or None, forces or None, source)`` from the input files.
 
     K is None when no contacts file was given (the caller finds contacts
-    geometrically).
+    geometrically). ``lammps``: ``log``, ``columns``, ``wall_contacts`` (see
+    :func:`read_tables`).
     """
-    grains, contacts = read_tables(paths, fmt, frame)
+    grains, contacts = read_tables(paths, fmt, frame, **lammps)
     kw = {} if box is None else {"box": box}
     pk, K, forces = gio.from_tables(grains, contacts, **kw)
     if contacts is None:

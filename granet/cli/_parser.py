@@ -36,6 +36,17 @@ def _inputs(p):
                    help="input format (default: from the extension, the first bytes and the name)")
     p.add_argument("--frame", type=_frame, default=None,
                    help="timestep (LAMMPS/LIGGGHTS) or frame (PeGS) to read (default: the last)")
+    _lammps_options(p)
+
+
+def _lammps_options(p):
+    p.add_argument("--log", default=None, metavar="FILE",
+                   help="LAMMPS log.lammps or input script that defines the dumps' computes and "
+                        "fixes (default: log.lammps beside the dump, when it names the dump)")
+    p.add_argument("--columns", default=None, metavar="MAP",
+                   help="contact column map, e.g. i=c_pl[1],j=c_pl[2],fx=c_pf[4]+c_pf[7] (a sum with +)")
+    p.add_argument("--wall-contacts", default=None, dest="wall_contacts", metavar="FILE",
+                   help="LAMMPS dump custom with the fix wall/gran ... contacts columns (grain-wall rows)")
 
 
 def build_parser():
@@ -156,6 +167,7 @@ def build_parser():
                                    "frames or timesteps, and columns.")
     i.add_argument("file")
     i.add_argument("--format", choices=FORMATS, default="auto")
+    _lammps_options(i)
     _common(i)
     i.set_defaults(run=cmd.info)
 

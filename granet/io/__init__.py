@@ -107,6 +107,15 @@ def _detect(path, kind):
         return "csv"
     with open(p, "rb") as fh:
         head = fh.read(64)
+    if head[:2] == b"\x1f\x8b":  # gzip (e.g. LAMMPS dump custom/gz): look at the content
+        import gzip
+
+        try:
+            with gzip.open(p, "rb") as fh:
+                head = fh.read(64)
+        except (OSError, EOFError) as exc:
+            raise FormatError(f"{str(p)!r}: not a readable gzip file ({exc})") from None
+        name = name[:-3] if name.endswith(".gz") else name
     if head.lstrip().startswith(b"ITEM: TIMESTEP"):
         return "lammps"
     if head.lstrip().startswith(b"<?xml") or head.lstrip().startswith(b"<graphml"):
@@ -141,9 +150,17 @@ def read_grains(path, format="auto", **options):
           for periodic packings) and the Parquet metadata give
           ``attrs["periods"]``.
         - lammps: ``timestep`` (default the last; ``"first"`` or a number),
-          ``dim`` (default: 2 when z is constant), ``columns`` (e.g.
-          ``{"r": "c_rad"}``). Scaled (``xs``) and tilted boxes are
-          converted; periodic horizontal bounds go to ``attrs["periods"]``.
+          ``dim`` (default: the log's ``dimension``, else 2 when z is
+          constant), ``columns`` (e.g. ``{"r": "c_rad"}``), ``log`` (the
+          run's ``log.lammps`` or input script; default ``"auto"``: a
+          ``log.lammps`` beside the dump, used when it has the ``dump``
+          command that wrote the file; None: no log). With a log, the
+          ``f_ID[1]`` contact flag of a ``fix ID wall/gran ... contacts``
+          whose plane is the lower bound of the vertical axis gives
+          ``on_floor``, and ``attrs["report"]`` says what each ``c_``/``f_``
+          column is. Scaled (``xs``) and tilted boxes are converted;
+          periodic horizontal bounds go to ``attrs["periods"]``. Gzipped
+          dumps (``dump custom/gz``, ``.gz``) are read as they are.
         - pegs: ``frame`` (default the last, ``"all"`` keeps every frame).
         - rigidlibrary: ``radii`` (default ``posinit.dat`` beside it),
           ``parameters``.
@@ -197,6 +214,10 @@ def read_contacts(path, format="auto", columns=None, **options):
         ``{normal-form name: file column}`` where the format leaves meanings
         to the user (csv; LAMMPS dump local, e.g. ``{"i": "c_pl[1]", "j":
         "c_pl[2]", "fx": "c_pf[2]", "fy": "c_pf[3]", "fz": "c_pf[4]"}``).
+        For a LAMMPS dump a list of columns is their sum (normal +
+        tangential: ``"fx": ["c_pf[4]", "c_pf[7]"]``). A name granet does
+        not use, or a force or vector without all its components, is an
+        error (fx, fy without fz: pass ``dim=2`` or the log).
     **options
         Per format:
 
@@ -205,7 +226,24 @@ def read_contacts(path, format="auto", columns=None, **options):
         - lammps: ``timestep``; ``force_on`` (``"i"``: the dumped force
           acts on the first atom, LAMMPS' ``pair/local`` convention; the
           table gets the force exerted *by i on j*, i.e. its negative);
-          ``dim``. Without ``columns`` the documented pattern
+          ``dim``; ``log`` (as in :func:`read_grains`): the ``compute``,
+          ``fix``, ``pair_style`` and ``dump`` commands of the run say what
+          each ``c_ID[k]`` column is, by the LAMMPS documentation of
+          ``property/local`` (``patom1 patom2``), ``pair/local`` (``dist
+          force fx fy fz`` and the ``pN`` of ``pair_style granular``,
+          ``gran/hooke``, ``gran/hooke/history``, ``gran/hertz/history``:
+          the tangential force p1-p3 is added to the normal ``fx fy fz``;
+          ``granular`` p10-p12 give the branch vector) and LIGGGHTS
+          ``pair/gran/local`` (its keywords); the mapping used, the columns
+          not needed and the log are in ``attrs["report"]``; a frictional
+          style dumped without its tangential force is warned about.
+          ``wall_contacts``: grain-wall rows (``j = -1``, ``wall`` = the fix
+          ID, force by the grain on the wall, contact point) from a ``dump
+          custom`` with the ``f_ID[k]`` columns of ``fix ID wall/gran ...
+          contacts``; default ``"auto"``: the per-atom dump the log names,
+          when it is beside the dump local; a path; or None. Reading such a
+          ``dump custom`` itself (with a log) gives its wall rows.
+          Without ``columns`` or a log, the documented pattern
           ``compute A all property/local patom1 patom2`` +
           ``compute B all pair/local dist fx fy fz`` (or ``fx fy fz``),
           dumped as ``c_A[1] c_A[2] c_B[1] …``, is recognised. For granular
