@@ -53,7 +53,8 @@ from ._csv import CONTACT_ALIASES, GRAIN_ALIASES, read_contacts_csv, read_grains
 from ._dem import read_rigidlibrary_contacts, read_rigidlibrary_grains
 from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
                        write_graphml)
-from ._lammps import read_dump_contacts, read_dump_grains, snapshots
+from ._lammps import read_dump_grains, snapshots
+from ._lammps_contacts import read_dump_contacts
 from ._pegs import EDGE_WALLS, pegs_frames, read_pegs_contacts, read_pegs_grains
 from ._tables import FLOOR_WALLS, from_tables, to_tables
 from ._write import (contact_results, grain_results, transmission_table, write_contacts, write_grains,

@@ -31,7 +31,7 @@ from pathlib import Path
 
 from .._errors import FormatError
 
-__all__ = ["RunLog", "read_log", "find_log", "PAIR_EXTRAS"]
+__all__ = ["RunLog", "read_log", "find_log", "resolve_log", "run_meanings", "PAIR_EXTRAS"]
 
 #: Documented ``single()`` extra quantities (``pair/local pN``) of the granular pair styles.
 PAIR_EXTRAS = {
@@ -253,7 +253,7 @@ def _nth(items, k):
 
 def _liggghts_parts(args, cols):
     """Column number -> ``liggghts:<keyword>:<part>`` for a pair/gran/local compute."""
-    from ._lammps import LIGGGHTS_DEFAULT, LIGGGHTS_KEYWORDS
+    from ._lammps_contacts import LIGGGHTS_DEFAULT, LIGGGHTS_KEYWORDS
 
     keys = set(a for a in args if a in {k for k, _ in LIGGGHTS_KEYWORDS}) or set(LIGGGHTS_DEFAULT)
     fixed = sum(n for kw, n in LIGGGHTS_KEYWORDS if kw in keys and n is not None)
@@ -345,3 +345,27 @@ def floor_axis(fix_args, dim):
     if lo != "NULL" and hi != "NULL":
         return "both"
     return "lo" if lo != "NULL" else "hi"
+
+
+def resolve_log(path, log, cols):
+    """(RunLog or None, the dump command or None, report notes) for a dump file."""
+    if log is None or log is False:
+        return None, None, {}
+    explicit = not (isinstance(log, str) and log == "auto")
+    where_ = Path(log) if explicit else find_log(path)
+    if where_ is None:
+        return None, None, {}
+    run = read_log(where_)
+    dump = run.dump_for(path, cols)
+    if dump is None and not explicit:
+        return None, None, {"log_ignored": f"{str(where_)!r} has no dump command writing "
+                                           f"{Path(path).name!r} or these columns"}
+    rep = {"log": str(where_)}
+    if dump is not None:
+        rep["dump_command"] = f"{dump['text']} ... (line {dump['line']} of {where_.name})"
+    return run, dump, rep
+
+
+def run_meanings(run, dump, cols):
+    computes, fixes, pair, dimension = run.state(dump)
+    return column_meanings(cols, computes, fixes, pair), dimension, pair

@@ -111,7 +111,7 @@ def test_wall_columns_need_the_log(run):
     with pytest.raises(gn.FormatError, match="read it with read_grains"):
         read_contacts(run / "atoms.dump", log=None)
     with pytest.raises(gn.InputError, match="needs the run's log"):
-        gn.io._lammps.read_dump_walls(run / "atoms.dump", log=None)
+        gn.io._lammps_contacts.read_dump_walls(run / "atoms.dump", log=None)
 
 
 def test_auto_log_only_when_it_names_the_dump(tmp_path):
@@ -131,3 +131,38 @@ def test_cli_info_says_what_each_column_means(run, capsys):
     assert "contacts: 2 grain-grain, 2 grain-wall (base: 2)" in out
     assert main(["info", str(run / "pairs.dump"), "--log", str(run / "atoms.dump")]) == 0
     assert "needs:" in capsys.readouterr().out
+
+
+def test_liggghts_pair_gran_local_through_its_log(tmp_path):
+    (tmp_path / "in.liggghts").write_text("compute lc all pair/gran/local id force\n"
+                                          "dump d all local 100 pg.dump c_lc[1] c_lc[2] c_lc[3] c_lc[4] c_lc[5] c_lc[6]\n")
+    dump(tmp_path / "pg.dump", "ENTRIES", [(7, 9, 0, -2.0, -1.0, 0.5)], [f"c_lc[{k}]" for k in range(1, 7)])
+    c = read_contacts(tmp_path / "pg.dump", log=tmp_path / "in.liggghts")
+    assert c["i"].tolist() == [7] and c["j"].tolist() == [9]
+    np.testing.assert_allclose(c[["fx", "fy", "fz"]].iloc[0], [2.0, 1.0, -0.5])  # force on particle 1
+    assert c.attrs["report"]["columns_from"] == "LIGGGHTS pair/gran/local keywords"
+
+
+def test_wall_contacts_file_without_wall_columns(run):
+    with pytest.raises(gn.FormatError, match="this is a dump local"):
+        read_contacts(run / "pairs.dump", log=run / "in.run", wall_contacts=run / "pairs.dump")
+    plain = dump(run / "plain.dump", "ATOMS", [(1, 0, 0, 1, 0.5)], ["id", "x", "y", "z", "radius"])
+    with pytest.raises(gn.FormatError, match="no column of .*fix ID wall/gran"):
+        read_contacts(run / "pairs.dump", log=run / "in.run", wall_contacts=plain)
+
+
+def test_cli_convert_with_columns_and_wall_contacts(run):
+    import pandas as pd
+
+    out = run / "out.csv"
+    cols = "i=c_p[1],j=c_p[2],fx=c_f[2]+c_f[5],fy=c_f[3]+c_f[6],fz=c_f[4]+c_f[7]"
+    argv = ["convert", str(run / "atoms.dump"), str(run / "pairs.dump"), "--log", str(run / "in.run"),
+            "--columns", cols, "--wall-contacts", str(run / "atoms.dump"), "-o", str(out), "-q"]
+    assert main(argv) == 0
+    back = pd.read_csv(run / "out_contacts.csv", keep_default_na=False)
+    api = read_contacts(run / "pairs.dump", log=run / "in.run")
+    np.testing.assert_allclose(back[["fx", "fy", "fz"]].to_numpy(float), api[["fx", "fy", "fz"]].to_numpy())
+    assert back["wall"].tolist() == ["", "", "base", "base"]
+    assert main(["convert", str(run / "atoms.dump"), "--columns", "i=c_p[1]", "-o", str(out), "-q"]) == 1
+    assert main(["convert", str(run / "atoms.dump"), str(run / "pairs.dump"), "--columns", "i:c_p[1]",
+                 "-o", str(out), "-q"]) == 1
