@@ -267,6 +267,29 @@ def read_contacts(path, format="auto", columns=None, **options):
     -------
     DataFrame
         Normal-form contacts table (see :mod:`granet.io`).
+
+    Examples
+    --------
+    A ``dump local`` of ``pair granular`` read with the input script that
+    defined its computes: the tangential force (p1 p2) is added to the
+    normal one (fx fy), and the table gets the force by i on j.
+
+    >>> import granet as gn, pathlib, tempfile
+    >>> run = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (run / "in.run").write_text(
+    ...     "dimension 2\\npair_style granular\\n"
+    ...     "compute pl all property/local patom1 patom2\\n"
+    ...     "compute pf all pair/local fx fy p1 p2\\n"
+    ...     "dump c all local 100 pairs.dump c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4]\\n")
+    >>> _ = (run / "pairs.dump").write_text(
+    ...     "ITEM: TIMESTEP\\n100\\nITEM: NUMBER OF ENTRIES\\n1\\nITEM: BOX BOUNDS pp ff pp\\n"
+    ...     "0 10\\n0 10\\n-0.5 0.5\\nITEM: ENTRIES c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4]\\n"
+    ...     "7 3 0.0 2.0 0.5 0.0\\n")
+    >>> c = gn.io.read_contacts(run / "pairs.dump", log=run / "in.run")
+    >>> c[["i", "j", "fx", "fy"]].values.tolist()
+    [[7.0, 3.0, -0.5, -2.0]]
+    >>> c.attrs["report"]["columns"]["fx"]
+    '-(c_pf[1] + c_pf[3])'
     """
     fmt = _detect(path, "contacts") if format == "auto" else format
     if fmt in ("csv", "parquet", "tsv"):
