@@ -17,8 +17,29 @@ from .network import Contacts, GrainGraph, Neighbours, contacts, navigation_map
 from .transmissions import Transmission, TransmissionReport, transmission
 from .weights import Propagation, propagate
 from .layering import Layering, layers, shells
-from . import packing, network, transmissions, weights, layering, generate, io, analysis, datasets, plot, report, ensembles
-from .ensembles import Ensemble, ensemble
+from . import packing, network, transmissions, weights, layering
+
+# The rest loads on first use (PEP 562), so that ``import granet`` costs the core
+# pipeline only: scipy.stats, matplotlib, pyarrow and tqdm come with these.
+_LAZY_MODULES = ("generate", "io", "analysis", "datasets", "plot", "report", "ensembles")
+_LAZY_NAMES = {"Ensemble": "ensembles", "ensemble": "ensembles"}
+
+
+def __getattr__(name):
+    import importlib
+    if name in _LAZY_MODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    elif name in _LAZY_NAMES:
+        value = getattr(importlib.import_module(f".{_LAZY_NAMES[name]}", __name__), name)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY_MODULES) | set(_LAZY_NAMES))
+
 
 __version__ = "0.1.0"
 

@@ -1,7 +1,6 @@
 """Contacts K from geometry: grains whose surfaces touch within a tolerance."""
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .._errors import InputError
 from ._graph import Contacts
@@ -11,6 +10,8 @@ __all__ = ["contacts"]
 
 def _tree(pk, x=None):
     """A KD-tree over the centres, periodic along the periodic horizontal axes."""
+    from scipy.spatial import cKDTree  # scipy.spatial loads on first use (import time)
+
     x = pk.centres if x is None else x
     if pk.box is None:
         return cKDTree(x), x

@@ -9,7 +9,6 @@ are those of ``scipy.spatial.Voronoi``).
 """
 
 import numpy as np
-from scipy.spatial import ConvexHull, Delaunay, QhullError
 
 from .._errors import InputError
 from ._nav_images import ghost_corners
@@ -86,6 +85,8 @@ def _facet_spheres(eq, a, b, centroid, scale):
 
 def _qhull(build, p, ghost_options):
     """``build(points, options)``; on a degenerate input retry with ghosts, then joggled."""
+    from scipy.spatial import QhullError  # scipy.spatial loads on first use (import time)
+
     if p.shape[0] >= p.shape[1] + 2:
         try:
             return build(p, None)
@@ -110,6 +111,8 @@ def delaunay_simplices(points, full=False, spheres=False):
     return ``(centre, r2)``: the circumsphere of every simplex (original
     coordinates).
     """
+    from scipy.spatial import Delaunay
+
     centroid, scale = _frame(points)
     p = (points - centroid) / scale
     tri = _qhull(lambda q, opt: Delaunay(q, qhull_options=opt), p, "Qbb Qc Qz Q12")
@@ -130,6 +133,8 @@ def regular_simplices(points, radii, spheres=False):
     (power) sphere of every simplex: :math:`|x_j - c|^2 - r_j^2 = R^2` on its
     vertices, larger for every other point.
     """
+    from scipy.spatial import ConvexHull
+
     centroid, scale = _frame(points)
     p = (points - centroid) / scale
     rr = np.asarray(radii, dtype=float) / scale

@@ -14,7 +14,6 @@ KD-tree.
 """
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 __all__ = ["model_simplices", "model_points"]
 
@@ -29,6 +28,8 @@ def model_points(x, box):
     box : ndarray, shape (D-1,)
         Periods of the horizontal axes (inf = open).
     """
+    from scipy.spatial import cKDTree  # loads on first use (import time of granet)
+
     x = np.array(x, dtype=float)
     size = np.zeros(x.shape[1])
     for a, L in enumerate(box):

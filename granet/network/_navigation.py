@@ -1,7 +1,6 @@
 """The neighbour matrix C: the navigation map of a packing."""
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from ..packing._frame import framed_packing
 from .._errors import InputError
@@ -214,6 +213,8 @@ class _Stages:
     """A tqdm bar over the stages of a computation: ``stage(name)`` as each starts."""
 
     def __init__(self, total, show):
+        from tqdm.auto import tqdm  # loads on first use (import time of granet)
+
         self.bar = tqdm(total=total, disable=not show, desc="navigation map", unit="stage",
                         leave=False)
         self.started = False

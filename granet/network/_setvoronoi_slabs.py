@@ -24,7 +24,6 @@ import math
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from .._validate import threads
 from ._nav_tess import delaunay_simplices, row_order
@@ -135,6 +134,8 @@ def slab_simplices(pts, row, original, overlap, workers=None):
         return None
     z = pts[:, -1]
     bounds = [-np.inf] + cuts + [np.inf]
+    from scipy.spatial import cKDTree  # scipy.spatial loads on first use
+
     tree = cKDTree(pts)
     jobs = []
     for k in range(len(bounds) - 1):
@@ -176,6 +177,8 @@ def _closed(pts, original, simp, open_facets):
     single = f[starts[counts == 1]]
     if not single.shape[0]:
         return True
+    from scipy.spatial import ConvexHull, QhullError
+
     try:
         eq = ConvexHull(pts).equations  # unit outward normals and offsets
     except QhullError:

@@ -1,0 +1,65 @@
+"""``import granet`` loads the core pipeline only; the rest (and numba) loads on first use.
+
+Each check runs in a fresh interpreter: this test session has imported everything.
+"""
+
+import json
+import subprocess
+import sys
+
+HEAVY = ["granet.analysis", "granet.plot", "granet.report", "granet.ensembles", "granet.generate",
+         "granet.io", "granet.datasets", "matplotlib", "scipy.stats", "tqdm"]
+
+
+def fresh(code):
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_import_granet_loads_no_optional_stage():
+    loaded = fresh("import sys, json, granet; "
+                   f"print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))")
+    assert loaded == []
+
+
+def test_lazy_names_resolve_and_are_listed():
+    got = fresh(
+        "import sys, json, granet as gn\n"
+        "names = ['analysis', 'plot', 'report', 'ensembles', 'generate', 'io', 'datasets',"
+        " 'ensemble', 'Ensemble']\n"
+        "listed = all(n in dir(gn) for n in names)\n"
+        "ok = callable(gn.analysis.fit_gamma) and callable(gn.plot.grains) and callable(gn.ensemble)\n"
+        "same = gn.Ensemble is gn.ensembles.Ensemble and gn.io is sys.modules['granet.io']\n"
+        "from granet import report\n"
+        "print(json.dumps([listed, ok, same, report is gn.report, 'scipy.stats' in sys.modules]))")
+    assert got == [True, True, True, True, True]
+
+
+def test_unknown_attribute_is_an_attribute_error():
+    got = fresh("import json, granet\n"
+                "try:\n    granet.no_such_thing\nexcept AttributeError as e:\n"
+                "    print(json.dumps(str(e)))")
+    assert "no_such_thing" in got
+
+
+def test_lazy_kernels_compile_call_each_other_and_pickle():
+    """numba loads on the first kernel call; kernels calling kernels (group_by_key inside
+    _pair_first) and kernels imported into other modules are real dispatchers then."""
+    got = fresh(
+        "import sys, json, pickle, threading, numpy as np\n"
+        "from granet import _sorting, _jit\n"
+        "from granet.layering import _kernel\n"
+        "before = isinstance(_sorting._pair_first, _jit._Lazy)\n"
+        "lo = np.array([2, 0, 2, 0, 1]); hi = np.array([3, 1, 3, 2, 2])\n"
+        "res = []\n"
+        "ts = [threading.Thread(target=lambda: res.append(_sorting.pair_first(lo, hi, 4).tolist()))"
+        " for _ in range(3)]\n"
+        "[t.start() for t in ts]; [t.join() for t in ts]\n"
+        "import numba\n"
+        "disp = isinstance(_kernel.group_by_key, numba.core.registry.CPUDispatcher)\n"
+        "again = pickle.loads(pickle.dumps(_sorting.group_by_key)) is _sorting.group_by_key\n"
+        "print(json.dumps([before, res, disp, again]))")
+    before, res, disp, again = got
+    assert before  # importing the kernels' modules made no dispatcher
+    assert res == [[1, 3, 4, 0]] * 3  # (0,1) at 1, (0,2) at 3, (1,2) at 4, (2,3) at 0
+    assert disp and again
