@@ -5,7 +5,7 @@ table that is an order of magnitude slower than sorting here (4 s against
 0.1 s for 3·10⁶ keys), so granet's hot paths use these instead.
 """
 
-import numba as nb
+from . import _jit as nb
 import numpy as np
 
 __all__ = ["unique", "unique_first", "present", "group_by_key", "groups", "pair_first"]

@@ -20,7 +20,7 @@ diameter), periodic in the horizontal axes and growing upwards.
 """
 
 import numpy as np
-from numba import njit
+from .._jit import njit
 
 _BIG = 1e300
 _TWO_PI = 2.0 * np.pi

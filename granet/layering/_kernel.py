@@ -1,6 +1,6 @@
 """Compiled kernel of the layer construction (paper Section 5)."""
 
-import numba as nb
+from .. import _jit as nb
 import numpy as np
 
 from .._sorting import group_by_key

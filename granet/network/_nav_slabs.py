@@ -15,7 +15,7 @@ vertex: slabs lose nothing the band keeps, and add nothing false.
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-from numba import njit
+from .._jit import njit
 
 from .._validate import threads
 from ._nav_tess import regular_simplices, union_keys, unique_keys

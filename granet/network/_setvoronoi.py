@@ -27,7 +27,7 @@ import math
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-from numba import njit
+from .._jit import njit
 
 from .._validate import threads
 from ._nav_tess import (delaunay_simplices, minus_keys, regular_simplices, row_order,

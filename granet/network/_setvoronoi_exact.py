@@ -21,7 +21,7 @@ tested, and the empty balls replace it.
 """
 
 import numpy as np
-from numba import njit
+from .._jit import njit
 
 __all__ = ["certify", "repair", "check_edges", "cell_grid"]
 

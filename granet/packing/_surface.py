@@ -2,7 +2,7 @@
 
 import math
 
-import numba as nb
+from .. import _jit as nb
 import numpy as np
 
 from .._errors import InputError
