@@ -4,7 +4,7 @@ The rows of a tessellation are the grains, their periodic images in a band
 and their floor mirrors (:func:`band`); :func:`point_keys` triangulates them
 and returns the grain pairs of the edges. On periodic packings every simplex
 is certified against the whole infinite periodic packing
-(:mod:`._nav_verify`), which lets the band be one-sided and cut into slabs
+(:mod:`._nav_verify`), which lets the band be one-sided and cut into tiles
 triangulated in parallel (:mod:`._nav_slabs`).
 """
 
@@ -36,7 +36,7 @@ def point_keys(pk, method, limit, margin, base, shift, faces, one_sided, workers
     ``margin`` has a translate with all its vertices among the rows; spurious
     simplices along the edges of the band are removed by certifying each
     sphere against the whole model (:mod:`._nav_verify`), so a one-sided band
-    (edges found between images too), cut in slabs triangulated in parallel
+    (edges found between images too), cut in tiles triangulated in parallel
     (:mod:`._nav_slabs`), gives the same pairs as whole copies. Returns
     ``(key, tri, scale, x, owner)``, or None when qhull needed ghost points in a
     one-sided band (degenerate input).
@@ -48,9 +48,9 @@ def point_keys(pk, method, limit, margin, base, shift, faces, one_sided, workers
     check = _model_check(pk, margin, base, shift, one_sided, method == "radical") \
         if periodic else None
     if not faces and (one_sided or not periodic):
-        axis = int(np.flatnonzero(np.isfinite(pk.box))[0]) if periodic else 0
-        key = slab_pair_keys(x, rad, r[owner % n], owner, n, limit, check, axis=axis,
-                             period=float(pk.box[axis]) if periodic else None,
+        axes = np.flatnonzero(np.isfinite(pk.box)) if periodic else np.zeros(0, np.int64)
+        key = slab_pair_keys(x, rad, r[owner % n], owner, n, limit, check, axes=axes,
+                             periods=pk.box[axes] if periodic else None,
                              margin=margin, workers=workers)
         return None if key is None else (key, None, None, x, owner)
     tri = scale = None

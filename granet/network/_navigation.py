@@ -104,8 +104,9 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     the triangulation of the band is *certified* against the whole infinite
     periodic packing (its sphere must be empty of every image), so spurious
     simplices along the edges of the band are removed exactly; the band is
-    then needed on one side only, ``[0, L + m)``, and is cut into slabs
-    triangulated in parallel. A pair is found when one of its Delaunay
+    then needed on one side only, ``[0, L + m)``, and is cut into small tiles
+    (slabs in 2D, columns in 3D) triangulated in parallel, so that the cost
+    per grain does not grow with N. A pair is found when one of its Delaunay
     (regular) simplices spans less than ``m`` along each periodic axis, which
     holds everywhere below the free surface. An edge is kept when its own
     surface gap is at most ``max_gap``: in a box narrower than about

@@ -183,3 +183,42 @@ def test_measured_periodic_packing_equals_whole_copies(realdata, monkeypatch):
         assert pair_set(K.pairs) <= pair_set(C.pairs)
     same, closed = slabbed_equals_single(pk, monkeypatch, 200, 1000)
     assert same and closed  # the slabs closed up on measured data too
+
+
+def test_tile_membership_covers_each_tile_range():
+    """A row is in tile k exactly when s_k <= c < s_{k+1} + m (first and last tiles open)."""
+    g = np.random.default_rng(4)
+    period, count, margin = 30.0, 5, 4.0
+    c = g.uniform(-1.0, period + margin, 2000)
+    rows, tile = _nav_slabs._tiles(c, period, count, margin)
+    got = set(zip(rows.tolist(), tile.tolist()))
+    w = period / count
+    want = {(i, k) for i in range(c.size) for k in range(count)
+            if (k == 0 or c[i] >= k * w) and (k == count - 1 or c[i] < (k + 1) * w + margin)}
+    assert got == want
+
+
+def test_tile_counts_respect_size_margin_and_threads():
+    counts = _nav_slabs.tile_counts(120_000, [70.0, 70.0], 4.5, 8000)
+    assert (counts >= 2).all() and abs(int(counts[0]) - int(counts[1])) <= 1  # columns
+    rows = 120_000 * np.prod((70.0 / counts + 4.5) / 74.5)
+    assert rows <= 8000 and (70.0 / counts >= 4.5).all()
+    assert _nav_slabs.tile_counts(100, [10.0], 4.0, 8000, at_least=8).tolist() == [2]  # w >= m
+    assert _nav_slabs.tile_counts(100, [50.0], 4.0, 8000, at_least=3).tolist() == [3]
+
+
+def test_3d_columns_equal_one_triangulation(monkeypatch):
+    pk = deposition(700, 3, seed=2)
+    sizes = []
+    inner = _nav_slabs._slab_keys
+    monkeypatch.setattr(_nav_slabs, "_slab_keys", lambda *a: sizes.append(len(a[0])) or inner(*a))
+    for method in ("radical", "delaunay"):
+        monkeypatch.setattr(_nav_slabs, "SLAB_ROWS", 10**9)
+        sizes.clear()
+        one = gn.navigation_map(pk, method=method, workers=1).pairs
+        assert len(sizes) == 1
+        monkeypatch.setattr(_nav_slabs, "SLAB_ROWS", 150)
+        sizes.clear()
+        many = gn.navigation_map(pk, method=method, workers=2).pairs
+        assert len(sizes) == 4  # 2 x 2: tiles along both periodic axes (the box is narrow)
+        assert many.tolist() == one.tolist()
