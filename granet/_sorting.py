@@ -102,13 +102,37 @@ def pair_first(lo, hi, n):
 
 
 @nb.njit(cache=True)
+def _merge_sort(items, key):
+    """Stable in-place sort of ``items`` by ``key[items]``: bottom-up merges.
+
+    Written out because numba's ``np.argsort(kind="mergesort")`` took more
+    compile time (~2 s) than the rest of the module.
+    """
+    n = items.size
+    buf = np.empty(n, items.dtype)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid, end = min(lo + width, n), min(lo + 2 * width, n)
+            i, j = lo, mid
+            for k in range(lo, end):
+                if j >= end or (i < mid and key[items[i]] <= key[items[j]]):
+                    buf[k] = items[i]
+                    i += 1
+                else:
+                    buf[k] = items[j]
+                    j += 1
+        items[:] = buf
+        width *= 2
+
+
+@nb.njit(cache=True)
 def _pair_first(lo, hi, n):
     perm, ptr = group_by_key(n, lo)  # stable: positions increase within each grain
     for i in range(n):
         a, b = ptr[i], ptr[i + 1]
         if b - a > 32:  # many partners: a stable sort of this grain's block
-            sub = perm[a:b].copy()
-            perm[a:b] = sub[np.argsort(hi[sub], kind="mergesort")]
+            _merge_sort(perm[a:b], hi)
             continue
         for x in range(a + 1, b):  # few partners: insertion sort, stable
             v = perm[x]

@@ -235,7 +235,7 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
     hi = S[16]
     q = S[17]
     NR = S[18:23]    # normals of the supports released at the last event
-    nc = 0
+    nc = np.int64(0)  # not the literal 0, for which numba would compile _kkt a second time
     rel = np.empty(5, np.int64)
     nrel = 0
     W, Wy = gp[0], gp[1]

@@ -32,7 +32,10 @@ def build_layers(n, c_ptr, c_idx, t_ptr, t_idx, seeds):
     layer = np.full(n, -1, np.int64)
     order = np.empty(n, np.int64)
     bounds = np.empty(n + 2, np.int64)
-    cnt = 0
+    # counters start as np.int64, not the literal 0: numba would also compile the kernels
+    # they are passed to (and those kernels' callees) for Literal[int](0)
+    cnt = np.int64(0)
+    alpha = np.int64(0)
     for s in seeds:
         if layer[s] == -1:
             layer[s] = 0
@@ -42,9 +45,8 @@ def build_layers(n, c_ptr, c_idx, t_ptr, t_idx, seeds):
     if cnt == 0:
         bounds[1] = 0
         return layer, order[:0], bounds[:1]
-    cnt = _closure(order, cnt, 0, layer, 0, t_ptr, t_idx)
+    cnt = _closure(order, cnt, alpha, layer, alpha, t_ptr, t_idx)
     bounds[1] = cnt
-    alpha = 0
     while True:
         prev_a = bounds[alpha]
         prev_b = bounds[alpha + 1]
@@ -115,7 +117,7 @@ def build_elements(n, layer, classified, src, dst):
                     parent[ra] = rb
     element = np.full(n, -1, np.int64)
     lut = np.full(n, -1, np.int64)
-    nxt = 0
+    nxt = np.int64(0)  # not a literal 0 (see build_layers)
     for g in classified:
         c = _find(parent, g)
         if lut[c] == -1:
