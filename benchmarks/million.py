@@ -11,8 +11,9 @@ statistics (``Layering.table``, ``gn.analysis``: normalised weights and
 P(v), load concentration, chain statistics, layer persistence) — with the
 floor baselines of ``benchmarks/propagation.py`` on the same network
 (``np.bincount`` scatter-add for propagation, ``scipy.sparse.csgraph.
-breadth_first_order`` for layering), then a cProfile of the whole pipeline
-(the functions where the time goes).
+breadth_first_order`` for layering), then the same stages on the packing with
+its grain ids randomly permuted (ratios printed), then a cProfile of the
+whole pipeline (the functions where the time goes).
 
 Part 2 (``--big`` grains, 0 to skip): a deposition-like DAG
 (``benchmarks/_dags.py``) and its neighbour map saved to ``.npz``, loaded
@@ -111,6 +112,7 @@ def part1(n, seed=0):
     statistics(pk, res, lay, st)
     main = [r[0] for r in st.rows]
     print(f"  {'total':38s} {st.total():9.2f} s   peak RSS {st.peak():8.0f} MB")
+    permuted_stages(pk, st)
     print(f"  K: {K.n_pairs:,} contacts ({Ksup.n_pairs:,} deposition supports), C: {C.n_pairs:,} "
           f"neighbours, T: {T.n_edges:,} edges, {lay.n_layers} layers, {lay.n_elements:,} "
           f"elements, conservation error {res.conservation_error:.1e}")
@@ -131,6 +133,21 @@ def part1(n, seed=0):
           f"of which the default load set gn.top_surface {t_top * 1e3:.1f} ms; layering with "
           f"S given {t_lay_s * 1e3:.1f} ms (ratio {t_lay_s / t_bfs:.2f})")
     return main
+
+
+def permuted_stages(pk, st, seed=7):
+    """The stages after generation again with grain ids randomly permuted (as real data come)."""
+    p = np.random.default_rng(seed).permutation(pk.n)
+    pk2 = gn.Packing(pk.centres[p], pk.radii[p], box=pk.box, on_floor=pk.on_floor[p])
+    sp = Stages(quiet=True)
+    K = sp.run("contacts K (gn.contacts)", gn.contacts, pk2)
+    C = sp.run("navigation map C (set Voronoi)", gn.navigation_map, pk2, contacts=K)
+    T = sp.run("transmission Q (uniform)", gn.transmission, pk2, K)
+    sp.run("propagation (first, builds the plan)", gn.propagate, T)
+    sp.run("layers + elements", gn.layers, C, T)
+    ref = {name: dt for name, dt, *_ in st.rows}
+    print("  permuted ids / ids as generated: " + ", ".join(
+        f"{name.split(' (')[0]} {dt / ref[name]:.2f}" for name, dt, *_ in sp.rows))
 
 
 def part1_profile(n, top, seed=0):
