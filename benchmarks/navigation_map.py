@@ -191,7 +191,7 @@ def measure(gn, tmp, dim, n, methods, a, has_freud):
     print(f"{'scipy Delaunay(centres)':>22} {base['time']:8.2f} {base['cpu']:7.2f} {1.0:7.2f} "
           f"{base['peak_mb']:9.0f} {1.0:7.2f} {base['count']:>9}  (simplices)")
     fr = None
-    if has_freud:
+    if has_freud and dim == 3:  # the target is 3D (freud's 2D Voronoi is much slower)
         fr = run_child(path, "freud", a.resolution)
         print(f"{'voro++ (freud)':>22} {fr['time']:8.2f} {fr['cpu']:7.2f} "
               f"{fr['time'] / base['time']:7.2f} {'':>9} {'':>7} {fr['count']:>9}  "
