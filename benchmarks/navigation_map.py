@@ -76,7 +76,8 @@ def freud_voronoi(pk):
     v.compute((box, pts))
     dt, dc = time.perf_counter() - t, time.process_time() - c
     nl = v.nlist
-    i, j = np.asarray(nl.query_point_indices), np.asarray(nl.point_indices)
+    i = np.asarray(nl.query_point_indices, np.int64)  # freud's are uint32: i * n overflows
+    j = np.asarray(nl.point_indices, np.int64)
     keep = i != j
     keys = np.unique(np.minimum(i[keep], j[keep]) * len(x) + np.maximum(i[keep], j[keep]))
     return dt, dc, keys
