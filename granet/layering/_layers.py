@@ -4,7 +4,6 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from scipy.sparse.csgraph import dijkstra
 
 from .._errors import GranetWarning, InputError, LayeringError
 from .._sorting import unique
@@ -421,6 +420,8 @@ def shells(C, seeds):
     s = unique(as_index_array(seeds, "seeds", n=C.n_grains))
     if s.size == 0:
         raise InputError("shells need at least one seed grain")
+    from scipy.sparse.csgraph import dijkstra
+
     d = dijkstra(C.matrix, directed=False, indices=s, unweighted=True, min_only=True)
     out = np.full(C.n_grains, -1, np.int64)
     ok = np.isfinite(d)

@@ -11,7 +11,6 @@ coordinates (``down = (0, 1)``: y grows downward) it mirrors y, exactly.
 from types import SimpleNamespace
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .._errors import InputError
 
@@ -68,6 +67,8 @@ def gravity_frame(pk):
 def _overlap_scale(x, r, bottom, base, box):
     """The largest overlap between touching grains near the base: the scale by which
     DEM grains (and image measurements) sink into a wall."""
+    from scipy.spatial import cKDTree
+
     near = np.flatnonzero(bottom <= base + 2.0 * float(r.max()))
     if near.size < 2:
         return 0.0

@@ -1,6 +1,6 @@
 """Topological order of the transmission DAG (compiled, O(N + E))."""
 
-import numba as nb
+from .. import _jit as nb
 import numpy as np
 
 from .._errors import CycleError

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import nnls
 
 from .._errors import InputError
 from .._validate import rng
@@ -104,6 +103,8 @@ def _nonneg_balance(U, g):
     Returns ``(f, residual)``; a residual above 1e-9 means no non-negative
     balancing forces exist.
     """
+    from scipy.optimize import nnls
+
     f, r = nnls(U, g)
     if r > 1e-9:
         return f, r

@@ -1,6 +1,6 @@
 """The transmission matrix Q: who passes which fraction of its weight to whom."""
 
-import numba as nb
+from .. import _jit as nb
 import numpy as np
 import pandas as pd
 import scipy.sparse as sp

@@ -15,7 +15,7 @@ slice whose senders' weights are final once the lower levels are done, so
 the user's vectorised rule is called once per level (level-synchronous).
 """
 
-import numba as nb
+from .. import _jit as nb
 import numpy as np
 
 from .._sorting import group_by_key as _group

@@ -4,7 +4,6 @@ import warnings
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import spsolve
 
 from .._errors import ConservationError, GranetWarning, InputError
 from .._validate import per_grain
@@ -171,11 +170,15 @@ def _system(T):
 def _sparse(T, b):
     if T.n_grains == 0:
         return np.zeros(0)
+    from scipy.sparse.linalg import spsolve
+
     return np.asarray(spsolve(_system(T), b), dtype=float).reshape(-1)
 
 
 def _by_layers(T, b, layering):
     """Block forward substitution over layers: Eq. (14) with intra-layer solves."""
+    from scipy.sparse.linalg import spsolve
+
     if layering is None:
         from ..layering import layers as _layers
         from ..network import Neighbours
