@@ -56,6 +56,8 @@ from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, r
 from ._lammps import read_dump_grains, snapshots
 from ._lammps_contacts import read_dump_contacts
 from ._pegs import EDGE_WALLS, pegs_frames, read_pegs_contacts, read_pegs_grains
+from ._pegs_matrix import (is_dense_matrix, is_particle_data, read_pegs_matrix_contacts,
+                           read_pegs_matrix_grains)
 from ._tables import FLOOR_WALLS, from_tables, to_tables
 from ._write import (contact_results, grain_results, transmission_table, write_contacts, write_grains,
                      write_table)
@@ -68,17 +70,23 @@ __all__ = [
 ]
 
 #: Formats understood by :func:`read_grains` / :func:`read_contacts`.
-FORMATS = ("csv", "parquet", "lammps", "liggghts", "pegs", "rigidlibrary", "graphml")
+FORMATS = ("csv", "parquet", "lammps", "liggghts", "pegs", "pegs-matrix", "rigidlibrary", "graphml", "vtk")
 
 
 def detect_format(path):
     """The format ``format="auto"`` reads ``path`` as.
 
-    By extension (``.graphml``/``.xml``, ``.parquet``), then by content
-    (``ITEM: TIMESTEP``: a LAMMPS/LIGGGHTS dump; an XML header: GraphML),
-    then by name (``posvelN.dat``/``contactN.dat``: RigidLibrary;
-    ``particle_positions``/``adjacency``: PeGS); anything else is read as a
-    delimited table (``"csv"``: CSV, TSV or whitespace).
+    The one place granet decides a format. By extension (``.vtp``/``.vtu``:
+    VTK XML; ``.graphml``; ``.parquet``), then by content: ``ITEM:
+    TIMESTEP`` (a LAMMPS/LIGGGHTS dump); ``<VTKFile`` (VTK XML); an XML
+    header (GraphML); a square numeric table of at least 7 columns with a
+    zero first entry (a PeGS dense adjacency matrix, ``"pegs-matrix"``), or
+    a 5-column table with such matrices of the same prefix beside it (PeGS
+    ``ParticleData``); 6 comma-separated columns ``frame, id, x, y, r,
+    edge`` (PeGS positions). Names decide only where content cannot:
+    ``posvelN.dat``/``contactN.dat`` (RigidLibrary),
+    ``particle_positions``/``Adjacency_list`` (PeGS lists). Anything else
+    is read as a delimited table (``"csv"``: CSV, TSV or whitespace).
 
     Returns
     -------
@@ -102,30 +110,49 @@ def _detect(path, kind):
         raise FormatError(f"{str(p)!r}: no such file")
     ext = p.suffix.lower()
     name = p.name.lower()
-    if ext in (".graphml", ".xml"):
+    if ext in (".vtp", ".vtu"):
+        return "vtk"
+    if ext == ".graphml":
         return "graphml"
     if ext in (".parquet", ".pq"):
         return "csv"
     with open(p, "rb") as fh:
-        head = fh.read(64)
+        head = fh.read(512)
     if head[:2] == b"\x1f\x8b":  # gzip (e.g. LAMMPS dump custom/gz): look at the content
         import gzip
 
         try:
             with gzip.open(p, "rb") as fh:
-                head = fh.read(64)
+                head = fh.read(512)
         except (OSError, EOFError) as exc:
             raise FormatError(f"{str(p)!r}: not a readable gzip file ({exc})") from None
         name = name[:-3] if name.endswith(".gz") else name
-    if head.lstrip().startswith(b"ITEM: TIMESTEP"):
+    start = head.lstrip()
+    if start.startswith(b"ITEM: TIMESTEP"):
         return "lammps"
-    if head.lstrip().startswith(b"<?xml") or head.lstrip().startswith(b"<graphml"):
+    if b"<VTKFile" in head:
+        return "vtk"
+    if start.startswith(b"<?xml") or start.startswith(b"<graphml") or ext == ".xml":
         return "graphml"
     if re.fullmatch(r"(posvel|contact)\d+\.dat", name):
         return "rigidlibrary"
-    if "particle_positions" in name or "adjacency" in name:
+    if is_dense_matrix(p) or is_particle_data(p):
+        return "pegs-matrix"
+    if _is_pegs_positions(head) or "particle_positions" in name or "adjacency_list" in name:
         return "pegs"
     return "csv"
+
+
+def _is_pegs_positions(head):
+    """A PeGS ``particle_positions`` table by content: 6 comma fields ``frame, id, x, y, r, edge``
+    with integral frame, id and an edge flag in -2 … 2 (no other headerless layout has 6 columns)."""
+    line = head.split(b"\n", 1)[0].decode("utf-8", "replace").strip()
+    try:
+        vals = [float(t) for t in line.split(",")]
+    except ValueError:
+        return False
+    return (len(vals) == 6 and all(v == int(v) for v in (vals[0], vals[1], vals[5]))
+            and abs(vals[5]) <= 2)
 
 
 def read_grains(path, format="auto", **options):
@@ -195,6 +222,8 @@ def read_grains(path, format="auto", **options):
         return read_dump_grains(path, **options)
     if fmt == "pegs":
         return read_pegs_grains(path, **options)
+    if fmt == "pegs-matrix":
+        return read_pegs_matrix_grains(path, **options)
     if fmt == "rigidlibrary":
         return read_rigidlibrary_grains(path, **options)
     if fmt == "graphml":
@@ -302,6 +331,8 @@ def read_contacts(path, format="auto", columns=None, **options):
         raise InputError(f"format {fmt!r} has fixed columns; columns= is not used")
     if fmt == "pegs":
         return read_pegs_contacts(path, **options)
+    if fmt == "pegs-matrix":
+        return read_pegs_matrix_contacts(path, **options)
     if fmt == "rigidlibrary":
         return read_rigidlibrary_contacts(path, **options)
     if fmt == "graphml":
