@@ -7,12 +7,15 @@ import pandas as pd
 
 from .._errors import GranetWarning, InputError
 from ._common import fail, line_of, read_delimited, to_numeric
+from ._edges import edge_walls
 from ._tables import check_contacts, check_grains
 
 __all__ = ["read_pegs_grains", "read_pegs_contacts", "pegs_frames", "EDGE_WALLS"]
 
-#: Wall names given to the PeGS ``edge`` flags (undocumented upstream; in the
-#: coordinates of the file): -1/+1 the x walls, -2/+2 the y walls.
+#: Wall names of the PeGS ``edge`` flags in the rectangular cell of the public data
+#: (undocumented upstream; coordinates of the file): -1/+1 the x walls, -2/+2 the y
+#: walls. The readers do not assume it: they read each flag's wall from the geometry
+#: (:func:`granet.io._edges.edge_walls`), which gives this map for that data.
 EDGE_WALLS = {-1: "xmin", 1: "xmax", -2: "ymin", 2: "ymax"}
 
 _POS = ["frame", "id", "x", "y", "r", "edge"]
@@ -71,7 +74,8 @@ def read_pegs_grains(path, frame=None):
     return check_grains(out)
 
 
-def read_pegs_contacts(path, frame=None, merge="mean", negative="keep", walls=None, grains=None):
+def read_pegs_contacts(path, frame=None, merge="mean", negative="keep", walls=None, grains=None,
+                       cell="auto"):
     """Contacts from a PeGS ``Adjacency_list`` file (``frame, id1, id2, f_tangential, f_normal``).
 
     Parameters
@@ -96,7 +100,14 @@ def read_pegs_contacts(path, frame=None, merge="mean", negative="keep", walls=No
     grains : DataFrame, optional
         The positions table (from :func:`read_pegs_grains`); when given, a
         wall contact of a grain with a non-zero ``edge`` flag is named after
-        the flag (:data:`EDGE_WALLS`: ``xmin``, ``xmax``, ``ymin``, ``ymax``).
+        the wall that flag denotes, read from the geometry of the flagged
+        grains: ``xmin``, ``xmax``, ``ymin``, ``ymax`` in a rectangular cell,
+        ``inner``, ``outer`` in an annulus (see ``cell``).
+    cell : {"auto", "rectangle", "annulus"} or dict
+        Shape of the cell for naming the flags (default: decided from the
+        geometry, :func:`granet.io._edges.edge_walls`), or ``{flag: wall}``.
+        The names used are in ``attrs["report"]["edge_walls"]`` and
+        ``["cell"]``.
 
     Notes
     -----
@@ -180,10 +191,17 @@ def read_pegs_contacts(path, frame=None, merge="mean", negative="keep", walls=No
                         "sides": 1, "frame": fr[is_wall],
                         "wall": [walls[int(v)] for v in j[is_wall]] if is_wall.any() else []},
                        index=pd.Index(wl))
-    if grains is not None and len(wdf) and "edge" in grains.columns:
+    flag_names, shape = {}, "none"
+    if grains is not None and "edge" in grains.columns:
+        gx = grains  # with frame="all": the geometry of the last frame names the flags
+        if "frame" in grains.columns and len(grains):
+            gx = grains[grains["frame"] == grains["frame"].iloc[-1]]
+        flag_names, shape = edge_walls(gx["x"], gx["y"], gx["r"], gx["edge"], cell)
+    if flag_names and len(wdf):
         edge = pd.Series(grains["edge"].to_numpy(), index=grains["id"].to_numpy())
+        edge = edge[~edge.index.duplicated(keep="last")]
         e = edge.reindex(wdf["i"].to_numpy()).fillna(0).astype(int).to_numpy()
-        named = np.array([EDGE_WALLS.get(int(v), "") for v in e], dtype=object)
+        named = pd.Series(flag_names, dtype=object).reindex(e).fillna("").to_numpy(dtype=object)
         wdf["wall"] = np.where(named != "", named, wdf["wall"].to_numpy(dtype=object))
     out = pd.concat([out, wdf]).sort_index()
     out.attrs = {"source": src, "line_offset": raw.attrs["line_offset"]}
@@ -192,6 +210,7 @@ def read_pegs_contacts(path, frame=None, merge="mean", negative="keep", walls=No
         "rows": int(len(raw)), "contacts": int((out["wall"] == "").sum()),
         "wall_contacts": int(is_wall.sum()), "negative": neg_rows,
         "one_sided": one[["frame", "i", "j", "fn", "ft"]].reset_index(drop=True),
+        "cell": shape, "edge_walls": flag_names,
     }
     if len(one):
         warnings.warn(f"{str(src)!r}: {len(one)} grain-grain contacts are listed from one side only "

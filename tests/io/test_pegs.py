@@ -164,3 +164,41 @@ def test_photoelastic_frame_in_image_coordinates_equals_its_mirror(realdata):
     np.testing.assert_allclose(ra.floor, rb.floor, rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(la.layer, lb.layer)
     np.testing.assert_array_equal(la.element, lb.element)
+
+
+def ring_cell(inner_flag, outer_flag, n=18):
+    """Disks of radius 1 along an inner ring (rho = 11) and an outer ring (rho = 19), plus a middle ring."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    rows = []
+    for k, (rho, flag) in enumerate([(11.0, inner_flag), (15.0, 0), (19.0, outer_flag)]):
+        for m, a in enumerate(t + 0.1 * k):
+            rows.append((3, 1 + k * n + m, 100 + rho * np.cos(a), 50 + rho * np.sin(a), 1.0, flag))
+    return "".join(",".join(str(v) for v in r) + "\n" for r in rows)
+
+
+@pytest.mark.parametrize("inner_flag, outer_flag", [(-1, 1), (1, -1), (2, -2)])
+def test_annular_cell_gets_inner_and_outer_walls_from_geometry(tmp_path, inner_flag, outer_flag):
+    g = read_grains(write(tmp_path / "particle_positions.txt", ring_cell(inner_flag, outer_flag)))
+    adj = f"3,1,-1,0,1.5\n3,37,-1,0,2.5\n3,19,1,0,1.0\n3,1,19,0,1.0\n"   # 1: inner ring, 37: outer ring
+    c = read_contacts(write(tmp_path / "Adjacency_list.txt", adj), grains=g)
+    w = c[c["wall"] != ""]
+    assert dict(zip(w["i"], w["wall"])) == {1: "inner", 37: "outer"}
+    assert c.attrs["report"]["cell"] == "annulus"
+    assert c.attrs["report"]["edge_walls"] == {inner_flag: "inner", outer_flag: "outer"}
+    # told it is a rectangle, granet finds no straight wall the ring grains touch
+    with pytest.raises(gn.InputError, match="touch no rectangle wall"):
+        read_contacts(tmp_path / "Adjacency_list.txt", grains=g, cell="rectangle")
+    c = read_contacts(tmp_path / "Adjacency_list.txt", grains=g,
+                      cell={inner_flag: "rotor", outer_flag: "stator"})
+    assert c.loc[c["wall"] != "", "wall"].tolist() == ["rotor", "stator"]
+
+
+def test_rectangle_flags_follow_the_walls_not_the_sign(tmp_path):
+    # the same square cell with the x-flags swapped: names follow where the grains are
+    swapped = POS.replace(",-2\n", ",1\n")
+    pos = swapped + "7,4,3.0,1.0,1.0,-1\n7,5,1.0,4.4641016,1.0,-2\n"
+    g = read_grains(write(tmp_path / "particle_positions.txt", pos))
+    adj = "7,1,-1,0,1\n7,4,-1,0,1\n7,5,-1,0,1\n"
+    c = read_contacts(write(tmp_path / "Adjacency_list.txt", adj), grains=g)
+    assert c["wall"].tolist() == ["ymin", "xmax", "ymax"]
+    assert c.attrs["report"]["edge_walls"] == {-2: "ymax", -1: "xmax", 1: "ymin"}
