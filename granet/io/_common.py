@@ -4,6 +4,7 @@ import contextlib
 import os
 import re
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,7 @@ import pandas as pd
 from .._errors import FormatError, InputError
 
 __all__ = ["fail", "line_of", "read_delimited", "to_numeric", "atomic_path", "where",
-           "PERIODS_TAG", "read_periods"]
+           "PERIODS_TAG", "read_periods", "content_lines"]
 
 #: First line of a CSV/TSV grains table that records the horizontal periods.
 PERIODS_TAG = "# granet periods:"
@@ -73,11 +74,14 @@ def line_of(df, label):
         return None
 
 
-def _lead_lines(path, comment):
-    """Number of leading blank/comment lines and the first content line (text)."""
+def _lead_lines(path, comment, start=0):
+    """Lines to skip (``start`` plus leading blank/comment lines) and the first content line (text)."""
     skip = 0
     with open(path, "r", errors="replace") as fh:
         for raw in fh:
+            if skip < start:
+                skip += 1
+                continue
             s = raw.strip()
             if s == "" or (comment and s.startswith(comment)):
                 skip += 1
@@ -94,11 +98,11 @@ def _is_number(tok):
         return False
 
 
-def sniff(path, delimiter=None, header="auto", comment="#"):
+def sniff(path, delimiter=None, header="auto", comment="#", start=0):
     """Delimiter (or ``r"\\s+"``), whether the first content line is a header, lines to skip."""
-    skip, first = _lead_lines(path, comment)
+    skip, first = _lead_lines(path, comment, start)
     if first is None:
-        raise FormatError(f"{str(path)!r}: the file is empty")
+        raise FormatError(f"{str(path)!r}: the file is empty" + (f" after line {start}" if start else ""))
     if delimiter is None:
         for d in (",", "\t", ";"):
             if d in first:
@@ -106,27 +110,113 @@ def sniff(path, delimiter=None, header="auto", comment="#"):
                 break
         else:
             delimiter = r"\s+"
+    if comment and comment in first and not first.startswith(comment):
+        first = first[:first.index(comment)].strip()
     toks = first.split() if delimiter == r"\s+" else [t.strip() for t in first.split(delimiter)]
     if header == "auto":
         header = not all(_is_number(t) for t in toks if t != "")
     return delimiter, bool(header), skip, len(toks)
 
 
-def read_delimited(path, delimiter=None, header="auto", comment="#", names=None):
+def _start_line(header, skiprows):
+    """(lines skipped before sniffing, header flag) from ``header`` (a 1-based line number,
+    True/False/"auto") and ``skiprows`` (lines skipped at the top)."""
+    if not isinstance(skiprows, (int, np.integer)) or isinstance(skiprows, bool) or skiprows < 0:
+        raise InputError(f"skiprows must be a number of lines >= 0, got {skiprows!r}")
+    if isinstance(header, (int, np.integer)) and not isinstance(header, bool):
+        if header < 1:
+            raise InputError(f"header= is the 1-based line number of the header line, got {header}")
+        if skiprows:
+            raise InputError("give header= (the header's line number) or skiprows=, not both")
+        return int(header) - 1, True
+    if header not in ("auto", True, False):
+        raise InputError(f"header must be 'auto', True, False or a line number, got {header!r}")
+    return int(skiprows), header
+
+
+def content_lines(path, comment="#"):
+    """``(bytes, lines, starts, ends)``: the file, the 1-based numbers of its lines that are neither
+    blank nor comments, and the byte span of every line (vectorised, no loop per line)."""
+    data = Path(path).read_bytes()
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = b"   " + data[3:]
+    a = np.frombuffer(data, np.uint8)
+    nl = np.flatnonzero(a == 10)
+    starts = np.r_[0, nl + 1]
+    ends = np.r_[nl, len(a)]
+    keep = starts < len(a)
+    starts, ends = starts[keep], ends[keep]
+    pos = np.r_[np.flatnonzero(~np.isin(a, (9, 10, 13, 32))), len(a)]  # non-blank bytes, sentinel
+    k = pos[np.searchsorted(pos, starts)]          # first non-blank byte at or after each line start
+    ok = k < ends
+    if comment:
+        ok &= np.r_[a, 0][k] != ord(comment[0])
+    return data, np.flatnonzero(ok) + 1, starts, ends
+
+
+def _data_lines(path, first, comment):
+    """1-based file lines of the data rows from line ``first`` on (blank and comment lines left
+    out), or None when there are none to leave out (then rows are consecutive lines)."""
+    with open(path, "rb") as fh:
+        data = fh.read()
+    nl = [m.start() for m, _ in zip(re.finditer(b"\n", data), range(max(first - 1, 0)))]
+    begin = nl[-1] + 1 if first >= 2 and len(nl) == first - 1 else 0
+    pat = rb"\n[ \t\r]*(\n|$)" if not comment else rb"\n[ \t\r]*(\n|$|" + re.escape(comment.encode()) + rb")"
+    if not re.search(pat, data[begin:].rstrip(b"\r\n \t")):
+        return None
+    lines = content_lines(path, comment)[1]
+    return lines[lines >= first]
+
+
+def _check_first_row(path, delim, comment, skip, ntok):
+    """The first row after a header has the header's field count (pandas would otherwise take
+    the extra leading fields for an index, or drop them)."""
+    line, text = _lead_lines(path, comment, skip + 1)
+    if text is None:
+        return
+    if comment and comment in text:
+        text = text[:text.index(comment)].strip()
+    n = len(text.split()) if delim == r"\s+" else len(text.split(delim))
+    if n > ntok:
+        raise FormatError(f"{str(path)!r} line {line + 1}: expected {ntok} fields (as the header on line "
+                          f"{skip + 1}), found {n} (wrong column count; if line {skip + 1} is not the "
+                          "table's header, pass skiprows=<lines above the table> or header=<line number "
+                          "of the header>)")
+
+
+def read_delimited(path, delimiter=None, header="auto", comment="#", names=None, skiprows=0, nrows=None):
     """Read a delimited text table with pandas' C parser; errors name the file and line.
+
+    Parameters
+    ----------
+    header : "auto", bool or int
+        ``"auto"``: the first content line is a header unless it is all
+        numbers; an int is the 1-based file line of the header (lines
+        above it are skipped, whatever they hold).
+    comment : str or None
+        Lines starting with it are skipped anywhere, and text after it on
+        a line is ignored (default ``"#"``).
+    skiprows : int
+        File lines skipped at the top before anything else (e.g. a
+        parameter line).
+    nrows : int, optional
+        Read at most this many data rows.
 
     Returns
     -------
     df : DataFrame
-        Columns are the header names (stripped) or ``0 … k-1``; blank lines
-        are dropped; ``df.attrs`` holds ``source`` and ``line_offset`` such
-        that the file line of the row labelled ``k`` is ``line_offset + k``.
+        Columns are the header names (stripped) or ``0 … k-1``; blank and
+        comment lines are dropped; ``df.attrs`` holds ``source`` and
+        ``line_offset`` such that the file line of the row labelled ``k`` is
+        ``line_offset + k``.
     """
     path = Path(path)
     if not path.is_file():
         raise FormatError(f"{str(path)!r}: no such file")
-    delim, has_header, skip, ntok = sniff(path, delimiter, header, comment)
-    kw = dict(sep=delim, skiprows=skip, skip_blank_lines=False, engine="c")
+    start, header = _start_line(header, skiprows)
+    delim, has_header, skip, ntok = sniff(path, delimiter, header, comment, start)
+    kw = dict(sep=delim, skiprows=skip, skip_blank_lines=True, engine="c", comment=comment or None,
+              nrows=nrows, index_col=False)
     if has_header:
         kw["header"] = 0
     else:
@@ -134,17 +224,29 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None)
     if names is not None:
         kw["names"] = names
         kw["header"] = 0 if has_header else None
+    first_data = skip + (2 if has_header else 1)
+    if has_header and names is None:
+        _check_first_row(path, delim, comment, skip, ntok)
     try:
-        df = pd.read_csv(path, **kw)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", pd.errors.ParserWarning)
+            df = pd.read_csv(path, **kw)
     except pd.errors.ParserError as exc:
         msg = str(exc)
         m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", msg)
         if m:
             exp, line, saw = int(m.group(1)), int(m.group(2)), int(m.group(3))
+            lines = _data_lines(path, first_data, comment)
+            if lines is not None:  # pandas counts the lines it kept; name the file line
+                line = int(lines[min(max(line - first_data, 0), len(lines) - 1)])
+            hint = ""
+            if line <= first_data + 1:
+                hint = (f"; if line {skip + 1} is not the table's first line (header), pass "
+                        "skiprows=<lines above the table> or header=<line number of the header>")
             raise FormatError(f"{str(path)!r} line {line}: expected {exp} fields, found {saw} "
-                              "(wrong column count)") from None
+                              f"(wrong column count{hint})") from None
         raise FormatError(f"{str(path)!r}: cannot parse the table ({msg})") from None
-    except (UnicodeDecodeError, ValueError) as exc:
+    except (UnicodeDecodeError, ValueError, pd.errors.ParserWarning) as exc:
         raise FormatError(f"{str(path)!r}: cannot parse the table ({exc})") from None
     if has_header and names is None:
         df.columns = [str(c).strip() for c in df.columns]
@@ -153,11 +255,14 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None)
             raise FormatError(f"{str(path)!r} line {skip + 1}: column {dup[0]!r} appears twice in the header")
     if delim == r"\s+" and df.shape[1] and df.iloc[:, -1].isna().all() and df.shape[1] > ntok:
         df = df.iloc[:, :-1]  # trailing blank at the end of each line
+    lines = _data_lines(path, first_data, comment)
+    if lines is not None:  # blank/comment lines among the rows: labels keep the file lines
+        df.index = pd.Index(lines[:len(df)] - first_data)
     blank = df.isna().all(axis=1).to_numpy()
     if blank.any():
         df = df[~blank]
     df.attrs["source"] = str(path)
-    df.attrs["line_offset"] = skip + (2 if has_header else 1)
+    df.attrs["line_offset"] = first_data
     return df
 
 

@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 
 from .._errors import FormatError, InputError
-from ._common import fail, read_delimited, read_periods
+from ._blocks import read_text_table
+from ._common import fail, read_periods
 from ._tables import check_contacts, check_grains
 
 __all__ = ["read_grains_csv", "read_contacts_csv", "GRAIN_ALIASES", "CONTACT_ALIASES"]
@@ -67,9 +68,14 @@ def _apply_columns(df, kind, columns, path):
     elif headerless:
         names = HEADERLESS[kind].get(len(cols))
         if names is None:
-            fail(f"headerless {kind} file with {len(cols)} columns: give columns={{name: position}} "
-                 f"(normal-form names {sorted(aliases)})", path)
+            known = "; ".join(f"{k}: {' '.join(v)}" for k, v in HEADERLESS[kind].items())
+            fail(f"headerless {kind} file with {len(cols)} columns matches no documented layout ({known}); "
+                 f"give columns={{name: position}} (normal-form names {sorted(aliases)})", path)
         out = df.set_axis(names, axis=1)
+        out.attrs = dict(df.attrs)
+        out.attrs["layout"] = (f"headerless {len(cols)}-column {kind} file read by the documented layout "
+                               f"{' '.join(names)}")
+        return out
     else:
         low = {str(c).lower(): c for c in cols}
         ren = {}
@@ -95,10 +101,27 @@ def _finish_grains(df, id_base):
         if bad.any():
             df["r"] = df["diameter"]  # let check_grains name the bad field
         df = df.drop(columns="diameter")
-    return check_grains(df)
+    return _checked(check_grains, df, "id, x, y[, z], r")
 
 
-def _read_table(path, kind, columns, delimiter, header):
+def _checked(check, df, need):
+    """``check(df)``; a file read by a headerless layout gets the layout and the columns granet
+    needs named in the error, and the layout in ``attrs["report"]``."""
+    layout = df.attrs.get("layout")
+    try:
+        out = check(df)
+    except FormatError as exc:
+        if layout is None:
+            raise
+        raise FormatError(f"{exc} [{layout}; if these are not its columns, pass "
+                          f"columns={{name: position}}: granet needs {need}]") from None
+    if layout is not None:
+        out.attrs.pop("layout", None)
+        out.attrs["report"] = {**out.attrs.get("report", {}), "columns": layout}
+    return out
+
+
+def _read_table(path, kind, columns, delimiter, header, text=None):
     path = Path(path)
     if path.suffix.lower() in (".parquet", ".pq"):
         try:
@@ -113,7 +136,7 @@ def _read_table(path, kind, columns, delimiter, header):
             df.attrs["periods"] = [float(v) for v in per]
         df = df.reset_index(drop=True)
     else:
-        df = read_delimited(path, delimiter=delimiter, header=header)
+        df = read_text_table(path, delimiter=delimiter, header=header, **(text or {}))
         if kind == "grains":
             per = read_periods(path)
             if per:
@@ -121,13 +144,17 @@ def _read_table(path, kind, columns, delimiter, header):
     return _apply_columns(df, kind, columns, str(path))
 
 
-def read_grains_csv(path, columns=None, delimiter=None, header="auto", id_base=0):
+def read_grains_csv(path, columns=None, delimiter=None, header="auto", id_base=0, comment="#",
+                    skiprows=0, block=None):
     """Grains from a CSV/TSV/whitespace/Parquet table; see :func:`granet.io.read_grains`."""
-    df = _read_table(path, "grains", columns, delimiter, header)
+    text = dict(comment=comment, skiprows=skiprows, block=block)
+    df = _read_table(path, "grains", columns, delimiter, header, text)
     return _finish_grains(df, id_base)
 
 
-def read_contacts_csv(path, columns=None, delimiter=None, header="auto"):
+def read_contacts_csv(path, columns=None, delimiter=None, header="auto", comment="#", skiprows=0,
+                      block=None):
     """Contacts from a CSV/TSV/whitespace/Parquet table; see :func:`granet.io.read_contacts`."""
-    df = _read_table(path, "contacts", columns, delimiter, header)
-    return check_contacts(df)
+    text = dict(comment=comment, skiprows=skiprows, block=block)
+    df = _read_table(path, "contacts", columns, delimiter, header, text)
+    return _checked(check_contacts, df, "i, j [, fn [, ft]] or named force columns")
