@@ -59,12 +59,13 @@ from ._pegs import EDGE_WALLS, pegs_frames, read_pegs_contacts, read_pegs_grains
 from ._pegs_matrix import (is_dense_matrix, is_particle_data, read_pegs_matrix_contacts,
                            read_pegs_matrix_grains)
 from ._tables import FLOOR_WALLS, from_tables, to_tables
+from ._vtk import read_vtk_contacts, read_vtk_grains, write_vtp
 from ._write import (contact_results, grain_results, transmission_table, write_contacts, write_grains,
                      write_table)
 
 __all__ = [
     "read_grains", "read_contacts", "frames", "from_tables", "to_tables",
-    "read_graphml", "write_graphml", "write_table", "write_grains", "write_contacts", "detect_format",
+    "read_graphml", "write_graphml", "write_vtp", "write_table", "write_grains", "write_contacts", "detect_format",
     "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]
@@ -228,6 +229,8 @@ def read_grains(path, format="auto", **options):
         return read_rigidlibrary_grains(path, **options)
     if fmt == "graphml":
         return read_graphml_grains(path, **options)
+    if fmt == "vtk":
+        return read_vtk_grains(path, **options)
     raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
 
 
@@ -337,6 +340,8 @@ def read_contacts(path, format="auto", columns=None, **options):
         return read_rigidlibrary_contacts(path, **options)
     if fmt == "graphml":
         return read_graphml_contacts(path, **options)
+    if fmt == "vtk":
+        return read_vtk_contacts(path, **options)
     raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
 
 

@@ -1,0 +1,369 @@
+"""VTK XML files (``.vtp`` PolyData, ``.vtu`` UnstructuredGrid): grains as points, contacts as lines.
+
+Image-analysis pipelines of X-ray tomography (and DEM post-processors) write
+grain centres as points with per-point data (radius, labels …) and contacts
+as two-point line cells with per-cell data; ParaView reads and writes the
+same. granet reads and writes these files through Kitware's own ``vtk``
+Python package (the optional extra ``granet[vtk]``, ``pip install
+"granet[vtk]"``). It was chosen over ``meshio``, which has no reader for
+PolyData (``.vtp``) at all, and over ``pyvista``, a convenience layer on top
+of the same ``vtk`` wheels that would add dependencies and nothing granet
+needs: ``vtk`` reads every encoding of the XML formats (ASCII, inline or
+appended, raw or base64, zlib/lz4/lzma compressed) and installs from PyPI
+as a binary wheel.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .._errors import FormatError, InputError
+from ._common import atomic_path
+from ._csv import CONTACT_ALIASES, GRAIN_ALIASES
+from ._tables import check_contacts, check_grains
+
+__all__ = ["read_vtk_grains", "read_vtk_contacts", "write_vtp"]
+
+_VECTORS = {"force": "f", "f": "f", "normal": "n", "n": "n", "branch": "b", "b": "b",
+            "contact_point": "c", "contact": "c", "c": "c"}
+_VECTOR_NAMES = {"f": "force", "n": "normal", "b": "branch", "c": "contact_point"}
+
+
+def _vtk():
+    try:
+        from vtkmodules import vtkCommonCore, vtkCommonDataModel, vtkIOXML
+        from vtkmodules.util import numpy_support
+    except ImportError:
+        raise InputError("reading and writing VTK files needs the optional extra: "
+                         "pip install 'granet[vtk]'") from None
+    return vtkCommonCore, vtkCommonDataModel, vtkIOXML, numpy_support
+
+
+class _Errors:
+    def __init__(self):
+        self.messages = []
+
+    def __call__(self, obj, event, *args):
+        self.messages.append(event)
+
+
+def _load(path):
+    """The dataset of a .vtp/.vtu file (the kind read from the file's own header)."""
+    core, _, xml, _ = _vtk()
+    path = Path(path)
+    if not path.is_file():
+        raise FormatError(f"{str(path)!r}: no such file")
+    with open(path, "rb") as fh:
+        head = fh.read(1024)
+    if b'type="PolyData"' in head:
+        reader = xml.vtkXMLPolyDataReader()
+    elif b'type="UnstructuredGrid"' in head:
+        reader = xml.vtkXMLUnstructuredGridReader()
+    else:
+        raise FormatError(f"{str(path)!r}: not a VTK XML PolyData (.vtp) or UnstructuredGrid (.vtu) file")
+    errors = _Errors()
+    reader.AddObserver("ErrorEvent", errors)
+    reader.SetFileName(str(path))
+    log, window = core.vtkLogger, core.vtkOutputWindow.GetInstance()
+    cutoff = log.GetCurrentVerbosityCutoff()
+    text = core.vtkStringOutputWindow()
+    try:  # VTK's messages become the FormatError below instead of lines on stderr
+        log.SetStderrVerbosity(log.VERBOSITY_OFF)
+        core.vtkOutputWindow.SetInstance(text)
+        reader.Update()
+    finally:
+        core.vtkOutputWindow.SetInstance(window)
+        log.SetStderrVerbosity(cutoff)
+    out = reader.GetOutput()
+    if errors.messages or out is None:
+        why = [ln.strip() for ln in text.GetOutput().splitlines() if "(0x" in ln]
+        detail = why[0].split(": ", 1)[-1] if why else "corrupt or truncated data"
+        raise FormatError(f"{str(path)!r}: VTK could not read the file ({detail})")
+    return out
+
+
+def _arrays(data, n):
+    """``{name: ndarray}`` of a vtkPointData/vtkCellData holding ``n`` tuples."""
+    _, _, _, ns = _vtk()
+    out = {}
+    for k in range(data.GetNumberOfArrays()):
+        arr = data.GetAbstractArray(k)
+        name = arr.GetName() or f"array{k}"
+        if not hasattr(arr, "GetNumberOfComponents") or data.GetArray(k) is None:
+            continue  # string arrays: not numbers
+        v = ns.vtk_to_numpy(data.GetArray(k))
+        if len(v) == n:
+            out[name] = v
+    return out
+
+
+def _find(arrays, names):
+    low = {k.lower(): k for k in arrays}
+    for a in names:
+        if a in low:
+            return low[a]
+    return None
+
+
+def _points(ds):
+    _, _, _, ns = _vtk()
+    pts = ds.GetPoints()
+    if pts is None or ds.GetNumberOfPoints() == 0:
+        return np.zeros((0, 3))
+    return ns.vtk_to_numpy(pts.GetData()).astype(np.float64)
+
+
+def _grain_ids(arrays, n, id_base):
+    name = _find({k: v for k, v in arrays.items() if v.ndim == 1}, GRAIN_ALIASES["id"] + ("ids", "globalids"))
+    if name is None:
+        return np.arange(n, dtype=np.int64) + int(id_base), None
+    return arrays[name], name
+
+
+def read_vtk_grains(path, radius="auto", dim="auto", id_base=0):
+    """Grains from the points of a ``.vtp``/``.vtu`` file.
+
+    Parameters
+    ----------
+    radius : "auto" or str
+        Point-data array holding the radius. ``"auto"``: an array named
+        ``r``/``radius``/``rad`` (case-insensitive), else one named
+        ``d``/``diameter``/``diam`` (halved); otherwise the error lists the
+        arrays. A name picks that scalar array (a diameter array is not
+        halved then: name it ``diameter`` or give radii).
+    dim : {"auto", 2, 3}
+        ``"auto"``: 2 when every point has z = 0 exactly, else 3 (the choice is
+        in ``attrs["report"]["dim"]``).
+    id_base : int
+        Ids when there is no ``id`` array: point number + ``id_base``.
+
+    Returns
+    -------
+    DataFrame
+        ``id, x, y [, z], r`` and every other one-component point array
+        under its own name (multi-component ``name`` arrays as
+        ``name_0 …``).
+    """
+    ds = _load(path)
+    x = _points(ds)
+    n = len(x)
+    arrays = _arrays(ds.GetPointData(), n)
+    ids, id_name = _grain_ids(arrays, n, id_base)
+    scal = {k: v for k, v in arrays.items() if v.ndim == 1}
+    if radius == "auto":
+        rname = _find(scal, GRAIN_ALIASES["r"])
+        dname = None if rname is not None else _find(scal, GRAIN_ALIASES["diameter"])
+        if rname is None and dname is None:
+            raise FormatError(f"{str(path)!r}: no radius among the point arrays {sorted(arrays)}; pass "
+                              "radius='<array name>'")
+        r = arrays[rname] if rname is not None else arrays[dname] / 2.0
+        used = rname or dname
+    else:
+        if radius not in scal:
+            raise FormatError(f"{str(path)!r}: no one-component point array {radius!r}; it has {sorted(arrays)}")
+        r, used = scal[radius], radius
+    if dim == "auto":
+        dim = 2 if n and np.all(x[:, 2] == 0) else 3
+    if dim not in (2, 3):
+        raise InputError(f"dim must be 'auto', 2 or 3, got {dim!r}")
+    cols = {"id": ids, "x": x[:, 0], "y": x[:, 1]}
+    if dim == 3:
+        cols["z"] = x[:, 2]
+    cols["r"] = np.asarray(r, dtype=np.float64)
+    for k, v in arrays.items():
+        if k in (id_name, used) or k in cols:
+            continue
+        if v.ndim == 1:
+            cols[k] = v
+        else:
+            for c in range(v.shape[1]):
+                cols[f"{k}_{c}"] = v[:, c]
+    g = pd.DataFrame(cols)
+    g.attrs = {"source": str(path), "report": {"format": "VTK XML", "points": n, "dim": dim,
+                                               "radius": used, "id": id_name or f"point number + {id_base}"}}
+    return check_grains(g)
+
+
+def _line_cells(ds, path):
+    """(first point, second point, cell index) of the two-point line cells (vectorised)."""
+    _, dm, _, ns = _vtk()
+    if isinstance(ds, dm.vtkPolyData):
+        lines = ds.GetLines()
+        offset = ds.GetNumberOfVerts()  # cell data order: verts, lines, polys, strips
+    else:
+        lines = ds.GetCells()
+        offset = 0
+    if lines is None or lines.GetNumberOfCells() == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
+    off = ns.vtk_to_numpy(lines.GetOffsetsArray()).astype(np.int64)
+    conn = ns.vtk_to_numpy(lines.GetConnectivityArray()).astype(np.int64)
+    size = np.diff(off)
+    cell = np.arange(len(size), dtype=np.int64)
+    if not isinstance(ds, dm.vtkPolyData):
+        try:
+            types = ns.vtk_to_numpy(ds.GetCellTypes())          # VTK >= 9.6
+        except TypeError:
+            types = ns.vtk_to_numpy(ds.GetCellTypesArray())
+        is_line = np.isin(types, (3, 4))  # VTK_LINE, VTK_POLY_LINE
+        cell, size, start = cell[is_line], size[is_line], off[:-1][is_line]
+    else:
+        start = off[:-1]
+    long = size != 2
+    if long.any():
+        k = int(cell[np.flatnonzero(long)[0]])
+        raise FormatError(f"{str(path)!r}: line cell {k} has {int(size[long][0])} points; a contact is a "
+                          "line between two grain centres")
+    return conn[start], conn[start + 1], cell + offset
+
+
+def read_vtk_contacts(path, id_base=0):
+    """Contacts from the two-point line cells of a ``.vtp``/``.vtu`` file.
+
+    ``i``, ``j`` are the grain ids of the two points (the ``id`` point array,
+    else point number + ``id_base``, as :func:`read_vtk_grains`). Cell arrays
+    become columns: one-component ones by the header aliases of
+    :data:`granet.io.CONTACT_ALIASES` (``fn``, ``ft`` …) or their own name;
+    three-component ``force``/``normal``/``branch``/``contact_point``
+    arrays become ``fx fy [fz]``, ``nx ny [nz]``, ``bx …``, ``cx …`` (z
+    dropped when every point has z = 0).
+    """
+    ds = _load(path)
+    x = _points(ds)
+    n = len(x)
+    ids, _ = _grain_ids(_arrays(ds.GetPointData(), n), n, id_base)
+    a, b, cell = _line_cells(ds, path)
+    cols = {"i": ids[a], "j": ids[b]}
+    flat = n and np.all(x[:, 2] == 0)
+    cdata = _arrays(ds.GetCellData(), ds.GetNumberOfCells())
+    for name, v in cdata.items():
+        v = v[cell]
+        low = name.lower()
+        if v.ndim == 2 and low in _VECTORS and v.shape[1] in (2, 3):
+            pre = _VECTORS[low]
+            for c, ax in enumerate("xyz"[: (2 if flat else v.shape[1])]):
+                cols[pre + ax] = v[:, c]
+        elif v.ndim == 1:
+            alias = next((k for k, al in CONTACT_ALIASES.items() if low in al), None)
+            cols[alias if alias and alias not in cols else name] = v
+        else:
+            for c in range(v.shape[1]):
+                cols[f"{name}_{c}"] = v[:, c]
+    c = pd.DataFrame(cols)
+    c.attrs = {"source": str(path), "report": {"format": "VTK XML", "lines": int(len(a))}}
+    return check_contacts(c)
+
+
+def _vtk_array(ns, core, name, v):
+    v = np.ascontiguousarray(v)
+    if v.dtype.kind == "b":
+        v = v.astype(np.uint8)
+    elif v.dtype.kind not in "iuf":
+        return None
+    arr = ns.numpy_to_vtk(v, deep=True)
+    arr.SetName(str(name))
+    return arr
+
+
+def write_vtp(path, grains, contacts=None):
+    """Write grains (points) and contacts or transmission edges (lines) as a ``.vtp`` for ParaView.
+
+    The file is VTK XML PolyData with appended, base64-encoded,
+    zlib-compressed data, written atomically.
+
+    Parameters
+    ----------
+    path : path
+    grains : DataFrame
+        ``id, x, y [, z], r`` (a normal-form grains table or
+        :func:`granet.io.grain_results`); every numeric or boolean column
+        becomes a point array under its own name (z = 0 in 2D).
+    contacts : DataFrame, optional
+        Rows with ``i``, ``j`` grain ids (a contacts table,
+        :func:`granet.io.contact_results` or
+        :func:`granet.io.transmission_table`); each becomes a line cell and
+        every other numeric column a cell array; ``fx fy [fz]``, ``nx ny
+        [nz]``, ``bx …``, ``cx …`` become three-component ``force``,
+        ``normal``, ``branch``, ``contact_point`` arrays. Wall rows (``j =
+        -1``) join no second point and are left out.
+
+    Returns
+    -------
+    Path
+
+    Examples
+    --------
+    >>> import granet as gn, pandas as pd, tempfile, os
+    >>> grains = pd.DataFrame({"id": [1, 2], "x": [0.0, 2.0], "y": [1.0, 1.0], "r": 1.0})
+    >>> contacts = pd.DataFrame({"i": [1], "j": [2], "fn": [0.5]})
+    >>> path = gn.io.write_vtp(os.path.join(tempfile.mkdtemp(), "pk.vtp"), grains, contacts)
+    >>> gn.io.read_contacts(path).values.tolist()
+    [[1.0, 2.0, 0.5]]
+    """
+    core, dm, xml, ns = _vtk()
+    g = check_grains(grains)
+    n = len(g)
+    xyz = np.zeros((n, 3))
+    for k, ax in enumerate("xyz"):
+        if ax in g.columns:
+            xyz[:, k] = g[ax].to_numpy(np.float64)
+    poly = dm.vtkPolyData()
+    pts = core.vtkPoints()
+    pts.SetData(ns.numpy_to_vtk(xyz, deep=True))
+    poly.SetPoints(pts)
+    for col in g.columns:
+        if col in ("x", "y", "z"):
+            continue
+        arr = _vtk_array(ns, core, col, g[col].to_numpy())
+        if arr is not None:
+            poly.GetPointData().AddArray(arr)
+    if contacts is not None:
+        c = contacts
+        if "wall" in c.columns or ("j" in c.columns and (c["j"] == -1).any()):
+            wall = (c["j"] == -1).to_numpy().copy()
+            if "wall" in c.columns:
+                wall |= (c["wall"].astype(str) != "").to_numpy()
+            c = c[~wall]
+        miss = [k for k in ("i", "j") if k not in c.columns]
+        if miss:
+            raise InputError(f"contacts lack column(s) {miss}")
+        index = pd.Index(g["id"].to_numpy())
+        a = index.get_indexer(c["i"].to_numpy())
+        b = index.get_indexer(c["j"].to_numpy())
+        bad = (a < 0) | (b < 0)
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise InputError(f"contact row {c.index[k]} refers to grain {c['i'].iloc[k]} or "
+                             f"{c['j'].iloc[k]}, not in the grains table")
+        cells = dm.vtkCellArray()
+        offsets = np.arange(0, 2 * len(a) + 1, 2, dtype=np.int64)
+        conn = np.column_stack([a, b]).ravel().astype(np.int64)
+        cells.SetData(ns.numpy_to_vtkIdTypeArray(offsets, deep=True),
+                      ns.numpy_to_vtkIdTypeArray(conn, deep=True))
+        poly.SetLines(cells)
+        done = {"i", "j", "wall"}
+        for pre, name in _VECTOR_NAMES.items():
+            comps = [pre + ax for ax in "xyz" if pre + ax in c.columns]
+            if len(comps) >= 2 and comps[:2] == [pre + "x", pre + "y"]:
+                v = np.zeros((len(c), 3))
+                for k, col in enumerate(comps):
+                    v[:, k] = c[col].to_numpy(np.float64)
+                poly.GetCellData().AddArray(_vtk_array(ns, core, name, v))
+                done.update(comps)
+        for col in c.columns:
+            if col in done:
+                continue
+            arr = _vtk_array(ns, core, col, c[col].to_numpy())
+            if arr is not None:
+                poly.GetCellData().AddArray(arr)
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        w = xml.vtkXMLPolyDataWriter()
+        w.SetFileName(str(tmp))
+        w.SetInputData(poly)
+        w.SetDataModeToAppended()
+        w.EncodeAppendedDataOn()
+        w.SetCompressorTypeToZLib()
+        if w.Write() != 1:
+            raise InputError(f"VTK could not write {str(path)!r}")
+    return path
