@@ -4,11 +4,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from .. import generate as gen
 from .. import io as gio
 from .._errors import FormatError, GranetError, InputError
-from ._inputs import detect, lammps_options, parse_box, read_packing, read_tables
+from ._inputs import detect, lammps_options, parse_box, read_packing, read_tables, text_options
 
 __all__ = ["analyze", "generate", "convert", "info", "default_packing"]
 
@@ -39,7 +40,7 @@ def analyze(args):
         raise InputError(f"cannot write the report into {str(out)!r}: it is a file")
     if args.inputs:
         pk, K, forces, source = read_packing(args.inputs, args.format, args.frame, parse_box(args.box),
-                                              **lammps_options(args))
+                                              text=text_options(args), **lammps_options(args))
     else:
         pk, K, forces, source = default_packing()
     rule = args.rule
@@ -122,10 +123,11 @@ def _positions_layered(T, layer):
                    on_floor=np.asarray(T.on_floor))
 
 
-def _check_output(out):
+def _check_output(out, vtp=False):
     ext = Path(out).suffix.lower()
-    if ext not in (".csv", ".tsv", ".parquet", ".pq", ".graphml"):
-        raise InputError(f"cannot tell the format of {str(out)!r}; use .csv, .tsv, .parquet or .graphml")
+    if ext not in (".csv", ".tsv", ".parquet", ".pq", ".graphml") + ((".vtp",) if vtp else ()):
+        raise InputError(f"cannot tell the format of {str(out)!r}; use .csv, .tsv, .parquet, .graphml"
+                         + (" or .vtp" if vtp else ""))
     parent = Path(out).parent
     if str(parent) and not parent.is_dir():
         raise InputError(f"cannot write {str(out)!r}: folder {str(parent)!r} does not exist")
@@ -177,12 +179,16 @@ def _fractions_of(T, K):
 
 
 def convert(args):
-    _check_output(args.out)
-    grains, contacts = read_tables(args.inputs, args.format, args.frame, **lammps_options(args))
+    _check_output(args.out, vtp=True)
+    grains, contacts = read_tables(args.inputs, args.format, args.frame, text=text_options(args),
+                                   **lammps_options(args))
     out = Path(args.out)
     ext = out.suffix.lower()
     if ext == ".graphml":
         gio.write_graphml(out, grains, contacts)
+        files = [out]
+    elif ext == ".vtp":
+        gio.write_vtp(out, grains, contacts)
         files = [out]
     elif ext in (".csv", ".tsv", ".parquet", ".pq"):
         gio.write_table(out, grains)  # keeps grains.attrs["periods"]
@@ -193,7 +199,7 @@ def convert(args):
             files.append(c)
     else:
         raise InputError(f"cannot tell the output format of {str(out)!r}; use .csv, .tsv, "
-                         ".parquet or .graphml")
+                         ".parquet, .graphml or .vtp")
     _say(args, f"granet: {len(grains)} grains" + ("" if contacts is None else
                f", {len(contacts)} contacts") + " -> " + ", ".join(map(str, files)))
     return 0
@@ -201,6 +207,18 @@ def convert(args):
 
 def _columns(df):
     return " ".join(map(str, df.columns))
+
+
+def _report(what, df):
+    """``read as`` lines from a reader's ``attrs["report"]`` (tables as row counts)."""
+    out = []
+    for key, val in (df.attrs.get("report") or {}).items():
+        if isinstance(val, pd.DataFrame):
+            val = f"{len(val)} rows"
+        elif isinstance(val, dict):
+            val = ", ".join(f"{k}: {v}" for k, v in val.items()) or "none"
+        out.append(f"{what} {key}: {val}")
+    return out
 
 
 def info(args):
@@ -219,16 +237,24 @@ def info(args):
         return 0
     grains = contacts = None
     err = None
-    try:
-        grains = gio.read_grains(path, format=fmt)
-    except GranetError as e:
-        err = e
-    if grains is None or fmt == "graphml":
+    text = text_options(args) if fmt == "csv" else {}
+    if text.pop("blocks", False):
+        grains, contacts = read_tables([path], fmt, None, text={**text, "blocks": True})
+        lines.append("blocks: grains = block 0, contacts = block 1")
+    else:
         try:
-            contacts = gio.read_contacts(path, format=fmt)
-        except GranetError:
-            if grains is None:
-                raise err from None
+            grains = gio.read_grains(path, format=fmt, **text)
+        except GranetError as e:
+            err = e
+        if grains is None or fmt in ("graphml", "pegs-matrix", "vtk"):
+            try:
+                contacts = gio.read_contacts(path, format=fmt, **text)
+            except GranetError as e:
+                if grains is None:
+                    raise (e if fmt == "pegs-matrix" else err) from None
+                lines.append(f"contacts: none read ({e})")
+            if grains is None and fmt in ("pegs-matrix", "vtk"):
+                lines.append(f"grains: none read ({err})")
     if grains is not None:
         dim = 3 if "z" in grains.columns else 2
         lines.append(f"grains: {len(grains)} in {dim}D (last frame)" if fmt in ("lammps", "pegs")
@@ -236,9 +262,11 @@ def info(args):
         lines.append(f"grain columns: {_columns(grains)}")
         if grains.attrs.get("periods"):
             lines.append("periods: " + " ".join(f"{p:g}" for p in grains.attrs["periods"]))
+        lines += _report("grains", grains)
     if contacts is not None:
         lines.append(f"contacts: {len(contacts)}")
         lines.append(f"contact columns: {_columns(contacts)}")
+        lines += _report("contacts", contacts)
     print("\n".join(lines))
     return 0
 

@@ -7,7 +7,18 @@ import numpy as np
 from .. import io as gio
 from .._errors import FormatError, InputError
 
-__all__ = ["read_tables", "read_packing", "detect", "lammps_options", "parse_columns"]
+__all__ = ["read_tables", "read_packing", "detect", "lammps_options", "parse_columns", "text_options"]
+
+#: Formats whose one file holds both the grains and the contacts.
+_BOTH = ("graphml", "pegs-matrix", "vtk")
+
+
+def text_options(args):
+    """Reader options of text tables from ``--skiprows``, ``--header``, ``--comment``, ``--blocks``."""
+    opt = {k: getattr(args, k) for k in ("skiprows", "header", "comment") if getattr(args, k, None) is not None}
+    if getattr(args, "blocks", False):
+        opt["blocks"] = True
+    return opt
 
 def detect(path, fmt="auto"):
     """The format of a file (``--format auto`` resolved)."""
@@ -50,21 +61,28 @@ def lammps_options(args):
     return opt
 
 
-def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_contacts=None):
+def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_contacts=None, text=None):
     """Normal-form (grains, contacts) tables from one or two files.
 
-    One file: a grains file (GraphML, LAMMPS grains dump, CSV …); GraphML
-    also gives the contacts. Two files: grains, then contacts. ``log``,
+    One file: a grains file (GraphML, LAMMPS grains dump, CSV …); GraphML,
+    PeGS matrices (with their ParticleData), VTK files and multi-block text
+    files (``text={"blocks": True}``: block 0 grains, block 1 contacts) also
+    give the contacts. Two files: grains, then contacts. ``log``,
     ``columns`` (contacts) and ``wall_contacts`` go to the readers of LAMMPS
-    dumps (``columns`` also to CSV contacts).
+    dumps (``columns`` also to CSV contacts); ``text`` holds the options of
+    text tables (``skiprows``, ``header``, ``comment``).
     """
     paths = [Path(p) for p in paths]
+    text = dict(text or {})
+    blocks = text.pop("blocks", False)
     if not 1 <= len(paths) <= 2:
         raise InputError(f"give one grains file and optionally one contacts file, got {len(paths)} files")
     for p in paths:
         if not p.is_file():
             raise FormatError(f"{str(p)!r}: no such file")
     kinds = [detect(p, fmt) for p in paths]
+    if blocks and (len(paths) != 1 or kinds[0] != "csv"):
+        raise InputError("--blocks reads grains (block 0) and contacts (block 1) from one text file")
     opt = {}
     if frame is not None:
         if kinds[0] in ("lammps", "liggghts"):
@@ -76,11 +94,15 @@ def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_cont
     lammps = ("lammps", "liggghts")
     if (log is not None or wall_contacts is not None) and not any(k in lammps for k in kinds):
         raise InputError("--log and --wall-contacts apply to LAMMPS/LIGGGHTS dumps")
-    gopt = dict(opt, **({"log": log} if log is not None and kinds[0] in lammps else {}))
-    grains = gio.read_grains(paths[0], format=kinds[0], **gopt)
+
+    def options(kind):
+        return {**opt, **text} if kind == "csv" else dict(opt)
+
+    gopt = dict(options(kinds[0]), **({"log": log} if log is not None and kinds[0] in lammps else {}))
+    grains = gio.read_grains(paths[0], format=kinds[0], **gopt, **({"block": 0} if blocks else {}))
     contacts = None
     if len(paths) == 2:
-        copt = dict(opt)
+        copt = options(kinds[1])
         if kinds[1] == "pegs" and kinds[0] == "pegs":
             copt["grains"] = grains
         if kinds[1] in lammps:
@@ -90,21 +112,23 @@ def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_cont
         contacts = gio.read_contacts(paths[1], format=kinds[1], **copt)
     elif columns is not None or wall_contacts is not None:
         raise InputError("--columns and --wall-contacts need a contacts file (the second INPUT)")
-    elif kinds[0] == "graphml":
-        contacts = gio.read_contacts(paths[0], format="graphml")
+    elif blocks:
+        contacts = gio.read_contacts(paths[0], format="csv", block=1, **text)
+    elif kinds[0] in _BOTH:
+        contacts = gio.read_contacts(paths[0], format=kinds[0])
         if len(contacts) == 0:
             contacts = None
     return grains, contacts
 
 
-def read_packing(paths, fmt="auto", frame=None, box=None, **lammps):
+def read_packing(paths, fmt="auto", frame=None, box=None, text=None, **lammps):
     """``(pk, K or None, forces or None, source)`` from the input files.
 
     K is None when no contacts file was given (the caller finds contacts
     geometrically). ``lammps``: ``log``, ``columns``, ``wall_contacts`` (see
-    :func:`read_tables`).
+    :func:`read_tables`); ``text``: options of text tables.
     """
-    grains, contacts = read_tables(paths, fmt, frame, **lammps)
+    grains, contacts = read_tables(paths, fmt, frame, text=text, **lammps)
     kw = {} if box is None else {"box": box}
     pk, K, forces = gio.from_tables(grains, contacts, **kw)
     if contacts is None:

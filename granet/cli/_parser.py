@@ -5,7 +5,8 @@ import textwrap
 
 __all__ = ["build_parser"]
 
-FORMATS = ["auto", "csv", "parquet", "graphml", "lammps", "liggghts", "pegs", "rigidlibrary"]
+FORMATS = ["auto", "csv", "parquet", "graphml", "lammps", "liggghts", "pegs", "pegs-matrix", "rigidlibrary",
+           "vtk"]
 
 
 def _positive_int(text):
@@ -37,6 +38,7 @@ def _inputs(p):
     p.add_argument("--frame", type=_frame, default=None,
                    help="timestep (LAMMPS/LIGGGHTS) or frame (PeGS) to read (default: the last)")
     _lammps_options(p)
+    _text_tables(p)
 
 
 def _lammps_options(p):
@@ -47,6 +49,28 @@ def _lammps_options(p):
                    help="contact column map, e.g. i=c_pl[1],j=c_pl[2],fx=c_pf[4]+c_pf[7] (a sum with +)")
     p.add_argument("--wall-contacts", default=None, dest="wall_contacts", metavar="FILE",
                    help="LAMMPS dump custom with the fix wall/gran ... contacts columns (grain-wall rows)")
+
+
+def _line_number(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a line number, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a line number >= 0, got {text!r}")
+    return v
+
+
+def _text_tables(p):
+    """Options of text-table inputs (granet.io.read_grains: skiprows, header, comment, block)."""
+    p.add_argument("--skiprows", type=_line_number, default=None,
+                   help="text tables: lines to skip at the top (e.g. a parameter line)")
+    p.add_argument("--header", type=_positive_int, default=None, metavar="LINE",
+                   help="text tables: line number of the header (lines above it are skipped)")
+    p.add_argument("--comment", default=None,
+                   help="text tables: comment character (default #)")
+    p.add_argument("--blocks", action="store_true",
+                   help="one text file of two counted blocks: grains (block 0), then contacts (block 1)")
 
 
 def build_parser():
@@ -168,6 +192,7 @@ def build_parser():
     i.add_argument("file")
     i.add_argument("--format", choices=FORMATS, default="auto")
     _lammps_options(i)
+    _text_tables(i)
     _common(i)
     i.set_defaults(run=cmd.info)
 

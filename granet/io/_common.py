@@ -178,10 +178,14 @@ def _check_first_row(path, delim, comment, skip, ntok):
         text = text[:text.index(comment)].strip()
     n = len(text.split()) if delim == r"\s+" else len(text.split(delim))
     if n > ntok:
+        _, head = _lead_lines(path, comment, skip)
+        block = ""
+        if re.fullmatch(r"\d+(\s+[A-Za-z_]\w*)*", head or ""):
+            block = f"; line {skip + 1} looks like the row count of a block: read it with block=0"
         raise FormatError(f"{str(path)!r} line {line + 1}: expected {ntok} fields (as the header on line "
                           f"{skip + 1}), found {n} (wrong column count; if line {skip + 1} is not the "
                           "table's header, pass skiprows=<lines above the table> or header=<line number "
-                          "of the header>)")
+                          f"of the header>{block})")
 
 
 def read_delimited(path, delimiter=None, header="auto", comment="#", names=None, skiprows=0, nrows=None):
