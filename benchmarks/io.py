@@ -1,6 +1,6 @@
 """Reading 10^6 contacts: granet's readers against plain pandas.read_csv on the same file.
 
-Run: python benchmarks/io.py [n_contacts]
+Run: python benchmarks/io.py [n_contacts] [n_disks]
 
 Two files are written to a temporary folder: a CSV contacts table
 (``i,j,fn,ft,nx,ny``) and a LAMMPS ``dump local`` with the documented
@@ -14,6 +14,12 @@ compute names, read through the run's input script (``log=``): the columns
 are mapped from the ``compute`` commands and the normal and tangential force
 vectors summed.
 Peak memory is the process's maximum resident set size (ru_maxrss).
+
+The dense-matrix route writes the three PeGS matrices of ``n_disks`` disks
+(``*_NormWeightedAdjacencyMatrix.dlm``, ``Tan…``, ``Binary…``: N x N CSV,
+about 6 contacts per disk, asymmetric values, 2 % one-sided) and reads them
+with ``gn.io.read_contacts`` (checks, pairing of the two fits, merging)
+against ``pandas.read_csv(header=None)`` of the same three files.
 """
 
 import resource
@@ -86,7 +92,39 @@ def make_log_mapped(folder, m, seed=1):
     return dump, folder / "in.granular"
 
 
-def main(m=1_000_000):
+def make_matrices(folder, n, seed=0):
+    g = np.random.default_rng(seed)
+    m = 3 * n
+    i = g.integers(0, n, m)
+    j = (i + g.integers(1, 40, m)) % n
+    fn = np.zeros((n, n))
+    fn[i, j] = g.uniform(0.1, 2.0, m)
+    fn[j, i] = fn[i, j] * g.uniform(0.8, 1.2, m)
+    lone = g.random(m) < 0.02
+    fn[j[lone], i[lone]] = 0.0
+    ft = np.where(fn > 0, g.normal(0, 0.1, (n, n)), 0.0)
+    paths = []
+    for suffix, a in (("Norm", fn), ("Tan", ft), ("Binary", (fn > 0).astype(float))):
+        p = folder / f"frame_{suffix}WeightedAdjacencyMatrix.dlm".replace("BinaryWeighted", "Binary")
+        np.savetxt(p, a, delimiter=",", fmt="%.5g")
+        paths.append(p)
+    return paths
+
+
+def matrices(folder, n):
+    paths = make_matrices(folder, n)
+    size = sum(p.stat().st_size for p in paths) / 2**20
+    print(f"{n} disks: three PeGS {n} x {n} matrices, {size:.1f} MiB")
+    t_pd, _ = best_of(lambda: [pd.read_csv(p, header=None) for p in paths])
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t_gn, ours = best_of(lambda: gio.read_contacts(paths[0]))
+    print(f"PeGS dense pandas.read_csv {t_pd:6.3f} s   gn.io.read_contacts {t_gn:6.3f} s   "
+          f"ratio {t_gn / t_pd:5.2f}  (target <= 2; {len(ours)} contacts)")
+
+
+def main(m=1_000_000, n_disks=2000):
     with tempfile.TemporaryDirectory() as tmp:
         csv, dump = make_files(Path(tmp), m)
         print(f"{m} contacts: CSV {csv.stat().st_size / 2**20:.1f} MiB, "
@@ -107,9 +145,11 @@ def main(m=1_000_000):
         assert len(ours3) == len(base3) == m and ours3.attrs["report"]["columns_from"] == "log"
         print(f"log-mapped pandas.read_csv {t_pd3:6.3f} s   gn.io.read_contacts {t_gn3:6.3f} s   "
               f"ratio {t_gn3 / t_pd3:5.2f}  (target <= 2; dump local of pair granular + input script)")
+        matrices(Path(tmp), n_disks)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak resident memory {peak:.0f} MiB")
 
 
 if __name__ == "__main__":
-    main(int(float(sys.argv[1])) if len(sys.argv) > 1 else 1_000_000)
+    main(int(float(sys.argv[1])) if len(sys.argv) > 1 else 1_000_000,
+         int(float(sys.argv[2])) if len(sys.argv) > 2 else 2000)

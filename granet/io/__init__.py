@@ -21,13 +21,16 @@ read from files carry ``attrs["source"]`` (and ``attrs["line_offset"]``,
 so errors found later still name the file line of a row); readers put what
 they noticed in ``attrs["report"]``.
 
-Readers: :func:`read_grains`, :func:`read_contacts` (CSV/TSV/whitespace,
-Parquet, LAMMPS/LIGGGHTS dumps, PeGS tables, RigidLibrary DEM lists,
-GraphML); :func:`frames` lists the timesteps/frames of a file. Converters:
+Readers: :func:`read_grains`, :func:`read_contacts` (CSV/TSV/whitespace with
+comments, preambles or several counted blocks, Parquet, LAMMPS/LIGGGHTS
+dumps, PeGS tables and dense adjacency matrices, RigidLibrary DEM lists,
+GraphML, VTK XML ``.vtp``/``.vtu`` with the ``granet[vtk]`` extra);
+:func:`detect_format` says which reader a file gets (by content);
+:func:`frames` lists the timesteps/frames of a file. Converters:
 :func:`from_tables` (to :class:`granet.Packing`, :class:`granet.Contacts`
 and per-contact forces), :func:`to_tables`. Writers (all atomic):
 :func:`write_table`, :func:`write_grains`, :func:`write_contacts`,
-:func:`write_graphml`; tables: :func:`grain_results`,
+:func:`write_graphml`, :func:`write_vtp` (ParaView); tables: :func:`grain_results`,
 :func:`contact_results`, :func:`transmission_table`.
 
 Malformed input raises :class:`granet.FormatError` naming the file, the line
@@ -164,8 +167,8 @@ def read_grains(path, format="auto", **options):
     path : path
     format : str, default "auto"
         ``"csv"`` (also TSV, whitespace, ``.parquet``), ``"lammps"`` (dump
-        custom), ``"pegs"``, ``"rigidlibrary"``, ``"graphml"``; ``"auto"``
-        decides from the extension, the first bytes and the file name.
+        custom), ``"pegs"``, ``"pegs-matrix"``, ``"rigidlibrary"``,
+        ``"graphml"``, ``"vtk"``; ``"auto"``: :func:`detect_format`.
     **options
         Per format:
 
@@ -173,8 +176,17 @@ def read_grains(path, format="auto", **options):
           position}``; default: header aliases :data:`GRAIN_ALIASES`, or for
           headerless files ``id x y r`` / ``id x y z r``), ``delimiter``
           (default sniffed: ``,``, tab, ``;`` or whitespace), ``header``
-          (``"auto"``, True, False), ``id_base`` (ids of a file without an id
-          column: row number + ``id_base``, default 0). A first line
+          (``"auto"``, True, False, or the 1-based **line number** of the
+          header: lines above it are skipped), ``skiprows`` (lines skipped at
+          the top, e.g. a parameter line), ``comment`` (default ``"#"``:
+          comment lines anywhere and trailing comments are ignored; errors
+          still name file lines), ``block`` (0-based table of a multi-block
+          file, each block a count line then its rows; see
+          :mod:`granet.io._blocks`), ``id_base`` (ids of a file without an id
+          column: row number + ``id_base``, default 0). A headerless file is
+          read only by a documented layout (above; ``attrs["report"]
+          ["columns"]`` says which), else the error lists what granet needs.
+          A first line
           ``# granet periods: L1 [L2]`` (written by :func:`write_table`
           for periodic packings) and the Parquet metadata give
           ``attrs["periods"]``.
@@ -191,9 +203,14 @@ def read_grains(path, format="auto", **options):
           periodic horizontal bounds go to ``attrs["periods"]``. Gzipped
           dumps (``dump custom/gz``, ``.gz``) are read as they are.
         - pegs: ``frame`` (default the last, ``"all"`` keeps every frame).
+        - pegs-matrix: ``files`` (a ``*_ParticleData.dlm``, or the one beside
+          a ``*_…AdjacencyMatrix.dlm``: ``id x y r pegs_col5``, see
+          :mod:`granet.io._pegs_matrix`).
         - rigidlibrary: ``radii`` (default ``posinit.dat`` beside it),
           ``parameters``.
         - graphml: ``max_bytes``.
+        - vtk: ``radius``, ``dim``, ``id_base`` (see
+          :func:`granet.io._vtk.read_vtk_grains`).
 
     Returns
     -------
@@ -254,8 +271,9 @@ def read_contacts(path, format="auto", columns=None, **options):
     **options
         Per format:
 
-        - csv: ``delimiter``, ``header`` (as in :func:`read_grains`);
-          headerless defaults ``i j`` / ``i j fn`` / ``i j fn ft``.
+        - csv: ``delimiter``, ``header``, ``skiprows``, ``comment``,
+          ``block`` (as in :func:`read_grains`); headerless layouts ``i j``
+          / ``i j fn`` / ``i j fn ft``.
         - lammps: ``timestep``; ``force_on`` (``"i"``: the dumped force
           acts on the first atom, LAMMPS' ``pair/local`` convention; the
           table gets the force exerted *by i on j*, i.e. its negative);
@@ -291,9 +309,18 @@ def read_contacts(path, format="auto", columns=None, **options):
           particle 1 (``force_on="i"``).
         - pegs: ``frame``, ``merge`` (``"mean"``/``"first"``), ``negative``
           (``"keep"``/``"zero"``/``"drop"``/``"error"``), ``walls``,
-          ``grains`` (see :func:`granet.io._pegs.read_pegs_contacts`).
+          ``grains``, ``cell`` (the wall each edge flag denotes, read from the
+          geometry: rectangle or annulus; see
+          :func:`granet.io._pegs.read_pegs_contacts`).
+        - pegs-matrix: ``files``, ``one_sided``, ``grains``: dense N x N
+          ``*_NormWeightedAdjacencyMatrix.dlm`` / ``Tan…`` / ``Binary…`` /
+          ``Abs…`` of one prefix (any subset); the two fits of a contact are
+          averaged, one-sided contacts kept and reported (see
+          :func:`granet.io._pegs_matrix.read_pegs_matrix_contacts`).
         - rigidlibrary: none.
         - graphml: ``max_bytes``.
+        - vtk: ``id_base``; two-point line cells (see
+          :func:`granet.io._vtk.read_vtk_contacts`).
 
     Returns
     -------

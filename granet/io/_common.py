@@ -1,6 +1,7 @@
 """Shared pieces of the readers and writers: errors with file and line, delimited text, atomic files."""
 
 import contextlib
+import mmap
 import os
 import re
 import tempfile
@@ -155,17 +156,20 @@ def content_lines(path, comment="#"):
 
 
 def _data_lines(path, first, comment):
-    """1-based file lines of the data rows from line ``first`` on (blank and comment lines left
-    out), or None when there are none to leave out (then rows are consecutive lines)."""
-    with open(path, "rb") as fh:
-        data = fh.read()
-    nl = [m.start() for m, _ in zip(re.finditer(b"\n", data), range(max(first - 1, 0)))]
-    begin = nl[-1] + 1 if first >= 2 and len(nl) == first - 1 else 0
-    pat = rb"\n[ \t\r]*(\n|$)" if not comment else rb"\n[ \t\r]*(\n|$|" + re.escape(comment.encode()) + rb")"
-    if not re.search(pat, data[begin:].rstrip(b"\r\n \t")):
-        return None
+    """1-based file lines of the data rows from line ``first`` on (blank and comment lines left out)."""
     lines = content_lines(path, comment)[1]
     return lines[lines >= first]
+
+
+def _comment_below(path, line, comment):
+    """Whether ``comment`` occurs at or after the 1-based ``line`` (memory-mapped, no copy)."""
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        pos = 0
+        for _ in range(line - 1):
+            pos = mm.find(b"\n", pos) + 1
+            if pos == 0:
+                return False
+        return mm.find(comment.encode(), pos) >= 0
 
 
 def _check_first_row(path, delim, comment, skip, ntok):
@@ -219,8 +223,12 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None,
         raise FormatError(f"{str(path)!r}: no such file")
     start, header = _start_line(header, skiprows)
     delim, has_header, skip, ntok = sniff(path, delimiter, header, comment, start)
-    kw = dict(sep=delim, skiprows=skip, skip_blank_lines=True, engine="c", comment=comment or None,
-              nrows=nrows, index_col=False)
+    # Without comments below the skipped lines (the usual big file), blank lines come back as
+    # NaN rows and row labels stay file lines; with comments (or a block) pandas skips both
+    # kinds and the file lines are found by a vectorised scan.
+    mapped = nrows is not None or bool(comment and _comment_below(path, skip + 1, comment))
+    kw = dict(sep=delim, skiprows=skip, skip_blank_lines=mapped, engine="c",
+              comment=comment if mapped else None, nrows=nrows, index_col=False)
     if has_header:
         kw["header"] = 0
     else:
@@ -240,8 +248,8 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None,
         m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", msg)
         if m:
             exp, line, saw = int(m.group(1)), int(m.group(2)), int(m.group(3))
-            lines = _data_lines(path, first_data, comment)
-            if lines is not None:  # pandas counts the lines it kept; name the file line
+            if mapped:  # pandas counts the lines it kept; name the file line
+                lines = _data_lines(path, first_data, comment)
                 line = int(lines[min(max(line - first_data, 0), len(lines) - 1)])
             hint = ""
             if line <= first_data + 1:
@@ -259,9 +267,8 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None,
             raise FormatError(f"{str(path)!r} line {skip + 1}: column {dup[0]!r} appears twice in the header")
     if delim == r"\s+" and df.shape[1] and df.iloc[:, -1].isna().all() and df.shape[1] > ntok:
         df = df.iloc[:, :-1]  # trailing blank at the end of each line
-    lines = _data_lines(path, first_data, comment)
-    if lines is not None:  # blank/comment lines among the rows: labels keep the file lines
-        df.index = pd.Index(lines[:len(df)] - first_data)
+    if mapped:  # blank/comment lines left out by pandas: labels keep the file lines
+        df.index = pd.Index(_data_lines(path, first_data, comment)[:len(df)] - first_data)
     blank = df.isna().all(axis=1).to_numpy()
     if blank.any():
         df = df[~blank]
