@@ -148,15 +148,19 @@ def _detect(path, kind):
 
 
 def _is_pegs_positions(head):
-    """A PeGS ``particle_positions`` table by content: 6 comma fields ``frame, id, x, y, r, edge``
-    with integral frame, id and an edge flag in -2 … 2 (no other headerless layout has 6 columns)."""
-    line = head.split(b"\n", 1)[0].decode("utf-8", "replace").strip()
+    """A PeGS ``particle_positions`` table by content: every complete line of the head has 6 comma
+    fields ``frame, id, x, y, r, edge`` with one integral frame, integral ids, r > 0 and an edge
+    flag in -2 … 2 (no other headerless layout has 6 columns)."""
+    lines = head.decode("utf-8", "replace").splitlines()
+    if not head.endswith(b"\n") and len(lines) > 1:
+        lines = lines[:-1]  # cut off at the end of the head
     try:
-        vals = [float(t) for t in line.split(",")]
+        rows = [[float(t) for t in ln.split(",")] for ln in lines if ln.strip()]
     except ValueError:
         return False
-    return (len(vals) == 6 and all(v == int(v) for v in (vals[0], vals[1], vals[5]))
-            and abs(vals[5]) <= 2)
+    return bool(rows) and all(
+        len(v) == 6 and v[0] == rows[0][0] == int(v[0]) and v[1] == int(v[1]) and v[4] > 0
+        and v[5] == int(v[5]) and abs(v[5]) <= 2 for v in rows)
 
 
 def read_grains(path, format="auto", **options):

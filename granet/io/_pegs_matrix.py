@@ -98,8 +98,7 @@ def is_dense_matrix(path, min_n=MIN_DETECT_N):
     if not vals or len(vals) < min_n or vals[0] != 0.0:
         return False
     n = len(vals)
-    size = Path(path).stat().st_size
-    if size < n * (len(first) // 2):  # far too small for n lines like the first one
+    if Path(path).stat().st_size < 2 * n * n - 1:  # n lines of n fields need >= 2n - 1 bytes each
         return False
     with open(path, "rb") as fh:
         lines = 0

@@ -202,3 +202,10 @@ def test_rectangle_flags_follow_the_walls_not_the_sign(tmp_path):
     c = read_contacts(write(tmp_path / "Adjacency_list.txt", adj), grains=g)
     assert c["wall"].tolist() == ["ymin", "xmax", "ymax"]
     assert c.attrs["report"]["edge_walls"] == {-2: "ymax", -1: "xmax", 1: "ymin"}
+
+
+def test_positions_detected_by_content_not_name(tmp_path):
+    assert gn.io.detect_format(write(tmp_path / "frame7.csv", POS)) == "pegs"
+    # six columns but not one frame, or a zero "radius": a table of something else
+    assert gn.io.detect_format(write(tmp_path / "c.csv", "1,2,0.5,0.1,1,0\n2,3,0.5,0.1,0,1\n")) == "csv"
+    assert gn.io.detect_format(write(tmp_path / "d.csv", "7,1,0.5,0.1,0,0\n")) == "csv"

@@ -132,3 +132,52 @@ def test_large_matrix_is_read_without_a_loop_per_entry(tmp_path):
     assert c[["i", "j"]].values.tolist() == np.column_stack([iu + 1, ju + 1]).tolist()
     fr = np.round(f, 6)
     np.testing.assert_allclose(c["fn"], 0.5 * (f[iu, ju] + f[ju, iu]), rtol=1e-5)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+def reference_merge(fn, ft):
+    """Independent reading of the matrices: a dict walk over the entries (tiny N only)."""
+    seen = {}
+    n = len(fn)
+    for k in range(n):
+        for m in range(n):
+            if fn[k][m] != 0 or ft[k][m] != 0:
+                seen.setdefault((min(k, m), max(k, m)), {})[k] = (fn[k][m], ft[k][m])
+    out = {}
+    for (a, b), fits in seen.items():
+        vals = list(fits.values())
+        out[(a + 1, b + 1)] = (sum(v[0] for v in vals) / len(vals), sum(v[1] for v in vals) / len(vals),
+                               len(vals), fits.get(a, (np.nan,))[0], fits.get(b, (np.nan,))[0])
+    return out
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(7, 12).flatmap(lambda n: st.tuples(
+    st.just(n),
+    st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1), st.floats(0.01, 5), st.floats(-1, 1),
+                       st.booleans()), max_size=25))))
+def test_merge_equals_an_independent_walk(tmp_path_factory, case):
+    n, entries = case
+    fn = np.zeros((n, n))
+    ft = np.zeros((n, n))
+    for k, m, f, t, both in entries:
+        if k == m:
+            continue
+        fn[k, m], ft[k, m] = f, t
+        if both:
+            fn[m, k], ft[m, k] = 1.5 * f, -t
+    folder = tmp_path_factory.mktemp("m")
+    for name, a in (("NormWeightedAdjacencyMatrix", fn), ("TanWeightedAdjacencyMatrix", ft)):
+        np.savetxt(folder / f"x_{name}.dlm", a, delimiter=",", fmt="%.17g")
+    ref = reference_merge(fn, ft)
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gn.GranetWarning)
+        c = read_contacts(folder / "x_NormWeightedAdjacencyMatrix.dlm")
+    got = {(int(r.i), int(r.j)): (r.fn, r.ft, r.sides, r.fn_ij, r.fn_ji) for r in c.itertuples()}
+    assert got.keys() == ref.keys()
+    for key, want in ref.items():
+        np.testing.assert_allclose(got[key], want, rtol=1e-12, atol=1e-15)
+    assert len(c.attrs["report"]["one_sided"]) == sum(v[2] == 1 for v in ref.values())
