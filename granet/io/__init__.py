@@ -182,9 +182,10 @@ def read_grains(path, format="auto", **options):
           (default sniffed: ``,``, tab, ``;`` or whitespace), ``header``
           (``"auto"``, True, False, or the 1-based **line number** of the
           header: lines above it are skipped), ``skiprows`` (lines skipped at
-          the top, e.g. a parameter line), ``comment`` (default ``"#"``:
-          comment lines anywhere and trailing comments are ignored; errors
-          still name file lines), ``block`` (0-based table of a multi-block
+          the top, e.g. a parameter line), ``comment`` (default: lines
+          starting with ``#`` are skipped anywhere, a ``#`` inside a row is
+          data; ``comment="%"`` (or ``"#"``) also drops text after it on data
+          lines; ``False``: none; errors still name file lines), ``block`` (0-based table of a multi-block
           file, each block a count line then its rows; see
           :mod:`granet.io._blocks`), ``id_base`` (ids of a file without an id
           column: row number + ``id_base``, default 0). A headerless file is

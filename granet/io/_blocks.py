@@ -16,7 +16,7 @@ line with its row count, e.g. a nodes table then an edges table::
 field is the number of rows (a whole number); any other fields on it must be
 words. A block may start with a header line (not counted), recognised as
 for a whole file (``header="auto"``). Blank and comment lines are skipped
-everywhere.
+everywhere and not counted.
 """
 
 import re
@@ -43,11 +43,14 @@ def _count(text):
     return int(toks[0])
 
 
-def block_starts(path, comment="#", skiprows=0):
+def block_starts(path, comment=None, skiprows=0):
     """``[(count line, row count), …]`` of a multi-block file (1-based lines), in order.
 
     Walks from count line to count line (one step per block, not per line).
+    ``comment`` as in :func:`granet.io._common.read_delimited`.
     """
+    trailing = bool(comment)
+    comment = "#" if comment is None else (comment or None)
     data, lines, starts, ends = content_lines(path, comment)
     lines = lines[lines > skiprows]
     out = []
@@ -55,7 +58,7 @@ def block_starts(path, comment="#", skiprows=0):
     while k < len(lines):
         ln = int(lines[k])
         text = data[starts[ln - 1]:ends[ln - 1]].decode("utf-8", "replace")
-        if comment and comment in text:
+        if trailing and comment in text:
             text = text[:text.index(comment)]
         n = _count(text)
         if n is None:
@@ -83,7 +86,7 @@ def _is_num(t):
         return False
 
 
-def read_text_table(path, delimiter=None, header="auto", comment="#", skiprows=0, block=None):
+def read_text_table(path, delimiter=None, header="auto", comment=None, skiprows=0, block=None):
     """A text table (see :func:`granet.io._common.read_delimited`), or block ``block`` of a
     multi-block file (module notes)."""
     if block is None:

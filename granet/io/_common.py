@@ -1,6 +1,7 @@
 """Shared pieces of the readers and writers: errors with file and line, delimited text, atomic files."""
 
 import contextlib
+import csv
 import mmap
 import os
 import re
@@ -99,7 +100,7 @@ def _is_number(tok):
         return False
 
 
-def sniff(path, delimiter=None, header="auto", comment="#", start=0):
+def sniff(path, delimiter=None, header="auto", comment="#", start=0, trailing=False):
     """Delimiter (or ``r"\\s+"``), whether the first content line is a header, lines to skip."""
     skip, first = _lead_lines(path, comment, start)
     if first is None:
@@ -111,7 +112,7 @@ def sniff(path, delimiter=None, header="auto", comment="#", start=0):
                 break
         else:
             delimiter = r"\s+"
-    if comment and comment in first and not first.startswith(comment):
+    if trailing and comment in first:
         first = first[:first.index(comment)].strip()
     toks = first.split() if delimiter == r"\s+" else [t.strip() for t in first.split(delimiter)]
     if header == "auto":
@@ -155,6 +156,19 @@ def content_lines(path, comment="#"):
     return data, np.flatnonzero(ok) + 1, starts, ends
 
 
+def _comment_lines(path, comment):
+    """1-based numbers of the lines whose first non-blank character is ``comment`` (vectorised)."""
+    data = Path(path).read_bytes()
+    a = np.frombuffer(data, np.uint8)
+    nl = np.flatnonzero(a == 10)
+    starts = np.r_[0, nl + 1]
+    starts = starts[starts < len(a)]
+    ends = np.r_[nl, len(a)][: len(starts)]
+    pos = np.r_[np.flatnonzero(~np.isin(a, (9, 10, 13, 32))), len(a)]
+    k = pos[np.searchsorted(pos, starts)]
+    return np.flatnonzero((k < ends) & (np.r_[a, 0][k] == ord(comment[0]))) + 1
+
+
 def _data_lines(path, first, comment):
     """1-based file lines of the data rows from line ``first`` on (blank and comment lines left out)."""
     lines = content_lines(path, comment)[1]
@@ -172,15 +186,15 @@ def _comment_below(path, line, comment):
         return mm.find(comment.encode(), pos) >= 0
 
 
-def _check_first_row(path, delim, comment, skip, ntok):
+def _check_first_row(path, delim, comment, skip, ntok, trailing=False):
     """The first row after a header has the header's field count (pandas would otherwise take
     the extra leading fields for an index, or drop them)."""
     line, text = _lead_lines(path, comment, skip + 1)
     if text is None:
         return
-    if comment and comment in text:
+    if trailing and comment in text:
         text = text[:text.index(comment)].strip()
-    n = len(text.split()) if delim == r"\s+" else len(text.split(delim))
+    n = len(text.split()) if delim == r"\s+" else len(next(csv.reader([text], delimiter=delim)))
     if n > ntok:
         _, head = _lead_lines(path, comment, skip)
         block = ""
@@ -192,7 +206,7 @@ def _check_first_row(path, delim, comment, skip, ntok):
                           f"of the header>{block})")
 
 
-def read_delimited(path, delimiter=None, header="auto", comment="#", names=None, skiprows=0, nrows=None):
+def read_delimited(path, delimiter=None, header="auto", comment=None, names=None, skiprows=0, nrows=None):
     """Read a delimited text table with pandas' C parser; errors name the file and line.
 
     Parameters
@@ -201,9 +215,12 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None,
         ``"auto"``: the first content line is a header unless it is all
         numbers; an int is the 1-based file line of the header (lines
         above it are skipped, whatever they hold).
-    comment : str or None
-        Lines starting with it are skipped anywhere, and text after it on
-        a line is ignored (default ``"#"``).
+    comment : str, None or False
+        ``None`` (default): lines whose first non-blank character is ``#``
+        are comments, skipped anywhere (a ``#`` inside a row is data, e.g.
+        a colour ``#ff0000``). A character: lines starting with it are
+        skipped and text after it on a data line is ignored too. ``False``:
+        no comments.
     skiprows : int
         File lines skipped at the top before anything else (e.g. a
         parameter line).
@@ -222,13 +239,19 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None,
     if not path.is_file():
         raise FormatError(f"{str(path)!r}: no such file")
     start, header = _start_line(header, skiprows)
-    delim, has_header, skip, ntok = sniff(path, delimiter, header, comment, start)
+    trailing = bool(comment)
+    comment = "#" if comment is None else (comment or None)
+    delim, has_header, skip, ntok = sniff(path, delimiter, header, comment, start, trailing)
     # Without comments below the skipped lines (the usual big file), blank lines come back as
     # NaN rows and row labels stay file lines; with comments (or a block) pandas skips both
     # kinds and the file lines are found by a vectorised scan.
     mapped = nrows is not None or bool(comment and _comment_below(path, skip + 1, comment))
-    kw = dict(sep=delim, skiprows=skip, skip_blank_lines=mapped, engine="c",
-              comment=comment if mapped else None, nrows=nrows, index_col=False)
+    rows_skipped = skip
+    if mapped and comment and not trailing:  # whole-line comments: skip exactly those lines
+        below = _comment_lines(path, comment)
+        rows_skipped = np.r_[np.arange(skip), below[below > skip] - 1].tolist()
+    kw = dict(sep=delim, skiprows=rows_skipped, skip_blank_lines=mapped, engine="c",
+              comment=comment if mapped and trailing else None, nrows=nrows, index_col=False)
     if has_header:
         kw["header"] = 0
     else:
@@ -238,7 +261,7 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None,
         kw["header"] = 0 if has_header else None
     first_data = skip + (2 if has_header else 1)
     if has_header and names is None:
-        _check_first_row(path, delim, comment, skip, ntok)
+        _check_first_row(path, delim, comment, skip, ntok, trailing)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", pd.errors.ParserWarning)

@@ -144,7 +144,7 @@ def _read_table(path, kind, columns, delimiter, header, text=None):
     return _apply_columns(df, kind, columns, str(path))
 
 
-def read_grains_csv(path, columns=None, delimiter=None, header="auto", id_base=0, comment="#",
+def read_grains_csv(path, columns=None, delimiter=None, header="auto", id_base=0, comment=None,
                     skiprows=0, block=None):
     """Grains from a CSV/TSV/whitespace/Parquet table; see :func:`granet.io.read_grains`."""
     text = dict(comment=comment, skiprows=skiprows, block=block)
@@ -152,7 +152,7 @@ def read_grains_csv(path, columns=None, delimiter=None, header="auto", id_base=0
     return _finish_grains(df, id_base)
 
 
-def read_contacts_csv(path, columns=None, delimiter=None, header="auto", comment="#", skiprows=0,
+def read_contacts_csv(path, columns=None, delimiter=None, header="auto", comment=None, skiprows=0,
                       block=None):
     """Contacts from a CSV/TSV/whitespace/Parquet table; see :func:`granet.io.read_contacts`."""
     text = dict(comment=comment, skiprows=skiprows, block=block)

@@ -34,12 +34,11 @@ def test_parameter_line_is_named_and_skipped_on_request(tmp_path):
 
 
 def test_comment_and_blank_lines_among_rows_keep_file_line_numbers(tmp_path):
-    p = write(tmp_path / "c.txt", "i j fn\n1 2 0.5   # first\n% not data\n\n# removed\n2 3 x\n")
-    with pytest.raises(gn.FormatError, match=r"line 3: .*'%'|line 3: expected"):
-        read_contacts(p)
     p = write(tmp_path / "c.txt", "i j fn\n1 2 0.5   # first\n\n# removed\n2 3 x\n")
+    with pytest.raises(gn.FormatError, match=r"line 2: expected 3 fields .*found 5"):
+        read_contacts(p)                   # by default a '#' inside a row is data
     with pytest.raises(gn.FormatError, match=r"c.txt' line 5: fn \('fn'\) is not a number: 'x'"):
-        read_contacts(p)
+        read_contacts(p, comment="#")      # asked for: trailing comments dropped too
     p = write(tmp_path / "c.txt", "i j fn\n1 2 0.5\n# removed\n\n2 3 1 5\n")
     with pytest.raises(gn.FormatError, match=r"line 5: expected 3 fields, found 4"):
         read_contacts(p)
@@ -85,3 +84,13 @@ def test_unlabelled_file_never_gets_a_silent_meaning(tmp_path, text, message):
 def test_headerless_layout_is_reported(tmp_path):
     g = read_grains(write(tmp_path / "g.dat", "1 0 1 1\n2 2 1 1\n"))
     assert g.attrs["report"]["columns"] == "headerless 4-column grains file read by the documented layout id x y r"
+
+
+def test_a_hash_inside_a_row_is_data_unless_comments_are_asked_for(tmp_path):
+    p = write(tmp_path / "g.csv", "id,x,y,r,colour\n# a comment line\n1,0,1,1,#ff0000\n2,2,1,1,#00ff00\n")
+    g = read_grains(p)
+    assert g["colour"].tolist() == ["#ff0000", "#00ff00"] and g.index.tolist() == [1, 2]
+    with pytest.raises(gn.FormatError, match=r"h.csv' line 4: grain id 1 is duplicated \(first at line 2\)"):
+        read_grains(write(tmp_path / "h.csv", "id,x,y,r,colour\n1,0,1,1,a\n# x\n1,2,1,1,#00ff00\n"))
+    q = write(tmp_path / "q.csv", 'id,x,y,r,label\n1,0,1,1,"a, b"\n2,2,1,1,c\n')
+    assert read_grains(q)["label"].tolist() == ["a, b", "c"]      # quoted commas are one field
