@@ -178,10 +178,11 @@ def build_parser():
 
     c = sub.add_parser("convert", help="convert between file formats",
                        description="Read grains (and contacts) in any supported format and write "
-                                   "them as CSV/TSV/Parquet (grains + <name>_contacts) or GraphML.")
+                                   "them as CSV/TSV/Parquet (grains + <name>_contacts), GraphML or "
+                                   "VTK PolyData (.vtp, for ParaView; needs granet[vtk]).")
     c.add_argument("inputs", nargs="+", metavar="INPUT", help="grains file [contacts file]")
     _inputs(c)
-    c.add_argument("-o", "--out", required=True, help="output file (.csv, .tsv, .parquet, .graphml)")
+    c.add_argument("-o", "--out", required=True, help="output file (.csv, .tsv, .parquet, .graphml, .vtp)")
     c.add_argument("--contacts", default=None, help="contacts output file (CSV/Parquet output)")
     _common(c)
     c.set_defaults(run=cmd.convert)

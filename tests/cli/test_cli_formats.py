@@ -88,3 +88,15 @@ def test_info_names_what_it_read_and_what_it_needs(tmp_path, capsys):
     shutil.copy(PEGS.with_name(PEGS.name + "BinaryAdjacencyMatrix.dlm"), tmp_path / "adjacency.csv")
     assert main(["info", str(tmp_path / "adjacency.csv")]) == 1
     assert "files={'norm': path}" in capsys.readouterr().err
+
+
+def test_convert_to_vtp_for_paraview(tmp_path, capsys):
+    pytest.importorskip("vtkmodules")
+    norm = PEGS.with_name(PEGS.name + "NormWeightedAdjacencyMatrix.dlm")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gn.GranetWarning)
+        assert main(["convert", str(norm), "-o", str(tmp_path / "pk.vtp"), "-q"]) == 0
+    g0, c0 = api(norm)
+    same(gn.io.read_grains(tmp_path / "pk.vtp"), g0)
+    back = gn.io.read_contacts(tmp_path / "pk.vtp")
+    same(back, c0.drop(columns="wall")[back.columns])
