@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import FormatError, GranetWarning, InputError
+from ._common import read_delimited
 from ._tables import check_contacts, check_grains
 
 __all__ = ["MATRIX_SUFFIXES", "matrix_files", "read_pegs_matrix_contacts", "read_pegs_matrix_grains",
@@ -199,7 +200,6 @@ def read_pegs_matrix_grains(path, files=None):
             raise FormatError(f"{str(p)!r}: no …{PARTICLE_SUFFIX} beside this PeGS matrix; read the "
                               "positions from their own file")
         p = Path(found)
-    from ._common import read_delimited  # local: keeps the module's imports short
     df = read_delimited(p, delimiter=",", header=False)
     if df.shape[1] != 5:
         raise FormatError(f"{str(p)!r} line {df.attrs['line_offset']}: a PeGS ParticleData file has 5 "
@@ -337,6 +337,9 @@ def read_pegs_matrix_contacts(path, files=None, one_sided="keep", grains=None):
         m = vals["fn"] < 0
         neg = pd.DataFrame({"i": ids[np.minimum(r, c)[m]], "j": ids[np.maximum(r, c)[m]],
                             "fitted_on": ids[r[m]], "fn": vals["fn"][m]})
+        if m.any():
+            warnings.warn(f"{str(src['fn'])!r}: {int(m.sum())} fitted normal forces are negative (kept; "
+                          "see attrs['report']['negative'])", GranetWarning, stacklevel=3)
     tab = tab.assign(i=ids[tab["i"].to_numpy()], j=ids[tab["j"].to_numpy()], wall="")
     tab = tab.reset_index(drop=True)
     tab.attrs = {"source": str(first)}

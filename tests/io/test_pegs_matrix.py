@@ -181,3 +181,13 @@ def test_merge_equals_an_independent_walk(tmp_path_factory, case):
     for key, want in ref.items():
         np.testing.assert_allclose(got[key], want, rtol=1e-12, atol=1e-15)
     assert len(c.attrs["report"]["one_sided"]) == sum(v[2] == 1 for v in ref.values())
+
+
+def test_negative_fits_are_reported_and_kept(tmp_path):
+    rows = NORM.read_text().splitlines()
+    rows[1] = rows[1].replace("0.7", "-0.7", 1)       # disk 2's fit of its contact with disk 1
+    (tmp_path / NORM.name).write_text("\n".join(rows) + "\n")
+    with pytest.warns(gn.GranetWarning, match="1 fitted normal forces are negative"):
+        c = read_contacts(tmp_path / NORM.name)
+    assert c.attrs["report"]["negative"].values.tolist() == [[1, 2, 2, -0.7]]
+    assert c.loc[0, "fn"] == pytest.approx(-0.1)        # mean of 0.5 and -0.7: kept, not hidden
