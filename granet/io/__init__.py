@@ -21,13 +21,16 @@ read from files carry ``attrs["source"]`` (and ``attrs["line_offset"]``,
 so errors found later still name the file line of a row); readers put what
 they noticed in ``attrs["report"]``.
 
-Readers: :func:`read_grains`, :func:`read_contacts` (CSV/TSV/whitespace,
-Parquet, LAMMPS/LIGGGHTS dumps, PeGS tables, RigidLibrary DEM lists,
-GraphML); :func:`frames` lists the timesteps/frames of a file. Converters:
+Readers: :func:`read_grains`, :func:`read_contacts` (CSV/TSV/whitespace with
+comments, preambles or several counted blocks, Parquet, LAMMPS/LIGGGHTS
+dumps, PeGS tables and dense adjacency matrices, RigidLibrary DEM lists,
+GraphML, VTK XML ``.vtp``/``.vtu`` with the ``granet[vtk]`` extra);
+:func:`detect_format` says which reader a file gets (by content);
+:func:`frames` lists the timesteps/frames of a file. Converters:
 :func:`from_tables` (to :class:`granet.Packing`, :class:`granet.Contacts`
 and per-contact forces), :func:`to_tables`. Writers (all atomic):
 :func:`write_table`, :func:`write_grains`, :func:`write_contacts`,
-:func:`write_graphml`; tables: :func:`grain_results`,
+:func:`write_graphml`, :func:`write_vtp` (ParaView); tables: :func:`grain_results`,
 :func:`contact_results`, :func:`transmission_table`.
 
 Malformed input raises :class:`granet.FormatError` naming the file, the line
@@ -56,29 +59,38 @@ from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, r
 from ._lammps import read_dump_grains, snapshots
 from ._lammps_contacts import read_dump_contacts
 from ._pegs import EDGE_WALLS, pegs_frames, read_pegs_contacts, read_pegs_grains
+from ._pegs_matrix import (is_dense_matrix, is_particle_data, read_pegs_matrix_contacts,
+                           read_pegs_matrix_grains)
 from ._tables import FLOOR_WALLS, from_tables, to_tables
+from ._vtk import read_vtk_contacts, read_vtk_grains, write_vtp
 from ._write import (contact_results, grain_results, transmission_table, write_contacts, write_grains,
                      write_table)
 
 __all__ = [
     "read_grains", "read_contacts", "frames", "from_tables", "to_tables",
-    "read_graphml", "write_graphml", "write_table", "write_grains", "write_contacts", "detect_format",
+    "read_graphml", "write_graphml", "write_vtp", "write_table", "write_grains", "write_contacts", "detect_format",
     "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]
 
 #: Formats understood by :func:`read_grains` / :func:`read_contacts`.
-FORMATS = ("csv", "parquet", "lammps", "liggghts", "pegs", "rigidlibrary", "graphml")
+FORMATS = ("csv", "parquet", "lammps", "liggghts", "pegs", "pegs-matrix", "rigidlibrary", "graphml", "vtk")
 
 
 def detect_format(path):
     """The format ``format="auto"`` reads ``path`` as.
 
-    By extension (``.graphml``/``.xml``, ``.parquet``), then by content
-    (``ITEM: TIMESTEP``: a LAMMPS/LIGGGHTS dump; an XML header: GraphML),
-    then by name (``posvelN.dat``/``contactN.dat``: RigidLibrary;
-    ``particle_positions``/``adjacency``: PeGS); anything else is read as a
-    delimited table (``"csv"``: CSV, TSV or whitespace).
+    The one place granet decides a format. By extension (``.vtp``/``.vtu``:
+    VTK XML; ``.graphml``; ``.parquet``), then by content: ``ITEM:
+    TIMESTEP`` (a LAMMPS/LIGGGHTS dump); ``<VTKFile`` (VTK XML); an XML
+    header (GraphML); a square numeric table of at least 7 columns with a
+    zero first entry (a PeGS dense adjacency matrix, ``"pegs-matrix"``), or
+    a 5-column table with such matrices of the same prefix beside it (PeGS
+    ``ParticleData``); 6 comma-separated columns ``frame, id, x, y, r,
+    edge`` (PeGS positions). Names decide only where content cannot:
+    ``posvelN.dat``/``contactN.dat`` (RigidLibrary),
+    ``particle_positions``/``Adjacency_list`` (PeGS lists). Anything else
+    is read as a delimited table (``"csv"``: CSV, TSV or whitespace).
 
     Returns
     -------
@@ -102,30 +114,53 @@ def _detect(path, kind):
         raise FormatError(f"{str(p)!r}: no such file")
     ext = p.suffix.lower()
     name = p.name.lower()
-    if ext in (".graphml", ".xml"):
+    if ext in (".vtp", ".vtu"):
+        return "vtk"
+    if ext == ".graphml":
         return "graphml"
     if ext in (".parquet", ".pq"):
         return "csv"
     with open(p, "rb") as fh:
-        head = fh.read(64)
+        head = fh.read(512)
     if head[:2] == b"\x1f\x8b":  # gzip (e.g. LAMMPS dump custom/gz): look at the content
         import gzip
 
         try:
             with gzip.open(p, "rb") as fh:
-                head = fh.read(64)
+                head = fh.read(512)
         except (OSError, EOFError) as exc:
             raise FormatError(f"{str(p)!r}: not a readable gzip file ({exc})") from None
         name = name[:-3] if name.endswith(".gz") else name
-    if head.lstrip().startswith(b"ITEM: TIMESTEP"):
+    start = head.lstrip()
+    if start.startswith(b"ITEM: TIMESTEP"):
         return "lammps"
-    if head.lstrip().startswith(b"<?xml") or head.lstrip().startswith(b"<graphml"):
+    if b"<VTKFile" in head:
+        return "vtk"
+    if start.startswith(b"<?xml") or start.startswith(b"<graphml") or ext == ".xml":
         return "graphml"
     if re.fullmatch(r"(posvel|contact)\d+\.dat", name):
         return "rigidlibrary"
-    if "particle_positions" in name or "adjacency" in name:
+    if is_dense_matrix(p) or is_particle_data(p):
+        return "pegs-matrix"
+    if _is_pegs_positions(head) or "particle_positions" in name or "adjacency_list" in name:
         return "pegs"
     return "csv"
+
+
+def _is_pegs_positions(head):
+    """A PeGS ``particle_positions`` table by content: every complete line of the head has 6 comma
+    fields ``frame, id, x, y, r, edge`` with one integral frame, integral ids, r > 0 and an edge
+    flag in -2 … 2 (no other headerless layout has 6 columns)."""
+    lines = head.decode("utf-8", "replace").splitlines()
+    if not head.endswith(b"\n") and len(lines) > 1:
+        lines = lines[:-1]  # cut off at the end of the head
+    try:
+        rows = [[float(t) for t in ln.split(",")] for ln in lines if ln.strip()]
+    except ValueError:
+        return False
+    return bool(rows) and all(
+        len(v) == 6 and v[0] == rows[0][0] == int(v[0]) and v[1] == int(v[1]) and v[4] > 0
+        and v[5] == int(v[5]) and abs(v[5]) <= 2 for v in rows)
 
 
 def read_grains(path, format="auto", **options):
@@ -136,8 +171,8 @@ def read_grains(path, format="auto", **options):
     path : path
     format : str, default "auto"
         ``"csv"`` (also TSV, whitespace, ``.parquet``), ``"lammps"`` (dump
-        custom), ``"pegs"``, ``"rigidlibrary"``, ``"graphml"``; ``"auto"``
-        decides from the extension, the first bytes and the file name.
+        custom), ``"pegs"``, ``"pegs-matrix"``, ``"rigidlibrary"``,
+        ``"graphml"``, ``"vtk"``; ``"auto"``: :func:`detect_format`.
     **options
         Per format:
 
@@ -145,8 +180,18 @@ def read_grains(path, format="auto", **options):
           position}``; default: header aliases :data:`GRAIN_ALIASES`, or for
           headerless files ``id x y r`` / ``id x y z r``), ``delimiter``
           (default sniffed: ``,``, tab, ``;`` or whitespace), ``header``
-          (``"auto"``, True, False), ``id_base`` (ids of a file without an id
-          column: row number + ``id_base``, default 0). A first line
+          (``"auto"``, True, False, or the 1-based **line number** of the
+          header: lines above it are skipped), ``skiprows`` (lines skipped at
+          the top, e.g. a parameter line), ``comment`` (default: lines
+          starting with ``#`` are skipped anywhere, a ``#`` inside a row is
+          data; ``comment="%"`` (or ``"#"``) also drops text after it on data
+          lines; ``False``: none; errors still name file lines), ``block`` (0-based table of a multi-block
+          file, each block a count line then its rows; see
+          :mod:`granet.io._blocks`), ``id_base`` (ids of a file without an id
+          column: row number + ``id_base``, default 0). A headerless file is
+          read only by a documented layout (above; ``attrs["report"]
+          ["columns"]`` says which), else the error lists what granet needs.
+          A first line
           ``# granet periods: L1 [L2]`` (written by :func:`write_table`
           for periodic packings) and the Parquet metadata give
           ``attrs["periods"]``.
@@ -163,9 +208,14 @@ def read_grains(path, format="auto", **options):
           periodic horizontal bounds go to ``attrs["periods"]``. Gzipped
           dumps (``dump custom/gz``, ``.gz``) are read as they are.
         - pegs: ``frame`` (default the last, ``"all"`` keeps every frame).
+        - pegs-matrix: ``files`` (a ``*_ParticleData.dlm``, or the one beside
+          a ``*_…AdjacencyMatrix.dlm``: ``id x y r pegs_col5``, see
+          :mod:`granet.io._pegs_matrix`).
         - rigidlibrary: ``radii`` (default ``posinit.dat`` beside it),
           ``parameters``.
         - graphml: ``max_bytes``.
+        - vtk: ``radius``, ``dim``, ``id_base`` (see
+          :func:`granet.io._vtk.read_vtk_grains`).
 
     Returns
     -------
@@ -195,10 +245,14 @@ def read_grains(path, format="auto", **options):
         return read_dump_grains(path, **options)
     if fmt == "pegs":
         return read_pegs_grains(path, **options)
+    if fmt == "pegs-matrix":
+        return read_pegs_matrix_grains(path, **options)
     if fmt == "rigidlibrary":
         return read_rigidlibrary_grains(path, **options)
     if fmt == "graphml":
         return read_graphml_grains(path, **options)
+    if fmt == "vtk":
+        return read_vtk_grains(path, **options)
     raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
 
 
@@ -222,8 +276,9 @@ def read_contacts(path, format="auto", columns=None, **options):
     **options
         Per format:
 
-        - csv: ``delimiter``, ``header`` (as in :func:`read_grains`);
-          headerless defaults ``i j`` / ``i j fn`` / ``i j fn ft``.
+        - csv: ``delimiter``, ``header``, ``skiprows``, ``comment``,
+          ``block`` (as in :func:`read_grains`); headerless layouts ``i j``
+          / ``i j fn`` / ``i j fn ft``.
         - lammps: ``timestep``; ``force_on`` (``"i"``: the dumped force
           acts on the first atom, LAMMPS' ``pair/local`` convention; the
           table gets the force exerted *by i on j*, i.e. its negative);
@@ -259,9 +314,18 @@ def read_contacts(path, format="auto", columns=None, **options):
           particle 1 (``force_on="i"``).
         - pegs: ``frame``, ``merge`` (``"mean"``/``"first"``), ``negative``
           (``"keep"``/``"zero"``/``"drop"``/``"error"``), ``walls``,
-          ``grains`` (see :func:`granet.io._pegs.read_pegs_contacts`).
+          ``grains``, ``cell`` (the wall each edge flag denotes, read from the
+          geometry: rectangle or annulus; see
+          :func:`granet.io._pegs.read_pegs_contacts`).
+        - pegs-matrix: ``files``, ``one_sided``, ``grains``: dense N x N
+          ``*_NormWeightedAdjacencyMatrix.dlm`` / ``Tan…`` / ``Binary…`` /
+          ``Abs…`` of one prefix (any subset); the two fits of a contact are
+          averaged, one-sided contacts kept and reported (see
+          :func:`granet.io._pegs_matrix.read_pegs_matrix_contacts`).
         - rigidlibrary: none.
         - graphml: ``max_bytes``.
+        - vtk: ``id_base``; two-point line cells (see
+          :func:`granet.io._vtk.read_vtk_contacts`).
 
     Returns
     -------
@@ -302,10 +366,14 @@ def read_contacts(path, format="auto", columns=None, **options):
         raise InputError(f"format {fmt!r} has fixed columns; columns= is not used")
     if fmt == "pegs":
         return read_pegs_contacts(path, **options)
+    if fmt == "pegs-matrix":
+        return read_pegs_matrix_contacts(path, **options)
     if fmt == "rigidlibrary":
         return read_rigidlibrary_contacts(path, **options)
     if fmt == "graphml":
         return read_graphml_contacts(path, **options)
+    if fmt == "vtk":
+        return read_vtk_contacts(path, **options)
     raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
 
 

@@ -1,9 +1,12 @@
 """Shared pieces of the readers and writers: errors with file and line, delimited text, atomic files."""
 
 import contextlib
+import csv
+import mmap
 import os
 import re
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +15,7 @@ import pandas as pd
 from .._errors import FormatError, InputError
 
 __all__ = ["fail", "line_of", "read_delimited", "to_numeric", "atomic_path", "where",
-           "PERIODS_TAG", "read_periods"]
+           "PERIODS_TAG", "read_periods", "content_lines"]
 
 #: First line of a CSV/TSV grains table that records the horizontal periods.
 PERIODS_TAG = "# granet periods:"
@@ -73,11 +76,14 @@ def line_of(df, label):
         return None
 
 
-def _lead_lines(path, comment):
-    """Number of leading blank/comment lines and the first content line (text)."""
+def _lead_lines(path, comment, start=0):
+    """Lines to skip (``start`` plus leading blank/comment lines) and the first content line (text)."""
     skip = 0
     with open(path, "r", errors="replace") as fh:
         for raw in fh:
+            if skip < start:
+                skip += 1
+                continue
             s = raw.strip()
             if s == "" or (comment and s.startswith(comment)):
                 skip += 1
@@ -94,11 +100,11 @@ def _is_number(tok):
         return False
 
 
-def sniff(path, delimiter=None, header="auto", comment="#"):
+def sniff(path, delimiter=None, header="auto", comment="#", start=0, trailing=False):
     """Delimiter (or ``r"\\s+"``), whether the first content line is a header, lines to skip."""
-    skip, first = _lead_lines(path, comment)
+    skip, first = _lead_lines(path, comment, start)
     if first is None:
-        raise FormatError(f"{str(path)!r}: the file is empty")
+        raise FormatError(f"{str(path)!r}: the file is empty" + (f" after line {start}" if start else ""))
     if delimiter is None:
         for d in (",", "\t", ";"):
             if d in first:
@@ -106,27 +112,146 @@ def sniff(path, delimiter=None, header="auto", comment="#"):
                 break
         else:
             delimiter = r"\s+"
+    if trailing and comment in first:
+        first = first[:first.index(comment)].strip()
     toks = first.split() if delimiter == r"\s+" else [t.strip() for t in first.split(delimiter)]
     if header == "auto":
         header = not all(_is_number(t) for t in toks if t != "")
     return delimiter, bool(header), skip, len(toks)
 
 
-def read_delimited(path, delimiter=None, header="auto", comment="#", names=None):
+def _start_line(header, skiprows):
+    """(lines skipped before sniffing, header flag) from ``header`` (a 1-based line number,
+    True/False/"auto") and ``skiprows`` (lines skipped at the top)."""
+    if not isinstance(skiprows, (int, np.integer)) or isinstance(skiprows, bool) or skiprows < 0:
+        raise InputError(f"skiprows must be a number of lines >= 0, got {skiprows!r}")
+    if isinstance(header, (int, np.integer)) and not isinstance(header, bool):
+        if header < 1:
+            raise InputError(f"header= is the 1-based line number of the header line, got {header}")
+        if skiprows:
+            raise InputError("give header= (the header's line number) or skiprows=, not both")
+        return int(header) - 1, True
+    if header not in ("auto", True, False):
+        raise InputError(f"header must be 'auto', True, False or a line number, got {header!r}")
+    return int(skiprows), header
+
+
+def content_lines(path, comment="#"):
+    """``(bytes, lines, starts, ends)``: the file, the 1-based numbers of its lines that are neither
+    blank nor comments, and the byte span of every line (vectorised, no loop per line)."""
+    data = Path(path).read_bytes()
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = b"   " + data[3:]
+    a = np.frombuffer(data, np.uint8)
+    nl = np.flatnonzero(a == 10)
+    starts = np.r_[0, nl + 1]
+    ends = np.r_[nl, len(a)]
+    keep = starts < len(a)
+    starts, ends = starts[keep], ends[keep]
+    pos = np.r_[np.flatnonzero(~np.isin(a, (9, 10, 13, 32))), len(a)]  # non-blank bytes, sentinel
+    k = pos[np.searchsorted(pos, starts)]          # first non-blank byte at or after each line start
+    ok = k < ends
+    if comment:
+        ok &= np.r_[a, 0][k] != ord(comment[0])
+    return data, np.flatnonzero(ok) + 1, starts, ends
+
+
+def _comment_lines(path, comment):
+    """1-based numbers of the lines whose first non-blank character is ``comment`` (vectorised)."""
+    data = Path(path).read_bytes()
+    a = np.frombuffer(data, np.uint8)
+    nl = np.flatnonzero(a == 10)
+    starts = np.r_[0, nl + 1]
+    starts = starts[starts < len(a)]
+    ends = np.r_[nl, len(a)][: len(starts)]
+    pos = np.r_[np.flatnonzero(~np.isin(a, (9, 10, 13, 32))), len(a)]
+    k = pos[np.searchsorted(pos, starts)]
+    return np.flatnonzero((k < ends) & (np.r_[a, 0][k] == ord(comment[0]))) + 1
+
+
+def _data_lines(path, first, comment):
+    """1-based file lines of the data rows from line ``first`` on (blank and comment lines left out)."""
+    lines = content_lines(path, comment)[1]
+    return lines[lines >= first]
+
+
+def _comment_below(path, line, comment):
+    """Whether ``comment`` occurs at or after the 1-based ``line`` (memory-mapped, no copy)."""
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        pos = 0
+        for _ in range(line - 1):
+            pos = mm.find(b"\n", pos) + 1
+            if pos == 0:
+                return False
+        return mm.find(comment.encode(), pos) >= 0
+
+
+def _check_first_row(path, delim, comment, skip, ntok, trailing=False):
+    """The first row after a header has the header's field count (pandas would otherwise take
+    the extra leading fields for an index, or drop them)."""
+    line, text = _lead_lines(path, comment, skip + 1)
+    if text is None:
+        return
+    if trailing and comment in text:
+        text = text[:text.index(comment)].strip()
+    n = len(text.split()) if delim == r"\s+" else len(next(csv.reader([text], delimiter=delim)))
+    if n > ntok:
+        _, head = _lead_lines(path, comment, skip)
+        block = ""
+        if re.fullmatch(r"\d+(\s+[A-Za-z_]\w*)*", head or ""):
+            block = f"; line {skip + 1} looks like the row count of a block: read it with block=0"
+        raise FormatError(f"{str(path)!r} line {line + 1}: expected {ntok} fields (as the header on line "
+                          f"{skip + 1}), found {n} (wrong column count; if line {skip + 1} is not the "
+                          "table's header, pass skiprows=<lines above the table> or header=<line number "
+                          f"of the header>{block})")
+
+
+def read_delimited(path, delimiter=None, header="auto", comment=None, names=None, skiprows=0, nrows=None):
     """Read a delimited text table with pandas' C parser; errors name the file and line.
+
+    Parameters
+    ----------
+    header : "auto", bool or int
+        ``"auto"``: the first content line is a header unless it is all
+        numbers; an int is the 1-based file line of the header (lines
+        above it are skipped, whatever they hold).
+    comment : str, None or False
+        ``None`` (default): lines whose first non-blank character is ``#``
+        are comments, skipped anywhere (a ``#`` inside a row is data, e.g.
+        a colour ``#ff0000``). A character: lines starting with it are
+        skipped and text after it on a data line is ignored too. ``False``:
+        no comments.
+    skiprows : int
+        File lines skipped at the top before anything else (e.g. a
+        parameter line).
+    nrows : int, optional
+        Read at most this many data rows.
 
     Returns
     -------
     df : DataFrame
-        Columns are the header names (stripped) or ``0 … k-1``; blank lines
-        are dropped; ``df.attrs`` holds ``source`` and ``line_offset`` such
-        that the file line of the row labelled ``k`` is ``line_offset + k``.
+        Columns are the header names (stripped) or ``0 … k-1``; blank and
+        comment lines are dropped; ``df.attrs`` holds ``source`` and
+        ``line_offset`` such that the file line of the row labelled ``k`` is
+        ``line_offset + k``.
     """
     path = Path(path)
     if not path.is_file():
         raise FormatError(f"{str(path)!r}: no such file")
-    delim, has_header, skip, ntok = sniff(path, delimiter, header, comment)
-    kw = dict(sep=delim, skiprows=skip, skip_blank_lines=False, engine="c")
+    start, header = _start_line(header, skiprows)
+    trailing = bool(comment)
+    comment = "#" if comment is None else (comment or None)
+    delim, has_header, skip, ntok = sniff(path, delimiter, header, comment, start, trailing)
+    # Without comments below the skipped lines (the usual big file), blank lines come back as
+    # NaN rows and row labels stay file lines; with comments (or a block) pandas skips both
+    # kinds and the file lines are found by a vectorised scan.
+    mapped = nrows is not None or bool(comment and _comment_below(path, skip + 1, comment))
+    rows_skipped = skip
+    if mapped and comment and not trailing:  # whole-line comments: skip exactly those lines
+        below = _comment_lines(path, comment)
+        rows_skipped = np.r_[np.arange(skip), below[below > skip] - 1].tolist()
+    kw = dict(sep=delim, skiprows=rows_skipped, skip_blank_lines=mapped, engine="c",
+              comment=comment if mapped and trailing else None, nrows=nrows, index_col=False)
     if has_header:
         kw["header"] = 0
     else:
@@ -134,17 +259,29 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None)
     if names is not None:
         kw["names"] = names
         kw["header"] = 0 if has_header else None
+    first_data = skip + (2 if has_header else 1)
+    if has_header and names is None:
+        _check_first_row(path, delim, comment, skip, ntok, trailing)
     try:
-        df = pd.read_csv(path, **kw)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", pd.errors.ParserWarning)
+            df = pd.read_csv(path, **kw)
     except pd.errors.ParserError as exc:
         msg = str(exc)
         m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", msg)
         if m:
             exp, line, saw = int(m.group(1)), int(m.group(2)), int(m.group(3))
+            if mapped:  # pandas counts the lines it kept; name the file line
+                lines = _data_lines(path, first_data, comment)
+                line = int(lines[min(max(line - first_data, 0), len(lines) - 1)])
+            hint = ""
+            if line <= first_data + 1:
+                hint = (f"; if line {skip + 1} is not the table's first line (header), pass "
+                        "skiprows=<lines above the table> or header=<line number of the header>")
             raise FormatError(f"{str(path)!r} line {line}: expected {exp} fields, found {saw} "
-                              "(wrong column count)") from None
+                              f"(wrong column count{hint})") from None
         raise FormatError(f"{str(path)!r}: cannot parse the table ({msg})") from None
-    except (UnicodeDecodeError, ValueError) as exc:
+    except (UnicodeDecodeError, ValueError, pd.errors.ParserWarning) as exc:
         raise FormatError(f"{str(path)!r}: cannot parse the table ({exc})") from None
     if has_header and names is None:
         df.columns = [str(c).strip() for c in df.columns]
@@ -153,11 +290,13 @@ def read_delimited(path, delimiter=None, header="auto", comment="#", names=None)
             raise FormatError(f"{str(path)!r} line {skip + 1}: column {dup[0]!r} appears twice in the header")
     if delim == r"\s+" and df.shape[1] and df.iloc[:, -1].isna().all() and df.shape[1] > ntok:
         df = df.iloc[:, :-1]  # trailing blank at the end of each line
+    if mapped:  # blank/comment lines left out by pandas: labels keep the file lines
+        df.index = pd.Index(_data_lines(path, first_data, comment)[:len(df)] - first_data)
     blank = df.isna().all(axis=1).to_numpy()
     if blank.any():
         df = df[~blank]
     df.attrs["source"] = str(path)
-    df.attrs["line_offset"] = skip + (2 if has_header else 1)
+    df.attrs["line_offset"] = first_data
     return df
 
 
