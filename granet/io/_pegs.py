@@ -1,4 +1,11 @@
-"""Photoelastic solver tables (PeGS-style): headerless CSV positions and adjacency lists."""
+"""Photoelastic solver tables (PeGS-style): headerless CSV positions and adjacency lists.
+
+Positions are image coordinates in pixels: **y grows downward**. Say so when
+building the packing, ``gn.io.from_tables(grains, contacts, down=(0, 1))`` (CLI
+``--down 0,1``): the floor is then the wall at the largest y (``ymax``), the top
+surface is at the smallest y, and every result equals that of the y-mirrored
+frame under the default gravity. Pictures are drawn upright.
+"""
 
 import warnings
 
