@@ -1,0 +1,107 @@
+"""External loads on polydisperse grains at different heights: values, not only supports.
+
+Identical disks in a row cannot tell a load that follows each grain's exposed
+width (or its top at a point) from one that does not, so every case here uses
+grains of different radii at different heights, with the expected loads worked
+out by hand from the geometry (gravity along the default ``down``, -z).
+"""
+
+import numpy as np
+import pytest
+
+import granet as gn
+
+# Four disks (x, z, r) whose shadows on the horizontal axis are
+#   A [-1, 1], B [1, 5], D [4, 6], C [6.5, 7.5];
+# D lies wholly above B (D's bottom 8 > B's top 7), so B is exposed on [1, 4] only.
+DISKS = np.array([[0.0, 0.0, 1.0],    # A
+                  [3.0, 5.0, 2.0],    # B
+                  [7.0, -1.0, 0.5],   # C
+                  [5.0, 9.0, 1.0]])   # D
+EXPOSED = np.array([2.0, 3.0, 1.0, 2.0])  # exposed widths of A, B, C, D
+
+
+def disks(rows=DISKS, **kw):
+    rows = np.asarray(rows, float)
+    return gn.Packing(rows[:, :2], rows[:, 2], **kw)
+
+
+def test_pressure_is_proportional_to_each_grains_exposed_width():
+    pk = disks()
+    p = gn.weights.pressure(pk, total=8.0, resolution=0.02)
+    # ray spacing 0.01: each exposed interval is counted to within one ray
+    np.testing.assert_allclose(p, 8.0 * EXPOSED / EXPOSED.sum(), atol=0.02)
+    assert p.sum() == pytest.approx(8.0, rel=1e-12)
+
+
+def test_pressure_on_spheres_is_proportional_to_projected_area():
+    # two spheres whose shadows do not overlap: loads ∝ π r²
+    pk = gn.Packing([[0.0, 0.0, 0.0], [4.0, 0.0, 3.0]], [1.0, 2.0])
+    p = gn.weights.pressure(pk, total=5.0, resolution=0.05)
+    np.testing.assert_allclose(p, [1.0, 4.0], rtol=0.02)
+
+
+def test_pressure_counts_a_covered_grain_only_where_it_is_exposed():
+    # a small disk right above the centre of a large one hides the chord it covers
+    pk = disks([[0.0, 0.0, 2.0], [0.0, 3.0, 0.5]])
+    p = gn.weights.pressure(pk, total=1.0, resolution=0.02)
+    np.testing.assert_allclose(p, [3.0 / 4.0, 1.0 / 4.0], atol=0.01)
+
+
+@pytest.mark.parametrize("interval, expected", [
+    ((-1.0, 3.0), {0: 2.0, 1: 2.0}),          # all of A and B's part [1, 3]
+    ((2.0, 7.5), {1: 2.0, 3: 2.0, 2: 1.0}),   # B [2, 4], all of D and of C
+    ((-0.5, 0.5), {0: 1.0}),                   # inside A alone
+])
+def test_strip_load_covers_its_whole_width_pro_rata(interval, expected):
+    pk = disks()
+    s = gn.weights.strip_load(pk, interval, total=1.0, resolution=0.02)
+    want = np.zeros(pk.n)
+    for i, width in expected.items():
+        want[i] = width
+    want /= want.sum()
+    np.testing.assert_allclose(s, want, atol=0.01)
+
+
+def test_periodic_strip_load_wraps_across_the_box():
+    # box 12: the strip [10, 14] is [10, 12] ∪ [0, 2]; disks E at x 1 (r 1), F at x 11 (r 1)
+    # and G at x 6 (r 1.5), outside the strip
+    pk = disks([[1.0, 0.0, 1.0], [6.0, 2.0, 1.5], [11.0, 1.0, 1.0]], box=[12.0])
+    s = gn.weights.strip_load(pk, (10.0, 14.0), total=3.0, resolution=0.02)
+    # exposed inside the strip: E on [0, 2], F on [10, 12]: equal widths
+    np.testing.assert_allclose(s, [1.5, 0.0, 1.5], atol=0.03)
+
+
+def test_point_load_picks_the_grain_with_the_highest_top_at_the_point():
+    # At x = 1.9 the big disk's chord is [-0.62, 0.62]; the small one's is [-1.22, -0.78]:
+    # the small one has the higher *bottom* (-1.3 > -2) but the lower top under the point.
+    pk = disks([[0.0, 0.0, 2.0], [2.1, -1.0, 0.3]])
+    assert gn.weights.point_load(pk, 1.9, total=2.0).tolist() == [2.0, 0.0]
+
+
+def test_point_load_uses_the_top_under_the_point_not_the_grains_summit():
+    # The big disk's summit (z 2) is higher than the small disk's (z 1.35), but at
+    # x = 2 the big disk's top is at 0 while the small one's is at 0.6 + 0.27.
+    pk = disks([[0.0, 0.0, 2.0], [2.7, 0.6, 0.75]])
+    assert gn.weights.point_load(pk, 2.0, total=1.0).tolist() == [0.0, 1.0]
+    # and far from the small disk the big one carries it
+    assert gn.weights.point_load(pk, 0.5, total=1.0).tolist() == [1.0, 0.0]
+
+
+def test_point_load_in_3d_picks_the_highest_sphere_top():
+    # Sphere 0 (r 2, centre height 0) and sphere 1 (r 0.5, centre height 2.6) with the
+    # point (1.5, 0) under both: tops sqrt(4 - 2.25) = 1.32 and 2.6 + 0.5 = 3.1.
+    pk = gn.Packing([[0.0, 0.0, 0.0], [1.5, 0.0, 2.6]], [2.0, 0.5])
+    assert gn.weights.point_load(pk, [1.5, 0.0]).tolist() == [0.0, 1.0]
+    # at (-1, 0) sphere 1 is not under the point
+    assert gn.weights.point_load(pk, [-1.0, 0.0]).tolist() == [1.0, 0.0]
+
+
+def test_point_load_on_overlapping_grains_picks_the_highest_top():
+    # Overlapping grains (as in DEM or image data): at x = 1.9 the small disk's chord
+    # [-0.4, 0.4] lies inside the big one's [-0.62, 0.62]; the big one's top is higher
+    # although the small one's chord bottom is.
+    pk = disks([[0.0, 0.0, 2.0], [2.2, 0.0, 0.5]])
+    assert gn.weights.point_load(pk, 1.9).tolist() == [1.0, 0.0]
+    # at x = 2.4 only the small disk is under the point
+    assert gn.weights.point_load(pk, 2.4).tolist() == [0.0, 1.0]
