@@ -75,8 +75,7 @@ def test_theorem_on_random_packings(dim, seed):
     # element edges only join consecutive layers
     el = lay.element_edges
     assert np.all(lay.element_layer[el[:, 1]] == lay.element_layer[el[:, 0]] + 1)
-    # every grain reached or reported
-    assert np.all((lay.layer >= 0) | np.isin(np.arange(pk.n), lay.unreached))
+    # (which grains are unreached is checked against C's components in test_table_values.py)
 
 
 @settings(max_examples=60, deadline=None)
