@@ -52,6 +52,15 @@ def test_rows_that_do_not_sum_to_one_are_reported_and_warned():
         gn.Transmission.from_arrays(4, [0, 1, 2], [1, 2, 3], [0.5, 0.5, 0.5], strict=True)
 
 
+def test_the_check_tolerance_is_relative_1e_9():
+    eps = 0.9 * ROW_TOL
+    # relative loss eps (n - 1) / 2: 0.9e-9 for n = 3 (passes), 2.25e-9 for n = 6 (raises)
+    res = gn.propagate(chain(3, 1.0 - eps))
+    assert res.conservation_error == pytest.approx(eps, rel=1e-6)
+    with pytest.raises(gn.ConservationError):
+        gn.propagate(chain(6, 1.0 - eps))
+
+
 def test_conserving_transmission_passes_the_check_silently():
     T = chain(200, 1.0)
     with warnings.catch_warnings():
