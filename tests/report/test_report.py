@@ -87,6 +87,12 @@ def test_point_and_strip_loads_set_the_load_set():
     assert top.size == 1 and row[top[0]] == row.max()
     assert g["layer"].to_numpy()[top[0]] == 0
     assert a.summary["total_weight"] == pytest.approx(pk.n * np.pi + 10.0)
+    # the strip [2, 10] covers exactly the top-row grains centred at x = 3, 5, 7, 9
+    a = gr.analyze(pk, load="strip:2,10:6", n_boot=0)
+    g = a.tables["grains"]
+    under = (row == row.max()) & np.isin(pk.centres[:, 0], [3.0, 5.0, 7.0, 9.0])
+    np.testing.assert_allclose(g["load"], np.where(under, 1.5, 0.0), rtol=1e-12)
+    assert np.flatnonzero(g["layer"].to_numpy() == 0).tolist() == np.flatnonzero(under).tolist()
     a = gr.analyze(pk, load="pressure:8", n_boot=0)
     assert a.tables["grains"]["load"].sum() == pytest.approx(8.0)
 
