@@ -85,9 +85,13 @@ def test_histogram_normalised_per_layer():
     w = g.exponential(1.0, 3000)
     lay = np.repeat([0, 1, 2], 1000)
     h = ga.weight_histogram(w, lay, bins=25, per_layer=True)
+    edges = np.linspace(0.0, max((w[lay == a] / w[lay == a].mean()).max() for a in range(3)), 26)
     for a, grp in h.groupby("layer"):
-        assert grp["count"].sum() <= 1000
-        assert np.isclose((grp.pdf * (grp.v_hi - grp.v_lo)).sum(), grp["count"].sum() / 1000)
+        # counts of v = w / <w>_layer in the common bins, by numpy on the layer's own grains
+        v = w[lay == a] / w[lay == a].mean()
+        np.testing.assert_allclose(grp.v_lo, edges[:-1], rtol=1e-12)
+        np.testing.assert_array_equal(grp["count"], np.histogram(v, edges)[0])
+        np.testing.assert_allclose(grp.pdf, np.histogram(v, edges, density=True)[0], rtol=1e-12)
     hl = ga.weight_histogram(w, bins=10, log=True, range=(0.01, 10))
     assert np.allclose(np.diff(np.log(hl.v_lo)), np.log(10) * 3 / 10)
 

@@ -54,7 +54,14 @@ def test_tilt_response_grows_with_angle():
     w5 = s5.set_index("measure")
     assert w5.loc["weight_l1", "mean"] > w1.loc["weight_l1", "mean"] > 0
     assert w5.loc["jaccard_strong", "mean"] < w1.loc["jaccard_strong", "mean"] < 1
-    assert (w1.ci_lo <= w1["mean"]).all() and (w1["mean"] <= w1.ci_hi).all()
+    # 95 % t intervals over the 4 seeds: mean ± t(0.975, 3) s / √4, t(0.975, 3) = 3.182446 (tables)
+    for m in ("weight_l1", "jaccard_strong", "layer_change"):
+        x = per1[m].to_numpy(float)
+        half = 3.182446305 * x.std(ddof=1) / 2.0
+        assert w1.loc[m, "mean"] == pytest.approx(x.mean(), rel=1e-12)
+        assert w1.loc[m, "ci_lo"] == pytest.approx(x.mean() - half, rel=1e-8, abs=1e-12)
+        assert w1.loc[m, "ci_hi"] == pytest.approx(x.mean() + half, rel=1e-8, abs=1e-12)
+        assert w1.loc[m, "n"] == 4
     assert list(per1.seed) == [0, 1, 2, 3]
 
 

@@ -115,8 +115,11 @@ def test_repeated_propagation_with_new_loads_reuses_plan():
     pk = random_packing(300, seed=2)
     T = gn.transmission(pk, gn.contacts(pk))
     r1 = gn.propagate(T)
+    plan = T._plan
+    assert plan is not None  # the first solve built and cached the plan ...
     load = gn.weights.pressure(pk, total=50.0)
     r2 = gn.propagate(T, load=load)
+    assert T._plan is plan  # ... and the second reused it
     assert r2.total == pytest.approx(pk.weights.sum() + 50.0)
     # linearity: the load's response adds to the weight's response
     r3 = gn.propagate(T, w0=np.zeros(pk.n), load=load)
@@ -132,7 +135,8 @@ def test_loads():
     pt = gn.weights.point_load(pk, 4.2, total=3.0)
     assert pt.tolist() == [0, 0, 3.0, 0, 0]
     s = gn.weights.strip_load(pk, (3.5, 6.5), total=1.0)
-    assert s.sum() == pytest.approx(1.0) and set(np.flatnonzero(s)) <= {1, 2, 3}
+    # the strip [3.5, 6.5] covers 1.5 of grain 2's exposed width [3, 5] and 1.5 of grain 3's
+    np.testing.assert_allclose(s, [0.0, 0.0, 0.5, 0.5, 0.0], rtol=1e-12)
     with pytest.raises(gn.InputError):
         gn.weights.point_load(pk, [1.0, 2.0])
 
