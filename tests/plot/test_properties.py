@@ -6,7 +6,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from hypothesis import given, settings  # noqa: E402
+from hypothesis import example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import granet as gn  # noqa: E402
@@ -58,6 +58,8 @@ def test_segments_are_minimum_image_bonds(seed, width):
 @settings(max_examples=25, deadline=None)
 @given(f=st.lists(st.floats(0.0, 1e6, allow_nan=False), min_size=1, max_size=30),
        width=st.floats(0.5, 10))
+@example(f=[5e-324], width=1.0)
+@example(f=[0.0, 5e-324], width=0.5)
 def test_force_segments_scale_monotonically(f, width):
     n = len(f) + 1
     T = gn.Transmission.from_arrays(n, np.arange(1, n), np.zeros(n - 1, np.int64), np.ones(n - 1),
@@ -72,7 +74,8 @@ def test_force_segments_scale_monotonically(f, width):
         ff = np.asarray(lc.get_array())
         lw = np.asarray(lc.get_linewidths())
         np.testing.assert_allclose(np.sort(ff), np.sort(f))
-        np.testing.assert_allclose(lw, 0.2 + width * ff / max(f))
+        # ratio first, as the code does: width * 5e-324 underflows to 0 before the division
+        np.testing.assert_allclose(lw, 0.2 + width * (ff / max(f)))
     plt.close("all")
 
 
