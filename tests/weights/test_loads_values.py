@@ -105,3 +105,69 @@ def test_point_load_on_overlapping_grains_picks_the_highest_top():
     assert gn.weights.point_load(pk, 1.9).tolist() == [1.0, 0.0]
     # at x = 2.4 only the small disk is under the point
     assert gn.weights.point_load(pk, 2.4).tolist() == [0.0, 1.0]
+
+
+def test_defaults_total_one_and_resolution_half():
+    pk = disks()
+    assert gn.weights.pressure(pk).sum() == pytest.approx(1.0, rel=1e-12)
+    # default resolution 0.5 · r_min: rays every 0.25 from -0.875, so the strip
+    # (0.1, 1.6) holds 4 rays over A and 2 over B (the exact widths are 0.9 and 0.6)
+    np.testing.assert_allclose(gn.weights.strip_load(pk, (0.1, 1.6)), [4 / 6, 2 / 6, 0, 0], rtol=1e-12)
+
+
+def test_rays_on_the_strip_edges_count():
+    # rays at -0.875 + 0.25 k: the closed strip [0.125, 1.125] holds four rays over A, one over B
+    pk = disks()
+    np.testing.assert_allclose(gn.weights.strip_load(pk, (0.125, 1.125)), [0.8, 0.2, 0, 0], rtol=1e-12)
+    # periodic: rays at 0.25 + 0.5 k (box 12, r_min 1); [10.25, 12.25] wraps to the ray at 0.25
+    pk = disks([[1.0, 0.0, 1.0], [6.0, 2.0, 1.5], [11.0, 1.0, 1.0]], box=[12.0])
+    np.testing.assert_allclose(gn.weights.strip_load(pk, (10.25, 12.25)), [0.2, 0, 0.8], rtol=1e-12)
+
+
+def test_strip_without_rays_is_a_point_load_at_its_middle():
+    # no ray falls in the zero-width strip at 4.5: the load goes to the top grain there (D)
+    pk = disks()
+    assert gn.weights.strip_load(pk, (4.5, 4.5), total=3.0).tolist() == [0, 0, 0, 3.0]
+    assert gn.weights.strip_load(pk, (2.9, 2.95), total=2.0).tolist() == [0, 2.0, 0, 0]
+    with pytest.raises(gn.InputError, match=r"strip interval must have lo <= hi, got \(2, 1\)"):
+        gn.weights.strip_load(pk, (2, 1))
+
+
+def test_point_load_at_a_grains_rim_loads_it():
+    pk = disks([[0.0, 0.0, 1.0], [5.0, 0.0, 0.5]])
+    assert gn.weights.point_load(pk, 1.0).tolist() == [1.0, 0.0]   # d² = r² exactly
+    assert gn.weights.point_load(pk, 5.5).tolist() == [0.0, 1.0]
+    with pytest.raises(gn.InputError, match=r"no grain lies under the point \[5.8\]"):
+        gn.weights.point_load(pk, 5.8)   # 0.8 from a disk of radius 0.5
+
+
+def test_point_load_across_a_periodic_boundary():
+    # box 10: the point at x 0.3 is 0.8 from the disk centred at 9.5 (its image at -0.5)
+    pk = disks([[9.5, 1.0, 1.0], [3.0, 1.0, 1.0]], box=[10.0])
+    assert gn.weights.point_load(pk, 0.3).tolist() == [1.0, 0.0]
+    # 3D with one periodic and one open axis
+    pk = gn.Packing([[9.5, 5.0, 1.0], [3.0, 5.0, 1.0]], 1.0, box=[10.0, np.inf])
+    assert gn.weights.point_load(pk, [0.3, 5.0]).tolist() == [1.0, 0.0]
+    with pytest.raises(gn.InputError, match=r"no grain lies under the point \[0.3, 7.0\]"):
+        gn.weights.point_load(pk, [0.3, 7.0])
+
+
+def test_point_load_on_small_overlapping_grains_orders_by_the_top_at_the_point():
+    # both chords shorter than 1: the lower-centred grain still has the higher top there
+    pk = disks([[0.0, 0.0, 0.9], [0.85, 0.5, 0.9]])
+    assert gn.weights.point_load(pk, 0.0).tolist() == [1.0, 0.0]    # tops 0.9 and 0.796
+
+
+def test_bad_positions_and_coarse_rays_are_named():
+    pk = disks()
+    with pytest.raises(gn.InputError, match=r"position needs 1 horizontal coordinates, got \[1.0, 2.0\]"):
+        gn.weights.point_load(pk, [1.0, 2.0])
+    pk3 = gn.Packing([[0.0, 0.0, 0.0]], 1.0)
+    with pytest.raises(gn.InputError, match=r"position needs 2 horizontal coordinates, got \[1.0\]"):
+        gn.weights.point_load(pk3, 1.0)
+    # a single grain under rays 3 radii apart is hit by one ray: it carries all the pressure
+    one = disks([[0.0, 0.0, 1.0]])
+    assert gn.weights.pressure(one, total=2.0, resolution=3.0).tolist() == [2.0]
+    # rays 10 radii apart all miss it
+    with pytest.raises(gn.InputError, match="no grain is exposed at the top surface"):
+        gn.weights.pressure(one, resolution=10.0)
