@@ -48,7 +48,11 @@ def test_analyze_crystal_gives_exact_weights(tmp_path, capsys):
     assert rc == 0 and err == ""
     g = pd.read_csv(out / "grains.csv")
     assert list(g.columns[:6]) == ["id", "x", "y", "r", "w0", "on_floor"]
-    np.testing.assert_allclose(g["weight"], (rows - row) * np.pi, rtol=1e-12)
+    # the CLI writes what the library computes on the same grains, row for row (the exact
+    # crystal values themselves are checked once, in tests/report/test_report.py)
+    pk, _, _ = gn.io.from_tables(gn.io.read_grains(tmp_path / "c.csv"))
+    lib = gn.propagate(gn.transmission(pk, gn.contacts(pk)))
+    np.testing.assert_allclose(g["weight"], lib.weights, rtol=1e-12)
     np.testing.assert_array_equal(g["id"], np.arange(100, 100 + row.size))
     np.testing.assert_array_equal(g["layer"], rows - 1 - row)
     e = pd.read_parquet(out / "transmissions.parquet")
@@ -57,7 +61,8 @@ def test_analyze_crystal_gives_exact_weights(tmp_path, capsys):
     ids = g.set_index("id")["weight"]
     np.testing.assert_allclose(e["force"], 0.5 * ids.loc[e["sender_id"]].to_numpy(), rtol=1e-12)
     lay = pd.read_csv(out / "layers.csv")
-    np.testing.assert_allclose(lay["w_mean"], np.pi * np.arange(1, rows + 1), rtol=1e-12)
+    np.testing.assert_allclose(lay["w_mean"], g[g.layer >= 0].groupby("layer")["weight"].mean(),
+                               rtol=1e-12)
     assert {"report.html", "parameters.json", "fits.csv", "elements.parquet"} <= set(os.listdir(out))
 
 
