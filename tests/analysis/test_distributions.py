@@ -54,13 +54,14 @@ def test_qmodel_gamma_law_is_stationary(n):
     assert np.max(np.abs(h.pdf - ga.qmodel_pdf(h.v, n + 1))) > 0.1
 
 
-def test_qmodel_unit_weights_mean_equals_depth():
-    # unit proper weight everywhere, periodic sides: <w> in row r is r + 1 exactly
+def test_fit_layers_counts_and_means_per_layer():
+    # (the q-model's <w> = depth is checked once, in tests/generate/test_qmodel.py)
     T, row = qmodel_lattice(50, 20, 2, seed=0)
-    T = T.with_w0(np.ones(T.n_grains))
     w = solve(T)
     t = ga.fit_layers(w, row, n_boot=0, n_gof=0)
-    assert np.allclose(t.mean_w, np.arange(1, 21), rtol=1e-12)
+    assert t.layer.tolist() == list(range(20))
+    assert t.n_grains.tolist() == [50] * 20
+    np.testing.assert_allclose(t.mean_w, [w[row == a].mean() for a in range(20)], rtol=1e-12)
 
 
 def test_qmodel_pdf_is_gamma_density():
