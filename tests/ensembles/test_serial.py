@@ -140,14 +140,19 @@ def test_extra_analysis_and_failures(tmp_path):
     assert "depth.depth" in set(res.scalars().quantity)
 
 
-def test_qmodel_mean_weight_is_depth(tmp_path):
-    """Unit proper weights, periodic sides: <w> in row k is k + 1 exactly (MODEL.md)."""
+def test_layer_statistics_average_the_realisations_layer_tables(tmp_path):
+    # (the q-model's <w> = depth itself is checked once, in tests/generate/test_qmodel.py)
     spec = {"packing": {"generator": "qmodel", "width": 16, "depth": 12},
             "network": {"navigation": "contacts"}}
     ens = ensemble(spec, seeds=3, scheduler="serial", out=tmp_path, progress=False)
-    w = ens.layer_statistics(["w_mean", "grains"])
-    wm = w[w.quantity == "w_mean"]
-    np.testing.assert_allclose(wm["mean"], np.arange(1, 13), rtol=1e-12)
+    w = ens.layer_statistics(["w_std", "grains"])
+    per = ens.table("layers")
+    assert per.seed.nunique() == 3
+    by = per.groupby("layer")["w_std"]
+    ws = w[w.quantity == "w_std"].sort_values("layer")
+    np.testing.assert_allclose(ws["mean"], by.mean(), rtol=1e-12)
+    np.testing.assert_allclose(ws["std"], by.std(ddof=1), rtol=1e-9)
+    assert (ws["realisations"] == 3).all()
     assert (w[w.quantity == "grains"]["mean"] == 16).all()
 
 
