@@ -12,6 +12,12 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(granet.__path__, "granet.
                  if not m.name.endswith("__main__"))  # importing __main__ runs the CLI
 
 
+#: modules whose public functions all show an example: a run that finds none is a failure
+HAVE_EXAMPLES = {"granet.generate._deposition", "granet.generate._qmodel", "granet.generate._layered",
+                 "granet.generate._perturb", "granet.weights._loads", "granet.weights._propagate",
+                 "granet.io._tables", "granet.io._write"}
+
+
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
     mod = importlib.import_module(name)
@@ -21,6 +27,8 @@ def test_docstring_examples(name):
         runner.run(test)
     res = runner.summarize(verbose=False)
     assert res.failed == 0, f"{res.failed} docstring examples failed in {name}"
+    if name in HAVE_EXAMPLES:
+        assert res.attempted > 0, f"{name} lost its docstring examples"
 
 
 def test_public_api_is_documented():
