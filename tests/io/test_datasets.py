@@ -69,3 +69,11 @@ def test_datasets_folder_override(tmp_path, monkeypatch):
     assert made.read_text() == shipped.read_text()  # byte for byte, periods line included
     assert made.read_text().startswith("# granet periods: ")
     assert gn.io.read_grains(made).attrs["periods"] == ds.info("deposition-3d")["box"]
+    # byte equality is regression only; the made packing is also a valid deposition by itself:
+    # D = 3 touching supports under every grain off the floor, none under floor grains
+    pk, K = ds.load("deposition-3d")
+    s = np.asarray(K.attrs["sender"])
+    np.testing.assert_array_equal(np.bincount(s, minlength=pk.n), np.where(pk.on_floor, 0, 3))
+    d = np.linalg.norm(pk.displacement(K.pairs[:, 0], K.pairs[:, 1]), axis=1)
+    np.testing.assert_allclose(d, pk.radii[K.pairs].sum(axis=1), rtol=0, atol=1e-10)
+    assert np.all((pk.centres[:, :2] >= 0) & (pk.centres[:, :2] < pk.box))
