@@ -52,6 +52,7 @@ def test_pressure_counts_a_covered_grain_only_where_it_is_exposed():
     ((-1.0, 3.0), {0: 2.0, 1: 2.0}),          # all of A and B's part [1, 3]
     ((2.0, 7.5), {1: 2.0, 3: 2.0, 2: 1.0}),   # B [2, 4], all of D and of C
     ((-0.5, 0.5), {0: 1.0}),                   # inside A alone
+    ((0.1, 1.6), {0: 0.9, 1: 0.6}),            # not multiples of the default ray spacing
 ])
 def test_strip_load_covers_its_whole_width_pro_rata(interval, expected):
     pk = disks()
@@ -169,5 +170,5 @@ def test_bad_positions_and_coarse_rays_are_named():
     one = disks([[0.0, 0.0, 1.0]])
     assert gn.weights.pressure(one, total=2.0, resolution=3.0).tolist() == [2.0]
     # rays 10 radii apart all miss it
-    with pytest.raises(gn.InputError, match="no grain is exposed at the top surface"):
+    with pytest.raises(gn.InputError, match="^no grain is exposed at the top surface$"):
         gn.weights.pressure(one, resolution=10.0)
