@@ -1,0 +1,121 @@
+"""Layering's smaller outputs by hand: load-set forms, shells, per-grain and per-element tables, errors."""
+
+import numpy as np
+import pytest
+
+import granet as gn
+
+
+@pytest.fixture
+def two_layers():
+    # layer 0: a(0), b(1); layer 1: c(2), d(3), e(4) with c -> d inside the layer;
+    # a -> c, a -> e, b -> d, b -> e (ids in arbitrary order)
+    T = gn.Transmission.from_arrays(5, [0, 0, 1, 1, 2], [2, 4, 3, 4, 3], [0.5, 0.5, 0.5, 0.5, 1.0],
+                                    w0=[1.0, 2.0, 0.5, 0.25, 1.0])
+    C = gn.Neighbours(5, [[0, 1], [0, 2], [0, 4], [1, 3], [1, 4], [2, 3]])
+    return T, C, gn.layers(C, T, load_set=[0, 1])
+
+
+def test_elements_table_by_hand(two_layers):
+    T, C, lay = two_layers
+    res = gn.propagate(T)
+    # w: a 1, b 2, c 0.5 + 0.5, d 0.25 + 1 + 1, e 1 + 0.5 + 1
+    np.testing.assert_allclose(res.weights, [1.0, 2.0, 1.0, 2.25, 2.5])
+    el = lay.elements(res)
+    assert el.columns.tolist() == ["element", "layer", "grains", "n_plus", "n_minus",
+                                   "focalisation", "weight"]
+    assert el.element.tolist() == [0, 1, 2, 3]
+    assert el.layer.tolist() == [0, 0, 1, 1]
+    assert el.grains.tolist() == [1, 1, 2, 1]
+    assert el.n_plus.tolist() == [2, 2, 0, 0] and el.n_minus.tolist() == [0, 0, 2, 2]
+    # W_E: proper weight of E plus what it receives from the layer above
+    np.testing.assert_allclose(el.weight, [1.0, 2.0, 0.5 + 0.25 + 0.5 + 1.0, 1.0 + 0.5 + 1.0])
+    f = el.focalisation.to_numpy()
+    assert f[0] == 0 and f[1] == 0 and np.isinf(f[2]) and np.isinf(f[3])
+    assert "weight" not in lay.elements().columns
+
+
+def test_per_grain_table_and_repr(two_layers):
+    T, C, lay = two_layers
+    g = lay.grains()
+    assert g.columns.tolist() == ["grain", "id", "layer", "element"]
+    assert g.grain.tolist() == [0, 1, 2, 3, 4]
+    assert g.id.tolist() == [0, 1, 2, 3, 4]
+    assert g.layer.tolist() == [0, 0, 1, 1, 1]
+    assert g.element.tolist() == [0, 1, 2, 2, 3]
+    assert repr(lay) == "<Layering layers=2 elements=4 unreached=0>"
+    pk = gn.Packing([[0.0, 3.0], [2.0, 3.0], [0.0, 1.0], [1.0, 1.5], [2.0, 1.0]], 0.5,
+                    ids=[50, 40, 30, 20, 10])
+    T2 = gn.Transmission.from_arrays(5, T.senders, T.supporters, T.fractions, packing=pk,
+                                     on_floor=[False, False, False, True, True])
+    assert gn.layers(C, T2, load_set=[0, 1]).grains().id.tolist() == [50, 40, 30, 20, 10]
+
+
+def test_table_without_weights_has_the_network_columns_only(two_layers):
+    _, _, lay = two_layers
+    t = lay.table(gamma=2.0)
+    assert t.columns.tolist() == ["layer", "grains", "elements", "n_plus_mean", "n_plus_var",
+                                  "n_minus_mean", "n_minus_var", "c", "sigma"]
+    assert t.grains.tolist() == [2, 3] and t.elements.tolist() == [2, 2]
+    assert t.n_plus_mean.tolist() == [2.0, 0.0] and t.n_minus_mean.tolist() == [0.0, 2.0]
+    # c_1 = n+_0 / n-_1 = 1, σ_1 = n-_1 (n+_0)^-γ = 2 · 2^-2
+    assert t.c.tolist() == [1.0, 1.0] and t.sigma.tolist() == [1.0, 0.5]
+
+
+def test_table_from_a_weight_array(two_layers):
+    T, _, lay = two_layers
+    w = gn.propagate(T).weights
+    t = lay.table(w)
+    assert t.w_mean.tolist() == pytest.approx([1.5, (1.0 + 2.25 + 2.5) / 3])
+    assert t.w0_mean.tolist() == pytest.approx([1.5, 0.875])
+    # location: Σ c_λ w0_λ / c_α with c = 1, 1
+    assert t.location.tolist() == pytest.approx([1.5, 1.5 + 0.875])
+    assert t.W_mean.tolist() == pytest.approx([1.5, (2.25 + 2.5) / 2])
+
+
+def test_load_set_forms_and_errors(two_layers):
+    T, C, _ = two_layers
+    ls = gn.layering.load_set
+    assert ls(T).tolist() == [0, 1]  # without a packing: the grains that carry nobody
+    assert ls(T, [1, 0, 1]).tolist() == [0, 1]
+    assert ls(T, np.array([True, False, False, False, True])).tolist() == [0, 4]
+    with pytest.raises(gn.InputError, match=r"mask must have shape \(5,\), got \(2,\)"):
+        ls(T, np.array([True, False]))
+    with pytest.raises(gn.InputError, match="the load set is empty"):
+        ls(T, [])
+    with pytest.raises(gn.InputError, match="predicate needs a transmission with a packing"):
+        ls(T, lambda pk: pk.height > 1)
+    with pytest.raises(gn.InputError, match="interval needs a transmission with a packing"):
+        ls(T, (0.0, 1.0))
+    with pytest.raises(gn.InputError, match="C is on 3 grains, the transmission on 5"):
+        gn.layers(gn.Neighbours(3, [[0, 1]]), T)
+
+
+def test_load_set_interval_is_the_strip_under_it():
+    # disks at x = 0, 2, 4 (r 1, one row): the interval (1.5, 2.5) lies over the middle one only
+    pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [4.0, 1.0]], 1.0)
+    T = gn.transmission(pk, gn.contacts(pk))
+    assert gn.layering.load_set(T, (1.5, 2.5)).tolist() == [1]
+    assert gn.layering.load_set(T, (0.5, 2.5)).tolist() == [0, 1]
+    assert gn.layering.load_set(T, lambda p: p.centres[:, 0] > 1).tolist() == [1, 2]
+
+
+def test_theorem_violation_names_the_edge_and_layers():
+    # 2 -> 1 -> 0 with C missing 1-0: from S = {1}, L0 = {1, 2}, L1 = {3}, L2 = {0}
+    pk = gn.Packing([[0.0, 0.0], [0.0, 2.0], [0.0, 4.0], [3.0, 0.0]], 1.0, ids=[7, 8, 9, 6])
+    T = gn.Transmission.from_arrays(4, [2, 1], [1, 0], [1.0, 1.0], packing=pk)
+    C = gn.Neighbours(4, [[2, 1], [2, 3], [3, 0]])
+    with pytest.raises(gn.LayeringError, match=r"transmission 8 -> 7 goes from layer 0 to layer 2 "
+                                               r"\(1 such edges\)"):
+        gn.layers(C, T, load_set=[1])
+    lay = gn.layers(C, T, load_set=[1], check=False)
+    assert lay.layer.tolist() == [2, 0, 0, 1]
+
+
+def test_shells_are_bfs_distances():
+    C = gn.Neighbours(6, [[0, 1], [1, 2], [2, 3], [0, 4], [4, 3]])
+    assert gn.shells(C, [0]).tolist() == [0, 1, 2, 2, 1, -1]
+    assert gn.shells(C, [2, 4]).tolist() == [1, 1, 0, 1, 0, -1]
+    assert gn.shells(C, [0, 0]).tolist() == [0, 1, 2, 2, 1, -1]
+    with pytest.raises(gn.InputError, match="at least one seed"):
+        gn.shells(C, [])
