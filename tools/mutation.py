@@ -46,10 +46,12 @@ GROUPS = {
     "loads": (["granet/weights/_loads.py"],
               ["tests/weights/test_loads_values.py", "tests/weights/test_propagate.py"]),
     "weights": (["granet/weights/_propagate.py", "granet/weights/_plan.py", "granet/weights/_result.py"],
-                ["tests/weights", "tests/layering"]),
+                ["tests/weights"]),
     "layering": (["granet/layering/*"], ["tests/layering"]),
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
-    "tables": (["granet/io/_tables.py"], ["tests/io"]),
+    "tables": (["granet/io/_tables.py"],
+               ["tests/io/test_tables.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
+                "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py"]),
     "network": (["granet/network/*"], ["tests/network"]),
     "chains": (["granet/analysis/_chains.py"], ["tests/analysis/test_chains_focalisation.py"]),
 }
@@ -69,6 +71,12 @@ EQUIVALENT = {
         ".astype(None) for .astype(float): numpy reads dtype None as float64",
 }
 
+#: Mutation kinds not generated. "XX" padding and upper/lower case of a string
+#: literal change how an error message looks, not what it names; tests check
+#: messages by content (pytest.raises(match=...)), so these mutants only measure
+#: whether a test pins the exact spelling. Other string mutations stay.
+DISABLED = ["string.wrap", "string.upper", "string.lower"]
+
 PYTEST_ARGS = ["-p", "no:cacheprovider", "-p", "no:randomly", "-m", "not realdata and not slow"]
 
 
@@ -83,6 +91,7 @@ def write_config(group, modules, tests):
              "only_mutate =" + "".join(f"\n    {m}" for m in modules),
              "pytest_add_cli_args =" + "".join(f"\n    {a}" for a in PYTEST_ARGS),
              "pytest_add_cli_args_test_selection =" + "".join(f"\n    {t}" for t in tests),
+             "disable_mutation_types =" + "".join(f"\n    {t}" for t in DISABLED),
              "timeout_multiplier = 10.0", "timeout_constant = 10.0", ""]
     cfg.write_text("\n".join(lines))
     return cfg

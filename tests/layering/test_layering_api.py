@@ -119,3 +119,38 @@ def test_shells_are_bfs_distances():
     assert gn.shells(C, [0, 0]).tolist() == [0, 1, 2, 2, 1, -1]
     with pytest.raises(gn.InputError, match="at least one seed"):
         gn.shells(C, [])
+
+
+def test_a_last_element_without_links_and_a_loaded_propagation(two_layers):
+    # grain 5 is a C-neighbour of e only, with no transmission: a third layer whose one
+    # element neither receives nor transmits (the last element has n- = n+ = 0)
+    T0, C0, _ = two_layers
+    T = gn.Transmission.from_arrays(6, T0.senders, T0.supporters, T0.fractions,
+                                    w0=[1.0, 2.0, 0.5, 0.25, 1.0, 3.0])
+    C = gn.Neighbours(6, np.vstack([C0.pairs, [[4, 5]]]))
+    lay = gn.layers(C, T, load_set=[0, 1])
+    assert lay.layer.tolist() == [0, 0, 1, 1, 1, 2] and lay.n_layers == 3
+    assert lay.n_minus.tolist() == [0, 0, 2, 2, 0] and lay.n_plus.tolist() == [2, 2, 0, 0, 0]
+    res = gn.propagate(T, load=[4.0, 0, 0, 0, 0, 0])
+    # a carries 5 now: W = a 5, b 2, {c, d} 0.75 + 2.5 + 1, e 1 + 2.5 + 1, f 3
+    np.testing.assert_allclose(lay.element_weights(res), [5.0, 2.0, 4.25, 4.5, 3.0])
+    np.testing.assert_allclose(lay.elements(res).weight, [5.0, 2.0, 4.25, 4.5, 3.0])
+    t = lay.table(res)
+    assert t.W_mean.tolist() == pytest.approx([3.5, 4.375, 3.0])
+    assert t.w0_mean.tolist() == pytest.approx([3.5, 0.875, 3.0])  # the load counts as proper weight
+
+
+def test_a_single_layer_and_bad_load_set_indices():
+    T = gn.Transmission.from_arrays(3, [2, 2], [0, 1], [0.5, 0.5])
+    lay = gn.layers(gn.Neighbours(3, [[0, 2], [1, 2]]), T, load_set=[0, 1])
+    assert lay.n_layers == 1 and lay.layer.tolist() == [0, 0, 0] and lay.n_elements == 1
+    assert lay.table().layer.tolist() == [0]
+    with pytest.raises(gn.InputError, match="load_set"):
+        gn.layers(gn.Neighbours(3, [[0, 2], [1, 2]]), T, load_set=[5])
+
+
+def test_theorem_violation_into_an_unreached_grain():
+    # 1 -> 0 but C does not join 0 to anything: 0 is unreached while its sender is in L0
+    T = gn.Transmission.from_arrays(3, [1], [0], [1.0])
+    with pytest.raises(gn.LayeringError, match="goes from layer 0 to layer -1"):
+        gn.layers(gn.Neighbours(3, [[1, 2]]), T, load_set=[1])
