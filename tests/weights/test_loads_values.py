@@ -161,10 +161,10 @@ def test_point_load_on_small_overlapping_grains_orders_by_the_top_at_the_point()
 
 def test_bad_positions_and_coarse_rays_are_named():
     pk = disks()
-    with pytest.raises(gn.InputError, match=r"position needs 1 horizontal coordinates, got \[1.0, 2.0\]"):
+    with pytest.raises(gn.InputError, match=r"position needs 1 (finite )?horizontal coordinates, got \[1.0, 2.0\]"):
         gn.weights.point_load(pk, [1.0, 2.0])
     pk3 = gn.Packing([[0.0, 0.0, 0.0]], 1.0)
-    with pytest.raises(gn.InputError, match=r"position needs 2 horizontal coordinates, got \[1.0\]"):
+    with pytest.raises(gn.InputError, match=r"position needs 2 (finite )?horizontal coordinates, got \[1.0\]"):
         gn.weights.point_load(pk3, 1.0)
     # a single grain under rays 3 radii apart is hit by one ray: it carries all the pressure
     one = disks([[0.0, 0.0, 1.0]])
