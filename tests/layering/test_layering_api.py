@@ -154,3 +154,27 @@ def test_theorem_violation_into_an_unreached_grain():
     T = gn.Transmission.from_arrays(3, [1], [0], [1.0])
     with pytest.raises(gn.LayeringError, match="goes from layer 0 to layer -1"):
         gn.layers(gn.Neighbours(3, [[1, 2]]), T, load_set=[1])
+
+
+def test_empty_transmission_has_no_layers():
+    T = gn.Transmission.from_arrays(0, [], [], [])
+    lay = gn.layers(gn.Neighbours(0, np.zeros((0, 2), int)), T)
+    assert (lay.n_layers, lay.n_elements, lay.element_size.size) == (0, 0, 0)
+    assert len(lay.table()) == 0 and len(lay.elements()) == 0
+
+
+def test_defaults_and_dtypes(two_layers):
+    T, C, lay = two_layers
+    t = lay.table()
+    assert t.sigma.tolist() == [1.0, 1.0]  # γ = 1 by default: σ_1 = n-_1 / n+_0 = 1
+    assert t["elements"].dtype == np.int64 and t["grains"].dtype == np.int64
+    # without w0 the element weights use the transmission's proper weights
+    w = gn.propagate(T).weights
+    np.testing.assert_allclose(lay.element_weights(w), [1.0, 2.0, 2.25, 2.5])
+    assert gn.shells(C, [0]).dtype == np.int64
+
+
+def test_shells_name_bad_seeds():
+    C = gn.Neighbours(3, [[0, 1]])
+    with pytest.raises(gn.InputError, match=r"seeds refers to grain 9, outside 0..2"):
+        gn.shells(C, [9])
