@@ -32,6 +32,8 @@ Notes
 """
 
 import argparse
+import ast
+import difflib
 import os
 import re
 import shutil
@@ -56,20 +58,36 @@ GROUPS = {
     "chains": (["granet/analysis/_chains.py"], ["tests/analysis/test_chains_focalisation.py"]),
 }
 
-#: Accepted survivors: mutant name -> why no input can tell it from the original.
-#: Names are mutmut's (module.x_function__mutmut_N); they change when the
-#: function changes, so re-check this list after editing a listed function.
-EQUIVALENT = {
-    "granet.weights._loads.x_point_load__mutmut_5":
-        "np.asarray(position, dtype=None) for dtype=float: positions are numbers, and an int or "
-        "bool position promotes to float in the subtraction from the centres",
-    "granet.weights._loads.x_point_load__mutmut_7":
-        "np.asarray(position) without dtype=float: same as x_point_load__mutmut_5",
-    "granet.weights._loads.x_pressure__mutmut_9":
-        ".astype(None) for .astype(float): numpy reads dtype None as float64",
-    "granet.weights._loads.x_strip_load__mutmut_48":
-        ".astype(None) for .astype(float): numpy reads dtype None as float64",
-}
+#: Accepted survivors (equivalent mutants): (function, mutated line, reason). A
+#: survivor is accepted when its function (mutmut's name without the
+#: ``__mutmut_N`` suffix, e.g. ``x_point_load`` or ``xǁLayeringǁtable``) and
+#: the mutated line (stripped) match; "*" as function matches any function of
+#: the group. Matching on the line, not on mutmut's numbering, keeps the list
+#: valid when other lines of the function change.
+EQUIVALENT = [
+    # numpy reads dtype None as float64, and np.asarray without a dtype keeps the
+    # float/int64 arrays these calls receive (int inputs promote in the arithmetic)
+    ("*", re.compile(r"\.astype\(None\)"), "astype(None) is astype(float64)"),
+    ("*", re.compile(r"np\.asarray\([^()]*, (None)?\)"),
+     "the array is already of that dtype (or promotes identically in the arithmetic)"),
+    ("*", re.compile(r"np\.asarray\(position, (dtype=None)?\)"),
+     "positions are numbers; an int or bool position promotes to float in the subtraction"),
+    # np.errstate only silences the warnings of 0/0 and x/0; the values are the same
+    ("*", re.compile(r"np\.errstate\("), "errstate only silences warnings"),
+    # bincount over groups that are never empty up to the largest label
+    ("xǁLayeringǁtable", re.compile(r"np\.bincount\((el_l|gl\[gl >= 0\])(, weights=[^,]+)?, \)"),
+     "every layer 0..L-1 has at least one grain and one element, so the counts have length L"),
+    ("xǁLayeringǁtable", re.compile(r"^\)$"),
+     "the w0 bincount over elements: every element has a grain, so its length is n_elements"),
+    ("xǁLayeringǁ__init__", re.compile(r"np\.bincount\(element\[reached\], \)"),
+     "every element has at least one grain, so the sizes have length n_elements"),
+    ("xǁLayeringǁelement_weights", re.compile(r"W = np\.bincount\(el\[reached\], weights=w0\[reached\], \)"),
+     "every element has at least one grain, so W has length n_elements"),
+    # shells: C's matrix is symmetric with unit entries
+    ("x_shells", re.compile(r"dijkstra\(C\.matrix, (directed=(None|True|False), )?indices=s, "
+                            r"(unweighted=(None|True|False), )?min_only=True\)"),
+     "C.matrix is symmetric with unit entries: directed/unweighted do not change the distances"),
+]
 
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
 #: literal change how an error message looks, not what it names; tests check
@@ -100,6 +118,44 @@ def write_config(group, modules, tests):
 STATUS = re.compile(r"^\s*([\w.]+__mutmut_\d+):\s*(.+?)\s*$")
 
 
+def mutated_lines(mutants_dir, keys):
+    """{mutant name: the lines it changes, as '- old' / '+ new'} from mutmut's mutated sources."""
+    out = {}
+    by_module = {}
+    for k in keys:
+        mod, _, fn = k.rpartition(".")
+        by_module.setdefault(mod, []).append((k, fn))
+    for mod, items in by_module.items():
+        path = mutants_dir / (mod.replace(".", "/") + ".py")
+        if not path.exists():
+            continue
+        src = path.read_text()
+        lines = src.splitlines()
+        funcs = {n.name: lines[n.lineno - 1:n.end_lineno] for n in ast.walk(ast.parse(src))
+                 if isinstance(n, ast.FunctionDef)}
+        for k, fn in items:
+            base = fn.rsplit("__mutmut_", 1)[0]
+            orig, mut = funcs.get(base + "__mutmut_orig"), funcs.get(fn)
+            if orig is None or mut is None:
+                continue
+            diff = difflib.unified_diff(orig[1:], mut[1:], lineterm="", n=0)
+            out[k] = [f"{d[0]} {d[1:].strip()}" for d in diff
+                      if d[:1] in "+-" and not d.startswith(("+++", "---"))]
+    return out
+
+
+def equivalent(key, changed):
+    """The reason a survivor is accepted, or None."""
+    fn = key.rpartition(".")[2].rsplit("__mutmut_", 1)[0]
+    new = [c[2:] for c in changed if c.startswith("+ ")]
+    if not new:
+        return None
+    for func, pattern, why in EQUIVALENT:
+        if func in ("*", fn) and all(pattern.search(line) for line in new):
+            return why
+    return None
+
+
 def run_group(group, children, show):
     modules, tests = GROUPS[group]
     cfg = write_config(group, modules, tests)
@@ -110,23 +166,25 @@ def run_group(group, children, show):
                              capture_output=True, text=True, check=False).stdout
         status = {m.group(1): m.group(2) for m in map(STATUS.match, out.splitlines()) if m}
         survivors = sorted(k for k, v in status.items() if v in ("survived", "no tests", "timeout", "suspicious"))
-        accepted = [k for k in survivors if k in EQUIVALENT]
-        real = [k for k in survivors if k not in EQUIVALENT]
-        diffs = {}
-        if show:
-            for k in real:
-                diffs[k] = subprocess.run([sys.executable, "-m", "mutmut", "show", k], cwd=ROOT,
-                                          capture_output=True, text=True, check=False).stdout
     finally:
         cfg.unlink()
+    changed = mutated_lines(ROOT / "build" / "mutation" / group, survivors)
+    accepted, real = {}, []
+    for k in survivors:
+        why = equivalent(k, changed.get(k, []))
+        if why:
+            accepted[k] = why
+        else:
+            real.append(k)
+    diffs = {k: "\n".join(changed.get(k, [])) for k in real} if show else {}
     total = sum(1 for v in status.values() if v != "skipped")
     print(f"\n== {group}: {total} mutants, {len(real)} surviving, {len(accepted)} accepted as equivalent")
     for k in real:
         print(f"  SURVIVED {k} ({status[k]})")
         if k in diffs:
             print("    " + diffs[k].strip().replace("\n", "\n    "))
-    for k in accepted:
-        print(f"  equivalent {k}: {EQUIVALENT[k]}")
+    for k, why in accepted.items():
+        print(f"  equivalent {k}: {why}")
     return total, len(real), len(accepted)
 
 
