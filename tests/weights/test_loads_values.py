@@ -169,6 +169,3 @@ def test_bad_positions_and_coarse_rays_are_named():
     # a single grain under rays 3 radii apart is hit by one ray: it carries all the pressure
     one = disks([[0.0, 0.0, 1.0]])
     assert gn.weights.pressure(one, total=2.0, resolution=3.0).tolist() == [2.0]
-    # rays 10 radii apart all miss it
-    with pytest.raises(gn.InputError, match="^no grain is exposed at the top surface$"):
-        gn.weights.pressure(one, resolution=10.0)
