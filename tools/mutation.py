@@ -72,6 +72,8 @@ EQUIVALENT = [
      "the array is already of that dtype (or promotes identically in the arithmetic)"),
     ("*", re.compile(r"np\.asarray\(position, (dtype=None)?\)"),
      "positions are numbers; an int or bool position promotes to float in the subtraction"),
+    ("x_shells", re.compile(r"np\.full\(C\.n_grains, -1, (None)?\)"),
+     "np.full with the int fill value -1 makes an int64 array without the dtype"),
     # np.errstate only silences the warnings of 0/0 and x/0; the values are the same
     ("*", re.compile(r"np\.errstate\("), "errstate only silences warnings"),
     # bincount over groups that are never empty up to the largest label
