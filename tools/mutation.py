@@ -74,6 +74,14 @@ EQUIVALENT = [
      "positions are numbers; an int or bool position promotes to float in the subtraction"),
     ("x_shells", re.compile(r"np\.full\(C\.n_grains, -1, (None)?\)"),
      "np.full with the int fill value -1 makes an int64 array without the dtype"),
+    # the layer theorem check: closure puts every sender of a layer's grain into that layer or
+    # an earlier one, so a transmission never goes back (ld < ls): the guards on that case
+    ("x__check_theorem", re.compile(r"skip = \(ls >= 0\) & \(ld (> 0|>= 1)\) & \(\(ld - ls < 0\) \| \(ld - ls > 1\)\)"),
+     "ld = 0 with a skip needs ld < ls, a backward transmission, which the closure rules out"),
+    ("x__check_theorem", re.compile(r"skip = \(ls >= 0\) & \(ld >= 0\) & \(\(ld \+ ls < 0\) \| \(ld - ls > 1\)\)"),
+     "ld - ls < 0 (a backward transmission) never holds, see above"),
+    ("x_load_set", re.compile(r"np\.ndim\(spec\[1\]\) == 0"),
+     "differs only for a 2-tuple of a number and a list, which both versions reject"),
     # np.errstate only silences the warnings of 0/0 and x/0; the values are the same
     ("*", re.compile(r"np\.errstate\("), "errstate only silences warnings"),
     # bincount over groups that are never empty up to the largest label

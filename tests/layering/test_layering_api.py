@@ -178,3 +178,8 @@ def test_shells_name_bad_seeds():
     C = gn.Neighbours(3, [[0, 1]])
     with pytest.raises(gn.InputError, match=r"seeds refers to grain 9, outside 0..2"):
         gn.shells(C, [9])
+
+
+def test_a_tuple_of_index_lists_is_an_index_array(two_layers):
+    T, _, _ = two_layers
+    assert gn.layering.load_set(T, ([0], [3])).tolist() == [0, 3]
