@@ -10,7 +10,7 @@ and prints the surviving mutants (minus the accepted equivalent ones listed in
 
 Usage::
 
-    pip install "mutmut>=3.3"
+    pip install -e ".[mutation]"             # mutmut 3
     python tools/mutation.py                  # every group (hours on 2 cores)
     python tools/mutation.py loads layering   # some groups
     python tools/mutation.py loads --show     # also print each survivor's diff
