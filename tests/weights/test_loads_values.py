@@ -169,3 +169,13 @@ def test_bad_positions_and_coarse_rays_are_named():
     # a single grain under rays 3 radii apart is hit by one ray: it carries all the pressure
     one = disks([[0.0, 0.0, 1.0]])
     assert gn.weights.pressure(one, total=2.0, resolution=3.0).tolist() == [2.0]
+
+
+def test_strip_axis_must_be_horizontal():
+    with pytest.raises(gn.InputError, match=r"axis must be a horizontal axis \(0..0\), got 1"):
+        gn.weights.strip_load(disks(), (0.0, 1.0), axis=1)
+    pk3 = gn.Packing([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0]], 1.0)
+    with pytest.raises(gn.InputError, match=r"axis must be a horizontal axis \(0..1\), got 2"):
+        gn.weights.strip_load(pk3, (0.0, 1.0), axis=2)
+    # along the second horizontal axis of a 3D packing both spheres lie over [-0.5, 0.5]
+    np.testing.assert_allclose(gn.weights.strip_load(pk3, (-0.5, 0.5), axis=1), [0.5, 0.5], rtol=1e-12)
