@@ -54,13 +54,14 @@ def test_qmodel_gamma_law_is_stationary(n):
     assert np.max(np.abs(h.pdf - ga.qmodel_pdf(h.v, n + 1))) > 0.1
 
 
-def test_qmodel_unit_weights_mean_equals_depth():
-    # unit proper weight everywhere, periodic sides: <w> in row r is r + 1 exactly
+def test_fit_layers_counts_and_means_per_layer():
+    # (the q-model's <w> = depth is checked once, in tests/generate/test_qmodel.py)
     T, row = qmodel_lattice(50, 20, 2, seed=0)
-    T = T.with_w0(np.ones(T.n_grains))
     w = solve(T)
     t = ga.fit_layers(w, row, n_boot=0, n_gof=0)
-    assert np.allclose(t.mean_w, np.arange(1, 21), rtol=1e-12)
+    assert t.layer.tolist() == list(range(20))
+    assert t.n_grains.tolist() == [50] * 20
+    np.testing.assert_allclose(t.mean_w, [w[row == a].mean() for a in range(20)], rtol=1e-12)
 
 
 def test_qmodel_pdf_is_gamma_density():
@@ -85,9 +86,13 @@ def test_histogram_normalised_per_layer():
     w = g.exponential(1.0, 3000)
     lay = np.repeat([0, 1, 2], 1000)
     h = ga.weight_histogram(w, lay, bins=25, per_layer=True)
+    edges = np.linspace(0.0, max((w[lay == a] / w[lay == a].mean()).max() for a in range(3)), 26)
     for a, grp in h.groupby("layer"):
-        assert grp["count"].sum() <= 1000
-        assert np.isclose((grp.pdf * (grp.v_hi - grp.v_lo)).sum(), grp["count"].sum() / 1000)
+        # counts of v = w / <w>_layer in the common bins, by numpy on the layer's own grains
+        v = w[lay == a] / w[lay == a].mean()
+        np.testing.assert_allclose(grp.v_lo, edges[:-1], rtol=1e-12)
+        np.testing.assert_array_equal(grp["count"], np.histogram(v, edges)[0])
+        np.testing.assert_allclose(grp.pdf, np.histogram(v, edges, density=True)[0], rtol=1e-12)
     hl = ga.weight_histogram(w, bins=10, log=True, range=(0.01, 10))
     assert np.allclose(np.diff(np.log(hl.v_lo)), np.log(10) * 3 / 10)
 

@@ -1,0 +1,235 @@
+#!/usr/bin/env python3
+"""Mutation testing of granet's core pipeline with mutmut 3 (slow: not run in CI).
+
+Each *group* below names the core modules to mutate and the tests that must
+kill their mutants. For every group the script writes a temporary
+``setup.cfg`` with a ``[mutmut]`` section (its own ``mutants_dir`` under
+``build/mutation/``, so results are cached per group), runs ``mutmut run``,
+and prints the surviving mutants (minus the accepted equivalent ones listed in
+``EQUIVALENT``, each with its reason) and the surviving fraction.
+
+Usage::
+
+    pip install -e ".[mutation]"             # mutmut 3
+    python tools/mutation.py                  # every group (hours on 2 cores)
+    python tools/mutation.py loads layering   # some groups
+    python tools/mutation.py loads --show     # also print each survivor's diff
+    python tools/mutation.py --list           # the groups
+
+Notes
+-----
+* mutmut 3 does not mutate decorated functions, so the numba kernels
+  (``@nb.njit``) are not mutated; their Python callers are. Tests for the
+  kernels are their exact-value tests (e.g. the solvers agree, the layer
+  theorem).
+* mutmut forks one worker per mutant from a process that has run the tests
+  once, so numba compiles each kernel once per run, not once per mutant.
+* The tests run without pytest-xdist (mutmut runs them in-process), with the
+  ``slow`` and ``realdata`` marks deselected.
+* A survivor is a place where a bug would ship: add a test with an input that
+  tells the mutant from the original, or, when no input can (an equivalent
+  mutant), add it to ``EQUIVALENT`` with the reason.
+"""
+
+import argparse
+import ast
+import difflib
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: group -> (modules to mutate, tests that cover them)
+GROUPS = {
+    "loads": (["granet/weights/_loads.py"],
+              ["tests/weights/test_loads_values.py", "tests/weights/test_propagate.py"]),
+    "weights": (["granet/weights/_propagate.py", "granet/weights/_plan.py", "granet/weights/_result.py"],
+                ["tests/weights"]),
+    "layering": (["granet/layering/*"], ["tests/layering"]),
+    "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
+    "tables": (["granet/io/_tables.py"],
+               ["tests/io/test_tables.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
+                "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py"]),
+    "network": (["granet/network/*"], ["tests/network"]),
+    "chains": (["granet/analysis/_chains.py"], ["tests/analysis/test_chains_focalisation.py"]),
+}
+
+#: Accepted survivors (equivalent mutants): (function, mutated line, reason). A
+#: survivor is accepted when its function (mutmut's name without the
+#: ``__mutmut_N`` suffix, e.g. ``x_point_load`` or ``xǁLayeringǁtable``) and
+#: the mutated line (stripped) match; "*" as function matches any function of
+#: the group. Matching on the line, not on mutmut's numbering, keeps the list
+#: valid when other lines of the function change.
+EQUIVALENT = [
+    # numpy reads dtype None as float64, and np.asarray without a dtype keeps the
+    # float/int64 arrays these calls receive (int inputs promote in the arithmetic)
+    ("*", re.compile(r"\.astype\(None\)"), "astype(None) is astype(float64)"),
+    ("*", re.compile(r"np\.asarray\([^()]*, (None)?\)"),
+     "the array is already of that dtype (or promotes identically in the arithmetic)"),
+    ("*", re.compile(r"np\.asarray\(position, (dtype=None)?\)"),
+     "positions are numbers; an int or bool position promotes to float in the subtraction"),
+    ("x_shells", re.compile(r"np\.full\(C\.n_grains, -1, (None)?\)"),
+     "np.full with the int fill value -1 makes an int64 array without the dtype"),
+    # the layer theorem check: closure puts every sender of a layer's grain into that layer or
+    # an earlier one, so a transmission never goes back (ld < ls): the guards on that case
+    ("x__check_theorem", re.compile(r"skip = \(ls >= 0\) & \(ld (> 0|>= 1)\) & \(\(ld - ls < 0\) \| \(ld - ls > 1\)\)"),
+     "ld = 0 with a skip needs ld < ls, a backward transmission, which the closure rules out"),
+    ("x__check_theorem", re.compile(r"skip = \(ls >= 0\) & \(ld >= 0\) & \(\(ld \+ ls < 0\) \| \(ld - ls > 1\)\)"),
+     "ld - ls < 0 (a backward transmission) never holds, see above"),
+    ("x_load_set", re.compile(r"np\.ndim\(spec\[1\]\) == 0"),
+     "differs only for a 2-tuple of a number and a list, which both versions reject"),
+    # np.errstate only silences the warnings of 0/0 and x/0; the values are the same
+    ("*", re.compile(r"np\.errstate\("), "errstate only silences warnings"),
+    # bincount over groups that are never empty up to the largest label
+    ("xǁLayeringǁtable", re.compile(r"np\.bincount\((el_l|gl\[gl >= 0\])(, weights=[^,]+)?, \)"),
+     "every layer 0..L-1 has at least one grain and one element, so the counts have length L"),
+    ("xǁLayeringǁtable", re.compile(r"^\)$"),
+     "the w0 bincount over elements: every element has a grain, so its length is n_elements"),
+    ("xǁLayeringǁ__init__", re.compile(r"np\.bincount\(element\[reached\], \)"),
+     "every element has at least one grain, so the sizes have length n_elements"),
+    ("xǁLayeringǁelement_weights", re.compile(r"W = np\.bincount\(el\[reached\], weights=w0\[reached\], \)"),
+     "every element has at least one grain, so W has length n_elements"),
+    # shells: C's matrix is symmetric with unit entries
+    ("x_shells", re.compile(r"dijkstra\(C\.matrix, (directed=(None|True|False), )?indices=s, "
+                            r"(unweighted=(None|True|False), )?min_only=True\)"),
+     "C.matrix is symmetric with unit entries: directed/unweighted do not change the distances"),
+]
+
+#: Mutation kinds not generated. "XX" padding and upper/lower case of a string
+#: literal change how an error message looks, not what it names; tests check
+#: messages by content (pytest.raises(match=...)), so these mutants only measure
+#: whether a test pins the exact spelling. Other string mutations stay.
+DISABLED = ["string.wrap", "string.upper", "string.lower"]
+
+PYTEST_ARGS = ["-p", "no:cacheprovider", "-p", "no:randomly", "-m", "not realdata and not slow"]
+
+
+def write_config(group, modules, tests):
+    cfg = ROOT / "setup.cfg"
+    if cfg.exists() and "[mutmut]" not in cfg.read_text():
+        sys.exit("setup.cfg exists and is not ours: refusing to overwrite it")
+    lines = ["[mutmut]",
+             "source_paths = granet",
+             f"mutants_dir = build/mutation/{group}",
+             "also_copy =\n    granet/datasets/data\n    datasets",
+             "only_mutate =" + "".join(f"\n    {m}" for m in modules),
+             "pytest_add_cli_args =" + "".join(f"\n    {a}" for a in PYTEST_ARGS),
+             "pytest_add_cli_args_test_selection =" + "".join(f"\n    {t}" for t in tests),
+             "disable_mutation_types =" + "".join(f"\n    {t}" for t in DISABLED),
+             "timeout_multiplier = 10.0", "timeout_constant = 10.0", ""]
+    cfg.write_text("\n".join(lines))
+    return cfg
+
+
+STATUS = re.compile(r"^\s*([\w.]+__mutmut_\d+):\s*(.+?)\s*$")
+
+
+def mutated_lines(mutants_dir, keys):
+    """{mutant name: the lines it changes, as '- old' / '+ new'} from mutmut's mutated sources."""
+    out = {}
+    by_module = {}
+    for k in keys:
+        mod, _, fn = k.rpartition(".")
+        by_module.setdefault(mod, []).append((k, fn))
+    for mod, items in by_module.items():
+        path = mutants_dir / (mod.replace(".", "/") + ".py")
+        if not path.exists():
+            continue
+        src = path.read_text()
+        lines = src.splitlines()
+        funcs = {n.name: lines[n.lineno - 1:n.end_lineno] for n in ast.walk(ast.parse(src))
+                 if isinstance(n, ast.FunctionDef)}
+        for k, fn in items:
+            base = fn.rsplit("__mutmut_", 1)[0]
+            orig, mut = funcs.get(base + "__mutmut_orig"), funcs.get(fn)
+            if orig is None or mut is None:
+                continue
+            diff = difflib.unified_diff(orig[1:], mut[1:], lineterm="", n=0)
+            out[k] = [f"{d[0]} {d[1:].strip()}" for d in diff
+                      if d[:1] in "+-" and not d.startswith(("+++", "---"))]
+    return out
+
+
+def equivalent(key, changed):
+    """The reason a survivor is accepted, or None."""
+    fn = key.rpartition(".")[2].rsplit("__mutmut_", 1)[0]
+    new = [c[2:] for c in changed if c.startswith("+ ")]
+    if not new:
+        return None
+    for func, pattern, why in EQUIVALENT:
+        if func in ("*", fn) and all(pattern.search(line) for line in new):
+            return why
+    return None
+
+
+def run_group(group, children, show):
+    modules, tests = GROUPS[group]
+    cfg = write_config(group, modules, tests)
+    try:
+        subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children)],
+                       cwd=ROOT, check=False, stdout=subprocess.DEVNULL)
+        out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=ROOT,
+                             capture_output=True, text=True, check=False).stdout
+        status = {m.group(1): m.group(2) for m in map(STATUS.match, out.splitlines()) if m}
+        survivors = sorted(k for k, v in status.items() if v in ("survived", "no tests", "timeout", "suspicious"))
+    finally:
+        cfg.unlink()
+    changed = mutated_lines(ROOT / "build" / "mutation" / group, survivors)
+    accepted, real = {}, []
+    for k in survivors:
+        why = equivalent(k, changed.get(k, []))
+        if why:
+            accepted[k] = why
+        else:
+            real.append(k)
+    diffs = {k: "\n".join(changed.get(k, [])) for k in real} if show else {}
+    total = sum(1 for v in status.values() if v != "skipped")
+    print(f"\n== {group}: {total} mutants, {len(real)} surviving, {len(accepted)} accepted as equivalent")
+    for k in real:
+        print(f"  SURVIVED {k} ({status[k]})")
+        if k in diffs:
+            print("    " + diffs[k].strip().replace("\n", "\n    "))
+    for k, why in accepted.items():
+        print(f"  equivalent {k}: {why}")
+    return total, len(real), len(accepted)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("groups", nargs="*", help=f"groups to run (default all): {', '.join(GROUPS)}")
+    ap.add_argument("--children", type=int, default=max(1, (os.cpu_count() or 2) // 2))
+    ap.add_argument("--show", action="store_true", help="print each survivor's diff")
+    ap.add_argument("--list", action="store_true")
+    ap.add_argument("--clean", action="store_true", help="remove build/mutation first")
+    a = ap.parse_args(argv)
+    if a.list:
+        for g, (mods, tests) in GROUPS.items():
+            print(f"{g}: {' '.join(mods)}  <-  {' '.join(tests)}")
+        return 0
+    if shutil.which("mutmut") is None:
+        try:
+            import mutmut  # noqa: F401
+        except ImportError:
+            sys.exit('mutmut is not installed: pip install "mutmut>=3.3"')
+    if a.clean:
+        shutil.rmtree(ROOT / "build" / "mutation", ignore_errors=True)
+    groups = a.groups or list(GROUPS)
+    unknown = [g for g in groups if g not in GROUPS]
+    if unknown:
+        sys.exit(f"unknown groups {unknown}; use {', '.join(GROUPS)}")
+    total = real = accepted = 0
+    for g in groups:
+        t, r, e = run_group(g, a.children, a.show)
+        total, real, accepted = total + t, real + r, accepted + e
+    if total:
+        print(f"\nall groups: {total} mutants, {real} surviving ({real / total:.1%}), "
+              f"{accepted} accepted equivalent ({accepted / total:.1%})")
+    return 1 if real else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
