@@ -1,0 +1,205 @@
+"""Convex programs over force networks (private): Clarabel cones, HiGHS LPs, exact polishing."""
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .._errors import GranetError
+
+__all__ = ["cone_rows", "clarabel_solve", "polish", "violations"]
+
+#: Normal forces below -ACTIVE (scaled by the largest load) in a unique
+#: frictionless solution mean tension: no admissible network exists.
+ACTIVE = 1e-7
+#: Rounding allowance of the Coulomb check |f_t| ≤ μ f_n, relative to the largest load.
+CONE_TOL = 1e-14
+
+
+def cone_rows(m, dim, mu, friction, margin=None):
+    """Rows ``G`` and cones with ``G x (+ margin) ∈ cones`` for the contact constraints.
+
+    2D with friction: ``μ f_n ∓ f_t ≥ 0`` (the exact Coulomb wedge) and
+    ``f_n ≥ 0``; 3D: the second-order cone ``(μ f_n, f_t) ∈ SOC(3)``;
+    frictionless: ``f_n ≥ 0``. Returns ``(G, kinds)`` with ``kinds`` a list of
+    ``("nonneg", rows)`` / ``("soc", size, count)`` blocks in row order.
+    """
+    v = dim if friction else 1
+    c = np.arange(m) * v
+    if not friction:
+        return sp.csr_matrix((np.ones(m), (np.arange(m), c)), shape=(m, m * v)), [("nonneg", m)]
+    if dim == 2:
+        r = np.arange(3 * m).reshape(m, 3)
+        rows = np.concatenate([r[:, 0], r[:, 1], r[:, 1], r[:, 2], r[:, 2]])
+        cols = np.concatenate([c, c, c + 1, c, c + 1])
+        vals = np.concatenate([np.ones(m), np.full(m, mu), -np.ones(m), np.full(m, mu), np.ones(m)])
+        return sp.csr_matrix((vals, (rows, cols)), shape=(3 * m, 2 * m)), [("nonneg", 3 * m)]
+    r = np.arange(3 * m).reshape(m, 3)
+    rows = np.concatenate([r[:, 0], r[:, 1], r[:, 2]])
+    cols = np.concatenate([c, c + 1, c + 2])
+    vals = np.concatenate([np.full(m, mu), np.ones(m), np.ones(m)])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(3 * m, 3 * m)), [("soc", 3, m)]
+
+
+def _cones(kinds):
+    import clarabel
+
+    out = []
+    for k in kinds:
+        if k[0] == "zero":
+            out.append(clarabel.ZeroConeT(k[1]))
+        elif k[0] == "nonneg":
+            out.append(clarabel.NonnegativeConeT(k[1]))
+        else:
+            out.extend(clarabel.SecondOrderConeT(k[1]) for _ in range(k[2]))
+    return out
+
+
+def clarabel_solve(P, q, blocks, tol=1e-12, max_iter=400):
+    """Minimise ½xᵀPx + qᵀx subject to ``G x + h ∈ cone`` for each ``(G, h, kinds)`` block.
+
+    Returns ``(x, status)``; status is the Clarabel status name.
+    """
+    import clarabel
+
+    A = sp.vstack([-G for G, _, _ in blocks]).tocsc()
+    b = np.concatenate([np.asarray(h, float) for _, h, _ in blocks])
+    cones = _cones([k for _, _, kinds in blocks for k in kinds])
+    st = clarabel.DefaultSettings()
+    st.verbose = False
+    st.max_iter = max_iter
+    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
+    st.tol_ktratio = 1e-8
+    try:  # faer (supernodal, threaded) is several times faster than qdldl on these KKT systems
+        st.direct_solve_method = "faer"
+    except Exception:  # pragma: no cover - builds without faer
+        pass
+    n = A.shape[1]
+    P = sp.csc_matrix((n, n)) if P is None else sp.triu(P).tocsc()
+    sol = clarabel.DefaultSolver(P, np.asarray(q, float), A, b, cones, st).solve()
+    return np.asarray(sol.x), str(sol.status).split(".")[-1]
+
+
+def violations(x, m, dim, mu, friction):
+    """Largest f_n < 0 and largest Coulomb excess |f_t| - μ f_n (scaled units)."""
+    v = dim if friction else 1
+    X = x.reshape(m, v)
+    neg = float(max(0.0, -X[:, 0].min())) if m else 0.0
+    if not friction or not m:
+        return neg, 0.0
+    excess = np.linalg.norm(X[:, 1:], axis=1) - mu * X[:, 0]
+    return neg, float(max(0.0, excess.max()))
+
+
+def polish(A, b, x, m, dim, mu, friction, tol, rounds=60):
+    """Put ``x`` on ``A x = b`` to ``tol`` while keeping it exactly in the cones.
+
+    Alternating projections (von Neumann) between the affine space of the
+    balance equations (the least-norm correction: regularised normal
+    equations with iterative refinement, one sparse LU for every round) and
+    the cones (f_n < 0 set to 0; a tangential force outside the Coulomb cone
+    scaled onto it). The returned network is in the cones to rounding and
+    balanced to ``tol`` (scaled units; the interior-point solution it starts
+    from is within ~1e-8 of both). Raises if that is not reached.
+    """
+    v = dim if friction else 1
+    xv = np.array(x, float)
+    solver = _LeastNorm(A)
+    res = np.inf
+    for _ in range(rounds):
+        xv = xv + solver(b - A @ xv)
+        X = xv.reshape(m, v)
+        neg = X[:, 0] < 0
+        X[neg] = 0.0
+        if friction:
+            tn = np.linalg.norm(X[:, 1:], axis=1)
+            out = tn > mu * X[:, 0]
+            X[out, 1:] *= (mu * X[out, 0] / tn[out])[:, None]
+        new = float(np.abs(b - A @ xv).max()) if b.size else 0.0
+        if new <= 1e-3 * tol or (new <= tol and new >= 0.9 * res):
+            res = new
+            break
+        res = new
+    if res <= tol:
+        return xv
+    neg_v, exc_v = violations(xv, m, dim, mu, friction)
+    raise GranetError(f"could not polish the force network onto the balance equations "
+                      f"(residual {res:.2e}, f_n < 0 by {neg_v:.2e}, cone excess {exc_v:.2e})")
+
+
+def active_set_least_norm(A, b, x, m, dim, mu, friction, tol, active=1e-5):
+    """The least-norm network on the active set of an interior-point solution, or None.
+
+    An interior-point solution of ``min ‖x‖²`` is accurate only to about the
+    square root of its duality gap near active constraints. With the active
+    set read off ``x`` (f_n below ``active`` times the largest: the contact
+    is zero; within it of the Coulomb cone: on the cone, its tangential
+    direction kept, exact in 2D where the cone is a wedge), the optimum is the
+    weighted least-norm solution of the balance equations over the remaining
+    unknowns (one sparse LU). Returned when admissible, else None (a
+    contact wrongly read as inactive makes it inadmissible; one wrongly read
+    as active costs optimality only at the interior-point accuracy).
+    """
+    v = dim if friction else 1
+    X = np.asarray(x, float).reshape(m, v)
+    scale = max(1.0, float(np.abs(X[:, 0]).max()) if m else 1.0)
+    zero = X[:, 0] <= active * scale
+    bound = np.zeros(m, bool)
+    u = np.zeros((m, max(v - 1, 0)))
+    if friction:
+        tn = np.linalg.norm(X[:, 1:], axis=1)
+        bound = ~zero & (mu * X[:, 0] - tn <= active * scale)
+        u[bound] = X[bound, 1:] / tn[bound, None]
+    cf, cb = np.flatnonzero(~zero & ~bound), np.flatnonzero(bound)
+    rows = [(cf[:, None] * v + np.arange(v)).ravel()]
+    cols = [np.arange(cf.size * v)]
+    vals = [np.ones(cf.size * v)]
+    off = cf.size * v
+    if cb.size:
+        rows.append((cb[:, None] * v + np.arange(v)).ravel())
+        cols.append(np.repeat(off + np.arange(cb.size), v))
+        vals.append(np.column_stack([np.ones(cb.size), mu * u[cb]]).ravel())
+    nz = off + cb.size
+    if not nz or not b.size:
+        return None
+    Z = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(m * v, nz))
+    w = np.asarray(Z.multiply(Z).sum(axis=0)).ravel()          # ‖x‖² = Σ w_k z_k²
+    Aw = (A @ Z @ sp.diags(1.0 / np.sqrt(w))).tocsr()
+    try:
+        solver = _LeastNorm(Aw)
+    except RuntimeError:
+        return None
+    lam = solver.multipliers(b)
+    xv = Z @ ((Aw.T @ lam) / np.sqrt(w))
+    if np.abs(b - A @ xv).max() > tol:
+        return None
+    neg, exc = violations(xv, m, dim, mu, friction)
+    if neg > 0 or exc > CONE_TOL:
+        return None
+    return xv
+
+
+class _LeastNorm:
+    """Least-norm ``δ`` with ``A δ ≈ r``: ``(A Aᵀ + λI) y = r`` refined, ``δ = Aᵀ y`` (one LU)."""
+
+    def __init__(self, A):
+        self.A = A.tocsr()
+        M = (self.A @ self.A.T).tocsc()
+        lam = 1e-13 * max(float(M.diagonal().max()) if M.shape[0] else 1.0, 1.0)
+        self.lu = spla.splu((M + lam * sp.identity(M.shape[0], format="csc")).tocsc())
+
+    def multipliers(self, r, refine=4):
+        """``y`` with ``A Aᵀ y ≈ r`` on the range of A (the correction is ``Aᵀ y``)."""
+        y = np.zeros(self.A.shape[0])
+        if not r.size:
+            return y
+        rr = r.copy()
+        for _ in range(refine):
+            y += self.lu.solve(rr)
+            rr = r - self.A @ (self.A.T @ y)
+            if np.abs(rr).max() <= 1e-15 * max(1.0, np.abs(r).max()):
+                break
+        return y
+
+    def __call__(self, r, refine=4):
+        return self.A.T @ self.multipliers(r, refine)

@@ -1,0 +1,485 @@
+"""The force-network ensemble: uniform samples of every admissible force network (hit-and-run)."""
+
+import time
+
+import numpy as np
+import pandas as pd
+import scipy.sparse as sp
+
+from .._errors import InputError
+from .._validate import rng as as_rng
+from ._conic import CONE_TOL, clarabel_solve, cone_rows
+from ._solve import _raise, system
+
+__all__ = ["ensemble", "ForceEnsemble"]
+
+#: Dense null-space bases above this many unknowns would not fit the purpose (small packings).
+MAX_UNKNOWNS = 6000
+
+
+class ForceEnsemble:
+    r"""Samples of the force-network ensemble and their chain diagnostics.
+
+    Attributes
+    ----------
+    fn : ndarray, shape (S, M)
+        Normal force of each contact in each sample (contacts in the order
+        of :attr:`contacts`).
+    ft : ndarray, shape (S, M) (2D) or (S, M, 3) (3D), or None
+        Tangential force (2D: along :math:`t = (-n_y, n_x)`; 3D: the
+        vector); None when frictionless.
+    contacts : DataFrame
+        Per contact: ``i``, ``j``, ``wall``; ``mean`` and ``var`` of f_n over
+        the samples; ``se`` the standard error of the mean by batch means
+        (20 batches); ``tau`` the integrated autocorrelation time of f_n in
+        samples (Sokal's window, c = 5) and ``ess`` = S / tau; ``forced``
+        (f_n = 0 in every admissible network).
+    diagnostics : dict
+        ``dim`` (dimension of the sampled set), ``burn_in`` and ``thin`` (in
+        hit-and-run steps), ``samples``, ``steps``, ``forced`` (contacts
+        fixed at 0), ``margin`` (interior margin of the starting point,
+        relative to the largest weight), ``tau_max``, ``ess_min``,
+        ``ess_median``, ``residual`` (largest balance error of any sample,
+        relative to the largest weight), ``violation`` (largest f_n < 0 or
+        Coulomb excess of any sample, same units; 0 when all satisfy them),
+        ``seconds``, ``samples_per_second``.
+    """
+
+    def __init__(self, S, X, diagnostics, forced):
+        self._S = S
+        v = S.v
+        X = X.reshape(X.shape[0], S.m, v) * S.scale
+        self._X = X
+        self.fn = X[:, :, 0]
+        if not S.friction:
+            self.ft = None
+        elif S.dim == 2:
+            self.ft = X[:, :, 1]
+        else:
+            self.ft = np.einsum("smk,mkd->smd", X[:, :, 1:], S.net.tangents)
+        self.diagnostics = diagnostics
+        base = S.frame(np.zeros(S.m * v))[["i", "j", "wall"]]
+        fn = self.fn
+        n = fn.shape[0]
+        tau = integrated_time(fn)
+        base["mean"] = fn.mean(axis=0)
+        base["var"] = fn.var(axis=0, ddof=1) if n > 1 else np.zeros(S.m)
+        base["se"] = batch_means_se(fn)
+        base["tau"] = tau
+        base["ess"] = n / tau
+        base["forced"] = forced
+        self.contacts = base
+        moving = ~forced & (base["var"].to_numpy() > 0)
+        diagnostics.update({
+            "tau_max": float(tau[moving].max()) if moving.any() else 1.0,
+            "ess_min": float((n / tau[moving]).min()) if moving.any() else float(n),
+            "ess_median": float(np.median(n / tau[moving])) if moving.any() else float(n),
+        })
+
+    def __len__(self):
+        return self.fn.shape[0]
+
+    def __repr__(self):
+        d = self.diagnostics
+        return (f"<ForceEnsemble {len(self)} samples of {self.fn.shape[1]} contacts, dim {d['dim']}, "
+                f"min ESS {d['ess_min']:.0f}>")
+
+    def network(self, k):
+        """Sample ``k`` as a per-contact DataFrame with the columns of :func:`solve`."""
+        F = self._S.frame(self._X[k].ravel() / self._S.scale)
+        F.attrs.update({"method": "ensemble", "sample": int(k), "mu": self._S.mu})
+        return F
+
+    def autocorrelation(self, max_lag=50):
+        """(max_lag + 1, M) normalised autocorrelation of each contact's f_n along the chain."""
+        return _acf(self.fn)[: max_lag + 1]
+
+    def pdf(self, bins=40):
+        r"""Histogram of :math:`f_n / \langle f_n \rangle` over contacts and samples.
+
+        Each contact is normalised by its ensemble mean (forced contacts are
+        left out). Returns a DataFrame ``f`` (bin centre), ``p`` (density).
+        """
+        keep = ~self.contacts["forced"].to_numpy() & (self.contacts["mean"].to_numpy() > 0)
+        f = (self.fn[:, keep] / self.contacts["mean"].to_numpy()[keep]).ravel()
+        p, edges = np.histogram(f, bins=bins, density=True)
+        return pd.DataFrame({"f": 0.5 * (edges[1:] + edges[:-1]), "p": p})
+
+
+def _acf(x):
+    n = x.shape[0]
+    y = x - x.mean(axis=0)
+    f = np.fft.rfft(y, n=2 * n, axis=0)
+    ac = np.fft.irfft(f * np.conj(f), axis=0)[:n]
+    var = ac[0].copy()
+    var[var == 0] = 1.0
+    return ac / var
+
+
+def integrated_time(x, c=5.0):
+    """Integrated autocorrelation time of each column (Sokal's automatic window)."""
+    n = x.shape[0]
+    if n < 4:
+        return np.ones(x.shape[1])
+    rho = _acf(x)
+    tau = 2.0 * np.cumsum(rho, axis=0) - 1.0
+    lags = np.arange(n)[:, None]
+    ok = lags >= c * tau
+    w = np.where(ok.any(axis=0), ok.argmax(axis=0), n - 1)
+    out = tau[w, np.arange(x.shape[1])]
+    return np.maximum(out, 1.0)
+
+
+def batch_means_se(x, batches=20):
+    """Standard error of each column's mean by non-overlapping batch means."""
+    n = x.shape[0]
+    if n < 2 * batches:
+        return np.full(x.shape[1], np.nan)
+    size = n // batches
+    means = x[: size * batches].reshape(batches, size, -1).mean(axis=1)
+    return means.std(axis=0, ddof=1) / np.sqrt(batches)
+
+
+def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, walls=None, floor=True,
+             loads=None, fmax=None, rattlers="error"):
+    r"""Uniform samples of all force networks balancing a fixed contact geometry.
+
+    The force-network ensemble of Snoeijer, Vlugt, van Hecke & van Saarloos
+    (PRL 92, 054302, 2004): the geometry is fixed, and every network that
+    satisfies the balance equations of :func:`solve` (force and torque per
+    grain, f_n ≥ 0, Coulomb's cone |f_t| ≤ μ f_n) is equally likely, i.e.
+    the uniform (Lebesgue) measure on that convex set within the affine
+    space of solutions of the balance equations.
+
+    The Markov chain is hit-and-run (Smith 1984) in an orthonormal basis of
+    the null space of the equilibrium matrix (dense SVD): from the current
+    network, a uniformly random direction, the chord of the admissible set
+    along it (linear bounds; in 3D the exact quadratic bounds of the
+    second-order cones) and a uniform point on the chord. The chain starts
+    at the max-margin network (largest common distance from f_n = 0 and
+    from the cones, by Clarabel). Contacts with f_n = 0 in every
+    admissible network are found first (least-slack relaxations) and fixed;
+    an unbounded set (a self-stress that grows freely, e.g. a wedge) is
+    refused unless ``fmax`` caps every f_n.
+
+    Parameters
+    ----------
+    pk, K, mu, walls, floor, loads, rattlers
+        As in :func:`solve`.
+    samples : int, default 1000
+        Number of networks returned.
+    seed : int or Generator, default 0
+    burn_in : int, optional
+        Hit-and-run steps discarded first. Default ``10 · dim · thin``.
+    thin : int, optional
+        Steps between returned samples. Default ``dim`` (at least 1).
+    fmax : float, optional
+        Upper bound on every normal force (in force units).
+
+    Returns
+    -------
+    ForceEnsemble
+
+    Raises
+    ------
+    ForceBalanceError
+        When no admissible network exists (as :func:`solve`).
+    InputError
+        When the set is unbounded and ``fmax`` is not given, or a contact is
+        pinned to its Coulomb cone with f_n > 0 in every network (a
+        lower-dimensional set this sampler does not handle), or the network
+        has more than 6000 unknowns.
+
+    Examples
+    --------
+    A disk of weight 1 resting on two stacked floor contacts (the same point
+    and normal) without friction: :math:`f_1 + f_2 = 1`, so f_1 is uniform
+    on [0, 1].
+
+    >>> import pandas as pd, granet as gn
+    >>> pk = gn.Packing([[0.0, 1.0]], 1.0, weights=[1.0], floor=None)
+    >>> walls = pd.DataFrame({"i": [0, 0], "j": [-1, -1], "wall": ["a", "b"],
+    ...                       "nx": [0.0, 0.0], "ny": [-1.0, -1.0]})
+    >>> S = gn.forces.ensemble(pk, None, mu=0, walls=walls, samples=2000, seed=1)
+    >>> S.diagnostics["dim"], round(float(S.fn[:, 0].mean()), 1)
+    (1, 0.5)
+    """
+    samples = int(samples)
+    if samples < 1:
+        raise InputError(f"samples must be >= 1, got {samples}")
+    t0 = time.perf_counter()
+    S = system(pk, K, mu, walls=walls, floor=floor, loads=loads, rattlers=rattlers)
+    if S.n_unknowns > MAX_UNKNOWNS:
+        raise InputError(f"ensemble: {S.n_unknowns} unknowns; the dense null-space sampler takes at most "
+                         f"{MAX_UNKNOWNS} (a few hundred grains)")
+    cap = None if fmax is None else float(fmax) / S.scale
+    if cap is not None and not cap > 0:
+        raise InputError(f"fmax must be > 0, got {fmax!r}")
+    lin, soc = _constraints(S, cap)
+    forced = _forced(S, lin, soc)
+    x0, margin = _interior(S, lin, soc, forced)
+    if cap is None:
+        _check_bounded(S, forced)
+    free_cols = np.flatnonzero(np.repeat(~forced, S.v))
+    A = S.A[:, free_cols].toarray()
+    x0f = x0[free_cols]
+    U, sv, Vt = np.linalg.svd(A, full_matrices=True)
+    rank = int((sv > sv.max() * max(A.shape) * np.finfo(float).eps).sum()) if sv.size else 0
+    N = Vt[rank:].T
+    if rank:  # project the start exactly onto the equations
+        r = S.b - A @ x0f
+        x0f = x0f + Vt[:rank].T @ ((U[:, :rank].T @ r) / sv[:rank])
+    k = N.shape[1]
+    thin = max(1, k) if thin is None else int(thin)
+    burn_in = 10 * max(1, k) * thin if burn_in is None else int(burn_in)
+    if thin < 1 or burn_in < 0:
+        raise InputError(f"thin must be >= 1 and burn_in >= 0, got {thin}, {burn_in}")
+    gen = as_rng(seed)
+    sub = _Chord(S, lin, soc, forced, free_cols)
+    Xf = _hit_and_run(x0f, N, sub, gen, samples, burn_in, thin)
+    X = np.zeros((samples, S.n_unknowns))
+    X[:, free_cols] = Xf
+    res = float(np.abs(Xf @ A.T - S.b).max()) if S.b.size else 0.0
+    viol = _violation(S, X, cap)
+    secs = time.perf_counter() - t0
+    diag = {"dim": k, "burn_in": burn_in, "thin": thin, "samples": samples,
+            "steps": burn_in + samples * thin, "forced": int(forced.sum()), "margin": margin,
+            "residual": res, "violation": viol, "seconds": secs, "samples_per_second": samples / secs}
+    return ForceEnsemble(S, X, diag, forced)
+
+
+def _constraints(S, cap):
+    """Linear rows (G, h: G x + h ≥ 0) and, in 3D with friction, the cone rows (μ f_n, f_t)."""
+    m, v = S.m, S.v
+    if S.friction and S.dim == 3:
+        G = sp.csr_matrix((np.ones(m), (np.arange(m), np.arange(m) * v)), shape=(m, m * v))
+        soc = True
+    else:
+        G, _ = cone_rows(m, S.dim, S.mu, S.friction)
+        soc = False
+    h = np.zeros(G.shape[0])
+    if cap is not None:
+        Gc = sp.csr_matrix((-np.ones(m), (np.arange(m), np.arange(m) * v)), shape=(m, m * v))
+        G = sp.vstack([G, Gc]).tocsr()
+        h = np.concatenate([h, np.full(m, cap)])
+    return (G, h), soc
+
+
+def _contact_of_rows(S, G):
+    """Contact of each linear row (by its first nonzero column)."""
+    G = G.tocsr()
+    return G.indices[G.indptr[:-1]] // S.v
+
+
+def _margin_problem(S, lin, soc, forced, weights):
+    """Maximise Σ_c weights_c y_c with margins y_c ≥ 0 per group (y ≤ 1): returns (x, y, status).
+
+    ``weights`` is (Y, M) boolean: which contacts share margin y_k. Every
+    constraint row of a contact in group k is shifted by y_k (in 3D the cone
+    by (μ f_n − y, f_t) ∈ SOC).
+    """
+    G, h = lin
+    n = S.n_unknowns
+    ny = weights.shape[0]
+    row_c = _contact_of_rows(S, G)
+    W = sp.csr_matrix(weights.T.astype(float))      # (M, Y)
+    Gy = -W[row_c]                                   # row shifted by -y of its contact's group
+    blocks = [(sp.hstack([S.A, sp.csr_matrix((S.A.shape[0], ny))]).tocsr(), -S.b, [("zero", S.A.shape[0])]),
+              (sp.hstack([G, Gy]).tocsr(), h, [("nonneg", G.shape[0])])]
+    if soc:
+        m, v = S.m, S.v
+        r = np.arange(3 * m).reshape(m, 3)
+        c = np.arange(m) * v
+        Gs = sp.csr_matrix((np.concatenate([np.full(m, S.mu), np.ones(m), np.ones(m)]),
+                            (np.concatenate([r[:, 0], r[:, 1], r[:, 2]]),
+                             np.concatenate([c, c + 1, c + 2]))), shape=(3 * m, n))
+        pick = sp.csr_matrix((np.ones(m), (r[:, 0], np.arange(m))), shape=(3 * m, m))
+        Ys = -(pick @ W)
+        blocks.append((sp.hstack([Gs, Ys]).tocsr(), np.zeros(3 * m), [("soc", 3, m)]))
+    fz = np.flatnonzero(np.repeat(forced, S.v))
+    if fz.size:
+        E = sp.csr_matrix((np.ones(fz.size), (np.arange(fz.size), fz)), shape=(fz.size, n + ny))
+        blocks.append((E, np.zeros(fz.size), [("zero", fz.size)]))
+    Ycap = sp.hstack([sp.csr_matrix((ny, n)), -sp.identity(ny)]).tocsr()
+    blocks.append((Ycap, np.ones(ny), [("nonneg", ny)]))
+    q = np.concatenate([np.zeros(n), -weights.sum(axis=1).astype(float)])
+    z, status = clarabel_solve(None, q, blocks, tol=1e-9)
+    return z[:n], z[n:], status
+
+
+def _forced(S, lin, soc):
+    """Contacts whose f_n is 0 in every admissible network (iterated least-slack relaxations)."""
+    m = S.m
+    undecided = np.ones(m, bool)
+    forced = np.zeros(m, bool)
+    if not m:
+        return forced
+    x, y, status = _margin_problem(S, lin, soc, forced, np.ones((1, m), bool))
+    if status in ("Solved", "AlmostSolved") and y[0] > 1e-7:
+        return forced  # one network is strictly inside every constraint: nothing is forced
+    for _ in range(m + 1):
+        x, y, status = _margin_problem(S, lin, soc, forced, _one_each(undecided))
+        if status not in ("Solved", "AlmostSolved"):
+            from ._solve import _diagnose
+            _diagnose(S)
+            raise InputError(f"ensemble: the margin problem stopped with status {status}")
+        got = np.zeros(m, bool)
+        got[undecided] = y > 1e-7
+        if not got.any():
+            forced = undecided
+            break
+        undecided &= ~got
+        if not undecided.any():
+            break
+    if forced.any():
+        fn = _max_fn(S, lin, soc, forced)
+        if fn > 1e-7:
+            raise InputError("ensemble: some contacts are pinned to their Coulomb cone with f_n > 0 in "
+                             "every admissible network; this sampler needs a full-dimensional set")
+    return forced
+
+
+def _one_each(undecided):
+    """One margin variable per undecided contact."""
+    idx = np.flatnonzero(undecided)
+    w = np.zeros((idx.size, undecided.size), bool)
+    w[np.arange(idx.size), idx] = True
+    return w
+
+
+def _max_fn(S, lin, soc, group):
+    """max Σ_{c ∈ group} f_n over admissible networks (capped at 1 per contact)."""
+    G, h = lin
+    n = S.n_unknowns
+    cols = np.flatnonzero(group) * S.v
+    q = np.zeros(n)
+    q[cols] = -1.0
+    m, v = S.m, S.v
+    blocks = [(S.A, -S.b, [("zero", S.A.shape[0])]), (G, h, [("nonneg", G.shape[0])]),
+              (sp.csr_matrix((-np.ones(cols.size), (np.arange(cols.size), cols)), shape=(cols.size, n)),
+               np.ones(cols.size), [("nonneg", cols.size)])]
+    if soc:
+        Gs, kinds = cone_rows(m, S.dim, S.mu, True)
+        blocks.append((Gs, np.zeros(Gs.shape[0]), kinds))
+    z, status = clarabel_solve(None, q, blocks, tol=1e-9)
+    return float(z[cols].sum())
+
+
+def _interior(S, lin, soc, forced):
+    """The max-margin admissible network among the free contacts: (x, margin)."""
+    group = (~forced)[None, :]
+    x, y, status = _margin_problem(S, lin, soc, forced, group)
+    if status not in ("Solved", "AlmostSolved") or not (y[0] > 1e-9 or not group.any()):
+        raise InputError(f"ensemble: found no interior starting network (status {status})")
+    x = np.array(x)
+    x[np.repeat(forced, S.v)] = 0.0
+    return x, float(y[0]) if y.size else 0.0
+
+
+def _check_bounded(S, forced):
+    """Refuse a set that contains a ray: max Σ f_n over A d = 0, d in the cones, Σ f_n ≤ 1."""
+    n = S.n_unknowns
+    m, v = S.m, S.v
+    G, kinds = cone_rows(m, S.dim, S.mu, S.friction)
+    q = np.zeros(n)
+    q[::v] = -1.0
+    tot = sp.csr_matrix(-q[None, :])
+    blocks = [(S.A, np.zeros(S.A.shape[0]), [("zero", S.A.shape[0])]),
+              (G, np.zeros(G.shape[0]), kinds), (-tot, np.ones(1), [("nonneg", 1)])]
+    fz = np.flatnonzero(np.repeat(forced, v))
+    if fz.size:
+        blocks.append((sp.csr_matrix((np.ones(fz.size), (np.arange(fz.size), fz)), shape=(fz.size, n)),
+                       np.zeros(fz.size), [("zero", fz.size)]))
+    z, status = clarabel_solve(None, q, blocks, tol=1e-9)
+    if float(-q @ z) > 1e-6:
+        c = int(np.argmax(z[::v]))
+        ids = np.asarray(S.net.pk.ids)
+        jj = S.net.j[c]
+        other = "a wall" if jj < 0 else f"grain {ids[jj]!r}"
+        raise InputError("ensemble: the admissible forces are unbounded (a self-stress can grow without "
+                         f"limit, e.g. at the contact of grain {ids[S.net.i[c]]!r} with {other}); "
+                         "pass fmax= to cap the normal forces")
+
+
+class _Chord:
+    """The chord of the admissible set through x along d (free unknowns only)."""
+
+    def __init__(self, S, lin, soc, forced, free_cols):
+        G, h = lin
+        self.G = G[:, free_cols].tocsr()
+        live = np.diff(self.G.indptr) > 0
+        self.G, self.h = self.G[live], h[live]
+        self.soc = soc
+        self.mu2 = S.mu ** 2
+        self.v = S.v
+        self.mf = int((~forced).sum())
+
+    def __call__(self, x, d):
+        g0 = self.G @ x + self.h
+        g1 = self.G @ d
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = -g0 / g1
+        lo = np.max(t[g1 > 0], initial=-np.inf)
+        hi = np.min(t[g1 < 0], initial=np.inf)
+        if self.soc:
+            X = x.reshape(self.mf, 3)
+            D = d.reshape(self.mf, 3)
+            a = self.mu2 * D[:, 0] ** 2 - (D[:, 1:] ** 2).sum(axis=1)
+            b = 2.0 * (self.mu2 * X[:, 0] * D[:, 0] - (X[:, 1:] * D[:, 1:]).sum(axis=1))
+            c = np.maximum(self.mu2 * X[:, 0] ** 2 - (X[:, 1:] ** 2).sum(axis=1), 0.0)
+            disc = b * b - 4.0 * a * c
+            real = disc > 0
+            sq = np.sqrt(np.where(real, disc, 0.0))
+            qq = -0.5 * (b + np.where(b >= 0, sq, -sq))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r1 = np.where(a != 0, qq / a, np.inf)
+                r2 = np.where(qq != 0, c / qq, np.inf)
+            rlo, rhi = np.minimum(r1, r2), np.maximum(r1, r2)
+            neg = a < 0                      # the chord stays between the two roots
+            lo = max(lo, np.max(rlo[neg], initial=-np.inf))
+            hi = min(hi, np.min(rhi[neg], initial=np.inf))
+            pos = (a > 0) & real             # the line meets the double cone's other nappe
+            hi = min(hi, np.min(rlo[pos & (rlo >= 0)], initial=np.inf))
+            lo = max(lo, np.max(rhi[pos & (rhi <= 0)], initial=-np.inf))
+            lin0 = (a == 0) & (b != 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tl = -c / b
+            hi = min(hi, np.min(tl[lin0 & (b < 0)], initial=np.inf))
+            lo = max(lo, np.max(tl[lin0 & (b > 0)], initial=-np.inf))
+        return min(lo, 0.0), max(hi, 0.0)
+
+
+def _hit_and_run(x0, N, chord, gen, samples, burn_in, thin):
+    k = N.shape[1]
+    out = np.empty((samples, x0.size))
+    x = x0.copy()
+    if k == 0:
+        out[:] = x0
+        return out
+    step = 0
+    total = burn_in + samples * thin
+    for s in range(total):
+        u = gen.standard_normal(k)
+        d = N @ (u / np.linalg.norm(u))
+        lo, hi = chord(x, d)
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            raise InputError("ensemble: an unbounded chord; pass fmax= to cap the normal forces")
+        x = x + gen.uniform(lo, hi) * d
+        step += 1
+        if step % 500 == 0:
+            x = x0 + N @ (N.T @ (x - x0))
+        if s >= burn_in and (s - burn_in + 1) % thin == 0:
+            out[(s - burn_in) // thin] = x
+    return out
+
+
+def _violation(S, X, cap):
+    m, v = S.m, S.v
+    Y = X.reshape(X.shape[0], m, v)
+    worst = max(0.0, float(-Y[:, :, 0].min()))
+    if S.friction:
+        ex = np.linalg.norm(Y[:, :, 1:], axis=2) - S.mu * Y[:, :, 0]
+        worst = max(worst, float(ex.max()) - CONE_TOL if ex.size else 0.0, 0.0)
+    if cap is not None:
+        worst = max(worst, float((Y[:, :, 0] - cap).max()))
+    return worst
