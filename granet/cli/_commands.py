@@ -47,7 +47,8 @@ def analyze(args):
         rule = "measured" if forces is not None else "uniform"
     a = report.analyze(pk, K, forces=forces, rule=rule, load=args.load, seed=args.seed,
                        neighbours=args.neighbours, n_boot=args.n_boot, fragility=args.fragility,
-                       progress=not args.quiet, source=source, orientation=args.orientation)
+                       progress=not args.quiet, source=source, orientation=args.orientation,
+                       vector_mu=args.forces)
     formats = ("csv", "parquet") if args.tables == "both" else (args.tables,)
     path = report.write(a, args.out, formats=formats, progress=not args.quiet)
     s = a.summary

@@ -100,6 +100,9 @@ def build_parser():
     p.add_argument("--no-fragility", action="store_false", dest="fragility",
                    help="skip the fragility response (removing the central grain and "
                         "re-settling what rested on it)")
+    p.add_argument("--forces", nargs="?", type=float, const=0.5, default=None, metavar="MU",
+                   help="also solve the vector force balance (friction MU, default 0.5) and compare "
+                        "the scalar rules with its loads")
     p.add_argument("--tables", choices=["csv", "parquet", "both"], default="both",
                    help="table format(s) written beside the report (default both)")
     p.add_argument("-o", "--out", default="granet-report", help="output folder (default granet-report)")

@@ -162,7 +162,7 @@ class Analysis:
 
 def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=0,
             neighbours="set", n_boot=100, fragility=True, progress=False, source=None,
-            orientation="down", n_gof=100):
+            orientation="down", n_gof=100, vector_mu=None):
     """Run the whole pipeline on one packing and collect its tables.
 
     Parameters
@@ -201,6 +201,11 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         chains and weights (:func:`granet.analysis.fragility`,
         :func:`~granet.analysis.fragility_profile`). Skipped for the
         ``"measured"`` rule (the forces of the perturbed packing are unknown).
+    vector_mu : float, optional
+        Also solve the vector force balance with this friction coefficient
+        (:func:`granet.forces.solve`) and compare the scalar rules with its
+        loads (:func:`granet.analysis.scalar_vs_vector`): tables
+        ``vector_summary``, ``vector_layers``, ``vector_grains``.
     progress : bool
         Show a tqdm bar over the stages.
     source : str, optional
@@ -257,6 +262,8 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
             with warnings.catch_warnings():   # the layering checks are already in the report
                 warnings.simplefilter("ignore", GranetWarning)
                 tables.update(_fragility(pk, K, C, rule, seed, lay))
+        if vector_mu is not None:
+            tables.update(_vector(pk, K, vector_mu, seed))
         bar.update()
     finally:
         bar.close()
@@ -344,6 +351,22 @@ def _tables(pk, K, C, res, lay, n_boot, seed, n_gof=100):
             "k_fit_min": 1, "k_fit_max": p.attrs["fit_k_max"], "note": p.attrs["fit_note"]}])
     tables.update(extra)
     return tables
+
+
+def _vector(pk, K, mu, seed):
+    """Vector force balance and the scalar rules against its loads (``--forces``)."""
+    from ..analysis import scalar_vs_vector
+    from ..forces import ForceBalanceError, solve
+
+    try:
+        F = solve(pk, K, mu=mu)
+    except ForceBalanceError as err:
+        note = pd.DataFrame({"note": [str(err)]})
+        return {"vector_summary": note}
+    cmp = scalar_vs_vector(pk, K, F, seed=seed)
+    summary = cmp.summary.reset_index(names="rule")
+    summary.attrs["mu"] = mu
+    return {"vector_summary": summary, "vector_layers": cmp.layers, "vector_grains": cmp.grains}
 
 
 def _fragility(pk, K, C, rule, seed, lay):

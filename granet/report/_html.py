@@ -91,6 +91,19 @@ def _recursion_section(rec):
             f'<div class="scroll">{table_html(rec, cols)}</div></section>')
 
 
+def _vector_section(t):
+    """How good is the scalar model: the rules' weights against a vector force network's loads."""
+    text = ("<section><h2>Scalar model vs vector forces</h2><p>The vertical load each grain "
+            "carries in a static vector force network (force and torque balance, Coulomb friction; "
+            "<code>granet.forces.solve</code>) against the weights of the scalar rules. Relative "
+            "errors are per mean load; flagged grains: near walls, arching (load delivered at more "
+            "than 45°), under-supported.</p>")
+    text += f'<div class="scroll">{table_html(t["vector_summary"])}</div>'
+    if "vector_layers" in t:
+        text += f'<h3>Per layer</h3><div class="scroll">{table_html(t["vector_layers"])}</div>'
+    return text + "</section>"
+
+
 def render(a, files=(), dpi=100):
     """The report of an Analysis as one self-contained HTML string.
 
@@ -149,6 +162,7 @@ def render(a, files=(), dpi=100):
            "</section>"] if "persistence_fit" in t else []),
         *([f"<section><h2>Fragility</h2>{table_html(t['fragility'])}</section>"]
           if "fragility" in t else []),
+        *([_vector_section(t)] if "vector_summary" in t else []),
         "<section><h2>Contact network</h2>"
         f'<div class="scroll">{table_html(t["network"])}</div></section>',
         f"<section><h2>Parameters</h2>{_kv(p)}</section>",
