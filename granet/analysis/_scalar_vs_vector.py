@@ -179,7 +179,7 @@ def scalar_vs_vector(pk, K, F, rules=RULES, layers=None, seed=0):
         bulk = ~(near | under | arch)
         rows[nm] = {
             "pearson": _pearson(tab["vector"], tab[nm]),
-            "spearman": float(stats.spearmanr(tab["vector"], tab[nm]).statistic) if pk.n > 2 else np.nan,
+            "spearman": _pearson(stats.rankdata(tab["vector"]), stats.rankdata(tab[nm])),
             "mae": float(np.mean(np.abs(e))), "rmse": float(np.sqrt(np.mean(e**2))),
             "p05": float(np.quantile(e, 0.05)), "p95": float(np.quantile(e, 0.95)),
             "layer_r": _pearson(lay["vector"], lay[nm]),

@@ -141,7 +141,7 @@ def batch_means_se(x, batches=20):
 
 
 def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, walls=None, floor=True,
-             loads=None, fmax=None, rattlers="error"):
+             loads=None, fmax=None, rattlers="error", fixed=None):
     r"""Uniform samples of all force networks balancing a fixed contact geometry.
 
     The force-network ensemble of Snoeijer, Vlugt, van Hecke & van Saarloos
@@ -164,7 +164,7 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, wa
 
     Parameters
     ----------
-    pk, K, mu, walls, floor, loads, rattlers
+    pk, K, mu, walls, floor, loads, rattlers, fixed
         As in :func:`solve`.
     samples : int, default 1000
         Number of networks returned.
@@ -208,7 +208,7 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, wa
     if samples < 1:
         raise InputError(f"samples must be >= 1, got {samples}")
     t0 = time.perf_counter()
-    S = system(pk, K, mu, walls=walls, floor=floor, loads=loads, rattlers=rattlers)
+    S = system(pk, K, mu, walls=walls, floor=floor, loads=loads, rattlers=rattlers, fixed=fixed)
     if S.n_unknowns > MAX_UNKNOWNS:
         raise InputError(f"ensemble: {S.n_unknowns} unknowns; the dense null-space sampler takes at most "
                          f"{MAX_UNKNOWNS} (a few hundred grains)")

@@ -192,7 +192,7 @@ def _wall_rows(pk, table, what):
     return idx, name, n, lever
 
 
-def network(pk, K, walls=None, floor=True, loads=None):
+def network(pk, K, walls=None, floor=True, loads=None, skip_floor=()):
     """The :class:`ForceNetwork` of a packing and its contacts (private; see :func:`solve`)."""
     d = pk.dim
     wall_parts = []
@@ -247,7 +247,9 @@ def network(pk, K, walls=None, floor=True, loads=None):
         lj.append(np.zeros_like(wl))
         has_floor[idx[np.isin(np.char.lower(name.astype(str)), FLOOR_WALLS)]] = True
     if floor:
-        fl = np.flatnonzero(np.asarray(pk.on_floor) & ~has_floor)
+        no = has_floor.copy()
+        no[np.asarray(skip_floor, np.int64)] = True
+        fl = np.flatnonzero(np.asarray(pk.on_floor) & ~no)
         down = np.broadcast_to(pk.down, (fl.size, d))
         gi.append(fl)
         gj.append(np.full(fl.size, -1, np.int64))

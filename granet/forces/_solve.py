@@ -40,7 +40,7 @@ class ForceBalanceError(GranetError):
 class System:
     """The balance equations ``A x = b`` of a network, scaled by the largest load (private)."""
 
-    def __init__(self, net, mu, rattlers="error"):
+    def __init__(self, net, mu, rattlers="error", fixed=()):
         self.net = net
         self.mu = float(mu)
         self.friction = self.mu > 0
@@ -53,13 +53,15 @@ class System:
         pk = net.pk
         ncont = np.bincount(net.i, minlength=pk.n) + np.bincount(net.j[net.j >= 0], minlength=pk.n)
         self.contacts = ncont
+        self.fixed = np.asarray(fixed, np.int64)
         lonely = (ncont == 0) & (loads > 0)
+        lonely[self.fixed] = False
         self.rattlers = np.flatnonzero(lonely) if rattlers == "ignore" else np.zeros(0, np.int64)
         if rattlers not in ("error", "ignore"):
             raise InputError(f"rattlers must be 'error' or 'ignore', got {rattlers!r}")
         keep_rows = np.ones(A.shape[0], bool)
-        if self.rattlers.size:
-            keep_rows.reshape(pk.n, self.nr)[self.rattlers] = False
+        if self.rattlers.size or self.fixed.size:
+            keep_rows.reshape(pk.n, self.nr)[np.concatenate([self.rattlers, self.fixed])] = False
         nnz_row = np.diff(A.indptr) > 0
         empty = ~nnz_row & (b == 0)
         self.rows = np.flatnonzero(keep_rows & ~empty)
@@ -76,15 +78,17 @@ class System:
         return F
 
 
-def system(pk, K, mu, walls=None, floor=True, loads=None, rattlers="error"):
+def system(pk, K, mu, walls=None, floor=True, loads=None, rattlers="error", fixed=None):
     """Build the scaled balance equations (private; shared by solve and ensemble)."""
     if not (isinstance(mu, (int, float, np.floating)) and math.isfinite(mu) and mu >= 0):
         raise InputError(f"mu must be a finite number >= 0, got {mu!r}")
-    return System(network(pk, K, walls=walls, floor=floor, loads=loads), mu, rattlers)
+    fixed = np.zeros(0, np.int64) if fixed is None else pk.index(fixed)
+    net = network(pk, K, walls=walls, floor=floor, loads=loads, skip_floor=fixed)
+    return System(net, mu, rattlers, fixed)
 
 
 def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, rattlers="error",
-          tol=1e-9):
+          fixed=None, tol=1e-9):
     r"""A static force network balancing every grain of a packing (granet's).
 
     Unknowns per contact: the normal force :math:`f_n \ge 0` and the
@@ -131,6 +135,10 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
     rattlers : {"error", "ignore"}
         Grains without any contact: infeasible (``"error"``) or left out of
         the balance and listed in ``attrs["rattlers"]``.
+    fixed : array_like of ids, optional
+        Grains held in place (e.g. the wall or floor particles of a DEM,
+        held by ``fix setforce 0``): fixed bodies, without balance
+        equations and without floor contacts.
     tol : float, default 1e-9
         Required balance, relative to the largest load (weight); checked.
 
@@ -175,7 +183,7 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
     if method not in METHODS:
         raise InputError(f"method must be one of {METHODS}, got {method!r}")
     t0 = time.perf_counter()
-    S = system(pk, K, mu, walls=walls, floor=floor, loads=loads, rattlers=rattlers)
+    S = system(pk, K, mu, walls=walls, floor=floor, loads=loads, rattlers=rattlers, fixed=fixed)
     # scaled-row target: torques count divided by the radius in the residual
     S.tol = 0.5 * float(tol) * min(1.0, float(pk.radii.min()) if pk.n else 1.0)
     _precheck(S)
@@ -200,13 +208,13 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
             unique = False  # more unknowns than equations: a family of solutions
     F = S.frame(x)
     res = residual(pk, None, F, loads=loads)
-    if S.rattlers.size:
-        res = res.drop(index=S.rattlers)
+    if S.rattlers.size or S.fixed.size:
+        res = res.drop(index=np.concatenate([S.rattlers, S.fixed]))
     F.attrs.update({
         "residual": float(res["relative"].max()) if len(res) else 0.0,
         "method": used, "mu": S.mu, "unique": unique, "null_dim": null_dim,
         "n_unknowns": int(S.n_unknowns), "n_equations": int(S.A.shape[0]),
-        "rattlers": np.asarray(pk.ids)[S.rattlers].tolist(),
+        "rattlers": np.asarray(pk.ids)[S.rattlers].tolist(), "fixed": int(S.fixed.size),
         "seconds": time.perf_counter() - t0,
     })
     if not F.attrs["residual"] <= tol:
@@ -219,7 +227,7 @@ def _precheck(S):
     pk = S.net.pk
     loads = np.linalg.norm(S.net.load, axis=1)
     bad = np.flatnonzero((S.contacts == 0) & (loads > 0))
-    bad = np.setdiff1d(bad, S.rattlers)
+    bad = np.setdiff1d(bad, np.concatenate([S.rattlers, S.fixed]))
     if bad.size:
         _raise(S, bad, "has no contact", slack=S.net.load[bad] / S.scale)
 
