@@ -1,6 +1,7 @@
 """Vector force balance: gn.forces.solve against one sparse direct solve of the same equations.
 
-    python benchmarks/forces.py [--grains 10000] [--mu 0.5] [--lp-grains 1000] [--ensemble-grains 100]
+    python benchmarks/forces.py [--grains 10000] [--mu 0.5] [--mu3 MU] [--lp-grains 1000]
+                                [--ensemble-grains 100]
 
 For a 2D and a 3D sequential deposition of ``--grains`` grains (periodic
 box, floor), in separate processes (so that each peak RSS is its own):
@@ -48,7 +49,10 @@ def case(dim, grains, mu):
     from granet.forces._solve import ForceBalanceError, system
 
     pk, K = gn.generate.deposition(grains, dim=dim, seed=1, radii=(0.8, 1.2))
-    gn.forces.solve(*gn.generate.deposition(30, dim=dim, seed=2), mu=max(mu, 3.0))  # warm imports
+    try:  # warm imports and compiled code
+        gn.forces.solve(*gn.generate.deposition(30, dim=dim, seed=2), mu=mu)
+    except ForceBalanceError:
+        pass
     out = {"dim": dim, "grains": grains, "contacts": int(K.n_pairs), "tries": []}
     while True:
         t = time.perf_counter()
@@ -115,6 +119,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--grains", type=int, default=10000)
     p.add_argument("--mu", type=float, default=0.5)
+    p.add_argument("--mu3", type=float, default=None, help="friction of the 3D case (default --mu)")
     p.add_argument("--lp-grains", type=int, default=1000)
     p.add_argument("--ensemble-grains", type=int, default=100)
     p.add_argument("--child", nargs="+", default=None, help=argparse.SUPPRESS)
@@ -128,7 +133,7 @@ def main():
         return
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     for dim in (2, 3):
-        r = _child("case", dim, a.grains, a.mu)
+        r = _child("case", dim, a.grains, a.mu if dim == 2 or a.mu3 is None else a.mu3)
         for t in r["tries"]:
             print(f"{dim}D N={a.grains}: mu={t['mu']:g} infeasible ({t['infeasible_grains']} grains "
                   f"named) in {t['seconds']:.1f} s")

@@ -12,6 +12,25 @@ this stage puts it back on the same geometry, walls, floor and periodic boxes:
   networks by hit-and-run, with chain diagnostics;
 - :func:`residual`: the per-grain force and torque imbalance of any network
   (solved, sampled or imported from a DEM).
+
+Solver choice (measured by ``benchmarks/forces.py``): Clarabel's interior
+point handles the 3D Coulomb cones exactly as second-order cones, and the
+least-norm objective makes the returned network unique (an LP vertex is not);
+on a 10⁴-grain 2D deposition it takes about 17 times one sparse direct solve
+of the same equations (which ignores the cones and leaves thousands of
+contacts in tension or outside the cone). HiGHS (``method="lp"``, minimum
+total normal force) is exact for polyhedral cones (μ = 0 or 2D) but was
+tens of times slower on the same packings. Interior-point solutions are
+accurate only to about the square root of the duality gap near active
+constraints, so the active set is read off and the least-norm problem
+solved exactly on it; failing that, alternating projections between the
+balance equations and the cones. Either way, balance to 1e-9 of the largest
+weight, f_n ≥ 0 and the cones are checked before a network is returned.
+
+Conventions: the force of a contact is the force *by* ``i`` *on* ``j``
+(normal form of :mod:`granet.io`); walls and the floor are fixed bodies; the
+floor is a plane perpendicular to ``down`` touching each ``pk.on_floor``
+grain at its lowest point along ``down``.
 """
 
 from ._ensemble import ForceEnsemble, ensemble
