@@ -49,4 +49,4 @@ __all__ = [
     "FragilityState", "fragility_state", "frozen_random_rule", "fragility", "fragility_profile",
     "fragility_experiment", "perturbation",
 ]
-from ._scalar_vs_vector import ScalarVsVector, carried_load, scalar_vs_vector  # noqa: F401 (vector loads vs scalar rules)
+from ._scalar_vs_vector import ScalarVsVector, carried_load, scalar_vs_vector, transmitted_load  # noqa: F401 (vector loads vs scalar rules)

@@ -8,7 +8,7 @@ from scipy import stats
 
 from .._errors import InputError
 
-__all__ = ["ScalarVsVector", "carried_load", "scalar_vs_vector"]
+__all__ = ["ScalarVsVector", "carried_load", "transmitted_load", "scalar_vs_vector"]
 
 RULES = ("uniform", "random", "balance")
 
@@ -49,6 +49,47 @@ def carried_load(pk, F):
         j = pk.index(F["j"].to_numpy()[grain])
         load += np.bincount(j, np.maximum(-f_down[grain], 0.0), pk.n)
     return load
+
+
+def transmitted_load(pk, K, F):
+    r"""The weights propagated by the force-oriented measured transmission of a vector network.
+
+    ``gn.propagate(gn.transmission(pk, K, rule="measured", forces=f,
+    orientation="force", wall_forces=fw))`` with ``f`` the grain-pair forces
+    of ``F`` aligned to ``K.pairs`` and ``fw`` the total wall (and floor)
+    force on each grain. For a balanced network it equals
+    :func:`carried_load` (tested): the scalar pipeline run on vector forces.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+    """
+    from ..transmissions import transmission
+    from ..weights import propagate
+
+    d = pk.dim
+    cols = ["f" + a for a in "xyz"[:d]]
+    f = F[cols].to_numpy(float)
+    wall = F["j"].to_numpy() == -1
+    i = pk.index(F["i"].to_numpy())
+    wf = np.zeros((pk.n, d))
+    for k in range(d):
+        wf[:, k] = -np.bincount(i[wall], f[wall, k], pk.n)
+    a, b = i[~wall], pk.index(F["j"].to_numpy()[~wall])
+    n = np.int64(pk.n)
+    key = np.minimum(a, b) * n + np.maximum(a, b)
+    pairs = np.asarray(K.pairs, np.int64)
+    have = pairs[:, 0] * n + pairs[:, 1]
+    order = np.argsort(key)
+    pos = np.searchsorted(key[order], have)
+    pos = np.minimum(pos, max(key.size - 1, 0))
+    found = key.size > 0
+    if not found or not np.array_equal(key[order][pos], have):
+        raise InputError("F must hold one row for every contact of K")
+    row = order[pos]
+    fk = f[~wall][row] * np.where(a[row] == pairs[:, 0], 1.0, -1.0)[:, None]
+    T = transmission(pk, K, rule="measured", forces=fk, orientation="force", wall_forces=wf)
+    return propagate(T).weights
 
 
 @dataclass
@@ -99,7 +140,9 @@ def scalar_vs_vector(pk, K, F, rules=RULES, layers=None, seed=0):
     powerful". This measures it on one packing: each scalar rule's weights
     :math:`w` (:func:`granet.transmission` + :func:`granet.propagate`)
     against the vertical load :math:`W` each grain carries in the vector
-    network ``F`` (:func:`carried_load`).
+    network ``F``: the weights of the force-oriented measured transmission
+    (:func:`transmitted_load`, equal to :func:`carried_load` when ``F``
+    balances).
 
     Parameters
     ----------
@@ -146,7 +189,7 @@ def scalar_vs_vector(pk, K, F, rules=RULES, layers=None, seed=0):
     from ..transmissions import transmission
     from ..weights import propagate
 
-    W = carried_load(pk, F)
+    W = transmitted_load(pk, K, F)
     scale = float(W.mean()) if W.size and W.mean() > 0 else 1.0
     if layers is None:
         depth = -(pk.height - pk.height.max())

@@ -15,6 +15,7 @@ def test_carried_load_pyramid_by_hand():
     walls = pd.DataFrame({"i": [0, 1], "j": -1, "wall": ["left", "right"], "nx": [-1.0, 1.0], "ny": 0.0})
     F = gn.forces.solve(pk, gn.contacts(pk), mu=0, walls=walls)
     assert gn.analysis.carried_load(pk, F) == pytest.approx([2.0, 2.0, 2.0], rel=1e-12)
+    assert gn.analysis.transmitted_load(pk, gn.contacts(pk), F) == pytest.approx([2.0, 2.0, 2.0])
     cmp = gn.analysis.scalar_vs_vector(pk, gn.contacts(pk), F, rules=("uniform",))
     # uniform: the top disk sends half its weight to each support, as the vector network does
     assert cmp.grains["uniform"].to_numpy() == pytest.approx([2.0, 2.0, 2.0])
@@ -28,6 +29,8 @@ def test_comparison_tables_on_a_deposition():
     W = gn.analysis.carried_load(pk, F)
     assert W[pk.on_floor].sum() == pytest.approx(pk.weights.sum(), rel=1e-9)  # all weight reaches the floor
     assert (W >= pk.weights - 1e-9).all()
+    # the lead's force-oriented measured transmission propagates the same loads (independent path)
+    assert gn.analysis.transmitted_load(pk, K, F) == pytest.approx(W, rel=1e-9, abs=1e-9 * W.max())
     cmp = gn.analysis.scalar_vs_vector(pk, K, F, seed=1)
     assert list(cmp.summary.index) == ["uniform", "random", "balance"]
     assert {"pearson", "spearman", "mae", "rmse", "p05", "p95", "layer_r", "mae_bulk"} <= set(cmp.summary)
