@@ -42,7 +42,6 @@ def _peak_mb():
 
 
 def case(dim, grains, mu):
-    import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
     import granet as gn

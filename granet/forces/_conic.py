@@ -15,7 +15,7 @@ ACTIVE = 1e-7
 CONE_TOL = 1e-14
 
 
-def cone_rows(m, dim, mu, friction, margin=None):
+def cone_rows(m, dim, mu, friction):
     """Rows ``G`` and cones with ``G x (+ margin) ∈ cones`` for the contact constraints.
 
     2D with friction: ``μ f_n ∓ f_t ≥ 0`` (the exact Coulomb wedge) and

@@ -9,7 +9,7 @@ import scipy.sparse as sp
 from .._errors import InputError
 from .._validate import rng as as_rng
 from ._conic import CONE_TOL, clarabel_solve, cone_rows
-from ._solve import _raise, system
+from ._solve import system
 
 __all__ = ["ensemble", "ForceEnsemble"]
 
@@ -354,7 +354,7 @@ def _max_fn(S, lin, soc, group):
     cols = np.flatnonzero(group) * S.v
     q = np.zeros(n)
     q[cols] = -1.0
-    m, v = S.m, S.v
+    m = S.m
     blocks = [(S.A, -S.b, [("zero", S.A.shape[0])]), (G, h, [("nonneg", G.shape[0])]),
               (sp.csr_matrix((-np.ones(cols.size), (np.arange(cols.size), cols)), shape=(cols.size, n)),
                np.ones(cols.size), [("nonneg", cols.size)])]

@@ -224,7 +224,6 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
 
 def _precheck(S):
     """Grains that no network can balance for a structural reason: no contact at all."""
-    pk = S.net.pk
     loads = np.linalg.norm(S.net.load, axis=1)
     bad = np.flatnonzero((S.contacts == 0) & (loads > 0))
     bad = np.setdiff1d(bad, np.concatenate([S.rattlers, S.fixed]))
