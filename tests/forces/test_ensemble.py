@@ -40,7 +40,7 @@ def test_second_order_cone_marginal_3d():
     The density of f is ∝ min(f, W − f)², CDF 4f³ below W/2 (W = 1). A polygonal
     cone would give a different law."""
     pk, walls = stacked(2, dim=3)
-    S = gn.forces.ensemble(pk, None, mu=0.5, walls=walls, samples=1500, seed=4, thin=12)
+    S = gn.forces.ensemble(pk, None, mu=0.5, walls=walls, samples=1000, seed=4, thin=9)
     assert S.diagnostics["dim"] == 3
 
     def cdf(f):

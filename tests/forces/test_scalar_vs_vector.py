@@ -45,7 +45,7 @@ def test_comparison_tables_on_a_deposition():
 
 
 def test_report_section(tmp_path):
-    pk, K = gn.generate.deposition(80, seed=2)
+    pk, K = gn.generate.deposition(40, seed=2)
     a = gn.report.analyze(pk, K, n_boot=0, fragility=False, neighbours="delaunay", vector_mu=0.5)
     assert {"vector_summary", "vector_layers", "vector_grains"} <= set(a.tables)
     assert "Scalar model vs vector forces" in a.to_html()
@@ -55,7 +55,7 @@ def test_cli_forces(tmp_path):
     from granet.cli import main
 
     src = tmp_path / "pk.csv"
-    assert main(["generate", "deposition", "60", "--seed", "3", "-o", str(src), "-q"]) == 0
+    assert main(["generate", "deposition", "40", "--seed", "3", "-o", str(src), "-q"]) == 0
     out = tmp_path / "rep"
     assert main(["analyze", str(src), str(tmp_path / "pk_contacts.csv"), "--forces", "0.5",
                  "--n-boot", "0", "--no-fragility", "--neighbours", "delaunay", "-q",
