@@ -16,11 +16,12 @@ this stage puts it back on the same geometry, walls, floor and periodic boxes:
 Solver choice (measured by ``benchmarks/forces.py``): Clarabel's interior
 point handles the 3D Coulomb cones exactly as second-order cones, and the
 least-norm objective makes the returned network unique (an LP vertex is not);
-on a 10⁴-grain 2D deposition it takes about 17 times one sparse direct solve
-of the same equations (which ignores the cones and leaves thousands of
-contacts in tension or outside the cone). HiGHS (``method="lp"``, minimum
-total normal force) is exact for polyhedral cones (μ = 0 or 2D) but was
-tens of times slower on the same packings. Interior-point solutions are
+on a 10⁴-grain 2D deposition (μ = 1, 4·10⁴ unknowns) it took 31 s, 15.5
+times one sparse direct solve of the same equations (which ignores the cones
+and left 1115 contacts in tension and 6957 outside the cone), peak RSS 0.44
+GB, on a heavily shared 2-core machine. HiGHS (``method="lp"``, minimum total
+normal force) is exact for polyhedral cones (μ = 0 or 2D) but took 500 s
+against 22 s for the conic solve on a 3000-grain 2D deposition. Interior-point solutions are
 accurate only to about the square root of the duality gap near active
 constraints, so the active set is read off and the least-norm problem
 solved exactly on it; failing that, alternating projections between the
