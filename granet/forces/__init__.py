@@ -1,0 +1,41 @@
+"""Vector force balance on the contact network: beyond the scalar model.
+
+The scalar model (MODEL.md) neglects "the vectorial nature of the forces";
+this stage puts it back on the same geometry, walls, floor and periodic boxes:
+
+- :func:`solve`: one static force network balancing every grain (normal
+  forces f_n ≥ 0, tangential forces within Coulomb's cone |f_t| ≤ μ f_n,
+  force and torque balance per grain), frictionless by a sparse LU when the
+  network is isostatic, otherwise the least-norm network by a conic solver;
+- :func:`ensemble`: the force-network ensemble (Snoeijer, Vlugt, van Hecke &
+  van Saarloos, PRL 92, 054302, 2004), uniform samples of all admissible
+  networks by hit-and-run, with chain diagnostics;
+- :func:`residual`: the per-grain force and torque imbalance of any network
+  (solved, sampled or imported from a DEM).
+
+Solver choice (measured by ``benchmarks/forces.py``): Clarabel's interior
+point handles the 3D Coulomb cones exactly as second-order cones, and the
+least-norm objective makes the returned network unique (an LP vertex is not);
+on a 10⁴-grain 2D deposition (μ = 1, 4·10⁴ unknowns) it took 31 s, 15.5
+times one sparse direct solve of the same equations (which ignores the cones
+and left 1115 contacts in tension and 6957 outside the cone), peak RSS 0.44
+GB, on a heavily shared 2-core machine. HiGHS (``method="lp"``, minimum total
+normal force) is exact for polyhedral cones (μ = 0 or 2D) but took 500 s
+against 22 s for the conic solve on a 3000-grain 2D deposition. Interior-point solutions are
+accurate only to about the square root of the duality gap near active
+constraints, so the active set is read off and the least-norm problem
+solved exactly on it; failing that, alternating projections between the
+balance equations and the cones. Either way, balance to 1e-9 of the largest
+weight, f_n ≥ 0 and the cones are checked before a network is returned.
+
+Conventions: the force of a contact is the force *by* ``i`` *on* ``j``
+(normal form of :mod:`granet.io`); walls and the floor are fixed bodies; the
+floor is a plane perpendicular to ``down`` touching each ``pk.on_floor``
+grain at its lowest point along ``down``.
+"""
+
+from ._ensemble import ForceEnsemble, ensemble
+from ._residual import residual
+from ._solve import ForceBalanceError, solve
+
+__all__ = ["solve", "ensemble", "residual", "ForceEnsemble", "ForceBalanceError"]
