@@ -1,5 +1,6 @@
 """Small argument checks shared by every stage (private)."""
 
+import math
 import os
 
 import numpy as np
@@ -18,18 +19,83 @@ def readonly(a):
 
 def as_float_array(value, name, shape=None, finite=True):
     """Convert ``value`` to a float64 array, checking shape and finiteness."""
+    if value is None or isinstance(value, (str, bytes)):
+        raise InputError(f"{name} must be numeric, got {value!r}")
     try:
         a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InputError(f"{name} must be numeric: {exc}") from None
     if shape is not None:
         if a.ndim != len(shape) or any(s is not None and s != t for s, t in zip(shape, a.shape)):
             want = "(" + ", ".join("?" if s is None else str(s) for s in shape) + ")"
             raise InputError(f"{name} must have shape {want}, got {a.shape}")
     if finite and a.size and not np.all(np.isfinite(a)):
+        if a.ndim == 0:
+            raise InputError(f"{name} must be finite, got {float(a)}")
         bad = int(np.flatnonzero(~np.isfinite(a).reshape(a.shape[0], -1).all(axis=1))[0])
         raise InputError(f"{name} has a non-finite value at row {bad}")
     return a
+
+
+def number(value, name, lo=None, hi=None, lo_open=False, integer=False, allow_inf=False):
+    """``value`` as a float (or int): a real number, finite unless ``allow_inf``, in [lo, hi].
+
+    ``lo_open`` makes the lower bound strict (``> lo``). Booleans and text are
+    refused; the :class:`InputError` names the argument.
+    """
+    kind = "a whole number" if integer else "a number"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"{name} must be {kind}, got {value!r}")
+    v = float(value)
+    if math.isnan(v) or (math.isinf(v) and not allow_inf):
+        raise InputError(f"{name} must be a finite number, got {value!r}")
+    if integer:
+        if v != round(v):
+            raise InputError(f"{name} must be a whole number, got {value!r}")
+        v = int(value)
+    if lo is not None and (v <= lo if lo_open else v < lo):
+        raise InputError(f"{name} must be {'>' if lo_open else '>='} {lo}, got {value!r}")
+    if hi is not None and v > hi:
+        raise InputError(f"{name} must be <= {hi}, got {value!r}")
+    return v
+
+
+_TRUE = {"1", "true", "t", "yes", "y"}
+_FALSE = {"0", "false", "f", "no", "n"}
+
+
+def as_bool_array(value, name, label=None):
+    """A bool array from bools, 0/1 numbers or true/false/yes/no text; anything else is refused.
+
+    ``label(k)`` names entry ``k`` in the message (e.g. the grain id or file line).
+    """
+    a = np.asarray(value)
+    if a.dtype.kind == "b":
+        return a
+    if a.dtype.kind in "iuf":
+        bad = ~np.isin(a, (0, 1))
+        out = a == 1
+    else:
+        text = np.array([str(v).strip().lower() if v is not None else "" for v in a.ravel()]).reshape(a.shape)
+        out = np.isin(text, list(_TRUE))
+        bad = ~(out | np.isin(text, list(_FALSE)))
+    if bad.any():
+        k = int(np.flatnonzero(bad.ravel())[0])
+        where = label(k) if label is not None else f"entry {k}"
+        raise InputError(f"{name} of {where} must be true/false (or 1/0, yes/no), got {a.ravel()[k]!r}")
+    return out
+
+
+def seed_value(seed, name="seed"):
+    """Check a seed: None, a numpy Generator, a non-negative integer or a sequence of them."""
+    if seed is None or isinstance(seed, (np.random.Generator, np.random.SeedSequence)):
+        return seed
+    vals = seed if isinstance(seed, (list, tuple, np.ndarray)) else [seed]
+    for v in np.asarray(vals, dtype=object).ravel():
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise InputError(f"{name} must be None, a non-negative integer (or a sequence of them) "
+                             f"or a numpy Generator, got {seed!r}")
+    return seed
 
 
 def as_index_array(value, name, n=None):
@@ -57,7 +123,7 @@ def rng(seed):
     """A numpy Generator from a seed, a Generator or None."""
     if isinstance(seed, np.random.Generator):
         return seed
-    return np.random.default_rng(seed)
+    return np.random.default_rng(seed_value(seed))
 
 
 def per_grain(value, name, n, finite=True):
@@ -83,3 +149,36 @@ def threads(workers):
     if workers < 1:
         raise InputError(f"workers must be >= 1, got {workers}")
     return workers
+
+
+def grain_name(packing_or_ids, k):
+    """``"grain <id>"`` for grain index ``k``: the external id where the user gave ids, else the index."""
+    ids = getattr(packing_or_ids, "ids", packing_or_ids)
+    if ids is None:
+        return f"grain {int(k)}"
+    return f"grain {np.asarray(ids)[int(k)].item()!r}"
+
+
+def check_ids(ids, n, name="ids"):
+    """External grain ids: shape (n,), integers (whole floats become int64) or text, unique."""
+    ids = np.asarray(ids)
+    if ids.shape != (n,):
+        raise InputError(f"{name} must have shape ({n},), got {ids.shape}")
+    if ids.dtype.kind == "f":
+        bad = ~np.isfinite(ids) | (ids != np.round(ids))
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise InputError(f"{name} must be integers or text; entry {k} is {ids[k]!r}")
+        ids = ids.astype(np.int64)
+    elif ids.dtype.kind == "u" and ids.size and ids.max() > np.iinfo(np.int64).max:
+        k = int(np.argmax(ids))
+        raise InputError(f"{name} entry {k} ({ids[k].item()}) does not fit a 64-bit signed integer")
+    elif ids.dtype.kind == "O":
+        if any(v is None or (isinstance(v, float) and not math.isfinite(v)) for v in ids.tolist()):
+            raise InputError(f"{name} must not be missing (None or NaN)")
+    if n > 1:
+        s = np.sort(ids)
+        rep = np.flatnonzero(s[1:] == s[:-1])
+        if rep.size:
+            raise InputError(f"{name} must be unique; id {s[rep[0]].item()!r} is repeated")
+    return ids

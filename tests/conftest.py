@@ -22,3 +22,21 @@ def realdata():
 def pyramid():
     """Three unit disks: two on the floor, one resting on both."""
     return gn.Packing([[0.0, 1.0], [2.0, 1.0], [1.0, 1.0 + np.sqrt(3)]], 1.0)
+
+
+_CORPUS = {}
+
+
+def pytest_runtest_logreport(report):
+    """Keep the malformed-input corpus summary (tests/validation) to print it at the end."""
+    props = dict(report.user_properties)
+    if "corpus_size" in props:
+        _CORPUS.update(props)
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _CORPUS:
+        out = _CORPUS["corpus_outcomes"]
+        terminalreporter.write_sep("-", "malformed-input corpus (tests/validation)")
+        terminalreporter.write_line(f"{_CORPUS['corpus_size']} cases; outcomes: "
+                                    + ", ".join(f"{k} {v}" for k, v in sorted(out.items())))

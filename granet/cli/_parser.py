@@ -19,6 +19,16 @@ def _positive_int(text):
     return v
 
 
+def _count(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return v
+
+
 def _frame(text):
     if text in ("first", "last", "all"):
         return text
@@ -118,8 +128,8 @@ def build_parser():
                    help="navigation map C (default: set Voronoi)")
     p.add_argument("--box", default=None,
                    help="horizontal periods W or W1,W2 (default: from the file, else open)")
-    p.add_argument("--seed", type=int, default=0, help="seed of random rules and bootstraps")
-    p.add_argument("--n-boot", type=int, default=100, dest="n_boot",
+    p.add_argument("--seed", type=_count, default=0, help="seed of random rules and bootstraps")
+    p.add_argument("--n-boot", type=_count, default=100, dest="n_boot",
                    help="bootstrap replicates of the per-layer fits (default 100)")
     p.add_argument("--no-fragility", action="store_false", dest="fragility",
                    help="skip the fragility response (removing the central grain and "
@@ -140,7 +150,7 @@ def build_parser():
                        help="grains file (.csv, .tsv, .parquet) or one .graphml file")
         q.add_argument("--contacts", default=None,
                        help="contacts file (default: <name>_contacts.<ext> beside --out)")
-        q.add_argument("--seed", type=int, default=None, help="random seed")
+        q.add_argument("--seed", type=_count, default=None, help="random seed")
         _common(q)
         q.set_defaults(run=cmd.generate)
 

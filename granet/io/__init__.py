@@ -121,13 +121,13 @@ def _detect(path, kind):
     if ext in (".parquet", ".pq"):
         return "csv"
     with open(p, "rb") as fh:
-        head = fh.read(512)
+        head = fh.read(512).removeprefix(b"\xef\xbb\xbf")  # a UTF-8 byte-order mark
     if head[:2] == b"\x1f\x8b":  # gzip (e.g. LAMMPS dump custom/gz): look at the content
         import gzip
 
         try:
             with gzip.open(p, "rb") as fh:
-                head = fh.read(512)
+                head = fh.read(512).removeprefix(b"\xef\xbb\xbf")  # a UTF-8 byte-order mark
         except (OSError, EOFError) as exc:
             raise FormatError(f"{str(p)!r}: not a readable gzip file ({exc})") from None
         name = name[:-3] if name.endswith(".gz") else name
@@ -239,21 +239,25 @@ def read_grains(path, format="auto", **options):
     1   8  2.0  1.0  1.0
     """
     fmt = _detect(path, "grains") if format == "auto" else format
-    if fmt in ("csv", "parquet", "tsv"):
-        return read_grains_csv(path, **options)
-    if fmt in ("lammps", "liggghts"):
-        return read_dump_grains(path, **options)
-    if fmt == "pegs":
-        return read_pegs_grains(path, **options)
-    if fmt == "pegs-matrix":
-        return read_pegs_matrix_grains(path, **options)
-    if fmt == "rigidlibrary":
-        return read_rigidlibrary_grains(path, **options)
-    if fmt == "graphml":
-        return read_graphml_grains(path, **options)
-    if fmt == "vtk":
-        return read_vtk_grains(path, **options)
-    raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
+    readers = {"csv": read_grains_csv, "parquet": read_grains_csv, "tsv": read_grains_csv,
+               "lammps": read_dump_grains, "liggghts": read_dump_grains, "pegs": read_pegs_grains,
+               "pegs-matrix": read_pegs_matrix_grains, "rigidlibrary": read_rigidlibrary_grains,
+               "graphml": read_graphml_grains, "vtk": read_vtk_grains}
+    if fmt not in readers:
+        raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
+    return readers[fmt](path, **_options(readers[fmt], fmt, options))
+
+
+def _options(reader, fmt, options, fixed=("path",)):
+    """``options`` if ``reader`` takes them all, else an InputError naming the unknown ones."""
+    import inspect
+
+    known = [p for p in inspect.signature(reader).parameters if p not in fixed]
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise InputError(f"unknown option(s) {', '.join(map(repr, unknown))} for format {fmt!r}; "
+                         f"it takes {', '.join(known) or 'no options'}")
+    return options
 
 
 def read_contacts(path, format="auto", columns=None, **options):
@@ -357,24 +361,19 @@ def read_contacts(path, format="auto", columns=None, **options):
     """
     fmt = _detect(path, "contacts") if format == "auto" else format
     if fmt in ("csv", "parquet", "tsv"):
-        return read_contacts_csv(path, columns=columns, **options)
-    if fmt == "lammps":
-        return read_dump_contacts(path, columns=columns, **options)
-    if fmt == "liggghts":
-        return read_dump_contacts(path, columns=columns, liggghts=True, **options)
+        return read_contacts_csv(path, columns=columns,
+                                 **_options(read_contacts_csv, fmt, options, ("path", "columns")))
+    if fmt in ("lammps", "liggghts"):
+        opts = _options(read_dump_contacts, fmt, options, ("path", "columns", "liggghts"))
+        return read_dump_contacts(path, columns=columns, liggghts=fmt == "liggghts", **opts)
+    if fmt not in FORMATS:
+        raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
     if columns is not None:
         raise InputError(f"format {fmt!r} has fixed columns; columns= is not used")
-    if fmt == "pegs":
-        return read_pegs_contacts(path, **options)
-    if fmt == "pegs-matrix":
-        return read_pegs_matrix_contacts(path, **options)
-    if fmt == "rigidlibrary":
-        return read_rigidlibrary_contacts(path, **options)
-    if fmt == "graphml":
-        return read_graphml_contacts(path, **options)
-    if fmt == "vtk":
-        return read_vtk_contacts(path, **options)
-    raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
+    reader = {"pegs": read_pegs_contacts, "pegs-matrix": read_pegs_matrix_contacts,
+              "rigidlibrary": read_rigidlibrary_contacts, "graphml": read_graphml_contacts,
+              "vtk": read_vtk_contacts}[fmt]
+    return reader(path, **_options(reader, fmt, options))
 
 
 def frames(path, format="auto"):

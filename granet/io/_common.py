@@ -262,10 +262,17 @@ def read_delimited(path, delimiter=None, header="auto", comment=None, names=None
     first_data = skip + (2 if has_header else 1)
     if has_header and names is None:
         _check_first_row(path, delim, comment, skip, ntok, trailing)
+        _check_header(path, delim, skip)
+    # index_col=False: a first data row longer than the header must not turn column 1 into the index
+    kw["index_col"] = False
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", pd.errors.ParserWarning)
             df = pd.read_csv(path, **kw)
+    except pd.errors.ParserWarning:
+        first = skip + (2 if has_header else 1)
+        raise FormatError(f"{str(path)!r} line {first}: more fields than the {ntok} columns of the "
+                          "header (wrong column count)") from None
     except pd.errors.ParserError as exc:
         msg = str(exc)
         m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", msg)
@@ -285,19 +292,57 @@ def read_delimited(path, delimiter=None, header="auto", comment=None, names=None
         raise FormatError(f"{str(path)!r}: cannot parse the table ({exc})") from None
     if has_header and names is None:
         df.columns = [str(c).strip() for c in df.columns]
-        dup = pd.Index(df.columns)[pd.Index(df.columns).duplicated()]
-        if len(dup):
-            raise FormatError(f"{str(path)!r} line {skip + 1}: column {dup[0]!r} appears twice in the header")
     if delim == r"\s+" and df.shape[1] and df.iloc[:, -1].isna().all() and df.shape[1] > ntok:
         df = df.iloc[:, :-1]  # trailing blank at the end of each line
     if mapped:  # blank/comment lines left out by pandas: labels keep the file lines
         df.index = pd.Index(_data_lines(path, first_data, comment)[:len(df)] - first_data)
+    if not has_header and names is None and len(df) > 2 and df.shape[1] > 1:
+        last = df.iloc[:, -1].isna().to_numpy()
+        if not last[0] and last[1:].all():  # the first line sets the width and is the odd one
+            tail = df.iloc[1].isna().to_numpy()[::-1]
+            n_other = df.shape[1] - int(np.argmin(tail)) if not tail.all() else 0
+            raise FormatError(f"{str(path)!r} line {skip + 1}: {df.shape[1]} fields, but the other lines "
+                              f"have {n_other} (wrong column count)")
     blank = df.isna().all(axis=1).to_numpy()
     if blank.any():
         df = df[~blank]
+    df = _keep_exponent_text(path, df, kw)
     df.attrs["source"] = str(path)
     df.attrs["line_offset"] = first_data
     return df
+
+
+def _keep_exponent_text(path, df, kw):
+    """Whole-number float columns written with an exponent (``1.23457e+06``, printf ``%g``) keep
+    their text, so that an id column can be refused as rounded (to_numeric) instead of read wrong."""
+    cand = [k for k, c in enumerate(df.columns) if df[c].dtype.kind == "f"
+            and np.all(np.mod(df[c].to_numpy()[np.isfinite(df[c].to_numpy())], 1) == 0)
+            and np.isfinite(df[c].to_numpy()).any()]
+    if not cand:
+        return df
+    raw = pd.read_csv(path, **{**kw, "usecols": cand, "dtype": str})
+    raw = raw.loc[df.index] if len(raw) != len(df) else raw.set_axis(df.index)
+    df = df.copy()
+    for k in cand:
+        col = raw.iloc[:, cand.index(k)]
+        if col.str.contains(r"[eE]", regex=True, na=False).any():
+            df[df.columns[k]] = col.str.strip().where(col.notna(), None).to_numpy(dtype=object)
+    return df
+
+
+def _check_header(path, delim, skip):
+    """Refuse a header naming a column twice (pandas would rename the second ``r`` to ``r.1``)."""
+    with open(path, encoding="utf-8-sig", errors="replace") as fh:
+        for _ in range(skip):
+            fh.readline()
+        head = fh.readline().strip()
+    toks = head.split() if delim == r"\s+" else [t.strip().strip('"') for t in head.split(delim)]
+    seen = set()
+    for k, t in enumerate(toks):
+        if t in seen and t != "":
+            raise FormatError(f"{str(path)!r} line {skip + 1}: column {t!r} appears twice in the header "
+                              f"(columns {k + 1} and {toks.index(t) + 1})")
+        seen.add(t)
 
 
 def to_numeric(df, col, what, integer=False, source=None, required=True):
@@ -311,7 +356,23 @@ def to_numeric(df, col, what, integer=False, source=None, required=True):
         source = df.attrs.get("source")
     if s.dtype.kind in "biuf":
         v = s.to_numpy()
+    elif integer and s.dtype.kind == "O" and s.map(type).eq(int).all():
+        v = np.array(s.tolist(), dtype=object)  # Python ints: keep them exact, check the range below
+        big = np.array([not -2 ** 63 <= int(t) < 2 ** 63 for t in v], dtype=bool)
+        if big.any():
+            k = int(np.flatnonzero(big)[0])
+            fail(f"{what} ({col!r}) {v[k]} does not fit a 64-bit signed integer", source,
+                 line_of(df, df.index[k]), df.index[k])
+        v = v.astype(np.int64)
     else:
+        if integer:
+            text = s.astype(str).str.strip()
+            expo = (text.str.contains(r"^[-+]?[0-9.]+[eE][-+]?[0-9]+$", regex=True) & s.notna()).to_numpy()
+            if expo.any():
+                k = int(np.flatnonzero(expo)[0])
+                lab = df.index[k]
+                fail(f"{what} ({col!r}) {text.iloc[k]!r} is written with an exponent, so it may be "
+                     "rounded; write ids as plain integers", source, line_of(df, lab), lab)
         v = pd.to_numeric(s, errors="coerce").to_numpy()
         bad = np.isnan(v) & s.notna().to_numpy()
         if bad.any():
@@ -320,6 +381,10 @@ def to_numeric(df, col, what, integer=False, source=None, required=True):
             fail(f"{what} ({col!r}) is not a number: {s.iloc[k]!r}", source, line_of(df, lab), lab)
     if v.dtype.kind == "b":
         v = v.astype(np.int64)
+    if v.dtype.kind == "u" and v.size and v.max() > np.iinfo(np.int64).max:
+        k = int(np.argmax(v))
+        fail(f"{what} ({col!r}) {v[k]} does not fit a 64-bit signed integer", source,
+             line_of(df, df.index[k]), df.index[k])
     if v.dtype.kind == "f":
         nan = np.isnan(v)
         if nan.any() and required:

@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import FormatError
-from ._common import fail, read_delimited, to_numeric
+from ._common import fail, line_of, read_delimited, to_numeric
 from ._tables import check_contacts, check_grains
 
 __all__ = ["read_rigidlibrary_grains", "read_rigidlibrary_contacts", "rigidlibrary_parameters"]
@@ -74,21 +74,29 @@ def read_rigidlibrary_grains(path, radii=None, parameters=None):
     rad = _columns(rpath, 4, ["x0", "y0", "angle0", "radius"])
     if len(rad) != len(pos):
         raise FormatError(f"{str(rpath)!r} has {len(rad)} rows but {str(path)!r} has {len(pos)} particles")
+    r = to_numeric(rad, rad.columns[3], "radius")
+    if np.any(~(r > 0)):  # named in the radii file, not the positions file
+        k = int(np.flatnonzero(~(r > 0))[0])
+        fail(f"radius of grain {k} must be > 0, got {r[k]}", rpath, line_of(rad, rad.index[k]))
     out = pd.DataFrame({"id": np.arange(len(pos), dtype=np.int64),
                         "x": to_numeric(pos, pos.columns[0], "x"),
                         "y": to_numeric(pos, pos.columns[1], "y"),
-                        "r": to_numeric(rad, rad.columns[3], "radius")}, index=pos.index)
+                        "r": r}, index=pos.index)
     if pos.shape[1] >= 7:
         out["z_dem"] = to_numeric(pos, pos.columns[6], "contact number", integer=True)
     out.attrs = dict(pos.attrs)
     ppath = Path(parameters) if parameters is not None else path.with_name("Parameters_final.dat")
     if ppath.is_file():
         par = rigidlibrary_parameters(ppath)
-        try:
-            L = float(par["boxVec1x"])
+        if "boxVec1x" in par:
+            try:
+                L = float(par["boxVec1x"])
+            except ValueError:
+                L = np.nan
+            if not (np.isfinite(L) and L > 0):
+                raise FormatError(f"{str(ppath)!r}: boxVec1x (the periodic box length) must be a "
+                                  f"number > 0, got {par['boxVec1x']!r}")
             out.attrs["periods"] = [L]
-        except (KeyError, ValueError):
-            pass
         if "BCtype" in par:
             out.attrs["bc"] = par["BCtype"]
     return check_grains(out)

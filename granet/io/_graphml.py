@@ -61,11 +61,19 @@ def read_graphml(path, max_bytes=MAX_GRAPHML_BYTES):
     if not graphs:
         raise FormatError(f"{str(path)!r}: no <graph> element in the GraphML namespace "
                           f"({reader.NS_GRAPHML}); is it GraphML?")
+    ns = f"{{{reader.NS_GRAPHML}}}"
+    seen = set()
+    for node in graphs[0].iter(f"{ns}node"):
+        nid = node.get("id")
+        if nid in seen:
+            raise FormatError(f"{str(path)!r}: node id {nid!r} appears twice (each grain must be one node)")
+        seen.add(nid)
     try:
         keys, defaults = reader.find_graphml_keys(tree)
         g = reader.make_graph(graphs[0], keys, defaults)
     except Exception as exc:  # networkx raises NetworkXError, KeyError, ValueError ...
-        raise FormatError(f"{str(path)!r}: invalid GraphML ({type(exc).__name__}: {exc})") from None
+        where = _bad_value(graphs[0], ns, keys if "keys" in locals() else {})
+        raise FormatError(f"{str(path)!r}: invalid GraphML{where} ({type(exc).__name__}: {exc})") from None
     nodes = list(g.nodes)
     try:
         as_int = [int(v) for v in nodes]
@@ -76,6 +84,23 @@ def read_graphml(path, max_bytes=MAX_GRAPHML_BYTES):
     except ValueError:
         pass
     return g
+
+
+def _bad_value(graph, ns, keys):
+    """``" at node '10', attribute 'x' = 'one'"``: the first value its declared type cannot read."""
+    for tag in ("node", "edge"):
+        for el in graph.iter(f"{ns}{tag}"):
+            for d in el.findall(f"{ns}data"):
+                key = keys.get(d.get("key"), {})
+                typ = key.get("type")
+                if typ in (int, float):
+                    try:
+                        typ(d.text)
+                    except (TypeError, ValueError):
+                        who = (f"node {el.get('id')!r}" if tag == "node" else
+                               f"edge {el.get('source')!r}-{el.get('target')!r}")
+                        return f" at {who}, attribute {key.get('name')!r} = {d.text!r}"
+    return ""
 
 
 def _ordered(df, lead, order):
@@ -174,6 +199,10 @@ def _missing(v):
 
 def read_graphml_grains(path, max_bytes=MAX_GRAPHML_BYTES):
     gr, _ = graphml_tables(read_graphml(path, max_bytes), str(path))
+    if len(gr) == 0:  # a graph without nodes: an empty (valid) grains table
+        for c in ("x", "y", "r"):
+            if c not in gr.columns:
+                gr[c] = np.zeros(0)
     return check_grains(gr)
 
 

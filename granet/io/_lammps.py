@@ -58,7 +58,7 @@ def snapshots(path):
         buf = None
         try:
             at = mm.find(b"ITEM: TIMESTEP")
-            if at < 0 or mm[:at].strip():
+            if at < 0 or mm[:at].strip() not in (b"", b"\xef\xbb\xbf"):  # a UTF-8 BOM may lead
                 raise FormatError(f"{str(path)!r} line 1: not a LAMMPS dump (it must start with 'ITEM: TIMESTEP')")
             buf = np.frombuffer(mm, dtype=np.uint8)
             line = 1 + int(np.count_nonzero(buf[:at] == 10))
@@ -235,12 +235,27 @@ def _pick(snaps, timestep, path):
                      f"{' …' if len(have) > 10 else ''}")
 
 
+def _missing_value(path, snap, k):
+    """Why data line ``k`` of a snapshot has a missing value: too few fields, or a 'nan' written."""
+    with _stream(path, snap.data_offset) as fh:
+        for _ in range(k):
+            fh.readline()
+        line = fh.readline()
+    toks = (line.decode("ascii", "replace") if isinstance(line, bytes) else line).split()
+    if len(toks) < len(snap.columns):
+        return (f"fewer values than the {len(snap.columns)} columns {snap.columns} (truncated line? "
+                f"it has {len(toks)})")
+    c = next((c for c, t in zip(snap.columns, toks) if t.lower() in ("nan", "-nan", "+nan")), snap.columns[0])
+    return f"column {c!r} is {toks[snap.columns.index(c)]!r}, not a number"
+
+
 def _data(path, snap):
     """The data lines of one snapshot as a DataFrame (pandas C parser)."""
     with _stream(path, snap.data_offset) as fh:
         try:
+            # one spare column catches lines with more values than the header names
             df = pd.read_csv(fh, sep=r"\s+", header=None, nrows=snap.count, engine="c",
-                             names=snap.columns, index_col=False, skip_blank_lines=False)
+                             names=[*snap.columns, "\0extra"], index_col=False, skip_blank_lines=False)
         except pd.errors.ParserError as exc:
             m = re.search(r"line (\d+)", str(exc))
             line = snap.data_line + int(m.group(1)) - 1 if m else snap.data_line
@@ -251,11 +266,15 @@ def _data(path, snap):
     if len(df) != snap.count:
         raise FormatError(f"{str(path)!r} line {snap.data_line + len(df)}: timestep {snap.timestep} "
                           f"has {len(df)} data lines, {snap.count} announced (truncated?)")
+    extra = df.pop("\0extra").notna().to_numpy() if "\0extra" in df.columns else np.zeros(len(df), bool)
+    if extra.any():
+        k = int(np.flatnonzero(extra)[0])
+        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: more values than the "
+                          f"{len(snap.columns)} columns {snap.columns}")
     short = df.isna().any(axis=1).to_numpy()
     if short.any():
         k = int(np.flatnonzero(short)[0])
-        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: fewer values than the "
-                          f"{len(snap.columns)} columns {snap.columns} (truncated line?)")
+        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: {_missing_value(path, snap, k)}")
     df.attrs = {"source": str(path), "line_offset": snap.data_line, "timestep": snap.timestep}
     return df
 
@@ -293,7 +312,12 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None, log="auto"):
     idc = mapping.get("id", "id")
     if idc not in cols:
         fail(f"dump has no atom id column ('id'); columns are {cols}", path, snap.data_line - 1)
-    out["id"] = df[idc]
+    if df[idc].dtype.kind == "f":  # ids printed as floats: refuse rounded (%g) ones
+        from ._lammps_contacts import _refuse_float_ids
+
+        out["id"] = _refuse_float_ids(df, idc, path, snap)
+    else:
+        out["id"] = df[idc]
     lo, hi = snap.bounds[:, 0], snap.bounds[:, 1]
     L = hi - lo
     scaled = {}

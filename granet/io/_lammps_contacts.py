@@ -26,6 +26,10 @@ LIGGGHTS_DEFAULT = ("pos", "vel", "id", "force", "torque", "history", "contactAr
 def _refuse_float_ids(df, col, path, snap):
     """LAMMPS prints per-contact ids of ``property/local`` as floats (%g): refuse when lossy."""
     s = df[col]
+    if s.dtype.kind == "u" and s.size and s.max() > np.iinfo(np.int64).max:
+        k = int(np.argmax(s.to_numpy()))
+        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: atom id {s.iloc[k]} in column {col!r} "
+                          "does not fit a 64-bit signed integer")
     if s.dtype.kind in "iu":
         return s.to_numpy(np.int64)
     with _stream(path, snap.data_offset) as fh:

@@ -6,7 +6,9 @@ import numpy as np
 import pandas as pd
 
 from .._errors import GranetWarning, InputError
+from .._validate import as_bool_array, number
 from ..network import Contacts
+from ..network._contacts import warn_overlaps
 from ..packing import Packing
 from ._common import fail, line_of, to_numeric
 
@@ -48,7 +50,8 @@ def check_grains(grains):
     need = ["id", "x", "y", "r"]
     miss = [c for c in need if c not in grains.columns]
     if miss:
-        fail(f"grains table lacks column(s) {miss} (has {list(grains.columns)})", src)
+        fail(f"grains table lacks column(s) {miss} (has {list(grains.columns)}){_numeric_header(grains)}",
+             src)
     out = {c: grains[c] for c in grains.columns}
     out["id"] = to_numeric(grains, "id", "grain id", integer=True)
     for c in ["x", "y", "z", "r", "mass"]:
@@ -76,8 +79,34 @@ def check_grains(grains):
         also = f" (first at line {l0})" if l0 is not None else f" (first at row {grains.index[first]})"
         fail(f"grain id {ids[k]} is duplicated{also}", src, l1, grains.index[k])
     if "on_floor" in out:
-        out["on_floor"] = grains["on_floor"].astype(bool)
+        def where(k):
+            line = line_of(grains, grains.index[k])
+            return f"grain {ids[k]}" + (f" at line {line}" if line is not None else "")
+        try:
+            out["on_floor"] = as_bool_array(grains["on_floor"].to_numpy(), "on_floor", where)
+        except InputError as e:
+            fail(str(e), src)
     return _frame(out, grains)
+
+
+def _numeric_header(df):
+    """A hint when the 'header' of a file is mostly numbers: a data line with a non-number in it."""
+    off = df.attrs.get("line_offset")
+    names = [str(c) for c in df.columns]
+    nums = [c for c in names if _is_number(c)]
+    if off is None or not names or len(nums) * 2 < len(names):
+        return ""
+    text = [c for c in names if not _is_number(c)]
+    return (f"; line {int(off) - 1} was taken as a header because {text[0]!r} is not a number: "
+            "if it is data, fix that value (or pass header=False)")
+
+
+def _is_number(text):
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
 
 
 def _wall_mask(contacts):
@@ -94,7 +123,8 @@ def check_contacts(contacts):
     src = _src(contacts)
     miss = [c for c in ("i", "j") if c not in contacts.columns]
     if miss:
-        fail(f"contacts table lacks column(s) {miss} (has {list(contacts.columns)})", src)
+        fail(f"contacts table lacks column(s) {miss} (has {list(contacts.columns)}){_numeric_header(contacts)}",
+             src)
     out = {c: contacts[c] for c in contacts.columns}
     wall = _wall_mask(contacts)
     out["i"] = to_numeric(contacts, "i", "grain id i", integer=True)
@@ -277,11 +307,16 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
     [0.25, 0.75, 0.0]
     """
     g = check_grains(grains)
+    gravity = number(gravity, "gravity", lo=0)
+    image_cos = number(image_cos, "image_cos", lo=-1, hi=1)
     dim = _dim(g)
     ids = g["id"].to_numpy()
     x = g[list(_AXES[:dim])].to_numpy(dtype=np.float64)
     r = g["r"].to_numpy(dtype=np.float64)
-    w0 = g["mass"].to_numpy() * float(gravity) if "mass" in g.columns else None
+    w0 = g["mass"].to_numpy() * gravity if "mass" in g.columns else None
+    if w0 is None and gravity != 1.0:
+        warnings.warn(f"gravity={gravity:g} is not used: the grains table has no 'mass' column, so the "
+                      "proper weights are the grain volumes (areas in 2D)", GranetWarning, stacklevel=2)
     if isinstance(box, str):
         if box != "auto":
             raise InputError(f"box must be 'auto', a sequence of periods or None, got {box!r}")
@@ -334,6 +369,7 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         k = int(np.flatnonzero(dist == 0)[0])
         fail(f"grains {cg['i'].iloc[k]} and {cg['j'].iloc[k]} have the same centre", src,
              line_of(c, cg.index[k]), cg.index[k])
+    warn_overlaps(pk, a, b, dist)
     u = d / dist[:, None]
     nvec = _vec(cg, "n", dim)
     fvec = _vec(cg, "f", dim)

@@ -42,6 +42,10 @@ def write_table(path, table, format=None):
         format = "parquet" if ext in _PARQUET else ("tsv" if ext == ".tsv" else "csv" if ext in _CSV else None)
     if format not in ("csv", "tsv", "parquet"):
         raise InputError(f"cannot tell the format of {str(path)!r}; use .csv, .tsv or .parquet, or format=")
+    if path.is_dir():
+        raise InputError(f"cannot write the table {str(path)!r}: it is a folder")
+    if format == "parquet":
+        _check_parquet_columns(table, path)
     with atomic_path(path) as tmp:
         if format == "parquet":
             out = table.copy()
@@ -53,6 +57,20 @@ def write_table(path, table, format=None):
                     fh.write(f"{PERIODS_TAG} {' '.join(repr(float(v)) for v in table.attrs['periods'])}\n")
                 table.to_csv(fh, sep="\t" if format == "tsv" else ",", index=False,
                              float_format="%.17g")
+
+
+def _check_parquet_columns(table, path):
+    """Parquet columns have one type: refuse an object column mixing numbers and text, naming it."""
+    for col in table.columns:
+        s = table[col]
+        if s.dtype.kind != "O":
+            continue
+        kinds = {("number" if isinstance(v, (int, float, np.number)) and not isinstance(v, bool) else
+                  type(v).__name__) for v in s.dropna().tolist()}
+        if len(kinds) > 1:
+            raise InputError(f"cannot write {str(path)!r} as Parquet: column {col!r} mixes "
+                             f"{' and '.join(sorted(kinds))} values (a Parquet column has one type); "
+                             "convert it, e.g. table[col].astype(str), or write CSV")
 
 
 def grain_results(pk, propagation=None, layering=None, **columns):

@@ -1,11 +1,14 @@
 """Contacts K from geometry: grains whose surfaces touch within a tolerance."""
 
+import warnings
+
 import numpy as np
 
-from .._errors import InputError
+from .._errors import GranetWarning, InputError
+from .._validate import number
 from ._graph import Contacts
 
-__all__ = ["contacts"]
+__all__ = ["contacts", "warn_overlaps"]
 
 
 def _tree(pk, x=None):
@@ -48,8 +51,8 @@ def contacts(pk, tol=1e-6, atol=0.0):
     >>> gn.contacts(pk).pairs.tolist()
     [[0, 1], [0, 2], [1, 2]]
     """
-    if not (tol >= 0 and atol >= 0):
-        raise InputError(f"tol and atol must be >= 0, got {tol}, {atol}")
+    tol = number(tol, "tol", lo=0)
+    atol = number(atol, "atol", lo=0)
     n = pk.n
     if n < 2:
         return Contacts(n, np.zeros((0, 2), dtype=np.int64), packing=pk)
@@ -74,5 +77,27 @@ def contacts(pk, tol=1e-6, atol=0.0):
         raise InputError(
             f"grains {pk.ids[i[k]].item()!r} and {pk.ids[j[k]].item()!r} have the same centre"
         )
+    warn_overlaps(pk, i, j, dist)
     return Contacts(n, np.column_stack([i, j]),
                     attrs={"gap": dist - rs, "normal": d / dist[:, None]}, packing=pk)
+
+
+#: Overlap (r_i + r_j - |x_i - x_j|), relative to the smaller radius, above which granet warns.
+OVERLAP_WARN = 0.5
+
+
+def warn_overlaps(pk, i, j, dist, stacklevel=3):
+    """Warn (:class:`GranetWarning`) when grains overlap by more than half the smaller radius.
+
+    Such overlaps are far beyond the elastic overlaps of DEM and usually mean
+    diameters were read as radii or units differ between columns.
+    """
+    r = pk.radii
+    over = (r[i] + r[j] - dist) / np.minimum(r[i], r[j])
+    deep = over > OVERLAP_WARN
+    if deep.any():
+        k = int(np.argmax(over))
+        a, b = pk.ids[i[k]].item(), pk.ids[j[k]].item()
+        warnings.warn(f"{int(deep.sum())} pairs of grains overlap by more than {OVERLAP_WARN:g} of the "
+                      f"smaller radius (deepest: grains {a!r} and {b!r}, {over[k]:.0%}); are the radii "
+                      "diameters, or the units mixed?", GranetWarning, stacklevel=stacklevel)

@@ -13,6 +13,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .._errors import InputError
+from .._validate import number
 
 __all__ = ["gravity_frame", "find_floor", "framed_packing"]
 
@@ -117,7 +118,7 @@ def find_floor(x, r, down, box, floor, floor_tol):
         return on, base, (f"auto (bottoms within 1.5 x the overlap scale {delta:.3g} of the "
                            f"lowest, {int(on.sum())} grains)")
     try:
-        base = float(floor)
+        base = number(floor, "floor")
     except (TypeError, ValueError):
         raise InputError(f"floor must be 'auto', 'lowest', a number or None, got {floor!r}") from None
     if not np.isfinite(base):

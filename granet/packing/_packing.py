@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from .._errors import InputError
-from .._validate import as_float_array, per_grain, readonly
+from .._validate import as_bool_array, as_float_array, check_ids, grain_name, per_grain, readonly
 from ._frame import find_floor
 
 __all__ = ["Packing"]
@@ -81,33 +81,33 @@ class Packing:
     def __init__(self, centres, radii, weights=None, ids=None, box=None, down=None,
                  floor="auto", on_floor=None, floor_tol=1e-6):
         given = frozenset(k for k, v in (("weights", weights), ("ids", ids)) if v is not None)
-        x = as_float_array(centres, "centres")
+        x = as_float_array(centres, "centres", finite=False)
         if x.ndim != 2 or x.shape[1] not in (2, 3):
             raise InputError(f"centres must have shape (N, 2) or (N, 3), got {x.shape}")
         n, d = x.shape
+        if ids is None:
+            ids = np.arange(n)
+        else:
+            ids = check_ids(ids, n)
+        name = (lambda k: grain_name(ids, k)) if "ids" in given else (lambda k: grain_name(None, k))
+        if not np.all(np.isfinite(x)):
+            k = int(np.flatnonzero(~np.isfinite(x).all(axis=1))[0])
+            raise InputError(f"centres of {name(k)} are non-finite ({x[k].tolist()})")
         r = per_grain(radii, "radii", n)
         if n and np.any(r <= 0):
             k = int(np.flatnonzero(r <= 0)[0])
-            raise InputError(f"radius of grain {k} must be > 0, got {r[k]}")
+            raise InputError(f"radius of {name(k)} must be > 0, got {r[k]}")
         if weights is None:
             w = math.pi * r**2 if d == 2 else 4.0 / 3.0 * math.pi * r**3
         else:
             w = per_grain(weights, "weights", n)
             if np.any(w < 0):
                 k = int(np.flatnonzero(w < 0)[0])
-                raise InputError(f"proper weight of grain {k} must be >= 0, got {w[k]}")
-        if ids is None:
-            ids = np.arange(n)
-        else:
-            ids = np.asarray(ids)
-            if ids.shape != (n,):
-                raise InputError(f"ids must have shape ({n},), got {ids.shape}")
-            s = np.sort(ids)
-            rep = np.flatnonzero(s[1:] == s[:-1])
-            if rep.size:
-                raise InputError(f"ids must be unique; id {s[rep[0]].item()!r} is repeated")
+                raise InputError(f"proper weight of {name(k)} must be >= 0, got {w[k]}")
         if box is not None:
             box = per_grain(box, "box", d - 1, finite=False)
+            if np.isnan(box).any():
+                raise InputError(f"box periods must be numbers > 0 (np.inf for open axes), got {box}")
             if np.any(~(box > 0)):
                 raise InputError(f"box periods must be > 0 (np.inf for open axes), got {box}")
             if np.all(np.isinf(box)):
@@ -132,7 +132,7 @@ class Packing:
         if not (np.isfinite(floor_tol) and floor_tol >= 0):
             raise InputError(f"floor_tol must be finite and >= 0, got {floor_tol!r}")
         if on_floor is not None:
-            f = np.asarray(on_floor)
+            f = as_bool_array(on_floor, "on_floor", name)
             if f.shape != (n,):
                 raise InputError(f"on_floor must have shape ({n},), got {f.shape}")
             if f.dtype.kind not in "biu" or (f.dtype.kind in "iu" and not np.isin(f, (0, 1)).all()):

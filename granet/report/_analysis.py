@@ -9,6 +9,7 @@ from tqdm.auto import tqdm
 from .. import analysis as an
 from .. import io as gio
 from .._errors import GranetError, GranetWarning, InputError
+from .._validate import number, seed_value
 from ..layering import layers
 from ..network import contacts as find_contacts
 from ..network import navigation_map
@@ -33,9 +34,12 @@ def parse_rule(text):
     name, _, arg = text.partition(":")
     if name == "dirichlet":
         try:
-            return ("dirichlet", float(arg))
+            a = float(arg)
         except ValueError:
-            raise InputError(f"rule 'dirichlet:A' needs a number A > 0, got {text!r}") from None
+            a = np.nan
+        if not (np.isfinite(a) and a > 0):
+            raise InputError(f"rule 'dirichlet:A' needs a finite number A > 0, got {text!r}")
+        return ("dirichlet", a)
     if name in ("uniform", "random", "balance", "measured") and not arg:
         return name
     raise InputError(f"unknown rule {text!r}; use uniform, random, balance, measured or dirichlet:A")
@@ -65,6 +69,10 @@ def parse_load(text):
         tot = float(total) if total else 1.0
     except ValueError:
         raise InputError(f"cannot read the numbers of load {text!r}") from None
+    if not all(np.isfinite(args)):
+        raise InputError(f"the coordinates of load {text!r} must be finite numbers")
+    if not (np.isfinite(tot) and tot >= 0):
+        raise InputError(f"the total of load {text!r} must be a finite number >= 0, got {total!r}")
     need = {"pressure": (0,), "point": (1, 2), "strip": (2,)}
     if kind not in need:
         raise InputError(f"unknown load {text!r}; use none, pressure[:TOTAL], point:X[,Y][:TOTAL] "
@@ -222,6 +230,8 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
 
     rule = parse_rule(rule)
     spec = parse_load(load)
+    seed_value(seed)
+    n_boot = number(n_boot, "n_boot", lo=0, integer=True)
     if rule == "measured" and forces is None:
         raise InputError("rule 'measured' needs contact forces (the input has none); "
                          "choose another --rule")

@@ -5,6 +5,7 @@ import inspect
 import numpy as np
 
 from .._errors import InputError
+from .._validate import number, seed_value
 from ._rules import (balance_fractions, measured_fractions, normalise_rows,
                      random_fractions, uniform_fractions)
 from ._transmission import Transmission, TransmissionReport, _canonical_order
@@ -226,6 +227,8 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
     """
     if contacts.n_grains != pk.n:
         raise InputError(f"contacts are on {contacts.n_grains} grains, the packing has {pk.n}")
+    seed_value(seed)
+    tol = number(tol, "tol", lo=0)
     if orientation is None:
         f = forces if forces is not None else contacts.attrs.get("force")
         vec = f is not None and np.ndim(f) == 2
@@ -252,7 +255,8 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
     q = None
     name = rule
     if isinstance(rule, tuple) and len(rule) == 2 and rule[0] == "dirichlet":
-        q = random_fractions(src, n, seed=seed, alpha=float(rule[1]))
+        q = random_fractions(src, n, seed=seed, alpha=number(rule[1], "the Dirichlet parameter a of "
+                                                                     "rule=('dirichlet', a)", lo=0, lo_open=True))
     elif callable(rule):
         name = getattr(rule, "__name__", "callable")
         if nonlinear:

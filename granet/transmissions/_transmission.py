@@ -7,7 +7,8 @@ import scipy.sparse as sp
 
 from .._errors import CycleError, InputError, SupportError
 from .._sorting import group_by_key
-from .._validate import as_float_array, as_index_array, per_grain, readonly
+from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
+                         readonly)
 from ._order import condensation, topological_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
@@ -176,7 +177,8 @@ class Transmission:
     def __init__(self, n_grains, senders, supporters, fractions, w0=None, on_floor=None,
                  packing=None, contacts=None, rule="given", rule_fn=None, report=None,
                  nonlinear=False, check=True, strict=False, cycles="raise", floor_share=None):
-        n = int(n_grains)
+        n = number(n_grains, "n_grains", lo=0, integer=True)
+        name = lambda k: f"grain {_id_of(packing, k)}"  # noqa: E731
         src = as_index_array(senders, "senders", n=n).ravel()
         dst = as_index_array(supporters, "supporters", n=n).ravel()
         if src.shape != dst.shape:
@@ -191,7 +193,8 @@ class Transmission:
                 raise InputError(f"fractions ({q.size}) and edges ({src.size}) differ in length")
             if q.size and q.min() < 0:
                 k = int(np.argmin(q))
-                raise InputError(f"fraction of edge {src[k]} -> {dst[k]} is negative ({q[k]})")
+                raise InputError(f"fractions must be >= 0; edge {grain_name(packing, src[k])} -> "
+                                 f"{grain_name(packing, dst[k])} is negative ({q[k]})")
         loops = src == dst
         if loops.any():
             k = int(np.flatnonzero(loops)[0])
@@ -207,6 +210,9 @@ class Transmission:
         if w0 is None:
             w0 = packing.weights if packing is not None else np.ones(n)
         w0 = per_grain(w0, "w0", n)
+        if np.any(w0 < 0):
+            k = int(np.flatnonzero(w0 < 0)[0])
+            raise InputError(f"w0 (proper weight) of {grain_name(packing, k)} must be >= 0, got {w0[k]}")
         s = np.diff(indptr)
         if cycles not in ("raise", "condense"):
             raise InputError(f'cycles must be "raise" or "condense", got {cycles!r}')
@@ -218,14 +224,14 @@ class Transmission:
             if np.any((share < 0) | (share > 1)):
                 k = int(np.flatnonzero((share < 0) | (share > 1))[0])
                 raise InputError(f"floor_share of grain {_id_of(packing, k)} must lie in [0, 1], got {share[k]}")
-            floor = share > 0 if on_floor is None else np.asarray(on_floor, dtype=bool)
+            floor = share > 0 if on_floor is None else as_bool_array(on_floor, "on_floor", name)
             if floor.shape != (n,):
                 raise InputError(f"on_floor must have shape ({n},), got {floor.shape}")
         else:
             if on_floor is None:
                 floor = packing.on_floor if packing is not None else (s == 0)
             else:
-                floor = np.asarray(on_floor, dtype=bool)
+                floor = as_bool_array(on_floor, "on_floor", name)
                 if floor.shape != (n,):
                     raise InputError(f"on_floor must have shape ({n},), got {floor.shape}")
             bad = floor & (s > 0)

@@ -3,6 +3,7 @@
 import numpy as np
 
 from .._errors import InputError
+from .._validate import number
 from ..packing._frame import gravity_frame
 from ..packing._surface import surface_hits
 
@@ -32,6 +33,7 @@ def pressure(pk, total=1.0, resolution=0.5):
     >>> gn.weights.pressure(pk, total=2.0).tolist()
     [1.0, 1.0]
     """
+    total = number(total, "total (load)", lo=0)
     grains, rays, cell = surface_hits(pk, resolution)
     load = np.bincount(grains, minlength=pk.n).astype(float)
     if load.sum() == 0:
@@ -47,6 +49,7 @@ def strip_load(pk, interval, total=1.0, resolution=0.5, axis=0):
     first D-1 axes; for image coordinates, ``down=(0, 1)``, axis 0 is x).
     Returns the load per grain (N,), summing to ``total``.
     """
+    total = number(total, "total (load)", lo=0)
     lo, hi = map(float, interval)
     if not hi >= lo:
         raise InputError(f"strip interval must have lo <= hi, got {interval}")
@@ -75,6 +78,7 @@ def point_load(pk, position, total=1.0):
     entry point is highest against gravity (not the one with the highest
     centre). Returns the load per grain (N,).
     """
+    total = number(total, "total (load)", lo=0)
     p = np.atleast_1d(np.asarray(position, dtype=float))
     if p.shape != (pk.dim - 1,) or not np.all(np.isfinite(p)):
         raise InputError(f"position needs {pk.dim - 1} finite horizontal coordinates, got {p.tolist()}")

@@ -6,7 +6,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import ConservationError, GranetWarning, InputError
-from .._validate import per_grain
+from .._validate import grain_name, per_grain
 from ._plan import level_plan_for, plan_for
 from ._result import Propagation
 
@@ -71,6 +71,10 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     base = T.w0 if w0 is None else per_grain(w0, "w0", n)
     if load is not None:
         load = per_grain(load, "load", n)
+    for what, v in (("w0", None if w0 is None else base), ("load", load)):
+        if v is not None and np.any(v < 0):
+            k = int(np.flatnonzero(v < 0)[0])
+            raise InputError(f"{what} of {grain_name(T.packing, k)} must be >= 0, got {v[k]}")
     b = np.asarray(base, dtype=float) + load if load is not None else np.asarray(base, float)
     if T.nonlinear and method != "topological":
         raise InputError(f"method={method!r} needs fixed fractions; a non-linear rule is "
