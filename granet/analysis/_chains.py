@@ -278,8 +278,8 @@ def force_chains(result, layering=None, threshold="local", min_grains=2):
           "links": size - 1}
     if layering is not None:
         lay = np.asarray(layering.layer)
-        key = unique(gid[in_chain] * np.int64(max(int(lay.max()) + 2, 1)) + (lay[in_chain] + 1))
-        df["layers"] = np.bincount(key // max(int(lay.max()) + 2, 1), minlength=nc).astype(float)
+        key = unique(gid[in_chain] * np.int64(max(int(lay.max(initial=-1)) + 2, 1)) + (lay[in_chain] + 1))
+        df["layers"] = np.bincount(key // max(int(lay.max(initial=-1)) + 2, 1), minlength=nc).astype(float)
     else:
         df["layers"] = np.full(nc, np.nan)
     pk = T.packing
@@ -305,7 +305,7 @@ def force_chains(result, layering=None, threshold="local", min_grains=2):
     keep = out.grains >= min_grains
     out = out[keep].sort_values(["grains", "chain"], ascending=[False, True])
     # renumber 0..k-1 in the reported order and map grains accordingly
-    new = np.full(nc, -1, np.int64)
+    new = np.full(max(nc, 1), -1, np.int64)  # (size >= 1: no chain at all leaves every grain at -1)
     new[out.chain.to_numpy()] = np.arange(len(out))
     out = out.assign(chain=np.arange(len(out))).reset_index(drop=True)
     gchain = np.where(gid >= 0, new[np.maximum(gid, 0)], -1)

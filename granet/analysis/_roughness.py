@@ -64,6 +64,8 @@ class SurfaceGrid:
     def for_packing(cls, pk, bin_width=None):
         """The grid covering a packing: [0, period) on periodic axes, else the
         extent of the centres."""
+        if pk.n == 0:
+            raise InputError("the packing has no grains: there is no surface to grid")
         bw = 2 * float(np.mean(pk.radii)) if bin_width is None else float(bin_width)
         return _grid_for(pk.centres[:, :-1], bw, pk.box)
 

@@ -134,6 +134,10 @@ class Analysis:
         recursion that fails.
     parameters : dict
         The inputs (source, rule, load, seed, …) and the granet version.
+    skipped : dict of str
+        Sections that were not computed and why (``fits``, ``layers``,
+        ``roughness``, ``chains``, ``fragility``), e.g. for a packing of one
+        grain or one layer of grains on the floor; the report states them.
     summary : dict
         Headline numbers (grains, contacts, layers, conservation error, …).
     """
@@ -260,13 +264,19 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         lay = layers(C, T, load_set=S)   # a degenerate layering warns (GranetWarning)
         bar.update()
         bar.set_postfix_str(steps[5])
-        tables = _tables(pk, K, C, res, lay, n_boot, seed, n_gof)
+        skipped = {}
+        tables = _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof)
         bar.update()
         bar.set_postfix_str(steps[6])
-        if fragility and rule != "measured":
+        if not fragility:
+            skipped["fragility"] = "not requested (fragility=False, --no-fragility)"
+        elif rule == "measured":
+            skipped["fragility"] = ("the rule is 'measured': the contact forces of the perturbed "
+                                    "packing are unknown")
+        else:
             with warnings.catch_warnings():   # the layering checks are already in the report
                 warnings.simplefilter("ignore", GranetWarning)
-                tables.update(_fragility(pk, K, C, rule, seed, lay))
+                tables.update(_fragility(pk, K, C, rule, seed, lay, skipped))
         bar.update()
     finally:
         bar.close()
@@ -295,10 +305,11 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
     }
     return Analysis(packing=pk, contacts=K, neighbours=C, transmission=T, propagation=res,
                     layering=lay, tables=tables, parameters=parameters, summary=summary,
-                    warnings=_warnings(tables))
+                    warnings=_warnings(tables), skipped=skipped)
 
 
-def _tables(pk, K, C, res, lay, n_boot, seed, n_gof=100):
+def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100):
+    """The report's tables; a section that cannot be computed gets its reason in ``skipped``."""
     w = np.asarray(res.weights)
     v = an.normalised_weights(w, lay)
     grains = gio.grain_results(pk, res, lay, load=np.asarray(res.load), v=v)
@@ -307,16 +318,25 @@ def _tables(pk, K, C, res, lay, n_boot, seed, n_gof=100):
     edges = res.edges()
     edges.insert(1, "sender_id", ids[T.senders])
     edges.insert(3, "supporter_id", ids[T.supporters])
+    if pk.n == 0:
+        skipped["figures"] = "the packing has no grains: nothing to draw"
     fits = _pooled_fits(v, n_gof, seed)
+    if fits.empty:
+        skipped["fits"] = _why_no_fit(pk, v)
     st = fits[fits.law == "stable"]
     gamma = float(st["gamma"].iloc[0]) if len(st) and np.isfinite(st["gamma"].iloc[0]) else 1.0
     table = lay.table(res, gamma=gamma)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        per = an.fit_layers(w, lay, n_boot=n_boot, seed=seed, n_gof=n_gof if n_boot else 0)
-    per = per.drop(columns=["n_grains"]).add_prefix("fit_").rename(columns={"fit_layer": "layer"})
-    conc = an.load_concentration(w, lay).drop(columns=["n_grains"])
-    out = table.merge(per, on="layer", how="left").merge(conc, on="layer", how="left")
+    out = table
+    if lay.n_layers == 0:
+        skipped["layers"] = ("no grain was reached from the load set (the packing has no grains)"
+                             if pk.n == 0 else "no layers: no grain was reached from the load set")
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            per = an.fit_layers(w, lay, n_boot=n_boot, seed=seed, n_gof=n_gof if n_boot else 0)
+        per = per.drop(columns=["n_grains"]).add_prefix("fit_").rename(columns={"fit_layer": "layer"})
+        conc = an.load_concentration(w, lay).drop(columns=["n_grains"])
+        out = table.merge(per, on="layer", how="left").merge(conc, on="layer", how="left")
     extra = {}
     try:
         rough = an.layer_roughness(lay).drop(columns=["grains"])
@@ -324,8 +344,8 @@ def _tables(pk, K, C, res, lay, n_boot, seed, n_gof=100):
                         on="layer", how="left")
         extra["profiles"] = an.layer_profiles(lay)
         extra["persistence"] = an.layer_persistence(lay)
-    except GranetError:
-        pass
+    except GranetError as e:
+        skipped["roughness"] = f"layer roughness and persistence: {e}"
     chains = an.force_chains(res, lay)
     grains["chain"] = chains.attrs["grain_chain"]
     loc = an.strong_fraction_by_depth(res, lay, threshold="local")
@@ -340,8 +360,17 @@ def _tables(pk, K, C, res, lay, n_boot, seed, n_gof=100):
         extra["recursion"] = an.scale_recursion(lay, res, gamma=gamma, n_boot=n_boot, seed=seed)
     except GranetError:
         pass
-    foc = an.focalisation_table(lay).drop(columns=["elements", "c"])
-    out = out.merge(foc, on="layer", how="left")
+    if K.n_pairs == 0:
+        skipped["chains"] = "there are no contacts, so no transmissions and no chains"
+    elif T.n_edges == 0:
+        skipped["chains"] = ("no grain passes weight to another (every grain rests on the floor "
+                             "or has no support below it), so there is no chain of transmissions")
+    elif chains.empty:
+        skipped["chains"] = ("no chain: no two grains are linked by a strong transmission "
+                             f"({chains.attrs.get('reason', 'none above the threshold')})")
+    if lay.n_layers:
+        foc = an.focalisation_table(lay).drop(columns=["elements", "c"])
+        out = out.merge(foc, on="layer", how="left")
     tables = {"grains": grains, "transmissions": edges, "layers": out,
               "elements": lay.elements(res), "fits": fits,
               "network": an.network_summary(K, seed=seed), "chains": chains,
@@ -356,15 +385,30 @@ def _tables(pk, K, C, res, lay, n_boot, seed, n_gof=100):
     return tables
 
 
-def _fragility(pk, K, C, rule, seed, lay):
+def _why_no_fit(pk, v):
+    x = v[np.isfinite(v)]
+    if pk.n == 0:
+        return "the packing has no grains"
+    if x.size < 10:
+        return (f"the fits of P(v) need at least 10 grains with a weight ratio v in a layer; "
+                f"this packing has {x.size}")
+    return "every grain has the same weight ratio v (no spread to fit)"
+
+
+def _fragility(pk, K, C, rule, seed, lay, skipped):
     """Remove the grain nearest the centre; compare before and after (same load set by id)."""
     from .. import generate
 
     x = np.asarray(pk.centres)
+    if pk.n == 0:
+        skipped["fragility"] = "the packing has no grains"
+        return {}
     centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
     d = np.linalg.norm(x - centre, axis=1)
     d[np.asarray(pk.on_floor)] = np.inf
     if not np.isfinite(d).any():
+        skipped["fragility"] = ("every grain rests on the floor: removing one leaves nothing "
+                                "above it to re-settle")
         return {}
     i = int(np.argmin(d))
     try:
@@ -376,7 +420,8 @@ def _fragility(pk, K, C, rule, seed, lay):
         summary = an.fragility(a, b)
         summary.insert(0, "removed_id", np.asarray(pk.ids)[i])
         profile = an.fragility_profile(a, b, x[i], bins=8)
-    except GranetError:
+    except GranetError as e:
+        skipped["fragility"] = f"removing grain {np.asarray(pk.ids)[i].item()!r} failed: {e}"
         return {}
     return {"fragility": summary, "fragility_profile": profile}
 

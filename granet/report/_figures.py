@@ -29,6 +29,8 @@ def _picture_size(pk):
 def figures(a, dpi=100):
     """``{name: (Figure, caption)}`` for an :class:`~granet.report.Analysis`."""
     pk, res, lay = a.packing, a.propagation, a.layering
+    if pk.n == 0:  # nothing to draw; the report says so (Analysis.skipped["figures"])
+        return {}
     slice_note = (" A 3D packing is shown as the vertical slice through the middle of the box "
                   "(grains cut by the plane, drawn as their cross-sections).") if pk.dim == 3 else ""
     out = {}

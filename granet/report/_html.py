@@ -32,6 +32,7 @@ th,td{padding:3px 8px;border-bottom:1px solid #e6e9ed;text-align:right;white-spa
 th{background:#f0f3f6;position:sticky;top:0} td:first-child,th:first-child{text-align:left}
 code{background:#eef2f7;padding:1px 4px;border-radius:3px}
 ul.files{display:flex;flex-wrap:wrap;gap:4px 18px;list-style:none;padding:0;margin:0}
+.skipped{color:#8a4b08}
 footer{color:#6b7683;font-size:.8em;text-align:center;padding:12px}
 """
 
@@ -115,10 +116,17 @@ def render(a, files=(), dpi=100):
     weights = (f"Total applied weight {s['total_weight']:.6g}: {s['floor_weight']:.6g} reached the "
                f"floor, {s['unsupported_weight']:.6g} stayed at unsupported grains.")
     warn = "".join(f"<li>{html.escape(w)}</li>" for w in getattr(a, "warnings", []))
+    skipped = getattr(a, "skipped", {}) or {}
+
+    def why(*names):
+        return "".join(f'<p class="skipped"><b>Skipped ({html.escape(k)}):</b> {html.escape(skipped[k])}.</p>'
+                       for k in names if k in skipped)
+    skip_list = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(v)}</li>" for k, v in skipped.items())
     sections = [
         f'<section><h2>Summary</h2><div class="cards">{cards}</div><p>{html.escape(weights)}</p>'
-        "</section>",
-        f'<section><h2>Figures</h2><div class="figs">{"".join(figs)}</div></section>',
+        + (f'<p>Sections skipped, and why:</p><ul class="skipped">{skip_list}</ul>' if skip_list else "")
+        + "</section>",
+        f'<section><h2>Figures</h2>{why("figures")}<div class="figs">{"".join(figs)}</div></section>',
         *([f'<section class="warn" id="warnings"><h2>Warnings</h2><ul>{warn}</ul></section>']
           if warn else []),
         '<section id="fit-quality"><h2>Fits of P(v), pooled over layers, and their quality</h2>'
@@ -126,12 +134,12 @@ def render(a, files=(), dpi=100):
         "parametric-bootstrap p-value (samples drawn from the fit and refitted); observed "
         "against fitted quantiles at 0.1 % and 99.9 %; Hill tail index (k = ⌊√n⌋ largest "
         "values; a Lévy-stable law with γ &lt; 2 has index γ &lt; 2). A parameter of a "
-        "rejected fit does not describe the data.</p>"
+        "rejected fit does not describe the data.</p>" + why("fits") +
         f'<div class="scroll">{table_html(t["fits"].dropna(axis=1, how="all"))}</div></section>',
         "<section><h2>Per layer</h2><p>n⁺/n⁻ means over the elements of the layer, c_α and "
         "σ_α of the recursive solution, grain weights w and element weights W, per-layer "
         "Lévy-stable fit (with bootstrap bounds), load concentration and roughness. The full "
-        f'table is <code>layers.csv</code>.</p><div class="scroll">'
+        f'table is <code>layers.csv</code>.</p>{why("layers", "roughness")}<div class="scroll">'
         f"{table_html(t['layers'], _LAYER_COLS)}</div></section>",
         '<section id="layering-checks"><h2>Layering checks</h2><p>Where the reduction to '
         "layers and elements degenerates (granet's checks, <code>Layering.report</code>).</p>"
@@ -142,13 +150,13 @@ def render(a, files=(), dpi=100):
         "every grain). Strong means above the mean force of the sender's layer (local "
         "threshold); the global mean (the strong/weak split of Radjai et al., PRL 80, 61, "
         "1998) would select the deep part of the pile, as the strong fraction by depth "
-        "shows.</p>"
+        "shows.</p>" + why("chains") +
         f'<div class="scroll">{table_html(t["chain_summary"])}</div>'
         f'{table_html(t["strong_by_depth"]) if "strong_by_depth" in t else ""}</section>',
         *([f"<section><h2>Persistence of roughness</h2>{table_html(t['persistence_fit'])}"
            "</section>"] if "persistence_fit" in t else []),
-        *([f"<section><h2>Fragility</h2>{table_html(t['fragility'])}</section>"]
-          if "fragility" in t else []),
+        f"<section><h2>Fragility</h2>{why('fragility')}"
+        + (table_html(t["fragility"]) if "fragility" in t else "") + "</section>",
         "<section><h2>Contact network</h2>"
         f'<div class="scroll">{table_html(t["network"])}</div></section>',
         f"<section><h2>Parameters</h2>{_kv(p)}</section>",

@@ -95,7 +95,8 @@ def write(a, out, formats=("csv", "parquet"), progress=False):
                 write_table(tmp / fname, df)
                 names.append(fname)
         meta = {"parameters": {k: _jsonable(v) for k, v in a.parameters.items()},
-                "summary": {k: _jsonable(v) for k, v in a.summary.items()}}
+                "summary": {k: _jsonable(v) for k, v in a.summary.items()},
+                "skipped": dict(getattr(a, "skipped", {}) or {})}
         (tmp / "parameters.json").write_text(json.dumps(meta, indent=2) + "\n")
         names.append("parameters.json")
         from ._html import render
