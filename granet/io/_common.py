@@ -419,17 +419,82 @@ def usual_mode(directory=False):
     return (0o777 if directory else 0o666) & ~mask
 
 
+#: Temporary entries are named ``.<target>.<pid>-<random>.tmp`` beside their target.
+_TMP = re.compile(r"^\.(?P<target>.+)\.(?P<pid>\d+)-[A-Za-z0-9_]+\.tmp$")
+#: A temporary entry without a live owner process counts as stale after this many seconds
+#: when its owner cannot be told (another host on a shared file system, an old naming).
+STALE_AFTER = 24 * 3600
+
+
+def temp_prefix(target):
+    """Prefix of the temporary entries made for ``target`` by this process."""
+    return f".{Path(target).name}.{os.getpid()}-"
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True  # exists (another user's) or cannot tell: keep it
+    return True
+
+
+def clean_stale(target):
+    """Remove temporary files/folders that killed earlier writes of ``target`` left beside it.
+
+    An entry ``.<name>.<pid>-<random>.tmp`` is stale when process ``pid`` no
+    longer runs on this machine (or, for entries of the older
+    ``.<name>.<random>.tmp`` naming, when it is more than a day old); a
+    concurrent writer's live entry is never touched. Returns the removed paths.
+    """
+    import shutil
+    import time
+
+    target = Path(target)
+    folder = target.parent if str(target.parent) else Path(".")
+    removed = []
+    try:
+        entries = list(folder.iterdir())
+    except OSError:
+        return removed
+    for e in entries:
+        name = e.name
+        if not (name.startswith(f".{target.name}.") and name.endswith((".tmp", ".old"))):
+            continue
+        m = _TMP.match(name)
+        if m and m.group("target") == target.name:
+            stale = int(m.group("pid")) != os.getpid() and not _alive(int(m.group("pid")))
+        else:
+            try:
+                stale = time.time() - e.lstat().st_mtime > STALE_AFTER
+            except OSError:
+                continue
+        if stale:
+            if e.is_dir() and not e.is_symlink():
+                shutil.rmtree(e, ignore_errors=True)
+            else:
+                with contextlib.suppress(OSError):
+                    e.unlink()
+            removed.append(e)
+    return removed
+
+
 @contextlib.contextmanager
 def atomic_path(path):
     """Yield a temporary path in the target's folder; on success it replaces ``path`` atomically.
 
     On any error the temporary file is removed and ``path`` is left as it was.
+    Temporary files left by killed earlier runs are removed first
+    (:func:`clean_stale`).
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise InputError(f"cannot write {str(path)!r}: folder {str(folder)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    clean_stale(path)
+    fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path), suffix=".tmp", dir=folder)
     os.close(fd)
     try:
         yield Path(tmp)

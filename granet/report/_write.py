@@ -11,7 +11,7 @@ import numpy as np
 
 from .._errors import InputError
 from ..io import write_table
-from ..io._common import usual_mode
+from ..io._common import clean_stale, temp_prefix, usual_mode
 
 __all__ = ["write", "atomic_directory"]
 
@@ -20,9 +20,16 @@ __all__ = ["write", "atomic_directory"]
 def atomic_directory(out):
     """Yield a temporary folder beside ``out``; on success it becomes ``out``.
 
-    An existing ``out`` is replaced only once the new folder is complete (it is
-    moved aside, the new one renamed in, the old one deleted). On any error
-    the temporary folder is removed and ``out`` is left as it was.
+    ``out`` is never missing nor half written: the new folder is written
+    completely under a temporary name, then swapped with the old one in one
+    atomic step (Linux ``renameat2(RENAME_EXCHANGE)``, macOS
+    ``renamex_np(RENAME_SWAP)``), and the old contents, now under the
+    temporary name, are deleted. Where no atomic swap exists (other systems,
+    some network file systems) the old folder is renamed aside and the new one
+    renamed in, leaving ``out`` absent for the instant between two renames.
+    On any error the temporary folder is removed and ``out`` is left as it
+    was; the temporary folders of killed earlier runs are removed on the next
+    run (:func:`granet.io._common.clean_stale`).
     """
     out = Path(out)
     parent = out.parent if str(out.parent) else Path(".")
@@ -30,12 +37,16 @@ def atomic_directory(out):
         raise InputError(f"cannot write {str(out)!r}: folder {str(parent)!r} does not exist")
     if out.exists() and not out.is_dir():
         raise InputError(f"cannot write the report into {str(out)!r}: it is a file")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=parent))
+    clean_stale(out)
+    tmp = Path(tempfile.mkdtemp(prefix=temp_prefix(out), suffix=".tmp", dir=parent))
     try:
         yield tmp
         _usual_permissions(tmp)
         if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=parent))
+            if _exchange(tmp, out):  # tmp now holds the old folder
+                shutil.rmtree(tmp, ignore_errors=True)
+                return
+            old = Path(tempfile.mkdtemp(prefix=temp_prefix(out), suffix=".tmp", dir=parent))
             os.rmdir(old)
             os.replace(out, old)
             try:
@@ -49,6 +60,26 @@ def atomic_directory(out):
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def _exchange(a, b):
+    """Swap the paths ``a`` and ``b`` atomically; False where the system cannot."""
+    import ctypes
+    import ctypes.util
+    import sys
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
+        fa, fb = os.fsencode(str(a)), os.fsencode(str(b))
+        if sys.platform.startswith("linux") and hasattr(libc, "renameat2"):
+            AT_FDCWD, RENAME_EXCHANGE = -100, 2
+            return libc.renameat2(AT_FDCWD, fa, AT_FDCWD, fb, RENAME_EXCHANGE) == 0
+        if sys.platform == "darwin" and hasattr(libc, "renamex_np"):
+            RENAME_SWAP = 2
+            return libc.renamex_np(fa, fb, RENAME_SWAP) == 0
+    except (OSError, AttributeError):
+        pass
+    return False
 
 
 def _usual_permissions(folder):
