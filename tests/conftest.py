@@ -30,13 +30,17 @@ _CORPUS = {}
 def pytest_runtest_logreport(report):
     """Keep the malformed-input corpus summary (tests/validation) to print it at the end."""
     props = dict(report.user_properties)
-    if "corpus_size" in props:
-        _CORPUS.update(props)
+    _CORPUS.update({k: v for k, v in props.items() if k.startswith(("corpus_", "hypothesis_"))})
 
 
 def pytest_terminal_summary(terminalreporter):
     if _CORPUS:
-        out = _CORPUS["corpus_outcomes"]
         terminalreporter.write_sep("-", "malformed-input corpus (tests/validation)")
+    if "corpus_size" in _CORPUS:
+        out = _CORPUS["corpus_outcomes"]
         terminalreporter.write_line(f"{_CORPUS['corpus_size']} cases; outcomes: "
+                                    + ", ".join(f"{k} {v}" for k, v in sorted(out.items())))
+    if "hypothesis_outcomes" in _CORPUS:
+        out = _CORPUS["hypothesis_outcomes"]
+        terminalreporter.write_line(f"hypothesis-generated tables: {sum(out.values())}; outcomes: "
                                     + ", ".join(f"{k} {v}" for k, v in sorted(out.items())))

@@ -198,6 +198,11 @@ GRAIN_DEFECTS = {
     "id-nan": (_set(1, 0, "nan"), "error", ("@",)),
     "extra-field": (_extra_field, "error", ("@",)),
     "missing-field": (_short_field, "error", ("@",)),
+    "overflow-coordinate": (_set(1, 2, "1e400"), "error", ("@",)),
+    "blank-radius": (_set(1, 3, ""), "error", ("@",)),
+    "negative-id": (_set(1, 0, "-10"), "ok", ()),
+    "huge-id": (_set(1, 0, "9223372036854775807"), "ok", ()),
+    "float-id": (_set(1, 0, "10.0"), "ok", ()),
 }
 
 CONTACT_DEFECTS = {
@@ -269,6 +274,11 @@ def _graphml(folder, rows, header, name="grains.graphml", edges=()):
     return p, (lambda k: None)
 
 
+def _graphml_contacts(folder, rows, name="contacts.graphml"):
+    edges = [(r[0], r[1], r[2] if len(r) > 2 else "") for r in rows]
+    return _graphml(folder, _rows(), None, name=name, edges=edges)
+
+
 def _parquet(folder, rows, header, name="grains.parquet"):
     cols = {h: [r[k] if k < len(r) else None for r in rows] for k, h in enumerate(header)}
     df = pd.DataFrame(cols)
@@ -293,8 +303,8 @@ GRAIN_RENDERERS = {
 
 # defects that do not exist in a format (its syntax cannot express them, or they mean something else)
 NOT_IN = {
-    "graphml": {"extra-field", "missing-field", "duplicate-id", "text-coordinate"},
-    "parquet": {"extra-field", "missing-field", "text-coordinate", "id-exponent"},  # typed: no text
+    "graphml": {"extra-field", "missing-field", "duplicate-id", "text-coordinate", "blank-radius"},
+    "parquet": {"extra-field", "missing-field", "text-coordinate", "id-exponent", "overflow-coordinate"},
     "pegs": set(),
 }
 
@@ -345,11 +355,18 @@ def contact_reader_cases():
     out = []
     renderers = {
         "csv": lambda f, rows: _csv(f, rows, ["i", "j", "fn"], name="contacts.csv"),
+        "tsv": lambda f, rows: _csv(f, rows, ["i", "j", "fn"], sep="\t", name="contacts.tsv"),
         "whitespace": lambda f, rows: _csv(f, rows, None, sep=" ", name="contacts.txt", head=False),
         "lammps": _lammps_contacts,
+        "parquet": lambda f, rows: _parquet(f, rows, ["i", "j", "fn"], name="contacts.parquet"),
+        "graphml": _graphml_contacts,
     }
+    skip = {"parquet": {"extra-field", "missing-field"},
+            "graphml": {"extra-field", "missing-field", "text-force", "id-fraction", "duplicate-pair"}}
     for fmt, render in renderers.items():
         for dname, (edit, expect, names) in CONTACT_DEFECTS.items():
+            if dname in skip.get(fmt, ()):
+                continue
             def run(folder, render=render, edit=edit, dname=dname, at={}):
                 grains, _ = _csv(folder, _rows(), ["id", "x", "y", "r"])
                 cpath, line = render(folder, edit([list(r) for r in CBASE]))
