@@ -594,6 +594,10 @@ def api_cases():
     add("propagate-load-negative", lambda: gn.propagate(T(), load=[0.0, -1.0, 0.0]), names=("load",))
     add("pressure-negative", lambda: gn.weights.pressure(_pyr(), -1.0), names=("total",))
     add("pressure-nan", lambda: gn.weights.pressure(_pyr(), np.nan), names=("total",))
+    def cycle():
+        pk = gn.Packing([[1.0, H], [0.0, 1.0], [2.0, 1.0]], 1.0, ids=[30, 10, 20], on_floor=[0, 0, 0])
+        return gn.Transmission.from_arrays(3, [0, 1], [1, 0], [1.0, 1.0], packing=pk).levels
+    add("cycle-names-ids", cycle, names=("30", "10"), exc=gn.CycleError)
     add("write-table-folder", lambda: _write_onto_folder(), names=("folder",))
     add("write-table-mixed-parquet", lambda: _write_mixed(), names=("mix", "parquet"))
     add("write-table-not-frame", lambda: gn.io.write_table("x.csv", [1, 2]), names=("DataFrame",))
@@ -624,23 +628,30 @@ def _grains_file(folder, rows, name="grains.csv", extra=""):
 
 
 def _report_says(*words):
+    """The report folder is complete and report.html states every reason in ``words``."""
     def check(run):
-        html = (run.folder / "out" / "report.html").read_text(encoding="utf-8").lower()
+        out = run.folder / "out"
+        for f in ("report.html", "parameters.json", "grains.csv", "layers.parquet", "chains.csv",
+                  "fits.csv"):
+            assert (out / f).is_file(), f"the report folder lacks {f}"
+        html = (out / "report.html").read_text(encoding="utf-8").lower()
         for w in words:
             assert w.lower() in html, f"report.html does not say {w!r}"
     return check
 
 
+EMPTY = ("skipped (fits)", "skipped (chains)", "skipped (fragility)")
 DEGENERATE = {
     # name: (grains rows, contacts text or None, words the report must contain)
-    "zero-grains": ([], None, ("skipped", "no grains")),
-    "one-grain": ([[5, 0.0, 1.0, 1.0]], None, ("skipped",)),
+    "zero-grains": ([], None, (*EMPTY, "no grains")),
+    "one-grain": ([[5, 0.0, 1.0, 1.0]], None, (*EMPTY, "floor")),
     "one-layer-on-floor": ([[5, 0.0, 1.0, 1.0], [6, 2.0, 1.0, 1.0], [7, 4.0, 1.0, 1.0]], None,
-                           ("skipped", "floor")),
-    "all-one-height-no-floor": ([[5, 0.0, 1.0, 1.0], [6, 2.0, 1.0, 1.0]], "header", ("skipped",)),
+                           (*EMPTY, "floor")),
+    "all-one-height-no-floor": ([[5, 0.0, 1.0, 1.0], [6, 2.0, 1.0, 1.0]], "header", EMPTY),
     "header-only-contacts": ([[30, 1.0, H, 1.0], [10, 0.0, 1.0, 1.0], [20, 2.0, 1.0, 1.0]], "header",
-                             ("skipped",)),
-    "pyramid": ([[30, 1.0, H, 1.0], [10, 0.0, 1.0, 1.0], [20, 2.0, 1.0, 1.0]], None, ()),
+                             (*EMPTY, "no contacts")),
+    "pyramid": ([[30, 1.0, H, 1.0], [10, 0.0, 1.0, 1.0], [20, 2.0, 1.0, 1.0]], None,
+                ("skipped (fits)", "skipped (chains)")),
 }
 
 
