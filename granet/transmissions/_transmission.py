@@ -210,7 +210,7 @@ class Transmission:
         if w0 is None:
             w0 = packing.weights if packing is not None else np.ones(n)
         w0 = per_grain(w0, "w0", n)
-        if np.any(w0 < 0):
+        if packing is not None and np.any(w0 < 0):  # physical weights; abstract networks may be signed
             k = int(np.flatnonzero(w0 < 0)[0])
             raise InputError(f"w0 (proper weight) of {grain_name(packing, k)} must be >= 0, got {w0[k]}")
         s = np.diff(indptr)
@@ -285,7 +285,10 @@ class Transmission:
         fractions : array_like of float, shape (E,)
             :math:`Q_{j,i}` (non-negative).
         w0 : array_like, shape (N,), optional
-            Proper weights; default the packing's, or 1 per grain.
+            Proper weights; default the packing's, or 1 per grain. With a
+            packing they must be >= 0; an abstract network (no packing) may
+            carry signed values (e.g. Lévy-stable weights in tests of the
+            recursive solution).
         on_floor : array_like of bool, optional
             Grains resting on the floor; default the packing's flags, or every
             grain with no supports.

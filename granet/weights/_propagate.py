@@ -22,10 +22,12 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     ----------
     T : Transmission
     w0 : array_like, shape (N,), optional
-        Proper weights; default ``T.w0``.
+        Proper weights; default ``T.w0``. Must be >= 0 when ``T`` has a
+        packing (signed values only on abstract networks).
     load : array_like, shape (N,), optional
         External loads added to the proper weights (see :mod:`granet.weights`
-        for ``pressure``, ``point_load`` and ``strip_load``).
+        for ``pressure``, ``point_load`` and ``strip_load``); >= 0 when ``T``
+        has a packing.
     method : {"topological", "sparse", "layers"}
         ``"topological"``: level-synchronous sweep in topological order,
         O(N + E), exact; the only method for non-linear rules.
@@ -72,7 +74,7 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     if load is not None:
         load = per_grain(load, "load", n)
     for what, v in (("w0", None if w0 is None else base), ("load", load)):
-        if v is not None and np.any(v < 0):
+        if T.packing is not None and v is not None and np.any(v < 0):  # physical weights only
             k = int(np.flatnonzero(v < 0)[0])
             raise InputError(f"{what} of {grain_name(T.packing, k)} must be >= 0, got {v[k]}")
     b = np.asarray(base, dtype=float) + load if load is not None else np.asarray(base, float)
