@@ -355,7 +355,8 @@ def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100):
     checks = lay.report
     extra["layering_checks"] = checks.assign(layers=checks.layers.map(
         lambda v: " ".join(map(str, v))))
-    extra["conservation"] = an.conservation_check(lay, res)
+    if lay.n_layers:  # (no layer: the "layers" reason in skipped covers it)
+        extra["conservation"] = an.conservation_check(lay, res)
     try:
         extra["recursion"] = an.scale_recursion(lay, res, gamma=gamma, n_boot=n_boot, seed=seed)
     except GranetError:
