@@ -11,16 +11,23 @@ from .. import io as gio
 from .._errors import FormatError, GranetError, InputError
 from ._inputs import detect, lammps_options, parse_box, read_packing, read_tables, text_options
 
-__all__ = ["analyze", "generate", "convert", "info", "default_packing"]
+__all__ = ["analyze", "generate", "convert", "info", "datasets", "default_packing", "parse_down",
+           "parse_radii", "progress"]
 
-def default_packing():
-    """The packing ``granet analyze`` uses with no input: the default dataset of granet.datasets."""
+def default_packing(name=None):
+    """A bundled dataset as ``(pk, K, forces, source, provenance)`` (default :data:`granet.datasets.DEFAULT`).
+
+    ``provenance`` records the dataset's name, the command and the seed that
+    made it (its manifest entry), for the report's parameters.
+    """
     from .. import datasets
 
-    name = datasets.DEFAULT
+    name = name or datasets.DEFAULT
     pk, K = datasets.load(name)
-    desc = datasets.info(name).get("description", "")
-    return pk, K, None, f"granet dataset {name!r}" + (f" ({desc})" if desc else "")
+    meta = datasets.info(name)
+    desc = meta.get("description", "")
+    prov = {"dataset": name, "dataset_command": meta.get("command"), "dataset_seed": meta.get("seed")}
+    return pk, K, None, f"granet dataset {name!r}" + (f" ({desc})" if desc else ""), prov
 
 
 def _say(args, text):
@@ -28,33 +35,152 @@ def _say(args, text):
         print(text, file=sys.stderr)
 
 
+def progress(args):
+    """Whether to draw progress bars: ``--progress on/off``, or auto = stderr is a terminal."""
+    if args.quiet or args.progress == "off":
+        return False
+    if args.progress == "on":
+        return True
+    return bool(getattr(sys.stderr, "isatty", lambda: False)())
+
+
+def parse_down(text, dim=None):
+    """``--down`` as a vector: ``"0,1"`` → ``array([0., 1.])``, checked against ``dim``.
+
+    Examples
+    --------
+    >>> parse_down("0,1", 2).tolist()
+    [0.0, 1.0]
+    >>> parse_down("0,0", 2)
+    Traceback (most recent call last):
+    ...
+    granet._errors.InputError: --down 0,0 is the zero vector; give the direction of gravity, e.g. 0,1 for image coordinates
+    """
+    if text is None:
+        return None
+    try:
+        v = np.array([float(t) for t in text.split(",")])
+    except ValueError:
+        raise InputError(f"--down needs comma-separated numbers such as 0,1 or 0,0,-1, got {text!r}") from None
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"--down components must be finite numbers, got {text!r}")
+    if not np.any(v):
+        raise InputError(f"--down {text} is the zero vector; give the direction of gravity, "
+                         "e.g. 0,1 for image coordinates")
+    if dim is not None and v.size != dim:
+        raise InputError(f"--down {text} has {v.size} component(s) but the packing is {dim}D; "
+                         f"give {dim} (e.g. {'0,1' if dim == 2 else '0,0,1'})")
+    return v
+
+
+def _resolve_rule(rule, K, forces):
+    """The rule to use and why (``--rule auto`` looks at what the contacts table carries)."""
+    has_q = K is not None and "q" in K.attrs
+    if rule != "auto":
+        from ..report import parse_rule
+
+        parse_rule(rule)  # an unknown spelling fails here, before anything is printed
+        if rule == "measured" and forces is None:
+            raise InputError("rule 'measured' needs contact forces (the input has none); "
+                             "choose another --rule")
+        if rule == "stored" and not has_q:
+            raise InputError("--rule stored needs a contacts table with fractions (columns "
+                             "sender, q), e.g. from `granet generate qmodel`; this input has none")
+        return rule, "chosen with --rule"
+    if forces is not None:
+        return "measured", "auto: the contacts carry forces"
+    if has_q:
+        return "stored", "auto: the contacts table stores the fractions q"
+    return "uniform", "auto: no forces or fractions in the input"
+
+
+def _resolve_orientation(orientation, rule, K):
+    """The orientation to use and why (``auto``: the recorded senders when there are some)."""
+    has_sender = K is not None and "sender" in K.attrs
+    if rule == "stored":
+        if orientation not in ("auto", "supports"):
+            raise InputError("--rule stored follows the stored senders (--orientation supports), "
+                             f"not --orientation {orientation}")
+        return "supports", "the stored fractions go from each sender to the other grain"
+    if orientation != "auto":
+        return orientation, "chosen with --orientation"
+    if has_sender:
+        return "supports", "auto: the contacts table records which grain rests on which (sender)"
+    return "down", "auto: the higher grain of each contact, along gravity, passes weight to the lower"
+
+
+def _vector(v):
+    return "(" + ", ".join(f"{x:g}" for x in v) + ")"
+
+
 def analyze(args):
     from .. import report
+    from ..network import contacts as find_contacts
 
-    if args.demo and args.inputs:
+    if args.demo is not None and args.inputs:
         raise InputError("give input files or --demo, not both")
     out = Path(args.out)
     if str(out.parent) and not out.parent.is_dir():
         raise InputError(f"cannot write {str(out)!r}: folder {str(out.parent)!r} does not exist")
     if out.exists() and not out.is_dir():
         raise InputError(f"cannot write the report into {str(out)!r}: it is a file")
+    down = parse_down(args.down)
+    prov = {}
     if args.inputs:
-        pk, K, forces, source = read_packing(args.inputs, args.format, args.frame, parse_box(args.box),
-                                              text=text_options(args), **lammps_options(args))
+        pk, K, forces, source = read_packing(args.inputs, args.format, args.frame,
+                                             parse_box(args.box), text=text_options(args),
+                                             down=down, **lammps_options(args))
+        how = (f"read from {args.inputs[1]}" if len(args.inputs) == 2 else
+               f"read from {args.inputs[0]}") if K is not None else None
     else:
-        pk, K, forces, source = default_packing()
-    rule = args.rule
-    if rule == "auto":
-        rule = "measured" if forces is not None else "uniform"
+        pk, K, forces, source, prov = default_packing(args.demo or None)
+        if down is not None:
+            parse_down(args.down, pk.dim)
+            pk = pk.replace(down=down)
+        how = f"stored with the dataset {prov['dataset']!r}"
+    if K is None:
+        K = find_contacts(pk, tol=args.contact_tol)
+        how = (f"found geometrically (no contacts file): gap <= {args.contact_tol:g}·(r_i + r_j)/2;"
+               " --contact-tol to change")
+    report.parse_load(args.load)  # bad spellings fail before anything is printed
+    rule, why_rule = _resolve_rule(args.rule, K, forces)
+    orientation, why_or = _resolve_orientation(args.orientation, rule, K)
+    _say(args, f"granet: {pk.n} grains in {pk.dim}D from {source}")
+    _say(args, f"granet: contacts: {K.n_pairs}, {how}")
+    _say(args, f"granet: rule: {rule} ({why_rule})")
+    _say(args, f"granet: orientation: {orientation} ({why_or}); gravity down = {_vector(pk.down)}")
     a = report.analyze(pk, K, forces=forces, rule=rule, load=args.load, seed=args.seed,
                        neighbours=args.neighbours, n_boot=args.n_boot, fragility=args.fragility,
-                       progress=not args.quiet, source=source, orientation=args.orientation,
-                       vector_mu=args.forces)
+                       progress=progress(args), source=source, orientation=orientation,
+                       vector_mu=args.forces,
+                       provenance=dict(prov, contacts=how, rule_choice=why_rule,
+                                       orientation_choice=why_or))
     formats = ("csv", "parquet") if args.tables == "both" else (args.tables,)
-    path = report.write(a, args.out, formats=formats, progress=not args.quiet)
+    path = report.write(a, args.out, formats=formats, progress=progress(args))
+    for section, reason in getattr(a, "skipped", {}).items():
+        _say(args, f"granet: {section}: skipped, {reason}")
     s = a.summary
     _say(args, f"granet: {s['grains']} grains, {s['contacts']} contacts, {s['layers']} layers, "
                f"{s['elements']} elements; report in {path}")
+    return 0
+
+
+def datasets(args):
+    from .. import datasets as ds
+
+    if args.name is not None:
+        meta = ds.info(args.name)
+        for k in ("description", "command", "seed", "n_grains", "n_contacts", "dim", "box"):
+            print(f"{k}: {meta.get(k)}")
+        print(f"folder: {ds.folder() / args.name}")
+        print(f"analyse it: granet analyze --demo {args.name} -o {args.name}-report")
+        return 0
+    rows = [(n, ds.info(n)) for n in ds.names()]
+    width = max(len(n) for n, _ in rows)
+    for n, m in rows:
+        default = " (default)" if n == ds.DEFAULT else ""
+        print(f"{n:<{width}}  {m['n_grains']:>6} grains {m['dim']}D  {m['description']}{default}")
+    print(f"\nanalyse one: granet analyze --demo NAME -o DIR; details: granet datasets NAME")
     return 0
 
 
@@ -80,16 +206,35 @@ def _write_packing(pk, K, out, contacts_out=None, extra=None):
     return written
 
 
-def _radii(text):
+def parse_radii(text):
+    """``--radii``: ``R``, ``A,B`` or ``bidisperse:R_SMALL,R_LARGE[,FRAC_LARGE]``.
+
+    Examples
+    --------
+    >>> parse_radii("1"), parse_radii("0.5,1"), parse_radii("bidisperse:0.7,1")
+    (1.0, (0.5, 1.0), ('bidisperse', 0.7, 1.0, 0.5))
+    """
+    usage = "--radii needs R, A,B or bidisperse:R_SMALL,R_LARGE[,FRAC_LARGE]"
+    kind, sep, rest = text.partition(":")
+    if sep and kind != "bidisperse":
+        raise InputError(f"{usage}, got {text!r}")
     try:
-        vals = [float(v) for v in text.split(",")]
+        vals = [float(v) for v in (rest if sep else text).split(",")]
     except ValueError:
-        raise InputError(f"--radii needs R or A,B, got {text!r}") from None
+        raise InputError(f"{usage}, got {text!r}") from None
+    if sep:
+        if len(vals) == 2:
+            vals.append(0.5)
+        if len(vals) != 3:
+            raise InputError(f"{usage}, got {text!r}")
+        if not 0 <= vals[2] <= 1:
+            raise InputError(f"--radii FRAC_LARGE must be in [0, 1], got {vals[2]:g}")
+        return ("bidisperse", *vals)
     if len(vals) == 1:
         return vals[0]
     if len(vals) == 2:
         return tuple(vals)
-    raise InputError(f"--radii needs R or A,B, got {text!r}")
+    raise InputError(f"{usage}, got {text!r}")
 
 
 def _law(text):
@@ -139,8 +284,8 @@ def generate(args):
     extra = None
     _check_output(args.out)
     if kind == "deposition":
-        pk, K = gen.deposition(args.n, dim=args.dim, radii=_radii(args.radii), width=args.width,
-                               seed=args.seed, progress=not args.quiet and args.n >= 5000)
+        pk, K = gen.deposition(args.n, dim=args.dim, radii=parse_radii(args.radii), width=args.width,
+                               seed=args.seed, progress=progress(args) and args.n >= 5000)
     elif kind == "qmodel":
         pk, T = gen.qmodel(args.width, args.depth, supports=args.supports, dim=args.dim,
                            law=_law(args.law), seed=args.seed)

@@ -7,7 +7,8 @@ import numpy as np
 from .. import io as gio
 from .._errors import FormatError, InputError
 
-__all__ = ["read_tables", "read_packing", "detect", "lammps_options", "parse_columns", "text_options"]
+__all__ = ["read_tables", "read_packing", "detect", "lammps_options", "parse_columns", "text_options",
+           "senders_as_indices"]
 
 #: Formats whose one file holds both the grains and the contacts.
 _BOTH = ("graphml", "pegs-matrix", "vtk")
@@ -121,20 +122,55 @@ def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_cont
     return grains, contacts
 
 
-def read_packing(paths, fmt="auto", frame=None, box=None, text=None, **lammps):
+def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, **lammps):
     """``(pk, K or None, forces or None, source)`` from the input files.
 
     K is None when no contacts file was given (the caller finds contacts
     geometrically). ``lammps``: ``log``, ``columns``, ``wall_contacts`` (see
-    :func:`read_tables`); ``text``: options of text tables.
+    :func:`read_tables`); ``text``: options of text tables. ``down`` (a vector, ``--down``) must have one
+    component per axis of the grains file. A ``sender`` column (external
+    ids, as written by ``granet generate``) becomes grain indices in
+    ``K.attrs["sender"]`` (-1 stays -1: the pair carries nothing).
     """
     grains, contacts = read_tables(paths, fmt, frame, text=text, **lammps)
     kw = {} if box is None else {"box": box}
+    if down is not None:
+        dim = 3 if "z" in grains.columns else 2
+        if np.size(down) != dim:
+            raise InputError(f"--down has {np.size(down)} component(s) but {paths[0]} holds a {dim}D "
+                             f"packing; give {dim} (e.g. {'0,1' if dim == 2 else '0,0,1'})")
+        kw["down"] = down
     pk, K, forces = gio.from_tables(grains, contacts, **kw)
     if contacts is None:
         K, forces = None, None
+    elif "sender" in K.attrs:
+        K = senders_as_indices(pk, K, paths[-1])
     source = " + ".join(str(p) for p in paths)
     return pk, K, forces, source
+
+
+def senders_as_indices(pk, K, source="the contacts table"):
+    """Contacts whose ``attrs["sender"]`` holds grain indices instead of the table's external ids."""
+    from ..network import Contacts
+
+    ids = np.asarray(pk.ids)
+    sid = np.asarray(K.attrs["sender"])
+    order = np.argsort(ids, kind="stable")
+    pos = np.clip(np.searchsorted(ids, sid, sorter=order), 0, max(ids.size - 1, 0))
+    idx = order[pos] if ids.size else np.zeros(sid.shape, np.int64)
+    none = sid == -1
+    found = (ids[idx] == sid) if ids.size else np.zeros(sid.shape, bool)
+    if np.any(~found & ~none):
+        k = int(np.flatnonzero(~found & ~none)[0])
+        raise FormatError(f"{source}: the sender of contact {k} (grains {ids[K.pairs[k, 0]]}, "
+                          f"{ids[K.pairs[k, 1]]}) is {sid[k]}, which is not a grain id")
+    idx = np.where(none, -1, idx).astype(np.int64)
+    ok = none | (idx == K.pairs[:, 0]) | (idx == K.pairs[:, 1])
+    if not ok.all():
+        k = int(np.flatnonzero(~ok)[0])
+        raise FormatError(f"{source}: the sender of contact {k} is grain {sid[k]}, not one of its "
+                          f"grains {ids[K.pairs[k, 0]]}, {ids[K.pairs[k, 1]]}")
+    return Contacts(K.n_grains, K.pairs, attrs=dict(K.attrs, sender=idx), packing=pk)
 
 
 def parse_box(text):

@@ -1,12 +1,44 @@
-"""The argument parser of the ``granet`` program."""
+"""The argument parser of the ``granet`` program.
+
+Every subcommand is built by one small function (``_add_analyze``,
+``_add_generate`` …) from shared option groups (``_inputs``, ``_transmission``,
+``_common``), so a new option goes into exactly one place. Every option shows
+its default in ``--help`` (:class:`HelpFormatter`).
+"""
 
 import argparse
+import functools
 import textwrap
 
-__all__ = ["build_parser"]
+__all__ = ["build_parser", "HelpFormatter", "FORMATS", "RULES", "ORIENTATIONS"]
 
 FORMATS = ["auto", "csv", "parquet", "graphml", "lammps", "liggghts", "pegs", "pegs-matrix", "rigidlibrary",
            "vtk"]
+#: Spellings of ``--rule`` (``dirichlet:A`` takes a number).
+RULES = ["auto", "uniform", "random", "dirichlet:A", "balance", "measured", "stored"]
+#: Spellings of ``--orientation``.
+ORIENTATIONS = ["auto", "down", "supports"]
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps descriptions and epilogs as written and appends ``(default: …)`` to every option.
+
+    Options whose help already says ``(default…`` keep their own wording (used
+    where the default is computed, e.g. "from the file"); on/off flags show none.
+    """
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "(default" in text or not action.option_strings or action.nargs == 0:
+            return text
+        if action.default is argparse.SUPPRESS:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+def _parser_class():
+    """Subparsers made with this class show their defaults (also ones other modules add)."""
+    return functools.partial(argparse.ArgumentParser, formatter_class=HelpFormatter)
 
 
 def _positive_int(text):
@@ -39,12 +71,16 @@ def _frame(text):
 
 
 def _common(p):
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bars, messages or warnings")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bars, messages or warnings (errors are still printed)")
+    p.add_argument("--progress", choices=["auto", "on", "off"], default="auto",
+                   help="progress bars on stderr: auto = only when stderr is a terminal (log "
+                        "files and pipes get none), on = always, off = never")
 
 
 def _inputs(p):
     p.add_argument("--format", choices=FORMATS, default="auto",
-                   help="input format (default: from the extension, the first bytes and the name)")
+                   help="input format; auto: from the extension, the first bytes and the name")
     p.add_argument("--frame", type=_frame, default=None,
                    help="timestep (LAMMPS/LIGGGHTS) or frame (PeGS) to read (default: the last)")
     _lammps_options(p)
@@ -74,63 +110,76 @@ def _line_number(text):
 def _text_tables(p):
     """Options of text-table inputs (granet.io.read_grains: skiprows, header, comment, block)."""
     p.add_argument("--skiprows", type=_line_number, default=None,
-                   help="text tables: lines to skip at the top (e.g. a parameter line)")
+                   help="text tables: lines to skip at the top (e.g. a parameter line) (default: none)")
     p.add_argument("--header", type=_positive_int, default=None, metavar="LINE",
-                   help="text tables: line number of the header (lines above it are skipped)")
+                   help="text tables: line number of the header (lines above it are skipped) "
+                        "(default: the reader's own detection)")
     p.add_argument("--comment", default=None,
                    help="text tables: comment character (default #)")
     p.add_argument("--blocks", action="store_true",
                    help="one text file of two counted blocks: grains (block 0), then contacts (block 1)")
 
 
-def build_parser():
-    """The :class:`argparse.ArgumentParser` of ``granet`` (with every subcommand)."""
-    from . import _commands as cmd
+def _gravity(p):
+    p.add_argument("--down", default=None, metavar="GX,GY[,GZ]",
+                   help="direction of gravity, one component per axis, e.g. 0,1 for image "
+                        "coordinates (y grows downward); write --down=-1,0 when the first "
+                        "component is negative (default: minus the last axis, 0,-1 or 0,0,-1)")
 
-    top = argparse.ArgumentParser(
-        prog="granet",
-        description="Stress transmission in granular packings as directed acyclic contact "
-                    "networks: layers, elements, force chains (Aste, Di Matteo & Galleani "
-                    "d'Agliano 2002).")
-    from .. import __version__
 
-    top.add_argument("--version", action="version", version=f"granet {__version__}")
-    sub = top.add_subparsers(dest="command", metavar="COMMAND")
+def _transmission(p):
+    p.add_argument("--rule", default="auto",
+                   help="transmission rule: uniform (η = 1/s), random (q-model), dirichlet:A, "
+                        "balance, measured (contact forces), stored (the fractions q of the "
+                        "contacts table); auto: measured when the contacts carry forces, stored "
+                        "when they carry fractions q, else uniform")
+    p.add_argument("--orientation", default="auto",
+                   help="which grain of a contact passes weight to the other: down = the higher "
+                        "one along gravity; supports = the one the contacts table names in its "
+                        "'sender' column (exact for generated packings); auto: supports when "
+                        "the table has a sender column, else down")
+    _gravity(p)
 
-    p = sub.add_parser("analyze", help="the whole analysis of a packing, as report.html and tables",
-                       description=textwrap.fill(
-                           "Import a packing (or use the default dataset), build the contacts K, "
-                           "the navigation map C and the transmission Q, propagate the weights, "
-                           "find the layers and elements, run the statistics and write "
-                           "report.html with CSV/Parquet tables into --out (atomically: on error "
-                           "nothing is left half-written).", 79),
-                       epilog="examples:\n"
-                              "  granet analyze --out granet-demo            # the default dataset\n"
-                              "  granet analyze grains.csv contacts.csv -o out\n"
-                              "  granet analyze grains.dump contacts.dump --frame 702000 -o out\n"
-                              "  granet analyze pk.csv --load strip:10,20 --rule random -o out",
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
+
+def _add_analyze(sub, cmd):
+    p = sub.add_parser(
+        "analyze", help="the whole analysis of a packing, as report.html and tables",
+        description=textwrap.fill(
+            "Import a packing (or use a bundled dataset), build the contacts K, the navigation "
+            "map C and the transmission Q, propagate the weights, find the layers and elements, "
+            "run the statistics and write report.html with CSV/Parquet tables into --out "
+            "(atomically: on error nothing is left half-written). It prints where the contacts "
+            "came from, the rule and the orientation it used.", 79),
+        epilog="examples:\n"
+               "  granet analyze --out granet-demo            # the default dataset\n"
+               "  granet analyze --demo qmodel-2d -o q        # a bundled dataset by name\n"
+               "  granet datasets                             # list the bundled datasets\n"
+               "  granet analyze grains.csv contacts.csv -o out\n"
+               "  granet analyze grains.dump contacts.dump --frame 702000 -o out\n"
+               "  granet analyze positions.txt adjacency.txt --down 0,1 -o out   # image y down\n"
+               "  granet analyze pk.csv --load strip:10,20 --rule random -o out")
     p.add_argument("inputs", nargs="*", metavar="INPUT",
                    help="grains file, optionally followed by a contacts file; none: the default "
                         "dataset (same as --demo)")
     _inputs(p)
-    p.add_argument("--demo", action="store_true", help="analyse the default dataset")
-    p.add_argument("--rule", default="auto",
-                   help="transmission rule: uniform, random, balance, measured, dirichlet:A; "
-                        "auto (default): measured when the contacts carry forces, else uniform")
-    p.add_argument("--orientation", default="down", choices=["down", "supports"],
-                   help="orient contacts by height along gravity (default), or by the supports "
-                        "recorded with generated packings (exact; see granet.transmission)")
+    p.add_argument("--demo", nargs="?", const="", default=None, metavar="NAME",
+                   help="analyse a bundled dataset, listed by `granet datasets` (default "
+                        "NAME: deposition-2d)")
+    _transmission(p)
+    p.add_argument("--contact-tol", type=float, default=1e-6, dest="contact_tol",
+                   help="without a contacts file, grains i, j touch when their gap is at most "
+                        "TOL·(r_i + r_j)/2")
     p.add_argument("--load", default="none",
-                   help="external load: none (default), pressure[:TOTAL], point:X[,Y][:TOTAL], "
+                   help="external load: none, pressure[:TOTAL], point:X[,Y][:TOTAL], "
                         "strip:LO,HI[:TOTAL]")
     p.add_argument("--neighbours", default="set", choices=["set", "delaunay", "radical", "contacts"],
-                   help="navigation map C (default: set Voronoi)")
+                   help="navigation map C: set Voronoi (the paper's), Delaunay of the centres, "
+                        "radical (power) tessellation, or the contacts themselves")
     p.add_argument("--box", default=None,
                    help="horizontal periods W or W1,W2 (default: from the file, else open)")
     p.add_argument("--seed", type=_count, default=0, help="seed of random rules and bootstraps")
     p.add_argument("--n-boot", type=_count, default=100, dest="n_boot",
-                   help="bootstrap replicates of the per-layer fits (default 100)")
+                   help="bootstrap replicates of the per-layer fits")
     p.add_argument("--no-fragility", action="store_false", dest="fragility",
                    help="skip the fragility response (removing the central grain and "
                         "re-settling what rested on it)")
@@ -138,22 +187,26 @@ def build_parser():
                    help="also solve the vector force balance (friction MU, default 0.5) and compare "
                         "the scalar rules with its loads")
     p.add_argument("--tables", choices=["csv", "parquet", "both"], default="both",
-                   help="table format(s) written beside the report (default both)")
-    p.add_argument("-o", "--out", default="granet-report", help="output folder (default granet-report)")
+                   help="table format(s) written beside the report")
+    p.add_argument("-o", "--out", default="granet-report", help="output folder")
     _common(p)
     p.set_defaults(run=cmd.analyze)
+    return p
 
+
+def _add_generate(sub, cmd):
     g = sub.add_parser("generate", help="write a generated packing (CSV or GraphML)",
                        description="Generate a packing and write it in granet's CSV form (grains "
                                    "file plus <name>_contacts file) or as one GraphML file.")
-    gs = g.add_subparsers(dest="kind", metavar="KIND", required=True)
+    gs = g.add_subparsers(dest="kind", metavar="KIND", required=True, parser_class=_parser_class())
 
     def out_args(q):
         q.add_argument("-o", "--out", required=True,
                        help="grains file (.csv, .tsv, .parquet) or one .graphml file")
         q.add_argument("--contacts", default=None,
                        help="contacts file (default: <name>_contacts.<ext> beside --out)")
-        q.add_argument("--seed", type=_count, default=None, help="random seed")
+        q.add_argument("--seed", type=_count, default=None,
+                       help="random seed (default: fresh entropy, a different packing each run)")
         _common(q)
         q.set_defaults(run=cmd.generate)
 
@@ -161,8 +214,11 @@ def build_parser():
                       description="Grains dropped one at a time into a horizontally periodic box, "
                                   "each resting on D supports or the floor.")
     q.add_argument("n", type=_positive_int, help="number of grains")
-    q.add_argument("--dim", type=int, choices=[2, 3], default=2)
-    q.add_argument("--radii", default="1", help="radius R, or A,B for uniform in [A, B] (default 1)")
+    q.add_argument("--dim", type=int, choices=[2, 3], default=2, help="dimension D")
+    q.add_argument("--radii", default="1",
+                   help="R (all equal), A,B (uniform in [A, B]) or bidisperse:R_SMALL,R_LARGE"
+                        "[,FRAC_LARGE] (FRAC_LARGE of the grains large, default 0.5, in random "
+                        "order)")
     q.add_argument("--width", type=float, default=None,
                    help="horizontal period (default: about as high as wide)")
     out_args(q)
@@ -173,7 +229,7 @@ def build_parser():
     q.add_argument("width", type=_positive_int, help="sites per row (per side in 3D)")
     q.add_argument("depth", type=_positive_int, help="number of rows")
     q.add_argument("--supports", type=int, default=2, help="N supports (2, 3 in 2D; 3, 4 in 3D)")
-    q.add_argument("--dim", type=int, choices=[2, 3], default=2)
+    q.add_argument("--dim", type=int, choices=[2, 3], default=2, help="dimension D")
     q.add_argument("--law", default="uniform",
                    help="fraction law: uniform, binary, dirichlet:A, beta:A,B, q0:P "
                         "(see granet.generate.qmodel_fractions)")
@@ -188,7 +244,10 @@ def build_parser():
     q.add_argument("depth", type=_positive_int, help="number of layers")
     q.add_argument("--random", action="store_true", help="random wide network instead of regular")
     out_args(q)
+    return g
 
+
+def _add_convert(sub, cmd):
     c = sub.add_parser("convert", help="convert between file formats",
                        description="Read grains (and contacts) in any supported format and write "
                                    "them as CSV/TSV/Parquet (grains + <name>_contacts), GraphML or "
@@ -196,20 +255,57 @@ def build_parser():
     c.add_argument("inputs", nargs="+", metavar="INPUT", help="grains file [contacts file]")
     _inputs(c)
     c.add_argument("-o", "--out", required=True, help="output file (.csv, .tsv, .parquet, .graphml, .vtp)")
-    c.add_argument("--contacts", default=None, help="contacts output file (CSV/Parquet output)")
+    c.add_argument("--contacts", default=None,
+                   help="contacts output file, for CSV/Parquet output (default: "
+                        "<name>_contacts.<ext> beside --out)")
     _common(c)
     c.set_defaults(run=cmd.convert)
+    return c
 
+
+def _add_info(sub, cmd):
     i = sub.add_parser("info", help="what is in a file: format, grains, contacts, frames, columns",
                        description="Describe a file: its format, number of grains and contacts, "
                                    "frames or timesteps, and columns.")
-    i.add_argument("file")
-    i.add_argument("--format", choices=FORMATS, default="auto")
+    i.add_argument("file", help="the file to describe (grains, contacts or GraphML)")
+    i.add_argument("--format", choices=FORMATS, default="auto",
+                   help="input format; auto: from the extension, the first bytes and the name")
     _lammps_options(i)
     _text_tables(i)
     _common(i)
     i.set_defaults(run=cmd.info)
+    return i
 
+
+def _add_datasets(sub, cmd):
+    d = sub.add_parser("datasets", help="list the bundled datasets (for analyze --demo NAME)",
+                       description="The packings bundled with granet: name, size, what they are "
+                                   "and the command (with its seed) that made them.")
+    d.add_argument("name", nargs="?", default=None,
+                   help="show one dataset in full (default: list them all)")
+    _common(d)
+    d.set_defaults(run=cmd.datasets)
+    return d
+
+
+def build_parser():
+    """The :class:`argparse.ArgumentParser` of ``granet`` (with every subcommand)."""
+    from . import _commands as cmd
+    from .. import __version__
+
+    top = argparse.ArgumentParser(
+        prog="granet", formatter_class=HelpFormatter,
+        description="Stress transmission in granular packings as directed acyclic contact "
+                    "networks: layers, elements, force chains (Aste, Di Matteo & Galleani "
+                    "d'Agliano 2002). `python -m granet` is the same program.")
+    top.add_argument("--version", action="version", version=f"granet {__version__}")
+    # every subparser (also ones added by other modules) shows its defaults
+    sub = top.add_subparsers(dest="command", metavar="COMMAND", parser_class=_parser_class())
+    _add_analyze(sub, cmd)
+    _add_generate(sub, cmd)
+    _add_convert(sub, cmd)
+    _add_info(sub, cmd)
+    _add_datasets(sub, cmd)
     try:  # ``granet ensemble`` (granet.ensembles, needs Dask)
         from ..ensembles._cli import add_parser as add_ensemble
     except ImportError:

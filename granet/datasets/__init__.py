@@ -30,7 +30,8 @@ import numpy as np
 from .._errors import InputError
 from ._recipes import DEFAULT, RECIPES, build
 
-__all__ = ["load", "names", "info", "transmission", "folder", "make", "DEFAULT", "RECIPES"]
+__all__ = ["load", "names", "info", "transmission", "stored_transmission", "folder", "make",
+           "DEFAULT", "RECIPES"]
 
 
 def _candidates():
@@ -115,18 +116,54 @@ def transmission(name="qmodel-2d"):
     >>> res.weights.reshape(64, 64).mean(axis=1)[[0, 9, 63]].round(9).tolist()  # <w> = depth
     [1.0, 10.0, 64.0]
     """
-    from ..transmissions import Transmission
-
     pk, K = load(name)
     if "q" not in K.attrs:
         raise InputError(f"dataset {name!r} stores contacts only; build Q with gn.transmission(pk, K)")
+    return pk, stored_transmission(pk, K)
+
+
+def stored_transmission(pk, K):
+    """The transmission Q stored with contacts: edge ``sender → other grain`` with fraction ``q``.
+
+    Parameters
+    ----------
+    pk : Packing
+    K : Contacts
+        With ``attrs["sender"]`` (grain index of the pair that passes weight
+        to the other, -1 for a pair that carries nothing) and ``attrs["q"]``
+        (the fraction), as loaded by :func:`load` or written by
+        ``granet generate qmodel``. This is the ``"stored"`` rule of
+        :func:`granet.report.analyze` and ``granet analyze --rule stored``.
+
+    Returns
+    -------
+    Transmission
+        The stored fractions as they are (rows are checked, not renormalised:
+        see ``T.report``).
+
+    Examples
+    --------
+    >>> import granet as gn
+    >>> pk, K = gn.datasets.load("qmodel-2d")
+    >>> T = gn.datasets.stored_transmission(pk, K)
+    >>> T.n_edges == int((K.attrs["q"] > 0).sum())
+    True
+    """
+    from ..transmissions import Transmission
+
+    missing = [a for a in ("sender", "q") if a not in K.attrs]
+    if missing:
+        raise InputError(f"stored fractions need contact attributes 'sender' and 'q'; missing {missing}")
     s = np.asarray(K.attrs["sender"])
-    use = s >= 0
+    q = np.asarray(K.attrs["q"], dtype=float)
+    use = (s >= 0) & (q > 0)
     p = K.pairs[use]
     src = s[use]
+    if not np.all((p[:, 0] == src) | (p[:, 1] == src)):
+        k = int(np.flatnonzero(use)[np.flatnonzero((p[:, 0] != src) & (p[:, 1] != src))[0]])
+        raise InputError(f"the sender of contact {k} is grain {s[k]}, not one of the pair {K.pairs[k].tolist()}")
     dst = np.where(p[:, 0] == src, p[:, 1], p[:, 0])
-    T = Transmission.from_arrays(pk.n, src, dst, np.asarray(K.attrs["q"])[use], packing=pk)
-    return pk, T
+    return Transmission.from_arrays(pk.n, src, dst, q[use], packing=pk)
 
 
 def make(target, which=None):

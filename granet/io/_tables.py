@@ -390,7 +390,22 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         image = dist > 1.5 * (r[a] + r[b])
         nvec = u
     keep = np.ones(len(cg), dtype=bool)
-    if image.any():
+    if image.any() and not np.any(np.isfinite(pk.box if pk.box is not None else [np.inf])):
+        # no periodic axis: no images to join; the listed pair does not touch (a mistyped id?)
+        k = int(np.flatnonzero(image)[0])
+        why = ("centre distance {:.4g} > 1.5 (r_i + r_j) = {:.4g}".format(dist[k], 1.5 * (r[a[k]] + r[b[k]]))
+               if "nx" not in cg.columns and bvec is None and cvec is None
+               else "its stored normal points away from the other grain")
+        msg = (f"{int(image.sum())} listed contact(s) between grains that do not touch (e.g. grains "
+               f"{cg['i'].iloc[k]}-{cg['j'].iloc[k]}: {why}); the packing has no periodic box: check "
+               "the contacts file (a mistyped id?), or pass box= if they join periodic images "
+               "across periodic sides")
+        if images == "error":
+            fail(msg, src, line_of(c, cg.index[k]), cg.index[k])
+        if images == "drop":
+            warnings.warn(f"dropped {msg}; images='keep' keeps them", GranetWarning, stacklevel=2)
+            keep = ~image
+    elif image.any():
         k = int(np.flatnonzero(image)[0])
         first = f"e.g. grains {cg['i'].iloc[k]}-{cg['j'].iloc[k]}"
         if images == "error":

@@ -22,7 +22,9 @@ __all__ = ["Analysis", "analyze", "parse_load", "parse_rule"]
 def parse_rule(text):
     """A transmission rule from its command-line spelling.
 
-    ``uniform``, ``random``, ``balance``, ``measured`` or ``dirichlet:A``.
+    ``uniform``, ``random``, ``balance``, ``measured``, ``stored`` (the
+    fractions stored with the contacts, :func:`granet.datasets.stored_transmission`)
+    or ``dirichlet:A``.
 
     Examples
     --------
@@ -40,9 +42,10 @@ def parse_rule(text):
         if not (np.isfinite(a) and a > 0):
             raise InputError(f"rule 'dirichlet:A' needs a finite number A > 0, got {text!r}")
         return ("dirichlet", a)
-    if name in ("uniform", "random", "balance", "measured") and not arg:
+    if name in ("uniform", "random", "balance", "measured", "stored") and not arg:
         return name
-    raise InputError(f"unknown rule {text!r}; use uniform, random, balance, measured or dirichlet:A")
+    raise InputError(f"unknown rule {text!r}; use uniform, random, balance, measured, stored or "
+                     "dirichlet:A")
 
 
 def parse_load(text):
@@ -127,7 +130,9 @@ class Analysis:
         (:attr:`granet.Layering.report`), ``conservation``
         (:func:`~granet.analysis.conservation_check`), ``recursion``
         (:func:`~granet.analysis.scale_recursion` with the pooled γ),
-        ``fragility`` and ``fragility_profile`` (when computed).
+        ``contacts`` (per pair of K: :func:`granet.io.contact_results`, with
+        the sender, fraction q and transmitted weight), ``fragility`` and
+        ``fragility_profile`` (when computed).
     warnings : list of str
         What the numbers do not support: degenerate layers, rejected fits,
         no heavy tail, too few samples, unresolved persistence, a scale
@@ -140,6 +145,9 @@ class Analysis:
         grain or one layer of grains on the floor; the report states them.
     summary : dict
         Headline numbers (grains, contacts, layers, conservation error, …).
+    skipped : dict
+        ``{section: reason}`` for every report section left out (e.g.
+        ``"fragility"``), shown in the report in place of the section.
     """
 
     def __init__(self, **parts):
@@ -174,7 +182,7 @@ class Analysis:
 
 def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=0,
             neighbours="set", n_boot=100, fragility=True, progress=False, source=None,
-            orientation="down", n_gof=100, vector_mu=None):
+            orientation="down", n_gof=100, vector_mu=None, provenance=None):
     """Run the whole pipeline on one packing and collect its tables.
 
     Parameters
@@ -189,7 +197,9 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         Measured contact forces aligned with ``K.pairs`` (for ``rule="measured"``).
     rule : str or tuple
         Transmission rule (see :func:`granet.transmission`; the command-line
-        spelling ``"dirichlet:A"`` is accepted).
+        spelling ``"dirichlet:A"`` is accepted). ``"stored"``: the fractions
+        stored with the contacts (``K.attrs["sender"]`` and ``["q"]``,
+        :func:`granet.datasets.stored_transmission`).
     load : str, optional
         External load, see :func:`parse_load` (default: proper weights only).
         A point or strip load also sets the load set S of the layers to the
@@ -222,6 +232,9 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         Show a tqdm bar over the stages.
     source : str, optional
         Where the packing came from (recorded in the parameters).
+    provenance : dict, optional
+        How the input was made and read (e.g. a bundled dataset's command and
+        seed, how the contacts were found), added to the parameters as given.
 
     Returns
     -------
@@ -241,6 +254,8 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
     spec = parse_load(load)
     seed_value(seed)
     n_boot = number(n_boot, "n_boot", lo=0, integer=True)
+    if rule == "stored" and K is None:
+        raise InputError("rule 'stored' needs contacts that store their fractions (sender, q)")
     if rule == "measured" and forces is None:
         raise InputError("rule 'measured' needs contact forces (the input has none); "
                          "choose another --rule")
@@ -258,7 +273,12 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
             C = navigation_map(pk, contacts=K, method=neighbours, progress=False)
         bar.update()
         bar.set_postfix_str(steps[2])
-        T = transmission(pk, K, rule=rule, seed=seed, forces=forces, orientation=orientation)
+        if rule == "stored":
+            from ..datasets import stored_transmission
+
+            T = stored_transmission(pk, K)
+        else:
+            T = transmission(pk, K, rule=rule, seed=seed, forces=forces, orientation=orientation)
         bar.update()
         bar.set_postfix_str(steps[3])
         lv = _load_vector(pk, spec)
@@ -275,9 +295,10 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         bar.set_postfix_str(steps[6])
         if not fragility:
             skipped["fragility"] = "not requested (fragility=False, --no-fragility)"
-        elif rule == "measured":
-            skipped["fragility"] = ("the rule is 'measured': the contact forces of the perturbed "
-                                    "packing are unknown")
+        elif rule in ("measured", "stored"):
+            skipped["fragility"] = (f"the rule is {rule!r}: the contact "
+                                    f"{'forces' if rule == 'measured' else 'fractions'} of the "
+                                    "perturbed packing are unknown")
         else:
             with warnings.catch_warnings():   # the layering checks are already in the report
                 warnings.simplefilter("ignore", GranetWarning)
@@ -297,6 +318,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         "load": load or "none", "seed": seed, "neighbours": neighbours, "n_boot": n_boot,
         "box": "open" if pk.box is None else " × ".join(f"{b:g}" for b in pk.box),
         "down": " ".join(f"{d:g}" for d in pk.down),
+        **{k: v for k, v in (provenance or {}).items() if v is not None},
     }
     summary = {
         "grains": pk.n, "contacts": K.n_pairs, "neighbours": C.n_pairs,
@@ -382,7 +404,8 @@ def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100):
     tables = {"grains": grains, "transmissions": edges, "layers": out,
               "elements": lay.elements(res), "fits": fits,
               "network": an.network_summary(K, seed=seed), "chains": chains,
-              "chain_summary": an.chain_statistics(res, lay)}
+              "chain_summary": an.chain_statistics(res, lay),
+              "contacts": gio.contact_results(K, propagation=res)}
     if "persistence" in extra:
         p = extra["persistence"]
         extra["persistence_fit"] = pd.DataFrame([{

@@ -124,6 +124,11 @@ def render(a, files=(), dpi=100):
                     "</figcaption></figure>")
         fig.clf()
     t = a.tables
+    skipped = dict(getattr(a, "skipped", {}))
+
+    def why(name):
+        return f'<p class="skipped">Skipped: {html.escape(skipped.pop(name))}.</p>' if name in skipped else ""
+
     links = "".join(f'<li><a href="{html.escape(f)}">{html.escape(f)}</a></li>' for f in files)
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     weights = (f"Total applied weight {s['total_weight']:.6g}: {s['floor_weight']:.6g} reached the "
@@ -143,6 +148,7 @@ def render(a, files=(), dpi=100):
         *([f'<section class="warn" id="warnings"><h2>Warnings</h2><ul>{warn}</ul></section>']
           if warn else []),
         '<section id="fit-quality"><h2>Fits of P(v), pooled over layers, and their quality</h2>'
+        + why("fits") +
         "<p>Goodness of fit: Kolmogorov–Smirnov distance to the fitted law with a "
         "parametric-bootstrap p-value (samples drawn from the fit and refitted); observed "
         "against fitted quantiles at 0.1 % and 99.9 %; Hill tail index (k = ⌊√n⌋ largest "
@@ -175,6 +181,9 @@ def render(a, files=(), dpi=100):
         f'<div class="scroll">{table_html(t["network"])}</div></section>',
         f"<section><h2>Parameters</h2>{_kv(p)}</section>",
     ]
+    if skipped:  # any other section left out says why, next to the figures
+        other = "".join(f"<li>{html.escape(k)}: {html.escape(v)}</li>" for k, v in skipped.items())
+        sections.insert(2, f'<section><h2>Not shown</h2><ul class="skipped">{other}</ul></section>')
     if links:
         sections.append("<section><h2>Tables</h2><p>Written beside this report:</p>"
                         f'<ul class="files">{links}</ul></section>')

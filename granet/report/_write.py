@@ -102,10 +102,14 @@ def write(a, out, formats=("csv", "parquet"), progress=False):
     """Write an Analysis into the folder ``out``: ``report.html``, the tables and the parameters.
 
     Files: ``report.html`` (self-contained), ``<table>.csv`` and/or
-    ``<table>.parquet`` for every table of ``a.tables`` (``grains``,
-    ``transmissions``, ``layers``, ``elements``, ``fits``, ``network``,
-    ``profiles``, ``persistence``), and ``parameters.json`` (parameters and
-    summary). Written atomically (:func:`atomic_directory`).
+    ``<table>.parquet`` for every table of ``a.tables`` (per grain
+    ``grains``, per contact of K ``contacts``, per edge of Q
+    ``transmissions``, per layer ``layers``, per element ``elements``, and
+    ``fits``, ``network``, ``chains``, ``chain_summary``, ``profiles``,
+    ``persistence``, ``fragility``, ``fragility_profile`` when computed; see
+    :class:`~granet.report.Analysis`), and ``parameters.json`` (parameters,
+    summary and the reasons for skipped sections). Written atomically
+    (:func:`atomic_directory`).
 
     Returns
     -------

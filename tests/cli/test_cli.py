@@ -230,8 +230,8 @@ def test_every_command_has_help(cmd, capsys):
 
 def test_quiet_is_silent_and_progress_goes_to_stderr(tmp_path, capsys):
     crystal_csv(tmp_path / "c.csv")
-    rc, out, err = run(["analyze", tmp_path / "c.csv", "-o", tmp_path / "a", "--n-boot", "0"],
-                       capsys)
+    rc, out, err = run(["analyze", tmp_path / "c.csv", "-o", tmp_path / "a", "--n-boot", "0",
+                        "--progress", "on"], capsys)
     assert rc == 0 and out == "" and "report in" in err and "granet analyze" in err  # tqdm bar
     rc, out, err = run(["generate", "deposition", "50", "-o", tmp_path / "d.csv", "-q"], capsys)
     assert rc == 0 and out == "" and err == ""

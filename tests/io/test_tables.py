@@ -86,13 +86,25 @@ def test_periodic_box_and_images():
     pk, K, f = from_tables(grains, contacts, box=[10.0])
     assert K.n_pairs == 1
     np.testing.assert_allclose(f[0], [-1.0, 0.0])
-    with pytest.warns(gn.GranetWarning, match="dropped 1 contacts"):
+    with pytest.warns(gn.GranetWarning, match=r"dropped 1 listed contact\(s\) between grains that "
+                      "do not touch .*no periodic box"):
         pk, K, f = from_tables(grains, contacts, box=None)
     assert K.n_pairs == 0
     pk, K, f = from_tables(grains, contacts, box=None, images="keep")
     np.testing.assert_allclose(f[0], [-1.0, 0.0])  # direction from the stored normal
     with pytest.raises(gn.InputError, match="periodic images"):
         from_tables(grains, contacts, box=None, images="error")
+
+
+def test_a_far_pair_in_an_open_box_is_named_as_not_touching():
+    """Issue 16: no periodic box, a mistyped contact: the warning names the pair and the distance."""
+    grains = pd.DataFrame({"id": [1, 2, 3], "x": [0.0, 2.0, 10.0], "y": [1.0, 1.0, 1.0], "r": 1.0})
+    contacts = pd.DataFrame({"i": [1, 1], "j": [2, 3]})
+    with pytest.warns(gn.GranetWarning) as rec:
+        pk, K, f = from_tables(grains, contacts)
+    (w,) = [str(r.message) for r in rec]
+    assert "grains 1-3: centre distance 10 > 1.5 (r_i + r_j) = 3" in w and "unwrapped" not in w
+    assert K.pairs.tolist() == [[0, 1]]
 
 
 @pytest.mark.parametrize("change, message", [
