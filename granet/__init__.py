@@ -7,7 +7,7 @@ packing (:class:`Packing`) → contacts K and neighbours C (:func:`contacts`,
 (:func:`propagate`) → layers and elements (:func:`layers`) → statistics.
 
 Model and conventions: Aste, Di Matteo & Galleani d'Agliano, "Stress
-transmission in granular matter" (2002), as restated in MODEL.md.
+transmission in granular matter" (2002), as restated in the model page of the documentation, ``docs/model.md``.
 """
 
 from ._errors import (ConservationError, CycleError, FormatError, GranetError, GranetWarning,

@@ -205,7 +205,7 @@ def fragility(a, b):
     DataFrame, one row
         ``grains`` (matched by id), ``only_a``, ``only_b`` (grains in one
         state only), ``layer_change`` (fraction of matched grains whose layer
-        differs), ``jaccard_strong`` (|S_a ∩ S_b| / |S_a ∪ S_b| of the strong
+        differs), ``jaccard_strong`` (:math:`|S_a ∩ S_b| / |S_a ∪ S_b|` of the strong
         edge sets; 1 when both are empty), ``weight_l1``
         (:math:`\sum|w_b - w_a| / \sum|w_a|` over matched grains),
         ``layers_a``, ``layers_b``.
@@ -250,7 +250,7 @@ def fragility_profile(a, b, site, bins=10, max_distance=None):
     -------
     DataFrame, one row per bin
         ``distance_lo``, ``distance_hi``, ``grains``, ``layer_change``
-        (fraction), ``weight_change`` (mean |Δw| / mean w of the matched
+        (fraction), ``weight_change`` (mean :math:`|Δw|` / mean w of the matched
         grains in the bin).
     """
     pk = a.packing

@@ -103,7 +103,7 @@ def deposition(n, dim=2, radii=1.0, width=None, seed=None, weights=None, progres
     Notes
     -----
     A grain rolling into the floor stops there (it is on the floor, its row
-    of Q is empty, MODEL.md). Measured with this generator: bulk packing
+    of Q is empty, docs/model.md). Measured with this generator: bulk packing
     fraction 0.82 (2D) and 0.58 (3D), bulk contact number exactly 2D.
 
     A grain can rest on a support whose centre is higher than its own (it

@@ -1,4 +1,4 @@
-"""Layers L_α and elements of a packing (paper Section 5, MODEL.md exactly)."""
+"""Layers L_α and elements of a packing (paper Section 5, docs/model.md exactly)."""
 
 import warnings
 

@@ -1,0 +1,59 @@
+"""The README as a newcomer reads it: it opens with the two commands, every Python block runs
+as written (in order, one namespace, from a clean working directory), nothing points outside
+the clone."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+BLOCKS = re.findall(r"^```python\n(.*?)^```", README, re.S | re.M)
+
+COMMANDS = [
+    'python3 -m pip install -e . && granet analyze --out granet-demo',
+    'python3 -m pip install -e ".[test]" && python3 -m pytest -n 2',
+]
+
+
+def test_opens_with_the_two_commands():
+    first = re.search(r"```bash\n(.*?)```", README, re.S)
+    assert README[:first.start()].strip() == "# granet"       # right under the title
+    lines = [ln.split("#")[0].strip() for ln in first.group(1).strip().splitlines()]
+    assert lines == COMMANDS
+
+
+def test_ci_runs_the_readme_test_command_verbatim():
+    assert COMMANDS[1] in (ROOT / ".ci" / "run").read_text()
+
+
+def test_nothing_points_outside_the_clone():
+    assert "../shared" not in README and "MODEL.md" not in README
+    for target in re.findall(r"\]\(([^)#]+)\)", README):
+        if "://" not in target:
+            assert (ROOT / target).exists(), f"the README links to {target}, which is not in the clone"
+
+
+def test_there_is_a_python_example():
+    assert BLOCKS and "gn.datasets.load(" in BLOCKS[0]
+
+
+def test_every_python_block_runs(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    ns = {"__name__": "__readme__"}
+    for k, code in enumerate(BLOCKS):
+        try:
+            exec(compile(code, f"README.md python block {k + 1}", "exec"), ns)
+        except Exception as e:  # noqa: BLE001 - the message names the block
+            pytest.fail(f"README python block {k + 1} fails: {type(e).__name__}: {e}")
+    assert "layer" in capsys.readouterr().out
+
+
+def test_the_orientation_numbers_quoted_are_measured():
+    import granet as gn
+
+    pk, K = gn.datasets.load("deposition-2d")
+    n = len(gn.transmission(pk, K).report.undersupported)
+    assert f"({n} of them in this dataset" in " ".join(README.split())
+    assert len(gn.transmission(pk, K, orientation="supports").report.undersupported) == 0
