@@ -39,15 +39,19 @@ def test_there_is_a_python_example():
     assert BLOCKS and "gn.datasets.load(" in BLOCKS[0]
 
 
-def test_every_python_block_runs(tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize("doc", ["README.md", "docs/index.md", "docs/model.md", "docs/cli.md"])
+def test_every_python_block_runs(doc, tmp_path, monkeypatch, capsys):
+    blocks = re.findall(r"^```python\n(.*?)^```", (ROOT / doc).read_text(encoding="utf-8"),
+                        re.S | re.M)
     monkeypatch.chdir(tmp_path)
     ns = {"__name__": "__readme__"}
-    for k, code in enumerate(BLOCKS):
+    for k, code in enumerate(blocks):
         try:
-            exec(compile(code, f"README.md python block {k + 1}", "exec"), ns)
+            exec(compile(code, f"{doc} python block {k + 1}", "exec"), ns)
         except Exception as e:  # noqa: BLE001 - the message names the block
-            pytest.fail(f"README python block {k + 1} fails: {type(e).__name__}: {e}")
-    assert "layer" in capsys.readouterr().out
+            pytest.fail(f"{doc} python block {k + 1} fails: {type(e).__name__}: {e}")
+    if doc in ("README.md", "docs/index.md"):
+        assert blocks and "layer" in capsys.readouterr().out
 
 
 def test_the_orientation_numbers_quoted_are_measured():

@@ -140,6 +140,12 @@ def render(a, files=(), dpi=100):
         return "".join(f'<p class="skipped"><b>Skipped ({html.escape(k)}):</b> {html.escape(skipped[k])}.</p>'
                        for k in names if k in skipped)
     skip_list = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(v)}</li>" for k, v in skipped.items())
+    if s.get("undersupported"):
+        weights += (f" {s['undersupported']} grains off the floor have fewer than D = {p['dimension']} "
+                    f"supports with orientation {p.get('orientation', 'down')!r}"
+                    + (": a contact at equal height carries nothing (orientation 'supports' uses "
+                       "the support relation recorded with the contacts)."
+                       if p.get("orientation", "down") == "down" else "."))
     sections = [
         f'<section><h2>Summary</h2><div class="cards">{cards}</div><p>{html.escape(weights)}</p>'
         + (f'<p>Sections skipped, and why:</p><ul class="skipped">{skip_list}</ul>' if skip_list else "")

@@ -264,3 +264,53 @@ def test_report_shows_fit_quality_and_warnings():
     # on the 2D deposition of the fixture the layering is not degenerate
     assert not any(w.startswith("Layering") for w in gr.analyze(
         *gn.generate.deposition(600, seed=11), n_boot=0, n_gof=0, fragility=False).warnings)
+
+
+def _crystal(width=8, rows=6):
+    i, j = np.meshgrid(np.arange(width), np.arange(rows), indexing="ij")
+    x = (i + 0.5 * (j % 2)) * 2.0
+    y = 1.0 + j * np.sqrt(3)
+    return gn.Packing(np.column_stack([x.ravel(), y.ravel()]), 1.0, box=[2.0 * width])
+
+
+def test_skipped_sections_say_why_instead_of_disappearing(tmp_path):
+    """Issue 16: a section left out of the report is replaced by the reason."""
+    import json
+
+    # uniform rule on a crystal: every v = 1, nothing to fit
+    a = gn.report.analyze(_crystal(), n_boot=0, fragility=False,
+                          provenance={"dataset": "crystal", "dataset_seed": 7})
+    assert set(a.skipped) == {"fits", "fragility"}
+    assert a.skipped["fits"].startswith("every normalised weight v equals 1")
+    assert len(a.tables["fits"]) == 0 and "fragility" not in a.tables
+    html = a.to_html()
+    assert "Skipped: every normalised weight v equals 1" in html
+    assert "<h2>Fragility</h2><p class=\"skipped\">Skipped: not asked for" in html
+    path = gn.report.write(a, tmp_path / "r", formats=("csv",))
+    meta = json.loads((path.parent / "parameters.json").read_text())
+    assert meta["skipped"] == a.skipped
+    assert meta["parameters"]["dataset_seed"] == 7 and meta["parameters"]["dataset"] == "crystal"
+
+
+def test_stored_rule_reproduces_the_datasets_transmission():
+    pk, K = gn.datasets.load("qmodel-2d")
+    a = gn.report.analyze(pk, K, rule="stored", neighbours="contacts", n_boot=0)
+    _, T = gn.datasets.transmission("qmodel-2d")
+    np.testing.assert_array_equal(np.asarray(a.propagation.weights),
+                                  np.asarray(gn.propagate(T).weights))
+    assert a.parameters["rule"] == "stored" and "fragility" in a.skipped
+    assert set(a.tables["fits"]["law"]) == {"gamma", "exponential", "stable"}
+    per = a.tables["contacts"]
+    assert len(per) == K.n_pairs
+    np.testing.assert_allclose(per["q"], K.attrs["q"], rtol=0, atol=0)
+
+
+def test_undersupported_count_is_explained():
+    import html
+
+    pk, K = gn.datasets.load()
+    a = gn.report.analyze(pk, K, n_boot=0, fragility=False, neighbours="contacts")
+    n = a.summary["undersupported"]
+    assert n > 0
+    assert f"{n} grains off the floor have fewer than D = 2 supports with orientation 'down': a " \
+           "contact at equal height carries nothing" in html.unescape(a.to_html())
