@@ -94,8 +94,9 @@ def _resolve_rule(rule, K, forces):
     return "uniform", "auto: no forces or fractions in the input"
 
 
-def _resolve_orientation(orientation, rule, K):
-    """The orientation to use and why (``auto``: the recorded senders when there are some)."""
+def _resolve_orientation(orientation, rule, K, forces=None):
+    """The orientation to use and why (``auto``: by the measured vector forces when the rule is
+    measured, else the recorded senders when there are some, else by height)."""
     has_sender = K is not None and "sender" in K.attrs
     if rule == "stored":
         if orientation not in ("auto", "supports"):
@@ -104,6 +105,9 @@ def _resolve_orientation(orientation, rule, K):
         return "supports", "the stored fractions go from each sender to the other grain"
     if orientation != "auto":
         return orientation, "chosen with --orientation"
+    if rule == "measured" and forces is not None and np.ndim(forces) == 2:
+        return "force", ("auto: vector contact forces; each contact passes weight from the grain "
+                         "that pushes down to the grain pushed")
     if has_sender:
         return "supports", "auto: the contacts table records which grain rests on which (sender)"
     return "down", "auto: the higher grain of each contact, along gravity, passes weight to the lower"
@@ -144,7 +148,7 @@ def analyze(args):
                " --contact-tol to change")
     report.parse_load(args.load)  # bad spellings fail before anything is printed
     rule, why_rule = _resolve_rule(args.rule, K, forces)
-    orientation, why_or = _resolve_orientation(args.orientation, rule, K)
+    orientation, why_or = _resolve_orientation(args.orientation, rule, K, forces)
     _say(args, f"granet: {pk.n} grains in {pk.dim}D from {source}")
     _say(args, f"granet: contacts: {K.n_pairs}, {how}")
     _say(args, f"granet: rule: {rule} ({why_rule})")

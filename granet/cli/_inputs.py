@@ -170,7 +170,8 @@ def senders_as_indices(pk, K, source="the contacts table"):
         k = int(np.flatnonzero(~ok)[0])
         raise FormatError(f"{source}: the sender of contact {k} is grain {sid[k]}, not one of its "
                           f"grains {ids[K.pairs[k, 0]]}, {ids[K.pairs[k, 1]]}")
-    return Contacts(K.n_grains, K.pairs, attrs=dict(K.attrs, sender=idx), packing=pk)
+    return Contacts(K.n_grains, K.pairs, attrs=dict(K.attrs, sender=idx), packing=pk,
+                    wall_forces=getattr(K, "wall_forces", None))
 
 
 def parse_box(text):

@@ -17,7 +17,7 @@ FORMATS = ["auto", "csv", "parquet", "graphml", "lammps", "liggghts", "pegs", "p
 #: Spellings of ``--rule`` (``dirichlet:A`` takes a number).
 RULES = ["auto", "uniform", "random", "dirichlet:A", "balance", "measured", "stored"]
 #: Spellings of ``--orientation``.
-ORIENTATIONS = ["auto", "down", "supports"]
+ORIENTATIONS = ["auto", "down", "supports", "force"]
 
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter):
@@ -136,8 +136,10 @@ def _transmission(p):
     p.add_argument("--orientation", default="auto",
                    help="which grain of a contact passes weight to the other: down = the higher "
                         "one along gravity; supports = the one the contacts table names in its "
-                        "'sender' column (exact for generated packings); auto: supports when "
-                        "the table has a sender column, else down")
+                        "'sender' column (exact for generated packings); force = the one whose "
+                        "measured force pushes the other down (rule measured); auto: force for "
+                        "measured vector forces, else supports when the table has a sender "
+                        "column, else down")
     _gravity(p)
 
 

@@ -4,7 +4,7 @@ Every stage that needs "horizontal" and "up" goes through :func:`gravity_frame`:
 a signed permutation of the axes (exact in floating point, an isometry)
 that puts the axis closest to gravity last, pointing up. For the default
 ``down = -e_D`` it is the identity, so a tilted gravity keeps the ray grid
-and horizontal coordinates of the untilted packing (MODEL.md); for image
+and horizontal coordinates of the untilted packing (docs/model.md); for image
 coordinates (``down = (0, 1)``: y grows downward) it mirrors y, exactly.
 """
 

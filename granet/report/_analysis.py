@@ -208,9 +208,10 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         Seed of the random rules and the bootstrap.
     neighbours : {"set", "delaunay", "radical", "contacts"}
         Method of the navigation map.
-    orientation : {"down", "supports"}
+    orientation : {"down", "supports", "force"}
         How contacts are oriented (see :func:`granet.transmission`): by height
-        along gravity, or by the supports recorded with K (generated packings).
+        along gravity, by the supports recorded with K (generated packings),
+        or by the measured vector forces (``rule="measured"``).
     n_boot : int
         Bootstrap replicates of the per-layer stable fits.
     n_gof : int

@@ -158,7 +158,7 @@ def transmission(pk, contacts, rule="uniform", seed=None, forces=None, tol=1e-9,
     contacts : Contacts
         The contact matrix K.
     rule : str or callable, default "uniform"
-        How grain *j* shares its weight among its supports (η, MODEL.md):
+        How grain *j* shares its weight among its supports (η, docs/model.md):
 
         - ``"uniform"``: :math:`\eta_{j,i} = 1/s_j` (the paper's rule).
         - ``"random"``: Dirichlet(1, …, 1) fractions, uniform on the simplex

@@ -176,8 +176,6 @@ def test_geometric_contacts_say_so_with_their_tolerance(tmp_path, capsys):
     assert meta["parameters"]["contacts"].startswith("found geometrically")
 
 
-@pytest.mark.xfail(reason="needs every stage to honour down (issue 12, the lead's work): "
-                   "top_surface still requires gravity along -last axis", strict=False)
 def test_down_for_image_coordinates_mirrors_exactly(tmp_path, capsys):
     row, rows = stack_csv(tmp_path / "up.csv")
     stack_csv(tmp_path / "img.csv", flip=True)
@@ -261,3 +259,33 @@ def test_progress_bars_only_on_a_terminal(tmp_path, capsys, monkeypatch):
     assert _commands.progress(ns) is True
     assert _commands.progress(argparse.Namespace(quiet=False, progress="off")) is False
     assert _commands.progress(argparse.Namespace(quiet=True, progress="on")) is False
+
+
+def test_measured_vector_forces_orient_by_force(tmp_path, capsys):
+    """A periodic triangular stack whose contact forces balance every grain: each grain pushes
+    each of its two supports with a vertical force of half its weight (row k from the top
+    carries k·π), so orienting by force must give back exactly those weights."""
+    row, rows = stack_csv(tmp_path / "g.csv")
+    g = pd.read_csv(tmp_path / "g.csv", comment="#")
+    pk = gn.Packing(g[["x", "y"]].to_numpy(), 1.0, box=[12.0])
+    K = gn.contacts(pk)
+    p = K.pairs
+    d = pk.displacement(p[:, 0], p[:, 1])              # from pairs[:, 0] to pairs[:, 1]
+    up = np.where(d[:, 1] < 0, p[:, 0], p[:, 1])        # the higher grain of the pair
+    lo = np.where(d[:, 1] < 0, p[:, 1], p[:, 0])
+    slanted = np.abs(d[:, 1]) > 1e-9
+    u = pk.displacement(up, lo)                         # unit vectors, upper → lower
+    w = (rows - row) * np.pi                            # exact weights
+    f = np.where(slanted, w[up] / 2 / np.where(slanted, -u[:, 1], 1.0), 0.0)[:, None] * u
+    pd.DataFrame({"i": g["id"].to_numpy()[up], "j": g["id"].to_numpy()[lo],
+                  "fx": f[:, 0], "fy": f[:, 1]}).to_csv(tmp_path / "c.csv", index=False,
+                                                        float_format="%.17g")
+    rc, _, err = run(["analyze", tmp_path / "g.csv", tmp_path / "c.csv", "-o", tmp_path / "o",
+                      "--n-boot", "0"], capsys)
+    assert rc == 0, err
+    assert "rule: measured (auto: the contacts carry forces)" in err
+    assert "orientation: force (auto: vector contact forces" in err
+    out = pd.read_parquet(tmp_path / "o" / "grains.parquet").set_index("id")
+    np.testing.assert_allclose(out.loc[g["id"], "weight"], w, rtol=1e-12)
+    meta = json.loads((tmp_path / "o" / "parameters.json").read_text())
+    assert meta["parameters"]["orientation"] == "force"
