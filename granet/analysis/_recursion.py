@@ -39,7 +39,7 @@ __all__ = ["conservation_check", "scale_recursion"]
 def conservation_check(lay, weights):
     r"""The location formula of Eq. (19) as what it is: weight conservation per layer.
 
-    Provenance: the paper's Eq. (19) and Eq. (14); reading it as conservation is MODEL.md's
+    Provenance: the paper's Eq. (19) and Eq. (14); reading it as conservation is docs/model.md's
     (granet's) derivation.
 
     Parameters

@@ -92,9 +92,11 @@ def _lammps_options(p):
                    help="LAMMPS log.lammps or input script that defines the dumps' computes and "
                         "fixes (default: log.lammps beside the dump, when it names the dump)")
     p.add_argument("--columns", default=None, metavar="MAP",
-                   help="contact column map, e.g. i=c_pl[1],j=c_pl[2],fx=c_pf[4]+c_pf[7] (a sum with +)")
+                   help="contact column map, e.g. i=c_pl[1],j=c_pl[2],fx=c_pf[4]+c_pf[7] (a sum with +) "
+                        "(default: from --log, else the reader's known column names)")
     p.add_argument("--wall-contacts", default=None, dest="wall_contacts", metavar="FILE",
-                   help="LAMMPS dump custom with the fix wall/gran ... contacts columns (grain-wall rows)")
+                   help="LAMMPS dump custom with the fix wall/gran ... contacts columns (grain-wall "
+                        "rows) (default: none, no wall forces)")
 
 
 def _line_number(text):
