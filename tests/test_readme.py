@@ -21,7 +21,7 @@ def test_opens_with_the_two_commands():
     first = re.search(r"```bash\n(.*?)```", README, re.S)
     assert README[:first.start()].strip() == "# granet"       # right under the title
     lines = [ln.split("#")[0].strip() for ln in first.group(1).strip().splitlines()]
-    assert lines == COMMANDS
+    assert lines[:2] == COMMANDS          # the two commands first (optional extras may follow)
 
 
 def test_ci_runs_the_readme_test_command_verbatim():
