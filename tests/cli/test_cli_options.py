@@ -107,9 +107,9 @@ def test_demo_qmodel_uses_the_stored_fractions_and_fits(tmp_path, capsys):
     grains = pd.read_parquet(out / "grains.parquet")
     row = np.round(grains["y"].max() - grains["y"]).astype(int)
     np.testing.assert_allclose(grains.groupby(row)["weight"].mean(), np.arange(1, 65), rtol=1e-12)
-    assert meta["skipped"]["fragility"].startswith("rule 'stored'")
+    assert meta["skipped"]["fragility"].startswith("the rule is 'stored'")
     html = (out / "report.html").read_text(encoding="utf-8")
-    assert "Skipped: rule &#x27;stored&#x27;" in html
+    assert "the rule is &#x27;stored&#x27;" in html
 
 
 def _generated_qmodel(tmp_path, capsys):
@@ -155,7 +155,7 @@ def test_rule_choices_are_printed_and_checked(tmp_path, capsys):
                       "--no-fragility"], capsys)
     assert rc == 0 and "rule: uniform (chosen with --rule)" in err
     assert "orientation: supports (auto: the contacts table records which grain rests" in err
-    assert "fragility: skipped, not asked for" in err
+    assert "fragility: skipped, not requested" in err
     stack_csv(tmp_path / "s.csv")
     one_line_error(*run(["analyze", tmp_path / "s.csv", "--rule", "stored", "-o", tmp_path / "x"],
                         capsys)[::2], "--rule stored needs a contacts table with fractions")

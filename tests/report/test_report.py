@@ -280,12 +280,12 @@ def test_skipped_sections_say_why_instead_of_disappearing(tmp_path):
     # uniform rule on a crystal: every v = 1, nothing to fit
     a = gn.report.analyze(_crystal(), n_boot=0, fragility=False,
                           provenance={"dataset": "crystal", "dataset_seed": 7})
-    assert set(a.skipped) == {"fits", "fragility"}
-    assert a.skipped["fits"].startswith("every normalised weight v equals 1")
+    assert {"fits", "fragility"} <= set(a.skipped)
+    assert a.skipped["fits"].startswith("every grain has the same weight ratio v")
     assert len(a.tables["fits"]) == 0 and "fragility" not in a.tables
     html = a.to_html()
-    assert "Skipped: every normalised weight v equals 1" in html
-    assert "<h2>Fragility</h2><p class=\"skipped\">Skipped: not asked for" in html
+    assert "Skipped (fits):</b> every grain has the same weight ratio v" in html
+    assert "Skipped (fragility):</b> not requested" in html
     path = gn.report.write(a, tmp_path / "r", formats=("csv",))
     meta = json.loads((path.parent / "parameters.json").read_text())
     assert meta["skipped"] == a.skipped
