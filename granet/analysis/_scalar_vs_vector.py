@@ -136,7 +136,7 @@ def scalar_vs_vector(pk, K, F, rules=RULES, layers=None, seed=0):
     r"""Per grain and per layer, the scalar rules' weights against the vector network's loads.
 
     granet's own comparison (the question is the paper's, Section 10; the
-    rules are those of MODEL.md; the flags and error measures are granet's).
+    rules are those of docs/model.md; the flags and error measures are granet's).
 
     The paper (Section 10) says the vector nature of the forces "has been
     completely neglected. Nevertheless ... the scalar description is very

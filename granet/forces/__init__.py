@@ -1,6 +1,6 @@
 """Vector force balance on the contact network: beyond the scalar model.
 
-The scalar model (MODEL.md) neglects "the vectorial nature of the forces";
+The scalar model (docs/model.md) neglects "the vectorial nature of the forces";
 this stage puts it back on the same geometry, walls, floor and periodic boxes:
 
 - :func:`solve`: one static force network balancing every grain (normal
