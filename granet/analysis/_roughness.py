@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from ..packing._frame import framed_packing
 from .._errors import InputError
 from .._validate import as_float_array, rng
 
@@ -67,7 +68,8 @@ class SurfaceGrid:
         if pk.n == 0:
             raise InputError("the packing has no grains: there is no surface to grid")
         bw = 2 * float(np.mean(pk.radii)) if bin_width is None else float(bin_width)
-        return _grid_for(pk.centres[:, :-1], bw, pk.box)
+        fr = framed_packing(pk)  # horizontal axes of the gravity frame (any down)
+        return _grid_for(fr.centres[:, :-1], bw, fr.box)
 
     @property
     def centres(self):
@@ -276,7 +278,7 @@ def _packing_of(lay):
 def _layer_grids(lay, bin_width):
     pk = _packing_of(lay)
     grid = SurfaceGrid.for_packing(pk, bin_width)
-    x = pk.centres[:, :-1]
+    x = framed_packing(pk).centres[:, :-1]
     h = pk.height
     cell = grid.cell(x)
     L = lay.n_layers

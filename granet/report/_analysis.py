@@ -15,6 +15,7 @@ from ..network import contacts as find_contacts
 from ..network import navigation_map
 from ..transmissions import transmission
 from ..weights import point_load, pressure, propagate, strip_load
+from ..weights._propagate import UNSUPPORTED_WARN
 
 __all__ = ["Analysis", "analyze", "parse_load", "parse_rule"]
 
@@ -333,9 +334,17 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         "stable_ks_pvalue": float(st["ks_pvalue"].iloc[0]) if len(st) else np.nan,
         "hill_index": float(st["hill"].iloc[0]) if len(st) else np.nan,
     }
+    notes = _warnings(tables)
+    if res.total > 0 and res.unsupported_total > UNSUPPORTED_WARN * res.total:
+        # first: a result that is mostly "unsupported" is almost always a wrong floor or down
+        notes.insert(0, f"{res.unsupported_total / res.total:.1%} of the applied weight ends "
+                        f"unsupported (floor: {pk.floor_policy}, {int(np.asarray(pk.on_floor).sum())} "
+                        f"grains; down = {np.round(pk.down, 6).tolist()}): usually a wrong floor "
+                        "(on_floor flags, wall contacts, floor=) or a wrong down (image "
+                        "coordinates: --down 0,1).")
     return Analysis(packing=pk, contacts=K, neighbours=C, transmission=T, propagation=res,
                     layering=lay, tables=tables, parameters=parameters, summary=summary,
-                    warnings=_warnings(tables), skipped=skipped)
+                    warnings=notes, skipped=skipped)
 
 
 def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100):

@@ -63,6 +63,8 @@ def test_image_coordinates_equal_the_mirrored_packing(dep2d):
     np.testing.assert_array_equal(la.element, lb.element)
     ta, tb = la.table(a), lb.table(b)
     assert ta.equals(tb)
+    # roughness: heights against gravity, positions on the horizontal axes of the frame
+    assert gn.analysis.layer_roughness(la).equals(gn.analysis.layer_roughness(lb))
 
 
 def test_3d_gravity_along_any_axis_equals_the_upright_packing():
