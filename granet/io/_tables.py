@@ -255,7 +255,9 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         ``down`` on its side (``ymin`` for the default 2D gravity, ``zmin``
         in 3D, ``ymax`` for image coordinates with ``down=(0, 1)``); else
         :class:`granet.Packing`'s ``"auto"`` (a flat wall under overlapping
-        grains). Other values go to :class:`granet.Packing`.
+        grains). ``"wall:NAME[,NAME…]"``: the grains with a wall contact to
+        those walls (e.g. ``"wall:ymax"``, or a LAMMPS wall fix ID). Other
+        values go to :class:`granet.Packing`.
     gravity : float, default 1
         Proper weights are ``mass * gravity`` when the table has ``mass``;
         otherwise the grain volume (area in 2D).
@@ -338,6 +340,15 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
             fl = wall & np.isin(names, floor_walls(down, dim))
             if fl.any():
                 on_floor = np.isin(ids, c["i"].to_numpy()[fl])
+    elif isinstance(floor, str) and floor.startswith("wall:"):
+        want = [w.strip().lower() for w in floor[5:].split(",") if w.strip()]
+        names = c["wall"].str.lower().to_numpy() if c is not None and wall.any() else np.zeros(0, str)
+        if not want or not np.isin(want, names).all():
+            have = sorted(set(names[wall])) if names.size else []
+            raise InputError(f"floor={floor!r}: the contacts table has no wall rows named "
+                             f"{[w for w in want if w not in have] or want}; its walls are {have}")
+        on_floor = np.isin(ids, c["i"].to_numpy()[wall & np.isin(names, want)])
+        pk_floor = "auto"
     pk = Packing(x, r, weights=w0, ids=ids, box=box, down=down, floor=pk_floor, on_floor=on_floor)
     if c is None:
         return pk, Contacts(pk.n, np.zeros((0, 2), np.int64), packing=pk), None

@@ -209,3 +209,19 @@ def test_positions_detected_by_content_not_name(tmp_path):
     # six columns but not one frame, or a zero "radius": a table of something else
     assert gn.io.detect_format(write(tmp_path / "c.csv", "1,2,0.5,0.1,1,0\n2,3,0.5,0.1,0,1\n")) == "csv"
     assert gn.io.detect_format(write(tmp_path / "d.csv", "7,1,0.5,0.1,0,0\n")) == "csv"
+
+
+@pytest.mark.realdata
+def test_floor_named_by_its_wall(realdata):
+    import warnings
+
+    d = realdata / "photoelastic-square-2025"
+    g = read_grains(d / "particle_positions.txt")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gn.GranetWarning)
+        c = read_contacts(d / "Adjacency_list.txt", grains=g)
+    pk, _, _ = from_tables(g, c, floor="wall:xmin,ymax")
+    want = set(c.loc[c["wall"].isin(["xmin", "ymax"]), "i"])
+    assert set(np.asarray(pk.ids)[pk.on_floor]) == want and len(want) == 27
+    with pytest.raises(gn.InputError, match=r"no wall rows named \['lid'\].*xmax"):
+        from_tables(g, c, floor="wall:lid")
