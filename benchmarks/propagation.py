@@ -25,6 +25,7 @@ import argparse
 import resource
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -136,7 +137,9 @@ def run(n, n_nx, label, permute=False):
     C = neighbours_of(n, src, dst)
     S = np.arange(n - int(round(np.sqrt(n))), n)  # the top row
     t_bfs = best(lambda: breadth_first_order(C.matrix, S[0], directed=False, return_predecessors=False), 3)
-    t_lay = best(lambda: gn.layers(C, T, load_set=S, check=False), 3)
+    with warnings.catch_warnings():  # this synthetic C makes thick layers; only the time matters
+        warnings.simplefilter("ignore", gn.GranetWarning)
+        t_lay = best(lambda: gn.layers(C, T, load_set=S, check=False), 3)
     print(f"layering                              {t_lay * 1e3:9.2f} ms   ratio {t_lay / t_bfs:6.2f}  "
           f"vs breadth_first_order {t_bfs * 1e3:.2f} ms (target <= 3)")
     print(f"peak RSS so far                       {peak_mb():9.0f} MB")

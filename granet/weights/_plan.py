@@ -128,15 +128,21 @@ class Plan:
         self._senders = T.senders
         self._ranked = None
         self._swept = False
+        # ids in (or against) topological order: consecutive grains of the order are near
+        # in memory, and the plain push sweep is as sequential as a relabelled one
+        n = self.order.size
+        at = np.linspace(0, n - 2, min(n - 1, 4096)).astype(np.int64) if n > 1 else None
+        self.local = n < 2 or float(np.median(np.abs(self.order[at + 1] - self.order[at]))) <= 8.0
         start = getattr(T, "_set_start", None)
         # sets of more than one grain, if any (a DAG condensed has only singletons)
         self.blocks = None if start is None or start.size - 1 == T.n_grains else np.asarray(start)
 
     def sweep(self, b):
         b = np.ascontiguousarray(b, np.float64)
-        if self._ranked is None and self.blocks is None and not self._swept:
-            # the first sweep walks the transmission's own CSR: relabelling costs as much
-            # as it saves once; it pays from the second sweep on (repeated loads, ensembles)
+        if self._ranked is None and self.blocks is None and (self.local or not self._swept):
+            # the transmission's own CSR: when its ids already follow the topological order
+            # (generated packings) it is walked in order; otherwise relabelling costs as much
+            # as it saves once and pays from the second sweep on (repeated loads, ensembles)
             self._swept = True
             return sweep_push(self.order, self.indptr, self.dst, self.q, b)
         if self._ranked is None:
