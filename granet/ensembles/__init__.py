@@ -36,6 +36,7 @@ Every section and key is optional; shown with their defaults or examples::
     # grains = "data/grains_{seed}.csv"      # granet.io.read_grains
     # contacts = "data/contacts_{seed}.csv"  # granet.io.read_contacts
     # box = [40.0]                           # other keys: granet.io.from_tables options
+    # down = [0.0, 1.0]                      #   e.g. image coordinates (y grows downward)
 
     [network]
     navigation = "set"          # C: gn.navigation_map method ("set", "delaunay", "radical",

@@ -196,3 +196,25 @@ def test_support_orientation(tmp_path, rule):
     pk, K = gn.generate.deposition(300, radii=(0.8, 1.2), seed=np.random.default_rng(
         np.random.SeedSequence(0).spawn(2)[0]))
     assert summ.n_edges.iloc[0] == 2 * int((~pk.on_floor).sum())
+
+
+def test_imported_packings_in_image_coordinates(tmp_path):
+    """[packing] down = [0, 1] (y grows downward) reaches from_tables: the same weights as
+    the upright files."""
+    for s in range(2):
+        pk, K = gn.generate.deposition(150, seed=s, width=20.0)
+        for name, sign in (("up", 1.0), ("im", -1.0)):
+            pd.DataFrame({"id": np.arange(pk.n), "x": pk.centres[:, 0], "y": sign * pk.centres[:, 1],
+                          "r": pk.radii}).to_csv(tmp_path / f"{name}{s}.csv", index=False)
+        pd.DataFrame({"i": K.pairs[:, 0], "j": K.pairs[:, 1]}).to_csv(tmp_path / f"c{s}.csv", index=False)
+    box = float(pk.box[0])
+    out = {}
+    for name, extra in (("up", ""), ("im", "down = [0.0, 1.0]\n")):
+        (tmp_path / f"{name}.toml").write_text(
+            f'[packing]\ngrains = "{name}{{seed}}.csv"\ncontacts = "c{{seed}}.csv"\nbox = [{box!r}]\n'
+            f'{extra}[network]\nnavigation = "delaunay"\n')
+        ens = ensemble(tmp_path / f"{name}.toml", seeds=2, scheduler="serial", out=tmp_path / name,
+                       progress=False)
+        out[name] = ens.table("grains").sort_values(["seed", "grain"], ignore_index=True)
+    np.testing.assert_allclose(out["im"]["weight"], out["up"]["weight"], rtol=1e-12)
+    assert out["up"]["weight"].std() > 0
