@@ -77,7 +77,7 @@ def permuted(n, src, dst, floor, seed=7):
     return perm[src], perm[dst], floor[np.argsort(perm)]
 
 
-def with_cycles(n, src, dst, q, frac=0.01, seed=3):
+def with_cycles(n, src, dst, frac=0.01, seed=3):
     """Plant 2- and 3-grain cycles: for a fraction of the edges j -> i add i -> j (and for
     some a third grain), each new edge taking half of its sender's row."""
     g = np.random.default_rng(seed)
@@ -94,7 +94,7 @@ def with_cycles(n, src, dst, q, frac=0.01, seed=3):
 
 
 def cycles_run(n, src, dst, q, floor):
-    s2, d2, q2 = with_cycles(n, src, dst, q)
+    s2, d2, q2 = with_cycles(n, src, dst)
     fl = floor & (np.bincount(s2, minlength=n) == 0)
     T0 = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
     T1 = gn.Transmission.from_arrays(n, s2, d2, q2, on_floor=fl, cycles="condense")

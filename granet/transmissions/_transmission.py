@@ -69,6 +69,7 @@ def _canonical_order(n, src, dst):
 
 
 def _id_of(packing, k):
+    """The external id of grain ``k`` as a Python value (for CycleError.cycle)."""
     return _py(np.asarray(packing.ids)[k]) if packing is not None else int(k)
 
 
@@ -178,7 +179,7 @@ class Transmission:
                  packing=None, contacts=None, rule="given", rule_fn=None, report=None,
                  nonlinear=False, check=True, strict=False, cycles="raise", floor_share=None):
         n = number(n_grains, "n_grains", lo=0, integer=True)
-        name = lambda k: f"grain {_id_of(packing, k)}"  # noqa: E731
+        name = lambda k: grain_name(packing, k)  # noqa: E731
         src = as_index_array(senders, "senders", n=n).ravel()
         dst = as_index_array(supporters, "supporters", n=n).ravel()
         if src.shape != dst.shape:
@@ -198,7 +199,7 @@ class Transmission:
         loops = src == dst
         if loops.any():
             k = int(np.flatnonzero(loops)[0])
-            raise CycleError(f"grain {_id_of(packing, int(src[k]))} transmits to itself",
+            raise CycleError(f"{grain_name(packing, src[k])} transmits to itself",
                              cycle=[_id_of(packing, int(src[k]))], grains=[int(src[k])])
         # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
         order, indptr = _canonical_order(n, src, dst)
@@ -223,7 +224,7 @@ class Transmission:
             share = per_grain(floor_share, "floor_share", n)
             if np.any((share < 0) | (share > 1)):
                 k = int(np.flatnonzero((share < 0) | (share > 1))[0])
-                raise InputError(f"floor_share of grain {_id_of(packing, k)} must lie in [0, 1], got {share[k]}")
+                raise InputError(f"floor_share of {grain_name(packing, k)} must lie in [0, 1], got {share[k]}")
             floor = share > 0 if on_floor is None else as_bool_array(on_floor, "on_floor", name)
             if floor.shape != (n,):
                 raise InputError(f"on_floor must have shape ({n},), got {floor.shape}")
@@ -238,7 +239,7 @@ class Transmission:
             if bad.any():
                 k = int(np.flatnonzero(bad)[0])
                 raise InputError(
-                    f"grain {_id_of(packing, k)} rests on the floor but has supports; a floor grain "
+                    f"{grain_name(packing, k)} rests on the floor but has supports; a floor grain "
                     "passes its whole weight to the floor (its row of Q must be empty; give "
                     "floor_share= to split a grain's weight between the floor and grains)"
                 )
