@@ -6,7 +6,7 @@ import numpy as np
 
 from .._errors import InputError
 from .._validate import number, seed_value
-from ._rules import (balance_fractions, measured_fractions, normalise_rows,
+from ._rules import (balance_fractions, contact_force_vectors, measured_fractions, normalise_rows,
                      random_fractions, uniform_fractions)
 from ._transmission import Transmission, TransmissionReport, _canonical_order
 
@@ -91,22 +91,7 @@ def orient_by_force(pk, contacts, forces, wall_forces=None):
     Returns ``src, dst, value, floor_value``: the edges, their downward force and,
     per grain, the downward push into the walls (``None`` without ``wall_forces``).
     """
-    m = contacts.n_pairs
-    f = np.asarray(forces, dtype=float)
-    if f.ndim == 1 and f.shape == (m,):
-        nvec = contacts.attrs.get("normal")
-        if nvec is None:
-            p = contacts.pairs
-            d = pk.displacement(p[:, 0], p[:, 1])
-            nvec = d / np.linalg.norm(d, axis=1)[:, None]
-        f = f[:, None] * np.asarray(nvec)
-    if f.shape != (m, pk.dim):
-        raise InputError(f"forces must have shape ({m}, {pk.dim}) (vector force by pairs[:, 0] on "
-                         f"pairs[:, 1]) or ({m},) (normal forces), got {f.shape}")
-    if not np.all(np.isfinite(f)):
-        k = int(np.flatnonzero(~np.isfinite(f).all(axis=1))[0])
-        ids = np.asarray(pk.ids)[contacts.pairs[k]].tolist()
-        raise InputError(f"force of the contact between grains (ids) {ids} is not finite")
+    f = contact_force_vectors(pk, contacts, forces)
     p = contacts.pairs
     d = f @ np.asarray(pk.down)
     ab = d > 0

@@ -7,7 +7,8 @@ from .._errors import InputError
 from .._validate import rng
 
 __all__ = ["uniform_fractions", "random_fractions", "balance_fractions",
-           "measured_fractions", "normalise_rows"]
+           "measured_fractions", "normalise_rows",
+           "contact_force_vectors"]
 
 
 def normalise_rows(src, values, n):
@@ -116,6 +117,35 @@ def _nonneg_balance(U, g):
     return f, 0.0
 
 
+def contact_force_vectors(pk, contacts, forces):
+    r"""Measured contact forces as vectors :math:`\mathbf f_{ab}`, the force by
+    ``pairs[:, 0]`` on ``pairs[:, 1]``, shape (M, D).
+
+    ``forces`` is either that (M, D) array or (M,) scalar normal forces
+    (compressive positive), which act along the contact normal
+    (``contacts.attrs["normal"]``, else the branch vector from ``pairs[:, 0]`` to
+    ``pairs[:, 1]``). Raises :class:`~granet.InputError` naming the grain ids of
+    the first contact whose force is not finite, or when the shape is wrong.
+    """
+    m = contacts.n_pairs
+    f = np.asarray(forces, dtype=float)
+    if f.shape == (m,):
+        p = contacts.pairs
+        nvec = contacts.attrs.get("normal")
+        if nvec is None or np.shape(nvec) != (m, pk.dim):
+            nvec = _unit_branch(pk, p[:, 0], p[:, 1])
+        f = f[:, None] * np.asarray(nvec, dtype=float)
+    if f.shape != (m, pk.dim):
+        raise InputError(f"forces must have shape ({m}, {pk.dim}) (vector force by pairs[:, 0] on "
+                         f"pairs[:, 1]) or ({m},) (normal forces), got {f.shape}")
+    bad = ~np.isfinite(f).all(axis=1)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        ids = np.asarray(pk.ids)[contacts.pairs[k]].tolist()
+        raise InputError(f"force of the contact between grains (ids) {ids} is not finite")
+    return f
+
+
 def measured_fractions(pk, contacts, src, dst, edge_pair, sender_first, forces):
     r"""Fractions from measured contact forces: :math:`\eta_{j,i} = f^{down}_{j,i}/\sum_i f^{down}_{j,i}`.
 
@@ -124,7 +154,8 @@ def measured_fractions(pk, contacts, src, dst, edge_pair, sender_first, forces):
     forces : array_like, shape (M,) or (M, D)
         Per contact of ``contacts.pairs``: a vector force exerted by
         ``pairs[:, 0]`` on ``pairs[:, 1]``, or a scalar normal force
-        (compressive positive), directed along the branch vector.
+        (compressive positive), directed along the contact normal
+        (:func:`contact_force_vectors`).
     edge_pair : (E,) index of the contact of each edge; sender_first : (E,) bool,
         True where the sender is ``pairs[:, 0]``.
 
@@ -134,17 +165,8 @@ def measured_fractions(pk, contacts, src, dst, edge_pair, sender_first, forces):
     negative : DataFrame
         Edges whose downward force component is negative (they carry 0).
     """
-    m = contacts.n_pairs
-    f = np.asarray(forces, dtype=float)
-    if f.shape[0] != m or f.ndim not in (1, 2) or (f.ndim == 2 and f.shape[1] != pk.dim):
-        raise InputError(f"forces must have shape ({m},) or ({m}, {pk.dim}) (one per contact), got {f.shape}")
-    if not np.all(np.isfinite(f)):
-        k = int(np.flatnonzero(~np.isfinite(f.reshape(m, -1)).all(axis=1))[0])
-        raise InputError(f"force of contact {contacts.pairs[k].tolist()} is not finite")
-    if f.ndim == 1:
-        f = f[edge_pair][:, None] * _unit_branch(pk, src, dst)
-    else:
-        f = np.where(sender_first[:, None], f[edge_pair], -f[edge_pair])
+    F = contact_force_vectors(pk, contacts, forces)
+    f = np.where(sender_first[:, None], F[edge_pair], -F[edge_pair])
     fdown = f @ pk.down
     neg = fdown < 0
     negative = pd.DataFrame({"sender": src[neg], "supporter": dst[neg], "f_down": fdown[neg]})

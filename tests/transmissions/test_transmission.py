@@ -91,6 +91,29 @@ def test_measured_forces_vector_and_scalar(pyramid):
     np.testing.assert_allclose(T2.matrix.toarray()[2], [0.75, 0.25, 0])
 
 
+def test_measured_scalar_forces_act_along_the_given_contact_normal(pyramid):
+    # pair (1, 2) gets a vertical contact normal (as a non-central contact would):
+    # its downward part is f, the branch-normal pair (0, 2) gives f*sqrt(3)/2
+    p = np.array([[0, 1], [0, 2], [1, 2]])
+    n = np.array([[1.0, 0.0], [0.5, np.sqrt(3) / 2], [0.0, 1.0]])
+    K = gn.Contacts(3, p, attrs={"normal": n}, packing=pyramid)
+    share = np.array([np.sqrt(3) / 2, 1.0]) / (1.0 + np.sqrt(3) / 2)
+    for orientation in ("down", "force"):
+        T = gn.transmission(pyramid, K, rule="measured", forces=[0.0, 1.0, 1.0],
+                            orientation=orientation)
+        np.testing.assert_allclose(T.matrix.toarray()[2, :2], share, rtol=1e-12)
+
+
+@pytest.mark.parametrize("orientation", ["down", "force"])
+def test_measured_forces_bad_shape_or_not_finite_name_the_contact(orientation):
+    pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [1.0, 1.0 + np.sqrt(3)]], 1.0, ids=[10, 20, 30])
+    K = gn.contacts(pk)
+    with pytest.raises(gn.InputError, match=r"shape \(3, 2\)"):
+        gn.transmission(pk, K, rule="measured", forces=1.0, orientation=orientation)
+    with pytest.raises(gn.InputError, match=r"\[10, 30\] is not finite"):
+        gn.transmission(pk, K, rule="measured", forces=[0.0, np.nan, 1.0], orientation=orientation)
+
+
 def test_measured_negative_force_reported(pyramid):
     K = gn.contacts(pyramid)
     T = gn.transmission(pyramid, K, rule="measured", forces=[0.0, 2.0, -1.0])
