@@ -49,13 +49,14 @@ GROUPS = {
               ["tests/weights/test_loads_values.py", "tests/weights/test_propagate.py"]),
     "weights": (["granet/weights/_propagate.py", "granet/weights/_plan.py", "granet/weights/_result.py"],
                 ["tests/weights"]),
-    "layering": (["granet/layering/*"], ["tests/layering"]),
+    "layering": (["granet/layering/_layers.py"], ["tests/layering"]),
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
     "tables": (["granet/io/_tables.py"],
                ["tests/io/test_tables.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
                 "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py"]),
     "network": (["granet/network/*"], ["tests/network"]),
-    "chains": (["granet/analysis/_chains.py"], ["tests/analysis/test_chains_focalisation.py"]),
+    "chains": (["granet/analysis/_chains.py"],
+               ["tests/analysis/test_chains_focalisation.py", "tests/analysis/test_chains_values.py"]),
 }
 
 #: Accepted survivors (equivalent mutants): (function, mutated line, reason). A
@@ -148,7 +149,10 @@ def mutated_lines(mutants_dir, keys):
             orig, mut = funcs.get(base + "__mutmut_orig"), funcs.get(fn)
             if orig is None or mut is None:
                 continue
-            diff = difflib.unified_diff(orig[1:], mut[1:], lineterm="", n=0)
+            # the def line differs by the function's name; compare it without (defaults mutate)
+            orig = [orig[0].replace(base + "__mutmut_orig", base)] + orig[1:]
+            mut = [mut[0].replace(fn, base)] + mut[1:]
+            diff = difflib.unified_diff(orig, mut, lineterm="", n=0)
             out[k] = [f"{d[0]} {d[1:].strip()}" for d in diff
                       if d[:1] in "+-" and not d.startswith(("+++", "---"))]
     return out

@@ -8,6 +8,8 @@ import granet as gn
 import granet.analysis as ga
 from granet import InputError
 
+from chain_reference import assert_chains_match, local_strong, reference_chains
+
 
 def regular_layered(sizes, n_plus, w0=None):
     """Layer nu-1 grain j sends 1/n+ to grains (j + k m/n+) mod m of layer nu (k < n+):
@@ -138,10 +140,17 @@ def test_merges_splits_and_chain_continuation():
     assert s.merges == 1 and s.splits == 1
     ch = ga.force_chains(res, threshold=2.0)
     # the strongest arrival (from 0) continues through 2 along its dominant edge to 3, 5
-    assert ch[["start", "end", "grains"]].to_numpy().tolist()[0] == [0, 5, 4]
-    assert (ch.grains >= 2).all()
-    gc = ch.attrs["grain_chain"]
-    assert gc[1] == -1 or ch.iloc[gc[1]].grains >= 2
+    # weights 10, 5, 16, 10.6, 7.4, 11.6: forces 10 (0->2), 5 (1->2), 9.6, 6.4 (2->3, 2->4),
+    # 10.6 (3->5); the link 1->2 loses at grain 2, 2->4 is not 2's dominant edge: one chain
+    assert ch[["start", "end", "grains", "links"]].to_numpy().tolist() == [[0, 5, 4, 3]]
+    assert ch.mean_force.tolist() == pytest.approx([(10 + 9.6 + 10.6) / 3])
+    assert ch.max_force.tolist() == pytest.approx([10.6])
+    assert ch.attrs["grain_chain"].tolist() == [0, -1, 0, 0, -1, 0]
+    assert ch.attrs["threshold"] == 2.0 and ch.attrs["reason"] == ""
+    # no chain of 5 grains: an empty table that says so
+    e = ga.force_chains(res, threshold=2.0, min_grains=5)
+    assert len(e) == 0 and e.attrs["reason"] == "no chain has at least 5 grains"
+    assert (e.attrs["grain_chain"] == -1).all()
 
 
 def test_strong_edge_thresholds():
@@ -160,9 +169,20 @@ def test_chain_directions_on_a_packing():
     T = gn.transmission(pk, K)
     res = gn.propagate(T)
     ch = ga.force_chains(res)
-    assert ((ch.angle >= 0) & (ch.angle < 90)).all()     # chains run downwards
-    assert (ch.extent <= ch.length + 1e-9).all()
+    f, src, dst = np.asarray(res.forces), np.asarray(T.senders), np.asarray(T.supporters)
+    strong = local_strong(f, np.asarray(T.levels)[src])     # the default: each DAG level's mean
+    ref, gc = reference_chains(src, dst, f, strong, pk.n, pos=pk.centres, down=pk.down,
+                               box=pk.box)
+    assert len(ref) > 20
+    assert_chains_match(ch, ref, gc, cols=("start", "end", "grains", "links", "mean_force",
+                                          "max_force", "length", "extent", "angle"))
+    assert np.isnan(ch.layers).all() and np.isnan(ch.attrs["threshold"])
     s = ga.chain_statistics(res).iloc[0]
+    assert s.chains == len(ref) and s.strong_fraction == pytest.approx(strong.mean())
+    assert s.load_fraction == pytest.approx(f[strong].sum() / f.sum())
+    assert s.mean_length == pytest.approx(np.mean([r["links"] for r in ref]))
+    assert s.merges == int((np.bincount(dst[strong], minlength=pk.n) > 1).sum())
+    assert s.splits == int((np.bincount(src[strong], minlength=pk.n) > 1).sum())
     assert 0 < s.strong_fraction < 1 and s.load_fraction > s.strong_fraction
 
 
@@ -193,15 +213,29 @@ def test_three_dimensional_pipeline():
     res = gn.propagate(T)
     lay = gn.layers(C, T)
     ch = ga.force_chains(res, lay)
-    assert ((ch.angle >= 0) & (ch.angle < 90)).all() and (ch.layers >= 1).all()
+    f, src, dst = np.asarray(res.forces), np.asarray(T.senders), np.asarray(T.supporters)
+    layer = np.asarray(lay.layer)
+    strong = local_strong(f, layer[src])                 # with a layering: each layer's mean
+    ref, gc = reference_chains(src, dst, f, strong, pk.n, pos=pk.centres, down=pk.down,
+                               box=pk.box, layer=layer)
+    assert len(ref) > 20
+    assert_chains_match(ch, ref, gc, cols=("start", "end", "grains", "layers", "mean_force",
+                                          "max_force", "length", "extent", "angle"))
     f = ga.focalisation(lay, res)
     assert len(f) == lay.n_elements and np.isfinite(f.c_chain).all()
     t = ga.layer_roughness(lay)
     assert (t.width.iloc[1:-2] > 0).all()
     r = ga.curvature_focalisation(lay, n_perm=200, seed=0).iloc[0]
-    assert -1 <= r.spearman_lo <= r.spearman <= r.spearman_hi <= 1 and 0 < r.p_value <= 1
+    half = np.arctanh([r.spearman_hi, r.spearman]) - np.arctanh([r.spearman, r.spearman_lo])
+    assert half == pytest.approx([1.96 * np.sqrt(1.06 / (r.units - 3))] * 2, rel=1e-3)
+    assert (r.p_value * 201) == pytest.approx(round(r.p_value * 201))   # (1 + hits) / (n_perm + 1)
     lc = ga.load_concentration(res.weights, lay)
-    assert len(lc) == lay.n_layers and (lc.participation <= 1 + 1e-12).all()
+    w = np.asarray(res.weights)
+    for a in (0, lay.n_layers // 2, lay.n_layers - 1):
+        x = w[layer == a]
+        row = lc[lc.layer == a].iloc[0]
+        assert row.n_grains == x.size
+        assert row.participation == pytest.approx(x.sum() ** 2 / (x.size * (x**2).sum()))
 
 
 from hypothesis import given, settings  # noqa: E402
@@ -210,22 +244,17 @@ from hypothesis import strategies as st  # noqa: E402
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10**6), width=st.integers(3, 12), depth=st.integers(2, 10))
-def test_chain_invariants_on_random_lattices(seed, width, depth):
+def test_chains_equal_the_reference_on_random_lattices(seed, width, depth):
     g = np.random.default_rng(seed)
     pk, T = gn.generate.qmodel(width, depth, supports=2, seed=seed, w0=g.exponential(1.0, width * depth))
     res = gn.propagate(T)
-    f = np.asarray(res.forces)
+    f, src, dst = np.asarray(res.forces), np.asarray(T.senders), np.asarray(T.supporters)
     links = []
     for thr in np.quantile(f, [0.0, 0.3, 0.6, 0.9]):
-        ch = ga.force_chains(res, threshold=float(thr) - 1e-12)
-        gc = ch.attrs["grain_chain"]
-        assert ch.grains.sum() == (gc >= 0).sum()          # every grain in at most one chain
-        assert np.array_equal(np.bincount(gc[gc >= 0], minlength=len(ch)), ch.grains)
-        # every link is a strong edge inside one chain
-        s, d = np.asarray(T.senders), np.asarray(T.supporters)
-        inside = (gc[s] >= 0) & (gc[s] == gc[d]) & (f > thr - 1e-12)
-        assert inside.sum() >= ch.links.sum()
-        assert (ch.end != ch.start).all() and (ch.max_force >= ch.mean_force - 1e-12).all()
+        for min_grains in (3, 2):
+            ch = ga.force_chains(res, threshold=float(thr) - 1e-12, min_grains=min_grains)
+            ref, gc = reference_chains(src, dst, f, f > thr - 1e-12, T.n_grains, min_grains=min_grains)
+            assert_chains_match(ch, ref, gc)
         links.append(int(ch.links.sum()))
     assert links == sorted(links, reverse=True)            # stricter threshold, fewer links
 
