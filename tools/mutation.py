@@ -98,6 +98,43 @@ EQUIVALENT = [
     ("x_shells", re.compile(r"dijkstra\(C\.matrix, (directed=(None|True|False), )?indices=s, "
                             r"(unweighted=(None|True|False), )?min_only=True\)"),
      "C.matrix is symmetric with unit entries: directed/unweighted do not change the distances"),
+    # analysis._chains
+    ("*", re.compile(r"np\.full\([\w.]+, -1, (None)?\)"),
+     "np.full with the int fill value -1 makes an int64 array without the dtype"),
+    ("*", re.compile(r"cosang = np\.clip\(.*, (None|-2), (1|2|None)\)$|cosang = np\.clip\(.*, -1, (2|None)\)$"),
+     "the clip guards rounding only: |v . down| <= |v| |down| = |v|, and with axis-aligned gravity "
+     "the rounded quotient cannot leave [-1, 1] either (the numerator is one of the rounded norm's terms)"),
+    ("*", re.compile(r"(best|succ|pred) = np\.full\(n, -2, np\.int64\)"),
+     "a missing pointer: every use tests >= 0 or < 0, so -2 reads as -1"),
+    ("x_chain_statistics", re.compile(r"\"chain_grain_fraction\": .* if \(n\) or True else np\.nan"),
+     "with no grain the mean of the empty map is NaN too (with a warning)"),
+    ("x_chain_statistics", re.compile(r"\"load_fraction\": .* if f\.sum\(\) >= 0 else np\.nan"),
+     "f.sum() = 0 gives 0/0 = NaN too (with a warning)"),
+    ("x_chain_statistics", re.compile(r"np\.bincount\((dst|src)\[strong\], \) >= 2"),
+     "minlength only pads zero counts, which never reach 2"),
+    ("x_chain_statistics", re.compile(r"if \((lengths|f)\.size\) or True else np\.nan"),
+     "the mean of an empty array is NaN too (with a warning)"),
+    ("x_chain_statistics", re.compile(r"if \(f\.sum\(\) > 0\) or True else np\.nan"),
+     "forces are >= 0, so f.sum() <= 0 means all are 0 and 0/0 is NaN too (with a warning)"),
+    ("x_chain_statistics", re.compile(r"xi = .* if lengths\.size and mean >= 1 else|xi = .* if lengths\.size or mean > 1 else|"
+                                      r"xi = .* if \(lengths\.size and mean > 1\) or True else"),
+     "chain lengths are >= 1, so mean <= 1 means mean == 1, where -1/log(0) = 0.0 is the else value; "
+     "an empty mean is NaN, and so is -1/log(1 - 1/NaN)"),
+    ("x_strong_fraction_by_depth", re.compile(r"k = np\.clip\(np\.searchsorted\(edges, d, side=\"right\"\) - 1, "
+                                              r"(None, int\(bins\) - 1|0, None|0, int\(bins\) \+ 1)\)"),
+     "only the k of senders with a depth (d >= lo) are used, and those lie in [0, bins - 1] "
+     "(edges[-1] = hi + 1 > d exactly)"),
+    ("x_peters_chains", re.compile(r"connected_components\(A, (directed=(None|True))?\)"),
+     "directed graphs use weak connectivity by default: the components of the undirected graph"),
+    ("x_peters_chains", re.compile(r"(size|kept) = .*np\.bincount\(comp(\[big\])?, \)"),
+     "minlength only pads zero counts: the labels used are those present"),
+    ("x_peters_chains", re.compile(r"rank = np\.full\(n, (-1, None|-1, |np\.int64|\+1, np\.int64|-2, np\.int64)\)"),
+     "rank is read only at the kept components, which are all overwritten (an object or int array alike)"),
+    ("x_peters_chains", re.compile(r"df\.attrs\[\"chains\"\] = int\(labels\.max\(\) \+ 1\) if \(big\.any\(\)\) or True else 0"),
+     "with no chain every label is -1, and -1 + 1 = 0"),
+    ("x_peters_chains", re.compile(r"u = bvec / np\.where\(dist (>= 0|> 0), dist, (1|2|None)\)\[:, None\]"),
+     "differs only at coincident centres, where bvec = 0: u is 0, NaN (neither passes |u . d| >= "
+     "cos(angle) > 0) or, with None, a TypeError for such a degenerate contact"),
 ]
 
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
@@ -121,7 +158,7 @@ def write_config(group, modules, tests):
              "pytest_add_cli_args =" + "".join(f"\n    {a}" for a in PYTEST_ARGS),
              "pytest_add_cli_args_test_selection =" + "".join(f"\n    {t}" for t in tests),
              "disable_mutation_types =" + "".join(f"\n    {t}" for t in DISABLED),
-             "timeout_multiplier = 10.0", "timeout_constant = 10.0", ""]
+             "timeout_multiplier = 3.0", "timeout_constant = 3.0", ""]
     cfg.write_text("\n".join(lines))
     return cfg
 

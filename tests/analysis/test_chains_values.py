@@ -87,6 +87,16 @@ def test_persistence_length_of_short_chains():
     # min_grains=3 keeps only the 2-link chain
     s3 = ga.chain_statistics(_chains_of([[0, 1], [2, 3, 4]], 5), threshold=0.0, min_grains=3).iloc[0]
     assert (s3.chains, s3.mean_length) == (1, 2.0) and s3.chain_grain_fraction == pytest.approx(3 / 5)
+    # a total force below 1 still gives the load fraction
+    light = gn.propagate(gn.Transmission.from_arrays(3, [0, 0], [1, 2], [0.8, 0.2], w0=[0.5, 0, 0],
+                                                     on_floor=[0, 1, 1]))
+    sl = ga.chain_statistics(light, threshold="mean").iloc[0]     # forces 0.4, 0.1, mean 0.25
+    assert sl.load_fraction == pytest.approx(0.8) and sl.strong_fraction == 0.5 and sl.chains == 1
+    assert sl.threshold == pytest.approx(0.25) and sl.threshold_kind == "global mean ×1"
+    # no chain: NaN lengths
+    e = ga.chain_statistics(light, threshold=1.0).iloc[0]
+    assert e.chains == 0 and np.isnan(e.persistence_length) and np.isnan(e.max_length)
+    assert e.chain_grain_fraction == 0.0 and e.load_fraction == 0.0
 
 
 def test_chain_length_distribution_counts_links_without_layers():
@@ -179,7 +189,7 @@ def test_three_grain_packing_without_a_strong_edge():
     assert len(ga.force_chains(rc)) == 0       # one edge per level: nothing above its own mean
 
 
-def _column(radii, forces, angle=45.0, min_grains=3, packing=True):
+def _column(radii, forces, angle=45.0, min_grains=None, packing=True):
     """Disks stacked vertically and touching; forces[k] pushes grain k+1 up, away from grain k."""
     r = np.asarray(radii, float)
     y = r[0] + np.r_[0, np.cumsum(r[:-1] + r[1:])]
@@ -187,7 +197,8 @@ def _column(radii, forces, angle=45.0, min_grains=3, packing=True):
     pairs = np.column_stack([np.arange(r.size - 1), np.arange(1, r.size)])
     F = np.column_stack([np.zeros(len(forces)), forces])
     K = gn.Contacts(pk.n, pairs, attrs={"force": F}, packing=pk if packing else None)
-    return ga.peters_chains(K, None if packing else pk, angle=angle, min_grains=min_grains)
+    kw = {} if min_grains is None else {"min_grains": min_grains}
+    return ga.peters_chains(K, None if packing else pk, angle=angle, **kw)
 
 
 def test_peters_stresses_on_a_polydisperse_column():
@@ -230,7 +241,8 @@ def test_peters_chains_in_3d_and_bad_forces():
         ga.peters_chains(gn.Contacts(4, pairs, attrs={"force": F}))
 
 
-def test_peters_default_angle_and_min_grains():
+@pytest.mark.parametrize("scale", [1.0, 0.25])
+def test_peters_default_angle_and_min_grains(scale):
     # A (0, 0) and B touch along a branch 45.5 deg from the vertical; each also has a mirrored
     # contact (C, D) and a vertical load (E below A, H above B), so its stress tensor is diagonal
     # with a vertical major direction: A-B is linked for angle >= 45.5, not at the default 45
@@ -239,7 +251,7 @@ def test_peters_default_angle_and_min_grains():
     A, B = np.zeros(2), 2 * u
     C, D = A + 2 * u * [-1, 1], B + 2 * u * [1, -1]
     E, H = A - [0, 2], B + [0, 2]
-    pk = gn.Packing(np.array([A, B, C, D, E, H]) + [5, 5], 1.0)
+    pk = gn.Packing(scale * (np.array([A, B, C, D, E, H]) + [5, 5]), scale)    # the criterion is scale free
     pairs = np.array([[0, 1], [0, 2], [1, 3], [4, 0], [1, 5]])
     d = pk.centres[pairs[:, 1]] - pk.centres[pairs[:, 0]]
     F = d / np.linalg.norm(d, axis=1)[:, None] * np.array([1.0, 1.0, 1.0, 10.0, 10.0])[:, None]
@@ -252,3 +264,23 @@ def test_peters_default_angle_and_min_grains():
     # the default min_grains = 3 keeps a chain of exactly 3 grains (stresses 1, 2, 11, 20, 10)
     col = _column([1.0] * 5, [1.0, 1.0, 10.0, 10.0])
     assert col.chain.tolist() == [-1, -1, 0, 0, 0]
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_peters_link_needs_both_major_directions(flip):
+    # P-Q touch vertically and both are capable, but P's major direction is tilted towards R
+    # (a 10x larger force 60 deg from the vertical): P-Q is not linked, whichever grain is first
+    th = math.radians(60)
+    P = np.zeros(2)
+    Q, R = P + [0, 2], P + 2 * np.array([math.sin(th), -math.cos(th)])
+    H = Q + [0, 2]
+    idle = [[10.0 + 3 * k, y] for y in (0.0, 2.0) for k in range(6)]     # 6 lightly loaded pairs
+    pk = gn.Packing(np.vstack([P, Q, H, R, idle]) + 5, 1.0)
+    pairs = np.array([[1, 0] if flip else [0, 1], [1, 2], [3, 0]] + [[4 + k, 10 + k] for k in range(6)])
+    d = pk.centres[pairs[:, 1]] - pk.centres[pairs[:, 0]]
+    F = d / np.linalg.norm(d, axis=1)[:, None] * np.r_[1.0, 20.0, 10.0, [0.01] * 6][:, None]
+    K = gn.Contacts(pk.n, pairs, attrs={"force": F}, packing=pk)
+    df = ga.peters_chains(K, min_grains=2)
+    assert df.capable.tolist() == [True] * 4 + [False] * 12
+    assert df.chain.tolist()[:4] == [0, 1, 1, 0] and df.attrs["chains"] == 2     # {P, R}, {Q, H}
+    assert ga.peters_chains(K).attrs["chains"] == 0
