@@ -53,7 +53,7 @@ GROUPS = {
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
     "tables": (["granet/io/_tables.py"],
                ["tests/io/test_tables.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
-                "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py"]),
+                "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py", "tests/io/test_tables_helpers.py"]),
     "network": (["granet/network/*"], ["tests/network"]),
     "chains": (["granet/analysis/_chains.py"],
                ["tests/analysis/test_chains_focalisation.py", "tests/analysis/test_chains_values.py"]),
@@ -99,13 +99,25 @@ EQUIVALENT = [
                             r"(unweighted=(None|True|False), )?min_only=True\)"),
      "C.matrix is symmetric with unit entries: directed/unweighted do not change the distances"),
     # analysis._chains
-    ("*", re.compile(r"np\.full\([\w.]+, -1, (None)?\)"),
+    ("*", re.compile(r"np\.full\(.+, -1, (None)?\)"),
      "np.full with the int fill value -1 makes an int64 array without the dtype"),
     ("*", re.compile(r"cosang = np\.clip\(.*, (None|-2), (1|2|None)\)$|cosang = np\.clip\(.*, -1, (2|None)\)$"),
      "the clip guards rounding only: |v . down| <= |v| |down| = |v|, and with axis-aligned gravity "
      "the rounded quotient cannot leave [-1, 1] either (the numerator is one of the rounded norm's terms)"),
-    ("*", re.compile(r"(best|succ|pred) = np\.full\(n, -2, np\.int64\)"),
+    ("*", re.compile(r"(best|succ|pred|gid) = np\.full\(n, -2, np\.int64\)"),
      "a missing pointer: every use tests >= 0 or < 0, so -2 reads as -1"),
+    ("x_force_chains", re.compile(r"(size = np\.bincount\(gid\[in_chain\], \)|"
+                                  r"fsum = np\.bincount\(gid\[src\[link\]\], weights=f\[link\], \)|"
+                                  r"df\[\"length\"\] = np\.bincount\(gid\[src\[link\]\], weights=step, \)|"
+                                  r"vec\[:, a\] = np\.bincount\(gid\[src\[link\]\], weights=dv\[:, a\], \)|"
+                                  r"df\[\"layers\"\] = np\.bincount\(key // max\(int\(lay\.max\(initial=-1\)\) \+ 2, 1\), \)"
+                                  r"\.astype\(float\))$"),
+     "every chain 0..nc-1 has members and at least one link sent by one of them: the counts have length nc"),
+    ("x_force_chains", re.compile(r"lay\.max\(initial=(None|-2)\)|max\(int\(lay\.max\(initial=-1\)\) \+ 2, 2\)"),
+     "layers are >= -1 and a layering has grains: the (chain, layer) code base lay.max() + 2 is unchanged "
+     "(it differs only for an empty layer array or one with every grain unreached, which has no chain)"),
+    ("x_force_chains", re.compile(r"new = np\.full\(max\(nc, 2\), -1, np\.int64\)"),
+     "new is read only at the ids of chains, which are < nc"),
     ("x_chain_statistics", re.compile(r"\"chain_grain_fraction\": .* if \(n\) or True else np\.nan"),
      "with no grain the mean of the empty map is NaN too (with a warning)"),
     ("x_chain_statistics", re.compile(r"\"load_fraction\": .* if f\.sum\(\) >= 0 else np\.nan"),

@@ -156,6 +156,7 @@ def test_strong_fraction_by_depth_uses_the_layers(pile):
 def test_empty_chains_table_has_typed_columns_and_says_why():
     one = gn.propagate(gn.Transmission.from_arrays(2, [0], [1], [1.0], on_floor=[0, 1]))
     ch = ga.force_chains(one)                  # one edge: it is its level's mean, not above it
+    assert ga.force_chains(one, threshold=0.5).attrs["threshold"] == 0.5    # a global threshold, one edge
     assert ch.attrs["reason"].startswith("no transmission is strong (local mean ×1)")
     assert ch.attrs["threshold_kind"] == "local mean ×1" and np.isnan(ch.attrs["threshold"])
     assert ch.attrs["grain_chain"].dtype == np.int64 and ch.attrs["grain_chain"].tolist() == [-1, -1]
@@ -284,3 +285,28 @@ def test_peters_link_needs_both_major_directions(flip):
     assert df.capable.tolist() == [True] * 4 + [False] * 12
     assert df.chain.tolist()[:4] == [0, 1, 1, 0] and df.attrs["chains"] == 2     # {P, R}, {Q, H}
     assert ga.peters_chains(K).attrs["chains"] == 0
+
+
+def test_force_chains_table_columns_and_min_grains_below_two():
+    res = _chains_of([[0, 1], [2, 3, 4]], 5)
+    ch = ga.force_chains(res, threshold=0.0)
+    assert list(ch.columns) == ["chain", "start", "end", "grains", "links", "layers", "length", "extent",
+                                "angle", "mean_force", "max_force"]
+    ints = {"chain", "start", "end", "grains", "links"}
+    assert {c: str(t) for c, t in ch.dtypes.items()} == {c: "int64" if c in ints else "float64" for c in ch.columns}
+    assert ch[["start", "end", "grains"]].to_numpy().tolist() == [[2, 4, 3], [0, 1, 2]]
+    # no packing, no layering: NaN geometry and layers
+    assert ch[["layers", "length", "extent", "angle"]].isna().all().all()
+    # every chain has >= 2 grains, so min_grains 0 or 1 report the same chains as 2
+    for m in (0, 1):
+        cm = ga.force_chains(res, threshold=0.0, min_grains=m)
+        assert cm.equals(ch) and np.array_equal(cm.attrs["grain_chain"], ch.attrs["grain_chain"])
+
+
+def test_chain_layers_when_every_grain_is_in_layer_0():
+    # the load set is every grain: one layer; each chain crosses exactly one
+    T = gn.Transmission.from_arrays(5, [0, 2, 3], [1, 3, 4], [1.0, 1.0, 1.0], on_floor=[0, 1, 0, 0, 1])
+    lay = gn.layers(gn.Neighbours(5, [[0, 1], [2, 3], [3, 4], [1, 2]]), T, load_set=np.arange(5))
+    assert np.asarray(lay.layer).tolist() == [0] * 5
+    ch = ga.force_chains(gn.propagate(T), lay, threshold=0.0)
+    assert ch[["start", "grains", "layers"]].to_numpy().tolist() == [[2, 3, 1.0], [0, 2, 1.0]]
