@@ -106,6 +106,8 @@ EQUIVALENT = [
      "the rounded quotient cannot leave [-1, 1] either (the numerator is one of the rounded norm's terms)"),
     ("*", re.compile(r"(best|succ|pred|gid) = np\.full\(n, -2, np\.int64\)"),
      "a missing pointer: every use tests >= 0 or < 0, so -2 reads as -1"),
+    ("x__edge_threshold", re.compile(r"return np\.zeros\(1\)"),
+     "only for no edges: f > zeros(1) broadcasts to the same empty mask"),
     ("x_force_chains", re.compile(r"(size = np\.bincount\(gid\[in_chain\], \)|"
                                   r"fsum = np\.bincount\(gid\[src\[link\]\], weights=f\[link\], \)|"
                                   r"df\[\"length\"\] = np\.bincount\(gid\[src\[link\]\], weights=step, \)|"

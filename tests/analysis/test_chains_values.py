@@ -310,3 +310,28 @@ def test_chain_layers_when_every_grain_is_in_layer_0():
     assert np.asarray(lay.layer).tolist() == [0] * 5
     ch = ga.force_chains(gn.propagate(T), lay, threshold=0.0)
     assert ch[["start", "grains", "layers"]].to_numpy().tolist() == [[2, 3, 1.0], [0, 2, 1.0]]
+
+
+def test_local_threshold_with_unreached_senders():
+    # grains 3, 4, 5 are not C-connected to the load set {0}: layer -1, their own group
+    T = gn.Transmission.from_arrays(6, [0, 3, 3], [1, 4, 5], [1.0, 0.7, 0.3], on_floor=[0, 1, 1, 0, 1, 1])
+    lay = gn.layers(gn.Neighbours(6, [[0, 1], [1, 2], [3, 4], [3, 5]]), T, load_set=[0])
+    assert np.asarray(lay.layer).tolist() == [0, 1, 2, -1, -1, -1]
+    res = gn.propagate(T)                      # forces 1 (layer 0, alone), 0.7 and 0.3 (mean 0.5)
+    assert ga.strong_edges(res, layering=lay).tolist() == [False, True, False]
+    t = ga.strong_fraction_by_depth(res, lay, bins=1)        # unreached senders are left out
+    assert t[["depth_lo", "depth_hi", "edges", "strong_fraction"]].to_numpy().tolist() == [[0, 0, 1, 0.0]]
+
+
+def test_threshold_errors_and_quantile_bounds():
+    res = _profile_network()                   # forces 1, 3, 2, 2, 2
+    assert ga.strong_edges(res, ("quantile", 0.0)).tolist() == [False, True, True, True, True]   # f > 1
+    assert not ga.strong_edges(res, ("quantile", 1.0)).any()
+    for bad, msg in [("median", r"threshold must be 'local', 'mean', a number.*got 'median'"),
+                     (("mode", 1), r"threshold kind must be 'local', 'mean' or 'quantile', got 'mode'"),
+                     (("mean", "x"), r"threshold \('mean', 'x'\): the value must be a number"),
+                     (("quantile", 1.5), r"quantile must be in \[0, 1\], got 1.5"),
+                     (("quantile", -0.1), r"quantile must be in \[0, 1\], got -0.1"),
+                     ([1, 2], r"threshold must be 'local', 'mean', a number.*got \[1, 2\]")]:
+        with pytest.raises(InputError, match=msg):
+            ga.strong_edges(res, bad)
