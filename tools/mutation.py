@@ -53,7 +53,8 @@ GROUPS = {
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
     "tables": (["granet/io/_tables.py"],
                ["tests/io/test_tables.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
-                "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py", "tests/io/test_tables_helpers.py"]),
+                "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py", "tests/io/test_tables_helpers.py",
+                "tests/io/test_from_tables_options.py"]),
     "network": (["granet/network/*"], ["tests/network"]),
     "chains": (["granet/analysis/_chains.py"],
                ["tests/analysis/test_chains_focalisation.py", "tests/analysis/test_chains_values.py"]),
@@ -98,6 +99,12 @@ EQUIVALENT = [
     ("x_shells", re.compile(r"dijkstra\(C\.matrix, (directed=(None|True|False), )?indices=s, "
                             r"(unweighted=(None|True|False), )?min_only=True\)"),
      "C.matrix is symmetric with unit entries: directed/unweighted do not change the distances"),
+    # io._tables
+    ("x_from_tables", re.compile(r"key = np\.minimum\(a, b\)\.astype\(np\.int64\) (\* n - |/ n \+ )np\.maximum\(a, b\)"),
+     "min * n - max and min / n + max are one-to-one on pairs 0 <= min <= max < n, like min * n + max: "
+     "the same duplicates"),
+    ("x_floor_walls", re.compile(r"\(\"max\" if g\[k\] >= 0 else \"min\"\)"),
+     "g[k] is the largest |component| of a non-zero vector, so it is never 0"),
     # analysis._chains
     ("*", re.compile(r"np\.full\(.+, -1, (None)?\)"),
      "np.full with the int fill value -1 makes an int64 array without the dtype"),
