@@ -34,6 +34,7 @@ Notes
 import argparse
 import ast
 import difflib
+import json
 import os
 import re
 import shutil
@@ -228,19 +229,45 @@ def equivalent(key, changed):
     return None
 
 
-def run_group(group, children, show):
+def _exit_codes(mutants_dir):
+    """{meta file: {mutant: exit code}} of a group's cached results."""
+    return {m: json.loads(m.read_text())["exit_code_by_key"] for m in mutants_dir.rglob("*.meta")}
+
+
+#: mutmut exit codes of the mutants that --survivors runs again: survived, no tests, timeouts
+RETRY = {0, 5, 33, 36, -24, 24, 152, 255}
+
+
+def run_group(group, children, show, survivors_only=False):
     modules, tests = GROUPS[group]
+    mdir = ROOT / "build" / "mutation" / group
+    old, names = {}, []
+    if survivors_only:
+        # a new test cannot un-kill a mutant: run only the previous survivors (with the current
+        # tests), keep every other verdict. mutmut resets all verdicts when the test selection
+        # changes, so the old ones are put back afterwards.
+        old = _exit_codes(mdir)
+        names = sorted(k for codes in old.values() for k, v in codes.items() if v in RETRY)
     cfg = write_config(group, modules, tests)
     try:
-        subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children)],
-                       cwd=ROOT, check=False, stdout=subprocess.DEVNULL)
+        if not survivors_only or names:
+            subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children), *names],
+                           cwd=ROOT, check=False, stdout=subprocess.DEVNULL)
+        for meta, codes in old.items():
+            data = json.loads(meta.read_text())
+            new = data["exit_code_by_key"]
+            for k, v in codes.items():
+                if k not in names and new.get(k) is None:
+                    new[k] = v
+            meta.write_text(json.dumps(data, indent=4))
         out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=ROOT,
                              capture_output=True, text=True, check=False).stdout
         status = {m.group(1): m.group(2) for m in map(STATUS.match, out.splitlines()) if m}
-        survivors = sorted(k for k, v in status.items() if v in ("survived", "no tests", "timeout", "suspicious"))
+        survivors = sorted(k for k, v in status.items() if v in ("survived", "no tests", "suspicious"))
+        timeouts = sorted(k for k, v in status.items() if v == "timeout")
     finally:
         cfg.unlink()
-    changed = mutated_lines(ROOT / "build" / "mutation" / group, survivors)
+    changed = mutated_lines(mdir, survivors)
     accepted, real = {}, []
     for k in survivors:
         why = equivalent(k, changed.get(k, []))
@@ -250,7 +277,11 @@ def run_group(group, children, show):
             real.append(k)
     diffs = {k: "\n".join(changed.get(k, [])) for k in real} if show else {}
     total = sum(1 for v in status.values() if v != "skipped")
-    print(f"\n== {group}: {total} mutants, {len(real)} surviving, {len(accepted)} accepted as equivalent")
+    killed = sum(1 for v in status.values() if v == "killed")
+    unchecked = sum(1 for v in status.values() if v == "not checked")
+    print(f"\n== {group}: {total} mutants, {killed} killed, {len(timeouts)} timeouts (killed by hanging), "
+          f"{len(real)} surviving ({len(real) / max(total, 1):.1%}), {len(accepted)} accepted as equivalent"
+          + (f", {unchecked} NOT CHECKED" if unchecked else ""))
     for k in real:
         print(f"  SURVIVED {k} ({status[k]})")
         if k in diffs:
@@ -267,6 +298,8 @@ def main(argv=None):
     ap.add_argument("--show", action="store_true", help="print each survivor's diff")
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--clean", action="store_true", help="remove build/mutation first")
+    ap.add_argument("--survivors", action="store_true",
+                    help="run again only the cached survivors and timeouts (after adding tests)")
     a = ap.parse_args(argv)
     if a.list:
         for g, (mods, tests) in GROUPS.items():
@@ -285,7 +318,7 @@ def main(argv=None):
         sys.exit(f"unknown groups {unknown}; use {', '.join(GROUPS)}")
     total = real = accepted = 0
     for g in groups:
-        t, r, e = run_group(g, a.children, a.show)
+        t, r, e = run_group(g, a.children, a.show, a.survivors)
         total, real, accepted = total + t, real + r, accepted + e
     if total:
         print(f"\nall groups: {total} mutants, {real} surviving ({real / total:.1%}), "
