@@ -57,6 +57,10 @@ GROUPS = {
                 "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py", "tests/io/test_tables_helpers.py",
                 "tests/io/test_from_tables_options.py"]),
     "network": (["granet/network/*"], ["tests/network"]),
+    # the graph types and the geometric contacts alone (the navigation map is most of "network")
+    "graph": (["granet/network/_graph.py", "granet/network/_contacts.py"],
+              ["tests/network/test_contacts.py", "tests/network/test_graph.py",
+               "tests/transmissions/test_transmission.py"]),
     "chains": (["granet/analysis/_chains.py"],
                ["tests/analysis/test_chains_focalisation.py", "tests/analysis/test_chains_values.py"]),
 }
