@@ -238,8 +238,9 @@ def _exit_codes(mutants_dir):
     return {m: json.loads(m.read_text())["exit_code_by_key"] for m in mutants_dir.rglob("*.meta")}
 
 
-#: mutmut exit codes of the mutants that --survivors runs again: survived, no tests, timeouts
-RETRY = {0, 5, 33, 36, -24, 24, 152, 255}
+#: mutmut exit codes of the mutants that --survivors runs again: survived, no tests, timeouts and
+#: not yet checked (an interrupted run)
+RETRY = {None, 0, 5, 33, 36, -24, 24, 152, 255}
 
 
 def run_group(group, children, show, survivors_only=False):
@@ -303,7 +304,7 @@ def main(argv=None):
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--clean", action="store_true", help="remove build/mutation first")
     ap.add_argument("--survivors", action="store_true",
-                    help="run again only the cached survivors and timeouts (after adding tests)")
+                    help="run again only the cached survivors, timeouts and unchecked mutants (after adding tests)")
     a = ap.parse_args(argv)
     if a.list:
         for g, (mods, tests) in GROUPS.items():
