@@ -110,6 +110,9 @@ EQUIVALENT = [
      "the same duplicates"),
     ("x_floor_walls", re.compile(r"\(\"max\" if g\[k\] >= 0 else \"min\"\)"),
      "g[k] is the largest |component| of a non-zero vector, so it is never 0"),
+    ("*", re.compile(r"(x = g\[list\(_AXES\[:dim\]\)\]|r = g\[\"r\"\]|on_floor = g\[\"on_floor\"\]|"
+                     r"return df\[cols\])\.to_numpy\(dtype=None\)"),
+     "check_grains/check_contacts already made these columns float64 (on_floor bool)"),
     # analysis._chains
     ("*", re.compile(r"np\.full\(.+, -1, (None)?\)"),
      "np.full with the int fill value -1 makes an int64 array without the dtype"),

@@ -114,3 +114,106 @@ def test_to_tables_keeps_every_attribute_and_the_periods():
     assert contacts.k.tolist() == [10, 20] and contacts.fn.tolist() == [1.0, 3.0]
     assert contacts.ft.tolist() == [0.5, 0.0]
     assert np.allclose(contacts[["fx", "fy"]].to_numpy(), np.asarray(K.attrs["force"]))
+
+
+def _from_file(df, name="c.txt", offset=3):
+    df = df.copy()
+    df.attrs.update(source=name, line_offset=offset)
+    return df
+
+
+def test_contact_errors_name_the_file_and_line():
+    from granet import FormatError
+
+    g = _grains()
+    with pytest.raises(FormatError, match=r"^'c.txt' line 4: contact refers to grain id 9 \(j\)"):
+        from_tables(g, _from_file(_contacts(j=[7, 9])))
+    with pytest.raises(FormatError, match=r"^'c.txt' line 4: contact between grains 7 and 5 is listed twice "
+                                          r"\(first at line 3\)"):
+        from_tables(g, _from_file(pd.DataFrame({"i": [5, 7], "j": [7, 5]})))
+    with pytest.raises(InputError, match=r"^row 1: contact between grains 7 and 5 is listed twice \(first at row 0\)"):
+        from_tables(g, pd.DataFrame({"i": [5, 7], "j": [7, 5]}))
+    same = g.assign(x=[0.0, 0.0, 1.0], y=[1.0, 1.0, 3.0])
+    with pytest.raises(FormatError, match=r"^'c.txt' line 3: grains 7 and 3 have the same centre"):
+        from_tables(same, _from_file(pd.DataFrame({"i": [7], "j": [3]})))
+    with pytest.raises(FormatError, match=r"^'c.txt' line 4: contact normal \(or branch vector\) is zero"):
+        from_tables(g, _from_file(_contacts(nx=[-0.5, 0.0], ny=[-0.8, 0.0])))
+    with pytest.raises(FormatError, match=r"^'c.txt' line 3: contact force is missing or not finite"):
+        from_tables(g, _from_file(_contacts(fn=[np.nan, 1.0])))
+    with pytest.raises(FormatError, match=r"^'c.txt': contacts table has \['fx'\] but not all of \['fx', 'fy'\] "
+                                          r"\(a 2D vector\)"):
+        from_tables(g, _from_file(_contacts(fx=1.0)))
+
+
+def test_force_vectors_from_normal_tangential_and_stored_vectors():
+    g = _grains()
+    s3 = math.sqrt(3)
+    # grain 5 (top) on 7 (left) and 3 (right): unit normals from i = 5 to j, t = (-ny, nx)
+    n7, n3 = np.array([-0.5, -s3 / 2]), np.array([0.5, -s3 / 2])
+    _, K, f = from_tables(g, _contacts(ft=[0.5, -1.0], k=[1, 2]))
+    t7, t3 = np.array([-n7[1], n7[0]]), np.array([-n3[1], n3[0]])
+    # K stores (7, 5) and (3, 5): the vectors from pairs[:, 0] to pairs[:, 1] flip
+    assert K.pairs.tolist() == [[0, 2], [1, 2]]
+    assert f == pytest.approx(-np.array([1.0 * n7 + 0.5 * t7, 3.0 * n3 - 1.0 * t3]))
+    assert f.dtype == np.float64 and K.attrs["k"].tolist() == [1, 2]
+    _, _, fn_only = from_tables(g, _contacts(ft=[0.5, -1.0]), tangential=False)
+    assert fn_only == pytest.approx(-np.array([1.0 * n7, 3.0 * n3]))
+    # integer force columns come back as floats
+    _, _, fi = from_tables(g, _contacts(fx=[1, 2], fy=[3, 4]))
+    assert fi.dtype == np.float64 and fi.tolist() == [[-1.0, -3.0], [-2.0, -4.0]]
+    # a branch vector or a contact point gives the normal when nx, ny are absent
+    _, Kb, _ = from_tables(g, _contacts(bx=[-1.0, 1.0], by=[-s3, -s3]))
+    _, Kc, _ = from_tables(g, _contacts(cx=[0.5, 1.5], cy=[1.0 + s3 / 2] * 2))
+    for KK in (Kb, Kc):
+        assert np.asarray(KK.attrs["normal"]) == pytest.approx(-np.array([n7, n3]))
+
+
+def test_image_contacts_dropped_kept_or_refused():
+    g = _grains()
+    far = pd.DataFrame({"i": [5, 5, 7], "j": [7, 3, 3], "fn": 1.0}).assign(
+        nx=[-0.5, 0.5, -1.0], ny=[-math.sqrt(3) / 2, -math.sqrt(3) / 2, 0.0])   # 7-3 normal points away
+    with pytest.warns(GranetWarning, match=r"dropped 1 listed contact\(s\) between grains that do not touch "
+                                           r"\(e.g. grains 7-3: its stored normal points away") as w:
+        _, K, _ = from_tables(g, far)
+    assert w[0].filename == __file__ and K.pairs.tolist() == [[0, 2], [1, 2]]
+    _, Kk, _ = from_tables(g, far, images="keep")
+    assert Kk.pairs.tolist() == [[0, 1], [0, 2], [1, 2]]
+    with pytest.raises(InputError, match=r"^row 2: 1 listed contact\(s\)"):
+        from_tables(g, far, images="error")
+    # image_cos = -1 accepts any direction
+    assert len(from_tables(g, far, image_cos=-1.0)[1]) == 3
+    # without normals: a pair farther apart than 1.5 (r_i + r_j)
+    g2 = g.assign(x=[0.0, 10.0, 1.0])
+    with pytest.warns(GranetWarning, match=r"grains 7-3: centre distance 10 > 1.5 \(r_i \+ r_j\) = 3"):
+        from_tables(g2, pd.DataFrame({"i": [5, 7], "j": [7, 3]}))
+    # a periodic box: the pair joins images the packing does not wrap
+    with pytest.warns(GranetWarning, match=r"dropped 1 contacts that join periodic images across an unwrapped "
+                                           r"boundary \(e.g. grains 7-3\)") as w:
+        _, Kp, _ = from_tables(g, far, box=[100.0])
+    assert w[0].filename == __file__ and len(Kp) == 2
+    with pytest.raises(InputError, match=r"^row 2: 1 contacts join periodic images the packing does not wrap"):
+        from_tables(g, far, box=[100.0], images="error")
+    assert len(from_tables(g, far, box=[100.0], images="keep")[1]) == 3
+
+
+def test_pulling_forces_warn_from_ten_contacts():
+    # a row of 12 touching disks; the forces pull j towards i on most contacts
+    n = 12
+    g = pd.DataFrame({"id": np.arange(n), "x": 2.0 * np.arange(n), "y": 1.0, "r": 1.0})
+    c = pd.DataFrame({"i": np.arange(n - 1), "j": np.arange(1, n), "fx": -1.0, "fy": 0.0})
+    with pytest.warns(GranetWarning, match="100% of the contact forces pull grain j towards i") as w:
+        from_tables(g, c)
+    assert w[0].filename == __file__
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        from_tables(g, c.assign(fx=1.0))                   # pushing: silent
+        from_tables(g.iloc[:10], c.iloc[:9])               # 9 contacts: too few to judge
+
+
+def test_three_dimensional_tables_find_the_zmin_wall():
+    g = pd.DataFrame({"id": [1, 2], "x": 0.0, "y": 0.0, "z": [1.0, 3.0], "r": 1.0})
+    c = pd.DataFrame({"i": [2, 1], "j": [1, -1], "fn": [1.0, 2.0], "wall": ["", "zmin"]})
+    pk, K, f = from_tables(g, c)
+    assert pk.dim == 3 and pk.on_floor.tolist() == [True, False]
+    assert f.tolist() == [[0.0, 0.0, 1.0]]              # 2 on 1: pairs (0, 1), force from 0 on 1: up
+    assert K.wall_forces.tolist() == [[0.0, 0.0, 2.0], [0.0, 0.0, 0.0]]
