@@ -52,10 +52,14 @@ GROUPS = {
                 ["tests/weights"]),
     "layering": (["granet/layering/_layers.py"], ["tests/layering"]),
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
+    # (the slowest tests of these files add no kill the synthetic tables do not make: deselected)
     "tables": (["granet/io/_tables.py"],
                ["tests/io/test_tables.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
                 "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py", "tests/io/test_tables_helpers.py",
-                "tests/io/test_from_tables_options.py"]),
+                "tests/io/test_from_tables_options.py",
+                "--deselect", "tests/io/test_tables.py::test_measured_fractions_follow_vertical_force_components",
+                "--deselect", "tests/io/test_csv.py::test_any_float_survives_a_round_trip",
+                "--deselect", "tests/io/test_write_alignment.py::test_graphml_keeps_each_edge_with_its_attributes"]),
     "network": (["granet/network/*"], ["tests/network"]),
     # the graph types and the geometric contacts alone (the navigation map is most of "network")
     "graph": (["granet/network/_graph.py", "granet/network/_contacts.py"],
@@ -256,6 +260,8 @@ def run_group(group, children, show, survivors_only=False):
         # changes, so the old ones are put back afterwards.
         old = _exit_codes(mdir)
         names = sorted(k for codes in old.values() for k, v in codes.items() if v in RETRY)
+        # kept on disk too: an interrupted run must not lose the verdicts mutmut resets
+        (mdir / "verdicts-before-survivors.json").write_text(json.dumps({str(m): c for m, c in old.items()}))
     cfg = write_config(group, modules, tests)
     try:
         if not survivors_only or names:
@@ -288,7 +294,8 @@ def run_group(group, children, show, survivors_only=False):
     killed = sum(1 for v in status.values() if v == "killed")
     unchecked = sum(1 for v in status.values() if v == "not checked")
     print(f"\n== {group}: {total} mutants, {killed} killed, {len(timeouts)} timeouts (killed by hanging), "
-          f"{len(real)} surviving ({len(real) / max(total, 1):.1%}), {len(accepted)} accepted as equivalent"
+          f"{len(real)} surviving ({len(real) / max(total - unchecked, 1):.1%} of the checked), "
+          f"{len(accepted)} accepted as equivalent"
           + (f", {unchecked} NOT CHECKED" if unchecked else ""))
     for k in real:
         print(f"  SURVIVED {k} ({status[k]})")
@@ -296,7 +303,7 @@ def run_group(group, children, show, survivors_only=False):
             print("    " + diffs[k].strip().replace("\n", "\n    "))
     for k, why in accepted.items():
         print(f"  equivalent {k}: {why}")
-    return total, len(real), len(accepted)
+    return total, len(real), len(accepted), unchecked
 
 
 def main(argv=None):
@@ -324,13 +331,15 @@ def main(argv=None):
     unknown = [g for g in groups if g not in GROUPS]
     if unknown:
         sys.exit(f"unknown groups {unknown}; use {', '.join(GROUPS)}")
-    total = real = accepted = 0
+    total = real = accepted = unchecked = 0
     for g in groups:
-        t, r, e = run_group(g, a.children, a.show, a.survivors)
-        total, real, accepted = total + t, real + r, accepted + e
+        t, r, e, u = run_group(g, a.children, a.show, a.survivors)
+        total, real, accepted, unchecked = total + t, real + r, accepted + e, unchecked + u
     if total:
-        print(f"\nall groups: {total} mutants, {real} surviving ({real / total:.1%}), "
-              f"{accepted} accepted equivalent ({accepted / total:.1%})")
+        checked = max(total - unchecked, 1)
+        print(f"\nall groups: {total} mutants, {real} surviving ({real / checked:.1%} of the checked), "
+              f"{accepted} accepted equivalent ({accepted / checked:.1%})"
+              + (f", {unchecked} NOT CHECKED" if unchecked else ""))
     return 1 if real else 0
 
 
