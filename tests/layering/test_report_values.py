@@ -57,3 +57,42 @@ def test_a_long_column_warns():
         warnings.simplefilter("error")
         small = _layering(np.arange(98), np.arange(1, 99), 99, [0], np.r_[np.zeros(98, bool), True])
     assert not small.report.warn.any() and small.report.value.iloc[0] == 99.0
+
+
+@pytest.mark.parametrize("n, dots", [(10, ""), (11, "…")])
+def test_report_lists_ten_single_element_layers(n, dots):
+    src = np.arange(n - 1)
+    lay = _layering(src, src + 1, n, [0], np.r_[np.zeros(n - 1, bool), True])
+    assert lay.report.message.iloc[0] == (f"{n} of {n} layers are a single element (layers {list(range(10))}"
+                                          f"{dots}): n⁺, n⁻, c_α, σ_α say nothing there")
+
+
+def test_report_without_transmissions():
+    T = gn.Transmission.from_arrays(3, [], [], [], on_floor=[1, 1, 1])
+    lay = gn.layers(gn.Neighbours(3, [[0, 1], [1, 2]]), T, load_set=[0])
+    assert lay.report.value.iloc[2] == 0.0
+
+
+def test_warning_thresholds_at_exactly_100_grains_and_3_layers():
+    # 97 load grains each transmitting to grain 97, then 97 -> 98 -> 99: 100 reached grains,
+    # layers 1, 2, 3 single elements: 3 = max(3, 10 % of 4 layers), so both element checks warn
+    src = np.r_[np.arange(97), 97, 98]
+    dst = np.r_[np.full(97, 97), 98, 99]
+    with pytest.warns(gn.GranetWarning, match=r"degenerate layering: 3 of 4 layers are a single element"):
+        lay = _layering(src, dst, 100, np.arange(97), np.r_[np.zeros(99, bool), True])
+    assert lay.report.warn.tolist() == [True, True, False]
+
+
+def test_half_of_the_transmissions_inside_layers_does_not_warn():
+    # 34 units a -> b (b loaded, a joins layer 0 by closure), b -> c: 102 grains, 68 transmissions,
+    # 34 inside layer 0: exactly one half, not "most"
+    k = np.arange(34)
+    a, b, c = 3 * k, 3 * k + 1, 3 * k + 2
+    on_floor = np.zeros(102, bool)
+    on_floor[c] = True
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        lay = _layering(np.r_[a, b], np.r_[b, c], 102, b, on_floor)
+    intra = lay.report.set_index("check").loc["intra_layer_transmissions"]
+    assert intra.value == 0.5 and not intra.warn
