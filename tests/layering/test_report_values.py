@@ -47,8 +47,9 @@ def test_a_long_column_warns():
     on_floor = np.zeros(n, bool)
     on_floor[-1] = True
     with pytest.warns(gn.GranetWarning, match=r"degenerate layering: 120 of 120 layers are a single element "
-                                              r"\(layers \[0, 1, 2, 3, 4, 5, 6, 7, 8, 9\]…\)"):
+                                              r"\(layers \[0, 1, 2, 3, 4, 5, 6, 7, 8, 9\]…\)") as w:
         lay = _layering(src, src + 1, n, [0], on_floor)
+    assert w[0].filename == __file__           # the warning points at the caller of gn.layers
     rep = lay.report.set_index("check")
     assert rep.warn.tolist() == [True, True, False]
     # 99 grains: listed, not warned
