@@ -100,6 +100,8 @@ EQUIVALENT = [
      "every layer 0..L-1 has at least one grain and one element, so the counts have length L"),
     ("xǁLayeringǁtable", re.compile(r"^\)$"),
      "the w0 bincount over elements: every element has a grain, so its length is n_elements"),
+    ("x__degeneracy", re.compile(r"el = np\.bincount\(np\.asarray\(lay\.element_layer\), \)"),
+     "every layer 0..L-1 has at least one element, so the counts have length L"),
     ("xǁLayeringǁ__init__", re.compile(r"np\.bincount\(element\[reached\], \)"),
      "every element has at least one grain, so the sizes have length n_elements"),
     ("xǁLayeringǁelement_weights", re.compile(r"W = np\.bincount\(el\[reached\], weights=w0\[reached\], \)"),
