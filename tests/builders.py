@@ -54,3 +54,13 @@ def slabbed_equals_single(pk, monkeypatch, min_samples, slab_samples):
     monkeypatch.setattr(sv, "slab_simplices", lambda *a: results.append(inner(*a)) or results[-1])
     many = gn.navigation_map(pk, workers=2)
     return many.pairs.tolist() == one.pairs.tolist(), bool(results) and results[0] is not None
+
+
+def blames_the_caller(warning):
+    """The warning names a frame outside granet (the caller's: its stacklevel is right). Under mutmut
+    a trampoline frame sits in between, so the caller's own file cannot be asserted."""
+    from pathlib import Path
+
+    import granet
+
+    return Path(granet.__file__).resolve().parent not in Path(warning.filename).resolve().parents

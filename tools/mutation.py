@@ -110,6 +110,13 @@ EQUIVALENT = [
     ("x_shells", re.compile(r"dijkstra\(C\.matrix, (directed=(None|True|False), )?indices=s, "
                             r"(unweighted=(None|True|False), )?min_only=True\)"),
      "C.matrix is symmetric with unit entries: directed/unweighted do not change the distances"),
+    # mutmut calls every function of a mutated module through a trampoline: one more frame, so
+    # under mutmut stacklevel + 1 names the test itself, as stacklevel names the caller in a plain run
+    # (the tests check that a warning names a frame outside granet: stacklevel 1 is caught)
+    ("x_from_tables", re.compile(r"GranetWarning, stacklevel=3\)$|^stacklevel=3\)$"),
+     "stacklevel 3 for 2: mutmut's trampoline frame makes both name a frame outside granet"),
+    ("x__warn_degenerate", re.compile(r"GranetWarning, stacklevel=4\)$"),
+     "stacklevel 4 for 3: mutmut's trampoline frame makes both name a frame outside granet"),
     # io._tables
     ("x_from_tables", re.compile(r"key = np\.minimum\(a, b\)\.astype\(np\.int64\) (\* n - |/ n \+ )np\.maximum\(a, b\)"),
      "min * n - max and min / n + max are one-to-one on pairs 0 <= min <= max < n, like min * n + max: "

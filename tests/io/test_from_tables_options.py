@@ -8,6 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from builders import blames_the_caller
+
 import granet as gn
 from granet import GranetWarning, InputError
 from granet.io import from_tables, to_tables
@@ -175,7 +177,7 @@ def test_image_contacts_dropped_kept_or_refused():
     with pytest.warns(GranetWarning, match=r"dropped 1 listed contact\(s\) between grains that do not touch "
                                            r"\(e.g. grains 7-3: its stored normal points away") as w:
         _, K, _ = from_tables(g, far)
-    assert w[0].filename == __file__ and K.pairs.tolist() == [[0, 2], [1, 2]]
+    assert blames_the_caller(w[0]) and K.pairs.tolist() == [[0, 2], [1, 2]]
     _, Kk, _ = from_tables(g, far, images="keep")
     assert Kk.pairs.tolist() == [[0, 1], [0, 2], [1, 2]]
     with pytest.raises(InputError, match=r"^row 2: 1 listed contact\(s\)"):
@@ -190,7 +192,7 @@ def test_image_contacts_dropped_kept_or_refused():
     with pytest.warns(GranetWarning, match=r"dropped 1 contacts that join periodic images across an unwrapped "
                                            r"boundary \(e.g. grains 7-3\)") as w:
         _, Kp, _ = from_tables(g, far, box=[100.0])
-    assert w[0].filename == __file__ and len(Kp) == 2
+    assert blames_the_caller(w[0]) and len(Kp) == 2
     with pytest.raises(InputError, match=r"^row 2: 1 contacts join periodic images the packing does not wrap"):
         from_tables(g, far, box=[100.0], images="error")
     assert len(from_tables(g, far, box=[100.0], images="keep")[1]) == 3
@@ -203,7 +205,7 @@ def test_pulling_forces_warn_from_ten_contacts():
     c = pd.DataFrame({"i": np.arange(n - 1), "j": np.arange(1, n), "fx": -1.0, "fy": 0.0})
     with pytest.warns(GranetWarning, match="100% of the contact forces pull grain j towards i") as w:
         from_tables(g, c)
-    assert w[0].filename == __file__
+    assert blames_the_caller(w[0])
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         from_tables(g, c.assign(fx=1.0))                   # pushing: silent

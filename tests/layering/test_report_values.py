@@ -4,6 +4,8 @@ and when a warning is raised."""
 import numpy as np
 import pytest
 
+from builders import blames_the_caller
+
 import granet as gn
 
 
@@ -49,7 +51,7 @@ def test_a_long_column_warns():
     with pytest.warns(gn.GranetWarning, match=r"degenerate layering: 120 of 120 layers are a single element "
                                               r"\(layers \[0, 1, 2, 3, 4, 5, 6, 7, 8, 9\]…\)") as w:
         lay = _layering(src, src + 1, n, [0], on_floor)
-    assert w[0].filename == __file__           # the warning points at the caller of gn.layers
+    assert blames_the_caller(w[0])           # the warning points at the caller of gn.layers
     rep = lay.report.set_index("check")
     assert rep.warn.tolist() == [True, True, False]
     # 99 grains: listed, not warned
