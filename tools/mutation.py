@@ -126,6 +126,11 @@ EQUIVALENT = [
     ("*", re.compile(r"(x = g\[list\(_AXES\[:dim\]\)\]|r = g\[\"r\"\]|on_floor = g\[\"on_floor\"\]|"
                      r"return df\[cols\])\.to_numpy\(dtype=None\)"),
      "check_grains/check_contacts already made these columns float64 (on_floor bool)"),
+    ("x_wall_forces_from_rows", re.compile(r"GranetWarning, stacklevel=4\)$"),
+     "stacklevel 4 for 3: mutmut's trampoline frame makes both name a frame outside granet"),
+    ("x_wall_forces_from_rows", re.compile(r"ax = np\.array\(\[_WALL_NORMALS\[v\]\[0\] for v in names\], (None)?\)|"
+                                           r"cw\[\"f[nt]\"\]\.to_numpy\(None\)"),
+     "axis numbers are ints (an int64 array anyway); check_contacts made fn and ft float64"),
     # analysis._chains
     ("*", re.compile(r"np\.full\(.+, -1, (None)?\)"),
      "np.full with the int fill value -1 makes an int64 array without the dtype"),

@@ -101,3 +101,33 @@ def test_wall_forces_absent_or_unusable():
     assert wall_forces_from_rows(one.assign(fn=np.nan), IDS, 2) is None            # not finite
     with pytest.raises(GranetError, match=r"has \['fx'\] but not all of \['fx', 'fy'\]"):
         wall_forces_from_rows(one.assign(fx=1.0), IDS, 2)
+
+
+def test_wall_without_a_normal_warns_with_the_columns_to_give():
+    from builders import blames_the_caller
+
+    import granet as gn
+
+    two = pd.DataFrame({"i": [10], "j": -1, "wall": "side", "fn": [1.0]})
+    with pytest.warns(GranetWarning) as w:
+        assert wall_forces_from_rows(two, IDS, 2) is None
+    assert str(w[0].message) == ("wall forces are not used: wall 'side' has no normal (give nx, ny or fx, fy "
+                                 "on its rows, or name axis walls xmin/xmax/...)")
+    with pytest.warns(GranetWarning) as w3:
+        assert wall_forces_from_rows(two, IDS, 3) is None
+    assert "(give nx, ny, nz or fx, fy, fz on its rows" in str(w3[0].message)
+    # through from_tables the warning names the caller
+    g = pd.DataFrame({"id": [10, 20], "x": [0.0, 2.0], "y": 1.0, "r": 1.0})
+    c = pd.DataFrame({"i": [10, 10], "j": [20, -1], "fn": [1.0, 1.0], "wall": ["", "side"]})
+    with pytest.warns(GranetWarning, match="wall forces are not used") as wt:
+        gn.io.from_tables(g, c)
+    assert blames_the_caller(wt[0])
+
+
+def test_wall_errors_name_the_file():
+    from granet import FormatError
+
+    cw = pd.DataFrame({"i": [10], "j": -1, "wall": "zmax", "fn": [1.0]})
+    cw.attrs["source"] = "walls.txt"
+    with pytest.raises(FormatError, match=r"^'walls.txt': wall 'zmax' names an axis a 2D packing has not"):
+        wall_forces_from_rows(cw, IDS, 2)
