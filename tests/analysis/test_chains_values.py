@@ -304,12 +304,12 @@ def test_force_chains_table_columns_and_min_grains_below_two():
 
 
 def test_chain_layers_when_every_grain_is_in_layer_0():
-    # the load set is every grain: one layer; each chain crosses exactly one
-    T = gn.Transmission.from_arrays(5, [0, 2, 3], [1, 3, 4], [1.0, 1.0, 1.0], on_floor=[0, 1, 0, 0, 1])
-    lay = gn.layers(gn.Neighbours(5, [[0, 1], [2, 3], [3, 4], [1, 2]]), T, load_set=np.arange(5))
-    assert np.asarray(lay.layer).tolist() == [0] * 5
+    # the load set is every grain: one layer; each of the three chains crosses exactly one
+    T = gn.Transmission.from_arrays(7, [0, 2, 3, 5], [1, 3, 4, 6], [1.0] * 4, on_floor=[0, 1, 0, 0, 1, 0, 1])
+    lay = gn.layers(gn.Neighbours(7, [[0, 1], [2, 3], [3, 4], [1, 2], [5, 6], [4, 5]]), T, load_set=np.arange(7))
+    assert np.asarray(lay.layer).tolist() == [0] * 7
     ch = ga.force_chains(gn.propagate(T), lay, threshold=0.0)
-    assert ch[["start", "grains", "layers"]].to_numpy().tolist() == [[2, 3, 1.0], [0, 2, 1.0]]
+    assert ch[["start", "grains", "layers"]].to_numpy().tolist() == [[2, 3, 1.0], [0, 2, 1.0], [5, 2, 1.0]]
 
 
 def test_local_threshold_with_unreached_senders():
@@ -335,3 +335,16 @@ def test_threshold_errors_and_quantile_bounds():
                      ([1, 2], r"threshold must be 'local', 'mean', a number.*got \[1, 2\]")]:
         with pytest.raises(InputError, match=msg):
             ga.strong_edges(res, bad)
+
+
+def test_peters_link_tests_each_contact_on_its_own():
+    # 5 equal disks in a column, pairs listed alternately upwards and downwards: stresses 1, 11, 20,
+    # 11, 1 (mean 8.8), grains 1, 2, 3 capable and linked along their vertical major directions
+    r = np.ones(5)
+    pk = gn.Packing(np.column_stack([np.zeros(5), 1.0 + 2.0 * np.arange(5)]), r)
+    pairs = np.array([[0, 1], [2, 1], [2, 3], [4, 3]])
+    d = pk.centres[pairs[:, 1]] - pk.centres[pairs[:, 0]]
+    F = d / np.linalg.norm(d, axis=1)[:, None] * np.array([1.0, 10.0, 10.0, 1.0])[:, None]
+    df = ga.peters_chains(gn.Contacts(5, pairs, attrs={"force": F}, packing=pk))
+    assert df.major_stress.tolist() == pytest.approx([1.0, 11.0, 20.0, 11.0, 1.0])
+    assert df.chain.tolist() == [-1, 0, 0, 0, -1]
