@@ -29,6 +29,28 @@ Notes
 * A survivor is a place where a bug would ship: add a test with an input that
   tells the mutant from the original, or, when no input can (an equivalent
   mutant), add it to ``EQUIVALENT`` with the reason.
+* After adding tests, ``--survivors`` runs only the cached survivors, timeouts
+  and unchecked mutants again (a new test cannot un-kill a mutant).
+* A timeout (the mutant hangs, e.g. a pointer-doubling loop that never ends) is
+  counted as detected, apart from the kills.
+
+Measured (mutmut 3.10, one worker, 2 shared cores at load 8-15, 15 Dec 2026)
+-------------------------------------------------------------------------------
+=========== ======= ====== ======== ========= ========== =================
+group       mutants killed timeouts surviving equivalent not checked
+=========== ======= ====== ======== ========= ========== =================
+chains        973    868      2        3         100         0
+layering      610    549      0        0          61         0
+tables       1112   (see below: the run with the new tests was cut short)
+=========== ======= ====== ======== ========= ========== =================
+
+* chains: the 3 survivors of that run (a layer-code base that only three
+  chains in one layer expose, and Peters' second direction test summed over
+  all contacts) have tests since (test_chain_layers_when_every_grain_is_in_layer_0,
+  test_peters_link_tests_each_contact_on_its_own), not yet re-measured.
+* layering (``_layers.py``): the 23 survivors of the first complete run (all in
+  Layering.report's thresholds and messages) are killed by
+  tests/layering/test_report_values.py.
 """
 
 import argparse
