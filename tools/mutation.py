@@ -91,7 +91,7 @@ GROUPS = {
                ["tests/analysis/test_chains_focalisation.py", "tests/analysis/test_chains_values.py"]),
 }
 
-#: Accepted survivors (equivalent mutants): (function, mutated line, reason). A
+#: Accepted survivors (equivalent mutants): (function, mutated line, reason[, original line]). A
 #: survivor is accepted when its function (mutmut's name without the
 #: ``__mutmut_N`` suffix, e.g. ``x_point_load`` or ``xǁLayeringǁtable``) and
 #: the mutated line (stripped) match; "*" as function matches any function of
@@ -143,6 +143,14 @@ EQUIVALENT = [
     ("x_from_tables", re.compile(r"key = np\.minimum\(a, b\)\.astype\(np\.int64\) (\* n - |/ n \+ )np\.maximum\(a, b\)"),
      "min * n - max and min / n + max are one-to-one on pairs 0 <= min <= max < n, like min * n + max: "
      "the same duplicates"),
+    ("x_from_tables", re.compile(r"^wall = (None|np\.zeros\(0, (None)?\)|np\.zeros\(1, bool\))$|"
+                                 r"else np\.zeros\(0, (None)?\)$"),
+     "wall (and the empty names) are read only when a contacts table is given, which sets wall"),
+    ("x_from_tables", re.compile(r"^pk_floor = None$"),
+     "in the wall: branch on_floor is given, and Packing takes given flags whatever floor says",
+     re.compile(r'^pk_floor = "auto"$')),
+    ("x_from_tables", re.compile(r"Contacts\(pk\.n, np\.zeros\(\(0, (2|3)\), (None)?\), packing=pk\)"),
+     "an empty pair array of any dtype or width becomes the (0, 2) int64 pairs"),
     ("x_floor_walls", re.compile(r"\(\"max\" if g\[k\] >= 0 else \"min\"\)"),
      "g[k] is the largest |component| of a non-zero vector, so it is never 0"),
     ("*", re.compile(r"(x = g\[list\(_AXES\[:dim\]\)\]|r = g\[\"r\"\]|on_floor = g\[\"on_floor\"\]|"
@@ -268,10 +276,12 @@ def equivalent(key, changed):
     """The reason a survivor is accepted, or None."""
     fn = key.rpartition(".")[2].rsplit("__mutmut_", 1)[0]
     new = [c[2:] for c in changed if c.startswith("+ ")]
+    removed = [c[2:] for c in changed if c.startswith("- ")]
     if not new:
         return None
-    for func, pattern, why in EQUIVALENT:
-        if func in ("*", fn) and all(pattern.search(line) for line in new):
+    for func, pattern, why, *was in EQUIVALENT:
+        if func in ("*", fn) and all(pattern.search(line) for line in new) and \
+                all(was[0].search(line) for line in removed[:1] if was):
             return why
     return None
 

@@ -32,8 +32,9 @@ def test_gravity_scales_the_masses():
     assert np.asarray(pk0.weights).tolist() == [0.0, 0.0, 0.0]
     with pytest.raises(InputError, match="gravity"):
         from_tables(_grains(mass=[1.0, 2.0, 4.0]), gravity=-1.0)
-    with pytest.warns(GranetWarning, match=r"gravity=2 is not used: the grains table has no 'mass' column"):
+    with pytest.warns(GranetWarning, match=r"gravity=2 is not used: the grains table has no 'mass' column") as w:
         pk2, _, _ = from_tables(_grains(), gravity=2.0)
+    assert blames_the_caller(w[0])
     assert np.asarray(pk2.weights) == pytest.approx([math.pi] * 3)        # areas
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -78,9 +79,17 @@ def test_floor_from_on_floor_flags_and_from_named_walls():
     pk, K, _ = from_tables(_grains(), _walled())         # "Floor" (any case) is the floor
     assert pk.on_floor.tolist() == [True, False, False]
     assert K.pairs.tolist() == [[0, 2], [1, 2]]          # wall rows are not pairs
-    # image coordinates: the wall down points to is ymax
-    pk, _, _ = from_tables(_grains(), _walled().assign(wall=["", "", "side", "xmin", "ymax"]), down=(0, 1))
-    assert pk.on_floor.tolist() == [False, False, True]
+    # image coordinates: the wall down points to is ymax (here on grain 7, not the one of largest y)
+    pk, _, _ = from_tables(_grains(), _walled().assign(wall=["", "", "ymax", "xmin", "side"]), down=(0, 1))
+    assert pk.on_floor.tolist() == [True, False, False] and pk.down.tolist() == [0.0, 1.0]
+
+
+def test_floor_option_reaches_the_packing():
+    # no flags and no walls: the packing's own floor rules
+    assert from_tables(_grains())[0].on_floor.tolist() == [True, True, False]          # "auto"
+    pk = from_tables(_grains(), floor="lowest")[0]
+    assert pk.floor_policy.startswith("lowest") and pk.on_floor.tolist() == [True, True, False]
+    assert from_tables(_grains(), floor=None)[0].on_floor.tolist() == [False, False, False]
 
 
 @pytest.mark.filterwarnings("ignore:wall forces are not used")
@@ -142,6 +151,13 @@ def test_contact_errors_name_the_file_and_line():
         from_tables(g, _from_file(_contacts(nx=[-0.5, 0.0], ny=[-0.8, 0.0])))
     with pytest.raises(FormatError, match=r"^'c.txt' line 3: contact force is missing or not finite"):
         from_tables(g, _from_file(_contacts(fn=[np.nan, 1.0])))
+    # a table not read from a file: the row label
+    with pytest.raises(InputError, match=r"^row 0: contact force is missing or not finite"):
+        from_tables(g, _contacts(fn=[np.nan, 1.0]))
+    with pytest.raises(InputError, match=r"^row 1: contact normal \(or branch vector\) is zero"):
+        from_tables(g, _contacts(nx=[-0.5, 0.0], ny=[-0.8, 0.0]))
+    with pytest.raises(InputError, match=r"^row 0: grains 7 and 3 have the same centre"):
+        from_tables(same, pd.DataFrame({"i": [7], "j": [3]}))
     with pytest.raises(FormatError, match=r"^'c.txt': contacts table has \['fx'\] but not all of \['fx', 'fy'\] "
                                           r"\(a 2D vector\)"):
         from_tables(g, _from_file(_contacts(fx=1.0)))
