@@ -36,21 +36,35 @@ Notes
 
 Measured (mutmut 3.10, one worker, 2 shared cores at load 8-15, 15 Dec 2026)
 -------------------------------------------------------------------------------
-=========== ======= ====== ======== ========= ========== =================
-group       mutants killed timeouts surviving equivalent not checked
-=========== ======= ====== ======== ========= ========== =================
-chains        973    868      2        3         100         0
-layering      610    549      0        0          61         0
-tables       1112   (see below: the run with the new tests was cut short)
-=========== ======= ====== ======== ========= ========== =================
+============= ======= ====== ======== ========= ========== ===========
+group         mutants killed timeouts surviving equivalent not checked
+============= ======= ====== ======== ========= ========== ===========
+chains          973    868      2        3         100          0
+layering        610    549      0        0          61          0
+tables         1112    758      0       67          28        259
+transmissions  1670     70      0       60           3       1537
+============= ======= ====== ======== ========= ========== ===========
 
-* chains: the 3 survivors of that run (a layer-code base that only three
-  chains in one layer expose, and Peters' second direction test summed over
-  all contacts) have tests since (test_chain_layers_when_every_grain_is_in_layer_0,
-  test_peters_link_tests_each_contact_on_its_own), not yet re-measured.
-* layering (``_layers.py``): the 23 survivors of the first complete run (all in
-  Layering.report's thresholds and messages) are killed by
-  tests/layering/test_report_values.py.
+* chains (``analysis/_chains.py``): the 3 survivors (a layer-code base that
+  only three chains in one layer expose; Peters' second direction test summed
+  over all contacts) have tests since (test_chain_layers_when_every_grain_is_in_layer_0,
+  test_peters_link_tests_each_contact_on_its_own), not re-measured: 0.3 %.
+* layering (``layering/_layers.py``): complete, 0 survivors after
+  tests/layering/test_report_values.py (the 23 of the first run were all in
+  Layering.report's thresholds and messages).
+* tables (``io/_tables.py``): the run with the new tests was stopped with 259
+  mutants unchecked; of the 853 checked, 67 survive (7.9 %) with the
+  equivalents above. About 40 of them (messages of the wall-force warning,
+  row labels without a file, the floor and down options, the gravity
+  warning's stack level) are targeted by tests added after that run started;
+  still open: check_grains' non-finite coordinate message, branch/contact-point
+  vectors that differ from the centre direction, the pulling-force threshold
+  (exactly 10 contacts, exactly half pulling), ``tangential`` and ``packing``
+  passed on to the wall forces and to K.
+* transmissions: only 133 of 1670 mutants checked (stopped for time); 27 of
+  the 60 survivors have no test in the group's selection (``Transmission``'s
+  reprs, ``with_w0``). network (the navigation map, set Voronoi) and the
+  ``graph`` group (tests/network/test_graph.py) were not run.
 """
 
 import argparse
