@@ -42,7 +42,7 @@ group         mutants killed timeouts surviving equivalent not checked
 chains          973    868      2        3         100          0
 layering        610    549      0        0          61          0
 tables         1112    758      0       67          28        259
-transmissions  1670     70      0       60           3       1537
+transmissions  1670     70      0       63           3       1534
 ============= ======= ====== ======== ========= ========== ===========
 
 * chains (``analysis/_chains.py``): the 3 survivors (a layer-code base that
@@ -61,8 +61,8 @@ transmissions  1670     70      0       60           3       1537
   vectors that differ from the centre direction, the pulling-force threshold
   (exactly 10 contacts, exactly half pulling), ``tangential`` and ``packing``
   passed on to the wall forces and to K.
-* transmissions: only 133 of 1670 mutants checked (stopped for time); 27 of
-  the 60 survivors have no test in the group's selection (``Transmission``'s
+* transmissions: only 136 of 1670 mutants checked (stopped for time); 27 of
+  the 63 survivors have no test in the group's selection (``Transmission``'s
   reprs, ``with_w0``). network (the navigation map, set Voronoi) and the
   ``graph`` group (tests/network/test_graph.py) were not run.
 """
