@@ -44,11 +44,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 #: group -> (modules to mutate, tests that cover them)
+# the weights tests without the DEM references (data files; their cycles are also planted
+# in test_cycles) and without the 30 s gravity-frame packings: every weights mutant is killed
+# by these in seconds
+WEIGHTS_TESTS = ["tests/weights/test_propagate.py", "tests/weights/test_propagation_result.py",
+                 "tests/weights/test_conservation_check.py", "tests/weights/test_cycles.py"]
 GROUPS = {
     "loads": (["granet/weights/_loads.py"],
-              ["tests/weights/test_loads_values.py", "tests/weights/test_propagate.py"]),
-    "weights": (["granet/weights/_propagate.py", "granet/weights/_plan.py", "granet/weights/_result.py"],
-                ["tests/weights"]),
+              ["tests/weights/test_loads_values.py", "tests/weights/test_loads_tilted.py",
+               "tests/weights/test_propagate.py::test_loads",
+               "tests/packing/test_gravity_frame.py::test_point_load_takes_the_first_grain_along_a_tilted_ray"]),
+    "propagate": (["granet/weights/_propagate.py"], WEIGHTS_TESTS),
+    "plan": (["granet/weights/_plan.py"], WEIGHTS_TESTS),
+    "result": (["granet/weights/_result.py"],
+               ["tests/weights/test_propagation_result.py", "tests/weights/test_propagate.py"]),
     "layering": (["granet/layering/*"], ["tests/layering"]),
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
     "tables": (["granet/io/_tables.py"],
@@ -175,7 +184,8 @@ def run_group(group, children, show):
         out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=ROOT,
                              capture_output=True, text=True, check=False).stdout
         status = {m.group(1): m.group(2) for m in map(STATUS.match, out.splitlines()) if m}
-        survivors = sorted(k for k, v in status.items() if v in ("survived", "no tests", "timeout", "suspicious"))
+        survivors = sorted(k for k, v in status.items() if v in ("survived", "no tests", "suspicious"))
+        timeouts = sorted(k for k, v in status.items() if v == "timeout")
     finally:
         cfg.unlink()
     changed = mutated_lines(ROOT / "build" / "mutation" / group, survivors)
@@ -187,15 +197,41 @@ def run_group(group, children, show):
         else:
             real.append(k)
     diffs = {k: "\n".join(changed.get(k, [])) for k in real} if show else {}
-    total = sum(1 for v in status.values() if v != "skipped")
+    counts = module_counts(status, accepted)
+    total = sum(c["total"] for c in counts.values())
     print(f"\n== {group}: {total} mutants, {len(real)} surviving, {len(accepted)} accepted as equivalent")
+    for mod, c in counts.items():
+        print(f"  {mod}: {c['total']} mutants, {c['killed']} killed, {c['timeout']} timeouts, "
+              f"{c['survived']} survived ({c['equivalent']} equivalent), surviving fraction "
+              f"{(c['survived'] - c['equivalent']) / max(c['total'], 1):.1%}")
     for k in real:
         print(f"  SURVIVED {k} ({status[k]})")
         if k in diffs:
             print("    " + diffs[k].strip().replace("\n", "\n    "))
+    for k in timeouts:
+        print(f"  timeout {k} (counted as killed; re-run it alone if the machine was busy)")
     for k, why in accepted.items():
         print(f"  equivalent {k}: {why}")
     return total, len(real), len(accepted)
+
+
+def module_counts(status, accepted):
+    """{module: counts of its mutants by outcome}; "survived" includes the equivalent ones,
+    "timeout" counts as killed (the mutant hangs the tests) but is listed for review."""
+    out = {}
+    for k, v in status.items():
+        if v == "skipped":
+            continue
+        c = out.setdefault(k.rsplit(".", 1)[0], dict(total=0, killed=0, timeout=0, survived=0, equivalent=0))
+        c["total"] += 1
+        if v in ("killed", "caught by type check", "segfault"):
+            c["killed"] += 1
+        elif v == "timeout":
+            c["timeout"] += 1
+        else:
+            c["survived"] += 1
+            c["equivalent"] += k in accepted
+    return out
 
 
 def main(argv=None):

@@ -196,13 +196,15 @@ def _by_layers(T, b, layering):
     lay = np.asarray(layering.layer)
     if lay.shape != (T.n_grains,):
         raise InputError("the layering belongs to another packing")
+    if T.n_grains == 0:
+        return np.zeros(0)
     Q = T.matrix
     Qt = Q.T.tocsr()  # row i: the weight i receives
     w = np.zeros(T.n_grains)
     inflow = np.zeros(T.n_grains)
     key = np.where(lay < 0, lay.max() + 1, lay)  # unreached grains form the last block
     order = np.argsort(key, kind="stable")
-    bounds = np.searchsorted(key[order], np.arange(int(key.max()) + 2)) if key.size else [0]
+    bounds = np.searchsorted(key[order], np.arange(int(key.max()) + 2))
     for a, z in zip(bounds[:-1], bounds[1:]):
         idx = order[a:z]
         if idx.size == 0:

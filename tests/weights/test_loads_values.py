@@ -179,3 +179,31 @@ def test_strip_axis_must_be_horizontal():
         gn.weights.strip_load(pk3, (0.0, 1.0), axis=2)
     # along the second horizontal axis of a 3D packing both spheres lie over [-0.5, 0.5]
     np.testing.assert_allclose(gn.weights.strip_load(pk3, (-0.5, 0.5), axis=1), [0.5, 0.5], rtol=1e-12)
+
+
+@pytest.mark.parametrize("load", [
+    lambda pk, total: gn.weights.pressure(pk, total=total),
+    lambda pk, total: gn.weights.strip_load(pk, (-1.0, 8.0), total=total),
+    lambda pk, total: gn.weights.point_load(pk, 0.0, total=total),
+], ids=["pressure", "strip_load", "point_load"])
+def test_total_is_any_number_at_least_zero(load):
+    pk = disks()
+    # a total below 1 is a valid load; it is distributed as the unit load scaled
+    np.testing.assert_allclose(load(pk, 0.25), 0.25 * load(pk, 1.0), rtol=1e-15)
+    assert load(pk, 0.25).sum() == pytest.approx(0.25, rel=1e-12)
+    assert load(pk, 0.0).tolist() == [0.0] * pk.n
+    with pytest.raises(gn.InputError, match=r"^total \(load\) must be >= 0, got -0.5$"):
+        load(pk, -0.5)
+
+
+def test_pressure_gives_a_hidden_last_grain_zero():
+    # the small last disk lies wholly under the big one: every ray meets the big one first
+    pk = disks([[0.0, 5.0, 2.0], [0.0, 0.0, 0.5]])
+    assert gn.weights.pressure(pk, total=3.0).tolist() == [3.0, 0.0]
+
+
+def test_pressure_without_a_ray_on_a_grain_is_an_error():
+    # rays 200 apart: the single ray, midway between the two disks (x = 50), meets neither
+    pk = disks([[0.0, 0.0, 1.0], [100.0, 0.0, 1.0]])
+    with pytest.raises(gn.InputError, match="^no grain is exposed at the top surface$"):
+        gn.weights.pressure(pk, resolution=200.0)
