@@ -48,7 +48,8 @@ ROOT = Path(__file__).resolve().parents[1]
 # in test_cycles) and without the 30 s gravity-frame packings: every weights mutant is killed
 # by these in seconds
 WEIGHTS_TESTS = ["tests/weights/test_propagate.py", "tests/weights/test_propagation_result.py",
-                 "tests/weights/test_conservation_check.py", "tests/weights/test_cycles.py"]
+                 "tests/weights/test_conservation_check.py", "tests/weights/test_cycles.py",
+                 "tests/weights/test_propagate_values.py"]
 GROUPS = {
     "loads": (["granet/weights/_loads.py"],
               ["tests/weights/test_loads_values.py", "tests/weights/test_loads_tilted.py",
@@ -57,7 +58,8 @@ GROUPS = {
     "propagate": (["granet/weights/_propagate.py"], WEIGHTS_TESTS),
     "plan": (["granet/weights/_plan.py"], WEIGHTS_TESTS),
     "result": (["granet/weights/_result.py"],
-               ["tests/weights/test_propagation_result.py", "tests/weights/test_propagate.py"]),
+               ["tests/weights/test_propagation_result.py", "tests/weights/test_propagate.py",
+                "tests/weights/test_propagate_values.py"]),
     "layering": (["granet/layering/*"], ["tests/layering"]),
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
     "tables": (["granet/io/_tables.py"],

@@ -73,11 +73,11 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     base = T.w0 if w0 is None else per_grain(w0, "w0", n)
     if load is not None:
         load = per_grain(load, "load", n)
-    for what, v in (("w0", None if w0 is None else base), ("load", load)):
+    for what, v in (("w0", base), ("load", load)):  # float64 arrays (per_grain, T.w0) or None
         if T.packing is not None and v is not None and np.any(v < 0):  # physical weights only
             k = int(np.flatnonzero(v < 0)[0])
             raise InputError(f"{what} of {grain_name(T.packing, k)} must be >= 0, got {v[k]}")
-    b = np.asarray(base, dtype=float) + load if load is not None else np.asarray(base, float)
+    b = base if load is None else base + load
     if T.nonlinear and method != "topological":
         raise InputError(f"method={method!r} needs fixed fractions; a non-linear rule is "
                          "solved with method='topological'")
@@ -97,7 +97,7 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     else:
         stuck[p.sink_idx] = True
         sinks = np.flatnonzero(stuck)
-    res = Propagation(weights=w, w0=np.asarray(base, float), load=load, floor_grains=p.floor_idx,
+    res = Propagation(weights=w, w0=base, load=load, floor_grains=p.floor_idx,
                       sink_grains=sinks, transmission=realised, method=method,
                       floor_share=p.floor_share)
     if check:
@@ -134,7 +134,7 @@ def _topological(T, b):
     if not T.nonlinear:
         return plan_for(T).sweep(b), None, None
     p = level_plan_for(T)
-    wp = b[p.order].astype(np.float64, copy=True)
+    wp = b[p.order]  # a new float64 array, in level order
     stuck = np.zeros(T.n_grains, dtype=bool)
     qin = np.zeros(T.n_edges)
     q_out = np.zeros(T.n_edges)
@@ -170,7 +170,7 @@ def _topological(T, b):
 
 def _system(T):
     n = T.n_grains
-    return (sp.identity(n, format="csc") - T.matrix.T.tocsc()).tocsc()
+    return (sp.identity(n) - T.matrix.T).tocsc()
 
 
 def _sparse(T, b):
@@ -178,7 +178,7 @@ def _sparse(T, b):
         return np.zeros(0)
     from scipy.sparse.linalg import spsolve
 
-    return np.asarray(spsolve(_system(T), b), dtype=float).reshape(-1)
+    return spsolve(_system(T), b)  # float64 (N,) for b of shape (N,)
 
 
 def _by_layers(T, b, layering):
@@ -203,22 +203,20 @@ def _by_layers(T, b, layering):
     w = np.zeros(T.n_grains)
     inflow = np.zeros(T.n_grains)
     key = np.where(lay < 0, lay.max() + 1, lay)  # unreached grains form the last block
-    order = np.argsort(key, kind="stable")
+    order = np.argsort(key)  # the order inside a block does not matter
     bounds = np.searchsorted(key[order], np.arange(int(key.max()) + 2))
     for a, z in zip(bounds[:-1], bounds[1:]):
         idx = order[a:z]
-        if idx.size == 0:
-            continue
         rhs = b[idx] + inflow[idx]
         inner = Qt[idx][:, idx]
         if inner.nnz:
-            A = (sp.identity(idx.size, format="csc") - inner.tocsc()).tocsc()
-            w[idx] = np.asarray(spsolve(A, rhs), dtype=float).reshape(-1)
+            w[idx] = spsolve((sp.identity(idx.size) - inner).tocsc(), rhs)
         else:
             w[idx] = rhs
-        out = Q[idx].tocoo()  # this block's transmissions, to its own and the next layer
-        below = lay[out.col] != lay[idx[out.row]]
-        np.add.at(inflow, out.col[below], out.data[below] * w[idx[out.row[below]]])
+        # this block's transmissions, to later blocks (and to its own grains, solved already:
+        # that inflow is never read)
+        out = Q[idx].tocoo()
+        np.add.at(inflow, out.col, out.data * w[idx[out.row]])
     return w
 
 

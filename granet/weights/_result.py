@@ -35,12 +35,12 @@ class Propagation:
     """
 
     def __init__(self, weights, w0, load, floor_grains, sink_grains, transmission, method,
-                 floor_share=None):
+                 floor_share):
         self.weights = readonly(weights)
         self.w0 = readonly(w0)
         self._load = None if load is None else readonly(np.asarray(load, float))
         self._floor_idx = floor_grains
-        self._floor_share = None if floor_share is None else np.asarray(floor_share, float)
+        self._floor_share = floor_share  # of each floor grain: its weight's fraction to the floor
         self._sink_idx = sink_grains
         self._floor = None
         self._unsupported = None
@@ -64,8 +64,7 @@ class Propagation:
         return self._floor
 
     def _floor_weights(self):
-        w = self.weights[self._floor_idx]
-        return w if self._floor_share is None else w * self._floor_share
+        return self.weights[self._floor_idx] * self._floor_share
 
     @property
     def unsupported(self):

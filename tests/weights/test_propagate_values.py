@@ -34,6 +34,15 @@ def test_nonlinear_rule_on_a_dag_solved_by_hand():
     np.testing.assert_allclose(res.forces, [0.75, 2.25, 7 / 11, 49 / 44, 171 / 44], rtol=1e-14)
 
 
+def test_a_rule_may_return_booleans_or_integers():
+    # True for every edge is the uniform rule: each sender splits its weight evenly
+    for rule in (lambda j, i, wj, pk: i > j, lambda j, i, wj, pk: np.full(j.size, 3)):
+        res = gn.propagate(nonlinear(rule))
+        np.testing.assert_allclose(res.transmission.fractions, [0.5, 0.5, 0.5, 0.5, 1.0], rtol=1e-15)
+        # w1 = 1 + 3/2, w2 = 1 + 3/2 + 5/4, w3 = 1 + 5/4 + 15/4
+        np.testing.assert_allclose(res.weights, [3.0, 2.5, 3.75, 6.0], rtol=1e-15)
+
+
 def test_a_grain_whose_rule_gives_nothing_is_stuck_and_reported_unsupported():
     # grain 1's values are 0: it passes nothing on and keeps 1 + 3/2
     T = nonlinear(lambda j, i, wj, pk: np.where(j == 1, 0.0, 1.0))
@@ -60,8 +69,9 @@ def test_a_rule_returning_bad_values_is_named(bad):
 def test_negative_weights_and_loads_are_refused_on_a_packing_by_grain_id():
     pk = gn.Packing([[0.0, 1.0], [0.0, 3.0], [0.0, 5.0]], 1.0, ids=[7, 8, 9])
     T = gn.transmission(pk, gn.contacts(pk))
+    # the first negative grain is named (not the first zero, nor the second negative)
     with pytest.raises(gn.InputError, match=r"^w0 of grain 8 must be >= 0, got -2\.0$"):
-        gn.propagate(T, w0=[1.0, -2.0, -3.0])
+        gn.propagate(T, w0=[0.0, -2.0, -3.0])
     with pytest.raises(gn.InputError, match=r"^load of grain 9 must be >= 0, got -0\.5$"):
         gn.propagate(T, load=[0.0, 0.0, -0.5])
     # zero is a weight like any other: the column 9 -> 8 -> 7 -> floor carries the load only
@@ -108,15 +118,16 @@ def test_unsupported_warning_starts_above_five_percent():
 
 
 def test_unsupported_warning_names_the_floor_policy_and_down():
-    pk = gn.Packing([[0.0, 1.0], [5.0, 1.0]], 1.0, weights=[1.0, 1.0], on_floor=[True, False],
-                    down=[0.0, 1.0])
+    # down = (1, -3) / sqrt(10), named to 6 decimals
+    pk = gn.Packing([[0.0, 1.0], [5.0, 1.0], [9.0, 1.0]], 1.0, weights=[1.0, 1.0, 2.0],
+                    on_floor=[True, False, True], down=[1.0, -3.0])
     T = gn.transmission(pk, gn.contacts(pk))
     with pytest.warns(gn.GranetWarning) as rec:
         gn.propagate(T)
     msg = str(rec[0].message)
-    assert msg.startswith("50.0% of the applied weight ends unsupported, at 1 grains that neither "
-                          "rest on the floor nor pass weight on (floor: given flags, 1 grains; "
-                          "down=[0.0, 1.0]). The usual causes are a wrong floor")
+    assert msg.startswith("25.0% of the applied weight ends unsupported, at 1 grains that neither "
+                          "rest on the floor nor pass weight on (floor: given flags, 2 grains; "
+                          "down=[0.316228, -0.948683]). The usual causes are a wrong floor")
     # without a packing there is no floor policy to name
     with pytest.warns(gn.GranetWarning) as rec:
         gn.propagate(sink_and_floor(1.0, 1.0))
@@ -129,6 +140,21 @@ def test_bad_rows_warning_points_at_the_caller():
                       r"!= applied 2 \(relative error 2\.50e-01\); 1 rows of Q do not sum to 1") as rec:
         gn.propagate(T)
     assert rec[0].filename == __file__
+
+
+def test_the_conservation_tolerance_is_relative_1e_9_inclusive():
+    # grain 1 passes nothing to the floor grain 0 (a bad row): it loses its weight
+    def lossy(w0):
+        return gn.Transmission.from_arrays(2, [1], [0], [0.0], w0=w0, on_floor=[True, False])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = gn.propagate(lossy([1e9 - 1, 1.0]))  # relative error 1 / 1e9: within tolerance
+    assert res.conservation_error == 1e-9
+    with pytest.warns(gn.GranetWarning, match=r"relative error 2\.00e-09"):
+        gn.propagate(lossy([1e9 - 2, 2.0]))
+    # a total of 1 is checked like any other
+    with pytest.warns(gn.GranetWarning, match=r"floor 0\.75 \+ unsupported 0 != applied 1 "):
+        gn.propagate(lossy([0.75, 0.25]))
 
 
 @pytest.mark.parametrize("method", ["topological", "sparse", "layers"])

@@ -72,3 +72,21 @@ def test_bad_method_and_layering_are_named(solved):
                       load_set=[0])
     with pytest.raises(gn.InputError, match="the layering belongs to another packing"):
         gn.propagate(T, method="layers", layering=other)
+
+
+def test_floor_shares_split_a_grains_weight_between_the_floor_and_its_supports():
+    # grain 0 passes half its weight to grain 1 and half to the floor; grain 1 all to the floor
+    T = gn.Transmission.from_arrays(3, [0], [1], [0.5], w0=[1.0, 1.0, 2.0], floor_share=[0.5, 1.0, 0.0],
+                                    on_floor=[True, True, False])
+    with pytest.warns(gn.GranetWarning, match="50.0% of the applied weight ends unsupported"):
+        res = gn.propagate(T)
+    assert res.weights.tolist() == [1.0, 1.5, 2.0]
+    assert res.floor.tolist() == [0.5, 1.5, 0.0] and res.floor_total == 2.0
+    assert res.unsupported.tolist() == [0.0, 0.0, 2.0]
+
+
+def test_conservation_error_is_nan_when_not_checked(solved):
+    T, _ = solved
+    res = gn.propagate(T, check=False)
+    assert np.isnan(res.conservation_error)
+    assert gn.propagate(T).conservation_error == 0.0
