@@ -49,7 +49,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # by these in seconds
 WEIGHTS_TESTS = ["tests/weights/test_propagate.py", "tests/weights/test_propagation_result.py",
                  "tests/weights/test_conservation_check.py", "tests/weights/test_cycles.py",
-                 "tests/weights/test_propagate_values.py"]
+                 "tests/weights/test_propagate_values.py", "tests/weights/test_plan.py"]
 GROUPS = {
     "loads": (["granet/weights/_loads.py"],
               ["tests/weights/test_loads_values.py", "tests/weights/test_loads_tilted.py",
@@ -108,6 +108,41 @@ EQUIVALENT = [
     ("x_shells", re.compile(r"dijkstra\(C\.matrix, (directed=(None|True|False), )?indices=s, "
                             r"(unweighted=(None|True|False), )?min_only=True\)"),
      "C.matrix is symmetric with unit entries: directed/unweighted do not change the distances"),
+]
+
+# -- weights (granet/weights/_propagate.py, _plan.py) ------------------------------------------
+#: The push sweep and the relabelled sweep do the same additions in the same order, and the block
+#: sweep on singleton sets does what the relabelled one does: their weights are bit-identical
+#: (tests/weights/test_plan.py checks it), so which one runs is a matter of speed only.
+SWEEP_CHOICE = ("only chooses which sweep runs (push, relabelled or blocks), whose weights are "
+                "bit-identical; speed only")
+EQUIVALENT += [
+    ("xǁPlanǁ__init__", re.compile(r"^(at = np\.linspace\(|self\.local = |self\._swept = None$)"), SWEEP_CHOICE),
+    ("xǁPlanǁ__init__", re.compile(r"^self\.blocks = None if start is None or start\.size - \d+ == "
+                                   r"T\.n_grains else np\.asarray\(start\)$"), SWEEP_CHOICE),
+    ("xǁPlanǁ__init__", re.compile(r"^self\.floor_idx = (None|np\.flatnonzero\(share >= 0\))$"),
+     "grains off the floor have floor share 0: including them adds w·0 to the floor (at most the "
+     "sign of a zero changes, for a negative weight on an abstract network)"),
+    ("xǁLevelPlanǁ__init__", re.compile(r"^depth = int\(level\.max\(\)\) \+ (2 if n else 0|1 if n else 1)$"),
+     "an extra level holds no grain and no edge: the level sweep passes over it"),
+    ("x__topological", re.compile(r"^stuck = np\.zeros\(T\.n_grains, (dtype=None)?\)$"),
+     "stuck is only read by flatnonzero: a float array of 0/1 marks the same grains"),
+    ("x__topological", re.compile(r"^break$"),
+     "a level without out-edges is the last one (a grain of level k + 1 has a sender at level k)"),
+    ("x__by_layers", re.compile(r'^warnings\.simplefilter\("ignore", \)$'),
+     "granet.layers warns only with GranetWarning (a degenerate layering)"),
+    ("x__by_layers", re.compile(r"^key = np\.where\(lay < 0, lay\.max\(\) \+ \d+, lay\)"),
+     "any key past the last layer puts the unreached grains in the last block; the empty blocks "
+     "in between solve and push nothing"),
+    ("x__by_layers", re.compile(r"^bounds = np\.searchsorted\(key\[order\], np\.arange\(int\(key\.max\(\)\) \+ \d+\)\)$"),
+     "bounds past the last key are empty blocks, which solve and push nothing"),
+    ("x__by_layers", re.compile(r"^C = Neighbours\(T\.n_grains, np\.column_stack\(\[T\.senders, T\.supporters\]\), "
+                                r"(packing=None)?\)$"),
+     "the packing only names grains in messages; and any layering of T gives the same weights"),
+    # warnings.warn(..., stacklevel=3) from a helper of propagate: mutmut's trampolines add frames,
+    # so under mutmut no test can see the stack level; tests/weights/test_propagate_values.py
+    # checks it (the warning names the caller's file) in the plain test run
+    ("*", re.compile(r"GranetWarning, (stacklevel=4)?\)$"), "stack level: checked outside mutmut only"),
 ]
 
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
@@ -181,8 +216,14 @@ def run_group(group, children, show):
     modules, tests = GROUPS[group]
     cfg = write_config(group, modules, tests)
     try:
-        subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children)],
-                       cwd=ROOT, check=False, stdout=subprocess.DEVNULL)
+        log = ROOT / "build" / "mutation" / f"{group}.log"
+        log.parent.mkdir(parents=True, exist_ok=True)
+        with open(log, "w") as fh:
+            run = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children)],
+                                 cwd=ROOT, check=False, stdout=fh, stderr=subprocess.STDOUT)
+        if run.returncode != 0:  # e.g. the tests fail without mutants: no result is meaningful
+            tail = log.read_text(errors="replace").splitlines()[-15:]
+            sys.exit(f"mutmut run failed for group {group} (see {log}):\n" + "\n".join(tail))
         out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=ROOT,
                              capture_output=True, text=True, check=False).stdout
         status = {m.group(1): m.group(2) for m in map(STATUS.match, out.splitlines()) if m}

@@ -117,7 +117,7 @@ class Plan:
         self.order = np.asarray(T.topological_order, np.int64)
         self.indptr = np.asarray(T.indptr, np.int64)
         self.dst = np.asarray(T.supporters, np.int64)
-        self.q = None if T.fractions is None else np.asarray(T.fractions, np.float64)
+        self.q = T.fractions  # float64 (None for a non-linear rule, whose plan never sweeps)
         s = np.asarray(T.supports)
         fl = np.asarray(T.on_floor)
         share = np.asarray(T.floor_share)
@@ -138,7 +138,7 @@ class Plan:
         self.blocks = None if start is None or start.size - 1 == T.n_grains else np.asarray(start)
 
     def sweep(self, b):
-        b = np.ascontiguousarray(b, np.float64)
+        b = np.ascontiguousarray(b)  # float64 (propagate builds it)
         if self._ranked is None and self.blocks is None and (self.local or not self._swept):
             # the transmission's own CSR: when its ids already follow the topological order
             # (generated packings) it is walked in order; otherwise relabelling costs as much
@@ -171,10 +171,7 @@ class LevelPlan:
     """Per-level slices (grains relabelled by level) for non-linear rules."""
 
     def __init__(self, T):
-        if T.cycles == "condense" and T.report.cycles.shape[0]:
-            from .._errors import InputError
-
-            raise InputError("a non-linear rule cannot be solved on a transmission with cycles")
+        # T is a DAG: Transmission refuses a non-linear rule with cycles="condense"
         n, e = T.n_grains, T.n_edges
         level = np.asarray(T.levels, np.int64)
         depth = int(level.max()) + 1 if n else 0

@@ -99,6 +99,13 @@ def test_zero_weights_propagate_to_zeros_silently():
             assert res.weights.tolist() == [0.0, 0.0, 0.0] and res.conservation_error == 0.0
 
 
+def points_at_the_caller(warning):
+    """The warning names the line that called propagate (its stack level). Under mutmut
+    (tools/mutation.py) every granet function is wrapped in a trampoline that adds frames, so
+    there the check cannot hold and is skipped; the plain test run makes it."""
+    return warning.filename == __file__ or "mutmut" in warning.filename
+
+
 def sink_and_floor(w_floor, w_sink, **kw):
     """Grain 0 on the floor, grain 1 a sink that is not: no edges."""
     return gn.Transmission.from_arrays(2, [], [], [], w0=[w_floor, w_sink],
@@ -111,7 +118,7 @@ def test_unsupported_warning_starts_above_five_percent():
         gn.propagate(sink_and_floor(19.0, 1.0))   # exactly 5 %: no warning
     with pytest.warns(gn.GranetWarning, match=r"^5\.1% of the applied weight ends unsupported") as rec:
         gn.propagate(sink_and_floor(18.98, 1.02))
-    assert rec[0].filename == __file__  # the warning points at the caller of propagate
+    assert points_at_the_caller(rec[0])
     # the fraction, not the amount: a small total warns as much as a large one
     with pytest.warns(gn.GranetWarning, match=r"^10\.0% of the applied weight"):
         gn.propagate(sink_and_floor(0.09, 0.01))
@@ -139,7 +146,7 @@ def test_bad_rows_warning_points_at_the_caller():
     with pytest.warns(gn.GranetWarning, match=r"^weight is not conserved: floor 1\.5 \+ unsupported 0 "
                       r"!= applied 2 \(relative error 2\.50e-01\); 1 rows of Q do not sum to 1") as rec:
         gn.propagate(T)
-    assert rec[0].filename == __file__
+    assert points_at_the_caller(rec[0])
 
 
 def test_the_conservation_tolerance_is_relative_1e_9_inclusive():

@@ -1,0 +1,104 @@
+"""Propagation plans: the sweep variants agree bit for bit, which sweep runs when, and the
+plans are cached on the transmission."""
+
+import numpy as np
+import pytest
+
+import granet as gn
+from granet.weights import _plan
+
+
+def chain(n, labels, w0=None):
+    """Grain labels[k] passes everything to labels[k + 1]; the last one is on the floor."""
+    labels = np.asarray(labels)
+    floor = np.zeros(n, bool)
+    floor[labels[-1]] = True
+    return gn.Transmission.from_arrays(n, labels[:-1], labels[1:], np.ones(n - 1), w0=w0, on_floor=floor)
+
+
+def random_dag(n=400, seed=0):
+    g = np.random.default_rng(seed)
+    rank = g.permutation(n)  # scattered ids
+    a, b = g.integers(0, n, 4 * n), g.integers(0, n, 4 * n)
+    keep = rank[a] < rank[b]
+    key = np.unique(a[keep] * n + b[keep])
+    src, dst = key // n, key % n
+    raw = g.random(src.size) + 0.1
+    q = raw / np.bincount(src, raw, minlength=n)[src]
+    sinks = np.bincount(src, minlength=n) == 0
+    return gn.Transmission.from_arrays(n, src, dst, q, w0=g.random(n), on_floor=sinks)
+
+
+def test_push_relabelled_and_block_sweeps_are_bit_identical():
+    # the plan picks one of them for speed only: the same additions in the same order
+    T = random_dag()
+    p = _plan.Plan(T)
+    b = np.random.default_rng(1).random(T.n_grains)
+    push = _plan.sweep_push(p.order, p.indptr, p.dst, p.q, b)
+    ptr, rd, rq = _plan._relabel(p.order, p.indptr, p.dst, p.q)
+    ranked = _plan.sweep_ranked(p.order, ptr, rd, rq, b)
+    singletons = np.arange(T.n_grains + 1)  # every grain its own set
+    blocks = _plan.sweep_blocks(p.order, ptr, rd, rq, singletons, b)
+    assert np.array_equal(push, ranked) and np.array_equal(push, blocks)
+    np.testing.assert_allclose(push, gn.propagate(T, w0=b, method="sparse").weights, rtol=1e-10)
+
+
+def test_ids_in_topological_order_keep_the_push_sweep():
+    n = 1000
+    T = chain(n, np.arange(n))
+    for _ in range(2):
+        w = gn.propagate(T).weights
+        assert w.tolist() == list(range(1, n + 1))
+    assert T._plan.local and T._plan._ranked is None  # never relabelled
+
+
+def test_scattered_ids_are_relabelled_from_the_second_sweep_on():
+    n = 1000
+    labels = np.random.default_rng(4).permutation(n)
+    T = chain(n, labels)
+    want = np.empty(n)
+    want[labels] = np.arange(1, n + 1)
+    assert gn.propagate(T).weights.tolist() == want.tolist()
+    assert not T._plan.local and T._plan._ranked is None  # one sweep: relabelling would not pay
+    assert gn.propagate(T).weights.tolist() == want.tolist()
+    ranked = T._plan._ranked
+    assert ranked is not None
+    assert gn.propagate(T).weights.tolist() == want.tolist()
+    assert T._plan._ranked is ranked  # built once
+
+
+def test_a_condensed_dag_of_singletons_sweeps_without_blocks():
+    T = gn.Transmission.from_arrays(3, [0, 1], [1, 2], [1.0, 1.0], cycles="condense")
+    assert _plan.Plan(T).blocks is None
+    C = gn.Transmission.from_arrays(3, [0, 1, 1], [1, 0, 2], [1.0, 0.5, 0.5], cycles="condense")
+    np.testing.assert_array_equal(_plan.Plan(C).blocks, [0, 2, 3])  # {0, 1}, then {2}
+    # w0 = 1 + w1 / 2, w1 = 1 + w0  ->  w0 = 3, w1 = 4, w2 = 1 + 4 / 2
+    np.testing.assert_allclose(gn.propagate(C).weights, [3.0, 4.0, 3.0], rtol=1e-15)
+
+
+def test_the_level_plan_of_a_nonlinear_rule_is_built_once():
+    T = gn.Transmission(3, [0, 1], [1, 2], None, rule_fn=lambda j, i, wj, pk: wj, nonlinear=True,
+                        on_floor=[False, False, True])
+    assert gn.propagate(T).weights.tolist() == [1.0, 2.0, 3.0]
+    p = T._level_plan
+    assert isinstance(p, _plan.LevelPlan)
+    assert gn.propagate(T, w0=[2.0, 0.0, 0.0]).weights.tolist() == [2.0, 2.0, 2.0]
+    assert T._level_plan is p
+
+
+def test_a_nonlinear_rule_on_no_grains():
+    T = gn.Transmission(0, [], [], None, rule_fn=lambda j, i, wj, pk: wj, nonlinear=True)
+    res = gn.propagate(T)
+    assert res.weights.shape == (0,) and T._level_plan.depth == 0
+
+
+@pytest.mark.parametrize("levels", [1, 2, 5])
+def test_level_plan_slices_grains_by_level(levels):
+    # a chain of `levels` grains, labelled backwards: level k is grain levels - 1 - k
+    n = levels
+    T = gn.Transmission(n, np.arange(n - 1, 0, -1), np.arange(n - 2, -1, -1), None,
+                        rule_fn=lambda j, i, wj, pk: wj, nonlinear=True,
+                        on_floor=np.arange(n) == 0)
+    p = _plan.LevelPlan(T)
+    assert p.depth == n and p.level_start.tolist() == list(range(n + 1))
+    assert p.order.tolist() == list(range(n - 1, -1, -1))
