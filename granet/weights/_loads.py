@@ -48,6 +48,10 @@ def strip_load(pk, interval, total=1.0, resolution=0.5, axis=0):
     axes without the one closest to ``down`` (for the default ``down`` the
     first D-1 axes; for image coordinates, ``down=(0, 1)``, axis 0 is x).
     Returns the load per grain (N,), summing to ``total``.
+
+    A strip narrower than the ray spacing may hold no ray: in 2D it is then a
+    point load at its middle, in 3D a line load along its middle line (the
+    grain under each point of the line where the ray grid crosses it).
     """
     total = number(total, "total (load)", lo=0)
     lo, hi = map(float, interval)
@@ -63,18 +67,32 @@ def strip_load(pk, interval, total=1.0, resolution=0.5, axis=0):
         inside = np.mod(pos - lo, L) <= (hi - lo)
     else:
         inside = (pos >= lo) & (pos <= hi)
-    if not inside.any():
-        return point_load(pk, [(lo + hi) / 2.0] * (pk.dim - 1), total)
-    load = np.bincount(grains[inside], minlength=pk.n).astype(float)
+    if inside.any():
+        hit = grains[inside]
+    elif pk.dim == 2:
+        return point_load(pk, (lo + hi) / 2.0, total)
+    else:
+        # the middle line, at the positions along the other axis where rays hit grains
+        cols = np.unique(rays[:, 1 - axis])
+        line = np.empty((cols.size, 2))
+        line[:, axis], line[:, 1 - axis] = (lo + hi) / 2.0, cols
+        fr = gravity_frame(pk)
+        step = max(1, 2**21 // max(pk.n, 1))  # points per chunk: (points, N, 3) arrays of ~50 MB
+        hit = np.concatenate([_first_grains(fr, line[k:k + step]) for k in range(0, len(line), step)])
+        hit = hit[hit >= 0]
+        if not hit.size:
+            raise InputError(f"no grain lies under the strip {interval} (along axis {axis})")
+    load = np.bincount(hit, minlength=pk.n).astype(float)
     return load * (total / load.sum())
 
 
 def point_load(pk, position, total=1.0):
     """A point force ``total`` on the first grain a ray along ``down`` meets.
 
-    The ray starts above the packing at the horizontal ``position`` (D-1
-    coordinates of the gravity frame, as for :func:`strip_load`; a float in
-    2D) and runs along ``down``; the grain it meets first is the one whose
+    The ray runs along ``down`` through the point of horizontal coordinates
+    ``position`` (D-1 coordinates of the gravity frame, as for
+    :func:`strip_load`; a float in 2D) and vertical coordinate 0; the grain it
+    meets first coming from above is the one whose
     entry point is highest against gravity (not the one with the highest
     centre). Returns the load per grain (N,).
     """
@@ -82,27 +100,33 @@ def point_load(pk, position, total=1.0):
     p = np.atleast_1d(np.asarray(position, dtype=float))
     if p.shape != (pk.dim - 1,) or not np.all(np.isfinite(p)):
         raise InputError(f"position needs {pk.dim - 1} finite horizontal coordinates, got {p.tolist()}")
-    fr = gravity_frame(pk)
-    g = fr.down
-    x = fr.centres
-    # the ray through (p, 0) along g: c(t) = (p, 0) + t g; vector from it to each centre
-    rel = x - np.r_[p, 0.0]
-    if fr.box is not None:
-        per = np.isfinite(fr.box)
-        h = rel[:, :-1]
-        # wrap along the ray's own horizontal drift: shift centres to the image nearest the ray
-        drift = rel[:, -1:] / g[-1] * g[None, :-1]
-        h -= drift
-        h[:, per] -= fr.box[per] * np.round(h[:, per] / fr.box[per])
-        h += drift
-    along = rel @ g
-    d2 = np.einsum("ij,ij->i", rel, rel) - along**2
-    r2 = np.asarray(fr.radii) ** 2
-    under = d2 <= r2
-    if not under.any():
+    i = int(_first_grains(gravity_frame(pk), p[None, :])[0])
+    if i < 0:
         raise InputError(f"no grain lies under the point {p.tolist()}")
-    top = -along + np.sqrt(np.maximum(r2 - d2, 0.0))  # entry point, height against gravity
-    i = int(np.argmax(np.where(under, top, -np.inf)))
     load = np.zeros(pk.n)
     load[i] = total
     return load
+
+
+def _first_grains(fr, points):
+    """The grain a ray along ``fr.down`` through each horizontal point (rows of ``points``, at
+    vertical coordinate 0; gravity frame ``fr``) meets first, or -1: the grain whose entry
+    point is highest against gravity (not the one with the highest centre)."""
+    g = fr.down
+    # the ray through (p, 0) along g: c(t) = (p, 0) + t g; vector from it to each centre
+    rel = fr.centres[None, :, :] - np.c_[points, np.zeros(len(points))][:, None, :]
+    if fr.box is not None:
+        per = np.isfinite(fr.box)
+        h = rel[..., :-1]
+        # wrap along the ray's own horizontal drift: shift centres to the image nearest the ray
+        drift = rel[..., -1:] / g[-1] * g[:-1]
+        h -= drift
+        h[..., per] -= fr.box[per] * np.round(h[..., per] / fr.box[per])
+        h += drift
+    along = rel @ g
+    d2 = np.einsum("mij,mij->mi", rel, rel) - along**2
+    r2 = np.asarray(fr.radii) ** 2
+    under = d2 <= r2
+    top = -along + np.sqrt(np.maximum(r2 - d2, 0.0))  # entry point, height against gravity
+    first = np.argmax(np.where(under, top, -np.inf), axis=1)
+    return np.where(under.any(axis=1), first, -1)

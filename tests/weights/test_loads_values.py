@@ -207,3 +207,17 @@ def test_pressure_without_a_ray_on_a_grain_is_an_error():
     pk = disks([[0.0, 0.0, 1.0], [100.0, 0.0, 1.0]])
     with pytest.raises(gn.InputError, match="^no grain is exposed at the top surface$"):
         gn.weights.pressure(pk, resolution=200.0)
+
+
+def test_3d_strip_without_rays_is_a_line_load_along_its_middle():
+    # spheres r 1 at x 0 and r 2 at x 5 (centres at y 0): the line y = 0.1 crosses them along
+    # chords 2 sqrt(1 - 0.01) and 2 sqrt(4 - 0.01), so they share the load about 1 : 2
+    pk = gn.Packing([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0]], [1.0, 2.0])
+    chords = 2 * np.sqrt([1.0 - 0.01, 4.0 - 0.01])
+    s = gn.weights.strip_load(pk, (0.1, 0.1), total=3.0, axis=1, resolution=0.05)
+    np.testing.assert_allclose(s, 3.0 * chords / chords.sum(), atol=0.03)
+    # along axis 0, the line x = 0.1 crosses only the small sphere
+    assert gn.weights.strip_load(pk, (0.1, 0.1), axis=0).tolist() == [1.0, 0.0]
+    # the line y = 2.5 misses both
+    with pytest.raises(gn.InputError, match=r"no grain lies under the strip \(2.5, 2.5\) \(along axis 1\)"):
+        gn.weights.strip_load(pk, (2.5, 2.5), axis=1)
