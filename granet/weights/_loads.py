@@ -77,9 +77,9 @@ def strip_load(pk, interval, total=1.0, resolution=0.5, axis=0):
         line = np.empty((cols.size, 2))
         line[:, axis], line[:, 1 - axis] = (lo + hi) / 2.0, cols
         fr = gravity_frame(pk)
-        step = max(1, 2**21 // max(pk.n, 1))  # points per chunk: (points, N, 3) arrays of ~50 MB
-        hit = np.concatenate([_first_grains(fr, line[k:k + step]) for k in range(0, len(line), step)])
-        hit = hit[hit >= 0]
+        step = max(1, _CHUNK // max(pk.n, 1))  # points per chunk
+        found = [_first_grains(fr, line[k:k + step]) for k in range(0, len(line), step)]
+        hit = np.concatenate([first[under] for first, under in found])
         if not hit.size:
             raise InputError(f"no grain lies under the strip {interval} (along axis {axis})")
     load = np.bincount(hit, minlength=pk.n).astype(float)
@@ -100,18 +100,22 @@ def point_load(pk, position, total=1.0):
     p = np.atleast_1d(np.asarray(position, dtype=float))
     if p.shape != (pk.dim - 1,) or not np.all(np.isfinite(p)):
         raise InputError(f"position needs {pk.dim - 1} finite horizontal coordinates, got {p.tolist()}")
-    i = int(_first_grains(gravity_frame(pk), p[None, :])[0])
-    if i < 0:
+    first, under = _first_grains(gravity_frame(pk), p[None, :])
+    if not under[0]:
         raise InputError(f"no grain lies under the point {p.tolist()}")
     load = np.zeros(pk.n)
-    load[i] = total
+    load[first[0]] = total
     return load
+
+
+#: points × grains per chunk of the line load's search: (points, N, D) arrays of ~50 MB
+_CHUNK = 2**21
 
 
 def _first_grains(fr, points):
     """The grain a ray along ``fr.down`` through each horizontal point (rows of ``points``, at
-    vertical coordinate 0; gravity frame ``fr``) meets first, or -1: the grain whose entry
-    point is highest against gravity (not the one with the highest centre)."""
+    vertical coordinate 0; gravity frame ``fr``) meets first, and whether it meets one: the
+    grain whose entry point is highest against gravity (not the one with the highest centre)."""
     g = fr.down
     # the ray through (p, 0) along g: c(t) = (p, 0) + t g; vector from it to each centre
     rel = fr.centres[None, :, :] - np.c_[points, np.zeros(len(points))][:, None, :]
@@ -128,5 +132,4 @@ def _first_grains(fr, points):
     r2 = np.asarray(fr.radii) ** 2
     under = d2 <= r2
     top = -along + np.sqrt(np.maximum(r2 - d2, 0.0))  # entry point, height against gravity
-    first = np.argmax(np.where(under, top, -np.inf), axis=1)
-    return np.where(under.any(axis=1), first, -1)
+    return np.argmax(np.where(under, top, -np.inf), axis=1), under.any(axis=1)

@@ -209,13 +209,27 @@ def test_pressure_without_a_ray_on_a_grain_is_an_error():
         gn.weights.pressure(pk, resolution=200.0)
 
 
-def test_3d_strip_without_rays_is_a_line_load_along_its_middle():
-    # spheres r 1 at x 0 and r 2 at x 5 (centres at y 0): the line y = 0.1 crosses them along
-    # chords 2 sqrt(1 - 0.01) and 2 sqrt(4 - 0.01), so they share the load about 1 : 2
+def line_columns(left, right, step):
+    """The ray grid along an open axis: centred on the shadow [left, right] (granet.top_surface)."""
+    m = int(np.ceil((right - left) / step))
+    return 0.5 * (left + right) - 0.5 * (m - 1) * step + step * np.arange(m)
+
+
+@pytest.mark.parametrize("chunk", [None, 1, 5])
+def test_3d_strip_without_rays_is_a_line_load_along_its_middle(monkeypatch, chunk):
+    if chunk is not None:  # the search along the line in chunks of points gives the same loads
+        monkeypatch.setattr(gn.weights._loads, "_CHUNK", chunk)
+    # spheres r 1 at x 0 and r 2 at x 5 (centres at y 0); rays every 0.05 along x over the
+    # shadow [-1, 7]; the line y = 0.1 crosses sphere 0 where x² + 0.01 <= 1 and sphere 1
+    # where (x - 5)² + 0.01 <= 4: each takes the load of the ray columns it covers there
     pk = gn.Packing([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0]], [1.0, 2.0])
-    chords = 2 * np.sqrt([1.0 - 0.01, 4.0 - 0.01])
+    x = line_columns(-1.0, 7.0, 0.05)
+    cover = np.array([np.sum(x**2 + 0.01 <= 1), np.sum((x - 5) ** 2 + 0.01 <= 4)], float)
+    assert cover.tolist() == [40, 80]  # about the chords 2 sqrt(0.99) and 2 sqrt(3.99)
     s = gn.weights.strip_load(pk, (0.1, 0.1), total=3.0, axis=1, resolution=0.05)
-    np.testing.assert_allclose(s, 3.0 * chords / chords.sum(), atol=0.03)
+    np.testing.assert_allclose(s, 3.0 * cover / cover.sum(), rtol=1e-12)
+    # the line y = 1.5 passes over sphere 0: all on sphere 1
+    assert gn.weights.strip_load(pk, (1.5, 1.5), total=3.0, axis=1, resolution=0.05).tolist() == [0.0, 3.0]
     # along axis 0, the line x = 0.1 crosses only the small sphere
     assert gn.weights.strip_load(pk, (0.1, 0.1), axis=0).tolist() == [1.0, 0.0]
     # the line y = 2.5 misses both

@@ -54,6 +54,20 @@ def test_a_grain_whose_rule_gives_nothing_is_stuck_and_reported_unsupported():
     np.testing.assert_allclose(res.transmission.fractions, [0.5, 0.5, 0.0, 0.0, 1.0])
 
 
+def test_a_rules_float32_values_are_shared_in_float64():
+    # 1 and 2^-24 sum to 1 in float32: each sender's total must be taken in float64, or the
+    # fractions would sum to 1 + 2^-24 and create weight
+    tiny = 2.0**-24
+    T = nonlinear(lambda j, i, wj, pk: np.where(i == j + 1, 1.0, tiny).astype(np.float32))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = gn.propagate(T)
+    np.testing.assert_allclose(res.transmission.fractions,
+                               [1 / (1 + tiny), tiny / (1 + tiny), 1 / (1 + tiny), tiny / (1 + tiny), 1.0],
+                               rtol=1e-15)
+    assert res.floor_total == pytest.approx(6.0, rel=1e-15)
+
+
 @pytest.mark.parametrize("bad", [
     lambda j, i, wj, pk: np.ones(j.size + 1),        # one value too many
     lambda j, i, wj, pk: np.ones(j.size)[:-1] if j[0] == 2 else np.ones(j.size),  # too few
