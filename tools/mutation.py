@@ -29,6 +29,36 @@ Notes
 * A survivor is a place where a bug would ship: add a test with an input that
   tells the mutant from the original, or, when no input can (an equivalent
   mutant), add it to ``EQUIVALENT`` with the reason.
+* mutmut caches which tests call which function. A function added to a module
+  (or renamed) is not seen by unchanged tests until the stats are collected
+  again: after such a change run the group with ``--clean``, or its mutants
+  survive for want of the tests that would kill them.
+* Under mutmut every function of the mutated modules is wrapped in a
+  trampoline, which adds stack frames: the stack level of a warning (the line
+  it names) can only be checked in the plain test run.
+* Each output line per module gives total, killed, timeouts and survived
+  (equivalent ones included); the surviving fraction is the non-equivalent
+  survivors over the total.
+
+Measured
+--------
+The weights groups, ``--children 2``, 2 cores shared with five other
+sessions (load average 8-14), 15 December 2026. Before: the first run of each
+group (loads and propagate on the code and tests as they stood; plan and result
+already with tests/weights/test_propagate_values.py); after: the final run
+(``--clean`` for loads, whose functions changed).
+
+==========  ==================================  =========================================
+module      before: total / killed /            after: total / killed / timeouts /
+            survived (equivalent) / fraction    survived (equivalent) / fraction
+==========  ==================================  =========================================
+_loads      198 / 173 / 25 (4) / 10.6 %         250 / 242 / 2 / 6 (6) / 0.0 %
+_propagate  404 / 318 / 86 (9) / 19.1 %         356 / 344 / 0 / 12 (12) / 0.0 %
+_plan       248 / 198 / 50 (16) / 13.7 %        234 / 207 / 0 / 27 (27) / 0.0 %
+_result     50 / 37 / 13 (4) / 18.0 %           35 / 35 / 0 / 0 (0) / 0.0 %
+==========  ==================================  =========================================
+
+A group runs in 3 to 20 minutes on the busy machine (propagate is the longest).
 """
 
 import argparse
@@ -110,7 +140,7 @@ EQUIVALENT = [
      "C.matrix is symmetric with unit entries: directed/unweighted do not change the distances"),
 ]
 
-# -- weights (granet/weights/_propagate.py, _plan.py) ------------------------------------------
+# -- weights (granet/weights/_propagate.py, _plan.py, _loads.py) ------------------------------------------
 #: The push sweep and the relabelled sweep do the same additions in the same order, and the block
 #: sweep on singleton sets does what the relabelled one does: their weights are bit-identical
 #: (tests/weights/test_plan.py checks it), so which one runs is a matter of speed only.
@@ -138,7 +168,11 @@ EQUIVALENT += [
      "bounds past the last key are empty blocks, which solve and push nothing"),
     ("x__by_layers", re.compile(r"^C = Neighbours\(T\.n_grains, np\.column_stack\(\[T\.senders, T\.supporters\]\), "
                                 r"(packing=None)?\)$"),
-     "the packing only names grains in messages; and any layering of T gives the same weights"),
+     "C's packing only names grains in C's messages (layers reads T.packing); and any "
+     "layering of T gives the same weights"),
+    ("x_strip_load", re.compile(r"^step = max\(\d+, _CHUNK // max\(pk\.n, \d+\)\)"),
+     "the chunk size of the line search: any chunking gives the same loads (tested with chunks "
+     "of 1 and 5 points)"),
     # warnings.warn(..., stacklevel=3) from a helper of propagate: mutmut's trampolines add frames,
     # so under mutmut no test can see the stack level; tests/weights/test_propagate_values.py
     # checks it (the warning names the caller's file) in the plain test run
@@ -283,7 +317,8 @@ def main(argv=None):
     ap.add_argument("--children", type=int, default=max(1, (os.cpu_count() or 2) // 2))
     ap.add_argument("--show", action="store_true", help="print each survivor's diff")
     ap.add_argument("--list", action="store_true")
-    ap.add_argument("--clean", action="store_true", help="remove build/mutation first")
+    ap.add_argument("--clean", action="store_true",
+                    help="forget the groups' cached results first (build/mutation/GROUP)")
     a = ap.parse_args(argv)
     if a.list:
         for g, (mods, tests) in GROUPS.items():
@@ -294,12 +329,13 @@ def main(argv=None):
             import mutmut  # noqa: F401
         except ImportError:
             sys.exit('mutmut is not installed: pip install "mutmut>=3.3"')
-    if a.clean:
-        shutil.rmtree(ROOT / "build" / "mutation", ignore_errors=True)
     groups = a.groups or list(GROUPS)
     unknown = [g for g in groups if g not in GROUPS]
     if unknown:
         sys.exit(f"unknown groups {unknown}; use {', '.join(GROUPS)}")
+    if a.clean:  # mutmut keeps which test covers which function; a new function needs fresh stats
+        for g in groups:
+            shutil.rmtree(ROOT / "build" / "mutation" / g, ignore_errors=True)
     total = real = accepted = 0
     for g in groups:
         t, r, e = run_group(g, a.children, a.show)

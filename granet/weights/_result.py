@@ -38,7 +38,7 @@ class Propagation:
                  floor_share):
         self.weights = readonly(weights)
         self.w0 = readonly(w0)
-        self._load = None if load is None else readonly(np.asarray(load, float))
+        self._load = None if load is None else readonly(load)  # float64 (propagate checks it)
         self._floor_idx = floor_grains
         self._floor_share = floor_share  # of each floor grain: its weight's fraction to the floor
         self._sink_idx = sink_grains
