@@ -9,7 +9,9 @@ Prints, each measured in fresh processes in the same run:
   cache (a new temporary ``NUMBA_CACHE_DIR``: "cold") against the same command
   once that cache is filled ("warm"), wall and CPU time (target <= 2x);
 - the kernels whose compilation dominates the cold run: their own compile
-  time (the time of the kernels they call, compiled with them, excluded), the
+  time (CPU time of this process, so that a shared machine's load does not
+  inflate it; the time of the kernels they call, compiled with them,
+  excluded), the
   number of signatures compiled, and the signatures when there are several.
 
 The machine may be shared: every figure is a minimum (and a range) over
@@ -49,11 +51,11 @@ def child_profile(out_dir, report):
 
     class Recorder(event.Listener):
         def on_start(self, ev):
-            stack.append([time.perf_counter(), 0.0])
+            stack.append([time.process_time(), 0.0])
 
         def on_end(self, ev):
             t0, inner = stack.pop()
-            dt = time.perf_counter() - t0
+            dt = time.process_time() - t0
             if stack:
                 stack[-1][1] += dt
             f = ev.data["dispatcher"].py_func
@@ -113,7 +115,7 @@ def main():
 
     own, count, sigs = rec["own"], rec["count"], rec["sigs"]
     total = sum(own.values())
-    print(f"\n== compilation in the cold run: {total:.1f} s wall over {len(own)} functions "
+    print(f"\n== compilation in the cold run: {total:.1f} s CPU over {len(own)} functions "
           f"(own time; numba's own overloads included)")
     for name in sorted(own, key=own.get, reverse=True)[: a.top]:
         extra = f"  {sigs[name]}" if count[name] > 1 and name.startswith("granet") else ""

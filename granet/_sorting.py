@@ -72,12 +72,15 @@ def present(n, idx):
 def group_by_key(n, keys):
     """Counting sort: ``(perm, ptr)`` with ``perm[ptr[k]:ptr[k+1]]`` the positions of
     key ``k`` in increasing order (stable), for integer keys in [0, n); O(n + len)."""
-    ptr = np.zeros(n + 1, np.int64)
+    # allocations as np.empty / np.full with an int64 class, as in granet's other kernels:
+    # each other form (np.zeros, .copy(), a dtype argument) compiles numba's overload again
+    ptr = np.full(n + 1, 0, np.int64)
     for k in keys:
         ptr[k + 1] += 1
+    fill = np.empty(n, np.int64)
     for i in range(n):
+        fill[i] = ptr[i]
         ptr[i + 1] += ptr[i]
-    fill = ptr[:-1].copy()
     perm = np.empty(keys.size, np.int64)
     for e in range(keys.size):
         k = keys[e]
@@ -86,30 +89,36 @@ def group_by_key(n, keys):
     return perm, ptr
 
 
+# pairs from which the compiled counting sort beats numpy's sort of the keys (about equal
+# from 10⁶ to 10⁷ pairs on a 2-core machine; 4 times faster at 10⁵): below, nothing is compiled
+PAIR_KERNEL_FROM = 1 << 22
+
+
 def pair_first(lo, hi, n):
     """For pairs ``(lo, hi)`` of grains in [0, n): where each distinct pair first occurs.
 
     The same as ``unique_first(lo * n + hi)[1]`` (positions ordered by
-    ``(lo, hi)``), by a counting sort on ``lo`` and a small sort of each
-    grain's partners: O(n + M) instead of sorting M keys (0.8 s for 9·10⁶).
-    Falls back to the plain sort when n is much larger than the number of pairs.
+    ``(lo, hi)``). From :data:`PAIR_KERNEL_FROM` pairs on, by a counting sort
+    on ``lo`` and a small sort of each grain's partners, O(n + M) instead of
+    sorting M keys; below (or when n is much larger than the number of
+    pairs), numpy's sort of the keys.
     """
     lo = np.asarray(lo, np.int64).ravel()
     hi = np.asarray(hi, np.int64).ravel()
-    if lo.size == 0 or n > 8 * lo.size + 1024:
+    if lo.size < PAIR_KERNEL_FROM or n > 8 * lo.size + 1024:
         return unique_first(lo * np.int64(n) + hi)[1]
     return _pair_first(lo, hi, int(n))
 
 
 @nb.njit(cache=True)
 def _merge_sort(items, key):
-    """Stable in-place sort of ``items`` by ``key[items]``: bottom-up merges.
+    """Stable in-place sort of int64 ``items`` by ``key[items]``: bottom-up merges.
 
     Written out because numba's ``np.argsort(kind="mergesort")`` took more
     compile time (~2 s) than the rest of the module.
     """
     n = items.size
-    buf = np.empty(n, items.dtype)
+    buf = np.empty(n, np.int64)  # items are int64 (grain indices)
     width = 1
     while width < n:
         for lo in range(0, n, 2 * width):
@@ -122,7 +131,8 @@ def _merge_sort(items, key):
                 else:
                     buf[k] = items[j]
                     j += 1
-        items[:] = buf
+        for k in range(n):  # not items[:] = buf: its shape check compiles for ~0.5 s
+            items[k] = buf[k]
         width *= 2
 
 

@@ -52,7 +52,7 @@ def test_lazy_kernels_compile_call_each_other_and_pickle():
         "before = isinstance(_sorting._pair_first, _jit._Lazy)\n"
         "lo = np.array([2, 0, 2, 0, 1]); hi = np.array([3, 1, 3, 2, 2])\n"
         "res = []\n"
-        "ts = [threading.Thread(target=lambda: res.append(_sorting.pair_first(lo, hi, 4).tolist()))"
+        "ts = [threading.Thread(target=lambda: res.append(_sorting._pair_first(lo, hi, 4).tolist()))"
         " for _ in range(3)]\n"
         "[t.start() for t in ts]; [t.join() for t in ts]\n"
         "import numba\n"
@@ -63,3 +63,27 @@ def test_lazy_kernels_compile_call_each_other_and_pickle():
     assert before  # importing the kernels' modules made no dispatcher
     assert res == [[1, 3, 4, 0]] * 3  # (0,1) at 1, (0,2) at 3, (1,2) at 4, (2,3) at 0
     assert disp and again
+
+
+def test_kernels_compile_without_a_writable_cache_folder():
+    """numba refuses ``cache=True`` when no cache folder is writable ($NUMBA_CACHE_DIR,
+    __pycache__, ~/.cache/numba): granet then compiles in memory and warns once, naming
+    NUMBA_CACHE_DIR."""
+    got = fresh(
+        "import json, warnings, numpy as np\n"
+        "from granet import _sorting, GranetWarning\n"
+        "import numba.core.caching as caching  # after granet: its kernels are still lazy\n"
+        "def read_only(self):\n"
+        "    raise OSError('read-only file system')\n"
+        "caching._CacheLocator.ensure_cache_path = read_only\n"
+        "with warnings.catch_warnings(record=True) as w:\n"
+        "    warnings.simplefilter('always')\n"
+        "    perm, ptr = _sorting.group_by_key(3, np.array([2, 0, 2, 1]))\n"
+        "    first = _sorting._pair_first(np.array([1, 0, 1]), np.array([2, 1, 2]), 3)\n"
+        "ours = [str(x.message) for x in w if issubclass(x.category, GranetWarning)]\n"
+        "print(json.dumps([perm.tolist(), ptr.tolist(), first.tolist(), ours,\n"
+        "                  type(_sorting.group_by_key._cache).__name__]))")
+    perm, ptr, first, warned, cache = got
+    assert perm == [1, 3, 0, 2] and ptr == [0, 1, 2, 4] and first == [1, 0]
+    assert len(warned) == 1 and "NUMBA_CACHE_DIR" in warned[0]
+    assert cache == "NullCache"  # compiled in memory only

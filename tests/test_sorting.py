@@ -42,7 +42,7 @@ def test_present_and_group_by_key(a):
        arrays(np.int64, st.integers(0, 80), elements=st.integers(0, 7)),
        st.booleans())
 def test_pair_first_is_unique_first_of_the_keys(a, b, hub):
-    from granet._sorting import pair_first
+    from granet import _sorting
 
     m = min(a.size, b.size)
     lo, hi = a[:m], b[:m]
@@ -50,7 +50,10 @@ def test_pair_first_is_unique_first_of_the_keys(a, b, hub):
         lo = np.r_[lo, np.zeros(40, np.int64)]
         hi = np.r_[hi, np.arange(40)[::-1] % 9]
     n = 10
-    assert pair_first(lo, hi, n).tolist() == unique_first(lo * n + hi)[1].tolist()
+    ref = unique_first(lo * n + hi)[1].tolist()
+    assert _sorting.pair_first(lo, hi, n).tolist() == ref  # small: numpy's sort
+    if lo.size:  # the compiled counting sort, used from PAIR_KERNEL_FROM pairs on
+        assert _sorting._pair_first(lo, hi, n).tolist() == ref
 
 
 @given(arrays(np.int64, st.tuples(st.integers(0, 40), st.integers(1, 4)), elements=st.integers(0, 6)),

@@ -17,10 +17,19 @@ at most 2^4 subsets). Coordinates are 3-vectors ``(x, y, z)``; in 2D the
 
 Grains live in a cell grid (linked lists, columns of width >= one largest
 diameter), periodic in the horizontal axes and growing upwards.
+
+:func:`settle_auto` runs :func:`settle` as plain Python (:func:`granet._jit.interpreted`)
+while the work is small: re-settling the few hundred grains above a removed
+one takes 0.2-0.7 s so, against seconds to compile the engine on a first run
+(its kernels are the largest in granet). The results are identical: the
+kernels use ``math`` (not ``np``) for every transcendental function, and
+the tests compare both ways bit for bit.
 """
 
+import math
+
 import numpy as np
-from .._jit import njit
+from .._jit import compiled, interpreted, njit
 
 _BIG = 1e300
 _TWO_PI = 2.0 * np.pi
@@ -40,7 +49,7 @@ def _entry(a, b, c, tmax):
         return _BIG
     if cc >= 1.0:
         return 0.0
-    t = (np.arctan2(c, b) + np.arccos(cc)) % _TWO_PI
+    t = (math.atan2(c, b) + math.acos(cc)) % _TWO_PI
     if t > _TWO_PI - _ANGTOL:
         return 0.0
     if t <= tmax:
@@ -59,7 +68,8 @@ def _insert(j, X, head, nxt, cellof, coltop, gp, gi):
     if iz >= gi[2]:
         cap = max(2 * gi[2], iz + 16)
         h2 = np.full(cap * ncol, -1, np.int64)
-        h2[: head.size] = head
+        for k in range(head.size):  # not h2[:head.size] = head: its shape check compiles for ~1 s
+            h2[k] = head[k]
         head = h2
         gi[2] = cap
     col = iy * ncx + ix
@@ -286,8 +296,8 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
             # the slightest push tips it, in a direction fixed by the position
             hsh = (p[0] * 12.9898 + p[1] * 78.233 + p[2] * 37.719) * 43758.5453
             ang = _TWO_PI * (hsh - np.floor(hsh))
-            v[0] = np.cos(ang)
-            v[1] = np.sin(ang) if dim == 3 else 0.0
+            v[0] = math.cos(ang)
+            v[1] = math.sin(ang) if dim == 3 else 0.0
             v[2] = 0.0
             if nc == 2:   # along the ridge, t = n1 x n2
                 t0 = N[0, 1] * N[1, 2] - N[0, 2] * N[1, 1]
@@ -372,7 +382,7 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
                 e1[d] = N[0, d]
                 e2[d] = v[d] / vn
             rho = Ra
-            tmax = np.arctan2(abs(e1[2]), abs(e2[2]))  # equator of the support
+            tmax = math.atan2(abs(e1[2]), abs(e2[2]))  # equator of the support
             lo[2] = c0[2] - h
         elif nc == 2 and dim == 3:
             RA = r + R[cont[0]]
@@ -409,7 +419,7 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
                     e2[d] = -e2[d]
             g1 = -e1[2]
             g2 = -e2[2]
-            tmax = np.arctan2(abs(g2), g1)            # lowest point of the circle
+            tmax = math.atan2(abs(g2), g1)            # lowest point of the circle
             # a support force vanishes (lambda_A, lambda_B cross zero)
             Gu = u[2]
             sB = s - L
@@ -466,8 +476,8 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
                 best = t
                 kind = 2
                 bj = j
-        cb = np.cos(best)
-        sb = np.sin(best)
+        cb = math.cos(best)
+        sb = math.sin(best)
         for d in range(3):
             p[d] = c0[d] + rho * (cb * e1[d] + sb * e2[d])
         if kind == 1:
@@ -636,3 +646,20 @@ def settle(X, R, present, queue, start, from_top, dim, W, Wy, sup, onfl, extra, 
         present[i] = True
         head = _insert(i, X, head, nxt, cellof, coltop, gp, gi)
     return retries, True
+
+
+# grains settled as plain Python per process before the engine is compiled: about 0.5 ms
+# (2D) to 2 ms (3D) per grain, against 4-10 s for a first compilation (a cached one loads in
+# a fraction of a second, and a session that re-settles more pays for it once)
+INTERPRET_BUDGET = 1000
+_interpreted = [0]
+
+
+def settle_auto(X, R, present, queue, *args):
+    """:func:`settle`, as plain Python while this process has settled fewer than
+    :data:`INTERPRET_BUDGET` grains that way and the engine is not compiled."""
+    n = _interpreted[0] + queue.size
+    if n <= INTERPRET_BUDGET and not compiled(settle):
+        _interpreted[0] = n
+        return interpreted(settle)(X, R, present, queue, *args)
+    return settle(X, R, present, queue, *args)

@@ -1,6 +1,7 @@
 """Perturbations of a deposited packing for fragility studies.
 
-Re-settling uses the deposition dynamics (:mod:`granet.generate._engine`):
+Re-settling uses the deposition dynamics (:mod:`granet.generate._engine`,
+interpreted while the work is small, see :func:`~granet.generate._engine.settle_auto`):
 the grains that must move are taken out together with everything that rests
 on them, directly or through other grains; then they are put back one by one,
 lowest first, from where they are (lifted vertically out of any overlap) and
@@ -19,7 +20,7 @@ from .._validate import as_index_array, rng
 from ..network import contacts as geometric_contacts
 from ..packing import Packing
 from ._deposition import _MAXEV, support_contacts
-from ._engine import settle
+from ._engine import settle_auto
 from .._sorting import unique
 
 __all__ = ["displace", "remove", "insert", "tilt", "supports_of"]
@@ -105,7 +106,7 @@ def _resettle(pk, X, r, sup, onfl, W, Wy, base, movers, start, g, keep=None):
     queue, st = movers[order].astype(np.int64), np.ascontiguousarray(start[order])
     extra = g.random((len(queue) + 100, 2))
     onfl = onfl.copy()
-    _, ok = settle(X, r, present, queue, st, np.zeros(len(queue), dtype=bool), pk.dim, W, Wy,
+    _, ok = settle_auto(X, r, present, queue, st, np.zeros(len(queue), dtype=bool), pk.dim, W, Wy,
                    sup, onfl, extra, _MAXEV)
     if not ok:
         raise GranetError("re-settling: too many degenerate descents (please report)")
@@ -295,7 +296,7 @@ def insert(pk, radius, K=None, x=None, seed=None, weight=None):
     present = np.ones(pk.n + 1, dtype=bool)
     present[-1] = False
     extra = g.random((100, 2))
-    _, ok = settle(X, r, present, np.array([pk.n], dtype=np.int64), start, np.ones(1, dtype=bool),
+    _, ok = settle_auto(X, r, present, np.array([pk.n], dtype=np.int64), start, np.ones(1, dtype=bool),
                    d, W, Wy, sup, onfl, extra, _MAXEV)
     if not ok:
         raise GranetError("insert: too many degenerate descents (please report)")

@@ -71,7 +71,9 @@ def build_layers(n, c_ptr, c_idx, t_ptr, t_idx, seeds):
 def element_edges(n_el, upper, lower):
     """Unique (upper, lower) element pairs, grouped by upper element; O(E)."""
     perm, ptr = group_by_key(n_el, upper)
-    targets = lower[perm]
+    targets = np.empty(perm.size, np.int64)
+    for k in range(perm.size):  # not lower[perm]: numba's fancy indexing compiles for ~0.1 s
+        targets[k] = lower[perm[k]]
     mark = np.full(n_el, -1, np.int64)
     out = np.empty((upper.size, 2), np.int64)
     m = 0
@@ -105,7 +107,9 @@ def build_elements(n, layer, classified, src, dst):
     Returns (element per grain, -1 if unreached; (k, 2) unique element edges
     upper → lower between consecutive layers).
     """
-    parent = np.arange(n)
+    parent = np.empty(n, np.int64)
+    for g in range(n):
+        parent[g] = g
     for e in range(src.size):
         a, b = src[e], dst[e]
         if layer[a] >= 0 and layer[a] == layer[b]:

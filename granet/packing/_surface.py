@@ -119,7 +119,7 @@ def _cast(u, cz, r, gh, gz, lo, sp, cnt, per, periods):
         total *= cnt[a]
     best = np.full(total, -np.inf)
     who = np.full(total, -1, np.int64)
-    dh = np.empty(d1)
+    dh = np.empty(d1, np.float64)
     for i in range(n):
         reach = r[i] / abs(gz)
         k0 = np.empty(d1, np.int64)

@@ -11,7 +11,7 @@ __all__ = ["topological_levels", "find_cycle", "condensation"]
 @nb.njit(cache=True)
 def _kahn_levels(n, indptr, indices):
     """Longest-path level of every grain (sources are 0); -1 for grains on a cycle."""
-    indeg = np.zeros(n, np.int64)
+    indeg = np.full(n, 0, np.int64)  # not np.zeros: one numba overload less to compile
     for e in range(indices.size):
         indeg[indices[e]] += 1
     level = np.full(n, -1, np.int64)

@@ -162,7 +162,8 @@ class Plan:
 
     def _receive_csr(self):
         if self._receive is None:
-            perm, ptr = _group(self.order.size, self.dst)
+            # a writable copy: numba would compile group_by_key again for a read-only array
+            perm, ptr = _group(self.order.size, np.array(self.dst))
             self._receive = (ptr, np.asarray(self._senders, np.int64)[perm])
         return self._receive
 
