@@ -1,18 +1,27 @@
-"""numba's ``njit``, with numba imported on the first call of a compiled function (private).
+"""granet's kernels: plain Python on small inputs, numba-compiled on large ones (private).
 
-Importing numba costs about 0.3 s, more than numpy; granet's kernels are
-decorated with :func:`njit` from here so that ``import granet`` does not pay it
-and a session that never calls a kernel never imports numba. Until then a
-kernel is a :class:`_Lazy` proxy. Its first call imports numba, makes the
-real dispatcher of *every* pending kernel (compilation itself still happens
-per kernel, on its first call, and is cached on disk with ``cache=True``) and
-replaces the proxies in the namespaces of the granet modules, so that kernels
-calling kernels see numba dispatchers when they are compiled. Once numba is
-loaded, :func:`njit` is ``numba.njit``.
+A kernel is a function written for numba's nopython mode, decorated with
+:func:`njit` from here. It is a :class:`Kernel`, which decides at each call:
 
-Use: ``from .._jit import njit`` then ``@njit(cache=True)``; a module written
-for numba (``import numba as nb`` and ``@nb.njit(...)``) switches with
-``from .. import _jit as nb``.
+- while the kernel is not compiled in this process, the call gives it at most
+  ``interpret=`` array elements (default :data:`INTERPRET`) and the kernel
+  has run as plain Python for less than :data:`INTERPRET_SECONDS` in this
+  process, it runs its Python function (:func:`interpreted`). Compiling one
+  kernel costs 0.1-1 s, and interpreted code about 1 µs per element, so a
+  first ``granet analyze`` on the 2000-grain demo compiles nothing (its
+  kernels run in 0.2 s together), a 10⁶-grain run compiles every kernel on
+  its first call, and a session of many mid-sized calls pays at most
+  :data:`INTERPRET_SECONDS` per kernel before compiling it;
+- otherwise it calls its numba dispatcher, which compiles on the first call
+  and caches the machine code on disk (``cache=True``).
+
+Both give the same results: the kernels use IEEE float64/int64 arithmetic and
+``math`` functions (numba calls the same C library as Python; numpy's own
+``np.sin``, ``np.arctan2`` ... may differ in the last bit, so kernels do not
+use them), and the tests compare both ways bit for bit.
+
+numba itself (0.3 s to import) is imported when the first kernel is compiled,
+so ``import granet`` and small sessions never import it.
 
 The on-disk cache needs a writable folder: numba tries ``$NUMBA_CACHE_DIR``,
 then ``__pycache__`` beside granet's sources, then a per-user folder
@@ -20,38 +29,69 @@ then ``__pycache__`` beside granet's sources, then a per-user folder
 kernels are then compiled without a disk cache (every process compiles
 again) and a :class:`granet.GranetWarning` says to set ``NUMBA_CACHE_DIR``.
 
-:func:`interpreted` runs a kernel as plain Python, for work too small to pay
-for its compilation (the result is the same: see its docstring).
+Use: ``from .._jit import njit`` then ``@njit(cache=True)``; a module written
+for numba (``import numba as nb`` and ``@nb.njit(...)``) switches with
+``from .. import _jit as nb``. ``interpret=0`` always compiles (kernels whose
+work per element is large, or that decide for themselves, as the deposition
+engine does with :func:`interpreted` and :func:`compiled`).
 """
 
 import functools
 import sys
 import threading
+import time
 import types
 import warnings
 
-__all__ = ["njit", "interpreted", "compiled"]
+__all__ = ["njit", "interpreted", "compiled", "INTERPRET", "INTERPRET_SECONDS"]
 
-_pending = []
+INTERPRET = 1 << 16      # array elements of a call that a kernel may take as plain Python
+INTERPRET_SECONDS = 0.25  # time a kernel may run as plain Python per process
+_kernels = []        # every kernel, for _load and the benchmarks
 _lock = threading.Lock()  # kernels may first be called on several threads at once
 
 
-class _Lazy:
-    """A kernel whose numba dispatcher is made on its first call."""
+def _work(args):
+    """Elements in the array arguments of a call."""
+    w = 0
+    for a in args:
+        s = getattr(a, "size", None)
+        if type(s) is int:
+            w += s
+    return w
 
-    def __init__(self, func, options):
+
+class Kernel:
+    """A kernel: its Python function on small work, its numba dispatcher otherwise."""
+
+    def __init__(self, func, options, budget):
         functools.update_wrapper(self, func)
         self.py_func = func
         self.options = options
-        self.dispatcher = None
+        self.budget = budget      # elements of a call it may take as plain Python
+        self.work = 0             # elements it took as plain Python so far
+        self.spent = 0.0          # seconds it ran as plain Python so far
+        self.dispatcher = None    # made when numba is loaded
+        self.ready = False        # compiled (or read from the disk cache) in this process
 
     def __call__(self, *args, **kwargs):
-        if self.dispatcher is None:
-            _load()
+        if not self.ready:
+            w = _work(args)
+            if w <= self.budget and self.spent < INTERPRET_SECONDS and not compiled(self):
+                self.work += w
+                t = time.perf_counter()
+                try:
+                    return interpreted(self)(*args, **kwargs)
+                finally:
+                    self.spent += time.perf_counter() - t
+            if self.dispatcher is None:
+                _load()
+            self.ready = True
         return self.dispatcher(*args, **kwargs)
 
     def __getattr__(self, name):  # dispatcher attributes (signatures, inspect_types, ...)
-        if name.startswith("__") or name in ("py_func", "options", "dispatcher"):
+        if name.startswith("__") or name in ("py_func", "options", "dispatcher", "budget",
+                                             "work", "spent", "ready"):
             raise AttributeError(name)
         if self.dispatcher is None:
             _load()
@@ -61,7 +101,10 @@ class _Lazy:
         return _resolve, (self.py_func.__module__, self.py_func.__qualname__)
 
     def __repr__(self):
-        return f"<lazy numba kernel {self.py_func.__module__}.{self.py_func.__qualname__}>"
+        return f"<granet kernel {self.py_func.__module__}.{self.py_func.__qualname__}>"
+
+
+_Lazy = Kernel  # the former name
 
 
 def _resolve(module, qualname):
@@ -71,34 +114,11 @@ def _resolve(module, qualname):
     return obj
 
 
-def _load():
-    """Import numba and turn every pending proxy into its dispatcher."""
-    import numba
-    from numba.extending import typeof_impl
-
-    @typeof_impl.register(_Lazy)
-    def _typeof_lazy(val, c):  # a proxy captured before the swap still types as its kernel
-        return numba.typeof(val.dispatcher)
-
-    with _lock:
-        for p in _pending:
-            p.dispatcher = _dispatcher(numba, p.py_func, p.options)
-        _pending.clear()
-    for name, mod in list(sys.modules.items()):
-        if (name == "granet" or name.startswith("granet.")) and mod is not None:
-            space = vars(mod)
-            for key, val in list(space.items()):
-                if type(val) is _Lazy:
-                    space[key] = val.dispatcher
-
-
 _warned = []
 
 
 def _dispatcher(numba, func, options):
     """``numba.njit(**options)(func)``; without the disk cache when no cache folder is writable."""
-    # no C-callable wrapper (first-class function support, unused): ~0.05 s less per kernel
-    options = dict({"no_cfunc_wrapper": True}, **options)
     try:
         return numba.njit(**options)(func)
     except RuntimeError as e:  # numba: "cannot cache function ...: no locator available ..."
@@ -111,25 +131,47 @@ def _dispatcher(numba, func, options):
             warnings.warn("numba finds no writable folder for its compilation cache (granet's "
                           "__pycache__, ~/.cache/numba): granet's kernels are compiled again in "
                           "every process. Set NUMBA_CACHE_DIR to a writable folder to keep them "
-                          f"({e})", GranetWarning, stacklevel=3)
+                          f"({e})", GranetWarning, stacklevel=4)
         return numba.njit(**dict(options, cache=False))(func)
 
 
-def njit(*args, **options):
-    """``numba.njit(*args, **options)``, deferred until a kernel is first called."""
+def _load():
+    """Import numba and make the dispatcher of every kernel that has none.
+
+    The kernels stay in their modules' namespaces: a kernel compiled by numba
+    that calls another one types it as that kernel's dispatcher.
+    """
+    import numba
+    from numba.extending import typeof_impl
+
+    with _lock:
+        if not getattr(_load, "registered", False):
+            @typeof_impl.register(Kernel)
+            def _typeof_kernel(val, c):
+                if val.dispatcher is None:
+                    _load()
+                return numba.typeof(val.dispatcher)
+
+            _load.registered = True
+        for k in _kernels:
+            if k.dispatcher is None:
+                k.dispatcher = _dispatcher(numba, k.py_func, k.options)
+
+
+def njit(*args, interpret=None, **options):
+    """``numba.njit(**options)`` as a :class:`Kernel` (``interpret``: the most array
+    elements of a call it takes as plain Python, default :data:`INTERPRET`; 0: always
+    compiled)."""
     if args and callable(args[0]):  # bare @njit
-        return njit(**options)(args[0])
+        return njit(interpret=interpret, **options)(args[0])
     if args:
         raise TypeError("granet._jit.njit takes options only (no explicit signatures)")
 
     def wrap(func):
-        if "numba" in sys.modules and not _pending:
-            import numba
-
-            return _dispatcher(numba, func, options)
-        p = _Lazy(func, options)
-        _pending.append(p)
-        return p
+        k = Kernel(func, options, INTERPRET if interpret is None else int(interpret))
+        with _lock:
+            _kernels.append(k)
+        return k
 
     return wrap
 
@@ -137,7 +179,9 @@ def njit(*args, **options):
 def compiled(kernel):
     """Whether ``kernel`` has a compiled specialisation in this process (made or read from
     the disk cache); does not import numba."""
-    if type(kernel) is _Lazy:
+    if isinstance(kernel, Kernel):
+        if kernel.ready:
+            return True
         kernel = kernel.dispatcher
     return kernel is not None and bool(getattr(kernel, "signatures", ()))
 
@@ -147,15 +191,13 @@ _plain = {}
 
 def interpreted(kernel):
     """``kernel`` as plain Python: its Python function, calling the Python functions of
-    the kernels of its own module.
+    the kernels of its own module (kernels of other modules decide for themselves).
 
     For work too small to pay for a compilation (a compiled kernel is about a
     hundred times faster, but its first compilation can take seconds). The
     results are the same as the compiled kernel's when the kernel does only
     what both evaluate identically: IEEE arithmetic on float64 and int64,
-    ``math`` functions (numba calls the same C library as Python; numpy's own
-    ``np.sin``, ``np.arctan2`` ... may differ in the last bit) and no
-    integer overflow; granet tests this for each kernel it interprets.
+    ``math`` functions, no integer overflow and no index out of bounds.
     """
     func = kernel.py_func if hasattr(kernel, "py_func") else kernel
     name = func.__module__
@@ -164,7 +206,7 @@ def interpreted(kernel):
         if space is None:
             space = dict(vars(sys.modules[name]))
             for key, val in list(space.items()):
-                f = getattr(val, "py_func", None)
+                f = getattr(val, "py_func", None) if isinstance(val, Kernel) else None
                 if isinstance(f, types.FunctionType) and f.__module__ == name:
                     space[key] = types.FunctionType(f.__code__, space, f.__name__,
                                                     f.__defaults__, f.__closure__)

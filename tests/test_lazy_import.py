@@ -43,26 +43,51 @@ def test_unknown_attribute_is_an_attribute_error():
 
 
 def test_lazy_kernels_compile_call_each_other_and_pickle():
-    """numba loads on the first kernel call; kernels calling kernels (group_by_key inside
-    _pair_first) and kernels imported into other modules are real dispatchers then."""
+    """numba loads on the first kernel compilation, also on several threads at once; kernels
+    calling kernels (group_by_key inside _pair_first) compile (or load from the disk cache)
+    together; a kernel pickles by reference."""
     got = fresh(
         "import sys, json, pickle, threading, numpy as np\n"
         "from granet import _sorting, _jit\n"
         "from granet.layering import _kernel\n"
-        "before = isinstance(_sorting._pair_first, _jit._Lazy)\n"
+        "_jit.INTERPRET_SECONDS = 0  # compile on the first call, whatever the size\n"
+        "before = _sorting._pair_first.dispatcher is None and 'numba' not in sys.modules\n"
         "lo = np.array([2, 0, 2, 0, 1]); hi = np.array([3, 1, 3, 2, 2])\n"
         "res = []\n"
         "ts = [threading.Thread(target=lambda: res.append(_sorting._pair_first(lo, hi, 4).tolist()))"
         " for _ in range(3)]\n"
         "[t.start() for t in ts]; [t.join() for t in ts]\n"
         "import numba\n"
-        "disp = isinstance(_kernel.group_by_key, numba.core.registry.CPUDispatcher)\n"
+        "disp = isinstance(_kernel.group_by_key.dispatcher, numba.core.registry.CPUDispatcher)\n"
+        "callee = _kernel.group_by_key is _sorting.group_by_key  # one kernel, wherever imported\n"
         "again = pickle.loads(pickle.dumps(_sorting.group_by_key)) is _sorting.group_by_key\n"
-        "print(json.dumps([before, res, disp, again]))")
-    before, res, disp, again = got
+        "print(json.dumps([before, res, disp, callee, again]))")
+    before, res, disp, callee, again = got
     assert before  # importing the kernels' modules made no dispatcher
     assert res == [[1, 3, 4, 0]] * 3  # (0,1) at 1, (0,2) at 3, (1,2) at 4, (2,3) at 0
-    assert disp and again
+    assert disp and callee and again
+
+
+def test_small_calls_run_as_plain_python_and_large_ones_compile():
+    """A kernel runs its Python function while the call is small and the kernel's time as
+    plain Python is within budget, then compiles; both give the same result."""
+    got = fresh(
+        "import sys, json, numpy as np\n"
+        "from granet import _sorting, _jit\n"
+        "small = np.array([2, 0, 2, 1])\n"
+        "a = _sorting.group_by_key(3, small)\n"
+        "plain = [not _jit.compiled(_sorting.group_by_key), 'numba' in sys.modules]\n"
+        "big = np.arange(_jit.INTERPRET + 1) % 3\n"
+        "b = _sorting.group_by_key(3, big)\n"
+        "c = _sorting.group_by_key(3, small)  # compiled now: stays compiled\n"
+        "ref = np.argsort(big, kind='stable')\n"
+        "print(json.dumps(plain + [_jit.compiled(_sorting.group_by_key), a[0].tolist(),\n"
+        "      c[0].tolist(), bool((b[0] == ref).all()), b[1].tolist()]))")
+    not_compiled, numba_loaded, now_compiled, a, c, big_ok, ptr = got
+    assert not_compiled and not numba_loaded  # a small call imports no numba
+    assert now_compiled and big_ok and a == c == [1, 3, 0, 2]
+    n = (1 << 16) + 1
+    assert ptr == [0, (n + 2) // 3, (n + 2) // 3 + (n + 1) // 3, n]
 
 
 def test_kernels_compile_without_a_writable_cache_folder():
@@ -71,7 +96,8 @@ def test_kernels_compile_without_a_writable_cache_folder():
     NUMBA_CACHE_DIR."""
     got = fresh(
         "import json, warnings, numpy as np\n"
-        "from granet import _sorting, GranetWarning\n"
+        "from granet import _sorting, _jit, GranetWarning\n"
+        "_jit.INTERPRET_SECONDS = 0  # compile on the first call, whatever the size\n"
         "import numba.core.caching as caching  # after granet: its kernels are still lazy\n"
         "def read_only(self):\n"
         "    raise OSError('read-only file system')\n"

@@ -38,7 +38,7 @@ _STABLE_V = 1e-9     # |projected gravity| below this: at rest
 _OVERLAP = 1e-10     # final check: overlap allowed, relative to the pair's contact distance
 
 
-@njit(cache=True)
+@njit(cache=True, interpret=0)
 def _entry(a, b, c, tmax):
     """Smallest t in [0, tmax] where f(t) = a + b cos t + c sin t goes from >= 0 to < 0."""
     rho = np.sqrt(b * b + c * c)
@@ -57,7 +57,7 @@ def _entry(a, b, c, tmax):
     return _BIG
 
 
-@njit(cache=True)
+@njit(cache=True, interpret=0)
 def _insert(j, X, head, nxt, cellof, coltop, gp, gi):
     """Put grain j in its cell (growing the grid upwards); returns the head array."""
     ncx, ncy = gi[0], gi[1]
@@ -82,7 +82,7 @@ def _insert(j, X, head, nxt, cellof, coltop, gp, gi):
     return head
 
 
-@njit(cache=True)
+@njit(cache=True, interpret=0)
 def _gather(lo, hi, head, nxt, gp, gi, buf, shx, shy):
     """Grains in the cells meeting the box [lo, hi] (unwrapped coordinates).
 
@@ -122,7 +122,7 @@ def _gather(lo, hi, head, nxt, gp, gi, buf, shx, shy):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, interpret=0)
 def _kkt(N, nc, v):
     """Project gravity (0, 0, -1) on the cone {u : u . N[k] >= 0}.
 
@@ -214,7 +214,7 @@ def _kkt(N, nc, v):
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, interpret=0)
 def _image(X, j, p, gp, dim, out):
     """Centre of grain j in the periodic image nearest to p."""
     dx = X[j, 0] - p[0]
@@ -229,7 +229,7 @@ def _image(X, j, p, gp, dim, out):
     out[2] = X[j, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, interpret=0)
 def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S):
     """Move a grain from p until it rests. Returns 0 (on D supports, in ``cont``),
     1 (on the floor) or -1 (degenerate: no progress or an unstable rest)."""
@@ -489,7 +489,7 @@ def _descend(p, r, X, R, head, nxt, gp, gi, rmax, cont, maxev, buf, shx, shy, S)
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, interpret=0)
 def _overlaps(p, r, X, R, head, nxt, gp, gi, rmax, buf, shx, shy, lo, hi, tol):
     """Largest relative overlap (1 - dist / (r + r_j)) of a grain at p, and its partner."""
     h = r + rmax
@@ -516,7 +516,7 @@ def _overlaps(p, r, X, R, head, nxt, gp, gi, rmax, buf, shx, shy, lo, hi, tol):
     return worst, wj
 
 
-@njit(cache=True)
+@njit(cache=True, interpret=0)  # compiled for deposition(); settle_auto decides otherwise
 def settle(X, R, present, queue, start, from_top, dim, W, Wy, sup, onfl, extra, maxev):
     """Settle the grains of ``queue`` one by one among the ``present`` ones.
 
