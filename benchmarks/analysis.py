@@ -17,10 +17,13 @@ of strong edges, relative L1 weight change), then the mean over seeds with
 95% t intervals.
 """
 
+import os
 import argparse
 import resource
 import time
 import tracemalloc
+
+os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")  # kernels compile at the warm-up (granet._jit)
 
 import numpy as np
 import pandas as pd

@@ -33,6 +33,8 @@ import tempfile
 import time
 from pathlib import Path
 
+os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")  # kernels compile at the warm-up (granet._jit)
+
 import numpy as np
 import pandas as pd
 from dask.distributed import Client, LocalCluster, wait

@@ -32,6 +32,8 @@ import sys
 import time
 from pathlib import Path
 
+os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")  # kernels compile at the warm-up (granet._jit)
+
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))

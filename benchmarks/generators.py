@@ -13,10 +13,13 @@ Targets: 10⁵ 2D grains well under a minute; ``--big`` runs 10⁶ 2D grains.
 seconds.
 """
 
+import os
 import argparse
 import resource
 import time
 import tracemalloc
+
+os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")  # kernels compile at the warm-up (granet._jit)
 
 import numpy as np
 from scipy.spatial import cKDTree

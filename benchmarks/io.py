@@ -22,11 +22,14 @@ with ``gn.io.read_contacts`` (checks, pairing of the two fits, merging)
 against ``pandas.read_csv(header=None)`` of the same three files.
 """
 
+import os
 import resource
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")  # kernels compile at the warm-up (granet._jit)
 
 import numpy as np
 import pandas as pd

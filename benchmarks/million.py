@@ -25,6 +25,7 @@ before each stage through /proc/self/clear_refs), so it includes compiled
 code and C libraries, not only numpy.
 """
 
+import os
 import argparse
 import cProfile
 import io
@@ -33,6 +34,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")  # kernels compile at the warm-up (granet._jit)
 
 import numpy as np
 from scipy.sparse.csgraph import breadth_first_order

@@ -35,6 +35,8 @@ import sys
 import tempfile
 import time
 
+os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")  # kernels compile at the warm-up (granet._jit)
+
 import numpy as np
 
 TARGETS = {"delaunay": 1.5, "set": 10.0}

@@ -21,12 +21,15 @@ against the acyclic sweep of the same size (targets: permuted repeated
 propagation <= 1.0 x its floor, from_arrays + first <= 8 x).
 """
 
+import os
 import argparse
 import resource
 import sys
 import time
 import warnings
 from pathlib import Path
+
+os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")  # kernels compile at the warm-up (granet._jit)
 
 import numpy as np
 import scipy.sparse as sp

@@ -11,7 +11,9 @@ A kernel is a function written for numba's nopython mode, decorated with
   first ``granet analyze`` on the 2000-grain demo compiles nothing (its
   kernels run in 0.2 s together), a 10⁶-grain run compiles every kernel on
   its first call, and a session of many mid-sized calls pays at most
-  :data:`INTERPRET_SECONDS` per kernel before compiling it;
+  :data:`INTERPRET_SECONDS` per kernel before compiling it (the environment
+  variable ``GRANET_INTERPRET_SECONDS`` sets it; 0 compiles every kernel on
+  its first call);
 - otherwise it calls its numba dispatcher, which compiles on the first call
   and caches the machine code on disk (``cache=True``).
 
@@ -37,6 +39,7 @@ engine does with :func:`interpreted` and :func:`compiled`).
 """
 
 import functools
+import os
 import sys
 import threading
 import time
@@ -45,8 +48,19 @@ import warnings
 
 __all__ = ["njit", "interpreted", "compiled", "INTERPRET", "INTERPRET_SECONDS"]
 
-INTERPRET = 1 << 16      # array elements of a call that a kernel may take as plain Python
-INTERPRET_SECONDS = 0.25  # time a kernel may run as plain Python per process
+INTERPRET = 1 << 16  # array elements of a call that a kernel may take as plain Python
+
+
+def _seconds(default=0.25):
+    """Time a kernel may run as plain Python per process: ``$GRANET_INTERPRET_SECONDS``
+    (0: compile on the first call, as the benchmarks do at their warm-up) or 0.25 s."""
+    try:
+        return max(float(os.environ.get("GRANET_INTERPRET_SECONDS", default)), 0.0)
+    except ValueError:
+        return default
+
+
+INTERPRET_SECONDS = _seconds()
 _kernels = []        # every kernel, for _load and the benchmarks
 _lock = threading.Lock()  # kernels may first be called on several threads at once
 

@@ -18,12 +18,13 @@ at most 2^4 subsets). Coordinates are 3-vectors ``(x, y, z)``; in 2D the
 Grains live in a cell grid (linked lists, columns of width >= one largest
 diameter), periodic in the horizontal axes and growing upwards.
 
-:func:`settle_auto` runs :func:`settle` as plain Python (:func:`granet._jit.interpreted`)
-while the work is small: re-settling the few hundred grains above a removed
-one takes 0.2-0.7 s so, against seconds to compile the engine on a first run
-(its kernels are the largest in granet). The results are identical: the
-kernels use ``math`` (not ``np``) for every transcendental function, and
-the tests compare both ways bit for bit.
+:func:`settle_auto` (the perturbations' entry) runs :func:`settle` as plain
+Python (:func:`granet._jit.interpreted`) while the work is small:
+re-settling the few hundred grains above a removed one takes 0.2-0.7 s that
+way, against 5-10 s to compile the engine (its kernels are the largest in
+granet); :func:`granet.generate.deposition` always compiles it. The results
+are identical: the kernels use ``math`` (not ``np``) for every
+transcendental function, and the tests compare both ways bit for bit.
 """
 
 import math
