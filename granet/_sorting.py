@@ -8,7 +8,7 @@ table that is an order of magnitude slower than sorting here (4 s against
 from . import _jit as nb
 import numpy as np
 
-__all__ = ["unique", "unique_first", "present", "group_by_key", "groups", "pair_first"]
+__all__ = ["unique", "unique_first", "present", "group_by_key", "groups", "pair_first", "writable"]
 
 
 def unique(a):
@@ -61,6 +61,20 @@ def groups(keys, where=None):
         return []
     starts = np.flatnonzero(np.r_[True, s[1:] != s[:-1]])
     return list(zip(s[starts].tolist(), np.split(order, starts[1:])))
+
+
+def writable(a):
+    """``a`` as a writable array for a kernel that only reads it: a view when ``a`` is a
+    read-only view of writable memory, else a copy (numba compiles a kernel again for
+    read-only arrays)."""
+    if a.flags.writeable:
+        return a
+    v = a.view()
+    try:
+        v.flags.writeable = True
+    except ValueError:
+        return a.copy()
+    return v
 
 
 def present(n, idx):

@@ -63,3 +63,17 @@ def test_row_order_is_lexsort(rows, bound):
 
     got = rows[row_order(rows, bound)]
     assert got.tolist() == rows[np.lexsort(rows.T[::-1])].tolist()
+
+
+def test_writable_views_read_only_arrays_without_copying():
+    from granet._sorting import writable
+    from granet._validate import readonly
+
+    base = np.arange(6)
+    v = writable(readonly(base))
+    assert v.flags.writeable and np.shares_memory(v, base) and v.tolist() == base.tolist()
+    frozen = np.arange(3)
+    frozen.flags.writeable = False  # its own memory is read-only: a copy
+    c = writable(frozen)
+    assert c.flags.writeable and not np.shares_memory(c, frozen)
+    assert writable(base) is base

@@ -19,6 +19,7 @@ from .. import _jit as nb
 import numpy as np
 
 from .._sorting import group_by_key as _group
+from .._sorting import writable
 
 __all__ = ["Plan", "LevelPlan", "plan_for", "level_plan_for"]
 
@@ -162,8 +163,7 @@ class Plan:
 
     def _receive_csr(self):
         if self._receive is None:
-            # a writable copy: numba would compile group_by_key again for a read-only array
-            perm, ptr = _group(self.order.size, np.array(self.dst))
+            perm, ptr = _group(self.order.size, writable(self.dst))
             self._receive = (ptr, np.asarray(self._senders, np.int64)[perm])
         return self._receive
 
