@@ -60,7 +60,7 @@ def _seconds(default=0.25):
         return default
 
 
-INTERPRET_SECONDS = _seconds()
+INTERPRET_SECONDS = _seconds()  # CPU seconds of the calling threads
 _kernels = []        # every kernel, for _load and the benchmarks
 _lock = threading.Lock()  # kernels may first be called on several threads at once
 
@@ -93,11 +93,11 @@ class Kernel:
             w = _work(args)
             if w <= self.budget and self.spent < INTERPRET_SECONDS and not compiled(self):
                 self.work += w
-                t = time.perf_counter()
+                t = time.thread_time()  # this thread's CPU time: kernels may run on a pool
                 try:
                     return interpreted(self)(*args, **kwargs)
                 finally:
-                    self.spent += time.perf_counter() - t
+                    self.spent += time.thread_time() - t
             if self.dispatcher is None:
                 _load()
             self.ready = True
