@@ -211,7 +211,9 @@ def interpreted(kernel):
     hundred times faster, but its first compilation can take seconds). The
     results are the same as the compiled kernel's when the kernel does only
     what both evaluate identically: IEEE arithmetic on float64 and int64,
-    ``math`` functions, no integer overflow and no index out of bounds.
+    ``math`` functions, no integer overflow, no index out of bounds and no
+    division by zero. Kernels calling LAPACK (``np.linalg``: numba's and
+    numpy's libraries may round differently) are declared ``interpret=0``.
     """
     func = kernel.py_func if hasattr(kernel, "py_func") else kernel
     name = func.__module__

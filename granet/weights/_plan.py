@@ -64,7 +64,7 @@ def sweep_ranked(order, ptr, rd, rq, b):
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, interpret=0)  # always compiled: numba's and numpy's LAPACK may differ
 def sweep_blocks(order, ptr, rd, rq, start, b):
     """w = b + Qᵀ w over the condensation: sets ``start[c]:start[c+1]`` (in ranks) in
     topological order; a set of m > 1 grains is solved as one dense block."""
