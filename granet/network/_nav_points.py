@@ -11,7 +11,7 @@ triangulated in parallel (:mod:`._nav_slabs`).
 import numpy as np
 
 from ._nav_images import floor_mirror, periodic_images
-from ._nav_slabs import slab_pair_keys
+from ._nav_slabs import gap_middles, slab_pair_keys
 from ._nav_tess import cross_edges, delaunay_simplices, regular_simplices, unique_keys
 from ._nav_verify import model_points, model_simplices
 
@@ -38,8 +38,9 @@ def point_keys(pk, method, limit, margin, base, shift, faces, one_sided, workers
     sphere against the whole model (:mod:`._nav_verify`), so a one-sided band
     (edges found between images too), cut in tiles triangulated in parallel
     (:mod:`._nav_slabs`), gives the same pairs as whole copies. Returns
-    ``(key, tri, scale, x, owner)``, or None when qhull needed ghost points in a
-    one-sided band (degenerate input).
+    ``(keys, tri, scale, x, owner)`` with ``keys = (near, far, mid)`` (see
+    :func:`row_keys`), or None when qhull needed ghost points in a one-sided band
+    (degenerate input).
     """
     n, r = pk.n, pk.radii
     x, owner = band(pk, margin, base, shift, one_sided)
@@ -69,19 +70,24 @@ def point_keys(pk, method, limit, margin, base, shift, faces, one_sided, workers
 
 
 def row_keys(ra, rb, x, owner, r, limit):
-    """Sorted unique keys ``lo * n + hi`` of the grain pairs of row pairs.
+    """Keys ``lo * n + hi`` of the grain pairs of row pairs: ``(near, far, mid)``.
 
-    Mirrors are dropped, and so are edges whose own surface gap (between these
-    two rows, not the minimum image) exceeds ``limit``.
+    Mirrors are dropped. ``near``: sorted unique keys of the edges whose own
+    surface gap (between these two rows, not the minimum image) is at most
+    ``limit``; ``far, mid``: the keys and gap middles of the others (for the
+    outer-boundary test).
     """
     n = r.size
     ga, gb = owner[ra], owner[rb]
     real = (ga < n) & (gb < n) & (ga != gb)  # owners >= n are mirror images
-    if np.isfinite(limit):
-        d = x[ra] - x[rb]
-        real &= np.sqrt((d * d).sum(axis=1)) - r[ga % n] - r[gb % n] <= limit
-    return unique_keys(np.minimum(ga[real], gb[real]).astype(np.int64) * n
-                       + np.maximum(ga[real], gb[real]))
+    ra, rb, ga, gb = ra[real], rb[real], ga[real], gb[real]
+    key = np.minimum(ga, gb).astype(np.int64) * n + np.maximum(ga, gb)
+    if not np.isfinite(limit):
+        return unique_keys(key), key[:0], np.zeros((0, x.shape[1]))
+    d = x[ra] - x[rb]
+    far = np.sqrt((d * d).sum(axis=1)) - r[ga] - r[gb] > limit
+    mid = gap_middles(x[ra[far]], x[rb[far]], r[ga[far]], r[gb[far]])
+    return unique_keys(key[~far]), key[far], mid
 
 
 def _model_check(pk, margin, base, shift, one_sided, weighted):

@@ -22,16 +22,20 @@ import numpy as np
 
 from .._jit import njit
 from .._validate import threads
+from . import _nav_tess
 from ._nav_tess import regular_simplices, union_keys, unique_keys
 from ._nav_verify import model_simplices
 
-__all__ = ["slab_pair_keys", "tile_counts", "SLAB_ROWS", "MIN_SLAB_ROWS"]
+__all__ = ["slab_pair_keys", "tile_counts", "SLAB_ROWS", "COMPILED_SLAB_ROWS", "MIN_SLAB_ROWS"]
 
 # rows per tile, overlap included. Below ~40 000 rows the total cost hardly changes
 # (qhull's cost per point falls, the overlap and the simplices to certify against the
 # whole model grow); small tiles balance the threads: 3 slabs on 2 threads took twice
 # the time of one, so the map grew faster than N
 SLAB_ROWS = 8_000
+# the compiled 3D triangulation (._nav_bw) costs the same per point at any size: bigger
+# tiles, less overlap; two tiles at least still keep two threads busy
+COMPILED_SLAB_ROWS = 40_000
 MIN_SLAB_ROWS = 5_000  # below this the band is not worth a thread
 
 
@@ -39,14 +43,19 @@ MIN_SLAB_ROWS = 5_000  # below this the band is not worth a thread
 def _pair_keys(simplices, keep, owner, x, grain_r, limit, n_grains):
     """Keys ``lo * n + hi`` of the grain pairs joined by an edge of a kept simplex.
 
-    An edge counts when its own surface gap (between these two rows, not the
-    minimum image of the pair) is at most ``limit``: in a narrow periodic box
-    two grains can be neighbours through one image and not through another.
+    Returns ``(near, far, mid)``: the keys of the edges whose own surface gap
+    (between these two rows, not the minimum image of the pair: in a narrow
+    periodic box two grains can be neighbours through one image and not through
+    another) is at most ``limit``, and the keys and gap middles (see
+    :func:`gap_middles`) of the others, for the outer-boundary test.
     """
     t_count, k = simplices.shape
     n_rows, dim = x.shape
     out = np.empty(t_count * (k * (k - 1) // 2), np.int64)
+    far = np.empty(out.size, np.int64)
+    mid = np.empty((out.size, dim))
     m = 0
+    f = 0
     for t in range(t_count):
         if not keep[t]:
             continue
@@ -67,15 +76,41 @@ def _pair_keys(simplices, keep, owner, x, grain_r, limit, n_grains):
                 d2 = 0.0
                 for e in range(dim):
                     d2 += (x[pa, e] - x[pb, e]) ** 2
-                if np.sqrt(d2) - grain_r[pa] - grain_r[pb] > limit:
+                dist = np.sqrt(d2)
+                gap = dist - grain_r[pa] - grain_r[pb]
+                key = min(ga, gb) * n_grains + max(ga, gb)
+                if gap > limit:
+                    s = (grain_r[pa] + 0.5 * gap) / dist
+                    for e in range(dim):
+                        mid[f, e] = x[pa, e] + s * (x[pb, e] - x[pa, e])
+                    far[f] = key
+                    f += 1
                     continue
-                out[m] = min(ga, gb) * n_grains + max(ga, gb)
+                out[m] = key
                 m += 1
-    return out[:m]
+    return out[:m], far[:f], mid[:f]
+
+
+def gap_middles(xa, xb, ra, rb):
+    r"""The middle of the gap between two grains: on the segment of their centres,
+    :math:`r_a + g/2` from centre a, with :math:`g = |x_b - x_a| - r_a - r_b`."""
+    d = xb - xa
+    dist = np.sqrt((d * d).sum(axis=1))
+    s = (ra + 0.5 * (dist - ra - rb)) / np.where(dist > 0, dist, 1.0)
+    return xa + s[:, None] * d
+
+
+def _merge(parts):
+    """One ``(near, far, mid)`` from several: sorted unique near keys, far edges stacked."""
+    near = union_keys(*[p[0] for p in parts])
+    far = np.concatenate([p[1] for p in parts])
+    mid = np.vstack([p[2] for p in parts])
+    return near, far, mid
 
 
 def _slab_keys(x, rad, grain_r, owner, n_grains, limit, check, home=None):
-    """Sorted pair keys of one tile; None when a checked tile needed ghost points.
+    """``(near, far, mid)`` of one tile (see :func:`_pair_keys`; near keys sorted and
+    unique); None when a checked tile needed ghost points.
 
     ``home = (axes, lo, hi)``: keep only the simplices whose smallest vertex
     coordinate along each axis lies in ``[lo, hi)`` (the tile that holds them
@@ -96,7 +131,8 @@ def _slab_keys(x, rad, grain_r, owner, n_grains, limit, check, home=None):
             simplices, centre, r2 = simplices[mine], centre[mine], r2[mine]
         keep = model_simplices(simplices, centre, r2, tree, weight, lo, hi, x.shape[0],
                                length=length)
-    return unique_keys(_pair_keys(simplices, keep, owner, x, grain_r, limit, n_grains))
+    near, far, mid = _pair_keys(simplices, keep, owner, x, grain_r, limit, n_grains)
+    return unique_keys(near), far, mid
 
 
 def tile_counts(n_rows, periods, margin, target, at_least=1):
@@ -135,7 +171,7 @@ def _tiles(c, period, count, margin):
 
 def slab_pair_keys(x, rad, grain_r, owner, n_grains, limit=np.inf, check=None, axes=(0,),
                    periods=None, margin=0.0, workers=None):
-    """Sorted unique grain-pair keys of the (certified) triangulation of the rows.
+    """Grain-pair keys of the (certified) triangulation of the rows.
 
     Parameters
     ----------
@@ -158,15 +194,18 @@ def slab_pair_keys(x, rad, grain_r, owner, n_grains, limit=np.inf, check=None, a
 
     Returns
     -------
-    keys : ndarray of int64 or None
-        None when qhull needed ghost points (degenerate input).
+    near, far, mid : ndarray or None
+        Sorted unique keys of the pairs with an edge of gap at most ``limit``;
+        keys (with repeats) and gap middles of the other edges. None when qhull
+        needed ghost points (degenerate input).
     """
     workers = threads(workers)
     n_rows = x.shape[0]
     if periods is None or check is None:
         return _slab_keys(x, rad, grain_r, owner, n_grains, limit, check)
     at_least = workers if n_rows >= 2 * MIN_SLAB_ROWS else 1  # a tile per thread at least
-    counts = tile_counts(n_rows, periods, margin, SLAB_ROWS, at_least)
+    target = COMPILED_SLAB_ROWS if x.shape[1] == 3 and _nav_tess.COMPILED_3D else SLAB_ROWS
+    counts = tile_counts(n_rows, periods, margin, target, at_least)
     if counts.prod() == 1:
         return _slab_keys(x, rad, grain_r, owner, n_grains, limit, check)
     tree, weight, lo, hi, length = check
@@ -196,4 +235,4 @@ def slab_pair_keys(x, rad, grain_r, owner, n_grains, limit=np.inf, check=None, a
         parts = list(pool.map(lambda job: _slab_keys(*job), jobs))
     if any(p is None for p in parts):
         return None
-    return union_keys(*parts)
+    return _merge(parts)

@@ -11,7 +11,10 @@ are those of ``scipy.spatial.Voronoi``).
 import numpy as np
 
 from .._errors import InputError
+from ._nav_bw import bw_simplices
 from ._nav_images import ghost_corners
+
+COMPILED_3D = True  # 3D regular triangulations by _nav_bw (False: qhull always; tests)
 
 __all__ = ["delaunay_simplices", "regular_simplices", "simplex_edges", "cross_edges",
            "unique_keys", "union_keys", "minus_keys", "row_order"]
@@ -126,8 +129,10 @@ def delaunay_simplices(points, full=False, spheres=False):
 def regular_simplices(points, radii, spheres=False):
     r"""Simplices of the regular (weighted Delaunay) triangulation, dual of the power diagram.
 
-    The points are lifted to :math:`(x, |x|^2 - r^2)`; the lower facets of
-    the convex hull of the lifted set are the regular triangulation. Grains
+    In 3D the compiled Bowyer-Watson construction of :mod:`._nav_bw` (qhull
+    when it declines a degenerate input). Otherwise the points are lifted to
+    :math:`(x, |x|^2 - r^2)`; the lower facets of the convex hull of the lifted
+    set are the regular triangulation. Grains
     whose power cell is empty are vertices of no simplex. With
     ``spheres=True`` return ``(simplices, (centre, r2))``, the orthogonal
     (power) sphere of every simplex: :math:`|x_j - c|^2 - r_j^2 = R^2` on its
@@ -144,6 +149,13 @@ def regular_simplices(points, radii, spheres=False):
         w[: rr.size] = rr * rr  # ghosts have weight 0
         return ConvexHull(np.column_stack([q, (q * q).sum(axis=1) - w]), qhull_options=opt)
 
+    if p.shape[1] == 3 and COMPILED_3D:
+        out = bw_simplices(p, rr * rr, spheres=spheres)
+        if out is not None:
+            if not spheres:
+                return out
+            simp, (c, r2) = out
+            return simp, (c * scale + centroid, r2 * scale * scale)
     hull = _qhull(build, p, "Qbb Qc")
     # outward unit normals: lower facets point down along the lifted axis
     lower = hull.equations[:, -2] < -1e-12

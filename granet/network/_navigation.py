@@ -8,6 +8,8 @@ from .._validate import threads
 from ._graph import Neighbours
 from ._nav_images import floor_height
 from ._nav_points import band, point_keys, row_keys
+from ._nav_surface import Shadows
+from ._nav_tess import union_keys
 from ._setvoronoi import ridge_measure, set_edges
 
 __all__ = ["navigation_map"]
@@ -203,6 +205,14 @@ def _gaps(pk, pairs):
     return np.sqrt((d * d).sum(axis=1)) - pk.radii[pairs[:, 0]] - pk.radii[pairs[:, 1]]
 
 
+def _inside_keys(pk, near, far, mid):
+    """The near keys, and the far ones whose gap middle lies under the packing."""
+    if not far.size:
+        return near
+    under = Shadows(pk.centres, pk.radii, pk.box).under(mid)
+    return union_keys(near, far[under])
+
+
 def _missing(pairs, extra, n):
     """Rows of ``extra`` (sorted pairs) absent from ``pairs``."""
     ka = pairs[:, 0].astype(np.int64) * n + pairs[:, 1]
@@ -267,10 +277,9 @@ def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None, stag
         key, tri, scale, x, owner = out
         point_row = np.arange(x.shape[0])
     stage("pairs")
+    key = _inside_keys(pk, *key)
     pairs = np.column_stack([key // n, key % n])
     gap = _gaps(pk, pairs)  # minimum image: the smallest gap over the images
-    near = gap <= limit
-    key, pairs, gap = key[near], pairs[near], gap[near]
     face = None
     if faces:
         face = np.zeros(key.size)

@@ -33,6 +33,7 @@ def whole_copies_pairs(pk, method):
     big = gn.Packing(x, np.tile(pk.radii, len(shifts)), on_floor=np.tile(pk.on_floor, len(shifts)))
     p = gn.navigation_map(big, method=method).pairs
     q = p[((p >= mid * n) & (p < (mid + 1) * n)).any(axis=1)] % n
+    q = q[q[:, 0] != q[:, 1]]  # a grain next to its own image (narrow box) is no pair
     return pair_set(np.column_stack([q.min(axis=1), q.max(axis=1)]))
 
 
@@ -46,6 +47,7 @@ def deposition(n, dim, seed):
 @pytest.mark.parametrize("slab_rows", [100, 40_000])
 def test_periodic_equals_whole_copies(dim, n, method, slab_rows, monkeypatch):
     monkeypatch.setattr(_nav_slabs, "SLAB_ROWS", slab_rows)  # 100: several slabs
+    monkeypatch.setattr(_nav_slabs, "COMPILED_SLAB_ROWS", slab_rows)  # 3D
     pk = deposition(n, dim, seed=5)
     ref = whole_copies_pairs(pk, method)
     assert pair_set(gn.navigation_map(pk, method=method).pairs) == ref
@@ -73,7 +75,7 @@ def test_one_sided_band_without_certification_is_wrong():
     margin = 3.0 * pk.radii.max() + 2.0 * pk.radii.mean()
     x, owner = periodic_images(pk.centres, pk.box, margin, one_sided=True)
     keys = _nav_slabs.slab_pair_keys(x, np.zeros(len(x)), pk.radii[owner], owner, n,
-                                     limit=2.0 * pk.radii.mean())  # unchecked
+                                     limit=2.0 * pk.radii.mean())[0]  # unchecked, near
     unchecked = pair_set(np.column_stack([keys // n, keys % n]))
     ref = whole_copies_pairs(pk, "delaunay")
     # without a floor mirror the bottom differs too; compare grains away from it
@@ -160,6 +162,7 @@ def test_one_periodic_axis_in_3d_equals_copies_along_it(method):
     big = gn.Packing(x, np.tile(pk.radii, 3), on_floor=np.tile(pk.on_floor, 3))
     p = gn.navigation_map(big, method=method).pairs
     q = p[((p >= n) & (p < 2 * n)).any(axis=1)] % n
+    q = q[q[:, 0] != q[:, 1]]  # a grain next to its own image is no pair
     ref = pair_set(np.column_stack([q.min(axis=1), q.max(axis=1)]))
     assert pair_set(gn.navigation_map(half, method=method).pairs) == ref
 
@@ -214,10 +217,12 @@ def test_3d_columns_equal_one_triangulation(monkeypatch):
     monkeypatch.setattr(_nav_slabs, "_slab_keys", lambda *a: sizes.append(len(a[0])) or inner(*a))
     for method in ("radical", "delaunay"):
         monkeypatch.setattr(_nav_slabs, "SLAB_ROWS", 10**9)
+        monkeypatch.setattr(_nav_slabs, "COMPILED_SLAB_ROWS", 10**9)
         sizes.clear()
         one = gn.navigation_map(pk, method=method, workers=1).pairs
         assert len(sizes) == 1
         monkeypatch.setattr(_nav_slabs, "SLAB_ROWS", 150)
+        monkeypatch.setattr(_nav_slabs, "COMPILED_SLAB_ROWS", 150)
         sizes.clear()
         many = gn.navigation_map(pk, method=method, workers=2).pairs
         assert len(sizes) == 4  # 2 x 2: tiles along both periodic axes (the box is narrow)
