@@ -11,7 +11,7 @@ triangulated in parallel (:mod:`._nav_slabs`).
 import numpy as np
 
 from ._nav_images import floor_mirror, periodic_images
-from ._nav_slabs import gap_middles, slab_pair_keys
+from ._nav_slabs import slab_pair_keys
 from ._nav_tess import cross_edges, delaunay_simplices, regular_simplices, unique_keys
 from ._nav_verify import model_points, model_simplices
 
@@ -60,34 +60,41 @@ def point_keys(pk, method, limit, margin, base, shift, faces, one_sided, workers
         simplices = tri.simplices
     else:
         simplices, spheres = regular_simplices(x, rad, spheres=True)
+    keep = None
     if periodic:  # two-sided band: ghost simplices (degenerate input) are kept unchecked
         tree, weight, lo, hi, length = check
         keep = (simplices >= x.shape[0]).any(axis=1) | model_simplices(
             simplices, *spheres, tree, weight, lo, hi, x.shape[0], length=length)
         simplices = simplices[keep]
-    ra, rb = cross_edges(simplices, np.arange(x.shape[0]), owner, n)
-    return row_keys(ra, rb, x, owner, r, limit), tri, scale, x, owner
+    ra, rb, t = cross_edges(simplices, np.arange(x.shape[0]), owner, n, which=True)
+    near, far, _, _, sel = row_keys(ra, rb, x, owner, r, limit)
+    return (near, far, spheres[0][keep_rows(keep, t[sel])]), tri, scale, x, owner
 
 
 def row_keys(ra, rb, x, owner, r, limit):
-    """Keys ``lo * n + hi`` of the grain pairs of row pairs: ``(near, far, mid)``.
+    """Keys ``lo * n + hi`` of the grain pairs of row pairs: ``(near, far, fa, fb, sel)``.
 
     Mirrors are dropped. ``near``: sorted unique keys of the edges whose own
     surface gap (between these two rows, not the minimum image) is at most
-    ``limit``; ``far, mid``: the keys and gap middles of the others (for the
-    outer-boundary test).
+    ``limit``; ``far``: the keys of the others (with repeats), ``fa, fb`` their
+    rows and ``sel`` their positions in ``ra`` (for the outer-boundary test).
     """
     n = r.size
     ga, gb = owner[ra], owner[rb]
-    real = (ga < n) & (gb < n) & (ga != gb)  # owners >= n are mirror images
-    ra, rb, ga, gb = ra[real], rb[real], ga[real], gb[real]
+    real = np.flatnonzero((ga < n) & (gb < n) & (ga != gb))  # owners >= n are mirror images
+    ga, gb = ga[real], gb[real]
     key = np.minimum(ga, gb).astype(np.int64) * n + np.maximum(ga, gb)
     if not np.isfinite(limit):
-        return unique_keys(key), key[:0], np.zeros((0, x.shape[1]))
-    d = x[ra] - x[rb]
+        return unique_keys(key), key[:0], real[:0], real[:0], real[:0]
+    d = x[ra[real]] - x[rb[real]]
     far = np.sqrt((d * d).sum(axis=1)) - r[ga] - r[gb] > limit
-    mid = gap_middles(x[ra[far]], x[rb[far]], r[ga[far]], r[gb[far]])
-    return unique_keys(key[~far]), key[far], mid
+    sel = real[far]
+    return unique_keys(key[~far]), key[far], ra[sel], rb[sel], sel
+
+
+def keep_rows(keep, t):
+    """Rows of the kept simplices (mask ``keep``, or None for all) at the kept positions ``t``."""
+    return t if keep is None else np.flatnonzero(keep)[t]
 
 
 def _model_check(pk, margin, base, shift, one_sided, weighted):

@@ -40,14 +40,15 @@ MIN_SLAB_ROWS = 5_000  # below this the band is not worth a thread
 
 
 @njit(cache=True, nogil=True)
-def _pair_keys(simplices, keep, owner, x, grain_r, limit, n_grains):
+def _pair_keys(simplices, keep, owner, x, grain_r, limit, n_grains, centre):
     """Keys ``lo * n + hi`` of the grain pairs joined by an edge of a kept simplex.
 
     Returns ``(near, far, mid)``: the keys of the edges whose own surface gap
     (between these two rows, not the minimum image of the pair: in a narrow
     periodic box two grains can be neighbours through one image and not through
-    another) is at most ``limit``, and the keys and gap middles (see
-    :func:`gap_middles`) of the others, for the outer-boundary test.
+    another) is at most ``limit``; the keys of the others, each with the
+    sphere centre of the simplex (a vertex of their face) for the
+    outer-boundary test.
     """
     t_count, k = simplices.shape
     n_rows, dim = x.shape
@@ -76,28 +77,17 @@ def _pair_keys(simplices, keep, owner, x, grain_r, limit, n_grains):
                 d2 = 0.0
                 for e in range(dim):
                     d2 += (x[pa, e] - x[pb, e]) ** 2
-                dist = np.sqrt(d2)
-                gap = dist - grain_r[pa] - grain_r[pb]
+                gap = np.sqrt(d2) - grain_r[pa] - grain_r[pb]
                 key = min(ga, gb) * n_grains + max(ga, gb)
                 if gap > limit:
-                    s = (grain_r[pa] + 0.5 * gap) / dist
                     for e in range(dim):
-                        mid[f, e] = x[pa, e] + s * (x[pb, e] - x[pa, e])
+                        mid[f, e] = centre[t, e]
                     far[f] = key
                     f += 1
                     continue
                 out[m] = key
                 m += 1
     return out[:m], far[:f], mid[:f]
-
-
-def gap_middles(xa, xb, ra, rb):
-    r"""The middle of the gap between two grains: on the segment of their centres,
-    :math:`r_a + g/2` from centre a, with :math:`g = |x_b - x_a| - r_a - r_b`."""
-    d = xb - xa
-    dist = np.sqrt((d * d).sum(axis=1))
-    s = (ra + 0.5 * (dist - ra - rb)) / np.where(dist > 0, dist, 1.0)
-    return xa + s[:, None] * d
 
 
 def _merge(parts):
@@ -131,7 +121,8 @@ def _slab_keys(x, rad, grain_r, owner, n_grains, limit, check, home=None):
             simplices, centre, r2 = simplices[mine], centre[mine], r2[mine]
         keep = model_simplices(simplices, centre, r2, tree, weight, lo, hi, x.shape[0],
                                length=length)
-    near, far, mid = _pair_keys(simplices, keep, owner, x, grain_r, limit, n_grains)
+    near, far, mid = _pair_keys(simplices, keep, owner, x, grain_r, limit, n_grains,
+                                np.ascontiguousarray(centre))
     return unique_keys(near), far, mid
 
 
@@ -196,7 +187,8 @@ def slab_pair_keys(x, rad, grain_r, owner, n_grains, limit=np.inf, check=None, a
     -------
     near, far, mid : ndarray or None
         Sorted unique keys of the pairs with an edge of gap at most ``limit``;
-        keys (with repeats) and gap middles of the other edges. None when qhull
+        keys (with repeats) of the other edges and a vertex of their face (the
+        sphere centre of the simplex), for the outer boundary. None when qhull
         needed ghost points (degenerate input).
     """
     workers = threads(workers)

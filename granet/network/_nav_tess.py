@@ -171,7 +171,7 @@ def simplex_edges(simplices):
     return np.column_stack([simplices[:, a].ravel(), simplices[:, b].ravel()])
 
 
-def cross_edges(simplices, point_row, owner, n_grains, originals_only=True):
+def cross_edges(simplices, point_row, owner, n_grains, originals_only=True, which=False):
     """Edges of the triangulation that join points of different grains.
 
     Parameters
@@ -188,18 +188,24 @@ def cross_edges(simplices, point_row, owner, n_grains, originals_only=True):
         edge, seen elsewhere from the original side, is not repeated). A
         one-sided band needs the image-image edges too.
 
+    which : bool, default False
+        Also return the simplex (row of ``simplices``) of each kept edge.
+
     Returns
     -------
     ra, rb : ndarray
         Rows of the two ends of each kept edge (different grains).
     """
     m = point_row.shape[0]
+    t = np.arange(simplices.shape[0])
     if originals_only and m == point_row[-1] + 1:  # points are the rows themselves
-        simplices = simplices[(simplices < n_grains).any(axis=1)]  # touching an original
-    e = simplex_edges(simplices)
-    e = e[(e < m).all(axis=1)]
+        t = t[(simplices < n_grains).any(axis=1)]  # touching an original
+    e = simplex_edges(simplices[t])
+    t = np.repeat(t, e.shape[0] // max(t.size, 1))
+    inside = (e < m).all(axis=1)
+    e, t = e[inside], t[inside]
     ra, rb = point_row[e[:, 0]], point_row[e[:, 1]]
     keep = owner[ra] != owner[rb]
     if originals_only:
         keep &= (ra < n_grains) | (rb < n_grains)
-    return ra[keep], rb[keep]
+    return (ra[keep], rb[keep], t[keep]) if which else (ra[keep], rb[keep])

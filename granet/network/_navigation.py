@@ -206,7 +206,7 @@ def _gaps(pk, pairs):
 
 
 def _inside_keys(pk, near, far, mid):
-    """The near keys, and the far ones whose gap middle lies under the packing."""
+    """The near keys, and the far ones with a witness point (face vertex) under the packing."""
     if not far.size:
         return near
     under = Shadows(pk.centres, pk.radii, pk.box).under(mid)
@@ -264,8 +264,10 @@ def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None, stag
         ra, rb = res[0], res[1]
         if faces:
             tri, scale, point_row = res[3]
-        key = row_keys(ra, rb, x, owner, r, limit)
-        del ra, rb
+        # "set": the pair rule everywhere (no certified face vertices to place a far face)
+        near = row_keys(ra, rb, x, owner, r, limit)[0]
+        key = near, near[:0], np.zeros((0, pk.dim))
+        del ra, rb, res
     else:
         # point tessellations are certified against the whole periodic model,
         # so half the band is enough (see point_keys)

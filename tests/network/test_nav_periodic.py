@@ -149,8 +149,17 @@ def test_periodic_degenerate_row_falls_back():
 def test_random_periodic_packings_equal_whole_copies(seed, size, dim):
     n = int(30 + 90 * size) if dim == 2 else int(100 + 150 * size)  # boxes 4.9-9.9 / 4.2-5.7
     pk = random_packing(n, dim=dim, seed=seed, periodic=True, rmin=0.3, rmax=0.5)
+    limit = 2.0 * pk.radii.mean()
     for method in ("delaunay", "radical"):
-        assert pair_set(gn.navigation_map(pk, method=method).pairs) == whole_copies_pairs(pk, method)
+        C = gn.navigation_map(pk, method=method)
+        ref = whole_copies_pairs(pk, method)
+        near = {p for p in ref if C.packing.displacement(*p) @ C.packing.displacement(*p)
+                <= (limit + pk.radii[p[0]] + pk.radii[p[1]]) ** 2}
+        got = pair_set(C.pairs)
+        # every pair within max_gap; far interior pairs (kept whatever their gap) only
+        # when one of their simplices fits in the band (navigation_map, Notes): never a
+        # false one
+        assert {p for p in got if p in near} == near and got <= ref
 
 
 @pytest.mark.parametrize("method", ["delaunay", "radical", "set"])

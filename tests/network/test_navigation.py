@@ -500,3 +500,70 @@ def test_progress_bar_names_the_stages(capfd):
     err = capfd.readouterr().err
     assert "navigation map" in err and "certifying vertices" in err
     assert loud.pairs.tolist() == quiet.pairs.tolist()
+
+
+# -- outer boundary confined to the boundary (issue 17) ---------------------------------
+def holed(dim, seed=3):
+    """A jittered lattice of unequal grains with a big hole in its middle (and its centre)."""
+    g = np.random.default_rng(seed)
+    m = (26, 16) if dim == 2 else (9, 9, 9)
+    x = np.stack(np.meshgrid(*[np.arange(k) for k in m], indexing="ij"), -1).reshape(-1, dim) * 2.0
+    x = x + g.uniform(-0.2, 0.2, x.shape) + 1.0
+    centre = x.mean(axis=0)
+    x = x[np.linalg.norm(x - centre, axis=1) > (4.5 if dim == 2 else 3.6)]
+    return gn.Packing(x, g.uniform(0.5, 0.95, len(x))), centre
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_interior_faces_kept_whatever_their_gap(dim):
+    pk, centre = holed(dim)
+    x, r = pk.centres, pk.radii
+    near = set(np.flatnonzero(np.linalg.norm(x - centre, axis=1) < 7.0).tolist())
+    sel = lambda s: {p for p in s if p[0] in near and p[1] in near}  # noqa: E731
+    gap = lambda p: np.linalg.norm(x[p[0]] - x[p[1]]) - r[p[0]] - r[p[1]]  # noqa: E731
+    # the whole Delaunay of the centres (scipy), independent of granet
+    ridges = sel(voronoi_ridges(x)[0])
+    assert max(gap(p) for p in ridges) > 2.0 * r.mean() + 2.0  # faces across the hole
+    assert sel(pair_set(gn.navigation_map(pk, method="delaunay").pairs)) == ridges
+    # the power diagram: brute force on a grid (2D), granet's unbounded one (3D)
+    rad = sel(pair_set(gn.navigation_map(pk, method="radical").pairs))
+    if dim == 2:
+        ref, _ = grid_pairs(x, r, 0.02, centre - 8.0, centre + 8.0, power=True)
+        assert rad == sel(ref)
+    else:
+        assert rad == sel(pair_set(gn.navigation_map(pk, method="radical", max_gap=np.inf).pairs))
+    assert max(gap(p) for p in rad) > 2.0 * r.mean() + 2.0
+
+
+@pytest.mark.parametrize("method", ["delaunay", "radical"])
+def test_boundary_far_pairs_still_removed(method):
+    """Far pairs of the unbounded hull go (free surface, open sides), the hole's stay."""
+    pk, centre = holed(2)
+    x, r = pk.centres, pk.radii
+    limit = 2.0 * r.mean()
+    unbounded = pair_set(gn.navigation_map(pk, method=method, max_gap=np.inf).pairs)
+    kept = pair_set(gn.navigation_map(pk, method=method).pairs)
+    gap = {p: np.linalg.norm(x[p[0]] - x[p[1]]) - r[p[0]] - r[p[1]] for p in unbounded}
+    hole = {p for p in unbounded if gap[p] > limit
+            and np.linalg.norm(x[list(p)].mean(axis=0) - centre) < 6.0}
+    assert hole and hole <= kept
+    assert kept <= unbounded
+    removed = unbounded - kept
+    assert all(gap[p] > limit for p in removed)  # only far pairs go
+    # ... and only along the outer boundary: both grains on the outer ring of the
+    # lattice (its first or last column or row), none inside
+    lo, hi = x.min(axis=0) + 0.5, x.max(axis=0) - 0.5
+    ring = set(np.flatnonzero(((x < lo) | (x > hi)).any(axis=1)).tolist())
+    assert len(removed) > 10 and all(p[0] in ring and p[1] in ring for p in removed)
+    assert any(min(x[p[0], 1], x[p[1], 1]) > hi[1] for p in removed)  # some along the top
+
+
+def test_set_keeps_the_pair_rule():
+    """"set" has no certified face vertices to place a far face: every far pair goes."""
+    pk, _ = holed(2)
+    x, r = pk.centres, pk.radii
+    kept = gn.navigation_map(pk, method="set").pairs
+    unbounded = gn.navigation_map(pk, method="set", max_gap=np.inf).pairs
+    gap = lambda p: np.linalg.norm(x[p[:, 0]] - x[p[:, 1]], axis=1) - r[p[:, 0]] - r[p[:, 1]]  # noqa: E731
+    near = unbounded[gap(unbounded) <= 2.0 * r.mean()]
+    assert pair_set(kept) == pair_set(near)
