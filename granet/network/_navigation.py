@@ -40,11 +40,12 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
         the lifted points :math:`(x_i, |x_i|^2 - r_i^2)`).
         ``"contacts"``: C = K.
     max_gap : float, optional
-        Outer-boundary treatment (see Notes): pairs whose surface gap
-        :math:`|x_i-x_j|-r_i-r_j` exceeds ``max_gap`` are not neighbours,
-        and the floor is a wall. Default: the mean grain diameter.
-        ``np.inf`` turns the treatment off: every pair of the unbounded
-        tessellation of the plane (space) is kept.
+        Outer-boundary treatment (see Notes): a pair whose surface gap
+        :math:`|x_i-x_j|-r_i-r_j` exceeds ``max_gap`` is not a neighbour when
+        its face lies outside the packing (``"delaunay"``, ``"radical"``;
+        with ``"set"``: always), and the floor is a wall. Default: the mean
+        grain diameter. ``np.inf`` turns the treatment off: every pair of the
+        unbounded tessellation of the plane (space) is kept.
     resolution : float, optional
         Sampling of ``"set"``: the spacing of the surface samples, in units
         of the smallest radius, on the surfaces shrunk by the smallest radius.
@@ -100,7 +101,7 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
 
     Periodic horizontal axes (``pk.box``) are handled with images of the
     grains within a band of width :math:`m = 3 r_{max} + \text{max\_gap}`,
-    not whole copies: a kept pair lies within
+    not whole copies: a pair within ``max_gap`` lies within
     :math:`2 r_{max} + \text{max\_gap}`, and the band adds a layer of
     grains around it. For ``"delaunay"`` and ``"radical"`` every simplex of
     the triangulation of the band is *certified* against the whole infinite
@@ -116,25 +117,43 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     through one image and not through another. The result equals that of
     whole copies side by side on the test packings, for every method.
 
-    Outer boundary. The tessellation of a finite packing is unbounded: cells
-    at the free surface, the floor and open sides extend to infinity, and
-    faces join grains far apart along the convex hull (across valleys of a
-    rough free surface, along the floor, far below it). Such faces lie in
-    the empty space outside the packing, not between grains. granet treats
-    the two kinds of boundary differently, because they are different:
+    Outer boundary (granet's own definition). The tessellation of a finite
+    packing is unbounded: cells at the free surface, the floor and open sides
+    extend to infinity, and faces join grains far apart along the convex hull
+    (across valleys of a rough free surface, along the floor, far below it).
+    Such faces lie in the empty space outside the packing, not between
+    grains. The treatment removes them and keeps every face inside the
+    packing, whatever its gap (faces across a hole or a large pore):
 
     - the floor is a wall: grains within the band above it are mirrored
       below it, so every cell is cut by the floor plane and faces that exist
       only beneath the floor disappear (a mirror grain is never nearer than
       its original to a point above the floor, so nothing above changes);
-    - the free surface and open sides are not walls, there is no surface to
-      cut the cells with, so the pair criterion applies: a pair whose surface
-      gap exceeds ``max_gap`` is not a neighbour. Any point of a face is at
-      least half the gap away from both surfaces, and in the bulk two grains
-      farther apart than a grain diameter have room for a grain between
-      them; so the rule removes hull artefacts and keeps the bulk, the same
-      for every method and for periodic images, and never removes a
-      contact.
+    - the free surface and open sides are not walls: a pair whose surface gap
+      exceeds ``max_gap`` is removed when its face lies outside the packing,
+      i.e. when none of the face's vertices (the centres of the empty,
+      circum- or power, spheres of the simplices that hold the pair) is
+      *under the packing*. A point is under the packing when a probe grain of
+      the mean radius, centred on the vertical line through the point and
+      lowered from far above, is stopped by a grain before it gets there
+      (grain i stops it when its horizontal distance h to the line is below
+      :math:`r_i + \bar r` and :math:`x_{i,D} + \sqrt{(r_i + \bar r)^2 - h^2}`
+      is above the point). So the air above the free surface, beside open
+      sides and in pores open to the sky through a channel wider than a grain
+      is outside; holes and pores inside are under it. A pair within
+      ``max_gap`` is always kept (a contact is never removed), and two grains
+      farther apart than ``max_gap`` at the surface leave room for a probe
+      grain between them, which the test sees.
+    - ``"set"`` has no certified vertices to place a far face, so there the
+      pair rule applies everywhere: every pair with a gap above ``max_gap``
+      is removed, interior ones too.
+
+    In periodic packings a far interior pair is found when one of its
+    simplices spans less than :math:`m` along each periodic axis (above):
+    holes wider than about :math:`m` across the periodic axes can lose faces
+    (never gain false ones). The vertical is the last axis of the gravity
+    frame (the axis closest to ``down``, see :class:`Packing`), not a tilted
+    ``down`` itself.
 
     Examples
     --------
