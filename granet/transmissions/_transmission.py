@@ -9,11 +9,13 @@ from .._errors import CycleError, InputError, SupportError
 from .._sorting import group_by_key
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
-from ._order import condensation, topological_levels
+from ._csr import ids_local, kahn_rows, sender_csr
+from ._order import condensation, find_cycle
 
 __all__ = ["Transmission", "TransmissionReport"]
 
 ROW_TOL = 1e-9
+_NO_Q = np.zeros(0)  # fractions of a non-linear rule: none until propagated
 
 
 @nb.njit(cache=True)
@@ -202,10 +204,12 @@ class Transmission:
             raise CycleError(f"{grain_name(packing, src[k])} transmits to itself",
                              cycle=[_id_of(packing, int(src[k]))], grains=[int(src[k])])
         # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
-        order, indptr = _canonical_order(n, src, dst)
-        src, dst = src[order], dst[order]
-        if q is not None:
-            q = q[order]
+        local = ids_local(n, src, dst)
+        indptr, src, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q)
+        if dup >= 0:
+            raise InputError(f"edge {grain_name(packing, src[dup])} -> {grain_name(packing, dst[dup])} "
+                             "is given more than once")
+        q = None if q is None else qs
         if packing is not None and packing.n != n:
             raise InputError(f"packing has {packing.n} grains, the transmission {n}")
         if w0 is None:
@@ -263,6 +267,9 @@ class Transmission:
         self._levels = None
         self._topo = None
         self._plan = None
+        self._indeg = indeg  # consumed by the first topological sort
+        self._local = local
+        self._rows = None
         self.report = report if report is not None else TransmissionReport()
         if check or cycles == "condense":
             self.levels  # raises CycleError with the grains (ids) of one cycle
@@ -333,6 +340,7 @@ class Transmission:
     def _clone(self):
         t = object.__new__(Transmission)
         t.__dict__.update(self.__dict__)
+        t._indeg = t._rows = None  # consumed in place by the first sort / sweep: not shared
         t.report = TransmissionReport(**{k: getattr(self.report, k) for k in TransmissionReport._empty})
         return t
 
@@ -345,7 +353,7 @@ class Transmission:
         t._q = readonly(q)
         t._rule = self._rule if rule is None else rule
         t._rule_fn, t._nonlinear = None, False
-        t._matrix, t._plan = None, None
+        t._matrix, t._plan, t._rows = None, None, None
         t.report.bad_rows = t._bad_rows()
         return t
 
@@ -446,16 +454,29 @@ class Transmission:
             if self._cycles == "condense":
                 self._condense()
             else:
-                try:
-                    lev, order = topological_levels(self._n, self._indptr, self._dst, return_order=True)
-                except CycleError as exc:
-                    ids = [_py(v) for v in self._ids(np.asarray(exc.cycle, np.int64))]
-                    raise CycleError(
-                        f"the transmission graph has an oriented cycle through grains (ids) {ids}; "
-                        "Q must be a DAG for geometric orientations (measured forces: "
-                        'orientation="force" solves cycles)', cycle=ids, grains=exc.cycle) from None
-                self._levels, self._topo = readonly(lev), readonly(order)
+                self._kahn()
         return self._levels
+
+    def _kahn(self):
+        """Topological order and levels of a DAG; with scattered ids, also its rows copied into
+        that order for the first sweep (see ``granet.weights._plan``)."""
+        indeg = self._indeg if self._indeg is not None else np.bincount(self._dst, minlength=self._n)
+        self._indeg = None
+        q = _NO_Q if self._q is None else np.asarray(self._q)
+        copy = not self._local and self._q is not None
+        lev, order, done, rptr, rd, rq = kahn_rows(np.asarray(self._indptr), np.asarray(self._dst), q,
+                                                  indeg, copy)
+        if done == self._n:
+            self._levels, self._topo = readonly(lev), readonly(order)
+            self._rows = (rptr, rd, rq) if copy else None
+            return
+        remaining = np.ones(self._n, bool)  # grains on or below a cycle
+        remaining[order[:done]] = False
+        cyc = find_cycle(self._n, np.asarray(self._indptr), np.asarray(self._dst), remaining)
+        ids = [_py(v) for v in self._ids(np.asarray(cyc, np.int64))]
+        raise CycleError(f"the transmission graph has an oriented cycle through grains (ids) {ids}; "
+                         "Q must be a DAG for geometric orientations (measured forces: "
+                         'orientation="force" solves cycles)', cycle=ids, grains=cyc)
 
     def _condense(self):
         comp, lev, order, start = condensation(self._n, self._indptr, self._dst)

@@ -64,6 +64,19 @@ def sweep_ranked(order, ptr, rd, rq, b):
 
 
 @nb.njit(cache=True)
+def sweep_rows(order, ptr, rd, rq, b):
+    """w = b + Qᵀ w with the rows already in topological order (row ``p`` is grain
+    ``order[p]``) and supporters still as grain indices: the first sweep on scattered ids
+    reads its rows sequentially and scatters into ``w`` once per edge."""
+    w = b.copy()
+    for p in range(order.size):
+        wj = w[order[p]]
+        for e in range(ptr[p], ptr[p + 1]):
+            w[rd[e]] += rq[e] * wj
+    return w
+
+
+@nb.njit(cache=True)
 def sweep_blocks(order, ptr, rd, rq, start, b):
     """w = b + Qᵀ w over the condensation: sets ``start[c]:start[c+1]`` (in ranks) in
     topological order; a set of m > 1 grains is solved as one dense block."""
@@ -133,12 +146,25 @@ class Plan:
         n = self.order.size
         at = np.linspace(0, n - 2, min(n - 1, 4096)).astype(np.int64) if n > 1 else None
         self.local = n < 2 or float(np.median(np.abs(self.order[at + 1] - self.order[at]))) <= 8.0
+        # scattered ids: the transmission's topological sort copied its rows into that order
+        # (rows in order, supporters as grains); taken over here, relabelled on the 2nd sweep
+        self._rows = None if self.local or self.q is None else getattr(T, "_rows", None)
+        T._rows = None
         start = getattr(T, "_set_start", None)
         # sets of more than one grain, if any (a DAG condensed has only singletons)
         self.blocks = None if start is None or start.size - 1 == T.n_grains else np.asarray(start)
 
     def sweep(self, b):
         b = np.ascontiguousarray(b)  # float64 (propagate builds it)
+        if self._rows is not None and self.blocks is None and not self._swept:
+            self._swept = True
+            return sweep_rows(self.order, *self._rows, b)
+        if self._rows is not None and self._ranked is None:
+            ptr, rd, rq = self._rows
+            rank = np.empty(self.order.size, np.int64)
+            rank[self.order] = np.arange(self.order.size)
+            rd[:] = rank[rd]  # in place: the rows become the relabelled CSR
+            self._ranked, self._rows = (ptr, rd, rq), None
         if self._ranked is None and self.blocks is None and (self.local or not self._swept):
             # the transmission's own CSR: when its ids already follow the topological order
             # (generated packings) it is walked in order; otherwise relabelling costs as much

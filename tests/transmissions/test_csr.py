@@ -1,0 +1,177 @@
+"""The compiled CSR construction and topological sort behind Transmission (grain ids in any order)."""
+
+from collections import deque
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import given, settings, strategies as st
+from scipy.sparse.linalg import spsolve
+
+import granet as gn
+from granet.transmissions._csr import ids_local, kahn_rows, sender_csr
+from granet.weights._plan import sweep_push
+
+
+def scattered_dag(n=3000, seed=0):
+    """A random DAG whose grain ids are randomly permuted (as in users' files): grain of
+    height rank r rests on 1-3 grains of lower rank; rows sum to 1; bottom third on the floor."""
+    g = np.random.default_rng(seed)
+    src, dst = [], []
+    for r in range(n // 3, n):
+        below = g.choice(r, size=min(r, int(g.integers(1, 4))), replace=False)
+        src += [r] * below.size
+        dst += below.tolist()
+    src, dst = np.array(src), np.array(dst)
+    perm = g.permutation(n)
+    src, dst = perm[src], perm[dst]
+    shuffle = g.permutation(src.size)  # edges in no particular order either
+    src, dst = src[shuffle], dst[shuffle]
+    q = g.random(src.size) + 0.1
+    q /= np.bincount(src, q, minlength=n)[src]
+    floor = np.zeros(n, bool)
+    floor[perm[: n // 3]] = True
+    return n, src, dst, q, floor
+
+
+def fifo_kahn(n, src, dst):
+    """Reference: Kahn's FIFO queue, edges of each grain by increasing supporter."""
+    out = [[] for _ in range(n)]
+    indeg = np.zeros(n, int)
+    for j, i in sorted(zip(src.tolist(), dst.tolist())):
+        out[j].append(i)
+        indeg[i] += 1
+    level = np.zeros(n, int)
+    queue = deque(v for v in range(n) if indeg[v] == 0)
+    order = []
+    while queue:
+        v = queue.popleft()
+        order.append(v)
+        for u in out[v]:
+            level[u] = max(level[u], level[v] + 1)
+            indeg[u] -= 1
+            if indeg[u] == 0:
+                queue.append(u)
+    return np.array(order), level
+
+
+def test_scattered_ids_take_the_copied_rows_path_and_match_independent_solvers():
+    n, src, dst, q, floor = scattered_dag()
+    assert not ids_local(n, src, dst)
+    w0 = np.random.default_rng(1).exponential(1.0, n)
+    T = gn.Transmission.from_arrays(n, src, dst, q, w0=w0, on_floor=floor)
+    assert T._rows is not None  # Kahn copied the rows into topological order
+    # canonical edge order: by sender, then supporter
+    key = np.lexsort((dst, src))
+    np.testing.assert_array_equal(T.senders, src[key])
+    np.testing.assert_array_equal(T.supporters, dst[key])
+    np.testing.assert_array_equal(T.fractions, q[key])
+    order, level = fifo_kahn(n, src, dst)
+    np.testing.assert_array_equal(T.topological_order, order)
+    np.testing.assert_array_equal(T.levels, level)
+    first = gn.propagate(T).weights
+    assert T._rows is None  # taken over by the plan
+    # bit for bit the push sweep over the canonical CSR (the previous first-sweep path) ...
+    ref_push = sweep_push(np.asarray(order, np.int64), np.asarray(T.indptr), np.asarray(T.supporters),
+                          np.asarray(T.fractions), w0)
+    np.testing.assert_array_equal(first, ref_push)
+    # ... and the relabelled sweeps that follow
+    np.testing.assert_array_equal(gn.propagate(T).weights, first)
+    np.testing.assert_array_equal(gn.propagate(T, w0=w0).weights, first)
+    Qt = sp.csr_matrix((q, (dst, src)), shape=(n, n))
+    exact = spsolve((sp.identity(n) - Qt).tocsc(), w0)
+    np.testing.assert_allclose(first, exact, rtol=1e-11)
+    w1 = np.random.default_rng(2).exponential(1.0, n)
+    np.testing.assert_allclose(gn.propagate(T, w0=w1).weights, spsolve((sp.identity(n) - Qt).tocsc(), w1),
+                               rtol=1e-11)
+
+
+def test_clones_before_the_first_sweep_do_not_share_consumed_buffers():
+    n, src, dst, q, floor = scattered_dag(seed=3)
+    T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
+    other = T.with_w0(2.0)
+    half = T.with_fractions(np.asarray(T.fractions) / 2)
+    w = gn.propagate(T).weights
+    gn.propagate(T)  # relabels T's rows in place
+    np.testing.assert_allclose(gn.propagate(other).weights, 2 * w, rtol=1e-13)
+    Qt = sp.csr_matrix((np.asarray(half.fractions), (half.supporters, half.senders)), shape=(n, n))
+    ref = spsolve((sp.identity(n) - Qt).tocsc(), np.ones(n))
+    with pytest.warns(gn.GranetWarning):  # rows now sum to 1/2: weight is not conserved
+        np.testing.assert_allclose(gn.propagate(half).weights, ref, rtol=1e-11)
+
+
+def test_check_false_sorts_later_with_the_same_answer():
+    n, src, dst, q, floor = scattered_dag(seed=4)
+    T = gn.Transmission(n, src, dst, q, on_floor=floor, check=False)
+    assert T._levels is None
+    order, level = fifo_kahn(n, src, dst)
+    np.testing.assert_array_equal(T.topological_order, order)
+    np.testing.assert_array_equal(T.levels, level)
+    ref = gn.propagate(gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)).weights
+    np.testing.assert_array_equal(gn.propagate(T).weights, ref)
+
+
+def test_cycle_among_scattered_ids_is_named():
+    n, src, dst, q, floor = scattered_dag(seed=5)
+    j, i = int(src[0]), int(dst[0])  # j rests on i: let i rest on j too
+    s2, d2, q2 = np.r_[src, i], np.r_[dst, j], np.r_[q, 1.0]
+    with pytest.raises(gn.CycleError) as err:
+        gn.Transmission.from_arrays(n, s2, d2, q2)
+    cyc = err.value.cycle
+    assert i in cyc and j in cyc
+    edges = set(zip(s2.tolist(), d2.tolist()))
+    assert all((a, b) in edges for a, b in zip(cyc, cyc[1:] + cyc[:1]))
+
+
+def test_repeated_edge_names_the_grain_ids():
+    x = np.column_stack([np.arange(3.0), np.zeros(3)])
+    pk = gn.Packing(x, 0.4, ids=[30, 10, 20])
+    with pytest.raises(gn.InputError, match=r"grain 10 -> grain 20 is given more than once"):
+        gn.Transmission.from_arrays(3, [1, 1, 0], [2, 2, 2], [0.5, 0.5, 1.0], packing=pk)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 40), st.lists(st.tuples(st.integers(0, 39), st.integers(0, 39)), max_size=120),
+       st.booleans())
+def test_sender_csr_is_a_stable_lexicographic_sort(n, pairs, with_q):
+    pairs = [(a % n, b % n) for a, b in pairs]
+    src = np.array([a for a, _ in pairs], np.int64)
+    dst = np.array([b for _, b in pairs], np.int64)
+    q = np.arange(src.size, dtype=float) if with_q else np.zeros(0)
+    ptr, ss, sd, sq, indeg, dup = sender_csr(n, src, dst, q)
+    key = np.lexsort((dst, src))  # stable
+    np.testing.assert_array_equal(ss, src[key])
+    np.testing.assert_array_equal(sd, dst[key])
+    np.testing.assert_array_equal(ptr, np.r_[0, np.cumsum(np.bincount(src, minlength=n))])
+    np.testing.assert_array_equal(indeg, np.bincount(dst, minlength=n))
+    if with_q:
+        np.testing.assert_array_equal(sq, q[key])
+    else:
+        assert sq.size == 0
+    repeated = len(set(pairs)) < len(pairs)
+    assert (dup >= 0) == repeated
+    if repeated:
+        assert (ss[dup], sd[dup]) == (ss[dup - 1], sd[dup - 1])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 30), st.lists(st.tuples(st.integers(0, 29), st.integers(0, 29)), max_size=80),
+       st.booleans())
+def test_kahn_rows_is_the_fifo_kahn_order(n, pairs, copy):
+    pairs = sorted({(a % n, b % n) for a, b in pairs if a % n > b % n})  # a DAG (edges go down)
+    perm = np.random.default_rng(len(pairs)).permutation(n)
+    src = perm[np.array([a for a, _ in pairs], np.int64)] if pairs else np.zeros(0, np.int64)
+    dst = perm[np.array([b for _, b in pairs], np.int64)] if pairs else np.zeros(0, np.int64)
+    q = np.linspace(0.1, 1.0, src.size)
+    ptr, ss, sd, sq, indeg, dup = sender_csr(n, src, dst, q)
+    level, order, done, rptr, rd, rq = kahn_rows(ptr, sd, sq, indeg, copy)
+    ref_order, ref_level = fifo_kahn(n, src, dst)
+    assert done == n
+    np.testing.assert_array_equal(order, ref_order)
+    np.testing.assert_array_equal(level, ref_level)
+    if copy:
+        rows = [list(zip(sd[ptr[v]:ptr[v + 1]], sq[ptr[v]:ptr[v + 1]])) for v in order]
+        got = [list(zip(rd[rptr[p]:rptr[p + 1]], rq[rptr[p]:rptr[p + 1]])) for p in range(n)]
+        assert got == rows
+    else:
+        assert rd.size == 0
