@@ -34,7 +34,7 @@ from scipy.sparse.csgraph import breadth_first_order
 
 sys.path.insert(0, str(Path(__file__).parent))
 import granet as gn  # noqa: E402
-from _dags import deposition_like  # noqa: E402
+from _dags import deposition_like, permuted_dag, same  # noqa: E402
 
 
 def best(f, repeat=5):
@@ -71,17 +71,14 @@ def neighbours_of(n, src, dst):
     return gn.Neighbours(n, np.vstack([np.column_stack([src, dst]), horiz]))
 
 
-def permuted(n, src, dst, floor, seed=7):
-    """The same DAG with grain ids in random order."""
-    perm = np.random.default_rng(seed).permutation(n)
-    return perm[src], perm[dst], floor[np.argsort(perm)]
-
-
 def with_cycles(n, src, dst, frac=0.01, seed=3):
-    """Plant 2- and 3-grain cycles: for a fraction of the edges j -> i add i -> j (and for
-    some a third grain), each new edge taking half of its sender's row."""
+    """Plant 2-grain cycles: for a fraction of the edges j -> i add i -> j (j having another
+    support), fractions renormalised per row."""
     g = np.random.default_rng(seed)
-    pick = g.choice(src.size, int(frac * n), replace=False)
+    # only edges whose sender has another support, so that every planted set passes weight on
+    # (a sender resting on its own supporter alone would close a 2-cycle with no way out)
+    open_ = np.flatnonzero(np.bincount(src, minlength=n)[src] >= 2)
+    pick = open_[g.choice(open_.size, int(frac * n), replace=False)]
     a, b = dst[pick], src[pick]
     keep = np.unique(a, return_index=True)[1]  # one planted edge per sender
     a, b = a[keep], b[keep]
@@ -110,10 +107,24 @@ def cycles_run(n, src, dst, q, floor):
     print(f"  from_arrays (condensation) + first  {tb * 1e3:9.2f} ms")
 
 
+def breakdown(f, top=6):
+    """Own (thread) time of the functions that dominate one call of ``f``."""
+    import cProfile
+    import pstats
+
+    prof = cProfile.Profile(time.thread_time)
+    prof.runcall(f)
+    st = pstats.Stats(prof).stats
+    rows = sorted(((v[2], k[2], Path(k[0]).stem) for k, v in st.items()), reverse=True)[:top]
+    total = sum(v[2] for v in st.values())
+    return ", ".join(f"{name} ({mod}) {t * 1e3:.0f} ms" for t, name, mod in rows) + f"; total {total * 1e3:.0f} ms"
+
+
 def run(n, n_nx, label, permute=False):
     n, src, dst, q, floor = deposition_like(n)
     if permute:
-        src, dst, floor = permuted(n, src, dst, floor)
+        ref = gn.propagate(gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)).weights
+        p, src, dst, floor = permuted_dag(n, src, dst, floor)
         label += ", ids permuted"
     g = np.random.default_rng(1)
     w0s = [g.exponential(1.0, n) for _ in range(5)]
@@ -132,8 +143,14 @@ def run(n, n_nx, label, permute=False):
     gn.propagate(T)
     it = iter(w0s * 2)
     t_rep = best(lambda: gn.propagate(T, w0=next(it)))
-    print(f"repeated propagation                  {t_rep * 1e3:9.2f} ms   ratio {t_rep / t_floor:6.2f}  (target <= 1.5)")
-    print(f"from_arrays + first propagation       {t_build * 1e3:9.2f} ms   ratio {t_build / t_floor:6.2f}  (target <= 10)")
+    print(f"repeated propagation                  {t_rep * 1e3:9.2f} ms   ratio {t_rep / t_floor:6.2f}  "
+          f"(target <= {1.0 if permute else 1.5})")
+    print(f"from_arrays + first propagation       {t_build * 1e3:9.2f} ms   ratio {t_build / t_floor:6.2f}  "
+          f"(target <= {8 if permute else 10})")
+    print(f"  breakdown (thread time, one call): {breakdown(build_and_first)}")
+    if permute:
+        print(f"  weights equal to the ordered-id run after mapping ids (rtol 1e-12): "
+              f"{same(ref, gn.propagate(T).weights, p)}")
     C = neighbours_of(n, src, dst)
     S = np.arange(n - int(round(np.sqrt(n))), n)  # the top row
     t_bfs = best(lambda: breadth_first_order(C.matrix, S[0], directed=False, return_predecessors=False), 3)
