@@ -11,18 +11,29 @@ Targets: 10⁵ 2D grains well under a minute; ``--big`` runs 10⁶ 2D grains.
 ``--qmodel W`` also times a W × W 2D q-model lattice against a bare
 ``np.bincount`` row sweep. Small sizes (e.g. ``--n2 2000 --n3 2000``) run in
 seconds.
+
+Each packing and q-model DAG is then used a second time with its grain ids
+randomly permuted (rows and ids shuffled, as users' files come): contacts and
+the KD-tree on the permuted packing, transmission + propagation of the permuted
+q-model; both ratios are printed and the answers are checked to equal the
+unpermuted ones after mapping ids.
 """
 
 import argparse
 import resource
+import sys
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 import granet as gn
 from granet.generate import deposition, qmodel
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _dags import permuted_dag, permuted_packing, same, same_pairs  # noqa: E402
 
 
 def peak_rss_mb():
@@ -60,6 +71,17 @@ def bench_deposition(n, dim):
           f"{dt / n * 1e6:.2f} us/grain   (cpu {cpu:.3f} s; cpu << wall: a loaded machine)")
     print(f"baseline cKDTree build   {t_tree:9.4f} s    ratio deposition / KD-tree {dt / t_tree:8.1f}")
     print(f"granet.contacts(pk)      {t_cont:9.3f} s    ratio deposition / contacts {dt / t_cont:8.1f}")
+    # the same packing with ids in random order: contacts against the KD-tree on the same rows
+    p, pk2, _ = permuted_packing(pk)
+    x2 = np.asarray(pk2.centres)
+    t_tree2 = best(lambda: cKDTree(x2, boxsize=box))
+    K0 = gn.contacts(pk)
+    t0 = time.perf_counter()
+    K2 = gn.contacts(pk2)
+    t_cont2 = time.perf_counter() - t0
+    print(f"ids permuted: cKDTree {t_tree2:.4f} s, contacts {t_cont2:.3f} s; ratio contacts / KD-tree "
+          f"{t_cont2 / t_tree2:.1f} (ids as generated {t_cont / t_tree:.1f}); contacts equal after "
+          f"mapping ids: {same_pairs(K0.pairs, K2.pairs, p)}")
     print(f"peak RSS so far          {peak_rss_mb():9.0f} MB")
 
 
@@ -81,6 +103,21 @@ def bench_qmodel(width):
     print(f"granet qmodel build      {dt:9.3f} s    peak traced {peak:8.1f} MB")
     print(f"granet propagate         {t_prop:9.3f} s    ratio to row sweep {t_prop / t_sweep:6.2f}")
     print(f"baseline row sweep       {t_sweep:9.3f} s    ratio build / sweep {dt / t_sweep:6.2f}")
+    # the q-model DAG with ids in random order: transmission + propagation against the floor
+    n = width * width
+    floor = np.asarray(T.on_floor)
+    p, s2, d2, f2 = permuted_dag(n, src, dst, floor)
+    w1 = np.ones(n)
+    runs = {}
+    for tag, (a, b, fl) in {"as generated": (src, dst, floor), "ids permuted": (s2, d2, f2)}.items():
+        t_floor = best(lambda: np.bincount(b, q * w1[a], minlength=n), repeat=5)
+        t_first = best(lambda: gn.propagate(gn.Transmission.from_arrays(n, a, b, q, on_floor=fl)))
+        Tp = gn.Transmission.from_arrays(n, a, b, q, on_floor=fl)
+        runs[tag] = gn.propagate(Tp).weights
+        t_rep = best(lambda: gn.propagate(Tp, w0=w1), repeat=5)
+        print(f"{tag:>12}: from_arrays + first propagation {t_first:.3f} s, ratio to the bincount floor "
+              f"{t_first / t_floor:.1f}; repeated propagation ratio {t_rep / t_floor:.2f}")
+    print(f"weights equal after mapping ids: {same(runs['as generated'], runs['ids permuted'], p)}")
 
 
 def main():
