@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/analysis.py results [--n2 5000 --n3 5000 --seeds 0 1 2]
-    python benchmarks/analysis.py bench
+    python benchmarks/analysis.py bench [--n 20000]
 
 ``results`` prints, for sequential depositions in 2D and 3D with the uniform
 and the random (q-model, frozen per contact) rules, per seed: the per-layer
@@ -15,18 +15,29 @@ curvature–focalisation rank correlation (element and grain level, with
 permutation p-values) and the response to a 1° tilt (layer change, Jaccard
 of strong edges, relative L1 weight change), then the mean over seeds with
 95% t intervals.
+
+``bench`` times the network statistics, the stable fit and the layer
+statistics against their baselines; then the same packing with its grain ids
+randomly permuted (rows of positions and contacts shuffled, as users' files
+come) goes through the same pipeline: the ratio permuted / as generated is
+printed per stage and the answers are checked to equal after mapping ids.
 """
 
 import argparse
 import resource
+import sys
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 import granet as gn
 import granet.analysis as ga
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _dags import permuted_packing, same, same_pairs  # noqa: E402
 
 
 def one(dim, n, seed, rule):
@@ -101,12 +112,12 @@ def timed(f, *a, memory=True, **k):
     return r, dt, peak
 
 
-def bench():
+def bench(n=20000):
     import igraph as ig
     import networkx as nx
     from scipy.stats import levy_stable
 
-    pk, K = gn.generate.deposition(20000, seed=1, radii=(0.9, 1.1))
+    pk, K = gn.generate.deposition(n, seed=1, radii=(0.9, 1.1))
     C = gn.navigation_map(pk, contacts=K)
     print(f"packing: {pk}, C: {C}")
     # triangles and squares on C: granet sparse products vs networkx (triangles only)
@@ -143,7 +154,62 @@ def bench():
     _, t_c, m_c = timed(ga.chain_statistics, res, lay)
     print(f"layer_roughness {t_r:.2f} s ({m_r:.0f} MiB), layer_persistence {t_p:.2f} s, "
           f"chain_statistics {t_c:.2f} s ({m_c:.0f} MiB), {lay.n_layers} layers")
+    permuted_run(pk, K)
     print(f"max RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
+
+
+def pipeline(pk, K):
+    """The deterministic stages of bench (no sampled pivots): {stage: (seconds, result)}."""
+    from granet.analysis._network_stats import _adjacency, _triangles_squares
+
+    out = {}
+
+    def stage(name, f, *a, **k):
+        t = time.perf_counter()
+        r = f(*a, **k)
+        out[name] = (time.perf_counter() - t, r)
+        return r
+
+    C = stage("navigation_map", gn.navigation_map, pk, contacts=K)
+    stage("triangles + squares", _triangles_squares, _adjacency(C.n_grains, C.pairs))
+    stage("grain_statistics", ga.grain_statistics, C, n_pivots=64, seed=0)
+    T = stage("transmission", gn.transmission, pk, K)
+    res = stage("propagate", gn.propagate, T)
+    lay = stage("layers", gn.layers, C, T)
+    stage("layer_roughness", ga.layer_roughness, lay)
+    stage("layer_persistence", ga.layer_persistence, lay)
+    stage("chain_statistics", ga.chain_statistics, res, lay)
+    return out, C, res, lay
+
+
+def permuted_run(pk, K):
+    """The same packing with ids in random order through the same stages: time ratios and
+    equality of the answers after mapping ids back."""
+    small, Ks = gn.generate.deposition(500, seed=2, radii=(0.9, 1.1))
+    pipeline(*permuted_packing(small, Ks)[1:])  # warm-up: kernels of the scattered-id paths
+    a, C, res, lay = pipeline(pk, K)
+    p, pk2, K2 = permuted_packing(pk, K)
+    b, C2, res2, lay2 = pipeline(pk2, K2)
+    print("ids permuted / as generated: " + ", ".join(f"{k} {b[k][0] / a[k][0]:.2f}" for k in a))
+    gs, gs2 = a["grain_statistics"][1], b["grain_statistics"][1]
+    cols = [c for c in gs.columns if c not in ("grain", "betweenness")]  # pivots are drawn by index
+    tri = [same(x, y, p) for x, y in zip(a["triangles + squares"][1], b["triangles + squares"][1])]
+    checks = {
+        "C": same_pairs(np.asarray(C.pairs), np.asarray(C2.pairs), p),
+        "triangles/squares": all(tri),
+        "grain statistics": all(same(gs[c].to_numpy(), gs2[c].to_numpy(), p) for c in cols),
+        "weights": same(res.weights, res2.weights, p),
+        "layer of each grain": same(lay.layer, lay2.layer, p),
+        "roughness": all(same(a["layer_roughness"][1][c].to_numpy(), b["layer_roughness"][1][c].to_numpy())
+                         for c in a["layer_roughness"][1].columns if a["layer_roughness"][1][c].dtype.kind in "iuf"),
+        "chains": all(same(a["chain_statistics"][1][c].to_numpy(), b["chain_statistics"][1][c].to_numpy())
+                      for c in a["chain_statistics"][1].columns if a["chain_statistics"][1][c].dtype.kind in "iuf"),
+    }
+    print("equal after mapping ids: " + ", ".join(f"{k} {v}" for k, v in checks.items())
+          + f" -> equal: {all(checks.values())}")
+    if not checks["chains"]:
+        print("  (chain_statistics depends on grain order: a grain's dominant transmission is the "
+              "first of equal forces by index, and the uniform rule makes them equal)")
 
 
 if __name__ == "__main__":
@@ -152,5 +218,6 @@ if __name__ == "__main__":
     p.add_argument("--n2", type=int, default=5000)
     p.add_argument("--n3", type=int, default=5000)
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--n", type=int, default=20000, help="grains of the bench packing")
     a = p.parse_args()
-    results(a.n2, a.n3, a.seeds) if a.what == "results" else bench()
+    results(a.n2, a.n3, a.seeds) if a.what == "results" else bench(a.n)

@@ -22,6 +22,13 @@ both alike):
 It also checks that both runs wrote identical datasets (run metadata aside).
 The 1-minute load average before each run is printed: other processes on
 the machine distort the speed-up.
+
+Then ``--permuted`` realisations are run from files, as users' data come:
+each seed's deposition written as grains and contacts CSV tables, once with
+the grain ids as generated and once with rows and ids randomly permuted; both
+are run on 1 and 2 workers (wall times, speed-ups and the ratio permuted / as
+generated printed) and the per-grain and per-layer tables are checked to be
+equal after mapping ids.
 """
 
 import argparse
@@ -39,8 +46,10 @@ from dask.distributed import Client, LocalCluster, wait
 from tqdm.auto import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 from granet.ensembles import ensemble, load_spec  # noqa: E402
 from granet.ensembles._realise import realise  # noqa: E402
+from _dags import permuted_packing, same  # noqa: E402
 
 
 def _noop(x):
@@ -85,12 +94,60 @@ class Config:
         self.cluster.close()
 
 
+def imported(configs, a, tmp):
+    """The same depositions read from files, ids as generated and permuted, on 1 and 2 workers."""
+    import granet as gn
+    import granet.io as gio
+
+    files = tmp / "files"
+    files.mkdir()
+    perms = {}
+    for s in range(a.permuted):
+        pk, K = gn.generate.deposition(a.grains, radii=(0.8, 1.2), seed=s, progress=False)
+        p, pk2, K2 = permuted_packing(pk, K, seed=1000 + s)
+        perms[s] = p
+        for tag, (x, k) in (("generated", (pk, K)), ("permuted", (pk2, K2))):
+            g, c = gio.to_tables(x, k)
+            gio.write_grains(files / f"{tag}_grains_{s}.csv", g)
+            gio.write_contacts(files / f"{tag}_contacts_{s}.csv", c)
+    wall, ens = {}, {}
+    for tag in ("generated", "permuted"):
+        spec = load_spec({"packing": {"grains": str(files / f"{tag}_grains_{{seed}}.csv"),
+                                      "contacts": str(files / f"{tag}_contacts_{{seed}}.csv")},
+                          "network": {"navigation": a.navigation}})
+        for c in configs:
+            t0 = time.perf_counter()
+            ens[tag, c.workers] = ensemble(spec, seeds=a.permuted, scheduler=c.client,
+                                           out=tmp / f"{tag}{c.workers}", progress=False)
+            wall[tag, c.workers] = time.perf_counter() - t0
+    print(f"== {a.permuted} realisations read from grains + contacts CSV files")
+    for tag in ("generated", "permuted"):
+        print(f"  ids {tag:9s}: 1 worker {wall[tag, 1]:.1f} s, 2 workers {wall[tag, 2]:.1f} s, "
+              f"speed-up {wall[tag, 1] / wall[tag, 2]:.2f}x")
+    print("  permuted / as generated: " + ", ".join(
+        f"{w} worker(s) {wall['permuted', w] / wall['generated', w]:.2f}" for w in (1, 2)))
+    ok = True
+    g0, g1 = ens["generated", 2].table("grains"), ens["permuted", 2].table("grains")
+    l0, l1 = ens["generated", 2].table("layers"), ens["permuted", 2].table("layers")
+    for s, p in perms.items():
+        a0 = g0[g0.seed == s].sort_values("grain")
+        a1 = g1[g1.seed == s].sort_values("grain")
+        ok &= len(a0) == len(a1) == p.size and all(same(a0[c].to_numpy(), a1[c].to_numpy(), p)
+                                                   for c in ("layer", "w0", "weight", "v"))
+        b0, b1 = l0[l0.seed == s], l1[l1.seed == s]
+        cols = [c for c in b0.columns if c not in ("key", "seed", "params") and b0[c].dtype.kind in "iufb"]
+        ok &= len(b0) == len(b1) and all(same(b0[c].to_numpy(), b1[c].to_numpy()) for c in cols)
+    print(f"  grains (layer, w0, weight, v) and layers tables equal after mapping ids: {ok}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--realisations", type=int, default=200)
     ap.add_argument("--grains", type=int, default=10_000)
     ap.add_argument("--navigation", default="set")
+    ap.add_argument("--permuted", type=int, default=20,
+                    help="realisations run from files with ids as generated and permuted (0: skip)")
     ap.add_argument("--rounds", type=int, default=4,
                     help="split the seeds into rounds that alternate 1 and 2 workers, so that "
                          "load from other processes hits both alike")
@@ -138,6 +195,8 @@ def main():
         sc = e2.scalars().set_index("quantity")
         print(pd.DataFrame(sc.loc[["n_layers", "chains.persistence_length",
                                    "roughness.height_persistence"], ["mean", "lo", "hi"]]).to_string())
+        if a.permuted:
+            imported(configs, a, tmp)
     finally:
         for c in configs:
             c.close()
