@@ -7,15 +7,18 @@ scattered (users' files), the rows copied into that order so that the sweep
 reads them sequentially. With ids in random order every step is dominated by
 random memory accesses, so the kernels here keep them few:
 
-- an O(N + E) counting sort that writes each edge's (supporter, fraction) as one
-  16-byte record straight into its final place (one cache line per edge instead of
-  a permutation and three gathers through it);
+- an O(N + E) counting sort (int32 counters) that writes each edge's supporter and
+  fraction straight into their final place (instead of a permutation and three
+  gathers through it);
 - Kahn's FIFO queue on an interleaved (in-degree, level) state, one cache line per
   supporter, with the CSR row pointers and rows of grains a few places ahead in
   the queue loaded early (software prefetch by plain loads: no branch depends on
   them, so they overlap the misses of the current grain);
 - the row copy into topological position done inside Kahn's sweep, which reads
   the rows anyway.
+
+Ids that follow the geometry (generated packings), where all of this is sequential
+anyway, skip the prefetching and the copy: ``_order._kahn_levels`` sorts them.
 """
 
 from .. import _jit as nb
@@ -31,70 +34,73 @@ _AHEAD_PTR, _AHEAD_ROW = 16, 8
 def sender_csr(n, src, dst, q):
     """The CSR of edges ``src[e] -> dst[e]`` by sender, rows sorted by supporter.
 
-    ``q`` holds one fraction per edge, or is empty (non-linear rules). Returns
-    ``(ptr, senders, supporters, fractions, in_degree, dup)``: the sorted edge
-    arrays, each grain's number of senders, and the sorted position of a
-    repeated edge (-1 if none). O(N + E) for bounded out-degree (insertion
-    sort within each row); stable, so equal-key order is the input order.
+    ``q`` holds one fraction per edge, or is empty (non-linear rules). Each edge's
+    supporter and fraction are written straight into their sorted place (no
+    permutation to gather through). Returns ``(ptr, senders, supporters,
+    fractions, in_degree, dup)``: the sorted edge arrays, each grain's number of
+    senders, and the sorted position of a repeated edge (-1 if none). O(N + E)
+    for bounded out-degree (insertion sort within each row); stable.
     """
     m = src.size
     has_q = q.size == m and m > 0
-    ptr = np.zeros(n + 1, np.int64)
-    indeg = np.zeros(n, np.int64)
+    count = np.zeros(n + 1, np.int32)  # half the footprint of int64 counters: more cache hits
+    deg = np.zeros(n, np.int32)
     for e in range(m):
-        ptr[src[e] + 1] += 1
-        indeg[dst[e]] += 1
+        count[src[e] + 1] += 1
+        deg[dst[e]] += 1
+    ptr = np.empty(n + 1, np.int64)
+    ptr[0] = 0
+    indeg = np.empty(n, np.int64)
     for j in range(n):
-        ptr[j + 1] += ptr[j]
+        ptr[j + 1] = ptr[j] + count[j + 1]
+        indeg[j] = deg[j]
     fill = ptr[:-1].copy()
-    rec = np.empty((m, 2), np.float64)  # (supporter, fraction): one line per placed edge
+    ss = np.empty(m, np.int64)
+    sd = np.empty(m, np.int64)
+    sq = np.empty(m if has_q else 0, np.float64)
     for e in range(m):
         j = src[e]
         a = fill[j]
         fill[j] = a + 1
-        rec[a, 0] = dst[e]
+        sd[a] = dst[e]
         if has_q:
-            rec[a, 1] = q[e]
-    ss = np.empty(m, np.int64)
-    sd = np.empty(m, np.int64)
-    sq = np.empty(m if has_q else 0, np.float64)
+            sq[a] = q[e]
     dup = -1
     for j in range(n):
         lo, hi = ptr[j], ptr[j + 1]
         for a in range(lo + 1, hi):  # stable insertion sort of the row by supporter
-            key = rec[a, 0]
-            if key > rec[a - 1, 0]:
+            key = sd[a]
+            if key > sd[a - 1]:
                 continue
-            qa = rec[a, 1]
+            qa = sq[a] if has_q else 0.0
             b = a - 1
-            while b >= lo and rec[b, 0] > key:
-                rec[b + 1, 0] = rec[b, 0]
-                rec[b + 1, 1] = rec[b, 1]
+            while b >= lo and sd[b] > key:
+                sd[b + 1] = sd[b]
+                if has_q:
+                    sq[b + 1] = sq[b]
                 b -= 1
-            rec[b + 1, 0] = key
-            rec[b + 1, 1] = qa
+            sd[b + 1] = key
+            if has_q:
+                sq[b + 1] = qa
         for a in range(lo, hi):
             ss[a] = j
-            sd[a] = np.int64(rec[a, 0])
-            if has_q:
-                sq[a] = rec[a, 1]
-            if a > lo and dup < 0 and rec[a, 0] == rec[a - 1, 0]:
+            if a > lo and dup < 0 and sd[a] == sd[a - 1]:
                 dup = a
     return ptr, ss, sd, sq, indeg, dup
 
 
 @nb.njit(cache=True)
 def kahn_rows(ptr, sd, sq, indeg, copy):
-    """Kahn's topological sort of the CSR ``(ptr, sd)``; with ``copy`` also the rows in
-    topological order.
+    """Kahn's topological sort of the CSR ``(ptr, sd)`` for scattered ids; with ``copy``
+    also the rows in topological order.
 
     ``indeg`` (consumed) is each grain's in-degree. Returns ``(level, order,
     done, rptr, rd, rq)``: the longest-path level of every grain, the grains in
-    Kahn's FIFO order (each after every grain that passes weight to it), how
-    many were ordered (``< N`` means a cycle; levels are then undefined), and
-    with ``copy`` the CSR whose row ``p`` holds the edges of ``order[p]`` in the
-    same order (supporters ``rd`` as grain indices, fractions ``rq``; empty when
-    ``sq`` is), else empty arrays.
+    Kahn's FIFO order (each after every grain that passes weight to it; the
+    same order as :func:`granet.transmissions._order._kahn_levels`), how many
+    were ordered (``< N`` means a cycle; levels are then undefined), and with
+    ``copy`` the CSR whose row ``p`` holds the edges of ``order[p]`` in the same
+    order (supporters ``rd`` as grain indices, fractions ``rq``), else empty.
     """
     n = ptr.size - 1
     m = sd.size

@@ -7,13 +7,19 @@ from .._errors import CycleError
 
 __all__ = ["topological_levels", "find_cycle", "condensation"]
 
+_COUNT = np.zeros(0, np.int64)  # _kahn_levels counts the in-degrees itself
+
 
 @nb.njit(cache=True)
-def _kahn_levels(n, indptr, indices):
-    """Longest-path level of every grain (sources are 0); -1 for grains on a cycle."""
-    indeg = np.zeros(n, np.int64)
-    for e in range(indices.size):
-        indeg[indices[e]] += 1
+def _kahn_levels(n, indptr, indices, indeg):
+    """Longest-path level of every grain (sources are 0); -1 for grains on a cycle.
+
+    ``indeg`` (consumed): each grain's in-degree, or an empty array to count it here.
+    """
+    if indeg.size == 0:
+        indeg = np.zeros(n, np.int64)
+        for e in range(indices.size):
+            indeg[indices[e]] += 1
     level = np.full(n, -1, np.int64)
     queue = np.empty(n, np.int64)
     head = 0
@@ -55,7 +61,7 @@ def topological_levels(n, indptr, indices, return_order=False):
     CycleError
         If the graph has an oriented cycle; ``.cycle`` lists its grains.
     """
-    level, done, order = _kahn_levels(n, np.asarray(indptr, np.int64), np.asarray(indices, np.int64))
+    level, done, order = _kahn_levels(n, np.asarray(indptr, np.int64), np.asarray(indices, np.int64), _COUNT)
     if done < n:
         cyc = find_cycle(n, indptr, indices, level < 0)
         raise CycleError(
@@ -97,7 +103,7 @@ def condensation(n, indptr, indices):
     from .._sorting import group_by_key
 
     perm, cptr = group_by_key(ncomp, cs)
-    clevel, done, corder = _kahn_levels(ncomp, cptr, cd[perm])
+    clevel, done, corder = _kahn_levels(ncomp, cptr, cd[perm], _COUNT)
     rank = np.empty(ncomp, np.int64)
     rank[corder] = np.arange(ncomp)
     comp = rank[lab]

@@ -10,7 +10,7 @@ from .._sorting import group_by_key
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
 from ._csr import ids_local, kahn_rows, sender_csr
-from ._order import condensation, find_cycle
+from ._order import _COUNT, _kahn_levels, condensation, find_cycle
 
 __all__ = ["Transmission", "TransmissionReport"]
 
@@ -59,14 +59,15 @@ def _rows_off_one(indptr, q, share, tol):
     return np.array(bad, dtype=np.int64), np.array(sums, dtype=np.float64)
 
 
-def _canonical_order(n, src, dst):
+def _canonical_order(n, src, dst, packing=None):
     """Permutation sorting edges by (sender, supporter) and the CSR row pointer.
 
-    Raises InputError on a repeated edge.
+    Raises InputError on a repeated edge (naming its grains' ids with a packing).
     """
     perm, ptr, dup = _sort_edges(n, np.asarray(src, np.int64), np.asarray(dst, np.int64))
     if dup >= 0:
-        raise InputError(f"edge {src[dup]} -> {dst[dup]} is given more than once")
+        raise InputError(f"edge {grain_name(packing, src[dup])} -> {grain_name(packing, dst[dup])} "
+                         "is given more than once")
     return perm, ptr
 
 
@@ -205,11 +206,16 @@ class Transmission:
                              cycle=[_id_of(packing, int(src[k]))], grains=[int(src[k])])
         # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
         local = ids_local(n, src, dst)
-        indptr, src, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q)
-        if dup >= 0:
-            raise InputError(f"edge {grain_name(packing, src[dup])} -> {grain_name(packing, dst[dup])} "
-                             "is given more than once")
-        q = None if q is None else qs
+        if local:  # ids follow the geometry: sorting through a permutation is sequential enough
+            order, indptr = _canonical_order(n, src, dst, packing)
+            src, dst, indeg = src[order], dst[order], None
+            q = None if q is None else q[order]
+        else:  # scattered ids: each edge written straight into its place (see _csr)
+            indptr, src, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q)
+            if dup >= 0:
+                raise InputError(f"edge {grain_name(packing, src[dup])} -> {grain_name(packing, dst[dup])} "
+                                 "is given more than once")
+            q = None if q is None else qs
         if packing is not None and packing.n != n:
             raise InputError(f"packing has {packing.n} grains, the transmission {n}")
         if w0 is None:
@@ -460,12 +466,17 @@ class Transmission:
     def _kahn(self):
         """Topological order and levels of a DAG; with scattered ids, also its rows copied into
         that order for the first sweep (see ``granet.weights._plan``)."""
-        indeg = self._indeg if self._indeg is not None else np.bincount(self._dst, minlength=self._n)
-        self._indeg = None
-        q = _NO_Q if self._q is None else np.asarray(self._q)
+        indeg, self._indeg = self._indeg, None
         copy = not self._local and self._q is not None
-        lev, order, done, rptr, rd, rq = kahn_rows(np.asarray(self._indptr), np.asarray(self._dst), q,
-                                                  indeg, copy)
+        if self._local:  # sequential access already: the plain FIFO sort (it counts in-degrees)
+            lev, done, order = _kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst), _COUNT)
+            rptr = rd = rq = None
+        else:
+            if indeg is None:
+                indeg = np.bincount(self._dst, minlength=self._n).astype(np.int64)
+            q = _NO_Q if self._q is None else np.asarray(self._q)
+            lev, order, done, rptr, rd, rq = kahn_rows(np.asarray(self._indptr), np.asarray(self._dst), q,
+                                                      indeg, copy)
         if done == self._n:
             self._levels, self._topo = readonly(lev), readonly(order)
             self._rows = (rptr, rd, rq) if copy else None

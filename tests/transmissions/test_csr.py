@@ -86,6 +86,24 @@ def test_scattered_ids_take_the_copied_rows_path_and_match_independent_solvers()
                                rtol=1e-11)
 
 
+def test_ids_in_order_take_the_plain_path_with_the_same_answer():
+    # a ladder: grain r rests on r - 1 and r - 2 (ids follow the geometry)
+    n = 3000
+    r = np.arange(2, n)
+    src, dst = np.r_[r, r], np.r_[r - 1, r - 2]
+    q = np.r_[np.full(r.size, 0.3), np.full(r.size, 0.7)]
+    floor = np.arange(n) < 2
+    assert ids_local(n, src, dst)
+    T = gn.Transmission.from_arrays(n, src[::-1], dst[::-1], q[::-1], on_floor=floor)
+    assert T._rows is None  # no copy: the plain FIFO sort and push sweep
+    order, level = fifo_kahn(n, src, dst)
+    np.testing.assert_array_equal(T.topological_order, order)
+    np.testing.assert_array_equal(T.levels, level)
+    Qt = sp.csr_matrix((q, (dst, src)), shape=(n, n))
+    np.testing.assert_allclose(gn.propagate(T).weights, spsolve((sp.identity(n) - Qt).tocsc(), np.ones(n)),
+                               rtol=1e-11)
+
+
 def test_clones_before_the_first_sweep_do_not_share_consumed_buffers():
     n, src, dst, q, floor = scattered_dag(seed=3)
     T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
@@ -128,6 +146,15 @@ def test_repeated_edge_names_the_grain_ids():
     pk = gn.Packing(x, 0.4, ids=[30, 10, 20])
     with pytest.raises(gn.InputError, match=r"grain 10 -> grain 20 is given more than once"):
         gn.Transmission.from_arrays(3, [1, 1, 0], [2, 2, 2], [0.5, 0.5, 1.0], packing=pk)
+
+
+def test_repeated_edge_among_scattered_ids_is_named():
+    n, src, dst, q, floor = scattered_dag(seed=8)
+    j, i = int(src[5]), int(dst[5])
+    s2, d2, q2 = np.r_[src, j], np.r_[dst, i], np.r_[q, 0.5]
+    assert not ids_local(n, s2, d2)
+    with pytest.raises(gn.InputError, match=rf"edge grain {j} -> grain {i} is given more than once"):
+        gn.Transmission.from_arrays(n, s2, d2, q2, on_floor=floor)
 
 
 @settings(max_examples=60, deadline=None)
