@@ -38,12 +38,19 @@ from _dags import deposition_like, permuted_dag, same  # noqa: E402
 
 
 def best(f, repeat=5):
-    t = []
+    return best_both(f, repeat)[0]
+
+
+def best_both(f, repeat=5):
+    """Best wall and best thread (CPU) time of ``repeat`` calls: on a loaded machine the
+    CPU times of this process are the steadier measure."""
+    t, c = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         f()
         t.append(time.perf_counter() - t0)
-    return min(t)
+        c.append(time.thread_time() - c0)
+    return min(t), min(c)
 
 
 def peak_mb():
@@ -129,8 +136,8 @@ def run(n, n_nx, label, permute=False):
     g = np.random.default_rng(1)
     w0s = [g.exponential(1.0, n) for _ in range(5)]
     # both the floor and granet get a fresh input array on every call
-    it_floor = iter(w0s * 2)
-    t_floor = best(lambda: np.bincount(dst, q * next(it_floor)[src], minlength=n))
+    it_floor = iter(w0s * 4)
+    t_floor, c_floor = best_both(lambda: np.bincount(dst, q * next(it_floor)[src], minlength=n), 10)
     print(f"\n== {label}: N = {n:,} grains, E = {src.size:,} edges")
     print(f"floor (bincount scatter-add)          {t_floor * 1e3:9.2f} ms")
 
@@ -138,15 +145,15 @@ def run(n, n_nx, label, permute=False):
         T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
         gn.propagate(T)
 
-    t_build = best(build_and_first, repeat=3)
+    t_build, c_build = best_both(build_and_first, repeat=5)
     T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
     gn.propagate(T)
-    it = iter(w0s * 2)
-    t_rep = best(lambda: gn.propagate(T, w0=next(it)))
+    it = iter(w0s * 4)
+    t_rep, c_rep = best_both(lambda: gn.propagate(T, w0=next(it)), 10)
     print(f"repeated propagation                  {t_rep * 1e3:9.2f} ms   ratio {t_rep / t_floor:6.2f}  "
-          f"(target <= {1.0 if permute else 1.5})")
+          f"(target <= {1.0 if permute else 1.5}; CPU-time ratio {c_rep / c_floor:.2f})")
     print(f"from_arrays + first propagation       {t_build * 1e3:9.2f} ms   ratio {t_build / t_floor:6.2f}  "
-          f"(target <= {8 if permute else 10})")
+          f"(target <= {8 if permute else 10}; CPU-time ratio {c_build / c_floor:.2f})")
     print(f"  breakdown (thread time, one call): {breakdown(build_and_first)}")
     if permute:
         print(f"  weights equal to the ordered-id run after mapping ids (rtol 1e-12): "
