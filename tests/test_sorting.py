@@ -42,7 +42,7 @@ def test_present_and_group_by_key(a):
        arrays(np.int64, st.integers(0, 80), elements=st.integers(0, 7)),
        st.booleans())
 def test_pair_first_is_unique_first_of_the_keys(a, b, hub):
-    from granet._sorting import pair_first
+    from granet import _sorting
 
     m = min(a.size, b.size)
     lo, hi = a[:m], b[:m]
@@ -50,7 +50,10 @@ def test_pair_first_is_unique_first_of_the_keys(a, b, hub):
         lo = np.r_[lo, np.zeros(40, np.int64)]
         hi = np.r_[hi, np.arange(40)[::-1] % 9]
     n = 10
-    assert pair_first(lo, hi, n).tolist() == unique_first(lo * n + hi)[1].tolist()
+    ref = unique_first(lo * n + hi)[1].tolist()
+    assert _sorting.pair_first(lo, hi, n).tolist() == ref  # small: numpy's sort
+    if lo.size:  # the compiled counting sort, used from PAIR_KERNEL_FROM pairs on
+        assert _sorting._pair_first(lo, hi, n).tolist() == ref
 
 
 @given(arrays(np.int64, st.tuples(st.integers(0, 40), st.integers(1, 4)), elements=st.integers(0, 6)),
@@ -60,3 +63,17 @@ def test_row_order_is_lexsort(rows, bound):
 
     got = rows[row_order(rows, bound)]
     assert got.tolist() == rows[np.lexsort(rows.T[::-1])].tolist()
+
+
+def test_writable_views_read_only_arrays_without_copying():
+    from granet._sorting import writable
+    from granet._validate import readonly
+
+    base = np.arange(6)
+    v = writable(readonly(base))
+    assert v.flags.writeable and np.shares_memory(v, base) and v.tolist() == base.tolist()
+    frozen = np.arange(3)
+    frozen.flags.writeable = False  # its own memory is read-only: a copy
+    c = writable(frozen)
+    assert c.flags.writeable and not np.shares_memory(c, frozen)
+    assert writable(base) is base

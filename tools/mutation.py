@@ -29,13 +29,45 @@ Notes
 * A survivor is a place where a bug would ship: add a test with an input that
   tells the mutant from the original, or, when no input can (an equivalent
   mutant), add it to ``EQUIVALENT`` with the reason.
+* mutmut caches which tests call which function. A function added to a module
+  (or renamed) is not seen by unchanged tests until the stats are collected
+  again: after such a change run the group with ``--clean``, or its mutants
+  survive for want of the tests that would kill them.
+* Under mutmut every function of the mutated modules is wrapped in a
+  trampoline, which adds stack frames: the stack level of a warning (the line
+  it names) can only be checked in the plain test run.
+* Each output line per module gives total, killed, timeouts and survived
+  (equivalent ones included); the surviving fraction is the non-equivalent
+  survivors over the total.
 * After adding tests, ``--survivors`` runs only the cached survivors, timeouts
   and unchecked mutants again (a new test cannot un-kill a mutant).
 * A timeout (the mutant hangs, e.g. a pointer-doubling loop that never ends) is
   counted as detected, apart from the kills.
 
-Measured (mutmut 3.10, one worker, 2 shared cores at load 8-15, 15 Dec 2026)
--------------------------------------------------------------------------------
+Measured
+--------
+The weights groups, ``--children 2``, 2 cores shared with five other
+sessions (load average 8-14), 15 December 2026. Before: the first run of each
+group (loads and propagate on the code and tests as they stood; plan and result
+already with tests/weights/test_propagate_values.py); after: the final run
+(``--clean`` for loads, whose functions changed).
+
+==========  ==================================  =========================================
+module      before: total / killed /            after: total / killed / timeouts /
+            survived (equivalent) / fraction    survived (equivalent) / fraction
+==========  ==================================  =========================================
+_loads      198 / 173 / 25 (4) / 10.6 %         250 / 242 / 2 / 6 (6) / 0.0 %
+_propagate  404 / 318 / 86 (9) / 19.1 %         356 / 344 / 0 / 12 (12) / 0.0 %
+_plan       248 / 198 / 50 (16) / 13.7 %        234 / 207 / 0 / 27 (27) / 0.0 %
+_result     50 / 37 / 13 (4) / 18.0 %           35 / 35 / 0 / 0 (0) / 0.0 %
+==========  ==================================  =========================================
+
+A group runs in 3 to 20 minutes on the busy machine (propagate is the longest).
+
+The other core groups: mutmut 3.10, ``--children 1``, the same busy machine
+(load 8-15), 15 December 2026; "not checked" are mutants a run stopped for
+time did not reach.
+
 ============= ======= ====== ======== ========= ========== ===========
 group         mutants killed timeouts surviving equivalent not checked
 ============= ======= ====== ======== ========= ========== ===========
@@ -81,11 +113,22 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 #: group -> (modules to mutate, tests that cover them)
+# the weights tests without the DEM references (data files; their cycles are also planted
+# in test_cycles) and without the 30 s gravity-frame packings: every weights mutant is killed
+# by these in seconds
+WEIGHTS_TESTS = ["tests/weights/test_propagate.py", "tests/weights/test_propagation_result.py",
+                 "tests/weights/test_conservation_check.py", "tests/weights/test_cycles.py",
+                 "tests/weights/test_propagate_values.py", "tests/weights/test_plan.py"]
 GROUPS = {
     "loads": (["granet/weights/_loads.py"],
-              ["tests/weights/test_loads_values.py", "tests/weights/test_propagate.py"]),
-    "weights": (["granet/weights/_propagate.py", "granet/weights/_plan.py", "granet/weights/_result.py"],
-                ["tests/weights"]),
+              ["tests/weights/test_loads_values.py", "tests/weights/test_loads_tilted.py",
+               "tests/weights/test_propagate.py::test_loads",
+               "tests/packing/test_gravity_frame.py::test_point_load_takes_the_first_grain_along_a_tilted_ray"]),
+    "propagate": (["granet/weights/_propagate.py"], WEIGHTS_TESTS),
+    "plan": (["granet/weights/_plan.py"], WEIGHTS_TESTS),
+    "result": (["granet/weights/_result.py"],
+               ["tests/weights/test_propagation_result.py", "tests/weights/test_propagate.py",
+                "tests/weights/test_propagate_values.py"]),
     "layering": (["granet/layering/_layers.py"], ["tests/layering"]),
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
     # (the slowest tests of these files add no kill the synthetic tables do not make: deselected)
@@ -228,6 +271,45 @@ EQUIVALENT = [
      "cos(angle) > 0) or, with None, a TypeError for such a degenerate contact"),
 ]
 
+# -- weights (granet/weights/_propagate.py, _plan.py, _loads.py) ------------------------------------------
+#: The push sweep and the relabelled sweep do the same additions in the same order, and the block
+#: sweep on singleton sets does what the relabelled one does: their weights are bit-identical
+#: (tests/weights/test_plan.py checks it), so which one runs is a matter of speed only.
+SWEEP_CHOICE = ("only chooses which sweep runs (push, relabelled or blocks), whose weights are "
+                "bit-identical; speed only")
+EQUIVALENT += [
+    ("xǁPlanǁ__init__", re.compile(r"^(at = np\.linspace\(|self\.local = |self\._swept = None$)"), SWEEP_CHOICE),
+    ("xǁPlanǁ__init__", re.compile(r"^self\.blocks = None if start is None or start\.size - \d+ == "
+                                   r"T\.n_grains else np\.asarray\(start\)$"), SWEEP_CHOICE),
+    ("xǁPlanǁ__init__", re.compile(r"^self\.floor_idx = (None|np\.flatnonzero\(share >= 0\))$"),
+     "grains off the floor have floor share 0: including them adds w·0 to the floor (at most the "
+     "sign of a zero changes, for a negative weight on an abstract network)"),
+    ("xǁLevelPlanǁ__init__", re.compile(r"^depth = int\(level\.max\(\)\) \+ (2 if n else 0|1 if n else 1)$"),
+     "an extra level holds no grain and no edge: the level sweep passes over it"),
+    ("x__topological", re.compile(r"^stuck = np\.zeros\(T\.n_grains, (dtype=None)?\)$"),
+     "stuck is only read by flatnonzero: a float array of 0/1 marks the same grains"),
+    ("x__topological", re.compile(r"^break$"),
+     "a level without out-edges is the last one (a grain of level k + 1 has a sender at level k)"),
+    ("x__by_layers", re.compile(r'^warnings\.simplefilter\("ignore", \)$'),
+     "granet.layers warns only with GranetWarning (a degenerate layering)"),
+    ("x__by_layers", re.compile(r"^key = np\.where\(lay < 0, lay\.max\(\) \+ \d+, lay\)"),
+     "any key past the last layer puts the unreached grains in the last block; the empty blocks "
+     "in between solve and push nothing"),
+    ("x__by_layers", re.compile(r"^bounds = np\.searchsorted\(key\[order\], np\.arange\(int\(key\.max\(\)\) \+ \d+\)\)$"),
+     "bounds past the last key are empty blocks, which solve and push nothing"),
+    ("x__by_layers", re.compile(r"^C = Neighbours\(T\.n_grains, np\.column_stack\(\[T\.senders, T\.supporters\]\), "
+                                r"(packing=None)?\)$"),
+     "C's packing only names grains in C's messages (layers reads T.packing); and any "
+     "layering of T gives the same weights"),
+    ("x_strip_load", re.compile(r"^step = max\(\d+, _CHUNK // max\(pk\.n, \d+\)\)"),
+     "the chunk size of the line search: any chunking gives the same loads (tested with chunks "
+     "of 1 and 5 points)"),
+    # warnings.warn(..., stacklevel=3) from a helper of propagate: mutmut's trampolines add frames,
+    # so under mutmut no test can see the stack level; tests/weights/test_propagate_values.py
+    # checks it (the warning names the caller's file) in the plain test run
+    ("*", re.compile(r"GranetWarning, (stacklevel=4)?\)$"), "stack level: checked outside mutmut only"),
+]
+
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
 #: literal change how an error message looks, not what it names; tests check
 #: messages by content (pytest.raises(match=...)), so these mutants only measure
@@ -324,9 +406,15 @@ def run_group(group, children, show, survivors_only=False):
         (mdir / "verdicts-before-survivors.json").write_text(json.dumps({str(m): c for m, c in old.items()}))
     cfg = write_config(group, modules, tests)
     try:
+        log = ROOT / "build" / "mutation" / f"{group}.log"
+        log.parent.mkdir(parents=True, exist_ok=True)
         if not survivors_only or names:
-            subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children), *names],
-                           cwd=ROOT, check=False, stdout=subprocess.DEVNULL)
+            with open(log, "w") as fh:
+                run = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children),
+                                      *names], cwd=ROOT, check=False, stdout=fh, stderr=subprocess.STDOUT)
+            if run.returncode != 0 and not old:  # e.g. the tests fail without mutants: no result is meaningful
+                tail = log.read_text(errors="replace").splitlines()[-15:]
+                sys.exit(f"mutmut run failed for group {group} (see {log}):\n" + "\n".join(tail))
         for meta, codes in old.items():
             data = json.loads(meta.read_text())
             new = data["exit_code_by_key"]
@@ -350,20 +438,43 @@ def run_group(group, children, show, survivors_only=False):
         else:
             real.append(k)
     diffs = {k: "\n".join(changed.get(k, [])) for k in real} if show else {}
-    total = sum(1 for v in status.values() if v != "skipped")
-    killed = sum(1 for v in status.values() if v == "killed")
+    counts = module_counts(status, accepted)
+    total = sum(c["total"] for c in counts.values())
     unchecked = sum(1 for v in status.values() if v == "not checked")
-    print(f"\n== {group}: {total} mutants, {killed} killed, {len(timeouts)} timeouts (killed by hanging), "
-          f"{len(real)} surviving ({len(real) / max(total - unchecked, 1):.1%} of the checked), "
-          f"{len(accepted)} accepted as equivalent"
-          + (f", {unchecked} NOT CHECKED" if unchecked else ""))
+    print(f"\n== {group}: {total} mutants, {len(real)} surviving, {len(accepted)} accepted as equivalent"
+          + (f", {unchecked} NOT CHECKED (fractions below count them as survivors)" if unchecked else ""))
+    for mod, c in counts.items():
+        print(f"  {mod}: {c['total']} mutants, {c['killed']} killed, {c['timeout']} timeouts, "
+              f"{c['survived']} survived ({c['equivalent']} equivalent), surviving fraction "
+              f"{(c['survived'] - c['equivalent']) / max(c['total'], 1):.1%}")
     for k in real:
         print(f"  SURVIVED {k} ({status[k]})")
         if k in diffs:
             print("    " + diffs[k].strip().replace("\n", "\n    "))
+    for k in timeouts:
+        print(f"  timeout {k} (counted as killed; re-run it alone if the machine was busy)")
     for k, why in accepted.items():
         print(f"  equivalent {k}: {why}")
     return total, len(real), len(accepted), unchecked
+
+
+def module_counts(status, accepted):
+    """{module: counts of its mutants by outcome}; "survived" includes the equivalent ones,
+    "timeout" counts as killed (the mutant hangs the tests) but is listed for review."""
+    out = {}
+    for k, v in status.items():
+        if v == "skipped":
+            continue
+        c = out.setdefault(k.rsplit(".", 1)[0], dict(total=0, killed=0, timeout=0, survived=0, equivalent=0))
+        c["total"] += 1
+        if v in ("killed", "caught by type check", "segfault"):
+            c["killed"] += 1
+        elif v == "timeout":
+            c["timeout"] += 1
+        else:
+            c["survived"] += 1
+            c["equivalent"] += k in accepted
+    return out
 
 
 def main(argv=None):
@@ -372,7 +483,8 @@ def main(argv=None):
     ap.add_argument("--children", type=int, default=max(1, (os.cpu_count() or 2) // 2))
     ap.add_argument("--show", action="store_true", help="print each survivor's diff")
     ap.add_argument("--list", action="store_true")
-    ap.add_argument("--clean", action="store_true", help="remove build/mutation first")
+    ap.add_argument("--clean", action="store_true",
+                    help="forget the groups' cached results first (build/mutation/GROUP)")
     ap.add_argument("--survivors", action="store_true",
                     help="run again only the cached survivors, timeouts and unchecked mutants (after adding tests)")
     a = ap.parse_args(argv)
@@ -385,12 +497,13 @@ def main(argv=None):
             import mutmut  # noqa: F401
         except ImportError:
             sys.exit('mutmut is not installed: pip install "mutmut>=3.3"')
-    if a.clean:
-        shutil.rmtree(ROOT / "build" / "mutation", ignore_errors=True)
     groups = a.groups or list(GROUPS)
     unknown = [g for g in groups if g not in GROUPS]
     if unknown:
         sys.exit(f"unknown groups {unknown}; use {', '.join(GROUPS)}")
+    if a.clean:  # mutmut keeps which test covers which function; a new function needs fresh stats
+        for g in groups:
+            shutil.rmtree(ROOT / "build" / "mutation" / g, ignore_errors=True)
     total = real = accepted = unchecked = 0
     for g in groups:
         t, r, e, u = run_group(g, a.children, a.show, a.survivors)

@@ -11,7 +11,10 @@ are those of ``scipy.spatial.Voronoi``).
 import numpy as np
 
 from .._errors import InputError
+from ._nav_bw import bw_simplices
 from ._nav_images import ghost_corners
+
+COMPILED_3D = True  # 3D regular triangulations by _nav_bw (False: qhull always; tests)
 
 __all__ = ["delaunay_simplices", "regular_simplices", "simplex_edges", "cross_edges",
            "unique_keys", "union_keys", "minus_keys", "row_order"]
@@ -126,8 +129,10 @@ def delaunay_simplices(points, full=False, spheres=False):
 def regular_simplices(points, radii, spheres=False):
     r"""Simplices of the regular (weighted Delaunay) triangulation, dual of the power diagram.
 
-    The points are lifted to :math:`(x, |x|^2 - r^2)`; the lower facets of
-    the convex hull of the lifted set are the regular triangulation. Grains
+    In 3D the compiled Bowyer-Watson construction of :mod:`._nav_bw` (qhull
+    when it declines a degenerate input). Otherwise the points are lifted to
+    :math:`(x, |x|^2 - r^2)`; the lower facets of the convex hull of the lifted
+    set are the regular triangulation. Grains
     whose power cell is empty are vertices of no simplex. With
     ``spheres=True`` return ``(simplices, (centre, r2))``, the orthogonal
     (power) sphere of every simplex: :math:`|x_j - c|^2 - r_j^2 = R^2` on its
@@ -144,6 +149,13 @@ def regular_simplices(points, radii, spheres=False):
         w[: rr.size] = rr * rr  # ghosts have weight 0
         return ConvexHull(np.column_stack([q, (q * q).sum(axis=1) - w]), qhull_options=opt)
 
+    if p.shape[1] == 3 and COMPILED_3D:
+        out = bw_simplices(p, rr * rr, spheres=spheres)
+        if out is not None:
+            if not spheres:
+                return out
+            simp, (c, r2) = out
+            return simp, (c * scale + centroid, r2 * scale * scale)
     hull = _qhull(build, p, "Qbb Qc")
     # outward unit normals: lower facets point down along the lifted axis
     lower = hull.equations[:, -2] < -1e-12
@@ -159,7 +171,7 @@ def simplex_edges(simplices):
     return np.column_stack([simplices[:, a].ravel(), simplices[:, b].ravel()])
 
 
-def cross_edges(simplices, point_row, owner, n_grains, originals_only=True):
+def cross_edges(simplices, point_row, owner, n_grains, originals_only=True, which=False):
     """Edges of the triangulation that join points of different grains.
 
     Parameters
@@ -176,18 +188,24 @@ def cross_edges(simplices, point_row, owner, n_grains, originals_only=True):
         edge, seen elsewhere from the original side, is not repeated). A
         one-sided band needs the image-image edges too.
 
+    which : bool, default False
+        Also return the simplex (row of ``simplices``) of each kept edge.
+
     Returns
     -------
     ra, rb : ndarray
         Rows of the two ends of each kept edge (different grains).
     """
     m = point_row.shape[0]
+    t = np.arange(simplices.shape[0])
     if originals_only and m == point_row[-1] + 1:  # points are the rows themselves
-        simplices = simplices[(simplices < n_grains).any(axis=1)]  # touching an original
-    e = simplex_edges(simplices)
-    e = e[(e < m).all(axis=1)]
+        t = t[(simplices < n_grains).any(axis=1)]  # touching an original
+    e = simplex_edges(simplices[t])
+    t = np.repeat(t, e.shape[0] // max(t.size, 1))
+    inside = (e < m).all(axis=1)
+    e, t = e[inside], t[inside]
     ra, rb = point_row[e[:, 0]], point_row[e[:, 1]]
     keep = owner[ra] != owner[rb]
     if originals_only:
         keep &= (ra < n_grains) | (rb < n_grains)
-    return ra[keep], rb[keep]
+    return (ra[keep], rb[keep], t[keep]) if which else (ra[keep], rb[keep])
