@@ -210,9 +210,6 @@ def permuted_run(pk, K):
     }
     print("equal after mapping ids: " + ", ".join(f"{k} {v}" for k, v in checks.items())
           + f" -> equal: {all(checks.values())}")
-    if not checks["chains"]:
-        print("  (chain_statistics depends on grain order: a grain's dominant transmission is the "
-              "first of equal forces by index, and the uniform rule makes them equal)")
 
 
 if __name__ == "__main__":

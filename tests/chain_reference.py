@@ -2,8 +2,8 @@
 
 Written from the definition in the module docstring, not from the vectorised code: a grain's
 chain link is its largest-force out-edge when that edge is strong; at a grain where several
-links arrive, the strongest continues the chain (ties: the lowest edge index for the dominant
-out-edge, the lowest sender id for the arrival), the others end there. Chains are the maximal
+links arrive, the strongest continues the chain (ties: the supporter with the smallest external
+id for the dominant out-edge, the sender with the smallest external id for the arrival), the others end there. Chains are the maximal
 paths of links, numbered longest first (ties: by head grain id).
 """
 
@@ -12,21 +12,28 @@ import math
 import numpy as np
 
 
-def reference_chains(src, dst, f, strong, n, pos=None, down=None, box=None, layer=None, min_grains=2):
+def reference_chains(src, dst, f, strong, n, pos=None, down=None, box=None, layer=None, min_grains=2,
+                     ids=None):
     """List of chain dicts (keys as force_chains' columns) and the grain -> chain map.
 
     ``box``: periods of the first D-1 axes (np.inf: open); steps are minimum images and the
-    end-to-end vector is the sum of the steps.
+    end-to-end vector is the sum of the steps. ``ids``: the grains' external ids (default:
+    their indices), which decide ties between equal forces.
     """
+    key = (lambda g: g) if ids is None else (lambda g: ids[g])
     src, dst, f = list(map(int, src)), list(map(int, dst)), [float(v) for v in f]
     dominant = {}
     for e, (s, v) in enumerate(zip(src, f)):
-        if s not in dominant or v > f[dominant[s]]:
+        if s not in dominant or v > f[dominant[s]] or (v == f[dominant[s]] and
+                                                       key(dst[e]) < key(dst[dominant[s]])):
             dominant[s] = e
     arrival = {}
     for s in sorted(dominant):
         e = dominant[s]
-        if strong[e] and (dst[e] not in arrival or f[e] > f[arrival[dst[e]]]):
+        if not strong[e]:
+            continue
+        a = arrival.get(dst[e])
+        if a is None or f[e] > f[a] or (f[e] == f[a] and key(s) < key(src[a])):
             arrival[dst[e]] = e
     succ, pred, link_of = {}, {}, {}
     for d, e in arrival.items():

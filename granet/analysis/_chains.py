@@ -148,25 +148,38 @@ def _threshold_label(threshold):
             "quantile": f"global {v:g}-quantile", "value": f"f > {v:g}"}[kind]
 
 
-def _argmax_per_group(group, value, n):
-    """Index (into the edge arrays) of the largest value per group; -1 for empty groups."""
+def _argmax_per_group(group, value, n, tie):
+    """Index (into the edge arrays) of the largest value per group; -1 for empty groups.
+    Equal values are decided by the smaller ``tie`` key."""
     best = np.full(n, -1, np.int64)
     if group.size == 0:
         return best
-    o = np.lexsort((-value, group))
+    o = np.lexsort((tie, -value, group))
     g = group[o]
     first = np.r_[True, g[1:] != g[:-1]]
     best[g[first]] = o[first]
     return best
 
 
-def _chain_links(src, dst, f, strong, n):
+def _id_rank(T):
+    """Rank of every grain's external id: ties between equal forces are decided by ids,
+    not by the order of the grains in the user's file."""
+    pk = T.packing
+    if pk is None or pk.ids is None:
+        return np.arange(T.n_grains)
+    try:
+        return np.unique(np.asarray(pk.ids), return_inverse=True)[1].reshape(-1)
+    except TypeError:  # ids of mixed types do not sort
+        return np.arange(T.n_grains)
+
+
+def _chain_links(src, dst, f, strong, n, rank):
     """succ/pred pointers of the chain links and the link edge per sender."""
-    dom = _argmax_per_group(src, f, n)          # dominant out-edge per grain
+    dom = _argmax_per_group(src, f, n, rank[dst])    # dominant out-edge per grain
     cand = dom[dom >= 0]
     cand = cand[strong[cand]]
     # at a grain receiving several candidate links, the strongest continues the chain
-    win = _argmax_per_group(dst[cand], f[cand], n)
+    win = _argmax_per_group(dst[cand], f[cand], n, rank[src[cand]])
     link = cand[win[win >= 0]]
     succ = np.full(n, -1, np.int64)
     pred = np.full(n, -1, np.int64)
@@ -240,6 +253,15 @@ def force_chains(result, layering=None, threshold="local", min_grains=2):
         the table is empty ("" otherwise): with no strong edge the result is
         an empty table, not an error.
 
+    Notes
+    -----
+    Each grain's dominant transmission is its strongest out-edge; a chain link
+    is a dominant transmission that is strong, and where several links reach
+    one grain the strongest continues the chain. Equal forces (every grain's
+    edges are equal under the uniform rule) are decided by the smaller
+    external id (``packing.ids``) of the other grain, so the chains do not
+    depend on the order of the grains in the input.
+
     Examples
     --------
     >>> import granet as gn
@@ -259,7 +281,7 @@ def force_chains(result, layering=None, threshold="local", min_grains=2):
     strong = f > thr
     if not strong.any():
         return _empty_chains(n, _no_strong_reason(f, label), label)
-    succ, pred, link = _chain_links(src, dst, f, strong, n)
+    succ, pred, link = _chain_links(src, dst, f, strong, n, _id_rank(T))
     in_chain = (succ >= 0) | (pred >= 0)
     head = _heads(pred)
     heads = np.flatnonzero(in_chain & (pred < 0))

@@ -348,3 +348,41 @@ def test_peters_link_tests_each_contact_on_its_own():
     df = ga.peters_chains(gn.Contacts(5, pairs, attrs={"force": F}, packing=pk))
     assert df.major_stress.tolist() == pytest.approx([1.0, 11.0, 20.0, 11.0, 1.0])
     assert df.chain.tolist() == [-1, 0, 0, 0, -1]
+
+
+def _shuffled(pk, K, seed):
+    """The same pile with grains and contact rows in random order, each grain keeping its id."""
+    rng = np.random.default_rng(seed)
+    p = rng.permutation(pk.n)
+    inv = np.argsort(p)
+    ids = np.asarray(pk.ids) if pk.ids is not None else np.arange(pk.n)
+    pk2 = gn.Packing(np.asarray(pk.centres)[p], np.asarray(pk.radii)[p], ids=ids[p],
+                     on_floor=np.asarray(pk.on_floor)[p])
+    rows = rng.permutation(K.n_pairs)
+    return pk2, gn.Contacts(pk.n, inv[np.asarray(K.pairs)[rows]], packing=pk2)
+
+
+@pytest.mark.parametrize("threshold", ["local", "mean", 0.3])
+def test_chains_do_not_depend_on_the_order_of_grains(threshold):
+    # the uniform rule gives every grain equal forces on its supports: ties everywhere,
+    # decided by external ids, so a shuffled file gives the same chains grain by grain
+    pk, K = gn.generate.deposition(120, seed=5, radii=(0.9, 1.1))
+    pk = gn.Packing(pk.centres, pk.radii, ids=np.arange(pk.n)[::-1] * 3 + 11, on_floor=pk.on_floor)
+    K = gn.Contacts(pk.n, K.pairs, packing=pk)
+    out = []
+    for P, C in [(pk, K), _shuffled(pk, K, 1), _shuffled(pk, K, 2)]:
+        T = gn.transmission(P, C)
+        res = gn.propagate(T)
+        ch = ga.force_chains(res, threshold=threshold)
+        gc = ch.attrs["grain_chain"]
+        ids = np.asarray(P.ids)
+        as_ids = {frozenset(ids[gc == c].tolist()) for c in range(len(ch))}
+        ends = sorted((int(ids[a]), int(ids[b])) for a, b in zip(ch.start, ch.end))
+        src, dst, f = np.asarray(T.senders), np.asarray(T.supporters), np.asarray(res.forces)
+        strong = ga.strong_edges(res, threshold=threshold)
+        ref, rgc = reference_chains(src, dst, f, strong, P.n, ids=ids)
+        assert np.array_equal(gc, rgc)
+        out.append((as_ids, ends))
+    ties = np.unique(np.round(np.asarray(res.forces), 12)).size < res.forces.size
+    assert ties and len(out[0][0]) > 5
+    assert out[0] == out[1] == out[2]
