@@ -7,6 +7,12 @@ Coulomb friction mu = 0.5 (``pair granular`` hooke + linear_history), on a flat
 frictional wall (``fix floor wall/gran ... contacts``), periodic sides, relaxed
 until static. Units lj, gravity 1 along -y (2D) / -z (3D), so weights = masses.
 
+``"isostatic2d"`` (tests/data/lammps/isostatic2d) is a small frictionless run:
+144 polydisperse disks in a box of flat frictionless walls (``fix floor`` and
+``fix sides wall/gran``, xmu = 0), stiff Hookean contacts, relaxed until static
+(largest dumped force 1e-10): an isostatic packing (287 contact forces for 287
+independent balance equations), whose forces balance alone determines.
+
 Usage (tests/ is on the path)::
 
     from lammps_refs import load_reference
@@ -24,7 +30,9 @@ the LAMMPS atom id; the dumps list atoms in LAMMPS' own, unsorted order):
     force (normal + tangential) exerted by ``K.pairs[:, 0]`` on ``K.pairs[:, 1]``.
 ``table``
     The normal-form contacts table as ``gn.io.read_contacts`` gives it: grain-grain
-    rows, then the wall rows (``j = -1``, ``wall = "floor"``, force by the grain on the wall).
+    rows, then the wall rows (``j = -1``, ``wall`` = the fix ID, force by the grain on
+    the wall, the dumped contact point; in the frictional runs also the wall normal
+    ``nx ny [nz]`` the importer derives from the fix's ``yplane``/``zplane``).
 ``wall_force``
     (N, D): the force of the wall ON each grain (zero for grains off the wall).
 ``imbalance``
@@ -47,6 +55,8 @@ import granet as gn
 DATA = Path(__file__).parent / "data" / "lammps"
 #: name -> folder of a reference run (input script in.deposit, log.lammps, gzipped dumps)
 REFERENCES = {"2d": DATA / "friction2d", "3d": DATA / "friction3d"}
+#: the frictionless isostatic run (same layout, pair gran/hooke, walls floor and sides)
+FRICTIONLESS = {"isostatic2d": DATA / "isostatic2d"}
 
 
 def log_counts(log):
@@ -61,8 +71,8 @@ def log_counts(log):
 
 @functools.lru_cache(maxsize=None)
 def load_reference(name):
-    """Load one reference run (``"2d"`` or ``"3d"``); see the module docstring."""
-    folder = REFERENCES[name]
+    """Load one reference run (``"2d"``, ``"3d"`` or ``"isostatic2d"``); see the module docstring."""
+    folder = {**REFERENCES, **FRICTIONLESS}[name]
     log = folder / "log.lammps"
     grains = gn.io.read_grains(folder / "grains.dump.gz", log=log)
     table = gn.io.read_contacts(folder / "contacts.dump.gz", log=log)

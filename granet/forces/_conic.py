@@ -6,7 +6,7 @@ import scipy.sparse.linalg as spla
 
 from .._errors import GranetError
 
-__all__ = ["cone_rows", "clarabel_solve", "polish", "violations"]
+__all__ = ["cone_rows", "clarabel_solve", "polish", "violations", "active_set_least_norm", "active_set_newton"]
 
 #: Normal forces below -ACTIVE (scaled by the largest load) in a unique
 #: frictionless solution mean tension: no admissible network exists.
@@ -126,6 +126,23 @@ def polish(A, b, x, m, dim, mu, friction, tol, rounds=60):
                       f"(residual {res:.2e}, f_n < 0 by {neg_v:.2e}, cone excess {exc_v:.2e})")
 
 
+def _cut(values, scale, default):
+    """Threshold between the active (≈ 0) and inactive values of an interior-point solution.
+
+    Interior-point iterates leave active constraints at ~1e-9..1e-15 and
+    inactive ones far away; the cut is put in the widest gap (a factor > 100)
+    of the sorted values below 1e-3 of ``scale``, else at ``default · scale``.
+    """
+    v = np.sort(np.abs(values[values < 1e-3 * scale]))
+    v = v[v > 0]
+    if v.size >= 1:
+        lv = np.log10(np.concatenate([v, [1e-3 * scale]]))
+        k = int(np.argmax(np.diff(lv)))
+        if lv[k + 1] - lv[k] > 2:
+            return 10 ** (0.5 * (lv[k] + lv[k + 1]))
+    return default * scale
+
+
 def active_set_least_norm(A, b, x, m, dim, mu, friction, tol, active=1e-5):
     """The least-norm network on the active set of an interior-point solution, or None.
 
@@ -142,12 +159,13 @@ def active_set_least_norm(A, b, x, m, dim, mu, friction, tol, active=1e-5):
     v = dim if friction else 1
     X = np.asarray(x, float).reshape(m, v)
     scale = max(1.0, float(np.abs(X[:, 0]).max()) if m else 1.0)
-    zero = X[:, 0] <= active * scale
+    zero = X[:, 0] <= _cut(X[:, 0], scale, active)
     bound = np.zeros(m, bool)
     u = np.zeros((m, max(v - 1, 0)))
     if friction:
         tn = np.linalg.norm(X[:, 1:], axis=1)
-        bound = ~zero & (mu * X[:, 0] - tn <= active * scale)
+        gap = mu * X[:, 0] - tn
+        bound = ~zero & (gap <= _cut(gap[~zero], scale, active))
         u[bound] = X[bound, 1:] / tn[bound, None]
     cf, cb = np.flatnonzero(~zero & ~bound), np.flatnonzero(bound)
     rows = [(cf[:, None] * v + np.arange(v)).ravel()]
@@ -177,6 +195,87 @@ def active_set_least_norm(A, b, x, m, dim, mu, friction, tol, active=1e-5):
     if neg > 0 or exc > CONE_TOL:
         return None
     return xv
+
+
+def active_set_newton(A, b, x, m, dim, mu, friction, tol, active=1e-5, rounds=12):
+    """Put an interior-point solution exactly on the balance equations within its active set, or None.
+
+    Where :func:`active_set_least_norm` fails (in 3D a contact on its cone
+    keeps the direction of its tangential force, one degree of freedom too
+    few), move ``x`` by least-norm corrections within the faces it touches:
+    contacts with f_n below ``active`` (times the largest) stay 0, contacts
+    on the cone move along it (its generator, and in 3D around it) and the
+    others freely; after each step the cone contacts are put back on their
+    cone (a second-order change), so the residual falls quadratically. The
+    correction is of the size of the interior-point error (~1e-8), so the
+    network stays optimal to that accuracy. Returns None unless balance to
+    ``tol`` and the constraints hold exactly.
+    """
+    v = dim if friction else 1
+    X = np.array(x, float).reshape(m, v)
+    scale = max(1.0, float(np.abs(X[:, 0]).max()) if m else 1.0)
+    zero = X[:, 0] <= _cut(X[:, 0], scale, active)
+    X[zero] = 0.0
+    bound = np.zeros(m, bool)
+    if friction:
+        tn = np.linalg.norm(X[:, 1:], axis=1)
+        gap = mu * X[:, 0] - tn
+        bound = ~zero & (gap <= _cut(gap[~zero], scale, active))
+    if not b.size:
+        return None
+    for _ in range(rounds):
+        if friction:
+            tn = np.linalg.norm(X[:, 1:], axis=1)
+            ok = bound & (tn > 0)
+            X[ok, 1:] *= (mu * X[ok, 0] / tn[ok])[:, None]
+            # a bound contact without a tangential direction (tn = 0) has f_n ~ 0: zero it
+            X[bound & ~ok] = 0.0
+            zero |= bound & ~ok
+            bound &= ok
+        xv = X.ravel()
+        r = b - A @ xv
+        res = float(np.abs(r).max())
+        if res <= tol:
+            neg, exc = violations(xv, m, dim, mu, friction)
+            return xv.copy() if neg <= 0 and exc <= CONE_TOL else None
+        Z = _face_basis(X, zero, bound, m, v, mu)
+        AZ = (A @ Z).tocsr()
+        try:
+            dz = _LeastNorm(AZ)(r)
+        except RuntimeError:
+            return None
+        X += (Z @ dz).reshape(m, v)
+        if (X[~zero, 0] < 0).any():
+            return None
+        if friction:  # free contacts pushed through their cone: the active set was wrong
+            tn = np.linalg.norm(X[:, 1:], axis=1)
+            if (tn[~zero & ~bound] > mu * X[~zero & ~bound, 0] * (1 + 1e-12)).any():
+                return None
+    return None
+
+
+def _face_basis(X, zero, bound, m, v, mu):
+    """(m v, k) sparse basis of the moves of a network within its active faces."""
+    free = np.flatnonzero(~zero & ~bound)
+    cb = np.flatnonzero(bound)
+    rows = [(free[:, None] * v + np.arange(v)).ravel()]
+    cols = [np.arange(free.size * v)]
+    vals = [np.ones(free.size * v)]
+    off = free.size * v
+    if cb.size:
+        u = X[cb, 1:] / np.linalg.norm(X[cb, 1:], axis=1)[:, None]
+        rows.append((cb[:, None] * v + np.arange(v)).ravel())       # along the generator
+        cols.append(np.repeat(off + np.arange(cb.size), v))
+        vals.append(np.column_stack([np.ones(cb.size), mu * u]).ravel())
+        off += cb.size
+        if v == 3:                                                   # around the cone
+            perp = np.column_stack([-u[:, 1], u[:, 0]])
+            rows.append((cb[:, None] * v + np.array([1, 2])).ravel())
+            cols.append(np.repeat(off + np.arange(cb.size), 2))
+            vals.append(perp.ravel())
+            off += cb.size
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(m * v, off))
 
 
 class _LeastNorm:

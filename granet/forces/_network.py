@@ -90,6 +90,7 @@ class ForceNetwork:
         A = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                           shape=(n * nr, m * v))
         A.sum_duplicates()
+        A.eliminate_zeros()  # e.g. the x row of a grain whose only contact is a flat floor: empty
         b = np.zeros((n, nr))
         b[:, :d] = -self.load
         return A, b.ravel(), nr
@@ -165,30 +166,44 @@ def _loads(pk, loads):
 
 
 def _wall_rows(pk, table, what):
-    """Grain index, name, normal and lever of wall rows of a normal-form contacts table."""
+    """Grain index, name, normal and lever of wall rows of a normal-form contacts table.
+
+    The normal (from the grain towards the wall) is the row's ``nx ny [nz]``;
+    where that is absent, the direction from the grain's centre to its
+    contact point ``cx cy [cz]`` (exact for a smooth wall touching a round
+    grain); failing that, ``pk.down`` for a wall named floor/bottom/base and
+    the axis of an axis wall named ``xmin``, ``ymax``, ….
+    """
     c = check_contacts(table)
     d = pk.dim
-    ncols = ["n" + a for a in _AXES[:d]]
-    miss = [k for k in ncols if k not in c.columns]
-    if miss:
-        raise InputError(f"{what}: wall rows need the normal columns {ncols} (from the grain towards "
-                         f"the wall); missing {miss}")
     idx = pk.index(c["i"].to_numpy())
-    n = c[ncols].to_numpy(float)
+    ncols, pcols = ["n" + a for a in _AXES[:d]], ["c" + a for a in _AXES[:d]]
+    name = c["wall"].to_numpy(str) if "wall" in c.columns else np.full(len(c), "wall")
+    name = np.where(name == "", "wall", name)
+    n = c[ncols].to_numpy(float) if all(k in c.columns for k in ncols) else np.full((len(c), d), np.nan)
+    point = c[pcols].to_numpy(float) if all(k in c.columns for k in pcols) else np.full((len(c), d), np.nan)
+    has_point = np.isfinite(point).all(axis=1)
+    lever = np.full((len(c), d), np.nan)
+    lever[has_point] = _wrap(pk, point[has_point] - pk.centres[idx[has_point]])
+    miss = ~np.isfinite(n).all(axis=1)
+    n[miss] = lever[miss]                                   # NaN where there is no contact point
+    lower = np.char.lower(name.astype(str))
+    floor_ = miss & ~has_point & np.isin(lower, FLOOR_WALLS)
+    n[floor_] = pk.down
+    for k, a in enumerate(_AXES[:d]):
+        for side, sign in (("min", -1.0), ("max", 1.0)):
+            hit = miss & ~has_point & (lower == a + side)
+            n[hit] = 0.0
+            n[hit, k] = sign
     norm = np.linalg.norm(n, axis=1)
     bad = ~(norm > 0) | ~np.isfinite(norm)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        raise InputError(f"{what}: wall contact of grain {c['i'].iloc[k]} (row {c.index[k]}) has no "
-                         "valid normal")
+        raise InputError(f"{what}: wall contact of grain {c['i'].iloc[k]} (row {c.index[k]}, wall "
+                         f"{name[k]!r}) has no valid normal: give {ncols} (from the grain towards the "
+                         f"wall) or the contact point {pcols}")
     n = n / norm[:, None]
-    pcols = ["c" + a for a in _AXES[:d]]
-    if all(k in c.columns for k in pcols) and np.isfinite(c[pcols].to_numpy(float)).all():
-        lever = _wrap(pk, c[pcols].to_numpy(float) - pk.centres[idx])
-    else:
-        lever = pk.radii[idx][:, None] * n
-    name = c["wall"].to_numpy(str) if "wall" in c.columns else np.full(len(c), "wall")
-    name = np.where(name == "", "wall", name)
+    lever[~has_point] = pk.radii[idx[~has_point]][:, None] * n[~has_point]
     return idx, name, n, lever
 
 

@@ -49,13 +49,13 @@ def residual(pk, K, F, loads=None):
         first that is not). ``None`` skips the check.
     F : DataFrame
         A force network in normal form: ``i``, ``j`` (external ids; ``-1``
-        for a wall, optional ``wall`` names), ``fx fy [fz]``; the contact
-        point ``cx cy [cz]`` (any periodic image) or, failing that, the normal
-        ``nx ny [nz]`` for wall rows. Without ``cx…`` the contact point of a
-        grain pair is on the line of centres at :math:`r_i - \delta/2` from
-        centre ``i`` (δ the overlap); of a wall row at :math:`r_i` along the
-        normal. The output of :func:`solve` and the normal-form contacts of
-        a DEM dump qualify.
+        for a wall, optional ``wall`` names), ``fx fy [fz]``; per row, the
+        contact point ``cx cy [cz]`` (any periodic image) or, where it is
+        missing (NaN), the normal ``nx ny [nz]`` for wall rows. Without a
+        contact point, that of a grain pair is on the line of centres at
+        :math:`r_i - \delta/2` from centre ``i`` (δ the overlap); of a wall
+        row at :math:`r_i` along the normal. The output of :func:`solve` and
+        the normal-form contacts of a DEM dump qualify.
     loads : array_like, shape (N, D), optional
         External forces on the grains (at their centres).
 
@@ -102,26 +102,28 @@ def residual(pk, K, F, loads=None):
     ccols = ["c" + a for a in _AXES[:d]]
     ncols = ["n" + a for a in _AXES[:d]]
     r = pk.radii
-    if all(c in F.columns for c in ccols) and np.isfinite(F[ccols].to_numpy(float)).all():
-        pt = F[ccols].to_numpy(float)
-        lever_i = _wrap(pk, pt - pk.centres[i])
-        lever_j = np.zeros_like(lever_i)
-        lever_j[~wall] = _wrap(pk, pt[~wall] - pk.centres[j[~wall]])
-    else:
-        lever_i = np.zeros((len(F), d))
-        lever_j = np.zeros((len(F), d))
-        g = ~wall
+    pt = F[ccols].to_numpy(float) if all(c in F.columns for c in ccols) else np.full((len(F), d), np.nan)
+    at = np.isfinite(pt).all(axis=1)              # rows with a contact point
+    lever_i = np.zeros((len(F), d))
+    lever_j = np.zeros((len(F), d))
+    lever_i[at] = _wrap(pk, pt[at] - pk.centres[i[at]])
+    g = at & ~wall
+    lever_j[g] = _wrap(pk, pt[g] - pk.centres[j[g]])
+    g = ~at & ~wall
+    if g.any():
         br = pk.displacement(i[g], j[g])
         dist = np.linalg.norm(br, axis=1)
         arm = r[i[g]] - 0.5 * (r[i[g]] + r[j[g]] - dist)
         lever_i[g] = arm[:, None] * br / dist[:, None]
         lever_j[g] = lever_i[g] - br
-        if wall.any():
-            if not all(c in F.columns for c in ncols):
-                raise InputError(f"F has wall rows but neither contact points {ccols} nor normals {ncols}")
-            nw = F[ncols].to_numpy(float)[wall]
-            nw = nw / np.linalg.norm(nw, axis=1)[:, None]
-            lever_i[wall] = r[i[wall]][:, None] * nw
+    g = ~at & wall
+    if g.any():
+        nw = F[ncols].to_numpy(float)[g] if all(c in F.columns for c in ncols) else np.full((g.sum(), d), np.nan)
+        norm = np.linalg.norm(nw, axis=1)
+        if not np.all(norm > 0):
+            k = int(np.flatnonzero(g)[np.flatnonzero(~(norm > 0))[0]])
+            raise InputError(f"F row {F.index[k]}: a wall row without contact point {ccols} or normal {ncols}")
+        lever_i[g] = r[i[g]][:, None] * nw / norm[:, None]
     force, torque = imbalance(pk, i, j, f, lever_i, lever_j, _loads(pk, loads))
     out = {"id": np.asarray(pk.ids)}
     for k in range(d):

@@ -9,7 +9,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._errors import GranetError, InputError
-from ._conic import ACTIVE, active_set_least_norm, clarabel_solve, cone_rows, polish
+from ._conic import ACTIVE, active_set_least_norm, active_set_newton, clarabel_solve, cone_rows, polish
 from ._network import network
 from ._residual import residual
 
@@ -291,7 +291,10 @@ def _least_norm_network(S):
     if status not in ("Solved", "AlmostSolved"):
         _diagnose(S)
         raise GranetError(f"the conic solver stopped with status {status}")
-    exact = active_set_least_norm(S.A.tocsr(), S.b, x, S.m, S.dim, S.mu, S.friction, S.tol)
+    A = S.A.tocsr()
+    exact = active_set_least_norm(A, S.b, x, S.m, S.dim, S.mu, S.friction, S.tol)
+    if exact is None:
+        exact = active_set_newton(A, S.b, x, S.m, S.dim, S.mu, S.friction, S.tol)
     return exact if exact is not None else _polished(S, x)
 
 

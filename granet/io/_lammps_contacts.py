@@ -309,6 +309,18 @@ def _has_walls(run, dump, cols):
 def _append_walls(contacts, walls):
     attrs = dict(contacts.attrs)
     c = contacts.assign(wall="") if "wall" not in contacts.columns else contacts
+    ncols = [k for k in ("nx", "ny", "nz") if k in walls.columns]
+    if ncols and not all(k in c.columns for k in ncols):
+        # wall rows know their normal: grain rows take theirs from the branch vector (i to j),
+        # or, without one, the wall normals are left out (normal form: all rows or none)
+        bcols = ["b" + k[1] for k in ncols]
+        if all(k in c.columns for k in bcols) and len(c):
+            b = c[bcols].to_numpy(float)
+            norm = np.linalg.norm(b, axis=1)
+            if np.all(norm > 0):
+                c = c.assign(**{k: b[:, q] / norm for q, k in enumerate(ncols)})
+        if not all(k in c.columns for k in ncols):
+            walls = walls.drop(columns=ncols)
     out = pd.concat([c, walls], ignore_index=True)
     out["wall"] = out["wall"].fillna("").astype(str)
     out.attrs = attrs
@@ -347,7 +359,9 @@ def read_dump_walls(path, timestep=None, dim=None, log="auto", _dump=None):
     ``j = -1``, ``wall`` (the fix ID), ``fx fy [fz]`` the force **by the
     grain on the wall** (the negative of the fix's force on the atom,
     ``f_ID[2..4]``), ``cx cy [cz]`` the contact point (``f_ID[5..7]``) when
-    dumped. The log (or input script) must define the fix.
+    dumped, and ``nx ny [nz]`` the unit normal from the grain towards the
+    wall, from the fix's wall style (:func:`_wall_normals`). The log (or
+    input script) must define the fix.
     """
     snap = _pick(snapshots(path), timestep, path)
     cols = snap.columns
@@ -362,6 +376,7 @@ def read_dump_walls(path, timestep=None, dim=None, log="auto", _dump=None):
         raise FormatError(f"{str(path)!r} line {snap.data_line - 1}: wall contacts are per-atom data of a "
                           "dump custom, this is a dump local")
     meanings, log_dim, _ = run_meanings(run, dcmd, cols)
+    fixes = run.state(dcmd)[1]
     dim = dim if dim is not None else log_dim
     spec = wall_spec(meanings, dim)
     if not spec:
@@ -390,8 +405,69 @@ def read_dump_walls(path, timestep=None, dim=None, log="auto", _dump=None):
         if all("c" + a in parts for a in axes):
             for a in axes:
                 rows["c" + a] = to_numeric(df, parts["c" + a], parts["c" + a])[on]
+        normal = _wall_normals(fixes.get(ident), dim, df, on, rows, path, snap)
+        if normal is not None:
+            for k, a in enumerate(axes):
+                rows["n" + a] = normal[:, k]
         frames_.append(rows)
         report.setdefault("wall_contacts", {})[ident] = int(on.sum())
     out = pd.concat(frames_, ignore_index=True) if frames_ else pd.DataFrame(columns=["i", "j", "wall"])
     out.attrs = {"source": str(path), "timestep": snap.timestep, "report": {**report, "columns": mapped}}
     return out
+
+
+def _wall_normals(fix, dim, df, on, rows, path, snap):
+    """(n_on, D) unit normals from each touching grain towards the wall of a ``fix wall/gran``, or None.
+
+    From the wall style of the fix's arguments (LAMMPS ``fix wall/gran``):
+    ``xplane|yplane|zplane lo hi`` — the axis, pointing to the ``lo`` wall
+    (−e) or the ``hi`` wall (+e); with both walls, the one the grain's
+    contact point (or, without it, its centre) is nearer; ``zcylinder R`` —
+    radially outwards from the z axis. Otherwise (``wall/gran/region``, or
+    wall positions given by variables) the direction from the grain's
+    centre to its dumped contact point. None when neither is known.
+    """
+    n_on = int(on.sum())
+    axes = "xyz"[:dim]
+    pos = None
+    for cand in (("x", "y", "z"), ("xu", "yu", "zu")):
+        if all(c in df.columns for c in cand[:dim]):
+            pos = np.column_stack([to_numeric(df, c, c)[on] for c in cand[:dim]]).astype(float)
+            break
+    point = rows[["c" + a for a in axes]].to_numpy(float) if all("c" + a in rows for a in axes) else None
+    style, args = (fix[0], list(fix[1])) if fix is not None else ("", [])
+    out = np.zeros((n_on, dim))
+    if style == "wall/gran":
+        for k, a in enumerate("xyz"):
+            key = a + "plane"
+            if key not in args or k >= dim:
+                continue
+            lo, hi = (args[args.index(key) + 1:args.index(key) + 3] + ["NULL", "NULL"])[:2]
+            if lo == "NULL" and hi == "NULL":
+                return None
+            if hi == "NULL" or lo == "NULL":
+                out[:, k] = -1.0 if hi == "NULL" else 1.0
+                return out
+            where = point if point is not None else pos
+            try:
+                mid = 0.5 * (float(lo) + float(hi))
+            except ValueError:  # positions by variables: only the contact points tell
+                mid = None
+            if where is not None and mid is not None:
+                out[:, k] = np.where(where[:, k] < mid, -1.0, 1.0)
+                return out
+            break
+        if "zcylinder" in args and dim == 3 and pos is not None:
+            rho = np.hypot(pos[:, 0], pos[:, 1])
+            if np.all(rho > 0):
+                out[:, 0], out[:, 1] = pos[:, 0] / rho, pos[:, 1] / rho
+                return out
+    if point is None or pos is None:
+        return None
+    v = point - pos
+    norm = np.linalg.norm(v, axis=1)
+    if not np.all(norm > 0):
+        k = int(np.flatnonzero(~(norm > 0))[0])
+        fail(f"fix wall contact of atom {rows['i'].iloc[k]}: the contact point is the atom's centre, "
+             "so the wall normal is unknown", path, snap.data_line - 1)
+    return v / norm[:, None]

@@ -1,19 +1,20 @@
 #!/bin/sh
 # Regenerate the committed LAMMPS runs (needs the Debian package `lammps`, binary lmp).
 #   bash run.sh              all of them
-#   bash run.sh friction2d   one of: frictionless (deposit2d.in here), friction2d, friction3d
-# friction2d/ and friction3d/ hold an input script (in.deposit), its log.lammps and the final
+#   bash run.sh friction2d   one of: frictionless (deposit2d.in here), friction2d, friction3d,
+#                            isostatic2d
+# friction2d/, friction3d/ and isostatic2d/ hold an input script (in.deposit), its log.lammps and the final
 # state as gzip-compressed dumps (gzip -n: the bytes depend only on the content).
 set -e
 cd "$(dirname "$0")"
-targets=${*:-"frictionless friction2d friction3d"}
+targets=${*:-"frictionless friction2d friction3d isostatic2d"}
 for t in $targets; do
   case $t in
     frictionless)
       rm -f grains.dump contacts.dump
       lmp -in deposit2d.in -log log.lammps -screen none
       echo "wrote $(pwd)/grains.dump and contacts.dump" ;;
-    friction2d|friction3d)
+    friction2d|friction3d|isostatic2d)
       (cd "$t" && rm -f grains.dump* contacts.dump* &&
        lmp -in in.deposit -log log.lammps -screen none &&
        gzip -n -9 grains.dump contacts.dump)
