@@ -223,6 +223,7 @@ def active_set_newton(A, b, x, m, dim, mu, friction, tol, active=1e-5, rounds=12
         bound = ~zero & (gap <= _cut(gap[~zero], scale, active))
     if not b.size:
         return None
+    last = np.inf
     for _ in range(rounds):
         if friction:
             tn = np.linalg.norm(X[:, 1:], axis=1)
@@ -238,6 +239,9 @@ def active_set_newton(A, b, x, m, dim, mu, friction, tol, active=1e-5, rounds=12
         if res <= tol:
             neg, exc = violations(xv, m, dim, mu, friction)
             return xv.copy() if neg <= 0 and exc <= CONE_TOL else None
+        if res > 0.1 * last:  # not converging: the face cannot balance (a wrong active set)
+            return None
+        last = res
         Z = _face_basis(X, zero, bound, m, v, mu)
         AZ = (A @ Z).tocsr()
         try:

@@ -37,7 +37,8 @@ class ForceEnsemble:
     diagnostics : dict
         ``dim`` (dimension of the sampled set), ``burn_in`` and ``thin`` (in
         hit-and-run steps), ``samples``, ``steps``, ``forced`` (contacts
-        fixed at 0), ``margin`` (interior margin of the starting point,
+        fixed at 0), ``adapted``, ``tau_pilot`` (the pilot's largest
+        autocorrelation time, in steps), ``margin`` (interior margin of the starting point,
         relative to the largest weight), ``tau_max``, ``ess_min``,
         ``ess_median``, ``residual`` (largest balance error of any sample,
         relative to the largest weight), ``violation`` (largest f_n < 0 or
@@ -140,8 +141,8 @@ def batch_means_se(x, batches=20):
     return means.std(axis=0, ddof=1) / np.sqrt(batches)
 
 
-def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, walls=None, floor=True,
-             loads=None, fmax=None, rattlers="error", fixed=None):
+def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, adapt=True, walls=None,
+             floor=True, loads=None, fmax=None, rattlers="error", fixed=None):
     r"""Uniform samples of all force networks balancing a fixed contact geometry.
 
     The force-network ensemble of Snoeijer, Vlugt, van Hecke & van Saarloos
@@ -153,9 +154,18 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, wa
 
     The Markov chain is hit-and-run (Smith 1984) in an orthonormal basis of
     the null space of the equilibrium matrix (dense SVD): from the current
-    network, a uniformly random direction, the chord of the admissible set
-    along it (linear bounds; in 3D the exact quadratic bounds of the
-    second-order cones) and a uniform point on the chord. The chain starts
+    network, a random direction, the chord of the admissible set along it
+    (linear bounds; in 3D the exact quadratic bounds of the second-order
+    cones) and a uniform point on the chord. Directions are uniform on the
+    sphere for the first eighth of the burn-in, then (``adapt``, granet's
+    choice) drawn as ``B u`` with ``B`` the Cholesky factor of the chain's
+    covariance, re-estimated after an eighth, a quarter and half of the
+    burn-in, and fixed from then on (hit-and-run in the coordinates in which the
+    set is roughly isotropic; any fixed symmetric direction law leaves the
+    uniform measure invariant, so the samples are exact). The second half
+    of the burn-in is a pilot: its integrated autocorrelation time of f_n
+    (largest over the contacts, in steps) sets the default thinning, so
+    that successive samples are roughly independent. The chain starts
     at the max-margin network (largest common distance from f_n = 0 and
     from the cones, by Clarabel). Contacts with f_n = 0 in every
     admissible network are found first (least-slack relaxations) and fixed;
@@ -170,9 +180,14 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, wa
         Number of networks returned.
     seed : int or Generator, default 0
     burn_in : int, optional
-        Hit-and-run steps discarded first. Default ``10 · dim · thin``.
+        Hit-and-run steps discarded first (adaptation and pilot). Default
+        ``max(400, 50 · dim²)``.
     thin : int, optional
-        Steps between returned samples. Default ``dim`` (at least 1).
+        Steps between returned samples. Default: the pilot's largest
+        integrated autocorrelation time, rounded up (at most ``50 · dim``).
+    adapt : bool, default True
+        Adapt the direction law to the set's covariance during the burn-in
+        (False: isotropic directions throughout, plain hit-and-run).
     fmax : float, optional
         Upper bound on every normal force (in force units).
 
@@ -230,20 +245,24 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, wa
         r = S.b - A @ x0f
         x0f = x0f + Vt[:rank].T @ ((U[:, :rank].T @ r) / sv[:rank])
     k = N.shape[1]
-    thin = max(1, k) if thin is None else int(thin)
-    burn_in = 10 * max(1, k) * thin if burn_in is None else int(burn_in)
-    if thin < 1 or burn_in < 0:
+    burn_in = max(400, 50 * k * k) if burn_in is None else int(burn_in)
+    if (thin is not None and int(thin) < 1) or burn_in < 0:
         raise InputError(f"thin must be >= 1 and burn_in >= 0, got {thin}, {burn_in}")
     gen = as_rng(seed)
     sub = _Chord(S, lin, soc, forced, free_cols)
-    Xf = _hit_and_run(x0f, N, sub, gen, samples, burn_in, thin)
+    chain = _HitAndRun(x0f, N, sub, gen)
+    pilot = chain.burn(burn_in, adapt=adapt)
+    fn_cols = np.flatnonzero(free_cols % S.v == 0)
+    tau_pilot = float(integrated_time(pilot @ N[fn_cols].T).max()) if k and len(pilot) >= 4 else 1.0
+    thin = int(min(max(1, np.ceil(tau_pilot)), 50 * max(k, 1))) if thin is None else int(thin)
+    Xf = chain.sample(samples, thin)
     X = np.zeros((samples, S.n_unknowns))
     X[:, free_cols] = Xf
     res = float(np.abs(Xf @ A.T - S.b).max()) if S.b.size else 0.0
     viol = _violation(S, X, cap)
     secs = time.perf_counter() - t0
-    diag = {"dim": k, "burn_in": burn_in, "thin": thin, "samples": samples,
-            "steps": burn_in + samples * thin, "forced": int(forced.sum()), "margin": margin,
+    diag = {"dim": k, "burn_in": burn_in, "thin": thin, "samples": samples, "adapted": bool(adapt),
+            "tau_pilot": tau_pilot, "steps": burn_in + samples * thin, "forced": int(forced.sum()), "margin": margin,
             "residual": res, "violation": viol, "seconds": secs, "samples_per_second": samples / secs}
     return ForceEnsemble(S, X, diag, forced)
 
@@ -449,28 +468,96 @@ class _Chord:
         return min(lo, 0.0), max(hi, 0.0)
 
 
-def _hit_and_run(x0, N, chord, gen, samples, burn_in, thin):
-    k = N.shape[1]
-    out = np.empty((samples, x0.size))
-    x = x0.copy()
-    if k == 0:
-        out[:] = x0
-        return out
-    step = 0
-    total = burn_in + samples * thin
-    for s in range(total):
-        u = gen.standard_normal(k)
-        d = N @ (u / np.linalg.norm(u))
-        lo, hi = chord(x, d)
+class _HitAndRun:
+    """Hit-and-run in the span of ``N`` from ``x0`` (private).
+
+    Directions are ``N B u`` with ``u`` uniform on the sphere; ``B`` is the
+    identity until :meth:`burn` adapts it: the Cholesky factor of the
+    covariance of the chain's null-space coordinates over the burn-in's
+    first eighth, then the second eighth, then the second quarter, each
+    estimated with the previous metric (regularised by 1e-6 of its trace), an
+    affine change of variables that makes the set roughly isotropic, so that
+    hit-and-run mixes in far fewer steps on elongated polytopes. ``B`` is
+    fixed from half the burn-in on; with a fixed symmetric direction law the
+    chain is reversible with respect to the uniform measure, so the samples
+    after the burn-in are exact.
+    """
+
+    def __init__(self, x0, N, chord, gen):
+        self.x0, self.N, self.chord, self.gen = x0, N, chord, gen
+        self.k = N.shape[1]
+        self.B = np.eye(self.k)
+        self.z = np.zeros(self.k)
+        self.x = x0.copy()
+        self.steps = 0
+        # linear constraints only: track the slacks g = G x + h in null-space coordinates
+        self.linear = not chord.soc
+        if self.linear:
+            self.GN = np.asarray(chord.G @ N)
+            self.g = chord.G @ x0 + chord.h
+
+    def _draws(self):
+        """Blocks of random numbers (one generator call per 1024 steps)."""
+        if not getattr(self, "_left", 0):
+            self._u = self.gen.standard_normal((1024, self.k))
+            self._r = self.gen.random(1024)
+            self._left = 1024
+        self._left -= 1
+        return self._u[self._left], self._r[self._left]
+
+    def _step(self):
+        u, r = self._draws()
+        dz = self.B @ (u / np.sqrt(u @ u))
+        if self.linear:
+            gd = self.GN @ dz
+            up, down = gd > 0, gd < 0
+            lo = min(float(np.max(-self.g[up] / gd[up], initial=-np.inf)), 0.0)
+            hi = max(float(np.min(-self.g[down] / gd[down], initial=np.inf)), 0.0)
+        else:
+            d = self.N @ dz
+            lo, hi = self.chord(self.x, d)
         if not (np.isfinite(lo) and np.isfinite(hi)):
             raise InputError("ensemble: an unbounded chord; pass fmax= to cap the normal forces")
-        x = x + gen.uniform(lo, hi) * d
-        step += 1
-        if step % 500 == 0:
-            x = x0 + N @ (N.T @ (x - x0))
-        if s >= burn_in and (s - burn_in + 1) % thin == 0:
-            out[(s - burn_in) // thin] = x
-    return out
+        t = lo + r * (hi - lo)
+        self.z += t * dz
+        self.steps += 1
+        # recomputed from the coordinates now and then: no drift off the balance equations
+        exact = self.steps % 500 == 0
+        if self.linear:
+            self.g = self.chord.G @ (self.x0 + self.N @ self.z) + self.chord.h if exact else self.g + t * gd
+        else:
+            self.x = self.x0 + self.N @ self.z if exact else self.x + t * d
+
+    def position(self):
+        return self.x0 + self.N @ self.z if self.linear else self.x
+
+    def burn(self, steps, adapt=True):
+        """Run ``steps`` steps, adapting ``B``; returns the coordinates of the second half (the pilot)."""
+        k = self.k
+        trace = np.empty((steps, k))
+        stops = (steps // 8, steps // 4, steps // 2) if adapt and k and steps >= 16 * k else ()
+        start = 0
+        for s in range(steps):
+            if k:
+                self._step()
+            trace[s] = self.z
+            if s + 1 in stops:
+                C = np.atleast_2d(np.cov(trace[start:s + 1].T))
+                start = s + 1
+                C = C + 1e-6 * max(np.trace(C) / k, 1e-300) * np.eye(k)
+                try:
+                    self.B = np.linalg.cholesky(C)
+                except np.linalg.LinAlgError:  # pragma: no cover - regularised: positive definite
+                    pass
+        return trace[steps // 2:]
+
+    def sample(self, samples, thin):
+        out = np.empty((samples, self.x0.size))
+        for q in range(samples):
+            for _ in range(thin if self.k else 0):
+                self._step()
+            out[q] = self.position()
+        return out
 
 
 def _violation(S, X, cap):

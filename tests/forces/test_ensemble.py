@@ -34,6 +34,26 @@ def test_coulomb_wedge_marginals_2d():
     assert (np.abs(S.ft) <= mu * S.fn + 1e-14).all()
 
 
+def test_adapted_directions_mix_a_thin_wedge():
+    """μ = 0.02: the rhombus |τ| ≤ μ min(f, W − f) is 50 times longer than wide.
+
+    Isotropic hit-and-run crawls along it (with thin = 2 its f-marginal fails the KS test
+    outright: measured p = 4e-18, ESS 43 of 2000); with the covariance-adapted directions the
+    same chain passes (measured p = 0.23) with an ESS 26 times larger."""
+    mu = 0.02
+    pk, walls = stacked(2)
+    runs = {ad: gn.forces.ensemble(pk, None, mu=mu, walls=walls, samples=2000, seed=3, thin=2, adapt=ad)
+            for ad in (False, True)}
+    tri = stats.triang(0.5, loc=0, scale=1).cdf
+    assert stats.kstest(runs[True].fn[:, 0], tri).pvalue > P_MIN
+    assert stats.kstest(runs[True].ft[:, 0], stats.triang(0.5, loc=-mu / 2, scale=mu).cdf).pvalue > P_MIN
+    assert stats.kstest(runs[False].fn[:, 0], tri).pvalue < 1e-6
+    assert runs[True].diagnostics["ess_min"] > 10 * runs[False].diagnostics["ess_min"]
+    # default thinning from the pilot: near-independent samples
+    S = gn.forces.ensemble(pk, None, mu=mu, walls=walls, samples=2000, seed=3)
+    assert S.diagnostics["ess_min"] > 0.4 * 2000 and stats.kstest(S.fn[:, 0], tri).pvalue > P_MIN
+
+
 def test_second_order_cone_marginal_3d():
     """In 3D the tangential force is a 2-vector: |τ| ≤ μ min(f, W − f) is a double cone.
 
@@ -89,7 +109,10 @@ def test_packing_chain_diagnostics_and_exactness():
     pk, K = gn.generate.deposition(25, dim=2, seed=3)
     S = gn.forces.ensemble(pk, K, mu=0.5, samples=400, seed=1)
     d = S.diagnostics
-    assert d["dim"] > 5 and d["thin"] == d["dim"] and d["burn_in"] == 10 * d["dim"] ** 2
+    assert d["dim"] > 5 and d["burn_in"] == 50 * d["dim"] ** 2 and d["adapted"] is True
+    # default thinning: the pilot's autocorrelation time, so samples are roughly independent
+    assert d["thin"] == int(np.ceil(d["tau_pilot"])) and d["tau_max"] < 5     # measured 1.8
+    assert d["ess_min"] / d["samples"] > 0.2                                   # measured 0.5
     assert d["residual"] <= 1e-9 and d["violation"] == 0.0
     c = S.contacts
     assert {"mean", "var", "se", "tau", "ess", "forced"} <= set(c.columns)
