@@ -40,7 +40,7 @@ class ForceBalanceError(GranetError):
 class System:
     """The balance equations ``A x = b`` of a network, scaled by the largest load (private)."""
 
-    def __init__(self, net, mu, rattlers="error", fixed=()):
+    def __init__(self, net, mu, rattlers="error", fixed=(), torque_free=()):
         self.net = net
         self.mu = float(mu)
         self.friction = self.mu > 0
@@ -62,6 +62,9 @@ class System:
         keep_rows = np.ones(A.shape[0], bool)
         if self.rattlers.size or self.fixed.size:
             keep_rows.reshape(pk.n, self.nr)[np.concatenate([self.rattlers, self.fixed])] = False
+        self.torque_free = np.asarray(torque_free, np.int64)
+        if self.torque_free.size and self.nr > self.dim:
+            keep_rows.reshape(pk.n, self.nr)[self.torque_free, self.dim:] = False
         nnz_row = np.diff(A.indptr) > 0
         empty = ~nnz_row & (b == 0)
         self.rows = np.flatnonzero(keep_rows & ~empty)
@@ -78,17 +81,18 @@ class System:
         return F
 
 
-def system(pk, K, mu, walls=None, floor=True, loads=None, rattlers="error", fixed=None):
+def system(pk, K, mu, walls=None, floor=True, loads=None, rattlers="error", fixed=None, torque_free=None):
     """Build the scaled balance equations (private; shared by solve and ensemble)."""
     if not (isinstance(mu, (int, float, np.floating)) and math.isfinite(mu) and mu >= 0):
         raise InputError(f"mu must be a finite number >= 0, got {mu!r}")
     fixed = np.zeros(0, np.int64) if fixed is None else pk.index(fixed)
+    free = np.zeros(0, np.int64) if torque_free is None else pk.index(torque_free)
     net = network(pk, K, walls=walls, floor=floor, loads=loads, skip_floor=fixed)
-    return System(net, mu, rattlers, fixed)
+    return System(net, mu, rattlers, fixed, free)
 
 
 def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, rattlers="error",
-          fixed=None, tol=1e-9):
+          fixed=None, torque_free=None, tol=1e-9):
     r"""A static force network balancing every grain of a packing (granet's).
 
     Unknowns per contact: the normal force :math:`f_n \ge 0` and the
@@ -139,6 +143,12 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
         Grains held in place (e.g. the wall or floor particles of a DEM,
         held by ``fix setforce 0``): fixed bodies, without balance
         equations and without floor contacts.
+    torque_free : array_like of ids, optional
+        Grains whose torque balance is not imposed, only their force
+        balance (with friction; e.g. a DEM grain still rolling on two
+        contacts in 3D, a balance that only a measure-zero geometry allows
+        exactly). Listed in ``attrs["torque_free"]``; their ``residual``
+        counts the force only.
     tol : float, default 1e-9
         Required balance, relative to the largest load (weight); checked.
 
@@ -158,7 +168,7 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
         determined), ``"null_dim"`` (dimension of the solution space of the
         balance equations, without the cones; computed for up to 3000
         unknowns, and by the linear solve), ``"n_unknowns"``, ``"n_equations"``,
-        ``"rattlers"``, ``"seconds"``.
+        ``"rattlers"``, ``"fixed"``, ``"torque_free"``, ``"seconds"``.
 
     Raises
     ------
@@ -183,7 +193,8 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
     if method not in METHODS:
         raise InputError(f"method must be one of {METHODS}, got {method!r}")
     t0 = time.perf_counter()
-    S = system(pk, K, mu, walls=walls, floor=floor, loads=loads, rattlers=rattlers, fixed=fixed)
+    S = system(pk, K, mu, walls=walls, floor=floor, loads=loads, rattlers=rattlers, fixed=fixed,
+               torque_free=torque_free)
     # scaled-row target: torques count divided by the radius in the residual
     S.tol = 0.5 * float(tol) * min(1.0, float(pk.radii.min()) if pk.n else 1.0)
     _precheck(S)
@@ -208,6 +219,9 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
             unique = False  # more unknowns than equations: a family of solutions
     F = S.frame(x)
     res = residual(pk, None, F, loads=loads)
+    if S.torque_free.size and S.friction:  # only their force balance is imposed
+        res.loc[res.index[S.torque_free], "relative"] = res["force"].to_numpy()[S.torque_free] / \
+            (float(pk.weights.max()) if pk.n and pk.weights.max() > 0 else 1.0)
     if S.rattlers.size or S.fixed.size:
         res = res.drop(index=np.concatenate([S.rattlers, S.fixed]))
     F.attrs.update({
@@ -215,6 +229,7 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
         "method": used, "mu": S.mu, "unique": unique, "null_dim": null_dim,
         "n_unknowns": int(S.n_unknowns), "n_equations": int(S.A.shape[0]),
         "rattlers": np.asarray(pk.ids)[S.rattlers].tolist(), "fixed": int(S.fixed.size),
+        "torque_free": np.asarray(pk.ids)[S.torque_free].tolist(),
         "seconds": time.perf_counter() - t0,
     })
     if not F.attrs["residual"] <= tol:

@@ -136,3 +136,22 @@ def test_solve_3d_names_the_grain_the_dem_left_unbalanced():
     table = err.value.table
     assert table["id"].tolist() == [pk.ids[worst]] == [272]
     assert table["contacts"].tolist() == [2]
+
+
+def test_solve_takes_the_imported_table_directly():
+    """The importer gives LAMMPS wall rows their normal (``yplane 0.0 NULL``: -e_y), so the
+    normal-form table goes straight into solve(); its wall rows carry the dumped contact point
+    (on the wall plane), the lever of their torque. The floor carries the total weight exactly."""
+    ref = load_reference("2d")
+    pk, t = ref.packing, ref.table
+    w = t[t["wall"] != ""]
+    assert (w[["nx", "ny"]].to_numpy() == [0.0, -1.0]).all()
+    g = t[t["wall"] == ""]
+    b = g[["bx", "by"]].to_numpy()
+    np.testing.assert_allclose(g[["nx", "ny"]].to_numpy(), b / np.linalg.norm(b, axis=1)[:, None], atol=1e-15)
+    F = gn.forces.solve(pk, t, mu=MU)
+    assert F.attrs["residual"] <= 1e-9
+    wall = (F["j"] == -1).to_numpy()
+    assert set(F.loc[wall, "wall"]) == {"floor"} and wall.sum() == len(w)    # no duplicate floor
+    assert F.loc[wall, "fy"].sum() == pytest.approx(-pk.weights.sum(), rel=1e-9)
+    np.testing.assert_allclose(F.loc[wall, ["cx", "cy"]].to_numpy(), w[["cx", "cy"]].to_numpy(), atol=1e-12)

@@ -85,3 +85,20 @@ def test_dem_forces_are_central_and_compressive(ref):
     ft = f[:, 1] * n[:, 0] - f[:, 0] * n[:, 1]
     assert fn.min() > 0.04                    # measured 0.043: no vanishing contact
     assert np.abs(ft).max() <= 1e-12 * np.abs(fn).max()
+
+
+def test_wall_normals_from_the_fix_geometry(ref):
+    """The per-atom wall dump read alone: the importer derives each wall row's normal (grain to
+    wall) from the fix's plane: ``yplane 0.0 NULL`` -e_y; ``xplane 0.0 15.6`` -e_x or +e_x by the
+    wall the contact point is on; the same as the direction to the dumped contact point."""
+    walls = gn.io.read_contacts(ref.folder / "grains.dump.gz", log=ref.log)
+    assert set(walls["wall"]) == {"floor", "sides"} and len(walls) == 30
+    n = walls[["nx", "ny"]].to_numpy()
+    floor, sides = (walls["wall"] == "floor").to_numpy(), (walls["wall"] == "sides").to_numpy()
+    assert (n[floor] == [0.0, -1.0]).all()
+    left = walls["cx"].to_numpy() < 7.8
+    assert (n[sides & left] == [-1.0, 0.0]).all() and (n[sides & ~left] == [1.0, 0.0]).all()
+    assert (sides & left).any() and (sides & ~left).any()
+    pk = ref.packing
+    v = walls[["cx", "cy"]].to_numpy() - pk.centres[pk.index(walls["i"].to_numpy())]
+    np.testing.assert_allclose(v / np.linalg.norm(v, axis=1)[:, None], n, atol=1e-12)
