@@ -1,7 +1,7 @@
 """Vector force balance: gn.forces.solve against one sparse direct solve of the same equations.
 
-    python benchmarks/forces.py [--grains 10000] [--mu 0.5] [--mu3 MU] [--lp-grains 1000]
-                                [--ensemble-grains 100]
+    python benchmarks/forces.py [--grains 10000] [--mu 1.0] [--mu3 MU] [--infeasible-mu 0.5]
+                                [--lp-grains 1000] [--ensemble-grains 100]
 
 For a 2D and a 3D sequential deposition of ``--grains`` grains (periodic
 box, floor), in separate processes (so that each peak RSS is its own):
@@ -15,12 +15,23 @@ box, floor), in separate processes (so that each peak RSS is its own):
   leaves in tension or outside the Coulomb cone (why the cones are needed),
   and the peak RSS of the process.
 
+Why μ = 1 by default: a sequential deposition is built grain by grain on
+its supports without regard to friction, and at μ = 0.5 a few of its grains
+cannot be balanced by any network (the solver names them). Near that edge
+the interior point needs two to three times the iterations (3D, 2000
+grains: 36 at μ = 0.5 against 15 at μ = 1), and an infeasible 10⁴-grain 3D
+deposition followed by the grain-by-grain diagnosis (a second, larger
+conic program) and μ doubling is what made the 3D run last beyond 45
+minutes. So the scale runs use a comfortably feasible μ, and the time to
+*report* infeasibility is measured separately, in 2D at
+``--infeasible-mu`` (detection plus diagnosis, the grains named).
+
 Then the LP alternative (``method="lp"``, HiGHS via scipy, 2D, on
 ``--lp-grains`` grains) against ``method="conic"`` on the same packing, and
-the force-network ensemble's samples per second on a ``--ensemble-grains``
-deposition. In 3D a deposition may need μ > 1 (grains resting low on the
-side of a floor grain): if ``--mu`` is infeasible the infeasibility
-detection time is printed and μ is doubled until a network exists.
+the force-network ensemble on a ``--ensemble-grains`` deposition: samples
+per second, hit-and-run steps per second, the adapted chain's pilot
+autocorrelation time (its default thinning) and the effective sample size
+per sample, against plain isotropic hit-and-run at the same thinning.
 """
 
 import argparse
@@ -103,11 +114,31 @@ def ensemble_case(grains, mu):
     import granet as gn
 
     pk, K = gn.generate.deposition(grains, dim=2, seed=1)
+    out = {"grains": grains}
     S = gn.forces.ensemble(pk, K, mu=mu, samples=300, seed=0)
     d = S.diagnostics
-    return {k: d[k] for k in ("dim", "burn_in", "thin", "samples", "steps", "seconds",
-                              "samples_per_second", "tau_max", "ess_min", "ess_median", "residual",
-                              "violation")} | {"grains": grains, "steps_per_second": d["steps"] / d["seconds"]}
+    out.update({k: d[k] for k in ("dim", "burn_in", "thin", "samples", "steps", "seconds", "tau_pilot",
+                                  "samples_per_second", "tau_max", "ess_min", "ess_median", "residual",
+                                  "violation")})
+    out["steps_per_second"] = d["steps"] / d["seconds"]
+    plain = gn.forces.ensemble(pk, K, mu=mu, samples=300, seed=0, adapt=False, thin=d["thin"])
+    out["plain_ess_min"] = plain.diagnostics["ess_min"]
+    out["plain_ess_median"] = plain.diagnostics["ess_median"]
+    return out
+
+
+def infeasible_case(grains, mu):
+    import granet as gn
+    from granet.forces._solve import ForceBalanceError
+
+    pk, K = gn.generate.deposition(grains, dim=2, seed=1, radii=(0.8, 1.2))
+    t = time.perf_counter()
+    try:
+        gn.forces.solve(pk, K, mu=mu)
+        named = 0
+    except ForceBalanceError as err:
+        named = int(len(err.table))
+    return {"grains": grains, "mu": mu, "named": named, "seconds": time.perf_counter() - t}
 
 
 def _child(kind, *args):
@@ -119,7 +150,9 @@ def _child(kind, *args):
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--grains", type=int, default=10000)
-    p.add_argument("--mu", type=float, default=0.5)
+    p.add_argument("--mu", type=float, default=1.0)
+    p.add_argument("--infeasible-mu", type=float, default=0.5,
+                   help="friction at which the 2D deposition's infeasibility report is timed (0: skip)")
     p.add_argument("--mu3", type=float, default=None, help="friction of the 3D case (default --mu)")
     p.add_argument("--lp-grains", type=int, default=1000)
     p.add_argument("--ensemble-grains", type=int, default=100)
@@ -129,10 +162,11 @@ def main():
         kind, *rest = a.child
         fn = {"case": lambda d, n, mu: case(int(d), int(n), float(mu)),
               "lp": lambda n, mu: lp_case(int(n), float(mu)),
-              "ensemble": lambda n, mu: ensemble_case(int(n), float(mu))}[kind]
+              "ensemble": lambda n, mu: ensemble_case(int(n), float(mu)),
+              "infeasible": lambda n, mu: infeasible_case(int(n), float(mu))}[kind]
         print(json.dumps(fn(*rest)))
         return
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores", flush=True)
     for dim in (2, 3):
         r = _child("case", dim, a.grains, a.mu if dim == 2 or a.mu3 is None else a.mu3)
         for t in r["tries"]:
@@ -142,16 +176,23 @@ def main():
               f"solve {r['solve']:.2f} s, one spsolve {r['baseline']:.2f} s, "
               f"ratio {r['solve'] / r['baseline']:.1f}; residual {r['residual']:.1e} "
               f"(baseline {r['baseline_residual']:.1e}, {r['baseline_tensile']} tensile, "
-              f"{r['baseline_outside_cone']} outside the cone); peak RSS {r['peak_mb']:.0f} MB")
+              f"{r['baseline_outside_cone']} outside the cone); peak RSS {r['peak_mb']:.0f} MB", flush=True)
+    if a.infeasible_mu > 0:
+        r = _child("infeasible", a.grains, a.infeasible_mu)
+        print(f"2D N={a.grains} mu={r['mu']:g}: " + (f"infeasible, {r['named']} grains named in "
+              if r["named"] else "feasible, solved in ") + f"{r['seconds']:.1f} s", flush=True)
     r = _child("lp", a.lp_grains, a.mu)
     print(f"2D N={a.lp_grains}: conic {r['conic']:.2f} s, lp (HiGHS) {r['lp']:.2f} s, ratio "
           f"{r['lp'] / r['conic']:.1f}; residuals {r['conic_residual']:.1e} / {r['lp_residual']:.1e}; "
           f"Σfn {r['conic_sum_fn']:.6g} / {r['lp_sum_fn']:.6g}; ‖f‖ {r['conic_norm']:.6g} / {r['lp_norm']:.6g}")
     r = _child("ensemble", a.ensemble_grains, a.mu)
     print(f"ensemble 2D N={r['grains']} dim={r['dim']}: {r['samples_per_second']:.1f} samples/s "
-          f"(thin {r['thin']}, {r['steps_per_second']:.0f} hit-and-run steps/s, burn-in {r['burn_in']}), "
-          f"tau_max {r['tau_max']:.1f}, ESS min {r['ess_min']:.0f} / median {r['ess_median']:.0f} "
-          f"of {r['samples']}; residual {r['residual']:.1e}, violation {r['violation']:.1e}")
+          f"(thin {r['thin']} = pilot tau {r['tau_pilot']:.0f} steps, {r['steps_per_second']:.0f} "
+          f"hit-and-run steps/s, burn-in {r['burn_in']}), tau_max {r['tau_max']:.1f} samples, ESS/sample "
+          f"min {r['ess_min'] / r['samples']:.2f} / median {r['ess_median'] / r['samples']:.2f} "
+          f"(plain hit-and-run, same thin: {r['plain_ess_min'] / r['samples']:.2f} / "
+          f"{r['plain_ess_median'] / r['samples']:.2f}); residual {r['residual']:.1e}, "
+          f"violation {r['violation']:.1e}")
 
 
 if __name__ == "__main__":

@@ -155,3 +155,39 @@ def test_solve_takes_the_imported_table_directly():
     assert set(F.loc[wall, "wall"]) == {"floor"} and wall.sum() == len(w)    # no duplicate floor
     assert F.loc[wall, "fy"].sum() == pytest.approx(-pk.weights.sum(), rel=1e-9)
     np.testing.assert_allclose(F.loc[wall, ["cx", "cy"]].to_numpy(), w[["cx", "cy"]].to_numpy(), atol=1e-12)
+
+
+def test_solved_3d_network_carries_the_weight_on_the_wall():
+    """The 3D comparison, with the one grain the DEM itself does not balance excluded by name.
+
+    Grain 272 (two contacts, the largest dumped imbalance, 1.1e-4; see the test above) keeps
+    its force balance but not its torque balance (``torque_free``). The eight other grains
+    held by two contacts (ids 7 33 69 74 98 179 182 298) the DEM balances to ~1e-9, a
+    measure-zero geometry met to that precision, so exact networks exist only up to ~1e-8
+    of the largest weight: the balance is required to 1e-7 (measured 2.7e-8; with all nine
+    two-contact grains torque-free it is exact, 5e-14, measured). Then, as in
+    2D, the wall carries the total weight exactly, and per grain the least-norm network
+    agrees with the DEM within a band: correlation 0.87, median relative difference 0.24
+    (measured); the 18 grains whose only contact is the wall carry their weight exactly.
+    """
+    ref = load_reference("3d")
+    pk, t = ref.packing, ref.table
+    F = gn.forces.solve(pk, t, mu=MU, torque_free=[272], tol=1e-7)
+    assert F.attrs["torque_free"] == [272] and F.attrs["residual"] <= 1e-7
+    solved = wall_force_on_grains(pk, F)
+    weight = pk.weights.sum()
+    assert solved.sum(axis=0) == pytest.approx([0.0, 0.0, weight], abs=1e-9 * weight)
+    assert ref.wall_force.sum(axis=0) == pytest.approx([0.0, 0.0, weight], abs=1e-6 * weight)
+    fl = np.flatnonzero(pk.on_floor)
+    dem, got = ref.wall_force[fl, -1], solved[fl, -1]
+    assert fl.size == 135 and np.corrcoef(dem, got)[0, 1] > 0.8
+    assert np.median(np.abs(got - dem) / dem) < 0.35
+    lonely = fl[np.bincount(ref.contacts.pairs.ravel(), minlength=pk.n)[fl] == 0]
+    assert lonely.size == 18
+    assert solved[lonely, -1] == pytest.approx(pk.weights[lonely], rel=1e-9)
+    ft = np.linalg.norm(F[["ftx", "fty", "ftz"]].to_numpy(), axis=1)
+    assert (F["fn"] >= 0).all() and (ft <= MU * F["fn"] + 1e-12 * pk.weights.max()).all()
+    # every other grain balanced, torques included; 272's force balanced
+    res = gn.forces.residual(pk, None, F).set_index("id")
+    assert res.drop(index=272)["relative"].max() <= 1e-7
+    assert res.loc[272, "force"] <= 1e-7 * pk.weights.max()
