@@ -212,3 +212,33 @@ def test_residual_of_imported_forces_and_k_check(pyramid):
     assert r.loc[0, "fx"] == pytest.approx(-1.0) and r.loc[1, "fx"] == pytest.approx(1.0)
     with pytest.raises(gn.InputError, match="not a contact"):
         gn.forces.residual(pyramid, gn.Contacts(3, [[0, 2]]), F)
+
+
+def test_torque_free_grain_keeps_its_force_balance():
+    """A disk carried by one floor contact off its vertical (a rolling grain, frozen): with
+    friction the force balance gives f_n = W, f_t = 0, so the torque W·0.3 is left and no
+    network exists; ``torque_free`` drops that grain's torque balance only."""
+    pk = gn.Packing([[0.0, 1.0]], 1.0, weights=[2.0], floor=None)
+    walls = pd.DataFrame({"i": [0], "j": [-1], "wall": ["floor"], "nx": [0.0], "ny": [-1.0],
+                          "cx": [0.3], "cy": [0.0]})
+    with pytest.raises(gn.forces.ForceBalanceError) as err:
+        gn.forces.solve(pk, None, mu=0.5, walls=walls)
+    assert err.value.table["id"].tolist() == [0]
+    assert err.value.table["mz"].abs().iloc[0] > 0.5       # the torque is the missing balance
+    F = gn.forces.solve(pk, None, mu=0.5, walls=walls, torque_free=[0])
+    assert F["fn"].tolist() == pytest.approx([2.0]) and abs(F["ft"].iloc[0]) < 1e-12
+    assert F.attrs["torque_free"] == [0] and F.attrs["residual"] <= 1e-12
+    assert gn.forces.residual(pk, None, F)["mz"].abs().iloc[0] == pytest.approx(0.6)
+
+
+def test_wall_rows_without_normals_take_them_from_the_contact_point():
+    """A 90° groove given by contact points only (as LAMMPS region walls dump them)."""
+    s = np.sqrt(0.5)
+    pk = gn.Packing([[0.0, 1.0]], 1.0, weights=[1.0], floor=None)
+    walls = pd.DataFrame({"i": [0, 0], "j": [-1, -1], "wall": ["left", "right"],
+                          "cx": [-s, s], "cy": [1.0 - s, 1.0 - s]})
+    F = gn.forces.solve(pk, None, mu=0, walls=walls)
+    assert F["fn"].to_numpy() == pytest.approx([s, s], rel=1e-12)
+    np.testing.assert_allclose(F[["nx", "ny"]].to_numpy(), [[-s, -s], [s, -s]], atol=1e-15)
+    with pytest.raises(gn.InputError, match="no valid normal"):
+        gn.forces.solve(pk, None, mu=0, walls=walls.drop(columns=["cx", "cy"]))
