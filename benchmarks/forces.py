@@ -11,7 +11,9 @@ box, floor), in separate processes (so that each peak RSS is its own):
 - baseline: the least-norm solution of the same balance equations without
   the cones, ``Aᵀ (A Aᵀ)⁻¹ b`` by one ``scipy.sparse.linalg.spsolve`` —
   the cost of one sparse direct solve of the system;
-- the ratio, the balance residual of both, how many contacts the baseline
+- the ratio, in wall-clock and in CPU time (summed over threads: on a
+  shared machine the wall-clock ratio mostly measures the load), the
+  balance residual of both, how many contacts the baseline
   leaves in tension or outside the Coulomb cone (why the cones are needed),
   and the peak RSS of the process.
 
@@ -67,7 +69,7 @@ def case(dim, grains, mu):
         pass
     out = {"dim": dim, "grains": grains, "contacts": int(K.n_pairs), "tries": []}
     while True:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         try:
             F = gn.forces.solve(pk, K, mu=mu)
         except ForceBalanceError as err:
@@ -76,16 +78,18 @@ def case(dim, grains, mu):
             mu *= 2
             continue
         out["solve"] = time.perf_counter() - t
+        out["solve_cpu"] = time.process_time() - c
         break
     out["mu"] = mu
     out["residual"] = F.attrs["residual"]
     out["unknowns"] = F.attrs["n_unknowns"]
     S = system(pk, K, mu)
     A, b = S.A.tocsc(), S.b
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     y = spla.spsolve((A @ A.T).tocsc(), b)
     x = A.T @ y
     out["baseline"] = time.perf_counter() - t
+    out["baseline_cpu"] = time.process_time() - c
     out["baseline_residual"] = float(np.abs(A @ x - b).max())
     X = x.reshape(S.m, S.v)
     out["baseline_tensile"] = int((X[:, 0] < 0).sum())
@@ -174,7 +178,9 @@ def main():
                   f"named) in {t['seconds']:.1f} s")
         print(f"{dim}D N={a.grains} contacts={r['contacts']} unknowns={r['unknowns']} mu={r['mu']:g}: "
               f"solve {r['solve']:.2f} s, one spsolve {r['baseline']:.2f} s, "
-              f"ratio {r['solve'] / r['baseline']:.1f}; residual {r['residual']:.1e} "
+              f"ratio {r['solve'] / r['baseline']:.1f} (CPU time, all threads: {r['solve_cpu']:.2f} s / "
+              f"{r['baseline_cpu']:.2f} s, ratio {r['solve_cpu'] / r['baseline_cpu']:.1f}); "
+              f"residual {r['residual']:.1e} "
               f"(baseline {r['baseline_residual']:.1e}, {r['baseline_tensile']} tensile, "
               f"{r['baseline_outside_cone']} outside the cone); peak RSS {r['peak_mb']:.0f} MB", flush=True)
     if a.infeasible_mu > 0:

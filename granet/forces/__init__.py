@@ -15,18 +15,26 @@ this stage puts it back on the same geometry, walls, floor and periodic boxes:
 
 Solver choice (measured by ``benchmarks/forces.py``): Clarabel's interior
 point handles the 3D Coulomb cones exactly as second-order cones, and the
-least-norm objective makes the returned network unique (an LP vertex is not);
-on a 10⁴-grain 2D deposition (μ = 1, 4·10⁴ unknowns) it took 31 s, 15.5
-times one sparse direct solve of the same equations (which ignores the cones
-and left 1115 contacts in tension and 6957 outside the cone), peak RSS 0.44
-GB, on a heavily shared 2-core machine. HiGHS (``method="lp"``, minimum total
+least-norm objective makes the returned network unique (an LP vertex is not).
+On a 10⁴-grain 2D deposition (μ = 1, 4·10⁴ unknowns) it took 97 s, 15 times
+one sparse direct solve of the same equations (which ignores the cones and
+left 1115 contacts in tension and 6957 outside the cone), peak RSS 0.40 GB,
+on a 2-core machine at load 15; the ratio is about the number of
+interior-point iterations, each one sparse factorisation (assembly is
+vectorised and takes well under a second). A 2000-grain 3D deposition
+takes 15 iterations at μ = 1 but 36 at μ = 0.5, where a few of its grains
+are at the edge of feasibility; an infeasible network costs a second, larger
+conic program to name its grains. HiGHS (``method="lp"``, minimum total
 normal force) is exact for polyhedral cones (μ = 0 or 2D) but took 500 s
 against 22 s for the conic solve on a 3000-grain 2D deposition. Interior-point solutions are
 accurate only to about the square root of the duality gap near active
-constraints, so the active set is read off and the least-norm problem
-solved exactly on it; failing that, alternating projections between the
-balance equations and the cones. Either way, balance to 1e-9 of the largest
-weight, f_n ≥ 0 and the cones are checked before a network is returned.
+constraints, so the active set is read off (at the widest gap of the
+constraint values) and the least-norm problem solved exactly on it; in 3D,
+where a contact on its cone also turns around it, failing that by Newton
+steps within the active faces; failing both, alternating projections
+between the balance equations and the cones. Either way, balance to 1e-9
+of the largest weight, f_n ≥ 0 and the cones are checked before a network
+is returned.
 
 Conventions: the force of a contact is the force *by* ``i`` *on* ``j``
 (normal form of :mod:`granet.io`); walls and the floor are fixed bodies; the
