@@ -1,7 +1,7 @@
 """Vector force balance: gn.forces.solve against one sparse direct solve of the same equations.
 
     python benchmarks/forces.py [--grains 10000] [--mu 1.0] [--mu3 MU] [--infeasible-mu 0.5]
-                                [--lp-grains 1000] [--ensemble-grains 100]
+                                [--lp-grains 1000] [--ensemble-grains 60]
 
 For a 2D and a 3D sequential deposition of ``--grains`` grains (periodic
 box, floor), in separate processes (so that each peak RSS is its own):
@@ -159,7 +159,7 @@ def main():
                    help="friction at which the 2D deposition's infeasibility report is timed (0: skip)")
     p.add_argument("--mu3", type=float, default=None, help="friction of the 3D case (default --mu)")
     p.add_argument("--lp-grains", type=int, default=1000)
-    p.add_argument("--ensemble-grains", type=int, default=100)
+    p.add_argument("--ensemble-grains", type=int, default=60)
     p.add_argument("--child", nargs="+", default=None, help=argparse.SUPPRESS)
     a = p.parse_args()
     if a.child:

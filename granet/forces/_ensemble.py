@@ -165,7 +165,12 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
     uniform measure invariant, so the samples are exact). The second half
     of the burn-in is a pilot: its integrated autocorrelation time of f_n
     (largest over the contacts, in steps) sets the default thinning, so
-    that successive samples are roughly independent. The chain starts
+    that successive samples are roughly independent. Adaptation pays on
+    elongated sets (a 50:1 Coulomb wedge: 26 times the effective sample
+    size); where the chain is slowed by narrow corners rather than by
+    elongation it changes little (a 60-grain 2D deposition, 48 dimensions:
+    pilot time 5600 steps; at thin 2400, ESS per sample 0.10 least, 0.68
+    median, against 0.16 and 0.63 for plain hit-and-run). The chain starts
     at the max-margin network (largest common distance from f_n = 0 and
     from the cones, by Clarabel). Contacts with f_n = 0 in every
     admissible network are found first (least-slack relaxations) and fixed;
