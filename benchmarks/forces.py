@@ -57,6 +57,7 @@ def _peak_mb():
 
 
 def case(dim, grains, mu):
+    import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
     import granet as gn
@@ -86,7 +87,9 @@ def case(dim, grains, mu):
     S = system(pk, K, mu)
     A, b = S.A.tocsc(), S.b
     t, c = time.perf_counter(), time.process_time()
-    y = spla.spsolve((A @ A.T).tocsc(), b)
+    M = (A @ A.T).tocsc()   # singular in 3D (e.g. the torque rows of a grain on one contact):
+    M = M + 1e-12 * float(M.diagonal().max()) * sp.identity(M.shape[0], format="csc")   # regularised
+    y = spla.spsolve(M, b)
     x = A.T @ y
     out["baseline"] = time.perf_counter() - t
     out["baseline_cpu"] = time.process_time() - c
