@@ -22,7 +22,9 @@ left 1115 contacts in tension and 6957 outside the cone), peak RSS 0.40 GB,
 on a 2-core machine at load 15; the ratio is about the number of
 interior-point iterations, each one sparse factorisation (assembly is
 vectorised and takes well under a second). In CPU time (summed over threads)
-the 2D ratio is 8.3 s / 0.49 s = 17. A 10⁴-grain 3D deposition (μ = 1,
+the 2D ratio is 8.3 s / 0.49 s = 17; on the quiet machine 9.3 s against
+0.39 s (24). A 3000-grain 3D deposition (μ = 1, 2.6·10⁴ unknowns), quiet:
+25.7 s against 6.2 s (4.2). A 10⁴-grain 3D deposition (μ = 1,
 8.8·10⁴ unknowns) took 48 min at load 10-15 (residual 1.9e-11, peak RSS
 3.3 GB). A 2000-grain 3D deposition
 takes 15 iterations at μ = 1 but 36 at μ = 0.5, where a few of its grains
