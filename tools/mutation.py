@@ -142,7 +142,7 @@ GROUPS = {
     "network": (["granet/network/*"], ["tests/network"]),
     # the graph types and the geometric contacts alone (the navigation map is most of "network")
     "graph": (["granet/network/_graph.py", "granet/network/_contacts.py"],
-              ["tests/network/test_contacts.py", "tests/network/test_graph.py",
+              ["tests/network/test_contacts.py", "tests/network/test_contacts_values.py", "tests/network/test_graph.py",
                "tests/transmissions/test_transmission.py"]),
     "chains": (["granet/analysis/_chains.py"],
                ["tests/analysis/test_chains_focalisation.py", "tests/analysis/test_chains_values.py"]),
