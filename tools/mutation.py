@@ -310,6 +310,43 @@ EQUIVALENT += [
     ("*", re.compile(r"GranetWarning, (stacklevel=4)?\)$"), "stack level: checked outside mutmut only"),
 ]
 
+# the contact graph (granet/network/_graph.py, _contacts.py)
+_FAST_PATH = ("the already-canonical fast path is only a shortcut: a stricter test falls back to the "
+              "sort, which gives the same pairs")
+EQUIVALENT += [
+    ("x_warn_overlaps", re.compile(r"^def x_warn_overlaps\(pk, i, j, dist, stacklevel=4\):$"),
+     "stack level: checked outside mutmut only"),
+    ("x_contacts", re.compile(r"^return Contacts\(n, np\.zeros\(\(0, [23]\), ?(dtype=(np\.int64|None))?\), packing=pk\)$"),
+     "an empty pair array is reshaped to (0, 2) int64 by the canonical-pairs check"),
+    ("x_contacts", re.compile(r"^cut = (3\.0 \* float\(r\.max\(\)\) \* \(1\.0 \+ tol / 2\.0\)|2\.0 \* float\(r\.max\(\)\) "
+                              r"\* \(2\.0 \+ tol / 2\.0\)|2\.0 \* float\(r\.max\(\)\) \* \(1\.0 \+ tol \* 2\.0\)) \+ atol$"),
+     "a longer KD-tree reach only adds candidates that the exact distance test drops; its use in the "
+     "narrow-box check is tested at the boundary"),
+    ("x__canonical_pairs", re.compile(r'^raise InputError\(f"\{name\} row \{k\} joins grain \{p\[k, 1\]\} to itself"\)$'),
+     "a self-loop has p[k, 0] == p[k, 1]"),
+    ("x__canonical_pairs", re.compile(r"^if key\.size == (0 and|1 or) \(np\.all\(p\[:, 0\] < p\[:, 1\]\) and "
+                                      r"np\.all\(key\[1:\] > key\[:-1\]\)\):$"), _FAST_PATH),
+    ("x__canonical_pairs", re.compile(r"^if key\.size == 0 or \(np\.all\((None|p\[:, 1\] < p\[:, 1\]|p\[:, 0\] <= p\[:, 1\])\) "
+                                      r"and np\.all\(key\[1:\] > key\[:-1\]\)\):$"),
+     _FAST_PATH + " (self-loops are refused before, so <= is <)"),
+    ("x__canonical_pairs", re.compile(r"^if key\.size == 0 or \(np\.all\(p\[:, 0\] < p\[:, 1\]\) and np\.all\(None\)\):$"),
+     _FAST_PATH),
+    ("x__canonical_pairs", re.compile(r"^key = lo \* np\.int64\(n\) - hi$"),
+     "keys lo·n − hi increase only where lo increases and hi decreases; with p[:, 0] < p[:, 1] the "
+     "fast path then takes unsorted input only if it is sorted by lo with hi falling, e.g. (0, 2), "
+     "(0, 1) — tested; otherwise the sort runs"),
+    ("x_missing_pairs", re.compile(r"^n = max\(big\.n_grains, small\.n_grains, (2)?\)$"),
+     "the key base changes only when both graphs have at most one grain, hence no pairs"),
+    ("xǁGrainGraphǁ__init__", re.compile(r"^a\[flipped\] /= -1$"), "x / −1 is −x exactly in IEEE arithmetic"),
+    ("*", re.compile(r"\.reshape\(-2, 2\)"), "numpy reads any negative size as 'unknown', like -1"),
+    ("xǁGrainGraphǁfrom_igraph", re.compile(r"^pairs = np\.array\(graph\.get_edgelist\(\), (dtype=None)?\)\.reshape\(-1, 2\)$"),
+     "igraph's edge list holds Python ints: numpy makes int64 without the dtype"),
+    ("xǁGrainGraphǁfrom_networkx", re.compile(r"^pairs = np\.array\(\[\(u, v\) for u, v, _ in edges\], (dtype=None)?\)\.reshape\(-1, 2\)$"),
+     "the nodes are checked to be the ints 0 … N-1: numpy makes int64 without the dtype"),
+    ("xǁGrainGraphǁto_igraph", re.compile(r"^g = ig\.Graph\(n=self\._n, edges=self\._pairs\.tolist\(\), (directed=None)?\)$"),
+     "directed=None and the default are both an undirected graph"),
+]
+
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
 #: literal change how an error message looks, not what it names; tests check
 #: messages by content (pytest.raises(match=...)), so these mutants only measure

@@ -11,11 +11,11 @@ from ._graph import Contacts
 __all__ = ["contacts", "warn_overlaps"]
 
 
-def _tree(pk, x=None):
+def _tree(pk):
     """A KD-tree over the centres, periodic along the periodic horizontal axes."""
     from scipy.spatial import cKDTree  # scipy.spatial loads on first use (import time)
 
-    x = pk.centres if x is None else x
+    x = pk.centres
     if pk.box is None:
         return cKDTree(x), x
     box = np.zeros(pk.dim)

@@ -51,6 +51,42 @@ def test_contacts_equal_a_loop_over_all_pairs(periodic, tol, atol):
         assert direct.any()
 
 
+def test_contacts_in_3d_with_one_periodic_axis_equal_the_loop():
+    rng = np.random.default_rng(4)
+    n, L = 150, 8.0
+    c = rng.uniform(0, L, (n, 3))
+    r = rng.uniform(0.4, 0.8, n)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gn.GranetWarning)
+        pk = gn.Packing(c, r, box=(L, np.inf), floor=None)
+        K = gn.contacts(pk)
+    ref = _brute_contacts(c, r, (L, np.inf), 1e-6, 0.0)
+    assert [tuple(p) for p in K.pairs.tolist()] == sorted(ref)
+    wraps = np.abs(c[K.pairs[:, 1]] - c[K.pairs[:, 0]]) > L / 2
+    assert wraps[:, 0].any() and not wraps[:, 1].any()
+
+
+def test_default_tolerance_and_bad_tolerances():
+    # default tol = 1e-6 of the mean radius: a gap of 1e-3 is not a contact, 1e-7 is
+    for gap, kept in [(1e-3, 0), (1e-7, 1)]:
+        pk = gn.Packing([[0.0, 5.0], [2.0 + gap, 5.0]], 1.0, floor=None)
+        assert gn.contacts(pk).n_pairs == kept
+    pk = gn.Packing([[0.0, 5.0], [2.0, 5.0]], 1.0, floor=None)
+    for kw in ("tol", "atol"):
+        with pytest.raises(gn.InputError, match=kw):
+            gn.contacts(pk, **{kw: -0.1})
+
+
+def test_the_periodic_box_must_hold_twice_the_contact_range():
+    # range of a contact: 2 r_max (1 + tol/2) + atol; a box exactly twice that is accepted
+    r, tol, atol = 1.0, 1e-6, 0.01
+    reach = 2 * r * (1 + tol / 2) + atol
+    c = [[0.5, 1.0], [0.5 + 2 * r, 1.0]]
+    gn.contacts(gn.Packing(c, r, box=(2 * reach,)), tol=tol, atol=atol)
+    with pytest.raises(gn.InputError, match="too narrow"):
+        gn.contacts(gn.Packing(c, r, box=(2 * reach * (1 - 1e-9),)), tol=tol, atol=atol)
+
+
 def test_tolerance_boundary_is_inclusive_and_relative_to_the_mean_radius():
     # gap exactly tol (r_i + r_j)/2 + atol: kept; a little more: not a contact
     r0, r1, tol, atol = 1.0, 3.0, 0.1, 0.05
@@ -64,26 +100,26 @@ def test_tolerance_boundary_is_inclusive_and_relative_to_the_mean_radius():
 def test_contacts_of_fewer_than_two_grains_and_bad_boxes():
     one = gn.Packing([[0.0, 1.0]], 1.0)
     K = gn.contacts(one)
-    assert K.n_grains == 1 and K.pairs.shape == (0, 2)
+    assert K.n_grains == 1 and K.pairs.shape == (0, 2) and K.packing is one
     narrow = gn.Packing([[0.5, 1.0], [2.5, 1.0]], 1.0, box=(3.0,))
     with pytest.raises(gn.InputError, match=r"periodic box \(3\) is too narrow for grains of radius 1"):
         gn.contacts(narrow)
-    same = gn.Packing([[0.0, 1.0], [0.0, 1.0], [3.0, 1.0]], 1.0, ids=[7, 8, 9])
+    same = gn.Packing([[0.0, 1.0], [0.0, 1.0], [2.0, 1.0], [4.0, 1.0]], 1.0, ids=[7, 8, 9, 6])
     with pytest.raises(gn.InputError, match="grains 7 and 8 have the same centre"):
         gn.contacts(same)
 
 
 def test_overlap_warning_counts_pairs_and_names_the_deepest():
     # overlaps relative to the smaller radius: 0.5 exactly (no warning), 0.6 and 0.8
-    pk = gn.Packing([[0.0, 1.0], [1.5, 1.0], [10.0, 1.0], [11.4, 1.0], [20.0, 1.0], [21.2, 1.0]],
-                    1.0, ids=[1, 2, 3, 4, 5, 6])
+    pk = gn.Packing([[0.0, 2.0], [3.0, 2.0], [20.0, 2.0], [22.8, 2.0], [40.0, 2.0], [42.4, 2.0]],
+                    2.0, ids=[1, 2, 3, 4, 5, 6])
     with pytest.warns(gn.GranetWarning) as rec:
         K = gn.contacts(pk)
     msg = str(rec[0].message)
     assert K.n_pairs == 3
     assert msg.startswith("2 pairs of grains overlap by more than 0.5 of the smaller radius")
     assert "deepest: grains 5 and 6, 80%" in msg
-    ok = gn.Packing([[0.0, 1.0], [1.5, 1.0]], 1.0)
+    ok = gn.Packing([[0.0, 2.0], [3.0, 2.0]], 2.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error", gn.GranetWarning)
         assert gn.contacts(ok).n_pairs == 1
@@ -156,3 +192,38 @@ def test_interop_round_trip_keeps_pairs_attributes_and_nodes(via):
     else:
         assert g.vs["id"] == [30, 10, 20] and g.vcount() == 3
         assert g.es[g.get_eid(1, 2)]["gap"] == 0.3
+
+
+def test_canonical_order_when_the_input_looks_sorted():
+    # inputs whose naive keys increase but which are not in canonical order, and a repeat
+    assert gn.Contacts(4, [[1, 2], [0, 3]]).pairs.tolist() == [[0, 3], [1, 2]]
+    assert gn.Contacts(3, [[0, 2], [0, 1]]).pairs.tolist() == [[0, 1], [0, 2]]
+    assert gn.Contacts(2, [[0, 1], [0, 1]]).pairs.tolist() == [[0, 1]]
+    assert GrainGraph(0, []).n_grains == 0
+    with pytest.raises(gn.InputError, match="Contacts pairs"):
+        gn.Contacts(3, [[0, 5]])
+    with pytest.raises(gn.InputError, match="wall_forces"):
+        gn.Contacts(2, [[0, 1]], wall_forces=np.zeros((3, 2)))
+
+
+def test_missing_pairs_between_graphs_on_different_numbers_of_grains():
+    # keys must not collide: (0, 5) on 6 grains and (1, 2) on 3 grains
+    big, small = GrainGraph(6, [[0, 5]]), GrainGraph(3, [[1, 2]])
+    assert missing_pairs(big, small).tolist() == [[1, 2]]
+    assert missing_pairs(small, big).tolist() == [[0, 5]]
+
+
+def test_interop_keeps_the_packing_isolated_grains_and_empty_graphs():
+    import networkx as nx
+
+    pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [9.0, 1.0]], 1.0)
+    K = gn.Contacts(3, [[0, 1]], packing=pk)
+    g = K.to_igraph()
+    assert g.vcount() == 3 and not g.is_directed()
+    assert gn.Contacts.from_igraph(g, packing=pk).packing is pk
+    assert gn.Contacts.from_networkx(K.to_networkx(), packing=pk).packing is pk
+    assert K.union(K).packing is pk
+    empty = gn.Contacts.from_networkx(nx.empty_graph(2))
+    assert empty.n_grains == 2 and empty.n_pairs == 0 and empty.attrs == {}
+    with pytest.raises(gn.InputError, match="relabel first"):
+        gn.Contacts.from_networkx(nx.relabel_nodes(nx.path_graph(2), {0: "a", 1: "b"}))
