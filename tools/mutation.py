@@ -95,8 +95,12 @@ transmissions  1670     70      0       63           3       1534
   passed on to the wall forces and to K.
 * transmissions: only 136 of 1670 mutants checked (stopped for time); 27 of
   the 63 survivors have no test in the group's selection (``Transmission``'s
-  reprs, ``with_w0``). network (the navigation map, set Voronoi) and the
-  ``graph`` group (tests/network/test_graph.py) were not run.
+  reprs, ``with_w0``). network (the navigation map, set Voronoi) was not run.
+* graph (``network/_graph.py``, ``network/_contacts.py``), ``--children 1``/``2``,
+  quieter machine: first run 458 mutants, 97 surviving (21.2 %), 1 equivalent;
+  after tests/network/test_contacts_values.py (``--clean``): 455 mutants, 429
+  killed, 0 timeouts, 1 surviving (since named equivalent: ``per = None`` in
+  ``_tree``), 25 equivalent: 0.0 %.
 """
 
 import argparse
@@ -337,6 +341,9 @@ EQUIVALENT += [
      "(0, 1) — tested; otherwise the sort runs"),
     ("x_missing_pairs", re.compile(r"^n = max\(big\.n_grains, small\.n_grains, (2)?\)$"),
      "the key base changes only when both graphs have at most one grain, hence no pairs"),
+    ("x__tree", re.compile(r"^per = None$"),
+     "box[:-1] then takes the infinite lengths of the open axes too, which scipy's cKDTree treats "
+     "as open (checked: same pairs)"),
     ("xǁGrainGraphǁ__init__", re.compile(r"^a\[flipped\] /= -1$"), "x / −1 is −x exactly in IEEE arithmetic"),
     ("*", re.compile(r"\.reshape\(-2, 2\)"), "numpy reads any negative size as 'unknown', like -1"),
     ("xǁGrainGraphǁfrom_igraph", re.compile(r"^pairs = np\.array\(graph\.get_edgelist\(\), (dtype=None)?\)\.reshape\(-1, 2\)$"),
