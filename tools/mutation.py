@@ -137,7 +137,7 @@ GROUPS = {
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
     # (the slowest tests of these files add no kill the synthetic tables do not make: deselected)
     "tables": (["granet/io/_tables.py"],
-               ["tests/io/test_tables.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
+               ["tests/io/test_tables.py", "tests/io/test_tables_vectors.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
                 "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py", "tests/io/test_tables_helpers.py",
                 "tests/io/test_from_tables_options.py",
                 "--deselect", "tests/io/test_tables.py::test_measured_fractions_follow_vertical_force_components",
