@@ -96,6 +96,13 @@ transmissions  1670     70      0       63           3       1534
 * transmissions: only 136 of 1670 mutants checked (stopped for time); 27 of
   the 63 survivors have no test in the group's selection (``Transmission``'s
   reprs, ``with_w0``). network (the navigation map, set Voronoi) was not run.
+* tables, re-measured on a quiet machine (``--children 2``): a complete fresh run
+  gave 1112 mutants, 168 surviving (27 equivalent), 12.7 %; after
+  tests/io/test_tables_vectors.py (normal sources, the pulling-force thresholds,
+  wall forces with/without ft, file/line/row in every check's message) and
+  ``--survivors``: 1036 killed, 76 surviving of which 30 equivalent: **4.1 %**.
+  Left: mostly message arguments of the on_floor/bool check, the image-distance
+  factor 1.5 (a pair between 1.5 and 2.5 radii sums apart), dtype no-ops.
 * graph (``network/_graph.py``, ``network/_contacts.py``), ``--children 1``/``2``,
   quieter machine: first run 458 mutants, 97 surviving (21.2 %), 1 equivalent;
   after tests/network/test_contacts_values.py (``--clean``): 455 mutants, 429
@@ -341,6 +348,8 @@ EQUIVALENT += [
      "(0, 1) — tested; otherwise the sort runs"),
     ("x_missing_pairs", re.compile(r"^n = max\(big\.n_grains, small\.n_grains, (2)?\)$"),
      "the key base changes only when both graphs have at most one grain, hence no pairs"),
+    ("x__frame", re.compile(r"^out = pd\.DataFrame\(cols, index=like\.index, (copy=(None|True))?\)$"),
+     "copying or not copying the columns changes memory, not one value (pandas copy-on-write)"),
     ("x__tree", re.compile(r"^per = None$"),
      "box[:-1] then takes the infinite lengths of the open axes too, which scipy's cKDTree treats "
      "as open (checked: same pairs)"),

@@ -67,3 +67,55 @@ def test_non_finite_grain_values_are_named(col, what):
     g.loc[1, col] = np.inf
     with pytest.raises(gn.GranetError, match=rf"{what} is not finite \(inf\)"):
         gn.io.from_tables(g)
+
+
+def _from_file(df, name, offset):
+    df.attrs.update(source=name, line_offset=offset)
+    return df
+
+
+def _grains3(**cols):
+    base = {"id": [1, 2, 3], "x": [0.0, 2.0, 4.0], "y": [1.0, 1.0, 1.0], "r": [1.0, 1.0, 1.0]}
+    return pd.DataFrame({**base, **cols})
+
+
+@pytest.mark.parametrize("in_file", [True, False])
+def test_table_errors_name_the_file_and_line_or_the_row(in_file):
+    from granet.io._tables import check_contacts, check_grains
+
+    def grains(**cols):
+        g = _grains3(**cols)
+        return _from_file(g, "g.txt", 5) if in_file else g
+
+    def contacts(**cols):
+        c = pd.DataFrame(cols)
+        return _from_file(c, "c.txt", 3) if in_file else c
+
+    err = gn.FormatError if in_file else gn.InputError
+    cases = [
+        (check_grains, grains(mass=[0.5, -1.0, 1.0]), "'g.txt' line 6: " if in_file else "row 1: ",
+         "mass of grain 2 is negative"),
+        (check_grains, grains(x=[0.0, np.inf, 4.0]), "'g.txt' line 6: " if in_file else "row 1: ",
+         "coordinate x is not finite (inf)"),
+        (check_grains, grains(r=[0.5, 0.0, 1.0]), "'g.txt' line 6: " if in_file else "row 1: ",
+         "radius of grain 2 must be > 0, got 0.0"),
+        (check_grains, grains(id=[1, 2, 1]), "'g.txt' line 7: " if in_file else "row 2: ",
+         "grain id 1 is duplicated (first at " + ("line 5)" if in_file else "row 0)")),
+        (check_contacts, contacts(i=[1, 2], j=[2, 2], fn=[1.0, 1.0]), "'c.txt' line 4: " if in_file else "row 1: ",
+         "contact joins grain 2 to itself"),
+        (check_contacts, contacts(i=[1, 2], j=[2, 3], fn=[1.0, np.inf]), "'c.txt' line 4: " if in_file else "row 1: ",
+         "contact value 'fn' is not finite (inf)"),
+    ]
+    for check, table, where, what in cases:
+        with pytest.raises(err) as e:
+            check(table)
+        assert str(e.value) == where + what
+    # a missing value (NaN) in a force column is allowed: the row has no measured force
+    ok = check_contacts(contacts(i=[1, 2], j=[2, 3], fn=[1.0, np.nan]))
+    assert np.isnan(ok["fn"].iloc[1]) and len(ok) == 2
+    with pytest.raises(gn.InputError, match="contacts must be a pandas DataFrame, got list"):
+        check_contacts([1])
+    with pytest.raises(gn.InputError, match="grains must be a pandas DataFrame, got list"):
+        check_grains([1])
+    # a zero mass is allowed (a massless tracer), only negative ones are refused
+    assert check_grains(grains(mass=[0.0, 1.0, 1.0]))["mass"].tolist() == [0.0, 1.0, 1.0]
