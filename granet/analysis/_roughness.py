@@ -380,7 +380,9 @@ def persistence_fit(k, corr, corr_se=None, k_max=None, ci=0.95):
     ξ comes from the slope's standard error (t quantile; with fewer than 3
     points or without SEs it uses the residual scatter). ξ beyond k_fit is an
     extrapolation: ``note`` says so and ξ is then a lower-bound-like
-    statement only. Granet's own fit.
+    statement only. A C within round-off of 1 (:math:`|\log C| \le 16\epsilon`)
+    counts as exactly 1, so layers that are identical give ξ = inf whatever
+    the summation order. Granet's own fit.
 
     Returns
     -------
@@ -414,6 +416,9 @@ def persistence_fit(k, corr, corr_se=None, k_max=None, ci=0.95):
         out["note"] = "no significantly positive correlation at k = 1"
         return out
     kk, lc = k[:n], np.log(c[:n])
+    # a correlation within round-off of 1 (a sum of products that should cancel exactly,
+    # e.g. identical layers) is 1: its few-ulp log would read as a decay length of 1e16
+    lc[np.abs(lc) <= 16 * np.finfo(float).eps] = 0.0
     weighted = bool(np.isfinite(se[:n]).all() and (se[:n] > 0).all())
     w = (c[:n] / se[:n]) ** 2 if weighted else np.ones(n)   # 1 / var(log C)
     sxx = np.sum(w * kk * kk)

@@ -292,3 +292,12 @@ def test_layer_persistence_has_no_extrapolated_fit():
     assert 3 <= km < t.k.max()
     assert t.fit[t.k <= km].notna().all() and t.fit[t.k > km].isna().all()
     assert t.attrs["persistence_lo"] < -1 / np.log(phi) < t.attrs["persistence_hi"]
+
+
+def test_persistence_fit_reads_a_correlation_within_round_off_of_one_as_no_decay():
+    # identical layers give C = 1 up to the summation order's last bits: no decay (inf),
+    # whereas a real decay of length 1e6 (log C = -1e-6 per step) is still resolved
+    k = np.arange(1, 6)
+    noisy_one = 1.0 - np.array([1, 2, 0, 1, 0]) * np.finfo(float).eps / 2
+    assert ga.persistence_fit(k, noisy_one)["xi"] == np.inf
+    assert ga.persistence_fit(k, np.exp(-k / 1e6))["xi"] == pytest.approx(1e6, rel=1e-8)
