@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ..packing._frame import framed_packing
+from ..packing._frame import upright_packing
 from .._errors import InputError
 from .._validate import threads
 from ._graph import Neighbours
@@ -11,6 +11,7 @@ from ._nav_points import band, point_keys, row_keys
 from ._nav_surface import Shadows
 from ._nav_tess import union_keys
 from ._setvoronoi import ridge_measure, set_edges
+from ._setvoronoi_faces import far_face_points
 
 __all__ = ["navigation_map"]
 
@@ -42,8 +43,7 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     max_gap : float, optional
         Outer-boundary treatment (see Notes): a pair whose surface gap
         :math:`|x_i-x_j|-r_i-r_j` exceeds ``max_gap`` is not a neighbour when
-        its face lies outside the packing (``"delaunay"``, ``"radical"``;
-        with ``"set"``: always), and the floor is a wall. Default: the mean
+        its face lies outside the packing, and the floor is a wall. Default: the mean
         grain diameter. ``np.inf`` turns the treatment off: every pair of the
         unbounded tessellation of the plane (space) is kept.
     resolution : float, optional
@@ -144,16 +144,21 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
       ``max_gap`` is always kept (a contact is never removed), and two grains
       farther apart than ``max_gap`` at the surface leave room for a probe
       grain between them, which the test sees.
-    - ``"set"`` has no certified vertices to place a far face, so there the
-      pair rule applies everywhere: every pair with a gap above ``max_gap``
-      is removed, interior ones too.
+    - ``"set"``: the vertices of a face are the centres of the empty balls
+      tangent to D+1 grains that hold the pair, the certified vertices (exact
+      to round-off; for equal radii the circumcentres of the Delaunay
+      triangulation of the centres, so ``"set"`` keeps and removes exactly the
+      pairs of ``"delaunay"``). A far pair with no certified vertex (a face
+      without vertex, or a degenerate proposal left unrepaired at the floor)
+      is tested at the vertices of the sampled diagram on its face.
 
     In periodic packings a far interior pair is found when one of its
     simplices spans less than :math:`m` along each periodic axis (above):
     holes wider than about :math:`m` across the periodic axes can lose faces
-    (never gain false ones). The vertical is the last axis of the gravity
-    frame (the axis closest to ``down``, see :class:`Packing`), not a tilted
-    ``down`` itself.
+    (never gain false ones). "Vertical" and "under" are along ``down``, also
+    when it is tilted; in a packing with periodic axes (which cannot turn with
+    gravity) they are along the last axis of the gravity frame (the axis
+    closest to ``down``, see :class:`Packing`), and so is the floor's mirror.
 
     Examples
     --------
@@ -202,8 +207,8 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
         show = n >= 100_000 if progress is None else bool(progress)
         with _Stages(5 if method == "set" else 3, show) as stage:
             # neighbours do not depend on the frame; the floor and surface treatment
-            # need the vertical axis last (an exact signed permutation of the axes)
-            pairs, gap, face = _tessellation_pairs(framed_packing(pk), method, limit, resolution,
+            # need "up" along the last axis (see upright_packing)
+            pairs, gap, face = _tessellation_pairs(upright_packing(pk), method, limit, resolution,
                                                    faces, workers, stage)
     attrs = {"gap": gap}
     if faces:
@@ -278,15 +283,16 @@ def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None, stag
         x, owner = band(pk, margin, base, shift, one_sided=False)
         # slabs close up only where no grain of the packing is on an open side
         closed = periodic and bool(np.isfinite(pk.box).all())
+        bounded = bool(np.isfinite(limit))
         res = set_edges(x, r[owner % n], owner, n, resolution, full=faces, workers=workers,
-                        slabs=closed, stage=stage)
-        ra, rb = res[0], res[1]
+                        slabs=closed, stage=stage, vertices=bounded)
         if faces:
             tri, scale, point_row = res[3]
-        # "set": the pair rule everywhere (no certified face vertices to place a far face)
-        near = row_keys(ra, rb, x, owner, r, limit)[0]
-        key = near, near[:0], np.zeros((0, pk.dim))
-        del ra, rb, res
+        near, far, fa, fb, _ = row_keys(res[0], res[1], x, owner, r, limit)
+        which, mid = far_face_points(fa, fb, res[-1], x.shape[0]) if far.size else \
+            (np.zeros(0, np.int64), np.zeros((0, pk.dim)))
+        key = near, far[which], mid  # far pairs with each vertex of their face
+        del res
     else:
         # point tessellations are certified against the whole periodic model,
         # so half the band is enough (see point_keys)

@@ -291,7 +291,7 @@ def _tuple_pairs(tuples, m):
 
 
 def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=0, workers=None,
-              slabs=True, stage=None):
+              slabs=True, stage=None, vertices=False):
     """Row pairs (grain or periodic image) that are set-Voronoi neighbours.
 
     Parameters
@@ -315,6 +315,11 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
         pointless when grains of the packing lie on an open side.
     stage : callable, optional
         ``stage(name)`` is called as each stage starts (progress display).
+    vertices : bool
+        Also return ``(tuples, points, simp, pts, prow)``, last: the certified
+        vertices (row tuples, ball centres; none for equal radii or
+        ``exact=False``) and the sampled triangulation, for
+        :func:`._setvoronoi_faces.far_face_points`.
 
     Returns
     -------
@@ -344,14 +349,17 @@ def set_edges(x, rad, owner, n_grains, resolution, exact=True, full=False, seed=
     mrows = x.shape[0]
     stats = {"samples": s, "vertices": 0, "failed": 0, "repaired": 0}
     samp = unique_keys(_cross_row_keys(simp, prow, owner, mrows))
+    vt, vp = np.zeros((0, x.shape[1] + 1), np.int64), np.zeros((0, x.shape[1]))
     if exact and rad.max() > rmin:  # unequal radii: certify the vertices
         stage("certifying vertices")
-        samp = _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats,
-                                threads(workers))
+        samp, vt, vp = _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing,
+                                        stats, threads(workers))
     ra, rb = samp // mrows, samp % mrows
     keep = (ra < n_grains) | (rb < n_grains)
     out = (ra[keep], rb[keep], stats)
-    return out + ((tri, scale, prow),) if full else out
+    if full:
+        out = out + ((tri, scale, prow),)
+    return out + ((vt, vp, simp, pts, prow),) if vertices else out
 
 
 def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, stats, workers):
@@ -387,7 +395,7 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
                                    workers)
     stats["edge_conflicts"] = int(etup.shape[0])
     if not bad.any() and not etup.shape[0]:
-        return samp
+        return samp, tuples, v
     ftup = np.vstack([tuples[bad], etup])
     fv = np.vstack([v[bad], ev])
     fR = np.concatenate([R[bad], eR])
@@ -407,7 +415,13 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
     # at the floor, where many cells meet at one point) keeps its sampled pairs
     keep_deg = minus_keys(np.flatnonzero(fst == 3), source)
     wrong = minus_keys(_tuple_pairs(tuples[bad], mrows), good)
-    return union_keys(minus_keys(samp, wrong), good, _tuple_pairs(ftup[keep_deg], mrows))
+    # the vertices: certified, repaired (solved again from their proposal for the
+    # centre) and the degenerate ones kept (their sampled vertex)
+    _, fv2, _ = certify(x, rad, found, fv[source], indptr, indices, tol, grid)
+    vt = np.vstack([tuples[~bad], found, ftup[keep_deg]])
+    vp = np.vstack([v[~bad], fv2, fv[keep_deg]])
+    return (union_keys(minus_keys(samp, wrong), good, _tuple_pairs(ftup[keep_deg], mrows)),
+            vt, vp)
 
 
 def _edge_conflicts(x, rad, tuples, v, grid, indptr, indices, tol, workers=1):

@@ -15,7 +15,7 @@ import numpy as np
 from .._errors import InputError
 from .._validate import number
 
-__all__ = ["gravity_frame", "find_floor", "framed_packing"]
+__all__ = ["gravity_frame", "find_floor", "framed_packing", "upright_packing"]
 
 
 def framed_packing(pk):
@@ -27,6 +27,33 @@ def framed_packing(pk):
     from ._packing import Packing
 
     return Packing(fr.centres, pk.radii, weights=pk.weights, ids=pk.ids, box=fr.box, down=fr.down,
+                   on_floor=pk.on_floor)
+
+
+def upright_packing(pk):
+    """The packing turned so that ``down`` is exactly ``-e_D`` (an isometry), floor flags kept.
+
+    A signed-axis ``down`` (or a periodic box, whose axes cannot turn) gives
+    :func:`framed_packing`, exact. A tilted ``down`` of a packing without
+    periodic axes is turned by the Householder reflection that maps ``-down``
+    onto ``e_D``: "up" is then ``-down`` itself, not the axis closest to it.
+    In 2D that reflection is the only isometry of determinant -1 mapping
+    ``-down`` onto ``e_D``, so a packing rotated together with its ``down``
+    lands on the same coordinates (to round-off).
+    """
+    g = np.asarray(pk.down, float)
+    periodic = pk.box is not None and bool(np.isfinite(pk.box).any())
+    if np.count_nonzero(g) == 1 or periodic:
+        return framed_packing(pk)
+    from ._packing import Packing
+
+    d = pk.dim
+    w = -g / np.linalg.norm(g)
+    w[-1] -= 1.0  # -down - e_D: never 0 here (-down is not e_D)
+    h = np.eye(d) - 2.0 * np.outer(w, w) / (w @ w)
+    down = np.zeros(d)
+    down[-1] = -1.0
+    return Packing(pk.centres @ h, pk.radii, weights=pk.weights, ids=pk.ids, down=down,
                    on_floor=pk.on_floor)
 
 

@@ -104,9 +104,12 @@ def test_equal_radii_set_equals_delaunay_equals_voronoi(dim):
     if dim == 2:  # in 2D even the convex-hull pairs agree
         assert c_set == ridges
     # with the default outer-boundary treatment, interior grains keep all their
-    # ridges up to the gap limit (one mean diameter)
-    near = {p for p in ridges if np.linalg.norm(x[p[0]] - x[p[1]]) - 1.6 <= 1.6}
-    assert sel(pair_set(gn.navigation_map(pk).pairs)) == sel(ridges & near)
+    # ridges, whatever their gap, and "set" removes exactly the pairs "delaunay" does
+    far = {p for p in sel(ridges) if np.linalg.norm(x[p[0]] - x[p[1]]) - 1.6 > 1.6}
+    assert far if dim == 3 else True  # 3D: cube diagonals, gap 1.86 > 1.6
+    c_set = pair_set(gn.navigation_map(pk).pairs)
+    assert sel(c_set) == sel(ridges)
+    assert c_set == pair_set(gn.navigation_map(pk, method="delaunay").pairs) != c_del
 
 
 def test_equal_radii_square_lattice_set_is_delaunay():
