@@ -35,11 +35,12 @@ def upright_packing(pk):
 
     A signed-axis ``down`` (or a periodic box, whose axes cannot turn) gives
     :func:`framed_packing`, exact. A tilted ``down`` of a packing without
-    periodic axes is turned by the Householder reflection that maps ``-down``
-    onto ``e_D``: "up" is then ``-down`` itself, not the axis closest to it.
-    In 2D that reflection is the only isometry of determinant -1 mapping
-    ``-down`` onto ``e_D``, so a packing rotated together with its ``down``
-    lands on the same coordinates (to round-off).
+    periodic axes is turned by a rotation that maps ``-down`` onto ``e_D``
+    (a Householder reflection, composed with a mirror so that the determinant
+    is +1; the reflection's vector has length at least sqrt(2), so it is
+    accurate for any tilt): "up" is then ``-down`` itself, not the axis
+    closest to it. In 2D that rotation is unique, so a packing rotated
+    together with its ``down`` lands on the same coordinates (to round-off).
     """
     g = np.asarray(pk.down, float)
     periodic = pk.box is not None and bool(np.isfinite(pk.box).any())
@@ -48,12 +49,14 @@ def upright_packing(pk):
     from ._packing import Packing
 
     d = pk.dim
-    w = -g / np.linalg.norm(g)
-    w[-1] -= 1.0  # -down - e_D: never 0 here (-down is not e_D)
-    h = np.eye(d) - 2.0 * np.outer(w, w) / (w @ w)
+    w = -g / np.linalg.norm(g)  # up
+    flip = w[-1] >= 0  # reflect up onto -e_D, then flip the vertical axis
+    w[-1] += 1.0 if flip else -1.0
+    q = np.eye(d) - 2.0 * np.outer(w, w) / (w @ w)  # symmetric: rows are images of the axes
+    q[-1 if flip else 0] *= -1.0  # up -> +e_D; det +1
     down = np.zeros(d)
     down[-1] = -1.0
-    return Packing(pk.centres @ h, pk.radii, weights=pk.weights, ids=pk.ids, down=down,
+    return Packing(pk.centres @ q.T, pk.radii, weights=pk.weights, ids=pk.ids, down=down,
                    on_floor=pk.on_floor)
 
 

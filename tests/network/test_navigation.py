@@ -538,7 +538,7 @@ def test_interior_faces_kept_whatever_their_gap(dim):
     assert max(gap(p) for p in rad) > 2.0 * r.mean() + 2.0
 
 
-@pytest.mark.parametrize("method", ["delaunay", "radical"])
+@pytest.mark.parametrize("method", ["delaunay", "radical", "set"])
 def test_boundary_far_pairs_still_removed(method):
     """Far pairs of the unbounded hull go (free surface, open sides), the hole's stay."""
     pk, centre = holed(2)
@@ -559,14 +559,3 @@ def test_boundary_far_pairs_still_removed(method):
     ring = set(np.flatnonzero(((x < lo) | (x > hi)).any(axis=1)).tolist())
     assert len(removed) > 10 and all(p[0] in ring and p[1] in ring for p in removed)
     assert any(min(x[p[0], 1], x[p[1], 1]) > hi[1] for p in removed)  # some along the top
-
-
-def test_set_keeps_the_pair_rule():
-    """"set" has no certified face vertices to place a far face: every far pair goes."""
-    pk, _ = holed(2)
-    x, r = pk.centres, pk.radii
-    kept = gn.navigation_map(pk, method="set").pairs
-    unbounded = gn.navigation_map(pk, method="set", max_gap=np.inf).pairs
-    gap = lambda p: np.linalg.norm(x[p[:, 0]] - x[p[:, 1]], axis=1) - r[p[:, 0]] - r[p[:, 1]]  # noqa: E731
-    near = unbounded[gap(unbounded) <= 2.0 * r.mean()]
-    assert pair_set(kept) == pair_set(near)
