@@ -175,3 +175,28 @@ def test_a_tilted_hole_stays_interior(method):
     assert hole
     upright = gn.Packing(pk.centres @ R.T, pk.radii)  # down = -e_2: another boundary
     assert hole <= pair_set(gn.navigation_map(upright, method=method).pairs) != got
+
+
+@settings(max_examples=30, deadline=None)
+@given(down=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3), dim=st.sampled_from([2, 3]))
+def test_upright_turns_down_onto_minus_e_d(down, dim):
+    """The upright frame is a rotation (det +1, distances kept) taking down to -e_D; a
+    signed-axis down or a periodic box keeps the exact gravity frame."""
+    from granet.packing._frame import framed_packing, upright_packing
+
+    g = np.asarray(down[:dim])
+    if np.linalg.norm(g) < 1e-3:
+        g = np.r_[np.zeros(dim - 1), -1.0]
+    x = np.random.default_rng(0).normal(size=(dim + 3, dim)) * 5.0
+    pk = gn.Packing(x, 0.1, down=g, floor=None)
+    up = upright_packing(pk)
+    np.testing.assert_allclose(up.down, np.r_[np.zeros(dim - 1), -1.0], atol=0)
+    q = np.linalg.lstsq(x - x[0], up.centres - up.centres[0], rcond=None)[0].T
+    np.testing.assert_allclose(q @ q.T, np.eye(dim), atol=1e-12)
+    assert np.linalg.det(q) == pytest.approx(1.0)
+    np.testing.assert_allclose(q @ np.asarray(pk.down), up.down, atol=1e-12)
+    axis = gn.Packing(x, 0.1, down=np.eye(dim)[0], floor=None)
+    assert upright_packing(axis).centres.tolist() == framed_packing(axis).centres.tolist()
+    if dim == 3 and np.count_nonzero(g[:2]) == 2 and abs(g[2]) > max(abs(g[:2])):
+        per = gn.Packing(x, 0.1, down=g, box=[50.0, 50.0], floor=None)
+        assert upright_packing(per).centres.tolist() == framed_packing(per).centres.tolist()

@@ -88,8 +88,8 @@ def test_3d_gravity_along_any_axis_equals_the_upright_packing():
 @given(angle=st.floats(-np.pi, np.pi), seed=st.integers(0, 50))
 def test_rotating_a_packing_with_its_gravity_changes_nothing(angle, seed):
     """A rigid rotation of a (non-periodic) 2D pile together with down: same floor, Q,
-    weights, layers and elements (load set: the same grains; C = K, since the navigation
-    map's treatment of the outer boundary lives in the axes of the gravity frame)."""
+    weights, layers and elements (load set: the same grains; C = K here: the navigation
+    map's own rotation test is tests/network/test_nav_boundary.py)."""
     pk, K = gn.generate.deposition(150, seed=seed, progress=False)
     pk = gn.Packing(pk.centres, pk.radii)
     K = gn.Contacts(pk.n, K.pairs, packing=pk)
