@@ -52,7 +52,7 @@ def upright_packing(pk):
     w = -g / np.linalg.norm(g)  # up
     flip = w[-1] >= 0  # reflect up onto -e_D, then flip the vertical axis
     w[-1] += 1.0 if flip else -1.0
-    q = np.eye(d) - 2.0 * np.outer(w, w) / (w @ w)  # symmetric: rows are images of the axes
+    q = np.eye(d) - 2.0 * np.outer(w, w) / (w @ w)  # the reflection (x -> q x)
     q[-1 if flip else 0] *= -1.0  # up -> +e_D; det +1
     down = np.zeros(d)
     down[-1] = -1.0

@@ -185,8 +185,8 @@ def test_upright_turns_down_onto_minus_e_d(down, dim):
     from granet.packing._frame import framed_packing, upright_packing
 
     g = np.asarray(down[:dim])
-    if np.linalg.norm(g) < 1e-3:
-        g = np.r_[np.zeros(dim - 1), -1.0]
+    if np.count_nonzero(g) < 2 or np.linalg.norm(g) < 1e-3:  # a tilted down
+        g = np.r_[np.full(dim - 1, 0.3), -1.0]
     x = np.random.default_rng(0).normal(size=(dim + 3, dim)) * 5.0
     pk = gn.Packing(x, 0.1, down=g, floor=None)
     up = upright_packing(pk)
