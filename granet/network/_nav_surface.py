@@ -111,12 +111,12 @@ def _under(p, xh, z, r, lo, cell, counts, periodic, period, indptr, grains):
 
 
 class Shadows:
-    """The vertical shadows of the grains of a packing in its gravity frame.
+    """The vertical shadows of the grains of a packing upright (see ``upright_packing``).
 
     Parameters
     ----------
     centres : ndarray, shape (N, D)
-        Gravity frame: the last axis is up.
+        Upright: the last axis is up (-down).
     radii : ndarray, shape (N,)
     box : ndarray, shape (D-1,) or None
         Periods of the horizontal axes (inf = open).
