@@ -104,9 +104,12 @@ def test_equal_radii_set_equals_delaunay_equals_voronoi(dim):
     if dim == 2:  # in 2D even the convex-hull pairs agree
         assert c_set == ridges
     # with the default outer-boundary treatment, interior grains keep all their
-    # ridges up to the gap limit (one mean diameter)
-    near = {p for p in ridges if np.linalg.norm(x[p[0]] - x[p[1]]) - 1.6 <= 1.6}
-    assert sel(pair_set(gn.navigation_map(pk).pairs)) == sel(ridges & near)
+    # ridges, whatever their gap, and "set" removes exactly the pairs "delaunay" does
+    far = {p for p in sel(ridges) if np.linalg.norm(x[p[0]] - x[p[1]]) - 1.6 > 1.6}
+    assert far if dim == 3 else True  # 3D: cube diagonals, gap 1.86 > 1.6
+    c_set = pair_set(gn.navigation_map(pk).pairs)
+    assert sel(c_set) == sel(ridges)
+    assert c_set == pair_set(gn.navigation_map(pk, method="delaunay").pairs) != c_del
 
 
 def test_equal_radii_square_lattice_set_is_delaunay():
@@ -535,7 +538,7 @@ def test_interior_faces_kept_whatever_their_gap(dim):
     assert max(gap(p) for p in rad) > 2.0 * r.mean() + 2.0
 
 
-@pytest.mark.parametrize("method", ["delaunay", "radical"])
+@pytest.mark.parametrize("method", ["delaunay", "radical", "set"])
 def test_boundary_far_pairs_still_removed(method):
     """Far pairs of the unbounded hull go (free surface, open sides), the hole's stay."""
     pk, centre = holed(2)
@@ -556,14 +559,3 @@ def test_boundary_far_pairs_still_removed(method):
     ring = set(np.flatnonzero(((x < lo) | (x > hi)).any(axis=1)).tolist())
     assert len(removed) > 10 and all(p[0] in ring and p[1] in ring for p in removed)
     assert any(min(x[p[0], 1], x[p[1], 1]) > hi[1] for p in removed)  # some along the top
-
-
-def test_set_keeps_the_pair_rule():
-    """"set" has no certified face vertices to place a far face: every far pair goes."""
-    pk, _ = holed(2)
-    x, r = pk.centres, pk.radii
-    kept = gn.navigation_map(pk, method="set").pairs
-    unbounded = gn.navigation_map(pk, method="set", max_gap=np.inf).pairs
-    gap = lambda p: np.linalg.norm(x[p[:, 0]] - x[p[:, 1]], axis=1) - r[p[:, 0]] - r[p[:, 1]]  # noqa: E731
-    near = unbounded[gap(unbounded) <= 2.0 * r.mean()]
-    assert pair_set(kept) == pair_set(near)
