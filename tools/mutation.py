@@ -142,6 +142,10 @@ GROUPS = {
                 "tests/weights/test_propagate_values.py"]),
     "layering": (["granet/layering/_layers.py"], ["tests/layering"]),
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
+    # orienting, the rules, the topological order and the CSR's Python callers (not _transmission.py)
+    "build": (["granet/transmissions/_build.py", "granet/transmissions/_rules.py",
+               "granet/transmissions/_order.py", "granet/transmissions/_csr.py"],
+              ["tests/transmissions", *WEIGHTS_TESTS]),
     # (the slowest tests of these files add no kill the synthetic tables do not make: deselected)
     "tables": (["granet/io/_tables.py"],
                ["tests/io/test_tables.py", "tests/io/test_tables_vectors.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",

@@ -3,9 +3,7 @@
 from .. import _jit as nb
 import numpy as np
 
-from .._errors import CycleError
-
-__all__ = ["topological_levels", "find_cycle", "condensation"]
+__all__ = ["find_cycle", "condensation"]
 
 _COUNT = np.full(0, 0, np.int64)  # _kahn_levels counts the in-degrees itself
 
@@ -45,31 +43,6 @@ def _kahn_levels(n, indptr, indices, indeg):
         if indeg[v] > 0:
             level[v] = -1
     return level, tail, queue
-
-
-def topological_levels(n, indptr, indices, return_order=False):
-    """Level of each grain in the DAG given as CSR (row j lists the supporters of j).
-
-    Level 0 grains carry nothing from other grains; a grain's level is one more
-    than the highest level among the grains it carries.
-
-    With ``return_order=True`` also returns a topological order (Kahn's
-    queue: every grain comes after all the grains it carries).
-
-    Raises
-    ------
-    CycleError
-        If the graph has an oriented cycle; ``.cycle`` lists its grains.
-    """
-    level, done, order = _kahn_levels(n, np.asarray(indptr, np.int64), np.asarray(indices, np.int64), _COUNT)
-    if done < n:
-        cyc = find_cycle(n, indptr, indices, level < 0)
-        raise CycleError(
-            f"the transmission graph has an oriented cycle through grains {cyc} "
-            f"({n - done} grains lie on or below cycles); Q must be a DAG",
-            cycle=cyc,
-        )
-    return (level, order) if return_order else level
 
 
 def condensation(n, indptr, indices):

@@ -125,15 +125,20 @@ def contact_force_vectors(pk, contacts, forces):
     (compressive positive), which act along the contact normal
     (``contacts.attrs["normal"]``, else the branch vector from ``pairs[:, 0]`` to
     ``pairs[:, 1]``). Raises :class:`~granet.InputError` naming the grain ids of
-    the first contact whose force is not finite, or when the shape is wrong.
+    the first contact whose force is not finite, or when the shape of the forces
+    or of the normals is wrong.
     """
     m = contacts.n_pairs
     f = np.asarray(forces, dtype=float)
     if f.shape == (m,):
         p = contacts.pairs
         nvec = contacts.attrs.get("normal")
-        if nvec is None or np.shape(nvec) != (m, pk.dim):
+        if nvec is None:
             nvec = _unit_branch(pk, p[:, 0], p[:, 1])
+        elif np.shape(nvec) != (m, pk.dim):
+            raise InputError(f'contacts.attrs["normal"] has shape {np.shape(nvec)}, expected '
+                             f"({m}, {pk.dim}): one {pk.dim}-D unit vector per contact, to direct "
+                             "the scalar normal forces")
         f = f[:, None] * np.asarray(nvec, dtype=float)
     if f.shape != (m, pk.dim):
         raise InputError(f"forces must have shape ({m}, {pk.dim}) (vector force by pairs[:, 0] on "
