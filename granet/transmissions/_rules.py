@@ -99,21 +99,35 @@ def balance_fractions(pk, src, dst, indptr):
 
 
 def _nonneg_balance(U, g):
-    """Non-negative forces for U f = g (NNLS, refined to least norm on its active set).
+    """Non-negative forces for U f = g: the least-norm ones when any exist, else NNLS.
 
     Returns ``(f, residual)``; a residual above 1e-9 means no non-negative
-    balancing forces exist.
+    balancing forces exist, and ``f`` are the non-negative least-squares ones.
+    Otherwise ``f`` is the non-negative solution of least norm: with
+    ``f = f0 + N z`` (``f0 = U⁺g`` the least-norm solution, ``N`` an orthonormal
+    basis of U's null space, so ``|f|² = |f0|² + |z|²``) it is the least-distance
+    problem ``min |z|`` subject to ``N z >= -f0``, solved exactly by one more NNLS
+    (Lawson & Hanson 1974, ch. 23).
     """
+    from scipy.linalg import null_space
     from scipy.optimize import nnls
 
     f, r = nnls(U, g)
     if r > 1e-9:
         return f, r
-    active = f > 1e-14
-    fa = np.linalg.pinv(U[:, active]) @ g
-    if np.all(fa >= 0) and np.linalg.norm(U[:, active] @ fa - g) <= 1e-10:
-        f = np.zeros(U.shape[1])
-        f[active] = fa
+    f0 = np.linalg.pinv(U) @ g
+    N = null_space(U)
+    if N.shape[1] == 0:  # the balance is unique
+        return f, 0.0
+    E = np.vstack([N.T, -f0[None, :]])
+    rhs = np.zeros(E.shape[0])
+    rhs[-1] = 1.0
+    u, _ = nnls(E, rhs)
+    res = E @ u - rhs
+    if res[-1] < -1e-12:  # res[-1] = -(1 - ...) < 0 when the constraints are feasible
+        fl = np.clip(f0 + N @ (-res[:-1] / res[-1]), 0.0, None)
+        if np.linalg.norm(U @ fl - g) <= 1e-10:
+            return fl, 0.0
     return f, 0.0
 
 

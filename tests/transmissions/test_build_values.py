@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 import granet as gn
 from granet.transmissions._build import horizontal_pairs, orient, orient_by_force, orient_by_supports
@@ -341,6 +342,7 @@ def test_measured_negative_forces_are_listed_with_sender_supporter_and_value():
     K = gn.Contacts(4, [[0, 2], [1, 2], [2, 3]])
     F = np.array([[0.0, 3.0], [0.0, 1.0], [0.0, -2.0]])  # by pairs[:, 0] on pairs[:, 1]
     T = gn.transmission(pk, K, rule="measured", forces=F, orientation="down")
+    assert T.rule == "measured"
     neg = T.report.negative_forces
     assert neg.columns.tolist() == ["sender", "supporter", "f_down"]
     assert neg["sender"].tolist() == [3] and neg["supporter"].tolist() == [2]
@@ -357,7 +359,7 @@ def test_measured_forces_default_to_the_stored_attribute():
     for orientation in (None, "force", "down"):
         T = gn.transmission(pk, K, rule="measured", orientation=orientation)
         assert edges(T) == pytest.approx(want, rel=1e-15), orientation
-    assert gn.transmission(pk, K, rule="measured").floor_share is not None  # built by force
+    assert gn.transmission(pk, K, rule="measured").cycles == "condense"  # built by force
     # scalar stored forces: by height ("down")
     Ks = gn.Contacts(4, [[0, 2], [1, 2], [2, 3]], attrs={"force": [3.0, 1.0, 2.0]}, packing=pk)
     T = gn.transmission(pk, Ks, rule="measured")
@@ -414,4 +416,234 @@ def test_force_transmission_without_walls_drops_floor_senders():
     F = np.array([[0.0, -1.0], [0.0, 3.0], [0.0, 1.0], [0.0, 2.0]])
     T = gn.transmission(pk, K, rule="measured", forces=F)
     assert edges(T) == pytest.approx({(2, 0): 0.75, (2, 1): 0.25, (3, 2): 1.0}, rel=1e-15)
-    assert T.floor_share is not None and np.asarray(T.floor_share).tolist() == [1.0, 1.0, 0.0, 0.0]
+    assert T.cycles == "condense" and np.asarray(T.floor_share).tolist() == [1.0, 1.0, 0.0, 0.0]
+
+
+# -- more boundaries and pass-throughs ---------------------------------------------------------
+
+def test_default_tol_is_a_billionth_of_the_mean_radius():
+    # a step of 1e-3 (unit radii) is oriented with the default tol, a step of 1e-10 is level
+    pk = gn.Packing([[0.0, 0.0], [2.0, 1e-3], [4.0, 1e-3 + 1e-10]], 1.0, floor=None)
+    K = gn.Contacts(3, [[0, 1], [1, 2]])
+    src, dst, _, _ = orient(pk, K)
+    assert src.tolist() == [1] and dst.tolist() == [0]
+    hs, hd = horizontal_pairs(pk, K)
+    assert sorted(zip(hs.tolist(), hd.tolist())) == [(1, 2), (2, 1)]
+
+
+def test_balance_side_contacts_use_the_given_tol():
+    # grain 2 rests on floor grain 0 (below left) and touches grain 1 on its right, 0.1
+    # lower: with tol = 0.2 (threshold 0.2 for unit radii) that contact is level, so it
+    # pushes sideways and grain 2 is stable with all its weight on grain 0; with the default
+    # tol it is a second support
+    h = 1 + S3
+    pk = gn.Packing([[0.0, 1.0], [3.0, h - 0.1], [1.0, h]], 1.0, on_floor=[True, True, False])
+    K = gn.Contacts(3, [[0, 2], [1, 2]])
+    T = gn.transmission(pk, K, rule="balance", tol=0.2)
+    assert len(T.report.balance_failures) == 0 and edges(T) == pytest.approx({(2, 0): 1.0})
+    T = gn.transmission(pk, K, rule="balance")
+    assert sorted(edges(T)) == [(2, 0), (2, 1)] and len(T.report.balance_failures) == 0
+
+
+def test_nameless_callable_with_too_few_arguments_is_named_by_its_repr():
+    class One:
+        def __call__(self, j):
+            return j
+
+        def __repr__(self):
+            return "<One rule>"
+
+    pk = tower()
+    with pytest.raises(gn.InputError, match=r"rule callable <One rule> must accept \(senders, supporters, packing\)"):
+        gn.transmission(pk, gn.contacts(pk), rule=One())
+
+
+def test_callable_rule_gets_senders_supporters_and_packing():
+    pk = tower()
+    K = gn.contacts(pk)
+    # value j + 2 i + x_i: edges (2, 0): 2, (2, 1): 6, (3, 2): 8 + 1
+    T = gn.transmission(pk, K, rule=lambda j, i, p: j + 2 * i + p.centres[i, 0])
+    assert edges(T) == pytest.approx({(2, 0): 0.25, (2, 1): 0.75, (3, 2): 1.0}, rel=1e-15)
+    # values that are not numbers (None) become nan and are refused, naming the edge
+    with pytest.raises(gn.InputError, match=r"the rule returned nan for edge 1"):
+        gn.transmission(pk, K, rule=lambda j, i, p: [1.0, None, 1.0])
+    # integer values are fractions like floats
+    T = gn.transmission(pk, K, rule=lambda j, i, p: [1, 3, 2])
+    assert edges(T) == {(2, 0): 0.25, (2, 1): 0.75, (3, 2): 1.0}
+
+
+def test_w0_contacts_and_strict_reach_the_transmission():
+    pk = tower()
+    K = gn.Contacts(4, [[0, 2], [1, 2], [2, 3]])
+    w0 = [1.0, 2.0, 3.0, 4.0]
+    for kw in ({}, {"rule": "measured", "forces": np.array([[0.0, 3.0], [0.0, 1.0], [0.0, 2.0]])}):
+        T = gn.transmission(pk, K, w0=w0, **kw)
+        assert np.asarray(T.w0).tolist() == w0 and T.contacts is K and T.packing is pk
+        assert np.asarray(gn.transmission(pk, K, **kw).w0).tolist() == pk.weights.tolist()
+    # grain 3 rests on one grain: strict refuses it, by height and by force
+    with pytest.raises(gn.SupportError):
+        gn.transmission(pk, K, strict=True)
+    with pytest.raises(gn.SupportError):
+        gn.transmission(pk, K, rule="measured", forces=np.array([[0.0, 3.0], [0.0, 1.0], [0.0, 2.0]]),
+                        strict=True)
+
+
+def test_force_orientation_works_on_a_plain_grain_graph():
+    # a GrainGraph has no wall_forces attribute: without wall forces the floor grains pass
+    # everything to the floor
+    from granet.network._graph import GrainGraph
+    pk = tower()
+    G = GrainGraph(4, [[0, 2], [1, 2], [2, 3]])
+    T = gn.transmission(pk, G, rule="measured", forces=np.array([[0.0, 3.0], [0.0, 1.0], [0.0, 2.0]]))
+    assert edges(T) == pytest.approx({(2, 0): 0.75, (2, 1): 0.25, (3, 2): 1.0}, rel=1e-15)
+
+
+def test_default_orientation_follows_the_given_forces_over_the_stored_ones():
+    # stored scalar forces, given vector forces: the given ones decide ("force", which
+    # condenses cycles)
+    pk = tower()
+    F = np.array([[0.0, 3.0], [0.0, 1.0], [0.0, 2.0]])
+    K = gn.Contacts(4, [[0, 2], [1, 2], [2, 3]], attrs={"force": [1.0, 1.0, 1.0]}, packing=pk)
+    T = gn.transmission(pk, K, rule="measured", forces=F)
+    assert T.cycles == "condense"
+    assert edges(T) == pytest.approx({(2, 0): 0.75, (2, 1): 0.25, (3, 2): 1.0}, rel=1e-15)
+    # stored vector forces, given scalar forces: by height, along the normals (branch vectors)
+    Kv = gn.Contacts(4, K.pairs, attrs={"force": F}, packing=pk)
+    T = gn.transmission(pk, Kv, rule="measured", forces=[1.0, 3.0, 1.0])
+    assert T.cycles == "raise"
+    assert edges(T) == pytest.approx({(2, 0): 0.25, (2, 1): 0.75, (3, 2): 1.0}, rel=1e-12)
+
+
+def test_measured_rule_by_height_when_the_sender_is_the_first_of_the_pair():
+    # grain 0 on top of grains 1 and 2: it is pairs[:, 0] of both contacts and pushes them
+    # down with 3 and 1 (forces by pairs[:, 0] on pairs[:, 1])
+    pk = gn.Packing([[1.0, 1.0 + S3], [0.0, 1.0], [2.0, 1.0]], 1.0)
+    K = gn.Contacts(3, [[0, 1], [0, 2]])
+    F = np.array([[-1.0, -3.0], [1.0, -1.0]])
+    T = gn.transmission(pk, K, rule="measured", forces=F, orientation="down")
+    assert edges(T) == pytest.approx({(0, 1): 0.75, (0, 2): 0.25}, rel=1e-15)
+    assert len(T.report.negative_forces) == 0
+
+
+def test_a_zero_downward_force_is_not_negative():
+    pk = tower()
+    K = gn.Contacts(4, [[0, 2], [1, 2], [2, 3]])
+    F = np.array([[0.0, 3.0], [0.0, 0.0], [0.0, 2.0]])
+    T = gn.transmission(pk, K, rule="measured", forces=F, orientation="down")
+    assert len(T.report.negative_forces) == 0
+    assert edges(T) == {(2, 0): 1.0, (3, 2): 1.0}
+
+
+def test_forces_or_normals_that_are_not_numbers_are_named():
+    pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [1.0, 1.0 + S3]], 1.0, ids=[10, 20, 30])
+    K = gn.contacts(pk)
+    with pytest.raises(gn.InputError, match=r"\[10, 30\] is not finite"):
+        contact_force_vectors(pk, K, [1.0, None, 1.0])
+    n = np.array([[1.0, 0.0], [None, 1.0], [0.0, 1.0]], dtype=object)
+    Kn = gn.Contacts(3, K.pairs, attrs={"normal": n}, packing=pk)
+    with pytest.raises(gn.InputError, match=r"\[10, 30\] is not finite"):
+        contact_force_vectors(pk, Kn, [1.0, 1.0, 1.0])
+    # integer normals and forces are numbers like floats
+    Ki = gn.Contacts(3, K.pairs, attrs={"normal": np.array([[1, 0], [0, 1], [0, 1]])}, packing=pk)
+    assert contact_force_vectors(pk, Ki, [2, 1, 4]).tolist() == [[2.0, 0.0], [0.0, 1.0], [0.0, 4.0]]
+
+
+def test_dirichlet_two_draws_gamma_two():
+    pk = tower()
+    K = gn.contacts(pk)
+    x = np.random.default_rng(5).standard_gamma(2.0, 3)
+    T = gn.transmission(pk, K, rule=("dirichlet", 2.0), seed=5)
+    assert edges(T) == pytest.approx({(2, 0): x[0] / (x[0] + x[1]), (2, 1): x[1] / (x[0] + x[1]),
+                                      (3, 2): 1.0}, rel=1e-15)
+
+
+def test_balance_mild_negative_force_is_a_failure():
+    # grain at (1.25, 1) just right of its supports at (0, 0) and (1, 0): the exact balance
+    # pulls on the first with f = -0.4 (so no clipping tolerance of order 1 may accept it);
+    # the nearest balance is along u = (-0.25, -1)/|.|: residual 0.25/sqrt(1.0625) = 1/sqrt17
+    pk = gn.Packing([[0.0, 0.0], [1.0, 0.0], [1.25, 1.0]], 0.1, on_floor=[True, True, False])
+    T = gn.transmission(pk, gn.Contacts(3, [[0, 2], [1, 2]]), rule="balance")
+    fail = T.report.balance_failures
+    assert fail["grain"].tolist() == [2]
+    assert fail["residual"].tolist() == pytest.approx([1 / math.sqrt(17)], rel=1e-12)
+    assert edges(T) == pytest.approx({(2, 1): 1.0}, rel=1e-12)
+
+
+def test_balance_failure_table_has_a_fresh_index():
+    # failures found in the one-support group (grain 4) before the two-support one (grain 3)
+    pk = gn.Packing([[0.0, 0.0], [1.0, 0.0], [10.0, 0.0], [2.0, 1.0], [11.0, 1.0]], 0.1,
+                    on_floor=[True, True, True, False, False])
+    q, fail = balance_fractions(pk, np.array([3, 3, 4]), np.array([0, 1, 2]), np.array([0, 0, 0, 0, 2, 3]))
+    assert fail["grain"].tolist() == [3, 4] and fail.index.tolist() == [0, 1]
+
+
+def test_balance_force_on_a_contact_above_the_centre_carries_no_weight():
+    # supports below left, u1 = (-1, -1)/sqrt2, and right and slightly above, u2 ~ (1, 0.2):
+    # the balance pushes both (a = b = 1/(1 - 0.2) = 1.25 in units of the unit vectors'
+    # components); the upper contact's vertical part is negative (-0.25): it carries nothing,
+    # all the weight goes to the lower support
+    pk = gn.Packing([[-1.0, -1.0], [1.0, 0.2], [0.0, 0.0]], 0.1, on_floor=[True, True, False])
+    q, fail = balance_fractions(pk, np.array([2, 2]), np.array([0, 1]), np.array([0, 0, 0, 2]))
+    assert q.tolist() == pytest.approx([1.0, 0.0], abs=1e-15) and len(fail) == 0
+
+
+def test_balance_least_norm_grain_beside_a_failing_grain_with_as_many_supports():
+    # two disks with three supports each (k > D): grain 6 on directions (-1, -1), (0, -1),
+    # (1, -1): its least-norm forces give vertical parts 1/4, 1/2, 1/4 (a basic NNLS
+    # solution would not); grain 7 has all its supports on one side and fails. Each grain is
+    # solved on its own
+    x = [[-1.0, -1.0], [0.0, -1.0], [1.0, -1.0], [9.0, -1.0], [8.0, -1.0], [7.0, -1.0],
+         [0.0, 0.0], [10.0, 0.0]]
+    pk = gn.Packing(x, 0.1, on_floor=[True] * 6 + [False, False])
+    src, dst = np.array([6, 6, 6, 7, 7, 7]), np.array([0, 1, 2, 3, 4, 5])
+    q, fail = balance_fractions(pk, src, dst, np.array([0, 0, 0, 0, 0, 0, 0, 3, 6]))
+    np.testing.assert_allclose(q[:3], [0.25, 0.5, 0.25], rtol=1e-12)
+    assert fail["grain"].tolist() == [7]
+    # grain 7's nearest balance is along its steepest support, (-1, -1): residual 1/sqrt2
+    assert fail["residual"].tolist() == pytest.approx([1 / math.sqrt(2)], rel=1e-12)
+
+
+def least_norm_by_enumeration(U, g):
+    """Reference: the non-negative f of least norm with U f = g, or None. The optimum restricted
+    to its support is the least-norm solution on that support, so it is the smallest of the
+    exact, non-negative least-norm solutions over all subsets of the columns."""
+    k = U.shape[1]
+    best = None
+    for mask in range(1, 2 ** k):
+        A = [c for c in range(k) if mask >> c & 1]
+        fa = np.linalg.pinv(U[:, A]) @ g
+        if np.all(fa >= -1e-12) and np.linalg.norm(U[:, A] @ fa - g) <= 1e-10:
+            f = np.zeros(k)
+            f[A] = np.clip(fa, 0, None)
+            if best is None or f @ f < best @ best - 1e-15:
+                best = f
+    return best
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(2, 3), st.integers(1, 6), st.integers(0, 2 ** 32 - 1))
+def test_nonneg_balance_is_the_nonnegative_least_norm_solution(dim, k, seed):
+    from granet.transmissions._rules import _nonneg_balance
+    U = np.random.default_rng(seed).normal(size=(dim, k))
+    U /= np.linalg.norm(U, axis=0)
+    g = np.zeros(dim)
+    g[-1] = -1.0
+    f, r = _nonneg_balance(U, g)
+    want = least_norm_by_enumeration(U, g)
+    assert np.all(f >= 0)
+    if want is None:
+        assert r > 1e-9
+    else:
+        assert r == 0.0
+        np.testing.assert_allclose(f, want, atol=1e-9 * max(1.0, np.abs(want).max()))
+
+
+def test_balance_an_unloaded_contact_above_does_not_change_the_least_norm_shares():
+    # three supports under a disk at directions (-1, -1), (0, -1), (1, -1) share 1/4, 1/2, 1/4
+    # (least norm); a fourth contact above its side, at (1, 0.5), carries nothing in the
+    # non-negative least-norm balance, so the shares stay the same (NNLS alone gave 0, 1, 0)
+    x = [[-1.0, -1.0], [0.0, -1.0], [1.0, -1.0], [1.0, 0.5], [0.0, 0.0]]
+    pk = gn.Packing(x, 0.1, on_floor=[True] * 4 + [False])
+    q, fail = balance_fractions(pk, np.full(4, 4), np.arange(4), np.array([0, 0, 0, 0, 0, 4]))
+    np.testing.assert_allclose(q, [0.25, 0.5, 0.25, 0.0], atol=1e-12)
+    assert len(fail) == 0

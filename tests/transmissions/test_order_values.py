@@ -140,6 +140,9 @@ def test_ids_local_samples_evenly_spaced_edges():
     gap = np.full(10, 1000)
     gap[[0, 4, 9]] = 1
     assert ids_local(100, src, src + gap, sample=3)
+    gap = np.ones(10, int)  # the last edge is sampled, not the one before it
+    gap[[4, 9]] = 1000
+    assert not ids_local(100, src, src + gap, sample=3)
     # the default sample is 4096 edges: with 4097 edges one (number 4095) is skipped
     at = np.linspace(0, 4096, 4096).astype(np.int64)
     assert sorted(set(range(4097)) - set(at.tolist())) == [4095]
