@@ -108,6 +108,28 @@ transmissions  1670     70      0       63           3       1534
   after tests/network/test_contacts_values.py (``--clean``): 455 mutants, 429
   killed, 0 timeouts, 1 surviving (since named equivalent: ``per = None`` in
   ``_tree``), 25 equivalent: 0.0 %.
+* build (``transmissions/_build.py``, ``_rules.py``, ``_order.py``, ``_csr.py``; the
+  "transmissions" group without ``_transmission.py``), mutmut 3.10, ``--children 1``, 2 cores
+  shared with other sessions (load average 4.8-6.8), 21-22 December 2026, about 10 minutes
+  per complete run. Before: the first run (the code of main with the ``attrs["normal"]`` shape
+  check, the tests of main); after: ``--clean`` on the final code, then ``--survivors``.
+
+  ==========  ==================================  =========================================
+  module      before: total / killed /            after: total / killed / timeouts /
+              survived (equivalent) / fraction    survived (equivalent) / fraction
+  ==========  ==================================  =========================================
+  _build      537 / 426 / 111 (8) / 19.2 %        537 / 526 / 0 / 11 (11) / 0.0 %
+  _rules      304 / 236 / 68 (8) / 19.7 %         336 / 306 / 0 / 30 (29) / 0.3 %
+  _order      139 / 87 / 52 (11) / 29.5 %         102 / 88 / 0 / 14 (14) / 0.0 %
+  _csr        38 / 28 / 10 (0) / 26.3 %           38 / 36 / 0 / 2 (2) / 0.0 %
+  ==========  ==================================  =========================================
+
+  The tests: tests/transmissions/test_build_values.py and test_order_values.py. _order lost
+  ``topological_levels`` (unused since the compiled CSR; its 37 mutants had no test);
+  _rules' balance fallback became the least-distance NNLS (more mutants). The one
+  survivor, ``s[s >= 0]`` in balance_fractions, is "suspicious", not equivalent: it sends
+  grains without supports to scipy's nnls with zero columns, which aborts the process
+  (double free), so the tests do detect it.
 """
 
 import argparse
@@ -365,6 +387,62 @@ EQUIVALENT += [
      "the nodes are checked to be the ints 0 … N-1: numpy makes int64 without the dtype"),
     ("xǁGrainGraphǁto_igraph", re.compile(r"^g = ig\.Graph\(n=self\._n, edges=self\._pairs\.tolist\(\), (directed=None)?\)$"),
      "directed=None and the default are both an undirected graph"),
+]
+
+# orienting and the rules, the condensation, ids_local (granet/transmissions/_build.py, _rules.py,
+# _order.py, _csr.py)
+#: balance_fractions solves every grain at once (np.linalg.solve for D supports, pinv for more)
+#: and sends the grains whose forces are not non-negative and exact to _nonneg_balance, which
+#: takes the same forces whenever they exist (the unique balance for D independent supports, the
+#: non-negative least-norm one for more; tests/transmissions/test_build_values.py checks it
+#: against an enumeration of support sets)
+_BALANCE_FALLBACK = ("only sends more grains to the per-grain fallback, which takes the same (unique or "
+                     "non-negative least-norm) forces up to rounding: speed, not the balance")
+EQUIVALENT += [
+    ("x_transmission", re.compile(r'^rule_fn = ""$'),
+     "rule_fn is read only by non-linear propagation, and a non-linear rule sets it"),
+    ("x__force_transmission", re.compile(r'^(report=None, )?strict=strict, cycles="condense",$'),
+     "Transmission makes the same empty TransmissionReport when none is given"),
+    ("x_ids_local", re.compile(r"^if m == 0 or n (<= 2|< 3):$"),
+     "with n = 2 every gap |src - dst| is at most 1 <= 64: local either way"),
+    ("x_condensation", re.compile(r"^g = sp\.csr_matrix\(\(np\.ones\(indices\.size, (None)?\), indices, indptr\), "
+                                  r"shape=\(n, n\)\)$"),
+     "connected_components reads only the sparsity pattern: ones of any dtype give the same sets"),
+    ("x_condensation", re.compile(r'^ncomp, lab = connected_components\(g, connection="strong"\)$'),
+     "directed=True is scipy's default"),
+    ("x_condensation", re.compile(r"^src = np\.repeat\(np\.arange\(n, (dtype=None)?\), np\.diff\(indptr\)\)$"),
+     "src only indexes lab: any integer dtype gives the same labels"),
+    ("x_find_cycle", re.compile(r"^pred = np\.full\(n, (\+1, )?np\.int64\)$"),
+     "pred is read only at remaining grains, and each grain Kahn's sort leaves has a remaining "
+     "predecessor: the fill value is never read"),
+    ("x_normalise_rows", re.compile(r"^tot = np\.bincount\(src, weights=values, \)$"),
+     "only tot[src] is read, and bincount's length max(src) + 1 covers every src"),
+    ("x_uniform_fractions", re.compile(r"^s = np\.bincount\(src, \)$"),
+     "only s[src] is read, and bincount's length max(src) + 1 covers every src"),
+    ("x_balance_fractions", re.compile(r"^det_ok = np\.abs\(np\.linalg\.det\(U\)\) (>= 1e-12|> 1\.000000000001)$"),
+     _BALANCE_FALLBACK),
+    ("x_balance_fractions", re.compile(r"^f\[det_ok\] = None$"), _BALANCE_FALLBACK),
+    ("x_balance_fractions", re.compile(r'^resid = np\.linalg\.norm\(np\.einsum\("mdk,mk->md", U, np\.nan_to_num\(f\)\) '
+                                       r"- g, (axis=None)?\)$|np\.nan_to_num\(f\)\) \+ g, axis=1\)$"), _BALANCE_FALLBACK),
+    ("x_balance_fractions", re.compile(r"^good = np\.all\(f (> -1e-12|>= \+1e-12|>= -1e-12), (axis=(1|None))?\) & "
+                                       r"\(resid (<|<=) 1e-9\)$"), _BALANCE_FALLBACK),
+    ("x_balance_fractions", re.compile(r"^f = np\.where\(good\[:, None\], np\.clip\(np\.nan_to_num\(f\), 0, None\), "
+                                       r"(None|1\.0)\)$"),
+     "the rows of the grains that are not good are all overwritten by the fallback's forces"),
+    ("x_balance_fractions", re.compile(r"^f = np\.where\(good\[:, None\], np\.clip\(np\.nan_to_num\(f\), None, None\), 0\.0\)$"),
+     "good forces are >= -1e-12: unclipped, they change a fraction by at most ~1e-12 (the "
+     "fractions are clipped at 0 after)"),
+    ("*", re.compile(r"^if r >= 1e-9:$"),
+     "the tolerance's own boundary: no input gives an NNLS residual of exactly 1e-9"),
+    ("x__nonneg_balance", re.compile(r"^rhs\[-1\] = 2\.0$"),
+     "the least-distance NNLS is linear in its right-hand side: u and res scale by 2, "
+     "z = -res[:-1] / res[-1] does not"),
+    ("x__nonneg_balance", re.compile(r"^if res\[-1\] (<= -1e-12|< \+1e-12):"),
+     "the guard against dividing by res[-1] ~ 0 (an infeasible least-distance problem); forces "
+     "from such a division fail the residual check that follows"),
+    ("x__nonneg_balance", re.compile(r"^if np\.linalg\.norm\(U @ fl - g\) (< 1e-10|<= 1\.0000000001):$"),
+     "the least-distance forces balance whenever res[-1] < 0 (a feasible problem, solved exactly); "
+     "the check guards rounding only"),
 ]
 
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string

@@ -647,3 +647,15 @@ def test_balance_an_unloaded_contact_above_does_not_change_the_least_norm_shares
     q, fail = balance_fractions(pk, np.full(4, 4), np.arange(4), np.array([0, 0, 0, 0, 0, 4]))
     np.testing.assert_allclose(q, [0.25, 0.5, 0.25, 0.0], atol=1e-12)
     assert len(fail) == 0
+
+
+def test_balance_within_the_residual_tolerance_counts_as_balanced():
+    # three supports 1e-10, 2e-10 and 3e-10 rad right of straight below: no non-negative
+    # balance exists exactly, but the nearest (all on the steepest support) misses by
+    # sin(1e-10) < 1e-9: balanced, all the weight on the first support, no failure
+    ang = 1e-10 * np.array([1.0, 2.0, 3.0])
+    x = np.vstack([np.column_stack([2 * np.sin(ang), -2 * np.cos(ang)]), [0.0, 0.0]])
+    pk = gn.Packing(x, 0.1, on_floor=[True, True, True, False])
+    q, fail = balance_fractions(pk, np.full(3, 3), np.arange(3), np.array([0, 0, 0, 0, 3]))
+    np.testing.assert_allclose(q, [1.0, 0.0, 0.0], atol=1e-12)
+    assert len(fail) == 0

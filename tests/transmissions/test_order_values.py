@@ -108,7 +108,8 @@ def test_a_cycle_below_an_earlier_grain_is_named_with_ids():
     # grain 0 rests on the cycle 1 -> 2 -> 3 -> 1: Transmission names the cycle's ids only
     pk = gn.Packing([[0.0, 0.0], [3.0, 0.0], [6.0, 0.0], [9.0, 0.0]], 1.0, ids=[40, 30, 20, 10],
                     on_floor=[False] * 4)
-    with pytest.raises(gn.CycleError, match=r"oriented cycle through grains \(ids\) \[(30, 20, 10|20, 10, 30|10, 30, 20)\]"):
+    ids = r"\[(30, 20, 10|20, 10, 30|10, 30, 20)\]"  # the cycle 1 -> 2 -> 3 from any start
+    with pytest.raises(gn.CycleError, match=r"oriented cycle through grains \(ids\) " + ids):
         gn.Transmission.from_arrays(4, [0, 1, 2, 3], [1, 2, 3, 1], [1.0] * 4, packing=pk)
 
 
