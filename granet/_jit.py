@@ -46,7 +46,7 @@ import time
 import types
 import warnings
 
-__all__ = ["njit", "interpreted", "compiled", "INTERPRET", "INTERPRET_SECONDS"]
+__all__ = ["njit", "interpreted", "compiled", "empty", "INTERPRET", "INTERPRET_SECONDS"]
 
 INTERPRET = 1 << 16  # array elements of a call that a kernel may take as plain Python
 
@@ -158,6 +158,9 @@ def _load():
     import numba
     from numba.extending import typeof_impl
 
+    from ._prefetch import register
+
+    register()  # before any kernel compiles: kernels call granet._prefetch.prefetch
     with _lock:
         if not getattr(_load, "registered", False):
             @typeof_impl.register(Kernel)
@@ -228,3 +231,15 @@ def interpreted(kernel):
                                                     f.__defaults__, f.__closure__)
             _plain[name] = space
     return space[func.__name__]
+
+
+def empty(shape, dtype=float):
+    """``np.empty``, for the big arrays that compiled kernels fill: kernels take them as
+    arguments rather than allocating them. numpy asks Linux for transparent huge pages
+    on large allocations, numba's allocator does not, and first touching memory costs
+    one page fault per 4 kB page: about 0.7 ms per MB allocated by numba against 0.1 ms
+    by numpy (measured at 50 MB; granet's O(N + E) kernels spend a third to half of
+    their time there otherwise)."""
+    import numpy as np
+
+    return np.empty(shape, dtype)

@@ -24,72 +24,132 @@ anyway, skip the prefetching and the copy: ``_order._kahn_levels`` sorts them.
 from .. import _jit as nb
 import numpy as np
 
+from .._prefetch import prefetch
+from .._jit import empty
+
 __all__ = ["sender_csr", "kahn_rows", "ids_local"]
 
-#: Queue distances (grains ahead) at which Kahn's sweep touches row pointers and rows.
-_AHEAD_PTR, _AHEAD_ROW = 16, 8
+#: Queue distances (grains ahead) at which Kahn's sweep prefetches row pointers, rows and
+#: the supporters' states.
+_AHEAD_PTR, _AHEAD_ROW, _AHEAD_STATE = 24, 12, 6
+
+
+#: Senders per bucket of :func:`sender_csr`'s first scatter (2**10: about 2000 edges, 50 kB).
+_BUCKET_SHIFT = 10
+#: Below this many grains every array fits in the caches: one direct scatter.
+_BUCKET_MIN = 1 << 16
+
+
+def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT):
+    """The CSR of edges ``src[e] -> dst[e]`` by sender, rows sorted by supporter.
+
+    ``q`` holds one fraction per edge, or is empty (non-linear rules). Returns
+    ``(ptr, senders, supporters, fractions, in_degree, dup)``: the sorted edge
+    arrays, each grain's number of senders, and the sorted position of a
+    repeated edge (-1 if none). O(N + E) for bounded out-degree; stable (the
+    edges of a sender keep their input order until the row sort).
+
+    With scattered ids, writing each edge straight into its row misses the
+    cache two or three times per edge; from ``bucket_min`` grains on the
+    edges are first scattered into buckets of ``2**shift`` consecutive
+    senders (a few hundred write streams, each filling its cache line), whose
+    rows are contiguous in the CSR, then each bucket, now small enough to stay
+    in cache, is scattered into its rows and the rows sorted (a cache-conscious
+    two-pass radix sort). The arrays are allocated here, by numpy (see
+    :func:`granet._sorting.empty`).
+    """
+    m = len(src)
+    has_q = len(q) == m and m > 0
+    buckets = n >= bucket_min
+    out = (empty(n + 1, np.int64), empty(m, np.int64), empty(m, np.int64),
+           empty(m if has_q else 0, np.float64), empty(n, np.int64))
+    work = (np.zeros(n + 1, np.int32), np.zeros(n, np.int32), empty(n, np.int64),
+            empty(3 * m if buckets else 0, np.int64))
+    dup = _sender_csr(n, src, dst, q, *out, *work, buckets, shift)
+    return out + (dup,)
 
 
 @nb.njit(cache=True)
-def sender_csr(n, src, dst, q):
-    """The CSR of edges ``src[e] -> dst[e]`` by sender, rows sorted by supporter.
-
-    ``q`` holds one fraction per edge, or is empty (non-linear rules). Each edge's
-    supporter and fraction are written straight into their sorted place (no
-    permutation to gather through). Returns ``(ptr, senders, supporters,
-    fractions, in_degree, dup)``: the sorted edge arrays, each grain's number of
-    senders, and the sorted position of a repeated edge (-1 if none). O(N + E)
-    for bounded out-degree (insertion sort within each row); stable.
-    """
+def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, buckets, shift):
+    """:func:`sender_csr` into the given arrays (``count``, ``deg`` zeros); returns ``dup``."""
     m = src.size
-    has_q = q.size == m and m > 0
-    count = np.zeros(n + 1, np.int32)  # half the footprint of int64 counters: more cache hits
-    deg = np.zeros(n, np.int32)
+    has_q = sq.size == m and m > 0
     for e in range(m):
         count[src[e] + 1] += 1
         deg[dst[e]] += 1
-    ptr = np.empty(n + 1, np.int64)
     ptr[0] = 0
-    indeg = np.empty(n, np.int64)
     for j in range(n):
         ptr[j + 1] = ptr[j] + count[j + 1]
         indeg[j] = deg[j]
-    fill = ptr[:-1].copy()
-    ss = np.empty(m, np.int64)
-    sd = np.empty(m, np.int64)
-    sq = np.empty(m if has_q else 0, np.float64)
-    for e in range(m):
-        j = src[e]
-        a = fill[j]
-        fill[j] = a + 1
-        sd[a] = dst[e]
-        if has_q:
-            sq[a] = q[e]
-    dup = -1
-    for j in range(n):
-        lo, hi = ptr[j], ptr[j + 1]
-        for a in range(lo + 1, hi):  # stable insertion sort of the row by supporter
-            key = sd[a]
-            if key > sd[a - 1]:
-                continue
-            qa = sq[a] if has_q else 0.0
-            b = a - 1
-            while b >= lo and sd[b] > key:
-                sd[b + 1] = sd[b]
-                if has_q:
-                    sq[b + 1] = sq[b]
-                b -= 1
-            sd[b + 1] = key
+        fill[j] = ptr[j]
+    if buckets:
+        nb_ = (n >> shift) + 1
+        bfill = np.empty(nb_, np.int64)  # small
+        for b in range(nb_):
+            bfill[b] = ptr[min(b << shift, n)]
+        # bucket records: sender, supporter, fraction bits (a cache line holds 2.7 edges)
+        recq = rec.view(np.float64)
+        for e in range(m):
+            j = src[e]
+            b = j >> shift
+            a = bfill[b]
+            bfill[b] = a + 1
+            rec[3 * a] = j
+            rec[3 * a + 1] = dst[e]
             if has_q:
-                sq[b + 1] = qa
-        for a in range(lo, hi):
-            ss[a] = j
-            if a > lo and dup < 0 and sd[a] == sd[a - 1]:
-                dup = a
-    return ptr, ss, sd, sq, indeg, dup
+                recq[3 * a + 2] = q[e]
+    else:  # one bucket: each edge straight into its row
+        nb_ = 1
+        recq = rec.view(np.float64)
+        for e in range(m):
+            j = src[e]
+            a = fill[j]
+            fill[j] = a + 1
+            sd[a] = dst[e]
+            if has_q:
+                sq[a] = q[e]
+    dup = -1
+    for b in range(nb_):
+        lo, hi = (min(b << shift, n), min((b + 1) << shift, n)) if buckets else (0, n)
+        if buckets:  # the bucket's edges into their rows, in cache
+            for a in range(ptr[lo], ptr[hi]):
+                j = rec[3 * a]
+                t = fill[j]
+                fill[j] = t + 1
+                sd[t] = rec[3 * a + 1]
+                if has_q:
+                    sq[t] = recq[3 * a + 2]
+        for j in range(lo, hi):  # stable insertion sort of each row by supporter
+            r0, r1 = ptr[j], ptr[j + 1]
+            if r1 - r0 == 2:  # the usual row (two supports in 2D): no branch to mispredict
+                x, y = sd[r0], sd[r0 + 1]
+                swap = y < x
+                sd[r0], sd[r0 + 1] = (y, x) if swap else (x, y)
+                if has_q:
+                    qx, qy = sq[r0], sq[r0 + 1]
+                    sq[r0], sq[r0 + 1] = (qy, qx) if swap else (qx, qy)
+            else:
+                for a in range(r0 + 1, r1):
+                    key = sd[a]
+                    if key > sd[a - 1]:
+                        continue
+                    qa = sq[a] if has_q else 0.0
+                    c = a - 1
+                    while c >= r0 and sd[c] > key:
+                        sd[c + 1] = sd[c]
+                        if has_q:
+                            sq[c + 1] = sq[c]
+                        c -= 1
+                    sd[c + 1] = key
+                    if has_q:
+                        sq[c + 1] = qa
+            for a in range(r0, r1):
+                ss[a] = j
+                if a > r0 and dup < 0 and sd[a] == sd[a - 1]:
+                    dup = a
+    return dup
 
 
-@nb.njit(cache=True)
 def kahn_rows(ptr, sd, sq, indeg, copy):
     """Kahn's topological sort of the CSR ``(ptr, sd)`` for scattered ids; with ``copy``
     also the rows in topological order.
@@ -102,33 +162,48 @@ def kahn_rows(ptr, sd, sq, indeg, copy):
     ``copy`` the CSR whose row ``p`` holds the edges of ``order[p]`` in the same
     order (supporters ``rd`` as grain indices, fractions ``rq``), else empty.
     """
+    n = len(ptr) - 1
+    m = len(sd)
+    has_q = len(sq) == m and m > 0
+    out = (empty(n, np.int64), empty(n, np.int64), np.zeros(n + 1 if copy else 0, np.int64),
+           empty(m if copy else 0, np.int64), empty(m if copy and has_q else 0, np.float64))
+    done = _kahn_rows(ptr, sd, sq, indeg, copy, empty(2 * n, np.int64), *out)
+    level, queue, rptr, rd, rq = out
+    return level, queue, done, rptr, rd, rq
+
+
+@nb.njit(cache=True)
+def _kahn_rows(ptr, sd, sq, indeg, copy, st, level, queue, rptr, rd, rq):
+    """:func:`kahn_rows` into the given arrays (``rptr`` zeros); returns how many grains
+    were ordered."""
     n = ptr.size - 1
     m = sd.size
     has_q = sq.size == m and m > 0
-    st = np.empty(2 * n, np.int64)  # (in-degree, level) of each grain, in one cache line
-    queue = np.empty(n, np.int64)
-    tail = 0
+    tail = 0  # st: (in-degree, level) of each grain, in one cache line
     for v in range(n):
         st[2 * v] = indeg[v]
         st[2 * v + 1] = 0
         if indeg[v] == 0:
             queue[tail] = v
             tail += 1
-    rptr = np.zeros(n + 1 if copy else 0, np.int64)
-    rd = np.empty(m if copy else 0, np.int64)
-    rq = np.empty(m if copy and has_q else 0, np.float64)
     head = 0
     k = 0
-    touched = 0.0
     while head < tail:
+        # prefetch in three stages, each reading what the previous one brought in: the row
+        # pointers of a grain far ahead in the queue, the row of a nearer one, and the
+        # (in-degree, level) states of the supporters of a grain just ahead
         if head + _AHEAD_PTR < tail:
-            touched += ptr[queue[head + _AHEAD_PTR]]
+            prefetch(ptr, queue[head + _AHEAD_PTR])
         if head + _AHEAD_ROW < tail:
             e2 = ptr[queue[head + _AHEAD_ROW]]
-            if e2 < m:
-                touched += sd[e2]
-                if has_q:
-                    touched += sq[e2]
+            prefetch(sd, e2)
+            if has_q:
+                prefetch(sq, e2)
+        if head + _AHEAD_STATE < tail:
+            v3 = queue[head + _AHEAD_STATE]
+            prefetch(st, 2 * v3)
+            for e in range(ptr[v3], ptr[v3 + 1]):
+                prefetch(st, 2 * sd[e])
         v = queue[head]
         head += 1
         lv = st[2 * v + 1] + 1
@@ -148,12 +223,9 @@ def kahn_rows(ptr, sd, sq, indeg, copy):
                 tail += 1
         if copy:
             rptr[head] = k
-    level = np.empty(n, np.int64)
     for v in range(n):
         level[v] = st[2 * v + 1]
-    if touched == -1.0:  # never: keeps the early loads from being optimised away
-        level[0] = -1
-    return level, queue, head, rptr, rd, rq
+    return head
 
 
 def ids_local(n, src, dst, sample=4096):

@@ -18,10 +18,16 @@ the user's vectorised rule is called once per level (level-synchronous).
 from .. import _jit as nb
 import numpy as np
 
+from .._jit import empty
+from .._prefetch import prefetch
+
 from .._sorting import group_by_key as _group
 from .._sorting import writable
 
 __all__ = ["Plan", "LevelPlan", "plan_for", "level_plan_for"]
+
+#: Rows ahead at which the first sweep on scattered ids prefetches weights.
+_AHEAD = 8
 
 
 @nb.njit(cache=True)
@@ -47,33 +53,50 @@ def _relabel(order, indptr, dst, q):
     return ptr, rd, rq
 
 
-@nb.njit(cache=True)
 def sweep_ranked(order, ptr, rd, rq, b):
     """w = b + Qᵀ w on the relabelled CSR (grains in topological order)."""
     n = order.size
-    w = np.empty(n)
+    return _ranked(order, ptr, rd, rq, b, empty(n), empty(n))
+
+
+@nb.njit(cache=True)
+def _ranked(order, ptr, rd, rq, b, w, out):
+    """:func:`sweep_ranked` with its work array ``w`` and result ``out`` given."""
+    n = order.size
     for p in range(n):
         w[p] = b[order[p]]
     for p in range(n):
         wp = w[p]
         for e in range(ptr[p], ptr[p + 1]):
             w[rd[e]] += rq[e] * wp
-    out = np.empty(n)
     for p in range(n):
         out[order[p]] = w[p]
     return out
 
 
-@nb.njit(cache=True)
 def sweep_rows(order, ptr, rd, rq, b):
     """w = b + Qᵀ w with the rows already in topological order (row ``p`` is grain
     ``order[p]``) and supporters still as grain indices: the first sweep on scattered ids
     reads its rows sequentially and scatters into ``w`` once per edge."""
-    n = b.size
-    w = np.empty(n)
+    w = empty(b.size)
+    w[:] = b
+    return _rows(order, ptr, rd, rq, w)
+
+
+@nb.njit(cache=True)
+def _rows(order, ptr, rd, rq, w):
+    """:func:`sweep_rows` in place on ``w`` (holding b); prefetches the weights of the grains a
+    few rows ahead and of their supporters (scattered ids: each one a cache miss)."""
+    n = order.size
+    m = rd.size
     for p in range(n):
-        w[p] = b[p]
-    for p in range(order.size):
+        if p + _AHEAD < n:
+            prefetch(w, order[p + _AHEAD])
+            e2 = ptr[p + _AHEAD]
+            if e2 < m:
+                prefetch(w, rd[e2])
+                if e2 + 1 < m:
+                    prefetch(w, rd[e2 + 1])
         wj = w[order[p]]
         for e in range(ptr[p], ptr[p + 1]):
             w[rd[e]] += rq[e] * wj
@@ -111,14 +134,20 @@ def sweep_blocks(order, ptr, rd, rq, start, b):
     return out
 
 
-@nb.njit(cache=True)
 def sweep_push(order, indptr, dst, q, b):
     """w = b + Qᵀ w by one pass in topological order (push formulation, CSR by sender).
 
     When grain j is reached, every grain that passes weight to it has already
     pushed, so w_j is final and is pushed on to j's supporters.
     """
-    w = b.copy()
+    w = empty(b.size)
+    w[:] = b
+    return _push(order, indptr, dst, q, w)
+
+
+@nb.njit(cache=True)
+def _push(order, indptr, dst, q, w):
+    """:func:`sweep_push` in place on ``w`` (holding b)."""
     for j in order:
         wj = w[j]
         for e in range(indptr[j], indptr[j + 1]):
@@ -169,10 +198,12 @@ class Plan:
             rank[self.order] = np.arange(self.order.size)
             rd[:] = rank[rd]  # in place: the rows become the relabelled CSR
             self._ranked, self._rows = (ptr, rd, rq), None
-        if self._ranked is None and self.blocks is None and (self.local or not self._swept):
-            # the transmission's own CSR: when its ids already follow the topological order
-            # (generated packings) it is walked in order; otherwise relabelling costs as much
-            # as it saves once and pays from the second sweep on (repeated loads, ensembles)
+        if self._ranked is None and self.blocks is None and not self._swept:
+            # the transmission's own CSR: relabelling costs as much as it saves once and pays
+            # from the second sweep on (repeated loads, ensembles), also for ids that follow
+            # the geometry (generated packings): Kahn's order interleaves their rows level by
+            # level, so the relabelled CSR is still the more sequential one (about 0.7 x the
+            # push sweep's time at 10^6 grains)
             self._swept = True
             return sweep_push(self.order, self.indptr, self.dst, self.q, b)
         if self._ranked is None:

@@ -157,15 +157,20 @@ def test_repeated_edge_among_scattered_ids_is_named():
         gn.Transmission.from_arrays(n, s2, d2, q2, on_floor=floor)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(st.integers(1, 40), st.lists(st.tuples(st.integers(0, 39), st.integers(0, 39)), max_size=120),
-       st.booleans())
-def test_sender_csr_is_a_stable_lexicographic_sort(n, pairs, with_q):
+       st.booleans(), st.sampled_from([None, 0, 1, 3]))
+def test_sender_csr_is_a_stable_lexicographic_sort(n, pairs, with_q, shift):
+    # shift None: one direct scatter (small N); else the two-pass bucketed scatter with buckets
+    # of 2**shift senders (used from _BUCKET_MIN grains on), forced here on small inputs
     pairs = [(a % n, b % n) for a, b in pairs]
     src = np.array([a for a, _ in pairs], np.int64)
     dst = np.array([b for _, b in pairs], np.int64)
     q = np.arange(src.size, dtype=float) if with_q else np.zeros(0)
-    ptr, ss, sd, sq, indeg, dup = sender_csr(n, src, dst, q)
+    if shift is None:
+        ptr, ss, sd, sq, indeg, dup = sender_csr(n, src, dst, q)
+    else:
+        ptr, ss, sd, sq, indeg, dup = sender_csr(n, src, dst, q, bucket_min=0, shift=shift)
     key = np.lexsort((dst, src))  # stable
     np.testing.assert_array_equal(ss, src[key])
     np.testing.assert_array_equal(sd, dst[key])
@@ -202,3 +207,35 @@ def test_kahn_rows_is_the_fifo_kahn_order(n, pairs, copy):
         assert got == rows
     else:
         assert rd.size == 0
+
+
+def test_a_large_scattered_dag_takes_the_compiled_bucketed_and_prefetching_kernels():
+    # above _BUCKET_MIN grains: the bucketed CSR and Kahn's prefetching sweep, compiled
+    # (the hypothesis tests above run mostly as plain Python, where prefetch does nothing)
+    from granet.transmissions import _csr
+
+    n, src, dst, q, floor = scattered_dag(n=_csr._BUCKET_MIN + 5000, seed=6)
+    T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
+    assert _csr._sender_csr.ready and _csr._kahn_rows.ready  # compiled, not interpreted
+    key = np.lexsort((dst, src))
+    np.testing.assert_array_equal(T.senders, src[key])
+    np.testing.assert_array_equal(T.supporters, dst[key])
+    np.testing.assert_array_equal(T.fractions, q[key])
+    order, level = fifo_kahn(n, src, dst)
+    np.testing.assert_array_equal(T.topological_order, order)
+    np.testing.assert_array_equal(T.levels, level)
+    w0 = np.random.default_rng(2).exponential(1.0, n)
+    first = gn.propagate(T, w0=w0).weights  # the copied rows (prefetching sweep)
+    ref = sweep_push(np.asarray(order, np.int64), np.asarray(T.indptr), np.asarray(T.supporters),
+                     np.asarray(T.fractions), w0)
+    np.testing.assert_array_equal(first, ref)
+    np.testing.assert_array_equal(gn.propagate(T, w0=w0).weights, first)  # relabelled
+    Qt = sp.csr_matrix((q, (dst, src)), shape=(n, n))
+    np.testing.assert_allclose(first, spsolve((sp.identity(n) - Qt).tocsc(), w0), rtol=1e-12)
+
+
+def test_prefetch_changes_nothing_in_plain_python():
+    from granet._prefetch import prefetch
+
+    a = np.arange(4.0)
+    assert prefetch(a, 2) is None and a.tolist() == [0.0, 1.0, 2.0, 3.0]

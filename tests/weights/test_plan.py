@@ -3,6 +3,9 @@ plans are cached on the transmission."""
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
+from hypothesis import given, settings, strategies as st
+from scipy.sparse.linalg import spsolve
 
 import granet as gn
 from granet.weights import _plan
@@ -43,13 +46,17 @@ def test_push_relabelled_and_block_sweeps_are_bit_identical():
     np.testing.assert_allclose(push, gn.propagate(T, w0=b, method="sparse").weights, rtol=1e-10)
 
 
-def test_ids_in_topological_order_keep_the_push_sweep():
+def test_ids_in_topological_order_are_relabelled_from_the_second_sweep_on_too():
+    # Kahn's order interleaves the rows of generated packings level by level: the relabelled
+    # CSR is the faster one for them too, with the same additions in the same order
     n = 1000
     T = chain(n, np.arange(n))
+    w = gn.propagate(T).weights
+    assert w.tolist() == list(range(1, n + 1))
+    assert T._plan.local and T._plan._ranked is None  # one sweep: the plain push sweep
     for _ in range(2):
-        w = gn.propagate(T).weights
-        assert w.tolist() == list(range(1, n + 1))
-    assert T._plan.local and T._plan._ranked is None  # never relabelled
+        assert gn.propagate(T).weights.tolist() == w.tolist()
+        assert T._plan._ranked is not None
 
 
 def test_scattered_ids_are_relabelled_from_the_second_sweep_on():
@@ -102,3 +109,30 @@ def test_level_plan_slices_grains_by_level(levels):
     p = _plan.LevelPlan(T)
     assert p.depth == n and p.level_start.tolist() == list(range(n + 1))
     assert p.order.tolist() == list(range(n - 1, -1, -1))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 60), st.integers(0, 2**32 - 1), st.booleans())
+def test_ordered_and_permuted_ids_give_the_same_weights_on_every_sweep(n, seed, with_cycles):
+    # a random DAG with ids in topological order and the same DAG with ids permuted: every
+    # sweep (first: push or copied rows; then relabelled) against scipy's sparse solve
+    g = np.random.default_rng(seed)
+    a, b = g.integers(0, n, 3 * n), g.integers(0, n, 3 * n)
+    keep = a > b  # grain a rests on the lower-numbered b
+    key = np.unique(a[keep] * n + b[keep])
+    src, dst = key // n, key % n
+    raw = g.random(src.size) + 0.1
+    q = raw / np.bincount(src, raw, minlength=n)[src]
+    w0 = g.exponential(1.0, n)
+    Qt = sp.csr_matrix((q, (dst, src)), shape=(n, n))
+    exact = spsolve((sp.identity(n) - Qt).tocsc(), w0) if n else w0
+    p = g.permutation(n)  # new grain k is old grain p[k]
+    inv = np.empty(n, np.int64)
+    inv[p] = np.arange(n)
+    mode = "condense" if with_cycles else "raise"
+    Ts = [gn.Transmission.from_arrays(n, src, dst, q, w0=w0, cycles=mode),
+          gn.Transmission.from_arrays(n, inv[src], inv[dst], q, w0=w0[p], cycles=mode)]
+    for T, back in zip(Ts, (np.arange(n), inv)):
+        got = [gn.propagate(T).weights for _ in range(3)]
+        assert np.array_equal(got[0], got[1]) and np.array_equal(got[1], got[2])
+        np.testing.assert_allclose(got[0][back], exact, rtol=1e-12)
