@@ -5,6 +5,7 @@ import os
 
 import numpy as np
 
+from . import _jit as nb
 from ._errors import InputError
 
 
@@ -127,11 +128,33 @@ def rng(seed):
 
 
 def per_grain(value, name, n, finite=True):
-    """A float64 array of length ``n`` from a scalar or an (n,) array, or a clear InputError."""
-    a = as_float_array(value, name, finite=finite)
+    """A float64 array of length ``n`` from a scalar or an (n,) array (always a new one), or a
+    clear InputError."""
+    a = as_float_array(value, name, finite=False)
     if a.ndim > 1 or (a.ndim == 1 and a.shape[0] not in (1, n)):
         raise InputError(f"{name} must be a number or have shape ({n},), got shape {a.shape}")
-    return np.broadcast_to(a, (n,)).astype(np.float64)
+    if a.ndim == 1 and a.shape[0] == n and n > 1:  # one pass: copy and finiteness check
+        out = np.empty(n)
+        if _copy_finite(a, out) or not finite:
+            return out
+    else:
+        out = np.broadcast_to(a, (n,)).astype(np.float64)
+        if not finite or not out.size or np.all(np.isfinite(out)):
+            return out
+    as_float_array(value, name)  # names the first non-finite value
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+@nb.njit(cache=True)
+def _copy_finite(a, out):
+    """``out[:] = a``; whether every value is finite (per-grain arrays are copied on every
+    propagation: one pass instead of a check and a copy)."""
+    ok = True
+    for i in range(a.size):
+        x = a[i]
+        out[i] = x
+        ok &= x - x == 0.0  # False for inf and nan
+    return ok
 
 
 def threads(workers):

@@ -48,6 +48,7 @@ class Propagation:
         self.method = method
         self.conservation_error = float("nan")
         self._forces = None
+        self._total = None
 
     def _per_grain(self, idx):
         a = np.zeros(self.weights.size)
@@ -93,8 +94,10 @@ class Propagation:
     @property
     def total(self):
         """Σ w0 + Σ load: the weight that must reach the floor or stay unsupported."""
-        extra = 0.0 if self._load is None else float(self._load.sum())
-        return float(self.w0.sum()) + extra
+        if self._total is None:  # w0 and load are read-only: summed once (check and warning)
+            extra = 0.0 if self._load is None else float(self._load.sum())
+            self._total = float(self.w0.sum()) + extra
+        return self._total
 
     @property
     def forces(self):

@@ -195,3 +195,23 @@ def test_bad_weights_and_loads_are_named(pyramid, kw):
 def test_bad_radii_shape_is_named():
     with pytest.raises(gn.InputError, match="radii must be a number or have shape"):
         gn.Packing([[0.0, 1.0], [2.0, 1.0], [4.0, 1.0]], [1.0, 1.0])
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_w0_is_copied_and_checked_in_one_pass(bad):
+    # per_grain copies an (N,) array and checks it in the same pass: the copy is new and
+    # independent, and a non-finite value is named by its row
+    from granet._validate import per_grain
+
+    n = 50
+    w = np.linspace(0.5, 3.0, n)
+    got = per_grain(w, "w0", n)
+    assert np.array_equal(got, w) and not np.shares_memory(got, w)
+    w[17] = bad
+    with pytest.raises(gn.InputError, match="w0 has a non-finite value at row 17"):
+        per_grain(w, "w0", n)
+    with pytest.raises(gn.InputError, match="w0 has a non-finite value at row 17"):
+        gn.propagate(gn.Transmission.from_arrays(n, [], [], []), w0=w)
+    same = per_grain(w, "w0", n, finite=False)  # unchecked: copied as it is
+    assert np.array_equal(same, w, equal_nan=True) and not np.shares_memory(same, w)
+    np.testing.assert_array_equal(per_grain(w[:1], "w0", 3, finite=False), np.full(3, w[0]))
