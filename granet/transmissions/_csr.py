@@ -64,7 +64,7 @@ def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT):
     out = (empty(n + 1, np.int64), empty(m, np.int64), empty(m, np.int64),
            empty(m if has_q else 0, np.float64), empty(n, np.int64))
     work = (np.zeros(n + 1, np.int32), np.zeros(n, np.int32), empty(n, np.int64),
-            empty(3 * m if buckets else 0, np.int64))
+            empty(2 * m if buckets else 0, np.int64))
     dup = _sender_csr(n, src, dst, q, *out, *work, buckets, shift)
     return out + (dup,)
 
@@ -87,19 +87,21 @@ def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, b
         bfill = np.empty(nb_, np.int64)  # small
         for b in range(nb_):
             bfill[b] = ptr[min(b << shift, n)]
-        # bucket records: sender, supporter, fraction bits (a cache line holds 2.7 edges)
+        # bucket records of 16 bytes: the supporter and the sender's place in its bucket in
+        # one int64, the fraction's bits
+        mask = (1 << shift) - 1
         recq = rec.view(np.float64)
         for e in range(m):
             j = src[e]
             b = j >> shift
             a = bfill[b]
             bfill[b] = a + 1
-            rec[3 * a] = j
-            rec[3 * a + 1] = dst[e]
+            rec[2 * a] = (dst[e] << shift) | (j & mask)
             if has_q:
-                recq[3 * a + 2] = q[e]
+                recq[2 * a + 1] = q[e]
     else:  # one bucket: each edge straight into its row
         nb_ = 1
+        mask = 0
         recq = rec.view(np.float64)
         for e in range(m):
             j = src[e]
@@ -113,12 +115,13 @@ def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, b
         lo, hi = (min(b << shift, n), min((b + 1) << shift, n)) if buckets else (0, n)
         if buckets:  # the bucket's edges into their rows, in cache
             for a in range(ptr[lo], ptr[hi]):
-                j = rec[3 * a]
+                r = rec[2 * a]
+                j = lo + (r & mask)
                 t = fill[j]
                 fill[j] = t + 1
-                sd[t] = rec[3 * a + 1]
+                sd[t] = r >> shift
                 if has_q:
-                    sq[t] = recq[3 * a + 2]
+                    sq[t] = recq[2 * a + 1]
         for j in range(lo, hi):  # stable insertion sort of each row by supporter
             r0, r1 = ptr[j], ptr[j + 1]
             if r1 - r0 == 2:  # the usual row (two supports in 2D): no branch to mispredict
@@ -167,7 +170,10 @@ def kahn_rows(ptr, sd, sq, indeg, copy):
     has_q = len(sq) == m and m > 0
     out = (empty(n, np.int64), empty(n, np.int64), np.zeros(n + 1 if copy else 0, np.int64),
            empty(m if copy else 0, np.int64), empty(m if copy and has_q else 0, np.float64))
-    done = _kahn_rows(ptr, sd, sq, indeg, copy, empty(2 * n, np.int64), *out)
+    # (in-degree, level) of each grain side by side: one cache line per supporter; int32
+    # halves the array that every edge updates at random (more of it stays in cache)
+    st = empty(2 * n, np.int32 if n < 2**31 else np.int64)
+    done = _kahn_rows(ptr, sd, sq, indeg, copy, st, *out)
     level, queue, rptr, rd, rq = out
     return level, queue, done, rptr, rd, rq
 
@@ -179,7 +185,7 @@ def _kahn_rows(ptr, sd, sq, indeg, copy, st, level, queue, rptr, rd, rq):
     n = ptr.size - 1
     m = sd.size
     has_q = sq.size == m and m > 0
-    tail = 0  # st: (in-degree, level) of each grain, in one cache line
+    tail = 0
     for v in range(n):
         st[2 * v] = indeg[v]
         st[2 * v + 1] = 0

@@ -127,8 +127,17 @@ class TransmissionReport:
     }
 
     def __init__(self, **tables):
-        for key, cols in self._empty.items():
-            setattr(self, key, tables.get(key, pd.DataFrame(columns=cols)))
+        for key in self._empty:
+            if key in tables:
+                setattr(self, key, tables[key])
+
+    def __getattr__(self, key):  # a table not given: empty, made when first read (1.4 ms for all)
+        cols = type(self)._empty.get(key)
+        if cols is None:
+            raise AttributeError(key)
+        table = pd.DataFrame(columns=cols)
+        setattr(self, key, table)
+        return table
 
     @property
     def ok(self):
