@@ -110,7 +110,7 @@ def as_index_array(value, name, n=None):
         else:
             raise InputError(f"{name} must hold integer grain indices, got dtype {a.dtype}")
     a = a.astype(np.int64, copy=False)
-    if n is not None:
+    if n is not None and (a.min() < 0 or a.max() >= n):  # two reductions, no mask to build
         bad = (a < 0) | (a >= n)
         if bad.any():
             k = int(np.flatnonzero(bad.ravel())[0])
