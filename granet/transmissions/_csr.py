@@ -18,7 +18,7 @@ random memory accesses, so the kernels here keep them few:
   the rows anyway.
 
 Ids that follow the geometry (generated packings), where all of this is sequential
-anyway, skip the prefetching and the copy: ``_order._kahn_levels`` sorts them.
+anyway, skip the prefetching and the copy: ``_order.kahn_levels`` sorts them.
 """
 
 from .. import _jit as nb
@@ -160,7 +160,7 @@ def kahn_rows(ptr, sd, sq, indeg, copy):
     ``indeg`` (consumed) is each grain's in-degree. Returns ``(level, order,
     done, rptr, rd, rq)``: the longest-path level of every grain, the grains in
     Kahn's FIFO order (each after every grain that passes weight to it; the
-    same order as :func:`granet.transmissions._order._kahn_levels`), how many
+    same order as :func:`granet.transmissions._order.kahn_levels`), how many
     were ordered (``< N`` means a cycle; levels are then undefined), and with
     ``copy`` the CSR whose row ``p`` holds the edges of ``order[p]`` in the same
     order (supporters ``rd`` as grain indices, fractions ``rq``), else empty.

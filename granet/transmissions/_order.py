@@ -4,27 +4,30 @@ from .. import _jit as nb
 import numpy as np
 
 from .._errors import CycleError
+from .._jit import empty
 
 __all__ = ["topological_levels", "find_cycle", "condensation"]
 
-_COUNT = np.full(0, 0, np.int64)  # _kahn_levels counts the in-degrees itself
+
+def kahn_levels(n, indptr, indices):
+    """``(level, done, order)``: the longest-path level of every grain (sources are 0; -1 for
+    grains on or below a cycle), how many grains Kahn's FIFO sort ordered, and that order.
+    The arrays are allocated here by numpy (see :func:`granet._jit.empty`)."""
+    level, queue = empty(n, np.int64), empty(n, np.int64)
+    done = _kahn_levels(n, indptr, indices, np.zeros(n, np.int64), level, queue)
+    return level, done, queue
 
 
 @nb.njit(cache=True)
-def _kahn_levels(n, indptr, indices, indeg):
-    """Longest-path level of every grain (sources are 0); -1 for grains on a cycle.
-
-    ``indeg`` (consumed): each grain's in-degree, or an empty array to count it here.
-    """
-    if indeg.size == 0:
-        indeg = np.full(n, 0, np.int64)  # not np.zeros: one numba overload less to compile
-        for e in range(indices.size):
-            indeg[indices[e]] += 1
-    level = np.full(n, -1, np.int64)
-    queue = np.empty(n, np.int64)
+def _kahn_levels(n, indptr, indices, indeg, level, queue):
+    """:func:`kahn_levels` into the given arrays (``indeg`` zeros: the in-degrees are counted
+    into it, then consumed); returns how many grains were ordered."""
+    for e in range(indices.size):
+        indeg[indices[e]] += 1
     head = 0
     tail = 0
     for v in range(n):
+        level[v] = -1
         if indeg[v] == 0:
             queue[tail] = v
             tail += 1
@@ -44,7 +47,7 @@ def _kahn_levels(n, indptr, indices, indeg):
     for v in range(n):
         if indeg[v] > 0:
             level[v] = -1
-    return level, tail, queue
+    return tail
 
 
 def topological_levels(n, indptr, indices, return_order=False):
@@ -61,7 +64,7 @@ def topological_levels(n, indptr, indices, return_order=False):
     CycleError
         If the graph has an oriented cycle; ``.cycle`` lists its grains.
     """
-    level, done, order = _kahn_levels(n, np.asarray(indptr, np.int64), np.asarray(indices, np.int64), _COUNT)
+    level, done, order = kahn_levels(n, np.asarray(indptr, np.int64), np.asarray(indices, np.int64))
     if done < n:
         cyc = find_cycle(n, indptr, indices, level < 0)
         raise CycleError(
@@ -103,7 +106,7 @@ def condensation(n, indptr, indices):
     from .._sorting import group_by_key
 
     perm, cptr = group_by_key(ncomp, cs)
-    clevel, done, corder = _kahn_levels(ncomp, cptr, cd[perm], _COUNT)
+    clevel, done, corder = kahn_levels(ncomp, cptr, cd[perm])
     rank = np.empty(ncomp, np.int64)
     rank[corder] = np.arange(ncomp)
     comp = rank[lab]

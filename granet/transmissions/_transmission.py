@@ -10,7 +10,7 @@ from .._sorting import group_by_key
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
 from ._csr import ids_local, kahn_rows, sender_csr
-from ._order import _COUNT, _kahn_levels, condensation, find_cycle
+from ._order import condensation, find_cycle, kahn_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
 
@@ -478,7 +478,7 @@ class Transmission:
         indeg, self._indeg = self._indeg, None
         copy = not self._local and self._q is not None
         if self._local:  # sequential access already: the plain FIFO sort (it counts in-degrees)
-            lev, done, order = _kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst), _COUNT)
+            lev, done, order = kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst))
             rptr = rd = rq = None
         else:
             if indeg is None:
