@@ -127,17 +127,8 @@ class TransmissionReport:
     }
 
     def __init__(self, **tables):
-        for key in self._empty:
-            if key in tables:
-                setattr(self, key, tables[key])
-
-    def __getattr__(self, key):  # a table not given: empty, made when first read (1.4 ms for all)
-        cols = type(self)._empty.get(key)
-        if cols is None:
-            raise AttributeError(key)
-        table = pd.DataFrame(columns=cols)
-        setattr(self, key, table)
-        return table
+        for key, cols in self._empty.items():
+            setattr(self, key, tables.get(key, pd.DataFrame(columns=cols)))
 
     @property
     def ok(self):
@@ -227,9 +218,10 @@ class Transmission:
             q = None if q is None else qs
         if packing is not None and packing.n != n:
             raise InputError(f"packing has {packing.n} grains, the transmission {n}")
-        if w0 is None:
-            w0 = packing.weights if packing is not None else np.ones(n)
-        w0 = per_grain(w0, "w0", n)
+        if w0 is None and packing is None:
+            w0 = np.ones(n)  # new and finite: no copy and check needed
+        else:
+            w0 = per_grain(packing.weights if w0 is None else w0, "w0", n)
         if packing is not None and np.any(w0 < 0):  # physical weights; abstract networks may be signed
             k = int(np.flatnonzero(w0 < 0)[0])
             raise InputError(f"w0 (proper weight) of {grain_name(packing, k)} must be >= 0, got {w0[k]}")

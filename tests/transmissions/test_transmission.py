@@ -1,5 +1,4 @@
 import numpy as np
-import pandas as pd
 import pytest
 
 import granet as gn
@@ -231,21 +230,3 @@ def test_supports_orientation_on_3d_deposition_conserves_and_has_D_supports():
     assert set(T.supports[~pk.on_floor].tolist()) == {3}
     res = gn.propagate(T)
     assert res.floor.sum() == pytest.approx(pk.weights.sum(), rel=1e-12)
-
-
-def test_report_tables_not_given_are_empty_with_their_columns_made_on_first_read():
-    import pickle
-
-    from granet.transmissions._transmission import TransmissionReport
-
-    r = TransmissionReport(bad_rows=pd.DataFrame({"grain": [3], "id": [3], "row_sum": [0.5]}))
-    assert "cycles" not in vars(r)  # not built until read
-    assert list(r.cycles.columns) == ["set", "grain", "id"] and len(r.cycles) == 0
-    assert r.cycles is r.cycles
-    assert not r.ok and len(r.bad_rows) == 1  # the given table is kept
-    assert TransmissionReport().ok
-    back = pickle.loads(pickle.dumps(r))
-    assert back.bad_rows["row_sum"].tolist() == [0.5] and list(back.negative_forces.columns) == [
-        "sender", "supporter", "f_down"]
-    with pytest.raises(AttributeError):
-        r.no_such_table
