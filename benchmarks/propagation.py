@@ -6,8 +6,9 @@ Prints, for a deposition-like 2D DAG (≈2 supports per grain):
 
 - the memory floor: one vectorised scatter-add over all edges,
   ``np.bincount(dst, q * w[src])``;
-- repeated propagation on the same network (new w0) / floor (target ≤ 1.5);
-- transmission from edge arrays + first propagation / floor (target ≤ 10);
+- repeated propagation on the same network (new w0) / floor (target ≤ 1.0);
+- transmission from edge arrays + first propagation / floor (target ≤ 10; ≤ 8 with
+  permuted ids);
 - a plain networkx implementation (topological_sort + loop) / granet at ``--nx``
   grains (target ≥ 100);
 - layering / ``scipy.sparse.csgraph.breadth_first_order`` on the same C (target ≤ 3);
@@ -17,8 +18,38 @@ Every measurement runs twice: grain ids as generated (row by row, almost in
 topological order) and randomly permuted (as in users' files: LAMMPS atom ids,
 photoelastic ids, CSV rows). Then a DAG with planted strongly connected sets
 (force-oriented data: ~1 % of the grains in 2- and 3-grain cycles) is timed
-against the acyclic sweep of the same size (targets: permuted repeated
-propagation <= 1.0 x its floor, from_arrays + first <= 8 x).
+against the acyclic sweep of the same size (targets, issue 17: repeated
+propagation <= 1.0 x its floor with ids ordered or permuted; from_arrays + first
+on permuted ids <= 8 x).
+
+Measured (2026-12-22, branch propspeed; 2 cores shared with other jobs, load
+average 6-9, so the CPU-time ratios are the figures to read; --nx 0; N = 10^6,
+E = 1.95*10^6; min over repeats, floor and granet interleaved in one process):
+
+==============================  ==================  ====================
+                                before (main)       after
+==============================  ==================  ====================
+repeated, ordered ids           1.63-1.79 x (CPU)   0.92-1.10 x (CPU)
+repeated, permuted ids          0.64-1.00 x         0.60-0.70 x
+from_arrays + first, permuted   12.9-18.9 x         7.8-8.7 x
+from_arrays + first, ordered    9.5-10.0 x          9.3-14 x (noisy)
+==============================  ==================  ====================
+
+Where the time goes after (permuted, CPU, one call at load ~6): sender_csr
+50-60 ms, kahn_rows 65-75 ms, first sweep (sweep_rows) 12-15 ms, Python-side
+checks, report tables and plan ~20 ms, against a floor of 15-19 ms. Each compiled
+stage is bound by random memory accesses over ~2 edges per grain: the CSR scatter
+(bucketed two-pass, 16-byte records) by its in-degree counters, Kahn's FIFO sort by
+one state line per edge (prefetched a few grains ahead with llvm.prefetch). The
+ordered repeated sweep is at about 0.9 x the floor by itself (the summation order
+of Kahn's topological order, interleaving the rows level by level, must be kept for
+bit-identical weights; a sweep by descending id would take ~0.7 x but rounds
+differently); w0's copy and finiteness check (one compiled pass) and the
+conservation sum add ~0.13 x.
+
+The largest single gain: kernels no longer allocate their big arrays in numba (whose
+allocator gets no transparent huge pages: ~0.7 ms of page faults per MB at first
+touch, against ~0.1 ms for numpy's), see ``granet._jit.empty``.
 """
 
 import os
@@ -154,7 +185,7 @@ def run(n, n_nx, label, permute=False):
     it = iter(w0s * 4)
     t_rep, c_rep = best_both(lambda: gn.propagate(T, w0=next(it)), 10)
     print(f"repeated propagation                  {t_rep * 1e3:9.2f} ms   ratio {t_rep / t_floor:6.2f}  "
-          f"(target <= {1.0 if permute else 1.5}; CPU-time ratio {c_rep / c_floor:.2f})")
+          f"(target <= 1.0; CPU-time ratio {c_rep / c_floor:.2f})")
     print(f"from_arrays + first propagation       {t_build * 1e3:9.2f} ms   ratio {t_build / t_floor:6.2f}  "
           f"(target <= {8 if permute else 10}; CPU-time ratio {c_build / c_floor:.2f})")
     print(f"  breakdown (thread time, one call): {breakdown(build_and_first)}")

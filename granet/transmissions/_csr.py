@@ -8,14 +8,17 @@ reads them sequentially. With ids in random order every step is dominated by
 random memory accesses, so the kernels here keep them few:
 
 - an O(N + E) counting sort (int32 counters) that writes each edge's supporter and
-  fraction straight into their final place (instead of a permutation and three
-  gathers through it);
-- Kahn's FIFO queue on an interleaved (in-degree, level) state, one cache line per
-  supporter, with the CSR row pointers and rows of grains a few places ahead in
-  the queue loaded early (software prefetch by plain loads: no branch depends on
-  them, so they overlap the misses of the current grain);
+  fraction into its final place (instead of a permutation and three gathers through
+  it), in two cache-friendly passes from 2**16 grains on (edges to buckets of 1024
+  senders, then each bucket into its rows);
+- Kahn's FIFO queue on an interleaved int32 (in-degree, level) state, one cache line
+  per supporter, with the CSR row pointers, rows and supporters' states of grains a
+  few places ahead in the queue prefetched (:func:`granet._prefetch.prefetch`), so
+  that their cache misses overlap those of the current grain;
 - the row copy into topological position done inside Kahn's sweep, which reads
-  the rows anyway.
+  the rows anyway;
+- every big array allocated by numpy, not inside the kernels
+  (:func:`granet._jit.empty`: numba's allocator gets no huge pages).
 
 Ids that follow the geometry (generated packings), where all of this is sequential
 anyway, skip the prefetching and the copy: ``_order.kahn_levels`` sorts them.

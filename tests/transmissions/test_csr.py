@@ -55,13 +55,9 @@ def fifo_kahn(n, src, dst):
     return np.array(order), level
 
 
-def test_scattered_ids_take_the_copied_rows_path_and_match_independent_solvers():
-    n, src, dst, q, floor = scattered_dag()
-    assert not ids_local(n, src, dst)
-    w0 = np.random.default_rng(1).exponential(1.0, n)
-    T = gn.Transmission.from_arrays(n, src, dst, q, w0=w0, on_floor=floor)
-    assert T._rows is not None  # Kahn copied the rows into topological order
-    # canonical edge order: by sender, then supporter
+def assert_canonical_and_fifo(T, n, src, dst, q):
+    """T's edges in canonical order (by sender, then supporter) and its topological order and
+    levels those of the reference FIFO Kahn sort; returns that order."""
     key = np.lexsort((dst, src))
     np.testing.assert_array_equal(T.senders, src[key])
     np.testing.assert_array_equal(T.supporters, dst[key])
@@ -69,6 +65,16 @@ def test_scattered_ids_take_the_copied_rows_path_and_match_independent_solvers()
     order, level = fifo_kahn(n, src, dst)
     np.testing.assert_array_equal(T.topological_order, order)
     np.testing.assert_array_equal(T.levels, level)
+    return order
+
+
+def test_scattered_ids_take_the_copied_rows_path_and_match_independent_solvers():
+    n, src, dst, q, floor = scattered_dag()
+    assert not ids_local(n, src, dst)
+    w0 = np.random.default_rng(1).exponential(1.0, n)
+    T = gn.Transmission.from_arrays(n, src, dst, q, w0=w0, on_floor=floor)
+    assert T._rows is not None  # Kahn copied the rows into topological order
+    order = assert_canonical_and_fifo(T, n, src, dst, q)
     first = gn.propagate(T).weights
     assert T._rows is None  # taken over by the plan
     # bit for bit the push sweep over the canonical CSR (the previous first-sweep path) ...
@@ -217,13 +223,7 @@ def test_a_large_scattered_dag_takes_the_compiled_bucketed_and_prefetching_kerne
     n, src, dst, q, floor = scattered_dag(n=_csr._BUCKET_MIN + 5000, seed=6)
     T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
     assert _csr._sender_csr.ready and _csr._kahn_rows.ready  # compiled, not interpreted
-    key = np.lexsort((dst, src))
-    np.testing.assert_array_equal(T.senders, src[key])
-    np.testing.assert_array_equal(T.supporters, dst[key])
-    np.testing.assert_array_equal(T.fractions, q[key])
-    order, level = fifo_kahn(n, src, dst)
-    np.testing.assert_array_equal(T.topological_order, order)
-    np.testing.assert_array_equal(T.levels, level)
+    order = assert_canonical_and_fifo(T, n, src, dst, q)
     w0 = np.random.default_rng(2).exponential(1.0, n)
     first = gn.propagate(T, w0=w0).weights  # the copied rows (prefetching sweep)
     ref = sweep_push(np.asarray(order, np.int64), np.asarray(T.indptr), np.asarray(T.supporters),
