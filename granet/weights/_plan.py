@@ -20,7 +20,6 @@ import numpy as np
 
 from .._jit import empty
 from .._prefetch import prefetch
-
 from .._sorting import group_by_key as _group
 from .._sorting import writable
 
