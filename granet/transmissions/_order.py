@@ -3,26 +3,30 @@
 from .. import _jit as nb
 import numpy as np
 
-__all__ = ["find_cycle", "condensation"]
+from .._jit import empty
 
-_COUNT = np.full(0, 0, np.int64)  # _kahn_levels counts the in-degrees itself
+__all__ = ["kahn_levels", "find_cycle", "condensation"]
+
+
+def kahn_levels(n, indptr, indices):
+    """``(level, done, order)``: the longest-path level of every grain (sources are 0; -1 for
+    grains on or below a cycle), how many grains Kahn's FIFO sort ordered, and that order.
+    The arrays are allocated here by numpy (see :func:`granet._jit.empty`)."""
+    level, queue = empty(n, np.int64), empty(n, np.int64)
+    done = _kahn_levels(n, indptr, indices, np.zeros(n, np.int64), level, queue)
+    return level, done, queue
 
 
 @nb.njit(cache=True)
-def _kahn_levels(n, indptr, indices, indeg):
-    """Longest-path level of every grain (sources are 0); -1 for grains on a cycle.
-
-    ``indeg`` (consumed): each grain's in-degree, or an empty array to count it here.
-    """
-    if indeg.size == 0:
-        indeg = np.full(n, 0, np.int64)  # not np.zeros: one numba overload less to compile
-        for e in range(indices.size):
-            indeg[indices[e]] += 1
-    level = np.full(n, -1, np.int64)
-    queue = np.empty(n, np.int64)
+def _kahn_levels(n, indptr, indices, indeg, level, queue):
+    """:func:`kahn_levels` into the given arrays (``indeg`` zeros: the in-degrees are counted
+    into it, then consumed); returns how many grains were ordered."""
+    for e in range(indices.size):
+        indeg[indices[e]] += 1
     head = 0
     tail = 0
     for v in range(n):
+        level[v] = -1
         if indeg[v] == 0:
             queue[tail] = v
             tail += 1
@@ -42,7 +46,7 @@ def _kahn_levels(n, indptr, indices, indeg):
     for v in range(n):
         if indeg[v] > 0:
             level[v] = -1
-    return level, tail, queue
+    return tail
 
 
 def condensation(n, indptr, indices):
@@ -76,7 +80,7 @@ def condensation(n, indptr, indices):
     from .._sorting import group_by_key
 
     perm, cptr = group_by_key(ncomp, cs)
-    clevel, done, corder = _kahn_levels(ncomp, cptr, cd[perm], _COUNT)
+    clevel, done, corder = kahn_levels(ncomp, cptr, cd[perm])
     rank = np.empty(ncomp, np.int64)
     rank[corder] = np.arange(ncomp)
     comp = rank[lab]

@@ -10,7 +10,7 @@ from .._sorting import group_by_key
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
 from ._csr import ids_local, kahn_rows, sender_csr
-from ._order import _COUNT, _kahn_levels, condensation, find_cycle
+from ._order import condensation, find_cycle, kahn_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
 
@@ -218,9 +218,10 @@ class Transmission:
             q = None if q is None else qs
         if packing is not None and packing.n != n:
             raise InputError(f"packing has {packing.n} grains, the transmission {n}")
-        if w0 is None:
-            w0 = packing.weights if packing is not None else np.ones(n)
-        w0 = per_grain(w0, "w0", n)
+        if w0 is None and packing is None:
+            w0 = np.ones(n)  # new and finite: no copy and check needed
+        else:
+            w0 = per_grain(packing.weights if w0 is None else w0, "w0", n)
         if packing is not None and np.any(w0 < 0):  # physical weights; abstract networks may be signed
             k = int(np.flatnonzero(w0 < 0)[0])
             raise InputError(f"w0 (proper weight) of {grain_name(packing, k)} must be >= 0, got {w0[k]}")
@@ -469,7 +470,7 @@ class Transmission:
         indeg, self._indeg = self._indeg, None
         copy = not self._local and self._q is not None
         if self._local:  # sequential access already: the plain FIFO sort (it counts in-degrees)
-            lev, done, order = _kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst), _COUNT)
+            lev, done, order = kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst))
             rptr = rd = rq = None
         else:
             if indeg is None:
