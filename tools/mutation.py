@@ -40,7 +40,9 @@ Notes
   (equivalent ones included); the surviving fraction is the non-equivalent
   survivors over the total.
 * After adding tests, ``--survivors`` runs only the cached survivors, timeouts
-  and unchecked mutants again (a new test cannot un-kill a mutant).
+  and unchecked mutants again (a new test cannot un-kill a mutant), and every
+  mutant of a function edited since the cached run (mutmut numbers its new
+  mutants afresh, so the old verdicts do not apply).
 * A timeout (the mutant hangs, e.g. a pointer-doubling loop that never ends) is
   counted as detected, apart from the kills.
 
@@ -142,6 +144,17 @@ GROUPS = {
                 "tests/weights/test_propagate_values.py"]),
     "layering": (["granet/layering/_layers.py"], ["tests/layering"]),
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
+    # Transmission itself; without the 3D deposition (26 s) and the planted cycles (14 s), whose
+    # kills the small exact cases make too, and the seeded random rule (a _rules test)
+    "transmission": (["granet/transmissions/_transmission.py"],
+                     ["tests/transmissions", "tests/weights/test_propagate.py",
+                      "tests/weights/test_propagation_result.py", "tests/weights/test_conservation_check.py",
+                      "tests/weights/test_cycles.py", "tests/weights/test_propagate_values.py",
+                      "tests/weights/test_plan.py",
+                      "--deselect", "tests/transmissions/test_transmission.py::"
+                      "test_supports_orientation_on_3d_deposition_conserves_and_has_D_supports",
+                      "--deselect", "tests/transmissions/test_transmission.py::test_random_rule_is_seeded_dirichlet",
+                      "--deselect", "tests/weights/test_cycles.py::test_planted_cycles_solve_to_the_sparse_direct_solution"]),
     # (the slowest tests of these files add no kill the synthetic tables do not make: deselected)
     "tables": (["granet/io/_tables.py"],
                ["tests/io/test_tables.py", "tests/io/test_tables_vectors.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
@@ -423,7 +436,7 @@ def mutated_lines(mutants_dir, keys):
 
 def equivalent(key, changed):
     """The reason a survivor is accepted, or None."""
-    fn = key.rpartition(".")[2].rsplit("__mutmut_", 1)[0]
+    fn = _function(key)
     new = [c[2:] for c in changed if c.startswith("+ ")]
     removed = [c[2:] for c in changed if c.startswith("- ")]
     if not new:
@@ -433,6 +446,11 @@ def equivalent(key, changed):
                 all(was[0].search(line) for line in removed[:1] if was):
             return why
     return None
+
+
+def _function(key):
+    """The mutated function of a mutant name (``x_f`` of ``pkg.mod.x_f__mutmut_3``)."""
+    return key.rpartition(".")[2].rsplit("__mutmut_", 1)[0]
 
 
 def _exit_codes(mutants_dir):
@@ -454,6 +472,7 @@ def run_group(group, children, show, survivors_only=False):
         # tests), keep every other verdict. mutmut resets all verdicts when the test selection
         # changes, so the old ones are put back afterwards.
         old = _exit_codes(mdir)
+        old_hashes = {m: json.loads(m.read_text())["hash_by_function_name"] for m in old}
         names = sorted(k for codes in old.values() for k, v in codes.items() if v in RETRY)
         # kept on disk too: an interrupted run must not lose the verdicts mutmut resets
         (mdir / "verdicts-before-survivors.json").write_text(json.dumps({str(m): c for m, c in old.items()}))
@@ -468,13 +487,22 @@ def run_group(group, children, show, survivors_only=False):
             if run.returncode != 0 and not old:  # e.g. the tests fail without mutants: no result is meaningful
                 tail = log.read_text(errors="replace").splitlines()[-15:]
                 sys.exit(f"mutmut run failed for group {group} (see {log}):\n" + "\n".join(tail))
+        again = []
         for meta, codes in old.items():
             data = json.loads(meta.read_text())
             new = data["exit_code_by_key"]
+            # a function edited since the cached run has new mutants under the old names: its
+            # verdicts are not put back, its mutants are run again below
+            edited = {f for f, h in data["hash_by_function_name"].items() if old_hashes[meta].get(f) != h}
             for k, v in codes.items():
-                if k not in names and new.get(k) is None:
+                if k not in names and new.get(k) is None and _function(k) not in edited:
                     new[k] = v
+            again += [k for k, v in new.items() if v is None and _function(k) in edited]
             meta.write_text(json.dumps(data, indent=4))
+        if again:
+            with open(log, "a") as fh:
+                subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children),
+                                *sorted(again)], cwd=ROOT, check=False, stdout=fh, stderr=subprocess.STDOUT)
         out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=ROOT,
                              capture_output=True, text=True, check=False).stdout
         status = {m.group(1): m.group(2) for m in map(STATUS.match, out.splitlines()) if m}

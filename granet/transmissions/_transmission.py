@@ -334,13 +334,8 @@ class Transmission:
                [0. , 0. , 1. ],
                [0. , 0. , 0. ]])
         """
-        try:
-            n = int(n_grains)
-        except (TypeError, ValueError):
-            raise InputError(f"n_grains must be a whole number, got {n_grains!r}") from None
-        if n != n_grains or n < 0:
-            raise InputError(f"n_grains must be a whole number >= 0, got {n_grains!r}")
-        return cls(n, senders, supporters, fractions, w0=w0, on_floor=on_floor,
+        # n_grains is checked by the constructor (a whole number >= 0; not a bool)
+        return cls(n_grains, senders, supporters, fractions, w0=w0, on_floor=on_floor,
                    packing=packing, strict=strict, cycles=cycles, floor_share=floor_share)
 
     def _clone(self):
@@ -591,10 +586,11 @@ class Transmission:
                 f"needed, e.g. ids {ids} (see report.undersupported)"
             )
         if len(r.bad_rows):
-            row = r.bad_rows.iloc[0]
+            # by column: a row of the table would turn an int id into a float
+            ident, total = r.bad_rows["id"].iloc[0], r.bad_rows["row_sum"].iloc[0]
             raise SupportError(
-                f"{len(r.bad_rows)} rows of Q do not sum to 1, e.g. grain id {row['id']} "
-                f"sums to {row['row_sum']:.12g} (see report.bad_rows)"
+                f"{len(r.bad_rows)} rows of Q do not sum to 1, e.g. grain id {_py(ident)!r} "
+                f"sums to {total:.12g} (see report.bad_rows)"
             )
 
     # -- interop ------------------------------------------------------------
@@ -607,10 +603,10 @@ class Transmission:
 
         g = nx.DiGraph()
         g.add_nodes_from(range(self._n))
+        _node_attrs_nx(g, self.packing)  # first: the transmission's own w0 and flags win
         for i, (w, f) in enumerate(zip(self._w0.tolist(), self._floor.tolist())):
             g.nodes[i]["w0"] = w
             g.nodes[i]["on_floor"] = f
-        _node_attrs_nx(g, self.packing)
         q = self._q.tolist() if self._q is not None else [None] * self.n_edges
         g.add_edges_from((j, i, {"q": v}) for j, i, v in zip(self._src.tolist(), self._dst.tolist(), q))
         return g
@@ -624,9 +620,9 @@ class Transmission:
         g = ig.Graph(n=self._n, edges=np.column_stack([self._src, self._dst]).tolist(), directed=True)
         if self._q is not None:
             g.es["q"] = self._q.tolist()
+        _node_attrs_ig(g, self.packing)  # first: the transmission's own w0 and flags win
         g.vs["w0"] = self._w0.tolist()
         g.vs["on_floor"] = self._floor.tolist()
-        _node_attrs_ig(g, self.packing)
         return g
 
     @classmethod
