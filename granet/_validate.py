@@ -82,7 +82,9 @@ def as_bool_array(value, name, label=None):
     if bad.any():
         k = int(np.flatnonzero(bad.ravel())[0])
         where = label(k) if label is not None else f"entry {k}"
-        raise InputError(f"{name} of {where} must be true/false (or 1/0, yes/no), got {a.ravel()[k]!r}")
+        v = a.ravel()[k]
+        v = v.item() if isinstance(v, np.generic) else v  # 2, not np.int64(2)
+        raise InputError(f"{name} of {where} must be true/false (or 1/0, yes/no), got {v!r}")
     return out
 
 

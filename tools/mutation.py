@@ -376,6 +376,29 @@ EQUIVALENT += [
      "directed=None and the default are both an undirected graph"),
 ]
 
+# the transmission (granet/transmissions/_transmission.py)
+EQUIVALENT += [
+    ("*", re.compile(r"^if dup (> 0|>= 1):$"),
+     "a repeated edge is found as the later of two equal edges of a stable sort: its position "
+     "(or edge index, the first of its row) is never 0"),
+    ("x__ranges", re.compile(r"^return np\.arange\(int\(sizes\.sum\(\)\), (dtype=None)?\) - off$"),
+     "np.arange of a Python int is int64 already"),
+    ("xǁTransmissionǁ__init__", re.compile(r"^self\._indeg = None\b"),
+     "the in-degrees handed to the first topological sort are recounted by it when missing "
+     "(the same counts; tested through a copy made before the sort)"),
+    ("xǁTransmissionǁ__init__", re.compile(r'^self\._topo = ""$'),
+     "_topo is read only through topological_order, which computes the levels (and _topo) first"),
+    ("xǁTransmissionǁ_kahn", re.compile(r"^remaining\[order\[:done\]\] = None$"),
+     "numpy stores None as False in a bool array"),
+    ("xǁTransmissionǁ_kahn", re.compile(r'^rptr = rd = rq = ""$'),
+     "the plain path never copies rows, so these are not kept (copy is False)"),
+    ("xǁTransmissionǁ_condense", re.compile(r"^out = np\.zeros\(start\.size \+ 1\)$"),
+     "one slot more than sets: only out[big] is read"),
+    ("xǁTransmissionǁfrom_igraph", re.compile(r"^e = np\.array\(graph\.get_edgelist\(\), (dtype=None)?\)\.reshape\(-1, 2\)$"),
+     "igraph's edge list holds Python ints (int64 without the dtype); an empty one becomes "
+     "int64 indices in the constructor"),
+]
+
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
 #: literal change how an error message looks, not what it names; tests check
 #: messages by content (pytest.raises(match=...)), so these mutants only measure

@@ -495,10 +495,8 @@ class Transmission:
             # would hold its weight forever: (I - Q_CC^T) is singular
             out = np.zeros(start.size - 1)
             cross = comp[self._src] != comp[self._dst]
-            if self._q is not None:
-                np.add.at(out, comp[self._src[cross]], self._q[cross])
-            else:
-                np.add.at(out, comp[self._src[cross]], 1.0)
+            # (fractions are known here: a non-linear rule is refused with cycles="condense")
+            np.add.at(out, comp[self._src[cross]], self._q[cross])
             np.add.at(out, comp, np.asarray(self._share))
             closed = big[out[big] <= 0]
             if closed.size:
@@ -634,13 +632,13 @@ class Transmission:
         e = [(j, i, d.get(fraction)) for j, i, d in graph.edges(data=True)]
         if any(v is None for _, _, v in e):
             raise InputError(f"every edge needs the attribute {fraction!r}")
-        src = np.array([a for a, _, _ in e], dtype=np.int64)
-        dst = np.array([b for _, b, _ in e], dtype=np.int64)
-        q = np.array([c for _, _, c in e], dtype=float)
-        wv = np.array([graph.nodes[i].get(w0, 1.0) for i in range(n)], dtype=float)
+        # plain lists: the constructor converts and checks them, naming the grain (a flag read
+        # as text, e.g. "false", is parsed there; numpy's bool conversion makes any text True)
+        wv = [graph.nodes[i].get(w0, 1.0) for i in range(n)]
         fl = [graph.nodes[i].get("on_floor") for i in range(n)]
-        fl = None if any(f is None for f in fl) else np.array(fl, dtype=bool)
-        return cls(n, src, dst, q, w0=wv, on_floor=fl, packing=packing)
+        fl = None if any(f is None for f in fl) else fl
+        return cls(n, [a for a, _, _ in e], [b for _, b, _ in e], [c for _, _, c in e], w0=wv, on_floor=fl,
+                   packing=packing)
 
     @classmethod
     def from_igraph(cls, graph, fraction="q", w0="w0", packing=None):
@@ -648,8 +646,11 @@ class Transmission:
         if not graph.is_directed():
             raise InputError("the igraph graph must be directed")
         e = np.array(graph.get_edgelist(), dtype=np.int64).reshape(-1, 2)
-        q = np.array(graph.es[fraction], dtype=float) if e.size else np.zeros(0)
+        if e.size and fraction not in graph.es.attributes():
+            raise InputError(f"every edge needs the attribute {fraction!r}")
+        # plain lists, converted and checked by the constructor (see from_networkx)
+        q = graph.es[fraction] if e.size else []
         attrs = graph.vs.attributes()
-        wv = np.array(graph.vs[w0], dtype=float) if w0 in attrs else None
-        fl = np.array(graph.vs["on_floor"], dtype=bool) if "on_floor" in attrs else None
+        wv = graph.vs[w0] if w0 in attrs else None
+        fl = graph.vs["on_floor"] if "on_floor" in attrs else None
         return cls(graph.vcount(), e[:, 0], e[:, 1], q, w0=wv, on_floor=fl, packing=packing)

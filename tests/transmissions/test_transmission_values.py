@@ -118,6 +118,14 @@ def test_a_self_loop_is_a_cycle_of_one_grain_named_by_id():
     assert e.value.cycle == ["b"] and type(e.value.cycle[0]) is str
 
 
+def test_the_given_contacts_and_rule_are_kept():
+    pk = gn.Packing([[0.0, 1.0], [2.0, 1.0], [1.0, 1.0 + np.sqrt(3)]], 1.0)
+    K = gn.contacts(pk)
+    T = gn.transmission(pk, K)
+    assert T.contacts is K and T.packing is pk and T.rule == "uniform"
+    assert chain().contacts is None and chain().rule == "given" and chain().strongly_connected is None
+
+
 def test_id_of_gives_python_values():
     assert _id_of(None, np.int64(4)) == 4 and type(_id_of(None, np.int64(4))) is int
     v = _id_of(line(), 2)
@@ -141,7 +149,11 @@ def test_w0_defaults_to_the_packing_weights_else_ones():
 
 def test_negative_w0_is_refused_with_a_packing_only():
     with pytest.raises(gn.InputError, match=r"^w0 \(proper weight\) of grain 20 must be >= 0, got -2\.0$"):
-        chain(line(), w0=[1.0, -2.0, -3.0])
+        chain(line(), w0=[0.0, -2.0, -3.0])
+    with pytest.raises(gn.InputError, match=r"^w0 \(proper weight\) of grain 30 must be >= 0, got -3\.0$"):
+        chain(line(), w0=[0.0, 0.5, -3.0])
+    with pytest.raises(gn.InputError, match=r"^w0 must be a number or have shape \(3,\), got shape \(2,\)$"):
+        chain(w0=[1.0, 2.0])
     chain(line(), w0=[1.0, 0.0, 0.0])  # zero is a weight
     T = chain(w0=[1.0, -2.0, 4.0])  # abstract networks may be signed
     np.testing.assert_array_equal(gn.propagate(T).weights, [3.0, 2.0, 4.0])
@@ -175,6 +187,14 @@ def test_on_floor_shape_is_checked_with_and_without_floor_share():
         chain(on_floor=[True, False], floor_share=[1.0, 0.0, 0.0])
 
 
+def test_a_bad_floor_flag_is_named_by_grain():
+    msg = r"^on_floor of grain 20 must be true/false \(or 1/0, yes/no\), got 2$"
+    with pytest.raises(gn.InputError, match=msg):
+        chain(line(), on_floor=[1, 2, 0])
+    with pytest.raises(gn.InputError, match=msg):
+        chain(line(), on_floor=[1, 2, 0], floor_share=[1.0, 0.0, 0.0])
+
+
 def test_a_floor_grain_with_supports_is_named():
     with pytest.raises(gn.InputError, match=r"^grain 20 rests on the floor but has supports"):
         chain(line(), on_floor=[True, True, False])
@@ -186,6 +206,10 @@ def test_floor_share_bounds_and_default_flags():
     for bad in (1.5, -0.25):
         with pytest.raises(gn.InputError, match=rf"^floor_share of grain 20 must lie in \[0, 1\], got {bad}$"):
             chain(line(), floor_share=[1.0, bad, 0.0])
+        with pytest.raises(gn.InputError, match=rf"^floor_share of grain 30 must lie in \[0, 1\], got {bad}$"):
+            chain(line(), floor_share=[0.0, 1.0, bad])
+    with pytest.raises(gn.InputError, match=r"^floor_share must be a number or have shape \(3,\)"):
+        chain(floor_share=[0.0, 1.0])
     T = chain(floor_share=[1.0, 0.25, 0.0], w0=[1.0, 1.0, 2.0])
     np.testing.assert_array_equal(T.on_floor, [True, True, False])
     np.testing.assert_array_equal(T.floor_share, [1.0, 0.25, 0.0])
@@ -246,6 +270,25 @@ def test_strict_messages_count_and_name_the_first_ids():
     T = gn.Transmission(2, [1], [0], [1 + 5e-10], strict=True)
     with pytest.raises(gn.SupportError, match="sums to 1.000000002"):
         gn.Transmission(2, [1], [0], [1 + 2e-9], strict=True)
+
+
+def test_scattered_ids_sorted_after_a_copy():
+    # a chain through randomly numbered grains (not "local" ids): the copy made before the first
+    # sort counts the in-degrees itself; grain n - 1 is the top, which carries nobody
+    n = 400
+    perm = np.random.default_rng(3).permutation(n)
+    perm[[int(np.flatnonzero(perm == n - 1)[0]), n - 1]] = perm[[n - 1, int(np.flatnonzero(perm == n - 1)[0])]]
+    T = gn.Transmission(n, perm[1:], perm[:-1], np.ones(n - 1), check=False)
+    assert not T._local
+    U = T.with_w0(2.0)
+    level = np.empty(n, np.int64)
+    level[perm] = n - 1 - np.arange(n)
+    np.testing.assert_array_equal(U.levels, level)
+    np.testing.assert_array_equal(U.topological_order, perm[::-1])
+    np.testing.assert_array_equal(T.levels, level)
+    w = np.empty(n)
+    w[perm] = 2.0 * (n - np.arange(n))
+    np.testing.assert_array_equal(gn.propagate(U).weights, w)
 
 
 def test_check_false_defers_the_cycle_error_to_the_levels():
@@ -379,6 +422,15 @@ def test_receive_csr_lists_the_senders_of_each_grain():
     assert T.receive_csr() is T.receive_csr()
 
 
+def test_export_keeps_grains_without_edges():
+    T = gn.Transmission(4, [2], [1], [1.0], w0=[1.0, 2.0, 3.0, 4.0])
+    h = T.to_igraph()
+    assert h.vcount() == 4 and h.vs["w0"] == [1.0, 2.0, 3.0, 4.0]
+    assert h.vs["on_floor"] == [True, True, False, True]
+    g = T.to_networkx()
+    assert g.number_of_nodes() == 4 and g.nodes[3] == {"w0": 4.0, "on_floor": True}
+
+
 def test_networkx_and_igraph_carry_every_attribute():
     # the transmission's own w0 and floor flags, not the packing's (which are pi r^2 and none
     # on the floor here): the export once let the packing's overwrite them
@@ -458,3 +510,34 @@ def test_from_igraph_defaults_and_checks():
     assert E.n_grains == 2 and E.n_edges == 0 and E.fractions.dtype == np.float64
     with pytest.raises(gn.InputError, match="must be directed"):
         gn.Transmission.from_igraph(ig.Graph(n=2, edges=[(0, 1)]))
+
+
+def test_imported_flags_and_weights_are_parsed_and_checked_by_grain():
+    # (flags read as text were all True: numpy's bool conversion of any non-empty string)
+    import igraph as ig
+    import networkx as nx
+
+    g = nx.DiGraph()
+    g.add_nodes_from(range(3))
+    g.add_edge(2, 1, q=1.0)
+    for k, f in enumerate(["true", "false", "false"]):
+        g.nodes[k]["on_floor"] = f
+    np.testing.assert_array_equal(gn.Transmission.from_networkx(g).on_floor, [True, False, False])
+    g.nodes[1]["on_floor"] = "maybe"
+    with pytest.raises(gn.InputError, match=r"^on_floor of grain 20 must be true/false .*got 'maybe'$"):
+        gn.Transmission.from_networkx(g, packing=line())
+    g.nodes[1]["on_floor"] = "false"
+    g.nodes[2]["w0"] = "heavy"
+    with pytest.raises(gn.InputError, match="w0 must be numeric"):
+        gn.Transmission.from_networkx(g)
+    g.nodes[2]["w0"] = "2.5"  # text that is a number is read as the number
+    np.testing.assert_array_equal(gn.Transmission.from_networkx(g).w0, [1.0, 1.0, 2.5])
+    h = ig.Graph(n=3, edges=[(2, 1)], directed=True)
+    h.vs["on_floor"] = ["yes", "no", "no"]
+    h.es["q"] = [1.0]
+    np.testing.assert_array_equal(gn.Transmission.from_igraph(h).on_floor, [True, False, False])
+    with pytest.raises(gn.InputError, match="every edge needs the attribute 'f'"):
+        gn.Transmission.from_igraph(h, fraction="f")
+    h.vs["w0"] = [1.0, None, 2.0]
+    with pytest.raises(gn.InputError, match="w0 has a non-finite value"):
+        gn.Transmission.from_igraph(h)
