@@ -541,3 +541,24 @@ def test_imported_flags_and_weights_are_parsed_and_checked_by_grain():
     h.vs["w0"] = [1.0, None, 2.0]
     with pytest.raises(gn.InputError, match="w0 has a non-finite value"):
         gn.Transmission.from_igraph(h)
+
+
+def test_non_numeric_fractions_are_named():
+    with pytest.raises(gn.InputError, match="^fractions must be numeric"):
+        gn.Transmission(3, [2], [1], ["half"])
+    T = chain()
+    with pytest.raises(gn.InputError, match="^fractions must be numeric"):
+        T.with_fractions(["half", "all"])
+
+
+def test_a_repeated_edge_among_scattered_ids_names_the_packing_ids():
+    n = 400
+    perm = np.random.default_rng(5).permutation(n)
+    src, dst = np.r_[perm[1:], perm[7]], np.r_[perm[:-1], perm[6]]  # the edge perm[7] -> perm[6] twice
+    x = np.column_stack([np.arange(n) * 3.0, np.zeros(n)])
+    pk = gn.Packing(x, 1.0, ids=np.arange(n) + 1000, on_floor=np.zeros(n, bool))
+    T = gn.Transmission(n, perm[1:], perm[:-1], np.ones(n - 1), packing=pk, check=False)
+    assert not T._local
+    with pytest.raises(gn.InputError, match=rf"^edge grain {perm[7] + 1000} -> grain {perm[6] + 1000} "
+                                            "is given more than once$"):
+        gn.Transmission(n, src, dst, np.ones(n), packing=pk)
