@@ -110,6 +110,17 @@ transmissions  1670     70      0       63           3       1534
   after tests/network/test_contacts_values.py (``--clean``): 455 mutants, 429
   killed, 0 timeouts, 1 surviving (since named equivalent: ``per = None`` in
   ``_tree``), 25 equivalent: 0.0 %.
+* transmission (``transmissions/_transmission.py`` alone; the other transmissions modules
+  are separate groups), mutmut 3.10, ``--children 1``, 2 cores shared with other sessions,
+  21-22 December 2026. First run (load 5-7, 20 min wall): 825 mutants, 595 killed, 0
+  timeouts, 230 surviving (11 equivalent), 26.5 %; 18 of them had no test in the selection
+  (the reprs, ``_id_of``). After tests/transmissions/test_transmission_values.py and the
+  fixes it led to (export kept the packing's w0/flags over the transmission's, text floor
+  flags read as True on import, ``from_arrays(True, ...)``, a float id in check_strict's
+  message), two ``--survivors`` passes and a complete ``--clean`` run (load 4-11, 774 s
+  wall, 293 s CPU): **777 mutants, 753 killed, 0 timeouts, 24 surviving, all 24 equivalent:
+  0.0 %** (dtype no-ops, a repeated edge never at position 0, the recounted in-degrees,
+  ``None`` stored as False, one spare slot in the condensation's out-flow).
 """
 
 import argparse
