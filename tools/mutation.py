@@ -40,7 +40,9 @@ Notes
   (equivalent ones included); the surviving fraction is the non-equivalent
   survivors over the total.
 * After adding tests, ``--survivors`` runs only the cached survivors, timeouts
-  and unchecked mutants again (a new test cannot un-kill a mutant).
+  and unchecked mutants again (a new test cannot un-kill a mutant), and every
+  mutant of a function edited since the cached run (mutmut numbers its new
+  mutants afresh, so the old verdicts do not apply).
 * A timeout (the mutant hangs, e.g. a pointer-doubling loop that never ends) is
   counted as detected, apart from the kills.
 
@@ -114,8 +116,7 @@ transmissions  1670     70      0       63           3       1534
   per complete run. Before: the first run (the code of main with the ``attrs["normal"]`` shape
   check, the tests of main); after: ``--clean`` on the final code, then ``--survivors``.
 
-  ==========  ==================================  =========================================
-  module      before: total / killed /            after: total / killed / timeouts /
+  ==========  ==================================  ==================================  module      before: total / killed /            after: total / killed / timeouts /
               survived (equivalent) / fraction    survived (equivalent) / fraction
   ==========  ==================================  =========================================
   _build      537 / 426 / 111 (8) / 19.2 %        537 / 526 / 0 / 11 (11) / 0.0 %
@@ -130,6 +131,18 @@ transmissions  1670     70      0       63           3       1534
   survivor, ``s[s >= 0]`` in balance_fractions, is "suspicious", not equivalent: it sends
   grains without supports to scipy's nnls with zero columns, which aborts the process
   (double free), so the tests do detect it.
+=======
+* transmission (``transmissions/_transmission.py`` alone; the other transmissions modules
+  are separate groups), mutmut 3.10, ``--children 1``, 2 cores shared with other sessions,
+  21-22 December 2026. First run (load 5-7, 20 min wall): 825 mutants, 595 killed, 0
+  timeouts, 230 surviving (11 equivalent), 26.5 %; 18 of them had no test in the selection
+  (the reprs, ``_id_of``). After tests/transmissions/test_transmission_values.py and the
+  fixes it led to (export kept the packing's w0/flags over the transmission's, text floor
+  flags read as True on import, ``from_arrays(True, ...)``, a float id in check_strict's
+  message), two ``--survivors`` passes and a complete ``--clean`` run (load 4-11, 774 s
+  wall, 293 s CPU): **777 mutants, 753 killed, 0 timeouts, 24 surviving, all 24 equivalent:
+  0.0 %** (dtype no-ops, a repeated edge never at position 0, the recounted in-degrees,
+  ``None`` stored as False, one spare slot in the condensation's out-flow).
 """
 
 import argparse
@@ -168,6 +181,17 @@ GROUPS = {
     "build": (["granet/transmissions/_build.py", "granet/transmissions/_rules.py",
                "granet/transmissions/_order.py", "granet/transmissions/_csr.py"],
               ["tests/transmissions", *WEIGHTS_TESTS]),
+    # Transmission itself; without the 3D deposition (26 s) and the planted cycles (14 s), whose
+    # kills the small exact cases make too, and the seeded random rule (a _rules test)
+    "transmission": (["granet/transmissions/_transmission.py"],
+                     ["tests/transmissions", "tests/weights/test_propagate.py",
+                      "tests/weights/test_propagation_result.py", "tests/weights/test_conservation_check.py",
+                      "tests/weights/test_cycles.py", "tests/weights/test_propagate_values.py",
+                      "tests/weights/test_plan.py",
+                      "--deselect", "tests/transmissions/test_transmission.py::"
+                      "test_supports_orientation_on_3d_deposition_conserves_and_has_D_supports",
+                      "--deselect", "tests/transmissions/test_transmission.py::test_random_rule_is_seeded_dirichlet",
+                      "--deselect", "tests/weights/test_cycles.py::test_planted_cycles_solve_to_the_sparse_direct_solution"]),
     # (the slowest tests of these files add no kill the synthetic tables do not make: deselected)
     "tables": (["granet/io/_tables.py"],
                ["tests/io/test_tables.py", "tests/io/test_tables_vectors.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
@@ -445,6 +469,29 @@ EQUIVALENT += [
      "the check guards rounding only"),
 ]
 
+# the transmission (granet/transmissions/_transmission.py)
+EQUIVALENT += [
+    ("*", re.compile(r"^if dup (> 0|>= 1):$"),
+     "a repeated edge is found as the later of two equal edges of a stable sort: its position "
+     "(or edge index, the first of its row) is never 0"),
+    ("x__ranges", re.compile(r"^return np\.arange\(int\(sizes\.sum\(\)\), (dtype=None)?\) - off$"),
+     "np.arange of a Python int is int64 already"),
+    ("xǁTransmissionǁ__init__", re.compile(r"^self\._indeg = None\b"),
+     "the in-degrees handed to the first topological sort are recounted by it when missing "
+     "(the same counts; tested through a copy made before the sort)"),
+    ("xǁTransmissionǁ__init__", re.compile(r'^self\._topo = ""$'),
+     "_topo is read only through topological_order, which computes the levels (and _topo) first"),
+    ("xǁTransmissionǁ_kahn", re.compile(r"^remaining\[order\[:done\]\] = None$"),
+     "numpy stores None as False in a bool array"),
+    ("xǁTransmissionǁ_kahn", re.compile(r'^rptr = rd = rq = ""$'),
+     "the plain path never copies rows, so these are not kept (copy is False)"),
+    ("xǁTransmissionǁ_condense", re.compile(r"^out = np\.zeros\(start\.size \+ 1\)$"),
+     "one slot more than sets: only out[big] is read"),
+    ("xǁTransmissionǁfrom_igraph", re.compile(r"^e = np\.array\(graph\.get_edgelist\(\), (dtype=None)?\)\.reshape\(-1, 2\)$"),
+     "igraph's edge list holds Python ints (int64 without the dtype); an empty one becomes "
+     "int64 indices in the constructor"),
+]
+
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
 #: literal change how an error message looks, not what it names; tests check
 #: messages by content (pytest.raises(match=...)), so these mutants only measure
@@ -505,7 +552,7 @@ def mutated_lines(mutants_dir, keys):
 
 def equivalent(key, changed):
     """The reason a survivor is accepted, or None."""
-    fn = key.rpartition(".")[2].rsplit("__mutmut_", 1)[0]
+    fn = _function(key)
     new = [c[2:] for c in changed if c.startswith("+ ")]
     removed = [c[2:] for c in changed if c.startswith("- ")]
     if not new:
@@ -515,6 +562,11 @@ def equivalent(key, changed):
                 all(was[0].search(line) for line in removed[:1] if was):
             return why
     return None
+
+
+def _function(key):
+    """The mutated function of a mutant name (``x_f`` of ``pkg.mod.x_f__mutmut_3``)."""
+    return key.rpartition(".")[2].rsplit("__mutmut_", 1)[0]
 
 
 def _exit_codes(mutants_dir):
@@ -536,6 +588,7 @@ def run_group(group, children, show, survivors_only=False):
         # tests), keep every other verdict. mutmut resets all verdicts when the test selection
         # changes, so the old ones are put back afterwards.
         old = _exit_codes(mdir)
+        old_hashes = {m: json.loads(m.read_text())["hash_by_function_name"] for m in old}
         names = sorted(k for codes in old.values() for k, v in codes.items() if v in RETRY)
         # kept on disk too: an interrupted run must not lose the verdicts mutmut resets
         (mdir / "verdicts-before-survivors.json").write_text(json.dumps({str(m): c for m, c in old.items()}))
@@ -550,13 +603,22 @@ def run_group(group, children, show, survivors_only=False):
             if run.returncode != 0 and not old:  # e.g. the tests fail without mutants: no result is meaningful
                 tail = log.read_text(errors="replace").splitlines()[-15:]
                 sys.exit(f"mutmut run failed for group {group} (see {log}):\n" + "\n".join(tail))
+        again = []
         for meta, codes in old.items():
             data = json.loads(meta.read_text())
             new = data["exit_code_by_key"]
+            # a function edited since the cached run has new mutants under the old names: its
+            # verdicts are not put back, its mutants are run again below
+            edited = {f for f, h in data["hash_by_function_name"].items() if old_hashes[meta].get(f) != h}
             for k, v in codes.items():
-                if k not in names and new.get(k) is None:
+                if k not in names and new.get(k) is None and _function(k) not in edited:
                     new[k] = v
+            again += [k for k, v in new.items() if v is None and _function(k) in edited]
             meta.write_text(json.dumps(data, indent=4))
+        if again:
+            with open(log, "a") as fh:
+                subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children),
+                                *sorted(again)], cwd=ROOT, check=False, stdout=fh, stderr=subprocess.STDOUT)
         out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=ROOT,
                              capture_output=True, text=True, check=False).stdout
         status = {m.group(1): m.group(2) for m in map(STATUS.match, out.splitlines()) if m}

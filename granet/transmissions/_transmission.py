@@ -335,13 +335,8 @@ class Transmission:
                [0. , 0. , 1. ],
                [0. , 0. , 0. ]])
         """
-        try:
-            n = int(n_grains)
-        except (TypeError, ValueError):
-            raise InputError(f"n_grains must be a whole number, got {n_grains!r}") from None
-        if n != n_grains or n < 0:
-            raise InputError(f"n_grains must be a whole number >= 0, got {n_grains!r}")
-        return cls(n, senders, supporters, fractions, w0=w0, on_floor=on_floor,
+        # n_grains is checked by the constructor (a whole number >= 0; not a bool)
+        return cls(n_grains, senders, supporters, fractions, w0=w0, on_floor=on_floor,
                    packing=packing, strict=strict, cycles=cycles, floor_share=floor_share)
 
     def _clone(self):
@@ -501,10 +496,8 @@ class Transmission:
             # would hold its weight forever: (I - Q_CC^T) is singular
             out = np.zeros(start.size - 1)
             cross = comp[self._src] != comp[self._dst]
-            if self._q is not None:
-                np.add.at(out, comp[self._src[cross]], self._q[cross])
-            else:
-                np.add.at(out, comp[self._src[cross]], 1.0)
+            # (fractions are known here: a non-linear rule is refused with cycles="condense")
+            np.add.at(out, comp[self._src[cross]], self._q[cross])
             np.add.at(out, comp, np.asarray(self._share))
             closed = big[out[big] <= 0]
             if closed.size:
@@ -592,10 +585,11 @@ class Transmission:
                 f"needed, e.g. ids {ids} (see report.undersupported)"
             )
         if len(r.bad_rows):
-            row = r.bad_rows.iloc[0]
+            # by column: a row of the table would turn an int id into a float
+            ident, total = r.bad_rows["id"].iloc[0], r.bad_rows["row_sum"].iloc[0]
             raise SupportError(
-                f"{len(r.bad_rows)} rows of Q do not sum to 1, e.g. grain id {row['id']} "
-                f"sums to {row['row_sum']:.12g} (see report.bad_rows)"
+                f"{len(r.bad_rows)} rows of Q do not sum to 1, e.g. grain id {_py(ident)!r} "
+                f"sums to {total:.12g} (see report.bad_rows)"
             )
 
     # -- interop ------------------------------------------------------------
@@ -608,10 +602,10 @@ class Transmission:
 
         g = nx.DiGraph()
         g.add_nodes_from(range(self._n))
+        _node_attrs_nx(g, self.packing)  # first: the transmission's own w0 and flags win
         for i, (w, f) in enumerate(zip(self._w0.tolist(), self._floor.tolist())):
             g.nodes[i]["w0"] = w
             g.nodes[i]["on_floor"] = f
-        _node_attrs_nx(g, self.packing)
         q = self._q.tolist() if self._q is not None else [None] * self.n_edges
         g.add_edges_from((j, i, {"q": v}) for j, i, v in zip(self._src.tolist(), self._dst.tolist(), q))
         return g
@@ -625,9 +619,9 @@ class Transmission:
         g = ig.Graph(n=self._n, edges=np.column_stack([self._src, self._dst]).tolist(), directed=True)
         if self._q is not None:
             g.es["q"] = self._q.tolist()
+        _node_attrs_ig(g, self.packing)  # first: the transmission's own w0 and flags win
         g.vs["w0"] = self._w0.tolist()
         g.vs["on_floor"] = self._floor.tolist()
-        _node_attrs_ig(g, self.packing)
         return g
 
     @classmethod
@@ -639,13 +633,13 @@ class Transmission:
         e = [(j, i, d.get(fraction)) for j, i, d in graph.edges(data=True)]
         if any(v is None for _, _, v in e):
             raise InputError(f"every edge needs the attribute {fraction!r}")
-        src = np.array([a for a, _, _ in e], dtype=np.int64)
-        dst = np.array([b for _, b, _ in e], dtype=np.int64)
-        q = np.array([c for _, _, c in e], dtype=float)
-        wv = np.array([graph.nodes[i].get(w0, 1.0) for i in range(n)], dtype=float)
+        # plain lists: the constructor converts and checks them, naming the grain (a flag read
+        # as text, e.g. "false", is parsed there; numpy's bool conversion makes any text True)
+        wv = [graph.nodes[i].get(w0, 1.0) for i in range(n)]
         fl = [graph.nodes[i].get("on_floor") for i in range(n)]
-        fl = None if any(f is None for f in fl) else np.array(fl, dtype=bool)
-        return cls(n, src, dst, q, w0=wv, on_floor=fl, packing=packing)
+        fl = None if any(f is None for f in fl) else fl
+        return cls(n, [a for a, _, _ in e], [b for _, b, _ in e], [c for _, _, c in e], w0=wv, on_floor=fl,
+                   packing=packing)
 
     @classmethod
     def from_igraph(cls, graph, fraction="q", w0="w0", packing=None):
@@ -653,8 +647,11 @@ class Transmission:
         if not graph.is_directed():
             raise InputError("the igraph graph must be directed")
         e = np.array(graph.get_edgelist(), dtype=np.int64).reshape(-1, 2)
-        q = np.array(graph.es[fraction], dtype=float) if e.size else np.zeros(0)
+        if e.size and fraction not in graph.es.attributes():
+            raise InputError(f"every edge needs the attribute {fraction!r}")
+        # plain lists, converted and checked by the constructor (see from_networkx)
+        q = graph.es[fraction] if e.size else []
         attrs = graph.vs.attributes()
-        wv = np.array(graph.vs[w0], dtype=float) if w0 in attrs else None
-        fl = np.array(graph.vs["on_floor"], dtype=bool) if "on_floor" in attrs else None
+        wv = graph.vs[w0] if w0 in attrs else None
+        fl = graph.vs["on_floor"] if "on_floor" in attrs else None
         return cls(graph.vcount(), e[:, 0], e[:, 1], q, w0=wv, on_floor=fl, packing=packing)
