@@ -152,6 +152,22 @@ ROOT = Path(__file__).resolve().parents[1]
 WEIGHTS_TESTS = ["tests/weights/test_propagate.py", "tests/weights/test_propagation_result.py",
                  "tests/weights/test_conservation_check.py", "tests/weights/test_cycles.py",
                  "tests/weights/test_propagate_values.py", "tests/weights/test_plan.py"]
+# the navigation-map tests without the 60 s periodic set-Voronoi copies and the 16 s threaded
+# certification; navmap also without the 2-9 s 3D set-Voronoi and compiled-kernel cases (their
+# 2D or smaller twins stay): a survivor reruns every test that covers it
+NAV_TESTS = ["tests/network/test_navigation.py", "tests/network/test_nav_bw.py",
+             "tests/network/test_nav_periodic.py", "tests/network/test_setvoronoi_slabs.py",
+             "tests/network/test_nav_helpers.py",
+             "--deselect", "tests/network/test_nav_periodic.py::test_one_periodic_axis_in_3d_equals_copies_along_it[set]",
+             "--deselect", "tests/network/test_setvoronoi_slabs.py::test_certification_in_chunks_on_threads_changes_nothing"]
+NAVMAP_TESTS = NAV_TESTS + [
+    a for t in (
+        "test_navigation.py::test_set_voronoi_matches_brute_force_grid[3-125-0.09]",
+        "test_navigation.py::test_converged_in_resolution[3-250-resolutions1]",
+        "test_nav_bw.py::test_delaunay_equals_qhull[0]",
+        "test_setvoronoi_slabs.py::test_slabs_give_the_cross_simplices_of_one_triangulation[3-1500]",
+        "test_setvoronoi_slabs.py::test_navigation_map_does_not_depend_on_the_slabs[3-1200]")
+    for a in ("--deselect", f"tests/network/{t}")]
 GROUPS = {
     "loads": (["granet/weights/_loads.py"],
               ["tests/weights/test_loads_values.py", "tests/weights/test_loads_tilted.py",
@@ -177,6 +193,10 @@ GROUPS = {
                 "--deselect", "tests/io/test_csv.py::test_any_float_survives_a_round_trip",
                 "--deselect", "tests/io/test_write_alignment.py::test_graphml_keeps_each_edge_with_its_attributes"]),
     "network": (["granet/network/*"], ["tests/network"]),
+    # the navigation map and its point tessellations
+    "navmap": (["granet/network/_navigation.py", "granet/network/_nav_*.py"], NAVMAP_TESTS),
+    # the set Voronoi tessellation (surface samples, certification, slabs)
+    "setvoronoi": (["granet/network/_setvoronoi*.py"], NAV_TESTS),
     # the graph types and the geometric contacts alone (the navigation map is most of "network")
     "graph": (["granet/network/_graph.py", "granet/network/_contacts.py"],
               ["tests/network/test_contacts.py", "tests/network/test_contacts_values.py", "tests/network/test_graph.py",
@@ -443,6 +463,31 @@ EQUIVALENT += [
     ("x__nonneg_balance", re.compile(r"^if np\.linalg\.norm\(U @ fl - g\) (< 1e-10|<= 1\.0000000001):$"),
      "the least-distance forces balance whenever res[-1] < 0 (a feasible problem, solved exactly); "
      "the check guards rounding only"),
+]
+
+# the navigation map (granet/network/_navigation.py, _nav_*.py)
+_PREFILTER = ("the shortcut that drops simplices without an original row is only a prefilter: the "
+              "per-edge test (ra < n) | (rb < n) drops the same edges after it")
+_REGION = ("the region certified without a query only decides which spheres skip the exact KD-tree "
+           "test: a larger slack sends more spheres to the query (same result)")
+EQUIVALENT += [
+    ("x_ghost_corners", re.compile(r"^corners = np\.array\(np\.meshgrid\(\*\[\[0, 1\]\] \* d, \)\)\.reshape\(d, -1\)\.T$"),
+     "meshgrid's xy indexing lists the same 2^D corners in another order; the ghosts' order "
+     "does not change the triangulation's real edges"),
+    ("x_ghost_corners", re.compile(r"\.reshape\(d, -2\)\.T$"),
+     "numpy reads any negative size as 'unknown', like -1"),
+    ("x__model_check", re.compile(r"^slack = (3\.0 \* shift \+ 1e-9 \* |2\.0 \* shift \+ 1e-9 / )"
+                                  r"float\(np\.max\(pk\.box\[np\.isfinite\(pk\.box\)\]\)\)$"), _REGION),
+    ("x__model_check", re.compile(r"^slack = 2\.0 \* shift - 1e-9 \* float\(np\.max\(pk\.box\[np\.isfinite\(pk\.box\)\]\)\)$"),
+     "the slack must exceed the mirror jitter (shift = 1e-4 r_min) plus the period's rounding: "
+     "2 shift - 1e-9 L still does for any box narrower than 1e5 smallest radii (not strictly "
+     "equivalent: a wider box, which no packing here has, could tell)"),
+    ("x_cross_edges", re.compile(r"^if originals_only and m (!= point_row\[-1\] \+ 1|== point_row\[-1\] - 1|"
+                                 r"== point_row\[\+1\] \+ 1|== point_row\[-2\] \+ 1|== point_row\[-1\] \+ 2):"),
+     _PREFILTER),
+    ("x_cross_edges", re.compile(r"^t = t\[\(simplices <= n_grains\)\.any\(axis=1\)\]"), _PREFILTER),
+    ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
+     "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]
 
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string

@@ -58,14 +58,8 @@ def row_order(rows, bound):
     return np.argsort(key, kind="stable")
 
 
-def _normalise(points):
-    """Shift to the centroid and scale to unit extent (qhull precision)."""
-    c, s = _frame(points)
-    return (points - c) / s, s
-
-
 def _frame(points):
-    """The centroid and the extent used by :func:`_normalise`."""
+    """The centroid and the extent that map the points to unit extent (qhull precision)."""
     c = points.mean(axis=0)
     return c, float(np.abs(points - c).max()) or 1.0
 

@@ -1,0 +1,144 @@
+"""The helpers of the navigation map, each against hand-computed cases.
+
+The edge extraction of a triangulation, the ghost corners, the tiles of a
+periodic band, the region a band certifies without a query, and the contacts
+added to C: every expected value here is worked out by hand (or from the
+definition: the band must hold every model point inside its region).
+"""
+
+import numpy as np
+import pytest
+
+import granet as gn
+from granet.network._nav_images import floor_mirror, ghost_corners
+from granet.network._nav_points import _model_check, band
+from granet.network._nav_slabs import _tiles
+from granet.network._nav_tess import cross_edges, simplex_edges
+
+
+def triples(ra, rb, t=None):
+    t = np.full(len(ra), -1) if t is None else t
+    return sorted(zip(np.asarray(ra).tolist(), np.asarray(rb).tolist(), np.asarray(t).tolist()))
+
+
+# -- edges of a triangulation -------------------------------------------------------
+def test_simplex_edges_are_the_pairs_of_vertices():
+    assert simplex_edges(np.array([[4, 7, 9]])).tolist() == [[4, 7], [4, 9], [7, 9]]
+    assert simplex_edges(np.array([[0, 1, 2, 3]])).tolist() == [[0, 1], [0, 2], [0, 3], [1, 2],
+                                                                [1, 3], [2, 3]]
+
+
+# rows 0-2 are grains 0-2, rows 3-5 their images; point 6 is a ghost corner
+OWNER = np.array([0, 1, 2, 0, 1, 2])
+SIMPLICES = np.array([[0, 4, 3],   # (0, 4) kept; (0, 3) grain and own image; (4, 3) two images
+                      [1, 3, 5],   # (1, 3), (1, 5) kept; (3, 5) two images
+                      [2, 1, 6],   # (2, 1) kept; the ghost's edges dropped
+                      [3, 4, 5]])  # images only
+
+
+def test_cross_edges_keep_edges_between_grains_with_an_original():
+    got = cross_edges(SIMPLICES, np.arange(6), OWNER, 3, which=True)
+    assert triples(*got) == [(0, 4, 0), (1, 3, 1), (1, 5, 1), (2, 1, 2)]
+    ra, rb = cross_edges(SIMPLICES, np.arange(6), OWNER, 3)  # by default without the simplices
+    assert triples(ra, rb) == [(0, 4, -1), (1, 3, -1), (1, 5, -1), (2, 1, -1)]
+
+
+def test_cross_edges_between_images_when_asked():
+    got = cross_edges(SIMPLICES, np.arange(6), OWNER, 3, originals_only=False, which=True)
+    assert triples(*got) == [(0, 4, 0), (1, 3, 1), (1, 5, 1), (2, 1, 2), (3, 4, 3), (3, 5, 1),
+                             (3, 5, 3), (4, 3, 0), (4, 5, 3)]
+
+
+def test_cross_edges_of_one_simplex_and_of_samples():
+    got = cross_edges(np.array([[0, 1, 2]]), np.arange(6), OWNER, 3, which=True)
+    assert triples(*got) == [(0, 1, 0), (0, 2, 0), (1, 2, 0)]
+    # points 0-6 are samples of rows [0, 0, 1, 2, 3, 1, 2] (row 3: an image of grain 0); the
+    # last simplex has only point numbers >= 3 but two original rows
+    rows = np.array([0, 0, 1, 2, 3, 1, 2])
+    simp = np.array([[0, 1, 2], [1, 3, 4], [2, 4, 7], [4, 5, 6]])  # point 7: a ghost
+    got = cross_edges(simp, rows, np.array([0, 1, 2, 0]), 3, which=True)
+    assert triples(*got) == [(0, 1, 0), (0, 1, 0), (0, 2, 1), (1, 2, 3), (1, 3, 2), (2, 3, 1),
+                             (3, 1, 3), (3, 2, 3)]
+
+
+# -- ghost corners ------------------------------------------------------------------
+def test_ghost_corners_are_the_corners_of_the_padded_box():
+    got = ghost_corners(np.array([[0.0, 5.0], [1.0, 7.0], [0.5, 6.0]]), 1.0)
+    assert sorted(map(tuple, got.tolist())) == [(-1.0, 4.0), (-1.0, 8.0), (2.0, 4.0), (2.0, 8.0)]
+    got = ghost_corners(np.array([[0.0, 0.0, 3.0], [2.0, 1.0, 4.0]]), 0.5)
+    want = [(x, y, z) for x in (-0.5, 2.5) for y in (-0.5, 1.5) for z in (2.5, 4.5)]
+    assert sorted(map(tuple, got.tolist())) == want
+
+
+# -- tiles of a periodic band -------------------------------------------------------
+def test_tile_membership_at_the_exact_overlap_bound():
+    """Tile k holds [s_k, s_{k+1} + m): a row exactly at s_k + m is in tile k only."""
+    c = np.array([10.0, 9.999, 6.0, 5.999])  # w = 6, m = 4: s_1 + m = 10
+    rows, tile = _tiles(c, 30.0, 5, 4.0)
+    assert sorted(zip(rows.tolist(), tile.tolist())) == [(0, 1), (1, 0), (1, 1), (2, 0), (2, 1),
+                                                         (3, 0)]
+
+
+# -- the region a band certifies without a query ------------------------------------
+def _edge_packing(margin, slack, L=20.0):
+    """Grains just past the band's edges: their images fall outside the band by slack / 2."""
+    x = np.array([[margin + slack / 2, 0.6],       # image at L + m + slack/2 (outside [0, L + m))
+                  [L - margin - slack / 2, 0.8],   # image at -m - slack/2 (outside [-m, L + m))
+                  [7.0, 0.5], [12.0, 3.5], [2.0, 1.9]])
+    return gn.Packing(x, [0.5, 0.5, 0.5, 0.5, 0.45], box=[L], floor=0.0)
+
+
+@pytest.mark.parametrize("one_sided", [True, False])
+@pytest.mark.parametrize("weighted", [True, False])
+def test_model_region_holds_only_band_rows(one_sided, weighted):
+    margin, shift, L = 3.0, 1e-3, 20.0
+    slack = 2.0 * shift + 1e-9 * L
+    pk = _edge_packing(margin, slack, L)
+    x, owner = band(pk, margin, 0.0, shift, one_sided)
+    tree, weight, lo, hi, length = _model_check(pk, margin, 0.0, shift, one_sided, weighted)
+    assert length == 0.5
+    # the model is the grains and their (jittered) floor mirrors: every band row is a
+    # translate of a model point, with the weight of its grain
+    wrapped = x.copy()
+    wrapped[:, 0] = np.mod(wrapped[:, 0], L)
+    d, j = tree.query(wrapped)
+    assert d.max() < 1e-12 and tree.n == 5 + 4  # the grain at height 3.5 has no mirror
+    if weighted:
+        assert np.array_equal(weight[j], pk.radii[owner % pk.n] ** 2)
+    else:
+        assert weight is None
+    # every translate of a model point inside the region is a band row (the two edge
+    # grains' images lie outside the band by slack / 2)
+    reps, _ = floor_mirror(pk.centres, np.arange(pk.n), pk.n, 0.0, margin, shift=shift)
+    model = np.vstack([reps + [s * L, 0.0] for s in range(-2, 3)])
+    inside = model[((model > lo) & (model < hi)).all(axis=1)]
+    assert cKDTree_distance(inside, x).max() < 1e-12
+    # ... and the region is most of the band: unbounded vertically, cut by a sliver along x
+    band_lo = 0.0 if one_sided else -margin
+    assert lo[1] == -np.inf and hi[1] == np.inf
+    assert band_lo < lo[0] < band_lo + 0.01 * margin
+    assert L + margin - 0.01 * margin < hi[0] < L + margin
+
+
+def cKDTree_distance(a, b):
+    from scipy.spatial import cKDTree
+
+    return cKDTree(b).query(a)[0]
+
+
+# -- contacts added to C ------------------------------------------------------------
+def test_contacts_missing_from_the_tessellation_are_added_once():
+    """A rhombus: the Delaunay edges are the four sides and the short diagonal (0, 1);
+    the contacts (0, 1), already in C, and (2, 3), the long diagonal, are given."""
+    pk = gn.Packing([[0.0, 0.0], [4.0, 0.0], [2.0, 3.0], [2.0, -3.0]], 1.0)
+    K = gn.Contacts(4, [[0, 1], [2, 3]], packing=pk)
+    C = gn.navigation_map(pk, contacts=K, method="delaunay", max_gap=np.inf, faces=True)
+    got = {tuple(p): (g, f) for p, g, f in zip(C.pairs.tolist(), C.attrs["gap"], C.attrs["face"])}
+    side = np.sqrt(13.0) - 2.0
+    # the short diagonal's face joins the circumcentres (2, 5/6) and (2, -5/6); the sides
+    # lie on the convex hull; the long diagonal is no face
+    want = {(0, 1): (2.0, 5.0 / 3.0), (0, 2): (side, np.inf), (0, 3): (side, np.inf),
+            (1, 2): (side, np.inf), (1, 3): (side, np.inf), (2, 3): (4.0, 0.0)}
+    assert got.keys() == want.keys() and C.n_pairs == 6
+    for p, (g, f) in want.items():
+        assert got[p][0] == pytest.approx(g, abs=1e-12) and got[p][1] == pytest.approx(f, rel=1e-9)
