@@ -157,7 +157,7 @@ WEIGHTS_TESTS = ["tests/weights/test_propagate.py", "tests/weights/test_propagat
 # 2D or smaller twins stay): a survivor reruns every test that covers it
 NAV_TESTS = ["tests/network/test_navigation.py", "tests/network/test_nav_bw.py",
              "tests/network/test_nav_periodic.py", "tests/network/test_setvoronoi_slabs.py",
-             "tests/network/test_nav_helpers.py",
+             "tests/network/test_nav_helpers.py", "tests/network/test_nav_surface.py",
              "--deselect", "tests/network/test_nav_periodic.py::test_one_periodic_axis_in_3d_equals_copies_along_it[set]",
              "--deselect", "tests/network/test_setvoronoi_slabs.py::test_certification_in_chunks_on_threads_changes_nothing"]
 NAVMAP_TESTS = NAV_TESTS + [
@@ -486,6 +486,18 @@ EQUIVALENT += [
                                  r"== point_row\[\+1\] \+ 1|== point_row\[-2\] \+ 1|== point_row\[-1\] \+ 2):"),
      _PREFILTER),
     ("x_cross_edges", re.compile(r"^t = t\[\(simplices <= n_grains\)\.any\(axis=1\)\]"), _PREFILTER),
+    ("x_row_order", re.compile(r"^if rows\.shape\[0\] (!= 0|== 1) or bound \*\* k >= 2\*\*62:$|"
+                               r"^if rows\.shape\[0\] == 0 or bound \*\* k (> 2\*\*62|>= 2 \* 62|>= 2\*\*63):$"),
+     "the int64 key and np.lexsort give the same stable permutation whenever the key fits "
+     "(bound**k <= 2**63): these only move inputs between the two paths"),
+    ("x_delaunay_simplices", re.compile(r"^tri = _qhull\(lambda q, opt: Delaunay\(q, (qhull_options=None)?\), p, "
+                                        r"\"Qbb Qc Qz Q12\"\)$|"
+                                        r"^tri = _qhull\(lambda q, opt: Delaunay\(q, qhull_options=opt\), p, None\)$"),
+     "scipy's Delaunay options default to exactly 'Qbb Qc Qz Q12' for D <= 4; the joggle ('QJ') retry "
+     "is reached only when qhull fails on points with their ghost box corners, which are never "
+     "degenerate (full-dimensional)"),
+    ("x_tile_counts", re.compile(r"^periods = np\.asarray\(periods, dtype=None\)$"),
+     "int periods: every use is a true division, which makes floats"),
     ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
      "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]

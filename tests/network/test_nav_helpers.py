@@ -1,9 +1,10 @@
 """The helpers of the navigation map, each against hand-computed cases.
 
 The edge extraction of a triangulation, the ghost corners, the tiles of a
-periodic band, the region a band certifies without a query, and the contacts
-added to C: every expected value here is worked out by hand (or from the
-definition: the band must hold every model point inside its region).
+periodic band, the region a band certifies without a query, the contacts
+added to C, the key sets and the row order: every expected value here is
+worked out by hand, from the definition (the band must hold every model point
+inside its region) or by numpy's own sort (``np.lexsort``).
 """
 
 import numpy as np
@@ -12,8 +13,9 @@ import pytest
 import granet as gn
 from granet.network._nav_images import floor_mirror, ghost_corners
 from granet.network._nav_points import _model_check, band
-from granet.network._nav_slabs import _tiles
-from granet.network._nav_tess import cross_edges, simplex_edges
+from granet.network._nav_slabs import _tiles, tile_counts
+from granet.network._nav_tess import (cross_edges, minus_keys, row_order, simplex_edges, union_keys,
+                                      unique_keys)
 
 
 def triples(ra, rb, t=None):
@@ -142,3 +144,37 @@ def test_contacts_missing_from_the_tessellation_are_added_once():
     assert got.keys() == want.keys() and C.n_pairs == 6
     for p, (g, f) in want.items():
         assert got[p][0] == pytest.approx(g, abs=1e-12) and got[p][1] == pytest.approx(f, rel=1e-9)
+
+
+# -- sorted keys and row order ------------------------------------------------------
+def test_key_sets():
+    assert unique_keys([5, 1, 3, 3, 9, 1]).tolist() == [1, 3, 5, 9]
+    assert unique_keys(np.zeros(0, np.int64)).tolist() == []
+    assert union_keys([4, 2], [2, 7], []).tolist() == [2, 4, 7]
+    assert minus_keys([5, 1, 3, 3, 9], [3, 10]).tolist() == [1, 5, 9]
+    assert minus_keys([5, 1, 5], []).tolist() == [1, 5]
+    assert minus_keys([2, 4], [1, 2, 3, 4, 5]).tolist() == []
+
+
+@pytest.mark.parametrize("bound", [7, 2**20, 2**32, 2**40])
+def test_row_order_is_the_stable_lexicographic_order(bound):
+    """np.lexsort of the columns (stable: equal rows keep their order), whatever the bound."""
+    g = np.random.default_rng(bound)
+    rows = g.integers(max(0, bound - 3), bound, (300, 3))  # many equal rows
+    rows[:5] = [[bound - 1, bound - 1, 1], [bound - 1, bound - 1, 0], [bound - 2, bound - 1, 0],
+                [bound - 1, bound - 2, 1], [bound - 1, bound - 1, 1]]
+    want = np.lexsort(rows.T[::-1])
+    assert row_order(rows, bound).tolist() == want.tolist()
+    assert row_order(rows[:, :2], bound).tolist() == np.lexsort(rows[:, 1::-1].T).tolist()
+    assert row_order(rows[:0], bound).tolist() == []
+
+
+def test_tile_counts_by_hand():
+    """rows(c) = N prod((P/c + m) / (P + m)); split the widest axis while rows > target,
+    never below a width of m."""
+    assert tile_counts(1000, [10.0], 0.0, 250).tolist() == [4]  # 1000 / 4 = 250: not above
+    assert tile_counts(1000, [10.0], 0.0, 2000).tolist() == [1]  # one tile by default
+    assert tile_counts(1000, [10.0], 0.0, 2000, at_least=3).tolist() == [3]
+    assert tile_counts(1000, [10.0], 2.0, 400).tolist() == [4]  # 1000 (2.5 + 2) / 12 = 375
+    assert tile_counts(1000, [10.0], 2.0, 1).tolist() == [5]  # width 2 = m is allowed, 5/3 not
+    assert tile_counts(10**6, [30.0, 10.0], 0.0, 10**6 / 6).tolist() == [4, 2]  # widest first
