@@ -9,6 +9,7 @@ inside its region) or by numpy's own sort (``np.lexsort``).
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 import granet as gn
 from granet.network._nav_images import floor_mirror, ghost_corners
@@ -16,6 +17,7 @@ from granet.network._nav_points import _model_check, band
 from granet.network._nav_slabs import _tiles, tile_counts
 from granet.network._nav_tess import (cross_edges, minus_keys, row_order, simplex_edges, union_keys,
                                       unique_keys)
+from granet.network._nav_verify import model_simplices
 
 
 def triples(ra, rb, t=None):
@@ -123,8 +125,6 @@ def test_model_region_holds_only_band_rows(one_sided, weighted):
 
 
 def cKDTree_distance(a, b):
-    from scipy.spatial import cKDTree
-
     return cKDTree(b).query(a)[0]
 
 
@@ -178,3 +178,34 @@ def test_tile_counts_by_hand():
     assert tile_counts(1000, [10.0], 2.0, 400).tolist() == [4]  # 1000 (2.5 + 2) / 12 = 375
     assert tile_counts(1000, [10.0], 2.0, 1).tolist() == [5]  # width 2 = m is allowed, 5/3 not
     assert tile_counts(10**6, [30.0, 10.0], 0.0, 10**6 / 6).tolist() == [4, 2]  # widest first
+
+
+# -- certification of spheres against the model -------------------------------------
+def test_model_simplices_region_and_ghosts():
+    """Inside the region [lo, hi] (reach sqrt(R^2 + w_max) included, strictly) a sphere is
+    kept without a query; elsewhere it is kept when no model point is inside it; a simplex
+    with a ghost vertex (row >= n_points) never."""
+    tree = cKDTree([[10.0, 10.0], [6.0, 10.0], [19.0, 10.0], [5.7, 15.0]])
+    centre = np.array([[10.0, 10.0],   # inside the region (holds a point: not queried)
+                       [10.0, 10.0],   # the same with a ghost vertex
+                       [6.0, 10.0],    # touches lo: queried, holds (6, 10)
+                       [19.0, 10.0],   # touches hi: queried, holds (19, 10)
+                       [5.7, 15.0],    # reach 0.5: inside by 0.2 (holds a point: not queried)
+                       [30.0, 30.0],   # outside, empty
+                       [30.0, 30.0]])  # the same with a ghost vertex
+    r2 = np.array([1.0, 1.0, 1.0, 1.0, 0.25, 1.0, 1.0])
+    simp = np.array([[0, 1, 2], [0, 1, 3], [0, 1, 2], [0, 1, 2], [0, 1, 2], [0, 1, 2], [3, 1, 2]])
+    keep = model_simplices(simp, centre, r2, tree, None, np.array([5.0, 5.0]),
+                           np.array([20.0, 20.0]), 3)
+    assert keep.tolist() == [True, False, False, False, True, True, False]
+
+
+def test_model_simplices_tolerance():
+    """A point inside a sphere by more than rel (|R^2| + w_max + length^2) empties it."""
+    inner = 4.0 - 6.5e-9  # R^2 = 4: inside by 6.5e-9, between 1e-9 (4 + 1) and 1e-9 (4 + 4)
+    tree = cKDTree([[9.0 + np.sqrt(inner), 9.0]])
+    far = np.array([100.0, 100.0])  # the region holds no sphere
+    args = (np.array([[0, 1, 2]]), np.array([[9.0, 9.0]]), np.array([4.0]), tree, None, far, far, 3)
+    assert model_simplices(*args).tolist() == [False]
+    assert model_simplices(*args, length=2.0).tolist() == [True]
+    assert model_simplices(*args, rel=2e-9).tolist() == [True]
