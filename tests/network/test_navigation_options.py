@@ -1,0 +1,67 @@
+"""navigation_map's options by hand: max_gap's default and bound, C = K, the progress stages.
+
+Two grains of radius 1 on the floor with surface gap g: ``"set"`` keeps the pair
+exactly when g <= max_gap (the pair rule); ``"delaunay"`` and ``"radical"``
+keep a far pair when its face vertex, on the floor between the grains, is under
+the packing, i.e. when a probe of the mean radius (diameter 2) cannot pass
+between them: g < 2.
+"""
+
+import re
+
+import numpy as np
+import pytest
+
+import granet as gn
+
+
+def two(gap):
+    return gn.Packing([[0.0, 1.0], [2.0 + gap, 1.0]], 1.0)
+
+
+@pytest.mark.parametrize("gap", [1.99, 2.01])
+def test_default_max_gap_is_the_mean_diameter(gap):
+    want = [[0, 1]] if gap <= 2.0 else []
+    for method in ("set", "delaunay", "radical"):
+        C = gn.navigation_map(two(gap), method=method)
+        assert C.pairs.tolist() == want
+        assert C.attrs["gap"] == pytest.approx([gap] * len(want), abs=1e-12)
+
+
+def test_max_gap_zero_is_allowed_and_is_the_pair_rule_for_set():
+    assert gn.navigation_map(two(1.99), method="set", max_gap=0.0).pairs.tolist() == []
+    assert gn.navigation_map(two(1.99), method="set", max_gap=1.98).pairs.tolist() == []
+    assert gn.navigation_map(two(1.99), method="set", max_gap=1.995).pairs.tolist() == [[0, 1]]
+    touching = gn.navigation_map(two(0.0), method="set", max_gap=0.0)
+    assert touching.pairs.tolist() == [[0, 1]] and touching.attrs["gap"][0] == 0.0
+    for method in ("delaunay", "radical"):  # the face vertex decides: a probe cannot pass 1.99
+        assert gn.navigation_map(two(1.99), method=method, max_gap=0.0).pairs.tolist() == [[0, 1]]
+        assert gn.navigation_map(two(2.01), method=method, max_gap=0.0).pairs.tolist() == []
+
+
+def test_method_contacts_is_k_with_its_gaps():
+    pk = gn.Packing([[0.0, 0.0], [1.5, 0.0], [0.0, 5.0]], [1.0, 0.6, 0.5])
+    K = gn.Contacts(3, [[0, 1], [0, 2]], packing=pk)
+    C = gn.navigation_map(pk, contacts=K, method="contacts")
+    assert C.pairs.tolist() == [[0, 1], [0, 2]]
+    assert C.attrs["gap"].tolist() == pytest.approx([-0.1, 3.5], abs=1e-12)
+    assert isinstance(C, gn.Neighbours) and C.packing is pk
+
+
+STAGE = re.compile(r"(\d+)/(\d+) \[[^\]]*?stage/s, ([^\]]+?)\]")
+
+
+@pytest.mark.parametrize("method, stages", [
+    ("set", ["periodic images", "sampling surfaces", "triangulating 54 samples",
+             "certifying vertices", "pairs"]),
+    ("delaunay", ["periodic images", "triangulating", "pairs"])])
+def test_progress_counts_the_stages(method, stages, capfd):
+    """The bar shows k/total with the name of stage k + 1 as each stage starts."""
+    pk = gn.Packing([[0.0, 0.0], [2.2, -1.6], [2.2, 1.6], [4.4, 0.0]], [1.0, 0.2, 0.2, 1.0])
+    gn.navigation_map(pk, method=method, max_gap=np.inf, progress=True)
+    err = capfd.readouterr().err.replace("\r", "\n")
+    seen = []
+    for k, total, name in STAGE.findall(err):
+        if (int(k), int(total), name.strip()) not in seen:
+            seen.append((int(k), int(total), name.strip()))
+    assert seen == [(k, len(stages), s) for k, s in enumerate(stages)]
