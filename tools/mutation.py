@@ -499,6 +499,10 @@ EQUIVALENT += [
      "degenerate (full-dimensional)"),
     ("x_tile_counts", re.compile(r"^periods = np\.asarray\(periods, dtype=None\)$"),
      "int periods: every use is a true division, which makes floats"),
+    ("x_model_simplices", re.compile(r"^d, _ = tree\.query\(c, \)$"), "k=1 is cKDTree.query's default"),
+    ("x_model_simplices", re.compile(r"^k = min\(17, tree\.n\)$"),
+     "how many nearest points are tested first: the ball query tests every point beyond them "
+     "that can be inside (exact either way)"),
     ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
      "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]

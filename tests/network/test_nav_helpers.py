@@ -209,3 +209,21 @@ def test_model_simplices_tolerance():
     assert model_simplices(*args).tolist() == [False]
     assert model_simplices(*args, length=2.0).tolist() == [True]
     assert model_simplices(*args, rel=2e-9).tolist() == [True]
+
+
+def test_model_simplices_boundary_and_weighted_tolerance():
+    far = np.array([100.0, 100.0])  # the region holds no sphere
+    simp, centre, r2 = np.array([[0, 1, 2]]), np.array([[9.0, 9.0]]), np.array([4.0])
+    # with rel = 0 a point on the sphere leaves it empty (power exactly R^2)
+    on = cKDTree([[11.0, 9.0], [20.0, 20.0]])
+    assert model_simplices(simp, centre, r2, on, None, far, far, 3, rel=0.0).tolist() == [True]
+    w = np.array([5.0, 0.0])  # |x - c|^2 - w = 9 - 5 = 4 at (12, 9)
+    on = cKDTree([[12.0, 9.0], [20.0, 20.0]])
+    assert model_simplices(simp, centre, r2, on, w, far, far, 3, rel=0.0).tolist() == [True]
+    # the tolerance grows with w_max: a point inside by 5e-9 is roundoff when w_max = 4
+    # (1e-9 (4 + 4 + 1)), not when w_max = 0 (1e-9 (4 + 0 + 1))
+    inner = 4.0 - 5e-9
+    tree = cKDTree([[9.0 + np.sqrt(inner), 9.0], [19.0, 9.0]])
+    for heavy, empty in ((4.0, True), (0.0, False)):
+        got = model_simplices(simp, centre, r2, tree, np.array([0.0, heavy]), far, far, 3)
+        assert got.tolist() == [empty]
