@@ -503,6 +503,12 @@ EQUIVALENT += [
     ("x_model_simplices", re.compile(r"^k = min\(17, tree\.n\)$"),
      "how many nearest points are tested first: the ball query tests every point beyond them "
      "that can be inside (exact either way)"),
+    ("x_model_simplices", re.compile(r"^unsure = np\.flatnonzero\((empty & \(d\[:, -1\] \*\* 2 - wmax < q2 - tol\) \| \(k < tree\.n\)|"
+                                     r"empty \| \(d\[:, -1\] \*\* 2 - wmax < q2 - tol\) & \(k < tree\.n\)|"
+                                     r"empty & \(d\[:, (\+1|-2)\] \*\* 2 - wmax < q2 - tol\) & \(k < tree\.n\)|"
+                                     r"empty & \(d\[:, -1\] \*\* 2 - wmax <= q2 - tol\) & \(k < tree\.n\))\)$"),
+     "these only send more spheres (a nearer neighbour's bound, <=, every sphere) to the exact "
+     "ball query, which gives the same verdict (a non-empty sphere stays non-empty)"),
     ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
      "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]

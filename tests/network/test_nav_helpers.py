@@ -227,3 +227,17 @@ def test_model_simplices_boundary_and_weighted_tolerance():
     for heavy, empty in ((4.0, True), (0.0, False)):
         got = model_simplices(simp, centre, r2, tree, np.array([0.0, heavy]), far, far, 3)
         assert got.tolist() == [empty]
+
+
+def test_power_check_beyond_the_nearest_sixteen_at_short_range():
+    """16 + 1 points at distance 1.5 (power 2.25 >= R^2 = 1.8) and a point of weight w at
+    distance 1.6, beyond them: inside when 2.56 - w < 1.8. The 16th nearest point bounds
+    the power of the rest from below by 1.5^2 - w_max (not 2 * 1.5 - w_max)."""
+    ang = np.linspace(0.0, 2.0 * np.pi, 17, endpoint=False)
+    ring = np.column_stack([1.5 * np.cos(ang), 1.5 * np.sin(ang)])
+    pts = np.vstack([ring, [[0.0, 1.6]]])
+    far = np.array([100.0, 100.0])
+    for w_far, empty in ((1.0, False), (0.5, True)):
+        got = model_simplices(np.zeros((1, 3), int), np.zeros((1, 2)), np.array([1.8]),
+                              cKDTree(pts), np.r_[np.zeros(17), w_far], far, far, 1)
+        assert got.tolist() == [empty]
