@@ -65,3 +65,20 @@ def test_progress_counts_the_stages(method, stages, capfd):
         if (int(k), int(total), name.strip()) not in seen:
             seen.append((int(k), int(total), name.strip()))
     assert seen == [(k, len(stages), s) for k, s in enumerate(stages)]
+
+
+def voronoi_pairs(x):
+    from scipy.spatial import Voronoi
+
+    return sorted(map(tuple, np.sort(Voronoi(x).ridge_points, axis=1).tolist()))
+
+
+def test_four_grains_keep_every_voronoi_pair():
+    """D+2 grains are triangulated without ghost corners: the hull pair (0, 1), whose empty
+    circles reach far below (the third grain is 0.01 above their line), stays."""
+    four = np.array([[0.0, 0.0], [10.0, 0.0], [5.0, 0.01], [5.0, 6.0]])
+    pk = gn.Packing(four + [0.0, 50.0], 0.5, floor=None)
+    for method in ("delaunay", "radical"):
+        got = gn.navigation_map(pk, method=method, max_gap=np.inf).pairs
+        assert sorted(map(tuple, got.tolist())) == voronoi_pairs(four)
+    assert (0, 1) in voronoi_pairs(four)
