@@ -509,6 +509,22 @@ EQUIVALENT += [
                                      r"empty & \(d\[:, -1\] \*\* 2 - wmax <= q2 - tol\) & \(k < tree\.n\))\)$"),
      "these only send more spheres (a nearer neighbour's bound, <=, every sphere) to the exact "
      "ball query, which gives the same verdict (a non-empty sphere stays non-empty)"),
+    ("x_model_simplices", re.compile(r"^unsure = np\.flatnonzero\(empty & \(d\[:, -1\] \*\* 2 - wmax < q2 \+ tol\) & \(k < tree\.n\)\)$|"
+                                     r"^unsure = np\.flatnonzero\(empty & \(d\[:, -1\] \*\* 2 - wmax < q2 - tol\) & \(k <= tree\.n\)\)$|"
+                                     r"^near = tree\.query_ball_point\(c\[t\], np\.sqrt\(max\(q2\[t\] \+ wmax, 1\.0\)\)\)$"),
+     "more spheres re-checked, or a larger ball: the exact re-check tests a superset of the "
+     "points that can be inside (same verdict)"),
+    ("x_model_points", re.compile(r"^x = np\.array\(x, (dtype=None)?\)$"),
+     "the callers pass float centres (Packing's): np.array copies them as float64 anyway"),
+    ("x__qhull", re.compile(r'^return build\((None, "QJ"|q, None|"QJ"|q, )\)$'),
+     "the joggle retry runs only when qhull fails on the points with their ghost box corners, "
+     "which are full-dimensional: no input reaches it",
+     re.compile(r'^return build\(q, "QJ"\)$')),
+    ("x__qhull", re.compile(r"^return build\(q, None\)$"),
+     "the ghost retry's options: Delaunay's defaults are the same 'Qbb Qc Qz Q12'; for the lifted "
+     "hull 'Qbb' only rescales the lifted coordinate and 'Qc' only records coplanar points, on "
+     "ghost-padded, non-degenerate input (same facets)",
+     re.compile(r"^return build\(q, ghost_options\)$")),
     ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
      "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]
