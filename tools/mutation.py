@@ -520,6 +520,7 @@ EQUIVALENT += [
      "the joggle retry runs only when qhull fails on the points with their ghost box corners, "
      "which are full-dimensional: no input reaches it",
      re.compile(r'^return build\(q, "QJ"\)$')),
+    ("x__qhull", re.compile(r"^raise InputError\("), "the message of the joggle retry's failure, which no input reaches (above)"),
     ("x__qhull", re.compile(r"^return build\(q, None\)$"),
      "the ghost retry's options: Delaunay's defaults are the same 'Qbb Qc Qz Q12'; for the lifted "
      "hull 'Qbb' only rescales the lifted coordinate and 'Qc' only records coplanar points, on "
