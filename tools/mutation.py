@@ -526,6 +526,20 @@ EQUIVALENT += [
      "hull 'Qbb' only rescales the lifted coordinate and 'Qc' only records coplanar points, on "
      "ghost-padded, non-degenerate input (same facets)",
      re.compile(r"^return build\(q, ghost_options\)$")),
+    ("xǁShadowsǁ__init__", re.compile(r"^lo, cell, counts = np\.zeros\([23]\), np\.ones\([23]\), np\.ones\([23], np\.int64\)$"),
+     "the kernels read only entries 0 and 1 of lo, cell and counts"),
+    ("xǁShadowsǁ__init__", re.compile(r"^counts\[a\] = max\((2, int\(period\[a\] // side\)|1, int\(period\[a\] / side\))\)$|"
+                                      r"^counts\[a\] = int\(\(\(xh\[:, a\] \+ r\)\.max\(\) - lo\[a\]\) / side\) \+ 1$"),
+     "the shadow grid is only an index: any number of periodic cells (period / count each), or "
+     "open-axis cells that still cover the grains (x / side rounds to at least x // side), give "
+     "the same answers"),
+    ("x__missing", re.compile(r"^ka = (None|pairs\[:, 0\]\.astype\(np\.int64\) / n \+ pairs\[:, 1\]|"
+                              r"pairs\[:, 1\]\.astype\(np\.int64\) \* n \+ pairs\[:, 1\])$|"
+                              r"^kb = extra\[:, (0\]\.astype\(np\.int64\) / n|1\]\.astype\(np\.int64\) \* n) \+ extra\[:, 1\]$|"
+                              r"^return extra\[~np\.isin\(kb, None\)\]$"),
+     "these keys match no pair (or only the same pair): contacts already in C are appended again, "
+     "and GrainGraph keeps the first row of a repeated pair (the tessellation's, same gap and "
+     "face); the sign slips, which can drop a missing contact, are tested"),
     ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
      "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]

@@ -241,3 +241,18 @@ def test_power_check_beyond_the_nearest_sixteen_at_short_range():
         got = model_simplices(np.zeros((1, 3), int), np.zeros((1, 2)), np.array([1.8]),
                               cKDTree(pts), np.r_[np.zeros(17), w_far], far, far, 1)
         assert got.tolist() == [empty]
+
+
+def test_contacts_are_told_apart_by_their_pair_keys():
+    """Grains on a line, in the order 0 4 1 3 2 5: C is the consecutive pairs; the contacts
+    (0, 2) and (1, 2) are missing from it, while (1, 4) and (0, 4), whose keys lo n -+ hi
+    would equal theirs under a sign slip, are in it."""
+    x = np.zeros((6, 2)) + 1.0
+    x[[0, 4, 1, 3, 2, 5], 0] = [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
+    pk = gn.Packing(x, 1.0, floor=None)
+    K = gn.Contacts(6, [[0, 2], [1, 2]], packing=pk)
+    C = gn.navigation_map(pk, contacts=K, method="delaunay", max_gap=np.inf)
+    got = dict(zip(map(tuple, C.pairs.tolist()), C.attrs["gap"].tolist()))
+    assert sorted(got) == [(0, 2), (0, 4), (1, 2), (1, 3), (1, 4), (2, 3), (2, 5)]
+    assert got[(0, 2)] == pytest.approx(6.0) and got[(1, 2)] == pytest.approx(2.0)
+    assert got[(0, 4)] == pytest.approx(0.0, abs=1e-12)
