@@ -17,7 +17,7 @@ from granet.network._nav_points import _model_check, band
 from granet.network._nav_slabs import _tiles, tile_counts
 from granet.network._nav_tess import (cross_edges, minus_keys, row_order, simplex_edges, union_keys,
                                       unique_keys)
-from granet.network._nav_verify import model_simplices
+from granet.network._nav_verify import model_points, model_simplices
 
 
 def triples(ra, rb, t=None):
@@ -256,3 +256,18 @@ def test_contacts_are_told_apart_by_their_pair_keys():
     assert sorted(got) == [(0, 2), (0, 4), (1, 2), (1, 3), (1, 4), (2, 3), (2, 5)]
     assert got[(0, 2)] == pytest.approx(6.0) and got[(1, 2)] == pytest.approx(2.0)
     assert got[(0, 4)] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_power_check_beyond_the_nearest_sixteen_across_the_period():
+    """The same ring (scaled by 1/20) at the edge of a period of 0.5: the heavy point lies
+    across the periodic boundary (stored at x = 0.47, 0.03 to the left of the centre)."""
+    ang = np.linspace(0.0, 2.0 * np.pi, 17, endpoint=False)
+    c = np.array([0.0, 0.25])
+    ring = c + np.column_stack([0.075 * np.cos(ang), 0.075 * np.sin(ang)])
+    heavy = c + [-0.03, np.sqrt(0.08**2 - 0.03**2)]  # distance 0.08
+    tree = model_points(np.vstack([ring, [heavy]]), np.array([0.5]))
+    far = np.array([100.0, 100.0])
+    for w_far, empty in ((1.0 / 400, False), (0.5 / 400, True)):
+        got = model_simplices(np.zeros((1, 3), int), c[None], np.array([1.8 / 400]), tree,
+                              np.r_[np.zeros(17), w_far], far, far, 1, length=0.05)
+        assert got.tolist() == [empty]
