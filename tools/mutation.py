@@ -488,6 +488,7 @@ EQUIVALENT += [
      _PREFILTER),
     ("x_cross_edges", re.compile(r"^t = t\[\(simplices <= n_grains\)\.any\(axis=1\)\]"), _PREFILTER),
     ("x_row_order", re.compile(r"^if rows\.shape\[0\] (!= 0|== 1) or bound \*\* k >= 2\*\*62:$|"
+                               r"^if rows\.shape\[1\] == 0 or bound \*\* k >= 2\*\*62:$|"
                                r"^if rows\.shape\[0\] == 0 or bound \*\* k (> 2\*\*62|>= 2 \* 62|>= 2\*\*63):$"),
      "the int64 key and np.lexsort give the same stable permutation whenever the key fits "
      "(bound**k <= 2**63): these only move inputs between the two paths"),

@@ -271,3 +271,15 @@ def test_power_check_beyond_the_nearest_sixteen_across_the_period():
         got = model_simplices(np.zeros((1, 3), int), c[None], np.array([1.8 / 400]), tree,
                               np.r_[np.zeros(17), w_far], far, far, 1, length=0.05)
         assert got.tolist() == [empty]
+
+
+def test_power_check_beyond_the_nearest_sixteen_on_the_sphere():
+    """Ring at 1.25 (power 1.5625), a point of weight w at distance 1.5: power 2.25 - w on the
+    sphere R^2 = 1.5 for w = 0.75 (exact), inside by 1e-9 (roundoff) for w = 0.75 + 1e-9."""
+    ang = np.linspace(0.0, 2.0 * np.pi, 17, endpoint=False)
+    pts = np.vstack([np.column_stack([1.25 * np.cos(ang), 1.25 * np.sin(ang)]), [[0.0, 1.5]]])
+    far = np.array([100.0, 100.0])
+    for w_far, rel in ((0.75, 0.0), (0.75 + 1e-9, 1e-9)):
+        got = model_simplices(np.zeros((1, 3), int), np.zeros((1, 2)), np.array([1.5]),
+                              cKDTree(pts), np.r_[np.zeros(17), w_far], far, far, 1, rel=rel)
+        assert got.tolist() == [True]
