@@ -130,6 +130,36 @@ transmissions  1670     70      0       63           3       1534
   survivor, ``s[s >= 0]`` in balance_fractions, is "suspicious", not equivalent: it sends
   grains without supports to scipy's nnls with zero columns, which aborts the process
   (double free), so the tests do detect it.
+* navmap (``network/_navigation.py``, ``network/_nav_*.py``), mutmut 3.10,
+  ``--children 1``, 2 cores shared with two other mutation runs (load average
+  5-12), 21-22 December 2026, on main 0e5bba7 (before the set/tilted-down
+  boundary change of ``setbound``). 1901 mutants; the run was stopped for time
+  after 600 (in the order mutmut takes them; not reached: 366 of _navigation's
+  383, all 96 of _nav_bw's Python callers, most of _nav_slabs, _nav_points,
+  _nav_images, _nav_surface). First run, of the 600: 441 killed, 2 timeouts, 157
+  surviving, 55 equivalent by the list as it ended: 17.0 %. After
+  tests/network/test_nav_helpers.py, test_nav_surface.py and
+  test_navigation_options.py, the checked survivors run again (twice, the second
+  time only the non-equivalent ones): 531 killed, 4 timeouts, 65 surviving of
+  which 63 equivalent: **0.3 % of the checked** (per module: _nav_tess 1.0 %,
+  every other 0.0 %). The two left, both in ``_qhull``: trying qhull without
+  ghosts already from D+1 points (``>= D - 2``), which would *keep* the hull
+  pair of three nearly collinear grains that the ghost corners take away (see
+  the report of issue 19: a real limitation, left alone), and the ghost pad 11
+  for 10, which only moves where that happens. The setvoronoi group was not run.
+
+  ==============  ======= ======= ====== ======== ========= ==========
+  module          mutants checked killed timeouts surviving equivalent
+  ==============  ======= ======= ====== ======== ========= ==========
+  _nav_images       158      27     25      0         2          2
+  _nav_points       289      63     60      0         3          3
+  _nav_slabs        318      68     62      3         3          3
+  _nav_surface      215      80     65      1        14         14
+  _nav_tess         290     193    170      0        23         21
+  _nav_verify       152     152    140      0        12         12
+  _navigation       383      17      9      0         8          8
+  _nav_bw            96       0      0      0         0          0
+  ==============  ======= ======= ====== ======== ========= ==========
 """
 
 import argparse
@@ -530,7 +560,7 @@ EQUIVALENT += [
     ("xǁShadowsǁ__init__", re.compile(r"^lo, cell, counts = np\.zeros\([23]\), np\.ones\([23]\), np\.ones\([23], np\.int64\)$"),
      "the kernels read only entries 0 and 1 of lo, cell and counts"),
     ("xǁShadowsǁ__init__", re.compile(r"^counts\[a\] = max\((2, int\(period\[a\] // side\)|1, int\(period\[a\] / side\))\)$|"
-                                      r"^counts\[a\] = int\(\(\(xh\[:, a\] \+ r\)\.max\(\) - lo\[a\]\) / side\) \+ 1$"),
+                                      r"^counts\[a\] = int\(\(\(xh\[:, a\] \+ r\)\.max\(\) - lo\[a\]\) (/ side\) \+ 1|// side\) \+ 2)$"),
      "the shadow grid is only an index: any number of periodic cells (period / count each), or "
      "open-axis cells that still cover the grains (x / side rounds to at least x // side), give "
      "the same answers"),
@@ -541,6 +571,10 @@ EQUIVALENT += [
      "these keys match no pair (or only the same pair): contacts already in C are appended again, "
      "and GrainGraph keeps the first row of a repeated pair (the tessellation's, same gap and "
      "face); the sign slips, which can drop a missing contact, are tested"),
+    ("xǁShadowsǁ__init__", re.compile(r"^cell\[a\] = None$"),
+     "a nan cell width along a periodic axis: numba's int(nan) is one fixed value, so every grain "
+     "and point falls in one cell and the early stop never fires (nan comparisons): every grain "
+     "is tested, the same answers (checked against the brute force in test_nav_surface)"),
     ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
      "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]
