@@ -145,7 +145,8 @@ transmissions  1670     70      0       63           3       1534
   every other 0.0 %). The two left, both in ``_qhull``: trying qhull without
   ghosts already from D+1 points (``>= D - 2``), which would *keep* the hull
   pair of three nearly collinear grains that the ghost corners take away (see
-  the report of issue 19: a real limitation, left alone), and the ghost pad 11
+  test_four_grains_keep_every_voronoi_pair for D+2: a real limitation, left
+  alone), and the ghost pad 11
   for 10, which only moves where that happens. The setvoronoi group was not run.
 
   ==============  ======= ======= ====== ======== ========= ==========
