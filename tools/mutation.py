@@ -189,7 +189,7 @@ WEIGHTS_TESTS = ["tests/weights/test_propagate.py", "tests/weights/test_propagat
 NAV_TESTS = ["tests/network/test_navigation.py", "tests/network/test_nav_bw.py",
              "tests/network/test_nav_periodic.py", "tests/network/test_setvoronoi_slabs.py",
              "tests/network/test_nav_helpers.py", "tests/network/test_nav_surface.py",
-             "tests/network/test_navigation_options.py",
+             "tests/network/test_navigation_options.py", "tests/network/test_nav_boundary.py",
              "--deselect", "tests/network/test_nav_periodic.py::test_one_periodic_axis_in_3d_equals_copies_along_it[set]",
              "--deselect", "tests/network/test_setvoronoi_slabs.py::test_certification_in_chunks_on_threads_changes_nothing"]
 NAVMAP_TESTS = NAV_TESTS + [

@@ -1,10 +1,9 @@
 """navigation_map's options by hand: max_gap's default and bound, C = K, the progress stages.
 
-Two grains of radius 1 on the floor with surface gap g: ``"set"`` keeps the pair
-exactly when g <= max_gap (the pair rule); ``"delaunay"`` and ``"radical"``
-keep a far pair when its face vertex, on the floor between the grains, is under
-the packing, i.e. when a probe of the mean radius (diameter 2) cannot pass
-between them: g < 2.
+Two grains of radius 1 on the floor with surface gap g: the pair is kept when
+g <= max_gap, and a far pair when its face vertex, on the floor between the
+grains, is under the packing, i.e. when a probe of the mean radius (diameter 2)
+cannot pass between them: g < 2.
 """
 
 import re
@@ -28,15 +27,13 @@ def test_default_max_gap_is_the_mean_diameter(gap):
         assert C.attrs["gap"] == pytest.approx([gap] * len(want), abs=1e-12)
 
 
-def test_max_gap_zero_is_allowed_and_is_the_pair_rule_for_set():
-    assert gn.navigation_map(two(1.99), method="set", max_gap=0.0).pairs.tolist() == []
-    assert gn.navigation_map(two(1.99), method="set", max_gap=1.98).pairs.tolist() == []
-    assert gn.navigation_map(two(1.99), method="set", max_gap=1.995).pairs.tolist() == [[0, 1]]
+def test_max_gap_zero_is_allowed_and_the_face_vertex_decides():
     touching = gn.navigation_map(two(0.0), method="set", max_gap=0.0)
     assert touching.pairs.tolist() == [[0, 1]] and touching.attrs["gap"][0] == 0.0
-    for method in ("delaunay", "radical"):  # the face vertex decides: a probe cannot pass 1.99
+    for method in ("set", "delaunay", "radical"):  # a probe of diameter 2 cannot pass 1.99
         assert gn.navigation_map(two(1.99), method=method, max_gap=0.0).pairs.tolist() == [[0, 1]]
         assert gn.navigation_map(two(2.01), method=method, max_gap=0.0).pairs.tolist() == []
+        assert gn.navigation_map(two(2.01), method=method, max_gap=2.02).pairs.tolist() == [[0, 1]]
 
 
 def test_method_contacts_is_k_with_its_gaps():
