@@ -131,7 +131,6 @@ transmissions  1670     70      0       63           3       1534
   survivor, ``s[s >= 0]`` in balance_fractions, is "suspicious", not equivalent: it sends
   grains without supports to scipy's nnls with zero columns, which aborts the process
   (double free), so the tests do detect it.
-=======
 * transmission (``transmissions/_transmission.py`` alone; the other transmissions modules
   are separate groups), mutmut 3.10, ``--children 1``, 2 cores shared with other sessions,
   21-22 December 2026. First run (load 5-7, 20 min wall): 825 mutants, 595 killed, 0
@@ -143,6 +142,37 @@ transmissions  1670     70      0       63           3       1534
   wall, 293 s CPU): **777 mutants, 753 killed, 0 timeouts, 24 surviving, all 24 equivalent:
   0.0 %** (dtype no-ops, a repeated edge never at position 0, the recounted in-degrees,
   ``None`` stored as False, one spare slot in the condensation's out-flow).
+* navmap (``network/_navigation.py``, ``network/_nav_*.py``), mutmut 3.10,
+  ``--children 1``, 2 cores shared with two other mutation runs (load average
+  5-12), 21-22 December 2026, on main 0e5bba7 (before the set/tilted-down
+  boundary change of ``setbound``). 1901 mutants; the run was stopped for time
+  after 600 (in the order mutmut takes them; not reached: 366 of _navigation's
+  383, all 96 of _nav_bw's Python callers, most of _nav_slabs, _nav_points,
+  _nav_images, _nav_surface). First run, of the 600: 441 killed, 2 timeouts, 157
+  surviving, 55 equivalent by the list as it ended: 17.0 %. After
+  tests/network/test_nav_helpers.py, test_nav_surface.py and
+  test_navigation_options.py, the checked survivors run again (twice, the second
+  time only the non-equivalent ones): 531 killed, 4 timeouts, 65 surviving of
+  which 63 equivalent: **0.3 % of the checked** (per module: _nav_tess 1.0 %,
+  every other 0.0 %). The two left, both in ``_qhull``: trying qhull without
+  ghosts already from D+1 points (``>= D - 2``), which would *keep* the hull
+  pair of three nearly collinear grains that the ghost corners take away (see
+  test_four_grains_keep_every_voronoi_pair for D+2: a real limitation, left
+  alone), and the ghost pad 11
+  for 10, which only moves where that happens. The setvoronoi group was not run.
+
+  ==============  ======= ======= ====== ======== ========= ==========
+  module          mutants checked killed timeouts surviving equivalent
+  ==============  ======= ======= ====== ======== ========= ==========
+  _nav_images       158      27     25      0         2          2
+  _nav_points       289      63     60      0         3          3
+  _nav_slabs        318      68     62      3         3          3
+  _nav_surface      215      80     65      1        14         14
+  _nav_tess         290     193    170      0        23         21
+  _nav_verify       152     152    140      0        12         12
+  _navigation       383      17      9      0         8          8
+  _nav_bw            96       0      0      0         0          0
+  ==============  ======= ======= ====== ======== ========= ==========
 """
 
 import argparse
@@ -165,6 +195,23 @@ ROOT = Path(__file__).resolve().parents[1]
 WEIGHTS_TESTS = ["tests/weights/test_propagate.py", "tests/weights/test_propagation_result.py",
                  "tests/weights/test_conservation_check.py", "tests/weights/test_cycles.py",
                  "tests/weights/test_propagate_values.py", "tests/weights/test_plan.py"]
+# the navigation-map tests without the 60 s periodic set-Voronoi copies and the 16 s threaded
+# certification; navmap also without the 2-9 s 3D set-Voronoi and compiled-kernel cases (their
+# 2D or smaller twins stay): a survivor reruns every test that covers it
+NAV_TESTS = ["tests/network/test_navigation.py", "tests/network/test_nav_bw.py",
+             "tests/network/test_nav_periodic.py", "tests/network/test_setvoronoi_slabs.py",
+             "tests/network/test_nav_helpers.py", "tests/network/test_nav_surface.py",
+             "tests/network/test_navigation_options.py", "tests/network/test_nav_boundary.py",
+             "--deselect", "tests/network/test_nav_periodic.py::test_one_periodic_axis_in_3d_equals_copies_along_it[set]",
+             "--deselect", "tests/network/test_setvoronoi_slabs.py::test_certification_in_chunks_on_threads_changes_nothing"]
+NAVMAP_TESTS = NAV_TESTS + [
+    a for t in (
+        "test_navigation.py::test_set_voronoi_matches_brute_force_grid[3-125-0.09]",
+        "test_navigation.py::test_converged_in_resolution[3-250-resolutions1]",
+        "test_nav_bw.py::test_delaunay_equals_qhull[0]",
+        "test_setvoronoi_slabs.py::test_slabs_give_the_cross_simplices_of_one_triangulation[3-1500]",
+        "test_setvoronoi_slabs.py::test_navigation_map_does_not_depend_on_the_slabs[3-1200]")
+    for a in ("--deselect", f"tests/network/{t}")]
 GROUPS = {
     "loads": (["granet/weights/_loads.py"],
               ["tests/weights/test_loads_values.py", "tests/weights/test_loads_tilted.py",
@@ -201,6 +248,10 @@ GROUPS = {
                 "--deselect", "tests/io/test_csv.py::test_any_float_survives_a_round_trip",
                 "--deselect", "tests/io/test_write_alignment.py::test_graphml_keeps_each_edge_with_its_attributes"]),
     "network": (["granet/network/*"], ["tests/network"]),
+    # the navigation map and its point tessellations
+    "navmap": (["granet/network/_navigation.py", "granet/network/_nav_*.py"], NAVMAP_TESTS),
+    # the set Voronoi tessellation (surface samples, certification, slabs)
+    "setvoronoi": (["granet/network/_setvoronoi*.py"], NAV_TESTS),
     # the graph types and the geometric contacts alone (the navigation map is most of "network")
     "graph": (["granet/network/_graph.py", "granet/network/_contacts.py"],
               ["tests/network/test_contacts.py", "tests/network/test_contacts_values.py", "tests/network/test_graph.py",
@@ -490,6 +541,89 @@ EQUIVALENT += [
     ("xǁTransmissionǁfrom_igraph", re.compile(r"^e = np\.array\(graph\.get_edgelist\(\), (dtype=None)?\)\.reshape\(-1, 2\)$"),
      "igraph's edge list holds Python ints (int64 without the dtype); an empty one becomes "
      "int64 indices in the constructor"),
+]
+
+# the navigation map (granet/network/_navigation.py, _nav_*.py)
+_PREFILTER = ("the shortcut that drops simplices without an original row is only a prefilter: the "
+              "per-edge test (ra < n) | (rb < n) drops the same edges after it")
+_REGION = ("the region certified without a query only decides which spheres skip the exact KD-tree "
+           "test: a larger slack sends more spheres to the query (same result)")
+EQUIVALENT += [
+    ("x_ghost_corners", re.compile(r"^corners = np\.array\(np\.meshgrid\(\*\[\[0, 1\]\] \* d, \)\)\.reshape\(d, -1\)\.T$"),
+     "meshgrid's xy indexing lists the same 2^D corners in another order; the ghosts' order "
+     "does not change the triangulation's real edges"),
+    ("x_ghost_corners", re.compile(r"\.reshape\(d, -2\)\.T$"),
+     "numpy reads any negative size as 'unknown', like -1"),
+    ("x__model_check", re.compile(r"^slack = (3\.0 \* shift \+ 1e-9 \* |2\.0 \* shift \+ 1e-9 / )"
+                                  r"float\(np\.max\(pk\.box\[np\.isfinite\(pk\.box\)\]\)\)$"), _REGION),
+    ("x__model_check", re.compile(r"^slack = 2\.0 \* shift - 1e-9 \* float\(np\.max\(pk\.box\[np\.isfinite\(pk\.box\)\]\)\)$"),
+     "the slack must exceed the mirror jitter (shift = 1e-4 r_min) plus the period's rounding: "
+     "2 shift - 1e-9 L still does for any box narrower than 1e5 smallest radii (not strictly "
+     "equivalent: a wider box, which no packing here has, could tell)"),
+    ("x_cross_edges", re.compile(r"^if originals_only and m (!= point_row\[-1\] \+ 1|== point_row\[-1\] - 1|"
+                                 r"== point_row\[\+1\] \+ 1|== point_row\[-2\] \+ 1|== point_row\[-1\] \+ 2):"),
+     _PREFILTER),
+    ("x_cross_edges", re.compile(r"^t = t\[\(simplices <= n_grains\)\.any\(axis=1\)\]"), _PREFILTER),
+    ("x_row_order", re.compile(r"^if rows\.shape\[0\] (!= 0|== 1) or bound \*\* k >= 2\*\*62:$|"
+                               r"^if rows\.shape\[1\] == 0 or bound \*\* k >= 2\*\*62:$|"
+                               r"^if rows\.shape\[0\] == 0 or bound \*\* k (> 2\*\*62|>= 2 \* 62|>= 2\*\*63):$"),
+     "the int64 key and np.lexsort give the same stable permutation whenever the key fits "
+     "(bound**k <= 2**63): these only move inputs between the two paths"),
+    ("x_delaunay_simplices", re.compile(r"^tri = _qhull\(lambda q, opt: Delaunay\(q, (qhull_options=None)?\), p, "
+                                        r"\"Qbb Qc Qz Q12\"\)$|"
+                                        r"^tri = _qhull\(lambda q, opt: Delaunay\(q, qhull_options=opt\), p, None\)$"),
+     "scipy's Delaunay options default to exactly 'Qbb Qc Qz Q12' for D <= 4; the joggle ('QJ') retry "
+     "is reached only when qhull fails on points with their ghost box corners, which are never "
+     "degenerate (full-dimensional)"),
+    ("x_tile_counts", re.compile(r"^periods = np\.asarray\(periods, dtype=None\)$"),
+     "int periods: every use is a true division, which makes floats"),
+    ("x_model_simplices", re.compile(r"^d, _ = tree\.query\(c, \)$"), "k=1 is cKDTree.query's default"),
+    ("x_model_simplices", re.compile(r"^k = min\(17, tree\.n\)$"),
+     "how many nearest points are tested first: the ball query tests every point beyond them "
+     "that can be inside (exact either way)"),
+    ("x_model_simplices", re.compile(r"^unsure = np\.flatnonzero\((empty & \(d\[:, -1\] \*\* 2 - wmax < q2 - tol\) \| \(k < tree\.n\)|"
+                                     r"empty \| \(d\[:, -1\] \*\* 2 - wmax < q2 - tol\) & \(k < tree\.n\)|"
+                                     r"empty & \(d\[:, (\+1|-2)\] \*\* 2 - wmax < q2 - tol\) & \(k < tree\.n\)|"
+                                     r"empty & \(d\[:, -1\] \*\* 2 - wmax <= q2 - tol\) & \(k < tree\.n\))\)$"),
+     "these only send more spheres (a nearer neighbour's bound, <=, every sphere) to the exact "
+     "ball query, which gives the same verdict (a non-empty sphere stays non-empty)"),
+    ("x_model_simplices", re.compile(r"^unsure = np\.flatnonzero\(empty & \(d\[:, -1\] \*\* 2 - wmax < q2 \+ tol\) & \(k < tree\.n\)\)$|"
+                                     r"^unsure = np\.flatnonzero\(empty & \(d\[:, -1\] \*\* 2 - wmax < q2 - tol\) & \(k <= tree\.n\)\)$|"
+                                     r"^near = tree\.query_ball_point\(c\[t\], np\.sqrt\(max\(q2\[t\] \+ wmax, 1\.0\)\)\)$"),
+     "more spheres re-checked, or a larger ball: the exact re-check tests a superset of the "
+     "points that can be inside (same verdict)"),
+    ("x_model_points", re.compile(r"^x = np\.array\(x, (dtype=None)?\)$"),
+     "the callers pass float centres (Packing's): np.array copies them as float64 anyway"),
+    ("x__qhull", re.compile(r'^return build\((None, "QJ"|q, None|"QJ"|q, )\)$'),
+     "the joggle retry runs only when qhull fails on the points with their ghost box corners, "
+     "which are full-dimensional: no input reaches it",
+     re.compile(r'^return build\(q, "QJ"\)$')),
+    ("x__qhull", re.compile(r"^raise InputError\("), "the message of the joggle retry's failure, which no input reaches (above)"),
+    ("x__qhull", re.compile(r"^return build\(q, None\)$"),
+     "the ghost retry's options: Delaunay's defaults are the same 'Qbb Qc Qz Q12'; for the lifted "
+     "hull 'Qbb' only rescales the lifted coordinate and 'Qc' only records coplanar points, on "
+     "ghost-padded, non-degenerate input (same facets)",
+     re.compile(r"^return build\(q, ghost_options\)$")),
+    ("xǁShadowsǁ__init__", re.compile(r"^lo, cell, counts = np\.zeros\([23]\), np\.ones\([23]\), np\.ones\([23], np\.int64\)$"),
+     "the kernels read only entries 0 and 1 of lo, cell and counts"),
+    ("xǁShadowsǁ__init__", re.compile(r"^counts\[a\] = max\((2, int\(period\[a\] // side\)|1, int\(period\[a\] / side\))\)$|"
+                                      r"^counts\[a\] = int\(\(\(xh\[:, a\] \+ r\)\.max\(\) - lo\[a\]\) (/ side\) \+ 1|// side\) \+ 2)$"),
+     "the shadow grid is only an index: any number of periodic cells (period / count each), or "
+     "open-axis cells that still cover the grains (x / side rounds to at least x // side), give "
+     "the same answers"),
+    ("x__missing", re.compile(r"^ka = (None|pairs\[:, 0\]\.astype\(np\.int64\) / n \+ pairs\[:, 1\]|"
+                              r"pairs\[:, 1\]\.astype\(np\.int64\) \* n \+ pairs\[:, 1\])$|"
+                              r"^kb = extra\[:, (0\]\.astype\(np\.int64\) / n|1\]\.astype\(np\.int64\) \* n) \+ extra\[:, 1\]$|"
+                              r"^return extra\[~np\.isin\(kb, None\)\]$"),
+     "these keys match no pair (or only the same pair): contacts already in C are appended again, "
+     "and GrainGraph keeps the first row of a repeated pair (the tessellation's, same gap and "
+     "face); the sign slips, which can drop a missing contact, are tested"),
+    ("xǁShadowsǁ__init__", re.compile(r"^cell\[a\] = None$"),
+     "a nan cell width along a periodic axis: numba's int(nan) is one fixed value, so every grain "
+     "and point falls in one cell and the early stop never fires (nan comparisons): every grain "
+     "is tested, the same answers (checked against the brute force in test_nav_surface)"),
+    ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
+     "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]
 
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
