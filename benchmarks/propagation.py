@@ -47,6 +47,23 @@ bit-identical weights; a sweep by descending id would take ~0.7 x but rounds
 differently); w0's copy and finiteness check (one compiled pass) and the
 conservation sum add ~0.13 x.
 
+Re-measured quiet (2026-12-22 01:18, load ~1, this script, before = 15f1fd8, after =
+the merge of propspeed; floors 7.2-7.5 ms ordered, 14-16 ms permuted, both faster on
+this machine than the 32 ms of earlier sessions, so older ratios are not comparable):
+
+==============================  =================  =================
+                                before             after
+==============================  =================  =================
+repeated, ordered ids           12.4 ms, 1.72 x    7.45 ms, 0.99 x
+repeated, permuted ids          13.0 ms, 0.82 x    11.2 ms, 0.79 x
+from_arrays + first, permuted   306 ms, 19.3 x     158 ms, 11.2 x
+from_arrays + first, ordered    81 ms, 11.3 x      101 ms, 13.5 x
+==============================  =================  =================
+
+The ordered build's 81 -> 101 ms is the benchmark's noise, not a regression: in
+isolation (7 repeats, CPU) it is 70.3 ms before and 67.7 ms after. The permuted build
+is 1.9 x faster but, against this machine's faster floor, 11.2 x rather than <= 8 x.
+
 The largest single gain: kernels no longer allocate their big arrays in numba (whose
 allocator gets no transparent huge pages: ~0.7 ms of page faults per MB at first
 touch, against ~0.1 ms for numpy's), see ``granet._jit.empty``.
