@@ -59,7 +59,7 @@ def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT):
     rows are contiguous in the CSR, then each bucket, now small enough to stay
     in cache, is scattered into its rows and the rows sorted (a cache-conscious
     two-pass radix sort). The arrays are allocated here, by numpy (see
-    :func:`granet._sorting.empty`).
+    :func:`granet._jit.empty`).
     """
     m = len(src)
     has_q = len(q) == m and m > 0

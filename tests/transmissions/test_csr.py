@@ -239,3 +239,30 @@ def test_prefetch_changes_nothing_in_plain_python():
 
     a = np.arange(4.0)
     assert prefetch(a, 2) is None and a.tolist() == [0.0, 1.0, 2.0, 3.0]
+
+
+@pytest.mark.parametrize("with_q", [True, False])
+@pytest.mark.parametrize("copy", [True, False])
+def test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype(with_q, copy):
+    # the wrappers allocate every array the compiled kernels fill: a returned array one
+    # slot too long, or float where indices are expected, is a silent change for callers
+    from granet.transmissions._order import kahn_levels
+
+    n, src, dst, q, floor = scattered_dag(n=200, seed=4)
+    m = src.size
+    ptr, ss, sd, sq, indeg, dup = sender_csr(n, src, dst, q if with_q else np.zeros(0))
+    for a, size in ((ptr, n + 1), (ss, m), (sd, m), (indeg, n)):
+        assert a.dtype == np.int64 and a.shape == (size,)
+    assert sq.dtype == np.float64 and sq.shape == ((m,) if with_q else (0,))
+    assert dup == -1 and ptr[-1] == m
+    level, order, done, rptr, rd, rq = kahn_rows(ptr, sd, sq, indeg.copy(), copy)
+    assert done == n
+    for a, size in ((level, n), (order, n), (rptr, n + 1 if copy else 0), (rd, m if copy else 0)):
+        assert a.dtype == np.int64 and a.shape == (size,)
+    assert rq.dtype == np.float64 and rq.shape == ((m,) if copy and with_q else (0,))
+    if copy:
+        assert rptr[0] == 0 and rptr[-1] == m
+    lev2, done2, order2 = kahn_levels(n, ptr, sd)
+    assert lev2.dtype == np.int64 and order2.dtype == np.int64 and lev2.shape == order2.shape == (n,)
+    np.testing.assert_array_equal(lev2, level)
+    assert done2 == n
