@@ -713,6 +713,18 @@ def _exit_codes(mutants_dir):
 RETRY = {None, 0, 5, 33, 36, -24, 24, 152, 255}
 
 
+def _mutmut_env(mdir):
+    """The environment of a mutmut run: numba kernels compiled with bounds checks.
+
+    A mutant that allocates a kernel's array too small (e.g. the bucket records of
+    ``sender_csr``) makes the compiled kernel write past its end, silently: without bounds
+    checks the tests can pass on corrupted memory. With ``NUMBA_BOUNDSCHECK=1`` such a
+    write raises. The kernels of this run are cached apart (``NUMBA_CACHE_DIR``) so that
+    code compiled without the checks is never loaded.
+    """
+    return dict(os.environ, NUMBA_BOUNDSCHECK="1", NUMBA_CACHE_DIR=str(mdir / "numba-cache"))
+
+
 def run_group(group, children, show, survivors_only=False):
     modules, tests = GROUPS[group]
     mdir = ROOT / "build" / "mutation" / group
@@ -733,7 +745,8 @@ def run_group(group, children, show, survivors_only=False):
         if not survivors_only or names:
             with open(log, "w") as fh:
                 run = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children),
-                                      *names], cwd=ROOT, check=False, stdout=fh, stderr=subprocess.STDOUT)
+                                      *names], cwd=ROOT, check=False, stdout=fh, stderr=subprocess.STDOUT,
+                                     env=_mutmut_env(mdir))
             if run.returncode != 0 and not old:  # e.g. the tests fail without mutants: no result is meaningful
                 tail = log.read_text(errors="replace").splitlines()[-15:]
                 sys.exit(f"mutmut run failed for group {group} (see {log}):\n" + "\n".join(tail))
@@ -752,7 +765,8 @@ def run_group(group, children, show, survivors_only=False):
         if again:
             with open(log, "a") as fh:
                 subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(children),
-                                *sorted(again)], cwd=ROOT, check=False, stdout=fh, stderr=subprocess.STDOUT)
+                                *sorted(again)], cwd=ROOT, check=False, stdout=fh, stderr=subprocess.STDOUT,
+                               env=_mutmut_env(mdir))
         out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=ROOT,
                              capture_output=True, text=True, check=False).stdout
         status = {m.group(1): m.group(2) for m in map(STATUS.match, out.splitlines()) if m}
