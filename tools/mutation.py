@@ -520,6 +520,40 @@ EQUIVALENT += [
      "the check guards rounding only"),
 ]
 
+# the CSR kernels' Python callers (_csr.py, _order.py): what they allocate for the kernels.
+# Outputs' shapes and dtypes are tested exactly (test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype)
+# and NUMBA_BOUNDSCHECK=1 under mutmut catches a scratch array allocated too small; what is left
+# are the scratch arrays' dtypes and spare sizes, and the choice between two exact paths
+_SCRATCH_INT = ("a counter or (in-degree, level) scratch array as float64 instead of int32/int64: every "
+                "value is an integer below 2^53, stored and compared exactly (the kernels cast on the "
+                "integer stores); the narrow type is for memory traffic only")
+EQUIVALENT += [
+    ("*", re.compile(r"empty\(m if (copy and )?has_q else 0, (None)?\)"),
+     "granet._jit.empty's default dtype is float64, the dtype the mutant removes"),
+    ("x_kahn_rows", re.compile(r"^st = empty\(2 \* n, (None)?\)$"), _SCRATCH_INT),
+    ("x_kahn_rows", re.compile(r"^st = empty\(3 \* n, "), "a larger scratch array: the tail is never read"),
+    ("x_kahn_rows", re.compile(r"^st = empty\(2 \* n, np\.int32 if (\(n < 2\*\*31\) and False|n < 2 \* 31) else np\.int64\)$"),
+     "int64 state where int32 would do: the same values (in-degrees and levels are below n)"),
+    ("x_kahn_rows", re.compile(r"^st = empty\(2 \* n, np\.int32 if (\(n < 2\*\*31\) or True|n <= 2\*\*31|n < 3\*\*31|"
+                               r"n < 2\*\*32) else np\.int64\)$"),
+     "int32 state also for n >= 2^31 grains: differs only there (a level could exceed int32), a "
+     "size no machine here holds (2^31 grains need > 100 GB of arrays)"),
+    ("*", re.compile(r"^has_q = len\((q|sq)\) == m and m >= 0$"),
+     "with m = 0 there are no edges: has_q only decides whether an empty fraction array is filled"),
+    ("x_sender_csr", re.compile(r"^work = \(np\.zeros\(n \+ 1, (None)?\), np\.zeros\(n, np\.int32\)|"
+                                r"^work = \(np\.zeros\(n \+ 1, np\.int32\), np\.zeros\(n, (None)?\)"), _SCRATCH_INT),
+    ("x_kahn_levels", re.compile(r"^done = _kahn_levels\(n, indptr, indices, np\.zeros\(n, (None)?\), level, queue\)$"),
+     _SCRATCH_INT),
+    ("x_sender_csr", re.compile(r"^work = \(np\.zeros\(n \+ 2, np\.int32\)|"
+                                r"^empty\((2 \* m if \(buckets\) or True else 0|3 \* m if buckets else 0|"
+                                r"2 \* m if buckets else 1), np\.int64\)\)$"),
+     "a larger (or, without buckets, a one-slot) scratch array: the spare slots are never read"),
+    ("x_sender_csr", re.compile(r"^buckets = (None|n > bucket_min)$|"
+                                r"^dup = _sender_csr\(n, src, dst, q, \*out, \*work, None, shift\)$"),
+     "only chooses between the bucketed two-pass scatter and the direct one, which give the same "
+     "CSR (tests/transmissions/test_csr.py checks both against a stable lexsort of the same edges): speed only"),
+]
+
 # the transmission (granet/transmissions/_transmission.py)
 EQUIVALENT += [
     ("*", re.compile(r"^if dup (> 0|>= 1):$"),

@@ -112,6 +112,8 @@ def _nonneg_balance(U, g):
     from scipy.linalg import null_space
     from scipy.optimize import nnls
 
+    if U.shape[1] == 0:  # no supports: no forces, the whole weight unbalanced (scipy's nnls
+        return np.zeros(0), float(np.linalg.norm(g))  # aborts the process on zero columns)
     f, r = nnls(U, g)
     if r > 1e-9:
         return f, r

@@ -638,6 +638,26 @@ def test_nonneg_balance_is_the_nonnegative_least_norm_solution(dim, k, seed):
         np.testing.assert_allclose(f, want, atol=1e-9 * max(1.0, np.abs(want).max()))
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_nonneg_balance_without_supports_leaves_the_whole_weight_unbalanced(dim):
+    # no supports, no forces: the residual is |g| (scipy's nnls itself aborts on zero columns)
+    from granet.transmissions._rules import _nonneg_balance
+    g = np.zeros(dim)
+    g[-1] = -2.5
+    f, r = _nonneg_balance(np.zeros((dim, 0)), g)
+    assert f.shape == (0,)
+    assert r == 2.5
+
+
+def test_balance_reports_no_failure_for_grains_without_supports():
+    # the floor grains (no supporters) are not balance failures: only grains with supports are
+    # solved; the top grain rests on two floor grains symmetrically, 1/2 each
+    pk = gn.Packing([[-1.0, 0.0], [1.0, 0.0], [0.0, 1.0]], 0.1, on_floor=[True, True, False])
+    q, fail = balance_fractions(pk, np.array([2, 2]), np.array([0, 1]), np.array([0, 0, 0, 2]))
+    np.testing.assert_allclose(q, [0.5, 0.5], atol=1e-12)
+    assert len(fail) == 0
+
+
 def test_balance_an_unloaded_contact_above_does_not_change_the_least_norm_shares():
     # three supports under a disk at directions (-1, -1), (0, -1), (1, -1) share 1/4, 1/2, 1/4
     # (least norm); a fourth contact above its side, at (1, 0.5), carries nothing in the
