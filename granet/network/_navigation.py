@@ -264,6 +264,8 @@ class _Stages:
         return self
 
     def __exit__(self, *exc):
+        if exc[0] is None:  # done: the last stage too, and any skipped (equal radii need
+            self.bar.update(self.bar.total - self.bar.n)  # no certification)
         self.bar.close()
 
 

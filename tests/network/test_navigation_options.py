@@ -79,3 +79,23 @@ def test_four_grains_keep_every_voronoi_pair():
         got = gn.navigation_map(pk, method=method, max_gap=np.inf).pairs
         assert sorted(map(tuple, got.tolist())) == voronoi_pairs(four)
     assert (0, 1) in voronoi_pairs(four)
+
+
+@pytest.mark.parametrize("method, radii", [("radical", 0.5), ("set", 0.5), ("set", [0.4, 0.5, 0.6, 0.5] * 5)])
+def test_the_progress_bar_ends_full(monkeypatch, method, radii):
+    # the stages bar counts a stage as done when the next starts: the last one (and a stage
+    # skipped, such as the certification of equal spheres) must still be counted at the end
+    import granet.network._navigation as nav
+    bars = []
+    real = nav._Stages
+
+    class Recording(real):
+        def __init__(self, total, show):
+            super().__init__(total, show)
+            bars.append(self.bar)
+
+    monkeypatch.setattr(nav, "_Stages", Recording)
+    x = np.array([[i % 5, i // 5] for i in range(20)], float) * 1.1
+    gn.navigation_map(gn.Packing(x, radii), method=method, progress=True)  # (a disabled bar counts nothing)
+    (bar,) = bars
+    assert bar.n == bar.total
