@@ -202,7 +202,13 @@ def check_ids(ids, n, name="ids"):
         if any(v is None or (isinstance(v, float) and not math.isfinite(v)) for v in ids.tolist()):
             raise InputError(f"{name} must not be missing (None or NaN)")
     if n > 1:
-        s = np.sort(ids)
+        try:
+            s = np.sort(ids)
+        except TypeError:  # text mixed with numbers (an object array): no order, no repeat check
+            vals = ids.tolist()
+            k = next((k for k, v in enumerate(vals) if type(v) is not type(vals[0])), 1)
+            raise InputError(f"{name} must be all integers or all text; entry 0 is {vals[0]!r} "
+                             f"but entry {k} is {vals[k]!r}") from None
         rep = np.flatnonzero(s[1:] == s[:-1])
         if rep.size:
             raise InputError(f"{name} must be unique; id {s[rep[0]].item()!r} is repeated")

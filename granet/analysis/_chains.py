@@ -167,10 +167,8 @@ def _id_rank(T):
     pk = T.packing
     if pk is None or pk.ids is None:
         return np.arange(T.n_grains)
-    try:
-        return np.unique(np.asarray(pk.ids), return_inverse=True)[1].reshape(-1)
-    except TypeError:  # ids of mixed types do not sort
-        return np.arange(T.n_grains)
+    return np.unique(np.asarray(pk.ids), return_inverse=True)[1]  # (Packing's ids sort: all
+    # integers or all text)
 
 
 def _chain_links(src, dst, f, strong, n, rank):

@@ -350,6 +350,22 @@ def test_peters_link_tests_each_contact_on_its_own():
     assert df.chain.tolist() == [-1, 0, 0, 0, -1]
 
 
+def test_peters_link_tests_the_second_grain_of_each_contact_on_its_own():
+    # a column A-B-C (forces 10) and D (grain 2) beside C (grain 3) pushing it sideways (6): the
+    # pair (2, 3) has D first (Contacts keeps pairs as i < j). Two weak pairs far off lower the
+    # mean: A, B, C, D are capable (major stresses 10, 20, 10, 6 > 5.8); D's major direction is
+    # along (D, C) but C's is vertical, so (D, C) is no link and D stays out of the chain
+    x = [[0, 1], [0, 3], [2, 5], [0, 5], [10, 1], [10, 3], [20, 1], [20, 3]]
+    pk = gn.Packing(np.array(x, float), np.ones(8))
+    pairs = np.array([[0, 1], [1, 3], [2, 3], [4, 5], [6, 7]])
+    d = pk.centres[pairs[:, 1]] - pk.centres[pairs[:, 0]]
+    F = d / np.linalg.norm(d, axis=1)[:, None] * np.array([10.0, 10.0, 6.0, 0.1, 0.1])[:, None]
+    df = ga.peters_chains(gn.Contacts(8, pairs, attrs={"force": F}, packing=pk))
+    assert df.major_stress.tolist() == pytest.approx([10.0, 20.0, 6.0, 10.0, 0.1, 0.1, 0.1, 0.1])
+    assert df.capable.tolist() == [True] * 4 + [False] * 4
+    assert df.chain.tolist() == [0, 0, -1, 0, -1, -1, -1, -1]
+
+
 def _shuffled(pk, K, seed):
     """The same pile with grains and contact rows in random order, each grain keeping its id."""
     rng = np.random.default_rng(seed)

@@ -91,6 +91,17 @@ def test_index_of_external_ids():
         pk.index([99])
 
 
+def test_ids_of_text_mixed_with_numbers_are_refused_by_name():
+    # such ids cannot be sorted (nor checked for repeats, nor ranked to break ties): a clear
+    # error naming the entries, not numpy's TypeError from inside the sort
+    x = [[0.0, 1.0], [2.0, 1.0], [4.0, 1.0]]
+    with pytest.raises(gn.InputError, match=r"ids must be all integers or all text; entry 0 is 7 but entry 2 is 'g3'"):
+        gn.Packing(x, 1.0, ids=np.array([7, 8, "g3"], dtype=object))
+    with pytest.raises(gn.InputError, match=r"entry 0 is 'a' but entry 1 is 5"):
+        gn.Packing(x[:2], 1.0, ids=np.array(["a", 5], dtype=object))
+    assert gn.Packing(x, 1.0, ids=np.array(["b", "a", "c"], dtype=object)).ids.tolist() == ["b", "a", "c"]
+
+
 def test_top_surface_is_continuous_under_tilt():
     pk, _ = gn.generate.deposition(1500, seed=0, radii=(0.9, 1.1))
     base = set(gn.top_surface(pk).tolist())
