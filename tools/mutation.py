@@ -745,6 +745,8 @@ def _exit_codes(mutants_dir):
 #: mutmut exit codes of the mutants that --survivors runs again: survived, no tests, timeouts and
 #: not yet checked (an interrupted run)
 RETRY = {None, 0, 5, 33, 36, -24, 24, 152, 255}
+#: exit codes of a test process killed by SIGABRT (-6 as a signal, 134 through a shell)
+CRASH = {-6, 134}
 
 
 def _mutmut_env(mdir):
@@ -804,8 +806,16 @@ def run_group(group, children, show, survivors_only=False):
         out = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=ROOT,
                              capture_output=True, text=True, check=False).stdout
         status = {m.group(1): m.group(2) for m in map(STATUS.match, out.splitlines()) if m}
+        # mutmut names any exit code it does not know "suspicious": SIGABRT (a test process that
+        # aborts, e.g. scipy's nnls given a matrix without columns) fails a test run as surely as a
+        # failed assertion, so it counts as detected (listed for review, like the timeouts)
+        codes = {k: v for c in _exit_codes(mdir).values() for k, v in c.items()}
+        for k, v in status.items():
+            if v == "suspicious" and codes.get(k) in CRASH:
+                status[k] = "crashed"
         survivors = sorted(k for k, v in status.items() if v in ("survived", "no tests", "suspicious"))
         timeouts = sorted(k for k, v in status.items() if v == "timeout")
+        crashed = sorted(k for k, v in status.items() if v == "crashed")
     finally:
         cfg.unlink()
     changed = mutated_lines(mdir, survivors)
@@ -832,6 +842,8 @@ def run_group(group, children, show, survivors_only=False):
             print("    " + diffs[k].strip().replace("\n", "\n    "))
     for k in timeouts:
         print(f"  timeout {k} (counted as killed; re-run it alone if the machine was busy)")
+    for k in crashed:
+        print(f"  crashed {k} (the test process aborted: counted as killed)")
     for k, why in accepted.items():
         print(f"  equivalent {k}: {why}")
     return total, len(real), len(accepted), unchecked
@@ -846,7 +858,7 @@ def module_counts(status, accepted):
             continue
         c = out.setdefault(k.rsplit(".", 1)[0], dict(total=0, killed=0, timeout=0, survived=0, equivalent=0))
         c["total"] += 1
-        if v in ("killed", "caught by type check", "segfault"):
+        if v in ("killed", "caught by type check", "segfault", "crashed"):
             c["killed"] += 1
         elif v == "timeout":
             c["timeout"] += 1
