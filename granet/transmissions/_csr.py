@@ -1,10 +1,10 @@
 """Compiled construction of a transmission's CSR and its topological order (private).
 
 Before its first sweep, a transmission built from edge arrays needs the CSR by
-sender with each row sorted by supporter (the canonical edge order), a
-topological order with longest-path levels (Kahn), and, when its grain ids are
-scattered (users' files), the rows copied into that order so that the sweep
-reads them sequentially. With ids in random order every step is dominated by
+sender with each row sorted by supporter (the canonical edge order) and a
+topological order with longest-path levels (Kahn); when its grain ids are
+scattered (users' files), Kahn's sort also does the first sweep with the
+transmission's own ``w0``. With ids in random order every step is dominated by
 random memory accesses, so the kernels here keep them few:
 
 - an O(N + E) counting sort (int32 counters) that writes each edge's supporter and
@@ -15,13 +15,13 @@ random memory accesses, so the kernels here keep them few:
   per supporter, with the CSR row pointers, rows and supporters' states of grains a
   few places ahead in the queue prefetched (:func:`granet._prefetch.prefetch`), so
   that their cache misses overlap those of the current grain;
-- the row copy into topological position done inside Kahn's sweep, which reads
-  the rows anyway;
+- the first propagation sweep done inside Kahn's sort, which reads the rows
+  anyway (each grain's weight is final when it is popped);
 - every big array allocated by numpy, not inside the kernels
   (:func:`granet._jit.empty`: numba's allocator gets no huge pages).
 
 Ids that follow the geometry (generated packings), where all of this is sequential
-anyway, skip the prefetching and the copy: ``_order.kahn_levels`` sorts them.
+anyway, skip the prefetching and the fused sweep: ``_order.kahn_levels`` sorts them.
 """
 
 from .. import _jit as nb
@@ -156,73 +156,77 @@ def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, b
     return dup
 
 
-def kahn_rows(ptr, sd, sq, indeg, copy):
-    """Kahn's topological sort of the CSR ``(ptr, sd)`` for scattered ids; with ``copy``
-    also the rows in topological order.
+def kahn_rows(ptr, sd, sq, indeg, b=None):
+    """Kahn's topological sort of the CSR ``(ptr, sd)`` for scattered ids; with ``b``
+    also the first sweep ``w = b + Q^T w``, done as each grain is popped.
 
     ``indeg`` (consumed) is each grain's in-degree. Returns ``(level, order,
-    done, rptr, rd, rq)``: the longest-path level of every grain, the grains in
-    Kahn's FIFO order (each after every grain that passes weight to it; the
-    same order as :func:`granet.transmissions._order.kahn_levels`), how many
-    were ordered (``< N`` means a cycle; levels are then undefined), and with
-    ``copy`` the CSR whose row ``p`` holds the edges of ``order[p]`` in the same
-    order (supporters ``rd`` as grain indices, fractions ``rq``), else empty.
+    done, w)``: the longest-path level of every grain, the grains in Kahn's FIFO
+    order (each after every grain that passes weight to it; the same order as
+    :func:`granet.transmissions._order.kahn_levels`), how many were ordered
+    (``< N`` means a cycle; levels and weights are then undefined), and with
+    ``b`` (and fractions ``sq``) the weights, else an empty array.
+
+    When a grain is popped every grain that passes weight to it has been popped
+    and has pushed, so its weight is final and is pushed on to its supporters:
+    the additions into each weight happen in the order of the pops, row by
+    row, as in the sweeps over the relabelled CSR (``granet.weights._plan``),
+    so the weights are bit for bit those of every later sweep with the same
+    ``b``.
     """
     n = len(ptr) - 1
     m = len(sd)
-    has_q = len(sq) == m and m > 0
-    out = (empty(n, np.int64), empty(n, np.int64), np.zeros(n + 1 if copy else 0, np.int64),
-           empty(m if copy else 0, np.int64), empty(m if copy and has_q else 0, np.float64))
+    sweep = b is not None and len(sq) == m and m > 0
+    level, queue = empty(n, np.int64), empty(n, np.int64)
+    w = empty(n if sweep else 0, np.float64)
     # (in-degree, level) of each grain side by side: one cache line per supporter; int32
     # halves the array that every edge updates at random (more of it stays in cache)
     st = empty(2 * n, np.int32 if n < 2**31 else np.int64)
-    done = _kahn_rows(ptr, sd, sq, indeg, copy, st, *out)
-    level, queue, rptr, rd, rq = out
-    return level, queue, done, rptr, rd, rq
+    done = _kahn_rows(ptr, sd, sq, indeg, b if sweep else w, sweep, st, level, queue, w)
+    return level, queue, done, w
 
 
 @nb.njit(cache=True)
-def _kahn_rows(ptr, sd, sq, indeg, copy, st, level, queue, rptr, rd, rq):
-    """:func:`kahn_rows` into the given arrays (``rptr`` zeros); returns how many grains
-    were ordered."""
+def _kahn_rows(ptr, sd, sq, indeg, b, sweep, st, level, queue, w):
+    """:func:`kahn_rows` into the given arrays (``w`` filled from ``b`` if ``sweep``); returns
+    how many grains were ordered."""
     n = ptr.size - 1
-    m = sd.size
-    has_q = sq.size == m and m > 0
     tail = 0
     for v in range(n):
         st[2 * v] = indeg[v]
         st[2 * v + 1] = 0
+        if sweep:
+            w[v] = b[v]
         if indeg[v] == 0:
             queue[tail] = v
             tail += 1
     head = 0
-    k = 0
     while head < tail:
         # prefetch in three stages, each reading what the previous one brought in: the row
         # pointers of a grain far ahead in the queue, the row of a nearer one, and the
-        # (in-degree, level) states of the supporters of a grain just ahead
+        # (in-degree, level) states (and weights) of the supporters of a grain just ahead
         if head + _AHEAD_PTR < tail:
             prefetch(ptr, queue[head + _AHEAD_PTR])
         if head + _AHEAD_ROW < tail:
             e2 = ptr[queue[head + _AHEAD_ROW]]
             prefetch(sd, e2)
-            if has_q:
+            if sweep:
                 prefetch(sq, e2)
         if head + _AHEAD_STATE < tail:
             v3 = queue[head + _AHEAD_STATE]
-            prefetch(st, 2 * v3)
             for e in range(ptr[v3], ptr[v3 + 1]):
-                prefetch(st, 2 * sd[e])
+                u = sd[e]
+                prefetch(st, 2 * u)
+                if sweep:
+                    prefetch(w, u)
         v = queue[head]
         head += 1
         lv = st[2 * v + 1] + 1
+        wv = w[v] if sweep else 0.0
         for e in range(ptr[v], ptr[v + 1]):
             u = sd[e]
-            if copy:
-                rd[k] = u
-                if has_q:
-                    rq[k] = sq[e]
-                k += 1
+            if sweep:
+                w[u] += sq[e] * wv
             if st[2 * u + 1] < lv:
                 st[2 * u + 1] = lv
             d = st[2 * u] - 1
@@ -230,8 +234,6 @@ def _kahn_rows(ptr, sd, sq, indeg, copy, st, level, queue, rptr, rd, rq):
             if d == 0:
                 queue[tail] = u
                 tail += 1
-        if copy:
-            rptr[head] = k
     for v in range(n):
         level[v] = st[2 * v + 1]
     return head

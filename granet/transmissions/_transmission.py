@@ -276,7 +276,7 @@ class Transmission:
         self._plan = None
         self._indeg = indeg  # consumed by the first topological sort
         self._local = local
-        self._rows = None
+        self._first = None
         self.report = report if report is not None else TransmissionReport()
         if check or cycles == "condense":
             self.levels  # raises CycleError with the grains (ids) of one cycle
@@ -342,7 +342,7 @@ class Transmission:
     def _clone(self):
         t = object.__new__(Transmission)
         t.__dict__.update(self.__dict__)
-        t._indeg = t._rows = None  # consumed in place by the first sort / sweep: not shared
+        t._indeg = t._first = None  # consumed by the first sort / sweep: not shared
         t.report = TransmissionReport(**{k: getattr(self.report, k) for k in TransmissionReport._empty})
         return t
 
@@ -355,7 +355,7 @@ class Transmission:
         t._q = readonly(q)
         t._rule = self._rule if rule is None else rule
         t._rule_fn, t._nonlinear = None, False
-        t._matrix, t._plan, t._rows = None, None, None
+        t._matrix, t._plan, t._first = None, None, None
         t.report.bad_rows = t._bad_rows()
         return t
 
@@ -460,22 +460,22 @@ class Transmission:
         return self._levels
 
     def _kahn(self):
-        """Topological order and levels of a DAG; with scattered ids, also its rows copied into
-        that order for the first sweep (see ``granet.weights._plan``)."""
+        """Topological order and levels of a DAG; with scattered ids and fixed fractions, also
+        the first sweep with ``w0`` (see ``granet.weights._plan``)."""
         indeg, self._indeg = self._indeg, None
-        copy = not self._local and self._q is not None
+        sweep = not self._local and self._q is not None
         if self._local:  # sequential access already: the plain FIFO sort (it counts in-degrees)
             lev, done, order = kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst))
-            rptr = rd = rq = None
+            w = None
         else:
             if indeg is None:
                 indeg = np.bincount(self._dst, minlength=self._n).astype(np.int64)
             q = _NO_Q if self._q is None else np.asarray(self._q)
-            lev, order, done, rptr, rd, rq = kahn_rows(np.asarray(self._indptr), np.asarray(self._dst), q,
-                                                      indeg, copy)
+            lev, order, done, w = kahn_rows(np.asarray(self._indptr), np.asarray(self._dst), q, indeg,
+                                            np.asarray(self._w0) if sweep else None)
         if done == self._n:
             self._levels, self._topo = readonly(lev), readonly(order)
-            self._rows = (rptr, rd, rq) if copy else None
+            self._first = (self._w0, w) if sweep else None  # the weights for b = w0
             return
         remaining = np.ones(self._n, bool)  # grains on or below a cycle
         remaining[order[:done]] = False

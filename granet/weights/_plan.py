@@ -25,31 +25,47 @@ from .._sorting import writable
 
 __all__ = ["Plan", "LevelPlan", "plan_for", "level_plan_for"]
 
-#: Rows ahead at which the first sweep on scattered ids prefetches weights.
-_AHEAD = 8
+#: Places ahead in the topological order at which :func:`relabel` prefetches, on scattered
+#: ids, the row pointers, the rows and the supporters' ranks of a grain.
+_AHEAD_PTR, _AHEAD_ROW, _AHEAD = 24, 12, 6
+
+
+def relabel(order, indptr, dst, q, scattered=False):
+    """The CSR of the sender rows in topological order, supporters as ranks:
+    ``(ptr, rd, rq)``, row ``p`` holding the edges of grain ``order[p]`` in their order.
+    With ``scattered`` ids the rows and ranks of grains a few places ahead in the order
+    are prefetched. The arrays are allocated here (see :func:`granet._jit.empty`)."""
+    n, m = order.size, dst.size
+    out = (empty(n, np.int64), empty(n + 1, np.int64), empty(m, np.int64), empty(m, np.float64))
+    _relabel(order, indptr, dst, q, scattered, *out)
+    return out[1:]
 
 
 @nb.njit(cache=True)
-def _relabel(order, indptr, dst, q):
-    """The CSR of the sender rows in topological order, supporters as ranks."""
+def _relabel(order, indptr, dst, q, scattered, rank, ptr, rd, rq):
+    """:func:`relabel` into the given arrays (``rank`` a work array)."""
     n = order.size
-    rank = np.empty(n, np.int64)
     for p in range(n):
         rank[order[p]] = p
-    ptr = np.zeros(n + 1, np.int64)
+    ptr[0] = 0
+    a = 0
     for p in range(n):
+        if scattered and p + _AHEAD_ROW < n:
+            if p + _AHEAD_PTR < n:
+                prefetch(indptr, order[p + _AHEAD_PTR])
+            e2 = indptr[order[p + _AHEAD_ROW]]
+            prefetch(dst, e2)
+            prefetch(q, e2)
+            if p + _AHEAD < n:
+                j3 = order[p + _AHEAD]
+                for e in range(indptr[j3], indptr[j3 + 1]):
+                    prefetch(rank, dst[e])
         j = order[p]
-        ptr[p + 1] = ptr[p] + indptr[j + 1] - indptr[j]
-    rd = np.empty(dst.size, np.int64)
-    rq = np.empty(dst.size, np.float64)
-    for p in range(n):
-        j = order[p]
-        a = ptr[p]
         for e in range(indptr[j], indptr[j + 1]):
             rd[a] = rank[dst[e]]
             rq[a] = q[e]
             a += 1
-    return ptr, rd, rq
+        ptr[p + 1] = a
 
 
 def sweep_ranked(order, ptr, rd, rq, b):
@@ -71,35 +87,6 @@ def _ranked(order, ptr, rd, rq, b, w, out):
     for p in range(n):
         out[order[p]] = w[p]
     return out
-
-
-def sweep_rows(order, ptr, rd, rq, b):
-    """w = b + Qᵀ w with the rows already in topological order (row ``p`` is grain
-    ``order[p]``) and supporters still as grain indices: the first sweep on scattered ids
-    reads its rows sequentially and scatters into ``w`` once per edge."""
-    w = empty(b.size)
-    w[:] = b
-    return _rows(order, ptr, rd, rq, w)
-
-
-@nb.njit(cache=True)
-def _rows(order, ptr, rd, rq, w):
-    """:func:`sweep_rows` in place on ``w`` (holding b); prefetches the weights of the grains a
-    few rows ahead and of their supporters (scattered ids: each one a cache miss)."""
-    n = order.size
-    m = rd.size
-    for p in range(n):
-        if p + _AHEAD < n:
-            prefetch(w, order[p + _AHEAD])
-            e2 = ptr[p + _AHEAD]
-            if e2 < m:
-                prefetch(w, rd[e2])
-                if e2 + 1 < m:
-                    prefetch(w, rd[e2 + 1])
-        wj = w[order[p]]
-        for e in range(ptr[p], ptr[p + 1]):
-            w[rd[e]] += rq[e] * wj
-    return w
 
 
 @nb.njit(cache=True, interpret=0)  # always compiled: numba's and numpy's LAPACK may differ
@@ -178,26 +165,22 @@ class Plan:
         n = self.order.size
         at = np.linspace(0, n - 2, min(n - 1, 4096)).astype(np.int64) if n > 1 else None
         self.local = n < 2 or float(np.median(np.abs(self.order[at + 1] - self.order[at]))) <= 8.0
-        # scattered ids: the transmission's topological sort copied its rows into that order
-        # (rows in order, supporters as grains); taken over here, relabelled on the 2nd sweep
-        self._rows = None if self.local or self.q is None else getattr(T, "_rows", None)
-        T._rows = None
+        # scattered ids: the transmission's topological sort did the first sweep with its own
+        # w0 (the same additions in the same order as every sweep here); taken over here
+        first = getattr(T, "_first", None)
+        self._first = None if self.local or self.q is None else first
+        T._first = None
         start = getattr(T, "_set_start", None)
         # sets of more than one grain, if any (a DAG condensed has only singletons)
         self.blocks = None if start is None or start.size - 1 == T.n_grains else np.asarray(start)
 
     def sweep(self, b):
-        b = np.ascontiguousarray(b)  # float64 (propagate builds it)
-        if self._rows is not None and self.blocks is None and not self._swept:
+        first, self._first = self._first, None
+        if first is not None and b is first[0] and self.blocks is None:
             self._swept = True
-            return sweep_rows(self.order, *self._rows, b)
-        if self._rows is not None and self._ranked is None:
-            ptr, rd, rq = self._rows
-            rank = np.empty(self.order.size, np.int64)
-            rank[self.order] = np.arange(self.order.size)
-            rd[:] = rank[rd]  # in place: the rows become the relabelled CSR
-            self._ranked, self._rows = (ptr, rd, rq), None
-        if self._ranked is None and self.blocks is None and not self._swept:
+            return first[1]  # b is the transmission's own (read-only) w0: its weights
+        b = np.ascontiguousarray(b)  # float64 (propagate builds it)
+        if self._ranked is None and self.blocks is None and not self._swept and self.local:
             # the transmission's own CSR: relabelling costs as much as it saves once and pays
             # from the second sweep on (repeated loads, ensembles), also for ids that follow
             # the geometry (generated packings): Kahn's order interleaves their rows level by
@@ -206,7 +189,10 @@ class Plan:
             self._swept = True
             return sweep_push(self.order, self.indptr, self.dst, self.q, b)
         if self._ranked is None:
-            self._ranked = _relabel(self.order, self.indptr, self.dst, self.q)
+            # scattered ids: the push sweep would jump through memory as much as relabelling
+            # (which prefetches) does, and the relabelled CSR then serves every later sweep
+            self._ranked = relabel(self.order, self.indptr, self.dst, self.q, not self.local)
+        self._swept = True
         ptr, rd, rq = self._ranked
         if self.blocks is not None:
             return sweep_blocks(self.order, ptr, rd, rq, self.blocks, b)

@@ -68,21 +68,23 @@ def assert_canonical_and_fifo(T, n, src, dst, q):
     return order
 
 
-def test_scattered_ids_take_the_copied_rows_path_and_match_independent_solvers():
+def test_scattered_ids_sweep_inside_the_sort_and_match_independent_solvers():
     n, src, dst, q, floor = scattered_dag()
     assert not ids_local(n, src, dst)
     w0 = np.random.default_rng(1).exponential(1.0, n)
     T = gn.Transmission.from_arrays(n, src, dst, q, w0=w0, on_floor=floor)
-    assert T._rows is not None  # Kahn copied the rows into topological order
+    assert T._first is not None and T._first[0] is T.w0  # Kahn's sort swept with T.w0
     order = assert_canonical_and_fifo(T, n, src, dst, q)
     first = gn.propagate(T).weights
-    assert T._rows is None  # taken over by the plan
-    # bit for bit the push sweep over the canonical CSR (the previous first-sweep path) ...
+    assert T._first is None and T._plan._first is None  # taken over by the plan, used once
+    assert T._plan._ranked is None  # no relabelling for the first sweep
+    # bit for bit the push sweep over the canonical CSR in the same order ...
     ref_push = sweep_push(np.asarray(order, np.int64), np.asarray(T.indptr), np.asarray(T.supporters),
                           np.asarray(T.fractions), w0)
     np.testing.assert_array_equal(first, ref_push)
-    # ... and the relabelled sweeps that follow
+    # ... and the relabelled sweeps that follow, with T.w0 or an equal copy of it
     np.testing.assert_array_equal(gn.propagate(T).weights, first)
+    assert T._plan._ranked is not None
     np.testing.assert_array_equal(gn.propagate(T, w0=w0).weights, first)
     Qt = sp.csr_matrix((q, (dst, src)), shape=(n, n))
     exact = spsolve((sp.identity(n) - Qt).tocsc(), w0)
@@ -90,6 +92,26 @@ def test_scattered_ids_take_the_copied_rows_path_and_match_independent_solvers()
     w1 = np.random.default_rng(2).exponential(1.0, n)
     np.testing.assert_allclose(gn.propagate(T, w0=w1).weights, spsolve((sp.identity(n) - Qt).tocsc(), w1),
                                rtol=1e-11)
+
+
+def test_a_first_sweep_with_other_weights_ignores_the_sorts_sweep():
+    # the sort swept with T.w0; a first propagation with another w0 (or a load) must not use it
+    n, src, dst, q, floor = scattered_dag(seed=2)
+    T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
+    Qt = sp.csr_matrix((q, (dst, src)), shape=(n, n))
+    w1 = np.random.default_rng(3).exponential(1.0, n)
+    got = gn.propagate(T, w0=w1).weights
+    np.testing.assert_allclose(got, spsolve((sp.identity(n) - Qt).tocsc(), w1), rtol=1e-11)
+    ref = sweep_push(np.asarray(T.topological_order), np.asarray(T.indptr), np.asarray(T.supporters),
+                     np.asarray(T.fractions), w1)
+    np.testing.assert_array_equal(got, ref)
+    assert T._plan._first is None  # dropped: not kept for a later default sweep
+    np.testing.assert_allclose(gn.propagate(T).weights, spsolve((sp.identity(n) - Qt).tocsc(), np.ones(n)),
+                               rtol=1e-11)
+    U = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
+    load = np.random.default_rng(4).random(n)
+    np.testing.assert_allclose(gn.propagate(U, load=load).weights,
+                               spsolve((sp.identity(n) - Qt).tocsc(), 1.0 + load), rtol=1e-11)
 
 
 def test_ids_in_order_take_the_plain_path_with_the_same_answer():
@@ -101,7 +123,7 @@ def test_ids_in_order_take_the_plain_path_with_the_same_answer():
     floor = np.arange(n) < 2
     assert ids_local(n, src, dst)
     T = gn.Transmission.from_arrays(n, src[::-1], dst[::-1], q[::-1], on_floor=floor)
-    assert T._rows is None  # no copy: the plain FIFO sort and push sweep
+    assert T._first is None  # no sweep inside the sort: the plain FIFO sort, then the push sweep
     order, level = fifo_kahn(n, src, dst)
     np.testing.assert_array_equal(T.topological_order, order)
     np.testing.assert_array_equal(T.levels, level)
@@ -195,24 +217,27 @@ def test_sender_csr_is_a_stable_lexicographic_sort(n, pairs, with_q, shift):
 @settings(max_examples=60, deadline=None)
 @given(st.integers(1, 30), st.lists(st.tuples(st.integers(0, 29), st.integers(0, 29)), max_size=80),
        st.booleans())
-def test_kahn_rows_is_the_fifo_kahn_order(n, pairs, copy):
+def test_kahn_rows_is_the_fifo_kahn_order_and_sweeps_exactly(n, pairs, with_b):
     pairs = sorted({(a % n, b % n) for a, b in pairs if a % n > b % n})  # a DAG (edges go down)
     perm = np.random.default_rng(len(pairs)).permutation(n)
     src = perm[np.array([a for a, _ in pairs], np.int64)] if pairs else np.zeros(0, np.int64)
     dst = perm[np.array([b for _, b in pairs], np.int64)] if pairs else np.zeros(0, np.int64)
     q = np.linspace(0.1, 1.0, src.size)
     ptr, ss, sd, sq, indeg, dup = sender_csr(n, src, dst, q)
-    level, order, done, rptr, rd, rq = kahn_rows(ptr, sd, sq, indeg, copy)
+    b = np.random.default_rng(n).exponential(1.0, n)
+    level, order, done, w = kahn_rows(ptr, sd, sq, indeg, b if with_b else None)
     ref_order, ref_level = fifo_kahn(n, src, dst)
     assert done == n
     np.testing.assert_array_equal(order, ref_order)
     np.testing.assert_array_equal(level, ref_level)
-    if copy:
-        rows = [list(zip(sd[ptr[v]:ptr[v + 1]], sq[ptr[v]:ptr[v + 1]])) for v in order]
-        got = [list(zip(rd[rptr[p]:rptr[p + 1]], rq[rptr[p]:rptr[p + 1]])) for p in range(n)]
-        assert got == rows
+    if with_b and src.size:
+        # the push sweep in the same order, bit for bit, and the exact solution
+        np.testing.assert_array_equal(w, sweep_push(order, ptr, sd, sq, b))
+        A = np.eye(n)
+        A[dst, src] -= q
+        np.testing.assert_allclose(w, np.linalg.solve(A, b), rtol=1e-12)
     else:
-        assert rd.size == 0
+        assert w.size == 0
 
 
 def test_a_large_scattered_dag_takes_the_compiled_bucketed_and_prefetching_kernels():
@@ -225,13 +250,16 @@ def test_a_large_scattered_dag_takes_the_compiled_bucketed_and_prefetching_kerne
     assert _csr._sender_csr.ready and _csr._kahn_rows.ready  # compiled, not interpreted
     order = assert_canonical_and_fifo(T, n, src, dst, q)
     w0 = np.random.default_rng(2).exponential(1.0, n)
-    first = gn.propagate(T, w0=w0).weights  # the copied rows (prefetching sweep)
+    first = gn.propagate(T, w0=w0).weights  # relabelled (prefetching), then swept
     ref = sweep_push(np.asarray(order, np.int64), np.asarray(T.indptr), np.asarray(T.supporters),
                      np.asarray(T.fractions), w0)
     np.testing.assert_array_equal(first, ref)
-    np.testing.assert_array_equal(gn.propagate(T, w0=w0).weights, first)  # relabelled
     Qt = sp.csr_matrix((q, (dst, src)), shape=(n, n))
     np.testing.assert_allclose(first, spsolve((sp.identity(n) - Qt).tocsc(), w0), rtol=1e-12)
+    # the sweep inside the compiled sort, with T's own w0
+    T2 = gn.Transmission.from_arrays(n, src, dst, q, w0=w0, on_floor=floor)
+    np.testing.assert_array_equal(gn.propagate(T2).weights, first)
+    np.testing.assert_array_equal(gn.propagate(T2).weights, first)  # relabelled
 
 
 def test_prefetch_changes_nothing_in_plain_python():
@@ -242,8 +270,8 @@ def test_prefetch_changes_nothing_in_plain_python():
 
 
 @pytest.mark.parametrize("with_q", [True, False])
-@pytest.mark.parametrize("copy", [True, False])
-def test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype(with_q, copy):
+@pytest.mark.parametrize("with_b", [True, False])
+def test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype(with_q, with_b):
     # the wrappers allocate every array the compiled kernels fill: a returned array one
     # slot too long, or float where indices are expected, is a silent change for callers
     from granet.transmissions._order import kahn_levels
@@ -255,13 +283,12 @@ def test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype(with_q, copy):
         assert a.dtype == np.int64 and a.shape == (size,)
     assert sq.dtype == np.float64 and sq.shape == ((m,) if with_q else (0,))
     assert dup == -1 and ptr[-1] == m
-    level, order, done, rptr, rd, rq = kahn_rows(ptr, sd, sq, indeg.copy(), copy)
+    b = np.ones(n) if with_b else None
+    level, order, done, w = kahn_rows(ptr, sd, sq, indeg.copy(), b)
     assert done == n
-    for a, size in ((level, n), (order, n), (rptr, n + 1 if copy else 0), (rd, m if copy else 0)):
+    for a, size in ((level, n), (order, n)):
         assert a.dtype == np.int64 and a.shape == (size,)
-    assert rq.dtype == np.float64 and rq.shape == ((m,) if copy and with_q else (0,))
-    if copy:
-        assert rptr[0] == 0 and rptr[-1] == m
+    assert w.dtype == np.float64 and w.shape == ((n,) if with_b and with_q else (0,))
     lev2, done2, order2 = kahn_levels(n, ptr, sd)
     assert lev2.dtype == np.int64 and order2.dtype == np.int64 and lev2.shape == order2.shape == (n,)
     np.testing.assert_array_equal(lev2, level)

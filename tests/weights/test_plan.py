@@ -38,8 +38,16 @@ def test_push_relabelled_and_block_sweeps_are_bit_identical():
     p = _plan.Plan(T)
     b = np.random.default_rng(1).random(T.n_grains)
     push = _plan.sweep_push(p.order, p.indptr, p.dst, p.q, b)
-    ptr, rd, rq = _plan._relabel(p.order, p.indptr, p.dst, p.q)
+    ptr, rd, rq = _plan.relabel(p.order, p.indptr, p.dst, p.q)
     ranked = _plan.sweep_ranked(p.order, ptr, rd, rq, b)
+    # the relabelled CSR by hand: row p is grain order[p]'s, supporters as ranks
+    rank = np.argsort(p.order)
+    rows = [(rank[p.dst[p.indptr[j]:p.indptr[j + 1]]], p.q[p.indptr[j]:p.indptr[j + 1]]) for j in p.order]
+    assert np.array_equal(ptr, np.r_[0, np.cumsum([r.size for r, _ in rows])])
+    assert np.array_equal(rd, np.concatenate([r for r, _ in rows]))
+    assert np.array_equal(rq, np.concatenate([f for _, f in rows]))
+    for x, y in zip(_plan.relabel(p.order, p.indptr, p.dst, p.q, scattered=True), (ptr, rd, rq)):
+        assert x.dtype == y.dtype and np.array_equal(x, y)  # prefetching changes nothing
     singletons = np.arange(T.n_grains + 1)  # every grain its own set
     blocks = _plan.sweep_blocks(p.order, ptr, rd, rq, singletons, b)
     assert np.array_equal(push, ranked) and np.array_equal(push, blocks)
