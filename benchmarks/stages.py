@@ -44,9 +44,10 @@ def main():
         build_and_first()
     fl, tot, per = [], [], {}
     for _ in range(a.repeat):
-        c0 = time.thread_time()
-        np.bincount(dst, q * w[src], minlength=n)
-        fl.append(time.thread_time() - c0)
+        for _ in range(3):  # the floor is short: more samples of it
+            c0 = time.thread_time()
+            np.bincount(dst, q * w[src], minlength=n)
+            fl.append(time.thread_time() - c0)
         c0 = time.thread_time()
         build_and_first()
         tot.append(time.thread_time() - c0)

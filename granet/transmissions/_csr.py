@@ -30,7 +30,7 @@ import numpy as np
 from .._prefetch import prefetch
 from .._jit import empty
 
-__all__ = ["sender_csr", "kahn_rows", "ids_local"]
+__all__ = ["sender_csr", "kahn_rows", "ids_local", "edge_arrays", "valid_edges"]
 
 #: Queue distances (grains ahead) at which Kahn's sweep prefetches row pointers, rows and
 #: the supporters' states.
@@ -43,7 +43,66 @@ _BUCKET_SHIFT = 10
 _BUCKET_MIN = 1 << 16
 
 
-def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT):
+#: Edges from which :func:`valid_edges` checks the edge arrays in one compiled pass (below,
+#: numpy's reductions are as fast and nothing is compiled).
+_VALID_MIN = 1 << 16
+
+
+def edge_arrays(senders, supporters, fractions, at_least=_VALID_MIN):
+    """``(src, dst, q)`` as 1-D int64, int64 and float64 (or None) arrays without copying,
+    when they may take :func:`valid_edges`' compiled check: integer senders and
+    supporters of one shape, ``fractions`` None or float64 of that shape, at least
+    ``at_least`` edges (fewer: numpy's reductions are as fast, and nothing is
+    compiled); else None. Checks no value."""
+    src, dst = np.asarray(senders), np.asarray(supporters)
+    if (src.dtype.kind not in "iu" or dst.dtype.kind not in "iu" or src.shape != dst.shape
+            or src.size < max(at_least, 1) or src.size >= 2**31):
+        return None
+    q = None
+    if fractions is not None:
+        q = np.asarray(fractions)
+        if q.dtype != np.float64 or q.shape != src.shape:
+            return None
+        q = q.ravel()
+    return src.astype(np.int64, copy=False).ravel(), dst.astype(np.int64, copy=False).ravel(), q
+
+
+def valid_edges(n, src, dst, q, count=True):
+    """Whether the edges of :func:`edge_arrays` are valid, checked in one compiled pass:
+    every sender and supporter in ``0 .. n - 1``, no self-loop, every fraction finite
+    and non-negative. Returns False, or True, or with ``count`` the ``(count, deg)``
+    counters of :func:`sender_csr` counted in the same pass (int32: ``count[j + 1]``
+    edges of sender ``j``, ``deg[i]`` in-degree of ``i``)."""
+    counts = (np.zeros(n + 1 if count else 0, np.int32), np.zeros(n if count else 0, np.int32))
+    ok = _valid_edges(n, src, dst, _EMPTY_Q if q is None else q, q is not None, count, *counts)
+    return (counts if count else True) if ok else False
+
+
+_EMPTY_Q = np.zeros(0)
+
+
+@nb.njit(cache=True)
+def _valid_edges(n, src, dst, q, has_q, counting, count, deg):
+    """:func:`valid_edges`' pass: whether every edge is valid; with ``counting`` the counts
+    (of the edges up to the first invalid one)."""
+    ok = True
+    for e in range(src.size):
+        j = src[e]
+        i = dst[e]
+        good = 0 <= j and j < n and 0 <= i and i < n and i != j
+        if has_q:
+            x = q[e]
+            good = good and x - x == 0.0 and x >= 0.0  # x - x: nan for inf and nan
+        if not good:
+            ok = False
+            break
+        if counting:
+            count[j + 1] += 1
+            deg[i] += 1
+    return ok
+
+
+def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, counts=None):
     """The CSR of edges ``src[e] -> dst[e]`` by sender, rows sorted by supporter.
 
     ``q`` holds one fraction per edge, or is empty (non-linear rules). Returns
@@ -59,27 +118,32 @@ def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT):
     rows are contiguous in the CSR, then each bucket, now small enough to stay
     in cache, is scattered into its rows and the rows sorted (a cache-conscious
     two-pass radix sort). The arrays are allocated here, by numpy (see
-    :func:`granet._jit.empty`).
+    :func:`granet._jit.empty`). ``counts``: the ``(count, deg)`` counters from
+    :func:`valid_edges`, already counted (consumed).
     """
     m = len(src)
     has_q = len(q) == m and m > 0
     buckets = n >= bucket_min
     out = (empty(n + 1, np.int64), empty(m, np.int64), empty(m, np.int64),
            empty(m if has_q else 0, np.float64), empty(n, np.int64))
-    work = (np.zeros(n + 1, np.int32), np.zeros(n, np.int32), empty(n, np.int64),
-            empty(2 * m if buckets else 0, np.int64))
-    dup = _sender_csr(n, src, dst, q, *out, *work, buckets, shift)
+    counted = counts is not None
+    if not counted:
+        counts = (np.zeros(n + 1, np.int32), np.zeros(n, np.int32))
+    work = counts + (empty(n, np.int64), empty(2 * m if buckets else 0, np.int64))
+    dup = _sender_csr(n, src, dst, q, *out, *work, buckets, shift, counted)
     return out + (dup,)
 
 
 @nb.njit(cache=True)
-def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, buckets, shift):
-    """:func:`sender_csr` into the given arrays (``count``, ``deg`` zeros); returns ``dup``."""
+def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, buckets, shift, counted):
+    """:func:`sender_csr` into the given arrays (``count``, ``deg`` zeros, or already counted if
+    ``counted``); returns ``dup``."""
     m = src.size
     has_q = sq.size == m and m > 0
-    for e in range(m):
-        count[src[e] + 1] += 1
-        deg[dst[e]] += 1
+    if not counted:
+        for e in range(m):
+            count[src[e] + 1] += 1
+            deg[dst[e]] += 1
     ptr[0] = 0
     for j in range(n):
         ptr[j + 1] = ptr[j] + count[j + 1]

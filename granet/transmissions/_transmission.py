@@ -9,7 +9,7 @@ from .._errors import CycleError, InputError, SupportError
 from .._sorting import group_by_key
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
-from ._csr import ids_local, kahn_rows, sender_csr
+from ._csr import edge_arrays, ids_local, kahn_rows, sender_csr, valid_edges
 from ._order import condensation, find_cycle, kahn_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
@@ -183,35 +183,30 @@ class Transmission:
                  nonlinear=False, check=True, strict=False, cycles="raise", floor_share=None):
         n = number(n_grains, "n_grains", lo=0, integer=True)
         name = lambda k: grain_name(packing, k)  # noqa: E731
-        src = as_index_array(senders, "senders", n=n).ravel()
-        dst = as_index_array(supporters, "supporters", n=n).ravel()
-        if src.shape != dst.shape:
-            raise InputError(f"senders ({src.size}) and supporters ({dst.size}) differ in length")
-        if fractions is None:
-            if not nonlinear:
-                raise InputError("fractions are required unless the rule is non-linear")
-            q = None
+        # large edge arrays: one compiled pass checks them (and, for scattered ids, counts the
+        # CSR's rows); anything it does not accept goes through the checks that name the problem
+        fast = None if fractions is None and not nonlinear else edge_arrays(senders, supporters, fractions)
+        counts = None
+        if fast is not None:
+            local = ids_local(n, fast[0], fast[1])
+            counts = valid_edges(n, *fast, count=not local)
+            if counts is False:
+                fast = None
+        if fast is not None:
+            src, dst, q = fast
+            counts = None if local else counts
         else:
-            q = as_float_array(fractions, "fractions").ravel()
-            if q.shape != src.shape:
-                raise InputError(f"fractions ({q.size}) and edges ({src.size}) differ in length")
-            if q.size and q.min() < 0:
-                k = int(np.argmin(q))
-                raise InputError(f"fractions must be >= 0; edge {grain_name(packing, src[k])} -> "
-                                 f"{grain_name(packing, dst[k])} is negative ({q[k]})")
-        loops = src == dst
-        if loops.any():
-            k = int(np.flatnonzero(loops)[0])
-            raise CycleError(f"{grain_name(packing, src[k])} transmits to itself",
-                             cycle=[_id_of(packing, int(src[k]))], grains=[int(src[k])])
+            src, dst, q = self._checked_edges(n, senders, supporters, fractions, nonlinear, packing)
+            local = ids_local(n, src, dst)
+            counts = None
         # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
-        local = ids_local(n, src, dst)
         if local:  # ids follow the geometry: sorting through a permutation is sequential enough
             order, indptr = _canonical_order(n, src, dst, packing)
             src, dst, indeg = src[order], dst[order], None
             q = None if q is None else q[order]
         else:  # scattered ids: each edge written straight into its place (see _csr)
-            indptr, src, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q)
+            indptr, src, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q,
+                                                          counts=counts)
             if dup >= 0:
                 raise InputError(f"edge {grain_name(packing, src[dup])} -> {grain_name(packing, dst[dup])} "
                                  "is given more than once")
@@ -285,6 +280,32 @@ class Transmission:
             self.report.bad_rows = self._bad_rows()
         if strict:
             self.check_strict()
+
+    @staticmethod
+    def _checked_edges(n, senders, supporters, fractions, nonlinear, packing):
+        """``(src, dst, q)`` as int64, int64 and float64 (or None) 1-D arrays, or the
+        :class:`InputError` or :class:`CycleError` naming the first problem."""
+        src = as_index_array(senders, "senders", n=n).ravel()
+        dst = as_index_array(supporters, "supporters", n=n).ravel()
+        if src.shape != dst.shape:
+            raise InputError(f"senders ({src.size}) and supporters ({dst.size}) differ in length")
+        q = None
+        if fractions is None and not nonlinear:
+            raise InputError("fractions are required unless the rule is non-linear")
+        if fractions is not None:
+            q = as_float_array(fractions, "fractions").ravel()
+            if q.shape != src.shape:
+                raise InputError(f"fractions ({q.size}) and edges ({src.size}) differ in length")
+            if q.size and q.min() < 0:
+                k = int(np.argmin(q))
+                raise InputError(f"fractions must be >= 0; edge {grain_name(packing, src[k])} -> "
+                                 f"{grain_name(packing, dst[k])} is negative ({q[k]})")
+        loops = src == dst
+        if loops.any():
+            k = int(np.flatnonzero(loops)[0])
+            raise CycleError(f"{grain_name(packing, src[k])} transmits to itself",
+                             cycle=[_id_of(packing, int(src[k]))], grains=[int(src[k])])
+        return src, dst, q
 
     # -- construction -------------------------------------------------------
     @classmethod

@@ -293,3 +293,102 @@ def test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype(with_q, with_b):
     assert lev2.dtype == np.int64 and order2.dtype == np.int64 and lev2.shape == order2.shape == (n,)
     np.testing.assert_array_equal(lev2, level)
     assert done2 == n
+
+
+def test_edge_arrays_takes_only_what_the_compiled_check_can_read():
+    from granet.transmissions._csr import edge_arrays
+
+    s, d, q = np.array([2, 1]), np.array([0, 0]), np.array([1.0, 1.0])
+    got = edge_arrays(s, d, q, at_least=0)
+    # no copies of int64 / float64 arrays
+    assert np.shares_memory(got[0], s) and np.shares_memory(got[1], d) and np.shares_memory(got[2], q)
+    got = edge_arrays(s.astype(np.int32), d.astype(np.uint16).reshape(2, 1).ravel(), None, at_least=0)
+    assert got[0].dtype == got[1].dtype == np.int64 and got[2] is None
+    assert got[0].tolist() == [2, 1] and got[1].tolist() == [0, 0]
+    assert edge_arrays(s, d, q, at_least=3) is None  # too few edges: numpy's checks
+    assert edge_arrays(s, d, q, at_least=2) is not None
+    assert edge_arrays(s.astype(float), d, q, at_least=0) is None
+    assert edge_arrays(s, d.astype(float), q, at_least=0) is None
+    assert edge_arrays(s, d[:1], q[:1], at_least=0) is None
+    assert edge_arrays(s, d, q[:1], at_least=0) is None
+    assert edge_arrays(s, d, q.astype(np.float32), at_least=0) is None
+    assert edge_arrays(s, d, [1.0, 1.0], at_least=0)[2].tolist() == [1.0, 1.0]
+    assert edge_arrays(s, d, [1, 1], at_least=0) is None  # integer fractions: the full conversion
+    assert edge_arrays([], [], None, at_least=0) is None
+
+
+@pytest.mark.parametrize("count", [True, False])
+def test_valid_edges_refuses_each_kind_of_bad_edge_and_counts(count):
+    from granet.transmissions._csr import valid_edges
+
+    n = 5
+    s, d = np.array([4, 4, 3, 2, 1]), np.array([3, 2, 2, 1, 0])
+    q = np.array([0.5, 0.5, 1.0, 0.0, 1.0])
+    got = valid_edges(n, s, d, q, count=count)
+    if count:
+        c, deg = got
+        assert c.dtype == deg.dtype == np.int32
+        assert c.tolist() == [0, 0, 1, 1, 1, 2] and deg.tolist() == [1, 1, 2, 1, 0]
+    else:
+        assert got is True
+    assert valid_edges(n, s, d, None, count=count) is not False
+    assert valid_edges(n, s, d, -0.0 * q, count=count) is not False  # -0.0 is not negative
+    for k in range(s.size):  # a bad edge in each place, the others valid
+        for what, bad in (("src", n), ("src", -1), ("dst", n), ("dst", -1), ("loop", None),
+                          ("q", -1e-300), ("q", np.nan), ("q", np.inf), ("q", -np.inf)):
+            s2, d2, q2 = s.copy(), d.copy(), q.copy()
+            if what == "src":
+                s2[k] = bad
+            elif what == "dst":
+                d2[k] = bad
+            elif what == "loop":
+                d2[k] = s2[k]
+            else:
+                q2[k] = bad
+            assert valid_edges(n, s2, d2, q2, count=count) is False, (k, what, bad)
+    assert valid_edges(n, s, d, np.r_[q[:4], np.nan], count=count) is False
+    assert valid_edges(4, s, d, q, count=count) is False  # grain 4 is outside 0..3
+
+
+def test_sender_csr_with_the_counts_of_valid_edges_is_the_same_csr():
+    from granet.transmissions._csr import valid_edges
+
+    n, src, dst, q, floor = scattered_dag(n=500, seed=9)
+    ref = sender_csr(n, src, dst, q, bucket_min=0, shift=3)
+    for counts in (valid_edges(n, src, dst, q), None):
+        got = sender_csr(n, src, dst, q, bucket_min=0, shift=3, counts=counts)
+        assert all(np.array_equal(a, b) for a, b in zip(got[:5], ref[:5])) and got[5] == ref[5]
+
+
+@pytest.mark.parametrize("scattered", [True, False])
+def test_large_bad_edge_arrays_get_the_same_errors_as_small_ones(scattered):
+    # from 2**16 edges the arrays are checked by one compiled pass; whatever it refuses is
+    # named by the same checks as for small arrays
+    from granet.transmissions import _csr
+
+    m = _csr._VALID_MIN + 10
+    n = m + 1
+    src = np.arange(1, n)
+    dst = src - 1  # a chain: grain j rests on j - 1
+    if scattered:
+        p = np.random.default_rng(0).permutation(n)
+        src, dst = p[src], p[dst]
+    assert ids_local(n, src, dst) != scattered
+    q = np.ones(m)
+    k = 777
+    cases = [
+        (lambda s, d, f: s.__setitem__(k, n), gn.InputError, rf"senders refers to grain {n}, outside 0..{n - 1} \(entry {k}\)"),
+        (lambda s, d, f: d.__setitem__(k, -1), gn.InputError, rf"supporters refers to grain -1, outside 0..{n - 1} \(entry {k}\)"),
+        (lambda s, d, f: f.__setitem__(k, np.nan), gn.InputError, rf"fractions has a non-finite value at row {k}"),
+        (lambda s, d, f: f.__setitem__(k, -0.5), gn.InputError, r"fractions must be >= 0; edge grain \d+ -> grain \d+ is negative \(-0.5\)"),
+        (lambda s, d, f: d.__setitem__(k, s[k]), gn.CycleError, rf"grain {src[k]} transmits to itself"),
+    ]
+    for spoil, err, msg in cases:
+        s2, d2, q2 = src.copy(), dst.copy(), q.copy()
+        spoil(s2, d2, q2)
+        with pytest.raises(err, match=msg):
+            gn.Transmission.from_arrays(n, s2, d2, q2)
+    T = gn.Transmission.from_arrays(n, src, dst, q)  # the valid arrays: a chain of n grains
+    w = gn.propagate(T).weights
+    np.testing.assert_array_equal(w[src], np.arange(m, 0, -1, dtype=float))
+    assert w[dst[0]] == n  # the bottom grain carries them all
