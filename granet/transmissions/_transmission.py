@@ -221,6 +221,7 @@ class Transmission:
             k = int(np.flatnonzero(w0 < 0)[0])
             raise InputError(f"w0 (proper weight) of {grain_name(packing, k)} must be >= 0, got {w0[k]}")
         s = np.diff(indptr)
+        self._supports = readonly(s)  # the constructor, report and plan read it
         if cycles not in ("raise", "condense"):
             raise InputError(f'cycles must be "raise" or "condense", got {cycles!r}')
         if nonlinear and cycles == "condense":
@@ -449,8 +450,10 @@ class Transmission:
 
     @property
     def supports(self):
-        r"""(N,) number of supports :math:`s_j` of each grain."""
-        return np.diff(self._indptr)
+        r"""(N,) number of supports :math:`s_j` of each grain (read-only)."""
+        if getattr(self, "_supports", None) is None:
+            self._supports = readonly(np.diff(self._indptr))
+        return self._supports
 
     @property
     def carried(self):
