@@ -261,9 +261,8 @@ def _kahn_rows(ptr, sd, sq, indeg, b, sweep, st, level, queue, w):
         st[2 * v + 1] = 0
         if sweep:
             w[v] = b[v]
-        if indeg[v] == 0:
-            queue[tail] = v
-            tail += 1
+        queue[tail] = v  # kept if it is a source (tail <= v: never past the end)
+        tail += indeg[v] == 0
     head = 0
     while head < tail:
         # prefetch in three stages, each reading what the previous one brought in: the row
@@ -291,13 +290,14 @@ def _kahn_rows(ptr, sd, sq, indeg, b, sweep, st, level, queue, w):
             u = sd[e]
             if sweep:
                 w[u] += sq[e] * wv
-            if st[2 * u + 1] < lv:
-                st[2 * u + 1] = lv
+            # no branches on the level and the queue (both go either way at random:
+            # mispredictions cost more than the stores): u is written at the tail and
+            # kept there once its last sender is popped. tail < N here: u is not queued yet
+            st[2 * u + 1] = max(st[2 * u + 1], lv)
             d = st[2 * u] - 1
             st[2 * u] = d
-            if d == 0:
-                queue[tail] = u
-                tail += 1
+            queue[tail] = u
+            tail += d == 0
     for v in range(n):
         level[v] = st[2 * v + 1]
     return head

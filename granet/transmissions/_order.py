@@ -27,22 +27,24 @@ def _kahn_levels(n, indptr, indices, indeg, level, queue):
     tail = 0
     for v in range(n):
         level[v] = -1
+        queue[tail] = v  # kept if it is a source (tail <= v: never past the end)
         if indeg[v] == 0:
-            queue[tail] = v
-            tail += 1
             level[v] = 0
+        tail += indeg[v] == 0
     while head < tail:
         v = queue[head]
         head += 1
         lv = level[v] + 1
         for e in range(indptr[v], indptr[v + 1]):
             u = indices[e]
-            if level[u] < lv:
-                level[u] = lv
-            indeg[u] -= 1
-            if indeg[u] == 0:
-                queue[tail] = u
-                tail += 1
+            # no branches on the level and the queue (mispredictions cost more than the
+            # stores): u is written at the tail and kept there once its last sender is
+            # popped; u is not queued yet, so tail < N
+            level[u] = max(level[u], lv)
+            d = indeg[u] - 1
+            indeg[u] = d
+            queue[tail] = u
+            tail += d == 0
     for v in range(n):
         if indeg[v] > 0:
             level[v] = -1
