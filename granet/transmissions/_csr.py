@@ -102,12 +102,13 @@ def _valid_edges(n, src, dst, q, has_q, counting, count, deg):
     return ok
 
 
-def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, counts=None):
+def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, counts=None, senders=True):
     """The CSR of edges ``src[e] -> dst[e]`` by sender, rows sorted by supporter.
 
     ``q`` holds one fraction per edge, or is empty (non-linear rules). Returns
     ``(ptr, senders, supporters, fractions, in_degree, dup)``: the sorted edge
-    arrays, each grain's number of senders, and the sorted position of a
+    arrays (``senders`` empty unless asked for: it is ``ptr``'s row of each
+    edge), each grain's number of senders (int32), and the sorted position of a
     repeated edge (-1 if none). O(N + E) for bounded out-degree; stable (the
     edges of a sender keep their input order until the row sort).
 
@@ -119,27 +120,29 @@ def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, coun
     in cache, is scattered into its rows and the rows sorted (a cache-conscious
     two-pass radix sort). The arrays are allocated here, by numpy (see
     :func:`granet._jit.empty`). ``counts``: the ``(count, deg)`` counters from
-    :func:`valid_edges`, already counted (consumed).
+    :func:`valid_edges`, already counted (consumed: ``deg`` is returned as the
+    in-degrees).
     """
     m = len(src)
     has_q = len(q) == m and m > 0
     buckets = n >= bucket_min
-    out = (empty(n + 1, np.int64), empty(m, np.int64), empty(m, np.int64),
-           empty(m if has_q else 0, np.float64), empty(n, np.int64))
+    out = (empty(n + 1, np.int64), empty(m if senders else 0, np.int64), empty(m, np.int64),
+           empty(m if has_q else 0, np.float64))
     counted = counts is not None
     if not counted:
         counts = (np.zeros(n + 1, np.int32), np.zeros(n, np.int32))
     work = counts + (empty(n, np.int64), empty(2 * m if buckets else 0, np.int64))
     dup = _sender_csr(n, src, dst, q, *out, *work, buckets, shift, counted)
-    return out + (dup,)
+    return out + (counts[1], dup)
 
 
 @nb.njit(cache=True)
-def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, buckets, shift, counted):
+def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, count, deg, fill, rec, buckets, shift, counted):
     """:func:`sender_csr` into the given arrays (``count``, ``deg`` zeros, or already counted if
-    ``counted``); returns ``dup``."""
+    ``counted``; ``ss`` empty: no senders); returns ``dup``."""
     m = src.size
     has_q = sq.size == m and m > 0
+    has_ss = ss.size == m and m > 0
     if not counted:
         for e in range(m):
             count[src[e] + 1] += 1
@@ -147,7 +150,6 @@ def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, b
     ptr[0] = 0
     for j in range(n):
         ptr[j + 1] = ptr[j] + count[j + 1]
-        indeg[j] = deg[j]
         fill[j] = ptr[j]
     if buckets:
         nb_ = (n >> shift) + 1
@@ -213,9 +215,11 @@ def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, b
                     sd[c + 1] = key
                     if has_q:
                         sq[c + 1] = qa
-            for a in range(r0, r1):
-                ss[a] = j
-                if a > r0 and dup < 0 and sd[a] == sd[a - 1]:
+            if has_ss:
+                for a in range(r0, r1):
+                    ss[a] = j
+            for a in range(r0 + 1, r1):
+                if dup < 0 and sd[a] == sd[a - 1]:
                     dup = a
     return dup
 

@@ -202,15 +202,17 @@ class Transmission:
         # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
         if local:  # ids follow the geometry: sorting through a permutation is sequential enough
             order, indptr = _canonical_order(n, src, dst, packing)
-            src, dst, indeg = src[order], dst[order], None
+            src, dst, indeg = None, dst[order], None  # senders: the rows, made when asked for
             q = None if q is None else q[order]
         else:  # scattered ids: each edge written straight into its place (see _csr)
-            indptr, src, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q,
-                                                          counts=counts)
+            indptr, _, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q,
+                                                        counts=counts, senders=False)
             if dup >= 0:
-                raise InputError(f"edge {grain_name(packing, src[dup])} -> {grain_name(packing, dst[dup])} "
+                j = int(np.searchsorted(indptr, dup, side="right")) - 1  # the row of edge dup
+                raise InputError(f"edge {grain_name(packing, j)} -> {grain_name(packing, dst[dup])} "
                                  "is given more than once")
             q = None if q is None else qs
+            src = None  # the senders, sorted, are the CSR's row numbers: made when asked for
         if packing is not None and packing.n != n:
             raise InputError(f"packing has {packing.n} grains, the transmission {n}")
         if w0 is None and packing is None:
@@ -255,7 +257,7 @@ class Transmission:
         self._cycles = cycles
         self._comp = None
         self._n = n
-        self._src = readonly(src)
+        self._src = None if src is None else readonly(src)
         self._dst = readonly(dst)
         self._q = None if q is None else readonly(q)
         self._w0 = readonly(w0)
@@ -371,7 +373,7 @@ class Transmission:
     def with_fractions(self, fractions, rule=None):
         """The same DAG with other fractions (e.g. the realised non-linear ones)."""
         q = as_float_array(fractions, "fractions").ravel().copy()
-        if q.shape != self._src.shape:
+        if q.shape != self._dst.shape:
             raise InputError(f"fractions must have one value per edge ({self.n_edges}), got {q.size}")
         t = self._clone()
         t._q = readonly(q)
@@ -416,11 +418,13 @@ class Transmission:
     @property
     def n_edges(self):
         """Number of transmission edges E."""
-        return self._src.size
+        return self._dst.size
 
     @property
     def senders(self):
         """(E,) grain *j* of each edge *j → i*."""
+        if self._src is None:  # the rows of the CSR (edges sorted by sender)
+            self._src = readonly(np.repeat(np.arange(self._n, dtype=np.int64), np.diff(self._indptr)))
         return self._src
 
     @property
@@ -493,7 +497,7 @@ class Transmission:
             w = None
         else:
             if indeg is None:
-                indeg = np.bincount(self._dst, minlength=self._n).astype(np.int64)
+                indeg = np.bincount(self._dst, minlength=self._n).astype(np.int32)
             q = _NO_Q if self._q is None else np.asarray(self._q)
             lev, order, done, w = kahn_rows(np.asarray(self._indptr), np.asarray(self._dst), q, indeg,
                                             np.asarray(self._w0) if sweep else None)
@@ -519,9 +523,10 @@ class Transmission:
             # a set that passes no weight out of itself (no edge leaving it, no floor share)
             # would hold its weight forever: (I - Q_CC^T) is singular
             out = np.zeros(start.size - 1)
-            cross = comp[self._src] != comp[self._dst]
+            src = np.asarray(self.senders)
+            cross = comp[src] != comp[self._dst]
             # (fractions are known here: a non-linear rule is refused with cycles="condense")
-            np.add.at(out, comp[self._src[cross]], self._q[cross])
+            np.add.at(out, comp[src[cross]], self._q[cross])
             np.add.at(out, comp, np.asarray(self._share))
             closed = big[out[big] <= 0]
             if closed.size:
@@ -631,7 +636,7 @@ class Transmission:
             g.nodes[i]["w0"] = w
             g.nodes[i]["on_floor"] = f
         q = self._q.tolist() if self._q is not None else [None] * self.n_edges
-        g.add_edges_from((j, i, {"q": v}) for j, i, v in zip(self._src.tolist(), self._dst.tolist(), q))
+        g.add_edges_from((j, i, {"q": v}) for j, i, v in zip(self.senders.tolist(), self._dst.tolist(), q))
         return g
 
     def to_igraph(self):
@@ -640,7 +645,7 @@ class Transmission:
 
         from ..network._graph import _node_attrs_ig
 
-        g = ig.Graph(n=self._n, edges=np.column_stack([self._src, self._dst]).tolist(), directed=True)
+        g = ig.Graph(n=self._n, edges=np.column_stack([self.senders, self._dst]).tolist(), directed=True)
         if self._q is not None:
             g.es["q"] = self._q.tolist()
         _node_attrs_ig(g, self.packing)  # first: the transmission's own w0 and flags win

@@ -10,6 +10,15 @@ m×m solve of :math:`(I - Q_{CC}^T) w_C = w^0_C + \\text{inflow}_C` before its
 outgoing edges push on. The CSR of Qᵀ (rows = supporters), which layering
 walks, is built on demand.
 
+When does which sweep run: with scattered ids (users' files) the
+transmission's topological sort has already done the first sweep with its
+own ``w0`` (:func:`granet.transmissions._csr.kahn_rows`), which a first
+:func:`granet.propagate` without ``w0`` or ``load`` returns; any other sweep
+relabels first (once, prefetching). With ids that follow the geometry the
+first sweep pushes over the transmission's own CSR and the second relabels.
+All of them make the same additions in the same order: the weights agree
+bit for bit.
+
 Non-linear rules: grains are grouped by topological level; one level is one
 slice whose senders' weights are final once the lower levels are done, so
 the user's vectorised rule is called once per level (level-synchronous).
@@ -157,7 +166,6 @@ class Plan:
         self.floor_share = share[self.floor_idx]
         self.sink_idx = np.flatnonzero(~fl & (s == 0) & (share == 0))
         self._receive = None
-        self._senders = T.senders
         self._ranked = None
         self._swept = False
         # ids in (or against) topological order: consecutive grains of the order are near
@@ -209,7 +217,8 @@ class Plan:
     def _receive_csr(self):
         if self._receive is None:
             perm, ptr = _group(self.order.size, writable(self.dst))
-            self._receive = (ptr, np.asarray(self._senders, np.int64)[perm])
+            senders = np.repeat(np.arange(self.order.size, dtype=np.int64), np.diff(self.indptr))
+            self._receive = (ptr, senders[perm])
         return self._receive
 
 

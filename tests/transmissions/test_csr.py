@@ -210,6 +210,9 @@ def test_sender_csr_is_a_stable_lexicographic_sort(n, pairs, with_q, shift):
         assert sq.size == 0
     repeated = len(set(pairs)) < len(pairs)
     assert (dup >= 0) == repeated
+    kw = {} if shift is None else {"bucket_min": 0, "shift": shift}
+    got = sender_csr(n, src, dst, q, senders=False, **kw)  # the same without the senders
+    assert got[1].size == 0 and got[5] == dup and np.array_equal(got[2], sd) and np.array_equal(got[0], ptr)
     if repeated:
         assert (ss[dup], sd[dup]) == (ss[dup - 1], sd[dup - 1])
 
@@ -279,8 +282,14 @@ def test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype(with_q, with_b):
     n, src, dst, q, floor = scattered_dag(n=200, seed=4)
     m = src.size
     ptr, ss, sd, sq, indeg, dup = sender_csr(n, src, dst, q if with_q else np.zeros(0))
-    for a, size in ((ptr, n + 1), (ss, m), (sd, m), (indeg, n)):
+    for a, size in ((ptr, n + 1), (ss, m), (sd, m)):
         assert a.dtype == np.int64 and a.shape == (size,)
+    assert indeg.dtype == np.int32 and indeg.shape == (n,)
+    # without the senders: an empty array in their place, the rest the same
+    got = sender_csr(n, src, dst, q if with_q else np.zeros(0), senders=False)
+    assert got[1].dtype == np.int64 and got[1].shape == (0,)
+    assert all(np.array_equal(a, b) for a, b in zip(got[2:5], (sd, sq, indeg))) and got[5] == dup
+    np.testing.assert_array_equal(got[0], ptr)
     assert sq.dtype == np.float64 and sq.shape == ((m,) if with_q else (0,))
     assert dup == -1 and ptr[-1] == m
     b = np.ones(n) if with_b else None
