@@ -224,7 +224,7 @@ def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, count, deg, fill, rec, buckets,
     return dup
 
 
-def kahn_rows(ptr, sd, sq, indeg, b=None):
+def kahn_rows(ptr, sd, sq, indeg, b=None, wide=False):
     """Kahn's topological sort of the CSR ``(ptr, sd)`` for scattered ids; with ``b``
     also the first sweep ``w = b + Q^T w``, done as each grain is popped.
 
@@ -240,38 +240,46 @@ def kahn_rows(ptr, sd, sq, indeg, b=None):
     the additions into each weight happen in the order of the pops, row by
     row, as in the sweeps over the relabelled CSR (``granet.weights._plan``),
     so the weights are bit for bit those of every later sweep with the same
-    ``b``.
+    ``b``. ``wide``: int64 records, as from 2**31 grains on (for tests).
     """
     n = len(ptr) - 1
     m = len(sd)
     sweep = b is not None and len(sq) == m and m > 0
     level, queue = empty(n, np.int64), empty(n, np.int64)
     w = empty(n if sweep else 0, np.float64)
-    # (in-degree, level) of each grain side by side: one cache line per supporter; int32
-    # halves the array that every edge updates at random (more of it stays in cache)
-    st = empty(2 * n, np.int32 if n < 2**31 else np.int64)
-    done = _kahn_rows(ptr, sd, sq, indeg, b if sweep else w, sweep, st, level, queue, w)
+    # each grain's (in-degree, level[, weight]) side by side: one cache line per supporter
+    # for all three; int32 counters halve the record (more of the array stays in cache).
+    # Records of r integers; the weight is sw[rw * v + ow] of the float64 view
+    small = n < 2**31 and not wide
+    r, rw, ow = (4, 2, 1) if small else (3, 3, 2)
+    if not sweep:
+        r = 2
+    st = empty(r * n, np.int32 if small else np.int64)
+    sw = st.view(np.float64) if sweep else w
+    done = _kahn_rows(ptr, sd, sq, indeg, b if sweep else w, sweep, st, sw, r, rw, ow, level, queue, w)
     return level, queue, done, w
 
 
 @nb.njit(cache=True)
-def _kahn_rows(ptr, sd, sq, indeg, b, sweep, st, level, queue, w):
-    """:func:`kahn_rows` into the given arrays (``w`` filled from ``b`` if ``sweep``); returns
-    how many grains were ordered."""
+def _kahn_rows(ptr, sd, sq, indeg, b, sweep, st, sw, r, rw, ow, level, queue, w):
+    """:func:`kahn_rows` into the given arrays: grain ``v``'s in-degree ``st[r * v]``, level
+    ``st[r * v + 1]`` and, if ``sweep``, weight ``sw[rw * v + ow]`` (``sw`` a float64 view of
+    ``st``; the weights are copied into ``w`` at the end); returns how many grains were
+    ordered."""
     n = ptr.size - 1
     tail = 0
     for v in range(n):
-        st[2 * v] = indeg[v]
-        st[2 * v + 1] = 0
+        st[r * v] = indeg[v]
+        st[r * v + 1] = 0
         if sweep:
-            w[v] = b[v]
+            sw[rw * v + ow] = b[v]
         queue[tail] = v  # kept if it is a source (tail <= v: never past the end)
         tail += indeg[v] == 0
     head = 0
     while head < tail:
         # prefetch in three stages, each reading what the previous one brought in: the row
         # pointers of a grain far ahead in the queue, the row of a nearer one, and the
-        # (in-degree, level) states (and weights) of the supporters of a grain just ahead
+        # records of the supporters of a grain just ahead
         if head + _AHEAD_PTR < tail:
             prefetch(ptr, queue[head + _AHEAD_PTR])
         if head + _AHEAD_ROW < tail:
@@ -282,28 +290,27 @@ def _kahn_rows(ptr, sd, sq, indeg, b, sweep, st, level, queue, w):
         if head + _AHEAD_STATE < tail:
             v3 = queue[head + _AHEAD_STATE]
             for e in range(ptr[v3], ptr[v3 + 1]):
-                u = sd[e]
-                prefetch(st, 2 * u)
-                if sweep:
-                    prefetch(w, u)
+                prefetch(st, r * sd[e])
         v = queue[head]
         head += 1
-        lv = st[2 * v + 1] + 1
-        wv = w[v] if sweep else 0.0
+        lv = st[r * v + 1] + 1
+        wv = sw[rw * v + ow] if sweep else 0.0
         for e in range(ptr[v], ptr[v + 1]):
             u = sd[e]
             if sweep:
-                w[u] += sq[e] * wv
+                sw[rw * u + ow] += sq[e] * wv
             # no branches on the level and the queue (both go either way at random:
             # mispredictions cost more than the stores): u is written at the tail and
             # kept there once its last sender is popped. tail < N here: u is not queued yet
-            st[2 * u + 1] = max(st[2 * u + 1], lv)
-            d = st[2 * u] - 1
-            st[2 * u] = d
+            st[r * u + 1] = max(st[r * u + 1], lv)
+            d = st[r * u] - 1
+            st[r * u] = d
             queue[tail] = u
             tail += d == 0
     for v in range(n):
-        level[v] = st[2 * v + 1]
+        level[v] = st[r * v + 1]
+        if sweep:
+            w[v] = sw[rw * v + ow]
     return head
 
 

@@ -219,8 +219,9 @@ def test_sender_csr_is_a_stable_lexicographic_sort(n, pairs, with_q, shift):
 
 @settings(max_examples=60, deadline=None)
 @given(st.integers(1, 30), st.lists(st.tuples(st.integers(0, 29), st.integers(0, 29)), max_size=80),
-       st.booleans())
-def test_kahn_rows_is_the_fifo_kahn_order_and_sweeps_exactly(n, pairs, with_b):
+       st.booleans(), st.booleans())
+def test_kahn_rows_is_the_fifo_kahn_order_and_sweeps_exactly(n, pairs, with_b, wide):
+    # wide: the int64 records used from 2**31 grains on
     pairs = sorted({(a % n, b % n) for a, b in pairs if a % n > b % n})  # a DAG (edges go down)
     perm = np.random.default_rng(len(pairs)).permutation(n)
     src = perm[np.array([a for a, _ in pairs], np.int64)] if pairs else np.zeros(0, np.int64)
@@ -228,7 +229,7 @@ def test_kahn_rows_is_the_fifo_kahn_order_and_sweeps_exactly(n, pairs, with_b):
     q = np.linspace(0.1, 1.0, src.size)
     ptr, ss, sd, sq, indeg, dup = sender_csr(n, src, dst, q)
     b = np.random.default_rng(n).exponential(1.0, n)
-    level, order, done, w = kahn_rows(ptr, sd, sq, indeg, b if with_b else None)
+    level, order, done, w = kahn_rows(ptr, sd, sq, indeg, b if with_b else None, wide=wide)
     ref_order, ref_level = fifo_kahn(n, src, dst)
     assert done == n
     np.testing.assert_array_equal(order, ref_order)
@@ -259,9 +260,13 @@ def test_a_large_scattered_dag_takes_the_compiled_bucketed_and_prefetching_kerne
     np.testing.assert_array_equal(first, ref)
     Qt = sp.csr_matrix((q, (dst, src)), shape=(n, n))
     np.testing.assert_allclose(first, spsolve((sp.identity(n) - Qt).tocsc(), w0), rtol=1e-12)
-    # the sweep inside the compiled sort, with T's own w0
+    # the sweep inside the compiled sort, with T's own w0 (int32 records, and int64 ones)
     T2 = gn.Transmission.from_arrays(n, src, dst, q, w0=w0, on_floor=floor)
     np.testing.assert_array_equal(gn.propagate(T2).weights, first)
+    ptr, _, sd, sq, indeg, _ = sender_csr(n, src, dst, q, senders=False)
+    got = kahn_rows(ptr, sd, sq, indeg.astype(np.int64), w0, wide=True)
+    assert got[2] == n and np.array_equal(got[1], order) and np.array_equal(got[3], first)
+    np.testing.assert_array_equal(got[0], T.levels)
     np.testing.assert_array_equal(gn.propagate(T2).weights, first)  # relabelled
 
 
