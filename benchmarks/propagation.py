@@ -67,6 +67,48 @@ is 1.9 x faster but, against this machine's faster floor, 11.2 x rather than <= 
 The largest single gain: kernels no longer allocate their big arrays in numba (whose
 allocator gets no transparent huge pages: ~0.7 ms of page faults per MB at first
 touch, against ~0.1 ms for numpy's), see ``granet._jit.empty``.
+
+Re-measured 2026-12-23 (branch buildspeed; 2 cores shared with a mutation run and
+test jobs, load average 4-6: read the CPU-time ratios; this script, --nx 0, two
+alternating runs of each; before = main at 1d8e036, after = buildspeed):
+
+==============================  ==================  ==================
+CPU-time ratio to the floor     before              after
+==============================  ==================  ==================
+repeated, ordered ids           1.05, 1.05 x        1.07, 1.08 x
+repeated, permuted ids          0.69, 0.77 x        0.70, 0.73 x
+from_arrays + first, permuted   10.0, 10.7 x        7.9, 8.4 x
+from_arrays + first, ordered    13.0, 15.3 x        12.1, 12.8 x
+==============================  ==================  ==================
+
+(floors in those runs: 7-11 ms ordered, 19-24 ms permuted; the ordered repeated sweep
+is the same code before and after, 7.4-7.6 ms when its floor was 6.9-7.6 ms.) In CPU
+time, min of 12 calls alternating with the floor (min 14-17 ms) in one process per
+version, permuted: 141-162 ms before (min/min ratio 9.7-10.4 x), 120-122 ms after
+(8.2-8.6 x). Where it goes after (``benchmarks/stages.py``, median of 7, load 4.5-7):
+Kahn's sort with the first sweep 57-70 ms, sender_csr 45-47 ms, the compiled edge
+check with the CSR's counting 8-18 ms, Python-side report, plan and checks ~10 ms
+(before: Kahn's sort with the row copy 64-78 ms, sender_csr 63-81 ms, first sweep
+8-17 ms, numpy checks ~6 ms). What changed, each measured on its own (commit messages):
+
+- the first sweep is done inside Kahn's sort (a grain's weight is final when it is
+  popped; the additions are those of every later sweep, in the same order, so the
+  weights agree bit for bit), and the rows are no longer copied into topological
+  order: the relabelled CSR is built, prefetching, by the first sweep that needs it
+  (the sort's weights serve a first ``propagate(T)`` with T's own w0 and no load);
+- one compiled pass checks large edge arrays (range, self-loops, finite non-negative
+  fractions) and counts the CSR's rows and in-degrees, instead of seven numpy passes
+  and a counting pass (whatever it refuses goes through the old checks and messages);
+- Kahn's sorts (both) without branches on the level and the queue;
+- in-degree, level and weight of a grain in one 16-byte record;
+- senders made only when asked for (the CSR's row numbers), supports computed once.
+
+Tried and dropped: other prefetch distances in Kahn's sort (flat within 2 ms);
+interleaving each edge's supporter and fraction in one record for Kahn (-4 ms there,
++4 ms to write it in the CSR build). Still above 8 x on a quiet machine, where the
+floor is faster (14-16 ms: 8 x is ~120 ms): both compiled stages are bound by random
+accesses and memory traffic (the CSR build moves ~300 MB; Kahn's sort touches a row
+pointer, a row, its fractions and ~2 records per grain at random).
 """
 
 import os
