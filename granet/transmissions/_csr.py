@@ -1,10 +1,10 @@
 """Compiled construction of a transmission's CSR and its topological order (private).
 
 Before its first sweep, a transmission built from edge arrays needs the CSR by
-sender with each row sorted by supporter (the canonical edge order), a
-topological order with longest-path levels (Kahn), and, when its grain ids are
-scattered (users' files), the rows copied into that order so that the sweep
-reads them sequentially. With ids in random order every step is dominated by
+sender with each row sorted by supporter (the canonical edge order) and a
+topological order with longest-path levels (Kahn); when its grain ids are
+scattered (users' files), Kahn's sort also does the first sweep with the
+transmission's own ``w0``. With ids in random order every step is dominated by
 random memory accesses, so the kernels here keep them few:
 
 - an O(N + E) counting sort (int32 counters) that writes each edge's supporter and
@@ -15,13 +15,13 @@ random memory accesses, so the kernels here keep them few:
   per supporter, with the CSR row pointers, rows and supporters' states of grains a
   few places ahead in the queue prefetched (:func:`granet._prefetch.prefetch`), so
   that their cache misses overlap those of the current grain;
-- the row copy into topological position done inside Kahn's sweep, which reads
-  the rows anyway;
+- the first propagation sweep done inside Kahn's sort, which reads the rows
+  anyway (each grain's weight is final when it is popped);
 - every big array allocated by numpy, not inside the kernels
   (:func:`granet._jit.empty`: numba's allocator gets no huge pages).
 
 Ids that follow the geometry (generated packings), where all of this is sequential
-anyway, skip the prefetching and the copy: ``_order.kahn_levels`` sorts them.
+anyway, skip the prefetching and the fused sweep: ``_order.kahn_levels`` sorts them.
 """
 
 from .. import _jit as nb
@@ -30,7 +30,7 @@ import numpy as np
 from .._prefetch import prefetch
 from .._jit import empty
 
-__all__ = ["sender_csr", "kahn_rows", "ids_local"]
+__all__ = ["sender_csr", "kahn_rows", "ids_local", "edge_arrays", "valid_edges"]
 
 #: Queue distances (grains ahead) at which Kahn's sweep prefetches row pointers, rows and
 #: the supporters' states.
@@ -43,12 +43,72 @@ _BUCKET_SHIFT = 10
 _BUCKET_MIN = 1 << 16
 
 
-def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT):
+#: Edges from which :func:`valid_edges` checks the edge arrays in one compiled pass (below,
+#: numpy's reductions are as fast and nothing is compiled).
+_VALID_MIN = 1 << 16
+
+
+def edge_arrays(senders, supporters, fractions, at_least=_VALID_MIN):
+    """``(src, dst, q)`` as 1-D int64, int64 and float64 (or None) arrays without copying,
+    when they may take :func:`valid_edges`' compiled check: integer senders and
+    supporters of one shape, ``fractions`` None or float64 of that shape, at least
+    ``at_least`` edges (fewer: numpy's reductions are as fast, and nothing is
+    compiled); else None. Checks no value."""
+    src, dst = np.asarray(senders), np.asarray(supporters)
+    if (src.dtype.kind not in "iu" or dst.dtype.kind not in "iu" or src.shape != dst.shape
+            or src.size < max(at_least, 1) or src.size >= 2**31):
+        return None
+    q = None
+    if fractions is not None:
+        q = np.asarray(fractions)
+        if q.dtype != np.float64 or q.shape != src.shape:
+            return None
+        q = q.ravel()
+    return src.astype(np.int64, copy=False).ravel(), dst.astype(np.int64, copy=False).ravel(), q
+
+
+def valid_edges(n, src, dst, q, count=True):
+    """Whether the edges of :func:`edge_arrays` are valid, checked in one compiled pass:
+    every sender and supporter in ``0 .. n - 1``, no self-loop, every fraction finite
+    and non-negative. Returns False, or True, or with ``count`` the ``(count, deg)``
+    counters of :func:`sender_csr` counted in the same pass (int32: ``count[j + 1]``
+    edges of sender ``j``, ``deg[i]`` in-degree of ``i``)."""
+    counts = (np.zeros(n + 1 if count else 0, np.int32), np.zeros(n if count else 0, np.int32))
+    ok = _valid_edges(n, src, dst, _EMPTY_Q if q is None else q, q is not None, count, *counts)
+    return (counts if count else True) if ok else False
+
+
+_EMPTY_Q = np.zeros(0)
+
+
+@nb.njit(cache=True)
+def _valid_edges(n, src, dst, q, has_q, counting, count, deg):
+    """:func:`valid_edges`' pass: whether every edge is valid; with ``counting`` the counts
+    (of the edges up to the first invalid one)."""
+    ok = True
+    for e in range(src.size):
+        j = src[e]
+        i = dst[e]
+        good = 0 <= j and j < n and 0 <= i and i < n and i != j
+        if has_q:
+            x = q[e]
+            good = good and x - x == 0.0 and x >= 0.0  # x - x: nan for inf and nan
+        if not good:
+            ok = False
+            break
+        if counting:
+            count[j + 1] += 1
+            deg[i] += 1
+    return ok
+
+
+def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, counts=None, senders=True):
     """The CSR of edges ``src[e] -> dst[e]`` by sender, rows sorted by supporter.
 
     ``q`` holds one fraction per edge, or is empty (non-linear rules). Returns
     ``(ptr, senders, supporters, fractions, in_degree, dup)``: the sorted edge
-    arrays, each grain's number of senders, and the sorted position of a
+    arrays (``senders`` empty unless asked for: it is ``ptr``'s row of each
+    edge), each grain's number of senders (int32), and the sorted position of a
     repeated edge (-1 if none). O(N + E) for bounded out-degree; stable (the
     edges of a sender keep their input order until the row sort).
 
@@ -59,31 +119,37 @@ def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT):
     rows are contiguous in the CSR, then each bucket, now small enough to stay
     in cache, is scattered into its rows and the rows sorted (a cache-conscious
     two-pass radix sort). The arrays are allocated here, by numpy (see
-    :func:`granet._jit.empty`).
+    :func:`granet._jit.empty`). ``counts``: the ``(count, deg)`` counters from
+    :func:`valid_edges`, already counted (consumed: ``deg`` is returned as the
+    in-degrees).
     """
     m = len(src)
     has_q = len(q) == m and m > 0
     buckets = n >= bucket_min
-    out = (empty(n + 1, np.int64), empty(m, np.int64), empty(m, np.int64),
-           empty(m if has_q else 0, np.float64), empty(n, np.int64))
-    work = (np.zeros(n + 1, np.int32), np.zeros(n, np.int32), empty(n, np.int64),
-            empty(2 * m if buckets else 0, np.int64))
-    dup = _sender_csr(n, src, dst, q, *out, *work, buckets, shift)
-    return out + (dup,)
+    out = (empty(n + 1, np.int64), empty(m if senders else 0, np.int64), empty(m, np.int64),
+           empty(m if has_q else 0, np.float64))
+    counted = counts is not None
+    if not counted:
+        counts = (np.zeros(n + 1, np.int32), np.zeros(n, np.int32))
+    work = counts + (empty(n, np.int64), empty(2 * m if buckets else 0, np.int64))
+    dup = _sender_csr(n, src, dst, q, *out, *work, buckets, shift, counted)
+    return out + (counts[1], dup)
 
 
 @nb.njit(cache=True)
-def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, buckets, shift):
-    """:func:`sender_csr` into the given arrays (``count``, ``deg`` zeros); returns ``dup``."""
+def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, count, deg, fill, rec, buckets, shift, counted):
+    """:func:`sender_csr` into the given arrays (``count``, ``deg`` zeros, or already counted if
+    ``counted``; ``ss`` empty: no senders); returns ``dup``."""
     m = src.size
     has_q = sq.size == m and m > 0
-    for e in range(m):
-        count[src[e] + 1] += 1
-        deg[dst[e]] += 1
+    has_ss = ss.size == m and m > 0
+    if not counted:
+        for e in range(m):
+            count[src[e] + 1] += 1
+            deg[dst[e]] += 1
     ptr[0] = 0
     for j in range(n):
         ptr[j + 1] = ptr[j] + count[j + 1]
-        indeg[j] = deg[j]
         fill[j] = ptr[j]
     if buckets:
         nb_ = (n >> shift) + 1
@@ -149,91 +215,102 @@ def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, indeg, count, deg, fill, rec, b
                     sd[c + 1] = key
                     if has_q:
                         sq[c + 1] = qa
-            for a in range(r0, r1):
-                ss[a] = j
-                if a > r0 and dup < 0 and sd[a] == sd[a - 1]:
+            if has_ss:
+                for a in range(r0, r1):
+                    ss[a] = j
+            for a in range(r0 + 1, r1):
+                if dup < 0 and sd[a] == sd[a - 1]:
                     dup = a
     return dup
 
 
-def kahn_rows(ptr, sd, sq, indeg, copy):
-    """Kahn's topological sort of the CSR ``(ptr, sd)`` for scattered ids; with ``copy``
-    also the rows in topological order.
+def kahn_rows(ptr, sd, sq, indeg, b=None, wide=False):
+    """Kahn's topological sort of the CSR ``(ptr, sd)`` for scattered ids; with ``b``
+    also the first sweep ``w = b + Q^T w``, done as each grain is popped.
 
     ``indeg`` (consumed) is each grain's in-degree. Returns ``(level, order,
-    done, rptr, rd, rq)``: the longest-path level of every grain, the grains in
-    Kahn's FIFO order (each after every grain that passes weight to it; the
-    same order as :func:`granet.transmissions._order.kahn_levels`), how many
-    were ordered (``< N`` means a cycle; levels are then undefined), and with
-    ``copy`` the CSR whose row ``p`` holds the edges of ``order[p]`` in the same
-    order (supporters ``rd`` as grain indices, fractions ``rq``), else empty.
+    done, w)``: the longest-path level of every grain, the grains in Kahn's FIFO
+    order (each after every grain that passes weight to it; the same order as
+    :func:`granet.transmissions._order.kahn_levels`), how many were ordered
+    (``< N`` means a cycle; levels and weights are then undefined), and with
+    ``b`` (and fractions ``sq``) the weights, else an empty array.
+
+    When a grain is popped every grain that passes weight to it has been popped
+    and has pushed, so its weight is final and is pushed on to its supporters:
+    the additions into each weight happen in the order of the pops, row by
+    row, as in the sweeps over the relabelled CSR (``granet.weights._plan``),
+    so the weights are bit for bit those of every later sweep with the same
+    ``b``. ``wide``: int64 records, as from 2**31 grains on (for tests).
     """
     n = len(ptr) - 1
     m = len(sd)
-    has_q = len(sq) == m and m > 0
-    out = (empty(n, np.int64), empty(n, np.int64), np.zeros(n + 1 if copy else 0, np.int64),
-           empty(m if copy else 0, np.int64), empty(m if copy and has_q else 0, np.float64))
-    # (in-degree, level) of each grain side by side: one cache line per supporter; int32
-    # halves the array that every edge updates at random (more of it stays in cache)
-    st = empty(2 * n, np.int32 if n < 2**31 else np.int64)
-    done = _kahn_rows(ptr, sd, sq, indeg, copy, st, *out)
-    level, queue, rptr, rd, rq = out
-    return level, queue, done, rptr, rd, rq
+    sweep = b is not None and len(sq) == m and m > 0
+    level, queue = empty(n, np.int64), empty(n, np.int64)
+    w = empty(n if sweep else 0, np.float64)
+    # each grain's (in-degree, level[, weight]) side by side: one cache line per supporter
+    # for all three; int32 counters halve the record (more of the array stays in cache).
+    # Records of r integers; the weight is sw[rw * v + ow] of the float64 view
+    small = n < 2**31 and not wide
+    r, rw, ow = (4, 2, 1) if small else (3, 3, 2)
+    if not sweep:
+        r = 2
+    st = empty(r * n, np.int32 if small else np.int64)
+    sw = st.view(np.float64) if sweep else w
+    done = _kahn_rows(ptr, sd, sq, indeg, b if sweep else w, sweep, st, sw, r, rw, ow, level, queue, w)
+    return level, queue, done, w
 
 
 @nb.njit(cache=True)
-def _kahn_rows(ptr, sd, sq, indeg, copy, st, level, queue, rptr, rd, rq):
-    """:func:`kahn_rows` into the given arrays (``rptr`` zeros); returns how many grains
-    were ordered."""
+def _kahn_rows(ptr, sd, sq, indeg, b, sweep, st, sw, r, rw, ow, level, queue, w):
+    """:func:`kahn_rows` into the given arrays: grain ``v``'s in-degree ``st[r * v]``, level
+    ``st[r * v + 1]`` and, if ``sweep``, weight ``sw[rw * v + ow]`` (``sw`` a float64 view of
+    ``st``; the weights are copied into ``w`` at the end); returns how many grains were
+    ordered."""
     n = ptr.size - 1
-    m = sd.size
-    has_q = sq.size == m and m > 0
     tail = 0
     for v in range(n):
-        st[2 * v] = indeg[v]
-        st[2 * v + 1] = 0
-        if indeg[v] == 0:
-            queue[tail] = v
-            tail += 1
+        st[r * v] = indeg[v]
+        st[r * v + 1] = 0
+        if sweep:
+            sw[rw * v + ow] = b[v]
+        queue[tail] = v  # kept if it is a source (tail <= v: never past the end)
+        tail += indeg[v] == 0
     head = 0
-    k = 0
     while head < tail:
         # prefetch in three stages, each reading what the previous one brought in: the row
         # pointers of a grain far ahead in the queue, the row of a nearer one, and the
-        # (in-degree, level) states of the supporters of a grain just ahead
+        # records of the supporters of a grain just ahead
         if head + _AHEAD_PTR < tail:
             prefetch(ptr, queue[head + _AHEAD_PTR])
         if head + _AHEAD_ROW < tail:
             e2 = ptr[queue[head + _AHEAD_ROW]]
             prefetch(sd, e2)
-            if has_q:
+            if sweep:
                 prefetch(sq, e2)
         if head + _AHEAD_STATE < tail:
             v3 = queue[head + _AHEAD_STATE]
-            prefetch(st, 2 * v3)
             for e in range(ptr[v3], ptr[v3 + 1]):
-                prefetch(st, 2 * sd[e])
+                prefetch(st, r * sd[e])
         v = queue[head]
         head += 1
-        lv = st[2 * v + 1] + 1
+        lv = st[r * v + 1] + 1
+        wv = sw[rw * v + ow] if sweep else 0.0
         for e in range(ptr[v], ptr[v + 1]):
             u = sd[e]
-            if copy:
-                rd[k] = u
-                if has_q:
-                    rq[k] = sq[e]
-                k += 1
-            if st[2 * u + 1] < lv:
-                st[2 * u + 1] = lv
-            d = st[2 * u] - 1
-            st[2 * u] = d
-            if d == 0:
-                queue[tail] = u
-                tail += 1
-        if copy:
-            rptr[head] = k
+            if sweep:
+                sw[rw * u + ow] += sq[e] * wv
+            # no branches on the level and the queue (both go either way at random:
+            # mispredictions cost more than the stores): u is written at the tail and
+            # kept there once its last sender is popped. tail < N here: u is not queued yet
+            st[r * u + 1] = max(st[r * u + 1], lv)
+            d = st[r * u] - 1
+            st[r * u] = d
+            queue[tail] = u
+            tail += d == 0
     for v in range(n):
-        level[v] = st[2 * v + 1]
+        level[v] = st[r * v + 1]
+        if sweep:
+            w[v] = sw[rw * v + ow]
     return head
 
 

@@ -9,7 +9,7 @@ from .._errors import CycleError, InputError, SupportError
 from .._sorting import group_by_key
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
-from ._csr import ids_local, kahn_rows, sender_csr
+from ._csr import edge_arrays, ids_local, kahn_rows, sender_csr, valid_edges
 from ._order import condensation, find_cycle, kahn_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
@@ -183,39 +183,36 @@ class Transmission:
                  nonlinear=False, check=True, strict=False, cycles="raise", floor_share=None):
         n = number(n_grains, "n_grains", lo=0, integer=True)
         name = lambda k: grain_name(packing, k)  # noqa: E731
-        src = as_index_array(senders, "senders", n=n).ravel()
-        dst = as_index_array(supporters, "supporters", n=n).ravel()
-        if src.shape != dst.shape:
-            raise InputError(f"senders ({src.size}) and supporters ({dst.size}) differ in length")
-        if fractions is None:
-            if not nonlinear:
-                raise InputError("fractions are required unless the rule is non-linear")
-            q = None
+        # large edge arrays: one compiled pass checks them (and, for scattered ids, counts the
+        # CSR's rows); anything it does not accept goes through the checks that name the problem
+        fast = None if fractions is None and not nonlinear else edge_arrays(senders, supporters, fractions)
+        counts = None
+        if fast is not None:
+            local = ids_local(n, fast[0], fast[1])
+            counts = valid_edges(n, *fast, count=not local)
+            if counts is False:
+                fast = None
+        if fast is not None:
+            src, dst, q = fast
+            counts = None if local else counts
         else:
-            q = as_float_array(fractions, "fractions").ravel()
-            if q.shape != src.shape:
-                raise InputError(f"fractions ({q.size}) and edges ({src.size}) differ in length")
-            if q.size and q.min() < 0:
-                k = int(np.argmin(q))
-                raise InputError(f"fractions must be >= 0; edge {grain_name(packing, src[k])} -> "
-                                 f"{grain_name(packing, dst[k])} is negative ({q[k]})")
-        loops = src == dst
-        if loops.any():
-            k = int(np.flatnonzero(loops)[0])
-            raise CycleError(f"{grain_name(packing, src[k])} transmits to itself",
-                             cycle=[_id_of(packing, int(src[k]))], grains=[int(src[k])])
+            src, dst, q = self._checked_edges(n, senders, supporters, fractions, nonlinear, packing)
+            local = ids_local(n, src, dst)
+            counts = None
         # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
-        local = ids_local(n, src, dst)
         if local:  # ids follow the geometry: sorting through a permutation is sequential enough
             order, indptr = _canonical_order(n, src, dst, packing)
-            src, dst, indeg = src[order], dst[order], None
+            src, dst, indeg = None, dst[order], None  # senders: the rows, made when asked for
             q = None if q is None else q[order]
         else:  # scattered ids: each edge written straight into its place (see _csr)
-            indptr, src, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q)
+            indptr, _, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q,
+                                                        counts=counts, senders=False)
             if dup >= 0:
-                raise InputError(f"edge {grain_name(packing, src[dup])} -> {grain_name(packing, dst[dup])} "
+                j = int(np.searchsorted(indptr, dup, side="right")) - 1  # the row of edge dup
+                raise InputError(f"edge {grain_name(packing, j)} -> {grain_name(packing, dst[dup])} "
                                  "is given more than once")
             q = None if q is None else qs
+            src = None  # the senders, sorted, are the CSR's row numbers: made when asked for
         if packing is not None and packing.n != n:
             raise InputError(f"packing has {packing.n} grains, the transmission {n}")
         if w0 is None and packing is None:
@@ -226,6 +223,7 @@ class Transmission:
             k = int(np.flatnonzero(w0 < 0)[0])
             raise InputError(f"w0 (proper weight) of {grain_name(packing, k)} must be >= 0, got {w0[k]}")
         s = np.diff(indptr)
+        self._supports = readonly(s)  # the constructor, report and plan read it
         if cycles not in ("raise", "condense"):
             raise InputError(f'cycles must be "raise" or "condense", got {cycles!r}')
         if nonlinear and cycles == "condense":
@@ -259,7 +257,7 @@ class Transmission:
         self._cycles = cycles
         self._comp = None
         self._n = n
-        self._src = readonly(src)
+        self._src = None if src is None else readonly(src)
         self._dst = readonly(dst)
         self._q = None if q is None else readonly(q)
         self._w0 = readonly(w0)
@@ -276,7 +274,7 @@ class Transmission:
         self._plan = None
         self._indeg = indeg  # consumed by the first topological sort
         self._local = local
-        self._rows = None
+        self._first = None
         self.report = report if report is not None else TransmissionReport()
         if check or cycles == "condense":
             self.levels  # raises CycleError with the grains (ids) of one cycle
@@ -285,6 +283,32 @@ class Transmission:
             self.report.bad_rows = self._bad_rows()
         if strict:
             self.check_strict()
+
+    @staticmethod
+    def _checked_edges(n, senders, supporters, fractions, nonlinear, packing):
+        """``(src, dst, q)`` as int64, int64 and float64 (or None) 1-D arrays, or the
+        :class:`InputError` or :class:`CycleError` naming the first problem."""
+        src = as_index_array(senders, "senders", n=n).ravel()
+        dst = as_index_array(supporters, "supporters", n=n).ravel()
+        if src.shape != dst.shape:
+            raise InputError(f"senders ({src.size}) and supporters ({dst.size}) differ in length")
+        q = None
+        if fractions is None and not nonlinear:
+            raise InputError("fractions are required unless the rule is non-linear")
+        if fractions is not None:
+            q = as_float_array(fractions, "fractions").ravel()
+            if q.shape != src.shape:
+                raise InputError(f"fractions ({q.size}) and edges ({src.size}) differ in length")
+            if q.size and q.min() < 0:
+                k = int(np.argmin(q))
+                raise InputError(f"fractions must be >= 0; edge {grain_name(packing, src[k])} -> "
+                                 f"{grain_name(packing, dst[k])} is negative ({q[k]})")
+        loops = src == dst
+        if loops.any():
+            k = int(np.flatnonzero(loops)[0])
+            raise CycleError(f"{grain_name(packing, src[k])} transmits to itself",
+                             cycle=[_id_of(packing, int(src[k]))], grains=[int(src[k])])
+        return src, dst, q
 
     # -- construction -------------------------------------------------------
     @classmethod
@@ -342,20 +366,20 @@ class Transmission:
     def _clone(self):
         t = object.__new__(Transmission)
         t.__dict__.update(self.__dict__)
-        t._indeg = t._rows = None  # consumed in place by the first sort / sweep: not shared
+        t._indeg = t._first = None  # consumed by the first sort / sweep: not shared
         t.report = TransmissionReport(**{k: getattr(self.report, k) for k in TransmissionReport._empty})
         return t
 
     def with_fractions(self, fractions, rule=None):
         """The same DAG with other fractions (e.g. the realised non-linear ones)."""
         q = as_float_array(fractions, "fractions").ravel().copy()
-        if q.shape != self._src.shape:
+        if q.shape != self._dst.shape:
             raise InputError(f"fractions must have one value per edge ({self.n_edges}), got {q.size}")
         t = self._clone()
         t._q = readonly(q)
         t._rule = self._rule if rule is None else rule
         t._rule_fn, t._nonlinear = None, False
-        t._matrix, t._plan, t._rows = None, None, None
+        t._matrix, t._plan, t._first = None, None, None
         t.report.bad_rows = t._bad_rows()
         return t
 
@@ -394,11 +418,13 @@ class Transmission:
     @property
     def n_edges(self):
         """Number of transmission edges E."""
-        return self._src.size
+        return self._dst.size
 
     @property
     def senders(self):
         """(E,) grain *j* of each edge *j → i*."""
+        if self._src is None:  # the rows of the CSR (edges sorted by sender)
+            self._src = readonly(np.repeat(np.arange(self._n, dtype=np.int64), np.diff(self._indptr)))
         return self._src
 
     @property
@@ -428,8 +454,10 @@ class Transmission:
 
     @property
     def supports(self):
-        r"""(N,) number of supports :math:`s_j` of each grain."""
-        return np.diff(self._indptr)
+        r"""(N,) number of supports :math:`s_j` of each grain (read-only)."""
+        if getattr(self, "_supports", None) is None:
+            self._supports = readonly(np.diff(self._indptr))
+        return self._supports
 
     @property
     def carried(self):
@@ -460,22 +488,22 @@ class Transmission:
         return self._levels
 
     def _kahn(self):
-        """Topological order and levels of a DAG; with scattered ids, also its rows copied into
-        that order for the first sweep (see ``granet.weights._plan``)."""
+        """Topological order and levels of a DAG; with scattered ids and fixed fractions, also
+        the first sweep with ``w0`` (see ``granet.weights._plan``)."""
         indeg, self._indeg = self._indeg, None
-        copy = not self._local and self._q is not None
+        sweep = not self._local and self._q is not None
         if self._local:  # sequential access already: the plain FIFO sort (it counts in-degrees)
             lev, done, order = kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst))
-            rptr = rd = rq = None
+            w = None
         else:
             if indeg is None:
-                indeg = np.bincount(self._dst, minlength=self._n).astype(np.int64)
+                indeg = np.bincount(self._dst, minlength=self._n).astype(np.int32)
             q = _NO_Q if self._q is None else np.asarray(self._q)
-            lev, order, done, rptr, rd, rq = kahn_rows(np.asarray(self._indptr), np.asarray(self._dst), q,
-                                                      indeg, copy)
+            lev, order, done, w = kahn_rows(np.asarray(self._indptr), np.asarray(self._dst), q, indeg,
+                                            np.asarray(self._w0) if sweep else None)
         if done == self._n:
             self._levels, self._topo = readonly(lev), readonly(order)
-            self._rows = (rptr, rd, rq) if copy else None
+            self._first = (self._w0, w) if sweep else None  # the weights for b = w0
             return
         remaining = np.ones(self._n, bool)  # grains on or below a cycle
         remaining[order[:done]] = False
@@ -495,9 +523,10 @@ class Transmission:
             # a set that passes no weight out of itself (no edge leaving it, no floor share)
             # would hold its weight forever: (I - Q_CC^T) is singular
             out = np.zeros(start.size - 1)
-            cross = comp[self._src] != comp[self._dst]
+            src = np.asarray(self.senders)
+            cross = comp[src] != comp[self._dst]
             # (fractions are known here: a non-linear rule is refused with cycles="condense")
-            np.add.at(out, comp[self._src[cross]], self._q[cross])
+            np.add.at(out, comp[src[cross]], self._q[cross])
             np.add.at(out, comp, np.asarray(self._share))
             closed = big[out[big] <= 0]
             if closed.size:
@@ -607,7 +636,7 @@ class Transmission:
             g.nodes[i]["w0"] = w
             g.nodes[i]["on_floor"] = f
         q = self._q.tolist() if self._q is not None else [None] * self.n_edges
-        g.add_edges_from((j, i, {"q": v}) for j, i, v in zip(self._src.tolist(), self._dst.tolist(), q))
+        g.add_edges_from((j, i, {"q": v}) for j, i, v in zip(self.senders.tolist(), self._dst.tolist(), q))
         return g
 
     def to_igraph(self):
@@ -616,7 +645,7 @@ class Transmission:
 
         from ..network._graph import _node_attrs_ig
 
-        g = ig.Graph(n=self._n, edges=np.column_stack([self._src, self._dst]).tolist(), directed=True)
+        g = ig.Graph(n=self._n, edges=np.column_stack([self.senders, self._dst]).tolist(), directed=True)
         if self._q is not None:
             g.es["q"] = self._q.tolist()
         _node_attrs_ig(g, self.packing)  # first: the transmission's own w0 and flags win
