@@ -243,7 +243,7 @@ GROUPS = {
     "tables": (["granet/io/_tables.py"],
                ["tests/io/test_tables.py", "tests/io/test_tables_vectors.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
                 "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py", "tests/io/test_tables_helpers.py",
-                "tests/io/test_from_tables_options.py",
+                "tests/io/test_from_tables_options.py", "tests/io/test_tables_locations.py",
                 "--deselect", "tests/io/test_tables.py::test_measured_fractions_follow_vertical_force_components",
                 "--deselect", "tests/io/test_csv.py::test_any_float_survives_a_round_trip",
                 "--deselect", "tests/io/test_write_alignment.py::test_graphml_keeps_each_edge_with_its_attributes"]),
@@ -320,6 +320,17 @@ EQUIVALENT = [
      re.compile(r'^pk_floor = "auto"$')),
     ("x_from_tables", re.compile(r"Contacts\(pk\.n, np\.zeros\(\(0, (2|3)\), (None)?\), packing=pk\)"),
      "an empty pair array of any dtype or width becomes the (0, 2) int64 pairs"),
+    ("x_from_tables", re.compile(r"^return pk, Contacts\(pk\.n, np\.zeros\(\(0, 3\), np\.int64\), packing=pk\), None$"),
+     "an empty pair array of any width becomes the (0, 2) int64 pairs"),
+    ("x_from_tables", re.compile(r"^f[nt] = cg\[\"f[nt]\"\]\.to_numpy\(None\) if \"f[nt]\" in cg\.columns else None$"),
+     "check_contacts made fn and ft float64"),
+    ("x__frame", re.compile(r"^cols = \{k: \(v\.to_numpy\(\) if (\(isinstance\(v, pd\.Series\) and v\.index is not like\.index\) "
+                            r"and False|isinstance\(v, pd\.Series\) and v\.index is like\.index) else v\)$"),
+     "every Series the checks pass has the labels of the table checked, in its order (its own columns, or made "
+     "from them element-wise): pandas aligning it on those labels gives the same column as its "
+     "values; the conversion only spares the alignment"),
+    ("x_check_contacts", re.compile(r"^out\[c\] = v = to_numeric\(contacts, c, c, required=None\)$"),
+     "to_numeric reads required only as a truth value: None is False"),
     ("x_floor_walls", re.compile(r"\(\"max\" if g\[k\] >= 0 else \"min\"\)"),
      "g[k] is the largest |component| of a non-zero vector, so it is never 0"),
     ("*", re.compile(r"(x = g\[list\(_AXES\[:dim\]\)\]|r = g\[\"r\"\]|on_floor = g\[\"on_floor\"\]|"
