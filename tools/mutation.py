@@ -202,6 +202,7 @@ NAV_TESTS = ["tests/network/test_navigation.py", "tests/network/test_nav_bw.py",
              "tests/network/test_nav_periodic.py", "tests/network/test_setvoronoi_slabs.py",
              "tests/network/test_nav_helpers.py", "tests/network/test_nav_surface.py",
              "tests/network/test_navigation_options.py", "tests/network/test_nav_boundary.py",
+             "tests/network/test_setvoronoi_values.py",
              "--deselect", "tests/network/test_nav_periodic.py::test_one_periodic_axis_in_3d_equals_copies_along_it[set]",
              "--deselect", "tests/network/test_setvoronoi_slabs.py::test_certification_in_chunks_on_threads_changes_nothing"]
 NAVMAP_TESTS = NAV_TESTS + [
@@ -250,6 +251,10 @@ GROUPS = {
     "network": (["granet/network/*"], ["tests/network"]),
     # the navigation map and its point tessellations
     "navmap": (["granet/network/_navigation.py", "granet/network/_nav_*.py"], NAVMAP_TESTS),
+    # navmap one module at a time (the same tests), for runs that cannot do all of it at once
+    **{"navmap_" + m.removeprefix("_nav_").removeprefix("_"): ([f"granet/network/{m}.py"], NAVMAP_TESTS)
+       for m in ("_navigation", "_nav_bw", "_nav_images", "_nav_points", "_nav_slabs", "_nav_surface",
+                 "_nav_tess", "_nav_verify")},
     # the set Voronoi tessellation (surface samples, certification, slabs)
     "setvoronoi": (["granet/network/_setvoronoi*.py"], NAV_TESTS),
     # the graph types and the geometric contacts alone (the navigation map is most of "network")

@@ -1,0 +1,401 @@
+"""The helpers of the set Voronoi, each against hand-computed cases or a brute force.
+
+The bisector crossing against scipy's root finder, the sample counts and
+patterns against their definition, the circumcentres against equal distances,
+the chunks of the threaded kernels, the slab cuts against a loop over the
+columns of samples, and the face points of far pairs against the certified
+balls that hold the pair.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from granet.network import _setvoronoi as sv
+from granet.network import _setvoronoi_slabs as ss
+from granet.network._setvoronoi import (_circumcentres, _counts, bisector_crossing, in_chunks,
+                                        surface_distance, surface_samples)
+
+
+# -- distances and the bisector -----------------------------------------------------------
+def test_surface_distance_is_centre_distance_minus_radius():
+    x = [[3.0, 4.0], [0.0, 1.0], [-6.0, 8.0]]
+    got = surface_distance(x, [0.0, 0.0], 2.0)
+    np.testing.assert_allclose(got, [3.0, -1.0, 8.0], rtol=0, atol=1e-15)
+    assert surface_distance([1.0, 2.0, 2.0], [0.0, 0.0, 0.0], 0.5) == pytest.approx(2.5, abs=1e-15)
+
+
+def _reference_root(ci, ri, cj, rj, o, u):
+    """The parameter s of the crossing on o + s u/|u|, by scipy's brentq from a bracket found by scan."""
+    ci, cj, o, u = (np.asarray(v, float) for v in (ci, cj, o, u))
+    u = u / np.linalg.norm(u)
+
+    def f(s):
+        x = o + s * u
+        return (np.linalg.norm(x - ci) - ri) - (np.linalg.norm(x - cj) - rj)
+
+    grid = np.concatenate([-np.logspace(8, -3, 400), [0.0], np.logspace(-3, 8, 400)])
+    vals = np.array([f(s) for s in grid])
+    k = np.flatnonzero(np.sign(vals[1:]) != np.sign(vals[:-1]))
+    assert k.size == 1  # one crossing
+    a, b = grid[k[0]], grid[k[0] + 1]
+    return brentq(f, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500), u
+
+
+CASES = [  # ci, ri, cj, rj, origin, direction (not unit), all centres off the origin
+    ([0.3, -0.2], 1.0, [2.1, 0.4], 0.5, [0.4, 0.9], [2.0, 0.5]),
+    ([1.0, 1.0], 0.7, [-1.5, 2.0], 0.2, [0.5, -0.3], [-0.6, 0.8]),
+    ([0.2, 0.1, -0.4], 0.9, [1.3, -0.7, 0.5], 0.3, [0.1, 0.2, 0.3], [3.0, -2.0, 1.0]),
+    ([-2.0, 0.5, 1.0], 0.4, [0.5, 0.5, -1.0], 1.1, [0.0, 1.0, 0.0], [0.5, 0.1, -0.4]),
+    # the origin near i and j far: the span sum ||ci - o|| - ||cj - o|| + ... would be negative
+    ([0.1, 0.0], 0.3, [9.0, 0.5], 0.2, [0.0, 0.0], [1.0, 0.05]),
+]
+
+
+@pytest.mark.parametrize("ci, ri, cj, rj, o, u", CASES)
+def test_bisector_crossing_is_the_root_on_the_line(ci, ri, cj, rj, o, u):
+    s, unit = _reference_root(ci, ri, cj, rj, o, u)
+    got = bisector_crossing(ci, ri, cj, rj, o, u)
+    want = np.asarray(o, float) + s * unit
+    # the bracket is bisected down to 1e-13 of its ends' size: the midpoint is within half of it
+    np.testing.assert_allclose(got, want, rtol=0, atol=0.5e-13 * max(1.0, 2 * abs(s)) + 1e-15)
+    # and it is on the bisector: equal surface distances
+    di = surface_distance(got, ci, ri)
+    dj = surface_distance(got, cj, rj)
+    assert abs(di - dj) < 1e-12
+
+
+def test_bisector_crossing_far_along_a_line_nearly_parallel_to_the_asymptote():
+    """The crossing lies far beyond the first bracket: the bracket widens (by 4) until it holds it.
+
+    Centres 2 apart, radii differing by 1.9, direction 0.96 of the way along the centres: the
+    surface-distance difference tends to 2 * 0.96 - 1.9 = 0.02 only far away."""
+    ci, ri, cj, rj = [0.0, 0.0], 1.95, [2.0, 0.0], 0.05
+    o, u = [0.0, 0.3], [0.96, math.sqrt(1 - 0.96**2)]
+    s, unit = _reference_root(ci, ri, cj, rj, o, u)
+    span0 = math.hypot(0.0, 0.3) + math.hypot(2.0, 0.3) + ri + rj + 1.0
+    assert s > span0  # beyond the first bracket
+    got = bisector_crossing(ci, ri, cj, rj, o, u)
+    np.testing.assert_allclose(got, np.asarray(o) + s * unit, rtol=0, atol=1e-13 * 2 * s + 1e-15)
+    # equal grains, a line nearly along their bisector: the difference stays within +-0.01 of 0
+    # (a product of the two ends far below 1) and the crossing is 30 away
+    ci, cj, o, u = [-0.5, 0.0], [0.5, 0.0], [0.3, 0.0], [0.01, 1.0]
+    s, unit = _reference_root(ci, 0.5, cj, 0.5, o, u)
+    assert s < -25.0
+    got = bisector_crossing(ci, 0.5, cj, 0.5, o, u)
+    np.testing.assert_allclose(got, np.asarray(o) + s * unit, rtol=0, atol=1e-13 * 2 * abs(s) + 1e-15)
+
+
+def test_bisector_crossing_at_a_midpoint_exactly():
+    """Equal grains symmetric about the origin's foot: the first midpoint is the crossing, f = 0."""
+    got = bisector_crossing([-1.0, 0.0], 0.5, [1.0, 0.0], 0.5, [0.0, 5.0], [1.0, 0.0])
+    np.testing.assert_allclose(got, [0.0, 5.0], rtol=0, atol=1e-13)
+    got = bisector_crossing([-1.0, 0.0, 2.0], 0.5, [1.0, 0.0, 2.0], 0.5, [0.0, 3.0, 0.0],
+                            [2.0, 0.0, 0.0])
+    np.testing.assert_allclose(got, [0.0, 3.0, 0.0], rtol=0, atol=1e-13)
+
+
+def test_bisector_crossing_refuses_a_line_that_misses_the_bisector():
+    # radii differing by more than the centres' projection on the line: |x - ci| - |x - cj|
+    # stays within (-0.5, 0.5) along the x axis, below ri - rj = 0.6 everywhere
+    with pytest.raises(ValueError, match="does not cross the bisector"):
+        bisector_crossing([0.0, 0.0], 0.6, [0.5, 0.0], 0.0, [0.0, 1.0], [1.0, 0.0])
+
+
+def test_bisector_crossing_far_from_the_origin_stops():
+    """A crossing 1e4 away: the stopping width is relative to the bracket, not absolute."""
+    got = bisector_crossing([1e4 - 1.0, 0.0], 0.5, [1e4 + 1.0, 0.0], 0.5, [0.0, 2.0], [1.0, 0.0])
+    np.testing.assert_allclose(got, [1e4, 2.0], rtol=0, atol=1e-8)
+
+
+# -- threads ----------------------------------------------------------------------------------
+def test_in_chunks_cuts_contiguous_chunks_and_concatenates():
+    calls = []
+
+    def call(a, b):
+        calls.append((int(a), int(b)))
+        return np.arange(a, b), 2 * np.arange(a, b)
+
+    got = in_chunks(3, 10, call, min_items=2)
+    assert sorted(calls) == [(0, 3), (3, 6), (6, 10)]  # linspace(0, 10, 4) cut down to ints
+    assert len(got) == 2 and got[0].tolist() == list(range(10)) and got[1].tolist() == list(range(0, 20, 2))
+    calls.clear()
+    in_chunks(8, 9, call, min_items=4)  # at most n // min_items = 2 chunks
+    assert sorted(calls) == [(0, 4), (4, 9)]
+    calls.clear()
+    got = in_chunks(1, 10, call, min_items=2)  # one worker: one plain call
+    assert calls == [(0, 10)] and got[0].tolist() == list(range(10))
+    calls.clear()
+    in_chunks(4, 4095, call)  # the default min_items 2048: one chunk
+    assert calls == [(0, 4095)]
+    calls.clear()
+    in_chunks(4, 4096, call)
+    assert sorted(calls) == [(0, 2048), (2048, 4096)]
+
+
+# -- samples ----------------------------------------------------------------------------------
+def test_counts_per_grain_by_the_surface_over_the_spacing():
+    s = 0.5
+    # 2D: ceil(2 pi rho / s), 1 (the centre) when at most 1, else at least 3
+    rho = np.array([0.0, 0.3, 1.5, 2.6]) * s / (2 * math.pi)
+    assert _counts(rho, s, 2).tolist() == [1, 1, 3, 3]
+    rho = np.array([3.2, 7.5]) * s / (2 * math.pi)
+    assert _counts(rho, s, 2).tolist() == [4, 8]
+    # 3D: ceil(4 pi rho^2 / s^2), 1 when at most 1, else at least 4
+    rho = np.sqrt(np.array([0.0, 0.6, 1.3, 3.5, 4.2, 9.9]) / (4 * math.pi)) * s
+    assert _counts(rho, s, 3).tolist() == [1, 1, 4, 4, 5, 10]
+    assert _counts(rho, s, 3).dtype == np.int64 and _counts(rho[:4], s, 2).dtype == np.int64
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_surface_samples_lie_on_the_shrunk_surfaces(dim):
+    g = np.random.default_rng(dim)
+    c = g.uniform(-3, 3, (5, dim))
+    rho = np.array([0.0, 0.8, 1.3, 0.8, 0.02])
+    key = np.array([0, 1, 2, 1, 3])  # rows 1 and 3: a grain and its image
+    spacing = 0.4
+    pts, row = surface_samples(c, rho, spacing, key, seed=5)
+    m = _counts(rho, spacing, dim)
+    assert m[0] == 1 and m[4] == 1 and m[1] > 3
+    assert row.tolist() == np.repeat(np.arange(5), m).tolist()
+    d = np.linalg.norm(pts - c[row], axis=1)
+    # a point grain is its centre; the others within the inward jitter of 1e-4 of the radius
+    assert (pts[row == 0] == c[0]).all() and (pts[row == 4] == c[4]).all()
+    sel = m[row] > 1
+    assert (d[sel] <= rho[row[sel]] * (1 + 1e-15)).all()
+    assert (d[sel] >= rho[row[sel]] * (1 - 1e-4)).all()
+    assert np.ptp(d[row == 2]) > 1e-6 * rho[2]  # the jitter is there
+    # a grain and its image: the same pattern, shifted
+    np.testing.assert_allclose(pts[row == 3] - c[3], pts[row == 1] - c[1], rtol=0, atol=1e-12)
+    # the pattern spreads over the whole sphere: its centroid is near the centre
+    for i in (1, 2):
+        assert np.linalg.norm((pts[row == i] - c[i]).mean(axis=0)) < 0.2 * rho[i]
+    # another seed turns each pattern
+    other, row2 = surface_samples(c, rho, spacing, key, seed=6)
+    assert row2.tolist() == row.tolist() and not np.allclose(other[row == 2], pts[row == 2])
+
+
+def test_surface_samples_in_2d_are_evenly_spaced_in_angle():
+    c = np.array([[1.0, 2.0], [-1.0, 0.5]])
+    rho = np.array([1.0, 0.5])
+    pts, row = surface_samples(c, rho, 0.5, np.array([0, 1]), seed=1)
+    for i, m in ((0, 13), (1, 7)):  # ceil(2 pi rho / 0.5)
+        v = pts[row == i] - c[i]
+        assert v.shape[0] == m
+        ang = np.unwrap(np.arctan2(v[:, 1], v[:, 0]))
+        np.testing.assert_allclose(np.diff(ang), 2 * math.pi / m, rtol=0, atol=1e-12)
+
+
+def test_surface_samples_in_3d_cover_the_sphere_evenly():
+    """A Fibonacci sphere: every sample's nearest other sample is about one spacing away."""
+    pts, row = surface_samples(np.zeros((1, 3)), np.array([2.0]), 0.5, np.array([0]), seed=0)
+    m = math.ceil(4 * math.pi * 4 / 0.25)
+    assert pts.shape == (m, 3)
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
+    np.fill_diagonal(d, np.inf)
+    nn = d.min(axis=1)
+    assert 0.35 < nn.min() and nn.max() < 0.65  # evenly spread around spacing 0.5
+    z = pts[:, 2] / np.linalg.norm(pts, axis=1)
+    # the rotated pattern still has equal areas: as many samples above any plane through the centre
+    assert abs((z > 0).sum() - m / 2) < 0.05 * m
+
+
+def test_surface_samples_of_no_rows():
+    pts, row = surface_samples(np.zeros((0, 2)), np.zeros(0), 0.5, np.zeros(0, np.int64))
+    assert pts.shape == (0, 2) and row.shape == (0,)
+
+
+def test_circumcentres_are_equidistant_from_the_vertices():
+    g = np.random.default_rng(3)
+    for dim in (2, 3):
+        p = g.uniform(-2, 2, (20, dim + 1, dim))
+        c = _circumcentres(p.copy())
+        d = np.linalg.norm(p - c[:, None], axis=2)
+        np.testing.assert_allclose(d, d[:, :1].repeat(dim + 1, axis=1), rtol=1e-9)
+    # the right triangle: the midpoint of the hypotenuse
+    assert _circumcentres(np.array([[[1.0, 1.0], [3.0, 1.0], [1.0, 5.0]]])).tolist() == [[2.0, 3.0]]
+    # a flat simplex has no circumcentre: the centroid
+    flat = np.array([[[0.0, 0.0], [1.0, 1.0], [3.0, 3.0]], [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]]])
+    np.testing.assert_allclose(_circumcentres(flat), [[4 / 3, 4 / 3], [1.0, 1.0]], rtol=0, atol=1e-15)
+    # nearly flat beyond the threshold 1e-13 of the size: still solved (a far circumcentre)
+    thin = np.array([[[0.0, 0.0], [2.0, 0.0], [1.0, 1e-6]]])
+    c = _circumcentres(thin)
+    np.testing.assert_allclose(c, [[1.0, (1e-12 - 1.0) / 2e-6]], rtol=1e-9)
+
+
+# -- slab cuts ---------------------------------------------------------------------------------
+def cuts_brute(pts, count, overlap):
+    """The slab boundaries by their definition, column by column with a dict."""
+    lo = pts[:, :-1].min(axis=0)
+    top = {}
+    for p in pts:
+        cell = tuple(int(v) for v in np.floor((p[:-1] - lo) / (2.0 * overlap)))
+        top[cell] = max(top.get(cell, -np.inf), p[-1])
+    ceiling = min(top.values()) - overlap
+    z = pts[:, -1]
+    out = []
+    for k in range(1, count):
+        c = min(float(np.quantile(z, k / count)), ceiling)
+        prev = out[-1] if out else float(z.min())
+        if c - prev >= overlap:
+            out.append(c)
+    return out
+
+
+def test_cuts_of_hand_made_columns():
+    # one column (x all the same), z = 0..8: the median 4 is exactly one overlap above the bottom
+    pts = np.column_stack([np.full(9, 3.0), np.arange(9.0)])
+    assert ss._cuts(pts, 2, 4.0) == [4.0]
+    assert ss._cuts(pts, 2, 4.5) == []
+    # two columns 0-2 and 2-4 (overlap 1), tops 9 and 3: the top slab starts below 3 - 1 = 2
+    pts = np.array([[10.0, z] for z in range(10)] + [[12.5, z] for z in (0.0, 1.0, 2.0, 3.0)])
+    assert ss._cuts(pts, 2, 1.0) == [2.0]
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("overlap", [0.7, 1.5, 3.0])
+def test_cuts_equal_the_column_by_column_definition(dim, overlap):
+    g = np.random.default_rng(dim * 10 + int(overlap * 10))
+    n = 3000
+    x = g.uniform(0.0, 1.0, (n, dim)) * ([23.0, 9.0, 10.0][:dim - 1] + [10.0])
+    x[:, :-1] += [5.3, -2.1][:dim - 1]  # the horizontal minimum is not 0, nor the same on each axis
+    low = x[:, 0] < 7.0  # a low column band: the ceiling binds for some overlaps
+    x[low, -1] *= 0.45
+    for count in (3, 4, 7):
+        got = ss._cuts(x, count, overlap)
+        assert got == pytest.approx(cuts_brute(x, count, overlap), abs=1e-12)
+    # and without the low band (no ceiling below the quantiles)
+    y = x[~low]
+    for count in (3, 4, 7):
+        assert ss._cuts(y, count, overlap) == pytest.approx(cuts_brute(y, count, overlap), abs=1e-12)
+
+
+def test_cuts_columns_are_cells_of_both_horizontal_axes():
+    """3D: a column low along y only, and many x cells (a row-major key must not collide)."""
+    g = np.random.default_rng(4)
+    x = np.column_stack([g.uniform(0, 40, 4000), g.uniform(0, 4, 4000), g.uniform(0, 10, 4000)])
+    x[(x[:, 1] > 2.0) & (x[:, 0] > 30.0), 2] *= 0.3
+    for overlap in (0.5, 1.0):
+        assert ss._cuts(x, 4, overlap) == pytest.approx(cuts_brute(x, 4, overlap), abs=1e-12)
+
+
+def test_distinct_counts_the_values_of_each_row():
+    rows = np.array([[3, 1, 2], [5, 5, 1], [7, 7, 7], [2, 9, 2], [0, 1, 1]])
+    assert ss._distinct(rows).tolist() == [3, 2, 1, 2, 2]
+    assert ss._distinct(np.array([[4, 4, 6, 6], [1, 2, 1, 3]])).tolist() == [2, 3]
+
+
+# -- one slab and the closure check -----------------------------------------------------------
+def _slab_samples(seed):
+    """Samples of ~120 disks (radii 0.5-1) on a jittered grid, 5 to 9 samples each."""
+    g = np.random.default_rng(seed)
+    i, j = np.meshgrid(np.arange(10), np.arange(12), indexing="ij")
+    c = np.column_stack([i.ravel(), j.ravel()]) * 2.2 + g.uniform(-0.3, 0.3, (120, 2))
+    r = g.uniform(0.5, 1.0, 120)
+    pts, row = surface_samples(c, r - 0.5, 0.35, np.arange(120), seed=seed)
+    return pts, row
+
+
+def _slab_brute(pts, row, idx, home_lo, home_hi, original, tol_len):
+    """Kept simplices and open facets of one slab by their definitions (every sample tested)."""
+    from granet.network._nav_tess import delaunay_simplices
+
+    x = pts[idx]
+    simp = delaunay_simplices(x)
+    g = idx[simp]
+    a = pts[g[:, 1:]] - pts[g[:, :1]]
+    centre = pts[g[:, 0]] + np.linalg.solve(a, 0.5 * (a * a).sum(axis=2)[..., None])[..., 0]
+    r2 = ((pts[g[:, 0]] - centre) ** 2).sum(axis=1)
+    d2 = ((pts[None, :, :] - centre[:, None, :]) ** 2).sum(axis=2).min(axis=1)
+    empty = d2 >= r2 - 1e-9 * (r2 + tol_len**2)
+    cross = np.array([len(set(row[s].tolist())) >= 2 for s in g])
+    zmin = pts[g, -1].min(axis=1)
+    keep = empty & cross & (zmin >= home_lo) & (zmin < home_hi)
+    facets = {}
+    for t, s in enumerate(g):
+        for i in range(s.size):
+            facets.setdefault(tuple(sorted(np.delete(s, i).tolist())), []).append(t)
+    kept, open_ = set(), set()
+    for t in np.flatnonzero(keep):
+        kept.add(tuple(sorted(g[t].tolist())))
+        for i in range(g.shape[1]):
+            f = tuple(sorted(np.delete(g[t], i).tolist()))
+            other = [u for u in facets[f] if u != t]
+            if (not other or not keep[other[0]]) and original[list(f)].any() and \
+                    len(set(row[list(f)].tolist())) >= 2:
+                open_.add(f)
+    return kept, open_
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_slab_keeps_the_certified_simplices_at_home_and_their_open_facets(seed):
+    from scipy.spatial import cKDTree
+
+    pts, row = _slab_samples(seed)
+    original = row < 100  # the last 20 rows play periodic images
+    z = pts[:, -1]
+    tree = cKDTree(pts)
+    for lo, hi, home_hi in [(6.0, 14.0, 11.0), (-np.inf, 9.5, 6.0), (12.0, np.inf, np.inf)]:
+        idx = np.flatnonzero((z >= lo) & (z < hi))
+        out = ss._slab(pts, row, idx, lo, hi, lo, home_hi, tree, original, 2.0)
+        kept, open_ = _slab_brute(pts, row, idx, lo, home_hi, original, 2.0)
+        got_kept = set(map(tuple, np.sort(out[0], axis=1).tolist()))
+        got_open = set(map(tuple, np.sort(out[1], axis=1).tolist()))
+        assert got_kept == kept
+        assert got_open == open_
+        assert len(kept) > 50 and len(open_) > 5  # open facets along the slab's cut(s)
+    # a slab that is not the whole set keeps simplices the whole triangulation does not have
+    idx = np.flatnonzero((z >= 6.0) & (z < 14.0))
+    from granet.network._nav_tess import delaunay_simplices
+
+    local = set(map(tuple, np.sort(idx[delaunay_simplices(pts[idx])], axis=1).tolist()))
+    whole = set(map(tuple, np.sort(delaunay_simplices(pts), axis=1).tolist()))
+    assert local - whole  # (so the certification above had something to reject)
+
+
+def test_slab_of_a_degenerate_set_declines():
+    """Collinear samples: qhull needs its ghost corners, the slab returns None."""
+    pts = np.column_stack([np.arange(6.0), np.arange(6.0)])
+    row = np.arange(6)
+    from scipy.spatial import cKDTree
+
+    out = ss._slab(pts, row, np.arange(6), -np.inf, np.inf, -np.inf, np.inf, cKDTree(pts),
+                   np.ones(6, bool), 1.0)
+    assert out is None
+
+
+def test_closed_needs_every_original_sample_and_matched_facets():
+    from granet.network._nav_tess import delaunay_simplices
+
+    g = np.random.default_rng(0)
+    pts = g.uniform(0, 10, (60, 2))
+    simp = delaunay_simplices(pts)
+    original = np.zeros(60, bool)
+    original[:40] = True
+    none = np.zeros((0, 2), np.int64)
+    assert ss._closed(pts, original, simp, none)
+    # an original sample in no simplex
+    assert not ss._closed(pts, original, simp[~(simp == 7).any(axis=1)], none)
+    # ... a sample that is not original may be missing
+    assert ss._closed(pts, original, simp[~(simp == 50).any(axis=1)], none)
+    inner = np.array([[s[0], s[1]] for s in np.sort(simp, axis=1)])  # edges of the triangles
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(pts)
+    hull_edges = np.sort(hull.simplices, axis=1)
+    on_hull = set(map(tuple, hull_edges.tolist()))
+    interior = np.array([e for e in inner.tolist() if tuple(e) not in on_hull][:3])
+    assert interior.shape[0] == 3
+    # registered by both slabs: matched
+    assert ss._closed(pts, original, simp, np.vstack([interior, interior[:, ::-1]]))
+    # registered once, off the hull: not closed
+    assert not ss._closed(pts, original, simp, np.vstack([interior, interior[:2, ::-1]]))
+    # three times: not closed
+    assert not ss._closed(pts, original, simp, np.vstack([interior, interior, interior[:1]]))
+    # once, on the hull: closed
+    assert ss._closed(pts, original, simp, np.vstack([interior, interior[:, ::-1], hull_edges[:4]]))
+    # a facet whose vertices are on different hull planes is not on the hull
+    diag = np.array([[hull.vertices[0], hull.vertices[len(hull.vertices) // 2]]])
+    assert not ss._closed(pts, original, simp, diag)
