@@ -399,3 +399,148 @@ def test_closed_needs_every_original_sample_and_matched_facets():
     # a facet whose vertices are on different hull planes is not on the hull
     diag = np.array([[hull.vertices[0], hull.vertices[len(hull.vertices) // 2]]])
     assert not ss._closed(pts, original, simp, diag)
+
+
+# -- face measures of the samples' Voronoi ---------------------------------------------------
+def _ridge_brute(points, grain, original):
+    """{grain pair: summed ridge measure} from scipy's Voronoi of the points (weight 1/2 when one
+    end is an image; grain -1: a ghost point, whose ridges are no pairs)."""
+    from scipy.spatial import ConvexHull, Voronoi
+
+    vor = Voronoi(points)
+    out = {}
+    for (p, q), rv in zip(vor.ridge_points, vor.ridge_vertices):
+        if grain[p] == grain[q] or min(grain[p], grain[q]) < 0 or not (original[p] or original[q]):
+            continue
+        if -1 in rv:
+            m = np.inf
+        elif points.shape[1] == 2:
+            m = np.linalg.norm(vor.vertices[rv[0]] - vor.vertices[rv[1]])
+        else:
+            v = vor.vertices[rv]
+            nrm = points[q] - points[p]
+            nrm /= np.linalg.norm(nrm)
+            e1 = np.cross(nrm, [1.0, 0.0, 0.0] if abs(nrm[0]) < 0.9 else [0.0, 1.0, 0.0])
+            e1 /= np.linalg.norm(e1)
+            e2 = np.cross(nrm, e1)
+            m = ConvexHull(np.column_stack([v @ e1, v @ e2])).volume
+        w = 1.0 if original[p] and original[q] else 0.5
+        key = (int(min(grain[p], grain[q])), int(max(grain[p], grain[q])))
+        out[key] = out.get(key, 0.0) + w * m
+    return out
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("ghosts", [False, True])
+def test_ridge_measure_sums_the_ridges_of_each_grain_pair(dim, ghosts):
+    """Rows 0-7 are grains, rows 8-10 images of grains 0-2; every row has 3 points; the
+    triangulation is made on the points scaled by 1/2.5 (with ghost corners after the points)."""
+    from scipy.spatial import Delaunay
+
+    from granet.network._nav_images import ghost_corners
+    from granet.network._setvoronoi import ridge_measure
+
+    g = np.random.default_rng(dim)
+    n, rows = 8, 11
+    owner = np.r_[np.arange(n), 0, 1, 2]
+    centres = g.uniform(0, 6, (rows, dim))
+    point_row = np.repeat(np.arange(rows), 3)
+    points = centres[point_row] + g.uniform(-0.4, 0.4, (point_row.size, dim))
+    grain, original = owner[point_row], point_row < n
+    if ghosts:
+        corners = ghost_corners(points, pad=30.0)
+        points_all = np.vstack([points, corners])
+        grain = np.r_[grain, np.full(len(corners), -1)]
+        original = np.r_[original, np.zeros(len(corners), bool)]
+    else:
+        points_all = points
+    scale = 2.5
+    pairs, face = ridge_measure(Delaunay(points_all / scale), scale, point_row, owner, n)
+    want = _ridge_brute(points_all, grain, original)
+    assert pairs.tolist() == [list(k) for k in sorted(want)]
+    np.testing.assert_allclose(face, [want[k] for k in sorted(want)], rtol=1e-9)
+    assert pairs.dtype.kind == "i"
+    assert np.isinf(face).any() != ghosts  # without ghosts, the hull's ridges are unbounded
+    # some pairs are seen through images (weight 1/2): counted as originals they would differ
+    as_one = _ridge_brute(points_all, grain, grain >= 0)
+    assert any(as_one.get(k) != v for k, v in want.items())
+
+
+# -- face points of far pairs -------------------------------------------------------------------
+def _circumcentre(p):
+    a = p[1:] - p[0]
+    return p[0] + np.linalg.solve(a, 0.5 * (a * a).sum(axis=1))
+
+
+def test_far_face_points_take_certified_vertices_else_the_sampled_ones():
+    from granet.network._setvoronoi_faces import far_face_points
+
+    tuples = np.array([[0, 1, 2], [1, 2, 3]])  # certified vertices (rows), their ball centres
+    points = np.array([[10.0, 11.0], [20.0, 21.0]])
+    pts = np.array([[0.0, 0.0], [1.0, 0.2], [0.3, 1.1], [1.4, 1.5], [2.0, -0.5], [3.0, 3.0],
+                    [4.0, 3.2], [3.5, 4.1]])
+    prow = np.array([3, 4, 4, 5, 3, 0, 1, 2])  # the row of each sample
+    simp = np.array([[0, 1, 3],   # rows 3, 4, 5: edges 3-4 and 4-5
+                     [0, 1, 2],   # rows 3, 4, 4: edges 3-4 twice, counted once
+                     [4, 1, 8],   # a ghost (8 >= 8 samples): skipped
+                     [5, 6, 7],   # rows 0, 1, 2: pairs with certified vertices
+                     [3, 5, 6]])  # rows 5, 0, 1: no far pair without a vertex
+    # far pairs, with repeats and either order: (0,1) (0,1) (1,2) (3,4) (3,4) (4,5) (1,2)
+    fa = np.array([1, 0, 2, 4, 3, 5, 1])
+    fb = np.array([0, 1, 1, 3, 4, 4, 2])
+    which, got = far_face_points(fa, fb, (tuples, points, simp, pts, prow), 6)
+    want = [(0, (10.0, 11.0)), (2, (10.0, 11.0)), (2, (20.0, 21.0)),
+            (3, tuple(_circumcentre(pts[[0, 1, 3]]))), (3, tuple(_circumcentre(pts[[0, 1, 2]]))),
+            (5, tuple(_circumcentre(pts[[0, 1, 3]])))]
+    assert which.shape == (6,) and got.shape == (6, 2)
+    got_set = sorted((int(w), tuple(np.round(p, 12))) for w, p in zip(which, got))
+    assert got_set == sorted((w, tuple(np.round(p, 12))) for w, p in want)
+    # every far pair has a certified vertex: the samples are not read
+    which, got = far_face_points(np.array([2, 0]), np.array([3, 2]), (tuples, points, None, pts, prow), 6)
+    assert sorted(zip(which.tolist(), got.tolist())) == [(0, [20.0, 21.0]), (1, [10.0, 11.0])]
+
+
+def test_far_face_points_in_3d():
+    from granet.network._setvoronoi_faces import far_face_points
+
+    tuples = np.array([[0, 1, 2, 3]])
+    points = np.array([[1.0, 2.0, 3.0]])
+    pts = np.array([[0.0, 0.0, 0.0], [1.0, 0.1, 0.0], [0.2, 1.0, 0.1], [0.1, 0.3, 1.2], [2.0, 2.0, 2.0]])
+    prow = np.array([4, 5, 4, 6, 0])
+    simp = np.array([[0, 1, 2, 3], [1, 2, 3, 4]])
+    which, got = far_face_points(np.array([3, 5, 1]), np.array([0, 4, 2]), (tuples, points, simp, pts, prow), 7)
+    want = sorted([(0, (1.0, 2.0, 3.0)), (2, (1.0, 2.0, 3.0)), (1, tuple(_circumcentre(pts[[0, 1, 2, 3]]))),
+                   (1, tuple(_circumcentre(pts[[1, 2, 3, 4]])))])
+    assert sorted((int(w), tuple(np.round(p, 12))) for w, p in zip(which, got)) == \
+        [(w, tuple(np.round(p, 12))) for w, p in want]
+
+
+# -- the cell grid of the exact kernels -----------------------------------------------------------
+@pytest.mark.parametrize("dim", [2, 3])
+def test_cell_grid_lists_the_rows_of_every_cell(dim):
+    from granet.network._setvoronoi_exact import cell_grid
+
+    g = np.random.default_rng(dim)
+    X = g.uniform(-3.0, 9.0, (200, dim)) * ([1.0, 0.5, 0.8][:dim])
+    R = g.uniform(0.2, 0.7, 200)
+    lo, cell, dims, start, order, rmax = cell_grid(X, R)
+    assert rmax == R.max() and cell == 2 * R.max()
+    np.testing.assert_array_equal(lo, X.min(axis=0))
+    ijk = np.floor((X - X.min(axis=0)) / (2 * R.max())).astype(int)
+    np.testing.assert_array_equal(dims, ijk.max(axis=0) + 1)
+    assert start.shape == (int(np.prod(dims)) + 1,) and start[0] == 0 and start[-1] == 200
+    for c in range(int(np.prod(dims))):
+        idx = np.unravel_index(c, tuple(dims))  # row-major cell number
+        members = np.flatnonzero((ijk == np.array(idx)).all(axis=1))
+        assert order[start[c]:start[c + 1]].tolist() == members.tolist()  # in row order
+    for a in (lo, dims, start, order):
+        assert a.dtype == (np.float64 if a is lo else np.int64)
+
+
+def test_key_pairs_of_rows_and_of_vertex_tuples():
+    keys = sv._key_pairs(np.array([3, 1, 4, 1]), np.array([1, 3, 2, 3]), 10)
+    assert keys.tolist() == [13, 24]
+    keys = sv._tuple_pairs(np.array([[0, 2, 5], [2, 5, 7]]), 10)
+    assert keys.tolist() == [2, 5, 25, 27, 57]
+    keys = sv._tuple_pairs(np.array([[1, 2, 3, 4]]), 5)
+    assert keys.tolist() == [7, 8, 9, 13, 14, 19]
