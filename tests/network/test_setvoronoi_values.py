@@ -67,6 +67,24 @@ def test_bisector_crossing_is_the_root_on_the_line(ci, ri, cj, rj, o, u):
     assert abs(di - dj) < 1e-12
 
 
+def test_bisector_crossing_near_the_origin_to_its_tolerance():
+    """Crossings within 1 of the origin: the bracket ends shrink to 1e-13 (absolute) apart, so
+    the midpoint is within 5e-14 of the root (plus the reference's rounding)."""
+    g = np.random.default_rng(7)
+    for _ in range(40):
+        ci, cj = g.uniform(-1, 1, 2), g.uniform(-1, 1, 2)
+        ri, rj = g.uniform(0.1, 0.3, 2)
+        if np.linalg.norm(cj - ci) < 0.5:
+            continue
+        u = cj - ci
+        mid = 0.5 * (ci + cj) + 0.5 * (ri - rj) * u / np.linalg.norm(u)  # the crossing on ci-cj
+        o = mid - g.uniform(-0.9, 0.9) * u / np.linalg.norm(u)
+        s, unit = _reference_root(ci, ri, cj, rj, o, u)
+        assert abs(s) < 0.95
+        got = bisector_crossing(ci, ri, cj, rj, o, u)
+        assert abs((got - o) @ unit - s) < 6e-14
+
+
 def test_bisector_crossing_far_along_a_line_nearly_parallel_to_the_asymptote():
     """The crossing lies far beyond the first bracket: the bracket widens (by 4) until it holds it.
 
