@@ -448,19 +448,34 @@ def _ridge_brute(points, grain, original):
     return out
 
 
+def _renumbered(tri, first):
+    """The triangulation with simplex ``first`` moved to number 0 (neighbours renumbered)."""
+    from types import SimpleNamespace
+
+    m = tri.simplices.shape[0]
+    perm = np.r_[first, np.delete(np.arange(m), first)]
+    new_of = np.empty(m, np.int64)
+    new_of[perm] = np.arange(m)
+    nb = tri.neighbors[perm]
+    return SimpleNamespace(points=tri.points, simplices=tri.simplices[perm],
+                           neighbors=np.where(nb >= 0, new_of[np.maximum(nb, 0)], -1))
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("ghosts", [False, True])
 def test_ridge_measure_sums_the_ridges_of_each_grain_pair(dim, ghosts):
-    """Rows 0-7 are grains, rows 8-10 images of grains 0-2; every row has 3 points; the
-    triangulation is made on the points scaled by 1/2.5 (with ghost corners after the points)."""
+    """Rows 0-7 are grains, rows 8-10 images of grains 0-2, rows 11-12 mirrors of grains 0 and 3
+    below the floor (owners n + 0, n + 3: virtual grains, no pairs); every row has 3 points;
+    the triangulation is made on the points scaled by 1/2.5 (with ghost corners after the
+    points), with an interior simplex as number 0."""
     from scipy.spatial import Delaunay
 
     from granet.network._nav_images import ghost_corners
     from granet.network._setvoronoi import ridge_measure
 
     g = np.random.default_rng(dim)
-    n, rows = 8, 11
-    owner = np.r_[np.arange(n), 0, 1, 2]
+    n, rows = 8, 13
+    owner = np.r_[np.arange(n), 0, 1, 2, n + 0, n + 3]
     centres = g.uniform(0, 6, (rows, dim))
     point_row = np.repeat(np.arange(rows), 3)
     points = centres[point_row] + g.uniform(-0.4, 0.4, (point_row.size, dim))
@@ -473,15 +488,19 @@ def test_ridge_measure_sums_the_ridges_of_each_grain_pair(dim, ghosts):
     else:
         points_all = points
     scale = 2.5
-    pairs, face = ridge_measure(Delaunay(points_all / scale), scale, point_row, owner, n)
-    want = _ridge_brute(points_all, grain, original)
+    tri = Delaunay(points_all / scale)
+    inner = np.flatnonzero((tri.neighbors >= 0).all(axis=1) & (tri.simplices < len(points)).all(axis=1))
+    tri = _renumbered(tri, inner[len(inner) // 2])
+    pairs, face = ridge_measure(tri, scale, point_row, owner, n)
+    grain_pairs = np.where(grain >= n, -1, grain)  # a mirror is no grain of a pair
+    want = _ridge_brute(points_all, grain_pairs, original)
     assert pairs.tolist() == [list(k) for k in sorted(want)]
     np.testing.assert_allclose(face, [want[k] for k in sorted(want)], rtol=1e-9)
     assert pairs.dtype.kind == "i"
     assert np.isinf(face).any() != ghosts  # without ghosts, the hull's ridges are unbounded
-    # some pairs are seen through images (weight 1/2): counted as originals they would differ
-    as_one = _ridge_brute(points_all, grain, grain >= 0)
-    assert any(as_one.get(k) != v for k, v in want.items())
+    if ghosts:  # some pairs are seen through images (weight 1/2): as originals they would differ
+        as_one = _ridge_brute(points_all, grain_pairs, grain_pairs >= 0)
+        assert any(as_one.get(k) != v for k, v in want.items())
 
 
 # -- face points of far pairs -------------------------------------------------------------------
