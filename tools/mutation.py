@@ -178,6 +178,7 @@ transmissions  1670     70      0       63           3       1534
 import argparse
 import ast
 import difflib
+import fnmatch
 import json
 import os
 import re
@@ -676,6 +677,80 @@ EQUIVALENT += [
      "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]
 
+# the set Voronoi (granet/network/_setvoronoi*.py)
+#: The first bracket of bisector_crossing is only a start: it is widened (x4) until the sign
+#: changes, then bisected to the same relative width, so any positive start brackets the root
+#: and the result is the root to within the tolerance (the bits below it depend on the bracket)
+_BRACKET = ("the bisection's first bracket: any positive span is widened until it holds the root, "
+            "then bisected to the same tolerance (tests check the root to that tolerance)")
+#: whether the samples are triangulated in slabs or at once: slab_simplices returns None and the
+#: caller triangulates all samples, the same simplices (test_navigation_map_does_not_depend_on_the_slabs)
+_SLAB_CHOICE = ("only decides whether the samples are triangulated in slabs or at once (None): the "
+                "same simplices either way")
+EQUIVALENT += [
+    ("x_bisector_crossing", re.compile(r"^span = np\.linalg\.norm\(ci [-+] o\) \+ np\.linalg\.norm\(cj [-+] o\) "
+                                       r"[-+] ri [-+] rj [-+] [12]\.0$"), _BRACKET),
+    ("x_bisector_crossing", re.compile(r"^a, b = \+span, span$"),
+     "the first a, b = +span, span only costs one widening: the loop sets a, b = -span, span again"),
+    ("x_bisector_crossing", re.compile(r"^(while fa / fb > 0 and span < 1e12:|if fa / fb > 0:|if fa / fm <= 0:)"),
+     "x / y has the sign of x * y for finite non-zero y; they differ only when f is exactly 0 at a "
+     "bracket end or midpoint, where both keep a bracket holding the root"),
+    ("x_bisector_crossing", re.compile(r"^while b - a >= tol \* max\(1\.0, abs\(a\) \+ abs\(b\)\):"),
+     "the stopping width's own boundary: a bracket exactly tol wide (in floating point) is halved once more"),
+    ("x_ridge_measure", re.compile(r"^sel = \(nb >= t\) \| \(nb < 0\)"), "a simplex is never its own neighbour"),
+    ("x_ridge_measure", re.compile(r"^ok = nb (> 0|>= 1)$"),
+     "2D: an edge is kept from the simplex with the smaller number (nb > t), so a kept neighbour is never "
+     "simplex 0 (the 3D line's twin mutants are killed)"),
+    ("x_ridge_measure", re.compile(r"^nb = np\.where\(det >= 0, nbr\[t, lx\], nbr\[t, ly\]\)"),
+     "det = 0 only for a tetrahedron of zero volume, which a Delaunay triangulation of distinct samples has not"),
+    ("x_ridge_measure", re.compile(r"^mid = (0\.5 / \(P\[a\] \+ P\[b\]\)|1\.5 \* \(P\[a\] \+ P\[b\]\)|0\.5 \* \(P\[a\] - P\[b\]\))$"),
+     "the apex of the fan of a closed ridge polygon: sum (A_i - M) x (A_i+1 - M) . n does not depend on M "
+     "(the same M for all of an edge's tetrahedra), and +-(P[b] - P[a])/2 is parallel to n"),
+    ("x_ridge_measure", re.compile(r"^other = np\.array\(\[\[x for x in range\(5\) if x not in \(i, j\)\]"),
+     "the first two of range(5) without i, j < 4 are those of range(4): only columns 0 and 1 are read"),
+    ("x_ridge_measure", re.compile(r"^face = np\.bincount\(inv, weights=w \* meas, \)$"),
+     "inv takes every value 0..key.size-1: the counts have length key.size"),
+    ("x__certified_pairs", re.compile(r"^(order = np\.argsort\(src, (kind=None)?\)|sr = np\.sort\(prow\[simp\[real\]\], \)|"
+                                      r"distinct = \(np\.diff\(sr, \) > 0\)\.all\(axis=1\) & \(sr\[:, 0\] < n_grains\))$"),
+     "a stable sort is not needed (the neighbours of a row in any order); np.sort and np.diff take "
+     "axis -1, which is axis 1 here"),
+    ("x__cuts", re.compile(r"^key = np\.zeros\(cell\.shape\[0\], (dtype=None)?\)$"),
+     "a float64 key of small integer cells: exact, the same groups"),
+    ("x__cuts", re.compile(r"^key = key \* \(int\(cell\[:, a\]\.max\(\)\) (\+ 1\) - cell|\+ 2\) \+ cell)\[:, a\]$"),
+     "still one key per cell (negated, or with a larger base): the same columns"),
+    ("x__cuts", re.compile(r"^order = np\.argsort\(key, (kind=None)?\)$"),
+     "the columns' maxima do not depend on the order within a column"),
+    ("x__cuts", re.compile(r"^for c in np\.quantile\(z, np\.arange\(count\) / count\):"),
+     "the extra quantile 0 is z.min(), less than one overlap (> 0) above z.min(): never a cut"),
+    ("x__closed", re.compile(r"^seen = np\.zeros\(pts\.shape\[0\], (dtype=None)?\)$"),
+     "a float array of 0/1 tests the same in .all()"),
+    ("x__closed", re.compile(r"^if not open_facets\.shape\[1\]:$"),
+     "an empty facet array takes the general path, which returns True for it too"),
+    ("x__closed", re.compile(r"^f = np\.sort\(open_facets, \)"), "np.sort's default axis -1 is axis 1 here"),
+    ("x__distinct", re.compile(r"^s = np\.sort\(rows, \)$"), "np.sort's default axis -1 is axis 1 here"),
+    ("x__slab", re.compile(r"^if \(simp > x\.shape\[0\]\)\.any\(\):"),
+     "the ghosts are the 2^D corners of a box around every sample, all vertices of the hull: when one "
+     "is used they all are, so some index exceeds x.shape[0]"),
+    ("x__slab", re.compile(r"^R = np\.sqrt\(np\.maximum\(r2, 1\.0\)\)$"),
+     "a larger R certifies fewer spheres without the query; the exact KD-tree test decides the others"),
+    ("x__slab", re.compile(r"^cert = \(cz - R >= lo\) & \(cz \+ R < hi\)$|^cert = \(cz - R > lo\) & \(cz \+ R <= hi\)$"),
+     "a sphere touching the slab's bound from inside: the samples beyond the bound are on or outside it"),
+    ("x__slab", re.compile(r"^d, _ = tree\.query\(centre\[ask\], \)$"), "k=1 is cKDTree.query's default"),
+    ("x_slab_simplices", re.compile(r"^hi = home_hi \+ overlap if (\(k < len\(bounds\) - 2\) or True|k <= len\(bounds\) - 2|"
+                                    r"k < len\(bounds\) \+ 2) else np\.inf$"),
+     "the top slab's home_hi is inf, and inf + overlap = inf"),
+    ("x_slab_simplices", re.compile(r"^with ThreadPoolExecutor\(max_workers=None\) as pool:$"),
+     "the pool's size only changes how many slabs run at once"),
+    ("x_slab_simplices", re.compile(r"^(if workers < 2 or s (<=|<) [23] \* MIN_SLAB_SAMPLES:|workers = threads\(None\))$"),
+     _SLAB_CHOICE),
+    ("x_slab_simplices", re.compile(r"^if not _closed\(pts, None, simp, "),
+     "a stricter closure check (every sample, not only the originals' ones, in a kept simplex): "
+     + _SLAB_CHOICE),
+    ("x_slab_simplices", re.compile(r"^idx = np\.flatnonzero\(\(z >= lo\) & \(z <= hi\)\)$"),
+     "a sample exactly at a slab's top (a quantile plus the overlap) joins it: its simplices are "
+     "certified against all samples (not strictly equivalent: measure zero)"),
+]
+
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
 #: literal change how an error message looks, not what it names; tests check
 #: messages by content (pytest.raises(match=...)), so these mutants only measure
@@ -777,7 +852,7 @@ def _mutmut_env(mdir):
     return dict(os.environ, NUMBA_BOUNDSCHECK="1", NUMBA_CACHE_DIR=str(mdir / "numba-cache"))
 
 
-def run_group(group, children, show, survivors_only=False):
+def run_group(group, children, show, survivors_only=False, only=()):
     modules, tests = GROUPS[group]
     mdir = ROOT / "build" / "mutation" / group
     old, names = {}, []
@@ -787,7 +862,8 @@ def run_group(group, children, show, survivors_only=False):
         # changes, so the old ones are put back afterwards.
         old = _exit_codes(mdir)
         old_hashes = {m: json.loads(m.read_text())["hash_by_function_name"] for m in old}
-        names = sorted(k for codes in old.values() for k, v in codes.items() if v in RETRY)
+        names = sorted(k for codes in old.values() for k, v in codes.items() if v in RETRY
+                       and (not only or any(fnmatch.fnmatchcase(k, p) for p in only)))
         # kept on disk too: an interrupted run must not lose the verdicts mutmut resets
         (mdir / "verdicts-before-survivors.json").write_text(json.dumps({str(m): c for m, c in old.items()}))
     cfg = write_config(group, modules, tests)
@@ -894,6 +970,9 @@ def main(argv=None):
                     help="forget the groups' cached results first (build/mutation/GROUP)")
     ap.add_argument("--survivors", action="store_true",
                     help="run again only the cached survivors, timeouts and unchecked mutants (after adding tests)")
+    ap.add_argument("--only", action="append", default=[], metavar="GLOB",
+                    help="with --survivors: only the mutants whose names match (repeatable), e.g. "
+                         "'granet.network._setvoronoi_faces.*' (a module of a group stopped for time)")
     a = ap.parse_args(argv)
     if a.list:
         for g, (mods, tests) in GROUPS.items():
@@ -908,12 +987,14 @@ def main(argv=None):
     unknown = [g for g in groups if g not in GROUPS]
     if unknown:
         sys.exit(f"unknown groups {unknown}; use {', '.join(GROUPS)}")
+    if a.only and not a.survivors:
+        sys.exit("--only restricts a --survivors run")
     if a.clean:  # mutmut keeps which test covers which function; a new function needs fresh stats
         for g in groups:
             shutil.rmtree(ROOT / "build" / "mutation" / g, ignore_errors=True)
     total = real = accepted = unchecked = 0
     for g in groups:
-        t, r, e, u = run_group(g, a.children, a.show, a.survivors)
+        t, r, e, u = run_group(g, a.children, a.show, a.survivors, tuple(a.only))
         total, real, accepted, unchecked = total + t, real + r, accepted + e, unchecked + u
     if total:
         checked = max(total - unchecked, 1)

@@ -581,3 +581,55 @@ def test_key_pairs_of_rows_and_of_vertex_tuples():
     assert keys.tolist() == [2, 5, 25, 27, 57]
     keys = sv._tuple_pairs(np.array([[1, 2, 3, 4]]), 5)
     assert keys.tolist() == [7, 8, 9, 13, 14, 19]
+
+
+# -- the certified pairs -----------------------------------------------------------------------
+def test_set_navigation_map_does_not_depend_on_the_length_unit():
+    """The exact certification's tolerances scale with the radii: mm or km, the same pairs."""
+    import granet as gn
+
+    g = np.random.default_rng(3)
+    x = np.stack(np.meshgrid(np.arange(7), np.arange(6), indexing="ij"), -1).reshape(-1, 2) * 2.0
+    x = x + g.uniform(-0.4, 0.4, x.shape)
+    r = g.uniform(0.3, 1.0, len(x))
+    base = gn.navigation_map(gn.Packing(x, r, floor=None), max_gap=np.inf).pairs.tolist()
+    assert base != gn.navigation_map(gn.Packing(x, r, floor=None), method="delaunay",
+                                     max_gap=np.inf).pairs.tolist()  # unequal radii matter here
+    for s in (1e-3, 1e3):
+        q = gn.Packing(x * s, r * s, floor=None)
+        assert gn.navigation_map(q, max_gap=np.inf).pairs.tolist() == base
+
+
+def test_collinear_grains_of_nearly_equal_radii():
+    """Every grain one sample (their shrunk surfaces are below one spacing) on a line: qhull needs
+    its ghost corners, whose simplices propose no vertex."""
+    import granet as gn
+
+    pk = gn.Packing([[0.0, 0.0], [2.0, 0.0], [4.0, 0.0]], [1.0, 1.0001, 1.0], floor=None)
+    assert gn.navigation_map(pk, max_gap=np.inf).pairs.tolist() == [[0, 1], [1, 2]]
+    ra, rb, stats = sv.set_edges(pk.centres, pk.radii, np.arange(3), 3, 1.0)
+    assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (1, 2)]
+    assert stats["samples"] == 3 and stats["vertices"] == 0
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_set_edges_propose_each_vertex_tuple_once(dim):
+    """stats["vertices"]: the distinct row tuples of the sample simplices with D+1 rows, one original."""
+    from granet.network._nav_tess import delaunay_simplices
+
+    g = np.random.default_rng(dim)
+    m = 6 if dim == 2 else 3
+    x = np.stack(np.meshgrid(*[np.arange(m)] * dim, indexing="ij"), -1).reshape(-1, dim) * 2.0
+    n = x.shape[0]
+    x = x + g.uniform(-0.3, 0.3, x.shape)
+    rad = g.uniform(0.4, 0.7, n)
+    owner = np.arange(n)
+    n_orig = n - 5  # the last 5 rows play images of grains 0-4
+    owner[n_orig:] = np.arange(5)
+    ra, rb, stats, (vt, vp, simp, pts, prow) = sv.set_edges(x, rad, owner, n_orig, 1.0, slabs=False,
+                                                            vertices=True)
+    # the samples' triangulation is that of the points returned (one qhull call)
+    sr = np.sort(prow[simp], axis=1)
+    distinct = (np.diff(sr, axis=1) > 0).all(axis=1) & (sr[:, 0] < n_orig)
+    assert stats["vertices"] == len(set(map(tuple, sr[distinct].tolist())))
+    assert stats["vertices"] > 10
