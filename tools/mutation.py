@@ -673,6 +673,13 @@ EQUIVALENT += [
      "a nan cell width along a periodic axis: numba's int(nan) is one fixed value, so every grain "
      "and point falls in one cell and the early stop never fires (nan comparisons): every grain "
      "is tested, the same answers (checked against the brute force in test_nav_surface)"),
+    ("x_morton_order", re.compile(r"^span = float\(\(x\.max\(axis=0\) - lo\)\.max\(\)\) or 2\.0$"),
+     "the fallback span is used only when every point is the same: every cell number is 0 either way"),
+    ("x_morton_order", re.compile(r"^for b in range\(bits (\+ 1, -1|- 1, -2), -1\):$"),
+     "the extra bits are 0 for every point (bits above bits - 1 of q < 2**bits; numpy's shift by -1 "
+     "gives 0): leading or trailing zeros of every key, the same order"),
+    ("x_morton_order", re.compile(r"^key = \(key << 2\) \| \(\(q\[:, a\] >> b\) & 1\)$"),
+     "each bit shifted in two places instead of one: the 60-bit keys still compare like the bit strings"),
     ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
      "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
 ]

@@ -108,3 +108,38 @@ def test_navigation_map_is_that_of_qhull(method, monkeypatch):
         assert fast.tolist() == gn.navigation_map(p, method=method, max_gap=np.inf).pairs.tolist()
         assert ours.tolist() == gn.navigation_map(p, method=method).pairs.tolist()
         monkeypatch.setattr(_nav_tess, "COMPILED_3D", True)
+
+
+def _morton_brute(x, bits):
+    """The Z-curve order by its definition: bits of the cell numbers interleaved, high bits first."""
+    lo = x.min(axis=0)
+    span = float((x.max(axis=0) - lo).max()) or 1.0
+    keys = []
+    for i, p in enumerate(x):
+        q = [min(int(np.floor((p[a] - lo[a]) / span * 2**bits)), 2**bits - 1) for a in range(x.shape[1])]
+        k = 0
+        for b in reversed(range(bits)):
+            for a in range(x.shape[1]):
+                k = 2 * k + ((q[a] >> b) & 1)
+        keys.append((k, i))
+    return [i for _, i in sorted(keys)]
+
+
+@pytest.mark.parametrize("bits", [None, 3, 1])
+def test_morton_order_is_the_z_curve(bits):
+    from granet.network._nav_bw import morton_order
+
+    g = np.random.default_rng(5)
+    x = g.uniform(0, 1, (300, 3)) * [3.0, 1.5, 0.7] + [-2.0, 4.0, 0.5]  # not a unit cube at 0
+    # two points in one cell of the 2**10 grid, in two cells of the 2**11 grid, the later one first
+    lo, span = x.min(axis=0), float(np.ptp(x, axis=0).max())
+    half = span / 2**11
+    x[7] = [lo[0] + 600 * half + 1.5 * half, 4.5, 0.6]
+    x[8] = [lo[0] + 600 * half + 0.5 * half, 4.5, 0.6]
+    got = morton_order(x) if bits is None else morton_order(x, bits)
+    assert got.tolist() == _morton_brute(x, 10 if bits is None else bits)
+    # on a 2 x 2 x 2 grid: the corners in the order of their (x, y, z) bits
+    c = np.array([[a, b, d] for a in (0.0, 1.0) for b in (0.0, 1.0) for d in (0.0, 1.0)])
+    perm = g.permutation(8)
+    assert morton_order(c[perm], 1).tolist() == np.argsort(perm).tolist()
+    assert morton_order(np.zeros((4, 3))).tolist() == [0, 1, 2, 3]  # all in one cell: stable
