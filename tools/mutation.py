@@ -673,6 +673,9 @@ EQUIVALENT += [
      "a nan cell width along a periodic axis: numba's int(nan) is one fixed value, so every grain "
      "and point falls in one cell and the early stop never fires (nan comparisons): every grain "
      "is tested, the same answers (checked against the brute force in test_nav_surface)"),
+    ("x_bw_simplices", re.compile(r"^(p = np\.ascontiguousarray\(p, (dtype=None)?\)|w = np\.zeros\(p\.shape\[0\]\) if w is "
+                                  r"None else np\.ascontiguousarray\(w, (dtype=None)?\))$"),
+     "the caller (regular_simplices) passes float64 points and weights: the same arrays"),
     ("x_morton_order", re.compile(r"^span = float\(\(x\.max\(axis=0\) - lo\)\.max\(\)\) or 2\.0$"),
      "the fallback span is used only when every point is the same: every cell number is 0 either way"),
     ("x_morton_order", re.compile(r"^for b in range\(bits (\+ 1, -1|- 1, -2), -1\):$"),

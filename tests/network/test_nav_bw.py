@@ -143,3 +143,15 @@ def test_morton_order_is_the_z_curve(bits):
     perm = g.permutation(8)
     assert morton_order(c[perm], 1).tolist() == np.argsort(perm).tolist()
     assert morton_order(np.zeros((4, 3))).tolist() == [0, 1, 2, 3]  # all in one cell: stable
+
+
+def test_five_points_are_triangulated_and_other_dimensions_declined():
+    """The smallest input bw_simplices takes is 5 points (D + 2); 2D points and 4 points go to qhull."""
+    p = np.array([[0.0, 0.0, 0.0], [1.0, 0.1, 0.0], [0.2, 1.0, 0.1], [0.1, 0.3, 1.0], [0.9, 0.8, 0.7]])
+    p = p - p.mean(axis=0)
+    got = bw_simplices(p)
+    assert got is not None and tet_set(got) == tet_set(Delaunay(p).simplices)
+    assert bw_simplices(p[:4]) is None
+    g = np.random.default_rng(1)
+    assert bw_simplices(g.uniform(-0.5, 0.5, (12, 2))) is None
+    assert bw_simplices(g.uniform(-0.5, 0.5, (12, 4))) is None
