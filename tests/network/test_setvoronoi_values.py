@@ -417,6 +417,12 @@ def test_closed_needs_every_original_sample_and_matched_facets():
     # a facet whose vertices are on different hull planes is not on the hull
     diag = np.array([[hull.vertices[0], hull.vertices[len(hull.vertices) // 2]]])
     assert not ss._closed(pts, original, simp, diag)
+    # one single facet on the hull and one off it: not closed
+    assert not ss._closed(pts, original, simp, np.vstack([hull_edges[:1], interior[:1]]))
+    # far from the origin (coordinates ~1e5): the hull test's tolerance is relative to them
+    far = pts * 1e4 + 1e5
+    assert ss._closed(far, original, simp, np.vstack([interior, interior[:, ::-1], hull_edges]))
+    assert not ss._closed(far, original, simp, np.vstack([interior, interior[:, ::-1], diag]))
 
 
 # -- face measures of the samples' Voronoi ---------------------------------------------------
