@@ -8,6 +8,7 @@ balls that hold the pair.
 """
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -456,8 +457,6 @@ def _ridge_brute(points, grain, original):
 
 def _renumbered(tri, first):
     """The triangulation with simplex ``first`` moved to number 0 (neighbours renumbered)."""
-    from types import SimpleNamespace
-
     m = tri.simplices.shape[0]
     perm = np.r_[first, np.delete(np.arange(m), first)]
     new_of = np.empty(m, np.int64)
@@ -497,11 +496,18 @@ def test_ridge_measure_sums_the_ridges_of_each_grain_pair(dim, ghosts):
     tri = Delaunay(points_all / scale)
     inner = np.flatnonzero((tri.neighbors >= 0).all(axis=1) & (tri.simplices < len(points)).all(axis=1))
     tri = _renumbered(tri, inner[len(inner) // 2])
-    pairs, face = ridge_measure(tri, scale, point_row, owner, n)
     grain_pairs = np.where(grain >= n, -1, grain)  # a mirror is no grain of a pair
     want = _ridge_brute(points_all, grain_pairs, original)
-    assert pairs.tolist() == [list(k) for k in sorted(want)]
-    np.testing.assert_allclose(face, [want[k] for k in sorted(want)], rtol=1e-9)
+    # 2D: the first two vertices of every simplex swapped (and their neighbours), the same
+    # triangulation with each edge's ends in the other order (3D needs qhull's order, see
+    # ridge_measure)
+    swap = np.r_[1, 0, np.arange(2, dim + 1)]
+    flipped = SimpleNamespace(points=tri.points, simplices=tri.simplices[:, swap],
+                              neighbors=tri.neighbors[:, swap])
+    for t in (tri, flipped) if dim == 2 else (tri,):
+        pairs, face = ridge_measure(t, scale, point_row, owner, n)
+        assert pairs.tolist() == [list(k) for k in sorted(want)]
+        np.testing.assert_allclose(face, [want[k] for k in sorted(want)], rtol=1e-9)
     assert pairs.dtype.kind == "i"
     assert np.isinf(face).any() != ghosts  # without ghosts, the hull's ridges are unbounded
     if ghosts:  # some pairs are seen through images (weight 1/2): as originals they would differ
