@@ -728,6 +728,11 @@ EQUIVALENT += [
                                       r"distinct = \(np\.diff\(sr, \) > 0\)\.all\(axis=1\) & \(sr\[:, 0\] < n_grains\))$"),
      "a stable sort is not needed (the neighbours of a row in any order); np.sort and np.diff take "
      "axis -1, which is axis 1 here"),
+    ("x_far_face_points", re.compile(r"np\.ascontiguousarray\((tuples|simp), (dtype=None)?\)"),
+     "the vertex tuples are int64 and the simplices int32 (scipy's): the compiled kernels give the "
+     "same hits for either integer type (the keys are int64 through the int64 row count m)"),
+    ("x_far_face_points", re.compile(r"^open_\[hit\] = None"), "numpy stores None as False in a bool array"),
+    ("x_far_face_points", re.compile(r"\.reshape\(-2, dim\)"), "numpy reads any negative size as 'unknown', like -1"),
     ("x__cuts", re.compile(r"^key = np\.zeros\(cell\.shape\[0\], (dtype=None)?\)$"),
      "a float64 key of small integer cells: exact, the same groups"),
     ("x__cuts", re.compile(r"^key = key \* \(int\(cell\[:, a\]\.max\(\)\) (\+ 1\) - cell|\+ 2\) \+ cell)\[:, a\]$"),
