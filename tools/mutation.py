@@ -767,6 +767,8 @@ EQUIVALENT += [
      "the top slab's home_hi is inf, and inf + overlap = inf"),
     ("x_slab_simplices", re.compile(r"^with ThreadPoolExecutor\(max_workers=None\) as pool:$"),
      "the pool's size only changes how many slabs run at once"),
+    ("x_in_chunks", re.compile(r"^with ThreadPoolExecutor\(max_workers=None\) as pool:$"),
+     "the pool's size only changes how many chunks run at once (the same chunks)"),
     ("x_slab_simplices", re.compile(r"^(if workers < 2 or s (<=|<) [23] \* MIN_SLAB_SAMPLES:|workers = threads\(None\))$"),
      _SLAB_CHOICE),
     ("x_slab_simplices", re.compile(r"^if not _closed\(pts, None, simp, "),
