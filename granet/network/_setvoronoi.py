@@ -229,7 +229,10 @@ def ridge_measure(tri, scale, point_row, owner, n_grains):
         other = np.array([[x for x in range(4) if x not in (i, j)] for i, j in zip(la, lb)])
         t = np.repeat(np.arange(simp.shape[0]), 6)
         e = np.tile(np.arange(6), simp.shape[0])
-        a, b = simp[t, la[e]], simp[t, lb[e]]
+        # the lower point number first: every tetrahedron of an edge then turns about the same
+        # n (qhull happens to list any two points in the same order in all simplices; another
+        # order would double some triangles of the ridge's fan and miss others)
+        a, b = np.minimum(simp[t, la[e]], simp[t, lb[e]]), np.maximum(simp[t, la[e]], simp[t, lb[e]])
         lx, ly = other[e, 0], other[e, 1]
         P = tri.points
         n = P[b] - P[a]

@@ -498,13 +498,13 @@ def test_ridge_measure_sums_the_ridges_of_each_grain_pair(dim, ghosts):
     tri = _renumbered(tri, inner[len(inner) // 2])
     grain_pairs = np.where(grain >= n, -1, grain)  # a mirror is no grain of a pair
     want = _ridge_brute(points_all, grain_pairs, original)
-    # 2D: the first two vertices of every simplex swapped (and their neighbours), the same
-    # triangulation with each edge's ends in the other order (3D needs qhull's order, see
-    # ridge_measure)
+    # the first two vertices of every simplex swapped (and their neighbours): the same
+    # triangulation with each edge's ends in the other order in some simplices only (qhull lists
+    # any two points in the same order in all simplices; the 3D areas must not depend on it)
     swap = np.r_[1, 0, np.arange(2, dim + 1)]
     flipped = SimpleNamespace(points=tri.points, simplices=tri.simplices[:, swap],
                               neighbors=tri.neighbors[:, swap])
-    for t in (tri, flipped) if dim == 2 else (tri,):
+    for t in (tri, flipped):
         pairs, face = ridge_measure(t, scale, point_row, owner, n)
         assert pairs.tolist() == [list(k) for k in sorted(want)]
         np.testing.assert_allclose(face, [want[k] for k in sorted(want)], rtol=1e-9)
