@@ -43,6 +43,9 @@ Notes
   and unchecked mutants again (a new test cannot un-kill a mutant), and every
   mutant of a function edited since the cached run (mutmut numbers its new
   mutants afresh, so the old verdicts do not apply).
+* ``--survivors --only GLOB`` (repeatable) restricts that run to the mutants whose names match,
+  e.g. ``'granet.network._setvoronoi_faces.*'``: the modules of a group stopped for time can be
+  finished one at a time (the others keep their verdicts, "not checked" included).
 * A timeout (the mutant hangs, e.g. a pointer-doubling loop that never ends) is
   counted as detected, apart from the kills.
 
@@ -173,6 +176,56 @@ transmissions  1670     70      0       63           3       1534
   _navigation       383      17      9      0         8          8
   _nav_bw            96       0      0      0         0          0
   ==============  ======= ======= ====== ======== ========= ==========
+
+* setvoronoi (``network/_setvoronoi*.py``) and navmap, continued: mutmut 3.10, ``--children 1``,
+  2 cores shared with three other mutation runs and a CI run (load average 5-8), 23 December
+  2026, main 1d8e036 plus this branch's tests. The first setvoronoi run was stopped after 891 of
+  1621 mutants (56 min wall; its mutants of ``_certified_pairs``, ``set_edges`` and the functions
+  every set-Voronoi test calls take 10-40 s each); what it had not reached was then run, per
+  module, with ``--survivors --only`` (new option) together with the survivors, after
+  tests/network/test_setvoronoi_values.py (the bisector crossing against brentq, the samples,
+  circumcentres, chunks, slab cuts against a loop over columns, one slab and the closure check
+  against brute force, the ridge measures against scipy's Voronoi, far-pair face points and the
+  cell grid by hand) and a second pass for three survivors of tests added during the first.
+  _nav_bw was run as the group ``navmap_bw`` (navmap one module at a time, same tests), then
+  again with ``--survivors`` after the Morton-order and five-point tests in test_nav_bw.py.
+  Fractions are of the checked mutants; "before" is the first run with the list of equivalents
+  as it ended.
+
+  =====================  ======================================  ======================================
+  module                 before: mutants / checked / killed /    after: mutants / checked / killed /
+                         timeouts / surviving (equivalent) / %   timeouts / surviving (equivalent) / %
+  =====================  ======================================  ======================================
+  _setvoronoi_slabs      343 / 343 / 276 / 0 / 67 (32) / 10.2 %  343 / 343 / 310 / 0 / 33 (31) / 0.6 %
+  _setvoronoi_faces      not reached                             72 / 72 / 64 / 0 / 8 (8) / 0.0 %
+  _setvoronoi_exact      not reached                             57 / 57 / 56 / 0 / 1 (1) / 0.0 %
+  _setvoronoi, six of    392 / 392 / 305 / 1 / 86 (36) / 12.8 %  392 / 392 / 357 / 5 / 30 (30) / 0.0 %
+  its twelve functions
+  _setvoronoi,           283 / 156 / 139 / 0 / 17 (4) / 8.3 %    not re-run
+  _certified_pairs
+  _nav_bw                96 / 96 / 67 / 0 / 29 (0) / 30.2 %      96 / 96 / 88 / 0 / 8 (8) / 0.0 %
+  =====================  ======================================  ======================================
+
+  The six functions of _setvoronoi: in_chunks, surface_distance, bisector_crossing,
+  ridge_measure, _key_pairs, _tuple_pairs (the 5 timeouts are bisections that never end:
+  a span that stops growing, a stopping width finer than the floats). Not reached in
+  _setvoronoi (601 mutants): the rest of _certified_pairs (127), set_edges (134),
+  _edge_conflicts (101), surface_samples (152), _counts (48), _circumcentres (39) (the last
+  three have value tests since, not measured). Left: ``_slab``'s emptiness tolerance with 1 for
+  ``tol_len**2`` (a sample between 1e-9 (r2 + 1) and 1e-9 (r2 + L^2) inside a slab simplex's
+  sphere tells them apart: no test builds one) and ``slab_simplices`` giving the second-highest
+  slab no top (a void taller than the overlap, where the original declines and the mutant
+  still closes up); of _certified_pairs' 13 checked survivors, the CSR adjacency (used only for
+  balls reaching far outside the packing), the vertex-tuple deduplication (no test packing
+  proposes one tuple twice), ``tol = 1e-9 / rmean`` (the length-unit test does not tell it),
+  ``sr[:, 0] <= n_grains`` and four in the repair's bookkeeping; the collinear one-sample case
+  now kills ``(simp <= s)``. ridge_measure in 3D relied on qhull listing any two points in the
+  same order in every simplex (another order double-counted fan triangles): it now orients each
+  edge from its lower point number (measured before that one-line change).
+  navmap on the current code: _nav_bw complete (above); _nav_images see below; _navigation,
+  _nav_points, _nav_slabs, _nav_surface, _nav_tess were not run (a navigation_map mutant costs
+  ~30 s: 36 of _navigation's 404 took 25 min), _nav_verify's complete table above is of
+  unchanged code.
 """
 
 import argparse
