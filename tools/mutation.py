@@ -729,6 +729,10 @@ EQUIVALENT += [
     ("x_bw_simplices", re.compile(r"^(p = np\.ascontiguousarray\(p, (dtype=None)?\)|w = np\.zeros\(p\.shape\[0\]\) if w is "
                                   r"None else np\.ascontiguousarray\(w, (dtype=None)?\))$"),
      "the caller (regular_simplices) passes float64 points and weights: the same arrays"),
+    ("x__jitter", re.compile(r"^(k = \(k [-+] np\.uint64\((0x9E3779B97F4A7C15|\d+)\)\) \* np\.uint64\(0xBF58476D1CE4E5B9\)|"
+                             r"k \^= k (>>|<<) np\.uint64\((3[12]|29|30)\)|k \*= np\.uint64\(\d+\))"),
+     "another well-mixed hash of the owner (a constant or a shift of splitmix64 changed): its only "
+     "requirements, deterministic per owner, in [-1, 1) and spread (test_jitter_is_spread...), hold"),
     ("x_morton_order", re.compile(r"^span = float\(\(x\.max\(axis=0\) - lo\)\.max\(\)\) or 2\.0$"),
      "the fallback span is used only when every point is the same: every cell number is 0 either way"),
     ("x_morton_order", re.compile(r"^for b in range\(bits (\+ 1, -1|- 1, -2), -1\):$"),

@@ -283,3 +283,33 @@ def test_power_check_beyond_the_nearest_sixteen_on_the_sphere():
         got = model_simplices(np.zeros((1, 3), int), np.zeros((1, 2)), np.array([1.5]),
                               cKDTree(pts), np.r_[np.zeros(17), w_far], far, far, 1, rel=rel)
         assert got.tolist() == [True]
+
+
+# -- the floor's mirror images ------------------------------------------------------------------
+def test_floor_mirror_reflects_the_rows_near_a_raised_floor():
+    from granet.network._nav_images import _jitter
+
+    x = np.array([[0.0, 1.6], [1.0, 3.5], [2.0, 3.6], [3.0, 9.0], [4.0, 1.5]])
+    owner = np.array([0, 1, 2, 3, 0])  # row 4: an image of grain 0
+    got, own = floor_mirror(x, owner, 4, 1.5, 2.0)  # floor at 1.5: rows below 3.5 are mirrored
+    assert got[:5].tolist() == x.tolist()
+    assert got[5:].tolist() == [[0.0, 1.4], [4.0, 1.5]]  # row 1 is exactly 2.0 above: not mirrored
+    assert own.tolist() == [0, 1, 2, 3, 0, 4, 4]  # mirrors are virtual grains n + owner
+    # with a shift, the mirrors move horizontally by shift * jitter(owner): the same for a grain
+    # and its image, within [-shift, shift)
+    got, _ = floor_mirror(x, owner, 4, 1.5, 2.0, shift=0.01)
+    np.testing.assert_allclose(got[5:, 1], [1.4, 1.5], rtol=0, atol=1e-15)
+    dx = got[5:, 0] - x[[0, 4], 0]
+    assert dx[0] == pytest.approx(dx[1], abs=1e-15) and 0.0 < abs(dx[0]) < 0.01
+    np.testing.assert_allclose(dx[0], 0.01 * _jitter(np.array([0]), 1)[0, 0], rtol=1e-12)
+
+
+def test_jitter_is_spread_over_minus_one_to_one_by_owner():
+    from granet.network._nav_images import _jitter
+
+    j = _jitter(np.arange(4000), 2)
+    assert j.shape == (4000, 2) and j.min() >= -1.0 and j.max() < 1.0
+    assert np.unique(j).size == j.size  # no two owners or axes alike
+    assert abs(j.mean()) < 0.03 and abs(j.std() - 1 / np.sqrt(3)) < 0.02  # uniform-like
+    assert abs(np.corrcoef(j[:, 0], j[:, 1])[0, 1]) < 0.05
+    assert _jitter(np.array([7, 3, 7]), 2)[0].tolist() == _jitter(np.array([7]), 2)[0].tolist()
