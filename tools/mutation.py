@@ -729,6 +729,10 @@ EQUIVALENT += [
     ("x_bw_simplices", re.compile(r"^(p = np\.ascontiguousarray\(p, (dtype=None)?\)|w = np\.zeros\(p\.shape\[0\]\) if w is "
                                   r"None else np\.ascontiguousarray\(w, (dtype=None)?\))$"),
      "the caller (regular_simplices) passes float64 points and weights: the same arrays"),
+    ("x_periodic_images", re.compile(r"^(k = max\(2, math\.ceil\(margin / L\)\)|"
+                                     r"for s in range\((1 if one_sided else -k, k \+ 1|0 if one_sided else -k, k \+ 2)\):)$"),
+     "the extra shifts fall outside the band (|s| L >= L + margin once k L >= margin, for x in [0, L)), "
+     "and s = 0 is skipped anyway"),
     ("x__jitter", re.compile(r"^(k = \(k [-+] np\.uint64\((0x9E3779B97F4A7C15|\d+)\)\) \* np\.uint64\(0xBF58476D1CE4E5B9\)|"
                              r"k \^= k (>>|<<) np\.uint64\((3[12]|29|30)\)|k \*= np\.uint64\(\d+\))"),
      "another well-mixed hash of the owner (a constant or a shift of splitmix64 changed): its only "

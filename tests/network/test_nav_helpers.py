@@ -313,3 +313,52 @@ def test_jitter_is_spread_over_minus_one_to_one_by_owner():
     assert abs(j.mean()) < 0.03 and abs(j.std() - 1 / np.sqrt(3)) < 0.02  # uniform-like
     assert abs(np.corrcoef(j[:, 0], j[:, 1])[0, 1]) < 0.05
     assert _jitter(np.array([7, 3, 7]), 2)[0].tolist() == _jitter(np.array([7]), 2)[0].tolist()
+
+
+# -- periodic images in a band -------------------------------------------------------------------
+def _images_brute(x, box, margin, one_sided):
+    """Every shift by whole periods (several per axis), kept when inside the band on each axis."""
+    import itertools
+
+    per = [a for a, L in enumerate(box) if np.isfinite(L)]
+    out = set()
+    for i, p in enumerate(x):
+        ranges = [range(0 if one_sided else -12, 13) for _ in per]
+        for s in itertools.product(*ranges):
+            q = p.copy()
+            for a, k in zip(per, s):
+                q[a] += k * box[a]
+            if all(-margin <= q[a] < box[a] + margin for a in per):
+                out.add((i, *np.round(q, 9).tolist()))
+    return out
+
+
+@pytest.mark.parametrize("box, margin", [([5.0], 1.5), ([0.8], 2.0), ([np.inf, 4.0], 1.0),
+                                         ([3.0, 2.5], 0.7), ([0.6, np.inf], 1.3)])
+@pytest.mark.parametrize("one_sided", [False, True])
+def test_periodic_images_are_every_shift_inside_the_band(box, margin, one_sided):
+    from granet.network._nav_images import periodic_images
+
+    g = np.random.default_rng(len(box))
+    box = np.array(box)
+    dim = len(box) + 1
+    x = g.uniform(0, 1, (12, dim)) * np.r_[np.where(np.isfinite(box), box, 7.0), 3.0]
+    pts, own = periodic_images(x, box, margin, one_sided=one_sided)
+    assert pts[:12].tolist() == x.tolist() and own[:12].tolist() == list(range(12))
+    got = {(int(o), *np.round(p, 9).tolist()) for o, p in zip(own, pts)}
+    assert len(got) == len(own)  # no row twice
+    assert got == _images_brute(x, box, margin, one_sided)
+    if not one_sided:  # the default is the two-sided band
+        d_pts, d_own = periodic_images(x, box, margin)
+        assert d_pts.tolist() == pts.tolist() and d_own.tolist() == own.tolist()
+
+
+def test_periodic_images_of_one_point_and_of_none():
+    from granet.network._nav_images import periodic_images
+
+    pts, own = periodic_images(np.array([[0.5, 1.0]]), np.array([2.0]), 1.0)
+    assert sorted(pts[:, 0].tolist()) == [0.5, 2.5] and own.tolist() == [0, 0]
+    pts, own = periodic_images(np.zeros((0, 2)), np.array([2.0]), 1.0)
+    assert pts.shape == (0, 2) and own.size == 0
+    pts, own = periodic_images(np.array([[0.5, 1.0]]), None, 1.0)
+    assert pts.tolist() == [[0.5, 1.0]] and own.tolist() == [0]
