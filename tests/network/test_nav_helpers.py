@@ -358,6 +358,9 @@ def test_periodic_images_of_one_point_and_of_none():
 
     pts, own = periodic_images(np.array([[0.5, 1.0]]), np.array([2.0]), 1.0)
     assert sorted(pts[:, 0].tolist()) == [0.5, 2.5] and own.tolist() == [0, 0]
+    # the band is [-margin, L + margin): an image exactly at -margin is in, at L + margin out
+    pts, _ = periodic_images(np.array([[0.5, 1.0], [1.5, 1.0]]), np.array([2.0]), 1.5)
+    assert sorted(pts[:, 0].tolist()) == [-1.5, -0.5, 0.5, 1.5, 2.5]
     pts, own = periodic_images(np.zeros((0, 2)), np.array([2.0]), 1.0)
     assert pts.shape == (0, 2) and own.size == 0
     pts, own = periodic_images(np.array([[0.5, 1.0]]), None, 1.0)
