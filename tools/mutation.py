@@ -179,16 +179,19 @@ transmissions  1670     70      0       63           3       1534
 
 * setvoronoi (``network/_setvoronoi*.py``) and navmap, continued: mutmut 3.10, ``--children 1``,
   2 cores shared with three other mutation runs and a CI run (load average 5-8), 23 December
-  2026, main 1d8e036 plus this branch's tests. The first setvoronoi run was stopped after 891 of
-  1621 mutants (56 min wall; its mutants of ``_certified_pairs``, ``set_edges`` and the functions
-  every set-Voronoi test calls take 10-40 s each); what it had not reached was then run, per
+  2026, main 1d8e036 plus this branch's tests (_nav_images' second pass on main ad43833). The
+  first setvoronoi run was stopped after 891 of 1621 mutants (56 min wall; its mutants of
+  ``_certified_pairs``, ``set_edges`` and the functions every set-Voronoi test calls take 10-40 s
+  each); what it had not reached was then run, per
   module, with ``--survivors --only`` (new option) together with the survivors, after
   tests/network/test_setvoronoi_values.py (the bisector crossing against brentq, the samples,
   circumcentres, chunks, slab cuts against a loop over columns, one slab and the closure check
   against brute force, the ridge measures against scipy's Voronoi, far-pair face points and the
   cell grid by hand) and a second pass for three survivors of tests added during the first.
-  _nav_bw was run as the group ``navmap_bw`` (navmap one module at a time, same tests), then
-  again with ``--survivors`` after the Morton-order and five-point tests in test_nav_bw.py.
+  _nav_bw and _nav_images were run as the groups ``navmap_bw`` and ``navmap_images`` (navmap one
+  module at a time, same tests), then again with ``--survivors`` after the Morton-order and
+  five-point tests in test_nav_bw.py and the floor-mirror, jitter and periodic-image tests in
+  test_nav_helpers.py.
   Fractions are of the checked mutants; "before" is the first run with the list of equivalents
   as it ended.
 
@@ -203,7 +206,8 @@ transmissions  1670     70      0       63           3       1534
   its twelve functions
   _setvoronoi,           283 / 156 / 139 / 0 / 17 (4) / 8.3 %    not re-run
   _certified_pairs
-  _nav_bw                96 / 96 / 67 / 0 / 29 (0) / 30.2 %      96 / 96 / 88 / 0 / 8 (8) / 0.0 %
+  _nav_bw                96 / 96 / 67 / 0 / 29 (8) / 21.9 %      96 / 96 / 88 / 0 / 8 (8) / 0.0 %
+  _nav_images            158 / 158 / 126 / 0 / 32 (12) / 12.7 %  158 / 158 / 146 / 0 / 12 (12) / 0.0 %
   =====================  ======================================  ======================================
 
   The six functions of _setvoronoi: in_chunks, surface_distance, bisector_crossing,
@@ -218,11 +222,12 @@ transmissions  1670     70      0       63           3       1534
   still closes up); of _certified_pairs' 13 checked survivors, the CSR adjacency (used only for
   balls reaching far outside the packing), the vertex-tuple deduplication (no test packing
   proposes one tuple twice), ``tol = 1e-9 / rmean`` (the length-unit test does not tell it),
-  ``sr[:, 0] <= n_grains`` and four in the repair's bookkeeping; the collinear one-sample case
-  now kills ``(simp <= s)``. ridge_measure in 3D relied on qhull listing any two points in the
+  ``sr[:, 0] <= n_grains``, ``stats["edge_conflicts"]`` (no test reads it) and the edge check's
+  thread count (speed only); tests added since kill ``(simp <= s)`` (collinear one-sample
+  grains) and ``stats["vertices"]`` (run alone, not re-measured). ridge_measure in 3D relied on qhull listing any two points in the
   same order in every simplex (another order double-counted fan triangles): it now orients each
   edge from its lower point number (measured before that one-line change).
-  navmap on the current code: _nav_bw complete (above); _nav_images see below; _navigation,
+  navmap on the current code: _nav_bw and _nav_images complete (above); _navigation,
   _nav_points, _nav_slabs, _nav_surface, _nav_tess were not run (a navigation_map mutant costs
   ~30 s: 36 of _navigation's 404 took 25 min), _nav_verify's complete table above is of
   unchanged code.
