@@ -43,6 +43,9 @@ Notes
   and unchecked mutants again (a new test cannot un-kill a mutant), and every
   mutant of a function edited since the cached run (mutmut numbers its new
   mutants afresh, so the old verdicts do not apply).
+* ``--survivors --only GLOB`` (repeatable) restricts that run to the mutants whose names match,
+  e.g. ``'granet.network._setvoronoi_faces.*'``: the modules of a group stopped for time can be
+  finished one at a time (the others keep their verdicts, "not checked" included).
 * A timeout (the mutant hangs, e.g. a pointer-doubling loop that never ends) is
   counted as detected, apart from the kills.
 
@@ -173,11 +176,67 @@ transmissions  1670     70      0       63           3       1534
   _navigation       383      17      9      0         8          8
   _nav_bw            96       0      0      0         0          0
   ==============  ======= ======= ====== ======== ========= ==========
+
+* setvoronoi (``network/_setvoronoi*.py``) and navmap, continued: mutmut 3.10, ``--children 1``,
+  2 cores shared with three other mutation runs and a CI run (load average 5-8), 23 December
+  2026, main 1d8e036 plus this branch's tests (_nav_images' second pass on main ad43833). The
+  first setvoronoi run was stopped after 891 of 1621 mutants (56 min wall; its mutants of
+  ``_certified_pairs``, ``set_edges`` and the functions every set-Voronoi test calls take 10-40 s
+  each); what it had not reached was then run, per
+  module, with ``--survivors --only`` (new option) together with the survivors, after
+  tests/network/test_setvoronoi_values.py (the bisector crossing against brentq, the samples,
+  circumcentres, chunks, slab cuts against a loop over columns, one slab and the closure check
+  against brute force, the ridge measures against scipy's Voronoi, far-pair face points and the
+  cell grid by hand) and a second pass for three survivors of tests added during the first.
+  _nav_bw and _nav_images were run as the groups ``navmap_bw`` and ``navmap_images`` (navmap one
+  module at a time, same tests), then again with ``--survivors`` after the Morton-order and
+  five-point tests in test_nav_bw.py and the floor-mirror, jitter and periodic-image tests in
+  test_nav_helpers.py.
+  Fractions are of the checked mutants; "before" is the first run with the list of equivalents
+  as it ended.
+
+  =====================  ======================================  ======================================
+  module                 before: mutants / checked / killed /    after: mutants / checked / killed /
+                         timeouts / surviving (equivalent) / %   timeouts / surviving (equivalent) / %
+  =====================  ======================================  ======================================
+  _setvoronoi_slabs      343 / 343 / 276 / 0 / 67 (32) / 10.2 %  343 / 343 / 310 / 0 / 33 (31) / 0.6 %
+  _setvoronoi_faces      not reached                             72 / 72 / 64 / 0 / 8 (8) / 0.0 %
+  _setvoronoi_exact      not reached                             57 / 57 / 56 / 0 / 1 (1) / 0.0 %
+  _setvoronoi, six of    392 / 392 / 305 / 1 / 86 (36) / 12.8 %  392 / 392 / 357 / 5 / 30 (30) / 0.0 %
+  its twelve functions
+  _setvoronoi,           283 / 156 / 139 / 0 / 17 (4) / 8.3 %    not re-run
+  _certified_pairs
+  _nav_bw                96 / 96 / 67 / 0 / 29 (8) / 21.9 %      96 / 96 / 88 / 0 / 8 (8) / 0.0 %
+  _nav_images            158 / 158 / 126 / 0 / 32 (12) / 12.7 %  158 / 158 / 146 / 0 / 12 (12) / 0.0 %
+  =====================  ======================================  ======================================
+
+  The six functions of _setvoronoi: in_chunks, surface_distance, bisector_crossing,
+  ridge_measure, _key_pairs, _tuple_pairs (the 5 timeouts are bisections that never end:
+  a span that stops growing, a stopping width finer than the floats). Not reached in
+  _setvoronoi (601 mutants): the rest of _certified_pairs (127), set_edges (134),
+  _edge_conflicts (101), surface_samples (152), _counts (48), _circumcentres (39) (the last
+  three have value tests since, not measured). Left: ``_slab``'s emptiness tolerance with 1 for
+  ``tol_len**2`` (a sample between 1e-9 (r2 + 1) and 1e-9 (r2 + L^2) inside a slab simplex's
+  sphere tells them apart: no test builds one) and ``slab_simplices`` giving the second-highest
+  slab no top (a void taller than the overlap, where the original declines and the mutant
+  still closes up); of _certified_pairs' 13 checked survivors, the CSR adjacency (used only for
+  balls reaching far outside the packing), the vertex-tuple deduplication (no test packing
+  proposes one tuple twice), ``tol = 1e-9 / rmean`` (the length-unit test does not tell it),
+  ``sr[:, 0] <= n_grains``, ``stats["edge_conflicts"]`` (no test reads it) and the edge check's
+  thread count (speed only); tests added since kill ``(simp <= s)`` (collinear one-sample
+  grains) and ``stats["vertices"]`` (run alone, not re-measured). ridge_measure in 3D relied on qhull listing any two points in the
+  same order in every simplex (another order double-counted fan triangles): it now orients each
+  edge from its lower point number (measured before that one-line change).
+  navmap on the current code: _nav_bw and _nav_images complete (above); _navigation,
+  _nav_points, _nav_slabs, _nav_surface, _nav_tess were not run (a navigation_map mutant costs
+  ~30 s: 36 of _navigation's 404 took 25 min), _nav_verify's complete table above is of
+  unchanged code.
 """
 
 import argparse
 import ast
 import difflib
+import fnmatch
 import json
 import os
 import re
@@ -202,6 +261,7 @@ NAV_TESTS = ["tests/network/test_navigation.py", "tests/network/test_nav_bw.py",
              "tests/network/test_nav_periodic.py", "tests/network/test_setvoronoi_slabs.py",
              "tests/network/test_nav_helpers.py", "tests/network/test_nav_surface.py",
              "tests/network/test_navigation_options.py", "tests/network/test_nav_boundary.py",
+             "tests/network/test_setvoronoi_values.py",
              "--deselect", "tests/network/test_nav_periodic.py::test_one_periodic_axis_in_3d_equals_copies_along_it[set]",
              "--deselect", "tests/network/test_setvoronoi_slabs.py::test_certification_in_chunks_on_threads_changes_nothing"]
 NAVMAP_TESTS = NAV_TESTS + [
@@ -250,6 +310,10 @@ GROUPS = {
     "network": (["granet/network/*"], ["tests/network"]),
     # the navigation map and its point tessellations
     "navmap": (["granet/network/_navigation.py", "granet/network/_nav_*.py"], NAVMAP_TESTS),
+    # navmap one module at a time (the same tests), for runs that cannot do all of it at once
+    **{"navmap_" + m.removeprefix("_nav_").removeprefix("_"): ([f"granet/network/{m}.py"], NAVMAP_TESTS)
+       for m in ("_navigation", "_nav_bw", "_nav_images", "_nav_points", "_nav_slabs", "_nav_surface",
+                 "_nav_tess", "_nav_verify")},
     # the set Voronoi tessellation (surface samples, certification, slabs)
     "setvoronoi": (["granet/network/_setvoronoi*.py"], NAV_TESTS),
     # the graph types and the geometric contacts alone (the navigation map is most of "network")
@@ -667,8 +731,118 @@ EQUIVALENT += [
      "a nan cell width along a periodic axis: numba's int(nan) is one fixed value, so every grain "
      "and point falls in one cell and the early stop never fires (nan comparisons): every grain "
      "is tested, the same answers (checked against the brute force in test_nav_surface)"),
+    ("x_bw_simplices", re.compile(r"^(p = np\.ascontiguousarray\(p, (dtype=None)?\)|w = np\.zeros\(p\.shape\[0\]\) if w is "
+                                  r"None else np\.ascontiguousarray\(w, (dtype=None)?\))$"),
+     "the caller (regular_simplices) passes float64 points and weights: the same arrays"),
+    ("x_periodic_images", re.compile(r"^(k = max\(2, math\.ceil\(margin / L\)\)|"
+                                     r"for s in range\((1 if one_sided else -k, k \+ 1|0 if one_sided else -k, k \+ 2)\):)$"),
+     "the extra shifts fall outside the band (|s| L >= L + margin once k L >= margin, for x in [0, L)), "
+     "and s = 0 is skipped anyway"),
+    ("x__jitter", re.compile(r"^(k = \(k [-+] np\.uint64\((0x9E3779B97F4A7C15|\d+)\)\) \* np\.uint64\(0xBF58476D1CE4E5B9\)|"
+                             r"k \^= k (>>|<<) np\.uint64\((3[12]|29|30)\)|k \*= np\.uint64\(\d+\))"),
+     "another well-mixed hash of the owner (a constant or a shift of splitmix64 changed): its only "
+     "requirements, deterministic per owner, in [-1, 1) and spread (test_jitter_is_spread...), hold"),
+    ("x_morton_order", re.compile(r"^span = float\(\(x\.max\(axis=0\) - lo\)\.max\(\)\) or 2\.0$"),
+     "the fallback span is used only when every point is the same: every cell number is 0 either way"),
+    ("x_morton_order", re.compile(r"^for b in range\(bits (\+ 1, -1|- 1, -2), -1\):$"),
+     "the extra bits are 0 for every point (bits above bits - 1 of q < 2**bits; numpy's shift by -1 "
+     "gives 0): leading or trailing zeros of every key, the same order"),
+    ("x_morton_order", re.compile(r"^key = \(key << 2\) \| \(\(q\[:, a\] >> b\) & 1\)$"),
+     "each bit shifted in two places instead of one: the 60-bit keys still compare like the bit strings"),
     ("x_cross_edges", re.compile(r"^t = np\.repeat\(t, e\.shape\[0\] / max\(t\.size, 1\)\)$"),
      "e.shape[0] is t.size * D(D+1)/2: the float quotient is that exact integer, which np.repeat takes"),
+]
+
+# the set Voronoi (granet/network/_setvoronoi*.py)
+#: The first bracket of bisector_crossing is only a start: it is widened (x4) until the sign
+#: changes, then bisected to the same relative width, so any positive start brackets the root
+#: and the result is the root to within the tolerance (the bits below it depend on the bracket)
+_BRACKET = ("the bisection's first bracket: any positive span is widened until it holds the root, "
+            "then bisected to the same tolerance (tests check the root to that tolerance)")
+#: whether the samples are triangulated in slabs or at once: slab_simplices returns None and the
+#: caller triangulates all samples, the same simplices (test_navigation_map_does_not_depend_on_the_slabs)
+_SLAB_CHOICE = ("only decides whether the samples are triangulated in slabs or at once (None): the "
+                "same simplices either way")
+EQUIVALENT += [
+    ("x_bisector_crossing", re.compile(r"^span = np\.linalg\.norm\(ci [-+] o\) \+ np\.linalg\.norm\(cj [-+] o\) "
+                                       r"[-+] ri [-+] rj [-+] [12]\.0$"), _BRACKET),
+    ("x_bisector_crossing", re.compile(r"^a, b = \+span, span$"),
+     "the first a, b = +span, span only costs one widening: the loop sets a, b = -span, span again"),
+    ("x_bisector_crossing", re.compile(r"^span \*= 5\.0$"), _BRACKET),
+    ("x_bisector_crossing", re.compile(r"^while fa \* fb > 0 and span (<= 1e12|< 1000000000001\.0):"),
+     "the widening's limit: span (a start times a power of 4) is never exactly 1e12 or between it and 1e12 + 1"),
+    ("x_bisector_crossing", re.compile(r"^(while fa / fb > 0 and span < 1e12:|if fa / fb > 0:|if fa / fm <= 0:|"
+                                       r"while fa \* fb >= 0 and span < 1e12:|if fa \* fb >= 0:)"),
+     "x / y has the sign of x * y for finite non-zero y; they differ only when f is exactly 0 at a "
+     "bracket end or midpoint, where both keep a bracket holding the root"),
+    ("x_bisector_crossing", re.compile(r"^while b - a >= tol \* max\(1\.0, abs\(a\) \+ abs\(b\)\):"),
+     "the stopping width's own boundary: a bracket exactly tol wide (in floating point) is halved once more"),
+    ("x_ridge_measure", re.compile(r"^sel = \(nb >= t\) \| \(nb < 0\)"), "a simplex is never its own neighbour"),
+    ("x_ridge_measure", re.compile(r"^ok = nb (> 0|>= 1)$"),
+     "2D: an edge is kept from the simplex with the smaller number (nb > t), so a kept neighbour is never "
+     "simplex 0 (the 3D line's twin mutants are killed)"),
+    ("x_ridge_measure", re.compile(r"^nb = np\.where\(det >= 0, nbr\[t, lx\], nbr\[t, ly\]\)"),
+     "det = 0 only for a tetrahedron of zero volume, which a Delaunay triangulation of distinct samples has not"),
+    ("x_ridge_measure", re.compile(r"^mid = (0\.5 / \(P\[a\] \+ P\[b\]\)|1\.5 \* \(P\[a\] \+ P\[b\]\)|0\.5 \* \(P\[a\] - P\[b\]\))$"),
+     "the apex of the fan of a closed ridge polygon: sum (A_i - M) x (A_i+1 - M) . n does not depend on M "
+     "(the same M for all of an edge's tetrahedra), and +-(P[b] - P[a])/2 is parallel to n"),
+    ("x_ridge_measure", re.compile(r"^other = np\.array\(\[\[x for x in range\(5\) if x not in \(i, j\)\]"),
+     "the first two of range(5) without i, j < 4 are those of range(4): only columns 0 and 1 are read"),
+    ("x_ridge_measure", re.compile(r"^face = np\.bincount\(inv, weights=w \* meas, \)$"),
+     "inv takes every value 0..key.size-1: the counts have length key.size"),
+    ("x__certified_pairs", re.compile(r"^(order = np\.argsort\(src, (kind=None)?\)|sr = np\.sort\(prow\[simp\[real\]\], \)|"
+                                      r"distinct = \(np\.diff\(sr, \) > 0\)\.all\(axis=1\) & \(sr\[:, 0\] < n_grains\))$"),
+     "a stable sort is not needed (the neighbours of a row in any order); np.sort and np.diff take "
+     "axis -1, which is axis 1 here"),
+    ("x_far_face_points", re.compile(r"np\.ascontiguousarray\((tuples|simp), (dtype=None)?\)"),
+     "the vertex tuples are int64 and the simplices int32 (scipy's): the compiled kernels give the "
+     "same hits for either integer type (the keys are int64 through the int64 row count m)"),
+    ("x_far_face_points", re.compile(r"^open_\[hit\] = None"), "numpy stores None as False in a bool array"),
+    ("x_far_face_points", re.compile(r"\.reshape\(-2, dim\)"), "numpy reads any negative size as 'unknown', like -1"),
+    ("x__cuts", re.compile(r"^key = np\.zeros\(cell\.shape\[0\], (dtype=None)?\)$"),
+     "a float64 key of small integer cells: exact, the same groups"),
+    ("x__cuts", re.compile(r"^key = key \* \(int\(cell\[:, a\]\.max\(\)\) (\+ 1\) - cell|\+ 2\) \+ cell)\[:, a\]$"),
+     "still one key per cell (negated, or with a larger base): the same columns"),
+    ("x__cuts", re.compile(r"^order = np\.argsort\(key, (kind=None)?\)$"),
+     "the columns' maxima do not depend on the order within a column"),
+    ("x__cuts", re.compile(r"^for c in np\.quantile\(z, np\.arange\(count\) / count\):"),
+     "the extra quantile 0 is z.min(), less than one overlap (> 0) above z.min(): never a cut"),
+    ("x__closed", re.compile(r"^seen = np\.zeros\(pts\.shape\[0\], (dtype=None)?\)$"),
+     "a float array of 0/1 tests the same in .all()"),
+    ("x__closed", re.compile(r"^if not (open_facets|single)\.shape\[1\]:$"),
+     "an empty facet array takes the general path, which returns True for it too"),
+    ("x__closed", re.compile(r"^return True$"),
+     "ConvexHull fails only on degenerate samples, whose slabs qhull already refused (ghosts: None)",
+     re.compile(r"^return False$")),
+    ("x__closed", re.compile(r"^return bool\(\(dist < tol\)\.all\(axis=1\)\.any\(axis=1\)\.all\(\)\)$"),
+     "the tolerance's own boundary: no rounded distance equals it"),
+    ("x__slab", re.compile(r"^cert\[ask\] = d \* d > r2\[ask\] - 1e-9 \* \(r2\[ask\] \+ tol_len \* tol_len\)$"),
+     "the tolerance's own boundary: no rounded distance equals it"),
+    ("x__closed", re.compile(r"^f = np\.sort\(open_facets, \)"), "np.sort's default axis -1 is axis 1 here"),
+    ("x__distinct", re.compile(r"^s = np\.sort\(rows, \)$"), "np.sort's default axis -1 is axis 1 here"),
+    ("x__slab", re.compile(r"^if \(simp > x\.shape\[0\]\)\.any\(\):"),
+     "the ghosts are the 2^D corners of a box around every sample, all vertices of the hull: when one "
+     "is used they all are, so some index exceeds x.shape[0]"),
+    ("x__slab", re.compile(r"^R = np\.sqrt\(np\.maximum\(r2, 1\.0\)\)$"),
+     "a larger R certifies fewer spheres without the query; the exact KD-tree test decides the others"),
+    ("x__slab", re.compile(r"^cert = \(cz - R >= lo\) & \(cz \+ R < hi\)$|^cert = \(cz - R > lo\) & \(cz \+ R <= hi\)$"),
+     "a sphere touching the slab's bound from inside: the samples beyond the bound are on or outside it"),
+    ("x__slab", re.compile(r"^d, _ = tree\.query\(centre\[ask\], \)$"), "k=1 is cKDTree.query's default"),
+    ("x_slab_simplices", re.compile(r"^hi = home_hi \+ overlap if (\(k < len\(bounds\) - 2\) or True|k <= len\(bounds\) - 2|"
+                                    r"k < len\(bounds\) \+ 2) else np\.inf$"),
+     "the top slab's home_hi is inf, and inf + overlap = inf"),
+    ("x_slab_simplices", re.compile(r"^with ThreadPoolExecutor\(max_workers=None\) as pool:$"),
+     "the pool's size only changes how many slabs run at once"),
+    ("x_in_chunks", re.compile(r"^with ThreadPoolExecutor\(max_workers=None\) as pool:$"),
+     "the pool's size only changes how many chunks run at once (the same chunks)"),
+    ("x_slab_simplices", re.compile(r"^(if workers < 2 or s (<=|<) [23] \* MIN_SLAB_SAMPLES:|workers = threads\(None\))$"),
+     _SLAB_CHOICE),
+    ("x_slab_simplices", re.compile(r"^if not _closed\(pts, None, simp, "),
+     "a stricter closure check (every sample, not only the originals' ones, in a kept simplex): "
+     + _SLAB_CHOICE),
+    ("x_slab_simplices", re.compile(r"^idx = np\.flatnonzero\(\(z >= lo\) & \(z <= hi\)\)$"),
+     "a sample exactly at a slab's top (a quantile plus the overlap) joins it: its simplices are "
+     "certified against all samples (not strictly equivalent: measure zero)"),
 ]
 
 #: Mutation kinds not generated. "XX" padding and upper/lower case of a string
@@ -772,7 +946,7 @@ def _mutmut_env(mdir):
     return dict(os.environ, NUMBA_BOUNDSCHECK="1", NUMBA_CACHE_DIR=str(mdir / "numba-cache"))
 
 
-def run_group(group, children, show, survivors_only=False):
+def run_group(group, children, show, survivors_only=False, only=()):
     modules, tests = GROUPS[group]
     mdir = ROOT / "build" / "mutation" / group
     old, names = {}, []
@@ -782,7 +956,8 @@ def run_group(group, children, show, survivors_only=False):
         # changes, so the old ones are put back afterwards.
         old = _exit_codes(mdir)
         old_hashes = {m: json.loads(m.read_text())["hash_by_function_name"] for m in old}
-        names = sorted(k for codes in old.values() for k, v in codes.items() if v in RETRY)
+        names = sorted(k for codes in old.values() for k, v in codes.items() if v in RETRY
+                       and (not only or any(fnmatch.fnmatchcase(k, p) for p in only)))
         # kept on disk too: an interrupted run must not lose the verdicts mutmut resets
         (mdir / "verdicts-before-survivors.json").write_text(json.dumps({str(m): c for m, c in old.items()}))
     cfg = write_config(group, modules, tests)
@@ -889,6 +1064,9 @@ def main(argv=None):
                     help="forget the groups' cached results first (build/mutation/GROUP)")
     ap.add_argument("--survivors", action="store_true",
                     help="run again only the cached survivors, timeouts and unchecked mutants (after adding tests)")
+    ap.add_argument("--only", action="append", default=[], metavar="GLOB",
+                    help="with --survivors: only the mutants whose names match (repeatable), e.g. "
+                         "'granet.network._setvoronoi_faces.*' (a module of a group stopped for time)")
     a = ap.parse_args(argv)
     if a.list:
         for g, (mods, tests) in GROUPS.items():
@@ -903,12 +1081,14 @@ def main(argv=None):
     unknown = [g for g in groups if g not in GROUPS]
     if unknown:
         sys.exit(f"unknown groups {unknown}; use {', '.join(GROUPS)}")
+    if a.only and not a.survivors:
+        sys.exit("--only restricts a --survivors run")
     if a.clean:  # mutmut keeps which test covers which function; a new function needs fresh stats
         for g in groups:
             shutil.rmtree(ROOT / "build" / "mutation" / g, ignore_errors=True)
     total = real = accepted = unchecked = 0
     for g in groups:
-        t, r, e, u = run_group(g, a.children, a.show, a.survivors)
+        t, r, e, u = run_group(g, a.children, a.show, a.survivors, tuple(a.only))
         total, real, accepted, unchecked = total + t, real + r, accepted + e, unchecked + u
     if total:
         checked = max(total - unchecked, 1)
