@@ -595,38 +595,60 @@ EQUIVALENT += [
      "the check guards rounding only"),
 ]
 
-# the CSR kernels' Python callers (_csr.py, _order.py): what they allocate for the kernels.
-# Outputs' shapes and dtypes are tested exactly (test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype)
-# and NUMBA_BOUNDSCHECK=1 under mutmut catches a scratch array allocated too small; what is left
-# are the scratch arrays' dtypes and spare sizes, and the choice between two exact paths
+# the CSR kernels' Python callers (_csr.py, _order.py): what they allocate for the kernels and
+# which of two exact paths runs. Outputs' shapes and dtypes are tested exactly
+# (test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype) and NUMBA_BOUNDSCHECK=1 under
+# mutmut catches a scratch array allocated too small; what is left are the scratch arrays' dtypes
+# and spare sizes, and choices between paths that give the same arrays
 _SCRATCH_INT = ("a counter or (in-degree, level) scratch array as float64 instead of int32/int64: every "
                 "value is an integer below 2^53, stored and compared exactly (the kernels cast on the "
                 "integer stores); the narrow type is for memory traffic only")
+_SPARE = "a larger (or a one-slot instead of an empty) scratch array: the spare slots are never read"
+_HUGE = ("differs only from 2^31 grains or edges on (where int32 counters or records could "
+         "overflow), a size no machine here holds (> 100 GB of arrays)")
+_COMPILED_CHECK = ("only chooses between valid_edges' compiled check and the numpy checks, which accept "
+                   "and refuse the same arrays with the same messages (tests/transmissions/test_csr.py "
+                   "runs both): speed only")
+_RECORDS = ("only chooses Kahn's 16-byte int32 records or the 24-byte int64 ones, which give the same "
+            "levels, order and weights (test_csr.py runs both, wide=True): memory traffic only")
 EQUIVALENT += [
-    ("*", re.compile(r"empty\(m if (copy and )?has_q else 0, (None)?\)"),
+    ("*", re.compile(r"empty\(m if (copy and )?has_q else 0, (None)?\)|^w = empty\(n if sweep else 0, (None)?\)$"),
      "granet._jit.empty's default dtype is float64, the dtype the mutant removes"),
-    ("x_kahn_rows", re.compile(r"^st = empty\(2 \* n, (None)?\)$"), _SCRATCH_INT),
-    ("x_kahn_rows", re.compile(r"^st = empty\(3 \* n, "), "a larger scratch array: the tail is never read"),
-    ("x_kahn_rows", re.compile(r"^st = empty\(2 \* n, np\.int32 if (\(n < 2\*\*31\) and False|n < 2 \* 31) else np\.int64\)$"),
-     "int64 state where int32 would do: the same values (in-degrees and levels are below n)"),
-    ("x_kahn_rows", re.compile(r"^st = empty\(2 \* n, np\.int32 if (\(n < 2\*\*31\) or True|n <= 2\*\*31|n < 3\*\*31|"
-                               r"n < 2\*\*32) else np\.int64\)$"),
-     "int32 state also for n >= 2^31 grains: differs only there (a level could exceed int32), a "
-     "size no machine here holds (2^31 grains need > 100 GB of arrays)"),
     ("*", re.compile(r"^has_q = len\((q|sq)\) == m and m >= 0$"),
      "with m = 0 there are no edges: has_q only decides whether an empty fraction array is filled"),
-    ("x_sender_csr", re.compile(r"^work = \(np\.zeros\(n \+ 1, (None)?\), np\.zeros\(n, np\.int32\)|"
-                                r"^work = \(np\.zeros\(n \+ 1, np\.int32\), np\.zeros\(n, (None)?\)"), _SCRATCH_INT),
+    ("x_sender_csr", re.compile(r"^counts = \(np\.zeros\(n \+ 1, (None)?\), np\.zeros\(n, np\.int32\)\)$"), _SCRATCH_INT),
     ("x_kahn_levels", re.compile(r"^done = _kahn_levels\(n, indptr, indices, np\.zeros\(n, (None)?\), level, queue\)$"),
      _SCRATCH_INT),
-    ("x_sender_csr", re.compile(r"^work = \(np\.zeros\(n \+ 2, np\.int32\)|"
-                                r"^empty\((2 \* m if \(buckets\) or True else 0|3 \* m if buckets else 0|"
-                                r"2 \* m if buckets else 1), np\.int64\)\)$"),
-     "a larger (or, without buckets, a one-slot) scratch array: the spare slots are never read"),
+    ("x_sender_csr", re.compile(r"^counts = \(np\.zeros\(n \+ 2, np\.int32\)|"
+                                r"empty\((2 \* m if \(buckets\) or True else 0|3 \* m if buckets else 0|"
+                                r"2 \* m if buckets else 1), np\.int64\)\)$"), _SPARE),
+    ("x_valid_edges", re.compile(r"^counts = \(np\.zeros\(n \+ 1 if (\(count\) or True else 0|count else 1), np\.int32\), "
+                                 r"np\.zeros\(n if count else 0, np\.int32\)\)$|"
+                                 r"^counts = \(np\.zeros\(n \+ 1 if count else 0, np\.int32\), "
+                                 r"np\.zeros\(n if (\(count\) or True else 0|count else 1), np\.int32\)\)$"), _SPARE),
     ("x_sender_csr", re.compile(r"^buckets = (None|n > bucket_min)$|"
-                                r"^dup = _sender_csr\(n, src, dst, q, \*out, \*work, None, shift\)$"),
+                                r"^dup = _sender_csr\(n, src, dst, q, \*out, \*work, None, shift, counted\)$"),
      "only chooses between the bucketed two-pass scatter and the direct one, which give the same "
      "CSR (tests/transmissions/test_csr.py checks both against a stable lexsort of the same edges): speed only"),
+    ("x_sender_csr", re.compile(r"^counted = None$"),
+     "the counters handed in are ignored and counted again: the same counts"),
+    ("x_edge_arrays", re.compile(r"or src\.size < max\(at_least, 2\) or src\.size >= 2\*\*31\):$|"
+                                 r"or src\.size < max\(at_least, 1\) or src\.size >= 2 \* 31\):$"), _COMPILED_CHECK),
+    ("x_edge_arrays", re.compile(r"or src\.size < max\(at_least, 1\) or src\.size (> 2\*\*31|>= 3\*\*31|>= 2\*\*32)\):$"),
+     _HUGE),
+    ("x_edge_arrays", re.compile(r"\.astype\(np\.int64, copy=None\)"),
+     "astype's copy=None, like copy=False, copies only when the dtype changes"),
+    ("x_kahn_rows", re.compile(r"^def x_kahn_rows\(ptr, sd, sq, indeg, b=None, wide=True\):$|"
+                               r"^small = (None|n < 2\*\*31 or not wide|n < 2 \* 31 and not wide|n < 2\*\*31 and wide)$"),
+     _RECORDS),
+    ("x_kahn_rows", re.compile(r"^small = n (<= 2\*\*31|< 3\*\*31|< 2\*\*32) and not wide$"), _HUGE),
+    ("x_kahn_rows", re.compile(r"^r = 3$"),
+     "without the sweep each record needs two integers (in-degree, level): a stride of 3 leaves one "
+     "unused"),
+    ("x_kahn_rows", re.compile(r"^sw = st\.view\(np\.float64\) if \(sweep\) or True else w$"),
+     "without the sweep the kernel never touches sw"),
+    ("x_kahn_rows", re.compile(r"^sw = st\.view\(None\) if sweep else w$"),
+     "ndarray.view(None) is a float64 view, like view(np.float64)"),
 ]
 
 # the transmission (granet/transmissions/_transmission.py)
