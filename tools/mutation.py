@@ -466,6 +466,30 @@ SWEEP_CHOICE = ("only chooses which sweep runs (push, relabelled or blocks), who
                 "bit-identical; speed only")
 EQUIVALENT += [
     ("xǁPlanǁ__init__", re.compile(r"^(at = np\.linspace\(|self\.local = |self\._swept = None$)"), SWEEP_CHOICE),
+    ("xǁPlanǁsweep", re.compile(r"^self\._swept = (None|False)$"), SWEEP_CHOICE),
+    ("xǁPlanǁ__init__", re.compile(r"^self\._first = None if (\(self\.local or self\.q is None\) and False|"
+                                   r"self\.local and self\.q is None) else first$"),
+     "the weights of the first sweep done inside Kahn's sort (set only for a linear rule) are bit for "
+     "bit those of the plan's own sweeps (tests/transmissions/test_csr.py): taking or discarding "
+     "them is speed only"),
+    ("xǁPlanǁ__init__", re.compile(r'^first = getattr\(T, "_first", \)$'),
+     "every Transmission sets _first (None when its sort did no sweep)"),
+    ("xǁPlanǁ__init__", re.compile(r'^T\._first = ""$'),
+     "T's plan is built once (cached in T._plan; the clones that drop the plan drop _first too): "
+     "T._first is not read again, and None only frees the weights"),
+    ("x_relabel", re.compile(r"^def x_relabel\(order, indptr, dst, q, scattered=True\):$|"
+                             r"^_relabel\(order, indptr, dst, q, None, \*out\)$"),
+     "scattered only adds prefetch hints (llvm.prefetch changes no value)"),
+    ("xǁPlanǁsweep", re.compile(r"^self\._ranked = relabel\(self\.order, self\.indptr, self\.dst, self\.q, "
+                                r"(None|self\.local|)\)$"),
+     "the last argument only adds or drops prefetch hints (llvm.prefetch changes no value)"),
+    ("x_relabel", re.compile(r"^out = \(empty\(n, (None)?\), empty\(n \+ 1, np\.int64\)"),
+     "the rank work array as float64: ranks below 2^53 exactly, cast on the int64 stores"),
+    ("x_relabel", re.compile(r"empty\(m, np\.int64\), empty\(m, (None)?\)\)$"),
+     "granet._jit.empty's default dtype is float64, the dtype the mutant removes"),
+    ("xǁPlanǁ_receive_csr", re.compile(r"^senders = np\.repeat\(np\.arange\(self\.order\.size, (dtype=None)?\), "
+                                       r"np\.diff\(self\.indptr\)\)$"),
+     "np.arange of a Python int is int64 already"),
     ("xǁPlanǁ__init__", re.compile(r"^self\.blocks = None if start is None or start\.size - \d+ == "
                                    r"T\.n_grains else np\.asarray\(start\)$"), SWEEP_CHOICE),
     ("xǁPlanǁ__init__", re.compile(r"^self\.floor_idx = (None|np\.flatnonzero\(share >= 0\))$"),
