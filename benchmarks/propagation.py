@@ -109,6 +109,24 @@ interleaving each edge's supporter and fraction in one record for Kahn (-4 ms th
 floor is faster (14-16 ms: 8 x is ~120 ms): both compiled stages are bound by random
 accesses and memory traffic (the CSR build moves ~300 MB; Kahn's sort touches a row
 pointer, a row, its fractions and ~2 records per grain at random).
+
+Quiet, after the merge (2026-12-23 15:24, load ~0.8, every other job paused; this
+script, --nx 0, two runs; floors 6.4-6.5 ms ordered, 14.7 ms permuted):
+
+==============================  ===================================
+                                two runs
+==============================  ===================================
+repeated, ordered ids           7.62 ms, 1.19 x; 7.42 ms, 1.15 x
+repeated, permuted ids          11.2 ms, 0.76 x; 10.4 ms, 0.71 x
+from_arrays + first, permuted   124 ms, 8.43 x; 127 ms, 8.68 x
+from_arrays + first, ordered    76 ms, 11.9 x; 81 ms, 12.5 x
+layering, permuted ids          1.04 x breadth_first_order
+==============================  ===================================
+
+Neither issue-17 bound holds quietly: permuted from_arrays + first is 8.4-8.7 x (<= 8
+wanted), and the ordered repeated sweep, unchanged code at 7.4-7.6 ms as on 22
+December, is 1.15-1.19 x because this run's ordered floor was faster (6.4 ms against
+7.2-7.5 ms then; 0.99 x on 22 December).
 """
 
 import os

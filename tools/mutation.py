@@ -231,6 +231,40 @@ transmissions  1670     70      0       63           3       1534
   _nav_points, _nav_slabs, _nav_surface, _nav_tess were not run (a navigation_map mutant costs
   ~30 s: 36 of _navigation's 404 took 25 min), _nav_verify's complete table above is of
   unchanged code.
+
+* Re-measured on the code after the speed work of 21-23 December (propspeed, buildspeed),
+  mutmut 3.10, ``--children 1``, 23 December 2026, 2 cores shared with a second mutation run
+  and a benchmarking session (load average 4-7); every run ``--clean`` (fresh stats), then the
+  survivors classified: a test where an input tells the mutant apart, else an equivalent with
+  its reason. "Suspicious" mutants whose tests aborted the process (SIGABRT) now count as
+  detected (``CRASH``).
+
+  ============  ================================  ================================
+  group         first run: total / killed /       after: total / killed / timeouts /
+                surviving (equivalent) / %        surviving (equivalent) / %
+  ============  ================================  ================================
+  build         1181 / 1096 / 85 (56) / 2.5 %     1297 / 1202 / 0 / 95 (95) / 0.0 %
+  plan          313 / 276 / 37 (27) / 3.2 %       330 / 286 / 0 / 44 (44) / 0.0 %
+  transmission  @TRANSMISSION@
+  propagate     @PROPAGATE@
+  result        36 / 36 / 0 (0) / 0.0 %           (the same run)
+  chains        996 / 889 / 105 (100) / 0.5 %     992 / 890 / 2 / 100 (100) / 0.0 %
+  tables        1112 / 1036 / 76 (30) / 4.1 %     @TABLES@
+  ============  ================================  ================================
+
+  build: the first run is of main 1d8e036 (its _csr survivors were allocation dtypes and
+  sizes of scratch arrays, and the bucket-path switch); ``s[s >= 0]`` in balance_fractions
+  (scipy's nnls aborts the process on a matrix without columns) is now refused by
+  ``_nonneg_balance`` itself, and test_balance_reports_no_failure_for_grains_without_supports
+  kills it. "after" is the code with buildspeed merged (the compiled edge check, fused Kahn
+  records, the first sweep inside Kahn's sort): its 39 _csr survivors are scratch dtypes,
+  spare slots and choices between two exact paths, all named above. plan: the same code; its
+  survivors choose which sweep runs or whether the sort's first sweep is taken
+  (bit-identical weights). chains: the new survivors were Peters' direction test on a
+  contact's second grain (summed over all contacts) and the tie ranking's fallback for ids
+  of mixed types, which Packing now refuses by name (it escaped as numpy's TypeError).
+  tables: the survivors were mostly the file, line, grain and column named in the checks'
+  messages (tests/io/test_tables_locations.py pins them).
 """
 
 import argparse
