@@ -711,6 +711,29 @@ EQUIVALENT += [
 
 # the transmission (granet/transmissions/_transmission.py)
 EQUIVALENT += [
+    ("xǁTransmissionǁ__init__", re.compile(
+        r"^fast = (None|None if \(fractions is None and not nonlinear\) or True else edge_arrays\(senders, supporters, fractions\)|"
+        r"None if fractions is None or not nonlinear else edge_arrays\(senders, supporters, fractions\)|"
+        r"None if fractions is None and not nonlinear else edge_arrays\((None, supporters|senders, None), fractions\))$"),
+     "only sends the edges to the numpy checks instead of the compiled one (edge_arrays declines "
+     "None): the same arrays accepted or refused with the same messages (test_csr.py runs both)"),
+    ("xǁTransmissionǁ__init__", re.compile(r'^counts = ""$'), "overwritten on every path before it is read"),
+    ("xǁTransmissionǁ__init__", re.compile(r"^local = (None|ids_local\(n, fast\[1\], fast\[1\]\))$"),
+     "only chooses the canonical sort (plain or the scattered CSR), which give the same CSR: speed only"),
+    ("xǁTransmissionǁ__init__", re.compile(r"^counts = valid_edges\(n, \*fast, \)$|"
+                                           r"^counts = None( if \(local\) (and False|or True) else counts)?$|"
+                                           r"^counts=(counts|None), (senders=(None|True|False))?\)$|^senders=False\)$"),
+     "the counters of the compiled check are handed to sender_csr, which counts them itself when "
+     "given none, and the local path reads none; writing the senders array (unread) changes "
+     "nothing: the same CSR"),
+    ("xǁTransmissionǁ__init__", re.compile(r'^j = int\(np\.searchsorted\(indptr, dup, \)\) - 1'),
+     "dup is the later of two equal edges of one sorted row, never the row's first: indptr[j] < dup "
+     "< indptr[j + 1], where side 'left' and 'right' find the same row"),
+    ("xǁTransmissionǁ__init__", re.compile(r"^self\._supports = None"),
+     "the supports property makes np.diff(indptr) when missing: the same counts"),
+    ("xǁTransmissionǁ_kahn", re.compile(r'^w = ""$'), "read only with the sweep, which the local path never does"),
+    ("xǁTransmissionǁ_kahn", re.compile(r"^np\.asarray\(self\._w0\) if \(sweep\) or True else None\)$"),
+     "kahn_rows sweeps only with fractions (a linear rule): without them its b is ignored"),
     ("*", re.compile(r"^if dup (> 0|>= 1):$"),
      "a repeated edge is found as the later of two equal edges of a stable sort: its position "
      "(or edge index, the first of its row) is never 0"),

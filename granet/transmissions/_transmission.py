@@ -257,7 +257,7 @@ class Transmission:
         self._cycles = cycles
         self._comp = None
         self._n = n
-        self._src = None if src is None else readonly(src)
+        self._src = None  # both paths above leave the senders to be made when asked for
         self._dst = readonly(dst)
         self._q = None if q is None else readonly(q)
         self._w0 = readonly(w0)

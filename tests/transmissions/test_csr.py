@@ -406,3 +406,27 @@ def test_large_bad_edge_arrays_get_the_same_errors_as_small_ones(scattered):
     w = gn.propagate(T).weights
     np.testing.assert_array_equal(w[src], np.arange(m, 0, -1, dtype=float))
     assert w[dst[0]] == n  # the bottom grain carries them all
+
+
+def _large_scattered_chain(n=40_000, seed=0):
+    """A DAG of 2n - 3 > 2**16 edges (each grain on the next two) with random ids."""
+    p = np.random.default_rng(seed).permutation(n)
+    src = np.r_[np.arange(n - 1), np.arange(n - 2)]
+    dst = np.r_[np.arange(1, n), np.arange(2, n)]
+    return n, p[src], p[dst]
+
+
+@pytest.mark.parametrize("scattered", [True, False])
+def test_large_edge_arrays_without_fractions_need_a_non_linear_rule(scattered):
+    # the compiled edge check reads fractions when given; without them a linear transmission is
+    # refused as for small arrays, and a non-linear one (fractions made while propagating) is built
+    n, s, d = _large_scattered_chain()
+    if not scattered:  # ids in order: the plain canonical sort after the same compiled check
+        s, d = np.r_[np.arange(n - 1), np.arange(n - 2)], np.r_[np.arange(1, n), np.arange(2, n)]
+    assert s.size >= 2 ** 16
+    with pytest.raises(gn.InputError, match="fractions are required unless the rule is non-linear"):
+        gn.Transmission.from_arrays(n, s, d, None)
+    T = gn.Transmission(n, s, d, None, nonlinear=True, rule="test", rule_fn=lambda *a: None)
+    assert T.fractions is None
+    key = np.sort(s.astype(np.int64) * n + d)
+    np.testing.assert_array_equal(T.senders * np.int64(n) + T.supporters, key)
