@@ -427,6 +427,8 @@ EQUIVALENT = [
      "every Series the checks pass has the labels of the table checked, in its order (its own columns, or made "
      "from them element-wise): pandas aligning it on those labels gives the same column as its "
      "values; the conversion only spares the alignment"),
+    ("x_from_tables", re.compile(r"^wf = wall_forces_from_rows\(c\[wall\], ids, dim, tangential\) if \(wall\.any\(\)\) or True else None$"),
+     "wall_forces_from_rows returns None for no rows, as the guard does"),
     ("x_check_contacts", re.compile(r"^out\[c\] = v = to_numeric\(contacts, c, c, required=None\)$"),
      "to_numeric reads required only as a truth value: None is False"),
     ("x_floor_walls", re.compile(r"\(\"max\" if g\[k\] >= 0 else \"min\"\)"),

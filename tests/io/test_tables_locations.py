@@ -109,6 +109,14 @@ def test_a_pair_farther_apart_is_no_contact(distance):
         from_tables(g, c, images="error", floor=None)
 
 
+def test_a_pair_that_does_not_touch_is_named_by_the_file_line_of_its_row():
+    g = pd.DataFrame({"id": [1, 2, 3], "x": [0.0, 2.0, 8.0], "y": [1.0, 1.0, 1.0], "r": [1.0, 1.0, 1.0]})
+    c = from_file(pd.DataFrame({"i": [1, 2], "j": [2, 3]}), "contacts.csv", 12)
+    with pytest.raises(gn.FormatError, match=r"^'contacts\.csv' line 13: 1 listed contact\(s\) between grains "
+                                             r"that do not touch \(e\.g\. grains 2-3"):
+        from_tables(g, c, images="error", floor=None)
+
+
 def test_an_unwrapped_image_is_named_by_the_file_line_of_its_row():
     # a periodic box along x that the contacts do not match: the second row joins the images
     g = pd.DataFrame({"id": [1, 2, 3], "x": [0.5, 2.5, 9.5], "y": [1.0, 1.0, 1.0], "r": [1.0, 1.0, 1.0]})
