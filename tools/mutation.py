@@ -133,7 +133,8 @@ transmissions  1670     70      0       63           3       1534
   _rules' balance fallback became the least-distance NNLS (more mutants). The one
   survivor, ``s[s >= 0]`` in balance_fractions, is "suspicious", not equivalent: it sends
   grains without supports to scipy's nnls with zero columns, which aborts the process
-  (double free), so the tests do detect it.
+  (double free), so the tests do detect it (since 23 December _nonneg_balance answers "no
+  supports" itself and a test kills the mutant; see below).
 * transmission (``transmissions/_transmission.py`` alone; the other transmissions modules
   are separate groups), mutmut 3.10, ``--children 1``, 2 cores shared with other sessions,
   21-22 December 2026. First run (load 5-7, 20 min wall): 825 mutants, 595 killed, 0
@@ -245,13 +246,17 @@ transmissions  1670     70      0       63           3       1534
   ============  ================================  ================================
   build         1181 / 1096 / 85 (56) / 2.5 %     1297 / 1202 / 0 / 95 (95) / 0.0 %
   plan          313 / 276 / 37 (27) / 3.2 %       330 / 286 / 0 / 44 (44) / 0.0 %
-  transmission  @TRANSMISSION@
-  propagate     @PROPAGATE@
+  transmission  857 / 806 / 51 (23) / 3.3 %       853 / 808 / 0 / 45 (45) / 0.0 %
+  propagate     356 / 344 / 12 (12) / 0.0 %       (the same run)
   result        36 / 36 / 0 (0) / 0.0 %           (the same run)
   chains        996 / 889 / 105 (100) / 0.5 %     992 / 890 / 2 / 100 (100) / 0.0 %
-  tables        1112 / 1036 / 76 (30) / 4.1 %     @TABLES@
+  tables        1112 / 1036 / 76 (30) / 4.1 %     1112 / 1075 / 0 / 37 (37) / 0.0 % (*)
   ============  ================================  ================================
 
+  transmission: the first run is of the merged code; the compiled edge check's path choice
+  could skip the refusal of a linear rule without fractions on large arrays (tested since,
+  both id orders), the rest chooses between exact paths (named); "after" is ``--survivors``
+  (every mutant of the edited ``__init__`` again), about 7 minutes at ``--children 2``.
   build: the first run is of main 1d8e036 (its _csr survivors were allocation dtypes and
   sizes of scratch arrays, and the bucket-path switch); ``s[s >= 0]`` in balance_fractions
   (scipy's nnls aborts the process on a matrix without columns) is now refused by
@@ -264,7 +269,10 @@ transmissions  1670     70      0       63           3       1534
   contact's second grain (summed over all contacts) and the tie ranking's fallback for ids
   of mixed types, which Packing now refuses by name (it escaped as numpy's TypeError).
   tables: the survivors were mostly the file, line, grain and column named in the checks'
-  messages (tests/io/test_tables_locations.py pins them).
+  messages (tests/io/test_tables_locations.py pins them). (*) ``--survivors`` after that file
+  left 1112 / 1072 / 0 / 40 (36) / 0.4 %: three mutants of the "do not touch" error's file
+  line, killed by a test added after that run (checked by hand, not re-measured), and one
+  named equivalent since (wall_forces_from_rows of no rows).
 """
 
 import argparse
@@ -720,6 +728,8 @@ EQUIVALENT += [
      "only sends the edges to the numpy checks instead of the compiled one (edge_arrays declines "
      "None): the same arrays accepted or refused with the same messages (test_csr.py runs both)"),
     ("xǁTransmissionǁ__init__", re.compile(r'^counts = ""$'), "overwritten on every path before it is read"),
+    ("xǁTransmissionǁ__init__", re.compile(r'^src = ""  # the senders, sorted'),
+     "src is not read after the canonical sort (the senders are made from the CSR when asked for)"),
     ("xǁTransmissionǁ__init__", re.compile(r"^local = (None|ids_local\(n, fast\[1\], fast\[1\]\))$"),
      "only chooses the canonical sort (plain or the scattered CSR), which give the same CSR: speed only"),
     ("xǁTransmissionǁ__init__", re.compile(r"^counts = valid_edges\(n, \*fast, \)$|"
