@@ -728,8 +728,6 @@ EQUIVALENT += [
      "only sends the edges to the numpy checks instead of the compiled one (edge_arrays declines "
      "None): the same arrays accepted or refused with the same messages (test_csr.py runs both)"),
     ("xǁTransmissionǁ__init__", re.compile(r'^counts = ""$'), "overwritten on every path before it is read"),
-    ("xǁTransmissionǁ__init__", re.compile(r'^src = ""  # the senders, sorted'),
-     "src is not read after the canonical sort (the senders are made from the CSR when asked for)"),
     ("xǁTransmissionǁ__init__", re.compile(r"^local = (None|ids_local\(n, fast\[1\], fast\[1\]\))$"),
      "only chooses the canonical sort (plain or the scattered CSR), which give the same CSR: speed only"),
     ("xǁTransmissionǁ__init__", re.compile(r"^counts = valid_edges\(n, \*fast, \)$|"

@@ -202,7 +202,7 @@ class Transmission:
         # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
         if local:  # ids follow the geometry: sorting through a permutation is sequential enough
             order, indptr = _canonical_order(n, src, dst, packing)
-            src, dst, indeg = None, dst[order], None  # senders: the rows, made when asked for
+            dst, indeg = dst[order], None
             q = None if q is None else q[order]
         else:  # scattered ids: each edge written straight into its place (see _csr)
             indptr, _, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q,
@@ -212,7 +212,6 @@ class Transmission:
                 raise InputError(f"edge {grain_name(packing, j)} -> {grain_name(packing, dst[dup])} "
                                  "is given more than once")
             q = None if q is None else qs
-            src = None  # the senders, sorted, are the CSR's row numbers: made when asked for
         if packing is not None and packing.n != n:
             raise InputError(f"packing has {packing.n} grains, the transmission {n}")
         if w0 is None and packing is None:
@@ -257,7 +256,7 @@ class Transmission:
         self._cycles = cycles
         self._comp = None
         self._n = n
-        self._src = None  # both paths above leave the senders to be made when asked for
+        self._src = None  # the senders, sorted, are the CSR's row numbers: made when asked for
         self._dst = readonly(dst)
         self._q = None if q is None else readonly(q)
         self._w0 = readonly(w0)
