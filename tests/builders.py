@@ -64,3 +64,17 @@ def blames_the_caller(warning):
     import granet
 
     return Path(granet.__file__).resolve().parent not in Path(warning.filename).resolve().parents
+
+
+def ridge_area(vertices, a, b):
+    """Area of a 3D Voronoi ridge: the convex polygon ``vertices`` in the plane normal to the
+    branch from point ``a`` to point ``b``, by scipy's ConvexHull of its 2D coordinates."""
+    from scipy.spatial import ConvexHull
+
+    nrm = np.asarray(b, float) - np.asarray(a, float)
+    nrm /= np.linalg.norm(nrm)
+    e1 = np.cross(nrm, [1.0, 0.0, 0.0] if abs(nrm[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(nrm, e1)
+    v = np.asarray(vertices, float)
+    return ConvexHull(np.column_stack([v @ e1, v @ e2])).volume

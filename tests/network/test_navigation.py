@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from scipy.spatial import ConvexHull, Voronoi, cKDTree
+from scipy.spatial import Voronoi, cKDTree
 
 import granet as gn
+from builders import ridge_area
 from granet.network._setvoronoi import bisector_crossing, surface_samples
 
 
@@ -405,13 +406,7 @@ def test_faces_match_scipy_voronoi():
     for (p, q), rv in zip(vor.ridge_points, vor.ridge_vertices):
         if -1 in rv:
             continue
-        v = vor.vertices[rv]
-        nrm = x3[q] - x3[p]
-        nrm /= np.linalg.norm(nrm)
-        e1 = np.cross(nrm, [1.0, 0.0, 0.0] if abs(nrm[0]) < 0.9 else [0.0, 1.0, 0.0])
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(nrm, e1)
-        area = ConvexHull(np.column_stack([v @ e1, v @ e2])).volume
+        area = ridge_area(vor.vertices[rv], x3[p], x3[q])
         assert face[(min(p, q), max(p, q))] == pytest.approx(area, rel=1e-7)
         checked += 1
     assert checked > 100

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from builders import ridge_area
 from granet.network import _setvoronoi as sv
 from granet.network import _setvoronoi_slabs as ss
 from granet.network._setvoronoi import (_circumcentres, _counts, bisector_crossing, in_chunks,
@@ -430,7 +431,7 @@ def test_closed_needs_every_original_sample_and_matched_facets():
 def _ridge_brute(points, grain, original):
     """{grain pair: summed ridge measure} from scipy's Voronoi of the points (weight 1/2 when one
     end is an image; grain -1: a ghost point, whose ridges are no pairs)."""
-    from scipy.spatial import ConvexHull, Voronoi
+    from scipy.spatial import Voronoi
 
     vor = Voronoi(points)
     out = {}
@@ -442,13 +443,7 @@ def _ridge_brute(points, grain, original):
         elif points.shape[1] == 2:
             m = np.linalg.norm(vor.vertices[rv[0]] - vor.vertices[rv[1]])
         else:
-            v = vor.vertices[rv]
-            nrm = points[q] - points[p]
-            nrm /= np.linalg.norm(nrm)
-            e1 = np.cross(nrm, [1.0, 0.0, 0.0] if abs(nrm[0]) < 0.9 else [0.0, 1.0, 0.0])
-            e1 /= np.linalg.norm(e1)
-            e2 = np.cross(nrm, e1)
-            m = ConvexHull(np.column_stack([v @ e1, v @ e2])).volume
+            m = ridge_area(vor.vertices[rv], points[p], points[q])
         w = 1.0 if original[p] and original[q] else 0.5
         key = (int(min(grain[p], grain[q])), int(max(grain[p], grain[q])))
         out[key] = out.get(key, 0.0) + w * m
