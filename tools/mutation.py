@@ -46,6 +46,8 @@ Notes
 * ``--survivors --only GLOB`` (repeatable) restricts that run to the mutants whose names match,
   e.g. ``'granet.network._setvoronoi_faces.*'``: the modules of a group stopped for time can be
   finished one at a time (the others keep their verdicts, "not checked" included).
+  ``--only GLOB`` alone runs only the matching mutants (a first run of some functions of a
+  group; the others are "not checked").
 * A timeout (the mutant hangs, e.g. a pointer-doubling loop that never ends) is
   counted as detected, apart from the kills.
 
@@ -1073,6 +1075,8 @@ def run_group(group, children, show, survivors_only=False, only=()):
                        and (not only or any(fnmatch.fnmatchcase(k, p) for p in only)))
         # kept on disk too: an interrupted run must not lose the verdicts mutmut resets
         (mdir / "verdicts-before-survivors.json").write_text(json.dumps({str(m): c for m, c in old.items()}))
+    elif only:  # a first run restricted to some functions: mutmut takes the globs as names
+        names = list(only)
     cfg = write_config(group, modules, tests)
     try:
         log = ROOT / "build" / "mutation" / f"{group}.log"
@@ -1178,8 +1182,9 @@ def main(argv=None):
     ap.add_argument("--survivors", action="store_true",
                     help="run again only the cached survivors, timeouts and unchecked mutants (after adding tests)")
     ap.add_argument("--only", action="append", default=[], metavar="GLOB",
-                    help="with --survivors: only the mutants whose names match (repeatable), e.g. "
-                         "'granet.network._setvoronoi_faces.*' (a module of a group stopped for time)")
+                    help="only the mutants whose names match (repeatable), e.g. "
+                         "'granet.network._setvoronoi.x_set_edges*'; with --survivors, only those of the "
+                         "cached survivors (a module of a group stopped for time)")
     a = ap.parse_args(argv)
     if a.list:
         for g, (mods, tests) in GROUPS.items():
@@ -1194,8 +1199,6 @@ def main(argv=None):
     unknown = [g for g in groups if g not in GROUPS]
     if unknown:
         sys.exit(f"unknown groups {unknown}; use {', '.join(GROUPS)}")
-    if a.only and not a.survivors:
-        sys.exit("--only restricts a --survivors run")
     if a.clean:  # mutmut keeps which test covers which function; a new function needs fresh stats
         for g in groups:
             shutil.rmtree(ROOT / "build" / "mutation" / g, ignore_errors=True)
