@@ -1,10 +1,13 @@
 """Propagation plans of a transmission (private).
 
-Linear rules: grains are relabelled once into topological order (the plan
-keeps the relabelled CSR, rows = senders), so that one compiled sweep walks
-memory sequentially, pushing each grain's final weight to its supporters,
-:math:`w_i = w^0_i + \\sum_j Q_{j,i} w_j`, O(N + E); ``w0`` is gathered and
-``w`` scattered once. With strongly connected sets (``cycles="condense"``)
+Linear rules: the senders' rows are put once into topological order (the
+plan keeps that CSR), so that one compiled sweep reads them sequentially,
+pushing each grain's final weight to its supporters,
+:math:`w_i = w^0_i + \\sum_j Q_{j,i} w_j`, O(N + E). With scattered ids the
+grains are relabelled too (supporters as ranks: ``w0`` is gathered and ``w``
+scattered once); ids that follow the geometry stay the targets (their weights
+are near each other in memory anyway, and the gather and scatter would cost
+more than they save). With strongly connected sets (``cycles="condense"``)
 the sweep goes over the condensation: a set of m > 1 grains is one dense
 m×m solve of :math:`(I - Q_{CC}^T) w_C = w^0_C + \\text{inflow}_C` before its
 outgoing edges push on. The CSR of Qᵀ (rows = supporters), which layering
@@ -39,23 +42,26 @@ __all__ = ["Plan", "LevelPlan", "plan_for", "level_plan_for"]
 _AHEAD_PTR, _AHEAD_ROW, _AHEAD = 24, 12, 6
 
 
-def relabel(order, indptr, dst, q, scattered=False):
-    """The CSR of the sender rows in topological order, supporters as ranks:
-    ``(ptr, rd, rq)``, row ``p`` holding the edges of grain ``order[p]`` in their order.
-    With ``scattered`` ids the rows and ranks of grains a few places ahead in the order
-    are prefetched. The arrays are allocated here (see :func:`granet._jit.empty`)."""
+def relabel(order, indptr, dst, q, scattered=False, ranks=True):
+    """The CSR of the sender rows in topological order: ``(ptr, rd, rq)``, row ``p``
+    holding the edges of grain ``order[p]`` in their order, supporters as ranks (their
+    places in ``order``), or with ``ranks=False`` as grain ids. With ``scattered`` ids
+    the rows and ranks of grains a few places ahead in the order are prefetched. The
+    arrays are allocated here (see :func:`granet._jit.empty`)."""
     n, m = order.size, dst.size
-    out = (empty(n, np.int64), empty(n + 1, np.int64), empty(m, np.int64), empty(m, np.float64))
-    _relabel(order, indptr, dst, q, scattered, *out)
+    out = (empty(n if ranks else 0, np.int64), empty(n + 1, np.int64), empty(m, np.int64),
+           empty(m, np.float64))
+    _relabel(order, indptr, dst, q, scattered, ranks, *out)
     return out[1:]
 
 
 @nb.njit(cache=True)
-def _relabel(order, indptr, dst, q, scattered, rank, ptr, rd, rq):
-    """:func:`relabel` into the given arrays (``rank`` a work array)."""
+def _relabel(order, indptr, dst, q, scattered, ranks, rank, ptr, rd, rq):
+    """:func:`relabel` into the given arrays (``rank`` a work array, empty without ``ranks``)."""
     n = order.size
-    for p in range(n):
-        rank[order[p]] = p
+    if ranks:
+        for p in range(n):
+            rank[order[p]] = p
     ptr[0] = 0
     a = 0
     for p in range(n):
@@ -65,13 +71,13 @@ def _relabel(order, indptr, dst, q, scattered, rank, ptr, rd, rq):
             e2 = indptr[order[p + _AHEAD_ROW]]
             prefetch(dst, e2)
             prefetch(q, e2)
-            if p + _AHEAD < n:
+            if ranks and p + _AHEAD < n:
                 j3 = order[p + _AHEAD]
                 for e in range(indptr[j3], indptr[j3 + 1]):
                     prefetch(rank, dst[e])
         j = order[p]
         for e in range(indptr[j], indptr[j + 1]):
-            rd[a] = rank[dst[e]]
+            rd[a] = rank[dst[e]] if ranks else dst[e]
             rq[a] = q[e]
             a += 1
         ptr[p + 1] = a
@@ -85,7 +91,9 @@ def sweep_ranked(order, ptr, rd, rq, b):
 
 @nb.njit(cache=True)
 def _ranked(order, ptr, rd, rq, b, w, out):
-    """:func:`sweep_ranked` with its work array ``w`` and result ``out`` given."""
+    """:func:`sweep_ranked` with its work array ``w`` and result ``out`` given (the weights
+    are scattered to ``out`` in a pass of their own: random stores inside the sweep cost
+    more, measured)."""
     n = order.size
     for p in range(n):
         w[p] = b[order[p]]
@@ -129,23 +137,27 @@ def sweep_blocks(order, ptr, rd, rq, start, b):
     return out
 
 
-def sweep_push(order, indptr, dst, q, b):
+def sweep_push(order, indptr, dst, q, b, in_order=False):
     """w = b + Qᵀ w by one pass in topological order (push formulation, CSR by sender).
 
     When grain j is reached, every grain that passes weight to it has already
-    pushed, so w_j is final and is pushed on to j's supporters.
+    pushed, so w_j is final and is pushed on to j's supporters. ``in_order``: the
+    rows are already in topological order (:func:`relabel` with ``ranks=False``),
+    row ``p`` that of grain ``order[p]``, and are read sequentially.
     """
     w = empty(b.size)
     w[:] = b
-    return _push(order, indptr, dst, q, w)
+    return _push(order, indptr, dst, q, in_order, w)
 
 
 @nb.njit(cache=True)
-def _push(order, indptr, dst, q, w):
+def _push(order, indptr, dst, q, in_order, w):
     """:func:`sweep_push` in place on ``w`` (holding b)."""
-    for j in order:
+    for p in range(order.size):
+        j = order[p]
+        r = p if in_order else j
         wj = w[j]
-        for e in range(indptr[j], indptr[j + 1]):
+        for e in range(indptr[r], indptr[r + 1]):
             w[dst[e]] += q[e] * wj
     return w
 
@@ -189,21 +201,25 @@ class Plan:
             return first[1]  # b is the transmission's own (read-only) w0: its weights
         b = np.ascontiguousarray(b)  # float64 (propagate builds it)
         if self._ranked is None and self.blocks is None and not self._swept and self.local:
-            # the transmission's own CSR: relabelling costs as much as it saves once and pays
-            # from the second sweep on (repeated loads, ensembles), also for ids that follow
-            # the geometry (generated packings): Kahn's order interleaves their rows level by
-            # level, so the relabelled CSR is still the more sequential one (about 0.7 x the
-            # push sweep's time at 10^6 grains)
+            # the transmission's own CSR: putting the rows in order costs as much as it saves
+            # once and pays from the second sweep on (repeated loads, ensembles), also for ids
+            # that follow the geometry (generated packings): Kahn's order interleaves their
+            # rows level by level, so rows in that order are read more sequentially
             self._swept = True
             return sweep_push(self.order, self.indptr, self.dst, self.q, b)
         if self._ranked is None:
             # scattered ids: the push sweep would jump through memory as much as relabelling
-            # (which prefetches) does, and the relabelled CSR then serves every later sweep
-            self._ranked = relabel(self.order, self.indptr, self.dst, self.q, not self.local)
+            # (which prefetches) does, and the relabelled CSR then serves every later sweep.
+            # Ids that follow the geometry keep them as targets (the weights by id are near
+            # each other anyway, and no gather or scatter through the order is needed)
+            ranks = not self.local or self.blocks is not None
+            self._ranked = relabel(self.order, self.indptr, self.dst, self.q, not self.local, ranks)
         self._swept = True
         ptr, rd, rq = self._ranked
         if self.blocks is not None:
             return sweep_blocks(self.order, ptr, rd, rq, self.blocks, b)
+        if self.local:
+            return sweep_push(self.order, ptr, rd, rq, b, in_order=True)
         return sweep_ranked(self.order, ptr, rd, rq, b)
 
     @property

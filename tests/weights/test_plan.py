@@ -48,15 +48,23 @@ def test_push_relabelled_and_block_sweeps_are_bit_identical():
     assert np.array_equal(rq, np.concatenate([f for _, f in rows]))
     for x, y in zip(_plan.relabel(p.order, p.indptr, p.dst, p.q, scattered=True), (ptr, rd, rq)):
         assert x.dtype == y.dtype and np.array_equal(x, y)  # prefetching changes nothing
+    # the rows in topological order with the supporters kept as grain ids (ids that follow
+    # the geometry): the same rows, the same fractions
+    iptr, ird, irq = _plan.relabel(p.order, p.indptr, p.dst, p.q, ranks=False)
+    assert np.array_equal(iptr, ptr) and np.array_equal(irq, rq)
+    assert np.array_equal(ird, p.order[rd])
+    in_order = _plan.sweep_push(p.order, iptr, ird, irq, b, in_order=True)
     singletons = np.arange(T.n_grains + 1)  # every grain its own set
     blocks = _plan.sweep_blocks(p.order, ptr, rd, rq, singletons, b)
     assert np.array_equal(push, ranked) and np.array_equal(push, blocks)
+    assert np.array_equal(push, in_order)
     np.testing.assert_allclose(push, gn.propagate(T, w0=b, method="sparse").weights, rtol=1e-10)
 
 
-def test_ids_in_topological_order_are_relabelled_from_the_second_sweep_on_too():
-    # Kahn's order interleaves the rows of generated packings level by level: the relabelled
-    # CSR is the faster one for them too, with the same additions in the same order
+def test_ids_in_topological_order_get_their_rows_in_order_from_the_second_sweep_on():
+    # Kahn's order interleaves the rows of generated packings level by level: rows in that
+    # order are the faster ones for them too (supporters kept as ids), with the same
+    # additions in the same order
     n = 1000
     T = chain(n, np.arange(n))
     w = gn.propagate(T).weights
@@ -65,6 +73,34 @@ def test_ids_in_topological_order_are_relabelled_from_the_second_sweep_on_too():
     for _ in range(2):
         assert gn.propagate(T).weights.tolist() == w.tolist()
         assert T._plan._ranked is not None
+
+
+def lattice_dag(width=30, depth=40, seed=5):
+    """Rows of ``width`` grains numbered row by row (ids that follow the geometry), each grain
+    resting on two grains of the row below with random fractions; row 0 on the floor."""
+    g = np.random.default_rng(seed)
+    n = width * depth
+    up = np.arange(width, n)
+    left = up - width
+    right = (up // width - 1) * width + (up % width + 1) % width
+    src, dst = np.r_[up, up], np.r_[left, right]
+    raw = g.random(src.size) + 0.1
+    q = raw / np.bincount(src, raw, minlength=n)[src]
+    return gn.Transmission.from_arrays(n, src, dst, q, w0=g.random(n), on_floor=np.arange(n) < width)
+
+
+def test_ids_that_follow_the_geometry_keep_ids_as_targets_and_the_same_weights():
+    T = lattice_dag()
+    b = np.random.default_rng(2).random(T.n_grains)
+    first = gn.propagate(T, w0=b).weights  # the push sweep over T's own CSR
+    p = T._plan
+    assert p.local and p._ranked is None
+    second = gn.propagate(T, w0=b).weights  # rows in topological order, supporters as ids
+    ptr, rd, rq = p._ranked
+    rows = np.concatenate([np.arange(p.indptr[j], p.indptr[j + 1]) for j in p.order])
+    assert np.array_equal(rd, p.dst[rows]) and np.array_equal(rq, p.q[rows])
+    assert np.array_equal(first, second)  # bit for bit
+    np.testing.assert_allclose(second, gn.propagate(T, w0=b, method="sparse").weights, rtol=1e-12)
 
 
 def test_scattered_ids_are_relabelled_from_the_second_sweep_on():
