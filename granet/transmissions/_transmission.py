@@ -1,5 +1,7 @@
 """The transmission matrix Q: who passes which fraction of its weight to whom."""
 
+from functools import partial
+
 from .. import _jit as nb
 import numpy as np
 import pandas as pd
@@ -89,6 +91,30 @@ def _ranges(sizes):
     return np.arange(int(sizes.sum()), dtype=np.int64) - off
 
 
+def _ids_of(packing, grains):
+    """The external ids of ``grains`` (the grain numbers without a packing)."""
+    return np.asarray(packing.ids)[grains] if packing is not None else grains
+
+
+def _undersupported_table(floor, supports, packing):
+    """``TransmissionReport.undersupported``: grains off the floor with fewer than D supports
+    (1 without a packing)."""
+    dim = packing.dim if packing is not None else None
+    need = dim if dim is not None else 1
+    g = np.flatnonzero(~floor & (supports < need))
+    if packing is not None:
+        h = -(np.asarray(packing.centres)[g] @ np.asarray(packing.down))
+    else:
+        h = np.full(g.size, np.nan)
+    return pd.DataFrame({"grain": g, "id": _ids_of(packing, g), "supports": supports[g], "height": h})
+
+
+def _bad_rows_table(indptr, q, share, packing):
+    """``TransmissionReport.bad_rows``: rows whose sum with the floor share is not 1."""
+    g, rs = _rows_off_one(indptr, q, share, ROW_TOL)
+    return pd.DataFrame({"grain": g, "id": _ids_of(packing, g), "row_sum": rs})
+
+
 class TransmissionReport:
     """What validation found in a transmission; never hidden, never fatal by default.
 
@@ -127,8 +153,31 @@ class TransmissionReport:
     }
 
     def __init__(self, **tables):
-        for key, cols in self._empty.items():
-            setattr(self, key, tables.get(key, pd.DataFrame(columns=cols)))
+        self._make = {}  # tables made on first access (building them costs ~5 ms at 10^6 grains)
+        for key, table in tables.items():
+            setattr(self, key, table)
+
+    def _defer(self, key, make):
+        """Table ``key`` is ``make()``, made when first read."""
+        self.__dict__.pop(key, None)
+        self._make[key] = make
+
+    def __getattr__(self, name):
+        # only for tables not made yet (attributes set on the instance are found first)
+        cols = TransmissionReport._empty.get(name)
+        make = self.__dict__.get("_make", {}).pop(name, None)
+        if cols is None:
+            raise AttributeError(f"'TransmissionReport' object has no attribute {name!r}")
+        table = make() if make is not None else pd.DataFrame(columns=cols)
+        setattr(self, name, table)
+        return table
+
+    def _copy(self):
+        """A report with the same tables (those not made yet are made when read)."""
+        r = TransmissionReport()
+        r.__dict__.update({k: v for k, v in self.__dict__.items() if k != "_make"})
+        r._make = dict(self._make)
+        return r
 
     @property
     def ok(self):
@@ -277,9 +326,9 @@ class Transmission:
         self.report = report if report is not None else TransmissionReport()
         if check or cycles == "condense":
             self.levels  # raises CycleError with the grains (ids) of one cycle
-        self.report.undersupported = self._undersupported()
+        self.report._defer("undersupported", self._undersupported())
         if q is not None:
-            self.report.bad_rows = self._bad_rows()
+            self.report._defer("bad_rows", self._bad_rows())
         if strict:
             self.check_strict()
 
@@ -366,7 +415,7 @@ class Transmission:
         t = object.__new__(Transmission)
         t.__dict__.update(self.__dict__)
         t._indeg = t._first = None  # consumed by the first sort / sweep: not shared
-        t.report = TransmissionReport(**{k: getattr(self.report, k) for k in TransmissionReport._empty})
+        t.report = self.report._copy()
         return t
 
     def with_fractions(self, fractions, rule=None):
@@ -379,7 +428,7 @@ class Transmission:
         t._rule = self._rule if rule is None else rule
         t._rule_fn, t._nonlinear = None, False
         t._matrix, t._plan, t._first = None, None, None
-        t.report.bad_rows = t._bad_rows()
+        t.report._defer("bad_rows", t._bad_rows())
         return t
 
     def with_w0(self, w0):
@@ -583,25 +632,17 @@ class Transmission:
 
     # -- validation ---------------------------------------------------------
     def _ids(self, grains):
-        if self.packing is not None:
-            return np.asarray(self.packing.ids)[grains]
-        return grains
+        return _ids_of(self.packing, grains)
 
     def _undersupported(self):
-        dim = self.packing.dim if self.packing is not None else None
-        s = self.supports
-        need = dim if dim is not None else 1
-        g = np.flatnonzero(~np.asarray(self._floor) & (s < need))
-        if self.packing is not None:
-            h = -(np.asarray(self.packing.centres)[g] @ np.asarray(self.packing.down))
-        else:
-            h = np.full(g.size, np.nan)
-        return pd.DataFrame({"grain": g, "id": self._ids(g), "supports": s[g], "height": h})
+        """The maker of ``report.undersupported`` (holding the arrays it needs, not self: a
+        report that held its transmission would keep both alive until the cyclic GC)."""
+        return partial(_undersupported_table, np.asarray(self._floor), self.supports, self.packing)
 
     def _bad_rows(self):
-        share = np.asarray(self._share)
-        g, rs = _rows_off_one(np.asarray(self._indptr), np.asarray(self._q), share, ROW_TOL)
-        return pd.DataFrame({"grain": g, "id": self._ids(g), "row_sum": rs})
+        """The maker of ``report.bad_rows`` (see :meth:`_undersupported`)."""
+        return partial(_bad_rows_table, np.asarray(self._indptr), np.asarray(self._q),
+                       np.asarray(self._share), self.packing)
 
     def check_strict(self):
         """Raise :class:`SupportError` if the report lists under-supported grains or bad rows."""
