@@ -10,7 +10,8 @@ random memory accesses, so the kernels here keep them few:
 - an O(N + E) counting sort (int32 counters) that writes each edge's supporter and
   fraction into its final place (instead of a permutation and three gathers through
   it), in two cache-friendly passes from 2**16 grains on (edges to buckets of 1024
-  senders, then each bucket into its rows);
+  senders, counted per bucket, then each bucket's rows counted and filled in cache: no
+  counter per sender is touched at random);
 - Kahn's FIFO queue on an interleaved int32 (in-degree, level) state, one cache line
   per supporter, with the CSR row pointers, rows and supporters' states of grains a
   few places ahead in the queue prefetched (:func:`granet._prefetch.prefetch`), so
@@ -30,7 +31,7 @@ import numpy as np
 from .._prefetch import prefetch
 from .._jit import empty
 
-__all__ = ["sender_csr", "kahn_rows", "ids_local", "edge_arrays", "valid_edges"]
+__all__ = ["sender_csr", "kahn_rows", "ids_local", "edge_arrays", "valid_edges", "bucket_shift"]
 
 #: Queue distances (grains ahead) at which Kahn's sweep prefetches row pointers, rows and
 #: the supporters' states.
@@ -67,14 +68,22 @@ def edge_arrays(senders, supporters, fractions, at_least=_VALID_MIN):
     return src.astype(np.int64, copy=False).ravel(), dst.astype(np.int64, copy=False).ravel(), q
 
 
-def valid_edges(n, src, dst, q, count=True):
+def bucket_shift(n, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT):
+    """log2 of the senders per bucket of :func:`sender_csr` for ``n`` grains: ``shift``
+    from ``bucket_min`` grains on, else 0 (each sender its own bucket: one direct scatter)."""
+    return shift if n >= bucket_min else 0
+
+
+def valid_edges(n, src, dst, q, count=True, shift=None):
     """Whether the edges of :func:`edge_arrays` are valid, checked in one compiled pass:
     every sender and supporter in ``0 .. n - 1``, no self-loop, every fraction finite
     and non-negative. Returns False, or True, or with ``count`` the ``(count, deg)``
-    counters of :func:`sender_csr` counted in the same pass (int32: ``count[j + 1]``
-    edges of sender ``j``, ``deg[i]`` in-degree of ``i``)."""
-    counts = (np.zeros(n + 1 if count else 0, np.int32), np.zeros(n if count else 0, np.int32))
-    ok = _valid_edges(n, src, dst, _EMPTY_Q if q is None else q, q is not None, count, *counts)
+    counters of :func:`sender_csr` counted in the same pass (int32: ``count[b + 1]``
+    edges of the senders of bucket ``b``, ``j >> shift == b``, default
+    :func:`bucket_shift`; ``deg[i]`` in-degree of ``i``)."""
+    shift = bucket_shift(n) if shift is None else shift
+    counts = (np.zeros((n >> shift) + 2 if count else 0, np.int32), np.zeros(n if count else 0, np.int32))
+    ok = _valid_edges(n, src, dst, _EMPTY_Q if q is None else q, q is not None, count, shift, *counts)
     return (counts if count else True) if ok else False
 
 
@@ -82,7 +91,7 @@ _EMPTY_Q = np.zeros(0)
 
 
 @nb.njit(cache=True)
-def _valid_edges(n, src, dst, q, has_q, counting, count, deg):
+def _valid_edges(n, src, dst, q, has_q, counting, shift, count, deg):
     """:func:`valid_edges`' pass: whether every edge is valid; with ``counting`` the counts
     (of the edges up to the first invalid one)."""
     ok = True
@@ -97,7 +106,7 @@ def _valid_edges(n, src, dst, q, has_q, counting, count, deg):
             ok = False
             break
         if counting:
-            count[j + 1] += 1
+            count[(j >> shift) + 1] += 1
             deg[i] += 1
     return ok
 
@@ -117,61 +126,46 @@ def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, coun
     edges are first scattered into buckets of ``2**shift`` consecutive
     senders (a few hundred write streams, each filling its cache line), whose
     rows are contiguous in the CSR, then each bucket, now small enough to stay
-    in cache, is scattered into its rows and the rows sorted (a cache-conscious
-    two-pass radix sort). The arrays are allocated here, by numpy (see
+    in cache, has its rows counted, is scattered into them and the rows sorted
+    (a cache-conscious two-pass radix sort: no counter per grain is touched at
+    random). The arrays are allocated here, by numpy (see
     :func:`granet._jit.empty`). ``counts``: the ``(count, deg)`` counters from
-    :func:`valid_edges`, already counted (consumed: ``deg`` is returned as the
-    in-degrees).
+    :func:`valid_edges` with the same shift (:func:`bucket_shift`), already
+    counted (consumed: ``deg`` is returned as the in-degrees).
     """
     m = len(src)
     has_q = len(q) == m and m > 0
+    s = bucket_shift(n, bucket_min, shift)
     buckets = n >= bucket_min
     out = (empty(n + 1, np.int64), empty(m if senders else 0, np.int64), empty(m, np.int64),
            empty(m if has_q else 0, np.float64))
     counted = counts is not None
     if not counted:
-        counts = (np.zeros(n + 1, np.int32), np.zeros(n, np.int32))
-    work = counts + (empty(n, np.int64), empty(2 * m if buckets else 0, np.int64))
-    dup = _sender_csr(n, src, dst, q, *out, *work, buckets, shift, counted)
+        counts = (np.zeros((n >> s) + 2, np.int32), np.zeros(n, np.int32))
+    elif len(counts[0]) != (n >> s) + 2:
+        raise ValueError("counts were counted with another bucket shift")
+    work = counts + (empty(n if not buckets else 0, np.int64), empty(2 * m if buckets else 0, np.int64))
+    dup = _sender_csr(n, src, dst, q, *out, *work, buckets, s, counted)
     return out + (counts[1], dup)
 
 
 @nb.njit(cache=True)
 def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, count, deg, fill, rec, buckets, shift, counted):
     """:func:`sender_csr` into the given arrays (``count``, ``deg`` zeros, or already counted if
-    ``counted``; ``ss`` empty: no senders); returns ``dup``."""
+    ``counted``; ``ss`` empty: no senders; ``fill`` the direct scatter's row cursors, ``rec``
+    the buckets' records); returns ``dup``."""
     m = src.size
     has_q = sq.size == m and m > 0
-    has_ss = ss.size == m and m > 0
     if not counted:
         for e in range(m):
-            count[src[e] + 1] += 1
+            count[(src[e] >> shift) + 1] += 1
             deg[dst[e]] += 1
-    ptr[0] = 0
-    for j in range(n):
-        ptr[j + 1] = ptr[j] + count[j + 1]
-        fill[j] = ptr[j]
-    if buckets:
-        nb_ = (n >> shift) + 1
-        bfill = np.empty(nb_, np.int64)  # small
-        for b in range(nb_):
-            bfill[b] = ptr[min(b << shift, n)]
-        # bucket records of 16 bytes: the supporter and the sender's place in its bucket in
-        # one int64, the fraction's bits
-        mask = (1 << shift) - 1
-        recq = rec.view(np.float64)
-        for e in range(m):
-            j = src[e]
-            b = j >> shift
-            a = bfill[b]
-            bfill[b] = a + 1
-            rec[2 * a] = (dst[e] << shift) | (j & mask)
-            if has_q:
-                recq[2 * a + 1] = q[e]
-    else:  # one bucket: each edge straight into its row
-        nb_ = 1
-        mask = 0
-        recq = rec.view(np.float64)
+    nb_ = (n >> shift) + 1  # buckets (without buckets: one per sender, the last one empty)
+    if not buckets:  # each edge straight into its row
+        ptr[0] = 0
+        for j in range(n):
+            ptr[j + 1] = ptr[j] + count[j + 1]
+            fill[j] = ptr[j]
         for e in range(m):
             j = src[e]
             a = fill[j]
@@ -179,48 +173,90 @@ def _sender_csr(n, src, dst, q, ptr, ss, sd, sq, count, deg, fill, rec, buckets,
             sd[a] = dst[e]
             if has_q:
                 sq[a] = q[e]
-    dup = -1
+        return _sort_rows(ptr, ss, sd, sq, 0, n, -1)
+    bstart = np.empty(nb_ + 1, np.int64)  # small (a few thousand buckets)
+    bstart[0] = 0
     for b in range(nb_):
-        lo, hi = (min(b << shift, n), min((b + 1) << shift, n)) if buckets else (0, n)
-        if buckets:  # the bucket's edges into their rows, in cache
-            for a in range(ptr[lo], ptr[hi]):
-                r = rec[2 * a]
-                j = lo + (r & mask)
-                t = fill[j]
-                fill[j] = t + 1
-                sd[t] = r >> shift
-                if has_q:
-                    sq[t] = recq[2 * a + 1]
-        for j in range(lo, hi):  # stable insertion sort of each row by supporter
-            r0, r1 = ptr[j], ptr[j + 1]
-            if r1 - r0 == 2:  # the usual row (two supports in 2D): no branch to mispredict
-                x, y = sd[r0], sd[r0 + 1]
-                swap = y < x
-                sd[r0], sd[r0 + 1] = (y, x) if swap else (x, y)
-                if has_q:
-                    qx, qy = sq[r0], sq[r0 + 1]
-                    sq[r0], sq[r0 + 1] = (qy, qx) if swap else (qx, qy)
-            else:
-                for a in range(r0 + 1, r1):
-                    key = sd[a]
-                    if key > sd[a - 1]:
-                        continue
-                    qa = sq[a] if has_q else 0.0
-                    c = a - 1
-                    while c >= r0 and sd[c] > key:
-                        sd[c + 1] = sd[c]
-                        if has_q:
-                            sq[c + 1] = sq[c]
-                        c -= 1
-                    sd[c + 1] = key
-                    if has_q:
-                        sq[c + 1] = qa
-            if has_ss:
-                for a in range(r0, r1):
-                    ss[a] = j
+        bstart[b + 1] = bstart[b] + count[b + 1]
+    bfill = bstart[:-1].copy()
+    # bucket records of 16 bytes: the supporter and the sender's place in its bucket in one
+    # int64, the fraction's bits
+    mask = (1 << shift) - 1
+    recq = rec.view(np.float64)
+    for e in range(m):
+        j = src[e]
+        b = j >> shift
+        a = bfill[b]
+        bfill[b] = a + 1
+        rec[2 * a] = (dst[e] << shift) | (j & mask)
+        if has_q:
+            recq[2 * a + 1] = q[e]
+    rows = np.empty(1 << shift, np.int64)  # a bucket's row counts, then its row cursors
+    dup = -1
+    ptr[0] = 0
+    for b in range(nb_):
+        lo, hi = min(b << shift, n), min((b + 1) << shift, n)
+        a0, a1 = bstart[b], bstart[b + 1]
+        for t in range(hi - lo):
+            rows[t] = 0
+        for a in range(a0, a1):  # the bucket's rows counted, in cache
+            rows[rec[2 * a] & mask] += 1
+        at = a0
+        for t in range(hi - lo):
+            c = rows[t]
+            rows[t] = at
+            at += c
+            ptr[lo + t + 1] = at
+        for a in range(a0, a1):  # the bucket's edges into their rows
+            r = rec[2 * a]
+            t = r & mask
+            z = rows[t]
+            rows[t] = z + 1
+            sd[z] = r >> shift
+            if has_q:
+                sq[z] = recq[2 * a + 1]
+        dup = _sort_rows(ptr, ss, sd, sq, lo, hi, dup)
+    return dup
+
+
+@nb.njit(cache=True)
+def _sort_rows(ptr, ss, sd, sq, lo, hi, dup):
+    """Sort rows ``lo .. hi - 1`` by supporter (stable insertion sort), write their senders
+    into ``ss`` (if not empty); returns ``dup``, or the first repeated edge's place if
+    ``dup < 0``."""
+    m = sd.size
+    has_q = sq.size == m and m > 0
+    has_ss = ss.size == m and m > 0
+    for j in range(lo, hi):
+        r0, r1 = ptr[j], ptr[j + 1]
+        if r1 - r0 == 2:  # the usual row (two supports in 2D): no branch to mispredict
+            x, y = sd[r0], sd[r0 + 1]
+            swap = y < x
+            sd[r0], sd[r0 + 1] = (y, x) if swap else (x, y)
+            if has_q:
+                qx, qy = sq[r0], sq[r0 + 1]
+                sq[r0], sq[r0 + 1] = (qy, qx) if swap else (qx, qy)
+        else:
             for a in range(r0 + 1, r1):
-                if dup < 0 and sd[a] == sd[a - 1]:
-                    dup = a
+                key = sd[a]
+                if key > sd[a - 1]:
+                    continue
+                qa = sq[a] if has_q else 0.0
+                c = a - 1
+                while c >= r0 and sd[c] > key:
+                    sd[c + 1] = sd[c]
+                    if has_q:
+                        sq[c + 1] = sq[c]
+                    c -= 1
+                sd[c + 1] = key
+                if has_q:
+                    sq[c + 1] = qa
+        if has_ss:
+            for a in range(r0, r1):
+                ss[a] = j
+        for a in range(r0 + 1, r1):
+            if dup < 0 and sd[a] == sd[a - 1]:
+                dup = a
     return dup
 
 

@@ -342,7 +342,10 @@ def test_valid_edges_refuses_each_kind_of_bad_edge_and_counts(count):
     if count:
         c, deg = got
         assert c.dtype == deg.dtype == np.int32
-        assert c.tolist() == [0, 0, 1, 1, 1, 2] and deg.tolist() == [1, 1, 2, 1, 0]
+        # five grains: each sender its own bucket (count[j + 1] edges of sender j, one spare)
+        assert c.tolist() == [0, 0, 1, 1, 1, 2, 0] and deg.tolist() == [1, 1, 2, 1, 0]
+        big = valid_edges(n, s, d, q, count=True, shift=1)[0]  # buckets {0, 1}, {2, 3}, {4}
+        assert big.tolist() == [0, 1, 2, 2]  # count[b + 1]: sender 1; senders 2, 3; sender 4
     else:
         assert got is True
     assert valid_edges(n, s, d, None, count=count) is not False
@@ -369,9 +372,13 @@ def test_sender_csr_with_the_counts_of_valid_edges_is_the_same_csr():
 
     n, src, dst, q, floor = scattered_dag(n=500, seed=9)
     ref = sender_csr(n, src, dst, q, bucket_min=0, shift=3)
-    for counts in (valid_edges(n, src, dst, q), None):
+    for counts in (valid_edges(n, src, dst, q, shift=3), None):
         got = sender_csr(n, src, dst, q, bucket_min=0, shift=3, counts=counts)
         assert all(np.array_equal(a, b) for a, b in zip(got[:5], ref[:5])) and got[5] == ref[5]
+    direct = sender_csr(n, src, dst, q, counts=valid_edges(n, src, dst, q))  # 500 grains: shift 0
+    assert all(np.array_equal(a, b) for a, b in zip(direct[:5], ref[:5])) and direct[5] == ref[5]
+    with pytest.raises(ValueError, match="another bucket shift"):
+        sender_csr(n, src, dst, q, bucket_min=0, shift=3, counts=valid_edges(n, src, dst, q))
 
 
 @pytest.mark.parametrize("scattered", [True, False])
