@@ -232,28 +232,30 @@ class Transmission:
                  nonlinear=False, check=True, strict=False, cycles="raise", floor_share=None):
         n = number(n_grains, "n_grains", lo=0, integer=True)
         name = lambda k: grain_name(packing, k)  # noqa: E731
-        # large edge arrays: one compiled pass checks them (and, for scattered ids, counts the
+        # large edge arrays: one compiled pass checks them (and counts the
         # CSR's rows); anything it does not accept goes through the checks that name the problem
         fast = None if fractions is None and not nonlinear else edge_arrays(senders, supporters, fractions)
         counts = None
         if fast is not None:
             local = ids_local(n, fast[0], fast[1])
-            counts = valid_edges(n, *fast, count=not local)
+            counts = valid_edges(n, *fast)
             if counts is False:
                 fast = None
         if fast is not None:
             src, dst, q = fast
-            counts = None if local else counts
         else:
             src, dst, q = self._checked_edges(n, senders, supporters, fractions, nonlinear, packing)
             local = ids_local(n, src, dst)
             counts = None
-        # canonical order: by sender, then supporter, in O(N + E) (CSR conversion)
-        if local:  # ids follow the geometry: sorting through a permutation is sequential enough
+        # canonical order: by sender, then supporter, in O(N + E) (CSR conversion): each edge
+        # written straight into its place (see _csr), counted by the compiled check for large
+        # arrays; small arrays with ids that follow the geometry are sorted through a
+        # permutation (sequential enough there)
+        if local and counts is None:
             order, indptr = _canonical_order(n, src, dst, packing)
             dst, indeg = dst[order], None
             q = None if q is None else q[order]
-        else:  # scattered ids: each edge written straight into its place (see _csr)
+        else:
             indptr, _, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q,
                                                         counts=counts, senders=False)
             if dup >= 0:

@@ -403,6 +403,9 @@ def test_large_bad_edge_arrays_get_the_same_errors_as_small_ones(scattered):
         (lambda s, d, f: f.__setitem__(k, np.nan), gn.InputError, rf"fractions has a non-finite value at row {k}"),
         (lambda s, d, f: f.__setitem__(k, -0.5), gn.InputError, r"fractions must be >= 0; edge grain \d+ -> grain \d+ is negative \(-0.5\)"),
         (lambda s, d, f: d.__setitem__(k, s[k]), gn.CycleError, rf"grain {src[k]} transmits to itself"),
+        # a repeated edge: valid for the compiled check, found while the rows are sorted
+        (lambda s, d, f: (s.__setitem__(k, s[k + 1]), d.__setitem__(k, d[k + 1])), gn.InputError,
+         rf"edge grain {src[k + 1]} -> grain {dst[k + 1]} is given more than once"),
     ]
     for spoil, err, msg in cases:
         s2, d2, q2 = src.copy(), dst.copy(), q.copy()
