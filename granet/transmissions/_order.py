@@ -8,21 +8,26 @@ from .._jit import empty
 __all__ = ["kahn_levels", "find_cycle", "condensation"]
 
 
-def kahn_levels(n, indptr, indices):
+def kahn_levels(n, indptr, indices, indeg=None):
     """``(level, done, order)``: the longest-path level of every grain (sources are 0; -1 for
     grains on or below a cycle), how many grains Kahn's FIFO sort ordered, and that order.
+    ``indeg``: each grain's in-degree if already counted (consumed), else counted here.
     The arrays are allocated here by numpy (see :func:`granet._jit.empty`)."""
     level, queue = empty(n, np.int64), empty(n, np.int64)
-    done = _kahn_levels(n, indptr, indices, np.zeros(n, np.int64), level, queue)
+    counted = indeg is not None
+    if not counted:
+        indeg = np.zeros(n, np.int32)  # as sender_csr's (one compiled signature)
+    done = _kahn_levels(n, indptr, indices, indeg, counted, level, queue)
     return level, done, queue
 
 
 @nb.njit(cache=True)
-def _kahn_levels(n, indptr, indices, indeg, level, queue):
-    """:func:`kahn_levels` into the given arrays (``indeg`` zeros: the in-degrees are counted
-    into it, then consumed); returns how many grains were ordered."""
-    for e in range(indices.size):
-        indeg[indices[e]] += 1
+def _kahn_levels(n, indptr, indices, indeg, counted, level, queue):
+    """:func:`kahn_levels` into the given arrays (``indeg`` zeros, the in-degrees counted into
+    it, unless ``counted``; consumed); returns how many grains were ordered."""
+    if not counted:
+        for e in range(indices.size):
+            indeg[indices[e]] += 1
     head = 0
     tail = 0
     for v in range(n):

@@ -11,7 +11,7 @@ from .._errors import CycleError, InputError, SupportError
 from .._sorting import group_by_key
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
-from ._csr import edge_arrays, ids_local, kahn_rows, sender_csr, valid_edges
+from ._csr import _BUCKET_MIN, edge_arrays, ids_local, kahn_rows, sender_csr, valid_edges
 from ._order import condensation, find_cycle, kahn_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
@@ -238,7 +238,8 @@ class Transmission:
         counts = None
         if fast is not None:
             local = ids_local(n, fast[0], fast[1])
-            counts = valid_edges(n, *fast)
+            # ids that follow the geometry: rows filled directly, in one sequential pass
+            counts = valid_edges(n, *fast, shift=0 if local else None)
             if counts is False:
                 fast = None
         if fast is not None:
@@ -257,7 +258,8 @@ class Transmission:
             q = None if q is None else q[order]
         else:
             indptr, _, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q,
-                                                        counts=counts, senders=False)
+                                                        counts=counts, senders=False,
+                                                        bucket_min=np.inf if local else _BUCKET_MIN)
             if dup >= 0:
                 j = int(np.searchsorted(indptr, dup, side="right")) - 1  # the row of edge dup
                 raise InputError(f"edge {grain_name(packing, j)} -> {grain_name(packing, dst[dup])} "
@@ -542,8 +544,9 @@ class Transmission:
         the first sweep with ``w0`` (see ``granet.weights._plan``)."""
         indeg, self._indeg = self._indeg, None
         sweep = not self._local and self._q is not None
-        if self._local:  # sequential access already: the plain FIFO sort (it counts in-degrees)
-            lev, done, order = kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst))
+        if self._local:  # sequential access already: the plain FIFO sort (in-degrees counted with
+            # the CSR, or by the sort)
+            lev, done, order = kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst), indeg)
             w = None
         else:
             if indeg is None:

@@ -307,6 +307,9 @@ def test_the_csr_kernels_return_arrays_of_exact_shape_and_dtype(with_q, with_b):
     assert lev2.dtype == np.int64 and order2.dtype == np.int64 and lev2.shape == order2.shape == (n,)
     np.testing.assert_array_equal(lev2, level)
     assert done2 == n
+    # with the in-degrees sender_csr counted: the same sort
+    lev3, done3, order3 = kahn_levels(n, ptr, sd, indeg.copy())
+    assert np.array_equal(lev3, lev2) and np.array_equal(order3, order2) and done3 == n
 
 
 def test_edge_arrays_takes_only_what_the_compiled_check_can_read():
