@@ -129,32 +129,37 @@ def rng(seed):
     return np.random.default_rng(seed_value(seed))
 
 
-def per_grain(value, name, n, finite=True):
+def per_grain(value, name, n, finite=True, twice=False):
     """A float64 array of length ``n`` from a scalar or an (n,) array (always a new one), or a
-    clear InputError."""
+    clear InputError. ``twice``: two new copies ``(a, b)``, written in the same pass (for
+    a caller that keeps one and overwrites the other)."""
     a = as_float_array(value, name, finite=False)
     if a.ndim > 1 or (a.ndim == 1 and a.shape[0] not in (1, n)):
         raise InputError(f"{name} must be a number or have shape ({n},), got shape {a.shape}")
     if a.ndim == 1 and a.shape[0] == n and n > 1:  # one pass: copy and finiteness check
-        out = np.empty(n)
-        if _copy_finite(a, out) or not finite:
-            return out
+        out, spare = np.empty(n), np.empty(n if twice else 0)
+        if _copy_finite(a, out, spare) or not finite:
+            return (out, spare) if twice else out
     else:
         out = np.broadcast_to(a, (n,)).astype(np.float64)
         if not finite or not out.size or np.all(np.isfinite(out)):
-            return out
+            return (out, out.copy()) if twice else out
     as_float_array(value, name)  # names the first non-finite value
     raise AssertionError("unreachable")  # pragma: no cover
 
 
 @nb.njit(cache=True)
-def _copy_finite(a, out):
-    """``out[:] = a``; whether every value is finite (per-grain arrays are copied on every
-    propagation: one pass instead of a check and a copy)."""
+def _copy_finite(a, out, spare):
+    """``out[:] = a`` (and ``spare[:] = a`` unless it is empty); whether every value is finite
+    (per-grain arrays are copied on every propagation: one pass instead of a check and a
+    copy)."""
     ok = True
+    both = spare.size == a.size
     for i in range(a.size):
         x = a[i]
         out[i] = x
+        if both:
+            spare[i] = x
         ok &= x - x == 0.0  # False for inf and nan
     return ok
 

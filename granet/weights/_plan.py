@@ -83,10 +83,11 @@ def _relabel(order, indptr, dst, q, scattered, ranks, rank, ptr, rd, rq):
         ptr[p + 1] = a
 
 
-def sweep_ranked(order, ptr, rd, rq, b):
-    """w = b + Qᵀ w on the relabelled CSR (grains in topological order)."""
+def sweep_ranked(order, ptr, rd, rq, b, out=None):
+    """w = b + Qᵀ w on the relabelled CSR (grains in topological order), into ``out`` if
+    given (a new array; it may be ``b``: b is read before out is written)."""
     n = order.size
-    return _ranked(order, ptr, rd, rq, b, empty(n), empty(n))
+    return _ranked(order, ptr, rd, rq, b, empty(n), empty(n) if out is None else out)
 
 
 @nb.njit(cache=True)
@@ -137,17 +138,19 @@ def sweep_blocks(order, ptr, rd, rq, start, b):
     return out
 
 
-def sweep_push(order, indptr, dst, q, b, in_order=False):
+def sweep_push(order, indptr, dst, q, b, in_order=False, work=None):
     """w = b + Qᵀ w by one pass in topological order (push formulation, CSR by sender).
 
     When grain j is reached, every grain that passes weight to it has already
     pushed, so w_j is final and is pushed on to j's supporters. ``in_order``: the
     rows are already in topological order (:func:`relabel` with ``ranks=False``),
-    row ``p`` that of grain ``order[p]``, and are read sequentially.
+    row ``p`` that of grain ``order[p]``, and are read sequentially. ``work``: a
+    new array holding b's values, swept in place (else b is copied).
     """
-    w = empty(b.size)
-    w[:] = b
-    return _push(order, indptr, dst, q, in_order, w)
+    if work is None:
+        work = empty(b.size)
+        work[:] = b
+    return _push(order, indptr, dst, q, in_order, work)
 
 
 @nb.njit(cache=True)
@@ -194,7 +197,9 @@ class Plan:
         # sets of more than one grain, if any (a DAG condensed has only singletons)
         self.blocks = None if start is None or start.size - 1 == T.n_grains else np.asarray(start)
 
-    def sweep(self, b):
+    def sweep(self, b, work=None):
+        """w = b + Qᵀ w. ``work``: a new array holding b's values that the sweep may
+        overwrite (returned as the weights; saves a copy), or None."""
         first, self._first = self._first, None
         if first is not None and b is first[0] and self.blocks is None:
             self._swept = True
@@ -206,7 +211,7 @@ class Plan:
             # that follow the geometry (generated packings): Kahn's order interleaves their
             # rows level by level, so rows in that order are read more sequentially
             self._swept = True
-            return sweep_push(self.order, self.indptr, self.dst, self.q, b)
+            return sweep_push(self.order, self.indptr, self.dst, self.q, b, work=work)
         if self._ranked is None:
             # scattered ids: the push sweep would jump through memory as much as relabelling
             # (which prefetches) does, and the relabelled CSR then serves every later sweep.
@@ -219,8 +224,8 @@ class Plan:
         if self.blocks is not None:
             return sweep_blocks(self.order, ptr, rd, rq, self.blocks, b)
         if self.local:
-            return sweep_push(self.order, ptr, rd, rq, b, in_order=True)
-        return sweep_ranked(self.order, ptr, rd, rq, b)
+            return sweep_push(self.order, ptr, rd, rq, b, in_order=True, work=work)
+        return sweep_ranked(self.order, ptr, rd, rq, b, out=work)
 
     @property
     def in_ptr(self):

@@ -70,7 +70,15 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
     3.0
     """
     n = T.n_grains
-    base = T.w0 if w0 is None else per_grain(w0, "w0", n)
+    # the sweep's working array: a second copy of w0 made in the same pass, or b = w0 + load
+    sweeps = method == "topological" and not T.nonlinear
+    work = None
+    if w0 is None:
+        base = T.w0
+    elif sweeps and load is None:
+        base, work = per_grain(w0, "w0", n, twice=True)
+    else:
+        base = per_grain(w0, "w0", n)
     if load is not None:
         load = per_grain(load, "load", n)
     for what, v in (("w0", base), ("load", load)):  # float64 arrays (per_grain, T.w0) or None
@@ -78,12 +86,14 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
             k = int(np.flatnonzero(v < 0)[0])
             raise InputError(f"{what} of {grain_name(T.packing, k)} must be >= 0, got {v[k]}")
     b = base if load is None else base + load
+    if load is not None:
+        work = b  # new, and kept nowhere else
     if T.nonlinear and method != "topological":
         raise InputError(f"method={method!r} needs fixed fractions; a non-linear rule is "
                          "solved with method='topological'")
     stuck = None
     if method == "topological":
-        w, q, stuck = _topological(T, b)
+        w, q, stuck = _topological(T, b, work)
         realised = T.with_fractions(q) if T.nonlinear else T
     elif method == "sparse":
         w, realised = _sparse(T, b), T
@@ -129,10 +139,11 @@ def _warn_unsupported(res, T):
             "have y growing downward: down=(0, 1)).", GranetWarning, stacklevel=3)
 
 
-def _topological(T, b):
-    """Compiled sweep (linear) or level-synchronous sweep (non-linear rules)."""
+def _topological(T, b, work=None):
+    """Compiled sweep (linear; ``work`` as for ``Plan.sweep``) or level-synchronous sweep
+    (non-linear rules)."""
     if not T.nonlinear:
-        return plan_for(T).sweep(b), None, None
+        return plan_for(T).sweep(b, work), None, None
     p = level_plan_for(T)
     wp = b[p.order]  # a new float64 array, in level order
     stuck = np.zeros(T.n_grains, dtype=bool)

@@ -180,3 +180,41 @@ def test_ordered_and_permuted_ids_give_the_same_weights_on_every_sweep(n, seed, 
         got = [gn.propagate(T).weights for _ in range(3)]
         assert np.array_equal(got[0], got[1]) and np.array_equal(got[1], got[2])
         np.testing.assert_allclose(got[0][back], exact, rtol=1e-12)
+
+
+@pytest.mark.parametrize("make", [lattice_dag, random_dag], ids=["ordered ids", "scattered ids"])
+def test_sweeps_overwrite_only_their_own_copies(make):
+    # propagate hands the sweep a second copy of w0 (or w0 + load) to overwrite: neither the
+    # caller's arrays nor the result's w0 and load may change or be shared with the weights
+    T = make()
+    g = np.random.default_rng(8)
+    w0, load = g.random(T.n_grains), g.random(T.n_grains)
+    keep_w0, keep_load = w0.copy(), load.copy()
+    want = gn.propagate(T, w0=w0, method="sparse").weights
+    want_load = gn.propagate(T, w0=w0, load=load, method="sparse").weights
+    for _ in range(3):  # the first sweep and the later ones (other paths)
+        r = gn.propagate(T, w0=w0)
+        s = gn.propagate(T, w0=w0, load=load)
+        for res in (r, s):
+            assert not np.shares_memory(res.weights, res.w0) and not np.shares_memory(res.weights, w0)
+            assert np.array_equal(res.w0, keep_w0)
+        assert not np.shares_memory(s.weights, s.load) and np.array_equal(s.load, keep_load)
+        np.testing.assert_allclose(r.weights, want, rtol=1e-12)
+        np.testing.assert_allclose(s.weights, want_load, rtol=1e-12)
+        assert np.array_equal(w0, keep_w0) and np.array_equal(load, keep_load)
+    # the same additions as the sweep that copies: bit for bit
+    p = _plan.plan_for(T)
+    assert np.array_equal(p.sweep(keep_w0), gn.propagate(T, w0=w0).weights)
+
+
+def test_per_grain_twice_gives_two_new_equal_copies():
+    from granet._validate import per_grain
+
+    a = np.array([1.0, 2.0, 3.0])
+    x, y = per_grain(a, "w0", 3, twice=True)
+    assert np.array_equal(x, a) and np.array_equal(y, a)
+    assert not np.shares_memory(x, y) and not np.shares_memory(x, a) and not np.shares_memory(y, a)
+    x, y = per_grain(2.5, "w0", 3, twice=True)  # a scalar, broadcast
+    assert x.tolist() == y.tolist() == [2.5] * 3 and not np.shares_memory(x, y)
+    with pytest.raises(gn.InputError, match="w0"):
+        per_grain(np.array([1.0, np.inf, 3.0]), "w0", 3, twice=True)
