@@ -127,6 +127,45 @@ Neither issue-17 bound holds quietly: permuted from_arrays + first is 8.4-8.7 x 
 wanted), and the ordered repeated sweep, unchanged code at 7.4-7.6 ms as on 22
 December, is 1.15-1.19 x because this run's ordered floor was faster (6.4 ms against
 7.2-7.5 ms then; 0.99 x on 22 December).
+
+2026-12-23 evening (commits dc309cc..f7aad0a), each change measured against the code
+before it in alternating processes with every other job paused (min of 9 CPU times):
+
+- ids that follow the geometry keep ids as the targets of the rows put in topological
+  order (``_plan.relabel(ranks=False)``, one push pass: no gather of w0 and scatter of w
+  through the order): the ordered repeated sweep 1.06-1.15 x -> 0.88-0.92 x. Tried and
+  dropped: int32 rows and ranks (slower here: 6.9-7.6 ms against 6.4-7.0 ms), writing
+  the weights out inside the ranked sweep (random stores among the pushes: permuted
+  9.9-10.9 -> 11.2-13.4 ms), a 32-byte Kahn record holding the row bounds (no gain:
+  the row pointers are prefetched well already);
+- ``TransmissionReport`` tables made when first read (~5 ms of DataFrames and the
+  row-sum check per build): 107 -> 101 ms permuted;
+- ``sender_csr`` counts each bucket's rows in cache after the bucket scatter, and the
+  edge check counts per bucket, instead of one counter per sender touched at random:
+  valid_edges + sender_csr 47-52 -> 34 ms, from_arrays + first 107-110 -> 94 ms;
+- ordered ids take the compiled check's counts and the direct row fill too (no
+  permutation and two gathers), Kahn's sort reusing the in-degrees: ordered
+  from_arrays + first 69-80 -> 47-62 ms (this process's allocation history moves it:
+  after the 2*10^4-grain warm-up it is 10-20 ms slower than in a fresh process);
+- the sweep overwrites a second copy of w0 made in the same pass as the first.
+
+Quiet (other jobs paused), this script, --nx 0, three runs on f7aad0a (floors 7.4-7.8
+ms ordered, 16.4-19.8 ms permuted):
+
+==============================  =================================================
+                                three runs
+==============================  =================================================
+repeated, ordered ids           6.43 ms 0.87 x; 6.56 ms 0.84 x; 6.43 ms 0.85 x
+repeated, permuted ids          11.4 ms 0.70 x; 11.6 ms 0.71 x; 12.6 ms 0.64 x
+from_arrays + first, permuted   115 ms 7.00 x; 117 ms 7.13 x; 122 ms 6.14 x
+from_arrays + first, ordered    66.7 ms 8.99 x; 71.2 ms 9.13 x; 72.1 ms 9.54 x
+layering, permuted ids          1.14, 1.28, 1.28 x breadth_first_order
+layering, ordered ids           2.35, 2.06, 2.00 x
+==============================  =================================================
+
+Two earlier quiet runs on d081022 (before the last change): ordered repeated 0.90 and
+1.00 x, permuted from_arrays + first 7.42 and 7.37 x; the ordered repeated ratio is
+the tightest (a 6-7 ms measure that moves by 10 % between runs).
 """
 
 import os
