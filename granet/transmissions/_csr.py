@@ -111,7 +111,8 @@ def _valid_edges(n, src, dst, q, has_q, counting, shift, count, deg):
     return ok
 
 
-def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, counts=None, senders=True):
+def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, counts=None, senders=True,
+               direct=False):
     """The CSR of edges ``src[e] -> dst[e]`` by sender, rows sorted by supporter.
 
     ``q`` holds one fraction per edge, or is empty (non-linear rules). Returns
@@ -131,12 +132,14 @@ def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, coun
     random). The arrays are allocated here, by numpy (see
     :func:`granet._jit.empty`). ``counts``: the ``(count, deg)`` counters from
     :func:`valid_edges` with the same shift (:func:`bucket_shift`), already
-    counted (consumed: ``deg`` is returned as the in-degrees).
+    counted (consumed: ``deg`` is returned as the in-degrees). ``direct``: each edge
+    straight into its row whatever ``n`` (ids that follow the geometry, whose rows are
+    filled in sequence anyway; ``counts`` then counted with shift 0).
     """
     m = len(src)
     has_q = len(q) == m and m > 0
-    s = bucket_shift(n, bucket_min, shift)
-    buckets = n >= bucket_min
+    buckets = n >= bucket_min and not direct
+    s = shift if buckets else 0
     out = (empty(n + 1, np.int64), empty(m if senders else 0, np.int64), empty(m, np.int64),
            empty(m if has_q else 0, np.float64))
     counted = counts is not None

@@ -11,7 +11,7 @@ from .._errors import CycleError, InputError, SupportError
 from .._sorting import group_by_key
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
-from ._csr import _BUCKET_MIN, edge_arrays, ids_local, kahn_rows, sender_csr, valid_edges
+from ._csr import edge_arrays, ids_local, kahn_rows, sender_csr, valid_edges
 from ._order import condensation, find_cycle, kahn_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
@@ -232,8 +232,8 @@ class Transmission:
                  nonlinear=False, check=True, strict=False, cycles="raise", floor_share=None):
         n = number(n_grains, "n_grains", lo=0, integer=True)
         name = lambda k: grain_name(packing, k)  # noqa: E731
-        # large edge arrays: one compiled pass checks them (and counts the
-        # CSR's rows); anything it does not accept goes through the checks that name the problem
+        # large edge arrays: one compiled pass checks them (and counts the CSR's rows); anything
+        # it does not accept goes through the checks that name the problem
         fast = None if fractions is None and not nonlinear else edge_arrays(senders, supporters, fractions)
         counts = None
         if fast is not None:
@@ -258,8 +258,7 @@ class Transmission:
             q = None if q is None else q[order]
         else:
             indptr, _, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q,
-                                                        counts=counts, senders=False,
-                                                        bucket_min=np.inf if local else _BUCKET_MIN)
+                                                        counts=counts, senders=False, direct=local)
             if dup >= 0:
                 j = int(np.searchsorted(indptr, dup, side="right")) - 1  # the row of edge dup
                 raise InputError(f"edge {grain_name(packing, j)} -> {grain_name(packing, dst[dup])} "

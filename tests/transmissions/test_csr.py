@@ -380,6 +380,10 @@ def test_sender_csr_with_the_counts_of_valid_edges_is_the_same_csr():
         assert all(np.array_equal(a, b) for a, b in zip(got[:5], ref[:5])) and got[5] == ref[5]
     direct = sender_csr(n, src, dst, q, counts=valid_edges(n, src, dst, q))  # 500 grains: shift 0
     assert all(np.array_equal(a, b) for a, b in zip(direct[:5], ref[:5])) and direct[5] == ref[5]
+    # direct=True: one direct scatter even where buckets would be used (counts with shift 0)
+    forced = sender_csr(n, src, dst, q, bucket_min=0, shift=3, direct=True,
+                        counts=valid_edges(n, src, dst, q, shift=0))
+    assert all(np.array_equal(a, b) for a, b in zip(forced[:5], ref[:5])) and forced[5] == ref[5]
     with pytest.raises(ValueError, match="another bucket shift"):
         sender_csr(n, src, dst, q, bucket_min=0, shift=3, counts=valid_edges(n, src, dst, q))
 
