@@ -523,16 +523,34 @@ EQUIVALENT += [
     ("xǁPlanǁ__init__", re.compile(r'^T\._first = ""$'),
      "T's plan is built once (cached in T._plan; the clones that drop the plan drop _first too): "
      "T._first is not read again, and None only frees the weights"),
-    ("x_relabel", re.compile(r"^def x_relabel\(order, indptr, dst, q, scattered=True\):$|"
-                             r"^_relabel\(order, indptr, dst, q, None, \*out\)$"),
+    ("x_relabel", re.compile(r"^def x_relabel\(order, indptr, dst, q, scattered=True, ranks=True\):$|"
+                             r"^_relabel\(order, indptr, dst, q, None, ranks, \*out\)$"),
      "scattered only adds prefetch hints (llvm.prefetch changes no value)"),
     ("xǁPlanǁsweep", re.compile(r"^self\._ranked = relabel\(self\.order, self\.indptr, self\.dst, self\.q, "
-                                r"(None|self\.local|)\)$"),
-     "the last argument only adds or drops prefetch hints (llvm.prefetch changes no value)"),
-    ("x_relabel", re.compile(r"^out = \(empty\(n, (None)?\), empty\(n \+ 1, np\.int64\)"),
+                                r"(None|self\.local|), ranks\)$"),
+     "the fifth argument only adds or drops prefetch hints (llvm.prefetch changes no value)"),
+    ("x_relabel", re.compile(r"^out = \(empty\(n if ranks else 0, (None)?\), empty\(n \+ 1, np\.int64\)"),
      "the rank work array as float64: ranks below 2^53 exactly, cast on the int64 stores"),
-    ("x_relabel", re.compile(r"empty\(m, np\.int64\), empty\(m, (None)?\)\)$"),
+    ("x_relabel", re.compile(r"^out = \(empty\(n if (\(ranks\) or True|ranks) else (0|1), np\.int64\), "),
+     "the rank work array's size without ranks: it is not read then (any size, n included, is spare)"),
+    ("x_relabel", re.compile(r"^empty\(m, (None)?\)\)$"),
      "granet._jit.empty's default dtype is float64, the dtype the mutant removes"),
+    ("x_sweep_ranked", re.compile(r"empty\(n\) if \(out is None\) or True else out\)$"),
+     "a new result array instead of the caller's spare copy: the same values (speed only)"),
+    ("xǁPlanǁsweep", re.compile(r"^return sweep_(push|ranked)\(.*(work=None|out=None|, )\)$"),
+     "the sweep copies b instead of overwriting the caller's spare copy: the same additions "
+     "(tests/weights/test_plan.py::test_sweeps_overwrite_only_their_own_copies), speed only"),
+    ("x__topological", re.compile(r"^return plan_for\(T\)\.sweep\(b, (None)?\), None, None$"),
+     "without the spare copy the sweep copies b itself: the same weights, speed only"),
+    ("x_propagate", re.compile(r"^sweeps = (None|method == \"topological\" or not T\.nonlinear|"
+                               r"method != \"topological\" and not T\.nonlinear|"
+                               r"method == \"topological\" and T\.nonlinear)$|"
+                               r"^elif sweeps (or load is None|and load is not None):$|"
+                               r"^work = None  # new, and kept nowhere else$|"
+                               r"^w, q, stuck = _topological\(T, b, (None)?\)$"),
+     "whether propagate makes the sweep a spare copy of w0 (or hands it w0 + load): a copy more "
+     "or less, never the same array as the result's w0 or load (test_sweeps_overwrite_only_their_"
+     "own_copies), speed only"),
     ("xǁPlanǁ_receive_csr", re.compile(r"^senders = np\.repeat\(np\.arange\(self\.order\.size, (dtype=None)?\), "
                                        r"np\.diff\(self\.indptr\)\)$"),
      "np.arange of a Python int is int64 already"),

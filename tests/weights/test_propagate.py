@@ -210,8 +210,14 @@ def test_w0_is_copied_and_checked_in_one_pass(bad):
     w[17] = bad
     with pytest.raises(gn.InputError, match="w0 has a non-finite value at row 17"):
         per_grain(w, "w0", n)
-    with pytest.raises(gn.InputError, match="w0 has a non-finite value at row 17"):
-        gn.propagate(gn.Transmission.from_arrays(n, [], [], []), w0=w)
+    T = gn.Transmission.from_arrays(n, [], [], [])
+    # every way w0 is read: the sweep's (a spare copy made in the same pass), the other
+    # methods', and with a load; a bad load is named too
+    for kw in ({}, {"method": "sparse"}, {"method": "layers"}, {"load": np.ones(n)}):
+        with pytest.raises(gn.InputError, match="w0 has a non-finite value at row 17"):
+            gn.propagate(T, w0=w, **kw)
+    with pytest.raises(gn.InputError, match="load has a non-finite value at row 17"):
+        gn.propagate(T, w0=np.ones(n), load=w)
     same = per_grain(w, "w0", n, finite=False)  # unchecked: copied as it is
     assert np.array_equal(same, w, equal_nan=True) and not np.shares_memory(same, w)
     np.testing.assert_array_equal(per_grain(w[:1], "w0", 3, finite=False), np.full(3, w[0]))
