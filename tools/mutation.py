@@ -704,20 +704,20 @@ EQUIVALENT += [
      "granet._jit.empty's default dtype is float64, the dtype the mutant removes"),
     ("*", re.compile(r"^has_q = len\((q|sq)\) == m and m >= 0$"),
      "with m = 0 there are no edges: has_q only decides whether an empty fraction array is filled"),
-    ("x_sender_csr", re.compile(r"^counts = \(np\.zeros\(n \+ 1, (None)?\), np\.zeros\(n, np\.int32\)\)$"), _SCRATCH_INT),
-    ("x_kahn_levels", re.compile(r"^done = _kahn_levels\(n, indptr, indices, np\.zeros\(n, (None)?\), level, queue\)$"),
+    ("x_sender_csr", re.compile(r"^counts = \(np\.zeros\(\(n >> s\) \+ 2, (None)?\), np\.zeros\(n, np\.int32\)\)$"),
      _SCRATCH_INT),
-    ("x_sender_csr", re.compile(r"^counts = \(np\.zeros\(n \+ 2, np\.int32\)|"
+    ("x_kahn_levels", re.compile(r"^indeg = np\.zeros\(n, (None)?\)  # as sender_csr's"), _SCRATCH_INT),
+    ("x_kahn_levels", re.compile(r"^counted = None$"),
+     "the in-degrees handed in are replaced by zeros and counted again: the same counts"),
+    ("x_sender_csr", re.compile(r"^counts = \(np\.zeros\(\(n (<<|>>) s\) \+ (2|3), np\.int32\), np\.zeros\(n, np\.int32\)\)$|"
                                 r"empty\((2 \* m if \(buckets\) or True else 0|3 \* m if buckets else 0|"
-                                r"2 \* m if buckets else 1), np\.int64\)\)$"), _SPARE),
-    ("x_valid_edges", re.compile(r"^counts = \(np\.zeros\(n \+ 1 if (\(count\) or True else 0|count else 1), np\.int32\), "
-                                 r"np\.zeros\(n if count else 0, np\.int32\)\)$|"
-                                 r"^counts = \(np\.zeros\(n \+ 1 if count else 0, np\.int32\), "
+                                r"2 \* m if buckets else 1), np\.int64\)\)$|"
+                                r"^work = counts \+ \(empty\(n if (\(not buckets\) or True|not buckets) else (0|1), np\.int64\), "),
+     _SPARE),
+    ("x_valid_edges", re.compile(r"^counts = \(np\.zeros\(\(n >> shift\) \+ 2 if (\(count\) or True else 0|count else 1), "
+                                 r"np\.int32\), np\.zeros\(n if count else 0, np\.int32\)\)$|"
+                                 r"^counts = \(np\.zeros\(\(n >> shift\) \+ 2 if count else 0, np\.int32\), "
                                  r"np\.zeros\(n if (\(count\) or True else 0|count else 1), np\.int32\)\)$"), _SPARE),
-    ("x_sender_csr", re.compile(r"^buckets = (None|n > bucket_min)$|"
-                                r"^dup = _sender_csr\(n, src, dst, q, \*out, \*work, None, shift, counted\)$"),
-     "only chooses between the bucketed two-pass scatter and the direct one, which give the same "
-     "CSR (tests/transmissions/test_csr.py checks both against a stable lexsort of the same edges): speed only"),
     ("x_sender_csr", re.compile(r"^counted = None$"),
      "the counters handed in are ignored and counted again: the same counts"),
     ("x_edge_arrays", re.compile(r"or src\.size < max\(at_least, 2\) or src\.size >= 2\*\*31\):$|"

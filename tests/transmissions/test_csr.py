@@ -447,3 +447,24 @@ def test_large_edge_arrays_without_fractions_need_a_non_linear_rule(scattered):
     assert T.fractions is None
     key = np.sort(s.astype(np.int64) * n + d)
     np.testing.assert_array_equal(T.senders * np.int64(n) + T.supporters, key)
+
+
+def test_exactly_the_bucket_threshold_of_grains_builds_the_same_csr():
+    # at n == 2**16 grains the edge check must count per bucket, as sender_csr then scatters by
+    # bucket (a mismatch would refuse the counts); the CSR equals the one built without buckets
+    from granet.transmissions import _csr
+
+    n = _csr._BUCKET_MIN
+    p = np.random.default_rng(2).permutation(n)
+    src = np.r_[np.arange(1, n), np.arange(2, n)]
+    dst = np.r_[np.arange(n - 1), np.arange(n - 2)]  # each grain on the two below
+    src, dst = p[src], p[dst]
+    q = np.full(src.size, 0.5)
+    q[np.bincount(src, minlength=n)[src] == 1] = 1.0
+    assert src.size >= _csr._VALID_MIN and not ids_local(n, src, dst)
+    T = gn.Transmission.from_arrays(n, src, dst, q)
+    ref = sender_csr(n, src, dst, q, bucket_min=n + 1)  # one direct scatter
+    np.testing.assert_array_equal(T.indptr, ref[0])
+    np.testing.assert_array_equal(T.supporters, ref[2])
+    np.testing.assert_array_equal(T.fractions, ref[3])
+    np.testing.assert_allclose(gn.propagate(T).weights, gn.propagate(T, method="sparse").weights, rtol=1e-12)
