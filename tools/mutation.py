@@ -720,6 +720,20 @@ EQUIVALENT += [
                                  r"np\.zeros\(n if (\(count\) or True else 0|count else 1), np\.int32\)\)$"), _SPARE),
     ("x_sender_csr", re.compile(r"^counted = None$"),
      "the counters handed in are ignored and counted again: the same counts"),
+    ("xǁTransmissionReportǁ__getattr__", re.compile(r'^make = self\.__dict__\.get\("_make", (None)?\)\.pop\(name, None\)$'),
+     "_make is missing only while an instance is being restored without __init__ (unpickling, "
+     "copy), when the names looked up are dunders: AttributeError either way"),
+    ("xǁTransmissionǁ__init__", re.compile(r"^(counts=None, senders=False|counts=counts, senders=(None|True)|"
+                                            r"senders=False|counts=counts), direct=local\)$"),
+     "sender_csr counting again (counts=None or left out: the same counters) or making the senders "
+     "the caller drops: the same CSR, speed and memory only"),
+    ("xǁTransmissionǁ__init__", re.compile(r"^if local (or counts is None|and counts is not None):$"),
+     "only chooses between the permutation sort and sender_csr, which give the same canonical CSR "
+     "(both stable by sender, then supporter) and name a repeated edge alike (test_csr.py runs both "
+     "orders of ids on both sizes): speed only"),
+    ("xǁTransmissionǁ_kahn", re.compile(r"^lev, done, order = kahn_levels\(self\._n, np\.asarray\(self\._indptr\), "
+                                         r"np\.asarray\(self\._dst\), (None)?\)$"),
+     "Kahn's sort counting the in-degrees again instead of taking sender_csr's: the same counts"),
     ("x_edge_arrays", re.compile(r"or src\.size < max\(at_least, 2\) or src\.size >= 2\*\*31\):$|"
                                  r"or src\.size < max\(at_least, 1\) or src\.size >= 2 \* 31\):$"), _COMPILED_CHECK),
     ("x_edge_arrays", re.compile(r"or src\.size < max\(at_least, 1\) or src\.size (> 2\*\*31|>= 3\*\*31|>= 2\*\*32)\):$"),
@@ -754,8 +768,7 @@ EQUIVALENT += [
                                            r"^counts = None( if \(local\) (and False|or True) else counts)?$|"
                                            r"^counts=(counts|None), (senders=(None|True|False))?\)$|^senders=False\)$"),
      "the counters of the compiled check are handed to sender_csr, which counts them itself when "
-     "given none, and the local path reads none; writing the senders array (unread) changes "
-     "nothing: the same CSR"),
+     "given none; writing the senders array (unread) changes nothing: the same CSR"),
     ("xǁTransmissionǁ__init__", re.compile(r'^j = int\(np\.searchsorted\(indptr, dup, \)\) - 1'),
      "dup is the later of two equal edges of one sorted row, never the row's first: indptr[j] < dup "
      "< indptr[j + 1], where side 'left' and 'right' find the same row"),

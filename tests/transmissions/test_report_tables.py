@@ -44,6 +44,11 @@ def test_clone_tables_belong_to_the_clone():
     assert len(U.report.bad_rows) == 0 and len(T.report.bad_rows) == 1
     assert W.report.bad_rows["grain"].tolist() == [0]
     assert U.report.undersupported["grain"].tolist() == [3]
+    # a table already read is replaced when the clone's fractions change it
+    V = off_one()
+    assert len(V.report.bad_rows) == 1
+    assert len(V.with_fractions([0.5, 0.5, 1.0]).report.bad_rows) == 0
+    assert len(V.report.bad_rows) == 1
 
 
 def test_a_transmission_is_freed_without_the_cyclic_gc():
