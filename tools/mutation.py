@@ -877,6 +877,18 @@ EQUIVALENT += [
      "a nan cell width along a periodic axis: numba's int(nan) is one fixed value, so every grain "
      "and point falls in one cell and the early stop never fires (nan comparisons): every grain "
      "is tested, the same answers (checked against the brute force in test_nav_surface)"),
+    ("xǁShadowsǁ__init__", re.compile(r"^order = np\.argsort\(-\(x\[:, -1\] \+ r\), (kind=None)?\)$"),
+     "numpy's default sort only reorders grains of equal reach: a tied grain never prunes another "
+     "(its lowest stop over a cell is below its top, the other's), so each cell lists the same "
+     "grains, ties in another order, and under() tests any listed grain"),
+    ("xǁShadowsǁ__init__", re.compile(r"^dummy = np\.zeros\(2, np\.int64\)$"),
+     "the counting pass (store False) never reads indptr or out"),
+    ("xǁShadowsǁ__init__", re.compile(r"^fill = _fill\(xh, x\[:, -1\], r, order, lo, cell, counts, periodic, None, dummy, dummy\)$"),
+     "store None is false in the kernel's `if store`: the same counting pass"),
+    ("xǁShadowsǁ__init__", re.compile(r"^np\.where\(periodic, period, 2\.0\), indptr, grains\)$"),
+     "_under reads period[a] only along periodic axes (the minimum image): an open axis' entry is never read"),
+    ("xǁShadowsǁunder", re.compile(r"^p = np\.zeros\(\(points\.shape\[0\], 4\)\)$"),
+     "_under reads columns 0-2 of p only: a spare fourth column"),
     ("x_bw_simplices", re.compile(r"^(p = np\.ascontiguousarray\(p, (dtype=None)?\)|w = np\.zeros\(p\.shape\[0\]\) if w is "
                                   r"None else np\.ascontiguousarray\(w, (dtype=None)?\))$"),
      "the caller (regular_simplices) passes float64 points and weights: the same arrays"),
