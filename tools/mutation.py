@@ -877,6 +877,14 @@ EQUIVALENT += [
      "a nan cell width along a periodic axis: numba's int(nan) is one fixed value, so every grain "
      "and point falls in one cell and the early stop never fires (nan comparisons): every grain "
      "is tested, the same answers (checked against the brute force in test_nav_surface)"),
+    ("x_point_keys", re.compile(r"^margin=margin, (workers=None)?\)$"),
+     "the threads (default: every core) only set how many tiles the band is cut in, at least one "
+     "per thread: each simplex is certified in its one home tile, the same keys in any tiling "
+     "(test_slabs_are_used_and_threads_do_not_change_the_result)"),
+    ("x_point_keys", re.compile(r"^axes = np\.flatnonzero\(np\.isfinite\(pk\.box\)\) if periodic else "
+                                r"np\.zeros\((0, (None)?|1, np\.int64)\)$"),
+     "an open packing passes periods=None, and slab_pair_keys then triangulates one tile without "
+     "reading axes"),
     ("xǁShadowsǁ__init__", re.compile(r"^order = np\.argsort\(-\(x\[:, -1\] \+ r\), (kind=None)?\)$"),
      "numpy's default sort only reorders grains of equal reach: a tied grain never prunes another "
      "(its lowest stop over a cell is below its top, the other's), so each cell lists the same "

@@ -146,6 +146,18 @@ def test_contacts_missing_from_the_tessellation_are_added_once():
         assert got[p][0] == pytest.approx(g, abs=1e-12) and got[p][1] == pytest.approx(f, rel=1e-9)
 
 
+
+def test_radical_faces_are_nan_and_added_contacts_zero():
+    """The rhombus above, radical method: the same pairs (equal radii: the Delaunay edges),
+    no face measure (nan) for the tessellation's pairs, 0 for the added contact (2, 3)."""
+    pk = gn.Packing([[0.0, 0.0], [4.0, 0.0], [2.0, 3.0], [2.0, -3.0]], 1.0)
+    K = gn.Contacts(4, [[2, 3]], packing=pk)
+    C = gn.navigation_map(pk, contacts=K, method="radical", max_gap=np.inf, faces=True)
+    got = dict(zip(map(tuple, C.pairs.tolist()), C.attrs["face"].tolist()))
+    assert got.keys() == {(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)}
+    assert got[(2, 3)] == 0.0
+    assert all(np.isnan(f) for p, f in got.items() if p != (2, 3))
+
 # -- sorted keys and row order ------------------------------------------------------
 def test_key_sets():
     assert unique_keys([5, 1, 3, 3, 9, 1]).tolist() == [1, 3, 5, 9]

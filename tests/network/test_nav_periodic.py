@@ -144,6 +144,15 @@ def test_periodic_degenerate_row_falls_back():
     assert pair_set(C.pairs) == {(i, i + 1) for i in range(5)} | {(0, 5)}
 
 
+def test_periodic_degenerate_row_without_mirrors_falls_back_to_one_triangulation():
+    """No max_gap: no floor mirrors, so the two-sided band is collinear too; the retry
+    triangulates it whole (with ghosts) instead of declining again: the ring of neighbours."""
+    pk = gn.Packing([[2.0 * i + 1.0, 1.0] for i in range(6)], 1.0, box=[12.0])
+    for method in ("delaunay", "radical"):
+        C = gn.navigation_map(pk, method=method, max_gap=np.inf)
+        assert pair_set(C.pairs) == {(i, i + 1) for i in range(5)} | {(0, 5)}
+
+
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 10**6), size=st.floats(0.0, 1.0), dim=st.sampled_from([2, 3]))
 def test_random_periodic_packings_equal_whole_copies(seed, size, dim):
