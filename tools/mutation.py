@@ -960,6 +960,32 @@ EQUIVALENT += [
                                       r"distinct = \(np\.diff\(sr, \) > 0\)\.all\(axis=1\) & \(sr\[:, 0\] < n_grains\))$"),
      "a stable sort is not needed (the neighbours of a row in any order); np.sort and np.diff take "
      "axis -1, which is axis 1 here"),
+    ("x__certified_pairs", re.compile(r"^indptr = np\.zeros\(mrows \+ 1, \)$"),
+     "float64 CSR offsets hold the same small integers exactly, and numba's range() takes them"),
+    ("x__certified_pairs", re.compile(r"^fst = np\.concatenate\(\[status\[bad\], np\.zeros\(etup\.shape\[(0\], (dtype=None)?|"
+                                      r"1\], dtype=status\.dtype)\)\]\)$"),
+     "fst is read only as fst == 3, which holds only among the failed proposals' statuses (first): "
+     "the zeros after them, of any dtype or count, never match"),
+    ("x__certified_pairs", re.compile(r"^self_ok = np\.concatenate\(\[np\.zeros\(int\(bad\.sum\(\)\), (dtype=None)?\), "
+                                      r"np\.ones\(etup\.shape\[0\], dtype=bool\)\]\)$|"
+                                      r"^self_ok = np\.concatenate\(\[np\.zeros\(int\(bad\.sum\(\)\), dtype=bool\), "
+                                      r"np\.ones\(etup\.shape\[0\], (dtype=None)?\)\]\)$"),
+     "repair reads self_ok only as a truth value: 0.0 and 1.0 read as False and True"),
+    ("x__edge_conflicts", re.compile(r"^def x__edge_conflicts\(x, rad, tuples, v, grid, indptr, indices, tol, workers=2\):$"),
+     "the only caller (_certified_pairs) passes workers"),
+    ("x__edge_conflicts", re.compile(r"^if tuples\.shape\[1\] < 2:$"),
+     "k1 = D + 1 >= 3, so the early return is skipped; but fewer than two tuples share no face, and "
+     "the second early return gives the same empty arrays"),
+    ("x__edge_conflicts", re.compile(r"^return np\.zeros\(\(0, k1\), np\.int64\), np\.zeros\(\((1, d\)\), np\.zeros\(0\)|"
+                                     r"0, d\)\), np\.zeros\(1\))$"),
+     "a spare row of ev or entry 0 of eR after the failed proposals': fv and fR are read at the "
+     "proposals' rows only (ftup's), and |R| max with 0 added is unchanged (R[bad] is not empty "
+     "when they are read)"),
+    ("x__edge_conflicts", re.compile(r"^etup = np\.sort\(np\.column_stack\(\[edges\[hit\], intr\[hit\]\]\), \)$"),
+     "np.sort's default axis -1 is axis 1 of these 2D rows"),
+    ("x_set_edges", re.compile(r"^slabs=False, stage=None, vertices=False\):$"), _SLAB_CHOICE),
+    ("x_set_edges", re.compile(r"^stage = stage or \(lambda name: (0|1|\"XXXX\")\)$"),
+     "the stage callback's return value is never read"),
     ("x_far_face_points", re.compile(r"np\.ascontiguousarray\((tuples|simp), (dtype=None)?\)"),
      "the vertex tuples are int64 and the simplices int32 (scipy's): the compiled kernels give the "
      "same hits for either integer type (the keys are int64 through the int64 row count m)"),

@@ -7,6 +7,7 @@ columns of samples, and the face points of far pairs against the certified
 balls that hold the pair.
 """
 
+import itertools
 import math
 from types import SimpleNamespace
 
@@ -640,3 +641,135 @@ def test_set_edges_propose_each_vertex_tuple_once(dim):
     distinct = (np.diff(sr, axis=1) > 0).all(axis=1) & (sr[:, 0] < n_orig)
     assert stats["vertices"] == len(set(map(tuple, sr[distinct].tolist())))
     assert stats["vertices"] > 10
+
+
+def test_certification_in_chunks_changes_nothing_2d(monkeypatch):
+    """The exact kernels on chunks of proposals in two threads (chunks of 10 and more): the same
+    pairs, counts and vertices as one call; and every vertex returned, certified or repaired,
+    is the centre of a ball tangent to its D+1 grains that no other grain enters (brute force)."""
+    import granet as gn
+
+    pk, _ = gn.generate.deposition(300, dim=2, radii=(0.3, 1.0), seed=3, progress=False)
+    x, r, n = pk.centres, pk.radii, pk.n
+    one = sv.set_edges(x, r, np.arange(n), n, 2.0, workers=1, vertices=True)
+    calls = []
+    inner = sv.in_chunks
+    monkeypatch.setattr(sv, "in_chunks", lambda w, m, call: calls.append((w, m)) or inner(
+        w, m, call, min_items=10))
+    many = sv.set_edges(x, r, np.arange(n), n, 2.0, workers=2, vertices=True)
+    assert len(calls) == 3 and all(w == 2 for w, _ in calls)  # certify, edges, repair
+    assert min(m for _, m in calls) >= 20  # every kernel had chunks to share
+    assert many[2] == one[2] and one[2]["failed"] > 0 and one[2]["repaired"] > 0
+    for a, b in zip(one[:2] + one[3][:2], many[:2] + many[3][:2]):
+        assert np.array_equal(a, b)
+    vt, vp = one[3][:2]
+    gap = np.linalg.norm(vp[:, None, :] - x[None, :, :], axis=2) - r[None, :]  # (V, N)
+    own = np.take_along_axis(gap, vt, axis=1)
+    R = own.mean(axis=1)
+    assert np.abs(own - R[:, None]).max() < 1e-9 * r.mean()  # tangent to its grains
+    others = gap.copy()
+    np.put_along_axis(others, vt, np.inf, axis=1)
+    assert (others.min(axis=1) > R - 1e-9 * r.mean()).all()  # and empty
+
+
+@pytest.mark.parametrize("resolution", [2.0, 0.5])
+def test_collinear_vertex_is_kept_unrepaired(resolution):
+    """Radii 1, 0.5, 1 at x = 0, 2.5, 5 on a line: the outer cells meet beyond the small one, at
+    (2.5, +-y) with sqrt(2.5^2 + y^2) - 1 = y - 0.5, i.e. y = 6 (ball radius 5.5); all three pairs
+    are neighbours. The proposed vertex (0, 1, 2) has collinear centres (no unique tangent ball:
+    status 3), cannot be repaired, and keeps its sampled pairs and vertex."""
+    x = np.array([[0.0, 0.0], [2.5, 0.0], [5.0, 0.0]])
+    r = np.array([1.0, 0.5, 1.0])
+    ra, rb, stats, (vt, vp, *_) = sv.set_edges(x, r, np.arange(3), 3, resolution, vertices=True)
+    assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (0, 2), (1, 2)]
+    assert stats == {"samples": stats["samples"], "vertices": 1, "failed": 1, "repaired": 0,
+                     "edge_conflicts": 0}
+    assert vt.tolist() == [[0, 1, 2]]
+    # the sampled vertex: near one of the two true ones, to within a few spacings (0.5 resolution)
+    assert abs(vp[0, 0] - 2.5) < 2.0 * resolution * 0.5 and \
+        abs(abs(vp[0, 1]) - 6.0) < 3.0 * resolution * 0.5
+
+
+@pytest.mark.parametrize("resolution", [
+    2.0, pytest.param(1.0, marks=pytest.mark.xfail(strict=True, reason=(
+        "the sliver simplex of the collinear top samples proposes (0, 2, 3), a degenerate "
+        "tuple whose pairs are kept unchecked: the false pair (0, 3)")))])
+def test_collinear_row_keeps_the_pairs_without_a_vertex(resolution):
+    """As above with a fourth grain (radius 1) at x = 7.5: grains 2 and 3 share a face without
+    vertex (their bisector x = 6.25 meets no other cell), kept from the samples while (0, 1, 2)
+    fails; 0 and 3 are no pair (on x = 3.75, where their surfaces are equally far, grain 2's is
+    nearer: |x - 5| < |x|), and neither are 1 and 3 (grain 2 equals 3 and is nearer on 1's side)."""
+    x = np.array([[0.0, 0.0], [2.5, 0.0], [5.0, 0.0], [7.5, 0.0]])
+    r = np.array([1.0, 0.5, 1.0, 1.0])
+    ra, rb, stats = sv.set_edges(x, r, np.arange(4), 4, resolution)
+    assert stats["failed"] >= 1
+    assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (0, 2), (1, 2), (2, 3)]
+
+
+@pytest.mark.parametrize("unit", [1.0, 1e-3, 1e3])
+@pytest.mark.parametrize("dh", [1e-4, -1e-4])
+def test_certification_tolerance_follows_the_length_unit(unit, dh):
+    """Radii 1, 0.2, 0.2, 1 at (0, 0), (2.2, -h), (2.2, h), (4.4, 0) (four_grains): at the midpoint
+    the large surfaces are 1.2 away, the small ones h - 0.2. At h = 1.4 + 1e-4 the large cells
+    meet there (pair 0-3), at 1.4 - 1e-4 the small ones do (1-2): the samples cannot tell 1e-4
+    apart, the exact certification does, in any length unit (its tolerance scales with it)."""
+    h = 1.4 + dh
+    x = np.array([[0.0, 0.0], [2.2, -h], [2.2, h], [4.4, 0.0]]) * unit
+    r = np.array([1.0, 0.2, 0.2, 1.0]) * unit
+    ra, rb, _ = sv.set_edges(x, r, np.arange(4), 4, 1.0)
+    inner = (0, 3) if dh > 0 else (1, 2)
+    assert sorted(zip(ra.tolist(), rb.tolist())) == sorted([(0, 1), (0, 2), (1, 3), (2, 3), inner])
+
+
+def _apollonius_vertices(x, r):
+    """Brute force (2D): every ball tangent to three grains (|v - c| = R + r, closed form: v is
+    linear in R, then one quadratic) that no other grain enters: {(i, j, k): [v, ...]}."""
+    out = {}
+    for t in itertools.combinations(range(len(r)), 3):
+        c, q = x[list(t)], r[list(t)]
+        A = 2.0 * (c[1:] - c[0])  # A v = b0 + b1 R
+        b0 = (c[1:] ** 2).sum(1) - (c[0] ** 2).sum() - q[1:] ** 2 + q[0] ** 2
+        b1 = -2.0 * (q[1:] - q[0])
+        a, b = np.linalg.solve(A, b0), np.linalg.solve(A, b1)
+        e = a - c[0]  # |e + b R|^2 = (R + q0)^2
+        roots = np.roots([b @ b - 1.0, 2.0 * (e @ b) - 2.0 * q[0], e @ e - q[0] ** 2])
+        for R in roots[np.isreal(roots)].real:
+            v = a + b * R
+            gap = np.linalg.norm(x - v, axis=1) - r
+            if R + q.min() > 0 and np.allclose(gap[list(t)], R) and \
+                    (np.delete(gap, list(t)) > R + 1e-9).all():
+                out.setdefault(t, []).append(v)
+    return out
+
+
+@pytest.mark.parametrize("perm", [[0, 1, 2, 3], [1, 0, 2, 3]])
+def test_edge_conflict_finds_the_second_vertex_of_a_triple(perm):
+    """Four grains where triple (1, 2, 3) has two Voronoi vertices: at resolution 1 the samples
+    propose one of them and (0, 2, 3); the edge check between these two (face 2-3) finds grain
+    1's cell cutting it, and the repair adds the second (1, 2, 3) vertex. The vertices returned
+    are every empty tangent ball of the four grains (closed-form brute force). Permuted so
+    that the intruding grain is grain 0 too."""
+    x = np.array([[2.81, 5.047], [2.042, 2.363], [0.939, 2.575], [4.358, 1.745]])[perm]
+    r = np.array([0.29, 0.104, 0.562, 2.032])[perm]
+    ra, rb, stats, (vt, vp, *_) = sv.set_edges(x, r, np.arange(4), 4, 1.0, vertices=True)
+    a, b = perm[0], perm[1]  # the labels of the first two grains
+    pairs = sorted(tuple(sorted(p)) for p in [(a, 2), (a, 3), (b, 2), (b, 3), (2, 3)])
+    assert sorted(zip(ra.tolist(), rb.tolist())) == pairs
+    assert stats["edge_conflicts"] == 1 and stats["failed"] == 0 and stats["repaired"] == 1
+    want = _apollonius_vertices(x, r)
+    assert {t: len(v) for t, v in want.items()} == {tuple(sorted((a, 2, 3))): 1, tuple(sorted((b, 2, 3))): 2}
+    got = sorted((tuple(t), tuple(np.round(v, 6))) for t, v in zip(vt.tolist(), vp))
+    ref = sorted((t, tuple(np.round(v, 6))) for t, vs in want.items() for v in vs)
+    assert got == ref
+
+
+def test_surface_samples_default_to_seed_0():
+    """The samples' orientation is random with a fixed default seed: two calls give the same
+    samples and pairs, those of seed=0; seed=1 turns the patterns (so the seed is used)."""
+    x = np.array([[0.0, 0.0], [2.3, 0.4], [1.0, 2.2]])
+    r = np.array([1.0, 0.5, 0.8])
+    one, two, zero, other = (sv.set_edges(x, r, np.arange(3), 3, 1.0, vertices=True, **kw)
+                             for kw in ({}, {}, {"seed": 0}, {"seed": 1}))
+    for got in (two, zero):
+        assert np.array_equal(got[3][3], one[3][3]) and np.array_equal(got[0], one[0])
+    assert not np.array_equal(other[3][3], one[3][3])
