@@ -877,6 +877,9 @@ EQUIVALENT += [
      "a nan cell width along a periodic axis: numba's int(nan) is one fixed value, so every grain "
      "and point falls in one cell and the early stop never fires (nan comparisons): every grain "
      "is tested, the same answers (checked against the brute force in test_nav_surface)"),
+    ("x_row_keys", re.compile(r"^return unique_keys\(key\), key\[:0\], real\[:[01]\], real\[:[01]\], real\[:[01]\]$"),
+     "with an infinite limit there are no far keys, and every caller reads fa, fb and sel only for "
+     "far keys (far.size == 0 skips the face points, and _inside_keys returns the near keys)"),
     ("x_point_keys", re.compile(r"^margin=margin, (workers=None)?\)$"),
      "the threads (default: every core) only set how many tiles the band is cut in, at least one "
      "per thread: each simplex is certified in its one home tile, the same keys in any tiling "

@@ -148,15 +148,18 @@ def test_contacts_missing_from_the_tessellation_are_added_once():
 
 
 def test_radical_faces_are_nan_and_added_contacts_zero():
-    """The rhombus above, radical method: the same pairs (equal radii: the Delaunay edges),
-    no face measure (nan) for the tessellation's pairs, 0 for the added contact (2, 3)."""
-    pk = gn.Packing([[0.0, 0.0], [4.0, 0.0], [2.0, 3.0], [2.0, -3.0]], 1.0)
-    K = gn.Contacts(4, [[2, 3]], packing=pk)
+    """The rhombus above with radii 0.5 (grains 0, 1) and 2.4 (2, 3), radical method: at the
+    centre (2, 0), where the bisectors x = 2 (of 0-1) and y = 0 (of 2-3) cross, the power
+    to 2 and 3 is 9 - 5.76 = 3.24 < 4 - 0.25 = 3.75, so 2-3 share a face and 0-1 do not (the
+    Delaunay diagonal): the four sides and (2, 3), nan face measures; the contact (0, 1) is
+    added with face 0."""
+    pk = gn.Packing([[0.0, 0.0], [4.0, 0.0], [2.0, 3.0], [2.0, -3.0]], [0.5, 0.5, 2.4, 2.4])
+    K = gn.Contacts(4, [[0, 1]], packing=pk)
     C = gn.navigation_map(pk, contacts=K, method="radical", max_gap=np.inf, faces=True)
     got = dict(zip(map(tuple, C.pairs.tolist()), C.attrs["face"].tolist()))
     assert got.keys() == {(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)}
-    assert got[(2, 3)] == 0.0
-    assert all(np.isnan(f) for p, f in got.items() if p != (2, 3))
+    assert got[(0, 1)] == 0.0
+    assert all(np.isnan(f) for p, f in got.items() if p != (0, 1))
 
 # -- sorted keys and row order ------------------------------------------------------
 def test_key_sets():

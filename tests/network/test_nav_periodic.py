@@ -51,8 +51,8 @@ def test_periodic_equals_whole_copies(dim, n, method, slab_rows, monkeypatch):
     pk = deposition(n, dim, seed=5)
     ref = whole_copies_pairs(pk, method)
     assert pair_set(gn.navigation_map(pk, method=method).pairs) == ref
-    if method == "delaunay":  # the two-sided band behind face measures agrees
-        assert pair_set(gn.navigation_map(pk, method=method, faces=True).pairs) == ref
+    # the two-sided band behind face measures (nan for radical) agrees
+    assert pair_set(gn.navigation_map(pk, method=method, faces=True).pairs) == ref
 
 
 def test_slabs_are_used_and_threads_do_not_change_the_result(monkeypatch):

@@ -36,6 +36,16 @@ def test_max_gap_zero_is_allowed_and_the_face_vertex_decides():
         assert gn.navigation_map(two(2.01), method=method, max_gap=2.02).pairs.tolist() == [[0, 1]]
 
 
+
+@pytest.mark.parametrize("gap", [2.5, 3.0])
+def test_a_gap_of_exactly_max_gap_is_kept(gap):
+    """max_gap bounds the gap inclusively: a pair whose gap equals it (exact in binary) is kept,
+    though as a far pair it would go (a probe of diameter 2 passes a gap of 2.5 or 3)."""
+    for method in ("set", "delaunay", "radical"):
+        C = gn.navigation_map(two(gap), method=method, max_gap=gap)
+        assert C.pairs.tolist() == [[0, 1]] and C.attrs["gap"][0] == gap
+        assert gn.navigation_map(two(gap), method=method, max_gap=gap - 0.25).pairs.tolist() == []
+
 def test_method_contacts_is_k_with_its_gaps():
     pk = gn.Packing([[0.0, 0.0], [1.5, 0.0], [0.0, 5.0]], [1.0, 0.6, 0.5])
     K = gn.Contacts(3, [[0, 1], [0, 2]], packing=pk)
