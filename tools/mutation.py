@@ -987,6 +987,14 @@ EQUIVALENT += [
     ("x__edge_conflicts", re.compile(r"^etup = np\.sort\(np\.column_stack\(\[edges\[hit\], intr\[hit\]\]\), \)$"),
      "np.sort's default axis -1 is axis 1 of these 2D rows"),
     ("x_set_edges", re.compile(r"^slabs=False, stage=None, vertices=False\):$"), _SLAB_CHOICE),
+    ("x_set_edges", re.compile(r"^vt, vp = np\.zeros\(\(0, x\.shape\[1\] \+ 1\), (None)?\), np\.zeros\(\(0, x\.shape\[1\]\)\)$"),
+     "no vertices (equal radii or exact=False): an empty tuple array of any dtype has no row to read"),
+    ("x_set_edges", re.compile(r"^(None|)\) if slabs else None$"),
+     "the threads of the slab triangulation decide only whether slabs pay (one per thread) and how "
+     "many run at once: " + _SLAB_CHOICE),
+    ("x_set_edges", re.compile(r"^simp = slab_simplices\(pts, prow, prow (<=|<) n_grains, (4\.0 \* |4\.0 / |5\.0 \* )float\(rad\.max\(\)\),$"),
+     "the slabs' overlap and the originals whose samples the closure check follows only decide "
+     "whether the slabs close up, which slab_simplices checks (else None): " + _SLAB_CHOICE),
     ("x_set_edges", re.compile(r"^stage = stage or \(lambda name: (0|1|\"XXXX\")\)$"),
      "the stage callback's return value is never read"),
     ("x_far_face_points", re.compile(r"np\.ascontiguousarray\((tuples|simp), (dtype=None)?\)"),

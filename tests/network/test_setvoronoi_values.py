@@ -773,3 +773,12 @@ def test_surface_samples_default_to_seed_0():
     for got in (two, zero):
         assert np.array_equal(got[3][3], one[3][3]) and np.array_equal(got[0], one[0])
     assert not np.array_equal(other[3][3], one[3][3])
+
+
+def test_equal_radii_count_no_vertices():
+    """Equal radii: every grain is one point, the triangulation is the Delaunay one and nothing
+    is certified: the counts are the samples only."""
+    x = np.array([[0.0, 0.0], [2.3, 0.4], [1.0, 2.2], [3.0, 3.0]])
+    ra, rb, stats = sv.set_edges(x, np.full(4, 0.8), np.arange(4), 4, 1.0)
+    assert stats == {"samples": 4, "vertices": 0, "failed": 0, "repaired": 0}
+    assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (0, 2), (1, 2), (1, 3), (2, 3)]
