@@ -782,3 +782,29 @@ def test_equal_radii_count_no_vertices():
     ra, rb, stats = sv.set_edges(x, np.full(4, 0.8), np.arange(4), 4, 1.0)
     assert stats == {"samples": 4, "vertices": 0, "failed": 0, "repaired": 0}
     assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (0, 2), (1, 2), (1, 3), (2, 3)]
+
+
+def test_huge_balls_are_checked_against_the_sampled_neighbours():
+    """4356 grains on a jittered grid, 40 larger ones on its border: the balls of nearly collinear
+    border triples reach more than the 4096 grains the cell-grid shortlist holds, and are tested
+    against the grains adjacent in the sampled triangulation (the CSR adjacency) instead. Some
+    fail there (a neighbour enters); every vertex returned with a ball of radius > 100 (these
+    and a few more) is tangent to its grains and empty of all the others (brute force)."""
+    g = np.random.default_rng(1)
+    m = 66
+    base = np.stack(np.meshgrid(np.arange(m), np.arange(m), indexing="ij"), -1).reshape(-1, 2) * 2.0
+    x = base + g.uniform(-0.2, 0.2, base.shape)
+    r = np.full(len(x), 0.5)
+    edge = np.flatnonzero((base == 0).any(axis=1) | (base == 2.0 * (m - 1)).any(axis=1))
+    r[g.choice(edge, 40, replace=False)] = 0.9
+    ra, rb, stats, (vt, vp, *_) = sv.set_edges(x, r, np.arange(len(x)), len(x), 2.0, slabs=False,
+                                               vertices=True)
+    assert stats["failed"] > 0
+    own = np.linalg.norm(vp[:, None, :] - x[vt], axis=2) - r[vt]
+    R = own.mean(axis=1)
+    huge = np.flatnonzero(R > 100.0)
+    assert huge.size >= 4, huge.size
+    gap = np.linalg.norm(vp[huge, None, :] - x[None], axis=2) - r[None]
+    np.testing.assert_allclose(own[huge], R[huge][:, None] * np.ones((1, 3)), rtol=1e-9)
+    np.put_along_axis(gap, vt[huge], np.inf, axis=1)
+    assert (gap.min(axis=1) > R[huge] - 1e-9).all()
