@@ -987,6 +987,16 @@ EQUIVALENT += [
     ("x__edge_conflicts", re.compile(r"^etup = np\.sort\(np\.column_stack\(\[edges\[hit\], intr\[hit\]\]\), \)$"),
      "np.sort's default axis -1 is axis 1 of these 2D rows"),
     ("x_set_edges", re.compile(r"^slabs=False, stage=None, vertices=False\):$"), _SLAB_CHOICE),
+    ("x_set_edges", re.compile(r"^vt, vp = np\.zeros\(\((0, x\.shape\[1\] - 1|0, x\.shape\[1\] \+ 2|1, x\.shape\[1\] \+ 1)\), np\.int64\), "
+                               r"np\.zeros\(\(0, x\.shape\[1\]\)\)$|"
+                               r"^vt, vp = np\.zeros\(\(0, x\.shape\[1\] \+ 1\), np\.int64\), np\.zeros\(\(1, x\.shape\[1\]\)\)$"),
+     "no vertices: an empty tuple array of any width has no pair; a tuple (0, ..., 0) has no two "
+     "different rows, so it is never the face of a far pair; a spare point is never indexed"),
+    ("x_set_edges", re.compile(r"^stats, threads\(None\)\)$"),
+     "the certification's threads only cut the proposals in chunks for the same kernels: the same "
+     "arrays (test_certification_in_chunks_changes_nothing_2d)"),
+    ("x_set_edges", re.compile(r"^keep = \(ra < n_grains\) \| \(rb <= n_grains\)$"),
+     "the keys are lo * m + hi of two different rows, so ra < rb: rb = n_grains means ra < n_grains, kept anyway"),
     ("x_set_edges", re.compile(r"^vt, vp = np\.zeros\(\(0, x\.shape\[1\] \+ 1\), (None)?\), np\.zeros\(\(0, x\.shape\[1\]\)\)$"),
      "no vertices (equal radii or exact=False): an empty tuple array of any dtype has no row to read"),
     ("x_set_edges", re.compile(r"^(None|)\) if slabs else None$"),

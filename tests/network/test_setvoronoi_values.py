@@ -244,6 +244,13 @@ def test_circumcentres_are_equidistant_from_the_vertices():
     thin = np.array([[[0.0, 0.0], [2.0, 0.0], [1.0, 1e-6]]])
     c = _circumcentres(thin)
     np.testing.assert_allclose(c, [[1.0, (1e-12 - 1.0) / 2e-6]], rtol=1e-9)
+    # the threshold is relative (det over size^D): the same in any length unit; (0, 0), (2, 0),
+    # (1, h) has det 2h of size 2^2, circumcentre (1, (h^2 - 1) / 2h)
+    for unit in (1e-3, 1.0, 1e3):
+        tri = np.array([[[0.0, 0.0], [2.0, 0.0], [1.0, 1e-10]], [[0.0, 0.0], [2.0, 0.0], [1.0, 1e-14]]])
+        c = _circumcentres(tri * unit)
+        np.testing.assert_allclose(c[0], [unit, (1e-20 - 1.0) / 2e-10 * unit], rtol=1e-6)
+        np.testing.assert_allclose(c[1], [unit, 1e-14 / 3 * unit], rtol=1e-9)  # flat: centroid
 
 
 # -- slab cuts ---------------------------------------------------------------------------------
