@@ -992,6 +992,8 @@ EQUIVALENT += [
                                r"^vt, vp = np\.zeros\(\(0, x\.shape\[1\] \+ 1\), np\.int64\), np\.zeros\(\(1, x\.shape\[1\]\)\)$"),
      "no vertices: an empty tuple array of any width has no pair; a tuple (0, ..., 0) has no two "
      "different rows, so it is never the face of a far pair; a spare point is never indexed"),
+    ("x__circumcentres", re.compile(r"^size = np\.abs\(a\)\.max\(axis=\(1, 2\)\) \*\* a\.shape\[2\]$"),
+     "a is (T, D, D): shape[2] is shape[1]"),
     ("x_set_edges", re.compile(r"^stats, threads\(None\)\)$"),
      "the certification's threads only cut the proposals in chunks for the same kernels: the same "
      "arrays (test_certification_in_chunks_changes_nothing_2d)"),

@@ -251,6 +251,9 @@ def test_circumcentres_are_equidistant_from_the_vertices():
         c = _circumcentres(tri * unit)
         np.testing.assert_allclose(c[0], [unit, (1e-20 - 1.0) / 2e-10 * unit], rtol=1e-6)
         np.testing.assert_allclose(c[1], [unit, 1e-14 / 3 * unit], rtol=1e-9)  # flat: centroid
+    # exactly at the threshold (det 2h = 4e-13 = 1e-13 * 2^2, exact in binary): flat
+    edge = _circumcentres(np.array([[[0.0, 0.0], [2.0, 0.0], [1.0, 2e-13]]]))
+    np.testing.assert_allclose(edge, [[1.0, 2e-13 / 3]], rtol=1e-12)
 
 
 # -- slab cuts ---------------------------------------------------------------------------------
