@@ -992,6 +992,9 @@ EQUIVALENT += [
                                r"^vt, vp = np\.zeros\(\(0, x\.shape\[1\] \+ 1\), np\.int64\), np\.zeros\(\(1, x\.shape\[1\]\)\)$"),
      "no vertices: an empty tuple array of any width has no pair; a tuple (0, ..., 0) has no two "
      "different rows, so it is never the face of a far pair; a spare point is never indexed"),
+    ("x__circumcentres", re.compile(r"^a\[flat\] = (None|np\.eye\(a\.shape\[2\]\))$"),
+     "the flat simplices' matrix is a placeholder so that the batch solve goes through (a is square: "
+     "shape[2] is shape[1]; NaN rows solve to NaN without error): their result is replaced by the centroid"),
     ("x__circumcentres", re.compile(r"^size = np\.abs\(a\)\.max\(axis=\(1, 2\)\) \*\* a\.shape\[2\]$"),
      "a is (T, D, D): shape[2] is shape[1]"),
     ("x_set_edges", re.compile(r"^stats, threads\(None\)\)$"),

@@ -783,6 +783,9 @@ def test_surface_samples_default_to_seed_0():
     for got in (two, zero):
         assert np.array_equal(got[3][3], one[3][3]) and np.array_equal(got[0], one[0])
     assert not np.array_equal(other[3][3], one[3][3])
+    pts, prow = surface_samples(x, r - 0.5, 0.5, np.arange(3))
+    pts0, prow0 = surface_samples(x, r - 0.5, 0.5, np.arange(3), seed=0)
+    assert np.array_equal(pts, pts0) and np.array_equal(prow, prow0)
 
 
 def test_equal_radii_count_no_vertices():
