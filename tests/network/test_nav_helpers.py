@@ -380,3 +380,23 @@ def test_periodic_images_of_one_point_and_of_none():
     assert pts.shape == (0, 2) and own.size == 0
     pts, own = periodic_images(np.array([[0.5, 1.0]]), None, 1.0)
     assert pts.tolist() == [[0.5, 1.0]] and own.tolist() == [0]
+
+
+def test_one_sided_band_holds_the_rows_of_zero_to_period_plus_margin():
+    """point_keys on a periodic packing without faces triangulates the one-sided band: its rows
+    are exactly the periodic points in [0, L + m) along the periodic axis (brute force over
+    the shifts -1, 0, 1), each owned by its grain; the two-sided band adds [-m, 0)."""
+    from granet.network._nav_points import point_keys
+
+    g = np.random.default_rng(4)
+    L, m = 10.0, 2.5
+    pk = gn.Packing(np.column_stack([g.uniform(0, L, 30), g.uniform(0.3, 6.0, 30)]), 0.3, box=[L])
+    x0 = pk.centres
+    for one_sided, lo in ((True, 0.0), (False, -m)):
+        x, owner = band(pk, m, None, 0.0, one_sided)
+        want = sorted((round(a + s * L, 12), round(b, 12), i) for s in (-1, 0, 1)
+                      for i, (a, b) in enumerate(x0) if lo <= a + s * L < L + m)
+        got = sorted((round(a, 12), round(b, 12), int(o)) for (a, b), o in zip(x, owner))
+        assert got == want
+    keys, tri, scale, x, owner = point_keys(pk, "delaunay", 0.6, m, None, 1e-5, False, True, 1)
+    assert x[:, 0].min() >= 0.0 and len(x) == len([w for w in want if w[0] >= 0.0])
