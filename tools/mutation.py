@@ -877,6 +877,10 @@ EQUIVALENT += [
      "a nan cell width along a periodic axis: numba's int(nan) is one fixed value, so every grain "
      "and point falls in one cell and the early stop never fires (nan comparisons): every grain "
      "is tested, the same answers (checked against the brute force in test_nav_surface)"),
+    ("x_point_keys", re.compile(r"^keep = \(simplices >= x\.shape\[0\]\)\.any\(axis=None\) \| model_simplices\($"),
+     "ghost corners are added only when qhull fails on the points (collinear or coplanar input), and "
+     "then every simplex has a ghost vertex: the mask is all True either way; without ghosts the "
+     "scalar is False, as is every row"),
     ("x_row_keys", re.compile(r"^return unique_keys\(key\), key\[:0\], real\[:[01]\], real\[:[01]\], real\[:[01]\]$"),
      "with an infinite limit there are no far keys, and every caller reads fa, fb and sel only for "
      "far keys (far.size == 0 skips the face points, and _inside_keys returns the near keys)"),

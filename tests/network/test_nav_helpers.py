@@ -400,3 +400,46 @@ def test_one_sided_band_holds_the_rows_of_zero_to_period_plus_margin():
         assert got == want
     keys, tri, scale, x, owner = point_keys(pk, "delaunay", 0.6, m, None, 1e-5, False, True, 1)
     assert x[:, 0].min() >= 0.0 and len(x) == len([w for w in want if w[0] >= 0.0])
+
+
+def test_point_keys_certify_against_the_model_with_its_floor_mirrors(monkeypatch):
+    """The periodic model that certifies the band's spheres holds the grains and, with a floor,
+    their mirrors across it (those within the margin: heights 2 base - z), as the band does."""
+    from granet.network import _nav_points
+
+    seen = []
+    inner = _nav_points._model_check
+    monkeypatch.setattr(_nav_points, "_model_check", lambda *a: seen.append(inner(*a)) or seen[-1])
+    g = np.random.default_rng(6)
+    L, m, base = 10.0, 2.5, 0.0
+    z = np.r_[g.uniform(0.3, 2.0, 10), g.uniform(3.0, 6.0, 20)]  # 10 within m of the floor
+    pk = gn.Packing(np.column_stack([g.uniform(0, L, 30), z]), 0.3, box=[L])
+    _nav_points.point_keys(pk, "delaunay", 0.6, m, base, 0.0, False, True, 1)
+    tree = seen[0][0]
+    heights = np.sort(tree.data[:, 1])
+    np.testing.assert_allclose(heights, np.sort(np.r_[z, 2.0 * base - z[:10]]), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["delaunay", "radical"])
+def test_two_sided_band_certifies_with_the_power_weights_and_length(method, monkeypatch):
+    """Face measures take the two-sided band, whose spheres are certified against the model with
+    the weights of the method (the squared radii for radical, none for Delaunay) and the
+    largest radius as the length of its tolerance."""
+    from granet.network import _nav_points
+
+    seen = []
+    inner = _nav_points.model_simplices
+    monkeypatch.setattr(_nav_points, "model_simplices",
+                        lambda *a, **k: seen.append((a, k)) or inner(*a, **k))
+    g = np.random.default_rng(7)
+    r = g.uniform(0.2, 0.5, 30)
+    pk = gn.Packing(np.column_stack([g.uniform(0, 10.0, 30), g.uniform(0.5, 6.0, 30)]), r, box=[10.0])
+    gn.navigation_map(pk, method=method, faces=True)
+    (args, kw), = seen
+    weight, tree = args[4], args[3]
+    assert kw["length"] == r.max()
+    if method == "delaunay":
+        assert weight is None
+    else:  # the model's points are the grains, then their floor mirrors (owner order)
+        own = cKDTree(pk.centres).query(tree.data[:30])[1]
+        np.testing.assert_allclose(weight[:30], r[own] ** 2, rtol=1e-15)

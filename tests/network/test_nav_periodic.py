@@ -245,3 +245,16 @@ def test_3d_columns_equal_one_triangulation(monkeypatch):
         many = gn.navigation_map(pk, method=method, workers=2).pairs
         assert len(sizes) == 4  # 2 x 2: tiles along both periodic axes (the box is narrow)
         assert many.tolist() == one.tolist()
+
+
+def test_periodic_degenerate_row_keeps_far_pairs_by_their_witness_below():
+    """Radius 1 every 3 on a line (period 18, no floor), max_gap 0.5: every neighbour pair is a
+    far pair (gap 1). Its faces' vertices, the circumcentres of the ghost triangles, lie far above
+    and far below the row on the bisector x = midpoint; the one below is under the packing (a
+    probe of radius 1 dropped there is stopped: 1.5 < 1 + 1 from both grains), so all six pairs
+    stay, whichever ghost corner closes the triangle below."""
+    pk = gn.Packing([[3.0 * i + 1.5, 1.0] for i in range(6)], 1.0, box=[18.0], floor=None)
+    for method in ("delaunay", "radical"):
+        for faces in (False, True):
+            C = gn.navigation_map(pk, method=method, max_gap=0.5, faces=faces)
+            assert pair_set(C.pairs) == {(i, i + 1) for i in range(5)} | {(0, 5)}
