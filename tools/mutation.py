@@ -996,6 +996,12 @@ EQUIVALENT += [
                                r"^vt, vp = np\.zeros\(\(0, x\.shape\[1\] \+ 1\), np\.int64\), np\.zeros\(\(1, x\.shape\[1\]\)\)$"),
      "no vertices: an empty tuple array of any width has no pair; a tuple (0, ..., 0) has no two "
      "different rows, so it is never the face of a far pair; a spare point is never indexed"),
+    ("x_surface_samples", re.compile(r"^n_keys = int\(key\.max\(\)\) \+ (2 if key\.size else 1|1 if key\.size else 2)$"),
+     "one more draw at the end of the generator's stream (numpy's uniform and normal fill in order, "
+     "so keys 0..max get the same numbers), or a count for no rows at all, where nothing is drawn for"),
+    ("x_surface_samples", re.compile(r"^v = v - 2\.0 \* w \* c \+ 2\.0 \* np\.cross\(qv, c\)"),
+     "the rotation by the conjugate quaternion (w, -qv): still a rotation, and the inverse of a uniform "
+     "random rotation (normal 4-vectors) is uniform too, so the patterns are as randomly turned"),
     ("x__circumcentres", re.compile(r"^a\[flat\] = (None|np\.eye\(a\.shape\[2\]\))$"),
      "the flat simplices' matrix is a placeholder so that the batch solve goes through (a is square: "
      "shape[2] is shape[1]; NaN rows solve to NaN without error): their result is replaced by the centroid"),

@@ -821,3 +821,18 @@ def test_huge_balls_are_checked_against_the_sampled_neighbours():
     np.testing.assert_allclose(own[huge], R[huge][:, None] * np.ones((1, 3)), rtol=1e-9)
     np.put_along_axis(gap, vt[huge], np.inf, axis=1)
     assert (gap.min(axis=1) > R[huge] - 1e-9).all()
+
+
+def test_sample_patterns_are_turned_uniformly():
+    """2D: each grain's samples start at a random phase, uniform on the circle: over 4000 grains
+    the first samples' directions average to almost nothing (|mean e^(i theta)| ~ 1/sqrt(4000);
+    a phase confined to part of the circle, or spread over more than one turn, leaves 0.18 or
+    more), and all four quadrants hold about a quarter of them."""
+    n = 4000
+    x = np.column_stack([np.arange(n) * 3.0, np.zeros(n)])
+    pts, row = surface_samples(x, np.ones(n), 0.5, np.arange(n))
+    first = np.r_[0, np.flatnonzero(np.diff(row)) + 1]
+    theta = np.arctan2(*(pts[first] - x[row[first]]).T[::-1])
+    assert abs(np.exp(1j * theta).mean()) < 0.06
+    quarter = np.bincount(((theta % (2 * np.pi)) // (np.pi / 2)).astype(int), minlength=4)
+    assert (np.abs(quarter / n - 0.25) < 0.03).all()
