@@ -1002,6 +1002,11 @@ EQUIVALENT += [
     ("x_surface_samples", re.compile(r"^v = v - 2\.0 \* w \* c \+ 2\.0 \* np\.cross\(qv, c\)"),
      "the rotation by the conjugate quaternion (w, -qv): still a rotation, and the inverse of a uniform "
      "random rotation (normal 4-vectors) is uniform too, so the patterns are as randomly turned"),
+    ("x_surface_samples", re.compile(r"^h = \(key\[row\]\.astype\(np\.uint64\) \* np\.uint64\(\d+\) [-+] "
+                                     r"k\.astype\(np\.uint64\) \* np\.uint64\(\d+\)\)$"),
+     "another hash of (grain, sample index) for the radial jitter: it stays in [0, 1e-4) of the radius "
+     "and a function of the grain (its images alike), all it must be to break the samples' "
+     "cocircularity (the certified vertices are exact whatever the sample positions)"),
     ("x__circumcentres", re.compile(r"^a\[flat\] = (None|np\.eye\(a\.shape\[2\]\))$"),
      "the flat simplices' matrix is a placeholder so that the batch solve goes through (a is square: "
      "shape[2] is shape[1]; NaN rows solve to NaN without error): their result is replaced by the centroid"),
