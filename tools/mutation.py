@@ -1002,8 +1002,8 @@ EQUIVALENT += [
     ("x_surface_samples", re.compile(r"^v = v - 2\.0 \* w \* c \+ 2\.0 \* np\.cross\(qv, c\)"),
      "the rotation by the conjugate quaternion (w, -qv): still a rotation, and the inverse of a uniform "
      "random rotation (normal 4-vectors) is uniform too, so the patterns are as randomly turned"),
-    ("x_surface_samples", re.compile(r"^h = \(key\[row\]\.astype\(np\.uint64\) \* np\.uint64\(\d+\) [-+] "
-                                     r"k\.astype\(np\.uint64\) \* np\.uint64\(\d+\)\)$"),
+    ("x_surface_samples", re.compile(r"^h = \(key\[row\]\.astype\(np\.uint64\) [*/] np\.uint64\(\d+\) [-+] "
+                                     r"k\.astype\(np\.uint64\) [*/] np\.uint64\(\d+\)\)$"),
      "another hash of (grain, sample index) for the radial jitter: it stays in [0, 1e-4) of the radius "
      "and a function of the grain (its images alike), all it must be to break the samples' "
      "cocircularity (the certified vertices are exact whatever the sample positions)"),
