@@ -967,6 +967,10 @@ EQUIVALENT += [
                                       r"distinct = \(np\.diff\(sr, \) > 0\)\.all\(axis=1\) & \(sr\[:, 0\] < n_grains\))$"),
      "a stable sort is not needed (the neighbours of a row in any order); np.sort and np.diff take "
      "axis -1, which is axis 1 here"),
+    ("x__certified_pairs", re.compile(r"^np\.cumsum\(np\.bincount\(src, \), out=indptr\[1:\]\)$"),
+     "every row has a sampled neighbour of another owner (the samples' triangulation is connected, "
+     "and rows of a single owner would be a single grain, whose equal radii are not certified): "
+     "src reaches mrows - 1, so the counts have length mrows anyway"),
     ("x__certified_pairs", re.compile(r"^indptr = np\.zeros\(mrows \+ 1, \)$"),
      "float64 CSR offsets hold the same small integers exactly, and numba's range() takes them"),
     ("x__certified_pairs", re.compile(r"^fst = np\.concatenate\(\[status\[bad\], np\.zeros\(etup\.shape\[(0\], (dtype=None)?|"
