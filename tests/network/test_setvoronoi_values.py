@@ -836,3 +836,24 @@ def test_sample_patterns_are_turned_uniformly():
     assert abs(np.exp(1j * theta).mean()) < 0.06
     quarter = np.bincount(((theta % (2 * np.pi)) // (np.pi / 2)).astype(int), minlength=4)
     assert (np.abs(quarter / n - 0.25) < 0.03).all()
+
+
+@pytest.mark.parametrize("compile_now", [False, True])
+def test_certified_vertices_without_a_common_face(compile_now, monkeypatch):
+    """Five grains on a line and one above: of the five proposals, (0, 1, 5) and (3, 4, 5) are
+    certified, three fail (collinear or entered), so the edge check sees two vertices with no
+    face in common; the repairs give the rest. The pairs are those of a brute-force grid labelling
+    by the nearest surface (spacing 0.02 over [-40, 60] x [-40, 45]). Kernels as plain Python
+    (small input) and compiled."""
+    from granet import _jit
+
+    if compile_now:
+        monkeypatch.setattr(_jit, "INTERPRET_SECONDS", 0.0)
+    x = np.array([[3.703, 0.0], [7.656, 0.0], [11.194, 0.0], [13.613, 0.0], [17.089, 0.0],
+                  [1.592, 5.199]])
+    r = np.array([0.724, 0.968, 0.375, 0.611, 0.49, 0.442])
+    ra, rb, stats = sv.set_edges(x, r, np.arange(6), 6, 2.0)
+    assert stats["vertices"] == 5 and stats["failed"] == 3 and stats["edge_conflicts"] == 0
+    assert ra.dtype == rb.dtype == np.int64  # row numbers, to index with
+    assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (0, 5), (1, 2), (1, 3), (1, 5), (2, 3),
+                                                     (3, 4), (3, 5), (4, 5)]
