@@ -881,6 +881,23 @@ EQUIVALENT += [
      "ghost corners are added only when qhull fails on the points (collinear or coplanar input), and "
      "then every simplex has a ghost vertex: the mask is all True either way; without ghosts the "
      "scalar is False, as is every row"),
+    ("x__slab_keys", re.compile(r"^keep = np\.ones\(simplices\.shape\[0\], (dtype=None)?\)$"),
+     "_pair_keys reads keep as a truth value: 1.0 is True"),
+    ("x__slab_keys", re.compile(r"^elif \(simplices > x\.shape\[0\]\)\.any\(\):$"),
+     "ghost corners come 2^D at once (rows n .. n + 2^D - 1) and enclose the degenerate points, so "
+     "simplices on both sides of them use corners other than the first, row n: the tile is declined either way"),
+    ("x__slab_keys", re.compile(r"^(first = x\[simplices, a\]\.min\(axis=None\)|"
+                                r"mine (=|\|=) \(first >= h_lo\) & \(first < h_hi\)|"
+                                r"mine &= \(first >= h_lo\) (\| \(first < h_hi\)|& \(first <= h_hi\)))$"),
+     "the home filter only spares certifying a simplex in two tiles: without it (or with a tile's "
+     "whole range, or the upper bound included) a simplex of an overlap is certified in both, exactly, "
+     "and its keys come twice (near keys are made unique, a far key's witness twice is the same test); "
+     "dropping one is tested (first > h_lo)"),
+    ("x_slab_pair_keys", re.compile(r"^periods=None, margin=1\.0, workers=None\):$"),
+     "the only caller (point_keys) passes margin"),
+    ("x_slab_pair_keys", re.compile(r"^workers = threads\(None\)$"),
+     "the threads only set how many tiles the band is cut in (at least one per thread): each simplex "
+     "is certified in its one home tile, the same keys in any tiling"),
     ("x_row_keys", re.compile(r"^return unique_keys\(key\), key\[:0\], real\[:[01]\], real\[:[01]\], real\[:[01]\]$"),
      "with an infinite limit there are no far keys, and every caller reads fa, fb and sel only for "
      "far keys (far.size == 0 skips the face points, and _inside_keys returns the near keys)"),
@@ -1011,6 +1028,9 @@ EQUIVALENT += [
      "another hash of (grain, sample index) for the radial jitter: it stays in [0, 1e-4) of the radius "
      "and a function of the grain (its images alike), all it must be to break the samples' "
      "cocircularity (the certified vertices are exact whatever the sample positions)"),
+    ("x_surface_samples", re.compile(r"^u = \(h % np\.uint64\(1 << 20\)\)\.astype\(float\) / float\((2 << 20|1 << 21)\)$"),
+     "u in [0, 1/2) instead of [0, 1): a radial jitter half as deep, still deterministic per grain and "
+     "sample and below 1e-4 of the radius (see the hash above)"),
     ("x__circumcentres", re.compile(r"^a\[flat\] = (None|np\.eye\(a\.shape\[2\]\))$"),
      "the flat simplices' matrix is a placeholder so that the batch solve goes through (a is square: "
      "shape[2] is shape[1]; NaN rows solve to NaN without error): their result is replaced by the centroid"),
