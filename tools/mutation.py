@@ -893,6 +893,15 @@ EQUIVALENT += [
      "whole range, or the upper bound included) a simplex of an overlap is certified in both, exactly, "
      "and its keys come twice (near keys are made unique, a far key's witness twice is the same test); "
      "dropping one is tested (first > h_lo)"),
+    ("x_slab_pair_keys", re.compile(r"^return _slab_keys\(x, rad, grain_r, owner, n_grains, limit, None\)$"),
+     "(the first return) check is None there, or periods is None: an open packing, for which "
+     "point_keys makes no check (the one-tile return's twin is killed)"),
+    ("x_slab_pair_keys", re.compile(r"^if periods is None and check is None:$"),
+     "point_keys passes periods and check together: both for a periodic packing, neither for an open one"),
+    ("x_slab_pair_keys", re.compile(r"^at_least = workers if (\(n_rows >= 2 \* MIN_SLAB_ROWS\) (and False|or True)|"
+                                    r"n_rows > 2 \* MIN_SLAB_ROWS) else 1"),
+     "only how many tiles the band is cut in: each simplex is certified in its one home tile, the "
+     "same keys in any tiling"),
     ("x_slab_pair_keys", re.compile(r"^periods=None, margin=1\.0, workers=None\):$"),
      "the only caller (point_keys) passes margin"),
     ("x_slab_pair_keys", re.compile(r"^workers = threads\(None\)$"),
@@ -1031,6 +1040,9 @@ EQUIVALENT += [
     ("x_surface_samples", re.compile(r"^u = \(h % np\.uint64\(1 << 20\)\)\.astype\(float\) / float\((2 << 20|1 << 21)\)$"),
      "u in [0, 1/2) instead of [0, 1): a radial jitter half as deep, still deterministic per grain and "
      "sample and below 1e-4 of the radius (see the hash above)"),
+    ("x_surface_samples", re.compile(r"^pts = centres\[row\] - \(rho\[row\] \* \(1\.0 - 1e-4 \* u\)\)\[:, None\] \* v$"),
+     "each pattern turned through its centre (v -> -v): in 2D a phase shifted by pi, uniform as "
+     "before; in 3D the mirror image of a uniformly turned Fibonacci pattern, as even a covering"),
     ("x__circumcentres", re.compile(r"^a\[flat\] = (None|np\.eye\(a\.shape\[2\]\))$"),
      "the flat simplices' matrix is a placeholder so that the batch solve goes through (a is square: "
      "shape[2] is shape[1]; NaN rows solve to NaN without error): their result is replaced by the centroid"),

@@ -167,6 +167,9 @@ def test_counts_per_grain_by_the_surface_over_the_spacing():
     # 3D: ceil(4 pi rho^2 / s^2), 1 when at most 1, else at least 4
     rho = np.sqrt(np.array([0.0, 0.6, 1.3, 3.5, 4.2, 9.9]) / (4 * math.pi)) * s
     assert _counts(rho, s, 3).tolist() == [1, 1, 4, 4, 5, 10]
+    # another spacing (at 0.5, 1 / s^2 and 2 / s coincide)
+    rho = np.sqrt(np.array([3.5, 9.9, 20.2]) / (4 * math.pi)) * 0.25
+    assert _counts(rho, 0.25, 3).tolist() == [4, 10, 21]
     assert _counts(rho, s, 3).dtype == np.int64 and _counts(rho[:4], s, 2).dtype == np.int64
 
 
