@@ -898,8 +898,8 @@ EQUIVALENT += [
      "point_keys makes no check (the one-tile return's twin is killed)"),
     ("x_slab_pair_keys", re.compile(r"^if periods is None and check is None:$"),
      "point_keys passes periods and check together: both for a periodic packing, neither for an open one"),
-    ("x_slab_pair_keys", re.compile(r"^at_least = workers if (\(n_rows >= 2 \* MIN_SLAB_ROWS\) (and False|or True)|"
-                                    r"n_rows > 2 \* MIN_SLAB_ROWS) else 1"),
+    ("x_slab_pair_keys", re.compile(r"^at_least = workers if .*MIN_SLAB_ROWS.* else 1  # a tile per thread at least$|"
+                                    r"^target = COMPILED_SLAB_ROWS if .* else SLAB_ROWS$"),
      "only how many tiles the band is cut in: each simplex is certified in its one home tile, the "
      "same keys in any tiling"),
     ("x_slab_pair_keys", re.compile(r"^periods=None, margin=1\.0, workers=None\):$"),
