@@ -1018,6 +1018,9 @@ EQUIVALENT += [
      "a spare row of ev or entry 0 of eR after the failed proposals': fv and fR are read at the "
      "proposals' rows only (ftup's), and |R| max with 0 added is unchanged (R[bad] is not empty "
      "when they are read)"),
+    ("x__edge_conflicts", re.compile(r"^x, rad, edges\[a:b\], v1\[a:b\], v2\[a:b\], grid, (None, indices|indptr, None), tol\)\)$"),
+     "check_edges takes the CSR adjacency but never reads it (an edge point whose ball reaches past "
+     "the grid's shortlist is skipped as far outside the packing)"),
     ("x__edge_conflicts", re.compile(r"^etup = np\.sort\(np\.column_stack\(\[edges\[hit\], intr\[hit\]\]\), \)$"),
      "np.sort's default axis -1 is axis 1 of these 2D rows"),
     ("x_set_edges", re.compile(r"^slabs=False, stage=None, vertices=False\):$"), _SLAB_CHOICE),
