@@ -860,3 +860,11 @@ def test_certified_vertices_without_a_common_face(compile_now, monkeypatch):
     assert ra.dtype == rb.dtype == np.int64  # row numbers, to index with
     assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (0, 5), (1, 2), (1, 3), (1, 5), (2, 3),
                                                      (3, 4), (3, 5), (4, 5)]
+    # the three repairs in chunks of one and two on two threads: the same pairs and vertices
+    one = sv.set_edges(x, r, np.arange(6), 6, 2.0, vertices=True)
+    inner = sv.in_chunks
+    monkeypatch.setattr(sv, "in_chunks", lambda w, m, call: inner(w, m, call, min_items=1))
+    many = sv.set_edges(x, r, np.arange(6), 6, 2.0, workers=2, vertices=True)
+    assert many[2] == one[2]
+    for a, b in zip(one[:2] + one[3][:2], many[:2] + many[3][:2]):
+        assert np.array_equal(a, b)
