@@ -902,6 +902,11 @@ EQUIVALENT += [
                                     r"^target = COMPILED_SLAB_ROWS if .* else SLAB_ROWS$"),
      "only how many tiles the band is cut in: each simplex is certified in its one home tile, the "
      "same keys in any tiling"),
+    ("x_slab_pair_keys", re.compile(r"^counts = tile_counts\(n_rows, periods, margin, target, \)$|^if counts\.prod\(\) == 2:$"),
+     "only the tiling: no tile per thread required, or one tile run through the tiled path (its home "
+     "filter passes all) and two tiles as one: each simplex certified once, the same keys"),
+    ("x_slab_pair_keys", re.compile(r"^rows, tile = np\.arange\(n_rows\), np\.zeros\(n_rows, (None)?\)$"),
+     "float tile numbers are the same small integers exactly: the same stable order and bounds"),
     ("x_slab_pair_keys", re.compile(r"^periods=None, margin=1\.0, workers=None\):$"),
      "the only caller (point_keys) passes margin"),
     ("x_slab_pair_keys", re.compile(r"^workers = threads\(None\)$"),
