@@ -907,6 +907,12 @@ EQUIVALENT += [
      "filter passes all) and two tiles as one: each simplex certified once, the same keys"),
     ("x_slab_pair_keys", re.compile(r"^rows, tile = np\.arange\(n_rows\), np\.zeros\(n_rows, (None)?\)$"),
      "float tile numbers are the same small integers exactly: the same stable order and bounds"),
+    ("x_slab_pair_keys", re.compile(r"^rows, bounds = rows\[order\], np\.searchsorted\(tile\[order\], np\.arange\(counts\.prod\(\) \+ 2\)\)$"),
+     "a spare bound after the last tile's: the loop reads bounds[flat] and bounds[flat + 1] only"),
+    ("x_slab_pair_keys", re.compile(r"^if k >= 0:$"),
+     "for tile 0: lo_k = max(lo, 0) = lo (the one-sided band's lo is slack > 0) and a home from 0, "
+     "which every simplex has (the one-sided band has no row below 0)"),
+    ("x_slab_pair_keys", re.compile(r"^lo_k\[a\] = None$"), _REGION),
     ("x_slab_pair_keys", re.compile(r"^periods=None, margin=1\.0, workers=None\):$"),
      "the only caller (point_keys) passes margin"),
     ("x_slab_pair_keys", re.compile(r"^workers = threads\(None\)$"),

@@ -260,7 +260,8 @@ def test_periodic_degenerate_row_keeps_far_pairs_by_their_witness_below():
             assert pair_set(C.pairs) == {(i, i + 1) for i in range(5)} | {(0, 5)}
 
 
-def test_a_simplex_starting_on_a_tile_boundary_is_certified_once(monkeypatch):
+@pytest.mark.parametrize("unit", [1.0, 0.01])
+def test_a_simplex_starting_on_a_tile_boundary_is_certified_once(unit, monkeypatch):
     """Tiles of width 10 (period 40, four tiles): grains at integer x, so many simplices have
     their smallest x exactly on a tile's start; each belongs to that tile ([lo, hi) homes) and
     is certified there, none is lost: the near pairs of whole copies."""
@@ -270,7 +271,7 @@ def test_a_simplex_starting_on_a_tile_boundary_is_certified_once(monkeypatch):
     keep = np.ones(len(x), bool)
     for i in range(len(x)):  # no overlaps (radius 0.45)
         keep[i] = keep[i] and (np.linalg.norm(x[:i][keep[:i]] - x[i], axis=1) > 0.9).all()
-    pk = gn.Packing(x[keep], 0.45, box=[40.0])
+    pk = gn.Packing(x[keep] * unit, 0.45 * unit, box=[40.0 * unit])  # in any length unit
     counts = []
     inner = _nav_slabs.tile_counts
     monkeypatch.setattr(_nav_slabs, "tile_counts", lambda *a: counts.append(inner(*a)) or counts[-1])
@@ -282,7 +283,7 @@ def test_a_simplex_starting_on_a_tile_boundary_is_certified_once(monkeypatch):
         got, ref = pair_set(gn.navigation_map(pk, method=method).pairs), whole_copies_pairs(pk, method)
         # every pair within max_gap (the mean diameter 0.9); far pairs only when one of their
         # simplices is narrower than the margin (navigation_map, Notes), never a false one
-        near = {p for p in ref if np.linalg.norm(pk.displacement(*p)) - 0.9 <= 0.9}
+        near = {p for p in ref if np.linalg.norm(pk.displacement(*p)) / unit - 0.9 <= 0.9}
         assert {p for p in got if p in near} == near and got <= ref
     assert counts and all(c.tolist() == [4] for c in counts)  # width 10 > margin 3 r + 2 r = 2.25
-    assert len(lengths) >= 8 and set(lengths) == {0.45}  # each tile's check: the largest radius
+    assert len(lengths) >= 8 and set(lengths) == {0.45 * unit}  # each tile's check: the largest radius
