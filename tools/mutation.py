@@ -912,7 +912,7 @@ EQUIVALENT += [
     ("x_slab_pair_keys", re.compile(r"^if k >= 0:$"),
      "for tile 0: lo_k = max(lo, 0) = lo (the one-sided band's lo is slack > 0) and a home from 0, "
      "which every simplex has (the one-sided band has no row below 0)"),
-    ("x_slab_pair_keys", re.compile(r"^lo_k\[a\] = None$"), _REGION),
+    ("x_slab_pair_keys", re.compile(r"^(lo_k|hi_k)\[a\] = None$"), _REGION),
     ("x_slab_pair_keys", re.compile(r"^if k (<= count - 1|< count \+ 1):$"),
      "for the last tile: hi_k = min(hi, L + m) = hi, and a home ending at L drops only simplices with "
      "every vertex in [L, L + m), translates by a period of ones in [0, m) that tile 0 certifies "
