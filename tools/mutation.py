@@ -913,6 +913,13 @@ EQUIVALENT += [
      "for tile 0: lo_k = max(lo, 0) = lo (the one-sided band's lo is slack > 0) and a home from 0, "
      "which every simplex has (the one-sided band has no row below 0)"),
     ("x_slab_pair_keys", re.compile(r"^(lo_k|hi_k)\[a\] = None$"), _REGION),
+    ("x_slab_pair_keys", re.compile(r"^hi_k\[a\] = min\(hi\[a\], \(k (\+ 1\) \* width - margin|- 1\) \* width \+ margin)\)$"),
+     "a smaller region of the tile: " + _REGION),
+    ("x_slab_pair_keys", re.compile(r"^home_hi\[t\] = \(k \+ 2\) \* width$"),
+     "a home reaching into the next tile only makes some simplices certified in both (exactly), "
+     "the same keys (near ones unique, far ones repeated)"),
+    ("x_slab_pair_keys", re.compile(r"^with ThreadPoolExecutor\(max_workers=None\) as pool:$"),
+     "the pool's size only changes how many tiles run at once"),
     ("x_slab_pair_keys", re.compile(r"^if k (<= count - 1|< count \+ 1):$"),
      "for the last tile: hi_k = min(hi, L + m) = hi, and a home ending at L drops only simplices with "
      "every vertex in [L, L + m), translates by a period of ones in [0, m) that tile 0 certifies "

@@ -275,6 +275,11 @@ def test_a_simplex_starting_on_a_tile_boundary_is_certified_once(unit, monkeypat
     counts = []
     inner = _nav_slabs.tile_counts
     monkeypatch.setattr(_nav_slabs, "tile_counts", lambda *a: counts.append(inner(*a)) or counts[-1])
+    from granet.network import _navigation
+
+    sides = []  # the one-sided band's tiles succeed: no retry on the two-sided band
+    keys = _navigation.point_keys
+    monkeypatch.setattr(_navigation, "point_keys", lambda *a: sides.append(a[7]) or keys(*a))
     lengths = []
     check = _nav_slabs.model_simplices
     monkeypatch.setattr(_nav_slabs, "model_simplices",
@@ -287,3 +292,4 @@ def test_a_simplex_starting_on_a_tile_boundary_is_certified_once(unit, monkeypat
         assert {p for p in got if p in near} == near and got <= ref
     assert counts and all(c.tolist() == [4] for c in counts)  # width 10 > margin 3 r + 2 r = 2.25
     assert len(lengths) >= 8 and set(lengths) == {0.45 * unit}  # each tile's check: the largest radius
+    assert sides == [True, True]
