@@ -279,7 +279,13 @@ def test_a_simplex_starting_on_a_tile_boundary_is_certified_once(unit, monkeypat
 
     sides = []  # the one-sided band's tiles succeed: no retry on the two-sided band
     keys = _navigation.point_keys
-    monkeypatch.setattr(_navigation, "point_keys", lambda *a: sides.append(a[7]) or keys(*a))
+
+    def point_keys(*a):
+        if a[0].box is not None:
+            sides.append(a[7])
+        return keys(*a)
+
+    monkeypatch.setattr(_navigation, "point_keys", point_keys)
     lengths = []
     check = _nav_slabs.model_simplices
     monkeypatch.setattr(_nav_slabs, "model_simplices",
