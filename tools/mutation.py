@@ -275,6 +275,24 @@ transmissions  1670     70      0       63           3       1534
   left 1112 / 1072 / 0 / 40 (36) / 0.4 %: three mutants of the "do not touch" error's file
   line, killed by a test added after that run (checked by hand, not re-measured), and one
   named equivalent since (wall_forces_from_rows of no rows).
+
+* navmap_surface, navmap_points, navmap_slabs and setvoronoi (its six functions not measured
+  before), fresh runs of 23 December 2026 (``--children 1``), survivors classified from those
+  runs' diffs: a test where an input tells the mutant apart (each checked by applying the
+  mutant's line by hand: the test fails, and passes on the original), else an equivalent
+  above; not re-measured with mutmut. Non-equivalent survivors of the runs -> killed by a new
+  test / named equivalent / left (of all mutants): _nav_surface 12 -> 6 / 6 / 0 (0.0 %),
+  _nav_points 30 -> 20 / 9 / 1 (0.3 %), _nav_slabs 42 -> 5 / 33 / 4 (1.3 %), _setvoronoi's
+  six functions 99 -> 49 / 46 / 4 (0.5 % of 757). Left: the two-sided band's ghost test with
+  ``x.shape[1]`` (no input found where its model check removes a simplex), a tile's certified
+  region widened (``(k + 2) * width``, ``(k + 1) / width``: a sphere reaching rows the tile
+  lacks, which no test builds), the tile rows' sort order (a perfect lattice's cocircular
+  diagonals follow qhull's input order: 104 against 101 diagonals on a 20 x 6 square
+  lattice, a tie either way), the repair's reach (+-2 spacings, 3 spacings) and cluster slack
+  (they bound a search whose every result is an exact empty ball). Many of the survivors
+  were paths no test reached: the CSR fallback of huge balls, collinear (status 3)
+  proposals, edge conflicts, two certified vertices without a common face, the regular
+  triangulation of radical faces, the periodic retry of a degenerate band.
 """
 
 import argparse
