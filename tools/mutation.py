@@ -871,6 +871,11 @@ EQUIVALENT += [
      "the joggle retry runs only when qhull fails on the points with their ghost box corners, "
      "which are full-dimensional: no input reaches it",
      re.compile(r'^return build\(q, "QJ"\)$')),
+    ("x_regular_simplices", re.compile(r"^rr = np\.asarray\(radii, dtype=None\) / scale$"),
+     "the radii are numbers: the division by the float scale makes float64 either way"),
+    ("x_regular_simplices", re.compile(r"^return ConvexHull\(np\.column_stack\(\[q, \(q \* q\)\.sum\(axis=1\) - w\]\), (qhull_options=None)?\)$"),
+     "opt is None on the first attempt; on the ghost retry 'Qbb' only rescales the lifted coordinate "
+     "and 'Qc' only records coplanar points, on ghost-padded, non-degenerate input (same facets)"),
     ("x__qhull", re.compile(r"^raise InputError\("), "the message of the joggle retry's failure, which no input reaches (above)"),
     ("x__qhull", re.compile(r"^return build\(q, None\)$"),
      "the ghost retry's options: Delaunay's defaults are the same 'Qbb Qc Qz Q12'; for the lifted "

@@ -155,3 +155,29 @@ def test_five_points_are_triangulated_and_other_dimensions_declined():
     g = np.random.default_rng(1)
     assert bw_simplices(g.uniform(-0.5, 0.5, (12, 2))) is None
     assert bw_simplices(g.uniform(-0.5, 0.5, (12, 4))) is None
+
+
+def test_regular_simplices_are_bowyer_watson_in_3d_only(monkeypatch):
+    """3D regular triangulations in general position come from the compiled Bowyer-Watson
+    construction, whose tetrahedra are used as they are (qhull is not called, and gives the same
+    ones); 2D ones from qhull, without asking _nav_bw."""
+    import scipy.spatial
+
+    g = np.random.default_rng(9)
+    x3, r3 = g.uniform(0, 5, (60, 3)), g.uniform(0.2, 0.5, 60)
+    x2, r2 = g.uniform(0, 5, (60, 2)), g.uniform(0.2, 0.5, 60)
+    monkeypatch.setattr(_nav_tess, "COMPILED_3D", False)
+    ref3 = sorted(map(tuple, np.sort(_nav_tess.regular_simplices(x3, r3), axis=1).tolist()))
+    monkeypatch.setattr(_nav_tess, "COMPILED_3D", True)
+    asked = []
+    inner = _nav_tess.bw_simplices
+    monkeypatch.setattr(_nav_tess, "bw_simplices", lambda p, *a, **k: asked.append(p.shape[1]) or inner(p, *a, **k))
+    ref2 = _nav_tess.regular_simplices(x2, r2)
+    assert asked == [] and ref2.shape[1] == 3
+
+    def no_qhull(*a, **k):
+        raise AssertionError("qhull called")
+
+    monkeypatch.setattr(scipy.spatial, "ConvexHull", no_qhull)
+    got3 = sorted(map(tuple, np.sort(_nav_tess.regular_simplices(x3, r3), axis=1).tolist()))
+    assert asked == [3] and got3 == ref3
