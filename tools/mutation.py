@@ -871,6 +871,11 @@ EQUIVALENT += [
      "the joggle retry runs only when qhull fails on the points with their ghost box corners, "
      "which are full-dimensional: no input reaches it",
      re.compile(r'^return build\(q, "QJ"\)$')),
+    ("x_unique_keys", re.compile(r"^k = np\.sort\(np\.asarray\(k, dtype=np\.int64\), (kind=None)?\)$"),
+     "integers sorted by any algorithm are the same array (stability only orders equal values)"),
+    ("x_regular_simplices", re.compile(r"^hull = _qhull\(build, p, None\)$"),
+     "the ghost retry's options: 'Qbb' only rescales the lifted coordinate and 'Qc' only records "
+     "coplanar points, on ghost-padded, non-degenerate input (same facets)"),
     ("x_regular_simplices", re.compile(r"^rr = np\.asarray\(radii, dtype=None\) / scale$"),
      "the radii are numbers: the division by the float scale makes float64 either way"),
     ("x_regular_simplices", re.compile(r"^return ConvexHull\(np\.column_stack\(\[q, \(q \* q\)\.sum\(axis=1\) - w\]\), (qhull_options=None)?\)$"),

@@ -169,6 +169,10 @@ def test_key_sets():
     assert minus_keys([5, 1, 3, 3, 9], [3, 10]).tolist() == [1, 5, 9]
     assert minus_keys([5, 1, 5], []).tolist() == [1, 5]
     assert minus_keys([2, 4], [1, 2, 3, 4, 5]).tolist() == []
+    # int64 keys whatever comes in: a union with an empty float array (np.concatenate makes
+    # float64) still gives integer keys, to index and divide with
+    got = union_keys(np.array([12, 3], np.int64), np.zeros(0))
+    assert got.dtype == np.int64 and got.tolist() == [3, 12]
 
 
 @pytest.mark.parametrize("bound", [7, 2**20, 2**32, 2**40])
