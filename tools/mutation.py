@@ -871,6 +871,11 @@ EQUIVALENT += [
      "the joggle retry runs only when qhull fails on the points with their ghost box corners, "
      "which are full-dimensional: no input reaches it",
      re.compile(r'^return build\(q, "QJ"\)$')),
+    ("x__frame", re.compile(r"^return c, float\(np\.abs\(points \+ c\)\.max\(\)\) or 1\.0$|"
+                            r"^return c, float\(np\.abs\(points - c\)\.max\(\)\) or 2\.0$"),
+     "another positive scale for the centred points (a power-of-two-free division, one rounding, mapped "
+     "back by the same scale), or the fallback for points all at one place, which are 0 either way "
+     "(the centring itself is tested: test_point_tessellations_do_not_depend_on_where_the_packing_lies)"),
     ("x_unique_keys", re.compile(r"^k = np\.sort\(np\.asarray\(k, dtype=np\.int64\), (kind=None)?\)$"),
      "integers sorted by any algorithm are the same array (stability only orders equal values)"),
     ("x_regular_simplices", re.compile(r"^hull = _qhull\(build, p, None\)$"),

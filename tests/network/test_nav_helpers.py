@@ -447,3 +447,18 @@ def test_two_sided_band_certifies_with_the_power_weights_and_length(method, monk
     else:  # the model's points are the grains, then their floor mirrors (owner order)
         own = cKDTree(pk.centres).query(tree.data[:30])[1]
         np.testing.assert_allclose(weight[:30], r[own] ** 2, rtol=1e-15)
+
+
+def test_point_tessellations_do_not_depend_on_where_the_packing_lies():
+    """The same 80 grains moved by 10^4 and 10^7 along x (far from the origin, as in a large
+    simulation's coordinates): the same Delaunay and radical pairs (the triangulation is made on
+    the points centred on their centroid, per axis)."""
+    from builders import random_packing
+
+    pk = random_packing(80, dim=2, seed=3, rmin=0.3, rmax=0.6)
+    ref = [gn.navigation_map(gn.Packing(pk.centres, pk.radii, floor=None), method=m,
+                             max_gap=np.inf).pairs.tolist() for m in ("delaunay", "radical")]
+    for off in (1e4, 1e7):
+        q = gn.Packing(pk.centres + [off, 0.0], pk.radii, floor=None)
+        got = [gn.navigation_map(q, method=m, max_gap=np.inf).pairs.tolist() for m in ("delaunay", "radical")]
+        assert got == ref
