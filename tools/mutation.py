@@ -282,8 +282,10 @@ transmissions  1670     70      0       63           3       1534
   mutant's line by hand: the test fails, and passes on the original), else an equivalent
   above; not re-measured with mutmut. Non-equivalent survivors of the runs -> killed by a new
   test / named equivalent / left (of all mutants): _nav_surface 12 -> 6 / 6 / 0 (0.0 %),
-  _nav_points 30 -> 20 / 9 / 1 (0.3 %), _nav_slabs 42 -> 5 / 33 / 4 (1.3 %), _setvoronoi's
-  six functions 99 -> 49 / 46 / 4 (0.5 % of 757). Left: the two-sided band's ghost test with
+  _nav_points 30 -> 20 / 9 / 1 (0.3 %), _nav_slabs 42 -> 5 / 33 / 4 (1.3 %), _nav_tess 18 ->
+  7 / 8 / 3 (1.0 %), _setvoronoi's six functions 99 -> 49 / 46 / 4 (0.5 % of 757);
+  navmap_navigation was not reached. Left: _qhull's two (above), the lower-facet tolerance's
+  own boundary (``<= -1e-12``), the two-sided band's ghost test with
   ``x.shape[1]`` (no input found where its model check removes a simplex), a tile's certified
   region widened (``(k + 2) * width``, ``(k + 1) / width``: a sphere reaching rows the tile
   lacks, which no test builds), the tile rows' sort order (a perfect lattice's cocircular
@@ -292,7 +294,8 @@ transmissions  1670     70      0       63           3       1534
   (they bound a search whose every result is an exact empty ball). Many of the survivors
   were paths no test reached: the CSR fallback of huge balls, collinear (status 3)
   proposals, edge conflicts, two certified vertices without a common face, the regular
-  triangulation of radical faces, the periodic retry of a degenerate band.
+  triangulation of radical faces, the periodic retry of a degenerate band, the compiled
+  Bowyer-Watson choice in 3D.
 """
 
 import argparse
@@ -873,8 +876,8 @@ EQUIVALENT += [
      re.compile(r'^return build\(q, "QJ"\)$')),
     ("x__frame", re.compile(r"^return c, float\(np\.abs\(points \+ c\)\.max\(\)\) or 1\.0$|"
                             r"^return c, float\(np\.abs\(points - c\)\.max\(\)\) or 2\.0$"),
-     "another positive scale for the centred points (a power-of-two-free division, one rounding, mapped "
-     "back by the same scale), or the fallback for points all at one place, which are 0 either way "
+     "another positive scale for the centred points (one rounding per coordinate, mapped back by "
+     "the same scale), or the fallback for points all at one place, which are 0 either way "
      "(the centring itself is tested: test_point_tessellations_do_not_depend_on_where_the_packing_lies)"),
     ("x_unique_keys", re.compile(r"^k = np\.sort\(np\.asarray\(k, dtype=np\.int64\), (kind=None)?\)$"),
      "integers sorted by any algorithm are the same array (stability only orders equal values)"),
