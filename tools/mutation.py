@@ -296,6 +296,52 @@ transmissions  1670     70      0       63           3       1534
   proposals, edge conflicts, two certified vertices without a common face, the regular
   triangulation of radical faces, the periodic retry of a degenerate band, the compiled
   Bowyer-Watson choice in 3D.
+
+  The first runs, per module (mutmut 3.10, ``--children 1``, 2 cores shared with a second
+  mutation run and a benchmarking session, 23 December 16:26-17:50; "left" after the
+  classification above, as a fraction of all the module's mutants):
+
+  ==================  ======= ======= ====== ======== ========= ===== =====================
+  module              mutants checked killed timeouts surviving (eq.) left after
+  ==================  ======= ======= ====== ======== ========= ===== =====================
+  _nav_surface          215     215    186      1        28      16   0 (0.0 %)
+  _nav_points           289     289    255      0        34       4   1 (0.3 %)
+  _nav_slabs            318     318    270      3        45       3   4 (1.3 %)
+  _nav_tess             290     290    249      0        41      23   3 (1.0 %)
+  _setvoronoi, six      757     757    650      0       107       8   4 (0.5 %)
+  of its functions
+  _navigation           408      38     27      3         8      --   not classified
+  ==================  ======= ======= ====== ======== ========= ===== =====================
+
+  (_setvoronoi: ``_certified_pairs``, ``set_edges``, ``_edge_conflicts``, ``surface_samples``,
+  ``_counts``, ``_circumcentres``, run with ``--only``; its other six functions are in the
+  table of the earlier run above. _navigation: one ``navigation_map`` mutant runs most of
+  the navigation tests, 30-60 s each here; the run was stopped for time at 38 of 408.)
+
+* Re-measured after the speed work of this evening (dc309cc..86366fc: ``_plan`` rows in
+  order with ids as targets, the spare copy of w0, ``sender_csr``'s per-bucket counting and
+  direct fill, Kahn's sort taking the in-degrees, the report's tables made when read): the
+  changed functions first (``--clean --only``), then ``--survivors`` after the new tests,
+  which also ran every mutant the first run had not checked, so "after" is the whole group
+  on the current code (mutmut 3.10, ``--children 1``, 23 December 17:13-18:30):
+
+  ============  ====================================  ==========================================
+  group         changed functions: checked / killed   after, whole group: total / killed /
+                / surviving (equivalent) -> new       surviving, all equivalent / %
+                tests, named equivalent
+  ============  ====================================  ==========================================
+  plan          170 / 149 / 21 (4) -> 0, 17           368 / 316 / 52 / 0.0 %
+  propagate     231 / 212 / 19 (7) -> 1, 11           379 / 356 / 23 / 0.0 %
+  build         185 / 164 / 21 (6) -> 2, 13           1332 / 1237 / 95 / 0.0 % (2 crashed)
+  transmission  527 / 494 / 33 (21) -> 1, 11          918 / 872 / 46 / 0.0 %
+  ============  ====================================  ==========================================
+
+  The new tests: a bad w0 named on every propagation method and with a load (the
+  non-sweeping paths' name argument), exactly 2**16 grains through ``from_arrays`` (the edge
+  check and the scatter must agree on the buckets at the threshold), and a report table
+  already read replaced when a clone's fractions change it (``_defer``). The equivalents:
+  the spare copy handed to the sweep or not, prefetch hints, scratch sizes and dtypes,
+  recounted in-degrees, the sort chosen for a CSR both sorts give alike.
 """
 
 import argparse
