@@ -310,13 +310,23 @@ transmissions  1670     70      0       63           3       1534
   _nav_tess             290     290    249      0        41      23   3 (1.0 %)
   _setvoronoi, six      757     757    650      0       107       8   4 (0.5 %)
   of its functions
-  _navigation           408      38     27      3         8      --   not classified
+  _navigation           408     408    371      0        37       8   5 (1.2 %)
   ==================  ======= ======= ====== ======== ========= ===== =====================
 
   (_setvoronoi: ``_certified_pairs``, ``set_edges``, ``_edge_conflicts``, ``surface_samples``,
   ``_counts``, ``_circumcentres``, run with ``--only``; its other six functions are in the
-  table of the earlier run above. _navigation: one ``navigation_map`` mutant runs most of
-  the navigation tests, 30-60 s each here; the run was stopped for time at 38 of 408.)
+  table of the earlier run above. _navigation: stopped at 38 of 408 while sharing the cores,
+  then finished quiet with ``--survivors --children 2`` (18:22-18:29, on main afbb207 with
+  the helper's tests); of its 29 non-equivalent survivors two are killed by
+  test_fewer_than_two_grains_have_an_empty_navigation_map (checked by hand: the face array
+  of no pairs, the mean radius of no grains), 22 are named (threads, a wider image band,
+  values overwritten before they are read, the progress bar, Neighbours' own int64 (P, 2)
+  table), and five are left: the degenerate retry's method, floor height and faces
+  (``point_keys(pk, None, ...)``, ``base`` None, ``faces`` None: a periodic packing whose
+  one-sided band needs ghosts, with radii that make radical and point faces differ, a floor,
+  or faces asked for; no test builds one) and 3D's default resolution (1.0 or 2.5 for 1.5:
+  the certified pairs should not depend on it, but the collinear false pair of
+  test_collinear_row_keeps_the_pairs_without_a_vertex shows that they can).)
 
 * Re-measured after the speed work of this evening (dc309cc..86366fc: ``_plan`` rows in
   order with ids as targets, the spare copy of w0, ``sender_csr``'s per-bucket counting and
@@ -1229,6 +1239,41 @@ DISABLED = ["string.wrap", "string.upper", "string.lower"]
 
 PYTEST_ARGS = ["-p", "no:cacheprovider", "-p", "no:randomly", "-m", "not realdata and not slow"]
 
+
+
+# the navigation map's entry point (granet/network/_navigation.py), 23 December
+_NAV_THREADS = "the threads only split the same work (the results are those of one thread): speed only"
+EQUIVALENT += [
+    ("x__tessellation_pairs", re.compile(r"^stage = stage or \(lambda name: 0\)$"),
+     "the stage callback's return value is never read"),
+    ("x__tessellation_pairs", re.compile(r"^margin = 4\.0 \* float\(r\.max\(\)\) \+ limit$"),
+     "a band of periodic images wider than needed: images farther than 3 r_max + max_gap from the "
+     "box are no first neighbours of a grain inside; the same pairs, more points only"),
+    ("x__tessellation_pairs", re.compile(r'^tri = ""$'),
+     "tri is read only with faces, and every path that asks for faces sets it first"),
+    ("x__tessellation_pairs", re.compile(r"one_sided=None\)$|faces, None, workers\)$"),
+     "one_sided None is falsy like False: the same two-sided band"),
+    ("x__tessellation_pairs", re.compile(r"^res = set_edges\(.*, full=faces, workers=None,$|"
+                                         r"^res = set_edges\(.*, full=faces, slabs=closed, stage=stage, vertices=bounded\)$|"
+                                         r"^out = point_keys\(.*, (one_sided|False), None\)$"), _NAV_THREADS),
+    ("x__tessellation_pairs", re.compile(r"^\(np\.zeros\(0, np\.int64\), np\.zeros\(\(1, pk\.dim\)\)\)$"),
+     "the witness points of far pairs are read only when there are far pairs (_inside_keys returns "
+     "the near keys at once): a spare row of none"),
+    ("x__tessellation_pairs", re.compile(r'^face = ""$|^face = None$'),
+     "overwritten before it is read: face is returned only with faces, and both branches set it"),
+    ("x__tessellation_pairs", re.compile(r"^face = fm\[np\.minimum\(pos, fk\.size \+ 1\)\]$"),
+     "every pair key is a ridge pair of the same tessellation, so searchsorted finds it (pos < "
+     "fk.size) and the clamp never acts"),
+    ("x_navigation_map", re.compile(r"^pairs, gap, face = np\.zeros\(\(0, (2|3)\), (None|np\.int64)?\), np\.zeros\(0\), np\.zeros\(0\)$"),
+     "Neighbours makes an int64 (P, 2) table of the pairs: an empty array of any float dtype or "
+     "width is the same empty table (test_fewer_than_two_grains_have_an_empty_navigation_map)"),
+    ("x_navigation_map", re.compile(r"^show = n (>= 100_000|> 100_000|>= 100001) if (\(progress is None\) and False|progress is None) else bool\(progress\)$"),
+     "whether the progress bar shows by default: display only"),
+    ("x_navigation_map", re.compile(r"^faces, None, stage\)$"), _NAV_THREADS),
+    ("xǁ_Stagesǁ__exit__", re.compile(r"^if exc\[1\] is None:"),
+     "an exception's type and value are None together (a normal exit) or both set"),
+    ("xǁ_Stagesǁ__init__", re.compile(r"^self\.started = None$"), "only truth-tested: None is falsy like False"),
+]
 
 def write_config(group, modules, tests):
     cfg = ROOT / "setup.cfg"

@@ -7,6 +7,7 @@ cannot pass between them: g < 2.
 """
 
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -109,3 +110,21 @@ def test_the_progress_bar_ends_full(monkeypatch, method, radii):
     gn.navigation_map(gn.Packing(x, radii), method=method, progress=True)  # (a disabled bar counts nothing)
     (bar,) = bars
     assert bar.n == bar.total
+
+
+@pytest.mark.parametrize("n", [0, 1])
+@pytest.mark.parametrize("method", ["set", "radical", "delaunay"])
+@pytest.mark.parametrize("faces", [False, True])
+def test_fewer_than_two_grains_have_an_empty_navigation_map(n, method, faces):
+    # no pairs (int64, shape (0, 2)), no gap or face values, and no warning (the default
+    # max_gap of no grains is not a mean of nothing)
+    pk = gn.Packing(np.zeros((n, 2)) + [0.0, 1.0], np.full(n, 0.5))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        C = gn.navigation_map(pk, method=method, faces=faces, progress=False)
+    assert C.n_grains == n and C.n_pairs == 0
+    assert C.pairs.dtype == np.int64 and C.pairs.shape == (0, 2)
+    assert C.attrs["gap"].shape == (0,)
+    assert ("face" in C.attrs) == faces
+    if faces:
+        assert C.attrs["face"].shape == (0,)
