@@ -328,6 +328,13 @@ transmissions  1670     70      0       63           3       1534
   the certified pairs should not depend on it, but the collinear false pair of
   test_collinear_row_keeps_the_pairs_without_a_vertex shows that they can).)
 
+  Confirmed with mutmut (``--survivors --children 1``, 18:32-18:45, main 34b7112, the
+  machine otherwise quiet): _navigation 408 / 373 killed / 30 equivalent / 5 left (1.2 %),
+  _nav_surface 215 / 193 killed / 1 timeout / 21 equivalent / 0 left (0.0 %), _nav_points
+  289 / 275 killed / 13 equivalent / 1 left (0.3 %): exactly the classification by hand.
+  _nav_slabs, _nav_tess and _setvoronoi's six functions are the hand classification, not
+  re-measured.
+
 * Re-measured after the speed work of this evening (dc309cc..86366fc: ``_plan`` rows in
   order with ids as targets, the spare copy of w0, ``sender_csr``'s per-bucket counting and
   direct fill, Kahn's sort taking the in-degrees, the report's tables made when read): the
