@@ -329,9 +329,9 @@ class Transmission:
         self.report = report if report is not None else TransmissionReport()
         if check or cycles == "condense":
             self.levels  # raises CycleError with the grains (ids) of one cycle
-        self.report._defer("undersupported", self._undersupported())
+        self.report._defer("undersupported", self._undersupported_maker())
         if q is not None:
-            self.report._defer("bad_rows", self._bad_rows())
+            self.report._defer("bad_rows", self._bad_rows_maker())
         if strict:
             self.check_strict()
 
@@ -431,7 +431,7 @@ class Transmission:
         t._rule = self._rule if rule is None else rule
         t._rule_fn, t._nonlinear = None, False
         t._matrix, t._plan, t._first = None, None, None
-        t.report._defer("bad_rows", t._bad_rows())
+        t.report._defer("bad_rows", t._bad_rows_maker())
         return t
 
     def with_w0(self, w0):
@@ -638,13 +638,13 @@ class Transmission:
     def _ids(self, grains):
         return _ids_of(self.packing, grains)
 
-    def _undersupported(self):
+    def _undersupported_maker(self):
         """The maker of ``report.undersupported`` (holding the arrays it needs, not self: a
         report that held its transmission would keep both alive until the cyclic GC)."""
         return partial(_undersupported_table, np.asarray(self._floor), self.supports, self.packing)
 
-    def _bad_rows(self):
-        """The maker of ``report.bad_rows`` (see :meth:`_undersupported`)."""
+    def _bad_rows_maker(self):
+        """The maker of ``report.bad_rows`` (see :meth:`_undersupported_maker`)."""
         return partial(_bad_rows_table, np.asarray(self._indptr), np.asarray(self._q),
                        np.asarray(self._share), self.packing)
 
