@@ -33,10 +33,10 @@ from ._roughness import (SurfaceGrid, curvature_focalisation, height_correlation
                          layer_profiles, layer_roughness, persistence_fit, persistence_length,
                          surface_roughness)
 from ._gof import hill_estimator
-from ._stable import fit_stable, stable_cf_estimate, stable_quantile_estimate
+from ._stable import fit_stable, stable_cf_estimate, stable_ppf, stable_quantile_estimate
 
 __all__ = [
-    "fit_stable", "stable_quantile_estimate", "stable_cf_estimate", "hill_estimator",
+    "fit_stable", "stable_quantile_estimate", "stable_cf_estimate", "stable_ppf", "hill_estimator",
     "normalised_weights", "weight_histogram", "fit_exponential_tail", "qmodel_pdf", "fit_gamma",
     "fit_layers", "lorenz_curve", "load_concentration",
     "edge_forces", "degree_distribution", "grain_statistics", "network_summary",

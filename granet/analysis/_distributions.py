@@ -16,7 +16,7 @@ from scipy.special import digamma, polygamma
 from .._errors import InputError
 from .._sorting import groups as layer_groups
 from .._validate import as_float_array, as_index_array, rng
-from ._gof import gof_columns
+from ._gof import empty_gof, gof_columns
 from ._stable import _COLUMNS as _STABLE_COLUMNS
 from ._stable import MIN_STABLE, fit_stable
 
@@ -159,11 +159,15 @@ def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100
         ``ks_stat``, ``ks_pvalue`` (parametric bootstrap, v_0 refitted on
         every sample), ``n_gof``, observed and fitted tail quantiles
         (``q_obs_99``, ``q_fit_99``, …, see :func:`fit_stable`), the Hill
-        index ``hill`` (``hill_lo``, ``hill_hi``, ``hill_k``) and ``tail_evidence``.
+        index ``hill`` (``hill_lo``, ``hill_hi``, ``hill_k``), ``tail_evidence``
+        and ``note``: with fewer than 5 values above ``v_min`` the row is NaN
+        and ``note`` says so (never an exception).
 
     Examples
     --------
     >>> import numpy as np
+    >>> fit_exponential_tail([0.2, 0.5, 1.5]).note[0]
+    'only 1 values above v_min = 1 (< 5): no tail fitted'
     >>> x = 1 + np.random.default_rng(0).exponential(0.5, 20000)
     >>> round(float(fit_exponential_tail(x, v_min=1.0, n_boot=0).decay[0]), 2)
     0.5
@@ -172,8 +176,10 @@ def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100
     x = x[np.isfinite(x)]
     t = x[x > v_min] - v_min
     if t.size < 5:
-        raise InputError(f"only {t.size} values above v_min={v_min}; an exponential tail "
-                         "fit needs at least 5")
+        note = f"only {t.size} values above v_min = {v_min:g} (< 5): no tail fitted"
+        row = {"n_tail": t.size, "v_min": float(v_min), "decay": np.nan, "decay_lo": np.nan,
+               "decay_hi": np.nan, **empty_gof(note), "note": note}
+        return pd.DataFrame([row])
     v0 = float(t.mean())
     lo = hi = np.nan
     if n_boot > 0:
@@ -185,7 +191,7 @@ def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100
                       lambda X, th: 1 - np.exp(-X / th), lambda th, size, gen: gen.exponential(th[0], size),
                       lambda p: stats.expon.ppf(p, scale=v0), int(n_gof), rng(seed))
     row = {"n_tail": t.size, "v_min": float(v_min), "decay": v0, "decay_lo": lo, "decay_hi": hi}
-    row.update(gof)
+    row.update(gof, note="")
     return pd.DataFrame([row])
 
 
@@ -226,7 +232,9 @@ def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100):
         values, which assumes independent values), ``mean``, ``var``, and
         the goodness-of-fit columns of :func:`fit_stable` (``ks_stat``,
         ``ks_pvalue`` from ``n_gof`` parametric-bootstrap samples refitted
-        by maximum likelihood, tail quantiles, Hill index, ``tail_evidence``).
+        by maximum likelihood, tail quantiles, Hill index, ``tail_evidence``)
+        and ``note``: fewer than 10 positive values or a constant sample give
+        a NaN row with ``note`` saying so (never an exception).
 
     Examples
     --------
@@ -237,16 +245,24 @@ def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100):
     """
     x = as_float_array(v, "v", finite=False).ravel()
     x = x[np.isfinite(x) & (x > 0)]
-    if x.size < 10:
-        raise InputError(f"fit_gamma needs at least 10 positive values, got {x.size}")
+    note = (f"{x.size} positive values (< 10): no Gamma law fitted" if x.size < 10 else
+            f"constant sample (every positive value is {x[0]:g}): the Gamma shape is unbounded"
+            if np.ptp(x) <= 1e-12 * x.max() else "")
+    if note:
+        row = {"n": x.size, "k": np.nan, "k_lo": np.nan, "k_hi": np.nan,
+               "mean": float(x.mean()) if x.size else np.nan,
+               "var": float(x.var()) if x.size else np.nan, **empty_gof(note), "note": note}
+        return pd.DataFrame([row])
 
     def shape(s):
         # MLE of k with the mean free: log k - digamma k = log mean - mean log
-        s_ = np.log(s.mean(axis=-1)) - np.log(s).mean(axis=-1)
-        k = (3 - s_ + np.sqrt((s_ - 3) ** 2 + 24 * s_)) / (12 * s_)  # Minka's start
-        for _ in range(6):  # Newton on log k - psi(k) = s_
-            k = k - (np.log(k) - digamma(k) - s_) / (1 / k - polygamma(1, k))
-        return k
+        # (a constant bootstrap replicate has s_ = 0: k = inf, kept as an unbounded bound)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s_ = np.maximum(np.log(s.mean(axis=-1)) - np.log(s).mean(axis=-1), 0.0)
+            k = (3 - s_ + np.sqrt((s_ - 3) ** 2 + 24 * s_)) / (12 * s_)  # Minka's start
+            for _ in range(6):  # Newton on log k - psi(k) = s_
+                k = k - (np.log(k) - digamma(k) - s_) / (1 / k - polygamma(1, k))
+        return np.where(s_ > 0, k, np.inf)
 
     k = float(shape(x))
     lo = hi = np.nan
@@ -263,7 +279,7 @@ def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100):
         lambda th, size, gen: gen.gamma(th[0], th[1] / th[0], size),
         lambda p: stats.gamma.ppf(p, k, scale=m / k), int(n_gof), g)
     row = {"n": x.size, "k": k, "k_lo": lo, "k_hi": hi, "mean": m, "var": float(x.var())}
-    row.update(gof)
+    row.update(gof, note="")
     return pd.DataFrame([row])
 
 

@@ -66,7 +66,10 @@ def hill_estimator(x, k=None, ci=0.95):
     -------
     DataFrame, one row
         ``n``, ``k``, ``x_k`` (the threshold :math:`X_{(k+1)}`), ``alpha``,
-        ``alpha_lo``, ``alpha_hi``. NaN with fewer than 10 positive values.
+        ``alpha_lo``, ``alpha_hi``, ``note``. NaN with fewer than 10 positive
+        values, α = inf when the k + 1 largest values are equal (no tail),
+        each with ``note`` saying so; ``alpha_lo`` is 0 when the normal
+        interval reaches below 0 (small k).
 
     Examples
     --------
@@ -79,7 +82,8 @@ def hill_estimator(x, k=None, ci=0.95):
     v = as_float_array(x, "x", finite=False).ravel()
     v = v[np.isfinite(v) & (v > 0)]
     n = v.size
-    row = {"n": n, "k": 0, "x_k": np.nan, "alpha": np.nan, "alpha_lo": np.nan, "alpha_hi": np.nan}
+    row = {"n": n, "k": 0, "x_k": np.nan, "alpha": np.nan, "alpha_lo": np.nan, "alpha_hi": np.nan,
+           "note": f"{n} positive values (< 10): no tail index"}
     if not 0 < ci < 1:
         raise InputError(f"ci must lie in (0, 1), got {ci}")
     if n < 10:
@@ -92,8 +96,10 @@ def hill_estimator(x, k=None, ci=0.95):
     lg = np.log(top[:k]).mean() - np.log(top[k])
     a = 1 / lg if lg > 0 else np.inf
     z = stats.norm.ppf(0.5 + ci / 2)
-    row.update(k=k, x_k=float(top[k]), alpha=float(a), alpha_lo=float(a * max(1 - z / np.sqrt(k), 0)),
-               alpha_hi=float(a * (1 + z / np.sqrt(k))))
+    lo = max(1 - z / np.sqrt(k), 0.0)
+    row.update(k=k, x_k=float(top[k]), alpha=float(a), alpha_lo=float(a * lo) if lo > 0 else 0.0,
+               alpha_hi=float(a * (1 + z / np.sqrt(k))),
+               note="" if lg > 0 else f"the {k + 1} largest values are equal: no tail (α = inf)")
     return pd.DataFrame([row])
 
 

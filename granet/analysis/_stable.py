@@ -24,7 +24,7 @@ from .._errors import InputError
 from .._validate import as_float_array, rng
 from ._gof import GOF_COLUMNS, empty_gof, gof_columns
 
-__all__ = ["fit_stable", "stable_quantile_estimate", "stable_cf_estimate"]
+__all__ = ["fit_stable", "stable_quantile_estimate", "stable_cf_estimate", "stable_ppf"]
 
 # McCulloch (1986) tables III, IV, V and VII, as transcribed in scipy
 # (scipy/stats/_levy_stable, BSD-3-Clause).
@@ -128,6 +128,19 @@ def _check_sample(x, name="sample", min_n=10):
     if np.ptp(x) == 0:
         raise InputError(f"{name} is constant ({x[0]}); a stable law cannot be fitted")
     return x
+
+
+def _degenerate(x, min_n):
+    """Why no stable law is fitted to ``x`` ("" when one is)."""
+    if x.size < max(min_n, 10):
+        return f"too few samples (n = {x.size} < {max(min_n, 10)}): γ is not reported"
+    if np.ptp(x) == 0:
+        return f"constant sample (every value is {x[0]:g}): no stable law is fitted"
+    q05, q25, q75, q95 = np.percentile(x, [5, 25, 75, 95])
+    if q75 == q25 or q95 == q05:
+        return ("more than half of the values are equal (a quantile range of the estimators "
+                "is 0): no stable law is fitted")
+    return ""
 
 
 def _mcculloch(q, beta=None):
@@ -338,8 +351,6 @@ def _stable_cdf(m, g):
 
 
 def _stable_gof(x, point, method, beta, n_gof, g):
-    from scipy.stats import levy_stable
-
     a, b, c, d = point
     m = int(min(max(10000, 2 * x.size), 100000))
 
@@ -347,10 +358,102 @@ def _stable_gof(x, point, method, beta, n_gof, g):
         return _stable_draw(np.asarray(th, float)[None, :], *_uniforms(gen, size))
 
     def ppf(p):
-        return levy_stable.ppf(p, a, b, loc=d, scale=c)
+        return stable_ppf(p, a, b, loc=d, scale=c)
 
     fit = _stable_refit(method, beta)
     return gof_columns(x, fit, _stable_cdf(m, g), sample, ppf, n_gof, g)
+
+
+def _cdf_quiet(z, a, b):
+    """scipy's S1 CDF of the standardised law, its integration warnings kept from the user."""
+    import warnings
+
+    from scipy.stats import levy_stable
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        return float(levy_stable.cdf(z, a, b))
+
+
+def _invert_cdf(p, a, b, tol=1e-9, max_doublings=60):
+    """The standardised quantile at ``p`` by bracketing and bisecting scipy's CDF (NaN if none)."""
+    from scipy.optimize import brentq
+
+    def f(z):
+        return _cdf_quiet(z, a, b) - p
+
+    lo, hi = -1.0, 1.0
+    for _ in range(max_doublings):
+        flo = f(lo)
+        if not np.isfinite(flo) or flo <= 0:
+            break
+        lo *= 2
+    for _ in range(max_doublings):
+        fhi = f(hi)
+        if not np.isfinite(fhi) or fhi >= 0:
+            break
+        hi *= 2
+    if not (np.isfinite(flo) and np.isfinite(fhi)) or flo > 0 or fhi < 0:
+        return np.nan
+    try:
+        z = brentq(f, lo, hi, xtol=tol * max(1.0, abs(lo), abs(hi)), rtol=4 * np.finfo(float).eps,
+                   maxiter=500)
+    except (RuntimeError, ValueError):
+        return np.nan
+    return z if abs(f(z)) <= 1e-6 * max(p, 1 - p) + 1e-12 else np.nan
+
+
+def stable_ppf(p, gamma, beta, loc=0.0, scale=1.0):
+    """Quantiles of the S1 stable law, NaN where scipy's CDF cannot give them.
+
+    scipy's ``levy_stable.ppf`` brackets the root in a fixed interval and can
+    fail to converge deep in the lighter tail of a skewed law (e.g. the
+    0.1 % quantile at γ ≈ 1.15, β ≈ 0.66 raises ``RuntimeError``). Here each
+    quantile is scipy's where it converges and checks against the CDF
+    (|F(q) − p| ≤ 10⁻⁶); otherwise the CDF is inverted by doubling the
+    bracket and bisecting (Brent); a quantile the CDF cannot bracket is NaN
+    (never an exception). scipy's integration warnings do not reach the user.
+
+    Parameters
+    ----------
+    p : array_like
+        Probabilities in (0, 1).
+    gamma, beta, loc, scale : float
+        S1 parameters (γ, β, δ, c), as in :func:`fit_stable`.
+
+    Returns
+    -------
+    ndarray
+        Quantiles, NaN where none could be computed.
+
+    Examples
+    --------
+    >>> q = stable_ppf([0.001, 0.5, 0.999], 1.154997608596303, 0.6633090100250184)
+    >>> bool(q[0] < q[1] < q[2])
+    True
+    >>> bool(abs(stable_ppf(0.5, 2.0, 0.0)[0]) < 1e-9)
+    True
+    """
+    import warnings
+
+    from scipy.stats import levy_stable
+
+    p = np.atleast_1d(np.asarray(p, float))
+    z = np.full(p.shape, np.nan)
+    for k, pk in enumerate(p):
+        if not 0 < pk < 1:
+            continue
+        try:
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore")
+                zk = float(levy_stable.ppf(pk, gamma, beta))
+        except (RuntimeError, ValueError, OverflowError):
+            zk = np.nan
+        if not (np.isfinite(zk) and abs(_cdf_quiet(zk, gamma, beta) - pk)
+                <= 1e-6 * max(pk, 1 - pk) + 1e-12):
+            zk = _invert_cdf(pk, gamma, beta)
+        z[k] = zk
+    return loc + scale * z
 
 
 def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=100,
@@ -390,8 +493,10 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=
         p-value NaN). Each is drawn from the fitted law and refitted with the
         same ``method``.
     min_n : int
-        Smallest sample for which γ is reported (default 200); a smaller
-        sample gives a row of NaN with ``note`` saying so.
+        Smallest sample for which γ is reported (default 200, and never
+        below 10); a smaller sample, a constant one, or one whose central
+        quantile ranges vanish (more than half of the values equal) gives a
+        row of NaN with ``note`` saying why, never an exception.
 
     Returns
     -------
@@ -406,8 +511,9 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=
         ``q_obs_99_9``, ``q_fit_99_9`` (at 0.1 %, 1 %, 99 %, 99.9 %),
         ``hill``, ``hill_lo``, ``hill_hi``, ``hill_k`` (Hill tail index with
         k = ⌊√n⌋, :func:`hill_estimator`), ``tail_evidence`` (verdict, e.g. "no
-        evidence for a heavy tail") and ``note`` (too few samples; fitted law
-        with mass on negative values of a positive sample).
+        evidence for a heavy tail") and ``note`` (too few samples, a constant
+        or degenerate sample; fitted law with mass on negative values of a
+        positive sample; a fitted quantile that could not be computed, NaN).
 
     Examples
     --------
@@ -425,10 +531,10 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=
         raise InputError(f"beta must lie in [-1, 1], got {beta}")
     if not 0 < ci < 1:
         raise InputError(f"ci must lie in (0, 1), got {ci}")
-    x = _check_sample(x)
-    if x.size < min_n:
+    x = as_float_array(x, "sample").ravel()
+    note = _degenerate(x, min_n)
+    if note:
         row = {c: np.nan for c in _COLUMNS}
-        note = f"too few samples (n = {x.size} < {min_n}): γ is not reported"
         row.update(empty_gof(note), n=x.size, method=method, note=note)
         return pd.DataFrame([row], columns=_COLUMNS)
     est = {"quantile": stable_quantile_estimate, "cf": stable_cf_estimate, "mle": _mle}[method]
@@ -455,6 +561,13 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=
         row[name] = point[k]
         row[name + "_lo"], row[name + "_hi"] = bounds[k]
     row.update(gof)
-    row["note"] = ("the fitted law puts mass on negative values of a non-negative sample"
-                   if x.min() >= 0 and gof["q_fit_0_1"] < 0 else "")
+    notes = []
+    if x.min() >= 0 and gof["q_fit_0_1"] < 0:
+        notes.append("the fitted law puts mass on negative values of a non-negative sample")
+    missing = [k[6:].replace("_", ".") + " %" for k in gof if k.startswith("q_fit_")
+               and not np.isfinite(gof[k])]
+    if missing:
+        notes.append("fitted quantile(s) at " + ", ".join(missing) + " could not be computed "
+                     "(scipy's stable CDF does not bracket them): NaN")
+    row["note"] = "; ".join(notes)
     return pd.DataFrame([row], columns=_COLUMNS)

@@ -102,8 +102,8 @@ def test_exponential_tail_recovers_decay():
     r = ga.fit_exponential_tail(np.r_[np.full(100, 0.5), x], v_min=1.0, seed=0).iloc[0]
     assert r.n_tail == 5000
     assert r.decay_lo < 0.7 < r.decay_hi and r.ks_pvalue > 0.01
-    with pytest.raises(InputError, match="above v_min"):
-        ga.fit_exponential_tail([0.1, 0.2], v_min=1.0)
+    short = ga.fit_exponential_tail([0.1, 0.2, 1.5], v_min=1.0).iloc[0]
+    assert short.n_tail == 1 and np.isnan(short.decay) and "above v_min" in short.note
 
 
 def test_lorenz_and_concentration_known_values():

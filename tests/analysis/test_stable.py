@@ -110,3 +110,43 @@ def test_cf_estimate_is_affine_equivariant(a, b, seed):
     g2, b2, c2, d2 = ga.stable_cf_estimate(a * x + b)
     assert g2 == pytest.approx(g1, abs=1e-6) and b2 == pytest.approx(b1, abs=1e-6)
     assert c2 == pytest.approx(a * c1, rel=1e-6)
+
+
+def test_fitted_quantiles_where_scipy_ppf_does_not_converge():
+    """Seed 112 of the (1.2, 0.8) calibration sample fits to γ ≈ 1.15, β ≈ 0.66, where
+    scipy's levy_stable.ppf raises at p = 0.001: the fit still returns, and every fitted
+    quantile is a root of scipy's own CDF (checked independently of the inversion)."""
+    x = levy_stable.rvs(1.2, 0.8, loc=1.0, scale=2.0, size=3000, random_state=112)
+    row = ga.fit_stable(x, n_boot=100, seed=12, n_gof=0).iloc[0]
+    assert row.note == ""
+    for p, name in [(0.001, "0_1"), (0.01, "1"), (0.99, "99"), (0.999, "99_9")]:
+        q = row[f"q_fit_{name}"]
+        assert np.isfinite(q)
+        assert abs(levy_stable.cdf(q, row.gamma, row.beta, loc=row["loc"], scale=row.scale) - p) < 1e-6
+
+
+def test_stable_ppf_agrees_with_scipy_where_it_converges():
+    p = np.array([0.001, 0.01, 0.3, 0.5, 0.9, 0.999])
+    for a, b in [(1.5, 0.0), (1.8, -0.3), (0.9, 1.0), (2.0, 0.0)]:
+        ref = levy_stable.ppf(p, a, b, loc=0.7, scale=1.3)
+        np.testing.assert_allclose(ga.stable_ppf(p, a, b, loc=0.7, scale=1.3), ref, rtol=1e-8)
+
+
+def test_stable_ppf_at_the_edges_is_nan_not_an_exception():
+    q = ga.stable_ppf([0.0, 1.0, np.nan, 0.5], 1.5, 0.0)
+    assert np.isnan(q[:3]).all() and abs(q[3]) < 1e-9  # symmetric law: median at 0
+
+
+def test_uncomputable_fitted_quantile_is_nan_with_a_note(monkeypatch):
+    from scipy.stats import levy_stable as ls
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("Failed to converge after 100 iterations.")
+
+    monkeypatch.setattr(ls, "ppf", broken)
+    monkeypatch.setattr(ls, "cdf", lambda *a, **k: np.nan)
+    x = levy_stable.rvs(1.5, 0.5, size=400, random_state=4)
+    row = ga.fit_stable(x, n_boot=0, n_gof=0).iloc[0]
+    assert np.isnan([row.q_fit_0_1, row.q_fit_99_9]).all()
+    assert "could not be computed" in row.note and "0.1 %" in row.note
+    assert np.isfinite(row.gamma)
