@@ -12,7 +12,11 @@ Provenance. What comes from the paper (Aste, Di Matteo & Galleani d'Agliano
 :func:`conservation_check`), and the focalisation criterion n⁻ vs n⁺. From
 the literature (cited in each docstring): the q-model law, the stable
 estimators, the Hill index, the strong/weak split at the mean force, the
-Peters et al. chains, the participation number. granet's own definitions
+Peters et al. chains, the participation number, and everything about the
+measured force network (:func:`contact_forces`, :func:`force_distribution`,
+:func:`stress_tensors`, :func:`packing_stress`, :func:`fabric_tensor`,
+:func:`strong_weak_networks`, :func:`coordination`: the data the scalar model
+is tested against). granet's own definitions
 (documented with their equations): force chains as dominant-transmission
 paths, the local strong threshold, layer roughness and its persistence,
 curvature–focalisation correlation, fragility measures. The paper discusses
@@ -34,6 +38,9 @@ from ._roughness import (SurfaceGrid, curvature_focalisation, height_correlation
                          surface_roughness)
 from ._gof import hill_estimator
 from ._stable import fit_stable, stable_cf_estimate, stable_quantile_estimate
+from ._measured import contact_forces, coordination
+from ._contact_forces import force_distribution
+from ._stress import fabric_tensor, packing_stress, strong_weak_networks, stress_profile, stress_tensors
 
 __all__ = [
     "fit_stable", "stable_quantile_estimate", "stable_cf_estimate", "hill_estimator",
@@ -48,5 +55,7 @@ __all__ = [
     "strong_fraction_by_depth",
     "FragilityState", "fragility_state", "frozen_random_rule", "fragility", "fragility_profile",
     "fragility_experiment", "perturbation",
+    "contact_forces", "coordination", "force_distribution", "stress_tensors", "packing_stress",
+    "stress_profile", "fabric_tensor", "strong_weak_networks",
 ]
 from ._scalar_vs_vector import ScalarVsVector, carried_load, scalar_vs_vector, transmitted_load  # noqa: F401 (vector loads vs scalar rules)
