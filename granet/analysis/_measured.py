@@ -18,8 +18,9 @@ Walls. Every function that counts or sums wall contacts takes ``walls``:
 - a DataFrame: the wall rows of a normal-form contacts table (the table
   :func:`granet.io.read_contacts` returns; rows whose ``wall`` is not empty,
   or with ``j == -1``): ``i`` (grain id), ``fx fy [fz]`` (force by the grain
-  on the wall) or ``fn`` with a normal; optional ``nx ny [nz]`` (normal from
-  the grain to the wall) and ``cx cy [cz]`` (contact point). The lever arm is
+  on the wall) or ``fn`` [``ft``, 2D] with a normal; optional ``nx ny [nz]``
+  (normal from the grain to the wall; axis walls named ``xmin``, ``ymax``, …
+  have theirs) and ``cx cy [cz]`` (contact point). The lever arm is
   ``c - x_i`` when the contact point is given, else :math:`R_i \mathbf n`,
   else as for ``"auto"``. Every row is one contact.
 - ``None`` or ``False``: grain-grain contacts only.
@@ -91,6 +92,11 @@ def _unit(v):
     return v / np.where(norm > 0, norm, 1.0)[:, None], norm
 
 
+#: normal from the grain to an axis wall named by a reader (``xmin`` lies at small x: -e_x)
+_AXIS_WALLS = {f"{a}{side}": (k, -1.0 if side == "min" else 1.0) for k, a in enumerate(_AXES)
+               for side in ("min", "max")}
+
+
 def _wall_contacts(pk, K, walls="auto"):
     """Wall contacts: grain (W,), force by the grain on the wall (W, D), lever arm from the centre
     to the contact point (W, D), unit normal grain -> wall (W, D), wall name (W,), normal known (W,)."""
@@ -133,6 +139,12 @@ def _wall_contacts(pk, K, walls="auto"):
         n, norm = _unit(r)
         if np.any(norm == 0):
             n = None
+    if n is None and "wall" in w.columns:   # axis walls named xmin, ymax, ...: their normals
+        names = w["wall"].astype(str).str.lower().to_numpy()
+        if np.isin(names, list(_AXIS_WALLS)).all() and all(_AXIS_WALLS[v][0] < d for v in set(names)):
+            n = np.zeros((len(w), d))
+            ax = np.array([_AXIS_WALLS[v][0] for v in names], np.int64)
+            n[np.arange(len(w)), ax] = [_AXIS_WALLS[v][1] for v in names]
     if f is None:
         if "fn" not in w.columns or n is None:
             raise InputError("walls table needs fx, fy[, fz] (force by the grain on the wall), or fn with "
