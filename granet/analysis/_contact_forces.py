@@ -131,7 +131,7 @@ def force_distribution(K, packing=None, slabs=None, mu=None, n_gof=100, seed=Non
     power law below the mean: Radjai et al. 1996; Gamma: Coppersmith et al. 1996).
 
     The sample is the grain-grain contacts of K with a compressive normal
-    force :math:`f_n > 0` (:func:`contact_forces`; wall contacts do not enter;
+    force :math:`f_n > 0` (:func:`granet.analysis.contact_forces`; wall contacts do not enter;
     contacts with :math:`f_n \le 0` are left out and counted in
     ``df.attrs["excluded"]``, with a GranetWarning when some are tensile).
     Three laws, each by maximum likelihood:
