@@ -411,6 +411,8 @@ GROUPS = {
                ["tests/weights/test_propagation_result.py", "tests/weights/test_propagate.py",
                 "tests/weights/test_propagate_values.py"]),
     "layering": (["granet/layering/_layers.py"], ["tests/layering"]),
+    # propagate(method="layers") (moved from weights/_propagate.py: x__by_layers before)
+    "layer_solve": (["granet/layering/_solve.py"], [*WEIGHTS_TESTS, "tests/layering"]),
     "transmissions": (["granet/transmissions/*"], ["tests/transmissions", "tests/weights"]),
     # orienting, the rules, the topological order and the CSR's Python callers (not _transmission.py)
     "build": (["granet/transmissions/_build.py", "granet/transmissions/_rules.py",
@@ -635,9 +637,6 @@ EQUIVALENT += [
      "whether propagate makes the sweep a spare copy of w0 (or hands it w0 + load): a copy more "
      "or less, never the same array as the result's w0 or load (test_sweeps_overwrite_only_their_"
      "own_copies), speed only"),
-    ("xǁPlanǁ_receive_csr", re.compile(r"^senders = np\.repeat\(np\.arange\(self\.order\.size, (dtype=None)?\), "
-                                       r"np\.diff\(self\.indptr\)\)$"),
-     "np.arange of a Python int is int64 already"),
     ("xǁPlanǁ__init__", re.compile(r"^self\.blocks = None if start is None or start\.size - \d+ == "
                                    r"T\.n_grains else np\.asarray\(start\)$"), SWEEP_CHOICE),
     ("xǁPlanǁ__init__", re.compile(r"^self\.floor_idx = (None|np\.flatnonzero\(share >= 0\))$"),
@@ -649,14 +648,14 @@ EQUIVALENT += [
      "stuck is only read by flatnonzero: a float array of 0/1 marks the same grains"),
     ("x__topological", re.compile(r"^break$"),
      "a level without out-edges is the last one (a grain of level k + 1 has a sender at level k)"),
-    ("x__by_layers", re.compile(r'^warnings\.simplefilter\("ignore", \)$'),
+    ("x_by_layers", re.compile(r'^warnings\.simplefilter\("ignore", \)$'),
      "granet.layers warns only with GranetWarning (a degenerate layering)"),
-    ("x__by_layers", re.compile(r"^key = np\.where\(lay < 0, lay\.max\(\) \+ \d+, lay\)"),
+    ("x_by_layers", re.compile(r"^key = np\.where\(lay < 0, lay\.max\(\) \+ \d+, lay\)"),
      "any key past the last layer puts the unreached grains in the last block; the empty blocks "
      "in between solve and push nothing"),
-    ("x__by_layers", re.compile(r"^bounds = np\.searchsorted\(key\[order\], np\.arange\(int\(key\.max\(\)\) \+ \d+\)\)$"),
+    ("x_by_layers", re.compile(r"^bounds = np\.searchsorted\(key\[order\], np\.arange\(int\(key\.max\(\)\) \+ \d+\)\)$"),
      "bounds past the last key are empty blocks, which solve and push nothing"),
-    ("x__by_layers", re.compile(r"^C = Neighbours\(T\.n_grains, np\.column_stack\(\[T\.senders, T\.supporters\]\), "
+    ("x_by_layers", re.compile(r"^C = Neighbours\(T\.n_grains, np\.column_stack\(\[T\.senders, T\.supporters\]\), "
                                 r"(packing=None)?\)$"),
      "C's packing only names grains in C's messages (layers reads T.packing); and any "
      "layering of T gives the same weights"),

@@ -8,7 +8,7 @@ import pandas as pd
 import scipy.sparse as sp
 
 from .._errors import CycleError, InputError, SupportError
-from .._sorting import group_by_key
+from .._sorting import group_by_key, writable
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
 from ._csr import edge_arrays, ids_local, kahn_rows, sender_csr, valid_edges
@@ -596,10 +596,8 @@ class Transmission:
     def receive_csr(self):
         """CSR of Qᵀ's pattern: ``(ptr, senders)``, row *i* lists the grains *j → i*."""
         if getattr(self, "_recv", None) is None:
-            from ..weights._plan import plan_for
-
-            p = plan_for(self)
-            self._recv = (p.in_ptr, p.in_src)
+            perm, ptr = group_by_key(self._n, writable(np.asarray(self._dst, np.int64)))
+            self._recv = (ptr, np.asarray(self.senders, np.int64)[perm])
         return self._recv
 
     @property

@@ -10,8 +10,8 @@ are near each other in memory anyway, and the gather and scatter would cost
 more than they save). With strongly connected sets (``cycles="condense"``)
 the sweep goes over the condensation: a set of m > 1 grains is one dense
 m×m solve of :math:`(I - Q_{CC}^T) w_C = w^0_C + \\text{inflow}_C` before its
-outgoing edges push on. The CSR of Qᵀ (rows = supporters), which layering
-walks, is built on demand.
+outgoing edges push on. (The CSR of Qᵀ, rows = supporters, which layering
+walks, is the transmission's own: ``Transmission.receive_csr``.)
 
 When does which sweep run: with scattered ids (users' files) the
 transmission's topological sort has already done the first sweep with its
@@ -33,7 +33,6 @@ import numpy as np
 from .._jit import empty
 from .._prefetch import prefetch
 from .._sorting import group_by_key as _group
-from .._sorting import writable
 
 __all__ = ["Plan", "LevelPlan", "plan_for", "level_plan_for"]
 
@@ -167,7 +166,7 @@ def _push(order, indptr, dst, q, in_order, w):
 
 class Plan:
     """The topological order, the transmission's own CSR (by sender) and the floor
-    and sink grains, for linear sweeps; the in-edge CSR (by supporter) on demand."""
+    and sink grains, for linear sweeps."""
 
     def __init__(self, T):
         self.order = np.asarray(T.topological_order, np.int64)
@@ -180,7 +179,6 @@ class Plan:
         self.floor_idx = np.flatnonzero(share > 0)
         self.floor_share = share[self.floor_idx]
         self.sink_idx = np.flatnonzero(~fl & (s == 0) & (share == 0))
-        self._receive = None
         self._ranked = None
         self._swept = False
         # ids in (or against) topological order: consecutive grains of the order are near
@@ -226,21 +224,6 @@ class Plan:
         if self.local:
             return sweep_push(self.order, ptr, rd, rq, b, in_order=True, work=work)
         return sweep_ranked(self.order, ptr, rd, rq, b, out=work)
-
-    @property
-    def in_ptr(self):
-        return self._receive_csr()[0]
-
-    @property
-    def in_src(self):
-        return self._receive_csr()[1]
-
-    def _receive_csr(self):
-        if self._receive is None:
-            perm, ptr = _group(self.order.size, writable(self.dst))
-            senders = np.repeat(np.arange(self.order.size, dtype=np.int64), np.diff(self.indptr))
-            self._receive = (ptr, senders[perm])
-        return self._receive
 
 
 class LevelPlan:

@@ -14,6 +14,12 @@ __all__ = ["propagate"]
 
 CONSERVATION_RTOL = 1e-9
 
+#: Methods of :func:`propagate` that a later stage provides, by name: ``solve(T, b, layering)``
+#: returning the weights for the applied weights ``b``. granet.layering adds ``"layers"`` when it
+#: is imported (``import granet`` always imports it): the weights stage never imports the
+#: layering, which comes after it (tools/imports.py).
+SOLVERS = {}
+
 
 def propagate(T, w0=None, load=None, method="topological", layering=None, check=True):
     r"""The weights :math:`w = (I - Q^T)^{-1}(w^0 + \text{load})` on a transmission DAG.
@@ -97,8 +103,8 @@ def propagate(T, w0=None, load=None, method="topological", layering=None, check=
         realised = T.with_fractions(q) if T.nonlinear else T
     elif method == "sparse":
         w, realised = _sparse(T, b), T
-    elif method == "layers":
-        w, realised = _by_layers(T, b, layering), T
+    elif method in SOLVERS:
+        w, realised = SOLVERS[method](T, b, layering), T
     else:
         raise InputError(f"unknown propagation method {method!r}")
     p = plan_for(T)
@@ -190,45 +196,6 @@ def _sparse(T, b):
     from scipy.sparse.linalg import spsolve
 
     return spsolve(_system(T), b)  # float64 (N,) for b of shape (N,)
-
-
-def _by_layers(T, b, layering):
-    """Block forward substitution over layers: Eq. (14) with intra-layer solves."""
-    from scipy.sparse.linalg import spsolve
-
-    if layering is None:
-        from ..layering import layers as _layers
-        from ..network import Neighbours
-
-        C = Neighbours(T.n_grains, np.column_stack([T.senders, T.supporters]), packing=T.packing)
-        with warnings.catch_warnings():  # a degenerate layering does not affect the solve
-            warnings.simplefilter("ignore", GranetWarning)
-            layering = _layers(C, T)
-    lay = np.asarray(layering.layer)
-    if lay.shape != (T.n_grains,):
-        raise InputError("the layering belongs to another packing")
-    if T.n_grains == 0:
-        return np.zeros(0)
-    Q = T.matrix
-    Qt = Q.T.tocsr()  # row i: the weight i receives
-    w = np.zeros(T.n_grains)
-    inflow = np.zeros(T.n_grains)
-    key = np.where(lay < 0, lay.max() + 1, lay)  # unreached grains form the last block
-    order = np.argsort(key)  # the order inside a block does not matter
-    bounds = np.searchsorted(key[order], np.arange(int(key.max()) + 2))
-    for a, z in zip(bounds[:-1], bounds[1:]):
-        idx = order[a:z]
-        rhs = b[idx] + inflow[idx]
-        inner = Qt[idx][:, idx]
-        if inner.nnz:
-            w[idx] = spsolve((sp.identity(idx.size) - inner).tocsc(), rhs)
-        else:
-            w[idx] = rhs
-        # this block's transmissions, to later blocks (and to its own grains, solved already:
-        # that inflow is never read)
-        out = Q[idx].tocoo()
-        np.add.at(inflow, out.col, out.data * w[idx[out.row]])
-    return w
 
 
 def _check_conservation(res):
