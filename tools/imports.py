@@ -51,8 +51,8 @@ ROOT = "granet"
 #: checks) and like every stage after the root is loaded on first use. ``cli`` is the
 #: outermost layer (it runs reports and ensembles).
 STAGES = (
-    ("base", ("granet._errors", "granet._jit", "granet._prefetch", "granet._sorting",
-              "granet._validate")),
+    ("base", ("granet._errors", "granet._jit", "granet._prefetch", "granet._progress",
+              "granet._sorting", "granet._validate")),
     ("packing", ("granet.packing",)),
     ("network", ("granet.network",)),
     ("transmissions", ("granet.transmissions",)),

@@ -31,6 +31,7 @@ import pandas as pd
 from scipy import stats
 
 from .._errors import InputError
+from .._progress import bar as progress_bar
 from .._validate import rng
 from ._chains import _edge_threshold, _threshold_label
 from .._sorting import unique
@@ -362,7 +363,7 @@ def _ci(x, ci):
 
 
 def fragility_experiment(make, perturb, seeds, rule="uniform", load_at=None, threshold="local",
-                         fixed_load_set=True, ci=0.95, progress=False):
+                         fixed_load_set=True, ci=0.95, progress=None):
     """Repeat a perturbation over seeds and summarise with confidence intervals.
 
     Provenance: granet's own.
@@ -388,8 +389,10 @@ def fragility_experiment(make, perturb, seeds, rule="uniform", load_at=None, thr
         closure, renumbers most layers).
     ci : float
         Level of the t confidence intervals over seeds.
-    progress : bool
-        tqdm progress bar.
+    progress : bool, optional
+        A tqdm bar of the seeds done, on stderr.
+        Default: only when stderr is a terminal; the environment variable
+        ``GRANET_PROGRESS=1`` or ``0`` forces bars on or off.
 
     Returns
     -------
@@ -399,10 +402,8 @@ def fragility_experiment(make, perturb, seeds, rule="uniform", load_at=None, thr
         One row per measure (``layer_change``, ``jaccard_strong``,
         ``weight_l1``): ``measure``, ``mean``, ``ci_lo``, ``ci_hi``, ``n``.
     """
-    from tqdm.auto import tqdm
-
     rows = []
-    for s in tqdm(list(seeds), disable=not progress, desc="fragility"):
+    for s in progress_bar(progress, iterable=list(seeds), desc="fragility"):
         pk, K = make(s)
         a = fragility_state(pk, K, rule=rule, seed=s, load_at=load_at, threshold=threshold)
         pk2, K2, load2, site, same = perturb(pk, K, load_at, rng(s))

@@ -9,6 +9,7 @@ import pandas as pd
 from .. import generate as gen
 from .. import io as gio
 from .._errors import FormatError, GranetError, InputError
+from .._progress import from_cli, wanted
 from ._inputs import detect, lammps_options, parse_box, read_packing, read_tables, text_options
 
 __all__ = ["analyze", "generate", "convert", "info", "datasets", "default_packing", "parse_down",
@@ -36,12 +37,9 @@ def _say(args, text):
 
 
 def progress(args):
-    """Whether to draw progress bars: ``--progress on/off``, or auto = stderr is a terminal."""
-    if args.quiet or args.progress == "off":
-        return False
-    if args.progress == "on":
-        return True
-    return bool(getattr(sys.stderr, "isatty", lambda: False)())
+    """Whether to draw progress bars: ``--progress on/off``, or auto = ``GRANET_PROGRESS``
+    when set, else whether stderr is a terminal (:mod:`granet._progress`)."""
+    return wanted(from_cli(args.quiet, args.progress))
 
 
 def parse_down(text, dim=None):

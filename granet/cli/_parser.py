@@ -75,7 +75,8 @@ def _common(p):
                    help="no progress bars, messages or warnings (errors are still printed)")
     p.add_argument("--progress", choices=["auto", "on", "off"], default="auto",
                    help="progress bars on stderr: auto = only when stderr is a terminal (log "
-                        "files and pipes get none), on = always, off = never")
+                        "files and pipes get none; GRANET_PROGRESS=1/0 forces them), on = always, "
+                        "off = never")
 
 
 def _inputs(p):

@@ -9,6 +9,7 @@ import argparse
 import sys
 
 from .._errors import GranetError, InputError
+from .._progress import from_cli
 
 __all__ = ["add_parser", "add_arguments", "run", "main", "parse_seeds"]
 
@@ -43,6 +44,10 @@ def add_arguments(p):
     p.add_argument("--workers", type=int, help="worker processes of the local cluster "
                    "(default: one per core)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--progress", choices=["auto", "on", "off"], default="auto",
+                   help="the progress bar on stderr: auto = only when stderr is a terminal (log "
+                        "files and pipes get none; GRANET_PROGRESS=1/0 forces it), on = always, "
+                        "off = never")
     p.set_defaults(run=run, func=run)
     return p
 
@@ -66,7 +71,7 @@ def run(args):
         if not out:
             raise InputError("give --out DIR (or [ensemble] out in the spec)")
         ens = ensemble(args.spec, seeds=seeds, scheduler=args.scheduler, workers=args.workers,
-                       out=out, progress=not args.quiet)
+                       out=out, progress=from_cli(args.quiet, args.progress))
     except KeyboardInterrupt:
         if out is not None:
             from ._store import done_keys

@@ -7,9 +7,8 @@ import os
 import tempfile
 from pathlib import Path
 
-from tqdm.auto import tqdm
-
 from .._errors import GranetError, InputError
+from .._progress import bar as progress_bar
 from ._aggregate import Ensemble
 from ._realise import describe_failure, run_realisation
 from ._spec import (apply_params, expand_params, load_spec, params_json, realisation_key,
@@ -65,7 +64,7 @@ def plan(spec, seeds=None, params=None):
 
 
 def ensemble(spec, seeds=None, params=None, scheduler=None, workers=None, out=None,
-             progress=True):
+             progress=None):
     r"""Run an ensemble of realisations, one Dask task each, streamed to a Parquet dataset.
 
     Each realisation generates (or imports) a packing from its seed, builds
@@ -98,8 +97,10 @@ def ensemble(spec, seeds=None, params=None, scheduler=None, workers=None, out=No
     out : path, optional
         Output directory (created); default the spec's ``[ensemble] out``,
         else a new temporary directory.
-    progress : bool, default True
-        A tqdm bar of realisations done.
+    progress : bool, optional
+        A tqdm bar of realisations done, on stderr.
+        Default: only when stderr is a terminal; the environment variable
+        ``GRANET_PROGRESS=1`` or ``0`` forces bars on or off.
 
     Returns
     -------
@@ -134,8 +135,8 @@ def ensemble(spec, seeds=None, params=None, scheduler=None, workers=None, out=No
     done = done_keys(out)
     todo = [t for t in tasks if t["key"] not in done]
     failures = []
-    bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), disable=not progress,
-               desc="realisations", unit="real")
+    bar = progress_bar(progress, total=len(tasks), initial=len(tasks) - len(todo),
+                       desc="realisations", unit="real")
     try:
         if todo:
             if scheduler == "serial":

@@ -4,9 +4,9 @@ import math
 import numbers
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from .._errors import GranetError, InputError
+from .._progress import bar as progress_bar
 from .._validate import as_float_array, rng
 from ..network import Contacts
 from ..packing import Packing
@@ -86,7 +86,9 @@ def deposition(n, dim=2, radii=1.0, width=None, seed=None, weights=None, progres
     weights : array_like, optional
         Proper weights; default the grain areas (2D) or volumes (3D).
     progress : bool, optional
-        Show a tqdm bar (default: for n >= 100000).
+        Show a tqdm bar on stderr. Default: for n >= 100000 and only when
+        stderr is a terminal; the environment variable ``GRANET_PROGRESS=1``
+        or ``0`` forces bars on or off.
 
     Returns
     -------
@@ -144,10 +146,9 @@ def deposition(n, dim=2, radii=1.0, width=None, seed=None, weights=None, progres
     present = np.zeros(n, dtype=bool)
     sup = np.full((n, 3), -1, dtype=np.int64)
     onfl = np.zeros(n, dtype=bool)
-    show = n >= 100_000 if progress is None else bool(progress)
     chunk = max(1000, n // 50)
     used = 0
-    with tqdm(total=n, disable=not show, desc="deposition", unit="grain") as bar:
+    with progress_bar(progress, grains=n, total=n, desc="deposition", unit="grain") as bar:
         for a in range(0, n, chunk):
             b = min(n, a + chunk)
             q = np.arange(a, b, dtype=np.int64)

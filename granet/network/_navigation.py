@@ -4,6 +4,7 @@ import numpy as np
 
 from ..packing._frame import upright_packing
 from .._errors import InputError
+from .._progress import bar as progress_bar, wanted
 from .._validate import threads
 from ._graph import Neighbours
 from ._nav_images import floor_height
@@ -67,7 +68,9 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
         result does not depend on it): ``"delaunay"`` and ``"radical"`` on
         periodic packings, the surface samples of ``"set"`` (see Notes).
     progress : bool, optional
-        Show a tqdm bar of the stages (default: for N >= 100000).
+        Show a tqdm bar of the stages on stderr. Default: for N >= 100000 and
+        only when stderr is a terminal; the environment variable
+        ``GRANET_PROGRESS=1`` or ``0`` forces bars on or off.
 
     Returns
     -------
@@ -204,7 +207,7 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     if n < 2:
         pairs, gap, face = np.zeros((0, 2), np.int64), np.zeros(0), np.zeros(0)
     else:
-        show = n >= 100_000 if progress is None else bool(progress)
+        show = wanted(progress, grains=n)
         with _Stages(5 if method == "set" else 3, show) as stage:
             # neighbours do not depend on the frame; the floor and surface treatment
             # need "up" along the last axis (see upright_packing)
@@ -248,10 +251,8 @@ class _Stages:
     """A tqdm bar over the stages of a computation: ``stage(name)`` as each starts."""
 
     def __init__(self, total, show):
-        from tqdm.auto import tqdm  # loads on first use (import time of granet)
-
-        self.bar = tqdm(total=total, disable=not show, desc="navigation map", unit="stage",
-                        leave=False)
+        self.bar = progress_bar(show, total=total, desc="navigation map", unit="stage",
+                                leave=False)
         self.started = False
 
     def __call__(self, name):

@@ -4,11 +4,11 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from tqdm.auto import tqdm
 
 from .. import analysis as an
 from .. import io as gio
 from .._errors import GranetError, GranetWarning, InputError
+from .._progress import bar as progress_bar
 from .._validate import number, seed_value
 from ..layering import layers
 from ..network import contacts as find_contacts
@@ -171,7 +171,7 @@ class Analysis:
 
         return render(self)
 
-    def write(self, out, formats=("csv", "parquet"), progress=False):
+    def write(self, out, formats=("csv", "parquet"), progress=None):
         """Write ``report.html`` and the tables into the folder ``out``, atomically.
 
         See :func:`granet.report.write`.
@@ -182,7 +182,7 @@ class Analysis:
 
 
 def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=0,
-            neighbours="set", n_boot=100, fragility=True, progress=False, source=None,
+            neighbours="set", n_boot=100, fragility=True, progress=None, source=None,
             orientation="down", n_gof=100, vector_mu=None, provenance=None):
     """Run the whole pipeline on one packing and collect its tables.
 
@@ -230,8 +230,10 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         (:func:`granet.forces.solve`) and compare the scalar rules with its
         loads (:func:`granet.analysis.scalar_vs_vector`): tables
         ``vector_summary``, ``vector_layers``, ``vector_grains``.
-    progress : bool
-        Show a tqdm bar over the stages.
+    progress : bool, optional
+        Show a tqdm bar over the stages, on stderr.
+        Default: only when stderr is a terminal; the environment variable
+        ``GRANET_PROGRESS=1`` or ``0`` forces bars on or off.
     source : str, optional
         Where the packing came from (recorded in the parameters).
     provenance : dict, optional
@@ -263,8 +265,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
                          "choose another --rule")
     steps = ["contacts", "navigation map", "transmission", "propagation", "layers", "statistics",
              "fragility"]
-    bar = tqdm(total=len(steps), disable=not progress, desc="granet analyze", unit="step",
-               leave=False)
+    bar = progress_bar(progress, total=len(steps), desc="granet analyze", unit="step", leave=False)
     try:
         bar.set_postfix_str(steps[0])
         if K is None:

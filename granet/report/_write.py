@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import InputError
+from .._progress import bar as progress_bar
 from ..io import write_table
 from ..io._common import clean_stale, temp_prefix, usual_mode
 
@@ -98,7 +99,7 @@ def _jsonable(v):
     return v if isinstance(v, (int, float, str, bool, type(None))) else str(v)
 
 
-def write(a, out, formats=("csv", "parquet"), progress=False):
+def write(a, out, formats=("csv", "parquet"), progress=None):
     """Write an Analysis into the folder ``out``: ``report.html``, the tables and the parameters.
 
     Files: ``report.html`` (self-contained), ``<table>.csv`` and/or
@@ -111,20 +112,29 @@ def write(a, out, formats=("csv", "parquet"), progress=False):
     summary and the reasons for skipped sections). Written atomically
     (:func:`atomic_directory`).
 
+    Parameters
+    ----------
+    a : Analysis
+    out : path
+        The folder (replaced atomically).
+    formats : subset of ("csv", "parquet")
+    progress : bool, optional
+        A tqdm bar of the tables written, on stderr.
+        Default: only when stderr is a terminal; the environment variable
+        ``GRANET_PROGRESS=1`` or ``0`` forces bars on or off.
+
     Returns
     -------
     Path
         The report file.
     """
-    from tqdm.auto import tqdm
-
     bad = set(formats) - {"csv", "parquet"}
     if bad or not formats:
         raise InputError(f"formats must be a non-empty subset of ('csv', 'parquet'), got {formats}")
     out = Path(out)
     names = []
     with atomic_directory(out) as tmp:
-        for name, df in tqdm(a.tables.items(), disable=not progress, desc="tables", leave=False):
+        for name, df in progress_bar(progress, iterable=a.tables.items(), desc="tables", leave=False):
             for fmt in formats:
                 fname = f"{name}.{fmt}"
                 write_table(tmp / fname, df)
