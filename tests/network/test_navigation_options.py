@@ -6,7 +6,6 @@ grains, is under the packing, i.e. when a probe of the mean radius (diameter 2)
 cannot pass between them: g < 2.
 """
 
-import re
 import warnings
 
 import numpy as np
@@ -56,22 +55,24 @@ def test_method_contacts_is_k_with_its_gaps():
     assert isinstance(C, gn.Neighbours) and C.packing is pk
 
 
-STAGE = re.compile(r"(\d+)/(\d+) \[[^\]]*?stage/s, ([^\]]+?)\]")
-
-
 @pytest.mark.parametrize("method, stages", [
     ("set", ["periodic images", "sampling surfaces", "triangulating 54 samples",
              "certifying vertices", "pairs"]),
     ("delaunay", ["periodic images", "triangulating", "pairs"])])
-def test_progress_counts_the_stages(method, stages, capfd):
-    """The bar shows k/total with the name of stage k + 1 as each stage starts."""
+def test_progress_counts_the_stages(method, stages, monkeypatch):
+    """The bar shows k/total with the name of stage k + 1 as each stage starts (read from the
+    bar's own count and postfix, not from its printed lines, which tqdm may skip under load)."""
+    import granet.network._navigation as nav
+    seen = []
+
+    class Recording(nav._Stages):
+        def __call__(self, name):
+            super().__call__(name)
+            seen.append((self.bar.n, self.bar.total, self.bar.postfix))
+
+    monkeypatch.setattr(nav, "_Stages", Recording)
     pk = gn.Packing([[0.0, 0.0], [2.2, -1.6], [2.2, 1.6], [4.4, 0.0]], [1.0, 0.2, 0.2, 1.0])
     gn.navigation_map(pk, method=method, max_gap=np.inf, progress=True)
-    err = capfd.readouterr().err.replace("\r", "\n")
-    seen = []
-    for k, total, name in STAGE.findall(err):
-        if (int(k), int(total), name.strip()) not in seen:
-            seen.append((int(k), int(total), name.strip()))
     assert seen == [(k, len(stages), s) for k, s in enumerate(stages)]
 
 
