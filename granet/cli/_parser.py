@@ -41,24 +41,24 @@ def _parser_class():
     return functools.partial(argparse.ArgumentParser, formatter_class=HelpFormatter)
 
 
-def _positive_int(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return v
+def _whole_number(lo, what, below=None):
+    """An argparse type: ``text`` as an int >= ``lo``; otherwise the error "expected
+    {what}" (or "expected {below}" for a number below ``lo``), naming the text given."""
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if v < lo:
+            raise argparse.ArgumentTypeError(f"expected {below or what}, got {text!r}")
+        return v
+
+    return parse
 
 
-def _count(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
-    return v
+_positive_int = _whole_number(1, "a positive integer")
+_count = _whole_number(0, "a whole number >= 0")
+_line_number = _whole_number(0, "a line number", "a line number >= 0")
 
 
 def _frame(text):
@@ -68,6 +68,13 @@ def _frame(text):
         return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a frame number, 'first' or 'last', got {text!r}") from None
+
+
+def _finish(p, run):
+    """End a subcommand's parser: the options every command has, and the function it runs."""
+    _common(p)
+    p.set_defaults(run=run)
+    return p
 
 
 def _common(p):
@@ -98,16 +105,6 @@ def _lammps_options(p):
     p.add_argument("--wall-contacts", default=None, dest="wall_contacts", metavar="FILE",
                    help="LAMMPS dump custom with the fix wall/gran ... contacts columns (grain-wall "
                         "rows) (default: none, no wall forces)")
-
-
-def _line_number(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a line number, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected a line number >= 0, got {text!r}")
-    return v
 
 
 def _text_tables(p):
@@ -194,9 +191,7 @@ def _add_analyze(sub, cmd):
     p.add_argument("--tables", choices=["csv", "parquet", "both"], default="both",
                    help="table format(s) written beside the report")
     p.add_argument("-o", "--out", default="granet-report", help="output folder")
-    _common(p)
-    p.set_defaults(run=cmd.analyze)
-    return p
+    return _finish(p, cmd.analyze)
 
 
 def _add_generate(sub, cmd):
@@ -212,8 +207,7 @@ def _add_generate(sub, cmd):
                        help="contacts file (default: <name>_contacts.<ext> beside --out)")
         q.add_argument("--seed", type=_count, default=None,
                        help="random seed (default: fresh entropy, a different packing each run)")
-        _common(q)
-        q.set_defaults(run=cmd.generate)
+        _finish(q, cmd.generate)
 
     q = gs.add_parser("deposition", help="sequential deposition (Visscher & Bolsterli 1972)",
                       description="Grains dropped one at a time into a horizontally periodic box, "
@@ -263,9 +257,7 @@ def _add_convert(sub, cmd):
     c.add_argument("--contacts", default=None,
                    help="contacts output file, for CSV/Parquet output (default: "
                         "<name>_contacts.<ext> beside --out)")
-    _common(c)
-    c.set_defaults(run=cmd.convert)
-    return c
+    return _finish(c, cmd.convert)
 
 
 def _add_info(sub, cmd):
@@ -277,9 +269,7 @@ def _add_info(sub, cmd):
                    help="input format; auto: from the extension, the first bytes and the name")
     _lammps_options(i)
     _text_tables(i)
-    _common(i)
-    i.set_defaults(run=cmd.info)
-    return i
+    return _finish(i, cmd.info)
 
 
 def _add_datasets(sub, cmd):
@@ -288,9 +278,7 @@ def _add_datasets(sub, cmd):
                                    "and the command (with its seed) that made them.")
     d.add_argument("name", nargs="?", default=None,
                    help="show one dataset in full (default: list them all)")
-    _common(d)
-    d.set_defaults(run=cmd.datasets)
-    return d
+    return _finish(d, cmd.datasets)
 
 
 def build_parser():
