@@ -5,7 +5,7 @@ import numpy as np
 from .._errors import InputError
 from ..packing._frame import framed_packing
 
-__all__ = ["axes", "view", "segments"]
+__all__ = ["axes", "labelled", "view", "segments"]
 
 
 def axes(ax=None, **subplot_kw):
@@ -16,6 +16,16 @@ def axes(ax=None, **subplot_kw):
 
     fig = plt.figure(figsize=subplot_kw.pop("figsize", (6.4, 4.8)))
     return fig.add_subplot(1, 1, 1, **subplot_kw)
+
+
+def labelled(ax, x, y=None, **legend):
+    """Label the x axis (and the y axis unless ``y`` is None) and draw the legend with the
+    keywords ``legend``; returns ``ax``."""
+    ax.set_xlabel(x)
+    if y is not None:
+        ax.set_ylabel(y)
+    ax.legend(**legend)
+    return ax
 
 
 def view(pk, mode="slice", axis=0, position=None):

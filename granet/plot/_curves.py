@@ -4,7 +4,7 @@ import numpy as np
 
 from .. import analysis
 from .._errors import InputError
-from ._common import axes
+from ._common import axes, labelled
 
 __all__ = ["weight_distribution", "n_plus_minus", "layer_scaling", "location"]
 
@@ -93,9 +93,7 @@ def weight_distribution(weights, layering=None, ax=None, bins=40, fits=("gamma",
     if logy:
         ax.set_yscale("log")
         ax.set_ylim(bottom=0.5 * float(h["pdf"][nz].min()))
-    ax.set_xlabel(r"$v = w / \langle w \rangle_\alpha$")
-    ax.set_ylabel("P(v)")
-    ax.legend(fontsize="small")
+    labelled(ax, r"$v = w / \langle w \rangle_\alpha$", "P(v)", fontsize="small")
     ax.fits = fitted
     return ax
 
@@ -139,10 +137,7 @@ def n_plus_minus(layering, ax=None):
         if col + "_var" in t:
             sd = np.sqrt(np.maximum(t[col + "_var"].to_numpy(float), 0))
             ax.fill_between(a, m - sd, m + sd, alpha=0.15)
-    ax.set_xlabel(r"layer $\alpha$")
-    ax.set_ylabel("elements linked per element")
-    ax.legend()
-    return ax
+    return labelled(ax, r"layer $\alpha$", "elements linked per element")
 
 
 def layer_scaling(layering, ax=None, gamma=1.0):
@@ -181,9 +176,7 @@ def layer_scaling(layering, ax=None, gamma=1.0):
         ok = np.isfinite(y) & (y > 0)
         ax.plot(a[ok], y[ok], mk + "-", ms=4, label=lab)
     ax.set_yscale("log")
-    ax.set_xlabel(r"layer $\alpha$")
-    ax.legend()
-    return ax
+    return labelled(ax, r"layer $\alpha$")
 
 
 def location(layering, weights=None, ax=None):
@@ -235,7 +228,4 @@ def location(layering, weights=None, ax=None):
         ax.fill_between(a, W - sd, W + sd, alpha=0.15, color=line.get_color())
     ax.plot(a, t["location"].to_numpy(float), "-", color="C3",
             label="location formula (= ⟨W⟩ by conservation)")
-    ax.set_xlabel(r"layer $\alpha$")
-    ax.set_ylabel("element weight W")
-    ax.legend()
-    return ax
+    return labelled(ax, r"layer $\alpha$", "element weight W")

@@ -4,7 +4,7 @@ import numpy as np
 
 from .. import analysis
 from .._errors import InputError
-from ._common import axes
+from ._common import axes, labelled
 
 __all__ = ["roughness_profiles", "persistence", "fragility"]
 
@@ -57,10 +57,8 @@ def roughness_profiles(profiles, ax=None, layers=None, max_layers=8, centred=Fal
             h = h - h.mean()
         ax.plot(g.index.to_numpy(float), h, "-", lw=1.2, color=cm(k / max(len(layers) - 1, 1)),
                 label=fr"$\alpha$ = {int(a)}")
-    ax.set_xlabel("horizontal position")
-    ax.set_ylabel("height − mean" if centred else "layer height")
-    ax.legend(fontsize="x-small", ncol=2)
-    return ax
+    return labelled(ax, "horizontal position", "height − mean" if centred else "layer height",
+                    fontsize="x-small", ncol=2)
 
 
 def persistence(curves, ax=None, fit=True):
@@ -106,10 +104,8 @@ def persistence(curves, ax=None, fit=True):
             ax.plot(kk, np.exp(-kk / xi), "--", color=line[0].get_color(),
                     label=fr"$e^{{-k/\xi}}$, $\xi$ = {xi:.2f}")
     ax.axhline(0, color="0.6", lw=0.8)
-    ax.set_xlabel("layer separation k")
-    ax.set_ylabel(r"correlation of layers $\alpha$ and $\alpha+k$")
-    ax.legend(fontsize="small")
-    return ax
+    return labelled(ax, "layer separation k", r"correlation of layers $\alpha$ and $\alpha+k$",
+                    fontsize="small")
 
 
 def fragility(response, ax=None):
@@ -158,8 +154,5 @@ def fragility(response, ax=None):
             label="grains that change layer")
     ax.plot(d, response["weight_change"].to_numpy(float), "s-", ms=4,
             label=r"relative weight change $\langle|\Delta w|\rangle / \langle w\rangle$")
-    ax.set_xlabel("distance from the perturbation")
-    ax.set_ylabel("fraction")
     ax.set_ylim(bottom=0)
-    ax.legend(fontsize="small")
-    return ax
+    return labelled(ax, "distance from the perturbation", "fraction", fontsize="small")
