@@ -87,9 +87,15 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
     (a cell grid); the Voronoi edges between two certified vertices are
     tested at three points for a cell that cuts through them. A failed
     proposal is *repaired*: all (D+1)-subsets of the grains near its ball
-    are solved and tested, and the empty balls replace it. Two grains are
+    are solved and tested, and the empty balls replace it. D+1 grains with
+    centres in one line (2D) or plane (3D), up to a relative volume of
+    1e-10, are solved in that line's (plane's) frame: two balls mirrored
+    across it, or none. Two grains are
     neighbours when they share a certified vertex (or, for faces without a
-    vertex, a sampled face). Pairs on the unbounded convex hull come from
+    vertex, a sampled face; a pair of a failed proposal that no certified
+    vertex holds is kept only when the point of its bisector between the two
+    centres lies in no other cell, which certifies it and finds, in 2D, every
+    face without vertex). Pairs on the unbounded convex hull come from
     the sampled hull, and a cell that enters the middle of a 3D face without
     touching its edges is not detected; both are removed by finer sampling.
     A grain lying entirely inside another (overlap beyond containment) has

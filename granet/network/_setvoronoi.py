@@ -32,7 +32,7 @@ from .._jit import njit
 from .._validate import threads
 from ._nav_tess import (delaunay_simplices, minus_keys, regular_simplices, row_order,
                         union_keys, unique_keys)
-from ._setvoronoi_exact import cell_grid, certify, check_edges, repair
+from ._setvoronoi_exact import axis_point_free, cell_grid, certify, check_edges, repair
 from ._setvoronoi_slabs import slab_simplices
 
 __all__ = ["surface_samples", "ridge_measure", "surface_distance", "bisector_crossing"]
@@ -418,6 +418,11 @@ def _certified_pairs(x, rad, simp, pts, prow, samp, mrows, n_grains, spacing, st
     # at the floor, where many cells meet at one point) keeps its sampled pairs
     keep_deg = minus_keys(np.flatnonzero(fst == 3), source)
     wrong = minus_keys(_tuple_pairs(tuples[bad], mrows), good)
+    # a pair of a failed proposal with no certified vertex may still share a face (one
+    # without vertex: a collinear row's straight faces); kept when the point of its bisector
+    # between the centres is in no other cell
+    wrong = wrong[~axis_point_free(x, rad, wrong // mrows, wrong % mrows, grid, indptr, indices,
+                                   tol)]
     # the vertices: certified, repaired (solved again from their proposal for the
     # centre) and the degenerate ones kept (their sampled vertex)
     _, fv2, _ = certify(x, rad, found, fv[source], indptr, indices, tol, grid)

@@ -23,7 +23,7 @@ tested, and the empty balls replace it.
 import numpy as np
 from .._jit import njit
 
-__all__ = ["certify", "repair", "check_edges", "cell_grid"]
+__all__ = ["certify", "repair", "check_edges", "cell_grid", "axis_point_free"]
 
 
 def cell_grid(X, Rr):
@@ -50,8 +50,8 @@ def cell_grid(X, Rr):
 def _solve_ball(X, Rr, rows, v0, out_v):
     """Tangent ball of the D+1 grains ``rows`` nearest ``v0``.
 
-    Returns (R, status): status 0 solved, 2 no real tangent ball, 3 the
-    centres are affinely dependent (degenerate).
+    Returns (R, status): status 0 solved, 2 no real tangent ball, 3 degenerate (a
+    family of tangent balls). Centres in one hyperplane are solved by :func:`_solve_flat`.
     """
     d = X.shape[1]
     a0 = rows[0]
@@ -69,8 +69,8 @@ def _solve_ball(X, Rr, rows, v0, out_v):
         b[k] = cc - Rr[a] ** 2 + r0 * r0
         g[k] = 2.0 * (Rr[a] - r0)
     inv = np.zeros((d, d))
-    if not _inv_small(A, inv, 1e-12):
-        return 0.0, 3
+    if _flat(A) or not _inv_small(A, inv, 1e-12):
+        return _solve_flat(X, Rr, rows, v0, out_v)
     p = np.zeros(d)
     q = np.zeros(d)
     for i in range(d):
@@ -131,6 +131,189 @@ def _solve_ball(X, Rr, rows, v0, out_v):
     for i in range(d):
         out_v[i] = X[a0, i] + p[i] + q[i] * bestR
     return bestR, 0
+
+
+_FLAT = 1e-10  # centres this close to one hyperplane (relative volume) are taken as in it
+
+
+@njit(cache=True)
+def _flat(A):
+    """True when the rows of ``A`` (edge vectors from one centre) span a volume below
+    ``_FLAT`` times the product of their lengths: the centres lie in one hyperplane up to
+    round-off (a turned collinear row). Their exact tangent ball would lie about a length over
+    ``_FLAT`` away, decided by the noise of the coordinates."""
+    d = A.shape[0]
+    prod = 1.0
+    for k in range(d):
+        s = 0.0
+        for m in range(d):
+            s += A[k, m] * A[k, m]
+        prod *= np.sqrt(s)
+    if d == 2:
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    else:
+        det = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
+               - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
+               + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]))
+    return abs(det) <= _FLAT * prod
+
+
+@njit(cache=True)
+def _solve_flat(X, Rr, rows, v0, out_v):
+    r"""Tangent ball of D+1 grains whose centres lie in one hyperplane (collinear in 2D,
+    coplanar in 3D), nearest ``v0``.
+
+    In an orthonormal frame ``u`` of the hyperplane through ``c_0`` with normal ``n``, the
+    centre is :math:`v = c_0 + U s + t n`; subtracting the squared tangency equations
+    leaves D linear equations :math:`2 f_k \cdot s + 2 (r_k - r_0) R = |f_k|^2 - r_k^2 + r_0^2`
+    (:math:`f_k = U^T (c_k - c_0)`) for :math:`(s, R)`, then
+    :math:`t^2 = (R + r_0)^2 - |s|^2`: the two balls mirror each other across the
+    hyperplane (the one on ``v0``'s side is taken). Status 0 solved, 2 no tangent ball (the
+    linear equations inconsistent, :math:`t^2 < 0`, or a negative radius), 3 a family of
+    balls (consistent singular equations, or centres within a lower-dimensional flat).
+    """
+    d = X.shape[1]
+    a0 = rows[0]
+    r0 = Rr[a0]
+    e = np.zeros((d, d))
+    big = -1
+    emax = 0.0
+    for k in range(d):
+        s = 0.0
+        for m in range(d):
+            e[k, m] = X[rows[k + 1], m] - X[a0, m]
+            s += e[k, m] ** 2
+        if s > emax:
+            emax = s
+            big = k
+    if big < 0:
+        return 0.0, 3
+    emax = np.sqrt(emax)
+    U = np.zeros((d - 1, d))
+    nrm = np.zeros(d)
+    for m in range(d):
+        U[0, m] = e[big, m] / emax
+    if d == 2:
+        nrm[0] = -U[0, 1]
+        nrm[1] = U[0, 0]
+    else:
+        best = 0.0
+        for i in range(d):
+            for j in range(i + 1, d):
+                c0 = e[i, 1] * e[j, 2] - e[i, 2] * e[j, 1]
+                c1 = e[i, 2] * e[j, 0] - e[i, 0] * e[j, 2]
+                c2 = e[i, 0] * e[j, 1] - e[i, 1] * e[j, 0]
+                s = c0 * c0 + c1 * c1 + c2 * c2
+                if s > best:
+                    best = s
+                    nrm[0], nrm[1], nrm[2] = c0, c1, c2
+        if best <= (_FLAT * emax * emax) ** 2:  # collinear centres
+            return _solve_line(X, Rr, rows, e[big] / emax)
+        best = np.sqrt(best)
+        for m in range(d):
+            nrm[m] /= best
+        U[1, 0] = nrm[1] * U[0, 2] - nrm[2] * U[0, 1]
+        U[1, 1] = nrm[2] * U[0, 0] - nrm[0] * U[0, 2]
+        U[1, 2] = nrm[0] * U[0, 1] - nrm[1] * U[0, 0]
+    M = np.zeros((d, d))
+    h = np.zeros(d)
+    hscale = 0.0
+    for k in range(d):
+        ff = 0.0
+        for j in range(d - 1):
+            f = 0.0
+            for m in range(d):
+                f += U[j, m] * e[k, m]
+            M[k, j] = 2.0 * f
+            ff += f * f
+        rk = Rr[rows[k + 1]]
+        M[k, d - 1] = 2.0 * (rk - r0)
+        h[k] = ff - rk * rk + r0 * r0
+        hscale = max(hscale, ff + rk * rk + r0 * r0)
+    inv = np.zeros((d, d))
+    if not _inv_small(M, inv, 1e-12):
+        # singular: consistent (a family of balls) when h is orthogonal to the left null
+        # vector y of M (y M = 0)
+        y = np.zeros(d)
+        if d == 2:
+            j = 0 if abs(M[0, 0]) + abs(M[1, 0]) >= abs(M[0, 1]) + abs(M[1, 1]) else 1
+            y[0], y[1] = M[1, j], -M[0, j]
+        else:
+            best = 0.0
+            for i in range(d):
+                for j in range(i + 1, d):
+                    c0 = M[1, i] * M[2, j] - M[2, i] * M[1, j]
+                    c1 = M[2, i] * M[0, j] - M[0, i] * M[2, j]
+                    c2 = M[0, i] * M[1, j] - M[1, i] * M[0, j]
+                    s = c0 * c0 + c1 * c1 + c2 * c2
+                    if s > best:
+                        best = s
+                        y[0], y[1], y[2] = c0, c1, c2
+        yn = 0.0
+        yh = 0.0
+        for k in range(d):
+            yn += y[k] * y[k]
+            yh += y[k] * h[k]
+        if yn == 0.0 or abs(yh) <= 1e-9 * np.sqrt(yn) * hscale:
+            return 0.0, 3
+        return 0.0, 2
+    z = np.zeros(d)
+    for i in range(d):
+        for j in range(d):
+            z[i] += inv[i, j] * h[j]
+    R = z[d - 1]
+    t2 = (R + r0) ** 2
+    for j in range(d - 1):
+        t2 -= z[j] * z[j]
+    if t2 < 0.0:
+        if t2 < -1e-12 * ((R + r0) ** 2 + emax * emax):
+            return 0.0, 2
+        t2 = 0.0
+    for m in range(d + 1):
+        if R + Rr[rows[m]] < -1e-12 * (abs(R) + Rr[rows[m]]):
+            return 0.0, 2
+    side = 0.0
+    for m in range(d):
+        side += nrm[m] * (v0[m] - X[a0, m])
+    t = np.sqrt(t2) if side >= 0.0 else -np.sqrt(t2)
+    for m in range(d):
+        acc = X[a0, m] + t * nrm[m]
+        for j in range(d - 1):
+            acc += z[j] * U[j, m]
+        out_v[m] = acc
+    return R, 0
+
+
+@njit(cache=True)
+def _solve_line(X, Rr, rows, u):
+    r"""Four spheres with centres on one line (unit vector ``u``): status 2 or 3, never solved.
+
+    A tangent ball's centre :math:`c_0 + s u + w` (:math:`w \perp u`) has the three linear
+    equations :math:`2 f_k s + 2 (r_k - r_0) R = f_k^2 - r_k^2 + r_0^2` in two unknowns: when
+    they are consistent (the right side in the span of the columns), every :math:`w` of one
+    length gives a ball (a circle of them, status 3); else there is none (status 2).
+    """
+    a0 = rows[0]
+    r0 = Rr[a0]
+    c1 = np.zeros(3)
+    c2 = np.zeros(3)
+    h = np.zeros(3)
+    for k in range(3):
+        f = 0.0
+        for m in range(3):
+            f += (X[rows[k + 1], m] - X[a0, m]) * u[m]
+        rk = Rr[rows[k + 1]]
+        c1[k] = 2.0 * f
+        c2[k] = 2.0 * (rk - r0)
+        h[k] = f * f - rk * rk + r0 * r0
+    n1, n2, nh = np.sqrt(np.sum(c1 * c1)), np.sqrt(np.sum(c2 * c2)), np.sqrt(np.sum(h * h))
+    x12 = np.cross(c1, c2)
+    if np.sqrt(np.sum(x12 * x12)) > _FLAT * n1 * n2:  # rank 2: h in the plane of the columns
+        consistent = abs(np.sum(x12 * h)) <= 1e-9 * n1 * n2 * nh
+    else:  # rank 1 (c1 != 0: the centres are distinct): h along c1
+        xh = np.cross(c1, h)
+        consistent = np.sqrt(np.sum(xh * xh)) <= 1e-9 * n1 * nh
+    return 0.0, 3 if consistent else 2
 
 
 @njit(cache=True)
@@ -232,8 +415,8 @@ def certify(X, Rr, tuples, v0, indptr, indices, tol, grid):
     -------
     status : (T,) int8
         0: the ball exists and is empty (a true vertex); 1: another grain
-        enters it; 2: no tangent ball; 3: degenerate (affinely dependent
-        centres, e.g. grains and their mirror images at the floor).
+        enters it; 2: no tangent ball; 3: degenerate (a family of tangent
+        balls, see :func:`_solve_flat`).
     v : (T, D) ball centres (the sampled vertex when unsolved)
     R : (T,) ball radii (mean surface distance from the sampled vertex when unsolved)
     """
@@ -519,3 +702,39 @@ def check_edges(X, Rr, edges, v1, v2, grid, indptr, indices, tol):
                 RR[e] = Rx
                 break
     return intruder, P, RR
+
+
+@njit(cache=True, nogil=True)
+def axis_point_free(X, Rr, a, b, grid, indptr, indices, tol):
+    r"""Whether the point of each pair's bisector on the segment of its centres is in no
+    other cell.
+
+    The point :math:`p = c_a + \tfrac{1}{2}(d + r_a - r_b)\,u` (``u`` the unit vector from
+    :math:`c_a` to :math:`c_b`, ``d`` their distance) is equally far,
+    :math:`R = (d - r_a - r_b)/2`, from both surfaces. When no other grain's surface comes
+    closer than ``R - tol``, the two cells share ``p``: a certificate (sufficient, not
+    necessary) that ``a`` and ``b`` are neighbours, which needs no vertex. In 2D it is
+    also necessary for a face without vertex (the whole branch of the bisector, which
+    crosses the segment). False when one grain holds the other (:math:`|r_a - r_b| \ge d`).
+    """
+    P = a.shape[0]
+    d = X.shape[1]
+    out = np.zeros(P, dtype=np.bool_)
+    p = np.zeros(d)
+    rows = np.zeros(2, dtype=np.int64)
+    near = np.empty(65536, dtype=np.int64)
+    for k in range(P):
+        ia, ib = a[k], b[k]
+        s = 0.0
+        for i in range(d):
+            s += (X[ib, i] - X[ia, i]) ** 2
+        dist = np.sqrt(s)
+        if not dist > abs(Rr[ia] - Rr[ib]):
+            continue
+        f = 0.5 * (dist + Rr[ia] - Rr[ib]) / dist
+        for i in range(d):
+            p[i] = X[ia, i] + f * (X[ib, i] - X[ia, i])
+        rows[0], rows[1] = ia, ib
+        out[k] = _empty_grid(X, Rr, rows, p, 0.5 * (dist - Rr[ia] - Rr[ib]), grid, indptr,
+                             indices, tol, near)
+    return out

@@ -685,40 +685,6 @@ def test_certification_in_chunks_changes_nothing_2d(monkeypatch):
     assert (others.min(axis=1) > R - 1e-9 * r.mean()).all()  # and empty
 
 
-@pytest.mark.parametrize("resolution", [2.0, 0.5])
-def test_collinear_vertex_is_kept_unrepaired(resolution):
-    """Radii 1, 0.5, 1 at x = 0, 2.5, 5 on a line: the outer cells meet beyond the small one, at
-    (2.5, +-y) with sqrt(2.5^2 + y^2) - 1 = y - 0.5, i.e. y = 6 (ball radius 5.5); all three pairs
-    are neighbours. The proposed vertex (0, 1, 2) has collinear centres (no unique tangent ball:
-    status 3), cannot be repaired, and keeps its sampled pairs and vertex."""
-    x = np.array([[0.0, 0.0], [2.5, 0.0], [5.0, 0.0]])
-    r = np.array([1.0, 0.5, 1.0])
-    ra, rb, stats, (vt, vp, *_) = sv.set_edges(x, r, np.arange(3), 3, resolution, vertices=True)
-    assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (0, 2), (1, 2)]
-    assert stats == {"samples": stats["samples"], "vertices": 1, "failed": 1, "repaired": 0,
-                     "edge_conflicts": 0}
-    assert vt.tolist() == [[0, 1, 2]]
-    # the sampled vertex: near one of the two true ones, to within a few spacings (0.5 resolution)
-    assert abs(vp[0, 0] - 2.5) < 2.0 * resolution * 0.5 and \
-        abs(abs(vp[0, 1]) - 6.0) < 3.0 * resolution * 0.5
-
-
-@pytest.mark.parametrize("resolution", [
-    2.0, pytest.param(1.0, marks=pytest.mark.xfail(strict=True, reason=(
-        "the sliver simplex of the collinear top samples proposes (0, 2, 3), a degenerate "
-        "tuple whose pairs are kept unchecked: the false pair (0, 3)")))])
-def test_collinear_row_keeps_the_pairs_without_a_vertex(resolution):
-    """As above with a fourth grain (radius 1) at x = 7.5: grains 2 and 3 share a face without
-    vertex (their bisector x = 6.25 meets no other cell), kept from the samples while (0, 1, 2)
-    fails; 0 and 3 are no pair (on x = 3.75, where their surfaces are equally far, grain 2's is
-    nearer: |x - 5| < |x|), and neither are 1 and 3 (grain 2 equals 3 and is nearer on 1's side)."""
-    x = np.array([[0.0, 0.0], [2.5, 0.0], [5.0, 0.0], [7.5, 0.0]])
-    r = np.array([1.0, 0.5, 1.0, 1.0])
-    ra, rb, stats = sv.set_edges(x, r, np.arange(4), 4, resolution)
-    assert stats["failed"] >= 1
-    assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (0, 2), (1, 2), (2, 3)]
-
-
 @pytest.mark.parametrize("unit", [1.0, 1e-3, 1e3])
 @pytest.mark.parametrize("dh", [1e-4, -1e-4])
 def test_certification_tolerance_follows_the_length_unit(unit, dh):
@@ -843,9 +809,10 @@ def test_sample_patterns_are_turned_uniformly():
 
 @pytest.mark.parametrize("compile_now", [False, True])
 def test_certified_vertices_without_a_common_face(compile_now, monkeypatch):
-    """Five grains on a line and one above: of the five proposals, (0, 1, 5) and (3, 4, 5) are
-    certified, three fail (collinear or entered), so the edge check sees two vertices with no
-    face in common; the repairs give the rest. The pairs are those of a brute-force grid labelling
+    """Five grains on a line and one above: of the five proposals, (0, 1, 5), (3, 4, 5) and the
+    collinear (1, 2, 3) (solved in the line's frame, below it) are certified, two fail (entered),
+    so the edge check sees vertices with no face in common; the repairs give the rest (among
+    them (1, 2, 3)'s mirror ball above the line). The pairs are those of a brute-force grid labelling
     by the nearest surface (spacing 0.02 over [-40, 60] x [-40, 45]). Kernels as plain Python
     (small input) and compiled."""
     from granet import _jit
@@ -856,7 +823,7 @@ def test_certified_vertices_without_a_common_face(compile_now, monkeypatch):
                   [1.592, 5.199]])
     r = np.array([0.724, 0.968, 0.375, 0.611, 0.49, 0.442])
     ra, rb, stats = sv.set_edges(x, r, np.arange(6), 6, 2.0)
-    assert stats["vertices"] == 5 and stats["failed"] == 3 and stats["edge_conflicts"] == 0
+    assert stats["vertices"] == 5 and stats["failed"] == 2 and stats["edge_conflicts"] == 0
     assert ra.dtype == rb.dtype == np.int64  # row numbers, to index with
     assert sorted(zip(ra.tolist(), rb.tolist())) == [(0, 1), (0, 5), (1, 2), (1, 3), (1, 5), (2, 3),
                                                      (3, 4), (3, 5), (4, 5)]
