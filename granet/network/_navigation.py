@@ -60,8 +60,10 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
         Also store ``attrs["face"]``: the face length (2D) or area (3D) of the
         pair (``"set"``: from the Voronoi of the samples, an approximation
         with error of order ``resolution**2``; ``"delaunay"``: exact). inf
-        for a face of the unbounded hull, nan for ``"radical"``, 0 for
-        contacts of K that are not faces.
+        for an unbounded face (on the hull; so every face of collinear centres
+        in 2D or coplanar ones in 3D, which extends to infinity, unless the
+        floor's mirrors cut it), nan for ``"radical"``, 0 for contacts of K
+        that are not faces.
     workers : int, optional
         Threads for the triangulations (default: every available core; the
         result does not depend on it): ``"delaunay"`` and ``"radical"`` on

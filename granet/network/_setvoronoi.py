@@ -198,8 +198,14 @@ def ridge_measure(tri, scale, point_row, owner, n_grains):
     Voronoi ridge (a segment in 2D, a polygon in 3D) is measured and summed
     per grain pair: the face length (2D) or area (3D) of the pair. A pair seen
     across a periodic boundary is found from both sides, so ridges with one
-    end in an image count one half. Ridges of convex-hull edges are unbounded
-    (measure inf).
+    end in an image count one half. Ridges of convex-hull edges of the points
+    are unbounded (measure inf), also when the triangulation holds far ghost
+    corners (points numbered from ``len(point_row)``, added for a degenerate
+    input such as collinear or coplanar points): a ridge with an end in a
+    simplex with a ghost vertex is one of the points' unbounded ridges (bounded
+    only by the ghosts, at a distance without meaning), so the ridges of
+    collinear (2D) or coplanar (3D) points, all unbounded, are inf. Floor
+    mirrors and periodic images are points, and do bound the ridges they cut.
 
     Returns
     -------
@@ -212,6 +218,7 @@ def ridge_measure(tri, scale, point_row, owner, n_grains):
     original = point_row < n_grains
     simp, nbr = tri.simplices, tri.neighbors
     cc = _circumcentres(tri.points[simp])
+    ghost = np.r_[(simp >= m).any(axis=1), True]  # [-1]: no neighbour (the hull)
     dim = tri.points.shape[1]
     if dim == 2:
         t = np.repeat(np.arange(simp.shape[0]), 3)
@@ -222,7 +229,7 @@ def ridge_measure(tri, scale, point_row, owner, n_grains):
         sel = (nb > t) | (nb < 0)  # each edge once; nb < 0: convex-hull edge
         t, a, b, nb = t[sel], a[sel], b[sel], nb[sel]
         meas = np.full(t.size, np.inf)
-        ok = nb >= 0
+        ok = ~ghost[t] & ~ghost[nb]
         meas[ok] = np.linalg.norm(cc[t[ok]] - cc[nb[ok]], axis=1) * scale
     else:
         la, lb = np.triu_indices(4, 1)
@@ -240,7 +247,7 @@ def ridge_measure(tri, scale, point_row, owner, n_grains):
         det = np.einsum("ij,ij->i", np.cross(P[simp[t, lx]] - P[a], P[simp[t, ly]] - P[a]), n)
         nb = np.where(det > 0, nbr[t, lx], nbr[t, ly])  # next tetrahedron counter-clockwise
         mid = 0.5 * (P[a] + P[b])
-        ok = nb >= 0
+        ok = ~ghost[t] & ~ghost[nb]
         area = np.full(t.size, np.inf)
         area[ok] = 0.5 * np.einsum(
             "ij,ij->i", np.cross(cc[t[ok]] - mid[ok], cc[nb[ok]] - mid[ok]), n[ok])

@@ -203,6 +203,43 @@ def test_flat_tuples_without_a_ball_or_with_a_family():
     assert _ball(line, cone, [0, 1, 2, 3], [3.0, 1.0, 1.0])[1] == 3
 
 
+# -- face measures of flat rows ---------------------------------------------------------------
+def _faces(pk, method):
+    C = gn.navigation_map(pk, method=method, max_gap=np.inf, faces=True)
+    return {tuple(p): f for p, f in zip(C.pairs.tolist(), C.attrs["face"])}
+
+
+@pytest.mark.parametrize("method", ["set", "delaunay"])
+def test_faces_of_a_collinear_row_of_equal_grains_are_unbounded(method):
+    """Equal disks on a line: the cells are strips, every face an infinite line (inf), not the
+    length at which the triangulation's far ghost corners happen to cut it; also turned."""
+    line = gn.Packing([[2.0 * i, 1.0] for i in range(6)], 1.0, floor=None)
+    assert _faces(line, method) == {(i, i + 1): np.inf for i in range(5)}
+    c, s = np.cos(0.7), np.sin(0.7)
+    turned = gn.Packing(line.centres @ np.array([[c, s], [-s, c]]), 1.0, floor=None)
+    assert _faces(turned, method) == {(i, i + 1): np.inf for i in range(5)}
+
+
+@pytest.mark.parametrize("method", ["set", "delaunay"])
+def test_faces_of_a_coplanar_layer_are_unbounded(method):
+    """Equal spheres with centres in one plane (a jittered 4 x 3 layer): every face reaches out
+    of the plane to infinity on both sides, inf."""
+    g = np.random.default_rng(0)
+    xy = np.stack(np.meshgrid(np.arange(4), np.arange(3), indexing="ij"), -1).reshape(-1, 2) * 2.0
+    x = np.column_stack([xy + g.uniform(-0.2, 0.2, xy.shape), np.ones(len(xy))])
+    faces = _faces(gn.Packing(x, 1.0, floor=None), method)
+    assert len(faces) >= 17 and all(f == np.inf for f in faces.values())
+
+
+def test_faces_of_the_unequal_row_bounded_by_its_vertices():
+    """The row of the issue: grain 1's cell is closed by the vertices (2.5, +-6) of (0, 1, 2), so
+    its faces 0-1 and 1-2 are finite arcs (at least their chord, 12; the sampled diagram's
+    length), while 0-2 (two rays beyond the vertices) and 2-3 (a whole line) are inf."""
+    f = _faces(gn.Packing(ROW_X, ROW_R, floor=None), "set")
+    assert sorted(f) == ROW_PAIRS
+    assert f[(0, 2)] == f[(2, 3)] == np.inf
+    assert 12.0 < f[(0, 1)] < 14.0 and 12.0 < f[(1, 2)] < 14.0
+
 
 def test_flat_solver_compiled_equals_plain_python(monkeypatch):
     """The flat tuples above (2D row, 3D coplanar and collinear) solved by the compiled kernel:

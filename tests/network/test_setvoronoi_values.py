@@ -481,7 +481,8 @@ def test_ridge_measure_sums_the_ridges_of_each_grain_pair(dim, ghosts):
     """Rows 0-7 are grains, rows 8-10 images of grains 0-2, rows 11-12 mirrors of grains 0 and 3
     below the floor (owners n + 0, n + 3: virtual grains, no pairs); every row has 3 points;
     the triangulation is made on the points scaled by 1/2.5 (with ghost corners after the
-    points), with an interior simplex as number 0."""
+    points), with an interior simplex as number 0. With or without ghosts, the ridges are those
+    of scipy's Voronoi of the points alone (inf on the hull)."""
     from scipy.spatial import Delaunay
 
     from granet.network._nav_images import ghost_corners
@@ -506,7 +507,9 @@ def test_ridge_measure_sums_the_ridges_of_each_grain_pair(dim, ghosts):
     inner = np.flatnonzero((tri.neighbors >= 0).all(axis=1) & (tri.simplices < len(points)).all(axis=1))
     tri = _renumbered(tri, inner[len(inner) // 2])
     grain_pairs = np.where(grain >= n, -1, grain)  # a mirror is no grain of a pair
-    want = _ridge_brute(points_all, grain_pairs, original)
+    # the ridges of the points alone: the ghosts change no ridge, and the hull's stay
+    # unbounded (not cut by the ghosts' far cells)
+    want = _ridge_brute(points, grain_pairs[:len(points)], original[:len(points)])
     # the first two vertices of every simplex swapped (and their neighbours): the same
     # triangulation with each edge's ends in the other order in some simplices only (qhull lists
     # any two points in the same order in all simplices; the 3D areas must not depend on it)
@@ -518,10 +521,14 @@ def test_ridge_measure_sums_the_ridges_of_each_grain_pair(dim, ghosts):
         assert pairs.tolist() == [list(k) for k in sorted(want)]
         np.testing.assert_allclose(face, [want[k] for k in sorted(want)], rtol=1e-9)
     assert pairs.dtype.kind == "i"
-    assert np.isinf(face).any() != ghosts  # without ghosts, the hull's ridges are unbounded
-    if ghosts:  # some pairs are seen through images (weight 1/2): as originals they would differ
-        as_one = _ridge_brute(points_all, grain_pairs, grain_pairs >= 0)
+    assert np.isinf(face).any() and np.isfinite(face).any()  # the hull's ridges are unbounded
+    if dim == 2:  # some pairs are seen through images (weight 1/2): as originals they would
+        # differ (in 3D the few image pairs are all on the hull: inf either way)
+        as_one = _ridge_brute(points, grain_pairs[:len(points)], grain_pairs[:len(points)] >= 0)
         assert any(as_one.get(k) != v for k, v in want.items())
+    if ghosts:  # the ghosts' own far ridges would bound the hull's: finite, and meaningless
+        bounded = _ridge_brute(points_all, grain_pairs, original)
+        assert np.isfinite(list(bounded.values())).all()
 
 
 # -- face points of far pairs -------------------------------------------------------------------
