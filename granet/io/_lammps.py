@@ -13,7 +13,7 @@ import pandas as pd
 
 from .._errors import FormatError, InputError
 from ._common import fail, to_numeric
-from ._lammps_log import resolve_log, run_meanings
+from ._lammps_log import floor_axis, resolve_log, run_meanings, wall_spec
 from ._tables import check_grains
 
 __all__ = ["snapshots", "read_dump_grains", "is_gzip"]
@@ -279,6 +279,36 @@ def _data(path, snap):
     return df
 
 
+def _refuse_float_ids(df, col, path, snap):
+    """Column ``col`` of atom ids as int64. Ids printed as floats (LAMMPS writes ``property/local``
+    values with %g) are refused when lossy; ids beyond 64 bits are refused."""
+    s = df[col]
+    if s.dtype.kind == "u" and s.size and s.max() > np.iinfo(np.int64).max:
+        k = int(np.argmax(s.to_numpy()))
+        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: atom id {s.iloc[k]} in column {col!r} "
+                          "does not fit a 64-bit signed integer")
+    if s.dtype.kind in "iu":
+        return s.to_numpy(np.int64)
+    with _stream(path, snap.data_offset) as fh:
+        raw = pd.read_csv(fh, sep=r"\s+", header=None, nrows=snap.count, names=snap.columns,
+                          usecols=[col], dtype=str, index_col=False)[col]
+    expo = raw.str.contains(r"[eE]", regex=True).to_numpy()
+    if expo.any():
+        k = int(np.flatnonzero(expo)[0])
+        raise FormatError(
+            f"{str(path)!r} line {snap.data_line + k}: atom id {raw.iloc[k]!r} in column {col!r} is printed "
+            "as a float with 6 significant digits, so ids above 999999 are rounded and cannot be matched "
+            "to atoms. LAMMPS writes compute property/local values with %g; add e.g. "
+            "'dump_modify <ID> format float %.0f' (or a 'format line') and rerun the dump")
+    v = pd.to_numeric(raw, errors="coerce").to_numpy()
+    bad = ~np.isfinite(v) | (v != np.round(v))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: atom id {raw.iloc[k]!r} in column "
+                          f"{col!r} is not an integer")
+    return v.astype(np.int64)
+
+
 _POS = {"x": ("x", "xu", "xs", "xsu"), "y": ("y", "yu", "ys", "ysu"), "z": ("z", "zu", "zs", "zsu")}
 
 
@@ -293,8 +323,6 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None, log="auto"):
     run, dcmd, report = resolve_log(path, log, cols)
     floor_flags = []
     if run is not None:
-        from ._lammps_log import floor_axis, wall_spec
-
         meanings, log_dim, _ = run_meanings(run, dcmd, cols)
         dim = dim if dim is not None else log_dim
         fixes = run.state(dcmd)[1]
@@ -313,8 +341,6 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None, log="auto"):
     if idc not in cols:
         fail(f"dump has no atom id column ('id'); columns are {cols}", path, snap.data_line - 1)
     if df[idc].dtype.kind == "f":  # ids printed as floats: refuse rounded (%g) ones
-        from ._lammps_contacts import _refuse_float_ids
-
         out["id"] = _refuse_float_ids(df, idc, path, snap)
     else:
         out["id"] = df[idc]

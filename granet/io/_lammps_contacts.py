@@ -9,48 +9,12 @@ import pandas as pd
 
 from .._errors import FormatError, GranetWarning, InputError
 from ._common import fail, to_numeric
-from ._lammps import _constant, _data, _pick, _stream, snapshots
-from ._lammps_log import RunLog, local_spec, pair_has_friction, resolve_log, run_meanings, wall_spec
+from ._lammps import _constant, _data, _pick, _refuse_float_ids, snapshots
+from ._lammps_log import (LIGGGHTS_DEFAULT, LIGGGHTS_KEYWORDS, RunLog, local_spec, pair_has_friction,
+                          resolve_log, run_meanings, wall_spec)
 from ._tables import check_contacts
 
-__all__ = ["read_dump_contacts", "read_dump_walls", "LIGGGHTS_KEYWORDS", "CONTACT_KEYS"]
-
-#: LIGGGHTS ``compute pair/gran/local`` writes its keywords in this fixed order
-#: whatever order the command gives them; (name, number of columns).
-LIGGGHTS_KEYWORDS = (("pos", 6), ("vel", 6), ("id", 3), ("force", 3), ("force_normal", 3),
-                     ("force_tangential", 3), ("torque", 3), ("history", None), ("contactArea", 1),
-                     ("contactPoint", 3), ("delta", 1), ("heatFlux", 1))
-LIGGGHTS_DEFAULT = ("pos", "vel", "id", "force", "torque", "history", "contactArea")
-
-
-def _refuse_float_ids(df, col, path, snap):
-    """LAMMPS prints per-contact ids of ``property/local`` as floats (%g): refuse when lossy."""
-    s = df[col]
-    if s.dtype.kind == "u" and s.size and s.max() > np.iinfo(np.int64).max:
-        k = int(np.argmax(s.to_numpy()))
-        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: atom id {s.iloc[k]} in column {col!r} "
-                          "does not fit a 64-bit signed integer")
-    if s.dtype.kind in "iu":
-        return s.to_numpy(np.int64)
-    with _stream(path, snap.data_offset) as fh:
-        raw = pd.read_csv(fh, sep=r"\s+", header=None, nrows=snap.count, names=snap.columns,
-                          usecols=[col], dtype=str, index_col=False)[col]
-    expo = raw.str.contains(r"[eE]", regex=True).to_numpy()
-    if expo.any():
-        k = int(np.flatnonzero(expo)[0])
-        raise FormatError(
-            f"{str(path)!r} line {snap.data_line + k}: atom id {raw.iloc[k]!r} in column {col!r} is printed "
-            "as a float with 6 significant digits, so ids above 999999 are rounded and cannot be matched "
-            "to atoms. LAMMPS writes compute property/local values with %g; add e.g. "
-            "'dump_modify <ID> format float %.0f' (or a 'format line') and rerun the dump")
-    v = pd.to_numeric(raw, errors="coerce").to_numpy()
-    bad = ~np.isfinite(v) | (v != np.round(v))
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: atom id {raw.iloc[k]!r} in column "
-                          f"{col!r} is not an integer")
-    return v.astype(np.int64)
-
+__all__ = ["read_dump_contacts", "read_dump_walls", "CONTACT_KEYS"]
 
 def _recognise_local(cols, df, path, snap):
     """The documented pattern: property/local patom1 patom2 + pair/local [dist] fx fy fz."""

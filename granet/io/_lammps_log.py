@@ -31,7 +31,8 @@ from pathlib import Path
 
 from .._errors import FormatError
 
-__all__ = ["RunLog", "read_log", "find_log", "resolve_log", "run_meanings", "PAIR_EXTRAS"]
+__all__ = ["RunLog", "read_log", "find_log", "resolve_log", "run_meanings", "PAIR_EXTRAS",
+           "LIGGGHTS_KEYWORDS", "LIGGGHTS_DEFAULT"]
 
 #: Documented ``single()`` extra quantities (``pair/local pN``) of the granular pair styles.
 PAIR_EXTRAS = {
@@ -44,6 +45,13 @@ for _s in ("gran/hooke/history", "gran/hertz/history"):
 
 #: Columns of the per-atom array of ``fix wall/gran ... contacts``.
 WALL_COLUMNS = ("flag", "fx", "fy", "fz", "cx", "cy", "cz", "radius")
+
+#: LIGGGHTS ``compute pair/gran/local`` writes its keywords in this fixed order
+#: whatever order the command gives them; (name, number of columns).
+LIGGGHTS_KEYWORDS = (("pos", 6), ("vel", 6), ("id", 3), ("force", 3), ("force_normal", 3),
+                     ("force_tangential", 3), ("torque", 3), ("history", None), ("contactArea", 1),
+                     ("contactPoint", 3), ("delta", 1), ("heatFlux", 1))
+LIGGGHTS_DEFAULT = ("pos", "vel", "id", "force", "torque", "history", "contactArea")
 
 _PAIR_LOCAL = {"dist": "dist", "eng": "eng", "force": "force", "fx": "fx", "fy": "fy", "fz": "fz"}
 
@@ -253,8 +261,6 @@ def _nth(items, k):
 
 def _liggghts_parts(args, cols):
     """Column number -> ``liggghts:<keyword>:<part>`` for a pair/gran/local compute."""
-    from ._lammps_contacts import LIGGGHTS_DEFAULT, LIGGGHTS_KEYWORDS
-
     keys = set(a for a in args if a in {k for k, _ in LIGGGHTS_KEYWORDS}) or set(LIGGGHTS_DEFAULT)
     fixed = sum(n for kw, n in LIGGGHTS_KEYWORDS if kw in keys and n is not None)
     hist = max(len(cols) - fixed, 0) if "history" in keys else 0
