@@ -156,3 +156,37 @@ def test_timestep_without_contacts(tmp_path):
     assert K.n_pairs == 0 and forces.shape == (0, 2)
     pk, K, forces = from_tables(g, c)
     np.testing.assert_allclose(forces, [[-0.5, 1.0]])
+
+
+IMAX = 2 ** 63 - 1
+
+
+@pytest.mark.parametrize("kind", ["ATOMS", "ENTRIES"])
+@pytest.mark.parametrize("text", [str(IMAX + 1), str(-IMAX - 2), str(2 ** 64 - 1), "1" + "0" * 23,
+                                  "+" + str(IMAX + 1), "-000" + str(IMAX + 2)])
+def test_ids_beyond_64_bits_are_refused_naming_the_line(tmp_path, kind, text):
+    """Whatever dtype pandas gives the column (int, uint64, object, float when another id is printed
+    as 3.0), an id outside [-2**63, 2**63) is refused, never wrapped or saturated."""
+    for other in ("3", "3.0"):
+        if kind == "ATOMS":
+            rows, cols = [(other, 0, 1, 0, 0.5), (text, 1, 1, 0, 0.5)], ["id", "x", "y", "z", "radius"]
+        else:
+            rows, cols = [(1, other, 0, 1, 0), (1, text, 0, 1, 0)], ["c_A[1]", "c_A[2]", "c_B[1]", "c_B[2]", "c_B[3]"]
+        p = write(tmp_path / "big.dump", dump(0, kind, rows, cols))
+        with pytest.raises(gn.FormatError, match=rf"big.dump' line 11: .*{abs(int(text))}.*64-bit"):
+            (read_grains if kind == "ATOMS" else read_contacts)(p)
+
+
+@pytest.mark.parametrize("other", ["3", "3.0"])
+def test_ids_at_the_64_bit_limits_are_read_exactly(tmp_path, other):
+    cols = ["c_A[1]", "c_A[2]", "c_B[1]", "c_B[2]", "c_B[3]"]
+    rows = [(other, IMAX, 0, 1, 0), (other, "-" + str(IMAX + 1), 0, 1, 0), (other, "+0012", 0, 1, 0)]
+    c = read_contacts(write(tmp_path / "edge.dump", dump(0, "ENTRIES", rows, cols)))
+    assert c["j"].tolist() == [IMAX, -IMAX - 1, 12] and c["i"].tolist() == [3, 3, 3]
+
+
+def test_float_printed_ids_too_large_to_be_exact_are_refused(tmp_path):
+    cols = ["c_A[1]", "c_A[2]", "c_B[1]", "c_B[2]", "c_B[3]"]
+    rows = [(1, 3, 0, 1, 0), (1, f"{2 ** 53 + 1}.0", 0, 1, 0)]  # a float cannot hold 2**53 + 1
+    with pytest.raises(gn.FormatError, match=r"line 11: atom id '9007199254740993.0'.*exact"):
+        read_contacts(write(tmp_path / "f.dump", dump(0, "ENTRIES", rows, cols)))
