@@ -68,6 +68,7 @@ def read_graphml(path, max_bytes=MAX_GRAPHML_BYTES):
         if nid in seen:
             raise FormatError(f"{str(path)!r}: node id {nid!r} appears twice (each grain must be one node)")
         seen.add(nid)
+    _check_edge_ends(path, graphs[0], ns, seen)
     try:
         keys, defaults = reader.find_graphml_keys(tree)
         g = reader.make_graph(graphs[0], keys, defaults)
@@ -84,6 +85,17 @@ def read_graphml(path, max_bytes=MAX_GRAPHML_BYTES):
     except ValueError:
         pass
     return g
+
+
+def _check_edge_ends(path, graph, ns, nodes):
+    """Every edge joins two declared nodes (networkx would add the missing one without coordinates)."""
+    for k, el in enumerate(graph.iter(f"{ns}edge"), start=1):
+        ends = (el.get("source"), el.get("target"))
+        for role, nid in zip(("source", "target"), ends):
+            if nid not in nodes:
+                name = f" id={el.get('id')!r}" if el.get("id") is not None else ""
+                raise FormatError(f"{str(path)!r}: edge {k}{name} ({ends[0]!r} -> {ends[1]!r}) has {role} node "
+                                  f"{nid!r}, which the graph does not declare (no <node id={nid!r}>)")
 
 
 def _bad_value(graph, ns, keys):

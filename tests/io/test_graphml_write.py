@@ -156,3 +156,23 @@ def test_binary_garbage_gives_a_format_error(tmp_path, fmt):
     p.write_bytes(np.random.default_rng(1).integers(0, 256, 3000, dtype=np.uint8).tobytes())
     with pytest.raises(gn.FormatError, match="garbage.bin"):
         (read_contacts if fmt == "liggghts" else read_grains)(p, format=fmt)
+
+
+NODES = "".join(f'<node id="{i}"><data key="x">{x}</data><data key="y">1</data><data key="r">1</data></node>'
+                for i, x in ((30, 0), (10, 2)))
+KEYS = "".join(f'<key id="{c}" for="node" attr.name="{c}" attr.type="double"/>' for c in "xyr")
+
+
+@pytest.mark.parametrize("edges, message", [
+    ('<edge source="30" target="10"/><edge source="30" target="99"/>',
+     r"edge 2 \('30' -> '99'\) has target node '99', which the graph does not declare"),
+    ('<edge id="e7" source="77" target="10"/>',
+     r"edge 1 id='e7' \('77' -> '10'\) has source node '77', which the graph does not declare"),
+])
+def test_an_edge_to_an_undeclared_node_names_the_edge_and_the_node(tmp_path, edges, message):
+    p = tmp_path / "g.graphml"
+    p.write_text("<?xml version='1.0'?><graphml xmlns=\"http://graphml.graphdrawing.org/xmlns\">" + KEYS +
+                 '<graph edgedefault="undirected">' + NODES + edges + "</graph></graphml>")
+    for reader in (read_grains, read_contacts, read_graphml):
+        with pytest.raises(gn.FormatError, match="g.graphml': " + message):
+            reader(p)
