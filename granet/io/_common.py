@@ -313,8 +313,9 @@ def read_delimited(path, delimiter=None, header="auto", comment=None, names=None
 
 
 def _keep_exponent_text(path, df, kw):
-    """Whole-number float columns written with an exponent (``1.23457e+06``, printf ``%g``) keep
-    their text, so that an id column can be refused as rounded (to_numeric) instead of read wrong."""
+    """Whole-number float columns written with an exponent (``1.23457e+06``, printf ``%g``), or
+    holding values of 2**53 or more (``30.0`` beside ``9223372036854775809``), keep their text, so
+    that an id column can be refused as rounded (to_numeric) or read exactly instead of read wrong."""
     cand = [k for k, c in enumerate(df.columns) if df[c].dtype.kind == "f"
             and np.all(np.mod(df[c].to_numpy()[np.isfinite(df[c].to_numpy())], 1) == 0)
             and np.isfinite(df[c].to_numpy()).any()]
@@ -325,7 +326,8 @@ def _keep_exponent_text(path, df, kw):
     df = df.copy()
     for k in cand:
         col = raw.iloc[:, cand.index(k)]
-        if col.str.contains(r"[eE]", regex=True, na=False).any():
+        v = df[df.columns[k]].to_numpy()
+        if col.str.contains(r"[eE]", regex=True, na=False).any() or np.any(np.abs(v[np.isfinite(v)]) >= 2.0 ** 53):
             df[df.columns[k]] = col.str.strip().where(col.notna(), None).to_numpy(dtype=object)
     return df
 
@@ -343,6 +345,44 @@ def _check_header(path, delim, skip):
             raise FormatError(f"{str(path)!r} line {skip + 1}: column {t!r} appears twice in the header "
                               f"(columns {k + 1} and {toks.index(t) + 1})")
         seen.add(t)
+
+
+def integer_text(text):
+    """Exact int64 values of integers written as text (vectorised, no float round trip).
+
+    ``text`` is a Series of str. Plain integers (``-12``, ``+0012``) are checked
+    against the int64 range by their digits; others (``12.0``) go through
+    float64 and must be whole and below 2**53 in size (where every integer is
+    exact).
+
+    Returns
+    -------
+    values : ndarray of int64
+    bad : int
+        Position of the first refused entry, or -1.
+    why : str
+        ``"range"`` (beyond 64 bits), ``"fraction"`` (not a whole number or not
+        finite) or ``"inexact"`` (a float of 2**53 or more); ``""`` when none.
+    """
+    text = text.astype(str).str.strip()
+    plain = text.str.fullmatch(r"[+-]?\d+").fillna(False).to_numpy(bool)
+    digits = text.str.lstrip("+-").str.lstrip("0").fillna("").to_numpy(str)
+    limit = np.where(text.str.startswith("-").fillna(False).to_numpy(bool), str(2 ** 63), str(2 ** 63 - 1))
+    size = np.char.str_len(digits)
+    values = np.zeros(len(text), dtype=np.int64)
+    over = plain & ((size > 19) | ((size == 19) & (digits > limit)))
+    if over.any():
+        return values, int(np.flatnonzero(over)[0]), "range"
+    if plain.any():
+        values[plain] = pd.to_numeric(text[plain]).to_numpy(np.int64)
+    v = np.zeros(len(text))
+    v[~plain] = pd.to_numeric(text[~plain], errors="coerce").to_numpy(float)
+    for why, bad in (("fraction", ~np.isfinite(v) | (v != np.round(v))), ("inexact", np.abs(v) >= 2.0 ** 53)):
+        bad &= ~plain
+        if bad.any():
+            return values, int(np.flatnonzero(bad)[0]), why
+    values[~plain] = v[~plain].astype(np.int64)
+    return values, -1, ""
 
 
 def to_numeric(df, col, what, integer=False, source=None, required=True):
@@ -391,6 +431,16 @@ def to_numeric(df, col, what, integer=False, source=None, required=True):
             k = int(np.flatnonzero(nan)[0])
             lab = df.index[k]
             fail(f"{what} ({col!r}) is missing or NaN (truncated line?)", source, line_of(df, lab), lab)
+    if integer and s.dtype.kind == "O" and v.dtype.kind == "f" and s.map(type).eq(str).all():
+        exact, k, why = integer_text(s)  # e.g. "30.0" beside "9223372036854775808": not via float
+        if why:
+            lab = df.index[k]
+            text = s.iloc[k].strip()
+            fail({"range": f"{what} ({col!r}) {text} does not fit a 64-bit signed integer",
+                  "fraction": f"{what} ({col!r}) must be an integer, got {text!r}",
+                  "inexact": f"{what} ({col!r}) is too large to be an exact id: {text!r}"}[why],
+                 source, line_of(df, lab), lab)
+        v = exact
     if integer:
         if v.dtype.kind == "f":
             fin = np.isfinite(v)
@@ -398,10 +448,10 @@ def to_numeric(df, col, what, integer=False, source=None, required=True):
             if frac.any():
                 k = int(np.flatnonzero(frac)[0])
                 lab = df.index[k]
-                fail(f"{what} ({col!r}) must be an integer, got {v[k]!r}", source, line_of(df, lab), lab)
+                fail(f"{what} ({col!r}) must be an integer, got {float(v[k])!r}", source, line_of(df, lab), lab)
             if np.any(np.abs(v[fin]) >= 2.0 ** 53):
                 k = int(np.flatnonzero(fin & (np.abs(v) >= 2.0 ** 53))[0])
-                fail(f"{what} ({col!r}) is too large to be an exact id: {v[k]!r}", source,
+                fail(f"{what} ({col!r}) is too large to be an exact id: {float(v[k])!r}", source,
                      line_of(df, df.index[k]), df.index[k])
             v = v.astype(np.int64)
         else:

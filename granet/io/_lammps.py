@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import FormatError, InputError
-from ._common import fail, to_numeric
+from ._common import fail, integer_text, to_numeric
 from ._lammps_log import floor_axis, resolve_log, run_meanings, wall_spec
 from ._tables import check_grains
 
@@ -300,33 +300,14 @@ def _refuse_float_ids(df, col, path, snap):
             "as a float with 6 significant digits, so ids above 999999 are rounded and cannot be matched "
             "to atoms. LAMMPS writes compute property/local values with %g; add e.g. "
             "'dump_modify <ID> format float %.0f' (or a 'format line') and rerun the dump")
-    text = raw.str.strip()
-    plain = text.str.fullmatch(r"[+-]?\d+").fillna(False).to_numpy(bool)  # exact integers: check by text
-    digits = text.str.lstrip("+-").str.lstrip("0").fillna("").to_numpy(str)
-    limit = np.where(text.str.startswith("-").fillna(False).to_numpy(bool), str(2 ** 63), str(2 ** 63 - 1))
-    size = np.char.str_len(digits)
-    over = plain & ((size > 19) | ((size == 19) & (digits > limit)))
-    if over.any():
-        k = int(np.flatnonzero(over)[0])
-        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: atom id {raw.iloc[k]} in column {col!r} "
-                          "does not fit a 64-bit signed integer")
-    out = np.zeros(len(text), dtype=np.int64)
-    if plain.any():
-        out[plain] = pd.to_numeric(text[plain]).to_numpy(np.int64)
-    v = np.zeros(len(text))
-    v[~plain] = pd.to_numeric(text[~plain], errors="coerce").to_numpy(float)
-    bad = ~plain & (~np.isfinite(v) | (v != np.round(v)))
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: atom id {raw.iloc[k]!r} in column "
-                          f"{col!r} is not an integer")
-    big = ~plain & (np.abs(v) >= 2.0 ** 53)
-    if big.any():
-        k = int(np.flatnonzero(big)[0])
-        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: atom id {raw.iloc[k]!r} in column "
-                          f"{col!r} is printed as a float too large to be an exact id; print ids as integers")
-    out[~plain] = v[~plain].astype(np.int64)
-    return out
+    ids, k, why = integer_text(raw)
+    if why:
+        raise FormatError(f"{str(path)!r} line {snap.data_line + k}: atom id " + {
+            "range": f"{raw.iloc[k].strip()} in column {col!r} does not fit a 64-bit signed integer",
+            "fraction": f"{raw.iloc[k]!r} in column {col!r} is not an integer",
+            "inexact": f"{raw.iloc[k]!r} in column {col!r} is printed as a float too large to be an exact id; "
+                       "print ids as integers"}[why])
+    return ids
 
 
 _POS = {"x": ("x", "xu", "xs", "xsu"), "y": ("y", "yu", "ys", "ysu"), "z": ("z", "zu", "zs", "zsu")}
