@@ -1,11 +1,12 @@
 """Reading the command line's input files into a packing, its contacts and forces."""
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from .. import io as gio
-from .._errors import FormatError, InputError
+from .._errors import FormatError, GranetWarning, InputError
 
 __all__ = ["read_tables", "read_packing", "detect", "lammps_options", "parse_columns", "text_options",
            "senders_as_indices"]
@@ -116,7 +117,9 @@ def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_cont
     elif blocks:
         contacts = gio.read_contacts(paths[0], format="csv", block=1, **text)
     elif kinds[0] in _BOTH:
-        contacts = gio.read_contacts(paths[0], format=kinds[0])
+        with warnings.catch_warnings():  # no edges here means "find them", not "no contacts"
+            warnings.filterwarnings("ignore", r".*no contact rows", GranetWarning)
+            contacts = gio.read_contacts(paths[0], format=kinds[0])
         if len(contacts) == 0:
             contacts = None
     return grains, contacts

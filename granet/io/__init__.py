@@ -34,7 +34,8 @@ and per-contact forces), :func:`to_tables`. Writers (all atomic):
 :func:`contact_results`, :func:`transmission_table`.
 
 Malformed input raises :class:`granet.FormatError` naming the file, the line
-and the problem.
+and the problem. A file that is well formed but holds no rows (a header only,
+a dump of 0 atoms) gives an empty table and a :class:`granet.GranetWarning`.
 
 Examples
 --------
@@ -49,9 +50,10 @@ Examples
 """
 
 import re
+import warnings
 from pathlib import Path
 
-from .._errors import FormatError, InputError
+from .._errors import FormatError, GranetWarning, InputError
 from ._csv import CONTACT_ALIASES, GRAIN_ALIASES, read_contacts_csv, read_grains_csv
 from ._dem import read_rigidlibrary_contacts, read_rigidlibrary_grains
 from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
@@ -228,6 +230,15 @@ def read_grains(path, format="auto", **options):
         Naming the file, line and problem (wrong column count, non-numeric
         field, duplicated id, NaN coordinate, truncated file …).
 
+    Warns
+    -----
+    GranetWarning
+        When the file holds no grain (a header and no rows, a dump timestep
+        of 0 atoms, a graph without nodes): the table is empty, with its
+        typed columns. That is a valid but degenerate packing, not an error:
+        its results are empty and ``granet analyze`` writes a complete report
+        whose sections say why they are empty. An empty *file* is an error.
+
     Examples
     --------
     >>> import granet as gn, tempfile, os
@@ -245,7 +256,19 @@ def read_grains(path, format="auto", **options):
                "graphml": read_graphml_grains, "vtk": read_vtk_grains}
     if fmt not in readers:
         raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
-    return readers[fmt](path, **_options(readers[fmt], fmt, options))
+    return _warn_if_empty(readers[fmt](path, **_options(readers[fmt], fmt, options)), path, "grain")
+
+
+def _warn_if_empty(df, path, what):
+    """``df``, with a GranetWarning naming the file when it has no rows (a degenerate, not malformed,
+    input: a header only, a dump timestep of 0 atoms or entries, a graph with no nodes or edges)."""
+    if len(df) == 0:
+        step = df.attrs.get("timestep")
+        at = f" timestep {step}" if step is not None else ""
+        why = ("an empty packing, whose results are all empty" if what == "grain" else
+               "no grain touches another")
+        warnings.warn(f"{str(path)!r}{at}: no {what} rows (0 {what}s): {why}", GranetWarning, stacklevel=3)
+    return df
 
 
 def _options(reader, fmt, options, fixed=("path",)):
@@ -336,6 +359,12 @@ def read_contacts(path, format="auto", columns=None, **options):
     DataFrame
         Normal-form contacts table (see :mod:`granet.io`).
 
+    Warns
+    -----
+    GranetWarning
+        When the file holds no contact (a header and no rows, a ``dump
+        local`` timestep of 0 entries): an empty table with typed columns.
+
     Examples
     --------
     A ``dump local`` of ``pair granular`` read with the input script that
@@ -361,11 +390,12 @@ def read_contacts(path, format="auto", columns=None, **options):
     """
     fmt = _detect(path, "contacts") if format == "auto" else format
     if fmt in ("csv", "parquet", "tsv"):
-        return read_contacts_csv(path, columns=columns,
-                                 **_options(read_contacts_csv, fmt, options, ("path", "columns")))
+        return _warn_if_empty(read_contacts_csv(path, columns=columns, **_options(
+            read_contacts_csv, fmt, options, ("path", "columns"))), path, "contact")
     if fmt in ("lammps", "liggghts"):
         opts = _options(read_dump_contacts, fmt, options, ("path", "columns", "liggghts"))
-        return read_dump_contacts(path, columns=columns, liggghts=fmt == "liggghts", **opts)
+        return _warn_if_empty(read_dump_contacts(path, columns=columns, liggghts=fmt == "liggghts", **opts),
+                              path, "contact")
     if fmt not in FORMATS:
         raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
     if columns is not None:
@@ -373,7 +403,7 @@ def read_contacts(path, format="auto", columns=None, **options):
     reader = {"pegs": read_pegs_contacts, "pegs-matrix": read_pegs_matrix_contacts,
               "rigidlibrary": read_rigidlibrary_contacts, "graphml": read_graphml_contacts,
               "vtk": read_vtk_contacts}[fmt]
-    return reader(path, **_options(reader, fmt, options))
+    return _warn_if_empty(reader(path, **_options(reader, fmt, options)), path, "contact")
 
 
 def frames(path, format="auto"):

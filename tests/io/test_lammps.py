@@ -146,7 +146,8 @@ def test_timestep_without_contacts(tmp_path):
     text = dump(0, "ENTRIES", [], cols) + dump(10, "ENTRIES", [(1, 2, 0.5, -1.0, 0.0)], cols)
     p = write(tmp_path / "z.dump", text)
     assert frames(p) == [0, 10]
-    empty = read_contacts(p, timestep=0)
+    with pytest.warns(gn.GranetWarning, match=r"z.dump' timestep 0: no contact rows"):
+        empty = read_contacts(p, timestep=0)
     assert len(empty) == 0 and {"i", "j"} <= set(empty.columns)
     c = read_contacts(p)
     assert c[["i", "j"]].values.tolist() == [[1, 2]]
