@@ -10,9 +10,12 @@ and what must happen:
 - ``"ok"``: a valid result (possibly empty), no exception;
 - ``"warn"``: a valid result and a :class:`granet.GranetWarning` naming ``names``.
 
+A numpy/scipy ``RuntimeWarning`` reaching the caller (or printed by ``granet``)
+is a bad outcome whatever the case expects.
+
 :func:`judge` runs a case and returns one outcome: ``clear`` (the expected
 error, well named), ``ok``, ``warned`` (good outcomes) or ``raw`` (an
-exception that is not a GranetError), ``silent`` (accepted although
+exception that is not a GranetError, or a RuntimeWarning), ``silent`` (accepted although
 malformed, or no warning), ``vague`` (a GranetError not naming what and
 where), ``refused`` (a valid input refused) (bad outcomes).
 
@@ -46,6 +49,7 @@ class Case:
     names: tuple = ()
     check: object = None  # optional extra check of an accepted result: result -> None or raise
     tags: tuple = field(default_factory=tuple)
+    known: str = ""  # a known bug (where it is): the case runs as a strict xfail until it is fixed
 
 
 def judge(case, folder):
@@ -69,6 +73,9 @@ def judge(case, folder):
         except Exception as e:  # noqa: BLE001 - the point is to catch what escapes
             return "raw", f"{type(e).__name__}: {e}"
     ours = [w for w in caught if issubclass(w.category, gn.GranetWarning)]
+    numpy = [w for w in caught if issubclass(w.category, RuntimeWarning)]
+    if numpy:
+        return "raw", f"a RuntimeWarning reached the caller: {numpy[0].message}"
     if isinstance(result, CliRun):
         return _judge_cli(case, result, ours)
     if case.expect == "error":
@@ -91,19 +98,21 @@ class CliRun:
     code: int
     err: str
     folder: Path
+    out: str = ""
 
 
 def cli(folder, argv):
     """Run ``granet`` in-process; returns a :class:`CliRun` (exit status and stderr)."""
     from granet.cli import main
 
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out), warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # one reaching the user: "internal error" (raw)
         try:
             code = main([str(a) for a in argv])
         except SystemExit as e:
             code = e.code if isinstance(e.code, int) else 2
-    return CliRun(code, err.getvalue(), Path(folder))
+    return CliRun(code, err.getvalue(), Path(folder), out.getvalue())
 
 
 def _judge_cli(case, run, ours):
@@ -192,6 +201,13 @@ GRAIN_DEFECTS = {
     "nan-radius": (_set(1, 3, "nan"), "error", ("@",)),
     "duplicate-id": (_dup_id, "error", ("@", "10")),
     "id-overflow": (_set(1, 0, "18446744073709551615"), "error", ("@", "18446744073709551615")),
+    "id-overflow-by-one": (_set(1, 0, "9223372036854775808"), "error", ("@", "9223372036854775808")),
+    "id-underflow": (_set(1, 0, "-9223372036854775809"), "error", ("@", "9223372036854775809")),
+    "id-beyond-uint64": (_set(1, 0, "1" + "0" * 23), "error", ("@", "1" + "0" * 23)),
+    "id-overflow-beside-float-id": (lambda rows, header: (rows[0].__setitem__(0, "30.0"),
+                                                          rows[1].__setitem__(0, "-9223372036854775809"),
+                                                          (rows, header))[-1],
+                                    "error", ("@", "9223372036854775809")),
     "id-fraction": (_set(1, 0, "2.5"), "error", ("@", "2.5")),
     "id-exponent": (_set(1, 0, "1.23457e+06"), "error", ("@", "1.23457e+06")),
     "id-text": (_set(1, 0, "ten"), "error", ("@", "ten")),
@@ -214,6 +230,13 @@ CONTACT_DEFECTS = {
     "inf-force": (lambda rows: (rows[0].__setitem__(2, "inf"), rows)[1], "error", ("@",)),
     "id-overflow": (lambda rows: (rows[0].__setitem__(1, "18446744073709551615"), rows)[1], "error",
                     ("@", "18446744073709551615")),
+    "id-underflow": (lambda rows: (rows[0].__setitem__(1, "-9223372036854775809"), rows)[1], "error",
+                     ("@", "9223372036854775809")),
+    "id-beyond-uint64": (lambda rows: (rows[0].__setitem__(1, "1" + "0" * 23), rows)[1], "error",
+                         ("@", "1" + "0" * 23)),
+    "id-overflow-beside-float-id": (lambda rows: (rows[1].__setitem__(1, "20.0"),
+                                                  rows[0].__setitem__(1, "-9223372036854775809"), rows)[-1],
+                                    "error", ("@", "9223372036854775809")),
     "id-fraction": (lambda rows: (rows[0].__setitem__(1, "10.5"), rows)[1], "error", ("@", "10.5")),
     "extra-field": (lambda rows: (rows[0].append("5"), rows)[1], "error", ("@",)),
     "missing-field": (lambda rows: (rows.__setitem__(0, rows[0][:1]), rows)[1], "error", ("@",)),
@@ -301,10 +324,13 @@ GRAIN_RENDERERS = {
     "parquet": _parquet,
 }
 
+# ids a Parquet integer column (int64/uint64) cannot hold as written: the file would hold a float
+PARQUET_CANNOT_HOLD = {"id-underflow", "id-beyond-uint64", "id-overflow-beside-float-id"}
 # defects that do not exist in a format (its syntax cannot express them, or they mean something else)
 NOT_IN = {
     "graphml": {"extra-field", "missing-field", "duplicate-id", "text-coordinate", "blank-radius"},
-    "parquet": {"extra-field", "missing-field", "text-coordinate", "id-exponent", "overflow-coordinate"},
+    "parquet": {"extra-field", "missing-field", "text-coordinate", "id-exponent", "overflow-coordinate",
+                *PARQUET_CANNOT_HOLD},
     "pegs": set(),
 }
 
@@ -361,7 +387,7 @@ def contact_reader_cases():
         "parquet": lambda f, rows: _parquet(f, rows, ["i", "j", "fn"], name="contacts.parquet"),
         "graphml": _graphml_contacts,
     }
-    skip = {"parquet": {"extra-field", "missing-field"},
+    skip = {"parquet": {"extra-field", "missing-field", *PARQUET_CANNOT_HOLD},
             "graphml": {"extra-field", "missing-field", "text-force", "id-fraction", "duplicate-pair"}}
     for fmt, render in renderers.items():
         for dname, (edit, expect, names) in CONTACT_DEFECTS.items():
@@ -405,10 +431,14 @@ def file_cases():
     add("file/csv/blank-lines-only", _text("g.csv", "\n\n  \n"), names=("g.csv", "empty"))
     add("file/csv/binary", _text("g.csv", bytes(range(256)) * 4, binary=True), names=("g.csv",))
     add("file/csv/duplicate-header", _text("g.csv", "id,x,y,r,r\n1,0,1,1,1\n"), names=("g.csv", "'r'", "line 1"))
-    add("file/csv/header-only-grains", _text("g.csv", "id,x,y,r\n"), expect="ok",
-        check=lambda df: _assert(len(df) == 0, "an empty table"))
+    add("file/csv/header-only-grains", _text("g.csv", "id,x,y,r\n"), expect="warn",
+        names=("g.csv", "no grain rows"), check=_empty_table("id", "x", "y", "r"))
+    add("file/csv/header-only-grains-3d", _text("g.csv", "id,x,y,z,r\n"), expect="warn",
+        names=("g.csv", "no grain rows"), check=_empty_table("id", "x", "y", "z", "r"))
+    add("file/tsv/header-only-grains", _text("g.tsv", "id\tx\ty\tr\n"), expect="warn",
+        names=("g.tsv", "no grain rows"), check=_empty_table("id", "x", "y", "r"))
     add("file/csv/header-only-contacts", _text("c.csv", "i,j,fn\n"), reader=gn.io.read_contacts,
-        expect="ok", check=lambda df: _assert(len(df) == 0, "an empty table"))
+        expect="warn", names=("c.csv", "no contact rows"), check=_empty_table("i", "j", "fn"))
     add("file/csv/no-radius", _text("g.csv", "id,x,y\n1,0,1\n"), names=("g.csv", "'r'"))
     add("file/csv/bom", _text("g.csv", "\ufeff" + csv), expect="ok",
         check=lambda df: _assert(df["id"].tolist() == [30, 10, 20], "ids read through a BOM"))
@@ -448,8 +478,12 @@ def file_cases():
     add("file/lammps/unknown-timestep", _text("g.dump", head + atoms), names=("g.dump", "7"),
         exc=gn.GranetError, timestep=7)
     add("file/lammps/zero-atoms", _text("g.dump", head.replace("ATOMS\n3", "ATOMS\n0") +
-                                        "ITEM: ATOMS id x y z radius\n"), expect="ok",
-        check=lambda df: _assert(len(df) == 0, "an empty table"))
+                                        "ITEM: ATOMS id x y z radius\n"), expect="warn",
+        names=("g.dump", "timestep 0", "no grain rows"), check=_empty_table("id", "x", "y", "r"))
+    add("file/lammps/zero-entries", _text("c.dump", head.replace("ATOMS\n3", "ENTRIES\n0") +
+                                          "ITEM: ENTRIES c_A[1] c_A[2] c_B[1] c_B[2] c_B[3]\n"),
+        reader=gn.io.read_contacts, expect="warn", names=("c.dump", "timestep 0", "no contact rows"),
+        check=_empty_table("i", "j"))
     # GraphML
     gm = ("<?xml version='1.0' encoding='utf-8'?>\n<graphml xmlns=\"http://graphml.graphdrawing.org/xmlns\">"
           '<key id="x" for="node" attr.name="x" attr.type="double"/>'
@@ -467,8 +501,13 @@ def file_cases():
     add("file/graphml/not-xml", _text("g.graphml", "<graphml><graph>"), names=("g.graphml",))
     add("file/graphml/dtd-bomb", _text("g.graphml", '<?xml version="1.0"?><!DOCTYPE l [<!ENTITY a "aaaa">]>'
                                        "<graphml>&a;</graphml>"), names=("g.graphml", "unsafe"))
-    add("file/graphml/empty-graph", _text("g.graphml", gm.format(nodes="")), expect="ok",
-        check=lambda df: _assert(len(df) == 0, "an empty table"))
+    add("file/graphml/empty-graph", _text("g.graphml", gm.format(nodes="")), expect="warn",
+        names=("g.graphml", "no grain rows"), check=_empty_table("id", "x", "y", "r"))
+    for role, edge in (("target", '<edge source="30" target="99"/>'), ("source", '<edge source="99" target="10"/>')):
+        for reader in (gn.io.read_grains, gn.io.read_contacts):
+            add(f"file/graphml/edge-undeclared-{role}/{reader.__name__}",
+                _text("g.graphml", gm.format(nodes="\n".join(ok_nodes) + '<edge source="30" target="10"/>' + edge)),
+                reader=reader, names=("g.graphml", "edge 2", role, "'99'", "does not declare"))
     # PeGS
     add("file/pegs/wrong-columns", _text("particle_positions.txt", "1,2,3\n"), names=("particle_positions.txt", "line 1"))
     # RigidLibrary
@@ -496,6 +535,17 @@ def file_cases():
 
 def _assert(cond, what):
     assert cond, what
+
+
+def _empty_table(*columns):
+    """The check of a file without rows: an empty table with (at least) these columns, ids int64."""
+    def check(df):
+        assert len(df) == 0, f"{len(df)} rows"
+        assert set(columns) <= set(df.columns), f"columns {list(df.columns)}, wanted {columns}"
+        for c in ("id", "i", "j"):
+            if c in df.columns:
+                assert df[c].dtype == np.int64, f"{c} is {df[c].dtype}"
+    return check
 
 
 # --------------------------------------------------------------------------------------------
@@ -658,12 +708,12 @@ DEGENERATE = {
 def cli_cases():
     cases = []
 
-    def add(name, argv, expect="error", names=(), check=None, setup=None):
+    def add(name, argv, expect="error", names=(), check=None, setup=None, known=""):
         def run(folder):
             files = setup(folder) if setup else []
             args = [a.format(out=folder / "out") for a in argv]
             return cli(folder, [args[0], *files, *args[1:]])
-        cases.append(Case(f"cli/{name}", run, expect, gn.GranetError, names, check))
+        cases.append(Case(f"cli/{name}", run, expect, gn.GranetError, names, check, known=known))
 
     def pyramid(folder):
         return [_grains_file(folder, DEGENERATE["pyramid"][0])]
@@ -695,6 +745,34 @@ def cli_cases():
             return files
         add(f"analyze-degenerate/{name}", ["analyze", "-o", "{out}", "--n-boot", "0", "-q"], expect="ok",
             check=_report_says(*words), setup=setup)
+    # files without rows: the command completes, says so (the reader's warning), writes whole outputs
+    zero_atoms = ("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n0\nITEM: BOX BOUNDS ff ff ff\n-10 10\n-10 10\n"
+                  "-0.5 0.5\nITEM: ATOMS id x y z radius\n")
+
+    def header_only(folder):
+        return [_grains_file(folder, [])]
+
+    def dump0(folder):
+        (folder / "g.dump").write_text(zero_atoms)
+        return [folder / "g.dump"]
+
+    def says(text):
+        def check(run):
+            assert text in run.out, f"stdout {run.out!r} lacks {text!r}"
+        return check
+
+    def converted(run):
+        out = run.folder / "out.csv"
+        assert out.is_file() and out.read_text().splitlines()[-1] == "id,x,y,r", "the empty table written"
+    for name, setup in (("header-only", header_only), ("zero-atoms", dump0)):
+        add(f"info-{name}", ["info"], expect="warn", names=("no grain rows",), setup=setup,
+            check=says("grains: 0 in 2D"))
+        add(f"convert-{name}", ["convert", "-o", "{out}.csv"], expect="warn", names=("no grain rows",),
+            setup=setup, check=converted)
+        add(f"analyze-{name}", ["analyze", "-o", "{out}", "--n-boot", "0"], expect="warn",
+            names=("no grain rows",), setup=setup, check=_report_says(*EMPTY, "no grains"),
+            known="granet.analysis.network_summary takes np.mean of the empty local clustering of a "
+                  "0-grain network: 'Mean of empty slice' reaches the user")
     return cases
 
 

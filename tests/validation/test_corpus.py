@@ -18,7 +18,13 @@ OUTCOMES = collections.Counter()
 DETAILS = {}
 
 
-@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def _param(case):
+    """A case with a known bug elsewhere (``case.known``) is a strict xfail: it must fail until fixed."""
+    marks = [pytest.mark.xfail(strict=True, reason=case.known)] if case.known else []
+    return pytest.param(case, marks=marks, id=case.name)
+
+
+@pytest.mark.parametrize("case", [_param(c) for c in CASES])
 def test_case(case, tmp_path):
     outcome, detail = corpus.judge(case, tmp_path)
     OUTCOMES[outcome] += 1
@@ -27,7 +33,8 @@ def test_case(case, tmp_path):
 
 
 def test_corpus_summary(tmp_path_factory, record_property):
-    """No raw exception, no silent acceptance and no vague message anywhere in the corpus."""
+    """No raw exception, no silent acceptance and no vague message anywhere in the corpus (but the
+    known bugs, each a strict xfail in :func:`test_case`)."""
     if len(DETAILS) < len(CASES):  # run alone (-k summary, or xdist on another worker): judge here
         for k, case in enumerate(CASES):
             if case.name not in DETAILS:
@@ -36,6 +43,7 @@ def test_corpus_summary(tmp_path_factory, record_property):
                 DETAILS[case.name] = (outcome, detail)
     record_property("corpus_size", len(CASES))
     record_property("corpus_outcomes", dict(OUTCOMES))
-    bad = {n: d for n, d in DETAILS.items() if d[0] not in corpus.GOOD}
+    known = {c.name for c in CASES if c.known}
+    bad = {n: d for n, d in DETAILS.items() if d[0] not in corpus.GOOD and n not in known}
     print(f"malformed-input corpus: {len(CASES)} cases, outcomes {dict(OUTCOMES)}")
     assert not bad, "\n".join(f"{n}: {o}: {d}" for n, (o, d) in sorted(bad.items()))
