@@ -176,8 +176,22 @@ def write_graphml(path, grains, contacts=None, directed=False):
     """
     import networkx as nx
 
+    from ..network import GrainGraph
+    from ..packing import Packing
+    from ._args import file_path, kind_of
     from ._tables import to_tables
 
+    fn = "write_graphml"
+    file_path(fn, path, "path, grains, contacts=None, directed=False", grains)
+    kind_of(fn, "grains", grains, (pd.DataFrame, Packing), "a grains DataFrame or a Packing")
+    kind_of(fn, "contacts", contacts, (pd.DataFrame, GrainGraph), "a contacts DataFrame or a Contacts graph",
+            optional=True)
+    kind_of(fn, "directed", directed, (bool, np.bool_), "True or False")
+    if isinstance(grains, pd.DataFrame) and isinstance(contacts, GrainGraph):
+        if contacts.packing is None:
+            raise InputError(f"{fn}: a contacts graph without a packing has no grain ids to name its ends; "
+                             "pass the contacts table (granet.io.to_tables) or the Packing as grains")
+        contacts = to_tables(contacts.packing, contacts)[1]
     if not isinstance(grains, pd.DataFrame):
         grains, ct = to_tables(grains, contacts if contacts is not None and not isinstance(contacts, pd.DataFrame) else None)
         if contacts is not None and not isinstance(contacts, pd.DataFrame):

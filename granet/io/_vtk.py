@@ -300,6 +300,11 @@ def write_vtp(path, grains, contacts=None):
     >>> gn.io.read_contacts(path).values.tolist()
     [[1.0, 2.0, 0.5]]
     """
+    from ._args import file_path, kind_of
+
+    file_path("write_vtp", path, "path, grains, contacts=None", grains)
+    kind_of("write_vtp", "grains", grains, pd.DataFrame, "a grains DataFrame (granet.io.to_tables)")
+    kind_of("write_vtp", "contacts", contacts, pd.DataFrame, "a contacts DataFrame", optional=True)
     core, dm, xml, ns = _vtk()
     g = check_grains(grains)
     n = len(g)

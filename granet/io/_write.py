@@ -6,6 +6,12 @@ import numpy as np
 import pandas as pd
 
 from .._errors import InputError
+from ..layering import Layering
+from ..network import GrainGraph
+from ..packing import Packing
+from ..transmissions import Transmission
+from ..weights import Propagation
+from ._args import file_path, kind_of
 from ._common import PERIODS_TAG, atomic_path
 
 __all__ = ["write_table", "grain_results", "contact_results", "transmission_table", "write_grains",
@@ -34,9 +40,9 @@ def write_table(path, table, format=None):
     format : {"csv", "tsv", "parquet"}, optional
         Default from the file extension.
     """
-    if not isinstance(table, pd.DataFrame):
-        raise InputError(f"table must be a pandas DataFrame, got {type(table).__name__}")
-    path = Path(path)
+    path = Path(file_path("write_table", path, "path, table", table))
+    kind_of("write_table", "table", table, pd.DataFrame, "a pandas DataFrame")
+    kind_of("write_table", "format", format, str, "'csv', 'tsv' or 'parquet'", optional=True)
     ext = path.suffix.lower()
     if format is None:
         format = "parquet" if ext in _PARQUET else ("tsv" if ext == ".tsv" else "csv" if ext in _CSV else None)
@@ -100,7 +106,17 @@ def grain_results(pk, propagation=None, layering=None, **columns):
     >>> gn.io.grain_results(pk, res)["floor"].tolist()
     [1.5, 1.5, 0.0]
     """
+    return _grain_results("grain_results", pk, propagation, layering, columns)
+
+
+def _grain_results(fn, pk, propagation, layering, columns):
+    kind_of(fn, "pk", pk, Packing, "a Packing")
+    kind_of(fn, "propagation", propagation, Propagation, "a Propagation", optional=True)
+    kind_of(fn, "layering", layering, Layering, "a Layering", optional=True)
     n = pk.n
+    for name, res, field in (("propagation", propagation, "weights"), ("layering", layering, "layer")):
+        if res is not None and len(getattr(res, field)) != n:
+            raise InputError(f"{fn}: argument {name} has {len(getattr(res, field))} grains, the packing {n}")
     out = {"id": np.asarray(pk.ids)}
     for k in range(pk.dim):
         out["xyz"[k]] = pk.centres[:, k]
@@ -145,6 +161,13 @@ def contact_results(K, transmission=None, propagation=None, **columns):
         ``i, j`` (external ids), the scalar ``K.attrs`` (``fn``, ``ft``, ``gap`` …)
         and the columns above.
     """
+    return _contact_results("contact_results", K, transmission, propagation, columns)
+
+
+def _contact_results(fn, K, transmission, propagation, columns):
+    kind_of(fn, "K", K, GrainGraph, "a Contacts graph")
+    kind_of(fn, "transmission", transmission, Transmission, "a Transmission", optional=True)
+    kind_of(fn, "propagation", propagation, Propagation, "a Propagation", optional=True)
     pk = K.packing
     ids = np.asarray(pk.ids) if pk is not None else np.arange(K.n_grains)
     p = K.pairs
@@ -212,6 +235,11 @@ def transmission_table(T, propagation=None):
     >>> gn.io.transmission_table(T).values.tolist()
     [[2.0, 0.0, 0.25], [2.0, 1.0, 0.75]]
     """
+    kind_of("transmission_table", "T", T, Transmission, "a Transmission")
+    kind_of("transmission_table", "propagation", propagation, Propagation, "a Propagation", optional=True)
+    if propagation is not None and len(propagation.forces) != T.n_edges:
+        raise InputError(f"transmission_table: argument propagation has {len(propagation.forces)} edge "
+                         f"forces, T has {T.n_edges} edges")
     pk = T.packing
     ids = np.asarray(pk.ids) if pk is not None else np.arange(T.n_grains)
     out = {"i": ids[np.asarray(T.senders)], "j": ids[np.asarray(T.supporters)],
@@ -222,14 +250,48 @@ def transmission_table(T, propagation=None):
 
 
 def write_grains(path, pk, propagation=None, layering=None, **columns):
-    """Write per-grain results (:func:`grain_results`, or a DataFrame) to CSV/Parquet atomically."""
-    table = pk if isinstance(pk, pd.DataFrame) else grain_results(pk, propagation, layering, **columns)
+    """Write per-grain results (:func:`grain_results`, or a DataFrame) to CSV/Parquet atomically.
+
+    Examples
+    --------
+    >>> import granet as gn, tempfile, os
+    >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0]], 1.0, ids=[7, 9])
+    >>> path = os.path.join(tempfile.mkdtemp(), "grains.csv")
+    >>> gn.io.write_grains(path, pk)["id"].tolist()
+    [7, 9]
+    >>> gn.io.write_grains(pk, path)
+    Traceback (most recent call last):
+    ...
+    granet._errors.InputError: write_grains: argument path must be a file path (str or os.PathLike), got a Packing; ... were the arguments swapped?
+    """
+    file_path("write_grains", path, "path, pk, ...", pk)
+    kind_of("write_grains", "pk", pk, (Packing, pd.DataFrame), "a Packing or a DataFrame")
+    if isinstance(pk, pd.DataFrame) and (propagation is not None or layering is not None or columns):
+        raise InputError("write_grains: propagation, layering and extra columns need a Packing; pk is "
+                         "already a table (add the columns to it)")
+    table = pk if isinstance(pk, pd.DataFrame) else _grain_results("write_grains", pk, propagation, layering,
+                                                                    columns)
     write_table(path, table)
     return table
 
 
 def write_contacts(path, K, transmission=None, propagation=None, **columns):
-    """Write per-contact results (:func:`contact_results`, or a DataFrame) to CSV/Parquet atomically."""
-    table = K if isinstance(K, pd.DataFrame) else contact_results(K, transmission, propagation, **columns)
+    """Write per-contact results (:func:`contact_results`, or a DataFrame) to CSV/Parquet atomically.
+
+    Examples
+    --------
+    >>> import granet as gn, tempfile, os
+    >>> pk = gn.Packing([[0.0, 1.0], [2.0, 1.0]], 1.0, ids=[7, 9])
+    >>> path = os.path.join(tempfile.mkdtemp(), "contacts.csv")
+    >>> gn.io.write_contacts(path, gn.contacts(pk))[["i", "j"]].values.tolist()
+    [[7, 9]]
+    """
+    file_path("write_contacts", path, "path, K, ...", K)
+    kind_of("write_contacts", "K", K, (GrainGraph, pd.DataFrame), "a Contacts graph or a DataFrame")
+    if isinstance(K, pd.DataFrame) and (transmission is not None or propagation is not None or columns):
+        raise InputError("write_contacts: transmission, propagation and extra columns need a Contacts "
+                         "graph; K is already a table (add the columns to it)")
+    table = K if isinstance(K, pd.DataFrame) else _contact_results("write_contacts", K, transmission,
+                                                                    propagation, columns)
     write_table(path, table)
     return table
