@@ -75,6 +75,13 @@ __all__ = [
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]
 
+
+def __dir__():
+    """Only the public names (``__all__``): the readers of each format, the helpers and the modules
+    imported here stay reachable but are not listed (tab completion, ``dir(granet.io)``)."""
+    return sorted(__all__)
+
+
 #: Formats understood by :func:`read_grains` / :func:`read_contacts`.
 FORMATS = ("csv", "parquet", "lammps", "liggghts", "pegs", "pegs-matrix", "rigidlibrary", "graphml", "vtk")
 

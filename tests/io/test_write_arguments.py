@@ -9,8 +9,6 @@ import pytest
 
 import granet as gn
 
-pytest.importorskip("vtk")
-
 
 @pytest.fixture(scope="module")
 def run():
@@ -44,6 +42,8 @@ def _args(run, tmp_path, name):
 
 @pytest.mark.parametrize("name", WRITERS)
 def test_the_writers_work_with_their_arguments_in_order(run, tmp_path, name):
+    if name == "write_vtp":
+        pytest.importorskip("vtk")  # the argument checks below run before vtk is imported
     path, rest = _args(run, tmp_path, name)
     getattr(gn.io, name)(path, *rest)
     assert path.is_file()
