@@ -3,6 +3,7 @@
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, strategies as st
 
 import granet as gn
 from granet.io import read_contacts, read_grains, to_tables, write_table
@@ -116,3 +117,39 @@ def test_any_float_survives_a_round_trip(tmp_path_factory, rows, ext):
     p = tmp_path_factory.mktemp("rt") / ("g" + ext)
     write_table(p, g)
     pd.testing.assert_frame_equal(read_grains(p), g)
+
+
+def test_ids_as_text_beside_a_float_id_are_read_exactly_or_refused_as_written(tmp_path):
+    # "1.0" makes pandas read the column as float64, which cannot hold 2**53 + 1 (or 64-bit limits)
+    p = write(tmp_path / "g.csv", "id,x,y,r\n1.0,0,1,1\n9007199254740993,2,1,1\n-9223372036854775808,4,1,1\n")
+    assert read_grains(p)["id"].tolist() == [1, 2 ** 53 + 1, -2 ** 63]
+    write(p, "id,x,y,r\n30.0,0,1,1\n-9223372036854775809,2,1,1\n")
+    with pytest.raises(gn.FormatError, match=r"g.csv' line 3: grain id \('id'\) -9223372036854775809 does not fit"):
+        read_grains(p)
+    write(p, "id,x,y,r\n30,0,1,1\n9007199254740993.0,2,1,1\n")
+    with pytest.raises(gn.FormatError, match=r"line 3: grain id \('id'\) is too large to be an exact id: "
+                                             r"'9007199254740993.0'"):
+        read_grains(p)
+
+
+
+@given(st.lists(st.tuples(st.integers(-2 ** 63, 2 ** 63 - 1), st.sampled_from(["", "+", "0", "00"]),
+                          st.booleans()), min_size=1, max_size=30),
+       st.one_of(st.none(), st.integers(2 ** 63, 2 ** 70), st.integers(-2 ** 70, -2 ** 63 - 1)))
+def test_integer_text_is_exact_and_refuses_what_int64_cannot_hold(items, outside):
+    """Against Python's own int(): ids in any spelling (sign, leading zeros, '.0' below 2**53)."""
+    from granet.io._common import integer_text
+
+    text, want = [], []
+    for v, lead, dot in items:
+        sign = "-" if v < 0 else ("+" if lead == "+" else "")
+        body = ("" if lead == "+" else lead) + str(abs(v)) + (".0" if dot and abs(v) < 2 ** 53 else "")
+        text.append(sign + body)
+        want.append(v)
+    if outside is not None:
+        text.append(str(outside))
+    values, bad, why = integer_text(pd.Series(text, dtype=object))
+    if outside is None:
+        assert (bad, why) == (-1, "") and values.tolist() == want
+    else:
+        assert (bad, why) == (len(text) - 1, "range")
