@@ -403,7 +403,7 @@ def info(args):
                 if grains is None:
                     raise (e if fmt == "pegs-matrix" else err) from None
                 lines.append(f"contacts: none read ({e})")
-            if grains is None and fmt in ("pegs-matrix", "vtk"):
+            if grains is None and fmt in ("graphml", "pegs-matrix", "vtk"):
                 lines.append(f"grains: none read ({err})")
     if grains is not None:
         dim = 3 if "z" in grains.columns else 2

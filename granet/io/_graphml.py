@@ -229,6 +229,12 @@ def read_graphml_grains(path, max_bytes=MAX_GRAPHML_BYTES):
         for c in ("x", "y", "r"):
             if c not in gr.columns:
                 gr[c] = np.zeros(0)
+    for c in [c for c in ("x", "y", "z", "r") if c in gr.columns]:  # a node without it: name the node
+        miss = gr[c].isna().to_numpy()
+        if miss.any():
+            nid = gr["id"].iloc[int(np.flatnonzero(miss)[0])]
+            raise FormatError(f"{str(path)!r}: node {str(nid)!r} has no {c!r} value, which other nodes have "
+                              f"(each grain needs x, y [, z] and r)")
     return check_grains(gr)
 
 

@@ -100,3 +100,18 @@ def test_convert_to_vtp_for_paraview(tmp_path, capsys):
     same(gn.io.read_grains(tmp_path / "pk.vtp"), g0)
     back = gn.io.read_contacts(tmp_path / "pk.vtp")
     same(back, c0.drop(columns="wall")[back.columns])
+
+
+def test_info_on_a_graphml_whose_grains_cannot_be_read_says_why(tmp_path, capsys):
+    """It used to print only 'contacts: 0', hiding the grains error."""
+    keys = "".join(f'<key id="{c}" for="node" attr.name="{c}" attr.type="double"/>' for c in "xyr")
+    p = tmp_path / "g.graphml"
+    p.write_text("<?xml version='1.0'?><graphml xmlns=\"http://graphml.graphdrawing.org/xmlns\">" + keys +
+                 '<graph edgedefault="undirected"><node id="30"><data key="x">0</data><data key="y">1</data>'
+                 '<data key="r">1</data></node><node id="10"><data key="y">1</data><data key="r">1</data></node>'
+                 "</graph></graphml>")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gn.GranetWarning)
+        assert main(["info", str(p)]) == 0
+    out = capsys.readouterr().out
+    assert "grains: none read ('" in out and "node '10' has no 'x' value" in out

@@ -176,3 +176,12 @@ def test_an_edge_to_an_undeclared_node_names_the_edge_and_the_node(tmp_path, edg
     for reader in (read_grains, read_contacts, read_graphml):
         with pytest.raises(gn.FormatError, match="g.graphml': " + message):
             reader(p)
+
+
+def test_a_node_without_a_coordinate_names_the_node(tmp_path):
+    p = tmp_path / "g.graphml"
+    p.write_text("<?xml version='1.0'?><graphml xmlns=\"http://graphml.graphdrawing.org/xmlns\">" + KEYS +
+                 '<graph edgedefault="undirected">' + NODES +
+                 '<node id="40"><data key="y">1</data><data key="r">1</data></node></graph></graphml>')
+    with pytest.raises(gn.FormatError, match="g.graphml': node '40' has no 'x' value"):
+        read_grains(p)

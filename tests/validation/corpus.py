@@ -498,6 +498,9 @@ def file_cases():
         names=("g.graphml", "10"))
     add("file/graphml/value-text", _text("g.graphml", gm.format(nodes="\n".join(
         [ok_nodes[0], node(10, 0, "one", 1), ok_nodes[2]]))), names=("g.graphml", "10"))
+    add("file/graphml/node-without-x", _text("g.graphml", gm.format(nodes="\n".join(
+        [ok_nodes[0], '<node id="10"><data key="y">1</data><data key="r">1</data></node>', ok_nodes[2]]))),
+        names=("g.graphml", "node '10'", "'x'"))
     add("file/graphml/not-xml", _text("g.graphml", "<graphml><graph>"), names=("g.graphml",))
     add("file/graphml/dtd-bomb", _text("g.graphml", '<?xml version="1.0"?><!DOCTYPE l [<!ENTITY a "aaaa">]>'
                                        "<graphml>&a;</graphml>"), names=("g.graphml", "unsafe"))
