@@ -262,7 +262,7 @@ def write_grains(path, pk, propagation=None, layering=None, **columns):
     >>> gn.io.write_grains(pk, path)
     Traceback (most recent call last):
     ...
-    granet._errors.InputError: write_grains: argument path must be a file path (str or os.PathLike), got a Packing; ... were the arguments swapped?
+    granet._errors.InputError: write_grains: argument path must be a file path ... got a Packing; ... swapped?
     """
     file_path("write_grains", path, "path, pk, ...", pk)
     kind_of("write_grains", "pk", pk, (Packing, pd.DataFrame), "a Packing or a DataFrame")

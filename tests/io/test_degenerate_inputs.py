@@ -12,7 +12,8 @@ from granet.io import read_contacts, read_grains
 
 BOX = "ITEM: BOX BOUNDS ff ff ff\n-10 10\n-10 10\n-0.5 0.5\n"
 ATOMS0 = "ITEM: TIMESTEP\n40\nITEM: NUMBER OF ATOMS\n0\n" + BOX + "ITEM: ATOMS id x y z radius\n"
-ENTRIES0 = "ITEM: TIMESTEP\n40\nITEM: NUMBER OF ENTRIES\n0\n" + BOX + "ITEM: ENTRIES c_A[1] c_A[2] c_B[1] c_B[2] c_B[3]\n"
+ENTRIES0 = ("ITEM: TIMESTEP\n40\nITEM: NUMBER OF ENTRIES\n0\n" + BOX +
+            "ITEM: ENTRIES c_A[1] c_A[2] c_B[1] c_B[2] c_B[3]\n")
 GRAPH0 = ("<?xml version='1.0' encoding='utf-8'?>\n<graphml xmlns=\"http://graphml.graphdrawing.org/xmlns\">"
           '<graph edgedefault="undirected"></graph></graphml>\n')
 
