@@ -68,6 +68,7 @@ def read_graphml(path, max_bytes=MAX_GRAPHML_BYTES):
         if nid in seen:
             raise FormatError(f"{str(path)!r}: node id {nid!r} appears twice (each grain must be one node)")
         seen.add(nid)
+    _check_edge_ends(path, graphs[0], ns, seen)
     try:
         keys, defaults = reader.find_graphml_keys(tree)
         g = reader.make_graph(graphs[0], keys, defaults)
@@ -84,6 +85,17 @@ def read_graphml(path, max_bytes=MAX_GRAPHML_BYTES):
     except ValueError:
         pass
     return g
+
+
+def _check_edge_ends(path, graph, ns, nodes):
+    """Every edge joins two declared nodes (networkx would add the missing one without coordinates)."""
+    for k, el in enumerate(graph.iter(f"{ns}edge"), start=1):
+        ends = (el.get("source"), el.get("target"))
+        for role, nid in zip(("source", "target"), ends):
+            if nid not in nodes:
+                name = f" id={el.get('id')!r}" if el.get("id") is not None else ""
+                raise FormatError(f"{str(path)!r}: edge {k}{name} ({ends[0]!r} -> {ends[1]!r}) has {role} node "
+                                  f"{nid!r}, which the graph does not declare (no <node id={nid!r}>)")
 
 
 def _bad_value(graph, ns, keys):
@@ -164,8 +176,22 @@ def write_graphml(path, grains, contacts=None, directed=False):
     """
     import networkx as nx
 
+    from ..network import GrainGraph
+    from ..packing import Packing
+    from ._args import file_path, kind_of
     from ._tables import to_tables
 
+    fn = "write_graphml"
+    file_path(fn, path, "path, grains, contacts=None, directed=False", grains)
+    kind_of(fn, "grains", grains, (pd.DataFrame, Packing), "a grains DataFrame or a Packing")
+    kind_of(fn, "contacts", contacts, (pd.DataFrame, GrainGraph), "a contacts DataFrame or a Contacts graph",
+            optional=True)
+    kind_of(fn, "directed", directed, (bool, np.bool_), "True or False")
+    if isinstance(grains, pd.DataFrame) and isinstance(contacts, GrainGraph):
+        if contacts.packing is None:
+            raise InputError(f"{fn}: a contacts graph without a packing has no grain ids to name its ends; "
+                             "pass the contacts table (granet.io.to_tables) or the Packing as grains")
+        contacts = to_tables(contacts.packing, contacts)[1]
     if not isinstance(grains, pd.DataFrame):
         grains, ct = to_tables(grains, contacts if contacts is not None and not isinstance(contacts, pd.DataFrame) else None)
         if contacts is not None and not isinstance(contacts, pd.DataFrame):
@@ -203,6 +229,12 @@ def read_graphml_grains(path, max_bytes=MAX_GRAPHML_BYTES):
         for c in ("x", "y", "r"):
             if c not in gr.columns:
                 gr[c] = np.zeros(0)
+    for c in [c for c in ("x", "y", "z", "r") if c in gr.columns]:  # a node without it: name the node
+        miss = gr[c].isna().to_numpy()
+        if miss.any():
+            nid = gr["id"].iloc[int(np.flatnonzero(miss)[0])]
+            raise FormatError(f"{str(path)!r}: node {str(nid)!r} has no {c!r} value, which other nodes have "
+                              f"(each grain needs x, y [, z] and r)")
     return check_grains(gr)
 
 
