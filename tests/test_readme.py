@@ -1,6 +1,7 @@
 """The README as a newcomer reads it: it opens with the two commands, every Python block runs
-as written (in order, one namespace, from a clean working directory), nothing points outside
-the clone."""
+as written (in order, one namespace, from a clean working directory that sees the committed
+``tests/data`` where the repository root has it, so the recipes on "your data" run with the
+paths they show and write nothing into the clone), nothing points outside the clone."""
 
 import re
 from pathlib import Path
@@ -39,10 +40,13 @@ def test_there_is_a_python_example():
     assert BLOCKS and "gn.datasets.load(" in BLOCKS[0]
 
 
-@pytest.mark.parametrize("doc", ["README.md", "docs/index.md", "docs/model.md", "docs/cli.md"])
+@pytest.mark.parametrize("doc", ["README.md", "docs/index.md", "docs/model.md", "docs/cli.md",
+                                 "docs/errors.md", "docs/performance.md"])
 def test_every_python_block_runs(doc, tmp_path, monkeypatch, capsys):
     blocks = re.findall(r"^```python\n(.*?)^```", (ROOT / doc).read_text(encoding="utf-8"),
                         re.S | re.M)
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "data").symlink_to(ROOT / "tests" / "data", target_is_directory=True)
     monkeypatch.chdir(tmp_path)
     ns = {"__name__": "__readme__"}
     for k, code in enumerate(blocks):
