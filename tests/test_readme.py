@@ -65,3 +65,22 @@ def test_the_orientation_numbers_quoted_are_measured():
     n = len(gn.transmission(pk, K).report.undersupported)
     assert f"({n} of them in this dataset" in " ".join(README.split())
     assert len(gn.transmission(pk, K, orientation="supports").report.undersupported) == 0
+
+
+def test_short_and_for_users_with_the_rest_linked():
+    assert len(README.splitlines()) <= 130          # timings, kernels, error policy live in docs/
+    for page in ["docs/model.md", "docs/errors.md", "docs/performance.md", "docs/cli.md"]:
+        assert f"]({page})" in README, f"the README does not link {page}"
+    for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", README):
+        assert (ROOT / image).stat().st_size < 200_000, f"{image} is too big for the README"
+
+
+def test_the_tested_lowest_versions_quoted_are_the_declared_ones():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("lowest", ROOT / "tools" / "lowest.py")
+    lowest = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(lowest)
+    text = " ".join(README.split())
+    for name, version in lowest.lower_bounds(extras=()).items():     # every core dependency
+        assert f"{name} {version}" in text, f"the README's tested versions lack {name} {version}"
