@@ -1,6 +1,7 @@
 """The README as a newcomer reads it: it opens with the two commands, every Python block runs
-as written (in order, one namespace, from a clean working directory), nothing points outside
-the clone."""
+as written (in order, one namespace, from a clean working directory that sees the committed
+``tests/data`` where the repository root has it, so the recipes on "your data" run with the
+paths they show and write nothing into the clone), nothing points outside the clone."""
 
 import re
 from pathlib import Path
@@ -39,10 +40,13 @@ def test_there_is_a_python_example():
     assert BLOCKS and "gn.datasets.load(" in BLOCKS[0]
 
 
-@pytest.mark.parametrize("doc", ["README.md", "docs/index.md", "docs/model.md", "docs/cli.md"])
+@pytest.mark.parametrize("doc", ["README.md", "docs/index.md", "docs/model.md", "docs/cli.md",
+                                 "docs/errors.md", "docs/performance.md"])
 def test_every_python_block_runs(doc, tmp_path, monkeypatch, capsys):
     blocks = re.findall(r"^```python\n(.*?)^```", (ROOT / doc).read_text(encoding="utf-8"),
                         re.S | re.M)
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "data").symlink_to(ROOT / "tests" / "data", target_is_directory=True)
     monkeypatch.chdir(tmp_path)
     ns = {"__name__": "__readme__"}
     for k, code in enumerate(blocks):
@@ -61,3 +65,22 @@ def test_the_orientation_numbers_quoted_are_measured():
     n = len(gn.transmission(pk, K).report.undersupported)
     assert f"({n} of them in this dataset" in " ".join(README.split())
     assert len(gn.transmission(pk, K, orientation="supports").report.undersupported) == 0
+
+
+def test_short_and_for_users_with_the_rest_linked():
+    assert len(README.splitlines()) <= 130          # timings, kernels, error policy live in docs/
+    for page in ["docs/model.md", "docs/errors.md", "docs/performance.md", "docs/cli.md"]:
+        assert f"]({page})" in README, f"the README does not link {page}"
+    for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", README):
+        assert (ROOT / image).stat().st_size < 200_000, f"{image} is too big for the README"
+
+
+def test_the_tested_lowest_versions_quoted_are_the_declared_ones():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("lowest", ROOT / "tools" / "lowest.py")
+    lowest = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(lowest)
+    text = " ".join(README.split())
+    for name, version in lowest.lower_bounds(extras=()).items():     # every core dependency
+        assert f"{name} {version}" in text, f"the README's tested versions lack {name} {version}"
