@@ -48,5 +48,9 @@ __all__ = [
     "strong_fraction_by_depth",
     "FragilityState", "fragility_state", "frozen_random_rule", "fragility", "fragility_profile",
     "fragility_experiment", "perturbation",
+    "model_loads", "model_vs_measured", "model_vs_measured_layers", "measured_network",
+    "gravity_evidence",
 ]
 from ._scalar_vs_vector import ScalarVsVector, carried_load, scalar_vs_vector, transmitted_load  # noqa: F401 (vector loads vs scalar rules)
+from ._model_vs_measured import (gravity_evidence, measured_network, model_loads,  # noqa: F401
+                                 model_vs_measured, model_vs_measured_layers)

@@ -132,11 +132,37 @@ def _warn_unsupported(res, T):
         if pk is not None:
             how = (f" (floor: {pk.floor_policy}, {int(np.asarray(pk.on_floor).sum())} grains; "
                    f"down={np.round(pk.down, 6).tolist()})")
+        if _wedged(res, T):
+            why = ("their measured forces push nothing down (grains carried by forces from above or "
+                   "the side, or the data's imbalance)" if T.rule == "measured" else
+                   "all their contacts are at or above their height, so the orientation by height "
+                   "gives them no support (grains held by friction or wedged between neighbours, "
+                   "as in frictional packings; orientation by the measured forces holds them)")
+            warnings.warn(
+                f"{frac:.1%} of the applied weight ends unsupported, at {len(res._sink_idx)} grains "
+                f"inside the packing that touch other grains but pass weight on to none{how}: {why}. "
+                "The floor is not the cause: every such grain lies above the bottom of the packing.",
+                GranetWarning, stacklevel=3)
+            return
         warnings.warn(
             f"{frac:.1%} of the applied weight ends unsupported, at {len(res._sink_idx)} grains that "
             f"neither rest on the floor nor pass weight on{how}. The usual causes are a wrong floor "
             "(pass on_floor= flags or wall contacts, or floor=) or a wrong down (image coordinates "
             "have y growing downward: down=(0, 1)).", GranetWarning, stacklevel=3)
+
+
+def _wedged(res, T):
+    """The weight stops at grains with contacts, all above the bottom layer, with a floor in place:
+    wedged or force-carried grains, not a missing floor or a wrong ``down``."""
+    pk, K = T.packing, T.contacts
+    if pk is None or K is None or pk.n == 0 or not np.asarray(pk.on_floor).any():
+        return False
+    sinks = np.asarray(res._sink_idx)
+    sinks = sinks[np.asarray(res.unsupported)[sinks] > 0]
+    touched = np.bincount(np.asarray(K.pairs).ravel(), minlength=pk.n) > 0
+    h = np.asarray(pk.height)
+    above = h[sinks] - h.min() > 2.0 * float(np.max(pk.radii))
+    return bool(sinks.size and np.all(touched[sinks] & above))
 
 
 def _topological(T, b, work=None):
