@@ -152,20 +152,40 @@ def analyze(args):
     _say(args, f"granet: {pk.n} grains in {pk.dim}D from {source}")
     _say(args, f"granet: contacts: {K.n_pairs}, {how}")
     _say(args, f"granet: rule: {rule} ({why_rule})")
-    _say(args, f"granet: orientation: {orientation} ({why_or}); gravity down = {_vector(pk.down)}")
+    flat = getattr(args, "gravity", "down") == "none"
+    if flat:
+        if forces is None or np.ndim(forces) != 2:
+            raise InputError("--gravity none analyses measured vector contact forces, and this "
+                             "input has none")
+        _say(args, "granet: gravity: none in the plane of the data (--gravity none): the measured "
+                   "force network only, no weight model")
+    else:
+        _say(args, f"granet: orientation: {orientation} ({why_or}); gravity down = {_vector(pk.down)}")
     a = report.analyze(pk, K, forces=forces, rule=rule, load=args.load, seed=args.seed,
                        neighbours=args.neighbours, n_boot=args.n_boot, fragility=args.fragility,
                        progress=progress(args), source=source, orientation=orientation,
-                       vector_mu=args.forces,
+                       vector_mu=args.forces, vector_samples=getattr(args, "force_samples", 0),
+                       down=None if flat else "packing",
                        provenance=dict(prov, contacts=how, rule_choice=why_rule,
                                        orientation_choice=why_or))
+    mv = a.tables.get("model_vs_measured")
+    if mv is not None:
+        models = mv[mv["kind"] != "measurement"]
+        if len(models):
+            b = models.iloc[0]
+            _say(args, f"granet: measured forces vs model: best {b['rule']} (median relative "
+                       f"error {b['median_rel_error']:.1%}, r = {b['pearson_r']:.3f}); "
+                       "model_vs_measured.csv")
     formats = ("csv", "parquet") if args.tables == "both" else (args.tables,)
     path = report.write(a, args.out, formats=formats, progress=progress(args))
     for section, reason in getattr(a, "skipped", {}).items():
         _say(args, f"granet: {section}: skipped, {reason}")
     s = a.summary
-    _say(args, f"granet: {s['grains']} grains, {s['contacts']} contacts, {s['layers']} layers, "
-               f"{s['elements']} elements; report in {path}")
+    if "layers" in s:
+        _say(args, f"granet: {s['grains']} grains, {s['contacts']} contacts, {s['layers']} layers, "
+                   f"{s['elements']} elements; report in {path}")
+    else:
+        _say(args, f"granet: {s['grains']} grains, {s['contacts']} contacts; report in {path}")
     return 0
 
 

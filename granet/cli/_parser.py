@@ -188,8 +188,17 @@ def _add_analyze(sub, cmd):
                    help="skip the fragility response (removing the central grain and "
                         "re-settling what rested on it)")
     p.add_argument("--forces", nargs="?", type=float, const=0.5, default=None, metavar="MU",
-                   help="also solve the vector force balance (friction MU, default 0.5) and compare "
-                        "the scalar rules with its loads")
+                   help="also solve the vector force balance (friction MU, default 0.5): with "
+                        "measured forces in the input, the solved network joins the comparison "
+                        "with them (model_vs_measured.csv, always written for measured forces); "
+                        "without, the scalar rules are compared with its loads")
+    p.add_argument("--force-samples", type=_count, default=0, dest="force_samples", metavar="N",
+                   help="with measured forces and --forces: also N samples of the force-network "
+                        "ensemble as a row of the comparison (slow: minutes for 100 grains)")
+    p.add_argument("--gravity", choices=["down", "none"], default="down",
+                   help="down: gravity along --down; none: no gravity in the plane of the data "
+                        "(photoelastic disks lying flat, forces from the boundaries): the weight "
+                        "model is skipped and the report shows the measured force network")
     p.add_argument("--tables", choices=["csv", "parquet", "both"], default="both",
                    help="table format(s) written beside the report")
     p.add_argument("-o", "--out", default="granet-report", help="output folder")

@@ -7,9 +7,11 @@ a vertical plane, as cross-sections) or a projection (:func:`view`).
 """
 
 from ._common import view
+from ._model import measured_forces, model_error_by_flag, model_errors
 from ._curves import layer_scaling, location, n_plus_minus, weight_distribution
 from ._pictures import force_chains, grains, layers
 from ._surfaces import fragility, persistence, roughness_profiles
 
 __all__ = ["view", "grains", "force_chains", "layers", "weight_distribution", "n_plus_minus",
-           "layer_scaling", "location", "roughness_profiles", "persistence", "fragility"]
+           "layer_scaling", "location", "roughness_profiles", "persistence", "fragility",
+           "model_errors", "model_error_by_flag", "measured_forces"]

@@ -183,7 +183,8 @@ class Analysis:
 
 def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=0,
             neighbours="set", n_boot=100, fragility=True, progress=False, source=None,
-            orientation="down", n_gof=100, vector_mu=None, provenance=None):
+            orientation="down", n_gof=100, vector_mu=None, provenance=None, down="packing",
+            vector_samples=0, n_draws=20):
     """Run the whole pipeline on one packing and collect its tables.
 
     Parameters
@@ -227,9 +228,33 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         ``"measured"`` rule (the forces of the perturbed packing are unknown).
     vector_mu : float, optional
         Also solve the vector force balance with this friction coefficient
-        (:func:`granet.forces.solve`) and compare the scalar rules with its
-        loads (:func:`granet.analysis.scalar_vs_vector`): tables
-        ``vector_summary``, ``vector_layers``, ``vector_grains``.
+        (:func:`granet.forces.solve`). With measured forces, the solved
+        network joins the comparison with the measurement as a further row
+        (``solved``, table ``model_vs_measured``); without, the scalar rules
+        are compared with its loads (:func:`granet.analysis.scalar_vs_vector`):
+        tables ``vector_summary``, ``vector_layers``, ``vector_grains``.
+    vector_samples : int, default 0
+        With measured forces and ``vector_mu``: also this many samples of the
+        force-network ensemble (:func:`granet.forces.ensemble`; slow, small
+        packings only), as the row ``sampled``.
+    n_draws : int, default 20
+        Draws of the q-model ensemble (rule ``"random"``) in the comparison
+        with measured forces.
+    down : "packing", array_like or None
+        Direction of gravity: ``"packing"`` keeps ``pk.down``; a vector
+        replaces it; None: no gravity in the plane of the data (photoelastic
+        disks lying flat, forces from the boundaries). Then the weight model
+        (transmission, propagation, layers, fits, chains, fragility) is not
+        computed, each with its reason in ``skipped``, and the analysis holds
+        the measured force network only (it needs measured vector forces).
+
+    With measured vector contact forces (``forces`` of shape (M, D)), the
+    first result is the comparison of the scalar rules with them
+    (:func:`granet.analysis.model_vs_measured`): tables ``model_vs_measured``,
+    ``model_vs_measured_layers`` and ``model_loads``. When the measured
+    forces carry no net load along ``down``
+    (:func:`granet.analysis.gravity_evidence` below 0.75) a
+    :class:`~granet.GranetWarning` suggests ``down=None``.
     progress : bool
         Show a tqdm bar over the stages.
     source : str, optional
@@ -256,6 +281,12 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
     spec = parse_load(load)
     seed_value(seed)
     n_boot = number(n_boot, "n_boot", lo=0, integer=True)
+    vector_samples = number(vector_samples, "vector_samples", lo=0, integer=True)
+    measured = forces is not None and np.ndim(forces) == 2
+    if down is None:
+        return _without_gravity(pk, K, forces, measured, seed, source, provenance)
+    if not (isinstance(down, str) and down == "packing"):
+        pk = pk.replace(down=down)
     if rule == "stored" and K is None:
         raise InputError("rule 'stored' needs contacts that store their fractions (sender, q)")
     if rule == "measured" and forces is None:
@@ -284,7 +315,11 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         bar.update()
         bar.set_postfix_str(steps[3])
         lv = _load_vector(pk, spec)
-        res = propagate(T, load=lv)
+        with warnings.catch_warnings(record=True) as caught:   # kept for the report, re-issued
+            warnings.simplefilter("always", GranetWarning)
+            res = propagate(T, load=lv)
+        for w in caught:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         bar.update()
         bar.set_postfix_str(steps[4])
         S = None if lv is None or spec[0] == "pressure" else np.flatnonzero(lv > 0)
@@ -305,8 +340,14 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
             with warnings.catch_warnings():   # the layering checks are already in the report
                 warnings.simplefilter("ignore", GranetWarning)
                 tables.update(_fragility(pk, K, C, rule, seed, lay, skipped))
-        if vector_mu is not None:
+        if measured:
+            tables.update(_measured(pk, K, forces, vector_mu, vector_samples, n_draws, seed))
+        elif vector_mu is not None:
             tables.update(_vector(pk, K, vector_mu, seed))
+        if len(T.report.undersupported):
+            tables["undersupported"] = T.report.undersupported
+        if measured:
+            _measured_extras(pk, K, tables, skipped)
         bar.update()
     finally:
         bar.close()
@@ -316,7 +357,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
     parameters = {
         "granet_version": __version__, "source": source or "in-memory packing",
         "dimension": pk.dim, "rule": rule if isinstance(rule, str) else f"{rule[0]}:{rule[1]}",
-        "orientation": orientation,
+        "orientation": orientation, "gravity": "in the plane",
         "load": load or "none", "seed": seed, "neighbours": neighbours, "n_boot": n_boot,
         "box": "open" if pk.box is None else " × ".join(f"{b:g}" for b in pk.box),
         "down": " ".join(f"{d:g}" for d in pk.down),
@@ -330,21 +371,23 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         "unsupported_weight": float(res.unsupported.sum()),
         "conservation_error": float(res.conservation_error),
         "layers": lay.n_layers, "elements": lay.n_elements, "unreached": int(lay.unreached.size),
-        "stable_gamma": gamma,
+        "stable_gamma": gamma, "measured_forces": bool(measured),
         "stable_ks_pvalue": float(st["ks_pvalue"].iloc[0]) if len(st) else np.nan,
         "hill_index": float(st["hill"].iloc[0]) if len(st) else np.nan,
     }
     notes = _warnings(tables)
     if res.total > 0 and res.unsupported_total > UNSUPPORTED_WARN * res.total:
-        # first: a result that is mostly "unsupported" is almost always a wrong floor or down
-        notes.insert(0, f"{res.unsupported_total / res.total:.1%} of the applied weight ends "
-                        f"unsupported (floor: {pk.floor_policy}, {int(np.asarray(pk.on_floor).sum())} "
-                        f"grains; down = {np.round(pk.down, 6).tolist()}): usually a wrong floor "
-                        "(on_floor flags, wall contacts, floor=) or a wrong down (image "
-                        "coordinates: --down 0,1).")
+        # first: what propagate said about the unsupported weight (a wrong floor or down, or
+        # grains wedged inside the packing)
+        said = [str(w.message) for w in caught if "ends unsupported" in str(w.message)]
+        notes.insert(0, said[0] if said else
+                     f"{res.unsupported_total / res.total:.1%} of the applied weight ends unsupported.")
+    if measured:
+        notes = _gravity_note(pk, K, forces) + notes
     return Analysis(packing=pk, contacts=K, neighbours=C, transmission=T, propagation=res,
                     layering=lay, tables=tables, parameters=parameters, summary=summary,
-                    warnings=notes, skipped=skipped)
+                    warnings=notes, skipped=skipped,
+                    forces=np.asarray(forces, float) if measured else None)
 
 
 def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100):
@@ -424,6 +467,102 @@ def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100):
             "k_fit_min": 1, "k_fit_max": p.attrs["fit_k_max"], "note": p.attrs["fit_note"]}])
     tables.update(extra)
     return tables
+
+
+#: gravity_evidence below this: the measured forces do not carry the weights along down.
+GRAVITY_EVIDENCE = 0.75
+
+
+def _gravity_note(pk, K, forces):
+    """A warning (and the report's note) when the measured forces carry no net load along down."""
+    ev = an.gravity_evidence(pk, K, forces)
+    if not ev < GRAVITY_EVIDENCE:
+        return []
+    text = (f"The measured forces carry no net load along down = {np.round(pk.down, 6).tolist()}: "
+            f"only {ev:.0%} of the grains are pushed up by their contacts (all are, when gravity "
+            "acts in the plane). A flat experiment (forces from the boundaries)? Analyse it without "
+            "the weight model: down=None (granet analyze --gravity none).")
+    warnings.warn(text, GranetWarning, stacklevel=3)
+    return [text]
+
+
+def _measured(pk, K, forces, mu, samples, n_draws, seed):
+    """The scalar rules (and vector solutions) against the measured forces (model_vs_measured)."""
+    from ..forces import ForceBalanceError, ensemble, solve
+
+    solutions, notes = {}, []
+    if mu is not None:
+        try:
+            solutions["solved"] = solve(pk, K, mu=mu)
+        except (ForceBalanceError, GranetError) as err:
+            notes.append(f"solved (mu = {mu:g}): {err}")
+        if samples and "solved" in solutions:
+            try:
+                solutions["sampled"] = ensemble(pk, K, mu=mu, samples=samples, seed=seed)
+            except GranetError as err:
+                notes.append(f"sampled (mu = {mu:g}): {err}")
+    F = an.measured_network(pk, K, forces)
+    with warnings.catch_warnings():   # the unsupported weight of a rule is its floor_fraction
+        warnings.simplefilter("ignore", GranetWarning)
+        L = an.model_loads(pk, K, forces=F, solutions=solutions, n_draws=n_draws, seed=seed)
+    table = an.model_vs_measured(pk, K, loads=L)
+    table.attrs["notes"] = notes
+    if mu is not None:
+        table.attrs["mu"] = mu
+    return {"model_vs_measured": table, "model_vs_measured_layers":
+            an.model_vs_measured_layers(pk, K, loads=L), "model_loads": L}
+
+
+def _measured_extras(pk, K, tables, skipped):
+    """Contact forces, their distribution, coordination and stresses (granet.analysis of the
+    measured network) into the tables; absent functions are skipped with the reason."""
+    try:
+        from ..analysis import contact_forces, coordination, force_distribution, stress_tensors
+    except ImportError:
+        skipped["measured network"] = ("contact forces, coordination and stresses need "
+                                       "granet.analysis.contact_forces/coordination/stress_tensors")
+        return
+    tables["contact_forces"] = contact_forces(K, packing=pk)
+    try:
+        tables["force_distribution"] = force_distribution(K, packing=pk)
+    except GranetError as e:
+        skipped["force distribution"] = str(e)
+    g = tables["grains"]
+    z = coordination(pk, K)
+    for c in ("z", "rattler", "wedged"):
+        if c in z.columns:
+            g["z" if c == "z" else c] = z[c].to_numpy()
+    st = stress_tensors(pk, K)
+    for c in st.columns:
+        if c not in g.columns and c not in ("id", "grain"):
+            g[c] = st[c].to_numpy()
+
+
+def _without_gravity(pk, K, forces, measured, seed, source, provenance):
+    """The analysis of a measured force network without gravity in its plane (``down=None``)."""
+    from .. import __version__
+
+    if not measured:
+        raise InputError("down=None (no gravity in the plane) analyses measured vector contact "
+                         "forces, and the input has none: without gravity and forces there is "
+                         "nothing to transmit")
+    why = ("no gravity in the plane of the data (down=None, --gravity none): the weight model "
+           "has nothing to transmit")
+    skipped = {k: why for k in ("transmission", "weights", "layers", "fits", "chains",
+                                "fragility", "model comparison")}
+    grains = gio.grain_results(pk)
+    tables = {"grains": grains, "network": an.network_summary(K, seed=seed),
+              "contacts": gio.contact_results(K)}
+    _measured_extras(pk, K, tables, skipped)
+    parameters = {"granet_version": __version__, "source": source or "in-memory packing",
+                  "dimension": pk.dim, "rule": "none", "orientation": "none",
+                  "gravity": "none (down=None)", "load": "boundaries", "seed": seed,
+                  "box": "open" if pk.box is None else " × ".join(f"{b:g}" for b in pk.box),
+                  **{k: v for k, v in (provenance or {}).items() if v is not None}}
+    summary = {"grains": pk.n, "contacts": K.n_pairs, "measured_forces": True}
+    return Analysis(packing=pk, contacts=K, neighbours=None, transmission=None, propagation=None,
+                    layering=None, tables=tables, parameters=parameters, summary=summary,
+                    warnings=[], skipped=skipped, forces=np.asarray(forces, float))
 
 
 def _vector(pk, K, mu, seed):

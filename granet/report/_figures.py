@@ -33,7 +33,11 @@ def figures(a, dpi=100):
         return {}
     slice_note = (" A 3D packing is shown as the vertical slice through the middle of the box "
                   "(grains cut by the plane, drawn as their cross-sections).") if pk.dim == 3 else ""
-    out = {}
+    out = _measured_figures(a, slice_note)
+    if res is None:   # no gravity in the plane: the measured network only
+        for fig, _ in out.values():
+            fig.set_dpi(dpi)
+        return out
     fig, ax = _new(*_picture_size(pk))
     plot.force_chains(pk, res, ax=ax)
     ax.set_title("Force chains")
@@ -104,6 +108,40 @@ def figures(a, dpi=100):
                             f"change {f['weight_l1']:.3f}.")
     for fig, _ in out.values():
         fig.set_dpi(dpi)
+    return out
+
+
+def _measured_figures(a, slice_note):
+    """The measured network and where the scalar rules miss it (names start with ``measured``)."""
+    pk, out = a.packing, {}
+    forces = getattr(a, "forces", None)
+    if forces is not None and a.propagation is None:
+        fig, ax = _new(*_picture_size(pk))
+        plot.measured_forces(pk, a.contacts, forces, ax=ax)
+        ax.set_title("Measured contact forces")
+        out["measured_forces"] = (fig, "Every measured contact force, width and colour by its "
+                                  "magnitude." + slice_note)
+    L = a.tables.get("model_loads")
+    t = a.tables.get("model_vs_measured")
+    if L is None or t is None:
+        return out
+    scalar = t[t["kind"] == "scalar"]
+    if len(scalar):
+        best = str(scalar["rule"].iloc[0])
+        fig, ax = _new(*_picture_size(pk))
+        plot.model_errors(pk, L, best, ax=ax)
+        ax.set_title(f"Rule {best!r} against the measured loads")
+        out["measured_model_errors"] = (
+            fig, f"Relative error (w − W)/W of the best scalar rule ({best!r}, orientation by "
+                 "height) per grain: red carries more than the measured forces say, blue less."
+                 + slice_note)
+    fig, ax = _new(7.5, 4.2)
+    plot.model_error_by_flag(L, ax=ax)
+    ax.set_title("Where the rules miss: median relative error by kind of grain")
+    out["measured_error_by_flag"] = (
+        fig, "Median |w − W|/W of each rule for grains in the bulk, near a side wall, under arches "
+             "(their measured downward force is inclined by more than 45°), friction-wedged (fewer "
+             "than D contacts below them, held by the measured forces) and on the floor.")
     return out
 
 

@@ -110,27 +110,27 @@ def render(a, files=(), dpi=100):
 
     ``files`` lists the table files written beside it (linked relatively).
     """
-    import matplotlib
 
     s, p = a.summary, a.parameters
-    cards = "".join(f'<div class="card"><b>{format(s[k], f) if np.isfinite(s[k]) else "—"}</b>'
-                    f"<span>{html.escape(lab)}</span></div>"
-                    for k, lab, f in _CARDS if k in s)
-    figs = []
+    by_force = p.get("orientation") == "force"
+    cards = _cards(s, [c for c in _CARDS if not (by_force and c[0] == "undersupported")])
+    figs, mfigs = [], []
     for name, (fig, caption) in a.figures(dpi=dpi).items():
         data = png_base64(fig, dpi=dpi)
-        figs.append(f'<figure id="fig-{name}"><img alt="{html.escape(name)}" '
-                    f'src="data:image/png;base64,{data}"><figcaption>{html.escape(caption)}'
-                    "</figcaption></figure>")
+        (mfigs if name.startswith("measured") else figs).append(
+            f'<figure id="fig-{name}"><img alt="{html.escape(name)}" '
+            f'src="data:image/png;base64,{data}"><figcaption>{html.escape(caption)}'
+            "</figcaption></figure>")
         fig.clf()
     t = a.tables
+    links = "".join(f'<li><a href="{html.escape(f)}">{html.escape(f)}</a></li>' for f in files)
+    if a.propagation is None:   # no gravity in the plane: the measured network only
+        return _page(a, _flat_sections(a, mfigs, links))
     skipped = dict(getattr(a, "skipped", {}))
 
     def why(name):
         return f'<p class="skipped">Skipped: {html.escape(skipped.pop(name))}.</p>' if name in skipped else ""
 
-    links = "".join(f'<li><a href="{html.escape(f)}">{html.escape(f)}</a></li>' for f in files)
-    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     weights = (f"Total applied weight {s['total_weight']:.6g}: {s['floor_weight']:.6g} reached the "
                f"floor, {s['unsupported_weight']:.6g} stayed at unsupported grains.")
     warn = "".join(f"<li>{html.escape(w)}</li>" for w in getattr(a, "warnings", []))
@@ -140,13 +140,14 @@ def render(a, files=(), dpi=100):
         return "".join(f'<p class="skipped"><b>Skipped ({html.escape(k)}):</b> {html.escape(skipped[k])}.</p>'
                        for k in names if k in skipped)
     skip_list = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(v)}</li>" for k, v in skipped.items())
-    if s.get("undersupported"):
+    if s.get("undersupported") and not by_force:
         weights += (f" {s['undersupported']} grains off the floor have fewer than D = {p['dimension']} "
                     f"supports with orientation {p.get('orientation', 'down')!r}"
                     + (": a contact at equal height carries nothing (orientation 'supports' uses "
                        "the support relation recorded with the contacts)."
                        if p.get("orientation", "down") == "down" else "."))
     sections = [
+        *([_measured_section(a, mfigs)] if "model_vs_measured" in t else []),
         f'<section><h2>Summary</h2><div class="cards">{cards}</div><p>{html.escape(weights)}</p>'
         + (f'<p>Sections skipped, and why:</p><ul class="skipped">{skip_list}</ul>' if skip_list else "")
         + "</section>",
@@ -191,8 +192,93 @@ def render(a, files=(), dpi=100):
         other = "".join(f"<li>{html.escape(k)}: {html.escape(v)}</li>" for k, v in skipped.items())
         sections.insert(2, f'<section><h2>Not shown</h2><ul class="skipped">{other}</ul></section>')
     if links:
-        sections.append("<section><h2>Tables</h2><p>Written beside this report:</p>"
-                        f'<ul class="files">{links}</ul></section>')
+        sections.append(_files(links))
+    return _page(a, sections)
+
+
+def _files(links):
+    return f'<section><h2>Tables</h2><p>Written beside this report:</p><ul class="files">{links}</ul></section>'
+
+
+def _cards(s, which):
+    def val(v, f):
+        return format(v, f) if isinstance(v, (int, float, np.integer, np.floating)) and np.isfinite(v) else "—"
+
+    return "".join(f'<div class="card"><b>{val(s[k], f)}</b><span>{html.escape(lab)}</span></div>'
+                   for k, lab, f in which if k in s)
+
+
+def _measured_section(a, figs):
+    """The first section with measured forces: the scalar rules against the measurement."""
+    t, p, s = a.tables, a.parameters, a.summary
+    mv = t["model_vs_measured"]
+    models = mv[mv["kind"] != "measurement"]
+    meas = mv[mv["kind"] == "measurement"]
+    text = ('<section id="measured"><h2>Measured forces and the scalar model</h2><p>The measured '
+            "contact forces are the data, the scalar rules the hypothesis. Each rule is built with "
+            "the paper's geometric orientation (by height along gravity) and its transmitted "
+            "weight w<sub>j</sub> compared with the load W<sub>j</sub> the grain passes down in "
+            "the measured network (its weight plus what it receives from above); the relative "
+            "error is |w − W|/W per grain. <code>random</code> is the q-model ensemble (mean over "
+            "draws; spread = median standard deviation over draws / W). Floor fraction: the part of "
+            "the weight that reaches the floor (measurement and vector networks: the walls' "
+            "vertical push over the total weight). Tables <code>model_vs_measured.csv</code>, "
+            "<code>model_vs_measured_layers.csv</code>, per grain <code>model_loads.csv</code>.</p>")
+    if len(models) and np.isfinite(models["median_rel_error"].iloc[0]):
+        b = models.iloc[0]
+        text += (f"<p><b>Best: {html.escape(str(b['rule']))}</b> (median relative error "
+                 f"{b['median_rel_error']:.1%}, 90th percentile {b['p90_rel_error']:.1%}, Pearson r "
+                 f"{b['pearson_r']:.3f})")
+        if len(meas) and np.isfinite(meas["floor_fraction"].iloc[0]):
+            text += (f"; the measured walls carry {meas['floor_fraction'].iloc[0]:.2%} of the "
+                     "weight")
+        text += ".</p>"
+    for note in mv.attrs.get("notes", []):
+        text += f'<p class="skipped">Not compared: {html.escape(note)}.</p>'
+    text += f'<div class="scroll">{table_html(mv)}</div>'
+    if figs:
+        text += f'<div class="figs">{"".join(figs)}</div>'
+    lay = t.get("model_vs_measured_layers")
+    if lay is not None and len(lay):
+        text += (f'<h3>Per layer (slabs one mean diameter thick, from the top)</h3>'
+                 f'<div class="scroll">{table_html(lay)}</div>')
+    if s.get("undersupported") and p.get("orientation") == "force":
+        text += (f"<p>{s['undersupported']} grains off the floor have fewer than D = "
+                 f"{p['dimension']} supports in the transmission oriented by the measured forces: "
+                 "normal for a frictional packing (a grain may rest on one contact and be held "
+                 "by friction), not a defect (<code>undersupported.csv</code>).</p>")
+    return text + "</section>"
+
+
+def _flat_sections(a, figs, links):
+    """A measured force network without gravity in its plane (down=None)."""
+    t, s = a.tables, a.summary
+    skipped = getattr(a, "skipped", {}) or {}
+    cards = _cards(s, [("grains", "grains", "d"), ("contacts", "contacts K", "d")])
+    body = ('<section id="measured"><h2>Measured force network</h2><p>No gravity in the plane '
+            "of the data (down = None): the forces come from the boundaries, so the weight "
+            f'model is not applied.</p><div class="cards">{cards}</div>'
+            f'<div class="figs">{"".join(figs)}</div>')
+    if "force_distribution" in t:
+        body += ("<h3>Contact force distribution</h3>"
+                 f'<div class="scroll">{table_html(t["force_distribution"])}</div>')
+    body += "</section>"
+    skip = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(v)}</li>" for k, v in skipped.items())
+    out = [body]
+    if skip:
+        out.append(f'<section><h2>Not computed</h2><ul class="skipped">{skip}</ul></section>')
+    out += [f'<section><h2>Contact network</h2><div class="scroll">{table_html(t["network"])}</div></section>',
+            f"<section><h2>Parameters</h2>{_kv(a.parameters)}</section>"]
+    if links:
+        out.append(_files(links))
+    return out
+
+
+def _page(a, sections):
+    import matplotlib
+
+    s, p = a.summary, a.parameters
+    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     title = f"granet report — {p.get('source', '')}"
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
