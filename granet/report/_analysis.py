@@ -347,7 +347,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         if len(T.report.undersupported):
             tables["undersupported"] = T.report.undersupported
         if measured:
-            _measured_extras(pk, K, tables, skipped)
+            _measured_extras(pk, K, tables, skipped, forces=forces)
         bar.update()
     finally:
         bar.close()
@@ -513,29 +513,36 @@ def _measured(pk, K, forces, mu, samples, n_draws, seed):
             an.model_vs_measured_layers(pk, K, loads=L), "model_loads": L}
 
 
-def _measured_extras(pk, K, tables, skipped):
-    """Contact forces, their distribution, coordination and stresses (granet.analysis of the
-    measured network) into the tables; absent functions are skipped with the reason."""
+def _measured_extras(pk, K, tables, skipped, gravity=True, forces=None):
+    """Contact forces, their distribution, coordination and stresses of the measured network
+    (``contact_forces``, ``force_distribution`` tables; ``z``, ``rattler``, ``wedged`` and the
+    stress columns of ``grains``)."""
+    if forces is not None and not np.array_equal(np.asarray(K.attrs.get("force", np.nan)), forces):
+        from ..network import Contacts   # those functions read the forces stored with K
+
+        K = Contacts(K.n_grains, K.pairs, attrs=dict(K.attrs, force=np.asarray(forces, float)),
+                     packing=pk, wall_forces=getattr(K, "wall_forces", None))
+    tables["contact_forces"] = an.contact_forces(K, packing=pk)
     try:
-        from ..analysis import contact_forces, coordination, force_distribution, stress_tensors
-    except ImportError:
-        skipped["measured network"] = ("contact forces, coordination and stresses need "
-                                       "granet.analysis.contact_forces/coordination/stress_tensors")
-        return
-    tables["contact_forces"] = contact_forces(K, packing=pk)
-    try:
-        tables["force_distribution"] = force_distribution(K, packing=pk)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            tables["force_distribution"] = an.force_distribution(K, packing=pk)
     except GranetError as e:
         skipped["force distribution"] = str(e)
     g = tables["grains"]
-    z = coordination(pk, K)
+    z = an.coordination(pk, K, gravity=gravity)
+    rows = z["grain"].to_numpy(int)
     for c in ("z", "rattler", "wedged"):
-        if c in z.columns:
-            g["z" if c == "z" else c] = z[c].to_numpy()
-    st = stress_tensors(pk, K)
+        col = np.zeros(pk.n, z[c].dtype)
+        col[rows] = z[c].to_numpy()
+        g[c] = col
+    st = an.stress_tensors(pk, K)
+    rows = st["grain"].to_numpy(int)
     for c in st.columns:
-        if c not in g.columns and c not in ("id", "grain"):
-            g[c] = st[c].to_numpy()
+        if c not in g.columns and c not in ("id", "grain", "contacts"):
+            col = np.full(pk.n, np.nan)
+            col[rows] = st[c].to_numpy(float)
+            g[c] = col
 
 
 def _without_gravity(pk, K, forces, measured, seed, source, provenance):
@@ -553,7 +560,7 @@ def _without_gravity(pk, K, forces, measured, seed, source, provenance):
     grains = gio.grain_results(pk)
     tables = {"grains": grains, "network": an.network_summary(K, seed=seed),
               "contacts": gio.contact_results(K)}
-    _measured_extras(pk, K, tables, skipped)
+    _measured_extras(pk, K, tables, skipped, gravity=False, forces=forces)
     parameters = {"granet_version": __version__, "source": source or "in-memory packing",
                   "dimension": pk.dim, "rule": "none", "orientation": "none",
                   "gravity": "none (down=None)", "load": "boundaries", "seed": seed,
