@@ -20,7 +20,7 @@ import pandas as pd
 from scipy import stats
 
 from .._errors import GranetWarning, InputError
-from ._scalar_vs_vector import _pearson, transmitted_load
+from ._scalar_vs_vector import _pearson, _sum, transmitted_load
 
 __all__ = ["model_loads", "model_vs_measured", "model_vs_measured_layers", "measured_network",
            "gravity_evidence"]
@@ -145,12 +145,12 @@ def gravity_evidence(pk, K, forces=None):
     f = F[cols].to_numpy(float) @ pk.down          # by i on j, along down
     i = pk.index(F["i"].to_numpy())
     grain = F["j"].to_numpy() != -1
-    up = np.bincount(i, f, pk.n)                   # i pushed down on j: j pushes i up
-    touched = np.bincount(i, None, pk.n) > 0
+    up = _sum(i, f, pk.n)                   # i pushed down on j: j pushes i up
+    touched = _sum(i, None, pk.n) > 0
     if grain.any():
         j = pk.index(F["j"].to_numpy()[grain])
-        up -= np.bincount(j, f[grain], pk.n)
-        touched |= np.bincount(j, None, pk.n) > 0
+        up -= _sum(j, f[grain], pk.n)
+        touched |= _sum(j, None, pk.n) > 0
     if not touched.any():
         return np.nan
     return float(np.mean(up[touched] > 0))
@@ -168,18 +168,18 @@ def _flags(pk, K, F):
     down = f @ pk.down
     horiz = np.linalg.norm(f - down[:, None] * pk.down[None, :], axis=1)
     # a side wall: a wall force more horizontal than vertical (floors push up)
-    hw = np.bincount(i[wall], horiz[wall], pk.n)
-    vw = np.bincount(i[wall], np.abs(down[wall]), pk.n)
+    hw = _sum(i[wall], horiz[wall], pk.n)
+    vw = _sum(i[wall], np.abs(down[wall]), pk.n)
     near_wall = (hw > vw) & (hw > 0)
     push = down > 0
-    v = np.bincount(i[push], down[push], pk.n)
-    h = np.bincount(i[push], horiz[push], pk.n)
+    v = _sum(i[push], down[push], pk.n)
+    h = _sum(i[push], horiz[push], pk.n)
     grain = ~wall
     if grain.any():
         j = pk.index(F["j"].to_numpy()[grain])
         pj = down[grain] < 0
-        v += np.bincount(j[pj], -down[grain][pj], pk.n)
-        h += np.bincount(j[pj], horiz[grain][pj], pk.n)
+        v += _sum(j[pj], -down[grain][pj], pk.n)
+        h += _sum(j[pj], horiz[grain][pj], pk.n)
     arch = (h > v) & (v > 0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GranetWarning)
@@ -441,3 +441,4 @@ def model_vs_measured_layers(pk, K, rules=RULES, forces=None, solutions=None, n_
             parts.append((key, name, b - a, Wm, wm, wm / Wm if Wm > 0 else np.nan,
                           _pearson(W[a:b], w[a:b]), float(np.median(ek)) if ek.size else np.nan))
     return pd.DataFrame(parts, columns=cols)
+

@@ -44,10 +44,10 @@ def carried_load(pk, F):
     grain = F["j"].to_numpy() != -1
     if "wall" in F.columns:
         grain &= F["wall"].fillna("").astype(str).to_numpy() == ""
-    load = np.bincount(i, np.maximum(f_down, 0.0), pk.n)
+    load = _sum(i, np.maximum(f_down, 0.0), pk.n)
     if grain.any():
         j = pk.index(F["j"].to_numpy()[grain])
-        load += np.bincount(j, np.maximum(-f_down[grain], 0.0), pk.n)
+        load += _sum(j, np.maximum(-f_down[grain], 0.0), pk.n)
     return load
 
 
@@ -74,7 +74,7 @@ def transmitted_load(pk, K, F):
     i = pk.index(F["i"].to_numpy())
     wf = np.zeros((pk.n, d))
     for k in range(d):
-        wf[:, k] = -np.bincount(i[wall], f[wall, k], pk.n)
+        wf[:, k] = -_sum(i[wall], f[wall, k], pk.n)
     a, b = i[~wall], pk.index(F["j"].to_numpy()[~wall])
     n = np.int64(pk.n)
     key = np.minimum(a, b) * n + np.maximum(a, b)
@@ -88,7 +88,9 @@ def transmitted_load(pk, K, F):
         raise InputError("F must hold one row for every contact of K")
     row = order[pos]
     fk = f[~wall][row] * np.where(a[row] == pairs[:, 0], 1.0, -1.0)[:, None]
-    T = transmission(pk, K, rule="measured", forces=fk, orientation="force", wall_forces=wf)
+    # no wall rows: the floor grains pass their weight to the floor (not zero wall forces: sinks)
+    T = transmission(pk, K, rule="measured", forces=fk, orientation="force",
+                     wall_forces=wf if wall.any() else None)
     return propagate(T).weights
 
 
@@ -120,14 +122,14 @@ def _categories(pk, K, F, T):
     horiz = np.linalg.norm(f - down[:, None] * pk.down[None, :], axis=1)
     i = pk.index(F["i"].to_numpy())
     push = down > 0
-    v = np.bincount(i[push], down[push], pk.n)
-    h = np.bincount(i[push], horiz[push], pk.n)
+    v = _sum(i[push], down[push], pk.n)
+    h = _sum(i[push], horiz[push], pk.n)
     grain = ~wall
     if grain.any():
         j = pk.index(F["j"].to_numpy()[grain])
         pj = down[grain] < 0
-        v += np.bincount(j[pj], -down[grain][pj], pk.n)
-        h += np.bincount(j[pj], horiz[grain][pj], pk.n)
+        v += _sum(j[pj], -down[grain][pj], pk.n)
+        h += _sum(j[pj], horiz[grain][pj], pk.n)
     arch = (h > v) & (v > 0)
     return near_wall, under, arch, np.asarray(pk.on_floor, bool), ids
 
@@ -245,3 +247,8 @@ def _pearson(a, b):
 
 def _mae(e, mask):
     return float(np.mean(np.abs(e[mask]))) if mask.any() else np.nan
+
+
+def _sum(index, values, n):
+    """``np.bincount(index, values, n)`` as floats also when ``index`` is empty."""
+    return np.bincount(index, values, n).astype(float, copy=False)

@@ -133,7 +133,17 @@ class Analysis:
         (:func:`~granet.analysis.scale_recursion` with the pooled γ),
         ``contacts`` (per pair of K: :func:`granet.io.contact_results`, with
         the sender, fraction q and transmitted weight), ``fragility`` and
-        ``fragility_profile`` (when computed).
+        ``fragility_profile`` (when computed). With measured vector forces:
+        ``model_vs_measured``, ``model_vs_measured_layers`` and
+        ``model_loads`` (:func:`granet.analysis.model_vs_measured`),
+        ``contact_forces`` (:func:`granet.analysis.contact_forces`),
+        ``force_distribution`` (:func:`granet.analysis.force_distribution`),
+        and in ``grains`` the columns ``z``, ``rattler``, ``wedged``
+        (:func:`granet.analysis.coordination`) and the grain stresses
+        (:func:`granet.analysis.stress_tensors`); ``undersupported``
+        (:attr:`granet.TransmissionReport.undersupported`) when any grain is.
+    forces : ndarray or None
+        The measured vector contact forces (aligned with ``contacts.pairs``).
     warnings : list of str
         What the numbers do not support: degenerate layers, rejected fits,
         no heavy tail, too few samples, unresolved persistence, a scale

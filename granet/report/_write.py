@@ -106,7 +106,9 @@ def write(a, out, formats=("csv", "parquet"), progress=False):
     ``grains``, per contact of K ``contacts``, per edge of Q
     ``transmissions``, per layer ``layers``, per element ``elements``, and
     ``fits``, ``network``, ``chains``, ``chain_summary``, ``profiles``,
-    ``persistence``, ``fragility``, ``fragility_profile`` when computed; see
+    ``persistence``, ``fragility``, ``fragility_profile`` when computed; with
+    measured forces ``model_vs_measured``, ``model_vs_measured_layers``,
+    ``model_loads``, ``contact_forces``, ``force_distribution``; see
     :class:`~granet.report.Analysis`), and ``parameters.json`` (parameters,
     summary and the reasons for skipped sections). Written atomically
     (:func:`atomic_directory`).

@@ -191,3 +191,40 @@ def test_bad_forces_are_refused(deposit):
         gn.analysis.model_vs_measured(pk, K, forces=np.zeros((3, 2)))
     with pytest.raises(gn.InputError, match="loads"):
         gn.analysis.model_vs_measured(pk, K, loads=pd.DataFrame())
+
+
+def test_error_figures_show_the_medians_by_kind_of_grain(friction2d):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    ref, L = friction2d
+    ax = Figure().add_subplot()
+    gn.plot.model_error_by_flag(L, rules=["balance"], ax=ax)
+    e = np.abs(L["rel_balance"].to_numpy())
+    wedged, floor = L["wedged"].to_numpy(), L["floor"].to_numpy()
+    bulk = ~(L["near_wall"] | L["arch"] | L["wedged"] | L["floor"]).to_numpy()
+    heights = [p.get_height() for p in ax.patches]
+    assert heights[0] == pytest.approx(np.median(e[bulk]))
+    assert heights[3] == pytest.approx(np.median(e[wedged]))
+    assert heights[4] == pytest.approx(np.median(e[floor]))
+    ax = gn.plot.model_errors(ref.packing, L, "uniform", ax=Figure().add_subplot())
+    assert len(ax.collections) == 1
+    with pytest.raises(gn.InputError, match="no rule"):
+        gn.plot.model_errors(ref.packing, L, "nonsense", ax=Figure().add_subplot())
+
+
+def test_two_stacked_grains():
+    """Grain 1 rests on grain 0 on the floor: W = (2, 1) by hand; the force rows all point up
+    (by 0 on 1), so no row pushes down from its first grain (an empty sum stays a float)."""
+    pk = gn.Packing([[0.0, 1.0], [0.0, 3.0]], 1.0, weights=[1.0, 1.0])
+    K = gn.contacts(pk)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", gn.GranetWarning)   # all the weight reaches the floor
+        L = gn.analysis.model_loads(pk, K, rules=("uniform", "balance"), forces=np.array([[0.0, 1.0]]))
+    np.testing.assert_allclose(L["measured"], [2.0, 1.0])
+    t = gn.analysis.model_vs_measured(pk, K, loads=L).set_index("rule")
+    assert (t.loc[["uniform", "balance"], "median_rel_error"] == 0).all()
+    assert np.isnan(t.loc["measured", "floor_fraction"])   # no wall forces in the data
+    assert t.loc["uniform", "floor_fraction"] == 1.0
