@@ -308,7 +308,7 @@ def coordination(pk, K, mu=None, frictional=None, force_tol=None, walls="auto", 
         Friction coefficient; ``mu > 0`` makes the packing frictional.
     frictional : bool, optional
         Force the rule. Default: frictional when ``mu > 0`` or the data hold
-        tangential forces (largest :math:`|f_t|` above 1e-6 of the largest |f|).
+        tangential forces (largest :math:`|f_t|` above 1e-6 of the largest :math:`|f|`).
     force_tol : float, optional
         Relative force tolerance (default 1e-6).
     walls : "auto", DataFrame or None

@@ -299,7 +299,8 @@ def network_summary(G, weights=None, min_contacts=None, seed=None):
         "mean_degree_no_rattlers": z[~ratt].mean() if (~ratt).any() else np.nan,
         "rattler_fraction": ratt.mean() if n else np.nan,
         "transitivity": g.transitivity_undirected(), "mean_clustering":
-            float(np.mean(np.nan_to_num(g.transitivity_local_undirected(mode="zero")))),
+            float(np.mean(np.nan_to_num(g.transitivity_local_undirected(mode="zero")))) if n
+            else np.nan,
         "triangles": tri.sum() / 3, "squares": sq.sum() / 4,
         "assortativity": float(assort) if assort is not None else np.nan,
         "max_core": max(g.coreness()) if n else 0,

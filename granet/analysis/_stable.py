@@ -404,13 +404,13 @@ def _invert_cdf(p, a, b, tol=1e-9, max_doublings=60):
 
 
 def stable_ppf(p, gamma, beta, loc=0.0, scale=1.0):
-    """Quantiles of the S1 stable law, NaN where scipy's CDF cannot give them.
+    r"""Quantiles of the S1 stable law, NaN where scipy's CDF cannot give them.
 
     scipy's ``levy_stable.ppf`` brackets the root in a fixed interval and can
     fail to converge deep in the lighter tail of a skewed law (e.g. the
     0.1 % quantile at γ ≈ 1.15, β ≈ 0.66 raises ``RuntimeError``). Here each
     quantile is scipy's where it converges and checks against the CDF
-    (|F(q) − p| ≤ 10⁻⁶); otherwise the CDF is inverted by doubling the
+    (:math:`|F(q) - p| \le 10^{-6}`); otherwise the CDF is inverted by doubling the
     bracket and bisecting (Brent); a quantile the CDF cannot bracket is NaN
     (never an exception). scipy's integration warnings do not reach the user.
 

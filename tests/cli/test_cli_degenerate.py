@@ -51,7 +51,7 @@ def test_convert_writes_the_empty_table_and_says_so(empty, capsys, ext):
 def test_analyze_writes_a_complete_report_saying_why_each_section_is_empty(empty, capsys):
     out = empty.parent / "report"
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # see the xfail test below
+        warnings.simplefilter("error", RuntimeWarning)
         rc = main(["analyze", str(empty), "--n-boot", "0", "-o", str(out)])
     err = capsys.readouterr().err
     assert rc == 0 and "no grain rows (0 grains)" in err
@@ -65,9 +65,6 @@ def test_analyze_writes_a_complete_report_saying_why_each_section_is_empty(empty
     assert not list(out.parent.glob(".report*"))  # no temporary folder left beside it
 
 
-@pytest.mark.xfail(strict=True, raises=RuntimeWarning,
-                   reason="granet.analysis.network_summary takes np.mean of the empty local clustering of a "
-                          "0-grain network ('Mean of empty slice'): granet/analysis is not this module's")
 def test_analyze_of_an_empty_packing_lets_no_runtime_warning_through(tmp_path, capsys, monkeypatch):
     p = tmp_path / "grains.csv"
     p.write_text(INPUTS["grains.csv"])

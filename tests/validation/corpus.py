@@ -773,9 +773,7 @@ def cli_cases():
         add(f"convert-{name}", ["convert", "-o", "{out}.csv"], expect="warn", names=("no grain rows",),
             setup=setup, check=converted)
         add(f"analyze-{name}", ["analyze", "-o", "{out}", "--n-boot", "0"], expect="warn",
-            names=("no grain rows",), setup=setup, check=_report_says(*EMPTY, "no grains"),
-            known="granet.analysis.network_summary takes np.mean of the empty local clustering of a "
-                  "0-grain network: 'Mean of empty slice' reaches the user")
+            names=("no grain rows",), setup=setup, check=_report_says(*EMPTY, "no grains"))
     return cases
 
 
