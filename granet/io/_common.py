@@ -15,10 +15,15 @@ import pandas as pd
 from .._errors import FormatError, InputError
 
 __all__ = ["fail", "line_of", "read_delimited", "to_numeric", "atomic_path", "where",
-           "PERIODS_TAG", "read_periods", "content_lines"]
+           "PERIODS_TAG", "read_periods", "content_lines", "EXACT_FLOATS"]
 
 #: First line of a CSV/TSV grains table that records the horizontal periods.
 PERIODS_TAG = "# granet periods:"
+
+#: ``pd.read_csv`` options that parse every float exactly (correctly rounded): pandas < 3's
+#: default C parser is off by an ulp on some 17-digit numbers ("0.69999999999999996" ->
+#: 0.6999999999999998); pandas 3 parses exactly and deprecates the option.
+EXACT_FLOATS = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
 
 
 def read_periods(path):
@@ -251,7 +256,8 @@ def read_delimited(path, delimiter=None, header="auto", comment=None, names=None
         below = _comment_lines(path, comment)
         rows_skipped = np.r_[np.arange(skip), below[below > skip] - 1].tolist()
     kw = dict(sep=delim, skiprows=rows_skipped, skip_blank_lines=mapped, engine="c",
-              comment=comment if mapped and trailing else None, nrows=nrows, index_col=False)
+              comment=comment if mapped and trailing else None, nrows=nrows, index_col=False,
+              **EXACT_FLOATS)
     if has_header:
         kw["header"] = 0
     else:

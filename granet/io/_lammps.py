@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import FormatError, InputError
-from ._common import fail, integer_text, to_numeric
+from ._common import EXACT_FLOATS, fail, integer_text, to_numeric
 from ._lammps_log import floor_axis, resolve_log, run_meanings, wall_spec
 from ._tables import check_grains
 
@@ -255,7 +255,8 @@ def _data(path, snap):
         try:
             # one spare column catches lines with more values than the header names
             df = pd.read_csv(fh, sep=r"\s+", header=None, nrows=snap.count, engine="c",
-                             names=[*snap.columns, "\0extra"], index_col=False, skip_blank_lines=False)
+                             names=[*snap.columns, "\0extra"], index_col=False, skip_blank_lines=False,
+                             **EXACT_FLOATS)
         except pd.errors.ParserError as exc:
             m = re.search(r"line (\d+)", str(exc))
             line = snap.data_line + int(m.group(1)) - 1 if m else snap.data_line

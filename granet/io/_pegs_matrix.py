@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import FormatError, GranetWarning, InputError
-from ._common import read_delimited
+from ._common import EXACT_FLOATS, read_delimited
 from ._tables import check_contacts, check_grains
 
 __all__ = ["MATRIX_SUFFIXES", "matrix_files", "read_pegs_matrix_contacts", "read_pegs_matrix_grains",
@@ -135,7 +135,7 @@ def _read_matrix(path, n=None):
     ncol = len(_fields(first))
     try:
         df = pd.read_csv(path, sep=sep, header=None, engine="c", dtype=np.float64,
-                         skip_blank_lines=True, names=range(ncol))
+                         skip_blank_lines=True, names=range(ncol), **EXACT_FLOATS)
     except ValueError as exc:  # non-numeric field or wrong field count
         m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
         if m:
