@@ -126,12 +126,12 @@ def graphml_tables(g, source=None):
     nodes = list(g.nodes)
     gr = pd.DataFrame([g.nodes[v] for v in nodes], index=pd.RangeIndex(len(nodes)))
     gr.insert(0, "id", nodes)
-    gr = _ordered(gr, ["id"], str(g.graph.get("granet_grain_columns", "")).split())
+    gr = _ordered(_restore_text(gr, g, "grain"), ["id"], str(g.graph.get("granet_grain_columns", "")).split())
     edges = list(g.edges(data=True))
     ct = pd.DataFrame([d for _, _, d in edges], index=pd.RangeIndex(len(edges)))
     ct.insert(0, "i", [u for u, _, _ in edges])
     ct.insert(1, "j", [v for _, v, _ in edges])
-    ct = _ordered(ct, ["i", "j"], str(g.graph.get("granet_contact_columns", "")).split())
+    ct = _ordered(_restore_text(ct, g, "contact"), ["i", "j"], str(g.graph.get("granet_contact_columns", "")).split())
     gr.attrs = {"source": source}
     ct.attrs = {"source": source}
     if g.graph.get("periods"):
@@ -203,6 +203,7 @@ def write_graphml(path, grains, contacts=None, directed=False):
         g.graph["periods"] = " ".join(repr(float(v)) for v in grains.attrs["periods"])
     cols = [c for c in grains.columns if c != "id"]
     g.graph["granet_grain_columns"] = " ".join(map(str, cols))
+    g.graph["granet_grain_text"] = " ".join(_text_columns(grains, cols))
     recs = grains[cols].to_dict("records")
     for nid, rec in zip(grains["id"].tolist(), recs):
         g.add_node(_py(nid), **{str(k): _py(v) for k, v in rec.items() if not _missing(v)})
@@ -212,11 +213,27 @@ def write_graphml(path, grains, contacts=None, directed=False):
                 raise InputError(f"contacts must have columns 'i' and 'j' (missing {c!r})")
         ecols = [c for c in contacts.columns if c not in ("i", "j")]
         g.graph["granet_contact_columns"] = " ".join(map(str, ecols))
+        g.graph["granet_contact_text"] = " ".join(_text_columns(contacts, ecols))
         erecs = contacts[ecols].to_dict("records")
         for a, b, rec in zip(contacts["i"].tolist(), contacts["j"].tolist(), erecs):
             g.add_edge(_py(a), _py(b), **{str(k): _py(v) for k, v in rec.items() if not _missing(v)})
     with atomic_path(path) as tmp:
         nx.write_graphml(g, str(tmp))
+
+
+def _text_columns(df, cols):
+    """The text columns among ``cols`` (their empty strings must survive the round trip)."""
+    return [str(c) for c in cols if df[c].dtype == object or pd.api.types.is_string_dtype(df[c])]
+
+
+def _restore_text(df, g, kind):
+    """Empty strings that a GraphML reader dropped (networkx < 3.3 skips ``<data/>``) put back."""
+    for c in str(g.graph.get(f"granet_{kind}_text", "")).split():
+        if c in df.columns:
+            df[c] = df[c].fillna("")
+        elif len(df):
+            df[c] = ""
+    return df
 
 
 def _missing(v):
