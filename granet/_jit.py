@@ -65,6 +65,12 @@ _kernels = []        # every kernel, for _load and the benchmarks
 _lock = threading.Lock()  # kernels may first be called on several threads at once
 
 
+def _np():
+    import numpy
+
+    return numpy
+
+
 def _work(args):
     """Elements in the array arguments of a call."""
     w = 0
@@ -95,7 +101,10 @@ class Kernel:
                 self.work += w
                 t = time.thread_time()  # this thread's CPU time: kernels may run on a pool
                 try:
-                    return interpreted(self)(*args, **kwargs)
+                    # compiled code raises no floating-point warnings (inf - inf is nan, silently,
+                    # as the kernels' finiteness tests rely on): the plain-Python run neither
+                    with _np().errstate(all="ignore"):
+                        return interpreted(self)(*args, **kwargs)
                 finally:
                     self.spent += time.thread_time() - t
             if self.dispatcher is None:

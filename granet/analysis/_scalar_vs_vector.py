@@ -219,7 +219,7 @@ def scalar_vs_vector(pk, K, F, rules=RULES, layers=None, seed=0):
     lay = g[["vector"] + names].mean()
     lay.insert(0, "n", g.size())
     for nm in names:
-        lay["r_" + nm] = g.apply(lambda s, nm=nm: _pearson(s["vector"], s[nm]), include_groups=False)
+        lay["r_" + nm] = pd.Series({a: _pearson(s["vector"], s[nm]) for a, s in g[["vector", nm]]})
     lay = lay.reset_index()
     rows = {}
     for nm in names:

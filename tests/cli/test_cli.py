@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 import granet as gn
+from granet.io._common import EXACT_FLOATS
 from granet.cli import main
 
 
@@ -85,7 +86,7 @@ def test_generate_then_analyze_deposition(tmp_path, capsys):
     rc, _, err = run(["generate", "deposition", "300", "--radii", "0.8,1.2", "--seed", "3",
                       "-o", f, "-q"], capsys)
     assert rc == 0 and err == ""
-    g = pd.read_csv(f, comment="#")
+    g = pd.read_csv(f, comment="#", **EXACT_FLOATS)  # pandas < 3: exact parsing on request
     c = pd.read_csv(tmp_path / "dep_contacts.csv")
     assert list(g.columns) == ["id", "x", "y", "r", "mass", "on_floor"]
     assert {"i", "j"} <= set(c.columns) and len(g) == 300

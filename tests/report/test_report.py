@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 import granet as gn
+from granet.io._common import EXACT_FLOATS
 import granet.report as gr
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -149,7 +150,7 @@ def test_written_tables_round_trip(deposit, written):
         for back in (pd.read_csv(out / f"{name}.csv"), pd.read_parquet(out / f"{name}.parquet")):
             assert list(back.columns) == list(df.columns)
             assert len(back) == len(df)
-    g = pd.read_csv(out / "grains.csv")
+    g = pd.read_csv(out / "grains.csv", **EXACT_FLOATS)  # pandas < 3: exact parsing on request
     np.testing.assert_array_equal(g["weight"].to_numpy(), a.propagation.weights)  # 17 digits
     meta = json.loads((out / "parameters.json").read_text())
     assert meta["parameters"]["granet_version"] == gn.__version__
