@@ -114,7 +114,11 @@ def _nonneg_balance(U, g):
 
     if U.shape[1] == 0:  # no supports: no forces, the whole weight unbalanced (scipy's nnls
         return np.zeros(0), float(np.linalg.norm(g))  # aborts the process on zero columns)
-    f, r = nnls(U, g)
+    try:
+        f, r = nnls(U, g)
+    except RuntimeError:  # scipy's iteration cap: report the grain as unbalanced, not a traceback
+        f = np.clip(np.linalg.lstsq(U, g, rcond=None)[0], 0.0, None)
+        return f, max(float(np.linalg.norm(U @ f - g)), 2e-9)
     if r > 1e-9:
         return f, r
     f0 = np.linalg.pinv(U) @ g
@@ -124,7 +128,10 @@ def _nonneg_balance(U, g):
     E = np.vstack([N.T, -f0[None, :]])
     rhs = np.zeros(E.shape[0])
     rhs[-1] = 1.0
-    u, _ = nnls(E, rhs)
+    try:
+        u, _ = nnls(E, rhs)
+    except RuntimeError:  # no least-norm refinement: the NNLS balance stands
+        return f, 0.0
     res = E @ u - rhs
     if res[-1] < -1e-12:  # res[-1] = -(1 - ...) < 0 when the constraints are feasible
         fl = np.clip(f0 + N @ (-res[:-1] / res[-1]), 0.0, None)

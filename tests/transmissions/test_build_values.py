@@ -679,3 +679,20 @@ def test_balance_within_the_residual_tolerance_counts_as_balanced():
     q, fail = balance_fractions(pk, np.full(3, 3), np.arange(3), np.array([0, 0, 0, 0, 3]))
     np.testing.assert_allclose(q, [1.0, 0.0, 0.0], atol=1e-12)
     assert len(fail) == 0
+
+
+def test_balance_when_scipy_nnls_gives_up_reports_the_grain(monkeypatch):
+    """scipy's NNLS raises RuntimeError at its iteration cap: the grain is a balance failure
+    (its nearest non-negative forces, residual > 0), never a traceback."""
+    import scipy.optimize
+
+    def capped(*args, **kwargs):
+        raise RuntimeError("Maximum number of iterations reached.")
+
+    monkeypatch.setattr(scipy.optimize, "nnls", capped)
+    # both supports to the left of the disk: no non-negative balance, the NNLS path
+    pk = gn.Packing([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]], 0.1, on_floor=[True, True, False])
+    T = gn.transmission(pk, gn.Contacts(3, [[0, 2], [1, 2]]), rule="balance")
+    fail = T.report.balance_failures
+    assert fail["grain"].tolist() == [2] and (fail["residual"] > 0).all()
+    assert sum(edges(T).values()) == pytest.approx(1.0)
