@@ -20,7 +20,7 @@ import pandas as pd
 from scipy import stats
 
 from .._errors import GranetWarning, InputError
-from ._scalar_vs_vector import _pearson, _sum, transmitted_load
+from ._scalar_vs_vector import _pearson, _sum, arch_grains, transmitted_load
 
 __all__ = ["model_loads", "model_vs_measured", "model_vs_measured_layers", "measured_network",
            "gravity_evidence"]
@@ -171,16 +171,7 @@ def _flags(pk, K, F):
     hw = _sum(i[wall], horiz[wall], pk.n)
     vw = _sum(i[wall], np.abs(down[wall]), pk.n)
     near_wall = (hw > vw) & (hw > 0)
-    push = down > 0
-    v = _sum(i[push], down[push], pk.n)
-    h = _sum(i[push], horiz[push], pk.n)
-    grain = ~wall
-    if grain.any():
-        j = pk.index(F["j"].to_numpy()[grain])
-        pj = down[grain] < 0
-        v += _sum(j[pj], -down[grain][pj], pk.n)
-        h += _sum(j[pj], horiz[grain][pj], pk.n)
-    arch = (h > v) & (v > 0)
+    arch = arch_grains(pk, F, wall, down, horiz, i)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GranetWarning)
         T = transmission(pk, K, rule="uniform", orientation="down")

@@ -120,7 +120,19 @@ def _categories(pk, K, F, T):
     f = F[cols].to_numpy(float)
     down = f @ pk.down
     horiz = np.linalg.norm(f - down[:, None] * pk.down[None, :], axis=1)
-    i = pk.index(F["i"].to_numpy())
+    arch = arch_grains(pk, F, wall, down, horiz, pk.index(F["i"].to_numpy()))
+    return near_wall, under, arch, np.asarray(pk.on_floor, bool), ids
+
+
+def arch_grains(pk, F, wall, down, horiz, i):
+    """Grains whose delivered downward force is inclined by more than 45° on average.
+
+    Per grain, the vertical ``v`` and horizontal ``h`` parts of the forces by
+    which it pushes down on grains and walls (``down``, ``horiz``: the parts of
+    each row of ``F`` along and across ``pk.down``; ``i``: the rows' first
+    grains as indices; ``wall``: the wall rows); an arch grain has ``h > v > 0``
+    (granet's definition).
+    """
     push = down > 0
     v = _sum(i[push], down[push], pk.n)
     h = _sum(i[push], horiz[push], pk.n)
@@ -130,8 +142,7 @@ def _categories(pk, K, F, T):
         pj = down[grain] < 0
         v += _sum(j[pj], -down[grain][pj], pk.n)
         h += _sum(j[pj], horiz[grain][pj], pk.n)
-    arch = (h > v) & (v > 0)
-    return near_wall, under, arch, np.asarray(pk.on_floor, bool), ids
+    return (h > v) & (v > 0)
 
 
 def scalar_vs_vector(pk, K, F, rules=RULES, layers=None, seed=0):
