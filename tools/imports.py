@@ -63,6 +63,7 @@ STAGES = (
     ("io", ("granet.io",)),
     ("datasets", ("granet.datasets",)),
     ("forces", ("granet.forces",)),
+    ("rigidity", ("granet.rigidity",)),
     ("analysis", ("granet.analysis",)),
     ("plot", ("granet.plot",)),
     ("report", ("granet.report",)),
