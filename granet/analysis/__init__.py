@@ -40,6 +40,7 @@ from ._gof import hill_estimator
 from ._stable import fit_stable, stable_cf_estimate, stable_ppf, stable_quantile_estimate
 from ._measured import contact_forces, coordination
 from ._contact_forces import force_distribution
+from ._topology import Topology, diagram_distance, force_topology
 from ._stress import fabric_tensor, packing_stress, strong_weak_networks, stress_profile, stress_tensors
 
 __all__ = [
@@ -57,5 +58,6 @@ __all__ = [
     "fragility_experiment", "perturbation",
     "contact_forces", "coordination", "force_distribution", "stress_tensors", "packing_stress",
     "stress_profile", "fabric_tensor", "strong_weak_networks",
+    "force_topology", "diagram_distance", "Topology",
 ]
 from ._scalar_vs_vector import ScalarVsVector, carried_load, scalar_vs_vector, transmitted_load  # noqa: F401 (vector loads vs scalar rules)
