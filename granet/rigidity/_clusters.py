@@ -175,8 +175,10 @@ def rigid_clusters(pk, K, mu=None, game="auto", sliding_tol=SLIDING_TOL, walls="
     :math:`\sigma_{\max} \max(M, C)\,\varepsilon`, numpy's ``matrix_rank``
     rule) counts as zero; two grains belong to one cluster when every
     infinitesimal motion moves them as one rigid body to within
-    :math:`10^{-8}` of the largest velocity (relative). Exact up to this
-    tolerance, for the actual (not generic) geometry.
+    :math:`10^{-8}` (the motions are orthonormal); clusters are grown over
+    contacts. Exact up to these tolerances, for the actual (not generic)
+    geometry. A 3D wall contact is a bar along ``pk.down`` at the grain's
+    surface (the wall's normal is not known).
 
     A **rigid cluster** is a rigid component (maximal rigid set of bodies)
     holding at least two contacts: a single bar between two bodies is
@@ -227,8 +229,8 @@ def rigid_clusters(pk, K, mu=None, game="auto", sliding_tol=SLIDING_TOL, walls="
     >>> r.contacts.cluster.tolist(), r.floppy_modes, r.redundant
     ([0, 0, 0, -1], 1, 0)
     >>> sq = rigid_clusters(pk, gn.Contacts(4, [[0, 1], [1, 3], [3, 2], [2, 0]], packing=pk))
-    >>> sq.summary[["clusters", "floppy_modes", "game"]].iloc[0].tolist()
-    [0, 1, '(2,3)']
+    >>> sq.summary[["clusters", "floppy_modes", "game"]].to_dict("records")
+    [{'clusters': 0, 'floppy_modes': 1, 'game': '(2,3)'}]
     """
     from ..network import Contacts
     from ..packing import Packing
@@ -246,6 +248,9 @@ def rigid_clusters(pk, K, mu=None, game="auto", sliding_tol=SLIDING_TOL, walls="
     tol = number(sliding_tol, "sliding_tol", lo=0, hi=1)
     n, d = pk.n, pk.dim
     forces = _forces(pk, K)
+    if mu is not None and mu > 0 and forces is None and "fullmobi" not in K.attrs and game != "(3,3)":
+        raise InputError("mu= needs measured contact forces (K.attrs['force'] or 'fn'/'ft') to tell "
+                         "sliding contacts; without them pass game='(3,3)' (every contact sticks)")
     game = _choose_game(game, d, mu, K, forces)
     p = np.asarray(K.pairs, np.int64).reshape(-1, 2)
     gw, wname, wfn, wft = _walls(pk, K, walls)
@@ -264,9 +269,6 @@ def rigid_clusters(pk, K, mu=None, game="auto", sliding_tol=SLIDING_TOL, walls="
             if pulls:
                 warnings.warn(f"{pulls} contacts carry no compressive normal force (f_n <= 0): counted "
                               "as sliding (one constraint)", GranetWarning, stacklevel=2)
-        elif mu is not None and mu > 0:
-            raise InputError("mu= needs measured contact forces (K.attrs['force'] or 'fn'/'ft') to tell "
-                             "sliding contacts; without them pass game='(3,3)' (every contact sticks)")
     if game == "rank":
         from ._rank import rank_game
 
