@@ -157,6 +157,9 @@ def analyze(args):
                        vector_mu=args.forces,
                        provenance=dict(prov, contacts=how, rule_choice=why_rule,
                                        orientation_choice=why_or))
+    if args.rigidity is not None or args.topology:   # optional tables: granet.report._extras
+        from ..report._extras import extra_tables
+        a.tables.update(extra_tables(a, pk, K, args.rigidity is not None, args.topology, args.rigidity or None))
     formats = ("csv", "parquet") if args.tables == "both" else (args.tables,)
     path = report.write(a, args.out, formats=formats, progress=progress(args))
     for section, reason in getattr(a, "skipped", {}).items():

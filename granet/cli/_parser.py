@@ -188,6 +188,11 @@ def _add_analyze(sub, cmd):
     p.add_argument("--forces", nargs="?", type=float, const=0.5, default=None, metavar="MU",
                    help="also solve the vector force balance (friction MU, default 0.5) and compare "
                         "the scalar rules with its loads")
+    p.add_argument("--rigidity", nargs="?", type=float, const=0.0, default=None, metavar="MU",
+                   help="also write rigid_clusters and rigidity tables (pebble game; with MU > 0 "
+                        "and measured forces the frictional game)")
+    p.add_argument("--topology", action="store_true",
+                   help="also write persistence_diagram and betti tables (needs granet[topology])")
     p.add_argument("--tables", choices=["csv", "parquet", "both"], default="both",
                    help="table format(s) written beside the report")
     p.add_argument("-o", "--out", default="granet-report", help="output folder")
