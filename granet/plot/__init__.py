@@ -1,5 +1,6 @@
 """Pictures and curves (matplotlib): force chains, layers, P(w) with fits, n⁺/n⁻, c_α, σ_α,
-roughness profiles, persistence of roughness and the fragility response.
+roughness profiles, persistence of roughness and the fragility response; rigid clusters,
+persistence diagrams and Betti curves of the force network.
 
 Every function draws into ``ax`` (a new figure's Axes when omitted) and
 returns the Axes. 3D packings are shown as a vertical slice (the grains cut by
@@ -10,6 +11,8 @@ from ._common import view
 from ._curves import layer_scaling, location, n_plus_minus, weight_distribution
 from ._pictures import force_chains, grains, layers
 from ._surfaces import fragility, persistence, roughness_profiles
+from ._rigidity import betti_curves, persistence_diagram, rigid_clusters
 
 __all__ = ["view", "grains", "force_chains", "layers", "weight_distribution", "n_plus_minus",
-           "layer_scaling", "location", "roughness_profiles", "persistence", "fragility"]
+           "layer_scaling", "location", "roughness_profiles", "persistence", "fragility",
+           "rigid_clusters", "persistence_diagram", "betti_curves"]
