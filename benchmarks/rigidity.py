@@ -9,6 +9,12 @@ one ``scipy.sparse.csgraph.connected_components`` of the same contacts. The pers
 the contact network (flag complex, gudhi) is timed on the same network. Every run is
 repeated on randomly permuted grain ids and the answers checked equal. Kernels are
 compiled at a warm-up (GRANET_INTERPRET_SECONDS=0).
+
+Measured (2-core machine shared by ~7 sessions, N = 99856, 193391 contacts): one
+connected_components 0.015 s; the (2,3) game 1.3 s (ratio 87; largest cluster 2639 grains);
+the (3,3) game 101 s (ratio 6800; largest cluster 80683 grains: the rigid-component search
+repeats pebble searches across the giant cluster, the known super-linear case of the game);
+persistence 1.1 s (ratio 75). At N = 2·10⁴ the (3,3) game took 1.5 s.
 """
 
 import argparse
