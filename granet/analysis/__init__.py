@@ -40,6 +40,7 @@ from ._gof import hill_estimator
 from ._stable import fit_stable, stable_cf_estimate, stable_ppf, stable_quantile_estimate
 from ._measured import contact_forces, coordination
 from ._contact_forces import force_distribution
+from ._topology import Topology, diagram_distance, force_topology
 from ._stress import fabric_tensor, packing_stress, strong_weak_networks, stress_profile, stress_tensors
 
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "gravity_evidence",
     "contact_forces", "coordination", "force_distribution", "stress_tensors", "packing_stress",
     "stress_profile", "fabric_tensor", "strong_weak_networks",
+    "force_topology", "diagram_distance", "Topology",
 ]
 from ._scalar_vs_vector import ScalarVsVector, carried_load, scalar_vs_vector, transmitted_load  # noqa: F401 (vector loads vs scalar rules)
 from ._model_vs_measured import (gravity_evidence, measured_network, model_loads,  # noqa: F401

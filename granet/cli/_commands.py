@@ -174,6 +174,9 @@ def analyze(args):
             _say(args, f"granet: measured forces vs model: best {b['rule']} (median relative "
                        f"error {b['median_rel_error']:.1%}, r = {b['pearson_r']:.3f}); "
                        "model_vs_measured.csv")
+    if args.rigidity is not None or args.topology:   # optional tables: granet.report._extras
+        from ..report._extras import extra_tables
+        a.tables.update(extra_tables(a, pk, K, args.rigidity is not None, args.topology, args.rigidity or None))
     formats = ("csv", "parquet") if args.tables == "both" else (args.tables,)
     path = report.write(a, args.out, formats=formats, progress=progress(args))
     for section, reason in getattr(a, "skipped", {}).items():

@@ -197,6 +197,11 @@ def _add_analyze(sub, cmd):
                    help="down: gravity along --down; none: no gravity in the plane of the data "
                         "(photoelastic disks lying flat, forces from the boundaries): the weight "
                         "model is skipped and the report shows the measured force network")
+    p.add_argument("--rigidity", nargs="?", type=float, const=0.0, default=None, metavar="MU",
+                   help="also write rigid_clusters and rigidity tables (pebble game; with MU > 0 "
+                        "and measured forces the frictional game)")
+    p.add_argument("--topology", action="store_true",
+                   help="also write persistence_diagram and betti tables (needs granet[topology])")
     p.add_argument("--tables", choices=["csv", "parquet", "both"], default="both",
                    help="table format(s) written beside the report")
     p.add_argument("-o", "--out", default="granet-report", help="output folder")
