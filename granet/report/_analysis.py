@@ -136,8 +136,10 @@ class Analysis:
         ``fragility_profile`` (when computed). With measured vector forces:
         ``model_vs_measured``, ``model_vs_measured_layers`` and
         ``model_loads`` (:func:`granet.analysis.model_vs_measured`),
-        ``contact_forces`` (:func:`granet.analysis.contact_forces`),
-        ``force_distribution`` (:func:`granet.analysis.force_distribution`),
+        ``contact_forces`` (the laws fitted to f_n/⟨f_n⟩ with their goodness
+        of fit, pooled and per depth slab: :func:`granet.analysis.force_distribution`),
+        ``measured_contacts`` (per contact f_n, f_t:
+        :func:`granet.analysis.contact_forces`),
         and in ``grains`` the columns ``z``, ``rattler``, ``wedged``
         (:func:`granet.analysis.coordination`) and the grain stresses
         (:func:`granet.analysis.stress_tensors`); ``undersupported``
@@ -526,18 +528,17 @@ def _measured(pk, K, forces, mu, samples, n_draws, seed):
 
 def _measured_extras(pk, K, tables, skipped, gravity=True, forces=None):
     """Contact forces, their distribution, coordination and stresses of the measured network
-    (``contact_forces``, ``force_distribution`` tables; ``z``, ``rattler``, ``wedged`` and the
+    (``contact_forces``, ``measured_contacts`` tables; ``z``, ``rattler``, ``wedged`` and the
     stress columns of ``grains``)."""
     if forces is not None and not np.array_equal(np.asarray(K.attrs.get("force", np.nan)), forces):
         from ..network import Contacts   # those functions read the forces stored with K
 
         K = Contacts(K.n_grains, K.pairs, attrs=dict(K.attrs, force=np.asarray(forces, float)),
                      packing=pk, wall_forces=getattr(K, "wall_forces", None))
-    tables["contact_forces"] = an.contact_forces(K, packing=pk)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            tables["force_distribution"] = an.force_distribution(K, packing=pk)
+    tables["measured_contacts"] = an.contact_forces(K, packing=pk)
+    try:   # the laws of f_n/<f_n>, pooled (slab -1) and per depth slab (normalised by its mean)
+        slabs = int(np.clip(K.n_pairs // 500, 1, 5)) if gravity else None
+        tables["contact_forces"] = an.force_distribution(K, packing=pk, slabs=slabs)
     except GranetError as e:
         skipped["force distribution"] = str(e)
     g = tables["grains"]

@@ -259,9 +259,9 @@ def _flat_sections(a, figs, links):
             "of the data (down = None): the forces come from the boundaries, so the weight "
             f'model is not applied.</p><div class="cards">{cards}</div>'
             f'<div class="figs">{"".join(figs)}</div>')
-    if "force_distribution" in t:
+    if "contact_forces" in t:
         body += ("<h3>Contact force distribution</h3>"
-                 f'<div class="scroll">{table_html(t["force_distribution"])}</div>')
+                 f'<div class="scroll">{table_html(t["contact_forces"])}</div>')
     body += "</section>"
     skip = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(v)}</li>" for k, v in skipped.items())
     out = [body]

@@ -109,7 +109,7 @@ def write(a, out, formats=("csv", "parquet"), progress=None):
     ``fits``, ``network``, ``chains``, ``chain_summary``, ``profiles``,
     ``persistence``, ``fragility``, ``fragility_profile`` when computed; with
     measured forces ``model_vs_measured``, ``model_vs_measured_layers``,
-    ``model_loads``, ``contact_forces``, ``force_distribution``; see
+    ``model_loads``, ``contact_forces``, ``measured_contacts``; see
     :class:`~granet.report.Analysis`), and ``parameters.json`` (parameters,
     summary and the reasons for skipped sections). Written atomically
     (:func:`atomic_directory`).

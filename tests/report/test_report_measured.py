@@ -45,7 +45,7 @@ def test_measured_forces_give_the_model_comparison_first(iso, tmp_path):
     pd.testing.assert_frame_equal(mv, ref_table)
     # the measured network's own tables, and its columns in grains.csv
     assert {"model_vs_measured_layers", "model_loads", "contact_forces",
-            "force_distribution"} <= set(t)
+            "measured_contacts"} <= set(t)
     assert {"z", "rattler", "pressure", "sxx", "syy", "sxy"} <= set(t["grains"].columns)
     html = a.to_html()
     heads = re.findall(r"<h2>(.*?)</h2>", html)
@@ -59,6 +59,17 @@ def test_measured_forces_give_the_model_comparison_first(iso, tmp_path):
     assert {"model_vs_measured.csv", "contact_forces.csv", "grains.csv"} <= files
     back = pd.read_csv(path.parent / "model_vs_measured.csv")
     assert back["rule"].tolist() == mv["rule"].tolist()
+    # contact_forces.csv: one row per law fitted to f_n/<f_n>, the pooled exponential tail's
+    # decay the maximum-likelihood one, mean(x - 1) over x > 1, of the measured normal forces
+    laws = pd.read_csv(path.parent / "contact_forces.csv")
+    assert {"law", "decay", "ks_pvalue"} <= set(laws.columns)
+    assert {"exponential_tail", "power_law_below_mean", "gamma"} <= set(laws["law"])
+    mc = t["measured_contacts"]
+    fn = mc.loc[mc["j"] >= 0, "fn"].to_numpy()   # grain-grain contacts (walls: j = -1)
+    pooled = laws[(laws["law"] == "exponential_tail") & (laws["slab"] == -1)].iloc[0]
+    x = fn / fn.mean()
+    assert pooled["n"] == (x > 1).sum()
+    assert pooled["decay"] == pytest.approx((x[x > 1] - 1).mean(), rel=1e-12)
 
 
 def test_relabelled_ids_give_the_same_report_table(iso):
@@ -100,7 +111,7 @@ def test_without_gravity_the_report_is_the_measured_network(tmp_path):
     assert a.propagation is None and a.layering is None
     assert {"transmission", "weights", "layers", "fits", "chains"} <= set(a.skipped)
     assert all("no gravity" in v for k, v in a.skipped.items() if k != "force distribution")
-    assert {"contact_forces", "force_distribution", "grains", "network"} <= set(a.tables)
+    assert {"contact_forces", "measured_contacts", "grains", "network"} <= set(a.tables)
     assert "model_vs_measured" not in a.tables and "z" in a.tables["grains"]
     html = a.to_html()
     assert re.findall(r"<h2>(.*?)</h2>", html)[0] == "Measured force network"
