@@ -6,7 +6,7 @@ import numpy as np
 
 from .._errors import InputError
 from .._validate import as_bool_array, as_float_array, check_ids, grain_name, per_grain, readonly
-from ._frame import find_floor
+from ._floor import find_floor
 
 __all__ = ["Packing"]
 
