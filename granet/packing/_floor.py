@@ -43,6 +43,28 @@ def _overlap_scale(x, r, bottom, base, box):
     return float(ov.max()) if ov.size else 0.0
 
 
+#: A break between the floor's bottoms and the next ones up: at least this fraction of the median
+#: radius (and twice the spread of the bottoms below it).
+BREAK = 0.05
+
+
+def _first_break(h, r_med, cap):
+    """The spread of the lowest bottoms when a break separates them from the next ones up.
+
+    ``h``: bottoms above the lowest. Sorted, the first gap ``h[k+1] - h[k]``
+    of at least ``BREAK * r_med`` and at least ``2 h[k]`` (after the highest
+    bottom, the gap is infinite) ends the floor, if ``h[k] <= cap``; else None.
+    Grains on a flat floor sink into it by different amounts (DEM, image
+    noise), but the next grains up rest on them, about a radius higher:
+    whatever the overlap scale, the floor ends at that break.
+    """
+    hs = np.sort(h)
+    gap = np.r_[np.diff(hs), np.inf]
+    ok = (gap >= BREAK * r_med) & (gap >= 2.0 * hs)
+    k = int(np.argmax(ok))           # ok[-1] is True: the gap after the highest bottom
+    return float(hs[k]) if hs[k] <= cap else None
+
+
 def find_floor(x, r, down, box, floor, floor_tol):
     """Floor flags, the base height (along -down) and a description of the policy.
 
@@ -59,11 +81,16 @@ def find_floor(x, r, down, box, floor, floor_tol):
         base = float(bottom.min())
         if floor == "lowest":
             return bottom <= base + floor_tol * r, base, f"lowest (within {floor_tol:g} r of the lowest bottom)"
-        delta = _overlap_scale(x, r, bottom, base, box)
-        delta = min(delta, 0.25 * float(r.min()))
+        cap = 0.25 * float(r.min())
+        delta = min(_overlap_scale(x, r, bottom, base, box), cap)
         on = bottom <= base + 1.5 * delta + floor_tol * r
-        return on, base, (f"auto (bottoms within 1.5 x the overlap scale {delta:.3g} of the "
-                           f"lowest, {int(on.sum())} grains)")
+        top = _first_break(bottom - base, float(np.median(r)), cap)
+        how = f"bottoms within 1.5 x the overlap scale {delta:.3g} of the lowest"
+        below = None if top is None else bottom <= base + top + floor_tol * r
+        if below is not None and below.sum() > on.sum():  # nested sets: the larger one
+            on = below
+            how = f"bottoms within {top:.3g} of the lowest, then a gap (the break above a flat floor)"
+        return on, base, f"auto ({how}, {int(on.sum())} grains)"
     try:
         base = number(floor, "floor")
     except (TypeError, ValueError):

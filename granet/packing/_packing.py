@@ -36,14 +36,22 @@ class Packing:
         The base, a plane perpendicular to ``down``; a grain's bottom is
         :math:`h_i - r_i` with the height :math:`h_i = -x_i\cdot\hat g`.
 
-        - ``"auto"`` (default): the grains whose bottoms lie within 1.5 times
-          the *overlap scale* of the lowest bottom, plus ``floor_tol · r``.
-          The overlap scale is the largest overlap :math:`r_i + r_j - d_{ij}`
-          between touching grains near the base (0 for packings without
-          overlaps, e.g. granet's own): DEM grains sink into a flat wall by
-          different amounts, as much as they sink into each other, so a
-          tolerance relative to one radius of the single lowest grain finds
-          only that grain. Capped at r_min/4.
+        - ``"auto"`` (default, granet's): the grains whose bottoms lie within
+          1.5 times the *overlap scale* of the lowest bottom, plus
+          ``floor_tol · r``, or, when it finds more, the grains below the
+          *break* above the lowest bottoms. The overlap scale is the largest
+          overlap :math:`r_i + r_j - d_{ij}` between touching grains near the
+          base (0 for packings without overlaps, e.g. granet's own): DEM
+          grains sink into a flat wall by different amounts, as much as they
+          sink into each other, so a tolerance relative to one radius of the
+          single lowest grain finds only that grain. Capped at r_min/4. The
+          break: grains on a flat floor may sink into it by different amounts
+          (0-3 % of r in generated or measured positions) while no two grains
+          overlap, but the next grains up rest on them, about a radius
+          higher. In the sorted bottoms above the lowest, the first gap of at
+          least 5 % of the median radius and twice the bottoms below it ends
+          the floor, if those lie within r_min/4 (a bottom spread evenly,
+          without a break, has none).
         - ``"lowest"``: bottoms within ``floor_tol · r`` of the lowest bottom.
         - a number: the base height; bottoms within ``floor_tol · r`` of it.
         - ``None``: no floor (every grain's weight must go to a supporter
