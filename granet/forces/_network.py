@@ -10,13 +10,14 @@ point lies on the normal at distance ``r_i - δ/2`` from centre ``i``, δ the
 overlap, negative for a gap).
 """
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 import scipy.sparse as sp
 
-from .._errors import InputError
+from .._errors import GranetWarning, InputError
 from ..io._tables import FLOOR_WALLS, check_contacts
 
 __all__ = ["ForceNetwork", "network"]
@@ -207,6 +208,18 @@ def _wall_rows(pk, table, what):
     return idx, name, n, lever
 
 
+#: A wall row whose normal is within this of ``down`` (1 - cos of the angle) is a flat floor.
+FLAT = 1e-6
+
+
+def floor_rows(pk, name, normal):
+    """Wall rows that are the floor (private): named floor/bottom/base, or a plane under the
+    grain perpendicular to ``down`` (its normal, from the grain towards the wall, is ``down``),
+    as a DEM wall named by its fix id (``fix wall ... wall/gran ... zplane``)."""
+    named = np.isin(np.char.lower(np.asarray(name, str)), FLOOR_WALLS)
+    return named | (np.asarray(normal, float) @ np.asarray(pk.down, float) >= 1.0 - FLAT)
+
+
 def network(pk, K, walls=None, floor=True, loads=None, skip_floor=()):
     """The :class:`ForceNetwork` of a packing and its contacts (private; see :func:`solve`)."""
     d = pk.dim
@@ -253,6 +266,7 @@ def network(pk, K, walls=None, floor=True, loads=None, skip_floor=()):
     names = [np.full(i.size, "", dtype=object)]
     gi, gj, normals, li, lj = [i], [j], [n], [lev_i], [lev_j]
     has_floor = np.zeros(pk.n, bool)
+    floor_names = set()
     for idx, name, wn, wl in wall_parts:
         gi.append(idx)
         gj.append(np.full(idx.size, -1, np.int64))
@@ -260,9 +274,19 @@ def network(pk, K, walls=None, floor=True, loads=None, skip_floor=()):
         normals.append(wn)
         li.append(wl)
         lj.append(np.zeros_like(wl))
-        has_floor[idx[np.isin(np.char.lower(name.astype(str)), FLOOR_WALLS)]] = True
-    if floor:
-        no = has_floor.copy()
+        under = floor_rows(pk, name, wn)
+        has_floor[idx[under]] = True
+        floor_names.update(name[under].tolist())
+    if floor and floor_names:  # a wall in the data is the floor: never a second one
+        lost = np.asarray(pk.on_floor) & ~has_floor
+        lost[np.asarray(skip_floor, np.int64)] = False
+        if lost.any():
+            warnings.warn(f"{int(lost.sum())} grain(s) with on_floor (ids "
+                          f"{np.asarray(pk.ids)[lost][:10].tolist()}) touch none of the floor wall(s) "
+                          f"{sorted(floor_names)} of the contacts: they get no floor contact (the "
+                          "data's wall is the floor)", GranetWarning, stacklevel=4)
+    elif floor:
+        no = np.zeros(pk.n, bool)
         no[np.asarray(skip_floor, np.int64)] = True
         fl = np.flatnonzero(np.asarray(pk.on_floor) & ~no)
         down = np.broadcast_to(pk.down, (fl.size, d))

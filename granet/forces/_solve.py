@@ -132,8 +132,13 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
     floor : bool, default True
         Grains with ``pk.on_floor`` touch the floor, a plane perpendicular
         to ``pk.down``, at their lowest point along ``down`` (wall
-        ``"floor"``), unless they already have a wall contact named
-        ``floor``/``bottom``/``base``.
+        ``"floor"``), unless the contacts (``K`` or ``walls``) hold a floor:
+        wall rows named ``floor``/``bottom``/``base``, or of a plane under the
+        grain perpendicular to ``down`` (normal ``down``, whatever its name,
+        e.g. a LAMMPS wall named by its fix id). A wall in the data is then
+        the floor, and no grain gets a second one (a
+        :class:`~granet.GranetWarning` names the ``on_floor`` grains that
+        touch none of its walls).
     loads : array_like, shape (N, D), optional
         External forces on the grains, at their centres.
     rattlers : {"error", "ignore"}
