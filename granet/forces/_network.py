@@ -7,7 +7,8 @@ to a fixed body (a wall or the floor). Its unit normal points from ``i`` to
 with ``(n, t1, t2)`` right-handed). Levers are the vectors from each centre to
 the contact point (granet's convention, as in LAMMPS ``pair granular``: the
 point lies on the normal at distance ``r_i - δ/2`` from centre ``i``, δ the
-overlap, negative for a gap).
+overlap, negative for a gap); of a wall contact, the radius along the normal
+(:func:`wall_lever`, as LAMMPS ``fix wall/gran``).
 """
 
 import warnings
@@ -204,8 +205,23 @@ def _wall_rows(pk, table, what):
                          f"{name[k]!r}) has no valid normal: give {ncols} (from the grain towards the "
                          f"wall) or the contact point {pcols}")
     n = n / norm[:, None]
-    lever[~has_point] = pk.radii[idx[~has_point]][:, None] * n[~has_point]
+    lever = wall_lever(pk.radii[idx], n, np.where(has_point[:, None], lever, 0.0))
     return idx, name, n, lever
+
+
+def wall_lever(r, n, offset):
+    """Levers of wall contacts (private): the radius along the unit normal ``n`` plus the part
+    of ``offset`` (contact point - centre, 0 where unknown) across it.
+
+    A grain pressed into a wall by δ touches it at ``r - δ`` from its centre,
+    but ``fix wall/gran`` of LAMMPS (29 Sep 2021; measured on
+    tests/data/lammps) takes the wall's torque with the lever ``r`` along the
+    normal, as the floor of :func:`solve` does: the dumped contact point on
+    the plane gives the normal and the offset across it (a grain not centred
+    over its contact), not the depth.
+    """
+    across = offset - np.einsum("md,md->m", offset, n)[:, None] * n
+    return r[:, None] * n + across
 
 
 #: A wall row whose normal is within this of ``down`` (1 - cos of the angle) is a flat floor.

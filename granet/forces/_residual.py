@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import InputError
-from ._network import _cross, _loads, _wrap
+from ._network import _cross, _loads, _wrap, wall_lever
 
 __all__ = ["residual", "imbalance"]
 
@@ -53,9 +53,14 @@ def residual(pk, K, F, loads=None):
         contact point ``cx cy [cz]`` (any periodic image) or, where it is
         missing (NaN), the normal ``nx ny [nz]`` for wall rows. Without a
         contact point, that of a grain pair is on the line of centres at
-        :math:`r_i - \delta/2` from centre ``i`` (δ the overlap); of a wall
-        row at :math:`r_i` along the normal. The output of :func:`solve` and
-        the normal-form contacts of a DEM dump qualify.
+        :math:`r_i - \delta/2` from centre ``i`` (δ the overlap). The lever
+        of a wall row is :math:`r_i` along its normal (towards its contact
+        point where the normal is missing), plus the part of its contact
+        point's offset across the normal: the depth δ by which the grain is
+        pressed into the wall does not shorten it, as in LAMMPS ``fix
+        wall/gran`` (the version of tests/data/lammps) and the floor of
+        :func:`solve`. The output of :func:`solve` and the normal-form
+        contacts of a DEM dump qualify.
     loads : array_like, shape (N, D), optional
         External forces on the grains (at their centres).
 
@@ -116,14 +121,17 @@ def residual(pk, K, F, loads=None):
         arm = r[i[g]] - 0.5 * (r[i[g]] + r[j[g]] - dist)
         lever_i[g] = arm[:, None] * br / dist[:, None]
         lever_j[g] = lever_i[g] - br
-    g = ~at & wall
-    if g.any():
+    if wall.any():
+        g = wall
         nw = F[ncols].to_numpy(float)[g] if all(c in F.columns for c in ncols) else np.full((g.sum(), d), np.nan)
         norm = np.linalg.norm(nw, axis=1)
+        off = lever_i[g]
+        own = ~(norm > 0) & at[g]                 # no normal: towards the contact point
+        nw[own], norm[own] = off[own], np.linalg.norm(off[own], axis=1)
         if not np.all(norm > 0):
             k = int(np.flatnonzero(g)[np.flatnonzero(~(norm > 0))[0]])
             raise InputError(f"F row {F.index[k]}: a wall row without contact point {ccols} or normal {ncols}")
-        lever_i[g] = r[i[g]][:, None] * nw / norm[:, None]
+        lever_i[g] = wall_lever(r[i[g]], nw / norm[:, None], off)
     force, torque = imbalance(pk, i, j, f, lever_i, lever_j, _loads(pk, loads))
     out = {"id": np.asarray(pk.ids)}
     for k in range(d):

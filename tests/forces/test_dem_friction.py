@@ -141,7 +141,9 @@ def test_solve_3d_names_the_grain_the_dem_left_unbalanced():
 def test_solve_takes_the_imported_table_directly():
     """The importer gives LAMMPS wall rows their normal (``yplane 0.0 NULL``: -e_y), so the
     normal-form table goes straight into solve(); its wall rows carry the dumped contact point
-    (on the wall plane), the lever of their torque. The floor carries the total weight exactly."""
+    (on the wall plane), but the lever of their torque is the radius along the normal, as
+    LAMMPS takes it (test_dem_wall_torques.py): the solved contact point is the grain's lowest
+    point, at the dumped point's x. The floor carries the total weight exactly."""
     ref = load_reference("2d")
     pk, t = ref.packing, ref.table
     w = t[t["wall"] != ""]
@@ -154,7 +156,9 @@ def test_solve_takes_the_imported_table_directly():
     wall = (F["j"] == -1).to_numpy()
     assert set(F.loc[wall, "wall"]) == {"floor"} and wall.sum() == len(w)    # no duplicate floor
     assert F.loc[wall, "fy"].sum() == pytest.approx(-pk.weights.sum(), rel=1e-9)
-    np.testing.assert_allclose(F.loc[wall, ["cx", "cy"]].to_numpy(), w[["cx", "cy"]].to_numpy(), atol=1e-12)
+    below = pk.centres[pk.index(w["i"].to_numpy())] - pk.radii[pk.index(w["i"].to_numpy())][:, None] * [0, 1]
+    np.testing.assert_allclose(F.loc[wall, ["cx", "cy"]].to_numpy(), below, atol=1e-12)
+    np.testing.assert_allclose(F.loc[wall, "cx"].to_numpy(), w["cx"].to_numpy(), atol=1e-9)
 
 
 def test_solved_3d_network_carries_the_weight_on_the_wall():
