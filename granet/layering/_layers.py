@@ -280,7 +280,7 @@ class Layering:
 _MIN_WARN_GRAINS = 100
 _ALTERNATIVES = ("alternatives: gn.layers(K, T) (layers on the contacts K instead of C: thinner, "
                  "more layers), gn.shells(C, seeds) (BFS shells, no closure, no elements), "
-                 "orientation='supports' in gn.transmission; see Layering.report")
+                 "rule='measured' in gn.transmission on measured (DEM) forces, orientation='supports' on gn.generate depositions only; see Layering.report")
 
 
 def _degeneracy(lay):
