@@ -21,7 +21,10 @@ one sparse direct solve of the same equations (which ignores the cones and
 left 1115 contacts in tension and 6957 outside the cone), peak RSS 0.40 GB,
 on a 2-core machine at load 15; the ratio is about the number of
 interior-point iterations, each one sparse factorisation (assembly is
-vectorised and takes well under a second). In CPU time (summed over threads)
+vectorised and takes well under a second). The 2D KKT systems are now
+factorised by qdldl (the whole solve of that deposition: 4.1 CPU seconds
+against 7.4 with faer), the 3D ones by faer (7-16 times faster than qdldl
+there). In CPU time (summed over threads)
 the 2D ratio is 8.3 s / 0.49 s = 17; on the quiet machine 9.3 s against
 0.39 s (24). A 3000-grain 3D deposition (μ = 1, 2.6·10⁴ unknowns), quiet:
 25.7 s against 6.2 s (4.2). A 10⁴-grain 3D deposition (μ = 1,

@@ -54,9 +54,19 @@ def _cones(kinds):
     return out
 
 
-def clarabel_solve(P, q, blocks, tol=1e-12, max_iter=400):
+#: Clarabel's KKT solver by dimension of the packing. Measured (the conic solve of
+#: gn.forces.solve alone, CPU seconds, 2 cores at load 3-9): in 3D faer (supernodal) is 7-16
+#: times faster than qdldl (the 3D LAMMPS reference, 1.5e4 unknowns: 9.7 against 68; a
+#: 3000-grain deposition, 2.6e4 unknowns: 16 against 253); in 2D qdldl is as fast at 7e3
+#: unknowns (the 2D LAMMPS reference) and twice as fast at 4e4 (a 1e4-grain deposition, mu = 1:
+#: 3.8 against 7.3; the whole solve 4.1 against 7.4). The network is the same (bit for bit there).
+KKT_SOLVER = {2: "qdldl", 3: "faer"}
+
+
+def clarabel_solve(P, q, blocks, tol=1e-12, max_iter=400, dim=3):
     """Minimise ½xᵀPx + qᵀx subject to ``G x + h ∈ cone`` for each ``(G, h, kinds)`` block.
 
+    ``dim`` (of the packing) picks the KKT solver, :data:`KKT_SOLVER`.
     Returns ``(x, status)``; status is the Clarabel status name.
     """
     import clarabel
@@ -69,8 +79,8 @@ def clarabel_solve(P, q, blocks, tol=1e-12, max_iter=400):
     st.max_iter = max_iter
     st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
     st.tol_ktratio = 1e-8
-    try:  # faer (supernodal, threaded) is several times faster than qdldl on these KKT systems
-        st.direct_solve_method = "faer"
+    try:
+        st.direct_solve_method = KKT_SOLVER.get(dim, "faer")
     except Exception:  # pragma: no cover - builds without faer
         pass
     n = A.shape[1]

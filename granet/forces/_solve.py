@@ -307,7 +307,8 @@ def _least_norm_network(S):
     G, kinds = cone_rows(S.m, S.dim, S.mu, S.friction)
     n = S.n_unknowns
     x, status = clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
-                               [(S.A, -S.b, [("zero", S.A.shape[0])]), (G, np.zeros(G.shape[0]), kinds)])
+                               [(S.A, -S.b, [("zero", S.A.shape[0])]), (G, np.zeros(G.shape[0]), kinds)],
+                               dim=S.dim)
     if status not in ("Solved", "AlmostSolved"):
         _diagnose(S)
         raise GranetError(f"the conic solver stopped with status {status}")
@@ -367,7 +368,7 @@ def _diagnose(S):
     q = np.concatenate([np.zeros(n), np.ones(2 * e)])
     P = sp.block_diag([1e-6 * sp.identity(n), sp.csr_matrix((2 * e, 2 * e))]).tocsc()
     z, status = clarabel_solve(P, q, [(Aeq, -S.b, [("zero", e)]), (Gx, np.zeros(G.shape[0]), kinds),
-                                      (Gs, np.zeros(2 * e), [("nonneg", 2 * e)])])
+                                      (Gs, np.zeros(2 * e), [("nonneg", 2 * e)])], dim=S.dim)
     s = z[n:n + e] - z[n + e:]
     bad_rows = np.flatnonzero(np.abs(s) > 1e-7)
     pk = S.net.pk
