@@ -7,16 +7,18 @@ to a fixed body (a wall or the floor). Its unit normal points from ``i`` to
 with ``(n, t1, t2)`` right-handed). Levers are the vectors from each centre to
 the contact point (granet's convention, as in LAMMPS ``pair granular``: the
 point lies on the normal at distance ``r_i - δ/2`` from centre ``i``, δ the
-overlap, negative for a gap).
+overlap, negative for a gap); of a wall contact, the radius along the normal
+(:func:`wall_lever`, as LAMMPS ``fix wall/gran``).
 """
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 import scipy.sparse as sp
 
-from .._errors import InputError
+from .._errors import GranetWarning, InputError
 from ..io._tables import FLOOR_WALLS, check_contacts
 
 __all__ = ["ForceNetwork", "network"]
@@ -203,8 +205,35 @@ def _wall_rows(pk, table, what):
                          f"{name[k]!r}) has no valid normal: give {ncols} (from the grain towards the "
                          f"wall) or the contact point {pcols}")
     n = n / norm[:, None]
-    lever[~has_point] = pk.radii[idx[~has_point]][:, None] * n[~has_point]
+    lever = wall_lever(pk.radii[idx], n, np.where(has_point[:, None], lever, 0.0))
     return idx, name, n, lever
+
+
+def wall_lever(r, n, offset):
+    """Levers of wall contacts (private): the radius along the unit normal ``n`` plus the part
+    of ``offset`` (contact point - centre, 0 where unknown) across it.
+
+    A grain pressed into a wall by δ touches it at ``r - δ`` from its centre,
+    but ``fix wall/gran`` of LAMMPS (29 Sep 2021; measured on
+    tests/data/lammps) takes the wall's torque with the lever ``r`` along the
+    normal, as the floor of :func:`solve` does: the dumped contact point on
+    the plane gives the normal and the offset across it (a grain not centred
+    over its contact), not the depth.
+    """
+    across = offset - np.einsum("md,md->m", offset, n)[:, None] * n
+    return r[:, None] * n + across
+
+
+#: A wall row whose normal is within this of ``down`` (1 - cos of the angle) is a flat floor.
+FLAT = 1e-6
+
+
+def floor_rows(pk, name, normal):
+    """Wall rows that are the floor (private): named floor/bottom/base, or a plane under the
+    grain perpendicular to ``down`` (its normal, from the grain towards the wall, is ``down``),
+    as a DEM wall named by its fix id (``fix wall ... wall/gran ... zplane``)."""
+    named = np.isin(np.char.lower(np.asarray(name, str)), FLOOR_WALLS)
+    return named | (np.asarray(normal, float) @ np.asarray(pk.down, float) >= 1.0 - FLAT)
 
 
 def network(pk, K, walls=None, floor=True, loads=None, skip_floor=()):
@@ -253,6 +282,7 @@ def network(pk, K, walls=None, floor=True, loads=None, skip_floor=()):
     names = [np.full(i.size, "", dtype=object)]
     gi, gj, normals, li, lj = [i], [j], [n], [lev_i], [lev_j]
     has_floor = np.zeros(pk.n, bool)
+    floor_names = set()
     for idx, name, wn, wl in wall_parts:
         gi.append(idx)
         gj.append(np.full(idx.size, -1, np.int64))
@@ -260,9 +290,19 @@ def network(pk, K, walls=None, floor=True, loads=None, skip_floor=()):
         normals.append(wn)
         li.append(wl)
         lj.append(np.zeros_like(wl))
-        has_floor[idx[np.isin(np.char.lower(name.astype(str)), FLOOR_WALLS)]] = True
-    if floor:
-        no = has_floor.copy()
+        under = floor_rows(pk, name, wn)
+        has_floor[idx[under]] = True
+        floor_names.update(name[under].tolist())
+    if floor and floor_names:  # a wall in the data is the floor: never a second one
+        lost = np.asarray(pk.on_floor) & ~has_floor
+        lost[np.asarray(skip_floor, np.int64)] = False
+        if lost.any():
+            warnings.warn(f"{int(lost.sum())} grain(s) with on_floor (ids "
+                          f"{np.asarray(pk.ids)[lost][:10].tolist()}) touch none of the floor wall(s) "
+                          f"{sorted(floor_names)} of the contacts: they get no floor contact (the "
+                          "data's wall is the floor)", GranetWarning, stacklevel=4)
+    elif floor:
+        no = np.zeros(pk.n, bool)
         no[np.asarray(skip_floor, np.int64)] = True
         fl = np.flatnonzero(np.asarray(pk.on_floor) & ~no)
         down = np.broadcast_to(pk.down, (fl.size, d))

@@ -132,8 +132,13 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
     floor : bool, default True
         Grains with ``pk.on_floor`` touch the floor, a plane perpendicular
         to ``pk.down``, at their lowest point along ``down`` (wall
-        ``"floor"``), unless they already have a wall contact named
-        ``floor``/``bottom``/``base``.
+        ``"floor"``), unless the contacts (``K`` or ``walls``) hold a floor:
+        wall rows named ``floor``/``bottom``/``base``, or of a plane under the
+        grain perpendicular to ``down`` (normal ``down``, whatever its name,
+        e.g. a LAMMPS wall named by its fix id). A wall in the data is then
+        the floor, and no grain gets a second one (a
+        :class:`~granet.GranetWarning` names the ``on_floor`` grains that
+        touch none of its walls).
     loads : array_like, shape (N, D), optional
         External forces on the grains, at their centres.
     rattlers : {"error", "ignore"}
@@ -302,7 +307,8 @@ def _least_norm_network(S):
     G, kinds = cone_rows(S.m, S.dim, S.mu, S.friction)
     n = S.n_unknowns
     x, status = clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
-                               [(S.A, -S.b, [("zero", S.A.shape[0])]), (G, np.zeros(G.shape[0]), kinds)])
+                               [(S.A, -S.b, [("zero", S.A.shape[0])]), (G, np.zeros(G.shape[0]), kinds)],
+                               dim=S.dim)
     if status not in ("Solved", "AlmostSolved"):
         _diagnose(S)
         raise GranetError(f"the conic solver stopped with status {status}")
@@ -362,7 +368,7 @@ def _diagnose(S):
     q = np.concatenate([np.zeros(n), np.ones(2 * e)])
     P = sp.block_diag([1e-6 * sp.identity(n), sp.csr_matrix((2 * e, 2 * e))]).tocsc()
     z, status = clarabel_solve(P, q, [(Aeq, -S.b, [("zero", e)]), (Gx, np.zeros(G.shape[0]), kinds),
-                                      (Gs, np.zeros(2 * e), [("nonneg", 2 * e)])])
+                                      (Gs, np.zeros(2 * e), [("nonneg", 2 * e)])], dim=S.dim)
     s = z[n:n + e] - z[n + e:]
     bad_rows = np.flatnonzero(np.abs(s) > 1e-7)
     pk = S.net.pk
