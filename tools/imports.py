@@ -75,8 +75,6 @@ STAGES = (
 #: involved. A circle found among a subset of an entry's modules is reported as known;
 #: an entry with no circle left inside it is stale and fails the check (delete it).
 KNOWN_CIRCLES = {
-    frozenset({"granet.packing._frame", "granet.packing._packing"}):
-        "granet/packing's frame and Packing (removed in the packing branch)",
 }
 
 
