@@ -281,10 +281,18 @@ def stable_cf_estimate(x, beta=None):
 
 
 def _mle(x, beta=None):
+    """scipy's maximum-likelihood fit (γ, β, c, δ); NaN where its optimiser or integrals fail."""
+    import warnings
+
     from scipy.stats import levy_stable
 
     kw = {} if beta is None else {"fbeta": float(beta)}
-    a, b, d, c = levy_stable.fit(x, **kw)
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")   # scipy's integration and optimiser warnings
+            a, b, d, c = levy_stable.fit(x, **kw)
+    except (RuntimeError, ValueError, FloatingPointError, OverflowError):
+        return (np.nan,) * 4
     return float(a), float(b), float(c), float(d)
 
 
@@ -539,6 +547,11 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=
         return pd.DataFrame([row], columns=_COLUMNS)
     est = {"quantile": stable_quantile_estimate, "cf": stable_cf_estimate, "mle": _mle}[method]
     point = est(x, beta=beta)
+    if not np.isfinite(point).all():
+        note = f"the {method} estimator did not converge on this sample: γ is not reported"
+        row = {c: np.nan for c in _COLUMNS}
+        row.update(empty_gof(note), n=x.size, method=method, note=note)
+        return pd.DataFrame([row], columns=_COLUMNS)
     bounds = np.full((5, 2), np.nan)
     n_boot = int(n_boot)
     g = rng(seed)
@@ -553,7 +566,9 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=
             reps = np.array([est(x[i], beta=beta) for i in idx])
         reps = np.column_stack([reps, _loc0(*reps.T)])
         lo = 100 * (1 - ci) / 2
-        bounds = np.percentile(reps, [lo, 100 - lo], axis=0).T
+        ok = np.isfinite(reps).all(axis=1)   # replicates an estimator could not fit are left out
+        bounds = (np.percentile(reps[ok], [lo, 100 - lo], axis=0).T if ok.sum() >= 2
+                  else np.full((5, 2), np.nan))
     gof = _stable_gof(x, point, method, beta, int(n_gof), g)
     point = tuple(point) + (float(_loc0(*point)),)
     row = {"n": x.size, "method": method}

@@ -68,3 +68,15 @@ def test_gamma_of_a_constant_sample_is_unbounded_not_a_number():
 def test_hill_of_equal_top_values_is_infinite_with_a_note():
     row = ga.hill_estimator(np.r_[np.zeros(590), np.ones(10)]).iloc[0]
     assert row.alpha == np.inf and row.alpha_lo == 0.0 and "largest values are equal" in row.note
+
+
+def test_mle_that_scipy_cannot_fit_is_a_note(monkeypatch):
+    from scipy.stats import levy_stable as ls
+
+    def fails(*args, **kwargs):
+        raise RuntimeError("optimizer failed")
+
+    monkeypatch.setattr(ls, "fit", fails)
+    row = ga.fit_stable(levy_stable.rvs(1.5, 0.0, size=300, random_state=1), method="mle",
+                        n_boot=0, n_gof=0).iloc[0]
+    assert np.isnan(row.gamma) and "did not converge" in row.note
