@@ -10,7 +10,8 @@ from .. import generate as gen
 from .. import io as gio
 from .._errors import FormatError, GranetError, InputError
 from .._progress import from_cli, wanted
-from ._inputs import detect, lammps_options, parse_box, read_packing, read_tables, text_options
+from ._inputs import (detect, lammps_gravity, lammps_options, parse_box, read_packing, read_tables,
+                      text_options)
 
 __all__ = ["analyze", "generate", "convert", "info", "datasets", "default_packing", "parse_down",
            "parse_radii", "progress"]
@@ -129,9 +130,12 @@ def analyze(args):
     down = parse_down(args.down)
     prov = {}
     if args.inputs:
+        notes = []
         pk, K, forces, source = read_packing(args.inputs, args.format, args.frame,
                                              parse_box(args.box), text=text_options(args),
-                                             down=down, **lammps_options(args))
+                                             down=down, notes=notes, **lammps_options(args))
+        for note in notes:
+            _say(args, f"granet: {note}")
         how = (f"read from {args.inputs[1]}" if len(args.inputs) == 2 else
                f"read from {args.inputs[0]}") if K is not None else None
     else:
@@ -381,6 +385,11 @@ def _report(what, df):
     """``read as`` lines from a reader's ``attrs["report"]`` (tables as row counts)."""
     out = []
     for key, val in (df.attrs.get("report") or {}).items():
+        if key == "run":  # the LAMMPS log's units, walls and gravity: what analyze takes from them
+            notes = []
+            lammps_gravity(df, 3 if "z" in df.columns else 2, notes=notes)
+            out += [f"{what} from the log: {n}" for n in notes]
+            continue
         if isinstance(val, pd.DataFrame):
             val = f"{len(val)} rows"
         elif isinstance(val, dict):
@@ -454,10 +463,25 @@ def _info_dump(path, fmt, opt):
         try:
             grains = gio.read_grains(path, format=fmt, **{k: v for k, v in opt.items() if k == "log"})
         except GranetError as e:
-            return lines + [f"cannot read it as grains: {_one(e)}"]
+            lines.append(f"cannot read it as grains: {_one(e)}")
+            if opt.get("log") is not None or gio.find_lammps_log(path) is not None:
+                try:  # a dump of wall contacts only (e.g. thresholded on the contact flag)
+                    walls = gio.read_contacts(path, format=fmt, **{k: v for k, v in opt.items()
+                                                                   if k in ("log", "wall_flag")})
+                    rep = walls.attrs.get("report", {})
+                    lines += _report_lines(rep)
+                    lines += [f"wall rows of fix {k}: {v}" for k, v in rep.get("wall_rows", {}).items()]
+                    lines.append(f"wall contacts: {len(walls)} ({_counts(walls)}) as read_contacts rows "
+                                 "(j = -1)")
+                except GranetError as e2:
+                    lines.append(f"cannot read it as wall contacts: {_one(e2)}")
+            return lines
         rep = grains.attrs.get("report", {})
         dim = 3 if "z" in grains.columns else 2
         lines += _report_lines(rep)
+        notes = []
+        lammps_gravity(grains, dim, notes=notes)
+        lines += [f"from the log: {n}" for n in notes]
         lines.append(f"grains: {len(grains)} in {dim}D; table columns: {_columns(grains)}")
         if "on_floor" in grains.columns and "on_floor" in rep:
             lines.append(f"on the floor: {int(grains['on_floor'].sum())} grains")

@@ -8,8 +8,8 @@ import numpy as np
 from .. import io as gio
 from .._errors import FormatError, GranetWarning, InputError
 
-__all__ = ["read_tables", "read_packing", "detect", "lammps_options", "parse_columns", "text_options",
-           "senders_as_indices"]
+__all__ = ["read_tables", "read_packing", "detect", "lammps_options", "lammps_gravity", "parse_columns",
+           "text_options", "senders_as_indices"]
 
 #: Formats whose one file holds both the grains and the contacts.
 _BOTH = ("graphml", "pegs-matrix", "vtk")
@@ -49,7 +49,7 @@ def parse_columns(text):
 
 
 def lammps_options(args):
-    """``read_contacts``/``read_grains`` options from ``--log``, ``--columns``, ``--wall-contacts``."""
+    """``read_contacts``/``read_grains`` options from ``--log``, ``--columns``, ``--wall-contacts``, ``--wall-flag``."""
     opt = {}
     for name in ("log", "wall_contacts"):
         v = getattr(args, name, None)
@@ -57,13 +57,16 @@ def lammps_options(args):
             if not Path(v).is_file():
                 raise FormatError(f"{v!r} (--{name.replace('_', '-')}): no such file")
             opt[name] = v
+    if getattr(args, "wall_flag", None) is not None:
+        opt["wall_flag"] = args.wall_flag
     cols = parse_columns(getattr(args, "columns", None))
     if cols is not None:
         opt["columns"] = cols
     return opt
 
 
-def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_contacts=None, text=None):
+def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_contacts=None, text=None,
+                wall_flag=None):
     """Normal-form (grains, contacts) tables from one or two files.
 
     One file: a grains file (GraphML, LAMMPS grains dump, CSV …); GraphML,
@@ -71,7 +74,8 @@ def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_cont
     files (``text={"blocks": True}``: block 0 grains, block 1 contacts) also
     give the contacts. Two files: grains, then contacts. ``log``,
     ``columns`` (contacts) and ``wall_contacts`` go to the readers of LAMMPS
-    dumps (``columns`` also to CSV contacts); ``text`` holds the options of
+    dumps (``columns`` also to CSV contacts), ``wall_flag`` to the LAMMPS
+    wall contacts (which rows touch the wall); ``text`` holds the options of
     text tables (``skiprows``, ``header``, ``comment``).
     """
     paths = [Path(p) for p in paths]
@@ -93,9 +97,11 @@ def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_cont
             opt["frame"] = frame
         else:
             raise InputError(f"--frame applies to LAMMPS/LIGGGHTS dumps and PeGS files, not {kinds[0]}")
-    lammps = ("lammps", "liggghts")
+    lammps = ("lammps", "liggghts", "lammps-data")
     if (log is not None or wall_contacts is not None) and not any(k in lammps for k in kinds):
-        raise InputError("--log and --wall-contacts apply to LAMMPS/LIGGGHTS dumps")
+        raise InputError("--log and --wall-contacts apply to LAMMPS/LIGGGHTS dumps and data files")
+    if wall_flag is not None and not any(k in lammps for k in kinds):
+        raise InputError("--wall-flag applies to LAMMPS dumps")
 
     def options(kind):
         return {**opt, **text} if kind == "csv" else dict(opt)
@@ -108,7 +114,8 @@ def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_cont
         if kinds[1] == "pegs" and kinds[0] == "pegs":
             copt["grains"] = grains
         if kinds[1] in lammps:
-            copt.update({k: v for k, v in (("log", log), ("wall_contacts", wall_contacts)) if v is not None})
+            copt.update({k: v for k, v in (("log", log), ("wall_contacts", wall_contacts),
+                                           ("wall_flag", wall_flag)) if v is not None})
         if columns is not None:
             copt["columns"] = columns
         contacts = gio.read_contacts(paths[1], format=kinds[1], **copt)
@@ -125,24 +132,29 @@ def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_cont
     return grains, contacts
 
 
-def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, **lammps):
+def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, notes=None, **lammps):
     """``(pk, K or None, forces or None, source)`` from the input files.
 
     K is None when no contacts file was given (the caller finds contacts
-    geometrically). ``lammps``: ``log``, ``columns``, ``wall_contacts`` (see
+    geometrically). ``lammps``: ``log``, ``columns``, ``wall_contacts``, ``wall_flag`` (see
     :func:`read_tables`); ``text``: options of text tables. ``down`` (a vector, ``--down``) must have one
-    component per axis of the grains file. A ``sender`` column (external
+    component per axis of the grains file. Without ``--down``, a LAMMPS
+    run's ``fix gravity`` (from its log) gives the direction of gravity and
+    its magnitude the weights (``mass * magnitude``); :func:`lammps_gravity`.
+    What was taken from where is appended to ``notes`` (a list) when given.
+    A ``sender`` column (external
     ids, as written by ``granet generate``) becomes grain indices in
     ``K.attrs["sender"]`` (-1 stays -1: the pair carries nothing).
     """
     grains, contacts = read_tables(paths, fmt, frame, text=text, **lammps)
     kw = {} if box is None else {"box": box}
+    dim = 3 if "z" in grains.columns else 2
     if down is not None:
-        dim = 3 if "z" in grains.columns else 2
         if np.size(down) != dim:
             raise InputError(f"--down has {np.size(down)} component(s) but {paths[0]} holds a {dim}D "
                              f"packing; give {dim} (e.g. {'0,1' if dim == 2 else '0,0,1'})")
         kw["down"] = down
+    kw.update(lammps_gravity(grains, dim, user_down=down is not None, notes=notes))
     pk, K, forces = gio.from_tables(grains, contacts, **kw)
     if contacts is None:
         K, forces = None, None
@@ -150,6 +162,43 @@ def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, 
         K = senders_as_indices(pk, K, paths[-1])
     source = " + ".join(str(p) for p in paths)
     return pk, K, forces, source
+
+
+def lammps_gravity(grains, dim, user_down=False, notes=None):
+    """``from_tables`` options (``down``, ``gravity``) from the LAMMPS log facts a reader stored.
+
+    ``grains.attrs["report"]["run"]`` (see :func:`granet.io._lammps_log.run_facts`):
+    the ``fix gravity`` direction becomes ``down`` unless the user gave one
+    (``user_down``), and its magnitude multiplies the masses into weights
+    (LAMMPS applies ``mass * magnitude``). Units and walls are only noted.
+    """
+    run = (grains.attrs.get("report") or {}).get("run") or {}
+    log = (grains.attrs.get("report") or {}).get("log", "the log")
+    say = notes.append if notes is not None else (lambda _t: None)
+    out = {}
+    if "units" in run:
+        say(f"units: {run['units']} (from {log}); granet converts nothing")
+    for ident, text in (run.get("walls") or {}).items():
+        say(f"wall: fix {ident} {text} (from {log})")
+    g = run.get("gravity")
+    if not g:
+        return out
+    if "unknown" in g:
+        say(f"gravity: not taken from the log: {g['unknown']}")
+        return out
+    vec = np.asarray(g["down"], float)
+    if vec.size != dim:
+        say(f"gravity: the log's {g['source']} is {vec.size}D, the packing {dim}D: not used")
+        return out
+    if user_down:
+        say(f"gravity: down from --down; the log's {g['source']} not used for the direction")
+    else:
+        out["down"] = vec
+        say(f"gravity: down = ({', '.join(f'{v:g}' for v in vec)}) from {g['source']} of {log}")
+    if "mass" in grains.columns:
+        out["gravity"] = float(g["magnitude"])
+        say(f"weights: mass * {g['magnitude']:g} (the magnitude of {g['source']})")
+    return out
 
 
 def senders_as_indices(pk, K, source="the contacts table"):

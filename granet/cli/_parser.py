@@ -105,6 +105,10 @@ def _lammps_options(p):
     p.add_argument("--wall-contacts", default=None, dest="wall_contacts", metavar="FILE",
                    help="LAMMPS dump custom with the fix wall/gran ... contacts columns (grain-wall "
                         "rows) (default: none, no wall forces)")
+    p.add_argument("--wall-flag", default=None, dest="wall_flag", choices=("auto", "all", "force"),
+                   help="which rows of the LAMMPS wall dump touch the wall: auto = the contact flag "
+                        "f_ID[1], or every row when the log's dump_modify thresh keeps only touching "
+                        "atoms; all = every row; force = rows with a non-zero wall force (default: auto)")
 
 
 def _text_tables(p):

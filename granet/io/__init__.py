@@ -60,6 +60,8 @@ from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, r
                        write_graphml)
 from ._lammps import read_dump_grains, snapshots
 from ._lammps_contacts import read_dump_contacts
+from ._lammps_data import is_data_file, read_data_grains
+from ._lammps_log import find_log as find_lammps_log
 from ._pegs import EDGE_WALLS, pegs_frames, read_pegs_contacts, read_pegs_grains
 from ._pegs_matrix import (is_dense_matrix, is_particle_data, read_pegs_matrix_contacts,
                            read_pegs_matrix_grains)
@@ -83,7 +85,7 @@ def __dir__():
 
 
 #: Formats understood by :func:`read_grains` / :func:`read_contacts`.
-FORMATS = ("csv", "parquet", "lammps", "liggghts", "pegs", "pegs-matrix", "rigidlibrary", "graphml", "vtk")
+FORMATS = ("csv", "parquet", "lammps", "lammps-data", "liggghts", "pegs", "pegs-matrix", "rigidlibrary", "graphml", "vtk")
 
 
 def detect_format(path):
@@ -91,7 +93,8 @@ def detect_format(path):
 
     The one place granet decides a format. By extension (``.vtp``/``.vtu``:
     VTK XML; ``.graphml``; ``.parquet``), then by content: ``ITEM:
-    TIMESTEP`` (a LAMMPS/LIGGGHTS dump); ``<VTKFile`` (VTK XML); an XML
+    TIMESTEP`` (a LAMMPS/LIGGGHTS dump); an ``N atoms`` line and ``xlo
+    xhi`` (a LAMMPS data file, ``"lammps-data"``); ``<VTKFile`` (VTK XML); an XML
     header (GraphML); a square numeric table of at least 7 columns with a
     zero first entry (a PeGS dense adjacency matrix, ``"pegs-matrix"``), or
     a 5-column table with such matrices of the same prefix beside it (PeGS
@@ -143,6 +146,8 @@ def _detect(path, kind):
     start = head.lstrip()
     if start.startswith(b"ITEM: TIMESTEP"):
         return "lammps"
+    if is_data_file(head):
+        return "lammps-data"
     if b"<VTKFile" in head:
         return "vtk"
     if start.startswith(b"<?xml") or start.startswith(b"<graphml") or ext == ".xml":
@@ -216,6 +221,13 @@ def read_grains(path, format="auto", **options):
           column is. Scaled (``xs``) and tilted boxes are converted;
           periodic horizontal bounds go to ``attrs["periods"]``. Gzipped
           dumps (``dump custom/gz``, ``.gz``) are read as they are.
+        - lammps-data: a ``write_data`` file of atom style ``sphere``,
+          ``granular`` or ``bpm/sphere``: ``atom_style``, ``dim``,
+          ``images`` (``"wrap"``: positions as written and the periodic
+          axes as ``attrs["periods"]``; ``"unwrap"``: by the image flags),
+          ``log`` (its ``boundary`` gives the periodic axes); ``mass =
+          density * 4/3 pi r^3`` (LAMMPS' sphere volume, also in 2D); see
+          :func:`granet.io._lammps_data.read_data_grains`.
         - pegs: ``frame`` (default the last, ``"all"`` keeps every frame).
         - pegs-matrix: ``files`` (a ``*_ParticleData.dlm``, or the one beside
           a ``*_…AdjacencyMatrix.dlm``: ``id x y r pegs_col5``, see
@@ -258,7 +270,8 @@ def read_grains(path, format="auto", **options):
     """
     fmt = _detect(path, "grains") if format == "auto" else format
     readers = {"csv": read_grains_csv, "parquet": read_grains_csv, "tsv": read_grains_csv,
-               "lammps": read_dump_grains, "liggghts": read_dump_grains, "pegs": read_pegs_grains,
+               "lammps": read_dump_grains, "liggghts": read_dump_grains, "lammps-data": read_data_grains,
+               "pegs": read_pegs_grains,
                "pegs-matrix": read_pegs_matrix_grains, "rigidlibrary": read_rigidlibrary_grains,
                "graphml": read_graphml_grains, "vtk": read_vtk_grains}
     if fmt not in readers:
@@ -405,6 +418,9 @@ def read_contacts(path, format="auto", columns=None, **options):
                               path, "contact")
     if fmt not in FORMATS:
         raise InputError(f"unknown format {format!r}; use one of {FORMATS} or 'auto'")
+    if fmt == "lammps-data":
+        raise FormatError(f"{str(path)!r}: a LAMMPS data file holds the grains, not their contacts; give "
+                          "the run's dump local as the contacts file, or none (contacts found geometrically)")
     if columns is not None:
         raise InputError(f"format {fmt!r} has fixed columns; columns= is not used")
     reader = {"pegs": read_pegs_contacts, "pegs-matrix": read_pegs_matrix_contacts,

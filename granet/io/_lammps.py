@@ -5,15 +5,16 @@ import gzip
 import io
 import mmap
 import re
+import warnings
 import zlib
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .._errors import FormatError, InputError
+from .._errors import FormatError, GranetWarning, InputError
 from ._common import EXACT_FLOATS, fail, integer_text, to_numeric
-from ._lammps_log import floor_axis, resolve_log, run_meanings, wall_spec
+from ._lammps_log import floor_axis, resolve_log, run_facts, run_meanings, wall_spec
 from ._tables import check_grains
 
 __all__ = ["snapshots", "read_dump_grains", "is_gzip"]
@@ -335,6 +336,9 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None, log="auto"):
                 report.setdefault("on_floor", []).append(f"{parts['flag']} (contact flag of fix {ident} "
                                                          f"{fixes[ident][0]}, the lower wall)")
         report["columns"] = {c: f"{s}: {m}" for c, (s, m) in meanings.items()}
+        facts = run_facts(run, dcmd)
+        if facts:
+            report["run"] = facts
     df = _data(path, snap)
     mapping = dict(columns or {})
     out = pd.DataFrame(index=df.index)
@@ -404,4 +408,10 @@ def read_dump_grains(path, timestep=None, dim=None, columns=None, log="auto"):
     out.attrs["box_bounds"] = snap.bounds.tolist()
     if run is not None or report:
         out.attrs["report"] = report
-    return check_grains(out)
+    out = check_grains(out)
+    if dcmd is not None and dcmd["thresh"]:
+        kept = "; ".join(f"{a} {o} {v} (line {ln})" for a, o, v, ln in dcmd["thresh"])
+        warnings.warn(f"{str(path)!r}: the log's dump {dcmd['id']} keeps only the atoms with {kept} "
+                      "(dump_modify thresh): the grains table may miss grains of the packing",
+                      GranetWarning, stacklevel=3)
+    return out

@@ -10,8 +10,8 @@ import pandas as pd
 from .._errors import FormatError, GranetWarning, InputError
 from ._common import fail, to_numeric
 from ._lammps import _constant, _data, _pick, _refuse_float_ids, snapshots
-from ._lammps_log import (LIGGGHTS_DEFAULT, LIGGGHTS_KEYWORDS, RunLog, local_spec, pair_has_friction,
-                          resolve_log, run_meanings, wall_spec)
+from ._lammps_log import (LIGGGHTS_DEFAULT, LIGGGHTS_KEYWORDS, RunLog, flag_threshold, local_spec,
+                          pair_has_friction, resolve_log, run_meanings, wall_spec)
 from ._tables import check_contacts
 
 __all__ = ["read_dump_contacts", "read_dump_walls", "CONTACT_KEYS"]
@@ -162,7 +162,7 @@ def _check_force_parts(spec, dim, path, line):
 
 
 def read_dump_contacts(path, timestep=None, columns=None, dim=None, force_on="i", liggghts=False,
-                       keywords=None, log="auto", wall_contacts="auto"):
+                       keywords=None, log="auto", wall_contacts="auto", wall_flag="auto"):
     """Contacts from a LAMMPS ``dump local`` or LIGGGHTS ``pair/gran/local`` dump; see :func:`granet.io.read_contacts`."""
     if force_on not in ("i", "j"):
         raise InputError(f"force_on must be 'i' or 'j', got {force_on!r}")
@@ -172,7 +172,8 @@ def read_dump_contacts(path, timestep=None, columns=None, dim=None, force_on="i"
     run, dcmd, report = resolve_log(path, log, cols)
     if snap.kind != "ENTRIES":
         if run is not None and columns is None and _has_walls(run, dcmd, cols):
-            walls = read_dump_walls(path, timestep=snap.timestep, dim=dim, log=run, _dump=dcmd)
+            walls = read_dump_walls(path, timestep=snap.timestep, dim=dim, log=run, wall_flag=wall_flag,
+                                    _dump=dcmd)
             walls.attrs["report"] = {**report, **walls.attrs["report"]}
             return walls
         raise FormatError(f"{str(path)!r} line {snap.data_line - 1}: this is an atom dump (ATOMS) without "
@@ -255,11 +256,11 @@ def read_dump_contacts(path, timestep=None, columns=None, dim=None, force_on="i"
         report["notes"] = notes
     contacts = check_contacts(out)
     if run is not None and snap.kind == "ENTRIES" and wall_contacts is not None and wall_contacts is not False:
-        walls = _walls_for(path, snap, run, wall_contacts, dim, report)
+        walls = _walls_for(path, snap, run, wall_contacts, dim, report, wall_flag)
         if walls is not None and len(walls):
             contacts = _append_walls(contacts, walls)
     elif wall_contacts not in ("auto", None, False):
-        walls = read_dump_walls(wall_contacts, timestep=snap.timestep, dim=dim, log=log)
+        walls = read_dump_walls(wall_contacts, timestep=snap.timestep, dim=dim, log=log, wall_flag=wall_flag)
         report["wall_contacts"] = walls.attrs["report"].get("wall_contacts")
         contacts = _append_walls(contacts, walls)
     contacts.attrs["report"] = report
@@ -292,10 +293,10 @@ def _append_walls(contacts, walls):
     return check_contacts(out)
 
 
-def _walls_for(path, snap, run, wall_contacts, dim, report):
+def _walls_for(path, snap, run, wall_contacts, dim, report, wall_flag="auto"):
     """Wall rows for a dump local: from ``wall_contacts`` (a file) or the log's per-atom wall dump."""
     if wall_contacts != "auto":
-        walls = read_dump_walls(wall_contacts, timestep=snap.timestep, dim=dim, log=run)
+        walls = read_dump_walls(wall_contacts, timestep=snap.timestep, dim=dim, log=run, wall_flag=wall_flag)
         report["wall_contacts"] = walls.attrs["report"].get("wall_contacts")
         return walls
     for d in reversed(run.dumps):
@@ -310,16 +311,33 @@ def _walls_for(path, snap, run, wall_contacts, dim, report):
                                       "but the file is not beside the dump; pass wall_contacts="
             warnings.warn(f"{str(path)!r}: {report['wall_contacts']}", GranetWarning, stacklevel=4)
             return None
-        walls = read_dump_walls(found[0], timestep=snap.timestep, dim=dim, log=run, _dump=d)
+        walls = read_dump_walls(found[0], timestep=snap.timestep, dim=dim, log=run, wall_flag=wall_flag,
+                                _dump=d, _every=_every_of(run, path, snap))
         report["wall_contacts"] = walls.attrs["report"].get("wall_contacts")
+        if "wall_rows" in walls.attrs["report"]:
+            report["wall_rows"] = walls.attrs["report"]["wall_rows"]
         return walls
     return None
 
 
-def read_dump_walls(path, timestep=None, dim=None, log="auto", _dump=None):
+def _every_of(run, path, snap):
+    d = run.dump_for(path, snap.columns)
+    return None if d is None else (d["id"], d["every"])
+
+
+_WALL_FLAGS = ("auto", "all", "force")
+
+
+def read_dump_walls(path, timestep=None, dim=None, log="auto", wall_flag="auto", _dump=None, _every=None):
     """Grain-wall contacts from the per-atom columns of ``fix wall/gran ... contacts`` in a ``dump custom``.
 
-    One row per atom whose contact flag (``f_ID[1]``) is set: ``i`` (atom id),
+    Which atoms touch a wall: ``wall_flag="auto"`` takes the contact flag
+    column ``f_ID[1]`` when dumped, else the log's ``dump_modify ID thresh
+    f_ID[1] > 0.5`` (or any threshold keeping flag 1 and dropping 0), which
+    makes every dumped row a contact; ``"all"``: every row is a contact (a
+    dump filtered some other way); ``"force"``: the rows whose wall force is
+    not zero. Without the flag and such a threshold, ``"auto"`` is an error
+    that names these options. One row per touching atom: ``i`` (atom id),
     ``j = -1``, ``wall`` (the fix ID), ``fx fy [fz]`` the force **by the
     grain on the wall** (the negative of the fix's force on the atom,
     ``f_ID[2..4]``), ``cx cy [cz]`` the contact point (``f_ID[5..7]``) when
@@ -327,7 +345,19 @@ def read_dump_walls(path, timestep=None, dim=None, log="auto", _dump=None):
     wall, from the fix's wall style (:func:`_wall_normals`). The log (or
     input script) must define the fix.
     """
-    snap = _pick(snapshots(path), timestep, path)
+    if wall_flag not in _WALL_FLAGS:
+        raise InputError(f"wall_flag must be one of {_WALL_FLAGS}, got {wall_flag!r}")
+    snaps = snapshots(path)
+    if _every is not None and timestep is not None and all(s.timestep != timestep for s in snaps):
+        cols0 = snaps[-1].columns
+        run0 = log if isinstance(log, RunLog) else None
+        d = (_dump or run0.dump_for(path, cols0)) if run0 is not None else None
+        if d is not None:
+            raise FormatError(f"{str(path)!r} has no timestep {timestep} of the contacts: its dump {d['id']} "
+                              f"writes every {d['every']} steps, the contacts' dump {_every[0]} every "
+                              f"{_every[1]}; its timesteps are {[s.timestep for s in snaps][:10]}. Dump "
+                              "both at the same steps, or pass --frame/timestep= a step in both")
+    snap = _pick(snaps, timestep, path)
     cols = snap.columns
     if isinstance(log, RunLog):
         run, dcmd, report = log, (_dump or log.dump_for(path, cols)), {"log": str(log.path)}
@@ -354,10 +384,9 @@ def read_dump_walls(path, timestep=None, dim=None, log="auto", _dump=None):
     df = _data(path, snap)
     frames_, mapped = [], {}
     for ident, parts in spec.items():
-        if "flag" not in parts:
-            raise FormatError(f"{str(path)!r} line {snap.data_line - 1}: fix {ident} wall columns without "
-                              f"the contact flag f_{ident}[1]: cannot tell which atoms touch the wall")
-        on = to_numeric(df, parts["flag"], parts["flag"]) > 0.5
+        on, why = _touching(df, ident, parts, wall_flag, dcmd, path, snap)
+        if why:
+            report.setdefault("wall_rows", {})[ident] = why
         rows = pd.DataFrame({"i": to_numeric(df, "id", "atom id", integer=True)[on], "j": -1, "wall": ident})
         have = [a for a in "xyz" if "f" + a in parts]
         if have and have[:dim] != list(axes):
@@ -378,6 +407,33 @@ def read_dump_walls(path, timestep=None, dim=None, log="auto", _dump=None):
     out = pd.concat(frames_, ignore_index=True) if frames_ else pd.DataFrame(columns=["i", "j", "wall"])
     out.attrs = {"source": str(path), "timestep": snap.timestep, "report": {**report, "columns": mapped}}
     return out
+
+
+def _touching(df, ident, parts, wall_flag, dump, path, snap):
+    """(mask of the rows touching wall ``ident``, how it was decided or None for the flag column)."""
+    if wall_flag == "auto" and "flag" in parts:
+        return to_numeric(df, parts["flag"], parts["flag"]) > 0.5, None
+    if wall_flag == "all":
+        return np.ones(len(df), bool), "every row (wall_flag='all')"
+    if wall_flag == "force":
+        fcols = [parts["f" + a] for a in "xyz" if "f" + a in parts]
+        if not fcols:
+            fail(f"wall_flag='force' needs the wall force columns f_{ident}[2..4]; columns are "
+                 f"{snap.columns}", path, snap.data_line - 1)
+        on = np.zeros(len(df), bool)
+        for c in fcols:
+            on |= to_numeric(df, c, c) != 0
+        return on, f"rows with a non-zero wall force {'/'.join(fcols)} (wall_flag='force')"
+    rule = flag_threshold(dump, ident)
+    if rule is not None:
+        return np.ones(len(df), bool), f"every row: the dump holds only the atoms touching it ({rule})"
+    cmd = f" (dump {dump['id']}, line {dump['line']})" if dump is not None else ""
+    raise FormatError(
+        f"{str(path)!r} line {snap.data_line - 1}: fix {ident} wall columns without the contact flag "
+        f"f_{ident}[1], and the log has no 'dump_modify ... thresh f_{ident}[1] > 0.5' for this dump{cmd}: "
+        "cannot tell which atoms touch the wall. If every row touches it (the dump was filtered), pass "
+        "wall_flag='all' (--wall-flag all); to take the atoms with a non-zero wall force, "
+        "wall_flag='force' (--wall-flag force); or dump f_" + ident + "[1] too")
 
 
 def _wall_normals(fix, dim, df, on, rows, path, snap):

@@ -24,15 +24,22 @@ maps them by the LAMMPS documentation of those styles:
 - ``fix wall/gran ... contacts`` (and ``wall/gran/region``): per-atom array of
   8 columns: contact flag, force of the wall on the atom (3), contact point
   (3), radius.
+
+The log also gives the run's ``units``, ``boundary``, the ``fix ... gravity``
+acceleration (:func:`gravity_of`) and each dump's ``every`` and
+``dump_modify thresh`` / ``sort`` options (a dump thresholded on a wall fix's
+contact flag holds only atoms touching that wall).
 """
 
 import re
 from pathlib import Path
 
+import numpy as np
+
 from .._errors import FormatError
 
-__all__ = ["RunLog", "read_log", "find_log", "resolve_log", "run_meanings", "PAIR_EXTRAS",
-           "LIGGGHTS_KEYWORDS", "LIGGGHTS_DEFAULT"]
+__all__ = ["RunLog", "read_log", "find_log", "resolve_log", "run_meanings", "gravity_of", "run_facts",
+           "flag_threshold", "PAIR_EXTRAS", "LIGGGHTS_KEYWORDS", "LIGGGHTS_DEFAULT"]
 
 #: Documented ``single()`` extra quantities (``pair/local pN``) of the granular pair styles.
 PAIR_EXTRAS = {
@@ -56,7 +63,7 @@ LIGGGHTS_DEFAULT = ("pos", "vel", "id", "force", "torque", "history", "contactAr
 _PAIR_LOCAL = {"dist": "dist", "eng": "eng", "force": "force", "fx": "fx", "fy": "fy", "fz": "fz"}
 
 _COMMANDS = ("compute", "fix", "unfix", "uncompute", "dump", "undump", "dimension", "pair_style",
-             "pair_coeff")
+             "pair_coeff", "units", "boundary", "dump_modify", "write_data", "read_data")
 
 
 class RunLog:
@@ -66,11 +73,17 @@ class RunLog:
     ----------
     path : Path
     dimension : int or None
+    units, boundary : str or None
+        The ``units`` style (``lj``, ``si``...) and the ``boundary`` flags.
+    data_files : list of str
+        The files of its ``write_data`` and ``read_data`` commands.
     dumps : list of dict
-        One per ``dump`` command, in order: ``id``, ``style``, ``file``,
-        ``columns``, ``line``, and the state when it was issued: ``computes``,
-        ``fixes`` (``{ID: (style, args, line)}``), ``pair_style`` (name, args)
-        and ``dimension``.
+        One per ``dump`` command, in order: ``id``, ``style``, ``every``,
+        ``file``, ``columns``, ``line``, ``thresh`` (list of ``(attribute,
+        operator, value, line)`` of its ``dump_modify thresh``), ``sort``,
+        and the state when it was issued: ``computes``, ``fixes`` (``{ID:
+        (style, args, line)}``), ``pair_style`` (name, args), ``dimension``,
+        ``units``.
     computes, fixes, pair_style
         The state at the end of the file.
     """
@@ -78,6 +91,9 @@ class RunLog:
     def __init__(self, path):
         self.path = Path(path)
         self.dimension = None
+        self.units = None
+        self.boundary = None
+        self.data_files = []
         self.pair_style = None
         self.computes = {}
         self.fixes = {}
@@ -91,6 +107,11 @@ class RunLog:
             return by_name[-1]
         by_cols = [d for d in self.dumps if d["columns"] == list(columns)]
         return by_cols[-1] if by_cols else None
+
+    def writes_data(self, path):
+        """Whether a ``write_data``/``read_data`` command names the file ``path`` (its base name)."""
+        name = _base(Path(path).name)
+        return any(_name_matches(_base(Path(f).name), name) for f in self.data_files)
 
     def state(self, dump=None):
         """(computes, fixes, pair_style, dimension) when ``dump`` was issued (default: at the end)."""
@@ -151,6 +172,14 @@ def read_log(path):
                 run.dimension = int(w[1])
             except ValueError:
                 raise FormatError(f"{str(path)!r} line {line}: dimension {w[1]!r} is not 2 or 3") from None
+        elif cmd == "units" and len(w) > 1:
+            run.units = w[1]
+        elif cmd == "boundary" and len(w) > 1:
+            run.boundary = " ".join(w[1:4])
+        elif cmd in ("write_data", "read_data") and len(w) > 1:
+            run.data_files.append(w[1])
+        elif cmd == "dump_modify" and len(w) > 2:
+            _dump_modify(run, w, line)
         elif cmd == "pair_style" and len(w) > 1:
             run.pair_style = (w[1], w[2:])
         elif cmd in ("compute", "fix") and len(w) >= 4:
@@ -159,11 +188,145 @@ def read_log(path):
         elif cmd in ("uncompute", "unfix") and len(w) >= 2:
             (run.computes if cmd == "uncompute" else run.fixes).pop(w[1], None)
         elif cmd == "dump" and len(w) >= 6:
-            run.dumps.append({"id": w[1], "style": w[3], "file": w[5], "columns": w[6:], "line": line,
-                              "text": " ".join(w[:6]),
+            run.dumps.append({"id": w[1], "style": w[3], "every": w[4], "file": w[5], "columns": w[6:],
+                              "line": line, "text": " ".join(w[:6]), "thresh": [], "sort": None,
                               "computes": dict(run.computes), "fixes": dict(run.fixes),
-                              "pair_style": run.pair_style, "dimension": run.dimension})
+                              "pair_style": run.pair_style, "dimension": run.dimension,
+                              "units": run.units})
     return run
+
+
+_THRESH_OPS = ("<", "<=", ">", ">=", "==", "!=", "|^")
+
+
+def _dump_modify(run, w, line):
+    """``dump_modify ID thresh ATTR OP VALUE`` / ``thresh none`` / ``sort ...`` of the last dump ``ID``."""
+    dump = next((d for d in reversed(run.dumps) if d["id"] == w[1]), None)
+    if dump is None:
+        return
+    k = 2
+    while k < len(w):
+        if w[k] == "thresh" and k + 1 < len(w) and w[k + 1] == "none":
+            dump["thresh"] = []
+            k += 2
+        elif w[k] == "thresh" and k + 3 < len(w) and w[k + 2] in _THRESH_OPS:
+            dump["thresh"].append((w[k + 1], w[k + 2], w[k + 3], line))
+            k += 4
+        elif w[k] == "sort" and k + 1 < len(w):
+            dump["sort"] = w[k + 1]
+            k += 2
+        else:
+            k += 1
+
+
+def _passes(op, x, value):
+    return {"<": x < value, "<=": x <= value, ">": x > value, ">=": x >= value, "==": x == value,
+            "!=": x != value}.get(op, False)
+
+
+def flag_threshold(dump, ident):
+    """The ``dump_modify thresh`` of ``dump`` that keeps exactly the atoms touching wall fix ``ident``.
+
+    A contact flag ``f_ID[1]`` is 1 for an atom touching the wall and 0 for
+    the others; a threshold on it that keeps 1 and drops 0 (``> 0.5``,
+    ``== 1``, ``!= 0``, ...) makes every dumped row a wall contact. Returns
+    the text ``"dump_modify <dump> thresh f_ID[1] > 0.5 (line N)"`` or None.
+    """
+    if dump is None:
+        return None
+    for attr, op, value, line in dump.get("thresh", []):
+        if attr != f"f_{ident}[1]":
+            continue
+        try:
+            v = float(value)
+        except ValueError:
+            continue
+        if _passes(op, 1.0, v) and not _passes(op, 0.0, v):
+            return f"dump_modify {dump['id']} thresh {attr} {op} {value} (line {line})"
+    return None
+
+
+def _number(text):
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return None
+
+
+def gravity_of(fixes, dim):
+    """The gravity of a run's ``fix ID group gravity MAG style args``: a dict or None.
+
+    Directions by the LAMMPS documentation (and ``FixGravity::set_acceleration``):
+    ``vector x y z`` normalised (in 2D its x, y only); ``spherical phi theta``
+    (degrees): 3D ``(sin θ cos φ, sin θ sin φ, cos θ)``, 2D ``(sin θ, cos θ)``;
+    ``chute angle``: ``spherical 0 (180 - angle)``. A negative magnitude
+    reverses the direction. Returns ``{"magnitude", "down" (unit vector, one
+    component per axis), "source" (the fix and its line)}``, or
+    ``{"unknown": why}`` when a value is a variable (``v_name``), the style is
+    another (``gradient``) or two gravity fixes differ; None without one.
+    """
+    found = [(ident, f) for ident, f in fixes.items() if f[0] == "gravity"]
+    if not found:
+        return None
+    dim = dim or 3
+    outs = []
+    for ident, (style, args, line) in found:
+        src = f"fix {ident} gravity {' '.join(args)} (line {line})"
+        mag = _number(args[0]) if args else None
+        kind = args[1] if len(args) > 1 else None
+        vals = [_number(a) for a in args[2:]]
+        need = {"vector": 3, "spherical": 2, "chute": 1}.get(kind)
+        if mag is None or need is None or len(vals) < need or any(v is None for v in vals[:need]):
+            return {"unknown": f"{src}: granet reads a numeric magnitude and the vector, spherical or "
+                               "chute style, not variables; pass --down (and gravity=) yourself",
+                    "source": src}
+        if kind == "vector":
+            d = np.array(vals[:dim], float)
+        else:
+            phi, theta = (0.0, 180.0 - vals[0]) if kind == "chute" else vals[:2]
+            p, t = np.radians(phi), np.radians(theta)
+            d = (np.array([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)]) if dim == 3
+                 else np.array([np.sin(t), np.cos(t)]))
+        n = float(np.linalg.norm(d))
+        if not n > 0:
+            return {"unknown": f"{src}: the direction is the zero vector in {dim}D", "source": src}
+        d = d / n * (1.0 if mag >= 0 else -1.0)
+        d[np.abs(d) < 1e-15] = 0.0
+        outs.append({"magnitude": abs(mag), "down": d, "source": src})
+    if len(outs) > 1 and any(abs(o["magnitude"] - outs[0]["magnitude"]) > 0 or
+                             not np.allclose(o["down"], outs[0]["down"]) for o in outs[1:]):
+        return {"unknown": "the run has several gravity fixes that differ (" +
+                           "; ".join(o["source"] for o in outs) + "); pass --down yourself",
+                "source": "; ".join(o["source"] for o in outs)}
+    return outs[0]
+
+
+def run_facts(run, dump=None):
+    """What a run's log says about units, gravity and walls, for ``attrs["report"]["run"]``.
+
+    ``{"units": ..., "boundary": ..., "gravity": {...} (see :func:`gravity_of`),
+    "walls": {fix ID: "wall/gran ... yplane 0.0 NULL (line N)"}}``; missing
+    entries are left out.
+    """
+    computes, fixes, pair, dim = run.state(dump)
+    out = {}
+    units = dump.get("units") if dump is not None else run.units
+    if units or run.units:
+        out["units"] = units or run.units
+    if run.boundary:
+        out["boundary"] = run.boundary
+    g = gravity_of(fixes, dim)
+    if g is not None:
+        out["gravity"] = g
+    walls = {}
+    for ident, (style, args, line) in fixes.items():
+        if style.startswith("wall"):
+            geo = [a for a in args if re.fullmatch(r"[xyz]plane|[xyz]cylinder|region", a)]
+            k = args.index(geo[0]) if geo else None
+            walls[ident] = f"{style} " + (" ".join(args[k:k + 3]) if k is not None else "") + f" (line {line})"
+    if walls:
+        out["walls"] = walls
+    return out
 
 
 def find_log(dump_path):

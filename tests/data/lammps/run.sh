@@ -2,12 +2,12 @@
 # Regenerate the committed LAMMPS runs (needs the Debian package `lammps`, binary lmp).
 #   bash run.sh              all of them
 #   bash run.sh friction2d   one of: frictionless (deposit2d.in here), friction2d, friction3d,
-#                            isostatic2d
-# friction2d/, friction3d/ and isostatic2d/ hold an input script (in.deposit), its log.lammps and the final
+#                            isostatic2d, walldump2d
+# friction2d/, friction3d/, isostatic2d/ and walldump2d/ hold an input script (in.deposit), its log.lammps and the final
 # state as gzip-compressed dumps (gzip -n: the bytes depend only on the content).
 set -e
 cd "$(dirname "$0")"
-targets=${*:-"frictionless friction2d friction3d isostatic2d"}
+targets=${*:-"frictionless friction2d friction3d isostatic2d walldump2d"}
 for t in $targets; do
   case $t in
     frictionless)
@@ -19,6 +19,11 @@ for t in $targets; do
        lmp -in in.deposit -log log.lammps -screen none &&
        gzip -n -9 grains.dump contacts.dump)
       echo "wrote $(pwd)/$t/grains.dump.gz and contacts.dump.gz" ;;
+    walldump2d)
+      (cd "$t" && rm -f ./*.dump* final.data* &&
+       lmp -in in.deposit -log log.lammps -screen none &&
+       gzip -n -9 grains.dump contacts.dump wallcontacts.dump final.data)
+      echo "wrote $(pwd)/$t/*.dump.gz and final.data.gz" ;;
     *) echo "unknown run $t" >&2; exit 2 ;;
   esac
 done
