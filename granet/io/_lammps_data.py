@@ -169,7 +169,7 @@ def read_data_grains(path, atom_style=None, dim=None, images="wrap", log="auto")
     >>> g = gn.io.read_grains(path, log=None)
     >>> g[["id", "x", "y", "r"]].values.tolist()
     [[1.0, 0.5, 0.5, 0.5], [2.0, 3.9, 0.5, 0.5]]
-    >>> round(g["mass"].iloc[0], 6) == round(4 / 3 * 3.141592653589793 * 0.125, 6)
+    >>> bool(abs(g["mass"].iloc[0] - 4 / 3 * 3.141592653589793 * 0.5 ** 3) < 1e-15)  # density 1
     True
     >>> g.attrs["periods"]  # the image flag -1 on x says x is periodic
     [4.0]
