@@ -279,3 +279,14 @@ def test_cli_log_alone_equals_explicit_columns(tmp_path):
     for table in ("grains.csv", "model_vs_measured.csv"):
         a, b = pd.read_csv(tmp_path / "a" / table), pd.read_csv(tmp_path / "b" / table)
         pd.testing.assert_frame_equal(a, b, check_exact=False, rtol=1e-9)
+
+
+def test_wall_dump_at_other_timesteps_names_both_every(tmp_path):
+    for name in ("contacts.dump.gz", "grains.dump.gz"):
+        (tmp_path / name).write_bytes((RUN / name).read_bytes())
+    text = gzip.open(RUN / "wallcontacts.dump.gz", "rt").read().replace("220000", "219000", 1)
+    (tmp_path / "wallcontacts.dump").write_text(text)
+    log = (RUN / "log.lammps").read_text().replace("dump            w all custom 1 ", "dump            w all custom 1000 ")
+    (tmp_path / "log.lammps").write_text(log)
+    with pytest.raises(FormatError, match="every 1000 steps, the contacts' dump c every 1"):
+        gn.io.read_contacts(tmp_path / "contacts.dump.gz", log=tmp_path / "log.lammps")
