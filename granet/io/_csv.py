@@ -8,6 +8,7 @@ import pandas as pd
 from .._errors import FormatError, InputError
 from ._blocks import read_text_table
 from ._common import fail, read_periods
+from ._meta import from_json, meta_of, read_meta, to_json
 from ._tables import check_contacts, check_grains
 
 __all__ = ["read_grains_csv", "read_contacts_csv", "GRAIN_ALIASES", "CONTACT_ALIASES"]
@@ -131,12 +132,14 @@ def _read_table(path, kind, columns, delimiter, header, text=None):
         except Exception as exc:  # pyarrow raises many types for corrupt files
             raise FormatError(f"{str(path)!r}: not a readable Parquet file ({exc})") from None
         per = df.attrs.get("periods")  # written by write_table into the Parquet metadata
-        df.attrs = {"source": str(path)}
+        meta = from_json(to_json(meta_of(df.attrs)), repr(str(path))) if df.attrs else {}
+        df.attrs = {"source": str(path), **meta}
         if kind == "grains" and per:
             df.attrs["periods"] = [float(v) for v in per]
         df = df.reset_index(drop=True)
     else:
         df = read_text_table(path, delimiter=delimiter, header=header, **(text or {}))
+        df.attrs.update(read_meta(path))
         if kind == "grains":
             per = read_periods(path)
             if per:

@@ -309,6 +309,7 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
     [0.25, 0.75, 0.0]
     """
     g = check_grains(grains)
+    src_g = _src(g)
     gravity = number(gravity, "gravity", lo=0)
     image_cos = number(image_cos, "image_cos", lo=-1, hi=1)
     dim = _dim(g)
@@ -349,7 +350,14 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
                              f"{[w for w in want if w not in have] or want}; its walls are {have}")
         on_floor = np.isin(ids, c["i"].to_numpy()[wall & np.isin(names, want)])
         pk_floor = "auto"
+    recorded = down is None and "down" in g.attrs
+    if recorded:
+        down = g.attrs["down"]
+        if np.size(down) != dim:
+            fail(f"the recorded direction of gravity {down} has not {dim} components", src_g)
     pk = Packing(x, r, weights=w0, ids=ids, box=box, down=down, floor=pk_floor, on_floor=on_floor)
+    if on_floor is not None and pk_floor == "auto" and (recorded or down is None):
+        _restore_floor(pk, g.attrs, gravity)
     if c is None:
         return pk, Contacts(pk.n, np.zeros((0, 2), np.int64), packing=pk), None
     cg = c[~wall]
@@ -383,9 +391,7 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
     warn_overlaps(pk, a, b, dist)
     u = d / dist[:, None]
     nvec = _vec(cg, "n", dim)
-    fvec = _vec(cg, "f", dim)
-    bvec = _vec(cg, "b", dim)
-    cvec = _vec(cg, "c", dim)
+    fvec, bvec, cvec = (_unless_empty(_vec(cg, pre, dim)) for pre in "fbc")
     if nvec is None and bvec is not None:
         nvec = bvec
     if nvec is None and cvec is not None:
@@ -407,10 +413,15 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         why = ("centre distance {:.4g} > 1.5 (r_i + r_j) = {:.4g}".format(dist[k], 1.5 * (r[a[k]] + r[b[k]]))
                if "nx" not in cg.columns and bvec is None and cvec is None
                else "its stored normal points away from the other grain")
+        per = infer_periods(x, r, a[image], b[image])
+        hint = ("pass box= if they join periodic images across periodic sides" if per is None else
+                "they look like contacts between periodic images across periodic sides: each is about "
+                + " and ".join(f"{v:.10g} apart along {_AXES[k]}" for k, v in enumerate(per) if v)
+                + f" (the period); pass box={[v if v else np.inf for v in per]} (granet analyze: --box "
+                + ",".join(f"{v:.10g}" if v else "inf" for v in per) + ")")
         msg = (f"{int(image.sum())} listed contact(s) between grains that do not touch (e.g. grains "
                f"{cg['i'].iloc[k]}-{cg['j'].iloc[k]}: {why}); the packing has no periodic box: check "
-               "the contacts file (a mistyped id?), or pass box= if they join periodic images "
-               "across periodic sides")
+               f"the contacts file (a mistyped id?), or {hint}")
         if images == "error":
             fail(msg, src, line_of(c, cg.index[k]), cg.index[k])
         if images == "drop":
@@ -431,7 +442,7 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
     vec_cols = {p + a for p in _VEC for a in _AXES}
     for col in cg.columns:  # other numeric per-contact columns travel as K attributes
         if col not in ("i", "j", "wall", "fn", "ft") and col not in vec_cols and cg[col].dtype.kind in "biuf":
-            attrs[str(col)] = cg[col].to_numpy()
+            attrs[str(col)] = _as_recorded(cg[col].to_numpy(), col in c.attrs.get("int_columns", ()))
     fn = cg["fn"].to_numpy(np.float64) if "fn" in cg.columns else None
     ft = cg["ft"].to_numpy(np.float64) if "ft" in cg.columns else None
     if fn is not None:
@@ -459,8 +470,71 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
     pairs = np.column_stack([a, b])[keep]
     attrs = {k2: v[keep] for k2, v in attrs.items()}
     wf = wall_forces_from_rows(c[wall], ids, dim, tangential) if wall.any() else None
+    if wf is None and c.attrs.get("wall_forces"):  # written by granet: K had wall forces, all zero
+        wf = np.zeros((n, dim))
     K = Contacts(n, pairs, attrs=attrs, packing=pk, wall_forces=wf)
     return pk, K, (np.array(K.attrs["force"]) if "force" in K.attrs else None)
+
+
+def infer_periods(x, r, a, b):
+    """The horizontal periods that explain the long contacts ``a[k]``-``b[k]``, or None.
+
+    A contact across a periodic side of period L along axis k joins grains whose offset along k
+    is L minus the offset of the touching images: about L - sqrt((r_a + r_b)^2 - s^2), with s
+    the distance along the other axes. Each long contact (offset > r_a + r_b along one horizontal
+    axis) gives such an estimate; the median per axis is the period when every long contact,
+    wrapped with it, joins grains within 1.5 (r_a + r_b) of each other. Returns a list with one
+    entry per horizontal axis (0.0 for an axis no contact crosses).
+    """
+    if len(a) == 0:
+        return None
+    d = x[b] - x[a]
+    s = r[a] + r[b]
+    dim = x.shape[1]
+    big = np.abs(d[:, :-1]) > s[:, None]
+    if not big.any(axis=1).all():
+        return None  # a long contact along the vertical: not a horizontal period
+    per = []
+    for k in range(dim - 1):
+        one = big[:, k] & (big.sum(axis=1) == 1)
+        if not one.any():
+            per.append(0.0)
+            continue
+        other = np.delete(d[one], k, axis=1)
+        side = np.sqrt(np.maximum(s[one] ** 2 - np.einsum("ij,ij->i", other, other), 0.0))
+        per.append(float(np.median(np.abs(d[one, k]) + side)))
+    if not any(per):
+        return None
+    w = d.copy()
+    for k, v in enumerate(per):
+        if v:
+            w[:, k] -= v * np.round(w[:, k] / v)
+    if np.all(np.linalg.norm(w, axis=1) <= 1.5 * s):
+        return per
+    return None
+
+
+def _unless_empty(v):
+    """A vector column with no value on any grain row (only wall rows have it) is absent."""
+    return None if v is None or (v.size and np.isnan(v).all()) else v
+
+
+def _as_recorded(v, integer):
+    """A column recorded as integer (``attrs["int_columns"]``), read as floats because of the
+    empty cells of wall rows, back as int64 (unchanged if not every value is integral)."""
+    if integer and v.dtype.kind == "f" and np.all(np.isfinite(v)) and np.all(v == np.round(v)):
+        return v.astype(np.int64)
+    return v
+
+
+def _restore_floor(pk, attrs, gravity):
+    """The floor height, floor policy and given fields recorded with a packing written by granet
+    (its floor flags are the ``on_floor`` column), so that the re-read packing equals it."""
+    if "floor_policy" in attrs:
+        pk._floor = None if attrs.get("floor") is None else float(attrs["floor"])
+        pk._floor_policy = str(attrs["floor_policy"])
+    if "given" in attrs:
+        pk._given = frozenset(attrs["given"]) | (frozenset({"weights"}) if gravity != 1.0 else frozenset())
 
 
 def to_tables(pk, K=None):
@@ -489,6 +563,8 @@ def to_tables(pk, K=None):
     >>> list(grains.columns), contacts[["i", "j"]].values.tolist()
     (['id', 'x', 'y', 'r', 'mass', 'on_floor'], [[0, 1]])
     """
+    from ._meta import packing_meta
+
     dim = pk.dim
     g = pd.DataFrame({"id": np.asarray(pk.ids)})
     for k in range(dim):
@@ -496,13 +572,22 @@ def to_tables(pk, K=None):
     g["r"] = pk.radii
     g["mass"] = pk.weights
     g["on_floor"] = np.asarray(pk.on_floor)
-    if pk.box is not None:
-        g.attrs["periods"] = [float(v) for v in pk.box]
+    g.attrs = packing_meta(pk)
     if K is None:
         return g, None
-    p = K.pairs
     ids = np.asarray(pk.ids)
-    c = pd.DataFrame({"i": ids[p[:, 0]], "j": ids[p[:, 1]]})
+    return g, with_wall_rows(pd.DataFrame(contact_columns(K, ids, dim)), K, ids, dim)
+
+
+#: Per-contact attributes that hold grain indices (tables hold external ids; -1 stays -1).
+GRAIN_REFS = ("sender",)
+
+
+def contact_columns(K, ids, dim):
+    """``{column: array}`` of the pairs of K: ``i, j`` (external ids) and its attributes (vectors
+    ``normal``/``force``/``branch`` as ``nx ny [nz]`` …, grain references as external ids)."""
+    p = K.pairs
+    out = {"i": ids[p[:, 0]], "j": ids[p[:, 1]]}
     for name, val in K.attrs.items():
         v = np.asarray(val)
         if name == "row":
@@ -510,7 +595,34 @@ def to_tables(pk, K=None):
         if v.ndim == 2 and v.shape[1] == dim and name in ("normal", "force", "branch"):
             pre = {"normal": "n", "force": "f", "branch": "b"}[name]
             for k in range(dim):
-                c[pre + _AXES[k]] = v[:, k]
+                out[pre + _AXES[k]] = v[:, k]
         elif v.ndim == 1:
-            c[name] = v
-    return g, c
+            if name in GRAIN_REFS and v.dtype.kind in "iu" and len(ids):
+                at = ids[np.clip(v, 0, len(ids) - 1)]
+                v = np.where(v >= 0, at, -1) if ids.dtype.kind in "iu" else \
+                    np.where(v >= 0, at.astype(object), None)
+            out[name] = v
+    return out
+
+
+def with_wall_rows(c, K, ids, dim):
+    """The contacts table ``c`` with one wall row (``j = -1``, ``wall = "wall"``, ``fx fy [fz]``
+    the force by the grain on the walls) per grain on which ``K.wall_forces`` is not zero; its
+    ``attrs`` record the integer columns (the wall rows' empty cells make them floats in a file)."""
+    wf = getattr(K, "wall_forces", None)
+    if wf is None:
+        return c
+    wf = np.asarray(wf)
+    at = np.flatnonzero(np.any(wf != 0, axis=1))
+    ints = [str(k) for k in c.columns if k not in ("i", "j") and c[k].dtype.kind in "iub"]
+    rows = pd.DataFrame({"i": ids[at], "j": np.full(at.size, -1, np.int64),
+                         **{"f" + _AXES[k]: -wf[at, k] for k in range(dim)}})
+    rows["wall"] = "wall"
+    c = c.copy()
+    c["wall"] = ""
+    out = pd.concat([c, rows], ignore_index=True) if at.size else c
+    for k in ints:  # a bool column with empty wall cells: keep it numeric (0/1), not object
+        if out[k].dtype == object:
+            out[k] = out[k].astype(np.float64)
+    out.attrs = {"int_columns": ints, "wall_forces": True}
+    return out

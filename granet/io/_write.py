@@ -12,7 +12,9 @@ from ..packing import Packing
 from ..transmissions import Transmission
 from ..weights import Propagation
 from ._args import file_path, kind_of
-from ._common import PERIODS_TAG, atomic_path
+from ._common import atomic_path
+from ._meta import header_lines, meta_of, packing_meta
+from ._tables import contact_columns, with_wall_rows
 
 __all__ = ["write_table", "grain_results", "contact_results", "transmission_table", "write_grains",
            "write_contacts"]
@@ -55,12 +57,11 @@ def write_table(path, table, format=None):
     with atomic_path(path) as tmp:
         if format == "parquet":
             out = table.copy()
-            out.attrs = {k: v for k, v in table.attrs.items() if k == "periods"}
+            out.attrs = {k: v for k, v in table.attrs.items() if k == "periods"} | meta_of(table.attrs)
             out.to_parquet(tmp, engine="pyarrow", index=False)
         else:
             with open(tmp, "w", encoding="utf-8", newline="") as fh:
-                if table.attrs.get("periods"):
-                    fh.write(f"{PERIODS_TAG} {' '.join(repr(float(v)) for v in table.attrs['periods'])}\n")
+                fh.writelines(header_lines(table.attrs))
                 table.to_csv(fh, sep="\t" if format == "tsv" else ",", index=False,
                              float_format="%.17g")
 
@@ -135,7 +136,9 @@ def _grain_results(fn, pk, propagation, layering, columns):
         if v.shape != (n,):
             raise InputError(f"column {name!r} must have shape ({n},), got {v.shape}")
         out[name] = v
-    return pd.DataFrame(out)
+    out = pd.DataFrame(out)
+    out.attrs = packing_meta(pk)
+    return out
 
 
 def contact_results(K, transmission=None, propagation=None, **columns):
@@ -171,11 +174,8 @@ def _contact_results(fn, K, transmission, propagation, columns):
     pk = K.packing
     ids = np.asarray(pk.ids) if pk is not None else np.arange(K.n_grains)
     p = K.pairs
-    out = {"i": ids[p[:, 0]], "j": ids[p[:, 1]]}
-    for name, val in K.attrs.items():
-        v = np.asarray(val)
-        if v.ndim == 1 and name != "row":
-            out[name] = v
+    dim = pk.dim if pk is not None else None
+    out = contact_columns(K, ids, dim)
     m = K.n_pairs
     if transmission is None and propagation is not None:
         transmission = propagation.transmission
@@ -209,7 +209,8 @@ def _contact_results(fn, K, transmission, propagation, columns):
         if v.shape[0] != m:
             raise InputError(f"column {name!r} must have {m} rows, got {v.shape}")
         out[name] = v
-    return pd.DataFrame(out)
+    out = pd.DataFrame(out)
+    return with_wall_rows(out, K, ids, dim) if dim is not None else out
 
 
 def transmission_table(T, propagation=None):

@@ -104,8 +104,8 @@ def test_results_tables_and_round_trip(tmp_path, pile):
     for ext in (".csv", ".parquet"):
         write_grains(tmp_path / ("g" + ext), pk, res, chain=chain)
         write_contacts(tmp_path / ("c" + ext), K, T, res)
-        g2 = pd.read_parquet(tmp_path / ("g" + ext)) if ext == ".parquet" else pd.read_csv(tmp_path / ("g" + ext))
-        c2 = pd.read_parquet(tmp_path / ("c" + ext)) if ext == ".parquet" else pd.read_csv(tmp_path / ("c" + ext))
+        g2 = pd.read_parquet(tmp_path / ("g" + ext)) if ext == ".parquet" else pd.read_csv(tmp_path / ("g" + ext), comment="#")
+        c2 = pd.read_parquet(tmp_path / ("c" + ext)) if ext == ".parquet" else pd.read_csv(tmp_path / ("c" + ext), comment="#")
         pd.testing.assert_frame_equal(g2, g)
         pd.testing.assert_frame_equal(c2, c)
         # and they read back through granet's own readers in normal form

@@ -26,7 +26,7 @@ def test_periodic_box_round_trips_through_grains_tables(tmp_path, ext, box):
 def test_open_packing_writes_no_periods(tmp_path):
     grains, _ = gio.to_tables(gn.Packing([[0.0, 1.0], [2.0, 1.0]], 1.0))
     gio.write_table(tmp_path / "g.csv", grains)
-    assert not (tmp_path / "g.csv").read_text().startswith("#")
+    assert "# granet periods" not in (tmp_path / "g.csv").read_text()  # only the metadata line
     assert "periods" not in gio.read_grains(tmp_path / "g.csv").attrs
 
 

@@ -92,7 +92,7 @@ def test_grain_results_rows_match_the_grains(solved):
 
 def read_back(path):
     return pd.read_parquet(path) if path.suffix == ".parquet" else \
-        pd.read_csv(path, sep="\t" if path.suffix == ".tsv" else ",")
+        pd.read_csv(path, sep="\t" if path.suffix == ".tsv" else ",", comment="#")  # granet's header lines
 
 
 @pytest.mark.parametrize("ext", [".csv", ".tsv", ".parquet"])
