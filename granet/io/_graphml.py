@@ -1,5 +1,6 @@
 """GraphML through networkx, parsed safely (defusedxml: no DTD, no entities) and size-bounded."""
 
+import json
 import math
 from pathlib import Path
 
@@ -8,6 +9,7 @@ import pandas as pd
 
 from .._errors import FormatError, InputError
 from ._common import atomic_path
+from ._meta import from_json, meta_of, to_json
 from ._tables import check_contacts, check_grains
 
 __all__ = ["read_graphml", "write_graphml", "graphml_tables", "MAX_GRAPHML_BYTES"]
@@ -136,7 +138,33 @@ def graphml_tables(g, source=None):
     ct.attrs = {"source": source}
     if g.graph.get("periods"):
         gr.attrs["periods"] = [float(v) for v in str(g.graph["periods"]).split()]
+    where = repr(str(source)) if source is not None else "the graph"
+    for df, key in ((gr, "granet_grain_meta"), (ct, "granet_contact_meta")):
+        if g.graph.get(key):
+            df.attrs.update(from_json(str(g.graph[key]), f"{where} (graph attribute {key})"))
+    if g.graph.get("granet_wall_rows"):
+        ct = _with_wall_rows(ct, str(g.graph["granet_wall_rows"]), where)
     return gr, ct
+
+
+def _with_wall_rows(ct, text, where):
+    """The contacts table with the wall rows (grain-wall contacts) kept as a graph attribute."""
+    try:
+        rows = pd.DataFrame(json.loads(text))
+    except ValueError as exc:
+        raise FormatError(f"{where}: graph attribute granet_wall_rows is not a JSON table ({exc})") from None
+    if "i" not in rows.columns:
+        raise FormatError(f"{where}: graph attribute granet_wall_rows has no column 'i'")
+    attrs = dict(ct.attrs)
+    out = pd.concat([ct, rows], ignore_index=True) if len(ct) else rows.reindex(columns=list(ct.columns) + [
+        c for c in rows.columns if c not in ct.columns])
+    out.attrs = attrs
+    return out
+
+
+def _wall_json(rows):
+    """Wall rows as JSON ``{column: [values]}`` (floats exactly; NaN for an empty cell)."""
+    return json.dumps({str(c): rows[c].tolist() for c in rows.columns}, allow_nan=True)
 
 
 def _py(v):
@@ -201,6 +229,19 @@ def write_graphml(path, grains, contacts=None, directed=False):
     g = nx.DiGraph() if directed else nx.Graph()
     if grains.attrs.get("periods"):
         g.graph["periods"] = " ".join(repr(float(v)) for v in grains.attrs["periods"])
+    if meta_of(grains.attrs):
+        g.graph["granet_grain_meta"] = to_json(meta_of(grains.attrs))
+    if contacts is not None and meta_of(contacts.attrs):
+        g.graph["granet_contact_meta"] = to_json(meta_of(contacts.attrs))
+    if contacts is not None and "j" in contacts.columns:
+        wall = (contacts["j"] == -1).to_numpy().copy()
+        if "wall" in contacts.columns:
+            wall |= (contacts["wall"].notna() & (contacts["wall"].astype(str) != "")).to_numpy()
+        if wall.any():  # a wall is no node: its rows travel as a graph attribute
+            g.graph["granet_wall_rows"] = _wall_json(contacts[wall])
+            attrs = dict(contacts.attrs)
+            contacts = contacts[~wall]
+            contacts.attrs = attrs
     cols = [c for c in grains.columns if c != "id"]
     g.graph["granet_grain_columns"] = " ".join(map(str, cols))
     g.graph["granet_grain_text"] = " ".join(_text_columns(grains, cols))

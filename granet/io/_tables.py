@@ -401,7 +401,8 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         if np.any(norm == 0):
             k = int(np.flatnonzero(norm == 0)[0])
             fail("contact normal (or branch vector) is zero", src, line_of(c, cg.index[k]), cg.index[k])
-        nvec = nvec / norm[:, None]
+        unit = np.abs(norm - 1.0) <= 4 * np.finfo(float).eps  # stored unit normals stay as they are
+        nvec = np.where(unit[:, None], nvec, nvec / norm[:, None])
         image = np.einsum("ij,ij->i", nvec, u) < image_cos
     else:
         image = dist > 1.5 * (r[a] + r[b])

@@ -20,6 +20,7 @@ import pandas as pd
 
 from .._errors import FormatError, InputError
 from ._common import atomic_path
+from ._meta import from_json, meta_of, to_json
 from ._csv import CONTACT_ALIASES, GRAIN_ALIASES
 from ._tables import check_contacts, check_grains
 
@@ -28,6 +29,10 @@ __all__ = ["read_vtk_grains", "read_vtk_contacts", "write_vtp"]
 _VECTORS = {"force": "f", "f": "f", "normal": "n", "n": "n", "branch": "b", "b": "b",
             "contact_point": "c", "contact": "c", "c": "c"}
 _VECTOR_NAMES = {"f": "force", "n": "normal", "b": "branch", "c": "contact_point"}
+#: Point array of the periodic images ``write_vtp`` adds (index of the grain imaged; -1: a grain).
+_IMAGE = "granet_image_of"
+#: Cell array of the contact lines: 0 whole, 1 and 2 the halves of one split at a periodic side.
+_SEGMENT = "granet_segment"
 
 
 def _vtk():
@@ -147,8 +152,11 @@ def read_vtk_grains(path, radius="auto", dim="auto", id_base=0):
     """
     ds = _load(path)
     x = _points(ds)
+    arrays = _arrays(ds.GetPointData(), len(x))
+    real = _real_points(arrays, len(x))
+    x = x[real]
     n = len(x)
-    arrays = _arrays(ds.GetPointData(), n)
+    arrays = {k: v[real] for k, v in arrays.items()}
     ids, id_name = _grain_ids(arrays, n, id_base)
     scal = {k: v for k, v in arrays.items() if v.ndim == 1}
     if radius == "auto":
@@ -181,8 +189,39 @@ def read_vtk_grains(path, radius="auto", dim="auto", id_base=0):
                 cols[f"{k}_{c}"] = v[:, c]
     g = pd.DataFrame(cols)
     g.attrs = {"source": str(path), "report": {"format": "VTK XML", "points": n, "dim": dim,
-                                               "radius": used, "id": id_name or f"point number + {id_base}"}}
+                                               "radius": used, "id": id_name or f"point number + {id_base}"},
+               **_field_meta(ds, path, "grain")}
     return check_grains(g)
+
+
+def _real_points(arrays, n):
+    """Mask of the grain points (not the periodic images that ``write_vtp`` adds); drops the marker."""
+    img = arrays.pop(_IMAGE, None)
+    return np.ones(n, bool) if img is None else np.asarray(img) < 0
+
+
+def _field_string(ds, name):
+    arr = ds.GetFieldData().GetAbstractArray(name) if ds.GetFieldData() is not None else None
+    if arr is None or arr.GetNumberOfValues() == 0 or not hasattr(arr, "GetValue"):
+        return None
+    return str(arr.GetValue(0))
+
+
+def _field_meta(ds, path, kind):
+    """``attrs`` recorded by :func:`write_vtp` in the field data: periods and metadata."""
+    out = {}
+    where = repr(str(path))
+    if kind == "grain":
+        per = _field_string(ds, "granet_periods")
+        if per:
+            try:
+                out["periods"] = [float(v) for v in per.split()]
+            except ValueError:
+                raise FormatError(f"{where}: field data granet_periods is not numbers ({per!r})") from None
+    text = _field_string(ds, f"granet_{kind}_meta")
+    if text:
+        out.update(from_json(text, f"{where} (field data granet_{kind}_meta)"))
+    return out
 
 
 def _line_cells(ds, path):
@@ -230,12 +269,24 @@ def read_vtk_contacts(path, id_base=0):
     """
     ds = _load(path)
     x = _points(ds)
-    n = len(x)
-    ids, _ = _grain_ids(_arrays(ds.GetPointData(), n), n, id_base)
+    parrays = _arrays(ds.GetPointData(), len(x))
+    img = parrays.get(_IMAGE)
+    real = _real_points(parrays, len(x))
+    grain = np.cumsum(real) - 1
+    if img is not None:  # an image point stands for the grain it images
+        grain = np.where(real, grain, np.asarray(img, np.int64))
+    n = int(real.sum())
+    ids, _ = _grain_ids({k: v[real] for k, v in parrays.items()}, n, id_base)
     a, b, cell = _line_cells(ds, path)
+    cdata = _arrays(ds.GetCellData(), ds.GetNumberOfCells())
+    seg = cdata.pop(_SEGMENT, None)
+    if seg is not None:  # the second half of a contact split at a periodic side: the first says it all
+        first = np.asarray(seg)[cell] != 2
+        a, b, cell = a[first], b[first], cell[first]
+    a, b = grain[a], grain[b]
+    x = x[real]
     cols = {"i": ids[a], "j": ids[b]}
     flat = n and np.all(x[:, 2] == 0)
-    cdata = _arrays(ds.GetCellData(), ds.GetNumberOfCells())
     for name, v in cdata.items():
         v = v[cell]
         low = name.lower()
@@ -250,7 +301,14 @@ def read_vtk_contacts(path, id_base=0):
             for c in range(v.shape[1]):
                 cols[f"{name}_{c}"] = v[:, c]
     c = pd.DataFrame(cols)
-    c.attrs = {"source": str(path), "report": {"format": "VTK XML", "lines": int(len(a))}}
+    attrs = {"source": str(path), "report": {"format": "VTK XML", "lines": int(len(a))},
+             **_field_meta(ds, path, "contact")}
+    walls = _field_string(ds, "granet_wall_rows")
+    if walls:
+        from ._graphml import _with_wall_rows
+
+        c = _with_wall_rows(c, walls, repr(str(path)))
+    c.attrs = attrs
     return check_contacts(c)
 
 
@@ -263,6 +321,64 @@ def _vtk_array(ns, core, name, v):
     arr = ns.numpy_to_vtk(v, deep=True)
     arr.SetName(str(name))
     return arr
+
+
+def _split_at_sides(xyz, a, b, periods):
+    """Lines of the contacts ``a``-``b``, those across a periodic side split in two.
+
+    A contact whose minimum-image branch vector d differs from ``x_b - x_a`` becomes the lines
+    ``a`` -> image of b at ``x_a + d`` and image of a at ``x_b - d`` -> ``b``. Returns the line
+    ends, the contact row of each line, the segment marks (None when nothing is split) and the
+    images (grain index, position).
+    """
+    none = (np.zeros(0, np.int64), np.zeros((0, 3)))
+    m = len(a)
+    if not periods or m == 0:
+        return a, b, np.arange(m), None, none
+    per = np.full(3, np.inf)
+    per[:len(periods)] = np.asarray(periods, np.float64)
+    raw = xyz[b] - xyz[a]
+    d = raw.copy()
+    wrap = np.isfinite(per)
+    d[:, wrap] -= per[wrap] * np.round(d[:, wrap] / per[wrap])
+    cross = np.flatnonzero(np.any(d != raw, axis=1))
+    if cross.size == 0:
+        return a, b, np.arange(m), None, none
+    n = len(xyz)
+    k = cross.size
+    img_b = n + np.arange(k)          # image of b beside a
+    img_a = n + k + np.arange(k)      # image of a beside b
+    a2, b2 = a.copy(), b.copy()
+    b2[cross] = img_b
+    ends_a = np.concatenate([a2, img_a])
+    ends_b = np.concatenate([b2, b[cross]])
+    rows = np.concatenate([np.arange(m), cross])
+    seg = np.zeros(m + k, np.int64)
+    seg[cross] = 1
+    seg[m:] = 2
+    grains = np.concatenate([b[cross], a[cross]])
+    where = np.vstack([xyz[a[cross]] + d[cross], xyz[b[cross]] - d[cross]])
+    return ends_a, ends_b, rows, seg, (grains, where)
+
+
+def _add_field_data(core, poly, gattrs, contacts, walls):
+    """Periods, metadata and wall rows as field data (strings) of the dataset."""
+    from ._graphml import _wall_json
+
+    def put(name, text):
+        arr = core.vtkStringArray()
+        arr.SetName(name)
+        arr.InsertNextValue(text)
+        poly.GetFieldData().AddArray(arr)
+
+    if gattrs.get("periods"):
+        put("granet_periods", " ".join(repr(float(v)) for v in gattrs["periods"]))
+    if meta_of(gattrs):
+        put("granet_grain_meta", to_json(meta_of(gattrs)))
+    if contacts is not None and meta_of(contacts.attrs):
+        put("granet_contact_meta", to_json(meta_of(contacts.attrs)))
+    if walls is not None and len(walls):
+        put("granet_wall_rows", _wall_json(walls))
 
 
 def write_vtp(path, grains, contacts=None):
@@ -307,6 +423,7 @@ def write_vtp(path, grains, contacts=None):
     kind_of("write_vtp", "contacts", contacts, pd.DataFrame, "a contacts DataFrame", optional=True)
     core, dm, xml, ns = _vtk()
     g = check_grains(grains)
+    walls = None
     n = len(g)
     xyz = np.zeros((n, 3))
     for k, ax in enumerate("xyz"):
@@ -327,7 +444,8 @@ def write_vtp(path, grains, contacts=None):
         if "wall" in c.columns or ("j" in c.columns and (c["j"] == -1).any()):
             wall = (c["j"] == -1).to_numpy().copy()
             if "wall" in c.columns:
-                wall |= (c["wall"].astype(str) != "").to_numpy()
+                wall |= (c["wall"].notna() & (c["wall"].astype(str) != "")).to_numpy()
+            walls = c[wall]
             c = c[~wall]
         miss = [k for k in ("i", "j") if k not in c.columns]
         if miss:
@@ -340,12 +458,26 @@ def write_vtp(path, grains, contacts=None):
             k = int(np.flatnonzero(bad)[0])
             raise InputError(f"contact row {c.index[k]} refers to grain {c['i'].iloc[k]} or "
                              f"{c['j'].iloc[k]}, not in the grains table")
+        a, b, rows, seg, images = _split_at_sides(xyz, a, b, g.attrs.get("periods"))
+        if len(images[0]):  # image points: copies of the grains they image, marked
+            xyz = np.vstack([xyz, images[1]])
+            pts.SetData(ns.numpy_to_vtk(xyz, deep=True))
+            pd_ = poly.GetPointData()
+            for k in range(pd_.GetNumberOfArrays()):
+                old = ns.vtk_to_numpy(pd_.GetArray(k))
+                arr = _vtk_array(ns, core, pd_.GetArray(k).GetName(), np.concatenate([old, old[images[0]]]))
+                pd_.AddArray(arr)  # replaces the array of that name
+            mark = np.concatenate([np.full(n, -1, np.int64), images[0]])
+            pd_.AddArray(_vtk_array(ns, core, _IMAGE, mark))
+        c = c.iloc[rows]
         cells = dm.vtkCellArray()
         offsets = np.arange(0, 2 * len(a) + 1, 2, dtype=np.int64)
         conn = np.column_stack([a, b]).ravel().astype(np.int64)
         cells.SetData(ns.numpy_to_vtkIdTypeArray(offsets, deep=True),
                       ns.numpy_to_vtkIdTypeArray(conn, deep=True))
         poly.SetLines(cells)
+        if seg is not None:
+            poly.GetCellData().AddArray(_vtk_array(ns, core, _SEGMENT, seg))
         done = {"i", "j", "wall"}
         for pre, name in _VECTOR_NAMES.items():
             comps = [pre + ax for ax in "xyz" if pre + ax in c.columns]
@@ -361,6 +493,7 @@ def write_vtp(path, grains, contacts=None):
             arr = _vtk_array(ns, core, col, c[col].to_numpy())
             if arr is not None:
                 poly.GetCellData().AddArray(arr)
+    _add_field_data(core, poly, g.attrs, contacts, walls)
     path = Path(path)
     with atomic_path(path) as tmp:
         w = xml.vtkXMLPolyDataWriter()
