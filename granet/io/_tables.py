@@ -469,7 +469,7 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
                           "normal form wants the force exerted BY i ON j (check the reader's force_on=)",
                           GranetWarning, stacklevel=2)
     pairs = np.column_stack([a, b])[keep]
-    attrs = {k2: v[keep] for k2, v in attrs.items()}
+    attrs = {k2: attrs[k2][keep] for k2 in _column_order(attrs, cg.columns)}
     wf = wall_forces_from_rows(c[wall], ids, dim, tangential) if wall.any() else None
     if wf is None and c.attrs.get("wall_forces"):  # written by granet: K had wall forces, all zero
         wf = np.zeros((n, dim))
@@ -513,6 +513,14 @@ def infer_periods(x, r, a, b):
     if np.all(np.linalg.norm(w, axis=1) <= 1.5 * s):
         return per
     return None
+
+
+def _column_order(attrs, columns):
+    """The attribute names in the order of their columns in the table (a vector at its first
+    component), then the others: K read back lists its attributes as the K that was written."""
+    vec = {p + a: name for p, name in (("n", "normal"), ("f", "force"), ("b", "branch")) for a in _AXES}
+    order = list(dict.fromkeys(vec.get(str(c), str(c)) for c in columns))
+    return [k for k in order if k in attrs] + [k for k in attrs if k not in order]
 
 
 def _unless_empty(v):

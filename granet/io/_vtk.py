@@ -479,16 +479,21 @@ def write_vtp(path, grains, contacts=None):
         if seg is not None:
             poly.GetCellData().AddArray(_vtk_array(ns, core, _SEGMENT, seg))
         done = {"i", "j", "wall"}
+        vectors = {}
         for pre, name in _VECTOR_NAMES.items():
             comps = [pre + ax for ax in "xyz" if pre + ax in c.columns]
             if len(comps) >= 2 and comps[:2] == [pre + "x", pre + "y"]:
+                vectors[pre + "x"] = (name, comps)
+        for col in c.columns:  # in column order (a vector at its x component): read back in that order
+            if col in done:
+                continue
+            if col in vectors:
+                name, comps = vectors[col]
                 v = np.zeros((len(c), 3))
-                for k, col in enumerate(comps):
-                    v[:, k] = c[col].to_numpy(np.float64)
+                for k, comp in enumerate(comps):
+                    v[:, k] = c[comp].to_numpy(np.float64)
                 poly.GetCellData().AddArray(_vtk_array(ns, core, name, v))
                 done.update(comps)
-        for col in c.columns:
-            if col in done:
                 continue
             arr = _vtk_array(ns, core, col, c[col].to_numpy())
             if arr is not None:

@@ -120,7 +120,8 @@ def test_to_tables_keeps_every_attribute_and_the_periods():
     K2 = gn.Contacts(pk.n, K.pairs, attrs={**K.attrs, "pair2d": np.ones((2, 2))}, packing=pk)
     grains, contacts = to_tables(pk, K2)
     assert grains.attrs["periods"] == [12.0]
-    assert list(contacts.columns) == ["i", "j", "nx", "ny", "k", "fn", "ft", "fx", "fy"]
+    # in the order of the table read (K lists its attributes in that order), derived ones after
+    assert list(contacts.columns) == ["i", "j", "fn", "ft", "k", "nx", "ny", "fx", "fy"]
     assert contacts[["i", "j"]].to_numpy().tolist() == [[7, 5], [3, 5]]     # K orders each pair
     assert contacts.k.tolist() == [10, 20] and contacts.fn.tolist() == [1.0, 3.0]
     assert contacts.ft.tolist() == [0.5, 0.0]

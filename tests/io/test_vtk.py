@@ -93,7 +93,7 @@ def test_write_vtp_round_trip_and_wall_rows(tmp_path):
     pd.testing.assert_frame_equal(read_grains(p), g.assign(r=1.0), check_like=False)
     back = read_contacts(p)
     # the wall row is no line; it comes back from the field data
-    pd.testing.assert_frame_equal(back, c[["i", "j", "fx", "fy", "fn", "wall"]])
+    pd.testing.assert_frame_equal(back, c)  # in its column order
     with pytest.raises(gn.InputError, match="refers to grain 9 or 11"):
         write_vtp(tmp_path / "bad.vtp", g, c.assign(j=[11, 7, -1]))
     assert not (tmp_path / "bad.vtp").exists()
