@@ -33,7 +33,9 @@ def write_table(path, table, format=None):
     periodic box of a grains table (``table.attrs["periods"]``, as
     :func:`to_tables` sets it) is kept: in Parquet metadata, or as a first
     line ``# granet periods: L1 [L2]`` of CSV/TSV, which :func:`read_grains`
-    reads back.
+    reads back. So are the metadata of :mod:`granet.io._meta` (``down``,
+    floor height and policy, integer columns of a table with wall rows), as
+    a ``# granet meta: {json}`` line or Parquet metadata.
 
     Parameters
     ----------
@@ -136,9 +138,7 @@ def _grain_results(fn, pk, propagation, layering, columns):
         if v.shape != (n,):
             raise InputError(f"column {name!r} must have shape ({n},), got {v.shape}")
         out[name] = v
-    out = pd.DataFrame(out)
-    out.attrs = packing_meta(pk)
-    return out
+    return pd.DataFrame(out)
 
 
 def contact_results(K, transmission=None, propagation=None, **columns):
@@ -209,8 +209,7 @@ def _contact_results(fn, K, transmission, propagation, columns):
         if v.shape[0] != m:
             raise InputError(f"column {name!r} must have {m} rows, got {v.shape}")
         out[name] = v
-    out = pd.DataFrame(out)
-    return with_wall_rows(out, K, ids, dim) if dim is not None else out
+    return pd.DataFrame(out)
 
 
 def transmission_table(T, propagation=None):
@@ -270,8 +269,11 @@ def write_grains(path, pk, propagation=None, layering=None, **columns):
     if isinstance(pk, pd.DataFrame) and (propagation is not None or layering is not None or columns):
         raise InputError("write_grains: propagation, layering and extra columns need a Packing; pk is "
                          "already a table (add the columns to it)")
-    table = pk if isinstance(pk, pd.DataFrame) else _grain_results("write_grains", pk, propagation, layering,
-                                                                    columns)
+    if isinstance(pk, pd.DataFrame):
+        table = pk
+    else:  # the file keeps the box, gravity and floor (metadata), which read_grains gives back
+        table = _grain_results("write_grains", pk, propagation, layering, columns)
+        table.attrs = packing_meta(pk)
     write_table(path, table)
     return table
 
@@ -292,7 +294,11 @@ def write_contacts(path, K, transmission=None, propagation=None, **columns):
     if isinstance(K, pd.DataFrame) and (transmission is not None or propagation is not None or columns):
         raise InputError("write_contacts: transmission, propagation and extra columns need a Contacts "
                          "graph; K is already a table (add the columns to it)")
-    table = K if isinstance(K, pd.DataFrame) else _contact_results("write_contacts", K, transmission,
-                                                                    propagation, columns)
+    if isinstance(K, pd.DataFrame):
+        table = K
+    else:  # with one wall row per grain that K.wall_forces pushes, which from_tables gives back
+        table = _contact_results("write_contacts", K, transmission, propagation, columns)
+        if K.packing is not None:
+            table = with_wall_rows(table, K, np.asarray(K.packing.ids), K.packing.dim)
     write_table(path, table)
     return table
