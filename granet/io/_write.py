@@ -12,7 +12,9 @@ from ..packing import Packing
 from ..transmissions import Transmission
 from ..weights import Propagation
 from ._args import file_path, kind_of
-from ._common import PERIODS_TAG, atomic_path
+from ._common import atomic_path
+from ._meta import header_lines, meta_of, packing_meta
+from ._tables import contact_columns, with_wall_rows
 
 __all__ = ["write_table", "grain_results", "contact_results", "transmission_table", "write_grains",
            "write_contacts"]
@@ -31,7 +33,9 @@ def write_table(path, table, format=None):
     periodic box of a grains table (``table.attrs["periods"]``, as
     :func:`to_tables` sets it) is kept: in Parquet metadata, or as a first
     line ``# granet periods: L1 [L2]`` of CSV/TSV, which :func:`read_grains`
-    reads back.
+    reads back. So are the metadata of :mod:`granet.io._meta` (``down``,
+    floor height and policy, integer columns of a table with wall rows), as
+    a ``# granet meta: {json}`` line or Parquet metadata.
 
     Parameters
     ----------
@@ -55,12 +59,11 @@ def write_table(path, table, format=None):
     with atomic_path(path) as tmp:
         if format == "parquet":
             out = table.copy()
-            out.attrs = {k: v for k, v in table.attrs.items() if k == "periods"}
+            out.attrs = {k: v for k, v in table.attrs.items() if k == "periods"} | meta_of(table.attrs)
             out.to_parquet(tmp, engine="pyarrow", index=False)
         else:
             with open(tmp, "w", encoding="utf-8", newline="") as fh:
-                if table.attrs.get("periods"):
-                    fh.write(f"{PERIODS_TAG} {' '.join(repr(float(v)) for v in table.attrs['periods'])}\n")
+                fh.writelines(header_lines(table.attrs))
                 table.to_csv(fh, sep="\t" if format == "tsv" else ",", index=False,
                              float_format="%.17g")
 
@@ -171,11 +174,8 @@ def _contact_results(fn, K, transmission, propagation, columns):
     pk = K.packing
     ids = np.asarray(pk.ids) if pk is not None else np.arange(K.n_grains)
     p = K.pairs
-    out = {"i": ids[p[:, 0]], "j": ids[p[:, 1]]}
-    for name, val in K.attrs.items():
-        v = np.asarray(val)
-        if v.ndim == 1 and name != "row":
-            out[name] = v
+    dim = pk.dim if pk is not None else None
+    out = contact_columns(K, ids, dim)
     m = K.n_pairs
     if transmission is None and propagation is not None:
         transmission = propagation.transmission
@@ -269,8 +269,11 @@ def write_grains(path, pk, propagation=None, layering=None, **columns):
     if isinstance(pk, pd.DataFrame) and (propagation is not None or layering is not None or columns):
         raise InputError("write_grains: propagation, layering and extra columns need a Packing; pk is "
                          "already a table (add the columns to it)")
-    table = pk if isinstance(pk, pd.DataFrame) else _grain_results("write_grains", pk, propagation, layering,
-                                                                    columns)
+    if isinstance(pk, pd.DataFrame):
+        table = pk
+    else:  # the file keeps the box, gravity and floor (metadata), which read_grains gives back
+        table = _grain_results("write_grains", pk, propagation, layering, columns)
+        table.attrs = packing_meta(pk)
     write_table(path, table)
     return table
 
@@ -291,7 +294,11 @@ def write_contacts(path, K, transmission=None, propagation=None, **columns):
     if isinstance(K, pd.DataFrame) and (transmission is not None or propagation is not None or columns):
         raise InputError("write_contacts: transmission, propagation and extra columns need a Contacts "
                          "graph; K is already a table (add the columns to it)")
-    table = K if isinstance(K, pd.DataFrame) else _contact_results("write_contacts", K, transmission,
-                                                                    propagation, columns)
+    if isinstance(K, pd.DataFrame):
+        table = K
+    else:  # with one wall row per grain that K.wall_forces pushes, which from_tables gives back
+        table = _contact_results("write_contacts", K, transmission, propagation, columns)
+        if K.packing is not None:
+            table = with_wall_rows(table, K, np.asarray(K.packing.ids), K.packing.dim)
     write_table(path, table)
     return table
