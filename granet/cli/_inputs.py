@@ -9,7 +9,7 @@ from .. import io as gio
 from .._errors import FormatError, GranetWarning, InputError
 
 __all__ = ["read_tables", "read_packing", "detect", "lammps_options", "lammps_gravity", "parse_columns",
-           "text_options", "senders_as_indices"]
+           "text_options"]
 
 #: Formats whose one file holds both the grains and the contacts.
 _BOTH = ("graphml", "pegs-matrix", "vtk")
@@ -158,8 +158,6 @@ def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, 
     pk, K, forces = gio.from_tables(grains, contacts, **kw)
     if contacts is None:
         K, forces = None, None
-    elif "sender" in K.attrs:
-        K = senders_as_indices(pk, K, paths[-1])
     source = " + ".join(str(p) for p in paths)
     return pk, K, forces, source
 
@@ -199,31 +197,6 @@ def lammps_gravity(grains, dim, user_down=False, notes=None):
         out["gravity"] = float(g["magnitude"])
         say(f"weights: mass * {g['magnitude']:g} (the magnitude of {g['source']})")
     return out
-
-
-def senders_as_indices(pk, K, source="the contacts table"):
-    """Contacts whose ``attrs["sender"]`` holds grain indices instead of the table's external ids."""
-    from ..network import Contacts
-
-    ids = np.asarray(pk.ids)
-    sid = np.asarray(K.attrs["sender"])
-    order = np.argsort(ids, kind="stable")
-    pos = np.clip(np.searchsorted(ids, sid, sorter=order), 0, max(ids.size - 1, 0))
-    idx = order[pos] if ids.size else np.zeros(sid.shape, np.int64)
-    none = sid == -1
-    found = (ids[idx] == sid) if ids.size else np.zeros(sid.shape, bool)
-    if np.any(~found & ~none):
-        k = int(np.flatnonzero(~found & ~none)[0])
-        raise FormatError(f"{source}: the sender of contact {k} (grains {ids[K.pairs[k, 0]]}, "
-                          f"{ids[K.pairs[k, 1]]}) is {sid[k]}, which is not a grain id")
-    idx = np.where(none, -1, idx).astype(np.int64)
-    ok = none | (idx == K.pairs[:, 0]) | (idx == K.pairs[:, 1])
-    if not ok.all():
-        k = int(np.flatnonzero(~ok)[0])
-        raise FormatError(f"{source}: the sender of contact {k} is grain {sid[k]}, not one of its "
-                          f"grains {ids[K.pairs[k, 0]]}, {ids[K.pairs[k, 1]]}")
-    return Contacts(K.n_grains, K.pairs, attrs=dict(K.attrs, sender=idx), packing=pk,
-                    wall_forces=getattr(K, "wall_forces", None))
 
 
 def parse_box(text):

@@ -289,7 +289,10 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         ``K.attrs``: ``"normal"`` (unit vector from ``pairs[:,0]`` to
         ``pairs[:,1]``), ``"fn"``, ``"ft"`` when given, ``"force"`` when
         forces are known, ``"row"`` (index label of the table row), and every
-        other numeric column of the table under its own name.
+        other numeric column of the table under its own name. A ``sender``
+        column (the grain of the pair that rests on the other, by id, -1 for
+        none, as :func:`write_contacts` writes it) becomes ``"sender"`` as grain
+        indices, what ``gn.transmission(..., orientation="supports")`` reads.
     forces : ndarray, shape (M, D), or None
         Force exerted by ``K.pairs[:, 0]`` on ``K.pairs[:, 1]`` per contact,
         aligned to ``K.pairs``; None when the table has no force columns.
@@ -470,6 +473,9 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
                           GranetWarning, stacklevel=2)
     pairs = np.column_stack([a, b])[keep]
     attrs = {k2: attrs[k2][keep] for k2 in _column_order(attrs, cg.columns)}
+    for name in GRAIN_REFS:   # tables name grains by id; Contacts attributes by index
+        if name in attrs:
+            attrs[name] = _ids_as_indices(index, attrs[name], pairs, name, src, c, cg.index[keep])
     wf = wall_forces_from_rows(c[wall], ids, dim, tangential) if wall.any() else None
     if wf is None and c.attrs.get("wall_forces"):  # written by granet: K had wall forces, all zero
         wf = np.zeros((n, dim))
@@ -590,6 +596,28 @@ def to_tables(pk, K=None):
 
 #: Per-contact attributes that hold grain indices (tables hold external ids; -1 stays -1).
 GRAIN_REFS = ("sender",)
+
+
+def _ids_as_indices(index, values, pairs, name, src, table, labels):
+    """The grain ids of column ``name`` as grain indices (-1 stays -1); each must be one of the
+    contact's two grains (``FormatError``/``InputError`` naming the row otherwise)."""
+    v = np.asarray(values)
+    if v.dtype.kind == "f":
+        bad = ~np.isfinite(v) | (v != np.round(v))
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            fail(f"{name} {v[k]!r} is not a grain id", src, line_of(table, labels[k]), labels[k])
+        v = v.astype(np.int64)
+    none = v == -1
+    idx = index.get_indexer(v)
+    idx = np.where(none, -1, idx).astype(np.int64)
+    for k in np.flatnonzero((idx < 0) & ~none)[:1]:
+        fail(f"{name} {v[k]} is not a grain id", src, line_of(table, labels[k]), labels[k])
+    ok = none | (idx == pairs[:, 0]) | (idx == pairs[:, 1])
+    for k in np.flatnonzero(~ok)[:1]:
+        fail(f"{name} {v[k]} is not one of the contact's grains {index[pairs[k, 0]]}, "
+             f"{index[pairs[k, 1]]}", src, line_of(table, labels[k]), labels[k])
+    return idx
 
 
 def contact_columns(K, ids, dim):

@@ -222,3 +222,26 @@ def test_vtp_splits_contacts_at_the_periodic_side(tmp_path, cases):
     shift = np.round(raw[cross, 0] / 12.0) * 12.0
     np.testing.assert_allclose(img, pk.centres[K.pairs[cross, 1]] - np.column_stack([shift, 0 * shift]),
                                rtol=0, atol=1e-12)
+
+
+def test_from_tables_turns_sender_ids_into_indices_with_permuted_ids(tmp_path):
+    """write_contacts names senders by grain id; from_tables hands transmissions indices, so the
+    supports orientation of a re-read packing with shuffled ids is the original one."""
+    import granet as gn
+
+    pk, K = gn.datasets.load("deposition-2d")
+    g = np.random.default_rng(7)
+    perm = g.permutation(pk.n)
+    ids = g.choice(10**9, pk.n, replace=False)
+    pk2 = gn.Packing(pk.centres[perm], pk.radii[perm], ids=ids, on_floor=pk.on_floor[perm], box=pk.box)
+    inv = np.empty(pk.n, np.int64)
+    inv[perm] = np.arange(pk.n)
+    s = np.asarray(K.attrs["sender"])
+    K2 = gn.Contacts(pk.n, inv[K.pairs], attrs={"sender": np.where(s >= 0, inv[np.maximum(s, 0)], -1)},
+                     packing=pk2)
+    gn.io.write_grains(tmp_path / "g.csv", pk2)
+    gn.io.write_contacts(tmp_path / "c.csv", K2)
+    pk3, K3, _ = gn.io.from_tables(gn.io.read_grains(tmp_path / "g.csv"), gn.io.read_contacts(tmp_path / "c.csv"))
+    w = gn.propagate(gn.transmission(pk3, K3, orientation="supports")).weights
+    w0 = gn.propagate(gn.transmission(pk, K, orientation="supports")).weights
+    np.testing.assert_allclose(w, w0[perm], rtol=1e-12)
