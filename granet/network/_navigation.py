@@ -5,8 +5,9 @@ import numpy as np
 from ..packing._frame import upright_packing
 from .._errors import InputError
 from .._progress import bar as progress_bar, wanted
-from .._validate import threads
+from .._validate import number, threads
 from ._graph import Neighbours
+from ._nav_faces import FACE_TOL, plane_faces, vanishing, vertex_faces
 from ._nav_images import floor_height
 from ._nav_points import band, point_keys, row_keys
 from ._nav_surface import Shadows
@@ -20,7 +21,7 @@ _METHODS = ("set", "delaunay", "radical", "contacts")
 
 
 def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=None,
-                   faces=False, workers=None, progress=None):
+                   faces=False, face_tol=FACE_TOL, workers=None, progress=None):
     r"""The neighbour matrix C (first neighbours of every grain).
 
     Parameters
@@ -65,6 +66,12 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
         in 2D or coplanar ones in 3D, which extends to infinity, unless the
         floor's mirrors cut it), nan for ``"radical"``, 0 for contacts of K
         that are not faces.
+    face_tol : float, default 1e-9
+        Vanishing faces (granet's rule, see Notes): a pair whose face length
+        (2D) or area (3D) is below ``face_tol * (r_i + r_j)**(D-1)`` is not
+        a neighbour, unless it is a contact of K. 0 keeps every pair of the
+        triangulation, whose choice among grains on one sphere is decided
+        by round-off.
     workers : int, optional
         Threads for the triangulations (default: every available core; the
         result does not depend on it): ``"delaunay"`` and ``"radical"`` on
@@ -163,6 +170,26 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
       without vertex, or a degenerate proposal left unrepaired at the floor)
       is tested at the vertices of the sampled diagram on its face.
 
+    Vanishing faces (granet's own rule). Where more than D+1 grains lie on
+    one empty sphere (a square or cube of a lattice, four disks on one
+    circle; for ``"radical"`` an orthogonal sphere, for ``"set"`` a tangent
+    ball) the triangulation's diagonals among them are chosen by round-off,
+    and their faces are points (or, in 3D, segments): a rotation or a
+    renumbering of the grains changes them. Every pair whose face measure
+    is below ``face_tol * (r_i + r_j)**(D-1)`` is therefore removed, in
+    every method, so C does not depend on float noise. With plane bisectors
+    (``"delaunay"``, ``"radical"``, ``"set"`` for equal radii) the face is
+    measured exactly: the pair's bisector plane cut by the half-spaces of
+    the grains that are neighbours of both, and by the floor when it is a
+    wall (minimum images when periodic). For ``"set"`` with unequal radii
+    (curved faces) it is the polygon of the face's certified vertices: 2D,
+    the distance between the two vertices of a bounded face; 3D, the area
+    of the polygon of the vertices of a face whose vertices close a ring
+    about the pair; faces without such vertices (open, or without vertex)
+    are kept. A contact of K is never removed: C always contains K, and a
+    pair of K without a face of its own (touching grains whose face
+    vanishes) stays, with ``attrs["face"]`` its measured (zero) face.
+
     In periodic packings a far interior pair is found when one of its
     simplices spans less than :math:`m` along each periodic axis (above):
     holes wider than about :math:`m` across the periodic axes can lose faces
@@ -212,6 +239,11 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
         limit = float(max_gap)
         if not limit >= 0:
             raise InputError(f"max_gap must be >= 0 (np.inf for no limit), got {max_gap}")
+    face_tol = number(face_tol, "face_tol", lo=0.0)
+    protect = None
+    if contacts is not None and contacts.n_pairs:
+        cp = np.asarray(contacts.pairs, np.int64)
+        protect = np.unique(np.minimum(cp[:, 0], cp[:, 1]) * n + np.maximum(cp[:, 0], cp[:, 1]))
     if n < 2:
         pairs, gap, face = np.zeros((0, 2), np.int64), np.zeros(0), np.zeros(0)
     else:
@@ -220,7 +252,7 @@ def navigation_map(pk, contacts=None, method="set", max_gap=None, resolution=Non
             # neighbours do not depend on the frame; the floor and surface treatment
             # need "up" along the last axis (see upright_packing)
             pairs, gap, face = _tessellation_pairs(upright_packing(pk), method, limit, resolution,
-                                                   faces, workers, stage)
+                                                   faces, workers, stage, face_tol, protect)
     attrs = {"gap": gap}
     if faces:
         attrs["face"] = face
@@ -246,6 +278,39 @@ def _inside_keys(pk, near, far, mid):
         return near
     under = Shadows(pk.centres, pk.radii, pk.box).under(mid)
     return union_keys(near, far[under])
+
+
+def _solid_keys(pk, key, w, base, face_tol, protect, workers=1):
+    """``(near, far, mid)`` without the pairs whose plane face vanishes (see
+    :func:`plane_faces`), measured on the whole diagram (before the outer boundary)."""
+    near, far, mid = key
+    n = pk.n
+    every = union_keys(near, far) if far.size else near
+    r = pk.radii
+    least = face_tol * (r[every // n] + r[every % n]) ** (pk.dim - 1)
+    small = vanishing(plane_faces(pk.centres, w, every, n, pk.box, base, least=least,
+                                  workers=workers), every, n,
+                      r, pk.dim, face_tol, protect)
+    if not small.any():
+        return key
+    gone = every[small]
+    pos = np.minimum(np.searchsorted(gone, far), gone.size - 1)
+    stay = gone[pos] != far
+    pos = np.minimum(np.searchsorted(gone, near), gone.size - 1)
+    return near[gone[pos] != near], far[stay], mid[stay]
+
+
+def _solid_rows(ra, rb, x, owner, vertices, r, face_tol, protect):
+    """The row pairs whose set-Voronoi face does not vanish (see :func:`vertex_faces`)."""
+    tuples, points = vertices[0], vertices[1]
+    if not ra.size or not tuples.shape[0]:
+        return ra, rb
+    n = r.size
+    ga, gb = owner[ra] % n, owner[rb] % n
+    key = np.minimum(ga, gb).astype(np.int64) * n + np.maximum(ga, gb)
+    meas = vertex_faces(ra, rb, x, tuples, points)
+    keep = ~vanishing(meas, key, n, r, x.shape[1], face_tol, protect)
+    return ra[keep], rb[keep]
 
 
 def _missing(pairs, extra, n):
@@ -278,8 +343,10 @@ class _Stages:
         self.bar.close()
 
 
-def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None, stage=None):
-    """Sorted unique pairs, their gaps and (optionally) face measures."""
+def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None, stage=None,
+                        face_tol=0.0, protect=None):
+    """Sorted unique pairs, their gaps and (optionally) face measures; pairs whose face
+    vanishes (below ``face_tol``, see :mod:`._nav_faces`) removed unless in ``protect``."""
     stage = stage or (lambda name: None)
     stage("periodic images")
     n, r = pk.n, pk.radii
@@ -295,11 +362,15 @@ def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None, stag
         # slabs close up only where no grain of the packing is on an open side
         closed = periodic and bool(np.isfinite(pk.box).all())
         bounded = bool(np.isfinite(limit))
+        curved = face_tol > 0 and float(r.max()) > float(r.min())
         res = set_edges(x, r[owner % n], owner, n, resolution, full=faces, workers=workers,
-                        slabs=closed, stage=stage, vertices=bounded)
+                        slabs=closed, stage=stage, vertices=bounded or curved)
         if faces:
             tri, scale, point_row = res[3]
-        near, far, fa, fb, _ = row_keys(res[0], res[1], x, owner, r, limit)
+        ra, rb = res[0], res[1]
+        if curved:  # curved faces: measured by their certified vertices
+            ra, rb = _solid_rows(ra, rb, x, owner, res[-1], r, face_tol, protect)
+        near, far, fa, fb, _ = row_keys(ra, rb, x, owner, r, limit)
         which, mid = far_face_points(fa, fb, res[-1], x.shape[0]) if far.size else \
             (np.zeros(0, np.int64), np.zeros((0, pk.dim)))
         key = near, far[which], mid  # far pairs with each vertex of their face
@@ -315,6 +386,9 @@ def _tessellation_pairs(pk, method, limit, resolution, faces, workers=None, stag
         key, tri, scale, x, owner = out
         point_row = np.arange(x.shape[0])
     stage("pairs")
+    if face_tol > 0 and not (method == "set" and float(r.max()) > float(r.min())):
+        key = _solid_keys(pk, key, r * r if method == "radical" else np.zeros(n), base,
+                          face_tol, protect, workers)
     key = _inside_keys(pk, *key)
     pairs = np.column_stack([key // n, key % n])
     gap = _gaps(pk, pairs)  # minimum image: the smallest gap over the images
