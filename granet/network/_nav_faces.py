@@ -106,6 +106,45 @@ def _cutters(a, b, indptr, indices, every, out):
     return m
 
 
+@njit(cache=True, inline="always")
+def _clip(ps, pt, la, lb, lr, qs, qt, ma, mb, mr, m, al, be, r0):
+    """Cut the convex polygon (vertices ``ps, pt``; the edge leaving vertex k on the line
+    ``la s + lb t = lr``) by ``al s + be t <= r0``; returns its new vertex count."""
+    # Sutherland-Hodgman: clip the convex polygon by al s + be t <= r0; a new
+    # vertex is the intersection of the two lines (not an interpolation along a
+    # long edge), so its accuracy does not depend on the size of the start square
+    k_out = 0
+    for k in range(m):
+        l = k + 1 if k + 1 < m else 0
+        fk = al * ps[k] + be * pt[k] - r0
+        fl = al * ps[l] + be * pt[l] - r0
+        if fk <= 0.0:
+            qs[k_out], qt[k_out] = ps[k], pt[k]
+            if fk == 0.0 and fl > 0.0:  # leaving from the line itself
+                ma[k_out], mb[k_out], mr[k_out] = al, be, r0
+            else:
+                ma[k_out], mb[k_out], mr[k_out] = la[k], lb[k], lr[k]
+            k_out += 1
+        if (fk < 0.0 < fl) or (fl < 0.0 < fk):
+            det = la[k] * be - al * lb[k]
+            if det != 0.0:
+                qs[k_out] = (lr[k] * be - r0 * lb[k]) / det
+                qt[k_out] = (la[k] * r0 - al * lr[k]) / det
+            else:
+                f = fk / (fk - fl)
+                qs[k_out] = ps[k] + f * (ps[l] - ps[k])
+                qt[k_out] = pt[k] + f * (pt[l] - pt[k])
+            if fk < 0.0:  # leaving: the edge from here runs along the new line
+                ma[k_out], mb[k_out], mr[k_out] = al, be, r0
+            else:  # entering: along the old edge
+                ma[k_out], mb[k_out], mr[k_out] = la[k], lb[k], lr[k]
+            k_out += 1
+    for k in range(k_out):
+        ps[k], pt[k] = qs[k], qt[k]
+        la[k], lb[k], lr[k] = ma[k], mb[k], mr[k]
+    return k_out
+
+
 @njit(cache=True, nogil=True)
 def _plane_faces(x, w, lo, hi, indptr, indices, box, base, big, least):
     """Face measure of every pair ``(lo[p], hi[p])`` (see :func:`plane_faces`)."""
@@ -121,10 +160,13 @@ def _plane_faces(x, w, lo, hi, indptr, indices, box, base, big, least):
     for g in range(indptr.size - 1):
         most = max(most, indptr[g + 1] - indptr[g])
     cut = np.empty(2 * most + 2, np.int64)
-    ps = np.empty(2 * most + 8)
+    ps = np.empty(2 * most + 16)  # a cut adds one vertex at most
     pt = np.empty(ps.size)
     qs = np.empty(ps.size)
     qt = np.empty(ps.size)
+    # the line of the edge leaving each vertex: al s + be t = r0
+    la, lb, lr = np.empty(ps.size), np.empty(ps.size), np.empty(ps.size)
+    ma, mb, mr = np.empty(ps.size), np.empty(ps.size), np.empty(ps.size)
     floor = base == base  # not nan
     for p in range(n_pairs):
         a, b = lo[p], hi[p]
@@ -193,10 +235,14 @@ def _plane_faces(x, w, lo, hi, indptr, indices, box, base, big, least):
         for every in (False, True):
             # the face: the interval [t0, t1] (2D) or a polygon (3D) of the bisector, cut from
             # a segment (square) of half-side ``half`` about the foot
-            t0, t1 = -half, half
+            t0, t1 = -math.inf, math.inf
             m = 4
             ps[0], pt[0], ps[1], pt[1] = -half, -half, half, -half
             ps[2], pt[2], ps[3], pt[3] = half, half, -half, half
+            la[0], lb[0], lr[0] = 0.0, -1.0, half  # -t <= half, from (-h, -h) to (h, -h)
+            la[1], lb[1], lr[1] = 1.0, 0.0, half
+            la[2], lb[2], lr[2] = 0.0, 1.0, half
+            la[3], lb[3], lr[3] = -1.0, 0.0, half
             empty = False
             n_cut = _cutters(a, b, indptr, indices, every, cut)
             for q in range(n_cut + 1):
@@ -231,32 +277,16 @@ def _plane_faces(x, w, lo, hi, indptr, indices, box, base, big, least):
                         empty = True
                         break
                     continue
-                # Sutherland-Hodgman: clip the convex polygon by al s + be t <= r0
-                k_out = 0
-                for k in range(m):
-                    l = k + 1 if k + 1 < m else 0
-                    fk = al * ps[k] + be * pt[k] - r0
-                    fl = al * ps[l] + be * pt[l] - r0
-                    if fk <= 0.0:
-                        qs[k_out], qt[k_out] = ps[k], pt[k]
-                        k_out += 1
-                    if (fk < 0.0 < fl) or (fl < 0.0 < fk):
-                        f = fk / (fk - fl)
-                        qs[k_out] = ps[k] + f * (ps[l] - ps[k])
-                        qt[k_out] = pt[k] + f * (pt[l] - pt[k])
-                        k_out += 1
-                m = k_out
+                m = _clip(ps, pt, la, lb, lr, qs, qt, ma, mb, mr, m, al, be, r0)
                 if m < 3:
                     empty = True
                     break
-                for k in range(m):
-                    ps[k], pt[k] = qs[k], qt[k]
             if empty:
                 out[p] = 0.0
                 break
             if dim == 2:
                 out[p] = t1 - t0
-                bounded = -half < t0 and t1 < half
+                bounded = -math.inf < t0 and t1 < math.inf
             else:
                 area = 0.0
                 bounded = True
@@ -302,8 +332,9 @@ def plane_faces(x, w, keys, n, box=None, base=None, least=None, workers=1):
     Returns
     -------
     ndarray, shape (P,)
-        The measure; a face open to infinity is cut at a square (segment) of
-        half-side ``1000 |c_b - c_a|`` about its foot, so it is large, not inf.
+        The measure; a face open to infinity is inf in 2D and, in 3D, cut at a
+        square of half-side ``100 |c_b - c_a|`` about its foot (so large, not
+        inf, unless it is open only beyond that square, or has no width: a ray).
     """
     keys = np.asarray(keys, np.int64)
     if not keys.size:
@@ -315,7 +346,7 @@ def plane_faces(x, w, keys, n, box=None, base=None, least=None, workers=1):
     if box is not None:
         period[:-1] = np.asarray(box, float)
     d = x[hi] - x[lo]
-    big = 1e3 * np.sqrt((d * d).sum(axis=1) + np.abs(w[lo]) + np.abs(w[hi]))
+    big = 1e2 * np.sqrt((d * d).sum(axis=1) + np.abs(w[lo]) + np.abs(w[hi]))
     big[~(big > 0)] = 1.0
     least = np.zeros(keys.size) if least is None else np.ascontiguousarray(least, dtype=float)
     w = np.ascontiguousarray(w, dtype=float)

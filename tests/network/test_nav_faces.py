@@ -1,0 +1,137 @@
+"""Vanishing faces: C does not depend on which diagonals round-off picks (face_tol).
+
+Expected answers are independent of granet: the face-sharing neighbours of a
+lattice (spacing apart), a rotation (the same packing seen turned), a
+renumbering, and the face lengths of scipy's Voronoi of the centres.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial import Voronoi
+from scipy.spatial.transform import Rotation
+
+import granet as gn
+from granet.network._nav_faces import plane_faces
+
+METHODS = ["delaunay", "set", "radical"]
+
+
+def pair_set(pairs):
+    return set(map(tuple, np.asarray(pairs).tolist()))
+
+
+def rotation(dim, seed):
+    if dim == 3:
+        return Rotation.random(random_state=seed).as_matrix()
+    t = np.random.default_rng(seed).uniform(0, 2 * np.pi)
+    return np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+
+
+def lattice(dim, m=5, spacing=2.0):
+    return np.stack(np.meshgrid(*[np.arange(m)] * dim, indexing="ij"), -1).reshape(-1, dim) * spacing
+
+
+def face_sharing(x, spacing):
+    """Square (cubic) lattice neighbours: centres one spacing apart (a brute force)."""
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    i, j = np.nonzero(np.triu(np.isclose(d, spacing), 1))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("dim", [2, 3])
+@settings(max_examples=4, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_lattice_neighbours_are_the_face_sharing_ones(dim, method, seed):
+    x = lattice(dim)
+    want = face_sharing(x, 2.0)
+    R = rotation(dim, seed)
+    down = R @ np.r_[np.zeros(dim - 1), -1.0]
+    for pk in (gn.Packing(x, 1.0, floor=None), gn.Packing(x @ R.T, 1.0, down=down, floor=None)):
+        for max_gap in (None, np.inf):
+            C = gn.navigation_map(pk, method=method, max_gap=max_gap)
+            assert pair_set(C.pairs) == want
+            deg = np.bincount(C.pairs.ravel(), minlength=pk.n)
+            interior = ((x > 0) & (x < x.max())).all(axis=1)
+            assert (deg[interior] == 2 * dim).all()
+    # face_tol=0: the triangulation's own pairs, diagonals among them
+    assert len(pair_set(gn.navigation_map(pk, method=method, face_tol=0).pairs)) > len(want)
+
+
+def test_contacts_are_kept_when_their_face_vanishes():
+    x = lattice(2, m=2)  # one square: the diagonals have a point face
+    pk = gn.Packing(x, 1.0, floor=None)
+    K = gn.Contacts(pk.n, [[0, 3]])
+    C = gn.navigation_map(pk, contacts=K, method="delaunay", faces=True)
+    assert (0, 3) in pair_set(C.pairs) and (1, 2) not in pair_set(C.pairs)
+    assert pair_set(C.pairs) - {(0, 3)} == face_sharing(x, 2.0)
+
+
+def test_face_tol_is_checked():
+    pk = gn.Packing(lattice(2, m=2), 1.0)
+    for bad in (-1.0, np.nan, "x"):
+        with pytest.raises(gn.InputError, match="face_tol"):
+            gn.navigation_map(pk, face_tol=bad)
+
+
+def test_plane_faces_match_scipy_voronoi_lengths():
+    g = np.random.default_rng(3)
+    x = g.uniform(0, 10, (60, 2))
+    v = Voronoi(x)
+    keys, length = [], []
+    for (a, b), ridge in zip(v.ridge_points, v.ridge_vertices):
+        if -1 in ridge:
+            continue
+        keys.append(min(a, b) * len(x) + max(a, b))
+        length.append(np.linalg.norm(v.vertices[ridge[0]] - v.vertices[ridge[1]]))
+    every = np.unique(np.sort(v.ridge_points, axis=1) @ [len(x), 1])
+    meas = plane_faces(x, np.zeros(len(x)), every, len(x))
+    pos = np.searchsorted(every, keys)
+    np.testing.assert_allclose(meas[pos], length, rtol=1e-9, atol=1e-12)
+    open_ = np.setdiff1d(every, keys)
+    assert np.isinf(meas[np.searchsorted(every, open_)]).all()
+
+
+def _deposition(dim, n, seed):
+    pk, K = gn.generate.deposition(n, dim=dim, radii=1.0, seed=seed, progress=False)
+    return pk.centres, pk.radii, K
+
+
+@pytest.mark.parametrize("dim,n", [(2, 500), (3, 700)])
+@pytest.mark.parametrize("method", ["delaunay", "set"])
+@settings(max_examples=3, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_rotated_deposition_has_the_same_neighbours_and_layers(dim, n, method, seed):
+    """Equal radii: many grains on one sphere. The floor turns with the packing
+    (found again, "auto"); the box is dropped (periodic axes cannot turn)."""
+    c, r, K = _deposition(dim, n, 1)
+    R = rotation(dim, seed)
+    down = R @ np.r_[np.zeros(dim - 1), -1.0]
+    a = gn.Packing(c, r)
+    b = gn.Packing(c @ R.T, r, down=down)
+    assert (a.on_floor == b.on_floor).all()
+    for max_gap in (None, np.inf):
+        Ca = gn.navigation_map(a, contacts=K, method=method, max_gap=max_gap)
+        Cb = gn.navigation_map(b, contacts=K, method=method, max_gap=max_gap)
+        assert pair_set(Ca.pairs) == pair_set(Cb.pairs)
+    # one T for both (the transmissions' own orientation of contacts at equal heights
+    # turns with round-off, which is not the navigation map's business)
+    T = gn.transmission(a, K, orientation="supports")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gn.GranetWarning)  # few thick layers: equal radii
+        la, lb = gn.layers(Ca, T), gn.layers(Cb, T)
+    assert (la.layer == lb.layer).all()
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_permuted_ids_give_the_same_neighbours(method):
+    c, r, _ = _deposition(3, 700, 2)
+    p = np.random.default_rng(5).permutation(len(r))
+    a = gn.navigation_map(gn.Packing(c, r), method=method)
+    b = gn.navigation_map(gn.Packing(c[p], r[p]), method=method)
+    back = np.sort(p[b.pairs], axis=1)
+    assert pair_set(a.pairs) == pair_set(back)
