@@ -82,6 +82,9 @@ The seed of a realisation seeds two independent streams (spawned with
 transmission rule; sweep points share seeds (common random numbers). For
 imported packings the seed fills ``{seed}`` in the file names.
 
+One huge packing is streamed through slabs on Dask by :func:`propagate_slabs`
+(:class:`Slabs`; docs/scale.md).
+
 A script that starts a local cluster (``scheduler=None``) must guard its
 entry point with ``if __name__ == "__main__":``: the workers are new
 processes that import the script.
@@ -102,7 +105,9 @@ Examples
 from ._aggregate import Ensemble
 from ._realise import TABLES, Realisation, realise
 from ._run import EnsembleError, ensemble, plan
+from ._slabs import Slabs, propagate_slabs, slab_labels
 from ._spec import DEFAULTS, load_spec, realisation_key
 
 __all__ = ["ensemble", "Ensemble", "EnsembleError", "Realisation", "realise", "plan",
-           "load_spec", "realisation_key", "DEFAULTS", "TABLES"]
+           "load_spec", "realisation_key", "DEFAULTS", "TABLES", "Slabs", "propagate_slabs",
+           "slab_labels"]
