@@ -139,7 +139,9 @@ def _cut(T, lab, k):
 
 
 def _build(part):
-    return _Slab(**part)
+    slab = _Slab(**part)
+    slab.run(np.zeros(slab.n), ())  # the sub-transmission's order and sweep plan made once, here
+    return slab
 
 
 def _run(slab, b, *inflows):
