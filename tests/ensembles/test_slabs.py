@@ -223,3 +223,15 @@ def test_million_grains_on_two_workers_equal_direct(cluster):
     w0 = np.random.default_rng(1).exponential(1.0, n)
     assert close(S.propagate(w0=w0).weights, gn.propagate(T, w0=w0).weights)
     assert S.boundary.sum() < 0.05 * n  # only the boundary inflows travel
+
+
+def test_small_cases_and_ordered_ids_on_the_cluster(cluster):
+    T = chain(4)
+    S = Slabs(T, 9, client=cluster)  # five empty slabs, on both workers
+    assert S.propagate().weights.tolist() == [1, 2, 3, 4]
+    assert propagate_slabs(T, slabs=np.array([0, 0, 2, 2]), client=cluster).weights.tolist() == [1, 2, 3, 4]
+    n, src, dst, q, floor = deposition_like(200_000)  # ids as generated
+    T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor)
+    ref = gn.propagate(T)
+    res = propagate_slabs(T, slabs=3, client=cluster)
+    assert close(res.weights, ref.weights) and close(res.floor, ref.floor)
