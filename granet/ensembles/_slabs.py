@@ -228,9 +228,10 @@ class Slabs:
         else:
             ws = sorted(client.scheduler_info()["workers"])
             self._workers = [[ws[s % len(ws)]] for s in range(k)]
-            # (a list: a dict is scattered value by value under its keys)
-            self._slabs = [client.submit(_build, client.scatter([p], workers=w)[0], workers=w, pure=False)
-                           for p, w in zip(parts, self._workers)]
+            # (a list: a dict is scattered value by value under its keys; hash=False: equal
+            # slabs, e.g. empty ones, would share one key and be released together)
+            data = [client.scatter([p], workers=w, hash=False)[0] for p, w in zip(parts, self._workers)]
+            self._slabs = [client.submit(_build, d, workers=w, pure=False) for d, w in zip(data, self._workers)]
             client.gather(self._slabs)  # built (and their kernels warmed) before any timing
 
     def propagate(self, w0=None, load=None, check=True):
