@@ -202,6 +202,8 @@ class Slabs:
         if T.nonlinear:
             raise InputError("a non-linear rule is not streamed through slabs (its fractions need the "
                              "sender's final weight); propagate it with gn.propagate")
+        if client is not None and not (hasattr(client, "submit") and hasattr(client, "scatter")):
+            raise InputError(f"client must be a dask.distributed.Client or None, got {type(client).__name__}")
         n = T.n_grains
         if np.ndim(slabs) == 0:
             lab = slab_labels(T, slabs, by)

@@ -147,6 +147,11 @@ def test_bad_input_is_named():
         Slabs(T, 2, by="depth")
     with pytest.raises(gn.InputError, match="needs a transmission with a packing"):
         Slabs(T, 2, by="height")
+    with pytest.raises(gn.InputError, match="client must be a dask.distributed.Client"):
+        Slabs(T, 2, client="tcp://nowhere")
+    with pytest.raises(gn.InputError, match="non-linear"):
+        Slabs(gn.transmission(*gn.generate.deposition(30, seed=0), nonlinear=True,
+                              rule=lambda s, d, w, pk: np.ones(len(s))), 2)
 
 
 def test_empty_transmission():
