@@ -16,9 +16,10 @@ from scipy.special import digamma, polygamma
 from .._errors import InputError
 from .._sorting import groups as layer_groups
 from .._validate import as_float_array, as_index_array, rng
-from ._gof import empty_gof, gof_columns
+from ._gof import TAIL_P, _hill, _qname, empty_gof, gof_columns, tail_verdict
 from ._stable import _COLUMNS as _STABLE_COLUMNS
-from ._stable import MIN_STABLE, fit_stable
+from ._stable import MIN_STABLE, _degenerate, _fit_note, fit_stable
+from ._stable_batch import fit_many
 
 __all__ = ["normalised_weights", "weight_histogram", "fit_exponential_tail", "qmodel_pdf",
            "fit_gamma", "fit_layers", "lorenz_curve", "load_concentration"]
@@ -287,21 +288,37 @@ def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
                min_grains=MIN_STABLE, tail_min=1.0, seed=None, n_gof=100):
     """A Lévy-stable fit of P(v) in every layer (v = w / layer mean).
 
-    Provenance: the paper's per-layer law (Section 9, Eq. 17) fitted with :func:`fit_stable`.
+    Provenance: the paper's per-layer law (Section 9, Eq. 17) fitted with :func:`fit_stable`;
+    for ``method="cf"`` all layers are fitted together (granet's batching, see below).
 
     Parameters
     ----------
     weights : array_like, shape (N,)
     layer : array_like of int or Layers
-    method, beta, n_boot, ci, n_gof
+    method, beta, ci, n_gof
         As in :func:`fit_stable`.
+    n_boot : int or "auto"
+        Bootstrap replicates of each layer's intervals, as in :func:`fit_stable`. ``"auto"``:
+        sized to the data, ⌈10⁷ / N⌉ clipped to [50, 200] for N fitted values in all (the
+        percentile intervals' Monte-Carlo error, ≈ √(0.025/B) in coverage, stays below 2.2 %
+        while the work stays below ~10⁷ resampled values).
     min_grains : int
         Layers with fewer grains are listed with NaN fits and a ``note``
         saying so (default 200, :func:`fit_stable`'s ``min_n``).
     tail_min : float
-        Start of the exponential-tail fit (:func:`fit_exponential_tail`, no
+        Start of the exponential-tail fit (:func:`fit_exponential_tail`'s decay length, no
         bootstrap) in units of the layer mean.
     seed : int or Generator, optional
+
+    With ``method="cf"`` the layers are fitted together (``granet.analysis._stable_batch``):
+    the point estimates equal :func:`fit_stable`'s to rounding, the intervals are the same
+    bootstrap with another random stream; a layer whose intervals contain the pooled shape
+    (γ₀, β₀) of all fitted layers is tested against one null distribution drawn at that
+    shape for layers of about its size (``gof_null`` = "pooled"), the others against their
+    own parametric bootstrap (``"own"``); the fitted tail quantiles ``q_fit_*`` come from the
+    Monte-Carlo reference sample of the KS test, corrected at the pooled shape by scipy's
+    exact quantiles (accurate to ~1 % of the scale at 1 %/99 %, a few % at 0.1 %/99.9 %).
+    Other methods fit layer by layer with :func:`fit_stable`.
 
     Returns
     -------
@@ -310,7 +327,9 @@ def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
         ``tail_decay`` (exponential decay length of P(v) above ``tail_min``;
         NaN with fewer than 5 tail values), then the columns of
         :func:`fit_stable` (``gamma``, ``beta``, ``scale``, ``loc``, ``loc0``
-        and their bounds, the goodness of fit, ``tail_evidence`` and ``note``) for v.
+        and their bounds, the goodness of fit, ``tail_evidence`` and ``note``) for v,
+        and ``gof_null`` (where the KS p-value's null distribution comes from: "pooled",
+        "own", or "" without a p-value).
 
     Examples
     --------
@@ -326,25 +345,75 @@ def fit_layers(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
     w, lay = _weights_layers(weights, _layer_of(layer))
     v = normalised_weights(w, lay)
     g = rng(seed)
+    groups = [(a, sel, v[sel][np.isfinite(v[sel])]) for a, sel in layer_groups(lay, lay >= 0)]
+    fitted = [k for k, (_, _, x) in enumerate(groups) if not _degenerate(x, min_grains)]
+    if isinstance(n_boot, str):
+        if n_boot != "auto":
+            raise InputError(f"n_boot must be an integer >= 0 or 'auto', got {n_boot!r}")
+        total = sum(groups[k][2].size for k in fitted)
+        n_boot = int(np.clip(np.ceil(1e7 / max(total, 1)), 50, 200))
+    n_boot = int(n_boot)
+    batch = {}
+    if method == "cf" and fitted:
+        res = fit_many([groups[k][2] for k in fitted], beta, n_boot, ci, int(n_gof), g)
+        batch = dict(zip(fitted, res))
     rows = []
-    for a, sel in layer_groups(lay, lay >= 0):
-        x = v[sel]
-        x = x[np.isfinite(x)]
+    for k, (a, sel, x) in enumerate(groups):
+        t = x[x > tail_min] - tail_min
         base = {"layer": int(a), "n_grains": int(sel.size), "mean_w": float(w[sel].mean()),
                 "var_v": float(x.var()) if x.size else np.nan,
-                "tail_decay": (float(fit_exponential_tail(x, tail_min, n_boot=0).decay[0])
-                               if np.sum(x > tail_min) >= 5 else np.nan)}
-        if x.size >= 10 and np.ptp(x) > 0:
+                "tail_decay": float(t.mean()) if t.size >= 5 else np.nan, "gof_null": ""}
+        if k in batch:
+            base.update(_batch_row(x, batch[k], int(n_gof)))
+        elif x.size >= 10 and np.ptp(x) > 0:
             fit = fit_stable(x, method=method, beta=beta, n_boot=n_boot, ci=ci, seed=g,
                              n_gof=n_gof, min_n=min_grains).iloc[0]
             base.update(fit.drop("n").to_dict())
+            base["gof_null"] = "own" if n_gof > 0 and k in fitted else ""
         else:
             base.update({c: np.nan for c in _STABLE_COLUMNS if c != "n"})
             base.update(method=method, tail_evidence="", note=f"{x.size} values (constant or < 10): no fit")
         rows.append(base)
     cols = ["layer", "n_grains", "mean_w", "var_v", "tail_decay"] + [c for c in _STABLE_COLUMNS
-                                                                      if c != "n"]
+                                                                      if c != "n"] + ["gof_null"]
     return pd.DataFrame(rows, columns=cols)
+
+
+def _batch_row(x, r, n_gof):
+    """The fit_stable columns of one layer from its batched fit ``r`` (``fit_many``)."""
+    row = {"method": "cf"}
+    for k, name in enumerate(("gamma", "beta", "scale", "loc", "loc0")):
+        row[name] = float(r["point"][k])
+        row[name + "_lo"], row[name + "_hi"] = (float(b) for b in r["bounds"][k])
+    gof = {"ks_stat": r["d_obs"], "ks_pvalue": r["pvalue"], "n_gof": n_gof}
+    for p, o, f in zip(TAIL_P, np.quantile(x, TAIL_P), r["q_fit"]):
+        gof[f"q_obs_{_qname(p)}"], gof[f"q_fit_{_qname(p)}"] = float(o), float(f)
+    h = _hill(x[np.isfinite(x) & (x > 0)])
+    gof.update(hill=h["alpha"], hill_lo=h["alpha_lo"], hill_hi=h["alpha_hi"], hill_k=int(h["k"]),
+               tail_evidence=tail_verdict(h["alpha_hi"], r["pvalue"]))
+    row.update(gof, note=_fit_note(x, gof, "the Monte-Carlo reference does not resolve them"),
+               gof_null=r["gof_null"])
+    return row
+
+
+def _fit_layers_each(weights, layer, method="cf", beta=None, n_boot=200, ci=0.95,
+                     min_grains=MIN_STABLE, tail_min=1.0, seed=None, n_gof=100):
+    """:func:`fit_layers` layer by layer with :func:`fit_stable` (the reference of the batched
+    path in the tests)."""
+    w, lay = _weights_layers(weights, _layer_of(layer))
+    v = normalised_weights(w, lay)
+    g = rng(seed)
+    rows = []
+    for a, sel in layer_groups(lay, lay >= 0):
+        x = v[sel]
+        x = x[np.isfinite(x)]
+        base = {"layer": int(a), "n_grains": int(sel.size)}
+        if x.size >= 10 and np.ptp(x) > 0:
+            fit = fit_stable(x, method=method, beta=beta, n_boot=n_boot, ci=ci, seed=g,
+                             n_gof=n_gof, min_n=min_grains).iloc[0]
+            base.update(fit.drop("n").to_dict())
+        rows.append(base)
+    return pd.DataFrame(rows)
 
 
 def lorenz_curve(weights):

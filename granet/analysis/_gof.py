@@ -80,14 +80,18 @@ def hill_estimator(x, k=None, ci=0.95):
     (316, True)
     """
     v = as_float_array(x, "x", finite=False).ravel()
-    v = v[np.isfinite(v) & (v > 0)]
+    return pd.DataFrame([_hill(v[np.isfinite(v) & (v > 0)], k, ci)])
+
+
+def _hill(v, k=None, ci=0.95):
+    """The row of :func:`hill_estimator` for the positive finite values ``v``, as a dict."""
     n = v.size
     row = {"n": n, "k": 0, "x_k": np.nan, "alpha": np.nan, "alpha_lo": np.nan, "alpha_hi": np.nan,
            "note": f"{n} positive values (< 10): no tail index"}
     if not 0 < ci < 1:
         raise InputError(f"ci must lie in (0, 1), got {ci}")
     if n < 10:
-        return pd.DataFrame([row])
+        return row
     k = int(np.floor(np.sqrt(n))) if k is None else int(k)
     if not 1 <= k < n:
         raise InputError(f"k must lie in [1, {n - 1}] for {n} positive values, got {k}")
@@ -100,7 +104,7 @@ def hill_estimator(x, k=None, ci=0.95):
     row.update(k=k, x_k=float(top[k]), alpha=float(a), alpha_lo=float(a * lo) if lo > 0 else 0.0,
                alpha_hi=float(a * (1 + z / np.sqrt(k))),
                note="" if lg > 0 else f"the {k + 1} largest values are equal: no tail (α = inf)")
-    return pd.DataFrame([row])
+    return row
 
 
 def _ks(xs, F):

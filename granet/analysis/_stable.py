@@ -295,8 +295,10 @@ def _stable_refit(method, beta):
             q = np.percentile(X, [5, 25, 50, 75, 95], axis=1).T
             return np.column_stack(_mcculloch(q, beta))
     elif method == "cf":
+        from ._stable_batch import cf_fit_rows
+
         def fit(X):
-            return np.array([_cf_fit(r, beta) for r in X])
+            return cf_fit_rows(X, beta)
     else:
         def fit(X):
             return np.array([_mle(r, beta) for r in X])
@@ -561,13 +563,18 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=
         row[name] = point[k]
         row[name + "_lo"], row[name + "_hi"] = bounds[k]
     row.update(gof)
+    row["note"] = _fit_note(x, gof)
+    return pd.DataFrame([row], columns=_COLUMNS)
+
+
+def _fit_note(x, gof, why="scipy's stable CDF does not bracket them"):
+    """The ``note`` of a stable fit of ``x`` with goodness-of-fit columns ``gof``."""
     notes = []
     if x.min() >= 0 and gof["q_fit_0_1"] < 0:
         notes.append("the fitted law puts mass on negative values of a non-negative sample")
     missing = [k[6:].replace("_", ".") + " %" for k in gof if k.startswith("q_fit_")
                and not np.isfinite(gof[k])]
     if missing:
-        notes.append("fitted quantile(s) at " + ", ".join(missing) + " could not be computed "
-                     "(scipy's stable CDF does not bracket them): NaN")
-    row["note"] = "; ".join(notes)
-    return pd.DataFrame([row], columns=_COLUMNS)
+        notes.append("fitted quantile(s) at " + ", ".join(missing) + f" could not be computed "
+                     f"({why}): NaN")
+    return "; ".join(notes)
