@@ -33,6 +33,12 @@ def figures(a, dpi=100):
         return {}
     slice_note = (" A 3D packing is shown as the vertical slice through the middle of the box "
                   "(grains cut by the plane, drawn as their cross-sections).") if pk.dim == 3 else ""
+    from ..plot._pictures import BIN_ABOVE
+
+    if pk.n > BIN_ABOVE:
+        slice_note += (f" With more than {BIN_ABOVE:,} grains the picture is a binned map "
+                       "(one pixel ≈ one grain): force chains as the largest transmitted weight "
+                       "per pixel, layers as the mean colour per pixel, elements not outlined.")
     out = _measured_figures(a, slice_note)
     if res is None:   # no gravity in the plane: the measured network only
         for fig, _ in out.values():
