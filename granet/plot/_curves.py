@@ -68,12 +68,12 @@ def weight_distribution(weights, layering=None, ax=None, bins=40, fits=("gamma",
     x = np.linspace(max(float(v.min()), 1e-3), float(v.max()), 300)
     fitted = {}
     if "gamma" in fits and (v > 0).sum() >= 10 and np.ptp(v) > 1e-9 * np.abs(v).max():
-        g = analysis.fit_gamma(v, n_boot=0)
+        g = analysis.fit_gamma(v, n_boot=0, n_gof=0)
         k = float(g["k"].iloc[0])
         fitted["gamma"] = g
         ax.plot(x, stats.gamma.pdf(x, a=k, scale=1 / k), "-", label=f"Gamma, k = {k:.2f}")
     if "exponential" in fits and (v > 1).sum() >= 5 and np.ptp(v) > 1e-9 * np.abs(v).max():
-        e = analysis.fit_exponential_tail(v, v_min=1.0, n_boot=0)
+        e = analysis.fit_exponential_tail(v, v_min=1.0, n_boot=0, n_gof=0)
         v0 = float(e["decay"].iloc[0])
         frac = (v > 1).mean()
         xt = x[x > 1]
@@ -81,7 +81,7 @@ def weight_distribution(weights, layering=None, ax=None, bins=40, fits=("gamma",
                 label=fr"exp. tail, $v_0$ = {v0:.2f}")
         fitted["exponential"] = e
     if "stable" in fits and v.size >= 10 and np.ptp(v) > 1e-9 * np.abs(v).max():
-        s = analysis.fit_stable(v, n_boot=0)
+        s = analysis.fit_stable(v, n_boot=0, n_gof=0)
         a, b, c, d = (float(s[k].iloc[0]) for k in ("gamma", "beta", "scale", "loc"))
         fitted["stable"] = s
         xs = np.linspace(x[0], x[-1], 80)
