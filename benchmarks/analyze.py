@@ -16,6 +16,12 @@ Printed: both times, their ratio (target <= 3) and the peak resident memory of t
 run (VmHWM, reset before it through /proc/self/clear_refs; it includes the interpreter and
 the compiled libraries) per grain (target <= 2 kB), with the load average of the shared
 machine. ``--million``: also 10⁶ grains. ``--profile``: the top functions of analyze.
+
+Measured 2026-12-25 (branch h-stats, 2 cores shared, load average 9-15 during the run, so
+both times are inflated and noisy): N = 2·10⁵, 401 layers: pipeline 49.0 s / analyze
+202 s (ratio 4.1), ids permuted 20.1 s / 106 s (ratio 5.3); peak RSS 1976 / 2263 MB
+(10-12 kB per grain). Targets (3 x, 2 kB/grain) not met: the rest is the pooled fits'
+bootstraps at full N, writing the CSV tables and the HTML (profile with --profile).
 """
 
 import os
