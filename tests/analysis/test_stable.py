@@ -69,10 +69,15 @@ def test_bootstrap_is_reproducible_and_no_boot_gives_nan():
     assert np.isnan(c.gamma_lo[0]) and c.gamma[0] == a.gamma[0]
 
 
-@pytest.mark.parametrize("bad", [[1.0] * 50, [1.0, 2.0], [np.nan] * 20])
-def test_bad_samples_are_refused(bad):
+def test_bad_samples_are_refused():
     with pytest.raises(InputError):
-        ga.fit_stable(bad)
+        ga.fit_stable([np.nan] * 20)
+
+
+@pytest.mark.parametrize("sample, why", [([1.0] * 50, "constant sample"), ([1.0, 2.0], "too few samples")])
+def test_degenerate_samples_give_a_row_saying_why(sample, why):
+    row = ga.fit_stable(sample).iloc[0]
+    assert np.isnan(row.gamma) and why in row.note
 
 
 def test_bad_options_are_refused():
