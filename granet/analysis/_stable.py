@@ -296,6 +296,31 @@ def _mle(x, beta=None):
     return float(a), float(b), float(c), float(d)
 
 
+def _cf_terms(Z):
+    """exp(i Z t) on the grid t = 0.1, 0.2, …, 1 (``_CF_T``) as powers of exp(0.1 i Z)."""
+    e1 = np.exp(1j * _CF_T[0] * Z)
+    return np.cumprod(np.broadcast_to(e1[..., None], Z.shape + (_CF_T.size,)), axis=-1)
+
+
+def cf_fit_rows(X, beta=None, chunk=2_000_000):
+    """CF estimates of every row of a (B, n) array, vectorised -> (B, 4) (the refits of the
+    parametric bootstrap; equal to ``_cf_fit`` per row to ~1e-10)."""
+    X = np.asarray(X, float)
+    out = np.empty((X.shape[0], 4))
+    step = max(1, chunk // max(X.shape[1] * _CF_T.size, 1))
+    for s in range(0, X.shape[0], step):
+        R = X[s:s + step]
+        q = np.percentile(R, [5, 25, 50, 75, 95], axis=1).T
+        a, b, c, d = _mcculloch(q, beta)
+        for _ in range(2):
+            with np.errstate(over="ignore", invalid="ignore"):   # a degenerate replicate: c ~ 0
+                phi = _cf_terms((R - d[:, None]) / c[:, None]).mean(axis=1)
+            a1, b1, c1, d1 = _cf_regress(phi, beta)
+            a, b, d, c = a1, b1, d + c * d1, c * c1
+        out[s:s + step] = np.column_stack([a, b, c, d])
+    return out
+
+
 def _stable_refit(method, beta):
     """The estimator of ``method`` applied to every row of a (B, n) array -> (B, 4)."""
     if method == "quantile":
@@ -303,8 +328,6 @@ def _stable_refit(method, beta):
             q = np.percentile(X, [5, 25, 50, 75, 95], axis=1).T
             return np.column_stack(_mcculloch(q, beta))
     elif method == "cf":
-        from ._stable_batch import cf_fit_rows
-
         def fit(X):
             return cf_fit_rows(X, beta)
     else:

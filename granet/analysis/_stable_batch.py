@@ -30,7 +30,7 @@ import numpy as np
 
 from ._gof import TAIL_P, _ks
 from ._stable import (_CF_T, _cf_bootstrap, _cf_regress, _cms, _loc0, _mcculloch, _stable_cdf,
-                      _stable_draw, _uniforms)
+                      _stable_draw, _uniforms, cf_fit_rows)
 
 #: layer sizes within this factor share one pooled null distribution
 SIZE_BIN = 1.25
@@ -55,30 +55,6 @@ def cf_points(samples, beta=None):
         a1, b1, c1, d1 = _cf_regress(phi, beta)
         a, b, d, c = a1, b1, d + c * d1, c * c1
     return np.column_stack([a, b, c, d])
-
-
-def _cf_terms(Z):
-    """exp(i Z t) on the grid t = 0.1, 0.2, …, 1 (``_CF_T``) as powers of exp(0.1 i Z)."""
-    e1 = np.exp(1j * _CF_T[0] * Z)
-    return np.cumprod(np.broadcast_to(e1[..., None], Z.shape + (_CF_T.size,)), axis=-1)
-
-
-def cf_fit_rows(X, beta=None, chunk=2_000_000):
-    """CF estimates of every row of a (B, n) array, vectorised -> (B, 4) (the refits of the
-    parametric bootstrap; equal to ``_cf_fit`` per row to ~1e-10)."""
-    X = np.asarray(X, float)
-    out = np.empty((X.shape[0], 4))
-    step = max(1, chunk // max(X.shape[1] * _CF_T.size, 1))
-    for s in range(0, X.shape[0], step):
-        R = X[s:s + step]
-        q = np.percentile(R, [5, 25, 50, 75, 95], axis=1).T
-        a, b, c, d = _mcculloch(q, beta)
-        for _ in range(2):
-            phi = _cf_terms((R - d[:, None]) / c[:, None]).mean(axis=1)
-            a1, b1, c1, d1 = _cf_regress(phi, beta)
-            a, b, d, c = a1, b1, d + c * d1, c * c1
-        out[s:s + step] = np.column_stack([a, b, c, d])
-    return out
 
 
 def null_ks(a, b, n, n_gof, beta, g):

@@ -74,7 +74,7 @@ def test_bad_samples_are_refused():
         ga.fit_stable([np.nan] * 20)
 
 
-@pytest.mark.parametrize("sample, why", [([1.0] * 50, "constant sample"), ([1.0, 2.0], "too few samples")])
+@pytest.mark.parametrize("sample, why", [([1.0] * 300, "constant sample"), ([1.0, 2.0], "too few samples")])
 def test_degenerate_samples_give_a_row_saying_why(sample, why):
     row = ga.fit_stable(sample).iloc[0]
     assert np.isnan(row.gamma) and why in row.note
