@@ -1,8 +1,13 @@
 import argparse
 
 import pandas as pd
+import pytest
 
 from granet.ensembles._cli import add_parser, main
+
+# small depositions with a Delaunay C have a few thin layers, and the layering says so: not what
+# these tests check
+pytestmark = pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 
 
 def test_subcommand_hook_and_outputs(tmp_path, capsys):

@@ -15,6 +15,10 @@ from granet.ensembles._store import done_keys
 from ensemble_helpers import PAUSE, frames_equal, small_spec
 
 pytest.importorskip("dask.distributed")
+
+# small depositions with a Delaunay C have a few thin layers, and the layering says so: not what
+# these tests check
+pytestmark = pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 N = 10
 
 

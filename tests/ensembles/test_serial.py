@@ -11,6 +11,10 @@ from granet.ensembles._store import done_keys, table_path
 
 from ensemble_helpers import frames_equal, small_spec
 
+# small depositions with a Delaunay C have a few thin layers, and the layering says so: not what
+# these tests check
+pytestmark = pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
+
 
 def direct(seed, n=300):
     """The documented pipeline of one realisation, written out by hand."""
