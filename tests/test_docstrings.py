@@ -18,7 +18,14 @@ HAVE_EXAMPLES = {"granet.generate._deposition", "granet.generate._qmodel", "gran
                  "granet.io._tables", "granet.io._write"}
 
 
-@pytest.mark.parametrize("name", MODULES)
+#: modules whose examples warn, and the start of the warning: expected of the example's input, not
+#: what it shows (the ensemble examples' small depositions have a few thin layers)
+WARN = {"granet.ensembles": "degenerate layering", "granet.ensembles._run": "degenerate layering"}
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(m, marks=pytest.mark.filterwarnings(f"ignore:{WARN[m]}:granet.GranetWarning"))
+    if m in WARN else m for m in MODULES])
 def test_docstring_examples(name):
     mod = importlib.import_module(name)
     finder = doctest.DocTestFinder(exclude_empty=True)

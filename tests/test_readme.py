@@ -3,10 +3,13 @@ as written (in order, one namespace, from a clean working directory that sees th
 ``tests/data`` where the repository root has it, so the recipes on "your data" run with the
 paths they show and write nothing into the clone), nothing points outside the clone."""
 
+import contextlib
 import re
 from pathlib import Path
 
 import pytest
+
+from granet import GranetWarning
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
@@ -50,8 +53,11 @@ def test_every_python_block_runs(doc, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     ns = {"__name__": "__readme__"}
     for k, code in enumerate(blocks):
+        # a block that says it warns ("# warns: ...") must; the others must not (pyproject's filter)
+        expect = pytest.warns(GranetWarning) if "# warns" in code else contextlib.nullcontext()
         try:
-            exec(compile(code, f"{doc} python block {k + 1}", "exec"), ns)
+            with expect:
+                exec(compile(code, f"{doc} python block {k + 1}", "exec"), ns)
         except Exception as e:  # noqa: BLE001 - the message names the block
             pytest.fail(f"{doc} python block {k + 1} fails: {type(e).__name__}: {e}")
     if doc in ("README.md", "docs/index.md"):
