@@ -63,6 +63,9 @@ def resolves(target, module, cls=None):
         name = f"{ctx}.{target}" if ctx else target
         if locate(name) is not None:
             return True
+        owner, _, attr = name.rpartition(".")    # an instance attribute another class documents
+        if owner and inspect.isclass(locate(owner)) and attr in _documented_attributes(locate(owner)):
+            return True
     return False
 
 
@@ -156,6 +159,8 @@ def test_the_checks_can_fail():
     assert not resolves("no_such_name", "granet.io")
     assert resolves("load_set", "granet.layering") and resolves("~granet.Packing.replace", "granet")
     assert resolves("numpy.ndarray", "granet") and resolves("title <granet.propagate>", "granet")
+    assert resolves("granet.TransmissionReport.undersupported", "granet.report")  # documented attr
+    assert not resolves("granet.TransmissionReport.oversupported", "granet.report")
     doc = "Text.\n\nSee Also\n--------\npropagate : the sweep.\n    More.\nlayers, shells\n\nNotes\n-----\nx : y\n"
     assert see_also(doc) == ["propagate", "layers", "shells"]
     assert len(readme_table()) > 20
