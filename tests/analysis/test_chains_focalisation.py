@@ -206,6 +206,7 @@ def test_peters_chains_find_a_loaded_column():
         ga.peters_chains(K0)
 
 
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_three_dimensional_pipeline():
     pk, K = gn.generate.deposition(1500, dim=3, seed=4, radii=(0.9, 1.1))
     C = gn.navigation_map(pk, contacts=K)

@@ -3,6 +3,7 @@ computed by hand or loop by loop (tests/chain_reference.py), on small constructe
 deposition whose layers differ from the DAG levels."""
 
 import math
+import warnings
 from collections import Counter
 
 import numpy as np
@@ -18,7 +19,9 @@ from granet import InputError
 def pile():
     pk, K = gn.generate.deposition(150, seed=2, radii=(0.9, 1.1))
     T = gn.transmission(pk, K)
-    lay = gn.layers(gn.navigation_map(pk, contacts=K, progress=False), T)
+    with warnings.catch_warnings():  # 3 of its 12 layers are thin: the layering says so
+        warnings.filterwarnings("ignore", "degenerate layering", gn.GranetWarning)
+        lay = gn.layers(gn.navigation_map(pk, contacts=K, progress=False), T)
     # the local threshold's groups must differ between layers and levels for the tests to bite
     assert (np.asarray(lay.layer) != np.asarray(T.levels)).sum() > 50
     return pk, T, lay, gn.propagate(T)

@@ -14,6 +14,7 @@ def make(seed, n=600, dim=2):
 
 
 @pytest.mark.parametrize("rule", ["uniform", "random"])
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_unperturbed_fragility_is_exactly_zero(rule):
     pk, K = make(1)
     a = ga.fragility_state(pk, K, rule=rule, seed=4)
@@ -47,6 +48,7 @@ def test_jaccard_and_l1_match_direct_computation():
     assert 0 < r.weight_l1 < 0.5 and 0.5 < r.jaccard_strong < 1
 
 
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_tilt_response_grows_with_angle():
     per1, s1 = ga.fragility_experiment(make, ga.perturbation("tilt", degrees=1.0), seeds=range(4))
     per5, s5 = ga.fragility_experiment(make, ga.perturbation("tilt", degrees=5.0), seeds=range(4))
@@ -106,6 +108,7 @@ def test_frozen_random_rule_is_a_dirichlet_fixed_per_contact():
     assert all(k1[(j, i)] == k3[(j, i)] for j in same for i in s3[j])
 
 
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_three_dimensional_and_bad_input():
     per, summ = ga.fragility_experiment(lambda s: make(s, n=800, dim=3),
                                         ga.perturbation("tilt", degrees=1.0), seeds=[0, 1])
@@ -116,6 +119,7 @@ def test_three_dimensional_and_bad_input():
         ga.fragility_experiment(make, ga.perturbation("move_load", dx=1.0), seeds=[0])
 
 
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_moving_a_point_load():
     per, summ = ga.fragility_experiment(make, ga.perturbation("move_load", dx=5.0), seeds=[0, 1],
                                         load_at=20.0)

@@ -69,7 +69,8 @@ def test_bootstrap_is_reproducible_and_no_boot_gives_nan():
     assert np.isnan(c.gamma_lo[0]) and c.gamma[0] == a.gamma[0]
 
 
-@pytest.mark.parametrize("bad", [[1.0] * 50, [1.0, 2.0], [np.nan] * 20])
+# a constant or too short sample is no error: a NaN row with a note (tests/analysis/test_fit_edges.py)
+@pytest.mark.parametrize("bad", [[np.nan] * 20, [1.0, np.inf] * 150])
 def test_bad_samples_are_refused(bad):
     with pytest.raises(InputError):
         ga.fit_stable(bad)
