@@ -14,9 +14,16 @@ ZERO_ATOMS = ("ITEM: TIMESTEP\n40\nITEM: NUMBER OF ATOMS\n0\nITEM: BOX BOUNDS ff
 INPUTS = {"grains.csv": "id,x,y,r\n", "grains.dump": ZERO_ATOMS}
 
 
+def shown():
+    """The warning filters of these runs: the reader's GranetWarning reaches the CLI, which shows it
+    (what the tests read on stderr); any other GranetWarning, and every RuntimeWarning, is an error."""
+    warnings.simplefilter("error", RuntimeWarning)  # none may reach the user
+    warnings.filterwarnings("always", r"'.*'( timestep \d+)?: no grain rows \(0 grains\)", gn.GranetWarning)
+
+
 def run(args, capsys):
     with warnings.catch_warnings():
-        warnings.simplefilter("error", RuntimeWarning)  # none may reach the user
+        shown()
         rc = main([str(a) for a in args])
     out, err = capsys.readouterr()
     return rc, out, err
@@ -51,7 +58,7 @@ def test_convert_writes_the_empty_table_and_says_so(empty, capsys, ext):
 def test_analyze_writes_a_complete_report_saying_why_each_section_is_empty(empty, capsys):
     out = empty.parent / "report"
     with warnings.catch_warnings():
-        warnings.simplefilter("error", RuntimeWarning)
+        shown()
         rc = main(["analyze", str(empty), "--n-boot", "0", "-o", str(out)])
     err = capsys.readouterr().err
     assert rc == 0 and "no grain rows (0 grains)" in err
