@@ -1,5 +1,7 @@
 """CSV/TSV/whitespace/Parquet tables: round trips, column mapping and malformed files."""
 
+import warnings
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -19,7 +21,9 @@ def write(path, text):
 def tables():
     rng = np.random.default_rng(3)
     pk = gn.Packing(rng.random((40, 2)) * 8, rng.uniform(0.3, 0.6, 40), ids=np.arange(40) + 100)
-    K = gn.contacts(pk, atol=0.4)
+    with warnings.catch_warnings():  # random disks overlap deeply: the contacts say so
+        warnings.filterwarnings("ignore", r"\d+ pairs of grains overlap", gn.GranetWarning)
+        K = gn.contacts(pk, atol=0.4)
     K = gn.Contacts(pk.n, K.pairs, attrs={"normal": K.attrs["normal"], "fn": rng.random(K.n_pairs),
                                           "ft": rng.normal(size=K.n_pairs)}, packing=pk)
     return to_tables(pk, K)

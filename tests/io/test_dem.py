@@ -69,7 +69,9 @@ def test_henkes_shear_simulation(realdata):
     mob = c["fullmobi"] == 1
     assert int(mob.sum()) == 541
     np.testing.assert_allclose(np.abs(c.loc[mob, "ft1"]), 0.1 * c.loc[mob, "fn"], rtol=1e-12)
-    # a sheared, gravity-free box still yields a DAG and full conservation
+    # a sheared, gravity-free box still yields a DAG and full conservation (with no floor to speak
+    # of, most of the weight ends unsupported, and propagate says so)
     T = gn.transmission(pk, K, rule="measured", forces=forces)
-    res = gn.propagate(T)
+    with pytest.warns(gn.GranetWarning, match=r"[0-9.]+% of the applied weight ends unsupported"):
+        res = gn.propagate(T)
     np.testing.assert_allclose(res.floor.sum() + res.unsupported.sum(), pk.weights.sum(), rtol=1e-12)

@@ -1,6 +1,7 @@
 """GraphML (safe parsing, round trips) and the atomic result writers."""
 
 import os
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -15,10 +16,13 @@ from granet.io import (contact_results, grain_results, read_contacts, read_grain
 def pile():
     rng = np.random.default_rng(7)
     pk = gn.Packing(rng.random((60, 2)) * [10, 6], rng.uniform(0.4, 0.6, 60), ids=np.arange(60) * 3 + 1)
-    K = gn.contacts(pk, atol=0.3)
+    with warnings.catch_warnings():  # random disks overlap deeply: the contacts say so
+        warnings.filterwarnings("ignore", r"\d+ pairs of grains overlap", gn.GranetWarning)
+        K = gn.contacts(pk, atol=0.3)
     return pk, K
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
 def test_graphml_round_trip_keeps_node_and_edge_attributes(tmp_path, pile):
     pk, K = pile
     grains, contacts = to_tables(pk, K)
@@ -85,6 +89,7 @@ def test_graphml_size_bound(tmp_path, pile):
         read_graphml(tmp_path / "k.graphml", max_bytes=1000)
 
 
+@pytest.mark.filterwarnings("ignore:[0-9.]+% of the applied weight ends unsupported:granet.GranetWarning")
 def test_results_tables_and_round_trip(tmp_path, pile):
     pk, K = pile
     T = gn.transmission(pk, K)
@@ -135,6 +140,7 @@ def test_writes_are_atomic(tmp_path, monkeypatch):
         write_table(tmp_path / "x.xlsx", pd.DataFrame({"a": [1]}))
 
 
+@pytest.mark.filterwarnings("ignore:[0-9.]+% of the applied weight ends unsupported:granet.GranetWarning")
 def test_directed_transmission_network_round_trip(tmp_path, pile):
     pk, K = pile
     T = gn.transmission(pk, K)

@@ -50,7 +50,8 @@ def test_wall_names_from_edge_flags_give_the_floor(tmp_path):
     with pytest.warns(gn.GranetWarning):
         c = read_contacts(write(tmp_path / "Adjacency_list.txt", ADJ), grains=g)
     assert c.loc[c["wall"] != "", "wall"].tolist() == ["ymin", "ymin"]
-    pk, K, forces = from_tables(g, c.assign(wall=c["wall"].replace("ymin", "floor")), floor="auto")
+    with pytest.warns(gn.GranetWarning, match="wall forces are not used: wall 'floor' has no normal"):
+        pk, K, forces = from_tables(g, c.assign(wall=c["wall"].replace("ymin", "floor")), floor="auto")
     assert pk.on_floor.tolist() == [True, True, False]
     T = gn.transmission(pk, K, rule="measured", forces=forces)
     res = gn.propagate(T)
@@ -105,10 +106,12 @@ def test_photoelastic_square_counts(realdata):
     assert int((c["sides"] == 1).sum()) == 58
     walls = c.loc[c["wall"] != "", "wall"].value_counts().to_dict()
     assert walls == {"xmin": 16, "xmax": 13, "ymin": 12, "ymax": 11}
-    pk, K, forces = from_tables(g, c.assign(wall=c["wall"].replace("ymin", "floor")))
+    with pytest.warns(gn.GranetWarning, match="wall forces are not used: wall 'floor' has no normal"):
+        pk, K, forces = from_tables(g, c.assign(wall=c["wall"].replace("ymin", "floor")))
     assert K.n_pairs == 750 and int(pk.on_floor.sum()) == 12
     T = gn.transmission(pk, K, rule="measured", forces=forces, orientation="down")
-    res = gn.propagate(T)
+    with pytest.warns(gn.GranetWarning, match="of the applied weight ends unsupported"):  # sinks
+        res = gn.propagate(T)
     np.testing.assert_allclose(res.floor.sum() + res.unsupported.sum(), pk.weights.sum(), rtol=1e-12)
     assert len(T.report.negative_forces) > 0  # tension rows and tangential parts are reported, not used
 
@@ -129,6 +132,7 @@ def test_iterate_over_frames(tmp_path):
 
 
 @pytest.mark.realdata
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_photoelastic_frame_in_image_coordinates_equals_its_mirror(realdata):
     """Image coordinates (y down): with down=(0, 1) the grains touching the wall at the
     largest y are the floor, and every result equals that of the y-mirrored frame under
@@ -137,8 +141,10 @@ def test_photoelastic_frame_in_image_coordinates_equals_its_mirror(realdata):
 
     d = realdata / "photoelastic-square-2025"
     g = read_grains(d / "particle_positions.txt")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", gn.GranetWarning)
+    with warnings.catch_warnings():  # negative and one-sided rows (test_photoelastic_square_counts)
+        warnings.filterwarnings("ignore", ".*: 16 rows have a negative normal force", gn.GranetWarning)
+        warnings.filterwarnings("ignore", ".*: 6 grain-grain contacts are listed from one side",
+                                gn.GranetWarning)
         c = read_contacts(d / "Adjacency_list.txt", grains=g)
     pk, K, F = from_tables(g, c, down=(0, 1))
     ymax_ids = set(c.loc[c["wall"] == "ymax", "i"])

@@ -187,7 +187,8 @@ def test_negative_fits_are_reported_and_kept(tmp_path):
     rows = NORM.read_text().splitlines()
     rows[1] = rows[1].replace("0.7", "-0.7", 1)       # disk 2's fit of its contact with disk 1
     (tmp_path / NORM.name).write_text("\n".join(rows) + "\n")
-    with pytest.warns(gn.GranetWarning, match="1 fitted normal forces are negative"):
+    with pytest.warns(gn.GranetWarning, match="2 contacts are fitted on one disk only"), \
+            pytest.warns(gn.GranetWarning, match="1 fitted normal forces are negative"):
         c = read_contacts(tmp_path / NORM.name)
     assert c.attrs["report"]["negative"].values.tolist() == [[1, 2, 2, -0.7]]
     assert c.loc[0, "fn"] == pytest.approx(-0.1)        # mean of 0.5 and -0.7: kept, not hidden

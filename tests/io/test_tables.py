@@ -74,7 +74,8 @@ def test_wall_contacts_mark_the_floor_and_are_not_pairs():
                           "wall": ["floor", "floor", "left"]})
     c = pd.concat([contacts.assign(wall=""), walls], ignore_index=True)
     grains = grains.assign(y=grains["y"] + 5.0)  # not the lowest: the floor comes from the walls
-    pk, K, forces = from_tables(grains, c, floor="auto")
+    with pytest.warns(gn.GranetWarning, match="wall forces are not used: wall 'floor' has no normal"):
+        pk, K, forces = from_tables(grains, c, floor="auto")
     assert pk.on_floor.tolist() == [True, True, False]
     assert K.n_pairs == 2
 
@@ -133,6 +134,7 @@ def test_inverted_force_convention_is_reported():
         from_tables(grains, contacts)
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")  # random disks
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.sampled_from([2, 3]))
 def test_to_tables_from_tables_round_trip(seed, dim):

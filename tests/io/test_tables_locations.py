@@ -117,6 +117,7 @@ def test_a_pair_that_does_not_touch_is_named_by_the_file_line_of_its_row():
         from_tables(g, c, images="error", floor=None)
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
 def test_an_unwrapped_image_is_named_by_the_file_line_of_its_row():
     # a periodic box along x that the contacts do not match: the second row joins the images
     g = pd.DataFrame({"id": [1, 2, 3], "x": [0.5, 2.5, 9.5], "y": [1.0, 1.0, 1.0], "r": [1.0, 1.0, 1.0]})

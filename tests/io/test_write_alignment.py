@@ -5,6 +5,8 @@ checked against the grain, contact or edge it stands for: ids in arbitrary
 order, expected values from the transmission's edge arrays and the weights.
 """
 
+import warnings
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -19,10 +21,15 @@ def solved():
     base = random_packing(150, seed=5)
     ids = 1000 + 7 * np.random.default_rng(5).permutation(base.n)  # arbitrary external ids
     pk = gn.Packing(base.centres, base.radii, ids=ids)
-    K = gn.contacts(pk)
-    T = gn.transmission(pk, K, rule="random", seed=5)
-    res = gn.propagate(T)
-    lay = gn.layers(gn.navigation_map(pk, contacts=K), T)
+    with warnings.catch_warnings():  # loose random disks: deep overlaps, sinks, thick layers
+        warnings.filterwarnings("ignore", r"\d+ pairs of grains overlap", gn.GranetWarning)
+        warnings.filterwarnings("ignore", r"[0-9.]+% of the applied weight ends unsupported",
+                                gn.GranetWarning)
+        warnings.filterwarnings("ignore", "degenerate layering", gn.GranetWarning)
+        K = gn.contacts(pk)
+        T = gn.transmission(pk, K, rule="random", seed=5)
+        res = gn.propagate(T)
+        lay = gn.layers(gn.navigation_map(pk, contacts=K), T)
     return pk, K, T, res, lay
 
 
@@ -125,6 +132,7 @@ def test_graphml_keeps_each_edge_with_its_attributes(tmp_path, solved):
     np.testing.assert_array_equal(nodes[["x", "y"]].to_numpy(), pk.centres)
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
 def test_to_tables_round_trip_keeps_grains_and_pairs_in_place(solved):
     pk, K, _, _, _ = solved
     grains, contacts = gio.to_tables(pk, K)
