@@ -63,6 +63,8 @@ def test_missing_contact_in_C_is_detected():
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_theorem_on_random_packings(dim, seed):
     pk = random_packing(400, dim=dim, seed=seed)
     K = gn.contacts(pk)

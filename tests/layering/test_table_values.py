@@ -4,6 +4,8 @@ Every expected value here is recomputed from the raw edges (senders, supporters,
 fractions) and the grain weights, not from the Layering's own element weights.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -17,12 +19,17 @@ from builders import random_packing
 def layered(request):
     dim, seed = request.param
     pk = random_packing(250, dim=dim, seed=seed)
-    K = gn.contacts(pk)
-    T = gn.transmission(pk, K, rule="random", seed=seed)
-    C = gn.navigation_map(pk, contacts=K)
-    lay = gn.layers(C, T)
-    load = np.random.default_rng(seed).exponential(2.0, pk.n)
-    res = gn.propagate(T, load=load)
+    with warnings.catch_warnings():  # loose random disks: deep overlaps, thick layers, sinks
+        warnings.filterwarnings("ignore", r"\d+ pairs of grains overlap", gn.GranetWarning)
+        warnings.filterwarnings("ignore", "degenerate layering", gn.GranetWarning)
+        warnings.filterwarnings("ignore", r"[0-9.]+% of the applied weight ends unsupported",
+                                gn.GranetWarning)
+        K = gn.contacts(pk)
+        T = gn.transmission(pk, K, rule="random", seed=seed)
+        C = gn.navigation_map(pk, contacts=K)
+        lay = gn.layers(C, T)
+        load = np.random.default_rng(seed).exponential(2.0, pk.n)
+        res = gn.propagate(T, load=load)
     return pk, T, C, lay, res
 
 
