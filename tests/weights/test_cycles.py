@@ -159,6 +159,7 @@ def test_force_orientation_sends_weight_up_to_a_grain_a_frictional_grain_hangs_o
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_layers_put_each_strongly_connected_set_inside_one_element(seed):
     n = 300
     src, dst, q, share, w0 = planted(n, seed, n_sets=8, set_size=3, extra=2)

@@ -53,7 +53,8 @@ def test_arch_by_hand(method):
 def test_unsupported_sink_is_reported_not_dropped():
     # grain 2 rests on grain 1 which hangs in the air (no support, not on floor)
     T = gn.Transmission.from_arrays(3, [2], [1], [1.0], on_floor=[True, False, False])
-    res = gn.propagate(T)
+    with pytest.warns(gn.GranetWarning, match=r"66\.7% of the applied weight ends unsupported, at 1 "):
+        res = gn.propagate(T)
     assert res.unsupported.tolist() == [0, 2.0, 0]
     assert res.floor.tolist() == [1.0, 0, 0]
     assert res.floor.sum() + res.unsupported.sum() == res.total
@@ -61,6 +62,8 @@ def test_unsupported_sink_is_reported_not_dropped():
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("rule", ["uniform", "random", "balance"])
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
+@pytest.mark.filterwarnings("ignore:[0-9.]+% of the applied weight ends unsupported:granet.GranetWarning")
 def test_conservation_and_solver_agreement(dim, rule):
     pk = random_packing(500 if dim == 2 else 400, dim=dim, seed=11)
     T = gn.transmission(pk, gn.contacts(pk), rule=rule, seed=3)
@@ -96,6 +99,8 @@ def random_dags(draw):
     return n, src, dst, q, floor, w0, load
 
 
+@pytest.mark.filterwarnings(  # their sinks off the floor hold weight; the test checks the sums
+    r"ignore:[0-9.]+% of the applied weight ends unsupported:granet.GranetWarning")
 @settings(max_examples=150, deadline=None)
 @given(random_dags())
 def test_random_dags_conserve_and_solvers_agree(dag):
@@ -111,6 +116,8 @@ def test_random_dags_conserve_and_solvers_agree(dag):
     assert np.all(out["topological"].weights >= w0 + load - 1e-12 * max(total, 1))
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
+@pytest.mark.filterwarnings("ignore:[0-9.]+% of the applied weight ends unsupported:granet.GranetWarning")
 def test_repeated_propagation_with_new_loads_reuses_plan():
     pk = random_packing(300, seed=2)
     T = gn.transmission(pk, gn.contacts(pk))
@@ -141,6 +148,8 @@ def test_loads():
         gn.weights.point_load(pk, [1.0, 2.0])
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
+@pytest.mark.filterwarnings("ignore:[0-9.]+% of the applied weight ends unsupported:granet.GranetWarning")
 def test_nonlinear_rule_matches_realised_linear_solution():
     pk = random_packing(400, seed=8)
     K = gn.contacts(pk)
@@ -163,6 +172,8 @@ def test_nonlinear_rule_matches_realised_linear_solution():
         gn.propagate(T, method="sparse")
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
+@pytest.mark.filterwarnings("ignore:[0-9.]+% of the applied weight ends unsupported:granet.GranetWarning")
 def test_nonlinear_linear_callable_equals_uniform():
     pk = random_packing(300, seed=9)
     K = gn.contacts(pk)

@@ -5,6 +5,11 @@ import pytest
 
 import granet as gn
 
+# grain 3 is a rattler by construction: every propagation here says how much weight it holds
+# (asserted in the fixture; the tests check the amounts)
+pytestmark = pytest.mark.filterwarnings(
+    r"ignore:[0-9.]+% of the applied weight ends unsupported, at 1 grains:granet.GranetWarning")
+
 
 @pytest.fixture
 def solved():
@@ -14,7 +19,8 @@ def solved():
                     on_floor=[False, False, True, False])
     T = gn.Transmission.from_arrays(4, [0, 0, 1], [1, 2, 2], [0.25, 0.75, 1.0],
                                     w0=[1.0, 2.0, 3.0, 4.0], packing=pk)
-    return T, gn.propagate(T, load=[8.0, 0.0, 0.0, 0.5])
+    with pytest.warns(gn.GranetWarning, match=r"24\.3% of the applied weight ends unsupported, at 1 "):
+        return T, gn.propagate(T, load=[8.0, 0.0, 0.0, 0.5])  # 4.5 of 18.5 stuck on the rattler
 
 
 def test_weights_floor_sinks_and_totals(solved):
