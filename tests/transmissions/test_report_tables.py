@@ -51,6 +51,8 @@ def test_clone_tables_belong_to_the_clone():
     assert len(V.report.bad_rows) == 1
 
 
+@pytest.mark.filterwarnings("ignore:weight is not conserved:granet.GranetWarning")
+@pytest.mark.filterwarnings("ignore:[0-9.]+% of the applied weight ends unsupported:granet.GranetWarning")
 def test_a_transmission_is_freed_without_the_cyclic_gc():
     # the report's makers hold arrays, not the transmission: a dropped transmission (and its
     # arrays, ~100 MB at 10^6 grains) goes at once, not at the next cyclic collection

@@ -62,6 +62,7 @@ def test_balance_over_supported_is_least_norm():
     np.testing.assert_allclose(T.matrix.toarray()[4, :4], 0.25)
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
 def test_random_rule_is_seeded_dirichlet():
     pk = random_packing(400, seed=4)
     K = gn.contacts(pk)
@@ -185,6 +186,7 @@ def test_floor_grain_with_supports_refused():
         gn.Transmission.from_arrays(2, [0], [1], [1.0], on_floor=[True, True])
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
 def test_interop_roundtrip():
     pk = random_packing(80, seed=5)
     T = gn.transmission(pk, gn.contacts(pk), rule="random", seed=1)

@@ -323,7 +323,8 @@ def test_with_fractions_replaces_q_matrix_rule_and_bad_rows():
     assert U.rule == "other" and T.rule == "given" and T.with_fractions(T.fractions).rule == "given"
     assert U.report.bad_rows["grain"].tolist() == [2] and T.report.ok
     np.testing.assert_array_equal(U.report.bad_rows["row_sum"], [0.75])
-    np.testing.assert_array_equal(gn.propagate(U).weights, [1.0 + 0.25 + 1.5, 1.5, 1.0])
+    with pytest.warns(gn.GranetWarning, match="weight is not conserved: .*1 rows of Q do not sum to 1"):
+        np.testing.assert_array_equal(gn.propagate(U).weights, [1.0 + 0.25 + 1.5, 1.5, 1.0])
     with pytest.raises(gn.InputError, match=r"^fractions must have one value per edge \(3\), got 2$"):
         T.with_fractions([0.5, 0.5])
     N = gn.Transmission(3, [2], [1], None, rule=named_rule, nonlinear=True)
