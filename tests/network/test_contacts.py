@@ -19,6 +19,7 @@ def brute_contacts(pk, tol):
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("periodic", [False, True])
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
 def test_contacts_match_brute_force(dim, periodic):
     pk = random_packing(200, dim=dim, seed=3, periodic=periodic)
     K = gn.contacts(pk, tol=1e-3)
@@ -63,6 +64,7 @@ def test_crystal_shells(kind, shape, centre, law):
         assert counts[j] == law(j), (kind, j, counts[:6])
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
 def test_navigation_map_contains_contacts():
     pk = random_packing(300, seed=1)
     K = gn.contacts(pk)
@@ -84,6 +86,7 @@ def test_delaunay_equals_voronoi_ridges_equal_radii():
     np.testing.assert_array_equal(C.pairs, ridges)
 
 
+@pytest.mark.filterwarnings(r"ignore:\d+ pairs of grains overlap:granet.GranetWarning")
 def test_interop_roundtrip():
     pk = random_packing(60, seed=2)
     K = gn.contacts(pk)
