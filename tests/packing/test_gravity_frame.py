@@ -67,6 +67,7 @@ def test_image_coordinates_equal_the_mirrored_packing(dep2d):
     assert gn.analysis.layer_roughness(la).equals(gn.analysis.layer_roughness(lb))
 
 
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_3d_gravity_along_any_axis_equals_the_upright_packing():
     pk, K = gn.generate.deposition(400, dim=3, seed=4, progress=False)
     up = gn.Packing(pk.centres, pk.radii)  # the same pile without a periodic box
@@ -84,6 +85,7 @@ def test_3d_gravity_along_any_axis_equals_the_upright_packing():
     assert ref_res.floor_total == pytest.approx(pk.weights.sum(), rel=1e-12)
 
 
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 @settings(max_examples=25, deadline=None)
 @given(angle=st.floats(-np.pi, np.pi), seed=st.integers(0, 50))
 def test_rotating_a_packing_with_its_gravity_changes_nothing(angle, seed):
