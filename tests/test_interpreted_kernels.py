@@ -23,6 +23,7 @@ def pipeline(pk, K):
 
 
 @pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_pipeline_is_identical_interpreted(dim, monkeypatch):
     pk, K = gn.generate.deposition(300 if dim == 2 else 120, dim=dim, radii=(0.7, 1.0), seed=4)
     monkeypatch.setattr(_jit, "INTERPRET_SECONDS", 0.0)  # every kernel compiled

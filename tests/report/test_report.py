@@ -192,6 +192,7 @@ def test_write_refuses_bad_targets(deposit, tmp_path):
         gr.write(a, tmp_path / "out", formats=("xlsx",))
 
 
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")
 def test_three_d_report(tmp_path):
     pk, K = gn.generate.deposition(500, dim=3, seed=5)
     a = gr.analyze(pk, K, n_boot=0)

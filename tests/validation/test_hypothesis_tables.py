@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pandas as pd
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -118,6 +119,7 @@ def _reparse(v):
 FOLDER = []
 
 
+@pytest.mark.filterwarnings(r"ignore:.*no grain rows \(0 grains\):granet.GranetWarning")  # rows=[]
 def test_generated_tables(tmp_path, record_property):
     """Run both properties and put their outcome counts in the test log (see tests/conftest.py)."""
     OUTCOMES.clear()
