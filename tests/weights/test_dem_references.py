@@ -44,7 +44,8 @@ def test_floor_loads_equal_the_dem_wall_forces(ref):
     # the floor loads are off by percents (frictional grains hang on higher neighbours)
     Td = gn.transmission(pk, ref.contacts, rule="measured", forces=ref.forces, orientation="down")
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", gn.GranetWarning)  # a few frictional grains become sinks
+        warnings.filterwarnings("ignore", r"[0-9.]+% of the applied weight ends unsupported",
+                                gn.GranetWarning)  # a few frictional grains become sinks
         rd = gn.propagate(Td)
     off = np.abs(rd.floor - wall_up)[pk.on_floor] / wall_up[pk.on_floor]
     assert np.median(off) > 100 * np.median(err[pk.on_floor] / wall_up[pk.on_floor])

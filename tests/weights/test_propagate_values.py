@@ -191,9 +191,7 @@ def test_layer_recursion_solves_grains_the_layering_did_not_reach():
     T = gn.Transmission.from_arrays(6, [0, 1, 3, 3, 4], [1, 2, 4, 5, 5], [1.0, 1.0, 0.5, 0.5, 1.0],
                                     w0=[1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
     C = gn.Neighbours(6, [[0, 1], [1, 2], [3, 4], [4, 5], [3, 5]])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", gn.GranetWarning)  # unreached grains are reported
-        lay = gn.layers(C, T, load_set=[0])
+    lay = gn.layers(C, T, load_set=[0])  # no warning: the unreached grains are layer -1
     assert lay.layer.tolist()[3:] == [-1, -1, -1]
     res = gn.propagate(T, method="layers", layering=lay)
     # w3 = 4, w4 = 5 + 2, w5 = 6 + 2 + 7
