@@ -1,5 +1,6 @@
 """Shared fixtures."""
 
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -44,3 +45,13 @@ def pytest_terminal_summary(terminalreporter):
         out = _CORPUS["hypothesis_outcomes"]
         terminalreporter.write_line(f"hypothesis-generated tables: {sum(out.values())}; outcomes: "
                                     + ", ".join(f"{k} {v}" for k, v in sorted(out.items())))
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session):
+    """An xdist worker ignores SIGINT from the moment it sends its results. execnet sends a worker
+    SIGINT when it still runs 5 s after the controller's terminate; on a loaded machine pytest's
+    closing gc passes take that long, and the KeyboardInterrupt lands in hypothesis' gc callback:
+    "Exception ignored in gc_callback ... KeyboardInterrupt" (PytestUnraisableExceptionWarning)."""
+    if hasattr(session.config, "workerinput"):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
