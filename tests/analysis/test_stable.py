@@ -69,9 +69,11 @@ def test_bootstrap_is_reproducible_and_no_boot_gives_nan():
     assert np.isnan(c.gamma_lo[0]) and c.gamma[0] == a.gamma[0]
 
 
-def test_bad_samples_are_refused():
+# a constant or too short sample is no error: a NaN row with a note (tests/analysis/test_fit_edges.py)
+@pytest.mark.parametrize("bad", [[np.nan] * 20, [1.0, np.inf] * 150])
+def test_bad_samples_are_refused(bad):
     with pytest.raises(InputError):
-        ga.fit_stable([np.nan] * 20)
+        ga.fit_stable(bad)
 
 
 @pytest.mark.parametrize("sample, why", [([1.0] * 300, "constant sample"), ([1.0, 2.0], "too few samples")])
