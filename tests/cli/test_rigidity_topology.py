@@ -41,6 +41,7 @@ def check_tables(out, pk, K, game):
     return rc, rg, dg, bt
 
 
+@pytest.mark.filterwarnings("ignore:degenerate layering:granet.GranetWarning")  # 150 disks: thin layers
 def test_generated_packing(tmp_path, capsys):
     pk, K = gn.generate.deposition(150, seed=3)
     df = pd.DataFrame({"id": np.arange(pk.n) + 10, "x": pk.centres[:, 0], "y": pk.centres[:, 1],
