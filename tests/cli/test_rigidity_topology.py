@@ -10,6 +10,7 @@ import pytest
 
 import granet as gn
 from granet.cli import main
+from granet.io._common import EXACT_FLOATS
 
 pytest.importorskip("gudhi")
 LAMMPS = Path(__file__).resolve().parents[1] / "data" / "lammps" / "friction2d"
@@ -21,9 +22,9 @@ def check_tables(out, pk, K, game):
     rg = pd.read_csv(out / "rigidity.csv")
     assert list(rg.columns[:6]) == ["clusters", "largest_grains", "largest_contacts", "floppy_modes",
                                     "redundant", "game"] and len(rg) == 1 and rg.game[0] == game
-    dg = pd.read_csv(out / "persistence_diagram.csv")
+    dg = pd.read_csv(out / "persistence_diagram.csv", **EXACT_FLOATS)   # pandas < 3: exact on request
     assert list(dg.columns[:3]) == ["dim", "birth", "death"]
-    bt = pd.read_csv(out / "betti.csv")
+    bt = pd.read_csv(out / "betti.csv", **EXACT_FLOATS)
     assert list(bt.columns) == ["threshold", "b0", "b1"]
     # the rigid clusters: ids of the contacts of K, labels consistent with the summary
     grain = rc[rc.j >= 0]

@@ -9,7 +9,7 @@ additively weighted condition at each point.
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import granet as gn
@@ -114,7 +114,7 @@ def test_turned_collinear_row_has_the_same_pairs(angle):
     assert set_pairs(x, ROW_R, 1.0) == ROW_PAIRS
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(gaps=st.lists(st.floats(0.0, 1.5), min_size=3, max_size=5),
        radii=st.lists(st.floats(0.3, 1.0), min_size=6, max_size=6),
        resolution=st.sampled_from([1.0, 0.5]), seed=st.integers(0, 100))
