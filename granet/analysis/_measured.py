@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import GranetWarning, InputError
+from ..io._tables import wall_rows
 
 __all__ = ["contact_forces", "coordination"]
 
@@ -119,16 +120,9 @@ def _wall_contacts(pk, K, walls="auto"):
         return g, f, R[g][:, None] * n, n, np.full(g.size, "walls", object), np.zeros(g.size, bool)
     if not isinstance(walls, pd.DataFrame):
         raise InputError(f"walls must be 'auto', None/False or a DataFrame of wall rows, got {type(walls).__name__}")
-    w = walls
-    if "wall" in w.columns:
-        w = w[w["wall"].fillna("").astype(str).to_numpy() != ""]
-    elif "j" in w.columns:
-        w = w[w["j"].to_numpy() == -1]
-    if len(w) == 0:
+    w, g = wall_rows(pk, walls)
+    if w is None:
         return empty
-    if "i" not in w.columns:
-        raise InputError("walls table needs a column 'i' (the grain id of each wall contact)")
-    g = pk.index(w["i"].to_numpy()) if pk.ids is not None else np.asarray(w["i"], np.int64)
     n = _vec(w, "n", d)
     c = _vec(w, "c", d)
     f = _vec(w, "f", d)

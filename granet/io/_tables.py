@@ -594,6 +594,22 @@ def to_tables(pk, K=None):
     return g, with_wall_rows(pd.DataFrame(contact_columns(K, ids, dim)), K, ids, dim)
 
 
+def wall_rows(pk, walls):
+    """The wall rows of a contacts table (``wall`` named, else ``j == -1``) and their grains as
+    indices of ``pk``: ``(rows, grains)``, or ``(None, None)`` when the table has none."""
+    w = walls
+    if "wall" in w.columns:
+        w = w[w["wall"].fillna("").astype(str).to_numpy() != ""]
+    elif "j" in w.columns:
+        w = w[w["j"].to_numpy() == -1]
+    if len(w) == 0:
+        return None, None
+    if "i" not in w.columns:
+        raise InputError("walls table needs a column 'i' (the grain id of each wall contact)")
+    g = pk.index(w["i"].to_numpy()) if pk.ids is not None else np.asarray(w["i"], np.int64)
+    return w, g
+
+
 #: Per-contact attributes that hold grain indices (tables hold external ids; -1 stays -1).
 GRAIN_REFS = ("sender",)
 

@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import GranetWarning, InputError
+from ..io._tables import wall_rows
 from .._validate import number
 from ._pebble import pebble_game
 
@@ -102,16 +103,9 @@ def _walls(pk, K, walls):
         return g, np.full(g.size, "walls", object), np.full(g.size, np.nan), np.full(g.size, np.nan)
     if not isinstance(walls, pd.DataFrame):
         raise InputError(f"walls must be 'auto', 'floor', None or a DataFrame, got {type(walls).__name__}")
-    w = walls
-    if "wall" in w.columns:
-        w = w[w["wall"].fillna("").astype(str).to_numpy() != ""]
-    elif "j" in w.columns:
-        w = w[w["j"].to_numpy() == -1]
-    if len(w) == 0:
+    w, g = wall_rows(pk, walls)
+    if w is None:
         return none
-    if "i" not in w.columns:
-        raise InputError("walls table needs a column 'i' (the grain id of each wall contact)")
-    g = pk.index(w["i"].to_numpy()) if pk.ids is not None else np.asarray(w["i"], np.int64)
     name = (w["wall"].astype(str).to_numpy().astype(object) if "wall" in w.columns
             else np.full(len(w), "wall", object))
     fn = w["fn"].to_numpy(float) if "fn" in w.columns else np.full(len(w), np.nan)
