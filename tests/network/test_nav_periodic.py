@@ -160,7 +160,9 @@ def test_random_periodic_packings_equal_whole_copies(seed, size, dim):
     pk = random_packing(n, dim=dim, seed=seed, periodic=True, rmin=0.3, rmax=0.5)
     limit = 2.0 * pk.radii.mean()
     for method in ("delaunay", "radical"):
-        C = gn.navigation_map(pk, method=method)
+        # the reference keeps every triangulation pair, whatever its face: so does the map here
+        # (face_tol=0); the vanishing-face filter is tested in test_nav_faces.py
+        C = gn.navigation_map(pk, method=method, face_tol=0.0)
         ref = whole_copies_pairs(pk, method)
         near = {p for p in ref if C.packing.displacement(*p) @ C.packing.displacement(*p)
                 <= (limit + pk.radii[p[0]] + pk.radii[p[1]]) ** 2}
