@@ -135,3 +135,64 @@ def test_permuted_ids_give_the_same_neighbours(method):
     b = gn.navigation_map(gn.Packing(c[p], r[p]), method=method)
     back = np.sort(p[b.pairs], axis=1)
     assert pair_set(a.pairs) == pair_set(back)
+
+
+def voronoi_faces_of_copies(x, r, L):
+    """Face length of every pair of scipy's Voronoi of three copies (shifted by -L, 0, L along x),
+    for the pairs that touch the middle copy, folded back to grain indices (independent of granet)."""
+    n = len(x)
+    pts = np.vstack([x + [s * L, 0.0] for s in (-1, 0, 1)])
+    vor = Voronoi(pts)
+    out = {}
+    for (a, b), verts in zip(vor.ridge_points, vor.ridge_vertices):
+        if not ((n <= a < 2 * n) or (n <= b < 2 * n)) or a % n == b % n:
+            continue
+        length = np.inf if -1 in verts else float(np.linalg.norm(np.subtract(*vor.vertices[verts])))
+        key = (min(a % n, b % n), max(a % n, b % n))
+        out[key] = max(out.get(key, 0.0), length)
+    return out
+
+
+@pytest.mark.parametrize("case", ["lattice", "random"])
+def test_periodic_map_drops_exactly_the_vanishing_faces(case):
+    """Across a periodic side as inside: a pair whose Voronoi face (scipy, of whole copies) is
+    clearly above face_tol * (r_i + r_j) is a neighbour, one clearly below is not. Pairs at the
+    open top and bottom are left out: there the Voronoi of three copies is not that of the
+    infinite periodic strip (its hull differs)."""
+    if case == "lattice":  # every square's diagonals have a point face, across the side too
+        x = lattice(2, m=6).astype(float) + 1.0
+        r = np.ones(len(x))
+    else:
+        from builders import random_packing
+
+        pk0 = random_packing(80, dim=2, seed=11, periodic=True, rmin=0.3, rmax=0.5)
+        x, r = pk0.centres, pk0.radii
+    L = 12.0 if case == "lattice" else float(pk0.box[0])
+    perm = np.random.default_rng(4).permutation(len(x))  # grains in arbitrary order
+    pk = gn.Packing(x[perm], r[perm], box=[L], floor=None)
+    y = pk.centres[:, 1]
+    inner = (y > y.min() + 2.0) & (y < y.max() - 2.0)
+    faces = {p: f for p, f in voronoi_faces_of_copies(pk.centres, pk.radii, L).items()
+             if inner[list(p)].all()}
+    got = {p for p in pair_set(gn.navigation_map(pk, method="delaunay", max_gap=np.inf).pairs)
+           if inner[list(p)].all()}
+    size = {p: pk.radii[p[0]] + pk.radii[p[1]] for p in faces}
+    clearly_in = {p for p, f in faces.items() if f > 1e-6 * size[p]}
+    clearly_out = {p for p, f in faces.items() if f < 1e-12 * size[p]}
+    assert clearly_in <= got
+    assert not (clearly_out & got)
+    assert got <= set(faces)
+    across = {p for p in got if abs(pk.centres[p[0], 0] - pk.centres[p[1], 0]) > L / 2}
+    assert across  # pairs across the periodic side are among those checked
+    if case == "lattice":  # qhull merges the co-circular vertices: the diagonals have no ridge
+        want = {p for p in face_sharing_periodic(pk.centres, 2.0, L) if inner[list(p)].all()}
+        assert got == want == clearly_in
+        full = pair_set(gn.navigation_map(pk, method="delaunay", max_gap=np.inf, face_tol=0).pairs)
+        assert len({p for p in full if inner[list(p)].all()}) > len(want)  # the diagonals
+
+
+def face_sharing_periodic(x, spacing, L):
+    d = x[:, None] - x[None]
+    d[..., 0] -= L * np.round(d[..., 0] / L)
+    i, j = np.nonzero(np.triu(np.isclose(np.linalg.norm(d, axis=2), spacing), 1))
+    return set(zip(i.tolist(), j.tolist()))
