@@ -22,7 +22,7 @@ from . import packing, network, transmissions, weights, layering
 # The rest loads on first use (PEP 562), so that ``import granet`` costs the core
 # pipeline only: scipy.stats, matplotlib, pyarrow and tqdm come with these.
 _LAZY_MODULES = ("generate", "io", "analysis", "datasets", "plot", "report", "ensembles", "forces",
-                 "rigidity")
+                 "rigidity", "frames")
 _LAZY_NAMES = {"Ensemble": "ensembles", "ensemble": "ensembles"}
 
 
@@ -49,7 +49,7 @@ __all__ = [
     "Contacts", "Neighbours", "GrainGraph", "contacts", "navigation_map",
     "Transmission", "TransmissionReport", "transmission",
     "Propagation", "propagate", "Layering", "layers", "shells",
-    "generate", "io", "analysis", "forces", "rigidity", "datasets", "weights", "plot", "report", "ensemble", "Ensemble",
+    "generate", "io", "analysis", "forces", "rigidity", "frames", "datasets", "weights", "plot", "report", "ensemble", "Ensemble",
     "GranetError", "InputError", "CycleError", "SupportError", "ConservationError",
     "LayeringError", "FormatError", "GranetWarning",
 ]

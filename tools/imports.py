@@ -65,6 +65,7 @@ STAGES = (
     ("forces", ("granet.forces",)),
     ("rigidity", ("granet.rigidity",)),
     ("analysis", ("granet.analysis",)),
+    ("frames", ("granet.frames",)),
     ("plot", ("granet.plot",)),
     ("report", ("granet.report",)),
     ("ensembles", ("granet.ensembles",)),

@@ -1,0 +1,138 @@
+"""Tracking contacts through frames: counts and runs against an independent set computation."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import granet as gn
+from frame_sequences import frame, reference_counts, reference_runs, sequence
+
+
+@pytest.fixture(scope="module")
+def seq():
+    return sequence(n_frames=12, seed=3, walls=True)
+
+
+def test_counts_match_set_arithmetic(seq):
+    frames, sets, _ = seq
+    tr = gn.frames.track(frames)
+    f = tr.frames
+    assert f["frame"].tolist() == [fr[0] for fr in frames]
+    got = list(zip(f.contacts_kept, f.contacts_made, f.contacts_broken))
+    assert got == reference_counts(sets)
+    assert f.contacts.tolist() == [len(s) for s in sets]
+    assert f.grains.tolist() == [fr[1].n for fr in frames]
+    assert f.contacts_kept.iloc[0] == 0 and f.contacts_broken.iloc[0] == 0
+
+
+def test_lifetimes_match_runs(seq):
+    frames, sets, _ = seq
+    labels = [fr[0] for fr in frames]
+    life = gn.frames.track(frames).lifetimes
+    assert list(life.columns[:6]) == ["i", "j", "first_frame", "last_frame", "frames", "censored"]
+    got = sorted(life[["i", "j", "first_frame", "last_frame", "frames", "censored"]]
+                 .itertuples(index=False, name=None))
+    assert got == reference_runs(sets, labels)
+    assert (life.i < life.j).all()
+    assert (life.left_censored == (life.first_frame == labels[0])).all()
+    assert (life.right_censored == (life.last_frame == labels[-1])).all()
+
+
+def test_wall_contacts_counted_apart_by_grain(seq):
+    frames, sets, walls = seq
+    f = gn.frames.track(frames).frames
+    got = list(zip(f.wall_kept, f.wall_made, f.wall_broken))
+    assert got == reference_counts(walls)
+    assert f.wall_contacts.tolist() == [len(w) for w in walls]
+
+
+def test_same_result_whatever_the_row_order():
+    """Two renderings of the same sequence with different random row orders per frame."""
+    a, sets, _ = sequence(n_frames=6, seed=5)
+    b, _, _ = sequence(n_frames=6, seed=5)
+    rng = np.random.default_rng(99)
+    b = [frame(lab, pk.centres, pk.radii, pk.ids, [tuple(pk.ids[list(p)].tolist()) for p in K.pairs], rng)
+         for lab, pk, K, _ in b]
+    ta, tb = gn.frames.track(a, rearrangement_k=None), gn.frames.track(b, rearrangement_k=None)
+    pd.testing.assert_frame_equal(ta.frames, tb.frames)
+    key = ["i", "j", "first_frame"]
+    pd.testing.assert_frame_equal(ta.lifetimes.sort_values(key).reset_index(drop=True),
+                                  tb.lifetimes.sort_values(key).reset_index(drop=True))
+
+
+def test_streaming_a_generator_once(seq):
+    frames, sets, _ = seq
+    consumed = []
+
+    def gen():
+        for fr in frames:
+            consumed.append(fr[0])
+            yield fr
+
+    tr = gn.frames.track(gen())
+    assert consumed == [fr[0] for fr in frames] and len(tr.frames) == len(frames)
+
+
+def test_text_ids_and_labels():
+    pk = gn.Packing([[0.0, 0.0], [2.0, 0.0], [4.0, 0.0]], 1.0, ids=["c", "a", "b"])
+    seq = [("t0", pk, gn.Contacts(3, [[0, 1], [0, 2]], packing=pk), None),
+           ("t1", pk, gn.Contacts(3, [[0, 1]], packing=pk), None)]
+    tr = gn.frames.track(seq, rearrangement_k=None)
+    life = tr.lifetimes.sort_values(["i", "j"])
+    assert life[["i", "j", "frames"]].to_numpy().tolist() == [["a", "c", 2], ["b", "c", 1]]
+
+
+def test_bad_input_names_the_frame():
+    pk = gn.Packing([[0.0, 0.0], [2.0, 0.0]], 1.0)
+    K = gn.Contacts(2, [[0, 1]], packing=pk)
+    with pytest.raises(gn.InputError, match="frames is empty"):
+        gn.frames.track([])
+    with pytest.raises(gn.InputError, match="frame 1 of the sequence"):
+        gn.frames.track([(0, pk, K, None), (1, pk)])
+    with pytest.raises(gn.InputError, match="label 0 is repeated"):
+        gn.frames.track([(0, pk, K, None), (0, pk, K, None)])
+    with pytest.raises(gn.InputError, match=r"frame 'x' \(position 0\).*forces must have shape"):
+        gn.frames.track([("x", pk, K, np.ones((3, 2)))])
+    other = gn.Packing([[0.0, 0.0], [2.0, 0.0], [4.0, 0.0]], 1.0)
+    with pytest.raises(gn.InputError, match="over the packing's 3 grains"):
+        gn.frames.track([(0, other, K, None)])
+    with pytest.raises(gn.InputError, match="match must be"):
+        gn.frames.track([(0, pk, K, None)], match="name")
+
+
+def test_rearrangement_rule_marks_a_burst():
+    frames, sets, _ = sequence(n_frames=12, seed=1, drop=0.05, back=0.5)
+    labels = [fr[0] for fr in frames]
+    # frame 7 loses half its contacts
+    lab, pk, K, _ = frames[7]
+    keep = np.asarray(K.pairs)[::2]
+    frames[7] = (lab, pk, gn.Contacts(pk.n, keep, packing=pk), None)
+    tr = gn.frames.track(frames)
+    f = tr.frames
+    b = f.broken_fraction.to_numpy()[1:]
+    med = np.median(b)
+    mad = np.median(np.abs(b - med))
+    expect = np.r_[False, b > med + 3 * 1.4826 * mad]
+    assert f.rearrangement.tolist() == expect.tolist()
+    assert f.rearrangement.iloc[7] and labels[7] == 70
+
+
+def test_too_few_frames_warns():
+    frames, _, _ = sequence(n_frames=3, seed=0)
+    with pytest.warns(gn.GranetWarning, match="rearrangement rule needs at least 5"):
+        tr = gn.frames.track(frames)
+    assert not tr.frames.rearrangement.any()
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(2, 8), st.integers(0, 10 ** 6), st.floats(0.0, 0.9), st.floats(0.0, 1.0))
+def test_invariants(n_frames, seed, drop, back):
+    frames, sets, _ = sequence(n_frames=n_frames, n=25, seed=seed, drop=drop, back=back)
+    tr = gn.frames.track(frames, rearrangement_k=None)
+    f = tr.frames
+    prev = np.r_[0, f.contacts.to_numpy()[:-1]]
+    assert (f.contacts_kept + f.contacts_made == f.contacts).all()
+    assert (f.contacts_kept + f.contacts_broken == prev).all()
+    assert tr.lifetimes.frames.sum() == f.contacts.sum()
+    assert (tr.lifetimes.frames >= 1).all()
