@@ -2,7 +2,8 @@
 
 A frame's grains are named by their external ids (``packing.ids``, any hashable type, in any
 row order). :class:`Codes` gives each id seen so far a dense code (0, 1, 2, … in order of first
-appearance) that never changes; an unordered pair of codes ``a != b`` is the key
+appearance, the new ids of one frame in sorted order, so the codes do not depend on the rows'
+order) that never changes; an unordered pair of codes ``a != b`` is the key
 ``min(a, b) * 2**32 + max(a, b)``, so that a frame's contacts are a sorted int64 array and
 made/kept/broken are :func:`numpy.searchsorted` look-ups.
 """
@@ -27,16 +28,21 @@ class Codes:
         return len(self._index)
 
     def codes(self, ids):
-        """Codes of ``ids`` (N,) (unique), adding the new ones in their order."""
+        """Codes of ``ids`` (N,) (unique), adding the new ones (in sorted order)."""
         ids = np.asarray(ids)
         code = self._index.get_indexer(ids) if len(self._index) else np.full(ids.size, -1, np.intp)
         new = code < 0
         if new.any():
             start = len(self._index)
             code = code.astype(np.int64)
-            code[new] = start + np.arange(int(new.sum()))
-            self._chunks.append(ids[new])
-            self._index = pd.Index(np.concatenate(self._chunks)) if start else pd.Index(ids[new])
+            where = np.flatnonzero(new)
+            try:   # new ids in their sorted order: codes do not depend on the row order
+                where = where[np.argsort(ids[where], kind="stable")]
+            except TypeError:
+                pass
+            code[where] = start + np.arange(where.size)
+            self._chunks.append(ids[where])
+            self._index = pd.Index(np.concatenate(self._chunks))
             if len(self._index) >= SHIFT:
                 raise InputError(f"more than {int(SHIFT)} distinct grain ids in the sequence")
         return code.astype(np.int64)

@@ -238,7 +238,10 @@ class _Builder:
         pid = np.full(n_cur, -1, np.int64)
         pid[new] = self.chain_pid[old]
         born = pid < 0
-        pid[born] = self.ch_first.n + np.arange(int(born.sum()))
+        first = np.full(n_cur, np.iinfo(np.int64).max)   # new chains numbered by their first grain
+        np.minimum.at(first, c, g)
+        nb = np.flatnonzero(born)
+        pid[nb[np.argsort(first[nb], kind="stable")]] = self.ch_first.n + np.arange(nb.size)
         self.ch_first.extend(np.full(int(born.sum()), t))
         self.ch_last.extend(np.full(int(born.sum()), t))
         self.ch_sum.extend(np.zeros(int(born.sum())))
@@ -352,7 +355,8 @@ class Tracking:
         ``first_frame``, ``last_frame`` (frame labels), ``frames`` (number of frames of the
         run), ``censored`` (the run touches the first or the last frame), ``left_censored``
         (present in the first frame: its start is not seen), ``right_censored`` (present in
-        the last frame: its end is not seen). Ordered by first frame, then by the grains' order of appearance.
+        the last frame: its end is not seen). Ordered by first frame, then by the grains' order of appearance (the
+        first frame's grains by id, then each frame's new grains by id).
         """
         a, b = split_keys(self._run_key)
         ia, ib = self._codes.ids(a), self._codes.ids(b)
@@ -369,7 +373,8 @@ class Tracking:
     def chains(self):
         """DataFrame, one row per tracked force chain (empty without forces or ``chains=False``).
 
-        ``chain`` (number, in order of birth), ``first_frame``, ``last_frame`` (labels),
+        ``chain`` (number, in order of birth; chains born together by their first grain in
+        the order of :attr:`lifetimes`), ``first_frame``, ``last_frame`` (labels),
         ``frames`` (number of frames it lives; chains are matched between consecutive frames,
         so its frames are consecutive), ``size`` (mean number of grains over its frames),
         ``max_size``, ``censored`` (alive in the first or the last frame).

@@ -48,17 +48,23 @@ def test_wall_contacts_counted_apart_by_grain(seq):
 
 
 def test_same_result_whatever_the_row_order():
-    """Two renderings of the same sequence with different random row orders per frame."""
-    a, sets, _ = sequence(n_frames=6, seed=5)
-    b, _, _ = sequence(n_frames=6, seed=5)
+    """Two renderings of the same sequence (with forces) in different random row orders."""
+    a, sets, _ = sequence(n_frames=8, n=150, seed=5, forces=True)
     rng = np.random.default_rng(99)
-    b = [frame(lab, pk.centres, pk.radii, pk.ids, [tuple(pk.ids[list(p)].tolist()) for p in K.pairs], rng)
-         for lab, pk, K, _ in b]
-    ta, tb = gn.frames.track(a, rearrangement_k=None), gn.frames.track(b, rearrangement_k=None)
+    b = []
+    for lab, pk, K, F in a:
+        q = np.asarray(K.pairs)
+        fn = {frozenset(pk.ids[list(p)].tolist()): v
+              for p, v in zip(q, np.linalg.norm(F, axis=1))}
+        b.append(frame(lab, pk.centres, pk.radii, pk.ids,
+                       [tuple(pk.ids[list(p)].tolist()) for p in q], rng, fn))
+    ta, tb = gn.frames.track(a), gn.frames.track(b)
+    assert ta.frames.chains.sum() > 5
     pd.testing.assert_frame_equal(ta.frames, tb.frames)
-    key = ["i", "j", "first_frame"]
-    pd.testing.assert_frame_equal(ta.lifetimes.sort_values(key).reset_index(drop=True),
-                                  tb.lifetimes.sort_values(key).reset_index(drop=True))
+    pd.testing.assert_frame_equal(ta.lifetimes, tb.lifetimes)
+    pd.testing.assert_frame_equal(ta.chains, tb.chains)
+    pd.testing.assert_frame_equal(ta.survival(), tb.survival())
+    pd.testing.assert_frame_equal(ta.force_autocorrelation(), tb.force_autocorrelation())
 
 
 def test_streaming_a_generator_once(seq):
