@@ -114,7 +114,11 @@ class _Builder:
             code = self.codes.codes(ids)
             if t == 0:
                 return code, self._report(pk.n, None, None, 0, 0)
-            _, ip, ic = np.intersect1d(self.grain_codes, code, assume_unique=True, return_indices=True)
+            row = np.full(len(self.codes), -1, np.int64)   # previous row of every code (dense)
+            row[self.grain_codes] = np.arange(self.grain_codes.size)
+            ip = row[code]
+            ic = np.flatnonzero(ip >= 0)
+            ip = ip[ic]
             d = np.linalg.norm(displacement(self.x[ip], x[ic], pk.box), axis=1)
             return code, self._report(pk.n, ic.size, d, pk.n - ic.size, self.grain_codes.size - ic.size)
         # position
@@ -165,7 +169,7 @@ class _Builder:
         row = {"frame": label, "grains": pk.n}
         p = np.asarray(K.pairs, np.int64).reshape(-1, 2)
         key = pair_keys(code[p[:, 0]], code[p[:, 1]])
-        order = np.argsort(key, kind="stable")
+        order = np.argsort(key)
         key = key[order]
         if key.size > 1 and np.any(key[1:] == key[:-1]):
             raise InputError(f"{where}: a pair of grains is listed twice in the contacts")
