@@ -101,7 +101,7 @@ class _Builder:
         self.run_key, self.run_first, self.run_last = Grow(np.int64), Grow(np.int64), Grow(np.int64)
         self.ch_first, self.ch_last = Grow(np.int64), Grow(np.int64)
         self.ch_sum, self.ch_max = Grow(np.int64), Grow(np.int64)
-        self.hist_run, self.hist_df = [], []
+        self.hist_run, self.hist_t, self.hist_df = [], [], []
         self.df2, self.df_n = 0.0, 0
         self.any_forces = False
 
@@ -212,6 +212,7 @@ class _Builder:
             if self.keep_forces:
                 df = fn - mean
                 self.hist_run.append(run)
+                self.hist_t.append(np.full(run.size, t, np.int64))
                 self.hist_df.append(df)
                 self.df2 += float(np.dot(df, df))
                 self.df_n += df.size
@@ -332,7 +333,7 @@ class Tracking:
         self._run_last = b.run_last.view().copy()
         self._ch = (b.ch_first.view().copy(), b.ch_last.view().copy(), b.ch_sum.view().copy(),
                     b.ch_max.view().copy())
-        self._hist = (b.hist_run, b.hist_df, b.df2, b.df_n)
+        self._hist = (b.hist_run, b.hist_t, b.hist_df, b.df2, b.df_n)
         self._any_forces = b.any_forces
         self._chains_on = b.chains
 
@@ -465,12 +466,14 @@ class Tracking:
 
         where :math:`P_\tau` holds the (contact, frame) pairs with c present in *every* frame
         from t to t + τ (the same uninterrupted run: kept throughout, not broken and made
-        again), and the denominator averages over every contact of every frame. So C(0) = 1.
+        again) and its force known at t and t + τ, and the denominator averages over every
+        contact of every frame with forces. So C(0) = 1.
 
         Parameters
         ----------
         max_lag : int, optional
-            Largest lag in frames; default the length of the longest run minus one.
+            Largest lag in frames; default the length of the longest run minus one (lags
+            beyond the sequence, which have no pairs, are not listed).
 
         Returns
         -------
@@ -488,19 +491,19 @@ class Tracking:
         >>> tr.force_autocorrelation()[["lag", "pairs", "correlation"]].to_numpy().tolist()
         [[0.0, 6.0, 1.0], [1.0, 4.0, -1.0], [2.0, 2.0, 1.0]]
         """
-        runs, dfs, df2, n = self._hist
+        runs, ts, dfs, df2, n = self._hist
         if not self._any_forces or not runs:
             raise InputError("no forces to correlate: the frames carry none, or track(..., "
                              "keep_forces=False) kept no history")
-        run = np.concatenate(runs)
-        df = np.concatenate(dfs)
-        order = np.argsort(run, kind="stable")     # a run's frames are consecutive, in time order
-        run, df = run[order], df[order]
+        run, t, df = np.concatenate(runs), np.concatenate(ts), np.concatenate(dfs)
+        order = np.argsort(run, kind="stable")     # a run's entries in time order
+        run, t, df = run[order], t[order], df[order]
         longest = int((self._run_last - self._run_first).max()) if self._run_key.size else 0
         if max_lag is None:
             max_lag = longest
         if isinstance(max_lag, bool) or not isinstance(max_lag, (int, np.integer)) or max_lag < 0:
             raise InputError(f"max_lag must be an integer >= 0, got {max_lag!r}")
+        max_lag = min(int(max_lag), self._n_frames - 1)   # no pair is further apart
         var = df2 / n if n else 0.0
         if not var > 0:
             warnings.warn("the contact forces do not fluctuate (<δf²> = 0): the autocorrelation "
@@ -508,13 +511,14 @@ class Tracking:
         lags = np.arange(int(max_lag) + 1)
         pairs = np.zeros(lags.size, np.int64)
         corr = np.full(lags.size, np.nan)
+        T = np.int64(self._n_frames)
+        key = run * T + t                         # sorted: by run, then frame
         for tau in lags:                          # one vectorised pass per lag
-            if tau >= run.size:
-                break
-            same = run[tau:] == run[:run.size - tau]
-            pairs[tau] = int(same.sum())
+            src = np.flatnonzero(t + tau < T)     # (run, t) -> (run, t + tau) of the same run
+            pos, hit = compare(key, key[src] + tau)
+            pairs[tau] = int(hit.sum())
             if pairs[tau] and var > 0:
-                corr[tau] = float(np.dot(df[tau:][same], df[:run.size - tau][same])) / pairs[tau] / var
+                corr[tau] = float(np.dot(df[src[hit]], df[pos[hit]])) / pairs[tau] / var
         return pd.DataFrame({"lag": lags, "pairs": pairs, "correlation": corr})
 
     def plot(self, ax=None):
@@ -554,8 +558,9 @@ def track(frames, *, match="ids", strong=True, chains=True, max_shift=None,
     - *Grains* of consecutive frames are the same grain when they have the same id
       (``match="ids"``: ``packing.ids``, rows in any order in each frame), or when matched by
       position (``match="position"``: the one-to-one assignment of grains closer than
-      ``max_shift`` that matches the most grains with the least total squared displacement,
-      see :mod:`granet.frames._match`; for re-detected image particles). With
+      ``max_shift`` that minimises the total squared displacement minus ``2 max_shift²`` per
+      matched pair, solved exactly as a sparse minimum-weight bipartite matching; centres are
+      compared as given, without periodic images; for re-detected image particles). With
       ``match="position"`` grains carry *track ids*: the first frame's ids (its row numbers
       when the ids are not integers), then new ones from the largest plus one for grains no
       earlier grain matches.
@@ -577,8 +582,10 @@ def track(frames, *, match="ids", strong=True, chains=True, max_shift=None,
     - *Force chains* per frame: Peters, Muthuswamy, Wibowo & Tordesillas, PRE 72, 041307
       (2005) on the measured vector forces (:func:`granet.analysis.peters_chains`, with
       ``chain_angle`` and ``chain_min_grains``), matched frame to frame by the Jaccard index
-      of their grain sets ≥ ``chain_overlap`` (default 0.5; :mod:`granet.frames._chains`).
-      A chain of the first frame is born there.
+      of their grain sets ≥ ``chain_overlap`` (default 0.5), one to one: candidate pairs
+      taken by decreasing overlap (above 0.5 a chain has at most one partner, chains of one
+      frame being disjoint). An unmatched chain is born (every chain of the first frame) or
+      dies (an unmatched chain of the previous frame).
     - *Rearrangement*: frames whose broken fraction (broken / previous frame's contacts)
       exceeds median + k · 1.4826 · MAD over the frames compared (a robust outlier rule:
       k = ``rearrangement_k`` robust standard deviations; Hampel's identifier). With fewer than

@@ -114,19 +114,27 @@ def forced():
     return frames, sets, fn
 
 
-def test_force_autocorrelation_against_loops(forced):
+@pytest.mark.parametrize("unforced", [None, 4])
+def test_force_autocorrelation_against_loops(forced, unforced):
     frames, sets, fn = forced
+    frames = list(frames)
+    if unforced is not None:        # one frame without forces: its contacts still continue runs
+        lab, pk, K, _ = frames[unforced]
+        frames[unforced] = (lab, pk, K, None)
     tr = gn.frames.track(frames, chains=False)
     ac = tr.force_autocorrelation(max_lag=5)
-    dev = [{p: v - np.mean(list(d.values())) for p, v in d.items()} for d in fn]
-    var = np.mean([v * v for d in dev for v in d.values()])
+    dev = [{p: v - np.mean(list(d.values())) for p, v in d.items()} if t != unforced else None
+           for t, d in enumerate(fn)]
+    var = np.mean([v * v for d in dev if d is not None for v in d.values()])
     T = len(frames)
     for tau in range(6):
         prods = [dev[t][p] * dev[t + tau][p] for t in range(T - tau) for p in sets[t]
-                 if all(p in sets[s] for s in range(t, t + tau + 1))]
+                 if dev[t] is not None and dev[t + tau] is not None
+                 and all(p in sets[s] for s in range(t, t + tau + 1))]
         assert ac.pairs[tau] == len(prods)
         assert np.isclose(ac.correlation[tau], np.mean(prods) / var, rtol=1e-10)
     assert ac.correlation[0] == pytest.approx(1.0)
+    assert len(tr.force_autocorrelation(max_lag=10 ** 9)) == T
 
 
 def test_force_autocorrelation_needs_forces():
