@@ -21,6 +21,8 @@ __all__ = ["Tracking", "track"]
 
 #: fewest compared frames (frames after the first with contacts before) for the rearrangement rule
 MIN_REARRANGEMENT_FRAMES = 5
+#: position matching below this matched fraction of a frame's grains is warned about
+MIN_MATCHED = 0.5
 #: MAD → standard deviation of a normal distribution
 _MAD_SCALE = 1.4826
 
@@ -104,6 +106,7 @@ class _Builder:
         self.hist_run, self.hist_t, self.hist_df = [], [], []
         self.df2, self.df_n = 0.0, 0
         self.any_forces = False
+        self.no_strong, self.poor_match = [], []   # labels of degenerate frames, warned at the end
 
     # -- grains ------------------------------------------------------------------------------
     def _grain_ids(self, pk, t, where):
@@ -205,6 +208,8 @@ class _Builder:
             if self.strong:
                 sk = key[fn > mean]
                 row["strong"] = sk.size
+                if key.size and not sk.size:
+                    self.no_strong.append(label)
                 prev = self.strong_keys
                 if prev is not None and prev.size:
                     row["strong_persistence"] = float(compare(sk, prev)[1].mean())
@@ -225,6 +230,8 @@ class _Builder:
             self.chain_grain = self.chain_local = self.chain_pid = np.zeros(0, np.int64)
         self.rows.append(row)
         self.matching.append({"frame": label, **report})
+        if self.match == "position" and report["matched_fraction"] < MIN_MATCHED:
+            self.poor_match.append(label)
         self.labels.append(label)
         self.keys, self.run, self.walls, self.grain_codes = key, run, walls, code
         self.x, self.radii = pk.centres, pk.radii
@@ -586,6 +593,10 @@ def track(frames, *, match="ids", strong=True, chains=True, max_shift=None,
       taken by decreasing overlap (above 0.5 a chain has at most one partner, chains of one
       frame being disjoint). An unmatched chain is born (every chain of the first frame) or
       dies (an unmatched chain of the previous frame).
+
+    Degenerate frames are warned about (:class:`granet.GranetWarning`), once per call: frames
+    with forces but no strong contact (all forces equal), and, with ``match="position"``,
+    frames where fewer than half the grains found a match.
     - *Rearrangement*: frames whose broken fraction (broken / previous frame's contacts)
       exceeds median + k · 1.4826 · MAD over the frames compared (a robust outlier rule:
       k = ``rearrangement_k`` robust standard deviations; Hampel's identifier). With fewer than
@@ -668,4 +679,13 @@ def track(frames, *, match="ids", strong=True, chains=True, max_shift=None,
         b.add(item)
     if not b.labels:
         raise InputError("frames is empty: nothing to track")
+    if b.no_strong:
+        warnings.warn(f"{len(b.no_strong)} frame(s) with forces have no strong contact (every normal "
+                      f"force equal to the mean), e.g. frame {b.no_strong[0]!r}: their strong "
+                      "persistence is undefined", GranetWarning, stacklevel=2)
+    if b.poor_match:
+        warnings.warn(f"position matching matched fewer than {MIN_MATCHED:.0%} of the grains in "
+                      f"{len(b.poor_match)} frame(s), e.g. frame {b.poor_match[0]!r} (see "
+                      f".matching): the grains moved more than max_shift, or the frames are not "
+                      "consecutive views of one packing", GranetWarning, stacklevel=2)
     return Tracking(b, rearrangement_k)

@@ -125,7 +125,7 @@ def _column_frame(label, columns, rng):
     for k in range(40):
         ids.append(1000 + k)
         xy.append((200.0 + 3 * k, 0.0))
-    fn = {frozenset(p): 1.0 for p in pairs}
+    fn = {frozenset(p): 1.0 + 0.01 * k for k, p in enumerate(pairs)}   # unequal: some are strong
     return frame(label, np.array(xy), np.ones(len(ids)), ids, pairs, rng, fn)
 
 

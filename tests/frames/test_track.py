@@ -142,3 +142,35 @@ def test_invariants(n_frames, seed, drop, back):
     assert (f.contacts_kept + f.contacts_broken == prev).all()
     assert tr.lifetimes.frames.sum() == f.contacts.sum()
     assert (tr.lifetimes.frames >= 1).all()
+    assert len(tr.lifetimes) == f.contacts_made.sum()
+
+
+def test_frames_from_tables_with_wall_rows():
+    grains = pd.DataFrame({"id": [1, 2, 3], "x": [1.0, 3.0, 5.0], "y": [1.0, 1.0, 1.0], "r": 1.0})
+    rows0 = pd.DataFrame({"i": [1, 2, 1, 2], "j": [2, 3, -1, -1], "fn": [1.0, 2.0, 0.5, 0.7],
+                          "wall": ["", "", "ymin", "ymin"]})
+    rows1 = pd.DataFrame({"i": [2, 2, 3], "j": [3, -1, -1], "fn": [1.5, 0.7, 0.3],
+                          "wall": ["", "ymin", "xmax"]})
+    frames = []
+    for label, rows in ((0, rows0), (1, rows1)):
+        pk, K, F = gn.io.from_tables(grains.sample(frac=1, random_state=label), rows)
+        frames.append((label, pk, K, F))
+    with pytest.warns(gn.GranetWarning, match="no strong contact"):   # frame 1: a single contact
+        f = gn.frames.track(frames, rearrangement_k=None).frames
+    assert f[["wall_contacts", "wall_kept", "wall_made", "wall_broken"]].to_numpy().tolist() == [
+        [2, 0, 2, 0], [2, 1, 1, 1]]
+    assert f[["contacts", "contacts_kept", "contacts_made", "contacts_broken"]].to_numpy().tolist() == [
+        [2, 0, 2, 0], [1, 1, 0, 1]]
+    assert f.strong.tolist() == [1, 0] and f.strong_persistence.iloc[1] == 0.0   # 2-3 kept, not strong
+
+
+def test_degenerate_frames_warn():
+    pk = gn.Packing([[0.0, 0.0], [2.0, 0.0], [4.0, 0.0]], 1.0)
+    K = gn.Contacts(3, [[0, 1], [1, 2]], packing=pk)
+    with pytest.warns(gn.GranetWarning, match="no strong contact"):
+        gn.frames.track([(0, pk, K, [1.0, 1.0])], rearrangement_k=None)
+    far = gn.Packing([[0.0, 50.0], [2.0, 50.0], [4.0, 50.0]], 1.0)
+    with pytest.warns(gn.GranetWarning, match="fewer than 50% of the grains in 1 frame"):
+        tr = gn.frames.track([(0, pk, K, None), (1, far, gn.Contacts(3, [], packing=far), None)],
+                             match="position", rearrangement_k=None)
+    assert tr.matching.matched.tolist()[1] == 0 and tr.matching.new_grains.tolist() == [3, 3]
