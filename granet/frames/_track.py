@@ -2,7 +2,8 @@ r"""Tracking a sequence of frames: grains, contacts, the strong network and forc
 
 One pass over the frames, streaming: only the previous frame's keys (and, for position
 matching, its centres) are held, with one compact record per uninterrupted run of a contact
-(its key, first and last frame) and per chain. See :func:`track` for the definitions.
+(its key, first and last frame) and per chain (:mod:`._build`). See :func:`track` for the
+definitions.
 """
 
 import warnings
@@ -11,282 +12,12 @@ import numpy as np
 import pandas as pd
 
 from .._errors import GranetWarning, InputError
-from ..network import Contacts
-from ..packing import Packing
-from ._chains import OVERLAP, match_chains
-from ._keys import Codes, Grow, compare, pair_keys, split_keys
-from ._match import by_position, displacement
+from ._build import MIN_MATCHED, Builder
+from ._chains import OVERLAP
+from ._keys import split_keys
+from ._stats import autocorrelation, kaplan_meier, rearrangements
 
 __all__ = ["Tracking", "track"]
-
-#: fewest compared frames (frames after the first with contacts before) for the rearrangement rule
-MIN_REARRANGEMENT_FRAMES = 5
-#: position matching below this matched fraction of a frame's grains is warned about
-MIN_MATCHED = 0.5
-#: MAD → standard deviation of a normal distribution
-_MAD_SCALE = 1.4826
-
-
-def _normal_forces(pk, K, forces, where):
-    """(fn (M,), vector forces (M, D)) aligned to K.pairs, or (None, None) without forces."""
-    m, d = K.n_pairs, pk.dim
-    F = forces
-    if F is None:
-        F = K.attrs.get("force", K.attrs.get("fn"))
-    if F is None:
-        return None, None
-    F = np.asarray(F, float)
-    if F.shape not in ((m,), (m, d)):
-        raise InputError(f"{where}: forces must have shape ({m}, {d}) or ({m},) (one per contact), "
-                         f"got {F.shape}")
-    if not np.all(np.isfinite(F)):
-        k = int(np.flatnonzero(~np.isfinite(F.reshape(m, -1)).all(axis=1))[0])
-        raise InputError(f"{where}: the force of contact {k} is not finite")
-    p = np.asarray(K.pairs, np.int64).reshape(-1, 2)
-    n = pk.displacement(p[:, 0], p[:, 1]) if m else np.zeros((0, d))
-    n = n / np.where((dist := np.linalg.norm(n, axis=1)) > 0, dist, 1.0)[:, None]
-    if "normal" in K.attrs:
-        stored = np.asarray(K.attrs["normal"], float).reshape(-1, d)
-        good = np.isfinite(stored).all(axis=1)
-        n[good] = stored[good]
-    if F.ndim == 1:
-        return F, F[:, None] * n
-    return np.einsum("ij,ij->i", F, n), F
-
-
-def _unpack(item, k):
-    try:
-        label, pk, K, forces = item
-    except (TypeError, ValueError):
-        raise InputError(f"frame {k} of the sequence is not a (label, packing, contacts, forces) "
-                         f"tuple (gn.io.Frame): got {type(item).__name__}") from None
-    where = f"frame {label!r} (position {k})"
-    if not isinstance(pk, Packing):
-        raise InputError(f"{where}: the packing must be a granet.Packing, got {type(pk).__name__}")
-    if not hasattr(K, "pairs") or getattr(K, "n_grains", None) != pk.n:
-        raise InputError(f"{where}: the contacts must be granet.Contacts over the packing's {pk.n} "
-                         f"grains, got {getattr(K, 'n_grains', type(K).__name__)}")
-    return label, pk, K, forces, where
-
-
-def _peters(pk, K, F, angle, min_grains):
-    """Peters et al. chain number of every grain (-1 outside), from vector forces F."""
-    from ..analysis import peters_chains
-
-    if pk.n == 0 or K.n_pairs == 0:
-        return np.full(pk.n, -1, np.int64)
-    Kf = Contacts(K.n_grains, K.pairs, attrs={"force": F}, packing=pk)
-    return peters_chains(Kf, pk, angle=angle, min_grains=min_grains)["chain"].to_numpy()
-
-
-class _Builder:
-    """The per-frame state of :func:`track` (the previous frame only) and the run records."""
-
-    def __init__(self, match, strong, chains, max_shift, overlap, angle, min_grains, keep_forces):
-        self.match, self.strong, self.chains = match, strong, chains
-        self.max_shift, self.overlap = max_shift, overlap
-        self.angle, self.min_grains, self.keep_forces = angle, min_grains, keep_forces
-        self.codes = Codes()
-        self.labels, self.rows, self.matching = [], [], []
-        self.seen = set()
-        # previous frame
-        self.keys = np.zeros(0, np.int64)
-        self.run = np.zeros(0, np.int64)
-        self.walls = np.zeros(0, np.int64)
-        self.strong_keys = None
-        self.grain_codes = np.zeros(0, np.int64)
-        self.x, self.radii = None, np.zeros(0)
-        self.track_ids = None
-        self.next_id = 0
-        self.chain_grain = self.chain_local = self.chain_pid = np.zeros(0, np.int64)
-        # records: contact runs, chains, force history
-        self.run_key, self.run_first, self.run_last = Grow(np.int64), Grow(np.int64), Grow(np.int64)
-        self.ch_first, self.ch_last = Grow(np.int64), Grow(np.int64)
-        self.ch_sum, self.ch_max = Grow(np.int64), Grow(np.int64)
-        self.hist_run, self.hist_t, self.hist_df = [], [], []
-        self.df2, self.df_n = 0.0, 0
-        self.any_forces = False
-        self.no_strong, self.poor_match = [], []   # labels of degenerate frames, warned at the end
-
-    # -- grains ------------------------------------------------------------------------------
-    def _grain_ids(self, pk, t, where):
-        """Ids naming the frame's grains across frames, and the matching report."""
-        x = pk.centres
-        if self.match == "ids":
-            ids = pk.ids
-            code = self.codes.codes(ids)
-            if t == 0:
-                return code, self._report(pk.n, None, None, 0, 0)
-            row = np.full(len(self.codes), -1, np.int64)   # previous row of every code (dense)
-            row[self.grain_codes] = np.arange(self.grain_codes.size)
-            ip = row[code]
-            ic = np.flatnonzero(ip >= 0)
-            ip = ip[ic]
-            d = np.linalg.norm(displacement(self.x[ip], x[ic], pk.box), axis=1)
-            return code, self._report(pk.n, ic.size, d, pk.n - ic.size, self.grain_codes.size - ic.size)
-        # position
-        if self.x is not None and x.shape[1] != self.x.shape[1]:
-            raise InputError(f"{where}: {x.shape[1]}D grains after {self.x.shape[1]}D ones")
-        tid = np.zeros(pk.n, np.int64)
-        if t == 0:
-            ids = pk.ids
-            tid = ids.astype(np.int64) if ids.dtype.kind in "iu" else np.arange(pk.n, dtype=np.int64)
-            self.next_id = int(tid.max()) + 1 if tid.size else 0
-            return self.codes.codes(tid), self._report(pk.n, None, None, 0, 0), tid
-        shift = self.max_shift
-        if shift is None:
-            shift = float(np.median(self.radii)) if self.radii.size else 1.0
-        p, a = by_position(self.x, x, shift)
-        tid = np.full(pk.n, -1, np.int64)
-        tid[a] = self.track_ids[p]
-        new = tid < 0
-        tid[new] = self.next_id + np.arange(int(new.sum()))
-        self.next_id += int(new.sum())
-        d = np.linalg.norm(x[a] - self.x[p], axis=1)
-        return (self.codes.codes(tid), self._report(pk.n, a.size, d, int(new.sum()), len(self.x) - a.size),
-                tid)
-
-    @staticmethod
-    def _report(n, matched, d, new, lost):
-        if matched is None:
-            return dict(grains=n, matched=pd.NA, matched_fraction=np.nan, mean_displacement=np.nan,
-                        max_displacement=np.nan, new_grains=n, lost_grains=0)
-        return dict(grains=n, matched=matched, matched_fraction=matched / n if n else np.nan,
-                    mean_displacement=float(d.mean()) if d.size else np.nan,
-                    max_displacement=float(d.max()) if d.size else np.nan,
-                    new_grains=new, lost_grains=lost)
-
-    # -- one frame ---------------------------------------------------------------------------
-    def add(self, item):
-        t = len(self.labels)
-        label, pk, K, forces, where = _unpack(item, t)
-        try:
-            repeated = label in self.seen
-            self.seen.add(label)
-        except TypeError:
-            raise InputError(f"{where}: the frame label must be hashable") from None
-        if repeated:
-            raise InputError(f"{where}: the label {label!r} is repeated (frame labels name frames)")
-        got = self._grain_ids(pk, t, where)
-        code, report = got[0], got[1]
-        row = {"frame": label, "grains": pk.n}
-        p = np.asarray(K.pairs, np.int64).reshape(-1, 2)
-        key = pair_keys(code[p[:, 0]], code[p[:, 1]])
-        order = np.argsort(key)
-        key = key[order]
-        if key.size > 1 and np.any(key[1:] == key[:-1]):
-            raise InputError(f"{where}: a pair of grains is listed twice in the contacts")
-        pos, hit = compare(self.keys, key)
-        kept = int(hit.sum())
-        row.update(contacts=key.size, contacts_kept=kept, contacts_made=key.size - kept,
-                   contacts_broken=self.keys.size - kept,
-                   broken_fraction=(self.keys.size - kept) / self.keys.size if self.keys.size else np.nan)
-        # contact runs
-        run = np.empty(key.size, np.int64)
-        run[hit] = self.run[pos[hit]]
-        fresh = ~hit
-        run[fresh] = self.run_key.n + np.arange(int(fresh.sum()))
-        self.run_key.extend(key[fresh])
-        self.run_first.extend(np.full(int(fresh.sum()), t))
-        self.run_last.extend(np.full(int(fresh.sum()), t))
-        self.run_last[run] = t
-        # wall contacts: one per grain with a non-zero wall force (lumped, by grain id)
-        wf = getattr(K, "wall_forces", None)
-        walls = (np.sort(code[np.any(np.asarray(wf) != 0, axis=1)]) if wf is not None
-                 else np.zeros(0, np.int64))
-        wkept = int(compare(self.walls, walls)[1].sum())
-        row.update(wall_contacts=walls.size, wall_kept=wkept, wall_made=walls.size - wkept,
-                   wall_broken=self.walls.size - wkept)
-        # forces: strong network, chains, history
-        fn, F = _normal_forces(pk, K, forces, where)
-        row.update(strong=pd.NA, strong_persistence=np.nan, chains=pd.NA, chain_births=pd.NA,
-                   chain_deaths=pd.NA)
-        if fn is not None:
-            self.any_forces = True
-            fn, F = fn[order], F[order]
-            mean = float(fn.mean()) if fn.size else 0.0
-            if self.strong:
-                sk = key[fn > mean]
-                row["strong"] = sk.size
-                if key.size and not sk.size:
-                    self.no_strong.append(label)
-                prev = self.strong_keys
-                if prev is not None and prev.size:
-                    row["strong_persistence"] = float(compare(sk, prev)[1].mean())
-                self.strong_keys = sk
-            if self.keep_forces:
-                df = fn - mean
-                self.hist_run.append(run)
-                self.hist_t.append(np.full(run.size, t, np.int64))
-                self.hist_df.append(df)
-                self.df2 += float(np.dot(df, df))
-                self.df_n += df.size
-            if self.chains:
-                inv = np.empty_like(order)
-                inv[order] = np.arange(order.size)
-                row.update(self._chains(pk, K, F[inv], code, t))
-        else:
-            self.strong_keys = None
-            self.chain_grain = self.chain_local = self.chain_pid = np.zeros(0, np.int64)
-        self.rows.append(row)
-        self.matching.append({"frame": label, **report})
-        if self.match == "position" and report["matched_fraction"] < MIN_MATCHED:
-            self.poor_match.append(label)
-        self.labels.append(label)
-        self.keys, self.run, self.walls, self.grain_codes = key, run, walls, code
-        self.x, self.radii = pk.centres, pk.radii
-        if self.match == "position":
-            self.track_ids = got[2]
-
-    def _chains(self, pk, K, F, code, t):
-        lab = _peters(pk, K, F, self.angle, self.min_grains)
-        inside = lab >= 0
-        g, c = code[inside], lab[inside]
-        srt = np.argsort(g, kind="stable")
-        g, c = g[srt], c[srt]
-        n_cur = int(c.max()) + 1 if c.size else 0
-        n_prev = self.chain_pid.size
-        old, new = match_chains(self.chain_grain, self.chain_local, g, c, n_prev, n_cur, self.overlap)
-        pid = np.full(n_cur, -1, np.int64)
-        pid[new] = self.chain_pid[old]
-        born = pid < 0
-        first = np.full(n_cur, np.iinfo(np.int64).max)   # new chains numbered by their first grain
-        np.minimum.at(first, c, g)
-        nb = np.flatnonzero(born)
-        pid[nb[np.argsort(first[nb], kind="stable")]] = self.ch_first.n + np.arange(nb.size)
-        self.ch_first.extend(np.full(int(born.sum()), t))
-        self.ch_last.extend(np.full(int(born.sum()), t))
-        self.ch_sum.extend(np.zeros(int(born.sum())))
-        self.ch_max.extend(np.zeros(int(born.sum())))
-        size = np.bincount(c, minlength=n_cur)
-        self.ch_last[pid] = t
-        self.ch_sum[pid] = self.ch_sum.view()[pid] + size
-        self.ch_max[pid] = np.maximum(self.ch_max.view()[pid], size)
-        self.chain_grain, self.chain_local, self.chain_pid = g, c, pid
-        return {"chains": n_cur, "chain_births": int(born.sum()), "chain_deaths": n_prev - old.size}
-
-
-def _rearrangements(broken_fraction, k):
-    """Frames whose broken fraction exceeds median + k · 1.4826 · MAD (granet's rule)."""
-    b = np.asarray(broken_fraction, float)
-    ok = np.isfinite(b)
-    out = np.zeros(b.size, bool)
-    if k is None:
-        return out, np.nan
-    if ok.sum() < MIN_REARRANGEMENT_FRAMES:
-        warnings.warn(f"only {int(ok.sum())} frames compared with a previous frame that had contacts: "
-                      f"the rearrangement rule needs at least {MIN_REARRANGEMENT_FRAMES}; no frame is "
-                      "marked as a rearrangement", GranetWarning, stacklevel=3)
-        return out, np.nan
-    med = float(np.median(b[ok]))
-    mad = float(np.median(np.abs(b[ok] - med)))
-    if mad == 0:
-        warnings.warn("the broken fraction has zero median absolute deviation (most frames break the "
-                      "same fraction of contacts): every frame above the median is marked as a "
-                      "rearrangement", GranetWarning, stacklevel=3)
-    thr = med + k * _MAD_SCALE * mad
-    out[ok] = b[ok] > thr
-    return out, thr
 
 
 class Tracking:
@@ -329,8 +60,8 @@ class Tracking:
         frames = pd.DataFrame(b.rows)
         for col in ("strong", "chains", "chain_births", "chain_deaths"):
             frames[col] = frames[col].astype("Int64")
-        frames["rearrangement"], self.rearrangement_threshold = _rearrangements(
-            frames["broken_fraction"], rearrangement_k)
+        frames["rearrangement"], self.rearrangement_threshold = rearrangements(
+            frames["broken_fraction"], rearrangement_k, stacklevel=3)
         self._frames = frames
         m = pd.DataFrame(b.matching)
         m["matched"] = m["matched"].astype("Int64")
@@ -367,8 +98,9 @@ class Tracking:
         ``first_frame``, ``last_frame`` (frame labels), ``frames`` (number of frames of the
         run), ``censored`` (the run touches the first or the last frame), ``left_censored``
         (present in the first frame: its start is not seen), ``right_censored`` (present in
-        the last frame: its end is not seen). Ordered by first frame, then by the grains' order of appearance (the
-        first frame's grains by id, then each frame's new grains by id).
+        the last frame: its end is not seen). Ordered by first frame, then by the grains'
+        order of appearance (the first frame's grains by id, then each frame's new grains by
+        id).
         """
         a, b = split_keys(self._run_key)
         ia, ib = self._codes.ids(a), self._codes.ids(b)
@@ -449,13 +181,7 @@ class Tracking:
                              if left == "drop" and self._run_key.size else ""),
                           GranetWarning, stacklevel=2)
             return pd.DataFrame({c: np.zeros(0) for c in cols})
-        times, inv = np.unique(life, return_inverse=True)
-        events = np.bincount(inv, weights=event, minlength=times.size)
-        total = np.bincount(inv, minlength=times.size)
-        at_risk = life.size - np.concatenate([[0], np.cumsum(total)[:-1]])
-        surv = np.cumprod(1.0 - events / at_risk)
-        return pd.DataFrame({"lifetime": times, "at_risk": at_risk, "events": events.astype(np.int64),
-                             "censored": total - events.astype(np.int64), "survival": surv})
+        return kaplan_meier(life, event)
 
     def force_autocorrelation(self, max_lag=None):
         r"""Autocorrelation of the normal forces of kept contacts, by lag in frames.
@@ -502,9 +228,6 @@ class Tracking:
         if not self._any_forces or not runs:
             raise InputError("no forces to correlate: the frames carry none, or track(..., "
                              "keep_forces=False) kept no history")
-        run, t, df = np.concatenate(runs), np.concatenate(ts), np.concatenate(dfs)
-        order = np.argsort(run, kind="stable")     # a run's entries in time order
-        run, t, df = run[order], t[order], df[order]
         longest = int((self._run_last - self._run_first).max()) if self._run_key.size else 0
         if max_lag is None:
             max_lag = longest
@@ -515,18 +238,8 @@ class Tracking:
         if not var > 0:
             warnings.warn("the contact forces do not fluctuate (<δf²> = 0): the autocorrelation "
                           "is undefined (NaN)", GranetWarning, stacklevel=2)
-        lags = np.arange(int(max_lag) + 1)
-        pairs = np.zeros(lags.size, np.int64)
-        corr = np.full(lags.size, np.nan)
-        T = np.int64(self._n_frames)
-        key = run * T + t                         # sorted: by run, then frame
-        for tau in lags:                          # one vectorised pass per lag
-            src = np.flatnonzero(t + tau < T)     # (run, t) -> (run, t + tau) of the same run
-            pos, hit = compare(key, key[src] + tau)
-            pairs[tau] = int(hit.sum())
-            if pairs[tau] and var > 0:
-                corr[tau] = float(np.dot(df[src[hit]], df[pos[hit]])) / pairs[tau] / var
-        return pd.DataFrame({"lag": lags, "pairs": pairs, "correlation": corr})
+        return autocorrelation(np.concatenate(runs), np.concatenate(ts), np.concatenate(dfs),
+                               self._n_frames, var, max_lag)
 
     def plot(self, ax=None):
         """Contacts made, broken and kept per frame, rearrangement frames shaded.
@@ -568,9 +281,9 @@ def track(frames, *, match="ids", strong=True, chains=True, max_shift=None,
       ``max_shift`` that minimises the total squared displacement minus ``2 max_shift²`` per
       matched pair, solved exactly as a sparse minimum-weight bipartite matching; centres are
       compared as given, without periodic images; for re-detected image particles). With
-      ``match="position"`` grains carry *track ids*: the first frame's ids (its row numbers
-      when the ids are not integers), then new ones from the largest plus one for grains no
-      earlier grain matches.
+      ``match="position"`` grains carry *track ids*: the first frame's ids (their ranks in
+      sorted order when the ids are not integers), then new ones from the largest plus one for
+      grains no earlier grain matches (numbered in the order of their coordinates, x first).
     - A *contact* is an unordered pair of grain ids; K_t is frame t's set. Against the
       previous frame: kept = K_t ∩ K_{t-1}, made = K_t \ K_{t-1}, broken = K_{t-1} \ K_t.
       The first frame is compared with an empty frame (kept 0, broken 0, made = its contacts).
@@ -673,7 +386,7 @@ def track(frames, *, match="ids", strong=True, chains=True, max_shift=None,
     except TypeError:
         raise InputError(f"frames must be an iterable of (label, packing, contacts, forces), got "
                          f"{type(frames).__name__}") from None
-    b = _Builder(match, bool(strong), bool(chains), max_shift, chain_overlap, chain_angle,
+    b = Builder(match, bool(strong), bool(chains), max_shift, chain_overlap, chain_angle,
                  chain_min_grains, bool(keep_forces))
     for item in items:
         b.add(item)
