@@ -7,7 +7,7 @@ import json
 import subprocess
 import sys
 
-HEAVY = ["granet.analysis", "granet.plot", "granet.report", "granet.ensembles", "granet.generate",
+HEAVY = ["granet.analysis", "granet.frames", "granet.plot", "granet.report", "granet.ensembles", "granet.generate",
          "granet.io", "granet.datasets", "matplotlib", "scipy.stats", "tqdm"]
 
 

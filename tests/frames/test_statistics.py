@@ -5,6 +5,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 import granet as gn
 from frame_sequences import sequence
@@ -163,3 +164,16 @@ def test_forces_absent_give_missing_force_columns():
     frames, _, _ = sequence(n_frames=3, seed=0)
     f = gn.frames.track(frames, rearrangement_k=None).frames
     assert f.strong.isna().all() and f.chains.isna().all() and f.strong_persistence.isna().all()
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(3, 10), st.integers(0, 10 ** 6), st.floats(0.05, 0.9), st.floats(0.0, 1.0))
+def test_survival_properties(n_frames, seed, drop, back):
+    frames, _, _ = sequence(n_frames=n_frames, n=25, seed=seed, drop=drop, back=back)
+    tr = gn.frames.track(frames, rearrangement_k=None)
+    km = tr.survival(left="keep")
+    life = tr.lifetimes
+    assert km.events.sum() == (~life.right_censored).sum()
+    assert km.events.sum() + km.censored.sum() == len(life) == km.at_risk.iloc[0]
+    s = km.survival.to_numpy()
+    assert np.all((s >= 0) & (s <= 1)) and np.all(np.diff(s) <= 0)

@@ -174,3 +174,25 @@ def test_degenerate_frames_warn():
         tr = gn.frames.track([(0, pk, K, None), (1, far, gn.Contacts(3, [], packing=far), None)],
                              match="position", rearrangement_k=None)
     assert tr.matching.matched.tolist()[1] == 0 and tr.matching.new_grains.tolist() == [3, 3]
+
+
+def test_streaming_keeps_only_the_previous_frame():
+    """Each frame's force array is released once the frame after next is read."""
+    import gc
+    import weakref
+
+    frames, _, _ = sequence(n_frames=6, seed=2, forces=True)
+    refs = []
+
+    def gen():
+        for t, (lab, pk, K, F) in enumerate(frames):
+            F = np.array(F)                       # the only reference is the tuple yielded
+            refs.append(weakref.ref(F))
+            gc.collect()
+            assert all(r() is None for r in refs[:max(t - 1, 0)]), f"frame {t}: older frames alive"
+            yield lab, pk, K, F
+            del F
+
+    tr = gn.frames.track(gen(), chains=False)
+    gc.collect()
+    assert all(r() is None for r in refs) and len(tr.frames) == 6
