@@ -203,7 +203,7 @@ class Builder:
                    chain_deaths=pd.NA)
         if fn is not None:
             self.any_forces = True
-            fn, F = fn[order], F[order]
+            fn = fn[order]                     # in key order; F stays in K's order
             mean = float(fn.mean()) if fn.size else 0.0
             if self.strong:
                 sk = key[fn > mean]
@@ -222,9 +222,7 @@ class Builder:
                 self.df2 += float(np.dot(df, df))
                 self.df_n += df.size
             if self.chains:
-                inv = np.empty_like(order)
-                inv[order] = np.arange(order.size)
-                row.update(self._chains(pk, K, F[inv], code, t))
+                row.update(self._chains(pk, K, F, code, t))
         else:
             self.strong_keys = None
             self.chain_grain = self.chain_local = self.chain_pid = np.zeros(0, np.int64)

@@ -186,10 +186,9 @@ class Tracking:
     def force_autocorrelation(self, max_lag=None):
         r"""Autocorrelation of the normal forces of kept contacts, by lag in frames.
 
-        granet's definition (the normalised time autocorrelation of the contact force
-        fluctuations, as used for DEM force networks, e.g. Radjai & Roux, PRL 89, 064302
-        (2002) for velocity fluctuations). With :math:`f_c(t)` the normal force of contact
-        c in frame t (t the 0-based frame position) and :math:`\delta f_c(t) = f_c(t) -
+        granet's definition: the normalised time autocorrelation of fluctuations (the
+        time-series standard) taken over contacts that persist. With :math:`f_c(t)` the
+        normal force of contact c in frame t (t the 0-based frame position) and :math:`\delta f_c(t) = f_c(t) -
         \bar f(t)` its deviation from the mean over the grain-grain contacts of frame t,
 
         .. math::
@@ -307,13 +306,15 @@ def track(frames, *, match="ids", strong=True, chains=True, max_shift=None,
       frame being disjoint). An unmatched chain is born (every chain of the first frame) or
       dies (an unmatched chain of the previous frame).
 
+    - *Rearrangement*: frames whose broken fraction (broken / previous frame's contacts)
+      exceeds median + k · 1.4826 · MAD over the frames compared, k = ``rearrangement_k``
+      robust standard deviations (the Hampel identifier, after Hampel, J. Am. Stat. Assoc. 69,
+      383 (1974); its use for rearrangements is granet's). With fewer than 5 compared frames
+      no frame is marked, with a :class:`granet.GranetWarning`; a zero MAD is warned about.
+
     Degenerate frames are warned about (:class:`granet.GranetWarning`), once per call: frames
     with forces but no strong contact (all forces equal), and, with ``match="position"``,
     frames where fewer than half the grains found a match.
-    - *Rearrangement*: frames whose broken fraction (broken / previous frame's contacts)
-      exceeds median + k · 1.4826 · MAD over the frames compared (a robust outlier rule:
-      k = ``rearrangement_k`` robust standard deviations; Hampel's identifier). With fewer than
-      5 compared frames no frame is marked, with a :class:`granet.GranetWarning`.
 
     Parameters
     ----------
@@ -336,7 +337,7 @@ def track(frames, *, match="ids", strong=True, chains=True, max_shift=None,
     rearrangement_k : float or None
         Default 3. None: no frame is marked (and no warning for a short sequence).
     keep_forces : bool
-        Keep each contact's normal force per frame (16 bytes per contact and frame) for
+        Keep each contact's normal force per frame (24 bytes per contact and frame) for
         :meth:`Tracking.force_autocorrelation`.
 
     Returns
