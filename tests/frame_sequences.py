@@ -10,8 +10,8 @@ import numpy as np
 import granet as gn
 
 
-def base(n=80, seed=0):
-    pk, K = gn.generate.deposition(n, seed=seed)
+def base(n=80, seed=0, dim=2):
+    pk, K = gn.generate.deposition(n, dim=dim, seed=seed)
     return pk, np.asarray(K.pairs)
 
 
@@ -33,7 +33,7 @@ def frame(label, centres, radii, ids, pairs_by_id, rng, fn=None, permute=True, w
     if wall is not None:
         wf = np.zeros((n, pk.dim))
         for g in wall:
-            wf[row[g]] = [0.0, 1.0]
+            wf[row[g], -1] = 1.0
     K = gn.Contacts(n, p, packing=pk, wall_forces=wf)
     forces = None
     if fn is not None:
@@ -45,10 +45,11 @@ def frame(label, centres, radii, ids, pairs_by_id, rng, fn=None, permute=True, w
     return label, pk, K, forces
 
 
-def sequence(n_frames=12, n=80, seed=0, drop=0.15, back=0.5, forces=False, walls=False, jitter=0.0):
+def sequence(n_frames=12, n=80, seed=0, drop=0.15, back=0.5, forces=False, walls=False, jitter=0.0,
+             dim=2):
     """(frames, sets): the frames and, per frame, the set of frozenset id pairs."""
     rng = np.random.default_rng(seed)
-    pk, pairs = base(n, seed)
+    pk, pairs = base(n, seed, dim)
     ids = rng.permutation(np.arange(1000, 1000 + n))          # ids unrelated to the rows
     all_pairs = [frozenset((ids[a].item(), ids[b].item())) for a, b in pairs]
     present = set(all_pairs)

@@ -196,3 +196,13 @@ def test_streaming_keeps_only_the_previous_frame():
     tr = gn.frames.track(gen(), chains=False)
     gc.collect()
     assert all(r() is None for r in refs) and len(tr.frames) == 6
+
+
+def test_three_dimensional_sequence():
+    frames, sets, walls = sequence(n_frames=6, n=80, seed=8, forces=True, walls=True, dim=3)
+    tr = gn.frames.track(frames)
+    f = tr.frames
+    assert list(zip(f.contacts_kept, f.contacts_made, f.contacts_broken)) == reference_counts(sets)
+    assert list(zip(f.wall_kept, f.wall_made, f.wall_broken)) == reference_counts(walls)
+    assert f.strong.notna().all() and f.chains.notna().all()
+    assert tr.force_autocorrelation().correlation.iloc[0] == pytest.approx(1.0)
