@@ -19,7 +19,7 @@ import granet
 
 ROOT = Path(__file__).resolve().parents[1]
 SUBPACKAGES = ["packing", "network", "transmissions", "weights", "layering", "generate", "io",
-               "analysis", "datasets", "plot", "report", "ensembles", "cli"]
+               "analysis", "frames", "datasets", "plot", "report", "ensembles", "cli"]
 ROLE = re.compile(r":(?:py:)?(func|class|mod|meth|attr|data|obj|exc|const):`([^`]+)`")
 
 

@@ -2,7 +2,7 @@
 
 A DEM run dumps its contacts every few thousand steps, a photoelastic experiment images its
 packing frame after frame: :func:`track` reads such a sequence once, streaming (any iterable of
-``(label, packing, contacts, forces)``, e.g. :func:`granet.io.iter_frames`), and returns a
+``(label, packing, contacts, forces)``, e.g. ``granet.io.iter_frames``), and returns a
 :class:`Tracking` with the contacts made, kept and broken per frame, the lifetime of every
 contact (and its Kaplan–Meier survival function, censored at the ends of the sequence), the
 autocorrelation of kept contacts' forces, the persistence of the strong network, force chains

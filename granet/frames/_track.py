@@ -319,7 +319,7 @@ def track(frames, *, match="ids", strong=True, chains=True, max_shift=None,
     Parameters
     ----------
     frames : iterable of (label, packing, contacts, forces)
-        E.g. :func:`granet.io.iter_frames`'s ``Frame`` tuples. ``label``: hashable, distinct;
+        E.g. ``granet.io.iter_frames``'s ``Frame`` tuples. ``label``: hashable, distinct;
         ``packing``: :class:`granet.Packing`; ``contacts``: :class:`granet.Contacts` over it;
         ``forces``: (M, D) force by ``pairs[:, 0]`` on ``pairs[:, 1]`` per contact (the third
         value of :func:`granet.io.from_tables`), (M,) normal forces, or None (then
