@@ -8,7 +8,7 @@ Usage::
 Two rules:
 
 1. **No import circle** between granet modules: the graph of imports (one node
-   per module, ``granet/io/_csv.py`` is ``granet.io._csv``; a package is its
+   per module, ``granet/io/tables/_csv.py`` is ``granet.io.tables._csv``; a package is its
    ``__init__``) has no directed cycle.
 2. **No import from a later pipeline stage into an earlier one**: a module may
    import its own stage and the stages before it in :data:`STAGES`, never one
@@ -91,7 +91,7 @@ class Edge:
 
 
 def module_name(path, top):
-    """``granet/io/_csv.py`` → ``granet.io._csv``; ``granet/io/__init__.py`` → ``granet.io``."""
+    """``granet/io/tables/_csv.py`` → ``granet.io.tables._csv``; ``granet/io/__init__.py`` → ``granet.io``."""
     parts = list(path.relative_to(top.parent).with_suffix("").parts)
     if parts[-1] == "__init__":
         parts.pop()

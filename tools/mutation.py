@@ -91,8 +91,8 @@ transmissions  1670     70      0       63           3       1534
 * layering (``layering/_layers.py``): complete, 0 survivors after
   tests/layering/test_report_values.py (the 23 of the first run were all in
   Layering.report's thresholds and messages).
-* tables (``io/_tables.py``): the run with the new tests was stopped with 259
-  mutants unchecked; of the 853 checked, 67 survive (7.9 %) with the
+* tables (``io/_tables.py``, now ``io/tables/_normal.py``): the run with the new
+  tests was stopped with 259 mutants unchecked; of the 853 checked, 67 survive (7.9 %) with the
   equivalents above. About 40 of them (messages of the wall-force warning,
   row labels without a file, the floor and down options, the gravity
   warning's stack level) are targeted by tests added after that run started;
@@ -430,7 +430,7 @@ GROUPS = {
                       "--deselect", "tests/transmissions/test_transmission.py::test_random_rule_is_seeded_dirichlet",
                       "--deselect", "tests/weights/test_cycles.py::test_planted_cycles_solve_to_the_sparse_direct_solution"]),
     # (the slowest tests of these files add no kill the synthetic tables do not make: deselected)
-    "tables": (["granet/io/_tables.py"],
+    "tables": (["granet/io/tables/_normal.py"],
                ["tests/io/test_tables.py", "tests/io/test_tables_vectors.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
                 "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py", "tests/io/test_tables_helpers.py",
                 "tests/io/test_from_tables_options.py", "tests/io/test_tables_locations.py",
@@ -502,7 +502,7 @@ EQUIVALENT = [
      "stacklevel 3 for 2: mutmut's trampoline frame makes both name a frame outside granet"),
     ("x__warn_degenerate", re.compile(r"GranetWarning, stacklevel=4\)$"),
      "stacklevel 4 for 3: mutmut's trampoline frame makes both name a frame outside granet"),
-    # io._tables
+    # io.tables._normal (io._tables before the io split)
     ("x_from_tables", re.compile(r"key = np\.minimum\(a, b\)\.astype\(np\.int64\) (\* n - |/ n \+ )np\.maximum\(a, b\)"),
      "min * n - max and min / n + max are one-to-one on pairs 0 <= min <= max < n, like min * n + max: "
      "the same duplicates"),

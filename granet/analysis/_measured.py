@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import GranetWarning, InputError
-from ..io._tables import wall_rows
+from ..io._api import wall_rows
 
 __all__ = ["contact_forces", "coordination"]
 

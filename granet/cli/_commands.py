@@ -10,6 +10,7 @@ from .. import generate as gen
 from .. import io as gio
 from .._errors import FormatError, GranetError, InputError
 from .._progress import from_cli, wanted
+from ..io._api import find_lammps_log, snapshots
 from ._inputs import (detect, lammps_gravity, lammps_options, parse_box, read_packing, read_tables,
                       text_options)
 
@@ -453,7 +454,7 @@ def info(args):
 
 def _info_dump(path, fmt, opt):
     """What granet reads from a LAMMPS/LIGGGHTS dump: columns and their meanings, counts, what it needs."""
-    snap = gio.snapshots(path)[-1]
+    snap = snapshots(path)[-1]
     kind = "dump custom (atoms)" if snap.kind == "ATOMS" else "dump local (entries)"
     lines = [f"kind: {kind}, {snap.count} rows in the last timestep {snap.timestep}",
              f"columns: {' '.join(snap.columns)}"]
@@ -467,7 +468,7 @@ def _info_dump(path, fmt, opt):
             grains = gio.read_grains(path, format=fmt, **{k: v for k, v in opt.items() if k == "log"})
         except GranetError as e:
             lines.append(f"cannot read it as grains: {_one(e)}")
-            if opt.get("log") is not None or gio.find_lammps_log(path) is not None:
+            if opt.get("log") is not None or find_lammps_log(path) is not None:
                 try:  # a dump of wall contacts only (e.g. thresholded on the contact flag)
                     walls = gio.read_contacts(path, format=fmt, **{k: v for k, v in opt.items()
                                                                    if k in ("log", "wall_flag")})

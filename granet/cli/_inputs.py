@@ -165,7 +165,7 @@ def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, 
 def lammps_gravity(grains, dim, user_down=False, notes=None):
     """``from_tables`` options (``down``, ``gravity``) from the LAMMPS log facts a reader stored.
 
-    ``grains.attrs["report"]["run"]`` (see :func:`granet.io._lammps_log.run_facts`):
+    ``grains.attrs["report"]["run"]`` (see :func:`granet.io.lammps._log.run_facts`):
     the ``fix gravity`` direction becomes ``down`` unless the user gave one
     (``user_down``), and its magnitude multiplies the masses into weights
     (LAMMPS applies ``mass * magnitude``). Units and walls are only noted.

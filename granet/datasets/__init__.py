@@ -195,7 +195,7 @@ def make(target, which=None):
     man["format"] = ("granet normal form CSV: grains id,x,y[,z],r,mass,on_floor (mass = proper weight w0), "
                      "periodic ones with a first line '# granet periods: L...'; contacts i,j,sender[,q]; "
                      "floats with 17 significant digits")
-    from ..io._common import atomic_path
+    from ..io._api import atomic_path
 
     with atomic_path(man_path) as tmp:
         tmp.write_text(json.dumps(man, indent=1, sort_keys=True) + "\n")

@@ -19,7 +19,7 @@ import pandas as pd
 import scipy.sparse as sp
 
 from .._errors import GranetWarning, InputError
-from ..io._tables import FLOOR_WALLS, check_contacts
+from ..io._api import FLOOR_WALLS, check_contacts
 
 __all__ = ["ForceNetwork", "network"]
 

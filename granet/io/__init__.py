@@ -54,21 +54,17 @@ import warnings
 from pathlib import Path
 
 from .._errors import FormatError, GranetWarning, InputError
-from ._csv import CONTACT_ALIASES, GRAIN_ALIASES, read_contacts_csv, read_grains_csv
-from ._dem import read_rigidlibrary_contacts, read_rigidlibrary_grains
-from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
-                       write_graphml)
-from ._lammps import read_dump_grains, snapshots
-from ._lammps_contacts import read_dump_contacts
-from ._lammps_data import is_data_file, read_data_grains
-from ._lammps_log import find_log as find_lammps_log
-from ._pegs import EDGE_WALLS, pegs_frames, read_pegs_contacts, read_pegs_grains
-from ._pegs_matrix import (is_dense_matrix, is_particle_data, read_pegs_matrix_contacts,
-                           read_pegs_matrix_grains)
-from ._tables import FLOOR_WALLS, from_tables, to_tables
-from ._vtk import read_vtk_contacts, read_vtk_grains, write_vtp
-from ._write import (contact_results, grain_results, transmission_table, write_contacts, write_grains,
-                     write_table)
+from .graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
+                      write_graphml)
+from .lammps import (find_log as find_lammps_log, is_data_file, read_data_grains, read_dump_contacts,
+                     read_dump_grains, snapshots)
+from .pegs import (EDGE_WALLS, is_dense_matrix, is_particle_data, pegs_frames, read_pegs_contacts,
+                   read_pegs_grains, read_pegs_matrix_contacts, read_pegs_matrix_grains)
+from .rigidlibrary import read_rigidlibrary_contacts, read_rigidlibrary_grains
+from .tables import (CONTACT_ALIASES, FLOOR_WALLS, GRAIN_ALIASES, contact_results, from_tables, grain_results,
+                     read_contacts_csv, read_grains_csv, to_tables, transmission_table, write_contacts,
+                     write_grains, write_table)
+from .vtk import read_vtk_contacts, read_vtk_grains, write_vtp
 
 __all__ = [
     "read_grains", "read_contacts", "frames", "from_tables", "to_tables",
@@ -201,7 +197,7 @@ def read_grains(path, format="auto", **options):
           data; ``comment="%"`` (or ``"#"``) also drops text after it on data
           lines; ``False``: none; errors still name file lines), ``block`` (0-based table of a multi-block
           file, each block a count line then its rows; see
-          :mod:`granet.io._blocks`), ``id_base`` (ids of a file without an id
+          :mod:`granet.io.tables._blocks`), ``id_base`` (ids of a file without an id
           column: row number + ``id_base``, default 0). A headerless file is
           read only by a documented layout (above; ``attrs["report"]
           ["columns"]`` says which), else the error lists what granet needs.
@@ -227,16 +223,16 @@ def read_grains(path, format="auto", **options):
           axes as ``attrs["periods"]``; ``"unwrap"``: by the image flags),
           ``log`` (its ``boundary`` gives the periodic axes); ``mass =
           density * 4/3 pi r^3`` (LAMMPS' sphere volume, also in 2D); see
-          :func:`granet.io._lammps_data.read_data_grains`.
+          :func:`granet.io.lammps.read_data_grains`.
         - pegs: ``frame`` (default the last, ``"all"`` keeps every frame).
         - pegs-matrix: ``files`` (a ``*_ParticleData.dlm``, or the one beside
           a ``*_…AdjacencyMatrix.dlm``: ``id x y r pegs_col5``, see
-          :mod:`granet.io._pegs_matrix`).
+          :mod:`granet.io.pegs._matrix`).
         - rigidlibrary: ``radii`` (default ``posinit.dat`` beside it),
           ``parameters``.
         - graphml: ``max_bytes``.
         - vtk: ``radius``, ``dim``, ``id_base`` (see
-          :func:`granet.io._vtk.read_vtk_grains`).
+          :func:`granet.io.vtk.read_vtk_grains`).
 
     Returns
     -------
@@ -363,16 +359,16 @@ def read_contacts(path, format="auto", columns=None, **options):
           (``"keep"``/``"zero"``/``"drop"``/``"error"``), ``walls``,
           ``grains``, ``cell`` (the wall each edge flag denotes, read from the
           geometry: rectangle or annulus; see
-          :func:`granet.io._pegs.read_pegs_contacts`).
+          :func:`granet.io.pegs.read_pegs_contacts`).
         - pegs-matrix: ``files``, ``one_sided``, ``grains``: dense N x N
           ``*_NormWeightedAdjacencyMatrix.dlm`` / ``Tan…`` / ``Binary…`` /
           ``Abs…`` of one prefix (any subset); the two fits of a contact are
           averaged, one-sided contacts kept and reported (see
-          :func:`granet.io._pegs_matrix.read_pegs_matrix_contacts`).
+          :func:`granet.io.pegs.read_pegs_matrix_contacts`).
         - rigidlibrary: none.
         - graphml: ``max_bytes``.
         - vtk: ``id_base``; two-point line cells (see
-          :func:`granet.io._vtk.read_vtk_contacts`).
+          :func:`granet.io.vtk.read_vtk_contacts`).
 
     Returns
     -------

@@ -9,8 +9,8 @@ import pandas as pd
 
 from .._errors import FormatError, InputError
 from ._common import atomic_path
-from ._meta import from_json, meta_of, to_json
-from ._tables import check_contacts, check_grains
+from .tables._meta import from_json, meta_of, to_json
+from .tables._normal import check_contacts, check_grains
 
 __all__ = ["read_graphml", "write_graphml", "graphml_tables", "MAX_GRAPHML_BYTES"]
 
@@ -207,7 +207,7 @@ def write_graphml(path, grains, contacts=None, directed=False):
     from ..network import GrainGraph
     from ..packing import Packing
     from ._args import file_path, kind_of
-    from ._tables import to_tables
+    from .tables._normal import to_tables
 
     fn = "write_graphml"
     file_path(fn, path, "path, grains, contacts=None, directed=False", grains)

@@ -21,7 +21,7 @@ import pandas as pd
 
 from .._errors import FormatError
 from ._common import fail, line_of, read_delimited, to_numeric
-from ._tables import check_contacts, check_grains
+from .tables._normal import check_contacts, check_grains
 
 __all__ = ["read_rigidlibrary_grains", "read_rigidlibrary_contacts", "rigidlibrary_parameters"]
 

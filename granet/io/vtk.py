@@ -20,9 +20,9 @@ import pandas as pd
 
 from .._errors import FormatError, InputError
 from ._common import atomic_path
-from ._meta import from_json, meta_of, to_json
-from ._csv import CONTACT_ALIASES, GRAIN_ALIASES
-from ._tables import check_contacts, check_grains
+from .tables._csv import CONTACT_ALIASES, GRAIN_ALIASES
+from .tables._meta import from_json, meta_of, to_json
+from .tables._normal import check_contacts, check_grains
 
 __all__ = ["read_vtk_grains", "read_vtk_contacts", "write_vtp"]
 
@@ -305,7 +305,7 @@ def read_vtk_contacts(path, id_base=0):
              **_field_meta(ds, path, "contact")}
     walls = _field_string(ds, "granet_wall_rows")
     if walls:
-        from ._graphml import _with_wall_rows
+        from .graphml import _with_wall_rows
 
         c = _with_wall_rows(c, walls, repr(str(path)))
     c.attrs = attrs
@@ -363,7 +363,7 @@ def _split_at_sides(xyz, a, b, periods):
 
 def _add_field_data(core, poly, gattrs, contacts, walls):
     """Periods, metadata and wall rows as field data (strings) of the dataset."""
-    from ._graphml import _wall_json
+    from .graphml import _wall_json
 
     def put(name, text):
         arr = core.vtkStringArray()

@@ -12,7 +12,7 @@ import numpy as np
 from .._errors import InputError
 from .._progress import bar as progress_bar
 from ..io import write_table
-from ..io._common import clean_stale, temp_prefix, usual_mode
+from ..io._api import clean_stale, temp_prefix, usual_mode
 
 __all__ = ["write", "atomic_directory"]
 
@@ -30,7 +30,7 @@ def atomic_directory(out):
     renamed in, leaving ``out`` absent for the instant between two renames.
     On any error the temporary folder is removed and ``out`` is left as it
     was; the temporary folders of killed earlier runs are removed on the next
-    run (:func:`granet.io._common.clean_stale`).
+    run (:func:`granet.io._api.clean_stale`).
     """
     out = Path(out)
     parent = out.parent if str(out.parent) else Path(".")

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import GranetWarning, InputError
-from ..io._tables import wall_rows
+from ..io._api import wall_rows
 from .._validate import number
 from ._pebble import pebble_game
 

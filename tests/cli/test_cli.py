@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 import granet as gn
-from granet.io._common import EXACT_FLOATS
+from granet.io._api import EXACT_FLOATS
 from granet.cli import main
 
 

@@ -10,7 +10,7 @@ import pytest
 
 import granet as gn
 from granet.cli import main
-from granet.io._common import EXACT_FLOATS
+from granet.io._api import EXACT_FLOATS
 
 pytest.importorskip("gudhi")
 LAMMPS = Path(__file__).resolve().parents[1] / "data" / "lammps" / "friction2d"

@@ -17,7 +17,7 @@ import pytest
 import granet as gn
 from granet import FormatError, GranetWarning, InputError
 from granet.cli._inputs import read_packing
-from granet.io._lammps_log import gravity_of, read_log
+from granet.io.lammps._log import gravity_of, read_log
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "lammps"
 RUN = DATA / "walldump2d"
@@ -74,7 +74,7 @@ def test_only_thresholds_that_keep_exactly_the_touching_atoms_count(tmp_path, op
     log = (RUN / "log.lammps").read_text().replace("thresh f_floor[1] > 0.5", f"thresh f_floor[1] {op} {value}")
     (tmp_path / "log.lammps").write_text(log)
     run = read_log(tmp_path / "log.lammps")
-    from granet.io._lammps_log import flag_threshold
+    from granet.io.lammps._log import flag_threshold
 
     assert (flag_threshold(run.dumps[1], "floor") is not None) == every
 

@@ -111,7 +111,7 @@ def test_wall_columns_need_the_log(run):
     with pytest.raises(gn.FormatError, match="read it with read_grains"):
         read_contacts(run / "atoms.dump", log=None)
     with pytest.raises(gn.InputError, match="needs the run's log"):
-        gn.io._lammps_contacts.read_dump_walls(run / "atoms.dump", log=None)
+        gn.io.lammps.read_dump_walls(run / "atoms.dump", log=None)
 
 
 def test_auto_log_only_when_it_names_the_dump(tmp_path):

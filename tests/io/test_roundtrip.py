@@ -201,7 +201,7 @@ def test_no_period_is_suggested_for_mistyped_ids():
 def test_vtp_splits_contacts_at_the_periodic_side(tmp_path, cases):
     from vtkmodules.util import numpy_support as ns
 
-    from granet.io._vtk import _load
+    from granet.io.vtk import _load
 
     pk, K, _, _ = cases["deposition-2d"]
     p = gio.write_vtp(tmp_path / "pk.vtp", *gio.to_tables(pk, K))

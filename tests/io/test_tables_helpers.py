@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from granet import GranetError, GranetWarning
-from granet.io._tables import FLOOR_WALLS, check_contacts, check_grains, floor_walls, wall_forces_from_rows
+from granet.io.tables._normal import FLOOR_WALLS, check_contacts, check_grains, floor_walls, wall_forces_from_rows
 
 
 @pytest.mark.parametrize("down, dim, wall", [

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 import granet as gn
-from granet.io._tables import check_contacts, check_grains, from_tables
+from granet.io.tables._normal import check_contacts, check_grains, from_tables
 
 
 def from_file(df, name, first_line):

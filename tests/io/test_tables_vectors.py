@@ -1,6 +1,7 @@
 """from_tables by value: which vector a contact's normal comes from, the pulling-force warning at
 its thresholds, wall forces with and without the tangential part, and the messages for
-non-finite grain values (mutation testing of io/_tables.py, issue 19, found these unchecked)."""
+non-finite grain values (mutation testing of io/_tables.py, now io/tables/_normal.py, issue 19, found
+these unchecked)."""
 
 import warnings
 
@@ -81,7 +82,7 @@ def _grains3(**cols):
 
 @pytest.mark.parametrize("in_file", [True, False])
 def test_table_errors_name_the_file_and_line_or_the_row(in_file):
-    from granet.io._tables import check_contacts, check_grains
+    from granet.io.tables._normal import check_contacts, check_grains
 
     def grains(**cols):
         g = _grains3(**cols)

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 import granet as gn
-from granet.io._common import EXACT_FLOATS
+from granet.io._api import EXACT_FLOATS
 import granet.report as gr
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 import granet as gn
-from granet.io._common import clean_stale
+from granet.io._api import clean_stale
 from granet.report import _write as rw
 
 
@@ -27,7 +27,7 @@ def test_killed_table_write_leaves_a_temp_file_that_the_next_write_removes(tmp_p
     gn.io.write_table(target, pd.DataFrame({"a": [1]}))
     _killed_run("""
         import os, signal, pandas as pd
-        from granet.io._common import atomic_path
+        from granet.io._api import atomic_path
         with atomic_path("t.csv") as tmp:
             open(tmp, "w").write("half")
             os.kill(os.getpid(), signal.SIGKILL)

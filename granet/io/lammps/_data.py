@@ -27,11 +27,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._errors import FormatError, InputError
-from ._common import EXACT_FLOATS
-from ._lammps import _gunzip, is_gzip
-from ._lammps_log import find_log, read_log, run_facts
-from ._tables import check_grains
+from ..._errors import FormatError, InputError
+from .._common import EXACT_FLOATS
+from ..tables._normal import check_grains
+from ._log import find_log, read_log, run_facts
+from ._stream import _gunzip, is_gzip
 
 __all__ = ["read_data_grains", "is_data_file", "ATOM_STYLES"]
 

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._errors import FormatError
+from ..._errors import FormatError
 
 __all__ = ["RunLog", "read_log", "find_log", "resolve_log", "run_meanings", "gravity_of", "run_facts",
            "flag_threshold", "PAIR_EXTRAS", "LIGGGHTS_KEYWORDS", "LIGGGHTS_DEFAULT"]

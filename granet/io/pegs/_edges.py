@@ -22,7 +22,7 @@ then asks for ``cell=``.
 
 import numpy as np
 
-from .._errors import InputError
+from ..._errors import InputError
 
 __all__ = ["edge_walls", "RECTANGLE_WALLS", "ANNULUS_WALLS"]
 

@@ -12,17 +12,17 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from .._errors import GranetWarning, InputError
-from ._common import fail, line_of, read_delimited, to_numeric
+from ..._errors import GranetWarning, InputError
+from .._common import fail, line_of, read_delimited, to_numeric
+from ..tables._normal import check_contacts, check_grains
 from ._edges import edge_walls
-from ._tables import check_contacts, check_grains
 
 __all__ = ["read_pegs_grains", "read_pegs_contacts", "pegs_frames", "EDGE_WALLS"]
 
 #: Wall names of the PeGS ``edge`` flags in the rectangular cell of the public data
 #: (undocumented upstream; coordinates of the file): -1/+1 the x walls, -2/+2 the y
 #: walls. The readers do not assume it: they read each flag's wall from the geometry
-#: (:func:`granet.io._edges.edge_walls`), which gives this map for that data.
+#: (:func:`granet.io.pegs._edges.edge_walls`), which gives this map for that data.
 EDGE_WALLS = {-1: "xmin", 1: "xmax", -2: "ymin", 2: "ymax"}
 
 _POS = ["frame", "id", "x", "y", "r", "edge"]
@@ -112,7 +112,7 @@ def read_pegs_contacts(path, frame=None, merge="mean", negative="keep", walls=No
         ``inner``, ``outer`` in an annulus (see ``cell``).
     cell : {"auto", "rectangle", "annulus"} or dict
         Shape of the cell for naming the flags (default: decided from the
-        geometry, :func:`granet.io._edges.edge_walls`), or ``{flag: wall}``.
+        geometry, :func:`granet.io.pegs._edges.edge_walls`), or ``{flag: wall}``.
         The names used are in ``attrs["report"]["edge_walls"]`` and
         ``["cell"]``.
 

@@ -27,9 +27,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._errors import FormatError, GranetWarning, InputError
-from ._common import EXACT_FLOATS, read_delimited
-from ._tables import check_contacts, check_grains
+from ..._errors import FormatError, GranetWarning, InputError
+from .._common import EXACT_FLOATS, read_delimited
+from ..tables._normal import check_contacts, check_grains
 
 __all__ = ["MATRIX_SUFFIXES", "matrix_files", "read_pegs_matrix_contacts", "read_pegs_matrix_grains",
            "is_dense_matrix", "is_particle_data"]

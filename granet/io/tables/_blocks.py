@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .._errors import FormatError, InputError
-from ._common import content_lines, read_delimited
+from ..._errors import FormatError, InputError
+from .._common import content_lines, read_delimited
 
 __all__ = ["read_text_table", "block_starts"]
 

@@ -5,11 +5,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._errors import FormatError, InputError
+from ..._errors import FormatError, InputError
+from .._common import fail, read_periods
 from ._blocks import read_text_table
-from ._common import fail, read_periods
 from ._meta import from_json, meta_of, read_meta, to_json
-from ._tables import check_contacts, check_grains
+from ._normal import check_contacts, check_grains
 
 __all__ = ["read_grains_csv", "read_contacts_csv", "GRAIN_ALIASES", "CONTACT_ALIASES"]
 

@@ -13,8 +13,8 @@ zero). CSV/TSV keep them as leading comment lines (``# granet periods: L1
 
 import json
 
-from .._errors import FormatError
-from ._common import PERIODS_TAG
+from ..._errors import FormatError
+from .._common import PERIODS_TAG
 
 __all__ = ["META_TAG", "GRAIN_META", "CONTACT_META", "packing_meta", "meta_of", "header_lines",
            "read_meta", "to_json", "from_json"]

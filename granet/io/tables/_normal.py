@@ -5,12 +5,12 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from .._errors import GranetWarning, InputError
-from .._validate import as_bool_array, number
-from ..network import Contacts
-from ..network._contacts import warn_overlaps
-from ..packing import Packing
-from ._common import fail, line_of, to_numeric
+from ..._errors import GranetWarning, InputError
+from ..._validate import as_bool_array, number
+from ...network import Contacts
+from ...network._contacts import warn_overlaps
+from ...packing import Packing
+from .._common import fail, line_of, to_numeric
 
 __all__ = ["check_grains", "check_contacts", "from_tables", "to_tables", "FLOOR_WALLS"]
 

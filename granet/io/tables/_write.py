@@ -5,16 +5,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._errors import InputError
-from ..layering import Layering
-from ..network import GrainGraph
-from ..packing import Packing
-from ..transmissions import Transmission
-from ..weights import Propagation
-from ._args import file_path, kind_of
-from ._common import atomic_path
+from ..._errors import InputError
+from ...layering import Layering
+from ...network import GrainGraph
+from ...packing import Packing
+from ...transmissions import Transmission
+from ...weights import Propagation
+from .._args import file_path, kind_of
+from .._common import atomic_path
 from ._meta import header_lines, meta_of, packing_meta
-from ._tables import contact_columns, with_wall_rows
+from ._normal import contact_columns, with_wall_rows
 
 __all__ = ["write_table", "grain_results", "contact_results", "transmission_table", "write_grains",
            "write_contacts"]
@@ -33,7 +33,7 @@ def write_table(path, table, format=None):
     periodic box of a grains table (``table.attrs["periods"]``, as
     :func:`to_tables` sets it) is kept: in Parquet metadata, or as a first
     line ``# granet periods: L1 [L2]`` of CSV/TSV, which :func:`read_grains`
-    reads back. So are the metadata of :mod:`granet.io._meta` (``down``,
+    reads back. So are the metadata of :mod:`granet.io.tables._meta` (``down``,
     floor height and policy, integer columns of a table with wall rows), as
     a ``# granet meta: {json}`` line or Parquet metadata.
 
