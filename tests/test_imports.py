@@ -4,10 +4,12 @@ The check on granet itself runs ``python -m tools.imports`` as anyone would; the
 tested on small packages written here, each with the answer known by construction.
 """
 
+import ast
 import importlib.util
 import subprocess
 import sys
 import textwrap
+import warnings
 from pathlib import Path
 
 import pytest
@@ -49,6 +51,60 @@ def test_the_layering_solver_is_no_weights_import():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=REPO)
     assert out.stdout.strip() == "[1.0, 1.5, 3.0]"
+
+
+
+#: the io modules anything outside granet/io (and tests/io) may import: the package and its private
+#: helpers' one place (issue 30 §2), never a format subpackage or module
+IO_ENTRIES = {"granet.io", "granet.io._api"}
+
+
+def _io_imports(path, module=None, is_package=False):
+    """The granet.io modules an import statement of ``path`` names (``from granet.io import
+    lammps`` names ``granet.io.lammps``; ``from ..io import read_grains`` names ``granet.io``)."""
+    with warnings.catch_warnings():  # a file's invalid escape sequence is not this test's business
+        warnings.simplefilter("ignore", DeprecationWarning)
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from ((node.lineno, a.name) for a in node.names if a.name.startswith("granet.io"))
+        elif isinstance(node, ast.ImportFrom):
+            if node.level and module is None:
+                continue  # a test's relative import: not granet's
+            base = imports._absolute(module, is_package, node) if node.level else node.module or ""
+            if base == "granet.io":
+                subs = [f"granet.io.{a.name}" for a in node.names
+                        if (REPO / "granet" / "io" / a.name).is_dir()
+                        or (REPO / "granet" / "io" / f"{a.name}.py").is_file()]
+                yield from ((node.lineno, s) for s in subs or [base])
+            elif base.startswith("granet.io."):
+                yield node.lineno, base
+
+
+def test_outside_io_only_granet_io_and_its_api_are_imported():
+    """granet's other subpackages, the tools, the benchmarks and the tests of other stages take io's
+    names from granet.io or granet.io._api, so io's modules can move without touching them."""
+    top = REPO / "granet"
+    files = [(f, imports.module_name(f, top), f.name == "__init__.py") for f in sorted(top.rglob("*.py"))
+             if (top / "io") not in f.parents]
+    files += [(f, None, False) for d in ("tests", "tools", "benchmarks") for f in sorted((REPO / d).rglob("*.py"))
+              if (REPO / "tests" / "io") not in f.parents]
+    bad = [f"{f.relative_to(REPO)}:{line}: {target}" for f, mod, pkg in files
+           for line, target in _io_imports(f, mod, pkg) if target not in IO_ENTRIES]
+    assert not bad, "import these from granet.io or granet.io._api:\n" + "\n".join(bad)
+
+
+def test_the_lammps_modules_import_in_one_direction():
+    """Each module of granet.io.lammps imports only those before it in this order (its __init__'s
+    docstring): the log's meanings and the dump stream know no reader."""
+    order = ["_log", "_stream", "_atoms", "_columns", "_walls", "_contacts", "_data"]
+    _, edges = imports.scan(REPO / "granet")
+    pkg = "granet.io.lammps."
+    inside = {(e.source[len(pkg):], e.target[len(pkg):]) for e in edges
+              if e.source.startswith(pkg) and e.target.startswith(pkg)}
+    assert {m for pair in inside for m in pair} <= set(order)
+    assert [(a, b) for a, b in sorted(inside) if order.index(b) >= order.index(a)] == []
+    assert {b for a, b in inside if a == "_contacts"} == {"_log", "_stream", "_columns", "_walls"}
 
 
 # -- the rules on small packages -------------------------------------------------------------
