@@ -15,6 +15,7 @@ from ._log import LIGGGHTS_KEYWORDS
 
 __all__ = ["CONTACT_KEYS"]
 
+
 def _recognise_local(cols, df, path, snap):
     """The documented pattern: property/local patom1 patom2 + pair/local [dist] fx fy fz."""
     groups = {}

@@ -10,11 +10,13 @@ from .._common import to_numeric
 from ..tables._normal import check_contacts
 from ._columns import (_FORCE, _check_force_parts, _evaluate, _expression, _legacy_spec, _liggghts_map,
                        _recognise_local, _user_spec)
-from ._log import LIGGGHTS_DEFAULT, LIGGGHTS_KEYWORDS, local_spec, pair_has_friction, resolve_log, run_meanings
+from ._log import (LIGGGHTS_DEFAULT, LIGGGHTS_KEYWORDS, local_spec, pair_has_friction, resolve_log,
+                   run_meanings)
 from ._stream import _constant, _data, _pick, _refuse_float_ids, snapshots
 from ._walls import _append_walls, _has_walls, _walls_for, read_dump_walls
 
 __all__ = ["read_dump_contacts"]
+
 
 def read_dump_contacts(path, timestep=None, columns=None, dim=None, force_on="i", liggghts=False,
                        keywords=None, log="auto", wall_contacts="auto", wall_flag="auto"):
