@@ -54,6 +54,8 @@ import warnings
 from pathlib import Path
 
 from .._errors import FormatError, GranetWarning, InputError
+# One subpackage or module per format family (lammps, pegs, tables, vtk, graphml, rigidlibrary), the
+# helpers they share in _common and _args; outside granet/io, io's private helpers come from _api only.
 from .graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
                       write_graphml)
 from .lammps import (find_log as find_lammps_log, is_data_file, read_data_grains, read_dump_contacts,
