@@ -125,7 +125,7 @@ GROUPS = {
                       "--deselect", "tests/transmissions/test_transmission.py::test_random_rule_is_seeded_dirichlet",
                       "--deselect", "tests/weights/test_cycles.py::test_planted_cycles_solve_to_the_sparse_direct_solution"]),
     # (the slowest tests of these files add no kill the synthetic tables do not make: deselected)
-    "tables": (["granet/io/_tables.py"],
+    "tables": (["granet/io/tables/_normal.py"],
                ["tests/io/test_tables.py", "tests/io/test_tables_vectors.py", "tests/io/test_csv.py", "tests/io/test_write_alignment.py",
                 "tests/io/test_pegs.py", "tests/io/test_pegs_tangential.py", "tests/io/test_tables_helpers.py",
                 "tests/io/test_from_tables_options.py", "tests/io/test_tables_locations.py",
