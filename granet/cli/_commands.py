@@ -130,16 +130,21 @@ def analyze(args):
         raise InputError(f"cannot write the report into {str(out)!r}: it is a file")
     down = parse_down(args.down)
     prov = {}
+    gravity = getattr(args, "gravity", "down")
     if args.inputs:
         notes = []
+        load_wall = gravity[5:].strip() if gravity.startswith("wall:") else None
         pk, K, forces, source = read_packing(args.inputs, args.format, args.frame,
                                              parse_box(args.box), text=text_options(args),
-                                             down=down, notes=notes, **lammps_options(args))
+                                             down=down, notes=notes, load_wall=load_wall,
+                                             **lammps_options(args))
         for note in notes:
             _say(args, f"granet: {note}")
         how = (f"read from {args.inputs[1]}" if len(args.inputs) == 2 else
                f"read from {args.inputs[0]}") if K is not None else None
     else:
+        if gravity.startswith("wall:"):
+            raise InputError(f"--gravity {gravity} needs input files with wall contacts")
         pk, K, forces, source, prov = default_packing(args.demo or None)
         if down is not None:
             parse_down(args.down, pk.dim)
@@ -155,7 +160,7 @@ def analyze(args):
     _say(args, f"granet: {pk.n} grains in {pk.dim}D from {source}")
     _say(args, f"granet: contacts: {K.n_pairs}, {how}")
     _say(args, f"granet: rule: {rule} ({why_rule})")
-    flat = getattr(args, "gravity", "down") == "none"
+    flat = gravity == "none"
     if flat:
         if forces is None or np.ndim(forces) != 2:
             raise InputError("--gravity none analyses measured vector contact forces, and this "
@@ -163,6 +168,11 @@ def analyze(args):
         _say(args, "granet: gravity: none in the plane of the data (--gravity none): the measured "
                    "force network only, no weight model")
     else:
+        if gravity.startswith("wall:"):
+            prov["gravity"] = gravity
+            _say(args, f"granet: gravity: the load of wall {gravity[5:]} ({pk.weights.sum():.6g} in all) "
+                       f"stands in for it, along {_vector(pk.down)}; floor: {int(pk.on_floor.sum())} "
+                       "grains at the opposite wall (--gravity)")
         _say(args, f"granet: orientation: {orientation} ({why_or}); gravity down = {_vector(pk.down)}")
     a = report.analyze(pk, K, forces=forces, rule=rule, load=args.load, seed=args.seed,
                        neighbours=args.neighbours, n_boot=args.n_boot, fragility=args.fragility,
@@ -172,6 +182,14 @@ def analyze(args):
                        provenance=dict(prov, contacts=how, rule_choice=why_rule,
                                        orientation_choice=why_or))
     mv = a.tables.get("model_vs_measured")
+    if mv is not None and gravity.startswith("wall:"):
+        meas = mv[mv["kind"] == "measurement"]
+        if len(meas):
+            ff = float(meas["floor_fraction"].iloc[0])
+            _say(args, f"granet: check: the floor wall carries {ff:.1%} of wall {gravity[5:]}'s load "
+                       "(measured wall forces)" + ("" if 0.8 <= ff <= 1.2 else
+                       "; the packing is loaded by other walls too, so the model's floor fractions "
+                       "are a partial comparison"))
     if mv is not None:
         models = mv[mv["kind"] != "measurement"]
         if len(models):

@@ -132,7 +132,8 @@ def read_tables(paths, fmt="auto", frame=None, log=None, columns=None, wall_cont
     return grains, contacts
 
 
-def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, notes=None, **lammps):
+def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, notes=None,
+                 load_wall=None, **lammps):
     """``(pk, K or None, forces or None, source)`` from the input files.
 
     K is None when no contacts file was given (the caller finds contacts
@@ -142,6 +143,8 @@ def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, 
     run's ``fix gravity`` (from its log) gives the direction of gravity and
     its magnitude the weights (``mass * magnitude``); :func:`lammps_gravity`.
     What was taken from where is appended to ``notes`` (a list) when given.
+    ``load_wall`` (``--gravity wall:NAME``): that wall's load stands in for
+    gravity (:func:`granet.io.from_tables`); the log's gravity is then not used.
     A ``sender`` column (external
     ids, as written by ``granet generate``) becomes grain indices in
     ``K.attrs["sender"]`` (-1 stays -1: the pair carries nothing).
@@ -154,7 +157,10 @@ def read_packing(paths, fmt="auto", frame=None, box=None, text=None, down=None, 
             raise InputError(f"--down has {np.size(down)} component(s) but {paths[0]} holds a {dim}D "
                              f"packing; give {dim} (e.g. {'0,1' if dim == 2 else '0,0,1'})")
         kw["down"] = down
-    kw.update(lammps_gravity(grains, dim, user_down=down is not None, notes=notes))
+    if load_wall is None:
+        kw.update(lammps_gravity(grains, dim, user_down=down is not None, notes=notes))
+    else:
+        kw["load_wall"] = load_wall
     pk, K, forces = gio.from_tables(grains, contacts, **kw)
     if contacts is None:
         K, forces = None, None

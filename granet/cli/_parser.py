@@ -124,6 +124,13 @@ def _text_tables(p):
                    help="one text file of two counted blocks: grains (block 0), then contacts (block 1)")
 
 
+def _gravity_kind(text):
+    if text in ("down", "none") or (text.startswith("wall:") and text[5:].strip()):
+        return text
+    raise argparse.ArgumentTypeError(f"{text!r}: use down, none or wall:NAME (a wall of the contacts "
+                                     "table, e.g. wall:ymax)")
+
+
 def _gravity(p):
     p.add_argument("--down", default=None, metavar="GX,GY[,GZ]",
                    help="direction of gravity, one component per axis, e.g. 0,1 for image "
@@ -197,10 +204,13 @@ def _add_analyze(sub, cmd):
     p.add_argument("--force-samples", type=_count, default=0, dest="force_samples", metavar="N",
                    help="with measured forces and --forces: also N samples of the force-network "
                         "ensemble as a row of the comparison (slow: minutes for 100 grains)")
-    p.add_argument("--gravity", choices=["down", "none"], default="down",
+    p.add_argument("--gravity", type=_gravity_kind, default="down", metavar="down|none|wall:NAME",
                    help="down: gravity along --down; none: no gravity in the plane of the data "
                         "(photoelastic disks lying flat, forces from the boundaries): the weight "
-                        "model is skipped and the report shows the measured force network")
+                        "model is skipped and the report shows the measured force network; "
+                        "wall:NAME: the load of wall NAME (e.g. wall:ymax) stands in for gravity, "
+                        "along its inward normal (or --down), the opposite wall is the floor, and "
+                        "the measured wall forces check the model")
     p.add_argument("--rigidity", nargs="?", type=float, const=0.0, default=None, metavar="MU",
                    help="also write rigid_clusters and rigidity tables (pebble game; with MU > 0 "
                         "and measured forces the frictional game)")

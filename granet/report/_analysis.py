@@ -395,7 +395,8 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         said = [str(w.message) for w in caught if "ends unsupported" in str(w.message)]
         notes.insert(0, said[0] if said else
                      f"{res.unsupported_total / res.total:.1%} of the applied weight ends unsupported.")
-    if measured:
+    if measured and not str((provenance or {}).get("gravity", "")).startswith("wall:"):
+        # (a wall's load standing in for gravity: no net body load along down, by construction)
         notes = _gravity_note(pk, K, forces) + notes
     return Analysis(packing=pk, contacts=K, neighbours=C, transmission=T, propagation=res,
                     layering=lay, tables=tables, parameters=parameters, summary=summary,

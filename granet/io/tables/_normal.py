@@ -229,7 +229,7 @@ def wall_forces_from_rows(cw, ids, dim, tangential=True):
 
 
 def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", gravity=1.0,
-                images="drop", tangential=True, image_cos=0.5):
+                images="drop", tangential=True, image_cos=0.5, load_wall=None):
     r"""Core types from normal-form tables: a Packing, its Contacts K and per-contact forces.
 
     Parameters
@@ -277,6 +277,22 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         ``ft`` has no direction and is ignored; give ``fx fy fz``.
     image_cos : float, default 0.5
         See ``images``.
+    load_wall : str, optional
+        For a packing loaded by a boundary instead of its weight (photoelastic
+        disks lying flat and compressed or sheared, a DEM cell compressed by a
+        wall): the wall of this name (a ``wall`` value of the contacts table,
+        e.g. ``"ymax"``) loads the packing, and its load stands in for gravity,
+        so that the paper's weight model applies along the load (granet's
+        option, see ``docs/model.md``). ``down`` defaults to the wall's inward
+        normal for axis walls (``ymax``: -y, ``xmin``: +x, ...; give ``down``
+        for other names); each grain's proper weight is the normal force of
+        that wall on it, projected on ``down`` (zero for the grains it does not
+        touch; the grains' own weight is not added); its rows leave the
+        contacts (they are the load, not a support: not in ``K.wall_forces``);
+        with ``floor="auto"`` the floor is the opposite axis wall when the
+        table has it (``ymin`` for ``ymax``). The other walls' measured forces
+        stay, so :func:`granet.analysis.model_vs_measured` checks the model
+        against the load that reaches the floor wall.
 
     Returns
     -------
@@ -334,6 +350,8 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
     if contacts is not None:
         c = check_contacts(contacts)
         wall = _wall_mask(c)
+    if load_wall is not None:
+        c, wall, down, floor, w0 = _wall_load(c, wall, load_wall, ids, dim, down, floor, tangential)
     on_floor = None
     pk_floor = floor
     if isinstance(floor, str) and floor == "auto":
@@ -481,6 +499,45 @@ def from_tables(grains, contacts=None, *, down=None, box="auto", floor="auto", g
         wf = np.zeros((n, dim))
     K = Contacts(n, pairs, attrs=attrs, packing=pk, wall_forces=wf)
     return pk, K, (np.array(K.attrs["force"]) if "force" in K.attrs else None)
+
+
+def _wall_load(c, wall, name, ids, dim, down, floor, tangential):
+    """``from_tables(load_wall=name)``: the contacts without that wall, down, floor and the weights."""
+    if not isinstance(name, str) or not name.strip():
+        raise InputError(f"load_wall must be the name of a wall of the contacts table, got {name!r}")
+    name = name.strip().lower()
+    names = c["wall"].astype(str).str.lower().to_numpy() if c is not None and wall.any() else np.zeros(0, str)
+    mine = wall & (names == name) if names.size else np.zeros(len(wall), bool)
+    if not mine.any():
+        have = sorted(set(names[wall])) if names.size else []
+        raise InputError(f"load_wall={name!r}: the contacts table has no wall rows of that name; its walls "
+                         f"are {have}" + ("" if c is not None else " (no contacts table)"))
+    if down is None:
+        if name not in _WALL_NORMALS or _WALL_NORMALS[name][0] >= dim:
+            raise InputError(f"load_wall={name!r} is not an axis wall (xmin, xmax, ymin, ...) of a {dim}D "
+                             "packing: give down= (the direction the wall pushes the packing)")
+        k, sgn = _WALL_NORMALS[name]
+        down = np.eye(dim)[k] * sgn + 0.0   # no -0.0
+    g = np.asarray(down, float).ravel()
+    if g.shape != (dim,) or not np.all(np.isfinite(g)) or not np.any(g):
+        raise InputError(f"down must be a non-zero vector of {dim} finite components, got {down!r}")
+    g = g / np.linalg.norm(g)
+    wf = wall_forces_from_rows(c[mine], ids, dim, tangential)
+    if wf is None:
+        raise InputError(f"load_wall={name!r}: the rows of that wall carry no force (fx, fy[, fz], or fn "
+                         "along a normal or an axis wall's name)")
+    load = wf @ g
+    if (load < -1e-12 * max(np.abs(load).max(), 1e-300)).any():
+        k = int(np.argmin(load))
+        warnings.warn(f"load_wall={name!r}: the wall pulls grain {ids[k]} against down ({load[k]:.4g}); "
+                      "such pulls count as no load", GranetWarning, stacklevel=3)
+    if isinstance(floor, str) and floor == "auto" and name in _WALL_NORMALS:
+        other = name[:1] + ("max" if name.endswith("min") else "min")
+        if (wall & (names == other)).any():
+            floor = "wall:" + other
+    rest = c[~mine]
+    rest.attrs = dict(c.attrs)
+    return rest, _wall_mask(rest), g, floor, np.maximum(load, 0.0)
 
 
 def infer_periods(x, r, a, b):
