@@ -186,10 +186,10 @@ def analyze(args):
         meas = mv[mv["kind"] == "measurement"]
         if len(meas):
             ff = float(meas["floor_fraction"].iloc[0])
-            _say(args, f"granet: check: the floor wall carries {ff:.1%} of wall {gravity[5:]}'s load "
-                       "(measured wall forces)" + ("" if 0.8 <= ff <= 1.2 else
-                       "; the packing is loaded by other walls too, so the model's floor fractions "
-                       "are a partial comparison"))
+            _say(args, f"granet: check: the other walls carry {ff:.1%} of wall {gravity[5:]}'s load "
+                       "(their measured push along down: the floor, and the side walls by friction)"
+                       + ("" if 0.8 <= ff <= 1.2 else "; the packing is loaded by other walls too, so "
+                          "the model's floor fractions are a partial comparison"))
     if mv is not None:
         models = mv[mv["kind"] != "measurement"]
         if len(models):

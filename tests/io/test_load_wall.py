@@ -62,6 +62,36 @@ def test_the_model_comparison_equals_the_gravity_route():
     assert meas["floor_fraction"] == pytest.approx(1.0, abs=1e-9)  # the check: all the load reaches ymin
 
 
+@pytest.mark.realdata
+def test_a_compressed_photoelastic_cell_loaded_from_one_side(realdata):
+    """The measured check equals the raw file's own sum: the along-x push of every other wall
+    (normal force of xmax, tangential force of ymin/ymax) over the xmin wall's normal forces."""
+    import warnings
+
+    d = realdata / "photoelastic-square-2025"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gn.GranetWarning)
+        g = gn.io.read_grains(d / "particle_positions.txt")
+        c = gn.io.read_contacts(d / "Adjacency_list.txt", grains=g)
+        pk, K, f = gn.io.from_tables(g, c, load_wall="xmin")
+        table = gn.analysis.model_vs_measured(pk, K, rules=("uniform", "balance"), forces=f)
+    # raw: particle_positions (frame id x y r edge), Adjacency_list (frame id1 id2 ft fn); id2 = -1: wall
+    pos = np.loadtxt(d / "particle_positions.txt", delimiter=",", ndmin=2)
+    adj = np.loadtxt(d / "Adjacency_list.txt", delimiter=",", ndmin=2)
+    edge = dict(zip(pos[:, 1].astype(int), pos[:, 5].astype(int)))
+    w = adj[adj[:, 2] == -1]
+    flag = np.array([edge[int(i)] for i in w[:, 1]])
+    load = w[flag == -1, 4].sum()                              # xmin pushes along +x
+    assert pk.weights.sum() == pytest.approx(load, rel=1e-12)
+    # the grain's push on each wall along +x: fn n + ft t with n from the grain to the wall and
+    # t = (-n_y, n_x): xmax n = (1, 0), fn; ymin n = (0, -1), t = (1, 0); ymax n = (0, 1), t = (-1, 0)
+    t_x = np.where(flag == -2, 1.0, np.where(flag == 2, -1.0, 0.0))
+    push = (w[flag == 1, 4]).sum() + (w[:, 3] * t_x).sum()
+    meas = table.set_index("rule").loc["measured", "floor_fraction"]
+    assert meas == pytest.approx(push / load, rel=1e-9)
+    assert 0.85 < meas < 1.0
+
+
 def test_a_wall_named_otherwise_needs_down_and_an_unknown_wall_is_named():
     pkL, K, F, grains, contacts = _boundary_tables(seed=2)
     c = contacts.assign(wall=contacts["wall"].replace({"ymax": "piston"}))
@@ -102,7 +132,7 @@ def test_granet_analyze_gravity_wall(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 0
     assert "the load of wall ymax" in err and "along (0, -1)" in err
-    assert "the floor wall carries 100.0% of wall ymax's load" in err
+    assert "the other walls carry 100.0% of wall ymax's load" in err
     assert "--gravity none" not in err   # no net body load by construction: not suggested
     mv = pd.read_csv(tmp_path / "out" / "model_vs_measured.csv")
     want = gn.analysis.model_vs_measured(pkL, K, forces=F)
