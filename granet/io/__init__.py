@@ -26,7 +26,8 @@ comments, preambles or several counted blocks, Parquet, LAMMPS/LIGGGHTS
 dumps, PeGS tables and dense adjacency matrices, RigidLibrary DEM lists,
 GraphML, VTK XML ``.vtp``/``.vtu`` with the ``granet[vtk]`` extra);
 :func:`detect_format` says which reader a file gets (by content);
-:func:`frames` lists the timesteps/frames of a file. Converters:
+:func:`frames` lists the timesteps/frames of a file; :func:`iter_frames` yields them one
+at a time (:class:`Frame`: label, packing, contacts, forces). Converters:
 :func:`from_tables` (to :class:`granet.Packing`, :class:`granet.Contacts`
 and per-contact forces), :func:`to_tables`. Writers (all atomic):
 :func:`write_table`, :func:`write_grains`, :func:`write_contacts`,
@@ -56,6 +57,8 @@ from pathlib import Path
 from .._errors import FormatError, GranetWarning, InputError
 from ._csv import CONTACT_ALIASES, GRAIN_ALIASES, read_contacts_csv, read_grains_csv
 from ._dem import read_rigidlibrary_contacts, read_rigidlibrary_grains
+from ._frames import READERS as _FRAME_READERS
+from ._frames import Frame, frame_files, iter_frames
 from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
                        write_graphml)
 from ._lammps import read_dump_grains, snapshots
@@ -71,7 +74,7 @@ from ._write import (contact_results, grain_results, transmission_table, write_c
                      write_table)
 
 __all__ = [
-    "read_grains", "read_contacts", "frames", "from_tables", "to_tables",
+    "read_grains", "read_contacts", "frames", "iter_frames", "Frame", "from_tables", "to_tables",
     "read_graphml", "write_graphml", "write_vtp", "write_table", "write_grains", "write_contacts", "detect_format",
     "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
@@ -446,3 +449,6 @@ def frames(path, format="auto"):
     if fmt == "pegs":
         return pegs_frames(path)
     raise InputError(f"format {fmt!r} has a single frame per file")
+
+
+_FRAME_READERS.update(detect=detect_format, grains=read_grains, contacts=read_contacts)  # for iter_frames

@@ -41,8 +41,14 @@ def _readline(mm, pos):
     return mm[pos:end].decode("ascii", "replace").strip(), end + 1
 
 
+_SNAP_CACHE = {}
+
+
 def snapshots(path):
     """All snapshots of a LAMMPS/LIGGGHTS text dump (header only; data is read on demand).
+
+    The index of the last few files is kept (keyed by path, size and modification time), so reading
+    frame after frame of one dump seeks to each instead of rescanning the file.
 
     Returns
     -------
@@ -54,6 +60,16 @@ def snapshots(path):
     path = Path(path)
     if not path.is_file():
         raise FormatError(f"{str(path)!r}: no such file")
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    if key not in _SNAP_CACHE:
+        if len(_SNAP_CACHE) >= 8:
+            _SNAP_CACHE.pop(next(iter(_SNAP_CACHE)))
+        _SNAP_CACHE[key] = _scan(path)
+    return list(_SNAP_CACHE[key])
+
+
+def _scan(path):
     out = []
     with _bytes(path) as mm:
         buf = None
