@@ -185,6 +185,14 @@ def test_pegs_frame_column_tables(tmp_path):
     for f, (_, ids, *_rest) in zip(got, run):
         assert _pairs(f) == ref[f.label]
         assert sorted(map(int, f.packing.ids)) == sorted(map(int, ids))
+    # made / kept / broken against the previous frame (the first against an empty one), set arithmetic
+    got_sets, ref_sets = [_pairs(f) for f in got], [ref[k] for k in ref]
+    for k in range(len(got)):
+        prev_g = got_sets[k - 1] if k else set()
+        prev_r = ref_sets[k - 1] if k else set()
+        now_g, now_r = got_sets[k], ref_sets[k]
+        assert (len(now_g & prev_g), len(now_g - prev_g), len(prev_g - now_g)) == \
+               (len(now_r & prev_r), len(now_r - prev_r), len(prev_r - now_r))
     one = next(gn.io.iter_frames(pos, adj, frames=[15]))
     assert one.label == 15 and _pairs(one) == ref[15]
 
