@@ -31,8 +31,8 @@ at a time (:class:`Frame`: label, packing, contacts, forces). Converters:
 :func:`from_tables` (to :class:`granet.Packing`, :class:`granet.Contacts`
 and per-contact forces), :func:`to_tables`. Writers (all atomic):
 :func:`write_table`, :func:`write_grains`, :func:`write_contacts`,
-:func:`write_graphml`, :func:`write_vtp` (ParaView); tables: :func:`grain_results`,
-:func:`contact_results`, :func:`transmission_table`.
+:func:`write_graphml`, :func:`write_vtp` (ParaView), :func:`write_dump` (LAMMPS dump, OVITO);
+tables: :func:`grain_results`, :func:`contact_results`, :func:`transmission_table`.
 
 Malformed input raises :class:`granet.FormatError` naming the file, the line
 and the problem. A file that is well formed but holds no rows (a header only,
@@ -57,6 +57,7 @@ from pathlib import Path
 from .._errors import FormatError, GranetWarning, InputError
 from ._csv import CONTACT_ALIASES, GRAIN_ALIASES, read_contacts_csv, read_grains_csv
 from ._dem import read_rigidlibrary_contacts, read_rigidlibrary_grains
+from ._dump_write import write_dump
 from ._frames import READERS as _FRAME_READERS
 from ._frames import Frame, frame_files, iter_frames
 from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
@@ -75,7 +76,8 @@ from ._write import (contact_results, grain_results, transmission_table, write_c
 
 __all__ = [
     "read_grains", "read_contacts", "frames", "iter_frames", "Frame", "from_tables", "to_tables",
-    "read_graphml", "write_graphml", "write_vtp", "write_table", "write_grains", "write_contacts", "detect_format",
+    "read_graphml", "write_graphml", "write_vtp", "write_table", "write_grains", "write_contacts", "write_dump",
+    "detect_format",
     "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]
