@@ -130,3 +130,23 @@ def test_a_timestep_missing_in_one_dump_is_a_clear_error(tmp_path, name):
         gn.io.iter_frames(g, c)
     assert str(g) in str(err.value) and str(c) in str(err.value)
     assert str(tmp_path / f"{name}.dump") in str(err.value).split("but not in")[1]
+
+
+def test_the_data_file_is_the_packing_of_the_last_dump_frame(raw):
+    """``write_data final.data`` ran at the last dumped timestep: granet's data-file reader gives the
+    grains of the last frame (the dump prints 10 digits, the data file 17), and from the log the
+    same weights and periods."""
+    data = gn.io.read_grains(RUN / "final.data.gz")
+    t, cols, rows, _ = raw["grains"][-1]
+    assert gzip.open(RUN / "final.data.gz", "rt").readline().rstrip().endswith(f"timestep = {t}")
+    dump = {int(r[0]): [float(r[cols.index(c)]) for c in ("x", "y", "radius", "mass")] for r in rows}
+    assert sorted(data["id"]) == sorted(dump)
+    ref = np.array([dump[int(i)] for i in data["id"]])
+    np.testing.assert_allclose(data[["x", "y", "r", "mass"]].to_numpy(), ref, rtol=1e-9, atol=1e-9)
+    last = next(gn.io.iter_frames(RUN / "grains.dump.gz", RUN / "contacts.dump.gz", frames=[t]))
+    pk, _, _ = gn.io.from_tables(data)
+    order = {int(i): k for k, i in enumerate(pk.ids)}
+    rows_ = [order[int(i)] for i in last.packing.ids]
+    np.testing.assert_allclose(pk.centres[rows_], last.packing.centres, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(pk.weights[rows_], last.packing.weights, rtol=1e-9)
+    assert list(pk.box) == list(last.packing.box) == [19.5]
