@@ -135,7 +135,7 @@ class _Source:
     """One side of a sequence (grains or contacts): its labels and how to read one frame."""
 
     def __init__(self, spec, what, fmt, pick_words):
-        self.what, self.spec = what, spec
+        self.what, self.spec, self.single = what, spec, False
         p = Path(spec)
         if p.is_file():
             self.kind = gio_detect(p) if fmt == "auto" else fmt
@@ -156,7 +156,7 @@ class _Source:
                 self.mode, self.path, self.labels = "pegs", p, pegs_frames(p)
             else:
                 num = re.findall(r"\d+", p.name)
-                self.mode, self.files = "files", {int(num[-1]) if num else 0: p}
+                self.mode, self.files, self.single = "files", {int(num[-1]) if num else 0: p}, True
                 self.labels = list(self.files)
             self.name = str(p)
         else:
@@ -315,6 +315,8 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
             cs = _Source(grains, "contacts", format, _CONTACT_WORDS)
         except InputError:
             cs = None
+    if cs is not None and gs.single and cs.single:  # one file each: one frame, the grains file's label
+        cs.files, cs.labels = {gs.labels[0]: cs.files[cs.labels[0]]}, list(gs.labels)
     kinds = [gs.kind] + ([cs.kind] if cs is not None else [])
     lammps = (*_LAMMPS, "lammps-data")
     if log is not None:

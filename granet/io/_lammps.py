@@ -64,7 +64,7 @@ def snapshots(path):
     key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
     if key not in _SNAP_CACHE:
         if len(_SNAP_CACHE) >= 8:
-            _SNAP_CACHE.pop(next(iter(_SNAP_CACHE)))
+            _SNAP_CACHE.pop(next(iter(_SNAP_CACHE), None), None)  # (another thread may have)
         _SNAP_CACHE[key] = _scan(path)
     return list(_SNAP_CACHE[key])
 

@@ -168,3 +168,27 @@ def test_ovito_reads_the_positions_radii_and_columns(tmp_path):
             np.testing.assert_array_equal(np.asarray(p[col]), by_id[col].astype(int))
         assert tuple(data.cell.pbc) == (True, False, True)
         np.testing.assert_array_equal(np.asarray(data.cell[...])[0, :], [12.0, 0.0, 0.0, 0.0])
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_coord = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(_coord, _coord, st.floats(1e-6, 1e3)), min_size=1, max_size=12),
+       st.integers(0, 2**62), st.randoms(use_true_random=False))
+def test_any_packing_reads_back_exactly(tmp_path_factory, rows, timestep, rnd):
+    """17 significant digits: every double comes back as it was, whatever the ids' order."""
+    xy = np.array([r[:2] for r in rows])
+    r = np.array([r[2] for r in rows])
+    ids = np.array(rnd.sample(range(1, 10**9), len(rows)))
+    pk = gn.Packing(xy, r, ids=ids)
+    path = tmp_path_factory.mktemp("dump") / "g.dump"
+    gn.io.write_dump(path, pk, pd.DataFrame({"id": ids[::-1], "v": xy[::-1, 0] / 3.0}), timestep=timestep)
+    g = gn.io.read_grains(path, log=None)
+    assert g.attrs["timestep"] == timestep
+    np.testing.assert_array_equal(g["id"], ids)
+    np.testing.assert_array_equal(g[["x", "y"]].to_numpy(), xy)
+    np.testing.assert_array_equal(g["r"], r)
+    np.testing.assert_array_equal(g["v"], xy[:, 0] / 3.0)

@@ -287,3 +287,34 @@ def test_a_directory_of_several_unpaired_kinds_asks_for_a_pattern(tmp_path):
     (tmp_path / "grains_01.csv").write_text("id,x,y,r\n1,0,1,1\n")
     with pytest.raises(gn.FormatError, match="two files of frame 1"):
         gn.io.iter_frames(tmp_path / "grains_*.csv")
+
+
+def test_a_single_file_of_another_format_is_one_frame(tmp_path):
+    (tmp_path / "grains_7.csv").write_text("id,x,y,r\n1,0,1,1\n2,2,1,1\n")
+    (tmp_path / "contacts.csv").write_text("i,j\n1,2\n")
+    (f,) = gn.io.iter_frames(tmp_path / "grains_7.csv", tmp_path / "contacts.csv")
+    assert f.label == 7 and _pairs(f) == {(1, 2)}
+    (f,) = gn.io.iter_frames(tmp_path / "grains_7.csv")
+    assert len(f.contacts.pairs) == 0
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def six_frames(tmp_path_factory):
+    rng = np.random.default_rng(9)
+    return _write(tmp_path_factory.mktemp("six"), _run(rng, nframes=6, side=3), rng)
+
+
+_bound = st.one_of(st.none(), st.integers(-8, 8))
+
+
+@settings(max_examples=25, deadline=None)
+@given(_bound, _bound, st.one_of(st.none(), st.integers(-3, 3).filter(lambda v: v != 0)))
+def test_a_positions_string_selects_what_the_python_slice_does(six_frames, a, b, step):
+    g, c = six_frames
+    labels = [0, 1000, 2000, 3000, 4000, 5000]
+    text = ":".join("" if v is None else str(v) for v in (a, b, step))
+    sources = gn.io.iter_frames(g, c, frames=text)
+    assert [f.label for f in sources] == labels[slice(a, b, step)]
