@@ -60,6 +60,7 @@ from ._dem import read_rigidlibrary_contacts, read_rigidlibrary_grains
 from ._dump_write import write_dump
 from ._frames import READERS as _FRAME_READERS
 from ._frames import Frame, frame_files, iter_frames
+from ._frames import labels as _frame_labels
 from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
                        write_graphml)
 from ._lammps import read_dump_grains, snapshots
@@ -435,7 +436,8 @@ def read_contacts(path, format="auto", columns=None, **options):
 
 
 def frames(path, format="auto"):
-    """The timesteps (LAMMPS/LIGGGHTS) or frame labels (PeGS) stored in a file, in order.
+    """The timesteps (LAMMPS/LIGGGHTS) or frame labels (PeGS) stored in a file, in order; for a
+    directory or glob pattern of per-frame files, their labels (see :func:`iter_frames`).
 
     Examples
     --------
@@ -445,6 +447,8 @@ def frames(path, format="auto"):
     >>> gn.io.frames(path, format="pegs")
     [1, 2]
     """
+    if not Path(path).is_file():  # a directory or a glob pattern: the grains files' labels
+        return _frame_labels(path, format)
     fmt = _detect(path, "any") if format == "auto" else format
     if fmt in ("lammps", "liggghts"):
         return [s.timestep for s in snapshots(path)]

@@ -16,7 +16,7 @@ from typing import Any, NamedTuple
 
 from .._errors import FormatError, GranetWarning, InputError
 
-__all__ = ["Frame", "iter_frames", "frame_files"]
+__all__ = ["Frame", "iter_frames", "frame_files", "labels"]
 
 #: The format dispatchers of :mod:`granet.io` (``detect``, ``grains``, ``contacts``), set by its
 #: ``__init__``, which defines them and imports this module (so this one cannot import them).
@@ -228,6 +228,11 @@ def _check_pairing(gs, cs):
                               f"the two files must hold the same {word}s")
 
 
+def labels(grains, format="auto"):
+    """The frame labels of a grains source of :func:`iter_frames`, in its order (no frame is read)."""
+    return list(_Source(grains, "grains", format, _GRAIN_WORDS).labels)
+
+
 def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, wall_flag=None,
                 **from_tables_kwargs):
     """The frames of a run or an experiment, one at a time: ``(label, packing, contacts, forces)``.
@@ -245,7 +250,7 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
     contacts : path or str, optional
         The contacts source, of the same kinds; paired with the grains by label (timestep). Files
         that hold both (PeGS matrices, GraphML, VTK) need none. Without contacts the frames'
-        contacts are empty (find them with :func:`granet.find_contacts` if needed).
+        contacts are empty (find them with :func:`granet.contacts` if needed).
     frames : None, "all", str, slice or list, optional
         Which frames: every one (None, ``"all"``); ``"A:B:STEP"`` or a ``slice`` (of the 0-based
         positions in the grains source's order); or a list of labels (in the order given). A

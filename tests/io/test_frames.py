@@ -207,6 +207,7 @@ def test_per_frame_files_by_glob_and_directory_in_natural_order(tmp_path):
             f"{i},{x:.17g},{y:.17g},1\n" for i, (x, y) in zip(ids, xy)))
         (d / f"contacts_{label}.csv").write_text("i,j\n" + "".join(f"{i},{j}\n" for i, j in sorted(pairs)))
     by_label = dict(zip((2, 10, 1), run))
+    assert gn.io.frames(d / "grains_*.csv") == gn.io.frames(d) == [1, 2, 10]
     for source in (gn.io.iter_frames(d / "grains_*.csv", str(d / "contacts_*.csv")), gn.io.iter_frames(d)):
         got = list(source)
         assert [f.label for f in got] == [1, 2, 10]
