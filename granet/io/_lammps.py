@@ -79,9 +79,12 @@ def _scan(path):
                 raise FormatError(f"{str(path)!r} line 1: not a LAMMPS dump (it must start with 'ITEM: TIMESTEP')")
             buf = np.frombuffer(mm, dtype=np.uint8)
             line = 1 + int(np.count_nonzero(buf[:at] == 10))
-            # every "ITEM: TIMESTEP" in one vectorised pass: 'I' is rare in numeric data
-            key = b"ITEM: TIMESTEP"
-            starts = [int(p) for p in np.flatnonzero(buf == 73) if mm[p:p + len(key)] == key]
+            # every "ITEM: TIMESTEP", by the C search of the map (no array the size of the file:
+            # the memory of an index stays that of the headers, whatever the size of the dump)
+            key, starts, p = b"ITEM: TIMESTEP", [], at
+            while p >= 0:
+                starts.append(p)
+                p = mm.find(key, p + 1)
             starts = np.array(starts + [len(mm)], dtype=np.int64)
             while at >= 0:
                 snap = _header(mm, at, path, line)
