@@ -15,7 +15,7 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(granet.__path__, "granet.
 #: modules whose public functions all show an example: a run that finds none is a failure
 HAVE_EXAMPLES = {"granet.generate._deposition", "granet.generate._qmodel", "granet.generate._layered",
                  "granet.generate._perturb", "granet.weights._loads", "granet.weights._propagate",
-                 "granet.io._tables", "granet.io._write"}
+                 "granet.io._tables", "granet.io._write", "granet.io._frames", "granet.io._dump_write"}
 
 
 #: modules whose examples warn, and the start of the warning: expected of the example's input, not

@@ -150,3 +150,23 @@ def test_the_data_file_is_the_packing_of_the_last_dump_frame(raw):
     np.testing.assert_allclose(pk.centres[rows_], last.packing.centres, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(pk.weights[rows_], last.packing.weights, rtol=1e-9)
     assert list(pk.box) == list(last.packing.box) == [19.5]
+
+
+def test_cli_log_alone_equals_explicit_columns_on_the_last_frame(tmp_path):
+    """``granet analyze grains contacts --log log.lammps`` with no other option reads the last frame
+    of the sequence as the explicit column map (pair/local dist fx fy fz p1 p2 p3 p10 p11: the
+    normal plus the tangential force) and ``--down`` do."""
+    from granet.cli import main
+
+    base = [str(RUN / "grains.dump.gz"), str(RUN / "contacts.dump.gz"), "--log", str(RUN / "log.lammps"),
+            "--quiet", "--no-fragility", "--n-boot", "0"]
+    assert main(["analyze", *base, "-o", str(tmp_path / "a")]) == 0
+    cols = "i=c_pl[1],j=c_pl[2],fx=c_pf[2]+c_pf[5],fy=c_pf[3]+c_pf[6],fz=c_pf[4]+c_pf[7]"
+    assert main(["analyze", *base, "--columns", cols, "--down", "0,-1", "-o", str(tmp_path / "b")]) == 0
+    import pandas as pd
+
+    for table in ("grains.csv", "model_vs_measured.csv"):
+        a, b = pd.read_csv(tmp_path / "a" / table), pd.read_csv(tmp_path / "b" / table)
+        pd.testing.assert_frame_equal(a, b, check_exact=False, rtol=1e-9)
+    g = pd.read_csv(tmp_path / "a" / "grains.csv")
+    assert len(g) == 255 and int(g["on_floor"].sum()) == 17
