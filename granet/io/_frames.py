@@ -9,6 +9,7 @@ file name; natural order).
 """
 
 import glob as _glob
+import os
 import re
 import warnings
 from pathlib import Path
@@ -136,6 +137,9 @@ class _Source:
 
     def __init__(self, spec, what, fmt, pick_words):
         self.what, self.spec, self.single = what, spec, False
+        if not isinstance(spec, (str, os.PathLike)):
+            raise InputError(f"iter_frames: {what} must be a path, a directory or a glob pattern, got "
+                             f"{type(spec).__name__}")
         p = Path(spec)
         if p.is_file():
             self.kind = gio_detect(p) if fmt == "auto" else fmt
@@ -229,7 +233,17 @@ def _check_pairing(gs, cs):
 
 
 def labels(grains, format="auto"):
-    """The frame labels of a grains source of :func:`iter_frames`, in its order (no frame is read)."""
+    """The frame labels of a grains source of :func:`iter_frames`, in its order (no frame is read).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> for n in (3, 1):
+    ...     _ = (d / f"frame{n}.csv").write_text("id,x,y,r\\n1,0,0,1\\n")
+    >>> labels(d / "frame*.csv")
+    [1, 3]
+    """
     return list(_Source(grains, "grains", format, _GRAIN_WORDS).labels)
 
 

@@ -319,3 +319,8 @@ def test_a_positions_string_selects_what_the_python_slice_does(six_frames, a, b,
     text = ":".join("" if v is None else str(v) for v in (a, b, step))
     sources = gn.io.iter_frames(g, c, frames=text)
     assert [f.label for f in sources] == labels[slice(a, b, step)]
+
+
+def test_a_source_that_is_not_a_path_is_refused():
+    with pytest.raises(gn.InputError, match="grains must be a path"):
+        gn.io.iter_frames(["a.dump", "b.dump"])
