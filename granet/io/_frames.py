@@ -142,18 +142,20 @@ class _Source:
                              f"{type(spec).__name__}")
         p = Path(spec)
         if p.is_file():
-            self.kind = gio_detect(p) if fmt == "auto" else fmt
+            self.kind = _detect(p) if fmt == "auto" else fmt
             if self.kind in _LAMMPS:
                 from ._lammps import snapshots
 
                 self.mode, self.path = "dump", p
-                self.labels = [s.timestep for s in snapshots(p)]
-                seen = set()
-                for t in self.labels:
-                    if t in seen:
-                        raise FormatError(f"{str(p)!r}: timestep {t} is written twice (two runs dumping the same "
+                snaps = snapshots(p)
+                self.labels = [s.timestep for s in snaps]
+                seen = {}
+                for s in snaps:  # data_line - 9: the snapshot's "ITEM: TIMESTEP" line
+                    if s.timestep in seen:
+                        raise FormatError(f"{str(p)!r} line {s.data_line - 9}: timestep {s.timestep} is written "
+                                          f"again (first at line {seen[s.timestep]}; two runs dumping the same "
                                           "step?); frames are labelled by timestep, so keep one of them")
-                    seen.add(t)
+                    seen[s.timestep] = s.data_line - 9
             elif self.kind == "pegs":
                 from ._pegs import pegs_frames
 
@@ -170,7 +172,7 @@ class _Source:
             self.files = _pick_template(frame_files(spec), what, pick_words, spec)
             self.labels = list(self.files)
             first = next(iter(self.files.values()))
-            self.kind = gio_detect(first) if fmt == "auto" else fmt
+            self.kind = _detect(first) if fmt == "auto" else fmt
             self.name = str(spec)
         self.fmt = fmt
 
@@ -185,7 +187,7 @@ class _Source:
         return {}
 
 
-def gio_detect(path):
+def _detect(path):
     return READERS["detect"](path)
 
 
@@ -208,13 +210,13 @@ def _selection(labels, frames, name):
     if isinstance(frames, (str, bytes)) or not hasattr(frames, "__iter__"):
         raise InputError(f"frames={frames!r}: give a list of frame labels (e.g. [{frames!r}]), 'all', "
                          "'A:B:STEP' or a slice")
-    have = set(labels)
+    have = {label: label for label in labels}  # yield the source's own labels (not np.int64 ...)
     out = list(frames)
     missing = [f for f in out if f not in have]
     if missing:
         ls = list(labels)
         raise InputError(f"{name!r} has no frame {missing[0]!r}; it has {ls[:10]}{' …' if len(ls) > 10 else ''}")
-    return out
+    return [have[f] for f in out]
 
 
 def _check_pairing(gs, cs):

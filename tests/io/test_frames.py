@@ -324,3 +324,23 @@ def test_a_positions_string_selects_what_the_python_slice_does(six_frames, a, b,
 def test_a_source_that_is_not_a_path_is_refused():
     with pytest.raises(gn.InputError, match="grains must be a path"):
         gn.io.iter_frames(["a.dump", "b.dump"])
+
+
+def test_a_timestep_written_twice_names_both_lines(tmp_path):
+    rng = np.random.default_rng(11)
+    g, c = _write(tmp_path, _run(rng, nframes=2, side=3), rng)
+    text = g.read_text()
+    first = text.index("ITEM: TIMESTEP\n1000")
+    g.write_text(text + text[first:])  # the last snapshot again
+    n_first = text[:first].count("\n") + 1
+    n_again = text.count("\n") + 1
+    with pytest.raises(gn.FormatError, match=rf"line {n_again}: timestep 1000 is written again \(first at "
+                                             rf"line {n_first}"):
+        gn.io.iter_frames(g, c)
+
+
+def test_labels_given_as_numpy_integers_come_back_as_the_files(tmp_path):
+    rng = np.random.default_rng(12)
+    g, c = _write(tmp_path, _run(rng, nframes=3, side=3), rng)
+    f = next(gn.io.iter_frames(g, c, frames=np.array([2000])))
+    assert f.label == 2000 and type(f.label) is int
