@@ -170,3 +170,19 @@ def test_cli_log_alone_equals_explicit_columns_on_the_last_frame(tmp_path):
         pd.testing.assert_frame_equal(a, b, check_exact=False, rtol=1e-9)
     g = pd.read_csv(tmp_path / "a" / "grains.csv")
     assert len(g) == 255 and int(g["on_floor"].sum()) == 17
+
+
+@pytest.mark.parametrize("wall_flag", [None, "all"])
+def test_the_logs_thresholded_wall_dump_gives_the_wall_forces(wall_flag):
+    """walldump2d: the floor contacts are in their own dump, written with ``dump_modify thresh
+    f_floor[1] > 0.5`` (no flag column). Through the log, every row of it is a floor contact, as
+    ``wall_flag="all"`` says explicitly; their forces are the ones dumped."""
+    run = RUN.parent / "walldump2d"
+    kw = {} if wall_flag is None else {"wall_flag": wall_flag}
+    (f,) = gn.io.iter_frames(run / "grains.dump.gz", run / "contacts.dump.gz", log=run / "log.lammps", **kw)
+    (t, cols, rows, _), = _snapshots(run / "wallcontacts.dump.gz")
+    assert f.label == t
+    ids = {int(r[0]) for r in rows}
+    force = np.array([[float(r[cols.index("f_floor[2]")]), float(r[cols.index("f_floor[3]")])] for r in rows])
+    assert set(map(int, f.packing.ids[f.packing.on_floor])) == ids
+    np.testing.assert_allclose(f.contacts.wall_forces.sum(axis=0), force.sum(axis=0), rtol=1e-10)
