@@ -349,6 +349,9 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
         raise InputError("wall_flag= applies to LAMMPS dumps")
     _check_pairing(gs, cs)
     chosen = _selection(gs.labels, frames, gs.name)
+    if not chosen:
+        warnings.warn(f"{gs.name!r}: frames={frames!r} selects none of its {len(gs.labels)} frames",
+                      GranetWarning, stacklevel=2)
     return _frames(gs, cs, chosen, log, wall_flag, from_tables, from_tables_kwargs)
 
 

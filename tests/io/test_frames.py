@@ -109,6 +109,8 @@ def test_frame_selection_by_position_slice_and_label(tmp_path):
     assert [f.label for f in gn.io.iter_frames(g, c, frames=[4000, 0])] == [4000, 0]
     with pytest.raises(gn.InputError, match=r"no frame 4500"):
         gn.io.iter_frames(g, c, frames=[4500])
+    with pytest.warns(gn.GranetWarning, match=r"frames='4:2' selects none of its 6 frames"):
+        assert list(gn.io.iter_frames(g, c, frames="4:2")) == []
     for bad in ("every", "1:2:3:4", 3000):
         with pytest.raises(gn.InputError, match="frames"):
             gn.io.iter_frames(g, c, frames=bad)
@@ -317,8 +319,12 @@ def test_a_positions_string_selects_what_the_python_slice_does(six_frames, a, b,
     g, c = six_frames
     labels = [0, 1000, 2000, 3000, 4000, 5000]
     text = ":".join("" if v is None else str(v) for v in (a, b, step))
-    sources = gn.io.iter_frames(g, c, frames=text)
-    assert [f.label for f in sources] == labels[slice(a, b, step)]
+    want = labels[slice(a, b, step)]
+    if want:
+        assert [f.label for f in gn.io.iter_frames(g, c, frames=text)] == want
+    else:  # an empty selection is warned about
+        with pytest.warns(gn.GranetWarning, match="selects none"):
+            assert list(gn.io.iter_frames(g, c, frames=text)) == []
 
 
 def test_a_source_that_is_not_a_path_is_refused():
