@@ -292,6 +292,14 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
         Lazy: one frame's tables in memory at a time. The sources are indexed (and the pairing
         checked) when this is called, before the first frame is read.
 
+    Notes
+    -----
+    Memory: a plain-text dump is indexed by its headers (a memory map searched for ``ITEM:
+    TIMESTEP``) and each frame is parsed from its byte offset, so a run far larger than memory is
+    read one frame at a time. A gzip-compressed dump (``.gz``) is decompressed whole (gzip cannot
+    seek), and a PeGS frame table is parsed whole for each frame: their memory is that of the
+    file. Per-frame files hold one frame each.
+
     Raises
     ------
     FormatError
