@@ -118,6 +118,9 @@ def write_dump(path, pk, results=None, *, timestep=0, append=False, box=None):
         Add this snapshot after those already in ``path`` (several frames in
         one file, as ``dump ... every N`` writes them); the file is rewritten
         to a temporary copy and renamed, so a reader never sees half a frame.
+        Each append copies the file: for a long sequence, write one file per
+        frame (``frame_<timestep>.dump``), which :func:`granet.io.iter_frames`
+        reads back as a glob pattern.
     box : array_like, shape (D, 2), optional
         Box bounds ``(lo, hi)`` per axis. Default: periodic horizontal axes of
         ``pk.box`` as ``pp`` from 0 to the period (granet keeps periodic

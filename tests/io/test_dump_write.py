@@ -192,3 +192,13 @@ def test_any_packing_reads_back_exactly(tmp_path_factory, rows, timestep, rnd):
     np.testing.assert_array_equal(g[["x", "y"]].to_numpy(), xy)
     np.testing.assert_array_equal(g["r"], r)
     np.testing.assert_array_equal(g["v"], xy[:, 0] / 3.0)
+
+
+def test_one_file_per_frame_reads_back_as_a_glob(tmp_path):
+    cases = [_case(2, True, seed=s) for s in range(3)]
+    for k, (pk, res) in enumerate(cases):
+        gn.io.write_dump(tmp_path / f"frame_{500 * k}.dump", pk, res, timestep=500 * k)
+    got = list(gn.io.iter_frames(tmp_path / "frame_*.dump"))
+    assert [f.label for f in got] == [0, 500, 1000]
+    for f, (pk, _) in zip(got, cases):
+        np.testing.assert_array_equal(f.packing.centres, pk.centres)
