@@ -56,6 +56,10 @@ from pathlib import Path
 from .._errors import FormatError, GranetWarning, InputError
 # One subpackage or module per format family (lammps, pegs, tables, vtk, graphml, rigidlibrary), the
 # helpers they share in _common and _args; outside granet/io, io's private helpers come from _api only.
+from ._dump_write import write_dump
+from ._frames import READERS as _FRAME_READERS
+from ._frames import Frame, frame_files, iter_frames
+from ._frames import labels as _frame_labels
 from .graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
                       write_graphml)
 from .lammps import (find_log as find_lammps_log, is_data_file, read_data_grains, read_dump_contacts,
@@ -69,8 +73,9 @@ from .tables import (CONTACT_ALIASES, FLOOR_WALLS, GRAIN_ALIASES, contact_result
 from .vtk import read_vtk_contacts, read_vtk_grains, write_vtp
 
 __all__ = [
-    "read_grains", "read_contacts", "frames", "from_tables", "to_tables",
-    "read_graphml", "write_graphml", "write_vtp", "write_table", "write_grains", "write_contacts", "detect_format",
+    "read_grains", "read_contacts", "frames", "iter_frames", "Frame", "from_tables", "to_tables",
+    "read_graphml", "write_graphml", "write_vtp", "write_table", "write_grains", "write_contacts", "write_dump",
+    "detect_format",
     "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]
@@ -438,9 +443,14 @@ def frames(path, format="auto"):
     >>> gn.io.frames(path, format="pegs")
     [1, 2]
     """
+    if not Path(path).is_file():  # a directory or a glob pattern: the grains files' labels
+        return _frame_labels(path, format)
     fmt = _detect(path, "any") if format == "auto" else format
     if fmt in ("lammps", "liggghts"):
         return [s.timestep for s in snapshots(path)]
     if fmt == "pegs":
         return pegs_frames(path)
     raise InputError(f"format {fmt!r} has a single frame per file")
+
+
+_FRAME_READERS.update(detect=detect_format, grains=read_grains, contacts=read_contacts)  # for iter_frames

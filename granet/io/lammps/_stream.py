@@ -44,8 +44,14 @@ def _readline(mm, pos):
     return mm[pos:end].decode("ascii", "replace").strip(), end + 1
 
 
+_SNAP_CACHE = {}
+
+
 def snapshots(path):
     """All snapshots of a LAMMPS/LIGGGHTS text dump (header only; data is read on demand).
+
+    The index of the last few files is kept (keyed by path, size and modification time), so reading
+    frame after frame of one dump seeks to each instead of rescanning the file.
 
     Returns
     -------
@@ -57,6 +63,16 @@ def snapshots(path):
     path = Path(path)
     if not path.is_file():
         raise FormatError(f"{str(path)!r}: no such file")
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    if key not in _SNAP_CACHE:
+        if len(_SNAP_CACHE) >= 8:
+            _SNAP_CACHE.pop(next(iter(_SNAP_CACHE), None), None)  # (another thread may have)
+        _SNAP_CACHE[key] = _scan(path)
+    return list(_SNAP_CACHE[key])
+
+
+def _scan(path):
     out = []
     with _bytes(path) as mm:
         buf = None
@@ -66,9 +82,12 @@ def snapshots(path):
                 raise FormatError(f"{str(path)!r} line 1: not a LAMMPS dump (it must start with 'ITEM: TIMESTEP')")
             buf = np.frombuffer(mm, dtype=np.uint8)
             line = 1 + int(np.count_nonzero(buf[:at] == 10))
-            # every "ITEM: TIMESTEP" in one vectorised pass: 'I' is rare in numeric data
-            key = b"ITEM: TIMESTEP"
-            starts = [int(p) for p in np.flatnonzero(buf == 73) if mm[p:p + len(key)] == key]
+            # every "ITEM: TIMESTEP", by the C search of the map (no array the size of the file:
+            # the memory of an index stays that of the headers, whatever the size of the dump)
+            key, starts, p = b"ITEM: TIMESTEP", [], at
+            while p >= 0:
+                starts.append(p)
+                p = mm.find(key, p + 1)
             starts = np.array(starts + [len(mm)], dtype=np.int64)
             while at >= 0:
                 snap = _header(mm, at, path, line)
