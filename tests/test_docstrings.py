@@ -16,7 +16,7 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(granet.__path__, "granet.
 HAVE_EXAMPLES = {"granet.generate._deposition", "granet.generate._qmodel", "granet.generate._layered",
                  "granet.generate._perturb", "granet.weights._loads", "granet.weights._propagate",
                  "granet.io.tables._normal", "granet.io.tables._write", "granet.io._frames",
-                 "granet.io._dump_write"}
+                 "granet.io.lammps._write"}
 
 
 #: modules whose examples warn, and the start of the warning: expected of the example's input, not

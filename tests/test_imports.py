@@ -97,7 +97,7 @@ def test_outside_io_only_granet_io_and_its_api_are_imported():
 def test_the_lammps_modules_import_in_one_direction():
     """Each module of granet.io.lammps imports only those before it in this order (its __init__'s
     docstring): the log's meanings and the dump stream know no reader."""
-    order = ["_log", "_stream", "_atoms", "_columns", "_walls", "_contacts", "_data"]
+    order = ["_log", "_stream", "_atoms", "_columns", "_walls", "_contacts", "_data", "_gravity", "_write"]
     _, edges = imports.scan(REPO / "granet")
     pkg = "granet.io.lammps."
     inside = {(e.source[len(pkg):], e.target[len(pkg):]) for e in edges

@@ -56,7 +56,7 @@ from pathlib import Path
 from .._errors import FormatError, GranetWarning, InputError
 # One subpackage or module per format family (lammps, pegs, tables, vtk, graphml, rigidlibrary), the
 # helpers they share in _common and _args; outside granet/io, io's private helpers come from _api only.
-from ._dump_write import write_dump
+from .lammps import write_dump
 from ._frames import READERS as _FRAME_READERS
 from ._frames import Frame, frame_files, iter_frames
 from ._frames import labels as _frame_labels

@@ -10,7 +10,7 @@ names carry no promise to users.
 from ._common import EXACT_FLOATS, atomic_path, clean_stale, temp_prefix, usual_mode
 from .lammps import find_log as find_lammps_log
 from .lammps import snapshots
-from ._log_gravity import lammps_gravity
+from .lammps import lammps_gravity
 from .tables._normal import FLOOR_WALLS, check_contacts, wall_rows
 
 __all__ = ["EXACT_FLOATS", "atomic_path", "clean_stale", "temp_prefix", "usual_mode", "find_lammps_log",

@@ -364,7 +364,7 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
 
 
 def _frames(gs, cs, chosen, log, wall_flag, from_tables, kw):
-    from ._log_gravity import lammps_gravity
+    from .lammps import lammps_gravity
 
     read_grains, read_contacts = READERS["grains"], READERS["contacts"]
     lammps = (*_LAMMPS, "lammps-data")

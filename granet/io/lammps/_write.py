@@ -7,10 +7,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._errors import InputError
-from ..packing import Packing
-from ._args import file_path, kind_of
-from ._common import atomic_path
+from ..._errors import InputError
+from ...packing import Packing
+from .._args import file_path, kind_of
+from .._common import atomic_path
+from ._stream import snapshots
 
 __all__ = ["write_dump"]
 
@@ -167,8 +168,6 @@ def write_dump(path, pk, results=None, *, timestep=0, append=False, box=None):
     head, table = _snapshot(pk, results, timestep, box)
     previous = path.is_file() and append
     if previous:
-        from .lammps import snapshots
-
         with open(path, "rb") as fh:
             start = fh.read(64).lstrip()
         if not start.startswith(b"ITEM: TIMESTEP"):
