@@ -226,7 +226,7 @@ def _field_meta(ds, path, kind):
 
 def _line_cells(ds, path):
     """(first point, second point, cell index) of the two-point line cells (vectorised)."""
-    _, dm, _, ns = _vtk()
+    core, dm, _, ns = _vtk()
     if isinstance(ds, dm.vtkPolyData):
         lines = ds.GetLines()
         offset = ds.GetNumberOfVerts()  # cell data order: verts, lines, polys, strips
@@ -240,10 +240,10 @@ def _line_cells(ds, path):
     size = np.diff(off)
     cell = np.arange(len(size), dtype=np.int64)
     if not isinstance(ds, dm.vtkPolyData):
-        try:
-            types = ns.vtk_to_numpy(ds.GetCellTypes())          # VTK >= 9.6
-        except TypeError:
-            types = ns.vtk_to_numpy(ds.GetCellTypesArray())
+        ver = (core.vtkVersion.GetVTKMajorVersion(), core.vtkVersion.GetVTKMinorVersion())
+        # GetCellTypes() returns the array from VTK 9.6 (GetCellTypesArray is deprecated there);
+        # before, GetCellTypes is the deprecated vtkCellTypes filler: choose by version, not by try
+        types = ns.vtk_to_numpy(ds.GetCellTypes() if ver >= (9, 6) else ds.GetCellTypesArray())
         is_line = np.isin(types, (3, 4))  # VTK_LINE, VTK_POLY_LINE
         cell, size, start = cell[is_line], size[is_line], off[:-1][is_line]
     else:
