@@ -1,15 +1,18 @@
 """The force-network ensemble: uniform samples of every admissible force network (hit-and-run)."""
 
 import time
+import warnings
 
 import numpy as np
 import pandas as pd
 import scipy.sparse as sp
 
-from .._errors import InputError
+from .._errors import GranetWarning, InputError
 from .._validate import rng as as_rng
 from ._conic import CONE_TOL, clarabel_solve, cone_rows
 from ._solve import system
+from ._walks import billiard_block
+from . import _chains
 
 __all__ = ["ensemble", "ForceEnsemble"]
 
@@ -46,7 +49,7 @@ class ForceEnsemble:
         ``seconds``, ``samples_per_second``.
     """
 
-    def __init__(self, S, X, diagnostics, forced):
+    def __init__(self, S, X, diagnostics, forced, chain=None):
         self._S = S
         v = S.v
         X = X.reshape(X.shape[0], S.m, v) * S.scale
@@ -58,24 +61,49 @@ class ForceEnsemble:
             self.ft = X[:, :, 1]
         else:
             self.ft = np.einsum("smk,mkd->smd", X[:, :, 1:], S.net.tangents)
+        n = self.fn.shape[0]
+        self.chain = np.zeros(n, np.int64) if chain is None else np.asarray(chain, np.int64)
         self.diagnostics = diagnostics
         base = S.frame(np.zeros(S.m * v))[["i", "j", "wall"]]
         fn = self.fn
-        n = fn.shape[0]
-        tau = integrated_time(fn)
+        per = self._per_chain(fn)
+        ess = _chains.ess(per)
         base["mean"] = fn.mean(axis=0)
         base["var"] = fn.var(axis=0, ddof=1) if n > 1 else np.zeros(S.m)
         base["se"] = batch_means_se(fn)
-        base["tau"] = tau
-        base["ess"] = n / tau
+        base["ess"] = ess
+        base["tau"] = n / ess
+        base["rhat"] = _chains.rhat(per)
         base["forced"] = forced
         self.contacts = base
         moving = ~forced & (base["var"].to_numpy() > 0)
+        rh = base["rhat"].to_numpy()[moving]
         diagnostics.update({
-            "tau_max": float(tau[moving].max()) if moving.any() else 1.0,
-            "ess_min": float((n / tau[moving]).min()) if moving.any() else float(n),
-            "ess_median": float(np.median(n / tau[moving])) if moving.any() else float(n),
+            "tau_max": float((n / ess[moving]).max()) if moving.any() else 1.0,
+            "ess_min": float(ess[moving].min()) if moving.any() else float(n),
+            "ess_median": float(np.median(ess[moving])) if moving.any() else float(n),
+            "rhat_max": float(rh.max()) if moving.any() and np.isfinite(rh).all() else
+            (1.0 if not moving.any() else float("nan")),
         })
+
+    def _per_chain(self, x):
+        """(chains, draws, ...) of ``x`` (S, ...): each chain's draws, cut to the shortest chain."""
+        ids, counts = np.unique(self.chain, return_counts=True)
+        n = int(counts.min())
+        return np.stack([x[self.chain == c][:n] for c in ids])
+
+    def _warn(self, min_ess, max_rhat):
+        d = self.diagnostics
+        bad = []
+        if min_ess and d["ess_min"] < min_ess:
+            bad.append(f"the least effective sample size over the contacts' f_n is {d['ess_min']:.0f} "
+                       f"(< {min_ess})")
+        if max_rhat and np.isfinite(d["rhat_max"]) and d["rhat_max"] > max_rhat:
+            bad.append(f"the largest split R-hat over the contacts' f_n is {d['rhat_max']:.3f} "
+                       f"(> {max_rhat}) across {d['chains']} chains")
+        if bad:
+            warnings.warn("ensemble: the chain may not have mixed: " + "; ".join(bad) + " (take more "
+                          "samples, a longer thin or burn_in)", GranetWarning, stacklevel=3)
 
     def __len__(self):
         return self.fn.shape[0]
@@ -93,7 +121,7 @@ class ForceEnsemble:
 
     def autocorrelation(self, max_lag=50):
         """(max_lag + 1, M) normalised autocorrelation of each contact's f_n along the chain."""
-        return _acf(self.fn)[: max_lag + 1]
+        return _acf(self._per_chain(self.fn).transpose(1, 0, 2)).mean(axis=1)[: max_lag + 1]
 
     def pdf(self, bins=40):
         r"""Histogram of :math:`f_n / \langle f_n \rangle` over contacts and samples.
@@ -142,7 +170,8 @@ def batch_means_se(x, batches=20):
 
 
 def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, adapt=True, walls=None,
-             floor=True, loads=None, fmax=None, rattlers="error", fixed=None):
+             floor=True, loads=None, fmax=None, rattlers="error", fixed=None, walk=None, chains=4,
+             flight=10.0, min_ess=100, max_rhat=1.01):
     r"""Uniform samples of all force networks balancing a fixed contact geometry.
 
     The force-network ensemble of Snoeijer, Vlugt, van Hecke & van Saarloos
@@ -227,6 +256,12 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
     samples = int(samples)
     if samples < 1:
         raise InputError(f"samples must be >= 1, got {samples}")
+    chains = int(chains)
+    if chains < 1:
+        raise InputError(f"chains must be >= 1, got {chains}")
+    if not (np.isfinite(flight) and flight > 0):
+        raise InputError(f"flight must be a finite number > 0, got {flight!r}")
+    chains = min(chains, samples)
     t0 = time.perf_counter()
     S = system(pk, K, mu, walls=walls, floor=floor, loads=loads, rattlers=rattlers, fixed=fixed)
     if S.n_unknowns > MAX_UNKNOWNS:
@@ -236,6 +271,7 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
     if cap is not None and not cap > 0:
         raise InputError(f"fmax must be > 0, got {fmax!r}")
     lin, soc = _constraints(S, cap)
+    walk = _walk_name(walk, soc)
     forced = _forced(S, lin, soc)
     x0, margin = _interior(S, lin, soc, forced)
     if cap is None:
@@ -250,26 +286,85 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
         r = S.b - A @ x0f
         x0f = x0f + Vt[:rank].T @ ((U[:, :rank].T @ r) / sv[:rank])
     k = N.shape[1]
-    burn_in = max(400, 50 * k * k) if burn_in is None else int(burn_in)
+    if burn_in is None:
+        burn_in = max(400, 50 * k * k) if walk == "hit-and-run" else _billiard_burn_in(k, chains)
+    burn_in = int(burn_in)
     if (thin is not None and int(thin) < 1) or burn_in < 0:
         raise InputError(f"thin must be >= 1 and burn_in >= 0, got {thin}, {burn_in}")
-    gen = as_rng(seed)
+    gens = _spawn(seed, chains)
     sub = _Chord(S, lin, soc, forced, free_cols)
-    chain = _HitAndRun(x0f, N, sub, gen)
-    pilot = chain.burn(burn_in, adapt=adapt)
     fn_cols = np.flatnonzero(free_cols % S.v == 0)
-    tau_pilot = float(integrated_time(pilot @ N[fn_cols].T).max()) if k and len(pilot) >= 4 else 1.0
-    thin = int(min(max(1, np.ceil(tau_pilot)), 50 * max(k, 1))) if thin is None else int(thin)
-    Xf = chain.sample(samples, thin)
+    starts = _starts(x0f, N, sub, gens[0], chains)
+    per = [samples // chains + (c < samples % chains) for c in range(chains)]
+    if walk == "billiard":
+        run = _Billiard(starts, x0f, N, sub, gens, flight)
+    else:
+        run = _Chains([_HitAndRun(s, N, sub, g) for s, g in zip(starts, gens)])
+    pilot = run.burn(burn_in, adapt=adapt)                       # (chains, recorded steps, k)
+    if k and pilot.shape[1] >= 4:
+        fp = pilot @ N[fn_cols].T
+        tau_pilot = float((fp.shape[0] * fp.shape[1] / _chains.ess(fp)).max()) * run.stride
+    else:
+        tau_pilot = 1.0
+    cap_thin = 50 * max(k, 1) if walk == "hit-and-run" else 10 * max(k, 1)
+    thin = int(min(max(1, np.ceil(tau_pilot)), cap_thin)) if thin is None else int(thin)
+    Xf = np.concatenate([run.sample(c, n, thin) for c, n in enumerate(per)])
+    chain = np.repeat(np.arange(chains), per)
     X = np.zeros((samples, S.n_unknowns))
     X[:, free_cols] = Xf
     res = float(np.abs(Xf @ A.T - S.b).max()) if S.b.size else 0.0
     viol = _violation(S, X, cap)
     secs = time.perf_counter() - t0
-    diag = {"dim": k, "burn_in": burn_in, "thin": thin, "samples": samples, "adapted": bool(adapt),
-            "tau_pilot": tau_pilot, "steps": burn_in + samples * thin, "forced": int(forced.sum()), "margin": margin,
-            "residual": res, "violation": viol, "seconds": secs, "samples_per_second": samples / secs}
-    return ForceEnsemble(S, X, diag, forced)
+    steps = burn_in * chains + samples * thin
+    diag = {"dim": k, "walk": walk, "chains": chains, "burn_in": burn_in, "thin": thin, "samples": samples,
+            "adapted": bool(adapt), "tau_pilot": tau_pilot, "steps": steps, "forced": int(forced.sum()),
+            "margin": margin, "residual": res, "violation": viol, "seconds": secs,
+            "samples_per_second": samples / secs}
+    diag.update(run.stats())
+    out = ForceEnsemble(S, X, diag, forced, chain=chain)
+    out._warn(min_ess, max_rhat)
+    return out
+
+
+def _walk_name(walk, soc):
+    if walk is None:
+        return "hit-and-run" if soc else "billiard"
+    if walk not in ("billiard", "hit-and-run"):
+        raise InputError(f"walk must be 'billiard' or 'hit-and-run', got {walk!r}")
+    if walk == "billiard" and soc:
+        raise InputError("walk='billiard' reflects at flat facets only; 3D Coulomb cones (mu > 0 in 3D) "
+                         "need walk='hit-and-run'")
+    return walk
+
+
+def _billiard_burn_in(k, chains):
+    """Default burn-in of each billiard chain, in flights: ~4000 flights over all chains at 48
+    dimensions, ~8000 at 500 (enough to estimate the covariance the walk is rounded by)."""
+    return int(max(250, np.ceil(max(4000, 16 * k) / chains)))
+
+
+def _spawn(seed, chains):
+    """One generator per chain, all from ``seed``."""
+    gen = as_rng(seed)
+    if chains == 1:
+        return [gen]
+    return [np.random.default_rng(s) for s in gen.integers(0, 2**63 - 1, size=chains)]
+
+
+def _starts(x0f, N, sub, gen, chains):
+    """Chain 0 at the max-margin network, the others halfway from it to the boundary along
+    random directions (dispersed starts, so that R-hat can see a chain that has not mixed)."""
+    out = [x0f.copy()]
+    k = N.shape[1]
+    for _ in range(chains - 1):
+        if not k:
+            out.append(x0f.copy())
+            continue
+        u = gen.standard_normal(k)
+        d = N @ (u / np.linalg.norm(u))
+        lo, hi = sub(x0f, d)
+        out.append(x0f + 0.5 * (hi if np.isfinite(hi) else 0.0) * d)
+    return out
 
 
 def _constraints(S, cap):
@@ -536,25 +631,27 @@ class _HitAndRun:
     def position(self):
         return self.x0 + self.N @ self.z if self.linear else self.x
 
-    def burn(self, steps, adapt=True):
-        """Run ``steps`` steps, adapting ``B``; returns the coordinates of the second half (the pilot)."""
+    def burn(self, steps, adapt=True, stride=1):
+        """Run ``steps`` steps, adapting ``B``; returns the coordinates of the second half (the
+        pilot), every ``stride``-th step (the covariance is estimated from those too)."""
         k = self.k
-        trace = np.empty((steps, k))
-        stops = (steps // 8, steps // 4, steps // 2) if adapt and k and steps >= 16 * k else ()
+        trace = np.empty((steps // stride, k))
+        stops = (steps // 8, steps // 4, steps // 2) if adapt and k and steps >= 16 * k * stride else ()
         start = 0
         for s in range(steps):
             if k:
                 self._step()
-            trace[s] = self.z
+            if (s + 1) % stride == 0:
+                trace[(s + 1) // stride - 1] = self.z
             if s + 1 in stops:
-                C = np.atleast_2d(np.cov(trace[start:s + 1].T))
-                start = s + 1
+                C = np.atleast_2d(np.cov(trace[start:(s + 1) // stride].T))
+                start = (s + 1) // stride
                 C = C + 1e-6 * max(np.trace(C) / k, 1e-300) * np.eye(k)
                 try:
                     self.B = np.linalg.cholesky(C)
                 except np.linalg.LinAlgError:  # pragma: no cover - regularised: positive definite
                     pass
-        return trace[steps // 2:]
+        return trace[(steps // 2) // stride:]
 
     def sample(self, samples, thin):
         out = np.empty((samples, self.x0.size))
@@ -563,6 +660,119 @@ class _HitAndRun:
                 self._step()
             out[q] = self.position()
         return out
+
+
+class _Billiard:
+    """Reflective flights (:func:`granet.forces._walks.billiard_block`) of several chains that
+    share one rounding (private).
+
+    Coordinates: ``z = B w`` in the null space (network ``x0 + N z``), ``w`` the rounded
+    coordinates the flights run in, with momenta ``N(0, I)`` and travel times uniform on
+    [0, ``flight``]. ``B`` starts as a multiple of the identity scaled by the chords through
+    the start and is re-estimated, as for hit-and-run, from the covariance of all chains'
+    positions over the first eighth, the second eighth and the second quarter of the burn-in
+    (each chain centred on its own mean), fixed from then on.
+    """
+
+    block = 256  # flights per kernel call; the slacks are recomputed exactly between calls
+
+    def __init__(self, starts, x0, N, chord, gens, flight):
+        self.x0, self.N, self.gens, self.flight = x0, N, gens, float(flight)
+        self.k = k = N.shape[1]
+        self.G, self.h = chord.G, chord.h
+        self.GN = np.asarray(self.G @ N) if k else np.zeros((self.G.shape[0], 0))
+        self.g0 = self.G @ x0 + self.h
+        Z = np.array([N.T @ (s - x0) for s in starts]) if k else np.zeros((len(starts), 0))
+        self.Z = Z                                   # null-space coordinates of each chain
+        self.max_reflections = 100 * k + 1000
+        self.counts = np.zeros(2)
+        self.flights = 0
+        self.stride = 1
+        scale = 1.0
+        if k:
+            u = gens[0].standard_normal((2 * k + 10, k))
+            u /= np.linalg.norm(u, axis=1, keepdims=True)
+            gd = u @ self.GN.T
+            with np.errstate(divide="ignore"):
+                t = np.where(gd < 0, -self.g0 / np.where(gd < 0, gd, -1.0), np.inf)
+                t2 = np.where(gd > 0, self.g0 / np.where(gd > 0, gd, 1.0), np.inf)
+            chords = t.min(axis=1) + t2.min(axis=1)
+            scale = float(np.median(chords[np.isfinite(chords)])) / (2.0 * np.sqrt(k + 2.0))
+        self._set_B(scale * np.eye(k))
+
+    def _set_B(self, B):
+        self.B = B
+        self.GW = np.ascontiguousarray(self.GN @ B)
+        rows = self.GW.shape[0]
+        self.M = self.GW @ self.GW.T if rows <= 4000 else np.zeros((0, 0))
+
+    def _run(self, c, flights, every):
+        """``flights`` flights of chain ``c``; its null-space coordinates every ``every`` flights."""
+        k = self.k
+        out = np.empty((flights // every, k))
+        if not k or not flights:
+            out[:] = self.Z[c]
+            return out
+        gen = self.gens[c]
+        w = np.linalg.solve(self.B, self.Z[c])
+        done = written = 0
+        while done < flights:
+            n = min(self.block * every, flights - done)
+            g = self.GN @ (self.B @ w) + self.g0
+            P = gen.standard_normal((n, k))
+            T = gen.random(n) * self.flight
+            got = billiard_block(w, g, self.GW, self.M, P, T, self.max_reflections, every,
+                                 out[written:], self.counts)
+            written += got
+            done += n
+        self.flights += flights
+        self.Z[c] = self.B @ w
+        return out @ self.B.T
+
+    def burn(self, steps, adapt=True):
+        k, m = self.k, len(self.gens)
+        stops = [steps // 8, steps // 4, steps // 2] if adapt and k and steps * m >= 16 * k else []
+        marks = [0] + stops + [steps]
+        pieces = []
+        for a, b in zip(marks[:-1], marks[1:]):
+            tr = np.stack([self._run(c, b - a, 1) for c in range(m)])     # (m, b - a, k)
+            pieces.append(tr)
+            if b in stops and b > a + 1:
+                Y = tr - tr.mean(axis=1, keepdims=True)
+                C = np.einsum("cti,ctj->ij", Y, Y) / max(Y.shape[0] * (Y.shape[1] - 1), 1)
+                C = C + 1e-6 * max(np.trace(C) / k, 1e-300) * np.eye(k)
+                try:
+                    self._set_B(np.linalg.cholesky(C))
+                except np.linalg.LinAlgError:  # pragma: no cover - regularised: positive definite
+                    pass
+        trace = np.concatenate(pieces, axis=1) if pieces else np.zeros((m, 0, k))
+        return trace[:, steps // 2:]
+
+    def sample(self, c, samples, thin):
+        return self.x0 + self._run(c, samples * thin, thin) @ self.N.T
+
+    def stats(self):
+        f = max(self.flights, 1)
+        return {"reflections": float(self.counts[0] / f), "rejected": int(self.counts[1])}
+
+
+class _Chains:
+    """Independent hit-and-run chains, each adapted on its own burn-in (private)."""
+
+    def __init__(self, runs):
+        self.runs = runs
+        self.stride = 1
+
+    def burn(self, steps, adapt=True):
+        k = self.runs[0].k
+        self.stride = max(1, (steps * k) // 4_000_000)   # the recorded trace stays below 32 MB
+        return np.stack([r.burn(steps, adapt, self.stride) for r in self.runs])
+
+    def sample(self, c, samples, thin):
+        return self.runs[c].sample(samples, thin)
+
+    def stats(self):
+        return {"reflections": 0.0, "rejected": 0}
 
 
 def _violation(S, X, cap):
