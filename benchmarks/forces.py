@@ -30,10 +30,11 @@ minutes. So the scale runs use a comfortably feasible μ, and the time to
 
 Then the LP alternative (``method="lp"``, HiGHS via scipy, 2D, on
 ``--lp-grains`` grains) against ``method="conic"`` on the same packing, and
-the force-network ensemble on a ``--ensemble-grains`` deposition: samples
-per second, hit-and-run steps per second, the adapted chain's pilot
-autocorrelation time (its default thinning) and the effective sample size
-per sample, against plain isotropic hit-and-run at the same thinning.
+the force-network ensemble on a ``--ensemble-grains`` deposition with its
+default walk (billiard): samples per second, steps (flights) per second,
+the pilot autocorrelation time (its default thinning), the effective sample
+size per sample and R-hat. Effective samples per second against the former
+sampler (hit-and-run) at 48 and 500 dimensions: ``benchmarks/force_ensemble.py``.
 """
 
 import argparse
@@ -122,15 +123,12 @@ def ensemble_case(grains, mu):
 
     pk, K = gn.generate.deposition(grains, dim=2, seed=1)
     out = {"grains": grains}
-    S = gn.forces.ensemble(pk, K, mu=mu, samples=300, seed=0)
+    S = gn.forces.ensemble(pk, K, mu=mu, samples=1000, seed=0)
     d = S.diagnostics
-    out.update({k: d[k] for k in ("dim", "burn_in", "thin", "samples", "steps", "seconds", "tau_pilot",
-                                  "samples_per_second", "tau_max", "ess_min", "ess_median", "residual",
-                                  "violation")})
+    out.update({k: d[k] for k in ("dim", "walk", "burn_in", "thin", "samples", "steps", "seconds", "tau_pilot",
+                                  "samples_per_second", "tau_max", "ess_min", "ess_median", "rhat_max",
+                                  "residual", "violation")})
     out["steps_per_second"] = d["steps"] / d["seconds"]
-    plain = gn.forces.ensemble(pk, K, mu=mu, samples=300, seed=0, adapt=False, thin=d["thin"])
-    out["plain_ess_min"] = plain.diagnostics["ess_min"]
-    out["plain_ess_median"] = plain.diagnostics["ess_median"]
     return out
 
 
@@ -195,13 +193,12 @@ def main():
           f"{r['lp'] / r['conic']:.1f}; residuals {r['conic_residual']:.1e} / {r['lp_residual']:.1e}; "
           f"Σfn {r['conic_sum_fn']:.6g} / {r['lp_sum_fn']:.6g}; ‖f‖ {r['conic_norm']:.6g} / {r['lp_norm']:.6g}")
     r = _child("ensemble", a.ensemble_grains, a.mu)
-    print(f"ensemble 2D N={r['grains']} dim={r['dim']}: {r['samples_per_second']:.1f} samples/s "
-          f"(thin {r['thin']} = pilot tau {r['tau_pilot']:.0f} steps, {r['steps_per_second']:.0f} "
-          f"hit-and-run steps/s, burn-in {r['burn_in']}), tau_max {r['tau_max']:.1f} samples, ESS/sample "
-          f"min {r['ess_min'] / r['samples']:.2f} / median {r['ess_median'] / r['samples']:.2f} "
-          f"(plain hit-and-run, same thin: {r['plain_ess_min'] / r['samples']:.2f} / "
-          f"{r['plain_ess_median'] / r['samples']:.2f}); residual {r['residual']:.1e}, "
-          f"violation {r['violation']:.1e}")
+    print(f"ensemble 2D N={r['grains']} dim={r['dim']} ({r['walk']}): {r['samples_per_second']:.1f} samples/s "
+          f"(thin {r['thin']} = pilot tau {r['tau_pilot']:.1f} steps, {r['steps_per_second']:.0f} "
+          f"steps/s, burn-in {r['burn_in']} per chain), tau_max {r['tau_max']:.1f} samples, ESS/sample "
+          f"min {r['ess_min'] / r['samples']:.2f} / median {r['ess_median'] / r['samples']:.2f}, R-hat max "
+          f"{r['rhat_max']:.3f}; residual {r['residual']:.1e}, violation {r['violation']:.1e} "
+          "(against hit-and-run: benchmarks/force_ensemble.py)")
 
 
 if __name__ == "__main__":

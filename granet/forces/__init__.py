@@ -9,7 +9,8 @@ this stage puts it back on the same geometry, walls, floor and periodic boxes:
   network is isostatic, otherwise the least-norm network by a conic solver;
 - :func:`ensemble`: the force-network ensemble (Snoeijer, Vlugt, van Hecke &
   van Saarloos, PRL 92, 054302, 2004), uniform samples of all admissible
-  networks by hit-and-run, with chain diagnostics;
+  networks by a billiard walk (hit-and-run for 3D cones) on several chains,
+  with their diagnostics (effective sample size, R-hat);
 - :func:`residual`: the per-grain force and torque imbalance of any network
   (solved, sampled or imported from a DEM).
 

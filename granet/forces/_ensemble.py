@@ -1,4 +1,5 @@
-"""The force-network ensemble: uniform samples of every admissible force network (hit-and-run)."""
+"""The force-network ensemble: uniform samples of every admissible force network (billiard walk
+or hit-and-run, several chains, ESS and R-hat)."""
 
 import time
 import warnings
@@ -27,26 +28,33 @@ class ForceEnsemble:
     ----------
     fn : ndarray, shape (S, M)
         Normal force of each contact in each sample (contacts in the order
-        of :attr:`contacts`).
+        of :attr:`contacts`), chain after chain.
+    chain : ndarray of int, shape (S,)
+        The chain of each sample.
     ft : ndarray, shape (S, M) (2D) or (S, M, 3) (3D), or None
         Tangential force (2D: along :math:`t = (-n_y, n_x)`; 3D: the
         vector); None when frictionless.
     contacts : DataFrame
         Per contact: ``i``, ``j``, ``wall``; ``mean`` and ``var`` of f_n over
         the samples; ``se`` the standard error of the mean by batch means
-        (20 batches); ``tau`` the integrated autocorrelation time of f_n in
-        samples (Sokal's window, c = 5) and ``ess`` = S / tau; ``forced``
-        (f_n = 0 in every admissible network).
+        (20 batches); ``ess`` the multi-chain effective sample size of f_n
+        (Geyer's initial monotone sequence; all chains cut to the shortest),
+        ``tau`` = S / ess (in samples), ``rhat`` the split R-hat of f_n;
+        ``forced`` (f_n = 0 in every admissible network).
     diagnostics : dict
-        ``dim`` (dimension of the sampled set), ``burn_in`` and ``thin`` (in
-        hit-and-run steps), ``samples``, ``steps``, ``forced`` (contacts
-        fixed at 0), ``adapted``, ``tau_pilot`` (the pilot's largest
-        autocorrelation time, in steps), ``margin`` (interior margin of the starting point,
+        ``dim`` (dimension of the sampled set), ``walk``, ``chains``,
+        ``burn_in`` (per chain) and ``thin`` (in steps: flights or chords),
+        ``samples``, ``steps`` (all chains), ``forced`` (contacts fixed at
+        0), ``adapted``, ``tau_pilot`` (the pilot's largest autocorrelation
+        time, in steps), ``margin`` (interior margin of the starting point,
         relative to the largest weight), ``tau_max``, ``ess_min``,
-        ``ess_median``, ``residual`` (largest balance error of any sample,
-        relative to the largest weight), ``violation`` (largest f_n < 0 or
-        Coulomb excess of any sample, same units; 0 when all satisfy them),
-        ``seconds``, ``samples_per_second``.
+        ``ess_median`` and ``rhat_max`` (over the contacts that move),
+        ``reflections`` (mean per flight; 0 for hit-and-run), ``rejected``
+        (flights over the reflection cap), ``residual`` (largest balance
+        error of any sample, relative to the largest weight), ``violation``
+        (largest f_n < 0 or Coulomb excess of any sample, same units; 0 when
+        all satisfy them), ``seconds``, ``setup_seconds`` (before the chains
+        start), ``samples_per_second``.
     """
 
     def __init__(self, S, X, diagnostics, forced, chain=None):
@@ -145,20 +153,6 @@ def _acf(x):
     return ac / var
 
 
-def integrated_time(x, c=5.0):
-    """Integrated autocorrelation time of each column (Sokal's automatic window)."""
-    n = x.shape[0]
-    if n < 4:
-        return np.ones(x.shape[1])
-    rho = _acf(x)
-    tau = 2.0 * np.cumsum(rho, axis=0) - 1.0
-    lags = np.arange(n)[:, None]
-    ok = lags >= c * tau
-    w = np.where(ok.any(axis=0), ok.argmax(axis=0), n - 1)
-    out = tau[w, np.arange(x.shape[1])]
-    return np.maximum(out, 1.0)
-
-
 def batch_means_se(x, batches=20):
     """Standard error of each column's mean by non-overlapping batch means."""
     n = x.shape[0]
@@ -181,30 +175,54 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
     the uniform (Lebesgue) measure on that convex set within the affine
     space of solutions of the balance equations.
 
-    The Markov chain is hit-and-run (Smith 1984) in an orthonormal basis of
-    the null space of the equilibrium matrix (dense SVD): from the current
-    network, a random direction, the chord of the admissible set along it
-    (linear bounds; in 3D the exact quadratic bounds of the second-order
-    cones) and a uniform point on the chord. Directions are uniform on the
-    sphere for the first eighth of the burn-in, then (``adapt``, granet's
-    choice) drawn as ``B u`` with ``B`` the Cholesky factor of the chain's
-    covariance, re-estimated after an eighth, a quarter and half of the
-    burn-in, and fixed from then on (hit-and-run in the coordinates in which the
-    set is roughly isotropic; any fixed symmetric direction law leaves the
-    uniform measure invariant, so the samples are exact). The second half
-    of the burn-in is a pilot: its integrated autocorrelation time of f_n
-    (largest over the contacts, in steps) sets the default thinning, so
-    that successive samples are roughly independent. Adaptation pays on
-    elongated sets (a 50:1 Coulomb wedge: 26 times the effective sample
-    size); where the chain is slowed by narrow corners rather than by
-    elongation it changes little (a 60-grain 2D deposition, 48 dimensions:
-    pilot time 5600 steps; at thin 2400, ESS per sample 0.10 least, 0.68
-    median, against 0.16 and 0.63 for plain hit-and-run). The chain starts
-    at the max-margin network (largest common distance from f_n = 0 and
-    from the cones, by Clarabel). Contacts with f_n = 0 in every
-    admissible network are found first (least-slack relaxations) and fixed;
-    an unbounded set (a self-stress that grows freely, e.g. a wedge) is
-    refused unless ``fmax`` caps every f_n.
+    The chains run in an orthonormal basis of the null space of the
+    equilibrium matrix (dense SVD), in ``chains`` independent copies (chain 0
+    from the max-margin network — the largest common distance from f_n = 0
+    and from the cones, by Clarabel —, the others from points halfway from it
+    to the boundary along random directions, so that R-hat can see a chain
+    that has not forgotten its start). Two walks:
+
+    - ``"billiard"`` (default where every constraint is a flat facet: 2D, or
+      frictionless): reflective Hamiltonian Monte Carlo for the uniform law
+      (the billiard walk of Gryazina & Polyak, Autom. Remote Control 75,
+      2014; reflective HMC, Chalkis et al., ACM TOMS 49, 2023): a momentum
+      drawn from N(0, I), a travel time uniform on [0, ``flight``], the
+      straight flight reflected specularly at every facet it meets; volume
+      preserving and reversible, so the uniform law is exact (a flight
+      needing more than 100·dim + 1000 reflections is rejected, the chain
+      stays put). It runs compiled (numba), in rounded coordinates ``z = B w``
+      shared by the chains: ``B`` is the Cholesky factor of the pooled
+      covariance of all chains (each centred on its own mean) over the
+      first eighth, the second eighth and the second quarter of the
+      burn-in, fixed from then on (``adapt``; before that a multiple of the
+      identity scaled by the chords through the start). One step is one
+      flight.
+    - ``"hit-and-run"`` (Smith 1984; the only walk for 3D Coulomb cones):
+      a random direction, the chord of the set along it (linear bounds; in
+      3D the exact quadratic bounds of the second-order cones), a uniform
+      point on the chord; directions ``B u`` with ``B`` adapted per chain
+      on the same schedule (granet's choice; any fixed symmetric direction
+      law leaves the uniform measure invariant). One step is one chord.
+
+    The second half of the burn-in is a pilot: its autocorrelation time of
+    f_n (largest over the contacts, multi-chain estimate, in steps) sets the
+    default thinning. Measured by ``benchmarks/force_ensemble.py`` on a
+    60-grain 2D deposition (μ = 1, 48 dimensions), where hit-and-run is
+    slowed by the set's narrow corners (autocorrelation time ~6600 steps):
+    the billiard walk decorrelates in 1-2 flights of ~60 reflections, about
+    500 times the effective samples per second (see docs/performance.md).
+    Contacts with f_n = 0 in every admissible network are found first
+    (least-slack relaxations) and fixed; an unbounded set (a self-stress
+    that grows freely, e.g. a wedge) is refused unless ``fmax`` caps every
+    f_n.
+
+    Diagnostics (Vehtari, Gelman, Simpson, Carpenter & Bürkner, Bayesian
+    Analysis 16, 2021, on raw values): per contact, the multi-chain
+    effective sample size of f_n with Geyer's initial monotone sequence, and
+    the split R-hat; a :class:`~granet.GranetWarning` when the largest R-hat
+    exceeds ``max_rhat`` or the least ESS is below ``min_ess`` (their
+    recommended 1.01 and 100: a few hundred samples per chain are needed
+    for either to be trusted).
 
     Parameters
     ----------
@@ -214,16 +232,32 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
         Number of networks returned.
     seed : int or Generator, default 0
     burn_in : int, optional
-        Hit-and-run steps discarded first (adaptation and pilot). Default
-        ``max(400, 50 · dim²)``.
+        Steps of each chain discarded first (adaptation and pilot). Default:
+        billiard ``max(250, ⌈max(4000, 16 · dim) / chains⌉)`` flights;
+        hit-and-run ``max(400, 50 · dim²)`` chords.
     thin : int, optional
         Steps between returned samples. Default: the pilot's largest
-        integrated autocorrelation time, rounded up (at most ``50 · dim``).
+        autocorrelation time, rounded up (at most ``10 · dim`` flights or
+        ``50 · dim`` chords).
     adapt : bool, default True
-        Adapt the direction law to the set's covariance during the burn-in
-        (False: isotropic directions throughout, plain hit-and-run).
+        Adapt the rounding to the set's covariance during the burn-in
+        (False: the initial metric throughout; for hit-and-run, isotropic
+        directions, plain hit-and-run).
     fmax : float, optional
         Upper bound on every normal force (in force units).
+    walk : {"billiard", "hit-and-run"}, optional
+        Default ``"billiard"`` when every constraint is linear, else
+        ``"hit-and-run"`` (3D with friction); ``"billiard"`` on 3D cones
+        raises InputError.
+    chains : int, default 4
+        Independent chains; ``samples`` is split among them (the first
+        ``samples % chains`` get one more), returned chain after chain.
+    flight : float, default 10.0
+        Longest travel time of a billiard flight, in the rounded coordinates
+        (where the set's covariance is about the identity and a momentum
+        has length about √dim).
+    min_ess, max_rhat : float, default 100, 1.01
+        Thresholds of the mixing warning (0 switches either off).
 
     Returns
     -------
@@ -286,6 +320,7 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
         r = S.b - A @ x0f
         x0f = x0f + Vt[:rank].T @ ((U[:, :rank].T @ r) / sv[:rank])
     k = N.shape[1]
+    t_setup = time.perf_counter() - t0
     if burn_in is None:
         burn_in = max(400, 50 * k * k) if walk == "hit-and-run" else _billiard_burn_in(k, chains)
     burn_in = int(burn_in)
@@ -318,7 +353,7 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
     steps = burn_in * chains + samples * thin
     diag = {"dim": k, "walk": walk, "chains": chains, "burn_in": burn_in, "thin": thin, "samples": samples,
             "adapted": bool(adapt), "tau_pilot": tau_pilot, "steps": steps, "forced": int(forced.sum()),
-            "margin": margin, "residual": res, "violation": viol, "seconds": secs,
+            "margin": margin, "residual": res, "violation": viol, "seconds": secs, "setup_seconds": t_setup,
             "samples_per_second": samples / secs}
     diag.update(run.stats())
     out = ForceEnsemble(S, X, diag, forced, chain=chain)
