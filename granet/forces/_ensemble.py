@@ -334,7 +334,7 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
     if walk == "billiard":
         run = _Billiard(starts, x0f, N, sub, gens, flight)
     else:
-        run = _Chains([_HitAndRun(s, N, sub, g) for s, g in zip(starts, gens)])
+        run = _Chains([_HitAndRun(s, N, sub, g) for s, g in zip(starts, gens)], x0f)
     pilot = run.burn(burn_in, adapt=adapt)                       # (chains, recorded steps, k)
     if k and pilot.shape[1] >= 4:
         fp = pilot @ N[fn_cols].T
@@ -794,14 +794,16 @@ class _Billiard:
 class _Chains:
     """Independent hit-and-run chains, each adapted on its own burn-in (private)."""
 
-    def __init__(self, runs):
+    def __init__(self, runs, x0):
         self.runs = runs
         self.stride = 1
+        # each chain's coordinates are relative to its own start: offsets to the common origin
+        self.offsets = [r.N.T @ (r.x0 - x0) for r in runs]
 
     def burn(self, steps, adapt=True):
         k = self.runs[0].k
         self.stride = max(1, (steps * k) // 4_000_000)   # the recorded trace stays below 32 MB
-        return np.stack([r.burn(steps, adapt, self.stride) for r in self.runs])
+        return np.stack([r.burn(steps, adapt, self.stride) + o for r, o in zip(self.runs, self.offsets)])
 
     def sample(self, c, samples, thin):
         return self.runs[c].sample(samples, thin)

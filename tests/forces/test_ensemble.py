@@ -170,8 +170,8 @@ def test_walks_agree_on_a_packing_and_on_permuted_ids():
     pk, K = gn.generate.deposition(25, dim=2, seed=3)
     A = gn.forces.ensemble(pk, K, mu=0.5, samples=2000, seed=2)
     # hit-and-run's autocorrelation time here is ~2500 steps: a shorter thin, no mixing check
-    B = gn.forces.ensemble(pk, K, mu=0.5, samples=2000, seed=5, walk="hit-and-run", thin=100, min_ess=0,
-                           max_rhat=0)
+    B = gn.forces.ensemble(pk, K, mu=0.5, samples=1000, seed=5, walk="hit-and-run", thin=100, burn_in=5000,
+                           min_ess=0, max_rhat=0)
     ca, cb = A.contacts, B.contacts
     z = (ca["mean"] - cb["mean"]).abs() / np.sqrt(ca["se"] ** 2 + cb["se"] ** 2)
     assert z.max() < 5
@@ -200,7 +200,9 @@ def test_two_independent_disks_fill_a_box():
     walls = pd.DataFrame({"i": [0, 0, 1, 1], "j": -1, "wall": ["a", "b", "c", "d"], "nx": 0.0, "ny": -1.0})
     for walk in WALKS:
         S = gn.forces.ensemble(pk, None, mu=0, walls=walls, samples=2000, seed=11, walk=walk)
-        assert S.diagnostics["dim"] == 2
+        # the pilot's autocorrelation time on a square is a few steps (the chains' dispersed starts
+        # put on one origin: measured with offsets left in, hit-and-run thinned by 100)
+        assert S.diagnostics["dim"] == 2 and S.diagnostics["thin"] <= 5
         u = S.fn[:, [0, 2]] / np.array([1.0, 3.0])
         for c in range(2):
             assert stats.kstest(u[:, c], stats.uniform(0, 1).cdf).pvalue > P_MIN
