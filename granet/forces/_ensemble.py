@@ -84,7 +84,10 @@ class ForceEnsemble:
         base["rhat"] = _chains.rhat(per)
         base["forced"] = forced
         self.contacts = base
-        moving = ~forced & (base["var"].to_numpy() > 0)
+        # contacts that move (a constant's variance is a rounding error of its mean, ~1e-30)
+        top = float(np.abs(fn).max()) if fn.size else 0.0
+        moving = ~forced & (np.sqrt(base["var"].to_numpy()) > 1e-9 * top)
+        self._moving = bool(moving.any())
         rh = base["rhat"].to_numpy()[moving]
         diagnostics.update({
             "tau_max": float((n / ess[moving]).max()) if moving.any() else 1.0,
@@ -103,6 +106,8 @@ class ForceEnsemble:
     def _warn(self, min_ess, max_rhat):
         d = self.diagnostics
         bad = []
+        if not self._moving:   # a single network (dim 0): nothing to mix
+            return
         if min_ess and d["ess_min"] < min_ess:
             bad.append(f"the least effective sample size over the contacts' f_n is {d['ess_min']:.0f} "
                        f"(< {min_ess})")

@@ -234,3 +234,20 @@ def test_ensemble_refuses_large_and_bad_args():
         gn.forces.ensemble(pk, None, walls=walls, walk="gibbs")
     with pytest.raises(gn.InputError, match="flight"):
         gn.forces.ensemble(pk, None, walls=walls, flight=0.0)
+
+
+def test_isostatic_pile_has_one_network_and_no_warning():
+    """Frictionless and isostatic: the set is one point (dim 0), every sample is the unique
+    network of the sparse LU solve, and there is nothing to mix (no warning)."""
+    import warnings
+
+    from force_cases import grooved_pile
+
+    pk, K, walls = grooved_pile()
+    ref = gn.forces.solve(pk, K, mu=0, walls=walls, method="linear")["fn"].to_numpy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for walk in WALKS:
+            S = gn.forces.ensemble(pk, K, mu=0, walls=walls, samples=20, seed=0, walk=walk)
+            assert S.diagnostics["dim"] == 0 and S.diagnostics["rhat_max"] == 1.0
+            assert np.abs(S.fn - ref).max() <= 1e-9 * ref.max()
