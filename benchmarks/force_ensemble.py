@@ -1,7 +1,7 @@
 """The force-network ensemble: effective samples per second at ~48 and ~500 dimensions.
 
     python benchmarks/force_ensemble.py [--small 60] [--large 540] [--mu 1.0] [--samples 1000]
-                                        [--baseline-samples 300] [--baseline-seconds 120]
+                                        [--baseline-samples 300] [--baseline-steps 10000]
                                         [--skip-large-baseline] [--only small|large]
 
 On 2D sequential depositions of ``--small`` and ``--large`` grains (μ =
@@ -13,9 +13,10 @@ networks), in the same run:
   chains for R-hat; at 48 dimensions with its defaults (burn-in 50·dim²
   steps, thinning = the pilot's autocorrelation time, capped at 50·dim) and
   ``--baseline-samples``; at 500 dimensions its default burn-in (1.3·10⁷
-  steps per chain) does not fit a benchmark, so it gets about
-  ``--baseline-seconds`` from its measured step rate, half of each chain's
-  steps as burn-in, thin = dim;
+  steps per chain) does not fit a benchmark, so each chain gets
+  ``--baseline-steps`` chords, half of them burn-in, thin = dim (at the
+  48-dimension autocorrelation time of ~3·dim² chords, far from mixed: the
+  printed ESS and R-hat say so);
 - the default sampler (``walk="billiard"``: reflective flights in the
   adapted rounding, compiled, 4 chains) with its defaults.
 
@@ -43,6 +44,15 @@ os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def _dim(pk, K, mu):
+    """Free directions of the admissible set (null space of the balance equations; no contact
+    of a deposition at μ > 0 is forced)."""
+    from granet.forces._solve import system
+
+    S = system(pk, K, mu)
+    return S.n_unknowns - int(np.linalg.matrix_rank(S.A.toarray()))
 
 
 def timed(f, *args, **kw):
@@ -89,7 +99,7 @@ def main():
     p.add_argument("--mu", type=float, default=1.0)
     p.add_argument("--samples", type=int, default=1000)
     p.add_argument("--baseline-samples", type=int, default=300)
-    p.add_argument("--baseline-seconds", type=float, default=120.0)
+    p.add_argument("--baseline-steps", type=int, default=10000)
     p.add_argument("--only", choices=["small", "large"], default=None)
     p.add_argument("--skip-large-baseline", action="store_true")
     a = p.parse_args()
@@ -115,16 +125,10 @@ def main():
                             walk="hit-and-run")
                 show("hit-and-run", base := measure(old))
             elif not a.skip_large_baseline:
-                # today's defaults do not fit: a budget from its step rate, thin = dim
-                probe = gn.forces.ensemble(pk, K, mu=a.mu, samples=4, seed=0, walk="hit-and-run", chains=1,
-                                           burn_in=2000, thin=1, min_ess=0, max_rhat=0)
-                rate = probe.diagnostics["steps"] / max(probe.diagnostics["seconds"]
-                                                        - probe.diagnostics["setup_seconds"], 1e-9)
-                k = probe.diagnostics["dim"]
-                steps = max(int(rate * (a.baseline_seconds - 4 * probe.diagnostics["setup_seconds"]) / 4),
-                            4 * k)
-                samples = max(4 * (steps // (2 * k)) // 4, 8)
-                old = timed(gn.forces.ensemble, pk, K, mu=a.mu, samples=samples * 4, seed=0,
+                # today's defaults do not fit: --baseline-steps per chain, half of them burn-in
+                steps = a.baseline_steps
+                k = _dim(pk, K, a.mu)
+                old = timed(gn.forces.ensemble, pk, K, mu=a.mu, samples=4 * max(steps // (2 * k), 2), seed=0,
                             walk="hit-and-run", burn_in=steps // 2, thin=k)
                 show("hit-and-run", base := measure(old))
             else:

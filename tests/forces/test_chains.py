@@ -98,3 +98,20 @@ def test_walks_identical_interpreted_and_uniform_on_a_box(kernel):
     y = out @ q.T                                   # box coordinates
     for c in range(k):
         assert stats.kstest(y[:, c], stats.uniform(-1, 2).cdf).pvalue > 1e-3
+
+
+def test_billiard_without_the_gram_matrix():
+    """Above 4000 facets the kernel computes each reflection's column of GW GWᵀ on the fly
+    (M empty): the same flights up to rounding (a short run: billiards amplify rounding)."""
+    G, h, _ = _box(4)
+    gen = np.random.default_rng(2)
+    P = gen.standard_normal((40, 4))
+    T = gen.random(40) * 3.0
+    outs = []
+    for M in (G @ G.T, np.zeros((0, 0))):
+        out = np.empty((40, 4))
+        st = np.zeros(2)
+        billiard_block(np.zeros(4), h.copy(), G, M, P, T, 1000, 1, out, st)
+        assert st[0] > 40
+        outs.append(out)
+    assert np.allclose(outs[0], outs[1], atol=1e-9)
