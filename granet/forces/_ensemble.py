@@ -215,7 +215,8 @@ def ensemble(pk, K, mu=0.5, samples=1000, seed=0, *, burn_in=None, thin=None, ad
     60-grain 2D deposition (μ = 1, 48 dimensions), where hit-and-run is
     slowed by the set's narrow corners (autocorrelation time ~6600 steps):
     the billiard walk decorrelates in 1-2 flights of ~60 reflections, about
-    500 times the effective samples per second (see docs/performance.md).
+    1000 times the least per-contact effective samples per second (see
+    docs/performance.md).
     Contacts with f_n = 0 in every admissible network are found first
     (least-slack relaxations) and fixed; an unbounded set (a self-stress
     that grows freely, e.g. a wedge) is refused unless ``fmax`` caps every
