@@ -9,7 +9,8 @@ from .._errors import GranetWarning, InputError, LayeringError
 from .._sorting import unique
 from .._validate import as_index_array, readonly
 from ..packing import top_surface
-from ._kernel import build_elements, build_layers
+from .._jit import empty
+from ._kernel import build_elements, build_layers, crossing_count, element_edges, layer_steps
 
 __all__ = ["Layering", "layers", "shells", "load_set"]
 
@@ -291,9 +292,8 @@ def _degeneracy(lay):
     few = np.flatnonzero(el < 3)
     T = lay.transmission
     layer = np.asarray(lay.layer)
-    src, dst = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64)
-    ok = layer[src] >= 0
-    intra = float(np.mean(layer[src][ok] == layer[dst][ok])) if ok.any() else 0.0
+    _, _, inside, reached = layer_steps(np.asarray(T.indptr), np.asarray(T.supporters), layer)
+    intra = float(inside / reached) if reached else 0.0
     big = max(3.0, 0.1 * L)   # at least 3 layers and 10 % of them
     sized = int(np.sum(layer >= 0)) >= _MIN_WARN_GRAINS  # toy graphs are listed, not warned
     rows = [
@@ -369,29 +369,52 @@ def layers(C, T, load_set=None, check=True):
         raise InputError(f"C is on {C.n_grains} grains, the transmission on {n}")
     seeds = _resolve_load_set(T, load_set)
     cm = C.matrix
-    src, dst = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64)
+    it = index_dtype(T)
+    indptr, dst = np.asarray(T.indptr), np.asarray(T.supporters)
     t_ptr, t_idx = T.receive_csr()
-    layer, classified, _ = build_layers(n, np.asarray(cm.indptr, np.int64), np.asarray(cm.indices, np.int64),
-                                        t_ptr, t_idx, np.asarray(seeds, np.int64))
+    layer, order = np.full(n, -1, it), empty(n, it)
+    done = build_layers(_index(cm.indptr), _index(cm.indices), t_ptr, t_idx,
+                        np.asarray(seeds, np.int64), layer, order)
+    classified = order[:done]
     if check:
-        _check_theorem(T, layer, layer[src], layer[dst])
-    element, ee = build_elements(n, layer, classified, src, dst)
+        _check_theorem(T, layer)
+    element = np.full(n, -1, it)
+    n_el = build_elements(indptr, dst, layer, classified, empty(n, it), element)
+    del order, classified  # the work arrays go before the element network's are made
+    lower = empty(crossing_count(indptr, dst, layer), it)
+    ptr = np.zeros(n_el + 1, np.int64)
+    k = element_edges(indptr, dst, layer, element, n_el, ptr, empty(n_el, it), lower)
+    ee = np.empty((k, 2), it)
+    ee[:, 0] = np.repeat(np.arange(n_el, dtype=it), np.diff(np.r_[0, ptr[:n_el]]))
+    ee[:, 1] = lower[:k]
+    del lower
     lay = Layering(T, layer, element, ee, seeds)
     _warn_degenerate(lay)
     return lay
 
 
-def _check_theorem(T, layer, ls, ld):
-    ids = T.packing.ids if T.packing is not None else np.arange(T.n_grains)
-    mixed = (ls >= 0) != (ld >= 0)
-    skip = (ls >= 0) & (ld >= 0) & ((ld - ls < 0) | (ld - ls > 1))
-    bad = np.flatnonzero(mixed | skip)
-    if bad.size:
-        e = int(bad[0])
-        j, i = int(T.senders[e]), int(T.supporters[e])
+def index_dtype(T):
+    """The dtype of the layering's per-grain arrays: the transmission's index dtype (int32
+    for a compact transmission, else int64)."""
+    return np.int32 if np.asarray(T.supporters).dtype == np.int32 else np.int64
+
+
+def _index(a):
+    """An index array of C's CSR as a kernel reads it: int32 or int64 as stored (no copy)."""
+    a = np.asarray(a)
+    return a if a.dtype in (np.int32, np.int64) else a.astype(np.int64)
+
+
+def _check_theorem(T, layer):
+    bad, first, _, _ = layer_steps(np.asarray(T.indptr), np.asarray(T.supporters), layer)
+    if bad:
+        ids = T.packing.ids if T.packing is not None else np.arange(T.n_grains)
+        e = int(first)
+        j = int(np.searchsorted(np.asarray(T.indptr), e, side="right")) - 1  # the row of edge e
+        i = int(T.supporters[e])
         raise LayeringError(
             f"transmission {np.asarray(ids)[j].item()!r} -> {np.asarray(ids)[i].item()!r} goes from layer {layer[j]} to layer "
-            f"{layer[i]} ({bad.size} such edges): every transmission must stay in its layer "
+            f"{layer[i]} ({bad} such edges): every transmission must stay in its layer "
             "or go to the next one, so the neighbour map C must contain the contacts K"
         )
 

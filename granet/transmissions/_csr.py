@@ -353,6 +353,25 @@ def _kahn_rows(ptr, sd, sq, indeg, b, sweep, st, sw, r, rw, ow, level, queue, w)
     return head
 
 
+@nb.njit(cache=True)
+def receive_rows(indptr, dst, ptr, senders):
+    """The CSR of Qᵀ's pattern into ``ptr`` (zeros, N + 1) and ``senders`` (E): row *i* lists
+    the grains *j → i* in increasing order (a counting sort of the sender rows)."""
+    n = indptr.size - 1
+    for e in range(dst.size):
+        ptr[dst[e] + 1] += 1
+    for i in range(n):
+        ptr[i + 1] += ptr[i]
+    for j in range(n):  # rows in sender order: each row filled in increasing sender order
+        for e in range(indptr[j], indptr[j + 1]):
+            i = dst[e]
+            senders[ptr[i]] = j
+            ptr[i] += 1
+    for i in range(n, 0, -1):  # the cursors stand at the next row's start: shift back
+        ptr[i] = ptr[i - 1]
+    ptr[0] = 0
+
+
 def ids_local(n, src, dst, sample=4096):
     """True when the edges join grains whose ids are close (ids follow the packing's
     geometry, e.g. generated row by row): median ``|src - dst|`` over a sample of

@@ -8,10 +8,11 @@ import pandas as pd
 import scipy.sparse as sp
 
 from .._errors import CycleError, InputError, SupportError
-from .._sorting import group_by_key, writable
+from .._sorting import group_by_key
 from .._validate import (as_bool_array, as_float_array, as_index_array, grain_name, number, per_grain,
                          readonly)
-from ._csr import edge_arrays, ids_local, kahn_rows, sender_csr, valid_edges
+from .._jit import empty
+from ._csr import edge_arrays, ids_local, kahn_rows, receive_rows, sender_csr, valid_edges
 from ._order import condensation, find_cycle, kahn_levels
 
 __all__ = ["Transmission", "TransmissionReport"]
@@ -596,8 +597,10 @@ class Transmission:
     def receive_csr(self):
         """CSR of Qᵀ's pattern: ``(ptr, senders)``, row *i* lists the grains *j → i*."""
         if getattr(self, "_recv", None) is None:
-            perm, ptr = group_by_key(self._n, writable(np.asarray(self._dst, np.int64)))
-            self._recv = (ptr, np.asarray(self.senders, np.int64)[perm])
+            ptr = np.zeros(self._n + 1, np.int64)
+            senders = empty(self._dst.size, self._dst.dtype)  # the transmission's index dtype
+            receive_rows(np.asarray(self._indptr), np.asarray(self._dst), ptr, senders)
+            self._recv = (ptr, senders)
         return self._recv
 
     @property
