@@ -100,3 +100,136 @@ def same(a, b, p=None, rtol=1e-12):
         return bool(np.allclose(b, a, rtol=rtol, atol=rtol * max(float(np.nanmax(np.abs(a), initial=0)), 1e-300),
                                 equal_nan=True))
     return bool(np.array_equal(a, b))
+
+
+# -- a 10⁸-grain DAG streamed to files ------------------------------------------------------
+# The deposition-like DAG above, written by chunks of rows to NumPy ``.npy`` files (int32
+# grain ids, float64 or float32 fractions) and its neighbour map C built from them as a CSR
+# with int32 indices: no step holds more than a chunk of edges besides its output.
+
+def deposition_like_files(n, folder, seed=0, float32=False, chunk_rows=None):
+    """The DAG of :func:`deposition_like` (same rule, drawn chunk by chunk: another DAG than
+    ``deposition_like(n)`` for the same seed) written to ``folder`` as ``senders.npy``,
+    ``supporters.npy`` (int32), ``fractions.npy`` (float64, or float32) and ``on_floor.npy``.
+    Edges come grouped by chunk of rows (each chunk: left supports, then right ones). Returns
+    ``(n, width, paths)`` with ``paths`` a dict of the four file names."""
+    from pathlib import Path
+
+    g = np.random.default_rng(seed)
+    width = int(round(np.sqrt(n)))
+    depth = n // width
+    n = width * depth
+    single = g.random(n - width) < 0.05  # of each grain above the bottom row: one support
+    m = int(2 * (n - width) - single.sum())
+    folder = Path(folder)
+    paths = {k: folder / f"{k}.npy" for k in ("senders", "supporters", "fractions", "on_floor")}
+    fdt = np.float32 if float32 else np.float64
+    for k, dt, size in (("senders", np.int32, m), ("supporters", np.int32, m), ("fractions", fdt, m),
+                        ("on_floor", np.bool_, n)):
+        del_ = np.lib.format.open_memmap(paths[k], mode="w+", dtype=dt, shape=(size,))
+        del del_  # the header written; the data go in by plain writes (no mapped pages)
+    floor = np.zeros(n, bool)
+    floor[:width] = True
+    _write(paths["on_floor"], 0, floor)
+    del floor
+    rows = chunk_rows or max(1, (1 << 22) // width)
+    at = 0
+    for r0 in range(1, depth, rows):
+        r1 = min(depth, r0 + rows)
+        upper = np.arange(r0 * width, r1 * width, dtype=np.int64)
+        col = upper % width
+        row = upper // width
+        left = (row - 1) * width + (col + g.integers(-1, 1, col.size)) % width
+        right = (row - 1) * width + (left % width + 1) % width
+        one = single[upper - width]
+        src = np.concatenate([upper, upper[~one]])
+        dst = np.concatenate([left, right[~one]])
+        q = g.random(src.size) + 0.1
+        tot = np.bincount(src - upper[0], q, minlength=upper.size)
+        q = q / tot[src - upper[0]]
+        _write(paths["senders"], at, src.astype(np.int32))
+        _write(paths["supporters"], at, dst.astype(np.int32))
+        _write(paths["fractions"], at, q.astype(fdt))
+        at += src.size
+    assert at == m
+    return n, width, paths
+
+
+def _write(path, start, a):
+    """Write ``a`` into the ``.npy`` file at element ``start`` of its data."""
+    mm = np.load(path, mmap_mode="r")
+    offset = mm.offset  # the header's length
+    del mm
+    with open(path, "r+b") as fh:
+        fh.seek(offset + start * a.dtype.itemsize)
+        a.tofile(fh)
+
+
+def neighbour_csr(n, width, src, dst, chunk=1 << 24):
+    """The neighbour map C of :func:`benchmarks.propagation.neighbours_of` (the
+    transmission pairs plus each grain's horizontal neighbours in its row, periodic) as a
+    :class:`granet.Neighbours` holding only its CSR (int32 indices, int8 ones), built from
+    the edge arrays (memory maps) read by chunks."""
+    import scipy.sparse as sp
+
+    import granet as gn
+
+    m = len(src)
+    nnz = 2 * m + 2 * n
+    it = np.int32 if nnz < 2**31 else np.int64
+    deg = np.zeros(n + 1, it)
+    for a in range(0, m, chunk):
+        _count(np.asarray(src[a:a + chunk]), np.asarray(dst[a:a + chunk]), deg)
+    deg[1:] += 2  # horizontal neighbours, left and right
+    ptr = np.cumsum(deg, dtype=it)  # deg[0] = 0: ptr[i] is the start of row i
+    del deg
+    fill = ptr[:-1].copy()
+    idx = np.empty(nnz, it)
+    for a in range(0, m, chunk):
+        _fill(np.asarray(src[a:a + chunk]), np.asarray(dst[a:a + chunk]), fill, idx)
+    _fill_rows(width, fill, idx, ptr)
+    del fill
+    mat = sp.csr_matrix((np.ones(nnz, np.int8), idx, ptr), shape=(n, n))
+    return gn.Neighbours.from_csr(mat)
+
+
+def _kernels():
+    import numba
+
+    global _count, _fill, _fill_rows
+
+    @numba.njit(cache=True)
+    def _count(src, dst, deg):
+        for e in range(src.size):
+            deg[src[e] + 1] += 1
+            deg[dst[e] + 1] += 1
+
+    @numba.njit(cache=True)
+    def _fill(src, dst, fill, idx):
+        for e in range(src.size):
+            j, i = src[e], dst[e]
+            idx[fill[j]] = i
+            fill[j] += 1
+            idx[fill[i]] = j
+            fill[i] += 1
+
+    @numba.njit(cache=True)
+    def _fill_rows(width, fill, idx, ptr):
+        n = fill.size
+        for a in range(n):  # the horizontal pair (a, right of a), both ways
+            b = (a // width) * width + (a % width + 1) % width
+            idx[fill[a]] = b
+            fill[a] += 1
+            idx[fill[b]] = a
+            fill[b] += 1
+        for a in range(n):  # rows sorted (insertion sort: ~6 entries)
+            for k in range(ptr[a] + 1, ptr[a + 1]):
+                key = idx[k]
+                c = k - 1
+                while c >= ptr[a] and idx[c] > key:
+                    idx[c + 1] = idx[c]
+                    c -= 1
+                idx[c + 1] = key
+
+
+_kernels()

@@ -1,6 +1,8 @@
-"""A 10⁶-grain 2D packing end to end, and propagation/layering at 10⁷ from a stored network.
+"""A 10⁶-grain 2D packing end to end, and propagation/layering at 10⁷–10⁸ grains streamed from files.
 
-    python benchmarks/million.py [--n 1000000] [--big 10000000] [--no-profile] [--top 25]
+    python benchmarks/million.py [--n 1000000] [--big [N]] [--part2-only] [--float32]
+                                 [--floors auto|yes|no] [--compare auto|yes|no]
+                                 [--no-profile] [--top 25]
 
 Part 1 (``--n`` grains, sequential deposition, radii uniform in [0.8, 1.2]):
 the time and the peak resident memory of every stage — generate
@@ -15,14 +17,29 @@ breadth_first_order`` for layering), then the same stages on the packing with
 its grain ids randomly permuted (ratios printed), then a cProfile of the
 whole pipeline (the functions where the time goes).
 
-Part 2 (``--big`` grains, 0 to skip): a deposition-like DAG
-(``benchmarks/_dags.py``) and its neighbour map saved to ``.npz``, loaded
-back, then ``Transmission.from_arrays`` + propagation, repeated propagation
-and layering against the same floors.
+Part 2 (``--big N`` grains, default 10⁷; ``--big`` alone: 10⁸; 0 skips it): a
+deposition-like DAG (``benchmarks/_dags.py``, about 1.95 edges per grain) is
+written by chunks of rows to ``.npy`` files under /tmp (int32 ids, float64
+fractions, float32 with ``--float32``) and never held in RAM; its neighbour
+map C is built from them as a CSR with int32 indices
+(``gn.Neighbours.from_csr``); ``Transmission.from_arrays(..., compact=True)``
+reads the memory maps in place; then the first propagation, the layers and
+elements, and a propagation with new proper weights. Printed: each stage's
+time and peak RSS, the peak RSS over all stages in bytes per grain, and the
+conservation error (with ``--float32`` also its stated bound). Up to 3·10⁷
+grains (``--floors``/``--compare``) also the ratios to the floors (repeated
+propagation and ``from_arrays`` + first propagation against one scatter-add,
+layering against one ``breadth_first_order``) of the compact transmission and
+of the default one (int64, float64, relabelled sweeps; built from the same
+edges in RAM), and whether both give the same weights and layering.
 
 Per-stage peak memory is the resident-set high-water mark (VmHWM, reset
 before each stage through /proc/self/clear_refs), so it includes compiled
-code and C libraries, not only numpy.
+code, C libraries and the pages of the memory-mapped files a stage reads, not
+only numpy. Before a 10⁸ run check ``free -g`` (15 GB available at least) and
+run it under a limit, e.g. ``prlimit --as=$((20*1024**3)) python
+benchmarks/million.py --part2-only --big`` (address space: a failed
+allocation raises MemoryError rather than waking the OOM killer).
 """
 
 import os
@@ -42,8 +59,8 @@ from scipy.sparse.csgraph import breadth_first_order
 
 sys.path.insert(0, str(Path(__file__).parent))
 import granet as gn  # noqa: E402
-from _dags import deposition_like  # noqa: E402
-from propagation import best, neighbours_of  # noqa: E402
+from _dags import deposition_like_files, neighbour_csr  # noqa: E402
+from propagation import best  # noqa: E402
 
 
 def _status(field):
@@ -68,6 +85,7 @@ class Stages:
     def __init__(self, quiet=False):
         self.rows = []
         self.quiet = quiet
+        self.base = _status("VmRSS")
 
     def run(self, name, f, *args, **kw):
         reset_peak()
@@ -173,54 +191,123 @@ def part1_profile(n, top, seed=0):
     print("\n".join(s.getvalue().splitlines()[4:]))
 
 
-def part2(n):
-    print(f"\n== part 2: stored deposition-like network, N = {n:,}")
+def part2(n, float32=False, floors=None, compare=None):
+    """Propagation and layering of a deposition-like DAG of ``n`` grains streamed to files."""
+    floors = n <= 30_000_000 if floors is None else floors
+    compare = n <= 30_000_000 if compare is None else compare
+    print(f"\n== part 2: deposition-like DAG streamed to .npy files, N = {n:,} "
+          f"({'float32' if float32 else 'float64'} fractions, compact transmission)")
     st = Stages()
-    with tempfile.TemporaryDirectory() as d:
-        path = Path(d) / "network.npz"
-
-        def make_and_save():
-            m, src, dst, q, floor = deposition_like(n)
-            C = neighbours_of(m, src, dst)
-            np.savez(path, senders=src, supporters=dst, fractions=q, on_floor=floor,
-                     neighbours=np.asarray(C.pairs))
-            return m
-
-        m = st.run("build + save .npz (benchmark setup)", make_and_save)
-        print(f"  file size {path.stat().st_size / 2**20:.0f} MB")
-        z = st.run("load .npz", lambda: dict(np.load(path)))
-    src, dst, q, floor = z["senders"], z["supporters"], z["fractions"], z["on_floor"]
-    T = st.run("Transmission.from_arrays", gn.Transmission.from_arrays, m, src, dst, q,
-               on_floor=floor)
-    res = st.run("propagation (first, builds the plan)", gn.propagate, T)
-    C = st.run("Neighbours from pairs", gn.Neighbours, m, z["neighbours"])
-    width = int(round(np.sqrt(m)))
+    with tempfile.TemporaryDirectory(dir="/tmp") as d:
+        m, width, paths = st.run("generate -> .npy files (setup)", deposition_like_files, n, d,
+                                 float32=float32)
+        size = sum(p.stat().st_size for p in paths.values())
+        mm = {k: np.load(p, mmap_mode="r") for k, p in paths.items()}
+        src, dst, q, floor = mm["senders"], mm["supporters"], mm["fractions"], mm["on_floor"]
+        C = st.run("C: neighbour CSR from the files", neighbour_csr, m, width, src, dst)
+        T = st.run("Transmission.from_arrays (memory maps)", gn.Transmission.from_arrays, m, src, dst,
+                   q, on_floor=floor, compact=True, float32=float32)
+        E = src.size
+        if compare:
+            z = {k: np.array(v) for k, v in mm.items()}  # in RAM, int32 -> int64 by the default path
+        del mm, src, dst, q, floor
+    print(f"  files {size / 2**20:.0f} MB (read in place by from_arrays, then unmapped)")
+    res = st.run("propagation (first)", gn.propagate, T)
+    err = res.conservation_error
     S = np.arange(m - width, m)
     lay = st.run("layers + elements", gn.layers, C, T, load_set=S)
+    w0 = np.random.default_rng(1).exponential(1.0, m)
+    weights = res.weights if compare else None
+    del res  # its weights kept only for the comparison below
+    res2 = st.run("propagation (new w0)", gn.propagate, T, w0=w0)
+    err2 = res2.conservation_error
+    del res2, w0
+    peak = st.peak()
+    print(f"  E = {E:,} edges, C = {C.n_pairs:,} pairs, {lay.n_layers:,} layers, "
+          f"{lay.n_elements:,} elements, conservation error {err:.1e} (new w0: {err2:.1e}"
+          + (f"; bound for float32 fractions {_float32_bound(T):.1e})" if float32 else ")"))
+    print(f"  peak RSS {peak:.0f} MB = {peak * 2**20 / m:.0f} bytes per grain "
+          f"(process high-water mark over the stages; baseline {st.base:.0f} MB of it)")
+    if floors:
+        ratios(T, C, S, m, "compact")
+    if compare:
+        print("  the same with the default transmission (int64, float64, relabelled sweeps), in RAM:")
+        sd = Stages()
+        T0 = sd.run("Transmission.from_arrays (in RAM)", gn.Transmission.from_arrays, m,
+                    z["senders"], z["supporters"], z["fractions"], on_floor=z["on_floor"])
+        r0 = sd.run("propagation (first)", gn.propagate, T0)
+        l0 = sd.run("layers + elements", gn.layers, C, T0, load_set=S)
+        tol = 2.0**-24 * (T0.depth + 1) if float32 else 0.0
+        same = (np.allclose(r0.weights, weights, rtol=tol, atol=0) and
+                np.array_equal(l0.layer, lay.layer) and np.array_equal(l0.element_edges, lay.element_edges))
+        print(f"  compact and default agree (weights {'within depth * 2**-24' if float32 else 'bit for bit'}, "
+              f"layers, element network): {same}")
+        if floors:
+            ratios(T0, C, S, m, "default")
+
+
+def _float32_bound(T):
+    """The conservation tolerance of float32 fractions for w0 = 1 (granet.weights._propagate):
+    1e-9 + 2**-24 * sum(w) / N, with sum(w) = N + sum over grains of their levels at most."""
+    return 1e-9 + 2.0**-24 * (T.n_grains + float(np.asarray(T.levels, np.float64).sum())) / T.n_grains
+
+
+def warm_part2(float32):
+    """Compile the kernels of part 2 (compact transmission, int32 C) on a small DAG."""
+    with tempfile.TemporaryDirectory(dir="/tmp") as d:
+        m, width, paths = deposition_like_files(20_000, d, float32=float32)
+        mm = {k: np.load(p, mmap_mode="r") for k, p in paths.items()}
+        C = neighbour_csr(m, width, mm["senders"], mm["supporters"])
+        T = gn.Transmission.from_arrays(m, mm["senders"], mm["supporters"], mm["fractions"],
+                                        on_floor=mm["on_floor"], compact=True, float32=float32)
+        del mm
+    gn.propagate(T)
+    gn.layers(C, T, load_set=np.arange(m - width, m))
+    gn.propagate(T, w0=np.ones(m))
+
+
+def ratios(T, C, S, m, label):
+    """Repeated propagation, first propagation and layering against their floors."""
+    q = np.asarray(T.fractions)
+    # the floor on int64 ids and float64 fractions whatever T stores (np.bincount would cast
+    # int32 ids at each call): the same baseline for both transmissions
+    src, dst, qf = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64), q.astype(np.float64)
     w = np.ones(m)
-    t_floor = best(lambda: np.bincount(dst, q * w[src], minlength=m), 3)
+    t_floor = best(lambda: np.bincount(dst, qf * w[src], minlength=m), 3)
+    del src, qf
+    dst = np.asarray(T.supporters)
     g = np.random.default_rng(1)
     w0s = iter([g.exponential(1.0, m) for _ in range(3)])
     t_rep = best(lambda: gn.propagate(T, w0=next(w0s)), 3)
+
+    def first():
+        T1 = gn.Transmission.from_arrays(m, np.asarray(T.senders), dst, q, on_floor=T.on_floor,
+                                         compact=T.compact, float32=q.dtype == np.float32)
+        gn.propagate(T1)
+
+    t_first = best(first, 2)
     t_bfs = best(lambda: breadth_first_order(C.matrix, int(S[0]), directed=False,
                                              return_predecessors=False), 2)
     t_lay = best(lambda: gn.layers(C, T, load_set=S, check=False), 2)
-    first = st.rows[2][1] + st.rows[3][1]
-    print(f"  E = {src.size:,} edges, C = {C.n_pairs:,} pairs, {lay.n_layers:,} layers, "
-          f"conservation error {res.conservation_error:.1e}")
-    print(f"  floor scatter-add {t_floor * 1e3:.0f} ms; repeated propagation {t_rep * 1e3:.0f} ms "
-          f"(ratio {t_rep / t_floor:.2f}, target <= 1.5); from_arrays + first propagation "
-          f"{first:.2f} s (ratio {first / t_floor:.1f}, target <= 10)")
-    print(f"  breadth_first_order {t_bfs:.2f} s; layering {t_lay:.2f} s (ratio {t_lay / t_bfs:.2f}, "
-          f"target <= 3)")
-    print(f"  peak RSS of the stages {st.peak():.0f} MB")
+    print(f"  [{label}] floor scatter-add {t_floor * 1e3:.0f} ms; repeated propagation "
+          f"{t_rep * 1e3:.0f} ms (ratio {t_rep / t_floor:.2f}, target <= 1.5); from_arrays + first "
+          f"propagation {t_first:.2f} s (ratio {t_first / t_floor:.1f}, target <= 10); "
+          f"breadth_first_order {t_bfs:.2f} s; layering {t_lay:.2f} s (ratio {t_lay / t_bfs:.2f}, "
+          f"target <= 3)", flush=True)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=1_000_000)
-    ap.add_argument("--big", type=int, default=10_000_000, help="part 2 size (0 skips it)")
+    ap.add_argument("--big", nargs="?", type=int, const=100_000_000, default=10_000_000,
+                    help="part 2 size (0 skips it; --big alone: 10^8)")
+    ap.add_argument("--part2-only", action="store_true", help="skip part 1 (and its profile)")
+    ap.add_argument("--float32", action="store_true", help="part 2 with float32 fractions")
+    ap.add_argument("--floors", choices=("auto", "yes", "no"), default="auto",
+                    help="part 2 against its floors (auto: up to 3*10^7 grains)")
+    ap.add_argument("--compare", choices=("auto", "yes", "no"), default="auto",
+                    help="part 2 also with the default transmission (auto: up to 3*10^7 grains)")
     ap.add_argument("--no-profile", action="store_true")
     ap.add_argument("--top", type=int, default=25)
     a = ap.parse_args()
@@ -230,11 +317,14 @@ def main():
     T = gn.transmission(pk, K)
     lay = gn.layers(gn.navigation_map(pk, contacts=K), T)
     statistics(pk, gn.propagate(T), lay, Stages(quiet=True))
-    part1(a.n)
-    if not a.no_profile:
-        part1_profile(a.n, a.top)
+    if not a.part2_only:
+        part1(a.n)
+        if not a.no_profile:
+            part1_profile(a.n, a.top)
     if a.big:
-        part2(a.big)
+        warm_part2(a.float32)
+        pick = {"auto": None, "yes": True, "no": False}
+        part2(a.big, float32=a.float32, floors=pick[a.floors], compare=pick[a.compare])
 
 
 if __name__ == "__main__":

@@ -192,3 +192,10 @@ def crossing_count(indptr, dst, layer):
         for e in range(indptr[j], indptr[j + 1]):
             m += layer[dst[e]] == lj + 1
     return m
+
+
+@nb.njit(cache=True)
+def count_into(values, out):
+    """``out[v] += 1`` for each value (``np.bincount`` without its int64 copy of int32 ids)."""
+    for k in range(values.size):
+        out[values[k]] += 1

@@ -10,7 +10,8 @@ from .._sorting import unique
 from .._validate import as_index_array, readonly
 from ..packing import top_surface
 from .._jit import empty
-from ._kernel import build_elements, build_layers, crossing_count, element_edges, layer_steps
+from ._kernel import (build_elements, build_layers, count_into, crossing_count, element_edges,
+                      layer_steps)
 
 __all__ = ["Layering", "layers", "shells", "load_set"]
 
@@ -93,13 +94,14 @@ class Layering:
         self.element = readonly(element)
         n_el = int(element.max()) + 1 if element.size and element.max() >= 0 else 0
         reached = element >= 0
-        el_layer = np.zeros(n_el, np.int64)
+        it = layer.dtype  # int64, or int32 on a compact transmission
+        el_layer = np.zeros(n_el, it)
         el_layer[element[reached]] = layer[reached]
         self.element_layer = readonly(el_layer)
-        self.element_size = readonly(np.bincount(element[reached], minlength=n_el))
+        self.element_size = readonly(_count(element[reached], n_el, it))
         self.element_edges = readonly(element_edges)
-        self.n_plus = readonly(np.bincount(element_edges[:, 0], minlength=n_el))
-        self.n_minus = readonly(np.bincount(element_edges[:, 1], minlength=n_el))
+        self.n_plus = readonly(_count(element_edges[:, 0], n_el, it))
+        self.n_minus = readonly(_count(element_edges[:, 1], n_el, it))
         self.load_set = readonly(load_set)
         self.unreached = readonly(np.flatnonzero(layer < 0))
         self.n_elements = n_el
@@ -375,6 +377,7 @@ def layers(C, T, load_set=None, check=True):
     layer, order = np.full(n, -1, it), empty(n, it)
     done = build_layers(_index(cm.indptr), _index(cm.indices), t_ptr, t_idx,
                         np.asarray(seeds, np.int64), layer, order)
+    del t_ptr, t_idx  # a compact transmission's are made for this call only
     classified = order[:done]
     if check:
         _check_theorem(T, layer)
@@ -391,6 +394,13 @@ def layers(C, T, load_set=None, check=True):
     lay = Layering(T, layer, element, ee, seeds)
     _warn_degenerate(lay)
     return lay
+
+
+def _count(values, n, dtype):
+    """``np.bincount(values, minlength=n)`` in ``dtype`` (int32 counts of int32 ids)."""
+    out = np.zeros(n, dtype)
+    count_into(values, out)
+    return out
 
 
 def index_dtype(T):

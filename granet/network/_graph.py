@@ -3,6 +3,7 @@
 import numpy as np
 import scipy.sparse as sp
 
+from .. import _jit as nb
 from .._errors import InputError
 from .._sorting import pair_first
 from .._validate import as_index_array, readonly
@@ -88,6 +89,11 @@ class GrainGraph:
     @property
     def pairs(self):
         """(M, 2) int array of pairs with ``i < j``."""
+        if self._pairs is None:  # a graph given by its matrix (from_csr): made when asked for
+            m = self._matrix
+            rows = np.repeat(np.arange(self._n, dtype=m.indices.dtype), np.diff(m.indptr))
+            up = rows < m.indices
+            self._pairs = readonly(np.column_stack([rows[up], m.indices[up]]).astype(np.int64))
         return self._pairs
 
     @property
@@ -103,6 +109,8 @@ class GrainGraph:
     @property
     def n_pairs(self):
         """Number of undirected pairs M."""
+        if self._pairs is None:
+            return int(self._matrix.nnz) // 2
         return self._pairs.shape[0]
 
     @property
@@ -121,6 +129,8 @@ class GrainGraph:
     @property
     def degree(self):
         """(N,) number of pairs at each grain (contact number z_i for K)."""
+        if self._pairs is None:
+            return np.diff(np.asarray(self._matrix.indptr)).astype(np.int64)
         return np.bincount(self._pairs.ravel(), minlength=self._n)
 
     def __len__(self):
@@ -137,7 +147,7 @@ class GrainGraph:
         """The graph with the pairs of both (attributes are dropped)."""
         if other.n_grains != self._n:
             raise InputError(f"cannot join graphs on {self._n} and {other.n_grains} grains")
-        return type(self)(self._n, np.vstack([self._pairs, other.pairs]), packing=self._packing)
+        return type(self)(self._n, np.vstack([self.pairs, other.pairs]), packing=self._packing)
 
     # -- interop ------------------------------------------------------------
     def to_networkx(self):
@@ -153,7 +163,7 @@ class GrainGraph:
         cols = {k: _py(v) for k, v in self._attrs.items()}
         g.add_edges_from(
             (int(i), int(j), {k: c[e] for k, c in cols.items()})
-            for e, (i, j) in enumerate(self._pairs)
+            for e, (i, j) in enumerate(self.pairs)
         )
         return g
 
@@ -161,10 +171,45 @@ class GrainGraph:
         """An undirected ``igraph.Graph`` with the pair attributes as edge attributes."""
         import igraph as ig
 
-        g = ig.Graph(n=self._n, edges=self._pairs.tolist(), directed=False)
+        g = ig.Graph(n=self._n, edges=self.pairs.tolist(), directed=False)
         for k, v in self._attrs.items():
             g.es[k] = _py(v)
         _node_attrs_ig(g, self._packing)
+        return g
+
+    @classmethod
+    def from_csr(cls, matrix, packing=None):
+        """The graph of a symmetric sparse adjacency pattern, kept as it is (no pairs array).
+
+        For graphs too large to hold as pairs (10⁸ grains): ``matrix`` (any scipy
+        sparse matrix in CSR form, int32 or int64 indices, any data) becomes
+        :attr:`matrix` without a copy; :attr:`pairs` is made from it when first
+        asked for. Each row's columns must be sorted and distinct, with no diagonal
+        entry, and the pattern symmetric (checked, in one compiled pass that holds
+        no copy). No pair attributes.
+
+        Examples
+        --------
+        >>> import numpy as np, scipy.sparse as sp, granet as gn
+        >>> m = sp.csr_matrix((np.ones(4, np.int8), [1, 0, 2, 1], [0, 1, 3, 4]), shape=(3, 3))
+        >>> C = gn.Neighbours.from_csr(m)
+        >>> C.n_pairs, C.pairs.tolist()
+        (2, [[0, 1], [1, 2]])
+        """
+        if not sp.issparse(matrix) or matrix.format != "csr":
+            raise InputError("from_csr needs a scipy sparse matrix in CSR format")
+        n = matrix.shape[0]
+        if matrix.shape != (n, n):
+            raise InputError(f"the adjacency matrix must be square, got shape {matrix.shape}")
+        bad = _csr_pattern_fault(np.asarray(matrix.indptr), np.asarray(matrix.indices))
+        if bad >= 0:
+            raise InputError(f"row {bad} of the adjacency matrix is unsorted, repeats a column, holds "
+                             "its diagonal or has an entry whose mirror entry is missing")
+        g = object.__new__(cls)
+        g._n, g._pairs, g._attrs, g._packing = n, None, {}, packing
+        g._matrix = matrix
+        if cls is Contacts:
+            g.wall_forces = None
         return g
 
     @classmethod
@@ -223,6 +268,28 @@ class Neighbours(GrainGraph):
 
     See :func:`granet.navigation_map`. It always contains the contacts K.
     """
+
+
+@nb.njit(cache=True)
+def _csr_pattern_fault(indptr, indices):
+    """The first row of a CSR pattern that is unsorted, repeats a column, holds its diagonal
+    or has an entry (i, j) without (j, i) (binary search in row j); -1 if none."""
+    n = indptr.size - 1
+    for i in range(n):
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            if j == i or j < 0 or j >= n or (e > indptr[i] and indices[e - 1] >= j):
+                return i
+            lo, hi = indptr[j], indptr[j + 1]
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if indices[mid] < i:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            if lo == indptr[j + 1] or indices[lo] != i:
+                return i
+    return -1
 
 
 def missing_pairs(big, small):

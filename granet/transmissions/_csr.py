@@ -49,12 +49,14 @@ _BUCKET_MIN = 1 << 16
 _VALID_MIN = 1 << 16
 
 
-def edge_arrays(senders, supporters, fractions, at_least=_VALID_MIN):
+def edge_arrays(senders, supporters, fractions, at_least=_VALID_MIN, compact=False):
     """``(src, dst, q)`` as 1-D int64, int64 and float64 (or None) arrays without copying,
     when they may take :func:`valid_edges`' compiled check: integer senders and
     supporters of one shape, ``fractions`` None or float64 of that shape, at least
     ``at_least`` edges (fewer: numpy's reductions are as fast, and nothing is
-    compiled); else None. Checks no value."""
+    compiled); else None. Checks no value. ``compact``: int32 senders and supporters
+    and float32 fractions are taken as they are too (no int64 or float64 copy: a
+    memory map is read in place)."""
     src, dst = np.asarray(senders), np.asarray(supporters)
     if (src.dtype.kind not in "iu" or dst.dtype.kind not in "iu" or src.shape != dst.shape
             or src.size < max(at_least, 1) or src.size >= 2**31):
@@ -62,10 +64,12 @@ def edge_arrays(senders, supporters, fractions, at_least=_VALID_MIN):
     q = None
     if fractions is not None:
         q = np.asarray(fractions)
-        if q.dtype != np.float64 or q.shape != src.shape:
+        if (q.dtype != np.float64 and not (compact and q.dtype == np.float32)) or q.shape != src.shape:
             return None
         q = q.ravel()
-    return src.astype(np.int64, copy=False).ravel(), dst.astype(np.int64, copy=False).ravel(), q
+    keep = (np.int32, np.int64) if compact else (np.int64,)
+    src, dst = (a if a.dtype in keep else a.astype(np.int64) for a in (src, dst))
+    return src.ravel(), dst.ravel(), q
 
 
 def bucket_shift(n, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT):
@@ -112,7 +116,7 @@ def _valid_edges(n, src, dst, q, has_q, counting, shift, count, deg):
 
 
 def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, counts=None, senders=True,
-               direct=False):
+               direct=False, index=np.int64, fraction=np.float64):
     """The CSR of edges ``src[e] -> dst[e]`` by sender, rows sorted by supporter.
 
     ``q`` holds one fraction per edge, or is empty (non-linear rules). Returns
@@ -134,20 +138,23 @@ def sender_csr(n, src, dst, q, bucket_min=_BUCKET_MIN, shift=_BUCKET_SHIFT, coun
     :func:`valid_edges` with the same shift (:func:`bucket_shift`), already
     counted (consumed: ``deg`` is returned as the in-degrees). ``direct``: each edge
     straight into its row whatever ``n`` (ids that follow the geometry, whose rows are
-    filled in sequence anyway; ``counts`` then counted with shift 0).
+    filled in sequence anyway; ``counts`` then counted with shift 0). ``index`` and
+    ``fraction``: the dtypes of the returned row pointer, senders, supporters and
+    fractions (int32 and float32 for a compact transmission; the direct scatter's row
+    cursors then int32 too).
     """
     m = len(src)
     has_q = len(q) == m and m > 0
     buckets = n >= bucket_min and not direct
     s = shift if buckets else 0
-    out = (empty(n + 1, np.int64), empty(m if senders else 0, np.int64), empty(m, np.int64),
-           empty(m if has_q else 0, np.float64))
+    out = (empty(n + 1, index), empty(m if senders else 0, index), empty(m, index),
+           empty(m if has_q else 0, fraction))
     counted = counts is not None
     if not counted:
         counts = (np.zeros((n >> s) + 2, np.int32), np.zeros(n, np.int32))
     elif len(counts[0]) != (n >> s) + 2:
         raise ValueError("counts were counted with another bucket shift")
-    work = counts + (empty(n if not buckets else 0, np.int64), empty(2 * m if buckets else 0, np.int64))
+    work = counts + (empty(n if not buckets else 0, index), empty(2 * m if buckets else 0, np.int64))
     dup = _sender_csr(n, src, dst, q, *out, *work, buckets, s, counted)
     return out + (counts[1], dup)
 
@@ -263,7 +270,7 @@ def _sort_rows(ptr, ss, sd, sq, lo, hi, dup):
     return dup
 
 
-def kahn_rows(ptr, sd, sq, indeg, b=None, wide=False):
+def kahn_rows(ptr, sd, sq, indeg, b=None, wide=False, index=np.int64):
     """Kahn's topological sort of the CSR ``(ptr, sd)`` for scattered ids; with ``b``
     also the first sweep ``w = b + Q^T w``, done as each grain is popped.
 
@@ -279,12 +286,13 @@ def kahn_rows(ptr, sd, sq, indeg, b=None, wide=False):
     the additions into each weight happen in the order of the pops, row by
     row, as in the sweeps over the relabelled CSR (``granet.weights._plan``),
     so the weights are bit for bit those of every later sweep with the same
-    ``b``. ``wide``: int64 records, as from 2**31 grains on (for tests).
+    ``b``. ``wide``: int64 records, as from 2**31 grains on (for tests). ``index``: the
+    dtype of the levels and the order.
     """
     n = len(ptr) - 1
     m = len(sd)
     sweep = b is not None and len(sq) == m and m > 0
-    level, queue = empty(n, np.int64), empty(n, np.int64)
+    level, queue = empty(n, index), empty(n, index)
     w = empty(n if sweep else 0, np.float64)
     # each grain's (in-degree, level[, weight]) side by side: one cache line per supporter
     # for all three; int32 counters halve the record (more of the array stays in cache).

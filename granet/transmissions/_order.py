@@ -8,12 +8,12 @@ from .._jit import empty
 __all__ = ["kahn_levels", "find_cycle", "condensation"]
 
 
-def kahn_levels(n, indptr, indices, indeg=None):
+def kahn_levels(n, indptr, indices, indeg=None, index=np.int64):
     """``(level, done, order)``: the longest-path level of every grain (sources are 0; -1 for
     grains on or below a cycle), how many grains Kahn's FIFO sort ordered, and that order.
     ``indeg``: each grain's in-degree if already counted (consumed), else counted here.
     The arrays are allocated here by numpy (see :func:`granet._jit.empty`)."""
-    level, queue = empty(n, np.int64), empty(n, np.int64)
+    level, queue = empty(n, index), empty(n, index)  # ``index``: int32 for compact transmissions
     counted = indeg is not None
     if not counted:
         indeg = np.zeros(n, np.int32)  # as sender_csr's (one compiled signature)

@@ -18,6 +18,16 @@ from ._order import condensation, find_cycle, kahn_levels
 __all__ = ["Transmission", "TransmissionReport"]
 
 ROW_TOL = 1e-9
+#: Unit roundoff of float32 (fractions stored in float32 are within a relative 2**-24 of
+#: the float64 ones).
+FLOAT32_U = 2.0**-24
+
+
+def row_tolerance(dtype):
+    """How far a row of Q plus its floor share may differ from 1: ``ROW_TOL``, plus, for
+    fractions stored in float32, ``FLOAT32_U`` (each fraction rounded by a relative
+    2**-24 at most, so a row summing to 1 sums to within 2**-24 of it: Σ q u ≤ u)."""
+    return ROW_TOL + (FLOAT32_U if np.dtype(dtype) == np.float32 else 0.0)
 _NO_Q = np.zeros(0)  # fractions of a non-linear rule: none until propagated
 
 
@@ -97,9 +107,10 @@ def _ids_of(packing, grains):
     return np.asarray(packing.ids)[grains] if packing is not None else grains
 
 
-def _undersupported_table(floor, supports, packing):
+def _undersupported_table(floor, indptr, packing):
     """``TransmissionReport.undersupported``: grains off the floor with fewer than D supports
     (1 without a packing)."""
+    supports = np.diff(indptr)
     dim = packing.dim if packing is not None else None
     need = dim if dim is not None else 1
     g = np.flatnonzero(~floor & (supports < need))
@@ -111,8 +122,10 @@ def _undersupported_table(floor, supports, packing):
 
 
 def _bad_rows_table(indptr, q, share, packing):
-    """``TransmissionReport.bad_rows``: rows whose sum with the floor share is not 1."""
-    g, rs = _rows_off_one(indptr, q, share, ROW_TOL)
+    """``TransmissionReport.bad_rows``: rows whose sum with the floor share is not 1
+    (``share`` may be the floor flags: a share of 1 on the floor)."""
+    share = np.asarray(share, np.float64)
+    g, rs = _rows_off_one(indptr, q, share, row_tolerance(q.dtype))
     return pd.DataFrame({"grain": g, "id": _ids_of(packing, g), "row_sum": rs})
 
 
@@ -230,12 +243,16 @@ class Transmission:
 
     def __init__(self, n_grains, senders, supporters, fractions, w0=None, on_floor=None,
                  packing=None, contacts=None, rule="given", rule_fn=None, report=None,
-                 nonlinear=False, check=True, strict=False, cycles="raise", floor_share=None):
+                 nonlinear=False, check=True, strict=False, cycles="raise", floor_share=None,
+                 compact=False, float32=False):
         n = number(n_grains, "n_grains", lo=0, integer=True)
+        if float32 and (fractions is None or nonlinear):
+            raise InputError("float32=True stores given fractions; a non-linear rule has none")
         name = lambda k: grain_name(packing, k)  # noqa: E731
         # large edge arrays: one compiled pass checks them (and counts the CSR's rows); anything
         # it does not accept goes through the checks that name the problem
-        fast = None if fractions is None and not nonlinear else edge_arrays(senders, supporters, fractions)
+        fast = (None if fractions is None and not nonlinear else
+                edge_arrays(senders, supporters, fractions, compact=bool(compact or float32)))
         counts = None
         if fast is not None:
             local = ids_local(n, fast[0], fast[1])
@@ -253,13 +270,19 @@ class Transmission:
         # written straight into its place (see _csr), counted by the compiled check for large
         # arrays; small arrays with ids that follow the geometry are sorted through a
         # permutation (sequential enough there)
+        # compact: int32 indices where N and E fit (the row pointer, supporters, levels and
+        # order), float32 fractions with float32
+        it = np.int32 if compact and n < 2**31 and len(src) < 2**31 else np.int64
+        ft = np.float32 if float32 else np.float64
         if local and counts is None:
             order, indptr = _canonical_order(n, src, dst, packing)
-            dst, indeg = dst[order], None
-            q = None if q is None else q[order]
+            dst, indeg = dst[order].astype(it, copy=False), None
+            indptr = indptr.astype(it, copy=False)
+            q = None if q is None else q[order].astype(ft, copy=False)
         else:
             indptr, _, dst, qs, indeg, dup = sender_csr(n, src, dst, _NO_Q if q is None else q,
-                                                        counts=counts, senders=False, direct=local)
+                                                        counts=counts, senders=False, direct=local,
+                                                        index=it, fraction=ft)
             if dup >= 0:
                 j = int(np.searchsorted(indptr, dup, side="right")) - 1  # the row of edge dup
                 raise InputError(f"edge {grain_name(packing, j)} -> {grain_name(packing, dst[dup])} "
@@ -305,7 +328,9 @@ class Transmission:
                     "floor_share= to split a grain's weight between the floor and grains)"
                 )
             share = floor.astype(np.float64)
-        self._share = readonly(share)
+        # compact, without floor_share: the shares are the floor flags, made when asked for
+        self._share = None if it == np.int32 and floor_share is None else readonly(share)
+        del share
         self._cycles = cycles
         self._comp = None
         self._n = n
@@ -327,6 +352,7 @@ class Transmission:
         self._indeg = indeg  # consumed by the first topological sort
         self._local = local
         self._first = None
+        self._compact = it == np.int32
         self.report = report if report is not None else TransmissionReport()
         if check or cycles == "condense":
             self.levels  # raises CycleError with the grains (ids) of one cycle
@@ -335,6 +361,8 @@ class Transmission:
             self.report._defer("bad_rows", self._bad_rows_maker())
         if strict:
             self.check_strict()
+        if self._compact:
+            self._supports = None  # compact: one diff of indptr when asked for, not kept
 
     @staticmethod
     def _checked_edges(n, senders, supporters, fractions, nonlinear, packing):
@@ -365,8 +393,9 @@ class Transmission:
     # -- construction -------------------------------------------------------
     @classmethod
     def from_arrays(cls, n_grains, senders, supporters, fractions, w0=None, on_floor=None,
-                    packing=None, strict=False, cycles="raise", floor_share=None):
-        """A transmission from edge arrays (any DAG).
+                    packing=None, strict=False, cycles="raise", floor_share=None, compact=False,
+                    float32=False):
+        r"""A transmission from edge arrays (any DAG).
 
         Parameters
         ----------
@@ -395,6 +424,27 @@ class Transmission:
         floor_share : array_like, shape (N,), optional
             Fraction of each grain's weight passed to the floor/walls; rows
             then sum to ``1 - floor_share``.
+        compact : bool, default False
+            Store the indices (row pointer, supporters, senders, levels,
+            topological order) as int32 when N and E are below 2**31, read
+            int32 edge arrays (e.g. NumPy memory maps) in place, and keep one
+            copy of the edges: later propagations sweep the transmission's own
+            rows instead of a relabelled copy, and the layering reads them
+            too (see docs/performance.md, "10⁸ grains"). Results are the same
+            as without it (indices as int32).
+        float32 : bool, default False
+            Store the fractions as float32 (implies reading float32 edge
+            arrays in place). Each fraction then differs from the float64 one
+            by a relative :math:`u = 2^{-24}` at most, and the weights
+            (computed in float64) by
+            :math:`|w^{32}_i - w_i| \le ((1 + u)^{h_i} - 1)\,w_i \approx h_i u\, w_i`,
+            with :math:`h_i` = ``levels[i]`` the longest path from a source to
+            *i*, for non-negative weights (granet's own bound: induction along
+            the topological order, each path's product of at most h_i fractions
+            rounded by at most (1 + u) each). Rows sum to 1 within
+            :math:`10^{-9} + u`, so the conservation error is at most
+            :math:`10^{-9} + u\,\sum_i |w_i| / |\sum_i (w^0 + \text{load})_i|`
+            (at most ``depth`` u), the tolerance :func:`granet.propagate` checks.
 
         Raises
         ------
@@ -413,7 +463,8 @@ class Transmission:
         """
         # n_grains is checked by the constructor (a whole number >= 0; not a bool)
         return cls(n_grains, senders, supporters, fractions, w0=w0, on_floor=on_floor,
-                   packing=packing, strict=strict, cycles=cycles, floor_share=floor_share)
+                   packing=packing, strict=strict, cycles=cycles, floor_share=floor_share,
+                   compact=compact, float32=float32)
 
     def _clone(self):
         t = object.__new__(Transmission)
@@ -424,7 +475,7 @@ class Transmission:
 
     def with_fractions(self, fractions, rule=None):
         """The same DAG with other fractions (e.g. the realised non-linear ones)."""
-        q = as_float_array(fractions, "fractions").ravel().copy()
+        q = as_float_array(fractions, "fractions").ravel().astype(self.fraction_dtype)
         if q.shape != self._dst.shape:
             raise InputError(f"fractions must have one value per edge ({self.n_edges}), got {q.size}")
         t = self._clone()
@@ -476,13 +527,23 @@ class Transmission:
     def senders(self):
         """(E,) grain *j* of each edge *j → i*."""
         if self._src is None:  # the rows of the CSR (edges sorted by sender)
-            self._src = readonly(np.repeat(np.arange(self._n, dtype=np.int64), np.diff(self._indptr)))
+            self._src = readonly(np.repeat(np.arange(self._n, dtype=self._dst.dtype), np.diff(self._indptr)))
         return self._src
 
     @property
     def supporters(self):
         """(E,) grain *i* of each edge *j → i*."""
         return self._dst
+
+    @property
+    def compact(self):
+        """True when indices are stored as int32 (``compact=True`` and N, E < 2**31)."""
+        return self._compact
+
+    @property
+    def fraction_dtype(self):
+        """The dtype of :attr:`fractions`: float64, or float32 with ``float32=True``."""
+        return np.float32 if self._q is not None and self._q.dtype == np.float32 else np.float64
 
     @property
     def fractions(self):
@@ -508,7 +569,10 @@ class Transmission:
     def supports(self):
         r"""(N,) number of supports :math:`s_j` of each grain (read-only)."""
         if getattr(self, "_supports", None) is None:
-            self._supports = readonly(np.diff(self._indptr))
+            s = readonly(np.diff(self._indptr))
+            if getattr(self, "_compact", False):
+                return s
+            self._supports = s
         return self._supports
 
     @property
@@ -546,14 +610,15 @@ class Transmission:
         sweep = not self._local and self._q is not None
         if self._local:  # sequential access already: the plain FIFO sort (in-degrees counted with
             # the CSR, or by the sort)
-            lev, done, order = kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst), indeg)
+            lev, done, order = kahn_levels(self._n, np.asarray(self._indptr), np.asarray(self._dst), indeg,
+                                           index=self._dst.dtype)
             w = None
         else:
             if indeg is None:
                 indeg = np.bincount(self._dst, minlength=self._n).astype(np.int32)
             q = _NO_Q if self._q is None else np.asarray(self._q)
             lev, order, done, w = kahn_rows(np.asarray(self._indptr), np.asarray(self._dst), q, indeg,
-                                            np.asarray(self._w0) if sweep else None)
+                                            np.asarray(self._w0) if sweep else None, index=self._dst.dtype)
         if done == self._n:
             self._levels, self._topo = readonly(lev), readonly(order)
             self._first = (self._w0, w) if sweep else None  # the weights for b = w0
@@ -580,7 +645,7 @@ class Transmission:
             cross = comp[src] != comp[self._dst]
             # (fractions are known here: a non-linear rule is refused with cycles="condense")
             np.add.at(out, comp[src[cross]], self._q[cross])
-            np.add.at(out, comp, np.asarray(self._share))
+            np.add.at(out, comp, np.asarray(self.floor_share))
             closed = big[out[big] <= 0]
             if closed.size:
                 c = int(closed[0])
@@ -597,15 +662,21 @@ class Transmission:
     def receive_csr(self):
         """CSR of Qᵀ's pattern: ``(ptr, senders)``, row *i* lists the grains *j → i*."""
         if getattr(self, "_recv", None) is None:
-            ptr = np.zeros(self._n + 1, np.int64)
-            senders = empty(self._dst.size, self._dst.dtype)  # the transmission's index dtype
+            # in the transmission's index dtype; compact: made at each call, not kept (one
+            # copy of the edges)
+            ptr = np.zeros(self._n + 1, self._indptr.dtype)
+            senders = empty(self._dst.size, self._dst.dtype)
             receive_rows(np.asarray(self._indptr), np.asarray(self._dst), ptr, senders)
+            if self._compact:
+                return ptr, senders
             self._recv = (ptr, senders)
         return self._recv
 
     @property
     def floor_share(self):
         """(N,) fraction of each grain's weight passed to the floor/walls."""
+        if self._share is None:  # compact: not kept (1 on the floor, else 0)
+            return readonly(self._floor.astype(np.float64))
         return self._share
 
     @property
@@ -642,12 +713,13 @@ class Transmission:
     def _undersupported_maker(self):
         """The maker of ``report.undersupported`` (holding the arrays it needs, not self: a
         report that held its transmission would keep both alive until the cyclic GC)."""
-        return partial(_undersupported_table, np.asarray(self._floor), self.supports, self.packing)
+        return partial(_undersupported_table, np.asarray(self._floor), np.asarray(self._indptr), self.packing)
 
     def _bad_rows_maker(self):
         """The maker of ``report.bad_rows`` (see :meth:`_undersupported_maker`)."""
+        share = self._floor if self._share is None else self._share
         return partial(_bad_rows_table, np.asarray(self._indptr), np.asarray(self._q),
-                       np.asarray(self._share), self.packing)
+                       np.asarray(share), self.packing)
 
     def check_strict(self):
         """Raise :class:`SupportError` if the report lists under-supported grains or bad rows."""

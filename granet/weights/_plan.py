@@ -169,10 +169,13 @@ class Plan:
     and sink grains, for linear sweeps."""
 
     def __init__(self, T):
-        self.order = np.asarray(T.topological_order, np.int64)
-        self.indptr = np.asarray(T.indptr, np.int64)
-        self.dst = np.asarray(T.supporters, np.int64)
-        self.q = T.fractions  # float64 (None for a non-linear rule, whose plan never sweeps)
+        # int64, or int32 for a compact transmission (read as they are: no copies)
+        self.order = np.asarray(T.topological_order)
+        self.indptr = np.asarray(T.indptr)
+        self.dst = np.asarray(T.supporters)
+        self.q = T.fractions  # float64 or float32 (None for a non-linear rule, whose plan never sweeps)
+        # compact: one copy of the edges, every sweep over the transmission's own rows
+        self.one_copy = bool(getattr(T, "compact", False))
         s = np.asarray(T.supports)
         fl = np.asarray(T.on_floor)
         share = np.asarray(T.floor_share)
@@ -203,7 +206,7 @@ class Plan:
             self._swept = True
             return first[1]  # b is the transmission's own (read-only) w0: its weights
         b = np.ascontiguousarray(b)  # float64 (propagate builds it)
-        if self._ranked is None and self.blocks is None and not self._swept and self.local:
+        if self._ranked is None and self.blocks is None and (self.one_copy or not self._swept and self.local):
             # the transmission's own CSR: putting the rows in order costs as much as it saves
             # once and pays from the second sweep on (repeated loads, ensembles), also for ids
             # that follow the geometry (generated packings): Kahn's order interleaves their

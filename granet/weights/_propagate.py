@@ -7,6 +7,7 @@ import scipy.sparse as sp
 
 from .._errors import ConservationError, GranetWarning, InputError
 from .._validate import grain_name, per_grain
+from ..transmissions._transmission import FLOAT32_U
 from ._plan import level_plan_for, plan_for
 from ._result import Propagation
 
@@ -224,12 +225,26 @@ def _sparse(T, b):
     return spsolve(_system(T), b)  # float64 (N,) for b of shape (N,)
 
 
+def conservation_tolerance(res):
+    """The relative conservation error :func:`propagate` accepts: ``CONSERVATION_RTOL``, and
+    with fractions stored in float32 (``float32=True``) also u Σ|w| / |Σ(w0 + load)|,
+    u = 2**-24: each row of Q then sums to 1 within 1e-9 + u, and the weight a grain creates
+    or loses is its weight times its row's excess (see ``Transmission.from_arrays``)."""
+    T = res.transmission
+    q = T.fractions
+    if q is None or q.dtype != np.float32:
+        return CONSERVATION_RTOL
+    total = abs(float(res.total))
+    w = np.asarray(res.weights)
+    return CONSERVATION_RTOL + FLOAT32_U * float(np.abs(w).sum()) / max(total, np.finfo(float).tiny)
+
+
 def _check_conservation(res):
     total = float(res.total)
     out = res.floor_total + res.unsupported_total
     err = abs(out - total) / max(abs(total), np.finfo(float).tiny)
     res.conservation_error = err
-    if err > CONSERVATION_RTOL and total != 0:
+    if err > conservation_tolerance(res) and total != 0:
         bad = res.transmission.report.bad_rows
         msg = (f"weight is not conserved: floor {res.floor_total:.12g} + unsupported "
                f"{res.unsupported_total:.12g} != applied {total:.12g} (relative error {err:.2e})")

@@ -57,3 +57,45 @@ def test_contains_union_and_missing_pairs():
     assert type(u) is gn.Neighbours and u.pairs.tolist() == [[0, 1], [0, 4], [1, 2], [2, 3], [3, 4]]
     with pytest.raises(InputError, match="cannot join graphs on 5 and 3 grains"):
         big.union(gn.Contacts(3, []))
+
+
+def test_neighbours_from_csr_keeps_the_matrix_and_equals_the_pairs_graph():
+    import scipy.sparse as sp
+
+    g = np.random.default_rng(0)
+    for n, m, perm in ((1, 0, False), (30, 60, False), (500, 2000, True)):
+        pairs = g.integers(0, n, (m, 2))
+        pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+        ref = gn.Neighbours(n, pairs)
+        for idx in (np.int32, np.int64):
+            mat = ref.matrix.copy()
+            mat.indices, mat.indptr = mat.indices.astype(idx), mat.indptr.astype(idx)
+            C = gn.Neighbours.from_csr(mat)
+            assert C.matrix is mat and C.n_grains == n and C.n_pairs == ref.n_pairs
+            np.testing.assert_array_equal(C.degree, ref.degree)
+            np.testing.assert_array_equal(C.pairs, ref.pairs)  # made from the matrix when asked
+            assert C.pairs.dtype == np.int64 and C.contains(ref) and ref.contains(C)
+    # an independent dense construction of the same graph
+    n = 6
+    dense = np.zeros((n, n), np.int8)
+    for i, j in [(0, 1), (1, 2), (2, 5), (4, 5)]:
+        dense[i, j] = dense[j, i] = 1
+    C = gn.Neighbours.from_csr(sp.csr_matrix(dense))
+    assert C.pairs.tolist() == [[0, 1], [1, 2], [2, 5], [4, 5]]
+
+
+@pytest.mark.parametrize("case", ["asymmetric", "diagonal", "unsorted", "repeat", "not csr", "not square"])
+def test_neighbours_from_csr_refuses_what_is_not_a_graph(case):
+    import scipy.sparse as sp
+
+    ones = lambda k: np.ones(k, np.int8)  # noqa: E731
+    mats = {
+        "asymmetric": sp.csr_matrix((ones(1), [1], [0, 1, 1]), shape=(2, 2)),
+        "diagonal": sp.csr_matrix((ones(1), [0], [0, 1, 1]), shape=(2, 2)),
+        "unsorted": sp.csr_matrix((ones(4), [2, 1, 0, 0], [0, 2, 3, 4]), shape=(3, 3)),
+        "repeat": sp.csr_matrix((ones(4), [1, 1, 0, 0], [0, 2, 4, 4]), shape=(3, 3)),
+        "not csr": sp.coo_matrix(np.array([[0, 1], [1, 0]])),
+        "not square": sp.csr_matrix(np.zeros((2, 3))),
+    }
+    with pytest.raises(gn.InputError):
+        gn.Neighbours.from_csr(mats[case])
