@@ -96,8 +96,8 @@ class Stages:
         peak = _status("VmHWM")
         self.rows.append((name, dt, peak, _status("VmRSS") - before))
         if not self.quiet:
-                print(f"  {name:38s} {dt:9.2f} s   peak RSS {peak:8.0f} MB   "
-                  f"retained {self.rows[-1][3]:+8.0f} MB", flush=True)
+            print(f"  {name:38s} {dt:9.2f} s   peak RSS {peak:8.0f} MB   "
+                  f"from {before:8.0f} MB, retained {self.rows[-1][3]:+8.0f} MB", flush=True)
         return out
 
     def total(self, names=None):
@@ -255,12 +255,17 @@ def _float32_bound(T):
 def warm_part2(float32):
     """Compile the kernels of part 2 (compact transmission, int32 C) on a small DAG."""
     with tempfile.TemporaryDirectory(dir="/tmp") as d:
-        m, width, paths = deposition_like_files(20_000, d, float32=float32)
+        # more than 2**16 edges: the compiled edge checks and CSR construction
+        m, width, paths = deposition_like_files(60_000, d, float32=float32)
         mm = {k: np.load(p, mmap_mode="r") for k, p in paths.items()}
         C = neighbour_csr(m, width, mm["senders"], mm["supporters"])
         T = gn.Transmission.from_arrays(m, mm["senders"], mm["supporters"], mm["fractions"],
                                         on_floor=mm["on_floor"], compact=True, float32=float32)
+        z = {k: np.array(v) for k, v in mm.items()}
         del mm
+    T0 = gn.Transmission.from_arrays(m, z["senders"], z["supporters"], z["fractions"], on_floor=z["on_floor"])
+    gn.layers(C, T0, load_set=np.arange(m - width, m))
+    gn.propagate(T0)
     gn.propagate(T)
     gn.layers(C, T, load_set=np.arange(m - width, m))
     gn.propagate(T, w0=np.ones(m))

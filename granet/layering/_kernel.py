@@ -199,3 +199,15 @@ def count_into(values, out):
     """``out[v] += 1`` for each value (``np.bincount`` without its int64 copy of int32 ids)."""
     for k in range(values.size):
         out[values[k]] += 1
+
+
+@nb.njit(cache=True)
+def fill_element_edges(ptr, lower, out):
+    """``out[:, 0]`` the upper element and ``out[:, 1]`` the lower one of each pair that
+    :func:`element_edges` left in ``lower`` (upper element u's end in ``ptr[u]``)."""
+    a = 0
+    for u in range(ptr.size - 1):
+        for k in range(a, ptr[u]):
+            out[k, 0] = u
+            out[k, 1] = lower[k]
+        a = ptr[u]

@@ -11,7 +11,7 @@ from .._validate import as_index_array, readonly
 from ..packing import top_surface
 from .._jit import empty
 from ._kernel import (build_elements, build_layers, count_into, crossing_count, element_edges,
-                      layer_steps)
+                      fill_element_edges, layer_steps)
 
 __all__ = ["Layering", "layers", "shells", "load_set"]
 
@@ -385,12 +385,11 @@ def layers(C, T, load_set=None, check=True):
     n_el = build_elements(indptr, dst, layer, classified, empty(n, it), element)
     del order, classified  # the work arrays go before the element network's are made
     lower = empty(crossing_count(indptr, dst, layer), it)
-    ptr = np.zeros(n_el + 1, np.int64)
+    ptr = np.zeros(n_el + 1, it)
     k = element_edges(indptr, dst, layer, element, n_el, ptr, empty(n_el, it), lower)
-    ee = np.empty((k, 2), it)
-    ee[:, 0] = np.repeat(np.arange(n_el, dtype=it), np.diff(np.r_[0, ptr[:n_el]]))
-    ee[:, 1] = lower[:k]
-    del lower
+    ee = empty((k, 2), it)
+    fill_element_edges(ptr, lower, ee)
+    del lower, ptr
     lay = Layering(T, layer, element, ee, seeds)
     _warn_degenerate(lay)
     return lay

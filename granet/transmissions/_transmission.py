@@ -327,9 +327,10 @@ class Transmission:
                     "passes its whole weight to the floor (its row of Q must be empty; give "
                     "floor_share= to split a grain's weight between the floor and grains)"
                 )
-            share = floor.astype(np.float64)
+            # compact: the shares are the floor flags, made when asked for (not kept)
+            share = None if it == np.int32 else floor.astype(np.float64)
         # compact, without floor_share: the shares are the floor flags, made when asked for
-        self._share = None if it == np.int32 and floor_share is None else readonly(share)
+        self._share = None if share is None else readonly(share)
         del share
         self._cycles = cycles
         self._comp = None
