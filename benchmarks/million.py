@@ -194,7 +194,9 @@ def part1_profile(n, top, seed=0):
 def part2(n, float32=False, floors=None, compare=None):
     """Propagation and layering of a deposition-like DAG of ``n`` grains streamed to files."""
     floors = n <= 30_000_000 if floors is None else floors
-    compare = n <= 30_000_000 if compare is None else compare
+    # (with float32 files the default transmission would hold float32-rounded fractions in
+    # float64, whose rows miss 1 by more than its 1e-9 check allows: no comparison)
+    compare = n <= 30_000_000 and not float32 if compare is None else compare
     print(f"\n== part 2: deposition-like DAG streamed to .npy files, N = {n:,} "
           f"({'float32' if float32 else 'float64'} fractions, compact transmission)")
     st = Stages()
@@ -208,42 +210,43 @@ def part2(n, float32=False, floors=None, compare=None):
         T = st.run("Transmission.from_arrays (memory maps)", gn.Transmission.from_arrays, m, src, dst,
                    q, on_floor=floor, compact=True, float32=float32)
         E = src.size
-        if compare:
-            z = {k: np.array(v) for k, v in mm.items()}  # in RAM, int32 -> int64 by the default path
         del mm, src, dst, q, floor
-    print(f"  files {size / 2**20:.0f} MB (read in place by from_arrays, then unmapped)")
-    res = st.run("propagation (first)", gn.propagate, T)
-    err = res.conservation_error
-    S = np.arange(m - width, m)
-    lay = st.run("layers + elements", gn.layers, C, T, load_set=S)
-    w0 = np.random.default_rng(1).exponential(1.0, m)
-    weights = res.weights if compare else None
-    del res  # its weights kept only for the comparison below
-    res2 = st.run("propagation (new w0)", gn.propagate, T, w0=w0)
-    err2 = res2.conservation_error
-    del res2, w0
-    peak = st.peak()
-    print(f"  E = {E:,} edges, C = {C.n_pairs:,} pairs, {lay.n_layers:,} layers, "
-          f"{lay.n_elements:,} elements, conservation error {err:.1e} (new w0: {err2:.1e}"
-          + (f"; bound for float32 fractions {_float32_bound(T):.1e})" if float32 else ")"))
-    print(f"  peak RSS {peak:.0f} MB = {peak * 2**20 / m:.0f} bytes per grain "
-          f"(process high-water mark over the stages; baseline {st.base:.0f} MB of it)")
-    if floors:
-        ratios(T, C, S, m, "compact")
-    if compare:
-        print("  the same with the default transmission (int64, float64, relabelled sweeps), in RAM:")
-        sd = Stages()
-        T0 = sd.run("Transmission.from_arrays (in RAM)", gn.Transmission.from_arrays, m,
-                    z["senders"], z["supporters"], z["fractions"], on_floor=z["on_floor"])
-        r0 = sd.run("propagation (first)", gn.propagate, T0)
-        l0 = sd.run("layers + elements", gn.layers, C, T0, load_set=S)
-        tol = 2.0**-24 * (T0.depth + 1) if float32 else 0.0
-        same = (np.allclose(r0.weights, weights, rtol=tol, atol=0) and
-                np.array_equal(l0.layer, lay.layer) and np.array_equal(l0.element_edges, lay.element_edges))
-        print(f"  compact and default agree (weights {'within depth * 2**-24' if float32 else 'bit for bit'}, "
-              f"layers, element network): {same}")
+        print(f"  files {size / 2**20:.0f} MB (read in place by from_arrays, then unmapped)")
+        res = st.run("propagation (first)", gn.propagate, T)
+        err = res.conservation_error
+        S = np.arange(m - width, m)
+        lay = st.run("layers + elements", gn.layers, C, T, load_set=S)
+        w0 = np.random.default_rng(1).exponential(1.0, m)
+        weights = res.weights if compare else None
+        del res  # its weights kept only for the comparison below
+        res2 = st.run("propagation (new w0)", gn.propagate, T, w0=w0)
+        err2 = res2.conservation_error
+        del res2, w0
+        peak = st.peak()
+        print(f"  E = {E:,} edges, C = {C.n_pairs:,} pairs, {lay.n_layers:,} layers, "
+              f"{lay.n_elements:,} elements, conservation error {err:.1e} (new w0: {err2:.1e}"
+              + (f"; bound for float32 fractions {_float32_bound(T):.1e})" if float32 else ")"))
+        print(f"  peak RSS {peak:.0f} MB = {peak * 2**20 / m:.0f} bytes per grain "
+              f"(process high-water mark over the stages; baseline {st.base:.0f} MB of it)")
         if floors:
-            ratios(T0, C, S, m, "default")
+            ratios(T, C, S, m, "compact")
+        if not compare:
+            return
+        # the default transmission from the same files, loaded into RAM only now
+        z = {k: np.load(p) for k, p in paths.items()}
+    print("  the same with the default transmission (int64, float64, relabelled sweeps), in RAM:")
+    sd = Stages()
+    T0 = sd.run("Transmission.from_arrays (in RAM)", gn.Transmission.from_arrays, m,
+                z["senders"], z["supporters"], z["fractions"], on_floor=z["on_floor"])
+    r0 = sd.run("propagation (first)", gn.propagate, T0)
+    l0 = sd.run("layers + elements", gn.layers, C, T0, load_set=S)
+    tol = 2.0**-24 * (T0.depth + 1) if float32 else 0.0
+    same = (np.allclose(r0.weights, weights, rtol=tol, atol=0) and
+            np.array_equal(l0.layer, lay.layer) and np.array_equal(l0.element_edges, lay.element_edges))
+    print(f"  compact and default agree (weights {'within depth * 2**-24' if float32 else 'bit for bit'}, "
+          f"layers, element network): {same}")
+    if floors:
+        ratios(T0, C, S, m, "default")
 
 
 def _float32_bound(T):
@@ -312,7 +315,8 @@ def main():
     ap.add_argument("--floors", choices=("auto", "yes", "no"), default="auto",
                     help="part 2 against its floors (auto: up to 3*10^7 grains)")
     ap.add_argument("--compare", choices=("auto", "yes", "no"), default="auto",
-                    help="part 2 also with the default transmission (auto: up to 3*10^7 grains)")
+                    help="part 2 also with the default transmission (auto: up to 3*10^7 grains, "
+                         "float64 fractions)")
     ap.add_argument("--no-profile", action="store_true")
     ap.add_argument("--top", type=int, default=25)
     a = ap.parse_args()

@@ -431,7 +431,7 @@ class Transmission:
             int32 edge arrays (e.g. NumPy memory maps) in place, and keep one
             copy of the edges: later propagations sweep the transmission's own
             rows instead of a relabelled copy, and the layering reads them
-            too (see docs/performance.md, "10⁸ grains"). Results are the same
+            too (see docs/performance.md, "10⁷ and 10⁸ grains on one machine"). Results are the same
             as without it (indices as int32).
         float32 : bool, default False
             Store the fractions as float32 (implies reading float32 edge
@@ -661,7 +661,9 @@ class Transmission:
         self.report.cycles = pd.DataFrame({"set": sets, "grain": members, "id": self._ids(members)})
 
     def receive_csr(self):
-        """CSR of Qᵀ's pattern: ``(ptr, senders)``, row *i* lists the grains *j → i*."""
+        """CSR of Qᵀ's pattern: ``(ptr, senders)``, row *i* lists the grains *j → i* (in
+        increasing order), in the transmission's index dtype; kept, except for a compact
+        transmission (made at each call: one copy of the edges is kept)."""
         if getattr(self, "_recv", None) is None:
             # in the transmission's index dtype; compact: made at each call, not kept (one
             # copy of the edges)
