@@ -431,8 +431,8 @@ class Transmission:
             int32 edge arrays (e.g. NumPy memory maps) in place, and keep one
             copy of the edges: later propagations sweep the transmission's own
             rows instead of a relabelled copy, and the layering reads them
-            too (see docs/performance.md, "10⁷ and 10⁸ grains on one machine"). Results are the same
-            as without it (indices as int32).
+            too (docs/performance.md, "10⁷ and 10⁸ grains on one machine").
+            Results are the same as without it (indices as int32).
         float32 : bool, default False
             Store the fractions as float32 (implies reading float32 edge
             arrays in place). Each fraction then differs from the float64 one

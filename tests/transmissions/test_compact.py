@@ -132,3 +132,14 @@ def test_compact_keeps_the_checks():
         gn.Transmission.from_arrays(2, [0, 1], [1, 0], [1.0, 1.0], compact=True)
     with pytest.raises(gn.InputError, match="float32"):
         gn.Transmission(2, [1], [0], None, nonlinear=True, float32=True)
+
+
+def test_compact_layering_still_refuses_a_map_without_the_transmissions():
+    n, src, dst, q, floor, C, S = rows_dag(12, 9, seed=2, with_map=True)
+    T = gn.Transmission.from_arrays(n, src, dst, q, on_floor=floor, compact=True)
+    # C without the transmissions (each row's horizontal pairs only): the top row is layer 0,
+    # nothing else is reached, and its transmissions go to unreached grains
+    a = np.arange(n)
+    rows = gn.Neighbours(n, np.column_stack([a, (a // 12) * 12 + (a % 12 + 1) % 12]))
+    with pytest.raises(gn.LayeringError, match="goes from layer"):
+        gn.layers(rows, T, load_set=S)
