@@ -107,12 +107,15 @@ def same(a, b, p=None, rtol=1e-12):
 # grain ids, float64 or float32 fractions) and its neighbour map C built from them as a CSR
 # with int32 indices: no step holds more than a chunk of edges besides its output.
 
-def deposition_like_files(n, folder, seed=0, float32=False, chunk_rows=None):
+def deposition_like_files(n, folder, seed=0, float32=False, chunk_rows=None, permute=None):
     """The DAG of :func:`deposition_like` (same rule, drawn chunk by chunk: another DAG than
     ``deposition_like(n)`` for the same seed) written to ``folder`` as ``senders.npy``,
     ``supporters.npy`` (int32), ``fractions.npy`` (float64, or float32) and ``on_floor.npy``.
     Edges come grouped by chunk of rows (each chunk: left supports, then right ones). Returns
-    ``(n, width, paths)`` with ``paths`` a dict of the four file names."""
+    ``(n, width, paths)`` with ``paths`` a dict of the four file names. ``permute``: a seed
+    for grain ids in random order (as users' files have them); ``paths["ids"]`` then holds
+    ``inv`` (int32, ``inv[old] = new``; new grain k is old grain :func:`permutation`
+    ``(n, permute)[k]``)."""
     from pathlib import Path
 
     g = np.random.default_rng(seed)
@@ -128,9 +131,17 @@ def deposition_like_files(n, folder, seed=0, float32=False, chunk_rows=None):
                         ("on_floor", np.bool_, n)):
         del_ = np.lib.format.open_memmap(paths[k], mode="w+", dtype=dt, shape=(size,))
         del del_  # the header written; the data go in by plain writes (no mapped pages)
+    inv = None
+    if permute is not None:
+        paths["ids"] = folder / "ids.npy"
+        p = permutation(n, permute)
+        inv = np.empty(n, np.int32)
+        inv[p] = np.arange(n, dtype=np.int32)
+        del p
+        np.save(paths["ids"], inv)
     floor = np.zeros(n, bool)
     floor[:width] = True
-    _write(paths["on_floor"], 0, floor)
+    _write(paths["on_floor"], 0, floor if inv is None else floor[permutation(n, permute)])
     del floor
     rows = chunk_rows or max(1, (1 << 22) // width)
     at = 0
@@ -147,6 +158,8 @@ def deposition_like_files(n, folder, seed=0, float32=False, chunk_rows=None):
         q = g.random(src.size) + 0.1
         tot = np.bincount(src - upper[0], q, minlength=upper.size)
         q = q / tot[src - upper[0]]
+        if inv is not None:
+            src, dst = inv[src], inv[dst]
         _write(paths["senders"], at, src.astype(np.int32))
         _write(paths["supporters"], at, dst.astype(np.int32))
         _write(paths["fractions"], at, q.astype(fdt))
@@ -165,11 +178,12 @@ def _write(path, start, a):
         a.tofile(fh)
 
 
-def neighbour_csr(n, width, src, dst, chunk=1 << 24):
+def neighbour_csr(n, width, src, dst, chunk=1 << 24, inv=None):
     """The neighbour map C of :func:`benchmarks.propagation.neighbours_of` (the
     transmission pairs plus each grain's horizontal neighbours in its row, periodic) as a
     :class:`granet.Neighbours` holding only its CSR (int32 indices, int8 ones), built from
-    the edge arrays (memory maps) read by chunks."""
+    the edge arrays (memory maps) read by chunks. ``inv``: the ids of
+    :func:`deposition_like_files` with ``permute`` (``inv[old] = new``)."""
     import scipy.sparse as sp
 
     import granet as gn
@@ -187,7 +201,7 @@ def neighbour_csr(n, width, src, dst, chunk=1 << 24):
     idx = np.empty(nnz, it)
     for a in range(0, m, chunk):
         _fill(np.asarray(src[a:a + chunk]), np.asarray(dst[a:a + chunk]), fill, idx)
-    _fill_rows(width, fill, idx, ptr)
+    _fill_rows(width, fill, idx, ptr, np.zeros(0, np.int32) if inv is None else np.asarray(inv))
     del fill
     mat = sp.csr_matrix((np.ones(nnz, np.int8), idx, ptr), shape=(n, n))
     return gn.Neighbours.from_csr(mat)
@@ -214,10 +228,11 @@ def _kernels():
             fill[i] += 1
 
     @numba.njit(cache=True)
-    def _fill_rows(width, fill, idx, ptr):
+    def _fill_rows(width, fill, idx, ptr, inv):
         n = fill.size
-        for a in range(n):  # the horizontal pair (a, right of a), both ways
-            b = (a // width) * width + (a % width + 1) % width
+        for a0 in range(n):  # the horizontal pair (a, right of a), both ways
+            b0 = (a0 // width) * width + (a0 % width + 1) % width
+            a, b = (inv[a0], inv[b0]) if inv.size else (a0, b0)
             idx[fill[a]] = b
             fill[a] += 1
             idx[fill[b]] = a

@@ -191,22 +191,24 @@ def part1_profile(n, top, seed=0):
     print("\n".join(s.getvalue().splitlines()[4:]))
 
 
-def part2(n, float32=False, floors=None, compare=None):
+def part2(n, float32=False, floors=None, compare=None, permuted=False):
     """Propagation and layering of a deposition-like DAG of ``n`` grains streamed to files."""
     floors = n <= 30_000_000 if floors is None else floors
     # (with float32 files the default transmission would hold float32-rounded fractions in
     # float64, whose rows miss 1 by more than its 1e-9 check allows: no comparison)
     compare = n <= 30_000_000 and not float32 if compare is None else compare
     print(f"\n== part 2: deposition-like DAG streamed to .npy files, N = {n:,} "
-          f"({'float32' if float32 else 'float64'} fractions, compact transmission)")
+          f"({'float32' if float32 else 'float64'} fractions, compact transmission"
+          f"{', grain ids permuted' if permuted else ''})")
     st = Stages()
     with tempfile.TemporaryDirectory(dir="/tmp") as d:
         m, width, paths = st.run("generate -> .npy files (setup)", deposition_like_files, n, d,
-                                 float32=float32)
+                                 float32=float32, permute=7 if permuted else None)
+        inv = np.load(paths.pop("ids")) if permuted else None
         size = sum(p.stat().st_size for p in paths.values())
         mm = {k: np.load(p, mmap_mode="r") for k, p in paths.items()}
         src, dst, q, floor = mm["senders"], mm["supporters"], mm["fractions"], mm["on_floor"]
-        C = st.run("C: neighbour CSR from the files", neighbour_csr, m, width, src, dst)
+        C = st.run("C: neighbour CSR from the files", neighbour_csr, m, width, src, dst, inv=inv)
         T = st.run("Transmission.from_arrays (memory maps)", gn.Transmission.from_arrays, m, src, dst,
                    q, on_floor=floor, compact=True, float32=float32)
         E = src.size
@@ -215,6 +217,9 @@ def part2(n, float32=False, floors=None, compare=None):
         res = st.run("propagation (first)", gn.propagate, T)
         err = res.conservation_error
         S = np.arange(m - width, m)
+        if permuted:
+            S = np.sort(inv[S])
+            del inv
         lay = st.run("layers + elements", gn.layers, C, T, load_set=S)
         w0 = np.random.default_rng(1).exponential(1.0, m)
         weights = res.weights if compare else None
@@ -255,13 +260,15 @@ def _float32_bound(T):
     return 1e-9 + 2.0**-24 * (T.n_grains + float(np.asarray(T.levels, np.float64).sum())) / T.n_grains
 
 
-def warm_part2(float32):
+def warm_part2(float32, permuted=False):
     """Compile the kernels of part 2 (compact transmission, int32 C) on a small DAG."""
     with tempfile.TemporaryDirectory(dir="/tmp") as d:
         # more than 2**16 edges: the compiled edge checks and CSR construction
-        m, width, paths = deposition_like_files(60_000, d, float32=float32)
+        m, width, paths = deposition_like_files(60_000, d, float32=float32,
+                                                permute=7 if permuted else None)
+        inv = np.load(paths.pop("ids")) if permuted else None
         mm = {k: np.load(p, mmap_mode="r") for k, p in paths.items()}
-        C = neighbour_csr(m, width, mm["senders"], mm["supporters"])
+        C = neighbour_csr(m, width, mm["senders"], mm["supporters"], inv=inv)
         T = gn.Transmission.from_arrays(m, mm["senders"], mm["supporters"], mm["fractions"],
                                         on_floor=mm["on_floor"], compact=True, float32=float32)
         z = {k: np.array(v) for k, v in mm.items()}
@@ -312,6 +319,7 @@ def main():
                     help="part 2 size (0 skips it; --big alone: 10^8)")
     ap.add_argument("--part2-only", action="store_true", help="skip part 1 (and its profile)")
     ap.add_argument("--float32", action="store_true", help="part 2 with float32 fractions")
+    ap.add_argument("--permuted", action="store_true", help="part 2 with grain ids in random order")
     ap.add_argument("--floors", choices=("auto", "yes", "no"), default="auto",
                     help="part 2 against its floors (auto: up to 3*10^7 grains)")
     ap.add_argument("--compare", choices=("auto", "yes", "no"), default="auto",
@@ -331,9 +339,10 @@ def main():
         if not a.no_profile:
             part1_profile(a.n, a.top)
     if a.big:
-        warm_part2(a.float32)
+        warm_part2(a.float32, a.permuted)
         pick = {"auto": None, "yes": True, "no": False}
-        part2(a.big, float32=a.float32, floors=pick[a.floors], compare=pick[a.compare])
+        part2(a.big, float32=a.float32, floors=pick[a.floors], compare=pick[a.compare],
+              permuted=a.permuted)
 
 
 if __name__ == "__main__":

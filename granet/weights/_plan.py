@@ -137,19 +137,47 @@ def sweep_blocks(order, ptr, rd, rq, start, b):
     return out
 
 
-def sweep_push(order, indptr, dst, q, b, in_order=False, work=None):
+def sweep_push(order, indptr, dst, q, b, in_order=False, work=None, scattered=False):
     """w = b + Qᵀ w by one pass in topological order (push formulation, CSR by sender).
 
     When grain j is reached, every grain that passes weight to it has already
     pushed, so w_j is final and is pushed on to j's supporters. ``in_order``: the
     rows are already in topological order (:func:`relabel` with ``ranks=False``),
     row ``p`` that of grain ``order[p]``, and are read sequentially. ``work``: a
-    new array holding b's values, swept in place (else b is copied).
+    new array holding b's values, swept in place (else b is copied). ``scattered``: rows read
+    in topological order of scattered ids (a compact transmission's repeated sweeps): the
+    row pointers, rows and weights of grains a few places ahead are prefetched (the same
+    additions in the same order).
     """
     if work is None:
         work = empty(b.size)
         work[:] = b
+    if scattered and not in_order:
+        return _push_ahead(order, indptr, dst, q, work)
     return _push(order, indptr, dst, q, in_order, work)
+
+
+@nb.njit(cache=True)
+def _push_ahead(order, indptr, dst, q, w):
+    """:func:`_push` over the rows of grains ``order[p]``, prefetching as :func:`_relabel` does."""
+    n = order.size
+    for p in range(n):
+        if p + _AHEAD_ROW < n:
+            if p + _AHEAD_PTR < n:
+                prefetch(indptr, order[p + _AHEAD_PTR])
+            e2 = indptr[order[p + _AHEAD_ROW]]
+            prefetch(dst, e2)
+            prefetch(q, e2)
+            prefetch(w, order[p + _AHEAD_ROW])
+            if p + _AHEAD < n:
+                j3 = order[p + _AHEAD]
+                for e in range(indptr[j3], indptr[j3 + 1]):
+                    prefetch(w, dst[e])
+        j = order[p]
+        wj = w[j]
+        for e in range(indptr[j], indptr[j + 1]):
+            w[dst[e]] += q[e] * wj
+    return w
 
 
 @nb.njit(cache=True)
@@ -212,7 +240,8 @@ class Plan:
             # that follow the geometry (generated packings): Kahn's order interleaves their
             # rows level by level, so rows in that order are read more sequentially
             self._swept = True
-            return sweep_push(self.order, self.indptr, self.dst, self.q, b, work=work)
+            return sweep_push(self.order, self.indptr, self.dst, self.q, b, work=work,
+                              scattered=not self.local)
         if self._ranked is None:
             # scattered ids: the push sweep would jump through memory as much as relabelling
             # (which prefetches) does, and the relabelled CSR then serves every later sweep.
