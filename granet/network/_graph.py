@@ -201,6 +201,8 @@ class GrainGraph:
         n = matrix.shape[0]
         if matrix.shape != (n, n):
             raise InputError(f"the adjacency matrix must be square, got shape {matrix.shape}")
+        if packing is not None and packing.n != n:
+            raise InputError(f"the adjacency matrix is on {n} grains, the packing has {packing.n}")
         bad = _csr_pattern_fault(np.asarray(matrix.indptr), np.asarray(matrix.indices))
         if bad >= 0:
             raise InputError(f"row {bad} of the adjacency matrix is unsorted, repeats a column, holds "

@@ -28,6 +28,8 @@ def row_tolerance(dtype):
     fractions stored in float32, ``FLOAT32_U`` (each fraction rounded by a relative
     2**-24 at most, so a row summing to 1 sums to within 2**-24 of it: Σ q u ≤ u)."""
     return ROW_TOL + (FLOAT32_U if np.dtype(dtype) == np.float32 else 0.0)
+
+
 _NO_Q = np.zeros(0)  # fractions of a non-linear rule: none until propagated
 
 
@@ -329,7 +331,6 @@ class Transmission:
                 )
             # compact: the shares are the floor flags, made when asked for (not kept)
             share = None if it == np.int32 else floor.astype(np.float64)
-        # compact, without floor_share: the shares are the floor flags, made when asked for
         self._share = None if share is None else readonly(share)
         del share
         self._cycles = cycles
