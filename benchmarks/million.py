@@ -274,10 +274,11 @@ def warm_part2(float32, permuted=False):
         z = {k: np.array(v) for k, v in mm.items()}
         del mm
     T0 = gn.Transmission.from_arrays(m, z["senders"], z["supporters"], z["fractions"], on_floor=z["on_floor"])
-    gn.layers(C, T0, load_set=np.arange(m - width, m))
+    S = np.arange(m - width, m) if inv is None else np.sort(inv[m - width:])
+    gn.layers(C, T0, load_set=S)
     gn.propagate(T0)
     gn.propagate(T)
-    gn.layers(C, T, load_set=np.arange(m - width, m))
+    gn.layers(C, T, load_set=S)
     gn.propagate(T, w0=np.ones(m))
 
 
