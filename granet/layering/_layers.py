@@ -9,7 +9,9 @@ from .._errors import GranetWarning, InputError, LayeringError
 from .._sorting import unique
 from .._validate import as_index_array, readonly
 from ..packing import top_surface
-from ._kernel import build_elements, build_layers
+from .._jit import empty
+from ._kernel import (build_elements, build_layers, count_into, crossing_count, element_edges,
+                      fill_element_edges, layer_steps)
 
 __all__ = ["Layering", "layers", "shells", "load_set"]
 
@@ -92,13 +94,14 @@ class Layering:
         self.element = readonly(element)
         n_el = int(element.max()) + 1 if element.size and element.max() >= 0 else 0
         reached = element >= 0
-        el_layer = np.zeros(n_el, np.int64)
+        it = layer.dtype  # int64, or int32 on a compact transmission
+        el_layer = np.zeros(n_el, it)
         el_layer[element[reached]] = layer[reached]
         self.element_layer = readonly(el_layer)
-        self.element_size = readonly(np.bincount(element[reached], minlength=n_el))
+        self.element_size = readonly(_count(element[reached], n_el, it))
         self.element_edges = readonly(element_edges)
-        self.n_plus = readonly(np.bincount(element_edges[:, 0], minlength=n_el))
-        self.n_minus = readonly(np.bincount(element_edges[:, 1], minlength=n_el))
+        self.n_plus = readonly(_count(element_edges[:, 0], n_el, it))
+        self.n_minus = readonly(_count(element_edges[:, 1], n_el, it))
         self.load_set = readonly(load_set)
         self.unreached = readonly(np.flatnonzero(layer < 0))
         self.n_elements = n_el
@@ -291,9 +294,8 @@ def _degeneracy(lay):
     few = np.flatnonzero(el < 3)
     T = lay.transmission
     layer = np.asarray(lay.layer)
-    src, dst = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64)
-    ok = layer[src] >= 0
-    intra = float(np.mean(layer[src][ok] == layer[dst][ok])) if ok.any() else 0.0
+    _, _, inside, reached = layer_steps(np.asarray(T.indptr), np.asarray(T.supporters), layer)
+    intra = float(inside / reached) if reached else 0.0
     big = max(3.0, 0.1 * L)   # at least 3 layers and 10 % of them
     sized = int(np.sum(layer >= 0)) >= _MIN_WARN_GRAINS  # toy graphs are listed, not warned
     rows = [
@@ -369,29 +371,59 @@ def layers(C, T, load_set=None, check=True):
         raise InputError(f"C is on {C.n_grains} grains, the transmission on {n}")
     seeds = _resolve_load_set(T, load_set)
     cm = C.matrix
-    src, dst = np.asarray(T.senders, np.int64), np.asarray(T.supporters, np.int64)
+    it = index_dtype(T)
+    indptr, dst = np.asarray(T.indptr), np.asarray(T.supporters)
     t_ptr, t_idx = T.receive_csr()
-    layer, classified, _ = build_layers(n, np.asarray(cm.indptr, np.int64), np.asarray(cm.indices, np.int64),
-                                        t_ptr, t_idx, np.asarray(seeds, np.int64))
+    layer, order = np.full(n, -1, it), empty(n, it)
+    done = build_layers(_index(cm.indptr), _index(cm.indices), t_ptr, t_idx,
+                        np.asarray(seeds, np.int64), layer, order)
+    del t_ptr, t_idx  # a compact transmission's are made for this call only
+    classified = order[:done]
     if check:
-        _check_theorem(T, layer, layer[src], layer[dst])
-    element, ee = build_elements(n, layer, classified, src, dst)
+        _check_theorem(T, layer)
+    element = np.full(n, -1, it)
+    n_el = build_elements(indptr, dst, layer, classified, empty(n, it), element)
+    del order, classified  # the work arrays go before the element network's are made
+    lower = empty(crossing_count(indptr, dst, layer), it)
+    ptr = np.zeros(n_el + 1, it)
+    k = element_edges(indptr, dst, layer, element, n_el, ptr, empty(n_el, it), lower)
+    ee = empty((k, 2), it)
+    fill_element_edges(ptr, lower, ee)
+    del lower, ptr
     lay = Layering(T, layer, element, ee, seeds)
     _warn_degenerate(lay)
     return lay
 
 
-def _check_theorem(T, layer, ls, ld):
-    ids = T.packing.ids if T.packing is not None else np.arange(T.n_grains)
-    mixed = (ls >= 0) != (ld >= 0)
-    skip = (ls >= 0) & (ld >= 0) & ((ld - ls < 0) | (ld - ls > 1))
-    bad = np.flatnonzero(mixed | skip)
-    if bad.size:
-        e = int(bad[0])
-        j, i = int(T.senders[e]), int(T.supporters[e])
+def _count(values, n, dtype):
+    """``np.bincount(values, minlength=n)`` in ``dtype`` (int32 counts of int32 ids)."""
+    out = np.zeros(n, dtype)
+    count_into(values, out)
+    return out
+
+
+def index_dtype(T):
+    """The dtype of the layering's per-grain arrays: the transmission's index dtype (int32
+    for a compact transmission, else int64)."""
+    return np.int32 if np.asarray(T.supporters).dtype == np.int32 else np.int64
+
+
+def _index(a):
+    """An index array of C's CSR as a kernel reads it: int32 or int64 as stored (no copy)."""
+    a = np.asarray(a)
+    return a if a.dtype in (np.int32, np.int64) else a.astype(np.int64)
+
+
+def _check_theorem(T, layer):
+    bad, first, _, _ = layer_steps(np.asarray(T.indptr), np.asarray(T.supporters), layer)
+    if bad:
+        ids = T.packing.ids if T.packing is not None else np.arange(T.n_grains)
+        e = int(first)
+        j = int(np.searchsorted(np.asarray(T.indptr), e, side="right")) - 1  # the row of edge e
+        i = int(T.supporters[e])
         raise LayeringError(
             f"transmission {np.asarray(ids)[j].item()!r} -> {np.asarray(ids)[i].item()!r} goes from layer {layer[j]} to layer "
-            f"{layer[i]} ({bad.size} such edges): every transmission must stay in its layer "
+            f"{layer[i]} ({bad} such edges): every transmission must stay in its layer "
             "or go to the next one, so the neighbour map C must contain the contacts K"
         )
 

@@ -137,19 +137,47 @@ def sweep_blocks(order, ptr, rd, rq, start, b):
     return out
 
 
-def sweep_push(order, indptr, dst, q, b, in_order=False, work=None):
+def sweep_push(order, indptr, dst, q, b, in_order=False, work=None, scattered=False):
     """w = b + Qᵀ w by one pass in topological order (push formulation, CSR by sender).
 
     When grain j is reached, every grain that passes weight to it has already
     pushed, so w_j is final and is pushed on to j's supporters. ``in_order``: the
     rows are already in topological order (:func:`relabel` with ``ranks=False``),
     row ``p`` that of grain ``order[p]``, and are read sequentially. ``work``: a
-    new array holding b's values, swept in place (else b is copied).
+    new array holding b's values, swept in place (else b is copied). ``scattered``: rows read
+    in topological order of scattered ids (a compact transmission's repeated sweeps): the
+    row pointers, rows and weights of grains a few places ahead are prefetched (the same
+    additions in the same order).
     """
     if work is None:
         work = empty(b.size)
         work[:] = b
+    if scattered and not in_order:
+        return _push_ahead(order, indptr, dst, q, work)
     return _push(order, indptr, dst, q, in_order, work)
+
+
+@nb.njit(cache=True)
+def _push_ahead(order, indptr, dst, q, w):
+    """:func:`_push` over the rows of grains ``order[p]``, prefetching as :func:`_relabel` does."""
+    n = order.size
+    for p in range(n):
+        if p + _AHEAD_ROW < n:
+            if p + _AHEAD_PTR < n:
+                prefetch(indptr, order[p + _AHEAD_PTR])
+            e2 = indptr[order[p + _AHEAD_ROW]]
+            prefetch(dst, e2)
+            prefetch(q, e2)
+            prefetch(w, order[p + _AHEAD_ROW])
+            if p + _AHEAD < n:
+                j3 = order[p + _AHEAD]
+                for e in range(indptr[j3], indptr[j3 + 1]):
+                    prefetch(w, dst[e])
+        j = order[p]
+        wj = w[j]
+        for e in range(indptr[j], indptr[j + 1]):
+            w[dst[e]] += q[e] * wj
+    return w
 
 
 @nb.njit(cache=True)
@@ -169,10 +197,13 @@ class Plan:
     and sink grains, for linear sweeps."""
 
     def __init__(self, T):
-        self.order = np.asarray(T.topological_order, np.int64)
-        self.indptr = np.asarray(T.indptr, np.int64)
-        self.dst = np.asarray(T.supporters, np.int64)
-        self.q = T.fractions  # float64 (None for a non-linear rule, whose plan never sweeps)
+        # int64, or int32 for a compact transmission (read as they are: no copies)
+        self.order = np.asarray(T.topological_order)
+        self.indptr = np.asarray(T.indptr)
+        self.dst = np.asarray(T.supporters)
+        self.q = T.fractions  # float64 or float32 (None for a non-linear rule, whose plan never sweeps)
+        # compact: one copy of the edges, every sweep over the transmission's own rows
+        self.one_copy = bool(getattr(T, "compact", False))
         s = np.asarray(T.supports)
         fl = np.asarray(T.on_floor)
         share = np.asarray(T.floor_share)
@@ -203,13 +234,14 @@ class Plan:
             self._swept = True
             return first[1]  # b is the transmission's own (read-only) w0: its weights
         b = np.ascontiguousarray(b)  # float64 (propagate builds it)
-        if self._ranked is None and self.blocks is None and not self._swept and self.local:
+        if self._ranked is None and self.blocks is None and (self.one_copy or not self._swept and self.local):
             # the transmission's own CSR: putting the rows in order costs as much as it saves
             # once and pays from the second sweep on (repeated loads, ensembles), also for ids
             # that follow the geometry (generated packings): Kahn's order interleaves their
             # rows level by level, so rows in that order are read more sequentially
             self._swept = True
-            return sweep_push(self.order, self.indptr, self.dst, self.q, b, work=work)
+            return sweep_push(self.order, self.indptr, self.dst, self.q, b, work=work,
+                              scattered=not self.local)
         if self._ranked is None:
             # scattered ids: the push sweep would jump through memory as much as relabelling
             # (which prefetches) does, and the relabelled CSR then serves every later sweep.
