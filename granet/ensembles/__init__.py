@@ -82,6 +82,9 @@ The seed of a realisation seeds two independent streams (spawned with
 transmission rule; sweep points share seeds (common random numbers). For
 imported packings the seed fills ``{seed}`` in the file names.
 
+Every frame of a run or an experiment is analysed, one task per frame, and tracked by
+:func:`analyze_frames` (``granet analyze --frames``; layout in :mod:`granet.ensembles._frames`).
+
 One huge packing is streamed through slabs on Dask by :func:`propagate_slabs`
 (:class:`Slabs`; docs/scale.md).
 
@@ -103,6 +106,7 @@ Examples
 """
 
 from ._aggregate import Ensemble
+from ._frames import FrameRun, FramesError, analyze_frames
 from ._realise import TABLES, Realisation, realise
 from ._run import EnsembleError, ensemble, plan
 from ._slabs import Slabs, propagate_slabs, slab_labels
@@ -110,4 +114,4 @@ from ._spec import DEFAULTS, load_spec, realisation_key
 
 __all__ = ["ensemble", "Ensemble", "EnsembleError", "Realisation", "realise", "plan",
            "load_spec", "realisation_key", "DEFAULTS", "TABLES", "Slabs", "propagate_slabs",
-           "slab_labels"]
+           "slab_labels", "analyze_frames", "FrameRun", "FramesError"]
