@@ -31,7 +31,8 @@ at a time (:class:`Frame`: label, packing, contacts, forces). Converters:
 :func:`from_tables` (to :class:`granet.Packing`, :class:`granet.Contacts`
 and per-contact forces), :func:`to_tables`. Writers (all atomic):
 :func:`write_table`, :func:`write_grains`, :func:`write_contacts`,
-:func:`write_graphml`, :func:`write_vtp` (ParaView); tables: :func:`grain_results`,
+:func:`write_graphml`, :func:`write_vtp` (ParaView), :func:`write_pvd` (a
+sequence of frames for ParaView); tables: :func:`grain_results`,
 :func:`contact_results`, :func:`transmission_table`.
 
 Malformed input raises :class:`granet.FormatError` naming the file, the line
@@ -70,12 +71,13 @@ from ._pegs_matrix import (is_dense_matrix, is_particle_data, read_pegs_matrix_c
                            read_pegs_matrix_grains)
 from ._tables import FLOOR_WALLS, from_tables, to_tables
 from ._vtk import read_vtk_contacts, read_vtk_grains, write_vtp
+from ._pvd import write_pvd
 from ._write import (contact_results, grain_results, transmission_table, write_contacts, write_grains,
                      write_table)
 
 __all__ = [
     "read_grains", "read_contacts", "frames", "iter_frames", "Frame", "from_tables", "to_tables",
-    "read_graphml", "write_graphml", "write_vtp", "write_table", "write_grains", "write_contacts", "detect_format",
+    "read_graphml", "write_graphml", "write_vtp", "write_pvd", "write_table", "write_grains", "write_contacts", "detect_format",
     "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]
