@@ -120,6 +120,11 @@ def analyze(args):
     from .. import report
     from ..network import contacts as find_contacts
 
+    from ._frames import analyze_frames, check_frame_options
+
+    if getattr(args, "frames", None) is not None:
+        return analyze_frames(args)
+    check_frame_options(args)
     if args.demo is not None and args.inputs:
         raise InputError("give input files or --demo, not both")
     out = Path(args.out)

@@ -162,6 +162,7 @@ def _add_analyze(sub, cmd):
                "  granet datasets                             # list the bundled datasets\n"
                "  granet analyze grains.csv contacts.csv -o out\n"
                "  granet analyze grains.dump contacts.dump --frame 702000 -o out\n"
+               "  granet analyze grains.dump contacts.dump --frames all -o run   # every frame\n"
                "  granet analyze positions.txt adjacency.txt --down 0,1 -o out   # image y down\n"
                "  granet analyze pk.csv --load strip:10,20 --rule random -o out")
     p.add_argument("inputs", nargs="*", metavar="INPUT",
@@ -209,7 +210,42 @@ def _add_analyze(sub, cmd):
     p.add_argument("--tables", choices=["csv", "parquet", "both"], default="both",
                    help="table format(s) written beside the report")
     p.add_argument("-o", "--out", default="granet-report", help="output folder")
+    _frames_options(p)
     return _finish(p, cmd.analyze)
+
+
+def _frame_selection(text):
+    if text == "all":
+        return text
+    parts = text.split(":")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        [int(v) for v in parts if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected all or A:B[:STEP] (0-based positions), got "
+                                         f"{text!r}") from None
+    return text
+
+
+def _frames_options(p):
+    f = p.add_argument_group("frames (a sequence: every frame analysed, then tracked)")
+    f.add_argument("--frames", type=_frame_selection, default=None, metavar="all|A:B:STEP",
+                   help="analyse every frame (all) or positions A:B:STEP of the grains file's "
+                        "frames, one Dask task each, and track the contacts through them: "
+                        "writes frames.csv, contact_lifetimes.csv, frames/ (per-frame Parquet) "
+                        "and a time-series report.html into --out; a killed run continues where "
+                        "it stopped (default: one frame, see --frame)")
+    f.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="with --frames: a Dask scheduler address (tcp://host:8786), or serial "
+                        "(no Dask) (default: a local cluster of --workers processes)")
+    f.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                   help="with --frames: worker processes of the local cluster (default: the "
+                        "number of cores)")
+    f.add_argument("--vtk", action="store_true",
+                   help="with --frames: also write frames.pvd, one .vtp per frame (in frames_vtk/) for "
+                        "ParaView: grains with their results, contacts with force and chain "
+                        "(needs granet[vtk])")
 
 
 def _add_generate(sub, cmd):
