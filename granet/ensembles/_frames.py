@@ -319,13 +319,16 @@ def _track(out, grains, contacts, log, read, labels, computed, progress, options
             yield f
             bar.update(1)
 
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", GranetWarning)
+    with warnings.catch_warnings(record=True) as caught:   # shown in the report, re-issued
+        warnings.simplefilter("always", GranetWarning)
+        try:
             tr = gf.track(frames(), **{"keep_forces": True, **options})
-    finally:
-        bar.close()
-    notes = [str(w.message) for w in caught]
+        finally:
+            bar.close()
+        lifetimes = tr.lifetimes
+        survival = tr.survival()
+        auto = tr.force_autocorrelation() if len(lifetimes) else None
+    notes = list(dict.fromkeys(str(w.message) for w in caught))
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     summary = pd.read_parquet(out / "frames" / "summary")
@@ -337,13 +340,10 @@ def _track(out, grains, contacts, log, read, labels, computed, progress, options
     extra = [c for c in summary.columns if c not in table.columns]
     table = pd.concat([table.reset_index(drop=True),
                        summary[extra].reset_index(drop=True)], axis=1)
-    lifetimes = tr.lifetimes
     _write_csv(table, out / "frames.csv")
     _write_csv(lifetimes, out / "contact_lifetimes.csv")
-    survival = tr.survival()
     _write_csv(survival, out / "contact_survival.csv")
     _write_csv(tr.chains, out / "chain_lifetimes.csv")
-    auto = tr.force_autocorrelation() if len(lifetimes) else None
     if auto is not None:
         _write_csv(auto, out / "force_autocorrelation.csv")
     from ..report import write_frames_report
