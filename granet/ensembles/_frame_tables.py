@@ -140,7 +140,10 @@ def frame_tables(frame, **options):
     summary["seconds"] = time.perf_counter() - t0
     summary = pd.DataFrame([{k: summary[k] for k in SUMMARY}])
     tables = {"grains": grains, "contacts": contacts, **tables, "summary": summary}
-    return {k: _typed(v, label) for k, v in tables.items()}
+    out = {k: _typed(v, label) for k, v in tables.items()}
+    if pk.box is not None:   # kept by Parquet: write_vtp splits the contacts across a period
+        out["grains"].attrs["periods"] = [float(v) for v in pk.box]
+    return out
 
 
 def _measured(pk, K, grains, contacts, summary, tables, opt):
