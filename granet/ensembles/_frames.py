@@ -9,7 +9,8 @@ Layout of ``DIR`` (written by :func:`analyze_frames`)::
     frames/summary/frame=<label>.parquet   the frame's summary row, written last: marks it done
     frames.csv                         one row per frame: tracking and summary columns
     contact_lifetimes.csv              one row per uninterrupted run of a contact
-    contact_survival.csv, chain_lifetimes.csv, force_autocorrelation.csv
+    contact_survival.csv, chain_lifetimes.csv, force_autocorrelation.csv (while the force
+                                       history is small: FORCE_HISTORY_BYTES)
     report.html                        the time series and the lifetime survival
 
 ``pandas.read_parquet(DIR / "frames" / "contacts")`` reads every frame's contacts (files are
@@ -29,7 +30,13 @@ from .._progress import bar as progress_bar
 from ._frame_tables import OPTIONS, _options, frame_tables
 from ._store import _atomic, remove_temporaries, write_json, write_table
 
-__all__ = ["analyze_frames", "FramesError", "FrameRun", "run_frame"]
+__all__ = ["analyze_frames", "FramesError", "FrameRun", "run_frame", "FORCE_HISTORY_BYTES"]
+
+#: The force autocorrelation needs every contact's normal force in every frame (16 bytes per
+#: contact and frame, :func:`granet.frames.track` ``keep_forces``): kept only while the whole
+#: history fits in this many bytes, so that memory stays bounded by one frame on long runs
+#: (``track={"keep_forces": True}`` keeps it anyway).
+FORCE_HISTORY_BYTES = 16 * 2**20
 
 
 class FramesError(GranetError):
@@ -311,6 +318,17 @@ def _track(out, grains, contacts, log, read, labels, computed, progress, options
     from .._errors import GranetWarning
 
     t0 = time.perf_counter()
+    summary = pd.read_parquet(out / "frames" / "summary")
+    summary = summary[summary["frame"].astype(str).isin({str(t) for t in labels})]
+    history = 16 * int(summary["contacts"].sum())
+    notes = []
+    if "keep_forces" not in options:
+        options["keep_forces"] = history <= FORCE_HISTORY_BYTES
+        if not options["keep_forces"]:
+            notes.append(f"force autocorrelation not computed: the force history of "
+                         f"{int(summary['contacts'].sum())} contact-frames would take "
+                         f"{history / 2**20:.0f} MB (more than FORCE_HISTORY_BYTES); "
+                         "track={'keep_forces': True} computes it")
     it = gio.iter_frames(grains, contacts, frames=labels, log=log, **read)
     bar = progress_bar(progress, total=len(labels), desc="tracking", unit="frame", leave=False)
 
@@ -322,17 +340,15 @@ def _track(out, grains, contacts, log, read, labels, computed, progress, options
     with warnings.catch_warnings(record=True) as caught:   # shown in the report, re-issued
         warnings.simplefilter("always", GranetWarning)
         try:
-            tr = gf.track(frames(), **{"keep_forces": True, **options})
+            tr = gf.track(frames(), **options)
         finally:
             bar.close()
         lifetimes = tr.lifetimes
         survival = tr.survival()
-        auto = tr.force_autocorrelation() if len(lifetimes) else None
-    notes = list(dict.fromkeys(str(w.message) for w in caught))
+        auto = tr.force_autocorrelation() if len(lifetimes) and options["keep_forces"] else None
+    notes += list(dict.fromkeys(str(w.message) for w in caught))
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    summary = pd.read_parquet(out / "frames" / "summary")
-    summary = summary[summary["frame"].astype(str).isin({str(t) for t in labels})]
     order = {str(t): k for k, t in enumerate(labels)}
     summary = summary.iloc[np.argsort(summary["frame"].astype(str).map(order).to_numpy(),
                                       kind="stable")]
@@ -346,6 +362,8 @@ def _track(out, grains, contacts, log, read, labels, computed, progress, options
     _write_csv(tr.chains, out / "chain_lifetimes.csv")
     if auto is not None:
         _write_csv(auto, out / "force_autocorrelation.csv")
+    else:   # not computed this time: no stale table from an earlier run
+        (out / "force_autocorrelation.csv").unlink(missing_ok=True)
     from ..report import write_frames_report
 
     write_frames_report(out / "report.html", table, survival, chains=tr.chains,
