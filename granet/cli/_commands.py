@@ -123,7 +123,7 @@ def analyze(args):
     from ._frames import analyze_frames, check_frame_options
 
     if getattr(args, "frames", None) is not None:
-        return analyze_frames(args)
+        return analyze_frames(args, parse_down(args.down))
     check_frame_options(args)
     if args.demo is not None and args.inputs:
         raise InputError("give input files or --demo, not both")

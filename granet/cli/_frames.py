@@ -28,9 +28,9 @@ def _say(args, text):
         print(text, file=sys.stderr)
 
 
-def analyze_frames(args):
+def analyze_frames(args, down=None):
+    """Run ``granet analyze --frames``; ``down`` is ``--down`` parsed (a vector or None)."""
     from .. import ensembles
-    from ._commands import parse_down
     from ._inputs import parse_box
 
     bad = [k for k, v in _ONE_FRAME.items() if getattr(args, k, v) != v]
@@ -52,7 +52,6 @@ def analyze_frames(args):
         read["format"] = args.format
     if args.wall_flag is not None:
         read["wall_flag"] = args.wall_flag
-    down = parse_down(args.down)
     if down is not None:
         read["down"] = down
     box = parse_box(args.box)

@@ -310,6 +310,17 @@ def _write_csv(df, path):
     _atomic(Path(path), lambda p: df.to_csv(p, index=False))
 
 
+def _summaries(out, labels):
+    """The summary rows of ``labels``, in that order, read file by file (a dataset read of many
+    small files costs pyarrow tens of MB of read buffers)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    base = Path(out) / "frames" / "summary"
+    tables = [pq.read_table(base / f"{_key(t)}.parquet") for t in labels]
+    return pa.concat_tables(tables, promote_options="default").to_pandas()
+
+
 def _track(out, grains, contacts, log, read, labels, computed, progress, options):
     """Tracking over the frames (read again, in order), the CSV tables and the report."""
     import warnings
@@ -318,8 +329,7 @@ def _track(out, grains, contacts, log, read, labels, computed, progress, options
     from .._errors import GranetWarning
 
     t0 = time.perf_counter()
-    summary = pd.read_parquet(out / "frames" / "summary")
-    summary = summary[summary["frame"].astype(str).isin({str(t) for t in labels})]
+    summary = _summaries(out, labels)
     history = 16 * int(summary["contacts"].sum())
     notes = []
     if "keep_forces" not in options:
@@ -349,9 +359,6 @@ def _track(out, grains, contacts, log, read, labels, computed, progress, options
     notes += list(dict.fromkeys(str(w.message) for w in caught))
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    order = {str(t): k for k, t in enumerate(labels)}
-    summary = summary.iloc[np.argsort(summary["frame"].astype(str).map(order).to_numpy(),
-                                      kind="stable")]
     table = tr.frames
     extra = [c for c in summary.columns if c not in table.columns]
     table = pd.concat([table.reset_index(drop=True),

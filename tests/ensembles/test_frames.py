@@ -171,3 +171,13 @@ def test_the_permuted_copy_of_a_sequence_gives_the_same_tracking(pegs, tmp_path)
           b.lifetimes[["i", "j", "first_frame", "last_frame"]].itertuples(index=False)}
     assert la == lb
     np.testing.assert_allclose(a.frames["mean_fn"], b.frames["mean_fn"], rtol=1e-12)
+
+
+def test_the_progress_bar_counts_frames_only_when_asked(pegs, tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("GRANET_PROGRESS", raising=False)
+    _run(pegs, tmp_path / "quiet", frames="0:4")               # stderr is not a terminal here
+    assert "frames" not in capsys.readouterr().err
+    monkeypatch.setenv("GRANET_PROGRESS", "1")
+    _run(pegs, tmp_path / "bar", frames="0:4")
+    err = capsys.readouterr().err
+    assert "frames: 100%" in err and "4/4" in err
