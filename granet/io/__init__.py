@@ -31,9 +31,9 @@ at a time (:class:`Frame`: label, packing, contacts, forces). Converters:
 :func:`from_tables` (to :class:`granet.Packing`, :class:`granet.Contacts`
 and per-contact forces), :func:`to_tables`. Writers (all atomic):
 :func:`write_table`, :func:`write_grains`, :func:`write_contacts`,
-:func:`write_graphml`, :func:`write_vtp` (ParaView), :func:`write_pvd` (a
-sequence of frames for ParaView); tables: :func:`grain_results`,
-:func:`contact_results`, :func:`transmission_table`.
+:func:`write_graphml`, :func:`write_vtp` (ParaView), :func:`write_pvd` (a sequence of
+frames for ParaView), :func:`write_dump` (LAMMPS dump, OVITO);
+tables: :func:`grain_results`, :func:`contact_results`, :func:`transmission_table`.
 
 Malformed input raises :class:`granet.FormatError` naming the file, the line
 and the problem. A file that is well formed but holds no rows (a header only,
@@ -58,8 +58,10 @@ from pathlib import Path
 from .._errors import FormatError, GranetWarning, InputError
 from ._csv import CONTACT_ALIASES, GRAIN_ALIASES, read_contacts_csv, read_grains_csv
 from ._dem import read_rigidlibrary_contacts, read_rigidlibrary_grains
+from ._dump_write import write_dump
 from ._frames import READERS as _FRAME_READERS
 from ._frames import Frame, frame_files, iter_frames
+from ._frames import labels as _frame_labels
 from ._graphml import (MAX_GRAPHML_BYTES, read_graphml, read_graphml_contacts, read_graphml_grains,
                        write_graphml)
 from ._lammps import read_dump_grains, snapshots
@@ -77,7 +79,8 @@ from ._write import (contact_results, grain_results, transmission_table, write_c
 
 __all__ = [
     "read_grains", "read_contacts", "frames", "iter_frames", "Frame", "from_tables", "to_tables",
-    "read_graphml", "write_graphml", "write_vtp", "write_pvd", "write_table", "write_grains", "write_contacts", "detect_format",
+    "read_graphml", "write_graphml", "write_vtp", "write_pvd", "write_table", "write_grains",
+    "write_contacts", "write_dump", "detect_format",
     "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]
@@ -435,7 +438,8 @@ def read_contacts(path, format="auto", columns=None, **options):
 
 
 def frames(path, format="auto"):
-    """The timesteps (LAMMPS/LIGGGHTS) or frame labels (PeGS) stored in a file, in order.
+    """The timesteps (LAMMPS/LIGGGHTS) or frame labels (PeGS) stored in a file, in order; for a
+    directory or glob pattern of per-frame files, their labels (see :func:`iter_frames`).
 
     Examples
     --------
@@ -445,6 +449,8 @@ def frames(path, format="auto"):
     >>> gn.io.frames(path, format="pegs")
     [1, 2]
     """
+    if not Path(path).is_file():  # a directory or a glob pattern: the grains files' labels
+        return _frame_labels(path, format)
     fmt = _detect(path, "any") if format == "auto" else format
     if fmt in ("lammps", "liggghts"):
         return [s.timestep for s in snapshots(path)]

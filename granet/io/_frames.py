@@ -9,6 +9,7 @@ file name; natural order).
 """
 
 import glob as _glob
+import os
 import re
 import warnings
 from pathlib import Path
@@ -16,7 +17,7 @@ from typing import Any, NamedTuple
 
 from .._errors import FormatError, GranetWarning, InputError
 
-__all__ = ["Frame", "iter_frames", "frame_files"]
+__all__ = ["Frame", "iter_frames", "frame_files", "labels"]
 
 #: The format dispatchers of :mod:`granet.io` (``detect``, ``grains``, ``contacts``), set by its
 #: ``__init__``, which defines them and imports this module (so this one cannot import them).
@@ -135,28 +136,33 @@ class _Source:
     """One side of a sequence (grains or contacts): its labels and how to read one frame."""
 
     def __init__(self, spec, what, fmt, pick_words):
-        self.what, self.spec = what, spec
+        self.what, self.spec, self.single = what, spec, False
+        if not isinstance(spec, (str, os.PathLike)):
+            raise InputError(f"iter_frames: {what} must be a path, a directory or a glob pattern, got "
+                             f"{type(spec).__name__}")
         p = Path(spec)
         if p.is_file():
-            self.kind = gio_detect(p) if fmt == "auto" else fmt
+            self.kind = _detect(p) if fmt == "auto" else fmt
             if self.kind in _LAMMPS:
                 from ._lammps import snapshots
 
                 self.mode, self.path = "dump", p
-                self.labels = [s.timestep for s in snapshots(p)]
-                seen = set()
-                for t in self.labels:
-                    if t in seen:
-                        raise FormatError(f"{str(p)!r}: timestep {t} is written twice (two runs dumping the same "
+                snaps = snapshots(p)
+                self.labels = [s.timestep for s in snaps]
+                seen = {}
+                for s in snaps:  # data_line - 9: the snapshot's "ITEM: TIMESTEP" line
+                    if s.timestep in seen:
+                        raise FormatError(f"{str(p)!r} line {s.data_line - 9}: timestep {s.timestep} is written "
+                                          f"again (first at line {seen[s.timestep]}; two runs dumping the same "
                                           "step?); frames are labelled by timestep, so keep one of them")
-                    seen.add(t)
+                    seen[s.timestep] = s.data_line - 9
             elif self.kind == "pegs":
                 from ._pegs import pegs_frames
 
                 self.mode, self.path, self.labels = "pegs", p, pegs_frames(p)
             else:
                 num = re.findall(r"\d+", p.name)
-                self.mode, self.files = "files", {int(num[-1]) if num else 0: p}
+                self.mode, self.files, self.single = "files", {int(num[-1]) if num else 0: p}, True
                 self.labels = list(self.files)
             self.name = str(p)
         else:
@@ -166,7 +172,7 @@ class _Source:
             self.files = _pick_template(frame_files(spec), what, pick_words, spec)
             self.labels = list(self.files)
             first = next(iter(self.files.values()))
-            self.kind = gio_detect(first) if fmt == "auto" else fmt
+            self.kind = _detect(first) if fmt == "auto" else fmt
             self.name = str(spec)
         self.fmt = fmt
 
@@ -181,7 +187,7 @@ class _Source:
         return {}
 
 
-def gio_detect(path):
+def _detect(path):
     return READERS["detect"](path)
 
 
@@ -204,13 +210,13 @@ def _selection(labels, frames, name):
     if isinstance(frames, (str, bytes)) or not hasattr(frames, "__iter__"):
         raise InputError(f"frames={frames!r}: give a list of frame labels (e.g. [{frames!r}]), 'all', "
                          "'A:B:STEP' or a slice")
-    have = set(labels)
+    have = {label: label for label in labels}  # yield the source's own labels (not np.int64 ...)
     out = list(frames)
     missing = [f for f in out if f not in have]
     if missing:
         ls = list(labels)
         raise InputError(f"{name!r} has no frame {missing[0]!r}; it has {ls[:10]}{' …' if len(ls) > 10 else ''}")
-    return out
+    return [have[f] for f in out]
 
 
 def _check_pairing(gs, cs):
@@ -226,6 +232,21 @@ def _check_pairing(gs, cs):
         if t not in gl:
             raise FormatError(f"{word} {t} is in {cs.name!r} ({cs.what}) but not in {gs.name!r} ({gs.what}); "
                               f"the two files must hold the same {word}s")
+
+
+def labels(grains, format="auto"):
+    """The frame labels of a grains source of :func:`iter_frames`, in its order (no frame is read).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> for n in (3, 1):
+    ...     _ = (d / f"frame{n}.csv").write_text("id,x,y,r\\n1,0,0,1\\n")
+    >>> labels(d / "frame*.csv")
+    [1, 3]
+    """
+    return list(_Source(grains, "grains", format, _GRAIN_WORDS).labels)
 
 
 def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, wall_flag=None,
@@ -245,7 +266,7 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
     contacts : path or str, optional
         The contacts source, of the same kinds; paired with the grains by label (timestep). Files
         that hold both (PeGS matrices, GraphML, VTK) need none. Without contacts the frames'
-        contacts are empty (find them with :func:`granet.find_contacts` if needed).
+        contacts are empty (find them with :func:`granet.contacts` if needed).
     frames : None, "all", str, slice or list, optional
         Which frames: every one (None, ``"all"``); ``"A:B:STEP"`` or a ``slice`` (of the 0-based
         positions in the grains source's order); or a list of labels (in the order given). A
@@ -270,6 +291,14 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
     iterator of Frame
         Lazy: one frame's tables in memory at a time. The sources are indexed (and the pairing
         checked) when this is called, before the first frame is read.
+
+    Notes
+    -----
+    Memory: a plain-text dump is indexed by its headers (a memory map searched for ``ITEM:
+    TIMESTEP``) and each frame is parsed from its byte offset, so a run far larger than memory is
+    read one frame at a time. A gzip-compressed dump (``.gz``) is decompressed whole (gzip cannot
+    seek), and a PeGS frame table is parsed whole for each frame: their memory is that of the
+    file. Per-frame files hold one frame each.
 
     Raises
     ------
@@ -315,6 +344,8 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
             cs = _Source(grains, "contacts", format, _CONTACT_WORDS)
         except InputError:
             cs = None
+    if cs is not None and gs.single and cs.single:  # one file each: one frame, the grains file's label
+        cs.files, cs.labels = {gs.labels[0]: cs.files[cs.labels[0]]}, list(gs.labels)
     kinds = [gs.kind] + ([cs.kind] if cs is not None else [])
     lammps = (*_LAMMPS, "lammps-data")
     if log is not None:
@@ -326,6 +357,9 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
         raise InputError("wall_flag= applies to LAMMPS dumps")
     _check_pairing(gs, cs)
     chosen = _selection(gs.labels, frames, gs.name)
+    if not chosen:
+        warnings.warn(f"{gs.name!r}: frames={frames!r} selects none of its {len(gs.labels)} frames",
+                      GranetWarning, stacklevel=2)
     return _frames(gs, cs, chosen, log, wall_flag, from_tables, from_tables_kwargs)
 
 

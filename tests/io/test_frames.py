@@ -109,6 +109,8 @@ def test_frame_selection_by_position_slice_and_label(tmp_path):
     assert [f.label for f in gn.io.iter_frames(g, c, frames=[4000, 0])] == [4000, 0]
     with pytest.raises(gn.InputError, match=r"no frame 4500"):
         gn.io.iter_frames(g, c, frames=[4500])
+    with pytest.warns(gn.GranetWarning, match=r"frames='4:2' selects none of its 6 frames"):
+        assert list(gn.io.iter_frames(g, c, frames="4:2")) == []
     for bad in ("every", "1:2:3:4", 3000):
         with pytest.raises(gn.InputError, match="frames"):
             gn.io.iter_frames(g, c, frames=bad)
@@ -207,6 +209,7 @@ def test_per_frame_files_by_glob_and_directory_in_natural_order(tmp_path):
             f"{i},{x:.17g},{y:.17g},1\n" for i, (x, y) in zip(ids, xy)))
         (d / f"contacts_{label}.csv").write_text("i,j\n" + "".join(f"{i},{j}\n" for i, j in sorted(pairs)))
     by_label = dict(zip((2, 10, 1), run))
+    assert gn.io.frames(d / "grains_*.csv") == gn.io.frames(d) == [1, 2, 10]
     for source in (gn.io.iter_frames(d / "grains_*.csv", str(d / "contacts_*.csv")), gn.io.iter_frames(d)):
         got = list(source)
         assert [f.label for f in got] == [1, 2, 10]
@@ -287,3 +290,63 @@ def test_a_directory_of_several_unpaired_kinds_asks_for_a_pattern(tmp_path):
     (tmp_path / "grains_01.csv").write_text("id,x,y,r\n1,0,1,1\n")
     with pytest.raises(gn.FormatError, match="two files of frame 1"):
         gn.io.iter_frames(tmp_path / "grains_*.csv")
+
+
+def test_a_single_file_of_another_format_is_one_frame(tmp_path):
+    (tmp_path / "grains_7.csv").write_text("id,x,y,r\n1,0,1,1\n2,2,1,1\n")
+    (tmp_path / "contacts.csv").write_text("i,j\n1,2\n")
+    (f,) = gn.io.iter_frames(tmp_path / "grains_7.csv", tmp_path / "contacts.csv")
+    assert f.label == 7 and _pairs(f) == {(1, 2)}
+    (f,) = gn.io.iter_frames(tmp_path / "grains_7.csv")
+    assert len(f.contacts.pairs) == 0
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def six_frames(tmp_path_factory):
+    rng = np.random.default_rng(9)
+    return _write(tmp_path_factory.mktemp("six"), _run(rng, nframes=6, side=3), rng)
+
+
+_bound = st.one_of(st.none(), st.integers(-8, 8))
+
+
+@settings(max_examples=25, deadline=None)
+@given(_bound, _bound, st.one_of(st.none(), st.integers(-3, 3).filter(lambda v: v != 0)))
+def test_a_positions_string_selects_what_the_python_slice_does(six_frames, a, b, step):
+    g, c = six_frames
+    labels = [0, 1000, 2000, 3000, 4000, 5000]
+    text = ":".join("" if v is None else str(v) for v in (a, b, step))
+    want = labels[slice(a, b, step)]
+    if want:
+        assert [f.label for f in gn.io.iter_frames(g, c, frames=text)] == want
+    else:  # an empty selection is warned about
+        with pytest.warns(gn.GranetWarning, match="selects none"):
+            assert list(gn.io.iter_frames(g, c, frames=text)) == []
+
+
+def test_a_source_that_is_not_a_path_is_refused():
+    with pytest.raises(gn.InputError, match="grains must be a path"):
+        gn.io.iter_frames(["a.dump", "b.dump"])
+
+
+def test_a_timestep_written_twice_names_both_lines(tmp_path):
+    rng = np.random.default_rng(11)
+    g, c = _write(tmp_path, _run(rng, nframes=2, side=3), rng)
+    text = g.read_text()
+    first = text.index("ITEM: TIMESTEP\n1000")
+    g.write_text(text + text[first:])  # the last snapshot again
+    n_first = text[:first].count("\n") + 1
+    n_again = text.count("\n") + 1
+    with pytest.raises(gn.FormatError, match=rf"line {n_again}: timestep 1000 is written again \(first at "
+                                             rf"line {n_first}"):
+        gn.io.iter_frames(g, c)
+
+
+def test_labels_given_as_numpy_integers_come_back_as_the_files(tmp_path):
+    rng = np.random.default_rng(12)
+    g, c = _write(tmp_path, _run(rng, nframes=3, side=3), rng)
+    f = next(gn.io.iter_frames(g, c, frames=np.array([2000])))
+    assert f.label == 2000 and type(f.label) is int

@@ -130,3 +130,59 @@ def test_a_timestep_missing_in_one_dump_is_a_clear_error(tmp_path, name):
         gn.io.iter_frames(g, c)
     assert str(g) in str(err.value) and str(c) in str(err.value)
     assert str(tmp_path / f"{name}.dump") in str(err.value).split("but not in")[1]
+
+
+def test_the_data_file_is_the_packing_of_the_last_dump_frame(raw):
+    """``write_data final.data`` ran at the last dumped timestep: granet's data-file reader gives the
+    grains of the last frame (the dump prints 10 digits, the data file 17), and from the log the
+    same weights and periods."""
+    data = gn.io.read_grains(RUN / "final.data.gz")
+    t, cols, rows, _ = raw["grains"][-1]
+    assert gzip.open(RUN / "final.data.gz", "rt").readline().rstrip().endswith(f"timestep = {t}")
+    dump = {int(r[0]): [float(r[cols.index(c)]) for c in ("x", "y", "radius", "mass")] for r in rows}
+    assert sorted(data["id"]) == sorted(dump)
+    ref = np.array([dump[int(i)] for i in data["id"]])
+    np.testing.assert_allclose(data[["x", "y", "r", "mass"]].to_numpy(), ref, rtol=1e-9, atol=1e-9)
+    last = next(gn.io.iter_frames(RUN / "grains.dump.gz", RUN / "contacts.dump.gz", frames=[t]))
+    pk, _, _ = gn.io.from_tables(data)
+    order = {int(i): k for k, i in enumerate(pk.ids)}
+    rows_ = [order[int(i)] for i in last.packing.ids]
+    np.testing.assert_allclose(pk.centres[rows_], last.packing.centres, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(pk.weights[rows_], last.packing.weights, rtol=1e-9)
+    assert list(pk.box) == list(last.packing.box) == [19.5]
+
+
+def test_cli_log_alone_equals_explicit_columns_on_the_last_frame(tmp_path):
+    """``granet analyze grains contacts --log log.lammps`` with no other option reads the last frame
+    of the sequence as the explicit column map (pair/local dist fx fy fz p1 p2 p3 p10 p11: the
+    normal plus the tangential force) and ``--down`` do."""
+    from granet.cli import main
+
+    base = [str(RUN / "grains.dump.gz"), str(RUN / "contacts.dump.gz"), "--log", str(RUN / "log.lammps"),
+            "--quiet", "--no-fragility", "--n-boot", "0"]
+    assert main(["analyze", *base, "-o", str(tmp_path / "a")]) == 0
+    cols = "i=c_pl[1],j=c_pl[2],fx=c_pf[2]+c_pf[5],fy=c_pf[3]+c_pf[6],fz=c_pf[4]+c_pf[7]"
+    assert main(["analyze", *base, "--columns", cols, "--down", "0,-1", "-o", str(tmp_path / "b")]) == 0
+    import pandas as pd
+
+    for table in ("grains.csv", "model_vs_measured.csv"):
+        a, b = pd.read_csv(tmp_path / "a" / table), pd.read_csv(tmp_path / "b" / table)
+        pd.testing.assert_frame_equal(a, b, check_exact=False, rtol=1e-9)
+    g = pd.read_csv(tmp_path / "a" / "grains.csv")
+    assert len(g) == 255 and int(g["on_floor"].sum()) == 17
+
+
+@pytest.mark.parametrize("wall_flag", [None, "all"])
+def test_the_logs_thresholded_wall_dump_gives_the_wall_forces(wall_flag):
+    """walldump2d: the floor contacts are in their own dump, written with ``dump_modify thresh
+    f_floor[1] > 0.5`` (no flag column). Through the log, every row of it is a floor contact, as
+    ``wall_flag="all"`` says explicitly; their forces are the ones dumped."""
+    run = RUN.parent / "walldump2d"
+    kw = {} if wall_flag is None else {"wall_flag": wall_flag}
+    (f,) = gn.io.iter_frames(run / "grains.dump.gz", run / "contacts.dump.gz", log=run / "log.lammps", **kw)
+    (t, cols, rows, _), = _snapshots(run / "wallcontacts.dump.gz")
+    assert f.label == t
+    ids = {int(r[0]) for r in rows}
+    force = np.array([[float(r[cols.index("f_floor[2]")]), float(r[cols.index("f_floor[3]")])] for r in rows])
+    assert set(map(int, f.packing.ids[f.packing.on_floor])) == ids
+    np.testing.assert_allclose(f.contacts.wall_forces.sum(axis=0), force.sum(axis=0), rtol=1e-10)
