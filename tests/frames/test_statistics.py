@@ -5,6 +5,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 import granet as gn
 from frame_sequences import sequence
@@ -114,19 +115,27 @@ def forced():
     return frames, sets, fn
 
 
-def test_force_autocorrelation_against_loops(forced):
+@pytest.mark.parametrize("unforced", [None, 4])
+def test_force_autocorrelation_against_loops(forced, unforced):
     frames, sets, fn = forced
+    frames = list(frames)
+    if unforced is not None:        # one frame without forces: its contacts still continue runs
+        lab, pk, K, _ = frames[unforced]
+        frames[unforced] = (lab, pk, K, None)
     tr = gn.frames.track(frames, chains=False)
     ac = tr.force_autocorrelation(max_lag=5)
-    dev = [{p: v - np.mean(list(d.values())) for p, v in d.items()} for d in fn]
-    var = np.mean([v * v for d in dev for v in d.values()])
+    dev = [{p: v - np.mean(list(d.values())) for p, v in d.items()} if t != unforced else None
+           for t, d in enumerate(fn)]
+    var = np.mean([v * v for d in dev if d is not None for v in d.values()])
     T = len(frames)
     for tau in range(6):
         prods = [dev[t][p] * dev[t + tau][p] for t in range(T - tau) for p in sets[t]
-                 if all(p in sets[s] for s in range(t, t + tau + 1))]
+                 if dev[t] is not None and dev[t + tau] is not None
+                 and all(p in sets[s] for s in range(t, t + tau + 1))]
         assert ac.pairs[tau] == len(prods)
         assert np.isclose(ac.correlation[tau], np.mean(prods) / var, rtol=1e-10)
     assert ac.correlation[0] == pytest.approx(1.0)
+    assert len(tr.force_autocorrelation(max_lag=10 ** 9)) == T
 
 
 def test_force_autocorrelation_needs_forces():
@@ -155,3 +164,16 @@ def test_forces_absent_give_missing_force_columns():
     frames, _, _ = sequence(n_frames=3, seed=0)
     f = gn.frames.track(frames, rearrangement_k=None).frames
     assert f.strong.isna().all() and f.chains.isna().all() and f.strong_persistence.isna().all()
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(3, 10), st.integers(0, 10 ** 6), st.floats(0.05, 0.9), st.floats(0.0, 1.0))
+def test_survival_properties(n_frames, seed, drop, back):
+    frames, _, _ = sequence(n_frames=n_frames, n=25, seed=seed, drop=drop, back=back)
+    tr = gn.frames.track(frames, rearrangement_k=None)
+    km = tr.survival(left="keep")
+    life = tr.lifetimes
+    assert km.events.sum() == (~life.right_censored).sum()
+    assert km.events.sum() + km.censored.sum() == len(life) == km.at_risk.iloc[0]
+    s = km.survival.to_numpy()
+    assert np.all((s >= 0) & (s <= 1)) and np.all(np.diff(s) <= 0)
