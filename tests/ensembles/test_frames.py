@@ -23,8 +23,9 @@ def pegs(tmp_path_factory):
 def _run(pegs, out, pos=None, adj=None, **kw):
     """analyze_frames of the PeGS sequence (serial unless a scheduler is given)."""
     kw.setdefault("scheduler", "serial")
-    return gn.ensembles.analyze_frames(pos or pegs[0], adj or pegs[1], out=out, progress=False,
-                                       format="pegs", read={"box": pegs[2]}, **kw)
+    kw.setdefault("progress", False)
+    return gn.ensembles.analyze_frames(pos or pegs[0], adj or pegs[1], out=out, format="pegs",
+                                       read={"box": pegs[2]}, **kw)
 
 
 def _frames_csv(out):
@@ -175,9 +176,9 @@ def test_the_permuted_copy_of_a_sequence_gives_the_same_tracking(pegs, tmp_path)
 
 def test_the_progress_bar_counts_frames_only_when_asked(pegs, tmp_path, capsys, monkeypatch):
     monkeypatch.delenv("GRANET_PROGRESS", raising=False)
-    _run(pegs, tmp_path / "quiet", frames="0:4")               # stderr is not a terminal here
+    _run(pegs, tmp_path / "quiet", frames="0:4", progress=None)   # stderr is not a terminal
     assert "frames" not in capsys.readouterr().err
     monkeypatch.setenv("GRANET_PROGRESS", "1")
-    _run(pegs, tmp_path / "bar", frames="0:4")
+    _run(pegs, tmp_path / "bar", frames="0:4", progress=None)
     err = capsys.readouterr().err
     assert "frames: 100%" in err and "4/4" in err
