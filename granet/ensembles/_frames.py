@@ -192,18 +192,18 @@ def analyze_frames(grains, contacts=None, *, out, frames="all", log=None, schedu
 
     >>> import granet as gn, pathlib, tempfile
     >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> pos = "".join(f"{t},{i},{x},1,1,0\n" for t in (1, 2, 3) for i, x in ((1, 0), (2, 2), (3, 4)))
+    >>> pos = "".join(f"{t},{i},{2 * i},1,1,0\n" for t in (1, 2, 3) for i in (1, 2, 3, 4))
     >>> _ = (d / "pos.csv").write_text(pos)
-    >>> adj = [(1, 1, 2, 1), (2, 1, 2, 1), (2, 2, 3, 3), (3, 2, 3, 2)]   # frame, i, j, fn
+    >>> adj = {1: {(1, 2): 1, (2, 3): 2}, 2: {(1, 2): 1, (3, 4): 3}, 3: {(2, 3): 2, (3, 4): 1}}
     >>> _ = (d / "adj.csv").write_text("".join(f"{t},{i},{j},0,{f}\n{t},{j},{i},0,{f}\n"
-    ...                                        for t, i, j, f in adj))    # both sides, as PeGS
+    ...     for t, c in adj.items() for (i, j), f in c.items()))   # both sides, as PeGS lists them
     >>> run = gn.ensembles.analyze_frames(d / "pos.csv", d / "adj.csv", out=d / "out",
     ...                                   scheduler="serial", progress=False, format="pegs",
     ...                                   track={"rearrangement_k": None})  # too few frames
     >>> run.frames[["frame", "contacts", "contacts_kept", "contacts_made", "contacts_broken"]].values.tolist()
-    [[1, 1, 0, 1, 0], [2, 2, 1, 1, 0], [3, 1, 1, 0, 1]]
-    >>> run.lifetimes[["i", "j", "first_frame", "last_frame", "frames"]].values.tolist()
-    [[1, 2, 1, 2, 2], [2, 3, 2, 3, 2]]
+    [[1, 2, 0, 2, 0], [2, 2, 1, 1, 1], [3, 2, 1, 1, 1]]
+    >>> sorted(run.lifetimes[["i", "j", "first_frame", "last_frame", "frames"]].values.tolist())
+    [[1, 2, 1, 2, 2], [2, 3, 1, 1, 1], [2, 3, 3, 3, 1], [3, 4, 2, 3, 2]]
     >>> sorted(run.table("contacts")["frame"].unique().tolist())
     [1, 2, 3]
     """
