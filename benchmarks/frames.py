@@ -16,8 +16,14 @@ Each process first imports everything on a tiny frame (so the numbers are not th
   what an analysis that holds its input would need;
 - *one frame*: one frame read and analysed (:func:`granet.ensembles._frame_tables.frame_tables`);
 - *analyze_frames*: the whole sequence analysed and tracked (serial), streaming, and the same
-  for its first tenth, to show how its memory grows with the length (only the tracking's
-  records of contact runs grow; the per-frame analysis is bounded by one frame).
+  for its first tenth, to show how its memory grows with the length.
+
+Measured on the shared 2-core machine (load average 11-13), 300 frames of 2000 grains (93 MB
+of dumps): all frames held 110 MB, one frame 2 MB, analyze_frames 22 MB on 30 frames and 33 MB
+on 300 (so 3.3x; it grows by ~0.04 MB per frame, which tracemalloc does not find among the
+tracking's live objects: allocator retention, to be chased); 1 and 2 workers on 100 frames
+took 82 and 86 s (no speed-up: every core was busy with other sessions), with identical
+frames.csv equal to the generator's counts.
 
 The sequence is "N times longer than memory would hold" with N = all frames / analyze_frames:
 the target is N >= 10; the benchmark also prints the length from which N >= 10 for frames of
@@ -231,16 +237,17 @@ def memory(g, c, tmp):
     grow = (own - rows["tenth"]["anon"]) / (rows["analyze"]["frames"] - rows["tenth"]["frames"])
     print(f"  the sequence is {ratio:.1f}x the memory analyze_frames holds (target >= 10); "
           f"analyze_frames / one frame = {own / max(rows['one']['anon'], 1e-9):.2f}")
-    print(f"  a frame held takes {per:.3f} MB; analyze_frames grows by {grow:.4f} MB per frame "
-          f"(the tracking's per-contact records), so the ratio passes 10 from about "
-          f"{_ten_times(rows['tenth']['anon'], rows['tenth']['frames'], grow, per)} frames of this size")
+    n10 = _ten_times(rows["tenth"]["anon"], rows["tenth"]["frames"], grow, per)
+    print(f"  a frame held takes {per:.3f} MB; analyze_frames grows by {grow:.4f} MB per frame; "
+          + (f"at that rate the ratio passes 10 from about {n10} frames of this size" if n10
+             else "at that rate the ratio stays below 10 for frames of this size"))
 
 
 def _ten_times(own0, n0, grow, per):
-    """The sequence length n with n * per >= 10 * (own0 + grow * (n - n0)), or 'never'."""
+    """The sequence length n with n * per >= 10 * (own0 + grow * (n - n0)), or None."""
     if per <= 10 * grow:
-        return "never"
-    return str(int(np.ceil(10 * (own0 - grow * n0) / (per - 10 * grow))))
+        return None
+    return int(np.ceil(10 * (own0 - grow * n0) / (per - 10 * grow)))
 
 
 def _warm(g, c):
