@@ -30,8 +30,9 @@ GraphML, VTK XML ``.vtp``/``.vtu`` with the ``granet[vtk]`` extra);
 :func:`from_tables` (to :class:`granet.Packing`, :class:`granet.Contacts`
 and per-contact forces), :func:`to_tables`. Writers (all atomic):
 :func:`write_table`, :func:`write_grains`, :func:`write_contacts`,
-:func:`write_graphml`, :func:`write_vtp` (ParaView); tables: :func:`grain_results`,
-:func:`contact_results`, :func:`transmission_table`.
+:func:`write_graphml`, :func:`write_vtp` (ParaView), :func:`write_pvd` (a sequence of
+frames for ParaView), :func:`write_dump` (LAMMPS dump, OVITO);
+tables: :func:`grain_results`, :func:`contact_results`, :func:`transmission_table`.
 
 Malformed input raises :class:`granet.FormatError` naming the file, the line
 and the problem. A file that is well formed but holds no rows (a header only,
@@ -71,11 +72,12 @@ from .tables import (CONTACT_ALIASES, FLOOR_WALLS, GRAIN_ALIASES, contact_result
                      read_contacts_csv, read_grains_csv, to_tables, transmission_table, write_contacts,
                      write_grains, write_table)
 from .vtk import read_vtk_contacts, read_vtk_grains, write_vtp
+from ._pvd import write_pvd
 
 __all__ = [
     "read_grains", "read_contacts", "frames", "iter_frames", "Frame", "from_tables", "to_tables",
-    "read_graphml", "write_graphml", "write_vtp", "write_table", "write_grains", "write_contacts", "write_dump",
-    "detect_format",
+    "read_graphml", "write_graphml", "write_vtp", "write_pvd", "write_table", "write_grains",
+    "write_contacts", "write_dump", "detect_format",
     "grain_results", "contact_results", "transmission_table",
     "FORMATS", "GRAIN_ALIASES", "CONTACT_ALIASES", "EDGE_WALLS", "FLOOR_WALLS", "MAX_GRAPHML_BYTES",
 ]

@@ -234,6 +234,12 @@ def _check_pairing(gs, cs):
                               f"the two files must hold the same {word}s")
 
 
+def selected_labels(grains, frames=None, format="auto"):
+    """The labels of the frames ``frames`` selects (see :func:`iter_frames`) of a grains source."""
+    gs = _Source(grains, "grains", format, _GRAIN_WORDS)
+    return _selection(gs.labels, frames, gs.name)
+
+
 def labels(grains, format="auto"):
     """The frame labels of a grains source of :func:`iter_frames`, in its order (no frame is read).
 
