@@ -140,7 +140,9 @@ class Analysis:
         of fit, pooled and per depth slab: :func:`granet.analysis.force_distribution`),
         ``measured_contacts`` (per contact f_n, f_t:
         :func:`granet.analysis.contact_forces`),
-        and in ``grains`` the columns ``z``, ``rattler``, ``wedged``
+        and in ``grains`` the columns ``coordination`` (force-carrying contacts,
+        walls included; also ``z`` in 2D, where it does not name the centre's third
+        coordinate), ``rattler``, ``wedged``
         (:func:`granet.analysis.coordination`) and the grain stresses
         (:func:`granet.analysis.stress_tensors`); ``undersupported``
         (:attr:`granet.TransmissionReport.undersupported`) when any grain is.
@@ -548,6 +550,12 @@ def _measured_extras(pk, K, tables, skipped, gravity=True, forces=None):
     for c in ("z", "rattler", "wedged"):
         col = np.zeros(pk.n, z[c].dtype)
         col[rows] = z[c].to_numpy()
+        # the coordination number is z in 2D (the name); in 3D z is the centre's height
+        # and stays so: the count is always also "coordination"
+        if c == "z":
+            g["coordination"] = col
+            if pk.dim == 3:
+                continue
         g[c] = col
     st = an.stress_tensors(pk, K)
     rows = st["grain"].to_numpy(int)

@@ -155,3 +155,20 @@ def test_cli_compares_with_the_dems_forces_and_runs_without_gravity(tmp_path, ca
     rc = _quiet(main, ["analyze", str(csv), "--gravity", "none", "-o", str(tmp_path / "x")])
     err = capsys.readouterr().err
     assert rc == 1 and "--gravity none analyses measured vector contact forces" in err
+
+
+def test_in_3d_the_grains_keep_their_height_and_the_coordination_has_its_own_column():
+    """z is the centre's third coordinate in 3D: the coordination number must not overwrite it."""
+    ref = load_reference("3d")
+    a = _quiet(gn.report.analyze, ref.packing, ref.contacts, forces=ref.forces, rule="measured",
+               orientation="force", n_boot=0, n_gof=0, fragility=False, n_draws=2)
+    g = a.tables["grains"]
+    at = ref.packing.index(g["id"].to_numpy())
+    np.testing.assert_array_equal(g["z"].to_numpy(), ref.packing.centres[at, 2])
+    # coordination: force-carrying contacts per grain, walls included, counted here from K
+    fn = np.asarray(ref.contacts.attrs["fn"]) if "fn" in ref.contacts.attrs else \
+        np.linalg.norm(ref.forces, axis=1)
+    p = np.asarray(ref.contacts.pairs)[fn > 0]
+    count = np.bincount(p.ravel(), minlength=ref.packing.n)
+    wall = np.abs(np.asarray(ref.contacts.wall_forces)).sum(axis=1) > 0
+    assert (g["coordination"].to_numpy() == (count + wall)[at]).mean() > 0.99
