@@ -13,6 +13,7 @@ from ..transmissions import Transmission
 from ..weights import Propagation
 from ._args import file_path, kind_of
 from ._common import atomic_path
+from ._csv_write import write_csv
 from ._meta import header_lines, meta_of, packing_meta
 from ._tables import contact_columns, with_wall_rows
 
@@ -28,8 +29,9 @@ def write_table(path, table, format=None):
 
     The file is written to a temporary file in the same folder and renamed
     over ``path`` (``os.replace``), so readers never see a partial file and an
-    error leaves any previous file untouched. CSV floats are written with 17
-    significant digits so that reading gives back the same numbers. The
+    error leaves any previous file untouched. CSV floats are written with the
+    shortest digits that read back as the same double (``repr``'s;
+    :mod:`granet.io._csv_write`), so reading gives back the same numbers. The
     periodic box of a grains table (``table.attrs["periods"]``, as
     :func:`to_tables` sets it) is kept: in Parquet metadata, or as a first
     line ``# granet periods: L1 [L2]`` of CSV/TSV, which :func:`read_grains`
@@ -64,8 +66,7 @@ def write_table(path, table, format=None):
         else:
             with open(tmp, "w", encoding="utf-8", newline="") as fh:
                 fh.writelines(header_lines(table.attrs))
-                table.to_csv(fh, sep="\t" if format == "tsv" else ",", index=False,
-                             float_format="%.17g")
+                write_csv(fh, table, sep="\t" if format == "tsv" else ",")
 
 
 def _check_parquet_columns(table, path):
