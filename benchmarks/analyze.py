@@ -24,9 +24,10 @@ both times are inflated and noisy): N = 2·10⁵, 401 layers: pipeline 49.0 s / 
 bootstraps at full N, writing the CSV tables and the HTML (profile with --profile).
 """
 
-import os
 import argparse
 import cProfile
+import gc
+import os
 import pstats
 import sys
 import tempfile
@@ -65,58 +66,71 @@ def pipeline(g, c, box):
 
 
 def timed(f, *a):
+    gc.collect()
     reset_peak()
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     out = f(*a)
-    return out, time.perf_counter() - t, _status("VmHWM")
+    return out, time.perf_counter() - t, time.process_time() - c, _status("VmHWM")
 
 
-def one(n, label, g, c, out, box, profile=False):
-    lay, t_pipe, _ = timed(pipeline, g, c, box)
+def one(n, label, g, c, out, box, profile=False, n_boot="auto"):
+    lay, t_pipe, c_pipe, _ = timed(pipeline, g, c, box)
+    del lay
+    base = _status("VmRSS")
     argv = ["analyze", str(g), str(c), "-o", str(out), "-q", "--progress", "off",
-            "--box", f"{float(box[0])!r}"]
+            "--box", ",".join(f"{float(b)!r}" for b in box), "--n-boot", str(n_boot)]
     if profile:
         prof = cProfile.Profile()
-        _, t_an, peak = timed(prof.runcall, cli, argv)
-        pstats.Stats(prof).sort_stats("cumtime").print_stats(30)
+        _, t_an, c_an, peak = timed(prof.runcall, cli, argv)
+        pstats.Stats(prof).sort_stats("cumtime").print_stats(40)
     else:
-        _, t_an, peak = timed(cli, argv)
-    print(f"  {label:22s} pipeline {t_pipe:7.2f} s   analyze {t_an:7.2f} s   ratio "
-          f"{t_an / t_pipe:5.2f} (target <= 3)   peak RSS {peak:7.0f} MB = "
-          f"{peak * 2**20 / n / 1e3:5.2f} kB/grain (target <= 2)   {lay.n_layers} layers   "
-          f"load {os.getloadavg()[0]:.1f}", flush=True)
+        _, t_an, c_an, peak = timed(cli, argv)
+    print(f"  {label:16s} pipeline {t_pipe:6.1f} s (cpu {c_pipe:6.1f})  analyze {t_an:6.1f} s "
+          f"(cpu {c_an:6.1f})  ratio {t_an / t_pipe:4.2f}, cpu {c_an / c_pipe:4.2f} (target <= 3)"
+          f"  peak RSS {peak:5.0f} MB = {peak * 2**20 / n / 1e3:5.2f} kB/grain (target <= 2; "
+          f"{base:.0f} MB before)  load {os.getloadavg()[0]:.1f}", flush=True)
 
 
-def bench(n, permuted=True, profile=False, seed=0):
-    print(f"\n== N = {n:,}: periodic 2D deposition, radii U[0.8, 1.2] "
+def bench(n, dim=2, permuted=True, profile=False, seed=0, n_boot="auto"):
+    print(f"\n== N = {n:,}: periodic {dim}D deposition, radii U[0.8, 1.2], --n-boot {n_boot} "
           f"(load average {os.getloadavg()[0]:.1f})", flush=True)
     t = time.perf_counter()
-    pk, K = gn.generate.deposition(n, radii=(0.8, 1.2), seed=seed, progress=False)
+    pk, K = gn.generate.deposition(n, dim=dim, radii=(0.8, 1.2), seed=seed, progress=False)
     print(f"  setup: generated in {time.perf_counter() - t:.0f} s, box {pk.box}", flush=True)
+    box = pk.box
     with tempfile.TemporaryDirectory() as d:
-        g, c = write(pk, K, d)
-        one(n, "ids as generated", g, c, Path(d) / "out", pk.box, profile)
-        if permuted:
-            g, c = write(pk, K, d, np.random.default_rng(7).permutation(pk.n))
-            one(n, "ids permuted", g, c, Path(d) / "out2", pk.box)
+        perm = np.random.default_rng(7).permutation(pk.n)
+        g, c = write(pk, K, d, perm if permuted else None)
+        del pk, K
+        one(n, "ids permuted" if permuted else "ids as generated", g, c, Path(d) / "out", box,
+            profile, n_boot)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=200_000)
-    ap.add_argument("--million", action="store_true", help="also 10^6 grains")
-    ap.add_argument("--no-permuted", action="store_true")
+    ap.add_argument("--dims", default="2,3", help="dimensions to run, e.g. 2 or 2,3")
+    ap.add_argument("--million", action="store_true", help="also 10^6 grains (2D; --dims for 3D)")
+    ap.add_argument("--only-million", action="store_true", help="10^6 grains only")
+    ap.add_argument("--no-permuted", action="store_true", help="ids as generated")
+    ap.add_argument("--n-boot", default="auto", help="--n-boot of granet analyze (auto or a number)")
     ap.add_argument("--profile", action="store_true")
     a = ap.parse_args()
+    dims = [int(v) for v in a.dims.split(",")]
     print("warm-up (compiles/loads the kernels) ...", flush=True)
     with tempfile.TemporaryDirectory() as d:
-        pk, K = gn.generate.deposition(3000, radii=(0.8, 1.2), seed=1, progress=False)
-        g, c = write(pk, K, d)
-        one(pk.n, "warm-up", g, c, Path(d) / "o", pk.box)
-    bench(a.n, not a.no_permuted, a.profile)
-    if a.million:
-        bench(1_000_000, not a.no_permuted)
+        for dim in dims:
+            pk, K = gn.generate.deposition(3000 if dim == 2 else 2000, dim=dim, radii=(0.8, 1.2),
+                                           seed=1, progress=False)
+            g, c = write(pk, K, d)
+            one(pk.n, f"warm-up {dim}D", g, c, Path(d) / "o", pk.box)
+    if not a.only_million:
+        for dim in dims:
+            bench(a.n, dim, not a.no_permuted, a.profile, n_boot=a.n_boot)
+    if a.million or a.only_million:
+        for dim in dims:
+            bench(1_000_000, dim, not a.no_permuted, n_boot=a.n_boot)
 
 
 if __name__ == "__main__":

@@ -133,7 +133,8 @@ def weight_histogram(weights, layer=None, bins=40, range=None, per_layer=False, 
     return pd.concat(rows, ignore_index=True)
 
 
-def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100):
+def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100,
+                         gof_size=None):
     r"""Maximum-likelihood exponential tail :math:`P(v) \propto e^{-v/v_0}` for :math:`v > v_{min}`.
 
     Provenance: the exponential tail of force distributions is the literature's description (Liu
@@ -150,6 +151,10 @@ def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100
         Percentile bootstrap of the decay length.
     n_gof : int
         Parametric-bootstrap samples of the KS p-value (0: none).
+    gof_size : int, optional
+        Size of the parametric-bootstrap samples (default: the sample's own); a smaller
+        size m tests √n D against √m D* (the KS statistic's asymptotic law, see
+        :mod:`granet.analysis._gof`), for large samples.
 
     Returns
     -------
@@ -190,7 +195,8 @@ def fit_exponential_tail(v, v_min=1.0, n_boot=200, ci=0.95, seed=None, n_gof=100
         lo, hi = np.percentile(reps, [p, 100 - p])
     gof = gof_columns(t, lambda X: X.mean(axis=1, keepdims=True),
                       lambda X, th: 1 - np.exp(-X / th), lambda th, size, gen: gen.exponential(th[0], size),
-                      lambda p: stats.expon.ppf(p, scale=v0), int(n_gof), rng(seed))
+                      lambda p: stats.expon.ppf(p, scale=v0), int(n_gof), rng(seed),
+                      size=gof_size)
     row = {"n_tail": t.size, "v_min": float(v_min), "decay": v0, "decay_lo": lo, "decay_hi": hi}
     row.update(gof, note="")
     return pd.DataFrame([row])
@@ -216,7 +222,7 @@ def qmodel_pdf(v, n_supports):
     return stats.gamma.pdf(np.asarray(v, float), a=n, scale=1.0 / n)
 
 
-def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100):
+def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100, gof_size=None):
     """Maximum-likelihood Gamma law of normalised weights, with its goodness of fit.
 
     Provenance: the Gamma law is the q-model's mean-field law (Coppersmith et al. 1996); maximum
@@ -225,6 +231,19 @@ def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100):
     The fitted law is Gamma(shape k, scale ⟨v⟩/k) (k the MLE with the mean
     free); with v normalised to mean 1 the scale is 1/k, and the q-model with
     N supports predicts k = N (:func:`qmodel_pdf`).
+
+    Parameters
+    ----------
+    v : array_like
+        Normalised weights (NaN and values <= 0 are ignored).
+    n_boot, ci, seed
+        Percentile bootstrap of k.
+    n_gof : int
+        Parametric-bootstrap samples of the KS p-value (0: none).
+    gof_size : int, optional
+        Size of the parametric-bootstrap samples (default: the sample's own); a smaller
+        size m tests √n D against √m D* (the KS statistic's asymptotic law, see
+        :mod:`granet.analysis._gof`), for large samples.
 
     Returns
     -------
@@ -278,7 +297,7 @@ def fit_gamma(v, n_boot=200, ci=0.95, seed=None, n_gof=100):
         x, lambda X: np.column_stack([shape(X), X.mean(axis=1)]),
         lambda X, th: stats.gamma.cdf(X, th[:, :1], scale=th[:, 1:] / th[:, :1]),
         lambda th, size, gen: gen.gamma(th[0], th[1] / th[0], size),
-        lambda p: stats.gamma.ppf(p, k, scale=m / k), int(n_gof), g)
+        lambda p: stats.gamma.ppf(p, k, scale=m / k), int(n_gof), g, size=gof_size)
     row = {"n": x.size, "k": k, "k_lo": lo, "k_hi": hi, "mean": m, "var": float(x.var())}
     row.update(gof, note="")
     return pd.DataFrame([row])

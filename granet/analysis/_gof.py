@@ -14,6 +14,18 @@ r"""Goodness of fit and tail indices for the distribution fits.
   their KS distances to their own fits form the null distribution (the
   classical KS p-value is far too optimistic when the parameters come from
   the data; Stute, Manteiga & Quindimil, Metrika 40, 243 (1993)).
+  For a large sample the bootstrap samples may be smaller than the data
+  (``size`` = m < n): the statistic is then compared on the scale
+  :math:`\sqrt n\,D_n` with :math:`\sqrt m\,D^*_m`. This is valid because, for a
+  fit by a regular (asymptotically linear) estimator, :math:`\sqrt n\,D_n`
+  converges in law to the supremum of a Gaussian process that depends on the
+  family and the true parameters but not on n (Durbin, Ann. Statist. 1, 279
+  (1973)), and the parametric bootstrap estimates that limit consistently
+  (Stute et al. 1993; Babu & Rao, Sankhyā 66, 63 (2004)); its error in the
+  law is of order :math:`m^{-1/2}` instead of :math:`n^{-1/2}`, small next to
+  the Monte-Carlo error of the p-value (±0.05 with 100 samples) for
+  m ≥ 10⁴ (:data:`GOF_SIZE`, the size granet's ``n_boot="auto"`` uses; granet's
+  choice, checked against full-size bootstraps in tests/analysis/test_gof.py).
 
 The verdicts (:func:`tail_verdict`) are granet's own wording of these
 numbers.
@@ -27,6 +39,9 @@ from .._errors import InputError
 from .._validate import as_float_array
 
 __all__ = ["hill_estimator", "ks_bootstrap", "tail_verdict"]
+
+#: bootstrap sample size of the goodness-of-fit tests of large samples with ``n_boot="auto"``
+GOF_SIZE = 10_000
 
 #: probabilities of the tail quantiles reported with every fit
 TAIL_P = (0.001, 0.01, 0.99, 0.999)
@@ -114,7 +129,7 @@ def _ks(xs, F):
     return np.maximum((i / n - F).max(axis=-1), (F - (i - 1) / n).max(axis=-1))
 
 
-def ks_bootstrap(x, fit, cdf, sample, n_gof=100, seed=None):
+def ks_bootstrap(x, fit, cdf, sample, n_gof=100, seed=None, size=None, null_cdf=None):
     """KS distance of ``x`` to its fitted law and its parametric-bootstrap p-value.
 
     Parameters
@@ -130,11 +145,30 @@ def ks_bootstrap(x, fit, cdf, sample, n_gof=100, seed=None):
     n_gof : int
         Bootstrap samples (0: statistic only, p-value NaN).
     seed : int or Generator
+    size : int, optional
+        Size m of the bootstrap samples (default and at most n, the sample's):
+        with m < n, p = (1 + #{√m D*ₘ ≥ √n D}) / (1 + n_gof) (the asymptotic
+        law of √n D, see the module docstring).
+    null_cdf : callable, optional
+        The model CDF of the bootstrap samples (default ``cdf``), e.g. one
+        whose Monte-Carlo error is matched to the smaller samples.
 
     Returns
     -------
     stat, pvalue : float
         p = (1 + #{D* ≥ D}) / (1 + n_gof).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import stats
+    >>> x = np.random.default_rng(0).exponential(2.0, 50_000)
+    >>> args = (lambda X: X.mean(axis=1, keepdims=True),
+    ...         lambda X, th: stats.expon.cdf(X, scale=th),
+    ...         lambda th, size, g: g.exponential(th[0], size))
+    >>> d, p = ks_bootstrap(x, *args, n_gof=50, seed=1, size=5000)
+    >>> bool(d < 0.01), bool(0.05 < p <= 1)
+    (True, True)
     """
     g = np.random.default_rng(seed) if not isinstance(seed, np.random.Generator) else seed
     xs = np.sort(np.asarray(x, float))[None, :]
@@ -142,9 +176,13 @@ def ks_bootstrap(x, fit, cdf, sample, n_gof=100, seed=None):
     d = float(_ks(xs, cdf(xs, theta))[0])
     if n_gof <= 0:
         return d, np.nan
-    X = np.sort(sample(theta[0], (int(n_gof), xs.shape[1]), g), axis=1)
+    n = xs.shape[1]
+    m = n if size is None else int(min(max(int(size), 1), n))
+    X = np.sort(sample(theta[0], (int(n_gof), m), g), axis=1)
     th = np.asarray(fit(X), float)
-    dstar = _ks(X, cdf(X, th))
+    dstar = _ks(X, (null_cdf or cdf)(X, th))
+    if m < n:   # on the scale of the asymptotic law: sqrt(m) D*_m against sqrt(n) D_n
+        dstar = dstar * np.sqrt(m / n)
     return d, float((1 + np.sum(dstar >= d - 1e-12)) / (1 + int(n_gof)))
 
 
@@ -181,9 +219,9 @@ def tail_verdict(hill_hi, ks_pvalue, level=0.05):
     return s
 
 
-def gof_columns(x, fit, cdf, sample, ppf, n_gof, g):
+def gof_columns(x, fit, cdf, sample, ppf, n_gof, g, size=None, null_cdf=None):
     """The GOF_COLUMNS of one fit (KS + bootstrap p, tail quantiles, Hill, verdict)."""
-    d, p = ks_bootstrap(x, fit, cdf, sample, n_gof, g)
+    d, p = ks_bootstrap(x, fit, cdf, sample, n_gof, g, size=size, null_cdf=null_cdf)
     h = hill_estimator(x).iloc[0]
     row = {"ks_stat": d, "ks_pvalue": p, "n_gof": int(n_gof)}
     row.update(tail_quantiles(x, ppf))

@@ -383,9 +383,30 @@ def _stable_cdf(m, g):
     return cdf
 
 
-def _stable_gof(x, point, method, beta, n_gof, g):
+def _fresh_cdf(m, g):
+    """Model CDF from a new reference sample of size m for every row (the null of a
+    subsampled bootstrap: its Monte-Carlo error is drawn afresh with each sample)."""
+    def cdf(X, th):
+        V, W = _uniforms(g, (X.shape[0], m))
+        ref = np.sort(_cms(th[:, 0, None], th[:, 1, None], V, W), axis=1)
+        c, d = th[:, 2, None], th[:, 3, None]
+        one = np.abs(th[:, 0, None] - 1) < 1e-9
+        shift = d + np.where(one, (2 / np.pi) * th[:, 1, None] * c * np.log(c), 0.0)
+        Z = (X - shift) / c
+        return np.stack([np.searchsorted(r, z, side="right") for r, z in zip(ref, Z)]) / m
+    return cdf
+
+
+def _stable_gof(x, point, method, beta, n_gof, g, size=None):
     a, b, c, d = point
     m = int(min(max(10000, 2 * x.size), 100000))
+    null_cdf = None
+    if size is not None and size < x.size:
+        # The data's KS distance is to a Monte-Carlo CDF of m values, whose error adds to the
+        # sample's a term of relative size sqrt(n / m). The smaller bootstrap samples (size s)
+        # get references of s m / n values, drawn afresh for each, so that sqrt(s) D* carries
+        # the same term in law as sqrt(n) D (granet's own construction).
+        null_cdf = _fresh_cdf(max(int(round(size * m / x.size)), 100), g)
 
     def sample(th, size, gen):
         return _stable_draw(np.asarray(th, float)[None, :], *_uniforms(gen, size))
@@ -394,7 +415,8 @@ def _stable_gof(x, point, method, beta, n_gof, g):
         return stable_ppf(p, a, b, loc=d, scale=c)
 
     fit = _stable_refit(method, beta)
-    return gof_columns(x, fit, _stable_cdf(m, g), sample, ppf, n_gof, g)
+    return gof_columns(x, fit, _stable_cdf(m, g), sample, ppf, n_gof, g, size=size,
+                       null_cdf=null_cdf)
 
 
 def _cdf_quiet(z, a, b):
@@ -490,7 +512,7 @@ def stable_ppf(p, gamma, beta, loc=0.0, scale=1.0):
 
 
 def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=100,
-               min_n=MIN_STABLE):
+               min_n=MIN_STABLE, gof_size=None):
     """Fit a Lévy-stable law, with bootstrap intervals and a goodness-of-fit test.
 
     Provenance: the law is the paper's Eq. (17); the estimators are McCulloch (1986),
@@ -525,6 +547,12 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=
         Parametric-bootstrap samples of the KS test (0: statistic only,
         p-value NaN). Each is drawn from the fitted law and refitted with the
         same ``method``.
+    gof_size : int, optional
+        Size of the KS test's bootstrap samples (default: the sample's own). A smaller size
+        s tests √n D against √s D* (the statistic's asymptotic law,
+        :mod:`granet.analysis._gof`); the Monte-Carlo reference CDF of each
+        bootstrap sample then has s·m/n values (m that of the data, 2n clipped to
+        [10⁴, 10⁵]), drawn afresh per sample, so that its error enters both statistics alike.
     min_n : int
         Smallest sample for which γ is reported (default 200, and never
         below 10); a smaller sample, a constant one, or one whose central
@@ -594,7 +622,7 @@ def fit_stable(x, method="cf", beta=None, n_boot=200, ci=0.95, seed=None, n_gof=
         ok = np.isfinite(reps).all(axis=1)   # replicates an estimator could not fit are left out
         bounds = (np.percentile(reps[ok], [lo, 100 - lo], axis=0).T if ok.sum() >= 2
                   else np.full((5, 2), np.nan))
-    gof = _stable_gof(x, point, method, beta, int(n_gof), g)
+    gof = _stable_gof(x, point, method, beta, int(n_gof), g, size=gof_size)
     point = tuple(point) + (float(_loc0(*point)),)
     row = {"n": x.size, "method": method}
     for k, name in enumerate(("gamma", "beta", "scale", "loc", "loc0")):

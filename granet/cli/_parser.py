@@ -61,6 +61,10 @@ _count = _whole_number(0, "a whole number >= 0")
 _line_number = _whole_number(0, "a line number", "a line number >= 0")
 
 
+def _count_or_auto(text):
+    return "auto" if text == "auto" else _whole_number(0, "a whole number >= 0 or auto")(text)
+
+
 def _frame(text):
     if text in ("first", "last", "all"):
         return text
@@ -184,8 +188,11 @@ def _add_analyze(sub, cmd):
     p.add_argument("--box", default=None,
                    help="horizontal periods W or W1,W2 (default: from the file, else open)")
     p.add_argument("--seed", type=_count, default=0, help="seed of random rules and bootstraps")
-    p.add_argument("--n-boot", type=_count, default=100, dest="n_boot",
-                   help="bootstrap replicates of the per-layer fits")
+    p.add_argument("--n-boot", type=_count_or_auto, default="auto", dest="n_boot",
+                   help="bootstrap replicates of the per-layer fits; auto: sized to the data "
+                        "(50-200 replicates, and goodness-of-fit samples of 10^4 values with "
+                        "sqrt(n)-scaled KS distances above 10^4 grains); a number: that many, "
+                        "with full-size goodness-of-fit samples (slower)")
     p.add_argument("--no-fragility", action="store_false", dest="fragility",
                    help="skip the fragility response (removing the central grain and "
                         "re-settling what rested on it)")

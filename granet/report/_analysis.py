@@ -1,6 +1,7 @@
 """The whole analysis of one packing: network, weights, layers, statistics, as tables."""
 
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
@@ -9,7 +10,8 @@ from .. import analysis as an
 from .. import io as gio
 from .._errors import GranetError, GranetWarning, InputError
 from .._progress import bar as progress_bar
-from .._validate import number, seed_value
+from .._validate import number, seed_value, threads
+from ..analysis._gof import GOF_SIZE
 from ..layering import layers
 from ..network import contacts as find_contacts
 from ..network import navigation_map
@@ -194,7 +196,7 @@ class Analysis:
 
 
 def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=0,
-            neighbours="set", n_boot=100, fragility=True, progress=None, source=None,
+            neighbours="set", n_boot="auto", fragility=True, progress=None, source=None,
             orientation="down", n_gof=100, vector_mu=None, provenance=None, down="packing",
             vector_samples=0, n_draws=20):
     """Run the whole pipeline on one packing and collect its tables.
@@ -226,8 +228,17 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         How contacts are oriented (see :func:`granet.transmission`): by height
         along gravity, by the supports recorded with K (generated packings),
         or by the measured vector forces (``rule="measured"``).
-    n_boot : int
-        Bootstrap replicates of the per-layer stable fits.
+    n_boot : int or "auto"
+        Bootstrap replicates of the per-layer stable fits. ``"auto"`` (default)
+        sizes the bootstraps to the data: ⌈10⁷ / N⌉ replicates clipped to
+        [50, 200] for N weight ratios in all (:func:`granet.analysis.fit_layers`),
+        and the goodness-of-fit tests of the pooled fits draw their ``n_gof``
+        samples with :data:`granet.analysis._gof.GOF_SIZE` = 10⁴ values when
+        the sample is larger, testing √n D against √m D* (the KS statistic's
+        asymptotic law, valid for these regular estimators; see
+        :mod:`granet.analysis._gof`). An integer: that many replicates, and
+        full-size goodness-of-fit samples (the slower exact-size test). The
+        parameters record which (``n_boot``, ``n_boot_used``, ``gof_sample``).
     n_gof : int
         Parametric-bootstrap samples of the goodness-of-fit p-values of the
         pooled fits (and of the per-layer fits when ``n_boot`` > 0).
@@ -294,7 +305,10 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
     rule = parse_rule(rule)
     spec = parse_load(load)
     seed_value(seed)
-    n_boot = number(n_boot, "n_boot", lo=0, integer=True)
+    if not (isinstance(n_boot, str) and n_boot == "auto"):
+        if isinstance(n_boot, str):
+            raise InputError(f"n_boot must be a whole number >= 0 or 'auto', got {n_boot!r}")
+        n_boot = number(n_boot, "n_boot", lo=0, integer=True)
     vector_samples = number(vector_samples, "vector_samples", lo=0, integer=True)
     measured = forces is not None and np.ndim(forces) == 2
     if down is None:
@@ -340,7 +354,8 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         bar.update()
         bar.set_postfix_str(steps[5])
         skipped = {}
-        tables = _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof)
+        boot = {}
+        tables = _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof, boot)
         bar.update()
         bar.set_postfix_str(steps[6])
         if not fragility:
@@ -372,6 +387,8 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         "dimension": pk.dim, "rule": rule if isinstance(rule, str) else f"{rule[0]}:{rule[1]}",
         "orientation": orientation, "gravity": "in the plane",
         "load": load or "none", "seed": seed, "neighbours": neighbours, "n_boot": n_boot,
+        "n_boot_used": boot.get("n_boot", n_boot), "n_gof": n_gof,
+        "gof_sample": boot.get("gof_sample", ""),
         "box": "open" if pk.box is None else " × ".join(f"{b:g}" for b in pk.box),
         "down": " ".join(f"{d:g}" for d in pk.down),
         **{k: v for k, v in (provenance or {}).items() if v is not None},
@@ -403,10 +420,26 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
                     forces=np.asarray(forces, float) if measured else None)
 
 
-def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100):
+def _boot_sizes(v, n_boot, n_gof):
+    """The per-layer bootstrap replicates and the pooled fits' goodness-of-fit sample size (None:
+    the sample's own) for ``n_boot`` (an int, or "auto"), with the report's wording of them."""
+    n = int(np.isfinite(v).sum())
+    if n_boot != "auto":
+        return int(n_boot), None, f"{n_gof} parametric-bootstrap samples of the full size"
+    nb = int(np.clip(np.ceil(1e7 / max(n, 1)), 50, 200))
+    if n <= GOF_SIZE:
+        return nb, None, f"{n_gof} parametric-bootstrap samples of the full size (n_boot='auto')"
+    return nb, GOF_SIZE, (f"{n_gof} parametric-bootstrap samples of {GOF_SIZE} values each, "
+                          "sqrt(n)-scaled KS distances (n_boot='auto')")
+
+
+def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100, boot=None):
     """The report's tables; a section that cannot be computed gets its reason in ``skipped``."""
     w = np.asarray(res.weights)
     v = an.normalised_weights(w, lay)
+    n_boot, gof_size, said = _boot_sizes(v, n_boot, n_gof)
+    if boot is not None:
+        boot.update(n_boot=n_boot, gof_sample=said)
     grains = gio.grain_results(pk, res, lay, load=np.asarray(res.load), v=v)
     T = res.transmission
     ids = np.asarray(pk.ids)
@@ -415,7 +448,16 @@ def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100):
     edges.insert(3, "supporter_id", ids[T.supporters])
     if pk.n == 0:
         skipped["figures"] = "the packing has no grains: nothing to draw"
-    fits = _pooled_fits(v, n_gof, seed)
+    # The pooled fits and the per-layer fits are independent (each seeds its own generator):
+    # on two threads (their numpy work releases the GIL), with the same numbers. The warnings
+    # filter is process-wide, so it is set here, once, for both (the per-layer fits' RuntimeWarnings
+    # are expected: layers too small for a quantity); only the pooled thread sets filters inside.
+    with warnings.catch_warnings(), ThreadPoolExecutor(max_workers=min(2, threads(None))) as pool:
+        warnings.simplefilter("ignore", RuntimeWarning)
+        per = (pool.submit(an.fit_layers, w, lay, n_boot=n_boot, seed=seed,
+                           n_gof=n_gof if n_boot else 0) if lay.n_layers else None)
+        fits = _pooled_fits(v, n_gof, seed, gof_size)
+        per = per.result() if per is not None else None
     if fits.empty:
         skipped["fits"] = _why_no_fit(pk, v)
     st = fits[fits.law == "stable"]
@@ -426,9 +468,6 @@ def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100):
         skipped["layers"] = ("no grain was reached from the load set (the packing has no grains)"
                              if pk.n == 0 else "no layers: no grain was reached from the load set")
     else:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            per = an.fit_layers(w, lay, n_boot=n_boot, seed=seed, n_gof=n_gof if n_boot else 0)
         per = per.drop(columns=["n_grains"]).add_prefix("fit_").rename(columns={"fit_layer": "layer"})
         conc = an.load_concentration(w, lay).drop(columns=["n_grains"])
         out = table.merge(per, on="layer", how="left").merge(conc, on="layer", how="left")
@@ -645,26 +684,36 @@ _GOF_KEEP = ["ks_stat", "ks_pvalue", "n_gof", "q_obs_0_1", "q_fit_0_1", "q_obs_9
              "hill", "hill_lo", "hill_hi", "tail_evidence"]
 
 
-def _pooled_fits(v, n_gof=100, seed=0):
-    """Pooled fits of P(v): one row per law with its parameters and goodness of fit."""
+def _pooled_fits(v, n_gof=100, seed=0, gof_size=None):
+    """Pooled fits of P(v): one row per law with its parameters and goodness of fit.
+
+    ``gof_size``: size of the goodness-of-fit bootstrap samples (None: the sample's own);
+    column ``gof_size`` says which size each test used.
+    """
     x = v[np.isfinite(v)]
     rows = []
     spread = x.size and np.ptp(x) > 1e-9 * np.abs(x).max()
+
+    def size(n):
+        return int(n if gof_size is None else min(n, gof_size))
     if (x > 0).sum() >= 10 and spread:
-        g = an.fit_gamma(x, n_boot=0, n_gof=n_gof, seed=seed).iloc[0]
+        g = an.fit_gamma(x, n_boot=0, n_gof=n_gof, seed=seed, gof_size=gof_size).iloc[0]
         rows.append({"law": "gamma", "n": int(g["n"]), "k": g["k"], "mean": g["mean"],
-                     "var": g["var"], "note": "", **{c: g[c] for c in _GOF_KEEP}})
+                     "var": g["var"], "note": "", "gof_size": size(g["n"]),
+                     **{c: g[c] for c in _GOF_KEEP}})
     if (x > 1).sum() >= 5 and spread:
-        e = an.fit_exponential_tail(x, v_min=1.0, n_boot=0, n_gof=n_gof, seed=seed).iloc[0]
+        e = an.fit_exponential_tail(x, v_min=1.0, n_boot=0, n_gof=n_gof, seed=seed,
+                                    gof_size=gof_size).iloc[0]
         rows.append({"law": "exponential", "n": int(e["n_tail"]), "decay": e["decay"],
-                     "v_min": e["v_min"], "note": "", **{c: e[c] for c in _GOF_KEEP}})
+                     "v_min": e["v_min"], "note": "", "gof_size": size(e["n_tail"]),
+                     **{c: e[c] for c in _GOF_KEEP}})
     if x.size >= 10 and spread:
-        s = an.fit_stable(x, n_boot=0, n_gof=n_gof, seed=seed).iloc[0]
+        s = an.fit_stable(x, n_boot=0, n_gof=n_gof, seed=seed, gof_size=gof_size).iloc[0]
         rows.append({"law": "stable", "n": int(s["n"]), "gamma": s["gamma"], "beta": s["beta"],
                      "scale": s["scale"], "loc": s["loc"], "note": s["note"],
-                     **{c: s[c] for c in _GOF_KEEP}})
+                     "gof_size": size(s["n"]), **{c: s[c] for c in _GOF_KEEP}})
     cols = ["law", "n", "k", "mean", "var", "decay", "v_min", "gamma", "beta", "scale", "loc",
-            *_GOF_KEEP, "note"]
+            *_GOF_KEEP, "gof_size", "note"]
     return pd.DataFrame(rows, columns=cols)
 
 

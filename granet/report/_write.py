@@ -5,12 +5,14 @@ import json
 import os
 import shutil
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from .._errors import InputError
 from .._progress import bar as progress_bar
+from .._validate import threads
 from ..io import write_table
 from ..io._common import clean_stale, temp_prefix, usual_mode
 
@@ -135,11 +137,18 @@ def write(a, out, formats=("csv", "parquet"), progress=None):
         raise InputError(f"formats must be a non-empty subset of ('csv', 'parquet'), got {formats}")
     out = Path(out)
     names = []
-    with atomic_directory(out) as tmp:
+    # Parquet files are written on a second thread (Arrow's encoding releases the GIL) while
+    # this one writes the CSV files and draws the figures; the pool is shut down (every file
+    # finished or its error raised) before the folder is renamed or removed.
+    with atomic_directory(out) as tmp, ThreadPoolExecutor(max_workers=1) as pool:
+        jobs = []
         for name, df in progress_bar(progress, iterable=a.tables.items(), desc="tables", leave=False):
             for fmt in formats:
                 fname = f"{name}.{fmt}"
-                write_table(tmp / fname, df)
+                if fmt == "parquet" and threads(None) > 1:
+                    jobs.append(pool.submit(write_table, tmp / fname, df))
+                else:
+                    write_table(tmp / fname, df)
                 names.append(fname)
         meta = {"parameters": {k: _jsonable(v) for k, v in a.parameters.items()},
                 "summary": {k: _jsonable(v) for k, v in a.summary.items()},
@@ -148,5 +157,8 @@ def write(a, out, formats=("csv", "parquet"), progress=None):
         names.append("parameters.json")
         from ._html import render
 
-        (tmp / "report.html").write_text(render(a, files=names), encoding="utf-8")
+        page = render(a, files=names)
+        for job in jobs:
+            job.result()
+        (tmp / "report.html").write_text(page, encoding="utf-8")
     return out / "report.html"

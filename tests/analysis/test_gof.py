@@ -86,3 +86,55 @@ def test_hill_input_checks():
     assert np.isnan(ga.hill_estimator([1.0, 2.0]).alpha[0])
     with pytest.raises(InputError):
         ga.hill_estimator(np.arange(1.0, 100.0), k=200)
+
+
+def _exp_args():
+    return (lambda X: X.mean(axis=1, keepdims=True), lambda X, th: stats.expon.cdf(X, scale=th),
+            lambda th, size, g: g.exponential(th[0], size))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_subsampled_bootstrap_agrees_with_the_full_size_one(seed):
+    # the reference: the parametric bootstrap at the sample's own size (n = 30000), against
+    # samples of m = 1500 with sqrt(n)-scaled distances; same data, 400 samples each (p to +-0.025)
+    from granet.analysis._gof import ks_bootstrap
+
+    x = np.random.default_rng(seed).exponential(2.0, 30_000)
+    if seed == 2:   # off the null: a Gamma(1.3) sample, rejected by both
+        x = np.random.default_rng(seed).gamma(1.3, 1.0, 30_000)
+    d, p_full = ks_bootstrap(x, *_exp_args(), n_gof=400, seed=10)
+    d2, p_sub = ks_bootstrap(x, *_exp_args(), n_gof=400, seed=11, size=1500)
+    assert d2 == d
+    assert abs(p_full - p_sub) < 0.12
+    if seed == 2:
+        assert p_full < 0.01 and p_sub < 0.01
+
+
+def test_subsampled_null_matches_stephens_critical_values():
+    # literature reference: Stephens (1974, JASA 69, 730) for the exponential with estimated mean,
+    # the 5 % and 1 % points of (D - 0.2/n)(sqrt n + 0.26 + 0.5/sqrt n) are 1.094 and 1.308.
+    # p-values from the subsampled bootstrap at data of those distances are 5 % and 1 %.
+    from granet.analysis._gof import ks_bootstrap
+
+    n = 40_000
+    x = stats.expon.ppf((np.arange(n) + 0.5) / n)    # D = 1/(2n): at the mean it fits exactly
+    for crit, level in ((1.094, 0.05), (1.308, 0.01)):
+        target = crit / (np.sqrt(n) + 0.26 + 0.5 / np.sqrt(n)) + 0.2 / n
+        fit = lambda X: X.mean(axis=1, keepdims=True)   # noqa: E731
+        # a CDF shifted by `target` at the median of the data gives the data that distance
+        cdf_data = lambda X, th: np.clip(stats.expon.cdf(X, scale=th) + target, 0, 1)  # noqa: E731
+        d, p = ks_bootstrap(x, fit, cdf_data, _exp_args()[2], n_gof=2000, seed=3, size=2000,
+                            null_cdf=_exp_args()[1])
+        assert abs(d - target) < 1e-3
+        assert abs(p - level) < 2.6 * np.sqrt(level * (1 - level) / 2000) + 0.006, (crit, p)
+
+
+def test_stable_subsampled_goodness_of_fit_agrees_with_the_full_size_one():
+    x = levy_stable.rvs(1.6, 0.6, size=25_000, random_state=4)
+    full = ga.fit_stable(x, n_boot=0, n_gof=100, seed=0).iloc[0]
+    sub = ga.fit_stable(x, n_boot=0, n_gof=100, seed=0, gof_size=2500).iloc[0]
+    same = ["gamma", "beta", "scale", "loc", "ks_stat", "q_fit_1", "q_fit_99", "hill"]
+    assert [sub[c] for c in same] == [full[c] for c in same]
+    assert abs(full.ks_pvalue - sub.ks_pvalue) < 0.25
+    g = np.random.default_rng(1).gamma(2.0, 0.5, 25_000)   # no heavy tail: rejected by both
+    assert ga.fit_stable(g, n_boot=0, n_gof=50, seed=0, gof_size=2500).ks_pvalue[0] < 0.05

@@ -316,3 +316,27 @@ def test_undersupported_count_is_explained():
     assert n > 0
     assert f"{n} grains off the floor have fewer than D = 2 supports with orientation 'down': a " \
            "contact at equal height carries nothing" in html.unescape(a.to_html())
+
+
+def test_auto_bootstrap_agrees_with_the_full_size_path(monkeypatch):
+    # n_boot="auto" (the fast path) against n_boot=<int> (full-size goodness-of-fit samples):
+    # with the subsample size lowered below the packing's size, every number of every table is
+    # the same except the pooled fits' p-values (and the verdicts built on them), which agree
+    # within their Monte-Carlo error (100 samples each)
+    import granet.report._analysis as ra
+
+    pk, K = gn.generate.deposition(1500, radii=(0.8, 1.2), seed=5)
+    monkeypatch.setattr(ra, "GOF_SIZE", 400)
+    fast = gr.analyze(pk, K, seed=2, fragility=False)
+    assert fast.parameters["n_boot"] == "auto" and fast.parameters["n_boot_used"] == 200
+    assert "400 values" in fast.parameters["gof_sample"]
+    full = gr.analyze(pk, K, seed=2, fragility=False, n_boot=200)
+    assert "full size" in full.parameters["gof_sample"]
+    for name, t in full.tables.items():
+        f = fast.tables[name]
+        if name == "fits":
+            assert f.gof_size.tolist() == [min(n, 400) for n in t.n] and (t.gof_size == t.n).all()
+            assert (f.ks_pvalue - t.ks_pvalue).abs().max() < 0.25
+            f = f.drop(columns=["ks_pvalue", "tail_evidence", "gof_size"])
+            t = t.drop(columns=["ks_pvalue", "tail_evidence", "gof_size"])
+        pd.testing.assert_frame_equal(f, t, check_exact=True, obj=name)
