@@ -160,7 +160,11 @@ def render(a, files=(), dpi=100):
         "parametric-bootstrap p-value (samples drawn from the fit and refitted); observed "
         "against fitted quantiles at 0.1 % and 99.9 %; Hill tail index (k = ⌊√n⌋ largest "
         "values; a Lévy-stable law with γ &lt; 2 has index γ &lt; 2). A parameter of a "
-        "rejected fit does not describe the data.</p>" + why("fits") +
+        "rejected fit does not describe the data."
+        + (f" Bootstrap: {html.escape(str(p['gof_sample']))}; "
+           f"{html.escape(str(p.get('n_boot_used', '')))} replicates per layer (n_boot = "
+           f"{html.escape(str(p.get('n_boot', '')))})." if p.get("gof_sample") else "")
+        + "</p>" + why("fits") +
         f'<div class="scroll">{table_html(t["fits"].dropna(axis=1, how="all"))}</div></section>',
         "<section><h2>Per layer</h2><p>n⁺/n⁻ means over the elements of the layer, c_α and "
         "σ_α of the recursive solution, grain weights w and element weights W, per-layer "
