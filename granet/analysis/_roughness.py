@@ -186,7 +186,11 @@ def _exponent(sf, r_max):
     sel = (sf.r > 0) & (sf.r <= r_max) & (sf.G > 0)
     if sel.sum() < 3:
         return np.nan
-    return float(np.polyfit(np.log(sf.r[sel]), np.log(sf.G[sel]), 1)[0])
+    # the least-squares slope in closed form (np.polyfit's LAPACK call starts BLAS threads
+    # that cost ~10 ms for these few points, once per layer)
+    u, v = np.log(sf.r[sel]), np.log(sf.G[sel])
+    u = u - u.mean()
+    return float(u @ (v - v.mean()) / (u @ u))
 
 
 def _summary(grid, hp, r_max=None):

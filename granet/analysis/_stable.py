@@ -242,12 +242,15 @@ def _cf_bootstrap(x, point, beta, n_boot, g, chunk=25):
     CF terms of the sample standardised by the point estimate."""
     a, b, c, d = point
     E = np.exp(1j * np.outer((x - d) / c, _CF_T))  # (n, K)
+    # two real products, not one integer-by-complex one: numpy sends that to a multithreaded
+    # complex BLAS product whose thread start-up costs ~100x the arithmetic at these sizes
+    Er, Ei = np.ascontiguousarray(E.real), np.ascontiguousarray(E.imag)
     out = []
     for s in range(0, n_boot, chunk):
         m = min(chunk, n_boot - s)
         idx = g.integers(0, x.size, size=(m, x.size)) + np.arange(m)[:, None] * x.size
-        counts = np.bincount(idx.ravel(), minlength=m * x.size).reshape(m, x.size)
-        phi = counts @ E / x.size
+        counts = np.bincount(idx.ravel(), minlength=m * x.size).reshape(m, x.size).astype(float)
+        phi = (counts @ Er + 1j * (counts @ Ei)) / x.size
         a1, b1, c1, d1 = _cf_regress(phi, beta)
         out.append(np.column_stack([a1, b1, c * c1, d + c * d1]))
     return np.vstack(out)
@@ -348,11 +351,16 @@ def _cms(a, b, V, W):
     B = np.arctan(b * t) / aa
     S = (1 + (b * t) ** 2) ** (1 / (2 * aa))
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        x = (S * np.sin(aa * (V + B)) / np.cos(V) ** (1 / aa)
-             * (np.cos(V - aa * (V + B)) / W) ** ((1 - aa) / aa))
+        if one.all():   # each branch only where it is used (the same values, half the work)
+            x = None
+        else:
+            x = (S * np.sin(aa * (V + B)) / np.cos(V) ** (1 / aa)
+                 * (np.cos(V - aa * (V + B)) / W) ** ((1 - aa) / aa))
+        if not one.any():
+            return x
         h = np.pi / 2 + b * V
         x1 = (2 / np.pi) * (h * np.tan(V) - b * np.log((np.pi / 2) * W * np.cos(V) / h))
-    return np.where(one, x1, x)
+    return x1 if x is None else np.where(one, x1, x)
 
 
 def _stable_draw(th, V, W):
