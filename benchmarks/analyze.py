@@ -1,27 +1,50 @@
 """``granet analyze`` end to end against the pipeline alone, in one run.
 
-    python benchmarks/analyze.py [--n 200000] [--million] [--no-permuted] [--profile]
+    python benchmarks/analyze.py [--n 200000] [--dims 2,3] [--million | --only-million]
+                                 [--no-permuted] [--n-boot auto|N] [--profile]
 
-A periodic 2D sequential deposition (``gn.generate.deposition``, radii U[0.8, 1.2]) is
-written as grains + contacts CSV (setup, not timed). Then, in the same process and in
-this order, with grain ids as generated and then randomly permuted (rows shuffled, as
-users' files come):
+A periodic sequential deposition (``gn.generate.deposition``, radii U[0.8, 1.2]; 2D and 3D)
+is written as grains + contacts CSV with its grain ids randomly permuted (rows shuffled, as
+users' files come; ``--no-permuted``: as generated), setup not timed. Then, in the same
+process and in this order:
 
 - the pipeline alone (the baseline): read the two files, navigation map C, transmission
   Q, propagation w, layers;
-- ``granet analyze GRAINS CONTACTS -o OUT`` (in-process ``granet.cli.main``: the same
-  reading and pipeline, then the statistics, fragility, figures, HTML and tables).
+- ``granet analyze GRAINS CONTACTS -o OUT --n-boot auto`` (in-process ``granet.cli.main``: the
+  same reading and pipeline, then the statistics, fragility, figures, HTML and tables).
 
-Printed: both times, their ratio (target <= 3) and the peak resident memory of the analyze
-run (VmHWM, reset before it through /proc/self/clear_refs; it includes the interpreter and
-the compiled libraries) per grain (target <= 2 kB), with the load average of the shared
-machine. ``--million``: also 10⁶ grains. ``--profile``: the top functions of analyze.
+Printed: both wall times and CPU times (all threads), their ratios (target <= 3) and the
+peak resident memory of the analyze run (VmHWM, reset before it through
+/proc/self/clear_refs; it includes the interpreter, the compiled libraries and what the
+process held before, printed as "before it") per grain (target <= 2 kB), with the load
+average of the shared machine. ``--million``: also 10⁶ grains. ``--profile``: the top
+functions of analyze (cProfile: the main thread only).
 
-Measured 2026-12-25 (branch h-stats, 2 cores shared, load average 9-15 during the run, so
-both times are inflated and noisy): N = 2·10⁵, 401 layers: pipeline 49.0 s / analyze
-202 s (ratio 4.1), ids permuted 20.1 s / 106 s (ratio 5.3); peak RSS 1976 / 2263 MB
-(10-12 kB per grain). Targets (3 x, 2 kB/grain) not met: the rest is the pooled fits'
-bootstraps at full N, writing the CSV tables and the HTML (profile with --profile).
+Measured 2026-12-25 (2 cores shared by ~7 sessions, load average 8-17, so wall times are
+inflated and noisy; the CPU-time ratio is the steadier number), ids permuted:
+
+==================  ==================  ==================  ==========================
+N, dimension        before (h-stats)    after: wall ratio   after: peak RSS
+                                        (CPU ratio)         (above the process before)
+==================  ==================  ==================  ==========================
+2·10⁵, 2D           4.1-5.3, 10-12 kB   3.64 (4.67)         5.9 kB/grain (2.6)
+2·10⁵, 3D           --                  1.73 (2.27) [#]_    20.3 kB/grain (15.8)
+10⁶, 2D             --                  2.93 (4.07)         3.1 kB/grain (2.2)
+==================  ==================  ==================  ==========================
+
+.. [#] at commit 5239fab, before the BLAS change (which only makes the statistics cheaper).
+
+Before, the 2D profile at 2·10⁵ (cProfile, 86 s CPU / 244 s wall, 1.6 GB): the pooled fits'
+goodness-of-fit bootstraps at full N 58 s wall (100 samples of 2·10⁵ stable and Gamma
+variates, 1 GB of temporaries), per-layer fits 30 s, CSV writing 47 s (pandas' per-value
+%.17g), HTML 17 s, a second navigation map for the fragility 24 s. After: ``n_boot="auto"``
+(goodness of fit on samples of 10⁴, √n-scaled), pooled and per-layer fits on two threads,
+Arrow's float formatting for CSV, Parquet on a second thread, no multithreaded BLAS calls
+on tiny matrices in the per-layer bootstrap and roughness (CPU 86 -> 48 s). What is left:
+the fragility's second navigation map of the whole re-settled packing (~ the pipeline's own
+map again), the figures (matplotlib, ~7 s CPU), the per-layer fits' own-null bootstraps
+(10⁴-value reference per replicate), and in 3D the navigation map's memory (the pipeline's
+own peak, not the report's).
 """
 
 import argparse
@@ -88,7 +111,8 @@ def one(n, label, g, c, out, box, profile=False, n_boot="auto"):
     print(f"  {label:16s} pipeline {t_pipe:6.1f} s (cpu {c_pipe:6.1f})  analyze {t_an:6.1f} s "
           f"(cpu {c_an:6.1f})  ratio {t_an / t_pipe:4.2f}, cpu {c_an / c_pipe:4.2f} (target <= 3)"
           f"  peak RSS {peak:5.0f} MB = {peak * 2**20 / n / 1e3:5.2f} kB/grain (target <= 2; "
-          f"{base:.0f} MB before)  load {os.getloadavg()[0]:.1f}", flush=True)
+          f"{base:.0f} MB before it, {(peak - base) * 2**20 / n / 1e3:.2f} kB/grain above)  "
+          f"load {os.getloadavg()[0]:.1f}", flush=True)
 
 
 def bench(n, dim=2, permuted=True, profile=False, seed=0, n_boot="auto"):
