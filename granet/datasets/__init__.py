@@ -194,7 +194,7 @@ def make(target, which=None):
     man["default"] = DEFAULT
     man["format"] = ("granet normal form CSV: grains id,x,y[,z],r,mass,on_floor (mass = proper weight w0), "
                      "periodic ones with a first line '# granet periods: L...'; contacts i,j,sender[,q]; "
-                     "floats with 17 significant digits")
+                     "floats as the shortest decimal that reads back as the same double")
     from ..io._api import atomic_path
 
     with atomic_path(man_path) as tmp:

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from granet import io as gio
+from granet.io._api import EXACT_FLOATS
 from granet.io.tables._csv_write import float_text, write_csv
 
 
@@ -60,9 +61,10 @@ def test_same_table_back_as_pandas_writer(sep):
     ours, theirs = io.StringIO(), io.StringIO()
     write_csv(ours, df, sep=sep)
     df.to_csv(theirs, sep=sep, index=False, float_format="%.17g")
-    a = pd.read_csv(io.StringIO(ours.getvalue()), sep=sep, keep_default_na=False, na_values=[""])
+    a = pd.read_csv(io.StringIO(ours.getvalue()), sep=sep, keep_default_na=False, na_values=[""],
+                    **EXACT_FLOATS)
     b = pd.read_csv(io.StringIO(theirs.getvalue()), sep=sep, keep_default_na=False,
-                    na_values=[""])
+                    na_values=[""], **EXACT_FLOATS)
     pd.testing.assert_frame_equal(a, b, check_exact=True)
     assert _bits(a.x).tolist() == _bits(df.x).tolist()
     # without float columns the text is pandas' own, character for character
@@ -84,4 +86,5 @@ def test_other_columns_fall_back_to_pandas_with_the_same_numbers(tmp_path, df):
     gio.write_table(path, df)
     ref = tmp_path / "ref.csv"
     df.to_csv(ref, index=False, float_format="%.17g")
-    pd.testing.assert_frame_equal(pd.read_csv(path), pd.read_csv(ref), check_exact=True)
+    pd.testing.assert_frame_equal(pd.read_csv(path, **EXACT_FLOATS), pd.read_csv(ref, **EXACT_FLOATS),
+                                  check_exact=True)
