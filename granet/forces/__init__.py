@@ -36,11 +36,20 @@ conic program to name its grains. HiGHS (``method="lp"``, minimum total
 normal force) is exact for polyhedral cones (μ = 0 or 2D) but took 500 s
 against 22 s for the conic solve on a 3000-grain 2D deposition. Interior-point solutions are
 accurate only to about the square root of the duality gap near active
-constraints, so the active set is read off (at the widest gap of the
-constraint values) and the least-norm problem solved exactly on it; in 3D,
-where a contact on its cone also turns around it, failing that by Newton
-steps within the active faces; failing both, alternating projections
-between the balance equations and the cones. Either way, balance to 1e-9
+constraints, so the network is made exact from the interior point's
+multipliers ``y`` of the balance rows: the least-norm network is the
+projection of ``Aᵀy`` onto the cones for the ``y`` maximising the concave
+dual, and semismooth Newton steps on it (one sparse symmetric factorisation
+of ``A J Aᵀ`` each, J the projection's Jacobian) reach balance in one or two
+steps; the network is then in the cones and optimal by construction, with no
+active set guessed (on a 10⁴-grain 2D deposition reading the active set off
+the interior point had made one near-degenerate contact bound, 4e-3 away
+from the optimum; in 3D the face-restricted polish was optimal only to the
+interior point's accuracy, ~1e-6 of the weight). Failing that, the active set is read off
+(at the widest gap of the constraint values) and the least-norm problem
+solved exactly on it; in 3D, failing that, by Newton steps within the
+active faces (one factorisation serving all rounds); failing all,
+alternating projections between the balance equations and the cones. Either way, balance to 1e-9
 of the largest weight, f_n ≥ 0 and the cones are checked before a network
 is returned.
 

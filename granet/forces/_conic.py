@@ -6,7 +6,8 @@ import scipy.sparse.linalg as spla
 
 from .._errors import GranetError
 
-__all__ = ["cone_rows", "clarabel_solve", "polish", "violations", "active_set_least_norm", "active_set_newton"]
+__all__ = ["cone_rows", "clarabel_solve", "polish", "violations", "active_set_least_norm", "active_set_newton",
+           "dual_newton"]
 
 #: Normal forces below -ACTIVE (scaled by the largest load) in a unique
 #: frictionless solution mean tension: no admissible network exists.
@@ -15,18 +16,27 @@ ACTIVE = 1e-7
 CONE_TOL = 1e-14
 
 
-def cone_rows(m, dim, mu, friction):
+def cone_rows(m, dim, mu, friction, wedge_only=False):
     """Rows ``G`` and cones with ``G x (+ margin) ∈ cones`` for the contact constraints.
 
     2D with friction: ``μ f_n ∓ f_t ≥ 0`` (the exact Coulomb wedge) and
     ``f_n ≥ 0``; 3D: the second-order cone ``(μ f_n, f_t) ∈ SOC(3)``;
     frictionless: ``f_n ≥ 0``. Returns ``(G, kinds)`` with ``kinds`` a list of
     ``("nonneg", rows)`` / ``("soc", size, count)`` blocks in row order.
+    ``wedge_only`` (2D, μ > 0): the two wedge rows per contact alone, the same
+    set (``f_n ≥ 0`` follows from ``μ f_n ≥ |f_t|``) with a third fewer rows
+    for the interior point's KKT system.
     """
     v = dim if friction else 1
     c = np.arange(m) * v
     if not friction:
         return sp.csr_matrix((np.ones(m), (np.arange(m), c)), shape=(m, m * v)), [("nonneg", m)]
+    if dim == 2 and wedge_only and mu > 0:
+        r = np.arange(2 * m).reshape(m, 2)
+        rows = np.concatenate([r[:, 0], r[:, 0], r[:, 1], r[:, 1]])
+        cols = np.concatenate([c, c + 1, c, c + 1])
+        vals = np.concatenate([np.full(m, mu), -np.ones(m), np.full(m, mu), np.ones(m)])
+        return sp.csr_matrix((vals, (rows, cols)), shape=(2 * m, 2 * m)), [("nonneg", 2 * m)]
     if dim == 2:
         r = np.arange(3 * m).reshape(m, 3)
         rows = np.concatenate([r[:, 0], r[:, 1], r[:, 1], r[:, 2], r[:, 2]])
@@ -63,11 +73,14 @@ def _cones(kinds):
 KKT_SOLVER = {2: "qdldl", 3: "faer"}
 
 
-def clarabel_solve(P, q, blocks, tol=1e-12, max_iter=400, dim=3):
+def clarabel_solve(P, q, blocks, tol=1e-12, max_iter=400, dim=3, refine=None, dual=False):
     """Minimise ½xᵀPx + qᵀx subject to ``G x + h ∈ cone`` for each ``(G, h, kinds)`` block.
 
     ``dim`` (of the packing) picks the KKT solver, :data:`KKT_SOLVER`.
-    Returns ``(x, status)``; status is the Clarabel status name.
+    ``refine``: ``(reltol, max_iter)`` of Clarabel's iterative refinement of
+    each KKT solve (default Clarabel's, 1e-13 and 10).
+    Returns ``(x, status)``, with ``dual``: ``(x, z, status)``, ``z`` the
+    multipliers of the rows in block order; status is the Clarabel status name.
     """
     import clarabel
 
@@ -79,6 +92,8 @@ def clarabel_solve(P, q, blocks, tol=1e-12, max_iter=400, dim=3):
     st.max_iter = max_iter
     st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
     st.tol_ktratio = 1e-8
+    if refine is not None:
+        st.iterative_refinement_reltol, st.iterative_refinement_max_iter = float(refine[0]), int(refine[1])
     try:
         st.direct_solve_method = KKT_SOLVER.get(dim, "faer")
     except Exception:  # pragma: no cover - builds without faer
@@ -86,7 +101,8 @@ def clarabel_solve(P, q, blocks, tol=1e-12, max_iter=400, dim=3):
     n = A.shape[1]
     P = sp.csc_matrix((n, n)) if P is None else sp.triu(P).tocsc()
     sol = clarabel.DefaultSolver(P, np.asarray(q, float), A, b, cones, st).solve()
-    return np.asarray(sol.x), str(sol.status).split(".")[-1]
+    status = str(sol.status).split(".")[-1]
+    return (np.asarray(sol.x), np.asarray(sol.z), status) if dual else (np.asarray(sol.x), status)
 
 
 def violations(x, m, dim, mu, friction):
@@ -234,6 +250,7 @@ def active_set_newton(A, b, x, m, dim, mu, friction, tol, active=1e-5, rounds=12
     if not b.size:
         return None
     last = np.inf
+    solver, faces = None, None
     for _ in range(rounds):
         if friction:
             tn = np.linalg.norm(X[:, 1:], axis=1)
@@ -254,8 +271,11 @@ def active_set_newton(A, b, x, m, dim, mu, friction, tol, active=1e-5, rounds=12
         last = res
         Z = _face_basis(X, zero, bound, m, v, mu)
         AZ = (A @ Z).tocsr()
-        try:
-            dz = _LeastNorm(AZ)(r)
+        try:  # the faces move by ~the interior-point error: one factorisation serves every round
+            same = faces is not None and np.array_equal(faces[0], zero) and np.array_equal(faces[1], bound)
+            solver = solver.near(AZ) if same else _LeastNorm(AZ)
+            faces = (zero.copy(), bound.copy())
+            dz = solver(r)
         except RuntimeError:
             return None
         X += (Z @ dz).reshape(m, v)
@@ -265,6 +285,111 @@ def active_set_newton(A, b, x, m, dim, mu, friction, tol, active=1e-5, rounds=12
             tn = np.linalg.norm(X[:, 1:], axis=1)
             if (tn[~zero & ~bound] > mu * X[~zero & ~bound, 0] * (1 + 1e-12)).any():
                 return None
+    return None
+
+
+def _project(z, m, v, mu):
+    """Euclidean projection of per-contact vectors ``(f_n, f_t)`` onto the Coulomb cones.
+
+    Returns the projection and ``(inside, face, w, alpha, s)``: contacts left
+    as they are, contacts put on the cone's surface (tangential direction
+    ``w``, ``f_n = alpha``, ``s = |f_t|`` before), the others go to 0.
+    """
+    Z = z.reshape(m, v)
+    t = Z[:, 0]
+    if v == 1:
+        return np.maximum(t, 0.0), (t > 0, None, None, None, None)
+    u = Z[:, 1:]
+    s = np.linalg.norm(u, axis=1)
+    inside = s <= mu * t
+    face = ~inside & (mu * s > -t)
+    X = np.where(inside[:, None], Z, 0.0)
+    w = np.zeros_like(u)
+    w[face] = u[face] / s[face, None]
+    alpha = (t + mu * s) / (1.0 + mu * mu)
+    X[face, 0] = alpha[face]
+    X[face, 1:] = (alpha[face] * mu * (1.0 - 1e-15))[:, None] * w[face]   # strictly in the cone
+    return X.ravel(), (inside, face, w, alpha, s)
+
+
+def _project_jacobian(info, m, v, mu):
+    """Block-diagonal (generalised) Jacobian of :func:`_project` at its argument."""
+    inside, face, w, alpha, s = info
+    if v == 1:
+        return sp.diags(inside.astype(float))
+    J = np.zeros((m, v, v))
+    J[inside] = np.eye(v)
+    e = np.concatenate([np.ones((m, 1)), mu * w], axis=1)
+    Jf = e[:, :, None] * e[:, None, :] / (1.0 + mu * mu)
+    if v > 2:   # 3D: the projection also turns with the tangential direction
+        coef = np.where(face, alpha * mu / np.where(s > 0, s, 1.0), 0.0)
+        Jf[:, 1:, 1:] += coef[:, None, None] * (np.eye(v - 1)[None] - w[:, :, None] * w[:, None, :])
+    J[face] = Jf[face]
+    r = np.arange(m * v).reshape(m, v)
+    rows = np.broadcast_to(r[:, :, None], (m, v, v)).ravel()
+    cols = np.broadcast_to(r[:, None, :], (m, v, v)).ravel()
+    return sp.csr_matrix((J.ravel(), (rows, cols)), shape=(m * v, m * v))
+
+
+def dual_newton(A, b, y, m, dim, mu, friction, tol, rounds=25):
+    """The exact least-norm network from approximate multipliers ``y`` of its balance rows, or None.
+
+    The least-norm admissible network is ``x = Π(Aᵀ y)`` (Π the projection
+    onto the cones, :func:`_project`) for the ``y`` maximising the concave,
+    once differentiable dual ``bᵀy − ½‖Π(Aᵀ y)‖²`` (Moreau), whose gradient
+    is the balance residual ``b − A x``. Semismooth Newton steps (Hessian
+    ``A J Aᵀ``, J the projection's Jacobian, regularised; one sparse
+    factorisation each) with a backtracking line search take ``y`` from the
+    interior point's multipliers to ``‖b − A x‖∞ ≤ tol`` (to 1e-2 tol, or to
+    tol when a step no longer halves it: the rounding floor), quadratically
+    near the solution: one step from an interior point at 1e-12. The returned ``x`` is then optimal exactly (it is in
+    the cones by construction, and the optimality conditions hold with the
+    multipliers ``y``): no active set is guessed. None if the steps stall
+    (an infeasible or degenerate system: the caller falls back).
+    """
+    v = dim if friction else 1
+    A = A.tocsr()
+    AT = A.T.tocsr()
+    e = A.shape[0]
+    if not e:
+        return None
+    y = np.array(y, float)
+    x, info = _project(AT @ y, m, v, mu)
+    phi = b @ y - 0.5 * (x @ x)
+    last = np.inf
+    for _ in range(rounds):
+        g = b - A @ x
+        res = float(np.abs(g).max())
+        if not np.isfinite(res):
+            return None
+        if res <= 1e-2 * tol or (res <= tol and res >= 0.5 * last):  # at the rounding floor
+            neg, exc = violations(x, m, dim, mu, friction)
+            return x if neg <= 0 and exc <= CONE_TOL else None
+        last = res
+        H = (A @ _project_jacobian(info, m, v, mu) @ AT).tocsc()
+        lam = 1e-12 * max(float(H.diagonal().max()), 1.0) + 1e-2 * min(res, 1.0)
+        try:
+            lu = spla.splu((H + lam * sp.identity(e, format="csc")).tocsc(), permc_spec="MMD_AT_PLUS_A",
+                           diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        except RuntimeError:
+            return None
+        d = lu.solve(g)
+        gd = float(g @ d)
+        if not (np.isfinite(gd) and gd > 0):
+            return None
+        step = 1.0
+        for _ in range(30):
+            yn = y + step * d
+            xn, infon = _project(AT @ yn, m, v, mu)
+            phin = b @ yn - 0.5 * (xn @ xn)
+            # Armijo on the dual; near the solution its increase (~res²) is below the rounding of
+            # its value, and a step halving the residual is taken instead
+            if phin >= phi + 1e-4 * step * gd or float(np.abs(b - A @ xn).max()) <= 0.5 * res:
+                break
+            step *= 0.5
+        else:
+            return None
+        y, x, info, phi = yn, xn, infon, phin
     return None
 
 
@@ -293,13 +418,28 @@ def _face_basis(X, zero, bound, m, v, mu):
 
 
 class _LeastNorm:
-    """Least-norm ``δ`` with ``A δ ≈ r``: ``(A Aᵀ + λI) y = r`` refined, ``δ = Aᵀ y`` (one LU)."""
+    """Least-norm ``δ`` with ``A δ ≈ r``: ``(A Aᵀ + λI) y = r`` refined, ``δ = Aᵀ y`` (one LU).
 
-    def __init__(self, A):
+    ``A Aᵀ + λI`` is symmetric positive definite: SuperLU factorises it in
+    symmetric mode (minimum degree on its pattern, diagonal pivots), half
+    the fill and time of its default column ordering (measured: 3D,
+    1.8·10⁴ rows, 3.6 s against 7.1 s, 1.7·10⁷ against 3.3·10⁷ entries).
+    """
+
+    def __init__(self, A, lu=None):
         self.A = A.tocsr()
+        if lu is not None:
+            self.lu = lu
+            return
         M = (self.A @ self.A.T).tocsc()
         lam = 1e-13 * max(float(M.diagonal().max()) if M.shape[0] else 1.0, 1.0)
-        self.lu = spla.splu((M + lam * sp.identity(M.shape[0], format="csc")).tocsc())
+        self.lu = spla.splu((M + lam * sp.identity(M.shape[0], format="csc")).tocsc(),
+                            permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                            options={"SymmetricMode": True})
+
+    def near(self, A):
+        """The same factorisation for a matrix ``A`` close to this one (refinement absorbs the difference)."""
+        return _LeastNorm(A, self.lu)
 
     def multipliers(self, r, refine=4):
         """``y`` with ``A Aᵀ y ≈ r`` on the range of A (the correction is ``Aᵀ y``)."""
@@ -312,6 +452,8 @@ class _LeastNorm:
             rr = r - self.A @ (self.A.T @ y)
             if np.abs(rr).max() <= 1e-15 * max(1.0, np.abs(r).max()):
                 break
+        if not np.all(np.isfinite(y)):
+            raise RuntimeError("least-norm solve: singular system")
         return y
 
     def __call__(self, r, refine=4):

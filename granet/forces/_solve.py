@@ -9,7 +9,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._errors import GranetError, InputError
-from ._conic import ACTIVE, active_set_least_norm, active_set_newton, clarabel_solve, cone_rows, polish
+from ._conic import (ACTIVE, active_set_least_norm, active_set_newton, clarabel_solve, cone_rows,
+                     dual_newton, polish)
 from ._network import network
 from ._residual import residual
 
@@ -18,6 +19,11 @@ __all__ = ["solve", "ForceBalanceError", "System", "system"]
 METHODS = ("auto", "linear", "conic", "lp")
 #: Up to this many unknowns the rank of the equations (attrs "null_dim") is computed densely.
 DENSE_RANK = 3000
+#: Interior-point tolerance (gap and feasibility, scaled units) and iterative refinement
+#: (relative tolerance, steps) of the least-norm conic solve; the active-set step after it
+#: makes the network exact.
+IP_TOL = 1e-12
+IP_REFINE = None
 
 
 class ForceBalanceError(GranetError):
@@ -120,8 +126,10 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
         requires a unique solution (full column rank, checked) and raises
         otherwise. ``"conic"``: the minimum-norm network, minimise
         :math:`\sum_c |f_c|^2` subject to balance and the cones, an interior
-        point solve by Clarabel (exact second-order cones), then polished
-        onto the equations. ``"lp"``: minimise the total normal force
+        point solve by Clarabel (exact second-order cones), then made exact
+        by semismooth Newton steps on its dual (the network is the projection
+        onto the cones of ``Aᵀy``, optimal by construction; active-set and
+        alternating-projection polishing as fallbacks). ``"lp"``: minimise the total normal force
         :math:`\sum_c f_n` by HiGHS (μ = 0 or 2D, where the cones are
         polyhedral); a vertex of the feasible set. ``"auto"``: ``"linear"``
         when μ = 0 and the solution is unique, else ``"conic"`` (the
@@ -304,15 +312,18 @@ def _linear(S, strict):
 
 def _least_norm_network(S):
     """Minimum ‖f‖² subject to balance and the cones (Clarabel), polished."""
-    G, kinds = cone_rows(S.m, S.dim, S.mu, S.friction)
+    G, kinds = cone_rows(S.m, S.dim, S.mu, S.friction, wedge_only=True)
     n = S.n_unknowns
-    x, status = clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
-                               [(S.A, -S.b, [("zero", S.A.shape[0])]), (G, np.zeros(G.shape[0]), kinds)],
-                               dim=S.dim)
+    x, z, status = clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
+                                  [(S.A, -S.b, [("zero", S.A.shape[0])]), (G, np.zeros(G.shape[0]), kinds)],
+                                  dim=S.dim, tol=IP_TOL, refine=IP_REFINE, dual=True)
     if status not in ("Solved", "AlmostSolved"):
         _diagnose(S)
         raise GranetError(f"the conic solver stopped with status {status}")
     A = S.A.tocsr()
+    exact = dual_newton(A, S.b, z[:A.shape[0]], S.m, S.dim, S.mu, S.friction, S.tol)
+    if exact is not None:
+        return exact
     exact = active_set_least_norm(A, S.b, x, S.m, S.dim, S.mu, S.friction, S.tol)
     if exact is None:
         exact = active_set_newton(A, S.b, x, S.m, S.dim, S.mu, S.friction, S.tol)
