@@ -9,11 +9,14 @@ the protocol of the test references tests/data/lammps/friction2d and friction3d 
 initial lattice and with fewer steps. The dumps go to ``$GRANET_BENCH_CACHE`` (default
 ``~/.cache/granet-bench``)/``friction2d-10000`` and ``friction3d-10000``, gzip-compressed,
 with the LAMMPS log; the benchmark reads them with :func:`granet.io.read_grains` /
-:func:`granet.io.read_contacts`. A 3D frame takes about 45 minutes of one core, the 2D one
-about 15 (LAMMPS 29 Sep 2021, Debian's ``lammps``; a shared 2-core machine).
+:func:`granet.io.read_contacts` when they are static (final ``fmax`` ≤ :data:`STATIC_FMAX`;
+measured 2026-12-25: the 2D one is not, fmax 7.1 and kinetic energy 1.0 after 160000 steps,
+so a longer run is needed), else the committed 2100-grain references. CPU time (LAMMPS 29 Sep 2021, Debian's ``lammps``, one core): 2D about 6
+minutes; 3D about 4 times that (20000 steps took 3 CPU minutes).
 """
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -35,15 +38,35 @@ def folder(name):
     return CACHE / f"friction{name}-{n}"
 
 
-def ready(name):
+#: A frame is static when the largest force on a grain at the end (the log's ``fmax``) is below
+#: this (gravity 1: the smallest sphere weighs 0.27, the smallest disk 0.5).
+STATIC_FMAX = 1e-3
+
+
+def final_fmax(name):
+    """The largest total force on a grain in the frame's final state (its log), or None."""
+    log = folder(name) / "log.lammps"
+    if not log.exists():
+        return None
+    m = re.findall(r"^kinetic energy: .*fmax ([-+0-9.eE]+)\s*$", log.read_text(), flags=re.M)
+    return float(m[-1]) if m else None
+
+
+def made(name):
     f = folder(name)
     return all((f / k).exists() for k in ("grains.dump.gz", "contacts.dump.gz", "log.lammps"))
+
+
+def ready(name):
+    """The frame is made and static (:data:`STATIC_FMAX`)."""
+    fmax = final_fmax(name)
+    return made(name) and fmax is not None and fmax <= STATIC_FMAX
 
 
 def make(name, lmp="lmp"):
     """Run the deposition of frame ``name`` ("2d" or "3d") unless it is cached; its folder."""
     f = folder(name)
-    if ready(name):
+    if made(name):
         return f
     if shutil.which(lmp) is None:
         raise SystemExit(f"{lmp} not found: install LAMMPS (Debian package lammps) to make the DEM frames")
@@ -60,7 +83,9 @@ def make(name, lmp="lmp"):
 
 def main():
     for name in sys.argv[1:] or sorted(FRAMES):
-        print(f"{name}: {make(name)}", flush=True)
+        f = make(name)
+        print(f"{name}: {f}, final fmax {final_fmax(name)}" + ("" if ready(name) else
+              " (not static: benchmarks/forces.py uses the committed reference instead)"), flush=True)
 
 
 if __name__ == "__main__":

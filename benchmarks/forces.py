@@ -1,13 +1,20 @@
 """Vector force balance: gn.forces.solve against one sparse direct solve of the same equations.
 
-    python benchmarks/forces.py [--grains 10000] [--mu 1.0] [--mu3 MU] [--infeasible-mu 0.5]
-                                [--lp-grains 1000] [--ensemble-grains 60]
+    python benchmarks/forces.py [--grains 10000] [--grains3 N] [--mu 1.0] [--mu3 MU]
+                                [--dem 1] [--dem-mu 0.5] [--big-grains 100000] [--big-limit-gb 8]
+                                [--infeasible-mu 0.5] [--lp-grains 1000] [--ensemble-grains 60]
 
-For a 2D and a 3D sequential deposition of ``--grains`` grains (periodic
-box, floor), in separate processes (so that each peak RSS is its own):
+For a 2D and a 3D sequential deposition of ``--grains`` (3D: ``--grains3``)
+grains (periodic box, floor), and for a 2D and a 3D frictional LAMMPS frame
+(``--dem``; benchmarks/dem_frames.py makes 10⁴-grain ones with ``lmp`` and
+caches them in ~/.cache/granet-bench; without them, the committed 2100-grain
+references of tests/data/lammps), each in its own process (so that each peak
+RSS is its own):
 
-- ``solve``: :func:`granet.forces.solve` with friction ``--mu`` (Clarabel,
-  least-norm network, active-set polish; balance checked to 1e-9);
+- ``solve``: :func:`granet.forces.solve` with friction ``--mu`` (the DEM
+  frames: ``--dem-mu``, the DEM's own, their wall rows as walls, in 3D the
+  two-contact grains torque-free; Clarabel, least-norm network, made exact
+  by semismooth Newton on its dual; balance checked to 1e-9);
 - baseline: the least-norm solution of the same balance equations without
   the cones, ``Aᵀ (A Aᵀ)⁻¹ b`` by one ``scipy.sparse.linalg.spsolve`` —
   the cost of one sparse direct solve of the system;
@@ -28,7 +35,10 @@ minutes. So the scale runs use a comfortably feasible μ, and the time to
 *report* infeasibility is measured separately, in 2D at
 ``--infeasible-mu`` (detection plus diagnosis, the grains named).
 
-Then the LP alternative (``method="lp"``, HiGHS via scipy, 2D, on
+``--big-grains``: a 3D deposition of that many grains solved at all, its
+time and peak RSS, under an address-space limit (``--big-limit-gb``).
+
+Then the LP alternative (``--lp-grains 0``, ``--ensemble-grains 0`` skip it and the ensemble) (``method="lp"``, HiGHS via scipy, 2D, on
 ``--lp-grains`` grains) against ``method="conic"`` on the same packing, and
 the force-network ensemble on a ``--ensemble-grains`` deposition: samples
 per second, hit-and-run steps per second, the adapted chain's pilot
@@ -50,6 +60,7 @@ os.environ.setdefault("GRANET_INTERPRET_SECONDS", "0")  # kernels compile at the
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(1, str(Path(__file__).resolve().parent))   # dem_frames
 
 
 def _peak_mb():
@@ -57,9 +68,6 @@ def _peak_mb():
 
 
 def case(dim, grains, mu):
-    import scipy.sparse as sp
-    import scipy.sparse.linalg as spla
-
     import granet as gn
     from granet.forces._solve import ForceBalanceError, system
 
@@ -84,7 +92,17 @@ def case(dim, grains, mu):
     out["mu"] = mu
     out["residual"] = F.attrs["residual"]
     out["unknowns"] = F.attrs["n_unknowns"]
-    S = system(pk, K, mu)
+    out.update(_baseline(system(pk, K, mu), mu))
+    out["peak_mb"] = _peak_mb()
+    return out
+
+
+def _baseline(S, mu):
+    """One spsolve of the balance equations of System S: the least-norm x = Aᵀ (A Aᵀ)⁻¹ b."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    out = {}
     A, b = S.A.tocsc(), S.b
     t, c = time.perf_counter(), time.process_time()
     M = (A @ A.T).tocsc()   # singular in 3D (e.g. the torque rows of a grain on one contact):
@@ -97,8 +115,104 @@ def case(dim, grains, mu):
     X = x.reshape(S.m, S.v)
     out["baseline_tensile"] = int((X[:, 0] < 0).sum())
     out["baseline_outside_cone"] = int((np.linalg.norm(X[:, 1:], axis=1) > mu * X[:, 0]).sum())
+    return out
+
+
+def _dem_frame(dim):
+    """(packing, contacts table, source) of the frictional LAMMPS frame: benchmarks/dem_frames.py's
+    10⁴-grain one when cached, else the committed 2100-grain reference of tests/data/lammps."""
+    import granet as gn
+    from dem_frames import folder, ready
+
+    name = f"{dim}d"
+    here = folder(name) if ready(name) else Path(__file__).resolve().parents[1] / "tests" / "data" / "lammps" / f"friction{name}"
+    log = here / "log.lammps"
+    grains = gn.io.read_grains(here / "grains.dump.gz", log=log)
+    table = gn.io.read_contacts(here / "contacts.dump.gz", log=log)
+    pk, _, _ = gn.io.from_tables(grains, table)
+    return pk, table, str(here)
+
+
+def dem_case(dim, mu):
+    """gn.forces.solve on a frictional LAMMPS frame at the DEM's own mu, against one spsolve.
+
+    In 3D the grains held by exactly two contacts are torque-free (``torque_free``): such a
+    grain balances only if both forces lie along the chord of its contacts, a measure-zero
+    geometry a DEM meets only to its residual (tests/forces/test_dem_friction.py). Grains
+    without any contact (rattlers, or still falling in a frame not fully static) are left out
+    (``rattlers="ignore"``); their count is printed.
+    """
+    import granet as gn
+    from granet.forces._solve import ForceBalanceError, system
+
+    pk, table, source = _dem_frame(dim)
+    try:  # warm imports and compiled code
+        gn.forces.solve(*gn.generate.deposition(30, dim=dim, seed=2), mu=mu)
+    except ForceBalanceError:
+        pass
+    free = None
+    if dim == 3:
+        wall = (table["j"].to_numpy() == -1) | (table["wall"].to_numpy(str) != "")
+        ends = np.concatenate([pk.index(table["i"].to_numpy()), pk.index(table["j"].to_numpy()[~wall])])
+        free = np.asarray(pk.ids)[np.bincount(ends, minlength=pk.n) == 2]
+    out = {"dim": dim, "grains": int(pk.n), "source": source, "mu": mu,
+           "torque_free": 0 if free is None else int(free.size), "tries": []}
+    while True:
+        t, c = time.perf_counter(), time.process_time()
+        try:
+            F = gn.forces.solve(pk, table, mu=mu, torque_free=free, rattlers="ignore")
+        except ForceBalanceError as err:   # the DEM left grains unbalanced: report, free their torques
+            named = np.asarray(err.table["id"])
+            out["tries"].append({"infeasible_grains": int(named.size), "seconds": time.perf_counter() - t})
+            free = named if free is None else np.union1d(free, named)
+            if len(out["tries"]) > 2:
+                raise
+            continue
+        out["solve"] = time.perf_counter() - t
+        out["solve_cpu"] = time.process_time() - c
+        break
+    out["torque_free"] = 0 if free is None else int(np.size(free))
+    out["rattlers"] = len(F.attrs["rattlers"])
+    out["residual"] = F.attrs["residual"]
+    out["unknowns"] = F.attrs["n_unknowns"]
+    out["contacts"] = int(len(F))
+    out.update(_baseline(system(pk, table, mu, rattlers="ignore", torque_free=free), mu))
     out["peak_mb"] = _peak_mb()
     return out
+
+
+def big_case(grains, mu, limit_gb):
+    """A 3D deposition of ``grains`` solved at all: time and peak RSS, under an address-space
+    limit of ``limit_gb`` (a MemoryError is reported, not the machine swapped out)."""
+    import granet as gn
+
+    resource.setrlimit(resource.RLIMIT_AS, (int(limit_gb * 2**30), resource.RLIM_INFINITY))
+    out = {"grains": grains, "mu": mu, "limit_gb": limit_gb}
+    t, c = time.perf_counter(), time.process_time()
+    pk, K = gn.generate.deposition(grains, dim=3, seed=1, radii=(0.8, 1.2))
+    out["generate"] = time.perf_counter() - t
+    t, c = time.perf_counter(), time.process_time()
+    try:
+        F = gn.forces.solve(pk, K, mu=mu)
+        out.update(solved=True, residual=F.attrs["residual"], unknowns=F.attrs["n_unknowns"])
+    except MemoryError:
+        out.update(solved=False, why=f"MemoryError (limit {limit_gb} GB)")
+    except Exception as err:   # e.g. infeasible at this mu: reported as is
+        out.update(solved=False, why=f"{type(err).__name__}: {str(err)[:200]}")
+    out["solve"] = time.perf_counter() - t
+    out["solve_cpu"] = time.process_time() - c
+    out["peak_mb"] = _peak_mb()
+    return out
+
+
+def _ratio_line(label, r):
+    return (f"{label} contacts={r['contacts']} unknowns={r['unknowns']} mu={r['mu']:g}: "
+            f"solve {r['solve']:.2f} s, one spsolve {r['baseline']:.2f} s, "
+            f"ratio {r['solve'] / r['baseline']:.1f} (CPU time, all threads: {r['solve_cpu']:.2f} s / "
+            f"{r['baseline_cpu']:.2f} s, ratio {r['solve_cpu'] / r['baseline_cpu']:.1f}); "
+            f"residual {r['residual']:.1e} "
+            f"(baseline {r['baseline_residual']:.1e}, {r['baseline_tensile']} tensile, "
+            f"{r['baseline_outside_cone']} outside the cone); peak RSS {r['peak_mb']:.0f} MB")
 
 
 def lp_case(grains, mu):
@@ -157,12 +271,18 @@ def _child(kind, *args):
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--grains", type=int, default=10000)
+    p.add_argument("--grains3", type=int, default=None, help="grains of the 3D deposition (default --grains)")
     p.add_argument("--mu", type=float, default=1.0)
     p.add_argument("--infeasible-mu", type=float, default=0.5,
                    help="friction at which the 2D deposition's infeasibility report is timed (0: skip)")
     p.add_argument("--mu3", type=float, default=None, help="friction of the 3D case (default --mu)")
     p.add_argument("--lp-grains", type=int, default=1000)
     p.add_argument("--ensemble-grains", type=int, default=60)
+    p.add_argument("--dem", type=int, default=1, help="solve the frictional LAMMPS frames (0: skip)")
+    p.add_argument("--dem-mu", type=float, default=0.5, help="friction of the DEM frames (their own)")
+    p.add_argument("--big-grains", type=int, default=0,
+                   help="also a 3D deposition of this many grains (e.g. 100000), time and peak RSS")
+    p.add_argument("--big-limit-gb", type=float, default=8.0, help="address-space limit of the big case")
     p.add_argument("--child", nargs="+", default=None, help=argparse.SUPPRESS)
     a = p.parse_args()
     if a.child:
@@ -170,38 +290,50 @@ def main():
         fn = {"case": lambda d, n, mu: case(int(d), int(n), float(mu)),
               "lp": lambda n, mu: lp_case(int(n), float(mu)),
               "ensemble": lambda n, mu: ensemble_case(int(n), float(mu)),
-              "infeasible": lambda n, mu: infeasible_case(int(n), float(mu))}[kind]
+              "infeasible": lambda n, mu: infeasible_case(int(n), float(mu)),
+              "dem": lambda d, mu: dem_case(int(d), float(mu)),
+              "big": lambda n, mu, gb: big_case(int(n), float(mu), float(gb))}[kind]
         print(json.dumps(fn(*rest)))
         return
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores", flush=True)
     for dim in (2, 3):
-        r = _child("case", dim, a.grains, a.mu if dim == 2 or a.mu3 is None else a.mu3)
+        n = a.grains if dim == 2 or a.grains3 is None else a.grains3
+        r = _child("case", dim, n, a.mu if dim == 2 or a.mu3 is None else a.mu3)
         for t in r["tries"]:
-            print(f"{dim}D N={a.grains}: mu={t['mu']:g} infeasible ({t['infeasible_grains']} grains "
+            print(f"{dim}D N={n}: mu={t['mu']:g} infeasible ({t['infeasible_grains']} grains "
                   f"named) in {t['seconds']:.1f} s")
-        print(f"{dim}D N={a.grains} contacts={r['contacts']} unknowns={r['unknowns']} mu={r['mu']:g}: "
-              f"solve {r['solve']:.2f} s, one spsolve {r['baseline']:.2f} s, "
-              f"ratio {r['solve'] / r['baseline']:.1f} (CPU time, all threads: {r['solve_cpu']:.2f} s / "
-              f"{r['baseline_cpu']:.2f} s, ratio {r['solve_cpu'] / r['baseline_cpu']:.1f}); "
-              f"residual {r['residual']:.1e} "
-              f"(baseline {r['baseline_residual']:.1e}, {r['baseline_tensile']} tensile, "
-              f"{r['baseline_outside_cone']} outside the cone); peak RSS {r['peak_mb']:.0f} MB", flush=True)
+        print(_ratio_line(f"{dim}D N={n}", r), flush=True)
+    for dim in (2, 3) if a.dem else ():
+        r = _child("dem", dim, a.dem_mu)
+        for t in r["tries"]:
+            print(f"{dim}D DEM frame: {t['infeasible_grains']} grain(s) named unbalanced in {t['seconds']:.1f} s; "
+                  "their torques freed", flush=True)
+        print(f"({r['source']}, {r['torque_free']} torque-free grains, {r['rattlers']} rattlers)", flush=True)
+        print(_ratio_line(f"{dim}D DEM frame N={r['grains']}", r), flush=True)
+    if a.big_grains:
+        r = _child("big", a.big_grains, a.mu if a.mu3 is None else a.mu3, a.big_limit_gb)
+        print(f"3D N={r['grains']} mu={r['mu']:g}: generated in {r['generate']:.0f} s; " +
+              (f"solved in {r['solve']:.0f} s (CPU {r['solve_cpu']:.0f} s), residual {r['residual']:.1e}, "
+               f"{r['unknowns']} unknowns" if r["solved"] else f"NOT solved after {r['solve']:.0f} s: {r['why']}")
+              + f"; peak RSS {r['peak_mb'] / 1024:.2f} GB", flush=True)
     if a.infeasible_mu > 0:
         r = _child("infeasible", a.grains, a.infeasible_mu)
         print(f"2D N={a.grains} mu={r['mu']:g}: " + (f"infeasible, {r['named']} grains named in "
               if r["named"] else "feasible, solved in ") + f"{r['seconds']:.1f} s", flush=True)
-    r = _child("lp", a.lp_grains, a.mu)
-    print(f"2D N={a.lp_grains}: conic {r['conic']:.2f} s, lp (HiGHS) {r['lp']:.2f} s, ratio "
-          f"{r['lp'] / r['conic']:.1f}; residuals {r['conic_residual']:.1e} / {r['lp_residual']:.1e}; "
-          f"Σfn {r['conic_sum_fn']:.6g} / {r['lp_sum_fn']:.6g}; ‖f‖ {r['conic_norm']:.6g} / {r['lp_norm']:.6g}")
-    r = _child("ensemble", a.ensemble_grains, a.mu)
-    print(f"ensemble 2D N={r['grains']} dim={r['dim']}: {r['samples_per_second']:.1f} samples/s "
-          f"(thin {r['thin']} = pilot tau {r['tau_pilot']:.0f} steps, {r['steps_per_second']:.0f} "
-          f"hit-and-run steps/s, burn-in {r['burn_in']}), tau_max {r['tau_max']:.1f} samples, ESS/sample "
-          f"min {r['ess_min'] / r['samples']:.2f} / median {r['ess_median'] / r['samples']:.2f} "
-          f"(plain hit-and-run, same thin: {r['plain_ess_min'] / r['samples']:.2f} / "
-          f"{r['plain_ess_median'] / r['samples']:.2f}); residual {r['residual']:.1e}, "
-          f"violation {r['violation']:.1e}")
+    if a.lp_grains:
+        r = _child("lp", a.lp_grains, a.mu)
+        print(f"2D N={a.lp_grains}: conic {r['conic']:.2f} s, lp (HiGHS) {r['lp']:.2f} s, ratio "
+              f"{r['lp'] / r['conic']:.1f}; residuals {r['conic_residual']:.1e} / {r['lp_residual']:.1e}; "
+              f"Σfn {r['conic_sum_fn']:.6g} / {r['lp_sum_fn']:.6g}; ‖f‖ {r['conic_norm']:.6g} / {r['lp_norm']:.6g}")
+    if a.ensemble_grains:
+        r = _child("ensemble", a.ensemble_grains, a.mu)
+        print(f"ensemble 2D N={r['grains']} dim={r['dim']}: {r['samples_per_second']:.1f} samples/s "
+              f"(thin {r['thin']} = pilot tau {r['tau_pilot']:.0f} steps, {r['steps_per_second']:.0f} "
+              f"hit-and-run steps/s, burn-in {r['burn_in']}), tau_max {r['tau_max']:.1f} samples, ESS/sample "
+              f"min {r['ess_min'] / r['samples']:.2f} / median {r['ess_median'] / r['samples']:.2f} "
+              f"(plain hit-and-run, same thin: {r['plain_ess_min'] / r['samples']:.2f} / "
+              f"{r['plain_ess_median'] / r['samples']:.2f}); residual {r['residual']:.1e}, "
+              f"violation {r['violation']:.1e}")
 
 
 if __name__ == "__main__":

@@ -340,9 +340,9 @@ def dual_newton(A, b, y, m, dim, mu, friction, tol, rounds=25):
     is the balance residual ``b − A x``. Semismooth Newton steps (Hessian
     ``A J Aᵀ``, J the projection's Jacobian, regularised; one sparse
     factorisation each) with a backtracking line search take ``y`` from the
-    interior point's multipliers to ``‖b − A x‖∞ ≤ tol`` (to 1e-2 tol, or to
-    tol when a step no longer halves it: the rounding floor), quadratically
-    near the solution: one step from an interior point at 1e-12. The returned ``x`` is then optimal exactly (it is in
+    interior point's multipliers to ``‖b − A x‖∞ ≤ tol``, quadratically
+    near the solution: one step from an interior point at 1e-12 (1e-6 to
+    ~1e-12 on a 10⁴-grain deposition). The returned ``x`` is then optimal exactly (it is in
     the cones by construction, and the optimality conditions hold with the
     multipliers ``y``): no active set is guessed. None if the steps stall
     (an infeasible or degenerate system: the caller falls back).
@@ -356,16 +356,14 @@ def dual_newton(A, b, y, m, dim, mu, friction, tol, rounds=25):
     y = np.array(y, float)
     x, info = _project(AT @ y, m, v, mu)
     phi = b @ y - 0.5 * (x @ x)
-    last = np.inf
     for _ in range(rounds):
         g = b - A @ x
         res = float(np.abs(g).max())
         if not np.isfinite(res):
             return None
-        if res <= 1e-2 * tol or (res <= tol and res >= 0.5 * last):  # at the rounding floor
+        if res <= tol:   # x is then the exact least-norm network for loads within tol of b
             neg, exc = violations(x, m, dim, mu, friction)
             return x if neg <= 0 and exc <= CONE_TOL else None
-        last = res
         H = (A @ _project_jacobian(info, m, v, mu) @ AT).tocsc()
         lam = 1e-12 * max(float(H.diagonal().max()), 1.0) + 1e-2 * min(res, 1.0)
         try:
