@@ -67,15 +67,25 @@ def _peak_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _warm(dim):
+    """Warm imports and compiled code on a small deposition that solves (a failing one leaves the
+    kernels after the solve to compile inside the timed run)."""
+    import granet as gn
+
+    for seed in range(2, 40):
+        try:
+            gn.forces.solve(*gn.generate.deposition(30, dim=dim, seed=seed), mu=5.0)
+            return
+        except gn.forces.ForceBalanceError:
+            pass
+
+
 def case(dim, grains, mu):
     import granet as gn
     from granet.forces._solve import ForceBalanceError, system
 
     pk, K = gn.generate.deposition(grains, dim=dim, seed=1, radii=(0.8, 1.2))
-    try:  # warm imports and compiled code
-        gn.forces.solve(*gn.generate.deposition(30, dim=dim, seed=2), mu=mu)
-    except ForceBalanceError:
-        pass
+    _warm(dim)
     out = {"dim": dim, "grains": grains, "contacts": int(K.n_pairs), "tries": []}
     while True:
         t, c = time.perf_counter(), time.process_time()
@@ -146,10 +156,7 @@ def dem_case(dim, mu):
     from granet.forces._solve import ForceBalanceError, system
 
     pk, table, source = _dem_frame(dim)
-    try:  # warm imports and compiled code
-        gn.forces.solve(*gn.generate.deposition(30, dim=dim, seed=2), mu=mu)
-    except ForceBalanceError:
-        pass
+    _warm(dim)
     free = None
     if dim == 3:
         wall = (table["j"].to_numpy() == -1) | (table["wall"].to_numpy(str) != "")
