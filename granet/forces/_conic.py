@@ -169,7 +169,7 @@ def _cut(values, scale, default):
     return default * scale
 
 
-def active_set_least_norm(A, b, x, m, dim, mu, friction, tol, active=1e-5):
+def active_set_least_norm(A, b, x, m, dim, mu, friction, tol, active=1e-5, certify=False):
     """The least-norm network on the active set of an interior-point solution, or None.
 
     An interior-point solution of ``min ‖x‖²`` is accurate only to about the
@@ -181,6 +181,9 @@ def active_set_least_norm(A, b, x, m, dim, mu, friction, tol, active=1e-5):
     unknowns (one sparse LU). Returned when admissible, else None (a
     contact wrongly read as inactive makes it inadmissible; one wrongly read
     as active costs optimality only at the interior-point accuracy).
+    ``certify``: return only a network that is optimal exactly, the projection
+    onto the cones of ``Aᵀλ`` (λ the multipliers of this solve) when that
+    balances to ``tol`` (see :func:`dual_newton`), else None.
     """
     v = dim if friction else 1
     X = np.asarray(x, float).reshape(m, v)
@@ -214,7 +217,10 @@ def active_set_least_norm(A, b, x, m, dim, mu, friction, tol, active=1e-5):
     except RuntimeError:
         return None
     lam = solver.multipliers(b)
-    xv = Z @ ((Aw.T @ lam) / np.sqrt(w))
+    if certify:   # optimal for the multipliers λ by construction: only the balance is checked
+        xv, _ = _project(A.T @ lam, m, v, mu)
+    else:
+        xv = Z @ ((Aw.T @ lam) / np.sqrt(w))
     if np.abs(b - A @ xv).max() > tol:
         return None
     neg, exc = violations(xv, m, dim, mu, friction)

@@ -321,7 +321,14 @@ def _least_norm_network(S):
         _diagnose(S)
         raise GranetError(f"the conic solver stopped with status {status}")
     A = S.A.tocsr()
-    exact = dual_newton(A, S.b, z[:A.shape[0]], S.m, S.dim, S.mu, S.friction, S.tol)
+    # 2D / frictionless: the least-norm solve on the active set read off x, kept if its
+    # multipliers certify it optimal (one factorisation of the smaller face system; in 3D a cone
+    # contact's fixed tangential direction fails that), else Newton on the dual
+    exact = None
+    if S.dim == 2 or not S.friction:
+        exact = active_set_least_norm(A, S.b, x, S.m, S.dim, S.mu, S.friction, S.tol, certify=True)
+    if exact is None:
+        exact = dual_newton(A, S.b, z[:A.shape[0]], S.m, S.dim, S.mu, S.friction, S.tol)
     if exact is not None:
         return exact
     exact = active_set_least_norm(A, S.b, x, S.m, S.dim, S.mu, S.friction, S.tol)

@@ -75,9 +75,9 @@ def test_wedge_rows_are_the_same_set():
         assert np.array_equal(a, b) and a.any() and not a.all()
 
 
-def _raw(S):
-    """Clarabel alone (no finish): the least-norm interior-point solution and its objective."""
-    G, kinds = conic.cone_rows(S.m, S.dim, S.mu, S.friction)
+def _raw(S, wedge_only=False):
+    """Clarabel alone (no finish): the least-norm interior-point solution."""
+    G, kinds = conic.cone_rows(S.m, S.dim, S.mu, S.friction, wedge_only=wedge_only)
     n = S.n_unknowns
     x, status = conic.clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
                                      [(S.A, -S.b, [("zero", S.A.shape[0])]), (G, np.zeros(G.shape[0]), kinds)],
@@ -140,3 +140,28 @@ def test_permuted_ids_give_the_same_network():
     a, b = canonical(F), canonical(F2)
     assert a[key].equals(b[key])
     np.testing.assert_allclose(b[["fx", "fy"]].to_numpy(), a[["fx", "fy"]].to_numpy(), atol=1e-9 * pk.weights.max())
+
+
+def test_certified_active_set_solution_is_the_optimum():
+    """2D: the active-set solution is kept only when the projection of Aᵀλ balances; then it is
+    the optimum, equal to the Newton one from the interior point's multipliers (no active set)
+    to 1e-9 of the weight."""
+    from lammps_refs import load_reference
+
+    ref = load_reference("2d")
+    S = system(ref.packing, ref.table, 0.5)
+    tol = 0.5e-9 * min(1.0, float(ref.packing.radii.min()))
+    A = S.A.tocsr()
+    got = conic.active_set_least_norm(A, S.b, _raw(S, wedge_only=True), S.m, 2, 0.5, True, tol, certify=True)
+    assert got is not None                    # measured: certified on this frame (as solve() runs it)
+    # the other route, no active set: Newton on the dual from Clarabel's multipliers of the rows
+    G, kinds = conic.cone_rows(S.m, 2, 0.5, True)
+    n = S.n_unknowns
+    _, z, _ = conic.clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
+                                   [(S.A, -S.b, [("zero", A.shape[0])]), (G, np.zeros(G.shape[0]), kinds)],
+                                   dim=2, dual=True)
+    newton = conic.dual_newton(A, S.b, z[:A.shape[0]], S.m, 2, 0.5, True, tol)
+    assert newton is not None
+    assert np.abs(got - newton).max() * S.scale <= 1e-9 * ref.packing.weights.max()
+    neg, exc = conic.violations(got, S.m, 2, 0.5, True)
+    assert neg == 0 and exc <= conic.CONE_TOL and np.abs(A @ got - S.b).max() <= tol
