@@ -36,8 +36,10 @@ conic program to name its grains. HiGHS (``method="lp"``, minimum total
 normal force) is exact for polyhedral cones (μ = 0 or 2D) but took 500 s
 against 22 s for the conic solve on a 3000-grain 2D deposition. Interior-point solutions are
 accurate only to about the square root of the duality gap near active
-constraints, so the network is made exact from the interior point's
-multipliers ``y`` of the balance rows: the least-norm network is the
+constraints, so the network is made exact. In 2D the least-norm problem is
+first solved exactly on the active set read off the interior point, and kept
+when its own multipliers certify it optimal (below); otherwise, and in 3D,
+from the interior point's multipliers ``y`` of the balance rows: the least-norm network is the
 projection of ``Aᵀy`` onto the cones for the ``y`` maximising the concave
 dual, and semismooth Newton steps on it (one sparse symmetric factorisation
 of ``A J Aᵀ`` each, J the projection's Jacobian) reach balance in one or two
