@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import InputError
+from ._args import file_path
 from .tables import to_tables
 from .vtk import write_vtp
 
@@ -48,12 +49,12 @@ def _timestep(label, k):
     return int(v) if v.is_integer() else v
 
 
-def write_pvd(out, frames, *, folder=None):
+def write_pvd(path, frames, *, folder=None):
     """Write a ParaView ``.pvd`` collection with one ``.vtp`` file per frame.
 
     Parameters
     ----------
-    out : path
+    path : path
         The ``.pvd`` file. The frames go to ``folder`` (default: ``<out stem>/`` beside it) as
         ``frame=<label>.vtp``; the ``.pvd`` refers to them by relative path and is written
         last, atomically.
@@ -83,7 +84,7 @@ def write_pvd(out, frames, *, folder=None):
     >>> print(path.read_text().splitlines()[3].strip())
     <DataSet timestep="0" group="" part="0" file="run/frame=0.vtp"/>
     """
-    out = Path(out)
+    out = Path(file_path("write_pvd", path, "path, frames", frames))
     if out.suffix.lower() != ".pvd":
         raise InputError(f"write_pvd: {str(out)!r} should end in .pvd (a ParaView collection)")
     if not out.parent.is_dir():

@@ -17,7 +17,8 @@ def run():
     T = gn.transmission(pk, K)
     res = gn.propagate(T)
     grains, contacts = gn.io.to_tables(pk, K)
-    return dict(pk=pk, K=K, T=T, res=res, lay=gn.layers(K, T), grains=grains, contacts=contacts)
+    return dict(pk=pk, K=K, T=T, res=res, lay=gn.layers(K, T), grains=grains, contacts=contacts,
+                frames=[(0, grains, contacts)])
 
 
 #: writer: (its arguments in order, with the path first; names of the run fixture)
@@ -27,6 +28,8 @@ WRITERS = {
     "write_contacts": ("c.csv", "K"),
     "write_graphml": ("g.graphml", "pk", "K"),
     "write_vtp": ("g.vtp", "grains", "contacts"),
+    "write_dump": ("g.dump", "pk"),
+    "write_pvd": ("g.pvd", "frames"),
 }
 
 
@@ -42,7 +45,7 @@ def _args(run, tmp_path, name):
 
 @pytest.mark.parametrize("name", WRITERS)
 def test_the_writers_work_with_their_arguments_in_order(run, tmp_path, name):
-    if name == "write_vtp":
+    if name in ("write_vtp", "write_pvd"):
         pytest.importorskip("vtk")  # the argument checks below run before vtk is imported
     path, rest = _args(run, tmp_path, name)
     getattr(gn.io, name)(path, *rest)
