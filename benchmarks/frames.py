@@ -18,12 +18,18 @@ Each process first imports everything on a tiny frame (so the numbers are not th
 - *analyze_frames*: the whole sequence analysed and tracked (serial), streaming, and the same
   for its first tenth, to show how its memory grows with the length.
 
-Measured on the shared 2-core machine (load average 11-13), 300 frames of 2000 grains (93 MB
-of dumps): all frames held 110 MB, one frame 2 MB, analyze_frames 22 MB on 30 frames and 33 MB
-on 300 (so 3.3x; it grows by ~0.04 MB per frame, which tracemalloc does not find among the
-tracking's live objects: allocator retention, to be chased); 1 and 2 workers on 100 frames
-took 82 and 86 s (no speed-up: every core was busy with other sessions), with identical
-frames.csv equal to the generator's counts.
+What grows with the length (found 2026-12-25 with tracemalloc snapshots diffed between frames
+50 and 150 of the tracking, 2000 grains, and ``gc.get_objects()`` counts by type): nothing in
+the per-frame analysis (its RssAnon stays flat within 2 MB over 200 frames, no Python object
+count grows); in the tracking only its output: the contact-run and chain records of
+:mod:`granet.frames._build` (int64 arrays growing by amortised doubling, 4.4 kB per frame here:
+~77 new contact runs and the chains born per frame) and the per-frame row of ``frames.csv``
+(1 kB per frame): 5.5 kB per frame, O(contact runs + frames), which is what the run returns.
+When the force history is kept (``keep_forces``, while 16 bytes x contacts x frames <=
+FORCE_HISTORY_BYTES = 16 MB) it adds 16 bytes per contact and frame, bounded by that constant.
+The earlier "~0.04 MB per frame" compared a 30-frame run that kept the force history with a
+300-frame run that did not, plus the end-of-run tables (lifetimes, survival, report) whose size
+is that of the output; no cache keyed by frame, warnings records or figures are retained.
 
 The sequence is "N times longer than memory would hold" with N = all frames / analyze_frames:
 the target is N >= 10; the benchmark also prints the length from which N >= 10 for frames of
