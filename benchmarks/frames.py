@@ -1,6 +1,6 @@
 """Sequences of frames: bounded memory, and the speed-up of 2 Dask workers over 1.
 
-    python benchmarks/frames.py [--grains 2000] [--frames 300] [--speedup-frames 100] [--skip-speedup]
+    python benchmarks/frames.py [--grains 20000] [--frames 240] [--speedup-frames 100] [--skip-speedup | --force-speedup]
 
 A multi-snapshot LAMMPS dump pair is generated and streamed to disk one snapshot at a time
 (never held whole): a 2D deposition of ``--grains`` disks whose grains jitter a little and whose
@@ -17,6 +17,16 @@ Each process first imports everything on a tiny frame (so the numbers are not th
 - *one frame*: one frame read and analysed (:func:`granet.ensembles._frame_tables.frame_tables`);
 - *analyze_frames*: the whole sequence analysed and tracked (serial), streaming, and the same
   for its first tenth, to show how its memory grows with the length.
+
+Measured 2026-12-25 12:17-12:22 UTC on the shared 2-core machine (1-minute load average 4-5.5),
+240 frames of 20000 grains (38256 contacts per frame, 769 MB of dumps): all frames held at once
+906 MB (3.8 MB per frame), one frame read and analysed 19 MB, analyze_frames (serial) 88 MB on
+the 240 frames (138 s): the sequence is 10.3x the memory analyze_frames holds, and
+analyze_frames holds 4.6 one-frame analyses. On its first 24 frames it peaked at 145 MB: so
+short a run keeps the force history (24 x 38256 x 16 B = 14 MB <= FORCE_HISTORY_BYTES) and
+computes the force autocorrelation, the 240-frame run does not, so the printed "grows by" line
+compares unlike runs there (150 frames of the same size: 81 MB, 7.1x). The speed-up was not
+timed: the load average was 3.5 when the memory part ended (other sessions' processes).
 
 What grows with the length (found 2026-12-25 with tracemalloc snapshots diffed between frames
 50 and 150 of the tracking, 2000 grains, and ``gc.get_objects()`` counts by type): nothing in
@@ -43,7 +53,9 @@ Speed-up: ``analyze_frames`` of the first ``--speedup-frames`` frames on a ``Loc
 worker processes (each warmed up before the clock starts), wall times and their ratio (target
 >= 1.7 on 2 free cores; the 1-minute load average is printed, since other processes on the
 machine distort it), and the check that both wrote the same frames.csv, equal to the counts of
-the generator's own contact sets.
+the generator's own contact sets. When the 1-minute load average is >= MAX_LOAD (3) the
+speed-up is not timed (other sessions' processes would decide it) and the benchmark says so;
+``--force-speedup`` times it anyway.
 """
 
 import argparse
@@ -62,6 +74,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+
+#: above this 1-minute load average the 2-worker speed-up is reported as not measurable
+MAX_LOAD = 3.0
 
 
 def _status_mb(field):
@@ -300,10 +316,12 @@ def speedup(g, c, counts, tmp, n_frames):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--grains", type=int, default=2000)
-    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--grains", type=int, default=20000)
+    ap.add_argument("--frames", type=int, default=240)
     ap.add_argument("--speedup-frames", type=int, default=100, dest="speedup_frames")
     ap.add_argument("--skip-speedup", action="store_true")
+    ap.add_argument("--force-speedup", action="store_true", dest="force_speedup",
+                    help=f"time the workers even when the load average is >= {MAX_LOAD}")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder")
     ap.add_argument("--child", nargs=4, default=None, help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -317,7 +335,14 @@ def main():
               f"{np.mean([k[0] for k in counts]):.0f} contacts per frame; written in "
               f"{time.perf_counter() - t0:.1f} s")
         memory(g, c, tmp)
-        if not a.skip_speedup:
+        load = os.getloadavg()[0]
+        if a.skip_speedup:
+            pass
+        elif load >= MAX_LOAD and not a.force_speedup:
+            print(f"\nspeed-up on Dask: not measurable on the loaded machine (1-minute load "
+                  f"average {load:.1f} >= {MAX_LOAD}: other processes hold the cores); "
+                  f"--force-speedup runs it anyway")
+        else:
             print("\nspeed-up on Dask")
             speedup(g, c, counts, tmp, min(a.speedup_frames, a.frames))
     finally:
