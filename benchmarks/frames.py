@@ -25,8 +25,10 @@ the 240 frames (138 s): the sequence is 10.3x the memory analyze_frames holds, a
 analyze_frames holds 4.6 one-frame analyses. On its first 24 frames it peaked at 145 MB: so
 short a run keeps the force history (24 x 38256 x 16 B = 14 MB <= FORCE_HISTORY_BYTES) and
 computes the force autocorrelation, the 240-frame run does not, so the printed "grows by" line
-compares unlike runs there (150 frames of the same size: 81 MB, 7.1x). The speed-up was not
-timed: the load average was 3.5 when the memory part ended (other sessions' processes).
+compares unlike runs there (150 frames of the same size: 81 MB, 7.1x). The speed-up, timed
+right after (12:22-12:25 UTC, load average 1.1, ``--frames 100 --skip-memory``), 100 frames of
+20000 grains: 1 worker 94.5 s, 2 workers 47.5 s, speed-up 1.99, with identical frames.csv equal
+to the generator's counts (when the memory part ended the load was 3.5, and it said so).
 
 What grows with the length (found 2026-12-25 with tracemalloc snapshots diffed between frames
 50 and 150 of the tracking, 2000 grains, and ``gc.get_objects()`` counts by type): nothing in
@@ -320,6 +322,7 @@ def main():
     ap.add_argument("--frames", type=int, default=240)
     ap.add_argument("--speedup-frames", type=int, default=100, dest="speedup_frames")
     ap.add_argument("--skip-speedup", action="store_true")
+    ap.add_argument("--skip-memory", action="store_true", dest="skip_memory")
     ap.add_argument("--force-speedup", action="store_true", dest="force_speedup",
                     help=f"time the workers even when the load average is >= {MAX_LOAD}")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder")
@@ -334,7 +337,8 @@ def main():
         print(f"{a.frames} frames of {a.grains} grains (ids permuted, rows shuffled), "
               f"{np.mean([k[0] for k in counts]):.0f} contacts per frame; written in "
               f"{time.perf_counter() - t0:.1f} s")
-        memory(g, c, tmp)
+        if not a.skip_memory:
+            memory(g, c, tmp)
         load = os.getloadavg()[0]
         if a.skip_speedup:
             pass
