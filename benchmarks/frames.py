@@ -1,6 +1,6 @@
 """Sequences of frames: bounded memory, and the speed-up of 2 Dask workers over 1.
 
-    python benchmarks/frames.py [--grains 2000] [--frames 300] [--speedup-frames 100] [--skip-speedup]
+    python benchmarks/frames.py [--grains 20000] [--frames 240] [--speedup-frames 100] [--skip-speedup | --force-speedup]
 
 A multi-snapshot LAMMPS dump pair is generated and streamed to disk one snapshot at a time
 (never held whole): a 2D deposition of ``--grains`` disks whose grains jitter a little and whose
@@ -18,12 +18,30 @@ Each process first imports everything on a tiny frame (so the numbers are not th
 - *analyze_frames*: the whole sequence analysed and tracked (serial), streaming, and the same
   for its first tenth, to show how its memory grows with the length.
 
-Measured on the shared 2-core machine (load average 11-13), 300 frames of 2000 grains (93 MB
-of dumps): all frames held 110 MB, one frame 2 MB, analyze_frames 22 MB on 30 frames and 33 MB
-on 300 (so 3.3x; it grows by ~0.04 MB per frame, which tracemalloc does not find among the
-tracking's live objects: allocator retention, to be chased); 1 and 2 workers on 100 frames
-took 82 and 86 s (no speed-up: every core was busy with other sessions), with identical
-frames.csv equal to the generator's counts.
+Measured 2026-12-25 12:17-12:22 UTC on the shared 2-core machine (1-minute load average 4-5.5),
+240 frames of 20000 grains (38256 contacts per frame, 769 MB of dumps): all frames held at once
+906 MB (3.8 MB per frame), one frame read and analysed 19 MB, analyze_frames (serial) 88 MB on
+the 240 frames (138 s): the sequence is 10.3x the memory analyze_frames holds, and
+analyze_frames holds 4.6 one-frame analyses. On its first 24 frames it peaked at 145 MB: so
+short a run keeps the force history (24 x 38256 x 16 B = 14 MB <= FORCE_HISTORY_BYTES) and
+computes the force autocorrelation, the 240-frame run does not, so the printed "grows by" line
+compares unlike runs there (150 frames of the same size: 81 MB, 7.1x). The speed-up, timed
+right after (12:22-12:25 UTC, load average 1.1, ``--frames 100 --skip-memory``), 100 frames of
+20000 grains: 1 worker 94.5 s, 2 workers 47.5 s, speed-up 1.99, with identical frames.csv equal
+to the generator's counts (when the memory part ended the load was 3.5, and it said so).
+
+What grows with the length (found 2026-12-25 with tracemalloc snapshots diffed between frames
+50 and 150 of the tracking, 2000 grains, and ``gc.get_objects()`` counts by type): nothing in
+the per-frame analysis (its RssAnon stays flat within 2 MB over 200 frames, no Python object
+count grows); in the tracking only its output: the contact-run and chain records of
+:mod:`granet.frames._build` (int64 arrays growing by amortised doubling, 4.4 kB per frame here:
+~77 new contact runs and the chains born per frame) and the per-frame row of ``frames.csv``
+(1 kB per frame): 5.5 kB per frame, O(contact runs + frames), which is what the run returns.
+When the force history is kept (``keep_forces``, while 16 bytes x contacts x frames <=
+FORCE_HISTORY_BYTES = 16 MB) it adds 16 bytes per contact and frame, bounded by that constant.
+The earlier "~0.04 MB per frame" compared a 30-frame run that kept the force history with a
+300-frame run that did not, plus the end-of-run tables (lifetimes, survival, report) whose size
+is that of the output; no cache keyed by frame, warnings records or figures are retained.
 
 The sequence is "N times longer than memory would hold" with N = all frames / analyze_frames:
 the target is N >= 10; the benchmark also prints the length from which N >= 10 for frames of
@@ -37,7 +55,9 @@ Speed-up: ``analyze_frames`` of the first ``--speedup-frames`` frames on a ``Loc
 worker processes (each warmed up before the clock starts), wall times and their ratio (target
 >= 1.7 on 2 free cores; the 1-minute load average is printed, since other processes on the
 machine distort it), and the check that both wrote the same frames.csv, equal to the counts of
-the generator's own contact sets.
+the generator's own contact sets. When the 1-minute load average is >= MAX_LOAD (3) the
+speed-up is not timed (other sessions' processes would decide it) and the benchmark says so;
+``--force-speedup`` times it anyway.
 """
 
 import argparse
@@ -56,6 +76,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+
+#: above this 1-minute load average the 2-worker speed-up is reported as not measurable
+MAX_LOAD = 3.0
 
 
 def _status_mb(field):
@@ -294,10 +318,13 @@ def speedup(g, c, counts, tmp, n_frames):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--grains", type=int, default=2000)
-    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--grains", type=int, default=20000)
+    ap.add_argument("--frames", type=int, default=240)
     ap.add_argument("--speedup-frames", type=int, default=100, dest="speedup_frames")
     ap.add_argument("--skip-speedup", action="store_true")
+    ap.add_argument("--skip-memory", action="store_true", dest="skip_memory")
+    ap.add_argument("--force-speedup", action="store_true", dest="force_speedup",
+                    help=f"time the workers even when the load average is >= {MAX_LOAD}")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder")
     ap.add_argument("--child", nargs=4, default=None, help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -310,8 +337,16 @@ def main():
         print(f"{a.frames} frames of {a.grains} grains (ids permuted, rows shuffled), "
               f"{np.mean([k[0] for k in counts]):.0f} contacts per frame; written in "
               f"{time.perf_counter() - t0:.1f} s")
-        memory(g, c, tmp)
-        if not a.skip_speedup:
+        if not a.skip_memory:
+            memory(g, c, tmp)
+        load = os.getloadavg()[0]
+        if a.skip_speedup:
+            pass
+        elif load >= MAX_LOAD and not a.force_speedup:
+            print(f"\nspeed-up on Dask: not measurable on the loaded machine (1-minute load "
+                  f"average {load:.1f} >= {MAX_LOAD}: other processes hold the cores); "
+                  f"--force-speedup runs it anyway")
+        else:
             print("\nspeed-up on Dask")
             speedup(g, c, counts, tmp, min(a.speedup_frames, a.frames))
     finally:
