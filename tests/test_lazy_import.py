@@ -49,7 +49,7 @@ def test_lazy_kernels_compile_call_each_other_and_pickle():
     got = fresh(
         "import sys, json, pickle, threading, numpy as np\n"
         "from granet import _sorting, _jit\n"
-        "from granet.layering import _kernel\n"
+        "from granet.transmissions import _transmission\n"
         "_jit.INTERPRET_SECONDS = 0  # compile on the first call, whatever the size\n"
         "before = _sorting._pair_first.dispatcher is None and 'numba' not in sys.modules\n"
         "lo = np.array([2, 0, 2, 0, 1]); hi = np.array([3, 1, 3, 2, 2])\n"
@@ -58,8 +58,8 @@ def test_lazy_kernels_compile_call_each_other_and_pickle():
         " for _ in range(3)]\n"
         "[t.start() for t in ts]; [t.join() for t in ts]\n"
         "import numba\n"
-        "disp = isinstance(_kernel.group_by_key.dispatcher, numba.core.registry.CPUDispatcher)\n"
-        "callee = _kernel.group_by_key is _sorting.group_by_key  # one kernel, wherever imported\n"
+        "disp = isinstance(_sorting.group_by_key.dispatcher, numba.core.registry.CPUDispatcher)\n"
+        "callee = _transmission.group_by_key is _sorting.group_by_key  # one kernel, wherever imported\n"
         "again = pickle.loads(pickle.dumps(_sorting.group_by_key)) is _sorting.group_by_key\n"
         "print(json.dumps([before, res, disp, callee, again]))")
     before, res, disp, callee, again = got
