@@ -59,7 +59,7 @@ def _text(path):
         raise FormatError(f"{str(path)!r}: no such file")
     if path.stat().st_size == 0:
         raise FormatError(f"{str(path)!r}: the file is empty")
-    data = _gunzip(path) if is_gzip(path) else path.read_bytes()
+    data = _gunzip(path)[:] if is_gzip(path) else path.read_bytes()
     return data.decode("utf-8", "replace").removeprefix("\ufeff").splitlines()
 
 

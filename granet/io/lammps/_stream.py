@@ -7,9 +7,11 @@ dump's layout."""
 
 import contextlib
 import gzip
-import io
 import mmap
 import re
+import shutil
+import tempfile
+import threading
 import zlib
 from pathlib import Path
 
@@ -122,22 +124,44 @@ def is_gzip(path):
         return fh.read(2) == b"\x1f\x8b"
 
 
+#: decompressed .gz files: key -> (temporary file, read-only map of it), the last _GZ_KEEP kept
 _GZ_CACHE = {}
+_GZ_KEEP = 4
+_GZ_LOCK = threading.Lock()
+
+
+def _gunzip_file(path):
+    """``(temporary file, its memory map)`` holding a gzip file's decompressed content.
+
+    Decompressed in chunks to a temporary file on disk and mapped, so that a large ``.gz`` dump
+    costs disk, not memory (a frame is then read from the map like a plain dump); the last
+    ``_GZ_KEEP`` files are kept (readers revisit a grains and a contacts file in turn).
+    """
+    st = Path(path).stat()
+    key = (str(Path(path).resolve()), st.st_mtime_ns, st.st_size)
+    with _GZ_LOCK:
+        hit = _GZ_CACHE.get(key)
+        if hit is not None:
+            return hit
+        tmp = tempfile.NamedTemporaryFile(prefix="granet-", suffix=".dump")
+        try:
+            with gzip.open(path, "rb") as fh:
+                shutil.copyfileobj(fh, tmp, 1 << 20)
+            tmp.flush()
+        except (OSError, EOFError, zlib.error) as exc:
+            tmp.close()
+            raise FormatError(f"{str(path)!r}: not a readable gzip file ({exc})") from None
+        mm = mmap.mmap(tmp.fileno(), 0, access=mmap.ACCESS_READ) if tmp.tell() else b""
+        while len(_GZ_CACHE) >= _GZ_KEEP:   # the oldest goes (its map stays valid while used)
+            old_tmp, _ = _GZ_CACHE.pop(next(iter(_GZ_CACHE)))
+            old_tmp.close()
+        _GZ_CACHE[key] = hit = (tmp, mm)
+        return hit
 
 
 def _gunzip(path):
-    """The decompressed bytes of a gzip file (the last one is cached: readers revisit it)."""
-    st = Path(path).stat()
-    key = (str(Path(path).resolve()), st.st_mtime_ns, st.st_size)
-    if key not in _GZ_CACHE:
-        try:
-            with gzip.open(path, "rb") as fh:
-                data = fh.read()
-        except (OSError, EOFError, zlib.error) as exc:
-            raise FormatError(f"{str(path)!r}: not a readable gzip file ({exc})") from None
-        _GZ_CACHE.clear()
-        _GZ_CACHE[key] = data
-    return _GZ_CACHE[key]
+    """The decompressed content of a gzip file, as a read-only map (see :func:`_gunzip_file`)."""
+    return _gunzip_file(path)[1]
 
 
 @contextlib.contextmanager
@@ -163,7 +187,10 @@ def _bytes(path):
 def _stream(path, offset):
     """A binary stream positioned at ``offset`` (of the decompressed content for .gz)."""
     if is_gzip(path):
-        yield io.BytesIO(memoryview(_gunzip(path))[offset:])
+        tmp, _ = _gunzip_file(path)
+        with open(tmp.name, "rb") as fh:   # the decompressed copy, read from offset like a dump
+            fh.seek(offset)
+            yield fh
         return
     with open(path, "rb") as fh:
         fh.seek(offset)
