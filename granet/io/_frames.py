@@ -302,9 +302,10 @@ def iter_frames(grains, contacts=None, *, frames=None, format="auto", log=None, 
     -----
     Memory: a plain-text dump is indexed by its headers (a memory map searched for ``ITEM:
     TIMESTEP``) and each frame is parsed from its byte offset, so a run far larger than memory is
-    read one frame at a time. A gzip-compressed dump (``.gz``) is decompressed whole (gzip cannot
-    seek), and a PeGS frame table is parsed whole for each frame: their memory is that of the
-    file. Per-frame files hold one frame each.
+    read one frame at a time. A gzip-compressed dump (``.gz``) cannot seek: it is decompressed
+    once, in chunks, to a temporary file (disk, not memory) that is then read like a plain dump.
+    A PeGS or RigidLibrary frame-column table is parsed whole for each frame: its memory is that
+    of the file. Per-frame files hold one frame each.
 
     Raises
     ------
