@@ -82,7 +82,7 @@ def analyze_frames(args, down=None):
 def _vtk(run):
     """``DIR/frames.pvd`` (its .vtp files in ``DIR/frames_vtk/``) from the per-frame grains and
     contacts tables, one frame at a time."""
-    import pyarrow.parquet as pq
+    import pandas as pd
 
     from .. import io as gio
 
@@ -90,8 +90,13 @@ def _vtk(run):
 
     def frames():
         for label in run.frames["frame"].tolist():
-            g = pq.read_table(base / "grains" / f"frame={label}.parquet").to_pandas()
-            c = pq.read_table(base / "contacts" / f"frame={label}.parquet").to_pandas()
-            yield label, g.drop(columns="frame"), c.drop(columns="frame")
+            # pandas' reader, not pyarrow's to_pandas: only it restores attrs["periods"] (the box
+            # write_vtp splits periodic contacts at) under pyarrow < 15
+            g = pd.read_parquet(base / "grains" / f"frame={label}.parquet")
+            c = pd.read_parquet(base / "contacts" / f"frame={label}.parquet")
+            attrs = dict(g.attrs)
+            g = g.drop(columns="frame")
+            g.attrs = attrs
+            yield label, g, c.drop(columns="frame")
 
     return gio.write_pvd(run.out / "frames.pvd", frames(), folder=run.out / "frames_vtk")

@@ -45,9 +45,13 @@ def _atomic(path, write):
 
 
 def write_table(df, out, name, key):
-    """Write ``df`` to ``out/name/key.parquet`` atomically."""
-    table = pa.Table.from_pandas(df, preserve_index=False)
-    _atomic(table_path(out, name, key), lambda p: pq.write_table(table, p))
+    """Write ``df`` to ``out/name/key.parquet`` atomically, ``df.attrs`` with it.
+
+    Through pandas' writer: it stores ``attrs`` (e.g. a frame's ``periods``) in the file's metadata
+    for :func:`pandas.read_parquet` under every pyarrow; ``pyarrow.Table.from_pandas`` drops them
+    before pyarrow 15.
+    """
+    _atomic(table_path(out, name, key), lambda p: df.to_parquet(p, engine="pyarrow", index=False))
 
 
 def write_json(obj, path):
