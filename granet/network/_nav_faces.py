@@ -112,7 +112,8 @@ def _clip(ps, pt, la, lb, lr, qs, qt, ma, mb, mr, m, al, be, r0):
     ``la s + lb t = lr``) by ``al s + be t <= r0``; returns its new vertex count."""
     # Sutherland-Hodgman: clip the convex polygon by al s + be t <= r0; a new
     # vertex is the intersection of the two lines (not an interpolation along a
-    # long edge), so its accuracy does not depend on the size of the start square
+    # long edge), so its accuracy does not depend on the size of the start square,
+    # unless the lines are parallel to round-off (below)
     k_out = 0
     for k in range(m):
         l = k + 1 if k + 1 < m else 0
@@ -126,14 +127,27 @@ def _clip(ps, pt, la, lb, lr, qs, qt, ma, mb, mr, m, al, be, r0):
                 ma[k_out], mb[k_out], mr[k_out] = la[k], lb[k], lr[k]
             k_out += 1
         if (fk < 0.0 < fl) or (fl < 0.0 < fk):
+            # the crossing lies on the edge from k to l: the intersection of the two
+            # lines where they cross at an angle (sine above 1e-3) and it falls, to
+            # round-off, in the edge's bounding box; else the point along the edge, which
+            # keeps the polygon inside the one it cuts. Lines parallel to round-off are
+            # common in lattices: the bisectors of two grains can meet this one in the
+            # same line (cubic: the grains at c and c + d), and the second cut then
+            # crosses an edge along the first; their "intersection" from a det of
+            # round-off was a point far off the edge (a face diagonal of a rotated cubic
+            # lattice measured 5e14 instead of 0, a cubic face 4.17 instead of 4)
             det = la[k] * be - al * lb[k]
-            if det != 0.0:
-                qs[k_out] = (lr[k] * be - r0 * lb[k]) / det
-                qt[k_out] = (la[k] * r0 - al * lr[k]) / det
-            else:
+            s, t = math.nan, math.nan
+            if det * det >= 1e-6 * (la[k] * la[k] + lb[k] * lb[k]) * (al * al + be * be):
+                s = (lr[k] * be - r0 * lb[k]) / det
+                t = (la[k] * r0 - al * lr[k]) / det
+            slack = 1e-9 * (abs(ps[l] - ps[k]) + abs(pt[l] - pt[k]))
+            if not (min(ps[k], ps[l]) - slack <= s <= max(ps[k], ps[l]) + slack
+                    and min(pt[k], pt[l]) - slack <= t <= max(pt[k], pt[l]) + slack):
                 f = fk / (fk - fl)
-                qs[k_out] = ps[k] + f * (ps[l] - ps[k])
-                qt[k_out] = pt[k] + f * (pt[l] - pt[k])
+                s = ps[k] + f * (ps[l] - ps[k])
+                t = pt[k] + f * (pt[l] - pt[k])
+            qs[k_out], qt[k_out] = s, t
             if fk < 0.0:  # leaving: the edge from here runs along the new line
                 ma[k_out], mb[k_out], mr[k_out] = al, be, r0
             else:  # entering: along the old edge

@@ -44,9 +44,7 @@ def face_sharing(x, spacing):
 
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("dim", [2, 3])
-# derandomized: about 3 % of random 3D rotations keep one diagonal of a cubic lattice (the open
-# defect below), which random draws turned into a failure in one run of four
-@settings(max_examples=4, deadline=None, derandomize=True)
+@settings(max_examples=6, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_lattice_neighbours_are_the_face_sharing_ones(dim, method, seed):
     x = lattice(dim)
@@ -64,15 +62,115 @@ def test_lattice_neighbours_are_the_face_sharing_ones(dim, method, seed):
     assert len(pair_set(gn.navigation_map(pk, method=method, face_tol=0).pairs)) > len(want)
 
 
-@pytest.mark.xfail(strict=True, reason="open defect: in a cubic lattice rotated by these rotations "
-                   "one face-diagonal pair (a segment face, area 0) is measured above face_tol and "
-                   "kept by 'delaunay' and 'set' ('radical' drops it); strict: a fix makes this pass")
-@pytest.mark.parametrize("seed, pair", [(199, (57, 61)), (46, (12, 16)), (58, (114, 118))])
-def test_known_rotations_that_keep_a_vanishing_diagonal(seed, pair):
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("seed, pair", [(199, (57, 61)), (46, (12, 16)), (58, (114, 118)),
+                                        (154, (43, 63))])
+def test_rotations_that_kept_a_vanishing_diagonal(method, seed, pair):
+    """Rotations (found by scanning 400 random ones) under which 'delaunay' and 'set' kept one
+    face diagonal. qhull (the compiled triangulation declines the degenerate input) closes the
+    edge's ring of tetrahedra with a flat one on the square (volume 6e-16; the neighbour cube
+    took the square's other diagonal), so the common neighbours leave the face open and the
+    whole cells cut it, among them grains whose bisectors meet the face's plane in one line;
+    the second of these cut an edge along the first (two lines parallel to round-off) at
+    their "intersection" far off the edge, and the segment face measured 5e14 (seed 199)."""
     x = lattice(3)
     R = rotation(3, seed)
     pk = gn.Packing(x @ R.T, 1.0, down=R @ np.r_[0.0, 0.0, -1.0], floor=None)
-    assert pair_set(gn.navigation_map(pk, method="delaunay").pairs) == face_sharing(x, 2.0)
+    if method == "delaunay":  # the diagonal is among the triangulation's pairs
+        assert pair in pair_set(gn.navigation_map(pk, method=method, face_tol=0).pairs)
+    for max_gap in (None, np.inf):
+        C = gn.navigation_map(pk, method=method, max_gap=max_gap)
+        assert pair_set(C.pairs) == face_sharing(x, 2.0)
+        interior = ((x > 0) & (x < x.max())).all(axis=1)
+        assert (np.bincount(C.pairs.ravel(), minlength=pk.n)[interior] == 6).all()
+
+
+def crystal(kind, m):
+    """Centres of m cells a side of a cubic, fcc or bcc (3D) or square (2D) lattice, nearest
+    neighbours 2 apart, the cubic cell's side, and the measure of the Voronoi face shared with
+    the neighbours at each distance (closed forms: cubic cells are cubes with square faces
+    a x a; fcc cells rhombic dodecahedra whose rhombi have diagonals a/sqrt(2) and a/2; bcc
+    cells truncated octahedra of edge a/(2 sqrt(2)), hexagons towards the 8 nearest
+    neighbours and squares towards the 6 second ones; square cells squares)."""
+    dim = 2 if kind == "square" else 3
+    cells = np.stack(np.meshgrid(*[np.arange(m)] * dim, indexing="ij"), -1).reshape(-1, dim)
+    if kind in ("cubic", "square"):
+        a, basis, faces = 2.0, np.zeros((1, dim)), {2.0: 4.0 if dim == 3 else 2.0}
+    elif kind == "fcc":
+        a = 2.0 * np.sqrt(2.0)
+        basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+        faces = {2.0: a * a / (4 * np.sqrt(2.0))}
+    else:
+        a = 4.0 / np.sqrt(3.0)
+        basis = np.array([[0, 0, 0], [0.5, 0.5, 0.5]])
+        edge = a / (2 * np.sqrt(2.0))
+        faces = {2.0: 1.5 * np.sqrt(3.0) * edge**2, a: edge**2}
+    x = ((cells[:, None, :] + basis[None]) * a).reshape(-1, dim)
+    return x, a, faces
+
+
+def inner_grains(x, a):
+    """Grains at least one cubic cell inside the lattice's bounding box."""
+    return ((x >= x.min(0) + a - 1e-9) & (x <= x.max(0) - a + 1e-9)).all(axis=1)
+
+
+def rotated(x, seed):
+    return x @ rotation(x.shape[1], seed).T
+
+
+@pytest.mark.parametrize("kind", ["cubic", "fcc", "bcc", "square"])
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_plane_faces_of_rotated_crystals_are_the_closed_forms(kind, seed):
+    """Every pair within twice the farthest face-sharing distance (a superset of the
+    neighbours, many of whose bisectors cut the face along the same line, or through the same
+    vertex): a face-sharing pair measures its closed form, every other pair (the diagonals of
+    squares and cubes, the fcc pairs across an octahedral hole: a segment, a point or nothing)
+    is below 1e-12."""
+    x, a, faces = crystal(kind, 5)
+    n, dim = len(x), x.shape[1]
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    i, j = np.nonzero(np.triu(d < 2 * max(faces) + 1e-9, 1))
+    meas = plane_faces(rotated(x, seed), np.zeros(n), i * n + j, n)
+    inner = inner_grains(x, a)
+    both = inner[i] & inner[j]
+    want = np.zeros(i.size)
+    for dist, area in faces.items():
+        want[np.isclose(d[i, j], dist)] = area
+    assert (both & (want > 0)).sum() >= inner.sum()  # each inner grain: a face at least
+    np.testing.assert_allclose(meas[both & (want > 0)], want[both & (want > 0)], rtol=1e-9)
+    assert (meas[both & (want == 0)] < 1e-12).all()
+    assert dim == 2 or (both & (want == 0)).any()
+
+
+@pytest.mark.parametrize("kind, shell", [("cubic", 6), ("fcc", 12), ("bcc", 14)])
+@pytest.mark.parametrize("method", METHODS)
+@settings(max_examples=5, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_rotated_crystals_have_their_face_sharing_shell(kind, shell, method, seed):
+    """Every grain one cell inside a rotated lattice has exactly the neighbours that share a
+    face of its Voronoi cell (cubic 6, fcc 12, bcc 8 + 6); BFS shells over C from the middle
+    grain are those of the lattice (MODEL.md: fcc 10 j^2 + 2; cubic 4 j^2 + 2)."""
+    x, a, faces = crystal(kind, 4 if kind == "fcc" else 5)
+    n = len(x)
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    want = np.zeros(d.shape, bool)
+    for dist in faces:
+        want |= np.isclose(d, dist)
+    R = rotation(3, seed)
+    pk = gn.Packing(x @ R.T, 1.0, down=R @ np.r_[0.0, 0.0, -1.0], floor=None)
+    C = gn.navigation_map(pk, method=method)
+    got = np.zeros(d.shape, bool)
+    got[C.pairs[:, 0], C.pairs[:, 1]] = True
+    got |= got.T
+    inner = inner_grains(x, a)
+    assert (got[inner] == want[inner]).all()
+    assert (got[inner].sum(axis=1) == shell).all()
+    if kind != "bcc":
+        mid = np.argmin(((x - x.mean(0)) ** 2).sum(1))
+        counts = np.bincount(gn.shells(C, [mid]))
+        law = (lambda j: 10 * j * j + 2) if kind == "fcc" else (lambda j: 4 * j * j + 2)
+        assert [counts[j] for j in (1, 2)] == [law(1), law(2)]
 
 
 def test_contacts_are_kept_when_their_face_vanishes():
