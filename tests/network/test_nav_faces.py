@@ -307,3 +307,81 @@ def face_sharing_periodic(x, spacing, L):
     d[..., 0] -= L * np.round(d[..., 0] / L)
     i, j = np.nonzero(np.triu(np.isclose(np.linalg.norm(d, axis=2), spacing), 1))
     return set(zip(i.tolist(), j.tolist()))
+
+
+def power_faces(x, w, rows, owner, cells):
+    """Face measure of the power cell of each row of ``cells`` with every other row, from
+    scipy's HalfspaceIntersection of the half-spaces |y - x_i|^2 - w_i <= |y - x_j|^2 - w_j
+    (independent of granet): ``{(grain, grain): measure}`` (area in 3D, length in 2D) for the
+    faces with a vertex, and the largest distance of a cell's vertex from its centre."""
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    dim = x.shape[1]
+    out, reach = {}, 0.0
+    for i in cells:
+        j = rows[np.linalg.norm(x[rows] - x[i], axis=1) > 0]
+        a = 2.0 * (x[j] - x[i])
+        b = (x[i] ** 2).sum() - (x[j] ** 2).sum(axis=1) - w[i] + w[j]
+        v = HalfspaceIntersection(np.column_stack([a, b]), x[i]).intersections
+        reach = max(reach, float(np.linalg.norm(v - x[i], axis=1).max()))
+        on = np.abs(v @ a.T + b) <= 1e-9 * np.linalg.norm(a, axis=1) * (1 + np.abs(v).max())
+        for q in np.flatnonzero(on.sum(axis=0) >= dim):
+            p = v[on[:, q]]
+            if dim == 2:
+                meas = float(np.ptp(p @ [-a[q, 1], a[q, 0]]) / np.linalg.norm(a[q]))
+            else:
+                u = np.linalg.svd(p - p.mean(0))[2][:2]  # the face's plane
+                try:
+                    meas = float(ConvexHull((p - p.mean(0)) @ u.T).volume)
+                except Exception:  # collinear vertices (qhull cannot build a hull): a segment
+                    meas = 0.0
+            key = (min(owner[i], owner[j[q]]), max(owner[i], owner[j[q]]))
+            out[key] = max(out.get(key, 0.0), meas)
+    return out, reach
+
+
+def jittered(dim, m, seed, box=False):
+    """Polydisperse grains that do not overlap (each centre inside its power cell): a cubic
+    lattice of spacing 2 jittered by up to 0.4 per axis, radii uniform in [0.3, 0.6]."""
+    g = np.random.default_rng(seed)
+    x = lattice(dim, m) + g.uniform(-0.4, 0.4, (m**dim, dim)) + 1.0
+    return x, g.uniform(0.3, 0.6, m**dim), 2.0 * m
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("method", ["delaunay", "radical"])
+@pytest.mark.parametrize("periodic", [False, True])
+def test_random_packings_keep_every_face_of_an_independent_power_diagram(dim, method, periodic):
+    """Random polydisperse packings, open and periodic: granet's face measure equals scipy's
+    (HalfspaceIntersection of the cells, images side by side when periodic) and C holds the
+    pairs with a face of the inner grains, nothing else."""
+    x, r, L = jittered(dim, 7 if dim == 3 else 12, seed=dim + 2 * periodic)
+    n = len(x)
+    w = r * r if method == "radical" else np.zeros(n)
+    if periodic:
+        shifts = np.stack(np.meshgrid(*[[-L, 0.0, L]] * (dim - 1), indexing="ij"), -1)
+        shifts = np.column_stack([shifts.reshape(-1, dim - 1), np.zeros(3 ** (dim - 1))])
+        rows = np.vstack([x + s for s in shifts])
+        owner, wr = np.tile(np.arange(n), len(shifts)), np.tile(w, len(shifts))
+        pk = gn.Packing(x, r, box=[L] * (dim - 1), floor=None)
+    else:
+        rows, owner, wr = x, np.arange(n), w
+        pk = gn.Packing(x, r, floor=None)
+    top = x[:, -1]
+    lo, hi = x.min(0) + 2.5, x.max(0) - 2.5  # bounded cells
+    inner = (top > lo[-1]) & (top < hi[-1])
+    if not periodic:
+        inner &= ((x > lo) & (x < hi)).all(axis=1)
+    cells = np.flatnonzero(inner) + (n * (len(rows) // n // 2) if periodic else 0)
+    ref, reach = power_faces(rows, wr, np.arange(len(rows)), owner, cells)
+    assert reach < L / 4  # the cells are far inside one period: the images around hold their cutters
+    C = gn.navigation_map(pk, method=method, max_gap=np.inf)
+    got = {p for p in pair_set(C.pairs) if inner[list(p)].any()}
+    assert got == set(ref)
+    if periodic:  # pairs across the periodic sides are among those checked
+        assert any(np.abs(x[p[0], :-1] - x[p[1], :-1]).max() > L / 2 for p in got)
+    keys = np.array(sorted(p[0] * n + p[1] for p in pair_set(C.pairs)))
+    meas = plane_faces(x, w, keys, n, box=pk.box if periodic else None)
+    pos = np.searchsorted(keys, [p[0] * n + p[1] for p in ref])
+    np.testing.assert_allclose(meas[pos], list(ref.values()), rtol=1e-9)
+    assert min(ref.values()) > 1e-8  # no face near face_tol: the decisions are not close calls
