@@ -1,8 +1,10 @@
 """Vanishing faces: C does not depend on which diagonals round-off picks (face_tol).
 
 Expected answers are independent of granet: the face-sharing neighbours of a
-lattice (spacing apart), a rotation (the same packing seen turned), a
-renumbering, and the face lengths of scipy's Voronoi of the centres.
+lattice (spacing apart) and the closed-form areas of its Voronoi cells' faces,
+a rotation (the same packing seen turned), a renumbering, the face lengths of
+scipy's Voronoi of the centres, and the faces of power cells built by scipy's
+HalfspaceIntersection.
 """
 
 import warnings
@@ -128,7 +130,7 @@ def test_plane_faces_of_rotated_crystals_are_the_closed_forms(kind, seed):
     squares and cubes, the fcc pairs across an octahedral hole: a segment, a point or nothing)
     is below 1e-12."""
     x, a, faces = crystal(kind, 5)
-    n, dim = len(x), x.shape[1]
+    n = len(x)
     d = np.linalg.norm(x[:, None] - x[None], axis=2)
     i, j = np.nonzero(np.triu(d < 2 * max(faces) + 1e-9, 1))
     meas = plane_faces(rotated(x, seed), np.zeros(n), i * n + j, n)
@@ -140,7 +142,7 @@ def test_plane_faces_of_rotated_crystals_are_the_closed_forms(kind, seed):
     assert (both & (want > 0)).sum() >= inner.sum()  # each inner grain: a face at least
     np.testing.assert_allclose(meas[both & (want > 0)], want[both & (want > 0)], rtol=1e-9)
     assert (meas[both & (want == 0)] < 1e-12).all()
-    assert dim == 2 or (both & (want == 0)).any()
+    assert (both & (want == 0)).any()
 
 
 @pytest.mark.parametrize("kind, shell", [("cubic", 6), ("fcc", 12), ("bcc", 14)])
@@ -150,9 +152,9 @@ def test_plane_faces_of_rotated_crystals_are_the_closed_forms(kind, seed):
 def test_rotated_crystals_have_their_face_sharing_shell(kind, shell, method, seed):
     """Every grain one cell inside a rotated lattice has exactly the neighbours that share a
     face of its Voronoi cell (cubic 6, fcc 12, bcc 8 + 6); BFS shells over C from the middle
-    grain are those of the lattice (MODEL.md: fcc 10 j^2 + 2; cubic 4 j^2 + 2)."""
+    grain are those of the lattice (fcc 10 j^2 + 2, MODEL.md; cubic 4 j^2 + 2, the sites at
+    L1 distance j)."""
     x, a, faces = crystal(kind, 4 if kind == "fcc" else 5)
-    n = len(x)
     d = np.linalg.norm(x[:, None] - x[None], axis=2)
     want = np.zeros(d.shape, bool)
     for dist in faces:
@@ -385,3 +387,25 @@ def test_random_packings_keep_every_face_of_an_independent_power_diagram(dim, me
     pos = np.searchsorted(keys, [p[0] * n + p[1] for p in ref])
     np.testing.assert_allclose(meas[pos], list(ref.values()), rtol=1e-9)
     assert min(ref.values()) > 1e-8  # no face near face_tol: the decisions are not close calls
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("dim", [2, 3])
+def test_periodic_lattice_has_its_face_sharing_shell_across_the_sides(dim, method):
+    """A square (cubic) lattice periodic along its horizontal axes, at a spacing and offset
+    that floats do not hold exactly (2.2, 0.37): every grain has its 2 D face-sharing
+    neighbours (minimum images), across the sides too, and no diagonal."""
+    s, m = 2.2, 6
+    x = lattice(dim, m, spacing=s) + 0.37
+    L = s * m
+    pk = gn.Packing(x, 1.0, box=[L] * (dim - 1), floor=None)
+    d = x[:, None] - x[None]
+    d[..., :-1] -= L * np.round(d[..., :-1] / L)
+    i, j = np.nonzero(np.triu(np.isclose(np.linalg.norm(d, axis=2), s), 1))
+    want = set(zip(i.tolist(), j.tolist()))
+    assert any(abs(x[p, 0] - x[q, 0]) > L / 2 for p, q in want)  # pairs across a side
+    for max_gap in (None, np.inf):
+        C = gn.navigation_map(pk, method=method, max_gap=max_gap)
+        assert pair_set(C.pairs) == want
+    assert len(pair_set(gn.navigation_map(pk, method=method, face_tol=0,
+                                          max_gap=np.inf).pairs)) > len(want)  # the diagonals
