@@ -339,10 +339,14 @@ def _stable_refit(method, beta):
     return fit
 
 
-def _cms(a, b, V, W):
+def _cms(a, b, V, W, logs=None):
     """Standard S1 stable variates (scale 1, location 0) by Chambers, Mallows & Stuck (1976),
     in Weron's (1996) form: ``a``, ``b`` of shape (B, 1), uniforms V ~ U(-π/2, π/2) and
-    W ~ Exp(1) of shape (m,) or (B, m)."""
+    W ~ Exp(1) of shape (m,) or (B, m).
+
+    ``logs``: ``(log cos V, log W)``, precomputed when the same uniforms serve many rows or
+    calls; the two powers are then one exponential, ``exp(((1 - γ)/γ)(log cos(V - γ(V + B))
+    - log W) - log cos(V)/γ)`` (the same variates to ~1e-15, a third less work)."""
     a = np.asarray(a, float)
     b = np.asarray(b, float)
     one = np.abs(a - 1) < 1e-9
@@ -353,6 +357,10 @@ def _cms(a, b, V, W):
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         if one.all():   # each branch only where it is used (the same values, half the work)
             x = None
+        elif logs is not None:
+            u = aa * (V + B)
+            x = S * np.sin(u) * np.exp(((1 - aa) / aa) * (np.log(np.cos(V - u)) - logs[1])
+                                       - logs[0] / aa)
         else:
             x = (S * np.sin(aa * (V + B)) / np.cos(V) ** (1 / aa)
                  * (np.cos(V - aa * (V + B)) / W) ** ((1 - aa) / aa))
@@ -380,9 +388,10 @@ def _stable_cdf(m, g):
     of uniforms (common random numbers: the statistic is a smooth function of the
     parameters, and the data and the bootstrap samples see the same reference noise)."""
     V, W = _uniforms(g, m)
+    logs = np.log(np.cos(V)), np.log(W)   # shared by every row and call
 
     def cdf(X, th):
-        ref = np.sort(_cms(th[:, 0, None], th[:, 1, None], V, W), axis=1)
+        ref = np.sort(_cms(th[:, 0, None], th[:, 1, None], V, W, logs), axis=1)
         c, d = th[:, 2, None], th[:, 3, None]
         one = np.abs(th[:, 0, None] - 1) < 1e-9
         shift = d + np.where(one, (2 / np.pi) * th[:, 1, None] * c * np.log(c), 0.0)

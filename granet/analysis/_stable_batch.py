@@ -102,12 +102,13 @@ def fit_many(samples, beta=None, n_boot=200, ci=0.95, n_gof=100, g=None):
     sizes = np.array([x.size for x in samples])
     m_max = _ref_size(int(sizes.max()))
     V, W = _uniforms(g, m_max)
+    lc, lw = np.log(np.cos(V)), np.log(W)
     d_obs = np.empty(L)
     z_fit = np.empty((L, len(TAIL_P)))
     for k, x in enumerate(samples):
         m = _ref_size(x.size)
         a, b, c, d = P[k]
-        ref = np.sort(_cms(np.array([[a]]), np.array([[b]]), V[:m], W[:m])[0])
+        ref = np.sort(_cms(np.array([[a]]), np.array([[b]]), V[:m], W[:m], (lc[:m], lw[:m]))[0])
         xs = np.sort(x)[None, :]
         shift = d + ((2 / np.pi) * b * c * np.log(c) if abs(a - 1) < 1e-9 else 0.0)
         F = np.searchsorted(ref, (xs - shift) / c, side="right") / m

@@ -357,9 +357,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         bar.set_postfix_str(steps[5])
         skipped = {}
         boot = {}
-        tables = _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof, boot)
-        bar.update()
-        bar.set_postfix_str(steps[6])
+        frag = None
         if not fragility:
             skipped["fragility"] = "not requested (fragility=False, --no-fragility)"
         elif rule in ("measured", "stored"):
@@ -367,9 +365,17 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
                                     f"{'forces' if rule == 'measured' else 'fractions'} of the "
                                     "perturbed packing are unknown")
         else:
-            with warnings.catch_warnings():   # the layering checks are already in the report
-                warnings.simplefilter("ignore", GranetWarning)
-                tables.update(_fragility(pk, K, C, rule, seed, lay, skipped))
+            def frag():
+                with warnings.catch_warnings():   # the layering checks are already in the report
+                    warnings.simplefilter("ignore", GranetWarning)
+                    return _fragility(pk, K, C, rule, seed, lay, skipped)
+        # the fragility (its own navigation map of the re-settled packing) runs while the
+        # per-layer fits do, on the other thread (it needs neither fit)
+        tables, frag_tables = _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof, boot,
+                                      meanwhile=frag)
+        bar.update()
+        bar.set_postfix_str(steps[6])
+        tables.update(frag_tables)
         if measured:
             tables.update(_measured(pk, K, forces, vector_mu, vector_samples, n_draws, seed))
         elif vector_mu is not None:
@@ -436,8 +442,12 @@ def _boot_sizes(v, n_boot, n_gof):
                           "sqrt(n)-scaled KS distances (n_boot='auto')")
 
 
-def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100, boot=None):
-    """The report's tables; a section that cannot be computed gets its reason in ``skipped``."""
+def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100, boot=None, meanwhile=None):
+    """The report's tables; a section that cannot be computed gets its reason in ``skipped``.
+
+    ``meanwhile``: a callable run on this thread after the pooled fits, while the per-layer
+    fits run on the other (under their warnings filter: RuntimeWarnings ignored); returns
+    ``(tables, meanwhile())`` (``{}`` for None)."""
     w = np.asarray(res.weights)
     v = an.normalised_weights(w, lay)
     n_boot, gof_size, said = _boot_sizes(v, n_boot, n_gof)
@@ -460,6 +470,7 @@ def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100, boot=None):
         per = (pool.submit(an.fit_layers, w, lay, n_boot=n_boot, seed=seed,
                            n_gof=n_gof if n_boot else 0) if lay.n_layers else None)
         fits = _pooled_fits(v, n_gof, seed, gof_size)
+        later = meanwhile() if meanwhile is not None else {}
         per = per.result() if per is not None else None
     if fits.empty:
         skipped["fits"] = _why_no_fit(pk, v)
@@ -521,7 +532,7 @@ def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100, boot=None):
             "xi_lo": p.attrs["persistence_lo"], "xi_hi": p.attrs["persistence_hi"],
             "k_fit_min": 1, "k_fit_max": p.attrs["fit_k_max"], "note": p.attrs["fit_note"]}])
     tables.update(extra)
-    return tables
+    return tables, later
 
 
 #: gravity_evidence below this: the measured forces do not carry the weights along down.

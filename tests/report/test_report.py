@@ -340,3 +340,45 @@ def test_auto_bootstrap_agrees_with_the_full_size_path(monkeypatch):
             f = f.drop(columns=["ks_pvalue", "tail_evidence", "gof_size"])
             t = t.drop(columns=["ks_pvalue", "tail_evidence", "gof_size"])
         pd.testing.assert_frame_equal(f, t, check_exact=True, obj=name)
+
+
+def test_fast_report_agrees_with_the_previous_path(monkeypatch):
+    # the report's speed-ups against the code they replaced, on a small deposition (ids
+    # permuted): the fragility measured while the per-layer fits run (previous: after them,
+    # alone) and the stable references from precomputed log cos V, log W (previous: the two
+    # powers of Chambers-Mallows-Stuck). Every table equal; the fitted numbers to the last bits
+    # (the references' values agree to ~1e-15, so no KS count changes)
+    import granet.analysis._stable as st
+    import granet.report._analysis as ra
+
+    pk, K = gn.generate.deposition(2500, radii=(0.8, 1.2), seed=3)
+    perm = np.random.default_rng(1).permutation(pk.n)
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(pk.n)
+    pk = gn.Packing(pk.centres[perm], pk.radii[perm], box=pk.box, on_floor=pk.on_floor[perm])
+    K = gn.Contacts(pk.n, np.sort(inv[np.asarray(K.pairs)], axis=1), packing=pk)
+    monkeypatch.setattr(ra, "GOF_SIZE", 600)   # the subsampled goodness of fit, as at scale
+    fast = gr.analyze(pk, K, seed=4)
+    assert "fragility" in fast.tables and "fragility" not in fast.skipped
+
+    cms = st._cms
+    monkeypatch.setattr(st, "_cms", lambda a, b, V, W, logs=None: cms(a, b, V, W))
+    import granet.analysis._stable_batch as sb
+    monkeypatch.setattr(sb, "_cms", st._cms)
+    tables = ra._tables
+
+    def sequential(*args, meanwhile=None, **kw):   # the fragility after the fits, alone
+        out, _ = tables(*args, **kw)
+        return out, meanwhile() if meanwhile is not None else {}
+    monkeypatch.setattr(ra, "_tables", sequential)
+    old = gr.analyze(pk, K, seed=4)
+    assert fast.tables.keys() == old.tables.keys()
+    for name, t in old.tables.items():
+        pd.testing.assert_frame_equal(fast.tables[name], t, check_exact=False, rtol=1e-12,
+                                      obj=name)
+    assert fast.summary == old.summary and fast.skipped == old.skipped
+    x = np.random.default_rng(0)
+    V, W = st._uniforms(x, 5000)
+    a, b = np.array([[0.7], [1.3], [1.9]]), np.array([[-0.5], [0.2], [0.9]])
+    np.testing.assert_allclose(cms(a, b, V, W, (np.log(np.cos(V)), np.log(W))),
+                               cms(a, b, V, W), rtol=1e-12)
