@@ -383,15 +383,38 @@ def vertex_faces(ra, rb, x, tuples, points):
     ia, ib = np.triu_indices(k1, 1)
     tk = (np.minimum(tuples[:, ia], tuples[:, ib]) * m
           + np.maximum(tuples[:, ia], tuples[:, ib])).ravel()
-    vert = np.repeat(np.arange(tuples.shape[0]), ia.size)
-    col = np.tile(np.arange(ia.size), tuples.shape[0])
     pos = np.minimum(np.searchsorted(skey, tk), skey.size - 1)
-    hit = skey[pos] == tk
-    pos, vert, col = pos[hit], vert[hit], col[hit]
+    hit = np.flatnonzero(skey[pos] == tk)   # flat index: vertex hit // ia.size, column hit % ia.size
+    del tk
+    pos = pos[hit]
     if not pos.size:
         return out
     g = np.argsort(pos, kind="stable")
-    pos, vert, col = pos[g], vert[g], col[g]
+    pos, hit = pos[g], hit[g]
+    del g
+    vert, col = hit // ia.size, hit % ia.size
+    del hit
+    # the measures in blocks of whole faces (each face's vertices stay together and in order,
+    # so every block gives the numbers of one pass; the memory is that of one block)
+    first = np.flatnonzero(np.r_[True, pos[1:] != pos[:-1]])
+    bounds = [0]
+    while bounds[-1] < first.size:
+        nxt = int(np.searchsorted(first, first[bounds[-1]] + FACE_BLOCK, side="left"))
+        bounds.append(min(max(nxt, bounds[-1] + 1), first.size))
+    ends = np.r_[first, pos.size]
+    for g0, g1 in zip(bounds[:-1], bounds[1:]):
+        a0, a1 = int(ends[g0]), int(ends[g1])
+        _face_block(out, pos[a0:a1], vert[a0:a1], col[a0:a1], ra, rb, order, x, tuples, points,
+                    ia, ib, k1, dim)
+    return out
+
+
+#: (pair, vertex) incidences measured at a time by :func:`vertex_faces`
+FACE_BLOCK = 1 << 18
+
+
+def _face_block(out, pos, vert, col, ra, rb, order, x, tuples, points, ia, ib, k1, dim):
+    """:func:`vertex_faces` for a block of whole faces (``pos`` sorted, grouped by face)."""
     start = np.flatnonzero(np.r_[True, pos[1:] != pos[:-1]])
     count = np.diff(np.r_[start, pos.size])
     group = np.repeat(np.arange(start.size), count)
@@ -414,7 +437,7 @@ def vertex_faces(ra, rb, x, tuples, points):
         np.logical_or.at(odd, og[ostart], ocount % 2 == 1)
         closed = ~odd & (count >= 3)
         # project on the plane orthogonal to the pair's axis, sort by angle about the centroid
-        a, b = ra[order][pos], rb[order][pos]
+        a, b = ra[order[pos]], rb[order[pos]]
         d = x[b] - x[a]
         d /= np.linalg.norm(d, axis=1, keepdims=True)
         axis = np.argmin(np.abs(d), axis=1)
@@ -437,7 +460,6 @@ def vertex_faces(ra, rb, x, tuples, points):
         area = 0.5 * np.abs(np.add.reduceat(cross, start))
         meas = np.where(closed, area, np.inf)
     out[order[pos[start]]] = meas
-    return out
 
 
 def _distinct_vertices(tuples, points, rel=1e-9):

@@ -18,6 +18,7 @@ from ..network import navigation_map
 from ..transmissions import transmission
 from ..weights import point_load, pressure, propagate, strip_load
 from ..weights._propagate import UNSUPPORTED_WARN
+from ._memory import release_memory
 
 __all__ = ["Analysis", "analyze", "parse_load", "parse_rule"]
 
@@ -333,6 +334,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         bar.set_postfix_str(steps[1])
         if C is None:
             C = navigation_map(pk, contacts=K, method=neighbours, progress=False)
+            release_memory()
         bar.update()
         bar.set_postfix_str(steps[2])
         if rule == "stored":
@@ -373,6 +375,7 @@ def analyze(pk, K=None, *, C=None, forces=None, rule="uniform", load=None, seed=
         # per-layer fits do, on the other thread (it needs neither fit)
         tables, frag_tables = _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof, boot,
                                       meanwhile=frag)
+        release_memory()
         bar.update()
         bar.set_postfix_str(steps[6])
         tables.update(frag_tables)
@@ -470,6 +473,7 @@ def _tables(pk, K, C, res, lay, n_boot, seed, skipped, n_gof=100, boot=None, mea
         per = (pool.submit(an.fit_layers, w, lay, n_boot=n_boot, seed=seed,
                            n_gof=n_gof if n_boot else 0) if lay.n_layers else None)
         fits = _pooled_fits(v, n_gof, seed, gof_size)
+        release_memory()
         later = meanwhile() if meanwhile is not None else {}
         per = per.result() if per is not None else None
     if fits.empty:
@@ -687,6 +691,7 @@ def _fragility(pk, K, C, rule, seed, lay, skipped):
     i = int(np.argmin(d))
     try:
         new, K2 = generate.remove(pk, i, K, seed=seed)
+        release_memory()
         a = an.fragility_state(pk, K, rule=rule, seed=seed, neighbours=C,
                                load_set=np.asarray(lay.load_set))
         keep = np.isin(np.asarray(new.ids), np.asarray(pk.ids)[np.asarray(lay.load_set)])

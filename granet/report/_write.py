@@ -15,6 +15,7 @@ from .._progress import bar as progress_bar
 from .._validate import threads
 from ..io import write_table
 from ..io._api import clean_stale, temp_prefix, usual_mode
+from ._memory import release_memory
 
 __all__ = ["write", "atomic_directory"]
 
@@ -149,6 +150,7 @@ def write(a, out, formats=("csv", "parquet"), progress=None):
                     jobs.append(pool.submit(write_table, tmp / fname, df))
                 else:
                     write_table(tmp / fname, df)
+                    release_memory()   # the formatted text of a large table
                 names.append(fname)
         meta = {"parameters": {k: _jsonable(v) for k, v in a.parameters.items()},
                 "summary": {k: _jsonable(v) for k, v in a.summary.items()},

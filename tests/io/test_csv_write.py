@@ -88,3 +88,23 @@ def test_other_columns_fall_back_to_pandas_with_the_same_numbers(tmp_path, df):
     df.to_csv(ref, index=False, float_format="%.17g")
     pd.testing.assert_frame_equal(pd.read_csv(path, **EXACT_FLOATS), pd.read_csv(ref, **EXACT_FLOATS),
                                   check_exact=True)
+
+
+@pytest.mark.parametrize("rows", [1, 3, 7, 1000])
+def test_rows_written_in_blocks_give_the_same_text(monkeypatch, rows):
+    # the text of a table does not depend on the block size it is formatted in (the last
+    # block short, blocks of one row, one block); a text column quoted in one block only
+    import granet.io.tables._csv_write as cw
+
+    df = _frame()
+    df.loc[3, "note"] = None
+    df.loc[5, "note"] = 'say "a,b"'
+    whole = io.StringIO()
+    monkeypatch.setattr(cw, "CHUNK_ROWS", 10**9)
+    write_csv(whole, df)
+    monkeypatch.setattr(cw, "CHUNK_ROWS", rows)
+    blocks = io.StringIO()
+    write_csv(blocks, df)
+    assert blocks.getvalue() == whole.getvalue()
+    assert whole.getvalue() == df.assign(x=float_text(df.x), y=float_text(df.y)).to_csv(
+        index=False, lineterminator=os.linesep)

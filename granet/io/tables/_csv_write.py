@@ -20,6 +20,9 @@ import pandas as pd
 
 __all__ = ["write_csv", "float_text"]
 
+#: rows formatted at a time
+CHUNK_ROWS = 20_000
+
 
 def float_text(values):
     """Shortest round-trip text of float values (float64 upcast), ``""`` for NaN, as a list.
@@ -46,9 +49,17 @@ def _field(value, sep):
     return buf.getvalue()[:-1]
 
 
-def _text_column(s, sep):
-    """The cells of one column as a list of str, or None when pandas must write it."""
+def _text_column(s, sep, check=False):
+    """The cells of one column as a list of str, or None when pandas must write it
+    (``check``: only whether it can be written here)."""
     dt = s.dtype
+    if check:
+        if isinstance(dt, np.dtype) and dt.kind in "fiub":
+            return True
+        if isinstance(dt, np.dtype) and dt.kind == "O":
+            vals = s.to_numpy()
+            return all(isinstance(v, str) for v in vals[~pd.isna(vals)])
+        return False
     if isinstance(dt, np.dtype) and dt.kind == "f":
         return float_text(s.to_numpy())
     if isinstance(dt, np.dtype) and dt.kind in "iu":
@@ -76,10 +87,11 @@ def write_csv(fh, table, sep=","):
     >>> buf.getvalue().splitlines()
     ['x,n,s', '0.1,1,"a,b"', ',2,']
     """
-    cols = [] if table.shape[1] < 2 or not table.columns.is_unique else \
-        [_text_column(table.iloc[:, j], sep) for j in range(table.shape[1])]
     nl = os.linesep
-    if not cols or any(c is None for c in cols):
+    n = len(table)
+    fast = table.shape[1] >= 2 and table.columns.is_unique and all(
+        _text_column(table.iloc[:, j], sep, check=True) for j in range(table.shape[1]))
+    if not fast:
         out = table.copy(deep=False)
         for j in range(table.shape[1]):
             s = table.iloc[:, j]
@@ -88,5 +100,10 @@ def write_csv(fh, table, sep=","):
         out.to_csv(fh, sep=sep, index=False, lineterminator=nl)
         return
     fh.write(sep.join(_field(str(c), sep) for c in table.columns) + nl)
-    if len(table):
+    # in blocks of rows: the cells of one block as Python strings (~60 bytes each), not the
+    # whole table's (a 2·10⁵-grain report's contacts table held ~200 MB of them)
+    for start in range(0, n, CHUNK_ROWS):
+        cols = [_text_column(table.iloc[start:start + CHUNK_ROWS, j], sep)
+                for j in range(table.shape[1])]
         fh.write(nl.join(map(sep.join, zip(*cols))) + nl)
+        del cols

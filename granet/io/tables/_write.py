@@ -60,7 +60,7 @@ def write_table(path, table, format=None):
         _check_parquet_columns(table, path)
     with atomic_path(path) as tmp:
         if format == "parquet":
-            out = table.copy()
+            out = table.copy(deep=False)   # (only its attrs change: no copy of the columns)
             out.attrs = {k: v for k, v in table.attrs.items() if k == "periods"} | meta_of(table.attrs)
             out.to_parquet(tmp, engine="pyarrow", index=False)
         else:
