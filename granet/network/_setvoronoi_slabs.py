@@ -31,6 +31,10 @@ from ._nav_tess import delaunay_simplices, row_order
 __all__ = ["slab_simplices", "SLAB_SAMPLES", "MIN_SLAB_SAMPLES"]
 
 SLAB_SAMPLES = 200_000  # more samples than this per thread: more slabs
+# in 2D slabs a quarter as large: qhull's memory of the slabs triangulated at once was the
+# navigation map's peak (2.1 kB/grain at 10^5 disks, 1.3 with these), for the same time (the
+# overlap of a 2D slab of 50 000 samples is a few per cent of it; in 3D it would not be)
+SLAB_SAMPLES_2D = 50_000
 MIN_SLAB_SAMPLES = 20_000  # fewer samples than twice this: one triangulation
 
 
@@ -128,7 +132,8 @@ def slab_simplices(pts, row, original, overlap, workers=None):
     s = pts.shape[0]
     if workers < 2 or s < 2 * MIN_SLAB_SAMPLES:
         return None
-    count = max(workers, math.ceil(s / SLAB_SAMPLES))
+    per = SLAB_SAMPLES if pts.shape[1] == 3 else min(SLAB_SAMPLES, SLAB_SAMPLES_2D)
+    count = max(workers, math.ceil(s / per))
     cuts = _cuts(pts, count, overlap)
     if not cuts:
         return None
