@@ -20,31 +20,28 @@ process held before, printed as "before it") per grain (target <= 2 kB), with th
 average of the shared machine. ``--million``: also 10⁶ grains. ``--profile``: the top
 functions of analyze (cProfile: the main thread only).
 
-Measured 2026-12-25 (2 cores shared by ~7 sessions, load average 8-17, so wall times are
-inflated and noisy; the CPU-time ratio is the steadier number), ids permuted:
+Measured 2026-12-25 13:35-14:40 UTC (``nice -n 10``; ``--dims 2``, ``--dims 3`` and
+``--only-million --dims 2`` run at once on the 2 shared cores, load average 17-25, so wall
+times are 3-10x the CPU times; the CPU-time ratio is the steadier number), ids permuted:
 
-==================  ==================  ==================  ==========================
-N, dimension        before (h-stats)    after: wall ratio   after: peak RSS
-                                        (CPU ratio)         (above the process before)
-==================  ==================  ==================  ==========================
-2·10⁵, 2D           4.1-5.3, 10-12 kB   3.64 (4.67)         5.9 kB/grain (2.6)
-2·10⁵, 3D           --                  1.73 (2.27) [#]_    20.3 kB/grain (15.8)
-10⁶, 2D             --                  2.93 (4.07)         3.1 kB/grain (2.2)
-==================  ==================  ==================  ==========================
+==================  ========================  ====================  ==========================
+N, dimension        before (last round)       after: wall ratio     after: peak RSS
+                    wall (CPU), RSS (above)   (CPU ratio)           (above the process before)
+==================  ========================  ====================  ==========================
+2·10⁵, 2D           3.64 (4.67), 5.9 (2.6)    5.64 (4.28)           5.30 kB/grain (1.98)
+2·10⁵, 3D           1.73 (2.27), 20.3 (15.8)  1.63 (2.29)           10.41 kB/grain (7.25)
+10⁶, 2D             2.93 (4.07), 3.1 (2.2)    not finished          --
+==================  ========================  ====================  ==========================
 
-.. [#] at commit 5239fab, before the BLAS change (which only makes the statistics cheaper).
-
-Before, the 2D profile at 2·10⁵ (cProfile, 86 s CPU / 244 s wall, 1.6 GB): the pooled fits'
-goodness-of-fit bootstraps at full N 58 s wall (100 samples of 2·10⁵ stable and Gamma
-variates, 1 GB of temporaries), per-layer fits 30 s, CSV writing 47 s (pandas' per-value
-%.17g), HTML 17 s, a second navigation map for the fragility 24 s. After: ``n_boot="auto"``
-(goodness of fit on samples of 10⁴, √n-scaled), pooled and per-layer fits on two threads,
-Arrow's float formatting for CSV, Parquet on a second thread, no multithreaded BLAS calls
-on tiny matrices in the per-layer bootstrap and roughness (CPU 86 -> 48 s). What is left:
-the fragility's second navigation map of the whole re-settled packing (~ the pipeline's own
-map again), the figures (matplotlib, ~7 s CPU), the per-layer fits' own-null bootstraps
-(10⁴-value reference per replicate), and in 3D the navigation map's memory (the pipeline's
-own peak, not the report's).
+What changed (see docs/performance.md): the fragility's second navigation map runs while the
+per-layer fits do (other thread); the stable references' two powers are one exponential (log
+cos V, log W precomputed); the 3D curved-face measures (``vertex_faces``, the 3D map's peak)
+in blocks of whole faces; 2D slabs of 50 000 samples; ``malloc_trim`` between stages, CSV
+rows formatted in blocks, Parquet from a shallow copy. Left (2·10⁵ disks, CPU): the per-layer
+fits ~17 s (three quarters the own-null bootstraps, a 10⁴-value stable reference per
+replicate), the fragility's whole second navigation map ~9 s (a quarter of the grains
+re-settle, from mid-height up), figures and HTML ~4 s, against a pipeline of ~10 s; the peak
+is reached while the per-layer fits and that map run together.
 """
 
 import argparse
