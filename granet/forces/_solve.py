@@ -12,6 +12,7 @@ from .._errors import GranetError, InputError
 from ._conic import (ACTIVE, active_set_least_norm, active_set_newton, clarabel_solve, cone_rows,
                      dual_newton, polish)
 from ._network import network
+from ._qp2d import STALL, DualNewton
 from ._residual import residual
 
 __all__ = ["solve", "ForceBalanceError", "System", "system"]
@@ -311,7 +312,13 @@ def _linear(S, strict):
 
 
 def _least_norm_network(S):
-    """Minimum ‖f‖² subject to balance and the cones (Clarabel), polished."""
+    """Minimum ‖f‖² subject to balance and the cones, exact: 2D by dual Newton, else Clarabel then polished."""
+    newton = None
+    if S.dim == 2:   # polyhedral cones: semismooth Newton from y = 0, no interior point
+        newton = DualNewton(S.A, S.b, S.m, S.mu, S.friction, S.tol)
+        x = newton.run(stall=STALL)
+        if x is not None:
+            return x
     G, kinds = cone_rows(S.m, S.dim, S.mu, S.friction, wedge_only=True)
     n = S.n_unknowns
     x, z, status = clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
@@ -325,7 +332,9 @@ def _least_norm_network(S):
     # multipliers certify it optimal (one factorisation of the smaller face system; in 3D a cone
     # contact's fixed tangential direction fails that), else Newton on the dual
     exact = None
-    if S.dim == 2 or not S.friction:
+    if newton is not None:   # 2D: the same Newton from the interior point's multipliers
+        exact = newton.run(z[:A.shape[0]], rounds=25)
+    if exact is None and (S.dim == 2 or not S.friction):
         exact = active_set_least_norm(A, S.b, x, S.m, S.dim, S.mu, S.friction, S.tol, certify=True)
     if exact is None:
         exact = dual_newton(A, S.b, z[:A.shape[0]], S.m, S.dim, S.mu, S.friction, S.tol)

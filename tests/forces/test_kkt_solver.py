@@ -8,6 +8,7 @@ from lammps_refs import load_reference
 
 import granet as gn
 import granet.forces._conic as conic
+import granet.forces._qp2d as qp2d
 
 
 @pytest.fixture
@@ -30,6 +31,9 @@ def _deposition():
 
 @pytest.mark.parametrize("case", ["deposition", "lammps"])
 def test_2d_uses_qdldl_and_the_network_is_that_of_faer(case, spy, monkeypatch):
+    # the interior point's own choice: the Newton solve from y = 0 (granet.forces._qp2d), which
+    # finishes most 2D packings without it, is disabled
+    monkeypatch.setattr(qp2d.DualNewton, "run", lambda self, *a, **k: None)
     if case == "lammps":
         ref = load_reference("2d")
         pk, K, mu = ref.packing, ref.table, 0.5
