@@ -220,7 +220,8 @@ def _ratio_line(label, r):
             f"{r['baseline_cpu']:.2f} s, ratio {r['solve_cpu'] / r['baseline_cpu']:.1f}); "
             f"residual {r['residual']:.1e} "
             f"(baseline {r['baseline_residual']:.1e}, {r['baseline_tensile']} tensile, "
-            f"{r['baseline_outside_cone']} outside the cone); peak RSS {r['peak_mb']:.0f} MB")
+            f"{r['baseline_outside_cone']} outside the cone); peak RSS {r['peak_mb']:.0f} MB; "
+            f"load average {os.getloadavg()[0]:.1f}")
 
 
 def lp_case(grains, mu):

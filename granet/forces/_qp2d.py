@@ -29,6 +29,13 @@ LAM = 1e-4
 #: three contacts at their cones, as in a loose DEM frame), where the steps stay short for tens
 #: of iterations (the 2D LAMMPS reference: 60 to 150 steps), or an infeasible one.
 STALL = 6
+#: Steps of the cold start before it gives up: the depositions at μ = 1 (400 to 10⁴ grains) need
+#: 8 to 14; nearer the friction limit (μ = 0.7) 18 to 40, with long runs of cut steps; an
+#: infeasible packing would go on (its dual is unbounded) until this many.
+ROUNDS = 25
+#: More than this fraction of the balanced grains on exactly two contacts: the interior point
+#: first, no cold start (the 2D LAMMPS reference: 21 %, 115 steps; the depositions: 1-4 %).
+TWO_CONTACTS = 0.1
 
 
 class _Hessian:

@@ -12,7 +12,7 @@ from .._errors import GranetError, InputError
 from ._conic import (ACTIVE, active_set_least_norm, active_set_newton, clarabel_solve, cone_rows,
                      dual_newton, polish)
 from ._network import network
-from ._qp2d import STALL, DualNewton
+from ._qp2d import ROUNDS, STALL, TWO_CONTACTS, DualNewton
 from ._residual import residual
 
 __all__ = ["solve", "ForceBalanceError", "System", "system"]
@@ -130,7 +130,11 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
         point solve by Clarabel (exact second-order cones), then made exact
         by semismooth Newton steps on its dual (the network is the projection
         onto the cones of ``Aᵀy``, optimal by construction; active-set and
-        alternating-projection polishing as fallbacks). ``"lp"``: minimise the total normal force
+        alternating-projection polishing as fallbacks). In 2D, where the
+        cones are polyhedral, the Newton steps start from ``y = 0`` without
+        the interior point, which is used only when they stall (many grains
+        on two contacts, a packing near its friction limit, or an infeasible
+        one); the network is the same. ``"lp"``: minimise the total normal force
         :math:`\sum_c f_n` by HiGHS (μ = 0 or 2D, where the cones are
         polyhedral); a vertex of the feasible set. ``"auto"``: ``"linear"``
         when μ = 0 and the solution is unique, else ``"conic"`` (the
@@ -316,9 +320,14 @@ def _least_norm_network(S):
     newton = None
     if S.dim == 2:   # polyhedral cones: semismooth Newton from y = 0, no interior point
         newton = DualNewton(S.A, S.b, S.m, S.mu, S.friction, S.tol)
-        x = newton.run(stall=STALL)
-        if x is not None:
-            return x
+        balanced = np.ones(S.net.pk.n, bool)
+        balanced[np.concatenate([S.rattlers, S.fixed])] = False
+        if S.friction and balanced.any() and (S.contacts[balanced] == 2).mean() > TWO_CONTACTS:
+            pass   # many near-mechanisms: the cold start's steps stay short (docs/performance.md)
+        else:
+            x = newton.run(rounds=ROUNDS, stall=STALL)
+            if x is not None:
+                return x
     G, kinds = cone_rows(S.m, S.dim, S.mu, S.friction, wedge_only=True)
     n = S.n_unknowns
     x, z, status = clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),

@@ -94,13 +94,25 @@ def test_the_network_is_that_of_the_interior_point(name, interior_point, clarabe
     assert (F["fn"] >= 0).all()
     if friction:
         assert (np.abs(F["ft"]) <= mu * F["fn"] + CONE_TOL * W).all()
-    # the depositions at mu = 1 are solved by Newton alone; the LAMMPS frame (442 grains on two
-    # contacts: near-mechanisms that keep every step short) falls back to the interior point,
-    # and so may a deposition nearer its friction limit
+    # the depositions at mu = 1 are solved by Newton alone; the LAMMPS frame (21 % of its grains
+    # on two contacts: near-mechanisms that keep every step short) goes to the interior point,
+    # and a deposition nearer its friction limit may fall back to it
     if name in ("deposition", "permuted"):
         assert newton_alone
     if name == "lammps":
         assert not newton_alone
+
+
+def test_lammps_frame_by_cold_newton_alone_is_the_same_network():
+    """Without the routing to the interior point, Newton from y = 0 reaches the LAMMPS frame's
+    network too (115 steps, short ones: slower, not wrong)."""
+    ref = load_reference("2d")
+    S = system(ref.packing, ref.table, 0.5, rattlers="ignore")
+    tol = 0.5e-9 * min(1.0, float(ref.packing.radii.min()))
+    x = qp2d.DualNewton(S.A, S.b, S.m, 0.5, True, tol).run(rounds=400)
+    assert x is not None
+    F = gn.forces.solve(ref.packing, ref.table, mu=0.5, rattlers="ignore")
+    assert np.abs(F[["fn", "ft"]].to_numpy().ravel() - x * S.scale).max() <= 1e-9 * ref.packing.weights.max()
 
 
 def test_newton_from_zero_is_optimal_by_its_multipliers():
