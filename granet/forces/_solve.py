@@ -12,6 +12,7 @@ from .._errors import GranetError, InputError
 from ._conic import (ACTIVE, active_set_least_norm, active_set_newton, clarabel_solve, cone_rows,
                      dual_newton, polish)
 from ._network import network
+from ._qp2d import ROUNDS, STALL, TWO_CONTACTS, DualNewton
 from ._residual import residual
 
 __all__ = ["solve", "ForceBalanceError", "System", "system"]
@@ -129,7 +130,11 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
         point solve by Clarabel (exact second-order cones), then made exact
         by semismooth Newton steps on its dual (the network is the projection
         onto the cones of ``Aᵀy``, optimal by construction; active-set and
-        alternating-projection polishing as fallbacks). ``"lp"``: minimise the total normal force
+        alternating-projection polishing as fallbacks). In 2D, where the
+        cones are polyhedral, the Newton steps start from ``y = 0`` without
+        the interior point, which is used only when they stall (many grains
+        on two contacts, a packing near its friction limit, or an infeasible
+        one); the network is the same. ``"lp"``: minimise the total normal force
         :math:`\sum_c f_n` by HiGHS (μ = 0 or 2D, where the cones are
         polyhedral); a vertex of the feasible set. ``"auto"``: ``"linear"``
         when μ = 0 and the solution is unique, else ``"conic"`` (the
@@ -311,7 +316,18 @@ def _linear(S, strict):
 
 
 def _least_norm_network(S):
-    """Minimum ‖f‖² subject to balance and the cones (Clarabel), polished."""
+    """Minimum ‖f‖² subject to balance and the cones, exact: 2D by dual Newton, else Clarabel then polished."""
+    newton = None
+    if S.dim == 2:   # polyhedral cones: semismooth Newton from y = 0, no interior point
+        newton = DualNewton(S.A, S.b, S.m, S.mu, S.friction, S.tol)
+        balanced = np.ones(S.net.pk.n, bool)
+        balanced[np.concatenate([S.rattlers, S.fixed])] = False
+        if S.friction and balanced.any() and (S.contacts[balanced] == 2).mean() > TWO_CONTACTS:
+            pass   # many near-mechanisms: the cold start's steps stay short (docs/performance.md)
+        else:
+            x = newton.run(rounds=ROUNDS, stall=STALL)
+            if x is not None:
+                return x
     G, kinds = cone_rows(S.m, S.dim, S.mu, S.friction, wedge_only=True)
     n = S.n_unknowns
     x, z, status = clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
@@ -325,7 +341,9 @@ def _least_norm_network(S):
     # multipliers certify it optimal (one factorisation of the smaller face system; in 3D a cone
     # contact's fixed tangential direction fails that), else Newton on the dual
     exact = None
-    if S.dim == 2 or not S.friction:
+    if newton is not None:   # 2D: the same Newton from the interior point's multipliers
+        exact = newton.run(z[:A.shape[0]], rounds=25)
+    if exact is None and (S.dim == 2 or not S.friction):
         exact = active_set_least_norm(A, S.b, x, S.m, S.dim, S.mu, S.friction, S.tol, certify=True)
     if exact is None:
         exact = dual_newton(A, S.b, z[:A.shape[0]], S.m, S.dim, S.mu, S.friction, S.tol)
