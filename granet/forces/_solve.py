@@ -11,6 +11,7 @@ import scipy.sparse.linalg as spla
 from .._errors import GranetError, InputError
 from ._conic import (ACTIVE, active_set_least_norm, active_set_newton, clarabel_solve, cone_rows,
                      dual_newton, polish)
+from ._dual_cg import dual_newton_cg
 from ._network import network
 from ._residual import residual
 
@@ -312,6 +313,11 @@ def _linear(S, strict):
 
 def _least_norm_network(S):
     """Minimum ‖f‖² subject to balance and the cones (Clarabel), polished."""
+    if S.dim == 3 and S.friction:   # 3D: Newton on the dual by conjugate gradients, no factorisation
+        x = dual_newton_cg(S.A, S.b, np.zeros(S.A.shape[0]), S.m, S.dim, S.mu, S.friction, S.tol,
+                           S.rows // S.nr)
+        if x is not None:
+            return x
     G, kinds = cone_rows(S.m, S.dim, S.mu, S.friction, wedge_only=True)
     n = S.n_unknowns
     x, z, status = clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
