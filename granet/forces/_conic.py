@@ -353,15 +353,11 @@ def dual_newton(A, b, y, m, dim, mu, friction, tol, rounds=25):
     multipliers ``y``): no active set is guessed. None if the steps stall
     (an infeasible or degenerate system: the caller falls back).
     """
-    v = dim if friction else 1
-    A = A.tocsr()
-    AT = A.T.tocsr()
-    e = A.shape[0]
-    if not e:
+    start = _dual_start(A, b, y, m, dim, mu, friction)
+    if start is None:
         return None
-    y = np.array(y, float)
-    x, info = _project(AT @ y, m, v, mu)
-    phi = b @ y - 0.5 * (x @ x)
+    A, AT, v, y, x, info, phi = start
+    e = A.shape[0]
     for _ in range(rounds):
         g = b - A @ x
         res = float(np.abs(g).max())
@@ -377,23 +373,42 @@ def dual_newton(A, b, y, m, dim, mu, friction, tol, rounds=25):
                            diag_pivot_thresh=0.0, options={"SymmetricMode": True})
         except RuntimeError:
             return None
-        d = lu.solve(g)
-        gd = float(g @ d)
-        if not (np.isfinite(gd) and gd > 0):
+        step = _dual_step(A, AT, b, y, lu.solve(g), g, phi, res, m, v, mu)
+        if step is None:
             return None
-        step = 1.0
-        for _ in range(30):
-            yn = y + step * d
-            xn, infon = _project(AT @ yn, m, v, mu)
-            phin = b @ yn - 0.5 * (xn @ xn)
-            # Armijo on the dual; near the solution its increase (~res²) is below the rounding of
-            # its value, and a step halving the residual is taken instead
-            if phin >= phi + 1e-4 * step * gd or float(np.abs(b - A @ xn).max()) <= 0.5 * res:
-                break
-            step *= 0.5
-        else:
-            return None
-        y, x, info, phi = yn, xn, infon, phin
+        y, x, info, phi = step
+    return None
+
+
+def _dual_start(A, b, y, m, dim, mu, friction):
+    """``(A, Aᵀ, v, y, x = Π(Aᵀy), info, φ)`` at the start of :func:`dual_newton`, or None without rows."""
+    v = dim if friction else 1
+    A = A.tocsr()
+    if not A.shape[0]:
+        return None
+    AT = A.T.tocsr()
+    y = np.array(y, float)
+    x, info = _project(AT @ y, m, v, mu)
+    return A, AT, v, y, x, info, b @ y - 0.5 * (x @ x)
+
+
+def _dual_step(A, AT, b, y, d, g, phi, res, m, v, mu):
+    """The backtracking step of :func:`dual_newton` along ``d``: ``(y, x, info, phi)`` after it, or None.
+
+    Armijo on the dual ``φ = bᵀy − ½‖Π(Aᵀy)‖²``; near the solution its increase (~res²) is
+    below the rounding of its value, and a step halving the residual is taken instead.
+    """
+    gd = float(g @ d)
+    if not (np.isfinite(gd) and gd > 0):
+        return None
+    step = 1.0
+    for _ in range(30):
+        yn = y + step * d
+        xn, infon = _project(AT @ yn, m, v, mu)
+        phin = b @ yn - 0.5 * (xn @ xn)
+        if phin >= phi + 1e-4 * step * gd or float(np.abs(b - A @ xn).max()) <= 0.5 * res:
+            return yn, xn, infon, phin
+        step *= 0.5
     return None
 
 

@@ -8,7 +8,7 @@ work per step are linear in the contacts, no matrix is factorised.
 import numpy as np
 import scipy.sparse as sp
 
-from ._conic import CONE_TOL, _project, _project_jacobian, violations
+from ._conic import CONE_TOL, _dual_start, _dual_step, _project_jacobian, violations
 
 __all__ = ["dual_newton_cg"]
 
@@ -85,16 +85,12 @@ def dual_newton_cg(A, b, y, m, dim, mu, friction, tol, groups, rounds=200, stall
     receives the Newton steps, the conjugate-gradient iterations and the
     last residual.
     """
-    v = dim if friction else 1
-    A = A.tocsr()
-    AT = A.T.tocsr()
-    e = A.shape[0]
-    if not e:
+    start = _dual_start(A, b, y, m, dim, mu, friction)
+    if start is None:
         return None
+    A, AT, v, y, x, info, phi = start
+    e = A.shape[0]
     groups = np.asarray(groups)
-    y = np.array(y, float)
-    x, info = _project(AT @ y, m, v, mu)
-    phi = b @ y - 0.5 * (x @ x)
     total, best, since, done, done_at = 0, np.inf, 0, None, 0
     for k in range(rounds):
         g = b - A @ x
@@ -121,18 +117,8 @@ def dual_newton_cg(A, b, y, m, dim, mu, friction, tol, groups, rounds=200, stall
         H = (H + lam * sp.identity(e, format="csr")).tocsr()
         d, its = _pcg(H, g, _block_jacobi(H, groups), min(0.1, np.sqrt(res)), cg_maxiter)
         total += its
-        gd = float(g @ d)
-        if not (np.isfinite(gd) and gd > 0):
+        step = _dual_step(A, AT, b, y, d, g, phi, res, m, v, mu)
+        if step is None:
             return None
-        step = 1.0
-        for _ in range(30):
-            yn = y + step * d
-            xn, infon = _project(AT @ yn, m, v, mu)
-            phin = b @ yn - 0.5 * (xn @ xn)
-            if phin >= phi + 1e-4 * step * gd or float(np.abs(b - A @ xn).max()) <= 0.5 * res:
-                break
-            step *= 0.5
-        else:
-            return None
-        y, x, info, phi = yn, xn, infon, phin
+        y, x, info, phi = step
     return done[1] if done is not None else None
