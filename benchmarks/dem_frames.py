@@ -6,13 +6,17 @@ Each frame is a gravitational deposition by the input scripts of benchmarks/dem/
 (``in.deposit2d``: 100 x 100 = 10⁴ disks; ``in.deposit3d``: 25 x 25 x 16 = 10⁴ spheres),
 the protocol of the test references tests/data/lammps/friction2d and friction3d (Coulomb
 μ = 0.5, a flat frictional floor, periodic sides, gravity 1; the same dumps) on a denser
-initial lattice and with fewer steps. The dumps go to ``$GRANET_BENCH_CACHE`` (default
-``~/.cache/granet-bench``)/``friction2d-10000`` and ``friction3d-10000``, gzip-compressed,
-with the LAMMPS log; the benchmark reads them with :func:`granet.io.read_grains` /
-:func:`granet.io.read_contacts` when they are static (final ``fmax`` ≤ :data:`STATIC_FMAX`;
-measured 2026-12-25: the 2D one is not, fmax 7.1 and kinetic energy 1.0 after 160000 steps,
-so a longer run is needed), else the committed 2100-grain references. CPU time (LAMMPS 29 Sep 2021, Debian's ``lammps``, one core): 2D about 6
-minutes; 3D about 4 times that (20000 steps took 3 CPU minutes).
+initial lattice: a fall under a weak drag (2D 60000 steps, 3D 30000), then a strong drag
+(viscous 2.0) in blocks of 10000 steps, every rotation stopped after each block, until the
+largest force on a grain (the log's ``fmax``) is below ``ftol`` = 1e-7 (at most 40 blocks).
+The dumps go to ``$GRANET_BENCH_CACHE`` (default ``~/.cache/granet-bench``)/``friction2d-10000``
+and ``friction3d-10000``, gzip-compressed, with the LAMMPS log; the benchmark reads them with
+:func:`granet.io.read_grains` / :func:`granet.io.read_contacts` when they are static (final
+``fmax`` ≤ :data:`STATIC_FMAX`), else the committed 2100-grain references.
+
+Measured 2026-12-25 (LAMMPS 29 Sep 2021, Debian's ``lammps``, one process, ``nice -n 10``,
+load average 12-25 on the 2 cores): 2D static after 12 blocks (180 000 steps; final fmax
+7.1e-8, kinetic energy 1.8e-18), 353 CPU s (57 min wall), peak RSS 48 MB.
 """
 
 import os
