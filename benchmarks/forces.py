@@ -13,8 +13,9 @@ RSS is its own):
 
 - ``solve``: :func:`granet.forces.solve` with friction ``--mu`` (the DEM
   frames: ``--dem-mu``, the DEM's own, their wall rows as walls, in 3D the
-  two-contact grains torque-free; Clarabel, least-norm network, made exact
-  by semismooth Newton on its dual; balance checked to 1e-9);
+  two-contact grains torque-free; the least-norm network: in 2D Clarabel made
+  exact by semismooth Newton on its dual, in 3D that Newton iteration alone from
+  a cold start, each step by conjugate gradients; balance checked to 1e-9);
 - baseline: the least-norm solution of the same balance equations without
   the cones, ``Aᵀ (A Aᵀ)⁻¹ b`` by one ``scipy.sparse.linalg.spsolve`` —
   the cost of one sparse direct solve of the system;

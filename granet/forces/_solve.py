@@ -130,7 +130,10 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
         point solve by Clarabel (exact second-order cones), then made exact
         by semismooth Newton steps on its dual (the network is the projection
         onto the cones of ``Aᵀy``, optimal by construction; active-set and
-        alternating-projection polishing as fallbacks). ``"lp"``: minimise the total normal force
+        alternating-projection polishing as fallbacks). In 3D with friction
+        the Newton steps run first from ``y = 0``, each solved by conjugate
+        gradients (no factorisation: memory linear in the contacts), and the
+        interior point only if they stall. ``"lp"``: minimise the total normal force
         :math:`\sum_c f_n` by HiGHS (μ = 0 or 2D, where the cones are
         polyhedral); a vertex of the feasible set. ``"auto"``: ``"linear"``
         when μ = 0 and the solution is unique, else ``"conic"`` (the
