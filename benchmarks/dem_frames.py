@@ -16,7 +16,8 @@ and ``friction3d-10000``, gzip-compressed, with the LAMMPS log; the benchmark re
 
 Measured 2026-12-25 (LAMMPS 29 Sep 2021, Debian's ``lammps``, one process, ``nice -n 10``,
 load average 12-25 on the 2 cores): 2D static after 12 blocks (180 000 steps; final fmax
-7.1e-8, kinetic energy 1.8e-18), 353 CPU s (57 min wall), peak RSS 48 MB.
+7.1e-8, kinetic energy 1.8e-18), 353 CPU s (57 min wall), peak RSS 48 MB; 3D static after
+37 blocks (400 000 steps; fmax 9.5e-8 at the last block), 1163 CPU s (77 min wall), 55 MB.
 """
 
 import os
