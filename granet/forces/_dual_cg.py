@@ -63,7 +63,7 @@ def _pcg(H, g, Minv, rtol, maxiter):
     return d, maxiter
 
 
-def dual_newton_cg(A, b, y, m, dim, mu, friction, tol, groups, rounds=200, stall=25, finish=3, cg_maxiter=5000,
+def dual_newton_cg(A, b, y, m, dim, mu, friction, tol, groups, rounds=400, stall=100, finish=3, cg_maxiter=5000,
                    stats=None):
     """The exact least-norm network ``x = Π(Aᵀy)`` with ``‖b − A x‖∞ ≤ tol``, or None.
 
