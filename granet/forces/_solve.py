@@ -11,6 +11,7 @@ import scipy.sparse.linalg as spla
 from .._errors import GranetError, InputError
 from ._conic import (ACTIVE, active_set_least_norm, active_set_newton, clarabel_solve, cone_rows,
                      dual_newton, polish)
+from ._dual_cg import dual_newton_cg
 from ._network import network
 from ._qp2d import ROUNDS, STALL, TWO_CONTACTS, DualNewton
 from ._residual import residual
@@ -130,11 +131,14 @@ def solve(pk, K, mu=0.5, method="auto", *, walls=None, floor=True, loads=None, r
         point solve by Clarabel (exact second-order cones), then made exact
         by semismooth Newton steps on its dual (the network is the projection
         onto the cones of ``Aᵀy``, optimal by construction; active-set and
-        alternating-projection polishing as fallbacks). In 2D, where the
-        cones are polyhedral, the Newton steps start from ``y = 0`` without
-        the interior point, which is used only when they stall (many grains
-        on two contacts, a packing near its friction limit, or an infeasible
-        one); the network is the same. ``"lp"``: minimise the total normal force
+        alternating-projection polishing as fallbacks). The Newton steps run
+        first from ``y = 0``, without the interior point: in 2D, where the
+        cones are polyhedral, each step a sparse factorisation on a fixed
+        pattern; in 3D with friction, each solved by conjugate gradients (no
+        factorisation: memory linear in the contacts). The interior point is
+        used only when they stall (in 2D many grains on two contacts, a
+        packing near its friction limit, or an infeasible one); the network
+        is the same. ``"lp"``: minimise the total normal force
         :math:`\sum_c f_n` by HiGHS (μ = 0 or 2D, where the cones are
         polyhedral); a vertex of the feasible set. ``"auto"``: ``"linear"``
         when μ = 0 and the solution is unique, else ``"conic"`` (the
@@ -316,7 +320,8 @@ def _linear(S, strict):
 
 
 def _least_norm_network(S):
-    """Minimum ‖f‖² subject to balance and the cones, exact: 2D by dual Newton, else Clarabel then polished."""
+    """Minimum ‖f‖² subject to balance and the cones, exact: dual Newton from y = 0 (2D: factorised
+    steps; 3D with friction: conjugate-gradient steps), else Clarabel, then made exact."""
     newton = None
     if S.dim == 2:   # polyhedral cones: semismooth Newton from y = 0, no interior point
         newton = DualNewton(S.A, S.b, S.m, S.mu, S.friction, S.tol)
@@ -328,6 +333,11 @@ def _least_norm_network(S):
             x = newton.run(rounds=ROUNDS, stall=STALL)
             if x is not None:
                 return x
+    elif S.dim == 3 and S.friction:   # 3D: Newton on the dual by conjugate gradients, no factorisation
+        x = dual_newton_cg(S.A, S.b, np.zeros(S.A.shape[0]), S.m, S.dim, S.mu, S.friction, S.tol,
+                           S.rows // S.nr)
+        if x is not None:
+            return x
     G, kinds = cone_rows(S.m, S.dim, S.mu, S.friction, wedge_only=True)
     n = S.n_unknowns
     x, z, status = clarabel_solve(sp.identity(n, format="csc"), np.zeros(n),
