@@ -376,7 +376,7 @@ def dual_newton(A, b, y, m, dim, mu, friction, tol, rounds=25):
         step = _dual_step(A, AT, b, y, lu.solve(g), g, phi, res, m, v, mu)
         if step is None:
             return None
-        y, x, info, phi = step
+        y, x, info, phi, _ = step
     return None
 
 
@@ -393,7 +393,8 @@ def _dual_start(A, b, y, m, dim, mu, friction):
 
 
 def _dual_step(A, AT, b, y, d, g, phi, res, m, v, mu):
-    """The backtracking step of :func:`dual_newton` along ``d``: ``(y, x, info, phi)`` after it, or None.
+    """The backtracking step of :func:`dual_newton` along ``d``: ``(y, x, info, phi, t)`` after it
+    (``t``: the step length taken, 1 for a full step), or None.
 
     Armijo on the dual ``φ = bᵀy − ½‖Π(Aᵀy)‖²``; near the solution its increase (~res²) is
     below the rounding of its value, and a step halving the residual is taken instead.
@@ -407,7 +408,7 @@ def _dual_step(A, AT, b, y, d, g, phi, res, m, v, mu):
         xn, infon = _project(AT @ yn, m, v, mu)
         phin = b @ yn - 0.5 * (xn @ xn)
         if phin >= phi + 1e-4 * step * gd or float(np.abs(b - A @ xn).max()) <= 0.5 * res:
-            return yn, xn, infon, phin
+            return yn, xn, infon, phin, step
         step *= 0.5
     return None
 

@@ -120,5 +120,5 @@ def dual_newton_cg(A, b, y, m, dim, mu, friction, tol, groups, rounds=400, stall
         step = _dual_step(A, AT, b, y, d, g, phi, res, m, v, mu)
         if step is None:
             return None
-        y, x, info, phi = step
+        y, x, info, phi, _ = step
     return done[1] if done is not None else None

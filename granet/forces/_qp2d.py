@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._conic import CONE_TOL, _project, violations
+from ._conic import CONE_TOL, _dual_step, _project, violations
 
 __all__ = ["DualNewton"]
 
@@ -151,23 +151,11 @@ class DualNewton:
             else:
                 self.fac.update(M)
             d = self.fac.solve(g)
-            gd = float(g @ d)
-            if not (np.isfinite(gd) and gd > 0):
+            step = _dual_step(A, AT, b, y, d, g, phi, res, m, v, mu)
+            if step is None:
                 return None
-            step = 1.0
-            for _ in range(30):
-                yn = y + step * d
-                xn, infon = _project(AT @ yn, m, v, mu)
-                phin = b @ yn - 0.5 * (xn @ xn)
-                # Armijo on the dual; near the solution its increase (~res²) is below the rounding
-                # of its value, and a step halving the residual is taken instead
-                if phin >= phi + 1e-4 * step * gd or float(np.abs(b - A @ xn).max()) <= 0.5 * res:
-                    break
-                step *= 0.5
-            else:
-                return None
-            cut = cut + 1 if step < 1.0 else 0
+            y, x, info, phi, t = step
+            cut = cut + 1 if t < 1.0 else 0
             if stall is not None and cut >= stall:
                 return None
-            y, x, info, phi = yn, xn, infon, phin
         return None
