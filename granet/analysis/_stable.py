@@ -392,12 +392,18 @@ def _stable_cdf(m, g):
 
     def cdf(X, th):
         ref = np.sort(_cms(th[:, 0, None], th[:, 1, None], V, W, logs), axis=1)
-        c, d = th[:, 2, None], th[:, 3, None]
-        one = np.abs(th[:, 0, None] - 1) < 1e-9
-        shift = d + np.where(one, (2 / np.pi) * th[:, 1, None] * c * np.log(c), 0.0)
-        Z = (X - shift) / c
-        return np.stack([np.searchsorted(r, z, side="right") for r, z in zip(ref, Z)]) / m
+        return _reference_cdf(ref, X, th, m)
     return cdf
+
+
+def _reference_cdf(ref, X, th, m):
+    """Each row of ``X`` through the empirical CDF of its row of ``ref`` (sorted standard variates
+    of size m), shifted and scaled by that row's ``th`` = (α, β, c, δ)."""
+    c, d = th[:, 2, None], th[:, 3, None]
+    one = np.abs(th[:, 0, None] - 1) < 1e-9
+    shift = d + np.where(one, (2 / np.pi) * th[:, 1, None] * c * np.log(c), 0.0)
+    Z = (X - shift) / c
+    return np.stack([np.searchsorted(r, z, side="right") for r, z in zip(ref, Z)]) / m
 
 
 def _fresh_cdf(m, g):
@@ -406,11 +412,7 @@ def _fresh_cdf(m, g):
     def cdf(X, th):
         V, W = _uniforms(g, (X.shape[0], m))
         ref = np.sort(_cms(th[:, 0, None], th[:, 1, None], V, W), axis=1)
-        c, d = th[:, 2, None], th[:, 3, None]
-        one = np.abs(th[:, 0, None] - 1) < 1e-9
-        shift = d + np.where(one, (2 / np.pi) * th[:, 1, None] * c * np.log(c), 0.0)
-        Z = (X - shift) / c
-        return np.stack([np.searchsorted(r, z, side="right") for r, z in zip(ref, Z)]) / m
+        return _reference_cdf(ref, X, th, m)
     return cdf
 
 
